@@ -1,0 +1,71 @@
+cmake_minimum_required(VERSION 3.25)
+project(pcvr VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(PCVR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(PCVR_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(PCVR_BUILD_BENCH "Build the benchmarks" ON)
+
+add_compile_options(-Wall -Wextra -Wpedantic -Wno-missing-field-initializers)
+if(PCVR_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Threads REQUIRED)
+find_package(glm REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(PkgConfig REQUIRED)
+# OpenImageIO through pkg-config: Debian's CMake config needs the command-line tools installed.
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
+pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
+pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
+pkg_check_modules(OPENXR IMPORTED_TARGET openxr)
+
+# pcvr_library(NAME DEPS...): one folder, one library; public headers at the folder root,
+# internals in detail/. Sources are every .cpp of the folder (and detail/).
+function(pcvr_library name)
+  file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp
+       ${CMAKE_CURRENT_SOURCE_DIR}/${name}/detail/*.cpp)
+  if(_src)
+    add_library(pcvr_${name} STATIC ${_src})
+    target_include_directories(pcvr_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+    target_link_libraries(pcvr_${name} PUBLIC ${ARGN})
+  else()  # a folder whose first source has not landed yet
+    add_library(pcvr_${name} INTERFACE)
+    target_include_directories(pcvr_${name} INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_link_libraries(pcvr_${name} INTERFACE ${ARGN})
+  endif()
+  add_library(pcvr::${name} ALIAS pcvr_${name})
+endfunction()
+
+add_subdirectory(shaders)
+pcvr_library(core glm::glm nlohmann_json::nlohmann_json Threads::Threads)
+pcvr_library(cloud pcvr::core)
+pcvr_library(hmd pcvr::core)
+pcvr_library(render pcvr::core pcvr::cloud pcvr_shaders PkgConfig::EPOXY PkgConfig::EGL PkgConfig::GLFW
+             PkgConfig::OIIO)
+pcvr_library(locomotion pcvr::core)
+pcvr_library(interaction pcvr::core)
+
+file(GLOB _app_src CONFIGURE_DEPENDS app/*.cpp)
+add_executable(pcvr ${_app_src})
+target_link_libraries(pcvr PRIVATE pcvr::core pcvr::cloud pcvr::hmd pcvr::render pcvr::locomotion
+                                   pcvr::interaction)
+target_include_directories(pcvr PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
+if(PCVR_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(PCVR_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

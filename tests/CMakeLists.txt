@@ -1,0 +1,30 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Helpers every test binary may use: paths to ../shared/data and a scratch folder.
+add_library(pcvr_test_support STATIC support/TestData.cpp)
+target_include_directories(pcvr_test_support PUBLIC ${CMAKE_SOURCE_DIR})
+target_compile_definitions(pcvr_test_support PRIVATE
+  PCVR_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data"
+  PCVR_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  PCVR_TEST_SCRATCH="${CMAKE_BINARY_DIR}/test-scratch")
+target_link_libraries(pcvr_test_support PUBLIC pcvr::core GTest::gtest)
+
+# pcvr_test(MODULE DEPS...): tests/MODULE/test_*.cpp become the binary test_MODULE.
+function(pcvr_test module)
+  file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/test_*.cpp)
+  if(NOT _src)
+    return()
+  endif()
+  add_executable(test_${module} ${_src})
+  target_link_libraries(test_${module} PRIVATE ${ARGN} pcvr_test_support GTest::gtest GTest::gmock
+                                               GTest::gtest_main)
+  gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${module})
+endfunction()
+
+pcvr_test(core pcvr::core)
+pcvr_test(cloud pcvr::cloud)
+pcvr_test(hmd pcvr::hmd)
+pcvr_test(render pcvr::render pcvr::cloud)
+pcvr_test(locomotion pcvr::locomotion)
+pcvr_test(interaction pcvr::interaction)

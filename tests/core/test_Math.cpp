@@ -1,0 +1,63 @@
+#include "core/Math.h"
+#include "core/Result.h"
+
+#include <gtest/gtest.h>
+
+namespace pcvr {
+namespace {
+
+TEST(Pose, InverseUndoesTransform) {
+    Pose p{{5e6, -3.0, 12.5}, glm::normalize(glm::dquat(0.9, 0.1, -0.3, 0.2))};
+    const glm::dvec3 x{1.0, 2.0, 3.0};
+    const glm::dvec3 back = p.inverse().transformPoint(p.transformPoint(x));
+    EXPECT_NEAR(back.x, x.x, 1e-9);
+    EXPECT_NEAR(back.y, x.y, 1e-9);
+    EXPECT_NEAR(back.z, x.z, 1e-9);
+}
+
+TEST(Pose, MatrixMatchesTransformPoint) {
+    Pose p{{1.0, 2.0, 3.0}, glm::angleAxis(0.7, glm::normalize(glm::dvec3(1, 1, 0)))};
+    const glm::dvec3 x{-4.0, 0.5, 2.0};
+    const glm::dvec3 viaMatrix = glm::dvec3(p.matrix() * glm::dvec4(x, 1.0));
+    const glm::dvec3 direct = p.transformPoint(x);
+    EXPECT_NEAR(glm::distance(viaMatrix, direct), 0.0, 1e-12);
+}
+
+TEST(Box3d, EmptyUntilExtended) {
+    Box3d b;
+    EXPECT_TRUE(b.empty());
+    EXPECT_EQ(b.size(), glm::dvec3(0.0));
+    b.extend(glm::dvec3(1, 2, 3));
+    EXPECT_FALSE(b.empty());
+    EXPECT_TRUE(b.contains(glm::dvec3(1, 2, 3)));
+    EXPECT_FALSE(b.contains(glm::dvec3(1, 2, 3.0001)));
+}
+
+TEST(Projection, ReverseZMapsNearToOneAndFarTowardZero) {
+    const FovTangents fov{-1.0, 1.0, 1.0, -1.0};
+    const glm::mat4 m = reverseZProjection(fov, 0.05);
+    const glm::vec4 nearClip = m * glm::vec4(0, 0, -0.05f, 1);
+    EXPECT_NEAR(nearClip.z / nearClip.w, 1.0, 1e-6);
+    const glm::vec4 farClip = m * glm::vec4(0, 0, -1e6f, 1);
+    EXPECT_GT(farClip.z / farClip.w, 0.0);
+    EXPECT_LT(farClip.z / farClip.w, 1e-6);
+}
+
+TEST(Projection, AsymmetricTangentsMapEdgesToNdcEdges) {
+    const FovTangents fov{-1.2, 0.8, 1.1, -0.9};
+    const glm::mat4 m = reverseZProjection(fov, 0.05);
+    const glm::vec4 left = m * glm::vec4(-1.2f * 2.0f, 0, -2.0f, 1);
+    const glm::vec4 top = m * glm::vec4(0, 1.1f * 3.0f, -3.0f, 1);
+    EXPECT_NEAR(left.x / left.w, -1.0, 1e-6);
+    EXPECT_NEAR(top.y / top.w, 1.0, 1e-6);
+}
+
+TEST(Error, MessageJoinsFileWhereWhat) {
+    const Error e = badInputAt("a.las", 227, "truncated header");
+    EXPECT_EQ(e.message(), "a.las: byte 227: truncated header");
+    EXPECT_EQ(e.exitCode(), 2);
+    EXPECT_EQ((Error{ErrorKind::MissingRuntime, "", "", "no GL 4.5"}).message(), "no GL 4.5");
+}
+
+}  // namespace
+}  // namespace pcvr

@@ -1,0 +1,35 @@
+#include "tests/support/TestData.h"
+
+#include <fstream>
+#include <sstream>
+
+namespace pcvr::test {
+
+std::filesystem::path sharedData(const std::string& relative) {
+    return std::filesystem::path(PCVR_SHARED_DATA) / relative;
+}
+
+std::filesystem::path sourcePath(const std::string& relative) {
+    return std::filesystem::path(PCVR_SOURCE_DIR) / relative;
+}
+
+std::filesystem::path scratchDir(const std::string& name) {
+    const std::filesystem::path dir = std::filesystem::path(PCVR_TEST_SCRATCH) / name;
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    return dir;
+}
+
+void writeFile(const std::filesystem::path& file, const std::string& bytes) {
+    std::ofstream out(file, std::ios::binary | std::ios::trunc);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+}
+
+std::string readFile(const std::filesystem::path& file) {
+    std::ifstream in(file, std::ios::binary);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+}  // namespace pcvr::test
