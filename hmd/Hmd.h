@@ -5,6 +5,7 @@
 
 #include "core/Math.h"
 #include "core/Result.h"
+#include "core/Rig.h"
 
 #include <array>
 #include <cstdint>
@@ -95,9 +96,7 @@ class Hmd {
     virtual Status submit(unsigned leftTexture, unsigned rightTexture) = 0;
 };
 
-/** The world-space views of both eyes for a head pose, given the rig (world <- tracking space,
- *  with uniform scale applied to tracking-space positions). */
-std::array<View, 2> eyeViews(const Hmd& hmd, const Pose& worldFromTracking, double rigScale,
-                             const Pose& headInTracking);
+/** The world-space views of both eyes for a head pose in tracking space, placed by the rig. */
+std::array<View, 2> eyeViews(const Hmd& hmd, const Rig& rig, const Pose& headInTracking);
 
 }  // namespace pcvr::hmd

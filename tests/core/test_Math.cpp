@@ -61,3 +61,24 @@ TEST(Error, MessageJoinsFileWhereWhat) {
 
 }  // namespace
 }  // namespace pcvr
+
+#include "core/Rig.h"
+
+namespace pcvr {
+namespace {
+
+TEST(Rig, TrackingUpIsWorldUpAndForwardFollowsHeading) {
+    Rig rig{{5e6, 1e6, 100.0}, 0.0, 1.0};
+    const glm::dvec3 up = rig.worldPoint({0, 1, 0}) - rig.positionWorld;
+    EXPECT_NEAR(glm::distance(up, glm::dvec3(0, 0, 1)), 0.0, 1e-9);
+    const glm::dvec3 fwd = rig.worldPoint({0, 0, -1}) - rig.positionWorld;
+    EXPECT_NEAR(glm::distance(fwd, glm::dvec3(0, 1, 0)), 0.0, 1e-9);
+    rig.headingDeg = 90.0;  // counter-clockwise: forward turns from north to west
+    const glm::dvec3 west = rig.worldPoint({0, 0, -1}) - rig.positionWorld;
+    EXPECT_NEAR(glm::distance(west, glm::dvec3(-1, 0, 0)), 0.0, 1e-9);
+    rig.scale = 10.0;
+    EXPECT_NEAR(glm::length(rig.worldPoint({0, 0, -1}) - rig.positionWorld), 10.0, 1e-9);
+}
+
+}  // namespace
+}  // namespace pcvr

@@ -109,12 +109,16 @@ TEST(SimulatedHmd, EyeViewsAreIpdApart) {
     ASSERT_TRUE(profile.ok());
     auto t = parseTrace(traceDoc({sample(0, {0, 1.7, 0})}), "t.json");
     SimulatedHmd hmd(*profile, *t);
-    const Pose rig{{5e6, 0, 0}, glm::angleAxis(glm::radians(90.0), glm::dvec3(0, 1, 0))};
-    const auto views = eyeViews(hmd, rig, 1.0, t->samples[0].head.pose);
+    const Rig rig{{5e6, 0, 0}, 90.0, 1.0};
+    const auto views = eyeViews(hmd, rig, t->samples[0].head.pose);
     EXPECT_NEAR(glm::distance(views[0].eyeInWorld.position, views[1].eyeInWorld.position), 0.064,
                 1e-9);
-    // Turned 90 degrees left about +Y: the right eye sits towards -Z of the world.
-    EXPECT_LT(views[1].eyeInWorld.position.z, views[0].eyeInWorld.position.z);
+    // Facing west (heading 90): the right eye sits to the north of the left one, 1.7 m up.
+    EXPECT_GT(views[1].eyeInWorld.position.y, views[0].eyeInWorld.position.y);
+    EXPECT_NEAR(views[0].eyeInWorld.position.z, 1.7, 1e-9);
+    const Rig giant{{0, 0, 0}, 0.0, 10.0};
+    const auto big = eyeViews(hmd, giant, t->samples[0].head.pose);
+    EXPECT_NEAR(glm::distance(big[0].eyeInWorld.position, big[1].eyeInWorld.position), 0.64, 1e-9);
     EXPECT_EQ(views[0].width, 1080);
     EXPECT_FALSE(profileByName("nonsense").ok());
 }
