@@ -48,6 +48,7 @@ function(pcvr_library name)
 endfunction()
 
 add_subdirectory(shaders)
+add_subdirectory(scenes)
 pcvr_library(core glm::glm nlohmann_json::nlohmann_json Threads::Threads)
 pcvr_library(cloud pcvr::core)
 pcvr_library(hmd pcvr::core)
@@ -58,7 +59,7 @@ pcvr_library(interaction pcvr::core)
 
 file(GLOB _app_src CONFIGURE_DEPENDS app/*.cpp)
 add_executable(pcvr ${_app_src})
-target_link_libraries(pcvr PRIVATE pcvr::core pcvr::cloud pcvr::hmd pcvr::render pcvr::locomotion
+target_link_libraries(pcvr PRIVATE pcvr_scenes pcvr::core pcvr::cloud pcvr::hmd pcvr::render pcvr::locomotion
                                    pcvr::interaction)
 target_include_directories(pcvr PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 

@@ -1,7 +1,6 @@
 #pragma once
 // Math types on GLM. World positions are double; what reaches the GPU is camera-relative float.
 
-#define GLM_FORCE_XYZW_ONLY
 #include <glm/glm.hpp>
 #include <glm/gtc/quaternion.hpp>
 
