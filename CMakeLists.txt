@@ -54,7 +54,7 @@ pcvr_library(cloud pcvr::core)
 pcvr_library(hmd pcvr::core)
 pcvr_library(render pcvr::core pcvr::cloud pcvr_shaders PkgConfig::EPOXY PkgConfig::EGL PkgConfig::GLFW
              PkgConfig::OIIO)
-pcvr_library(locomotion pcvr::core)
+pcvr_library(locomotion pcvr::core pcvr::hmd)
 pcvr_library(interaction pcvr::core)
 
 file(GLOB _app_src CONFIGURE_DEPENDS app/*.cpp)
