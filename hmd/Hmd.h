@@ -70,7 +70,15 @@ enum Hand : int { kLeftHand = 0, kRightHand = 1 };
 /** What waitFrame() delivers for one frame. */
 struct FrameInput {
     std::int64_t frameIndex = 0;
-    TimeNs displayTimeNs = 0;                ///< predicted display time of this frame
+    TimeNs displayTimeNs = 0;  ///< predicted display time of this frame
+    /** Whole refresh periods this frame's display slipped behind the cadence (0: on time); the
+     *  compositor showed the previous frame again, reprojected, for each of them. */
+    int latePeriods = 0;
+    /** The compositor will not show this frame: its refresh shows the previous one reprojected. */
+    bool dropped = false;
+    /** Refreshes since the session began that showed a reprojected frame instead of a new one
+     *  (late periods plus dropped frames, this frame included). */
+    std::int64_t reprojectedRefreshes = 0;
     TrackedPose head;                        ///< tracking space <- head
     std::array<TrackedPose, 2> controllers;  ///< tracking space <- controller (ray along -Z)
     std::array<ControllerState, 2> buttons;

@@ -10,6 +10,9 @@ struct HmdProfile {
     double refreshHz = 90.0;
     double ipdM = 0.064;          ///< distance between the eyes, metres
     std::array<EyeInfo, 2> eyes;  ///< left, right
+    /** The lens's visible area: radii of an ellipse around each eye's optical axis, as fractions
+     *  of the viewport's width and height. Used only when the hidden_area effect asks for it. */
+    glm::dvec2 lensRadius{0.53, 0.53};
 };
 
 /** A bundled profile by name: "vive" (HTC Vive: 1080x1200 per eye, 90 Hz, about 110 degrees),
