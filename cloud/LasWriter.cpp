@@ -28,13 +28,21 @@ std::string toString(double v) {
 }
 
 /** The stored integer for a coordinate; false when it does not fit int32 (or is NaN). Rounds to
- *  nearest, halves away from zero, as llround does. */
+ *  nearest, halves away from zero, as llround does, but inline: std::round is a libm call that
+ *  showed as a tenth of the write time. */
 bool quantize(double value, double offset, double scale, std::int32_t& raw) {
-    const double q = std::round((value - offset) / scale);
-    if (!(q >= static_cast<double>(std::numeric_limits<std::int32_t>::min()) &&
-          q <= static_cast<double>(std::numeric_limits<std::int32_t>::max())))
+    const double v = (value - offset) / scale;
+    if (!(v > -2147483649.0 && v < 2147483648.0)) return false;
+    auto r = static_cast<std::int64_t>(v);  // towards zero
+    const double frac = v - static_cast<double>(r);
+    if (frac >= 0.5)
+        ++r;
+    else if (frac <= -0.5)
+        --r;
+    if (r < std::numeric_limits<std::int32_t>::min() ||
+        r > std::numeric_limits<std::int32_t>::max())
         return false;
-    raw = static_cast<std::int32_t>(q);
+    raw = static_cast<std::int32_t>(r);
     return true;
 }
 

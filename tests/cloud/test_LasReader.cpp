@@ -188,6 +188,15 @@ TEST(LasReader, Test14ReadsThe64BitCount) {
     ASSERT_TRUE(info) << info.error().message();
     EXPECT_EQ(*info->header.declaredPoints, 1000u);
     EXPECT_EQ(info->points, 1000u);
+
+    // Early 1.4 writers filled only the legacy field: a zero 64-bit count falls back to it.
+    patch<std::uint32_t>(bytes, 107, 600);
+    patch<std::uint64_t>(bytes, 247, 0);
+    test::writeFile(file, bytes);
+    auto legacyOnly = scanCloud(file);
+    ASSERT_TRUE(legacyOnly) << legacyOnly.error().message();
+    EXPECT_EQ(*legacyOnly->header.declaredPoints, 600u);
+    EXPECT_EQ(legacyOnly->points, 600u);
 }
 
 TEST(LasReader, LargeCoordinatesKeepDoublePrecision) {

@@ -222,6 +222,27 @@ TEST(LasWriter, RewritingAutzenTrimAs14Format7GivesAutzenTrim7) {
         EXPECT_EQ(peek<std::uint64_t>(a, 255 + 8 * k), peek<std::uint64_t>(b, 255 + 8 * k)) << k;
 }
 
+TEST(LasWriter, RoundsToNearestHalvesAwayFromZero) {
+    const auto file = test::scratchDir("LasWriter_Rounding") / "out.las";
+    PointChunk points;
+    points.reset(0);
+    points.position = {
+        {2.5, -2.5, 2.4999}, {-2.4999, 0.5, -0.5}, {2147483647.4, -2147483648.4, 0.0}};
+    LasWriteOptions o;
+    o.scale = glm::dvec3(1.0);
+    ASSERT_TRUE(writeLas(file, o, points));
+    auto out = readAll(file, 10);
+    ASSERT_TRUE(out) << out.error().message();
+    ASSERT_EQ(out->size(), 3u);
+    EXPECT_EQ(out->position[0], glm::dvec3(3.0, -3.0, 2.0));
+    EXPECT_EQ(out->position[1], glm::dvec3(-2.0, 1.0, -1.0));
+    EXPECT_EQ(out->position[2], glm::dvec3(2147483647.0, -2147483648.0, 0.0));
+    points.position = {{2147483647.5, 0.0, 0.0}};
+    auto writer = LasWriter::create(file, o);
+    ASSERT_TRUE(writer);
+    EXPECT_FALSE((*writer)->write(points));
+}
+
 TEST(LasWriter, DestroyedWithoutCloseLeavesNoFile) {
     const auto dir = test::scratchDir("LasWriter_NoClose");
     const auto file = dir / "out.las";
