@@ -159,6 +159,9 @@ Locomotion::Locomotion(Settings settings, Technique technique)
 void Locomotion::setTechnique(Technique technique) {
     mDash.reset();
     mTarget.reset();
+    mVelocity = glm::dvec3(0.0);
+    mTurnDegPerS = 0.0;
+    mDistanceRateMps = 0.0;
     mTechnique = technique;
 }
 
@@ -189,11 +192,25 @@ double Locomotion::advanceTime(TimeNs t) {
 }
 
 void Locomotion::update(const hmd::FrameInput& in, Rig& rig) {
+    // Inputs are held from one display time to the next (as a trace's buttons are), so the
+    // motion commanded at the previous frame is integrated over the step first; what this
+    // frame's input commands starts now. A trigger pulled from t0 to t1 thus moves exactly for
+    // t1 - t0, whatever the frame times in between.
     const double dt = advanceTime(in.displayTimeNs);
+    if (dt > 0.0) {
+        if (mVelocity != glm::dvec3(0.0)) rig.positionWorld += mVelocity * (rig.scale * dt);
+        if (mTurnDegPerS != 0.0) turnAboutHead(mTurnDegPerS * dt, rig);
+        if (mDistanceRateMps != 0.0)
+            mTargetDistanceM =
+                std::clamp(mTargetDistanceM + mDistanceRateMps * dt, mSettings.minTargetDistanceM,
+                           mSettings.maxTargetDistanceM);
+    }
     if (in.head.valid) mHead = in.head.pose;
     calibrateHeight(in, rig);
-    mSpeedMps = 0.0;
+    mVelocity = glm::dvec3(0.0);
     mTurnDegPerS = 0.0;
+    mDistanceRateMps = 0.0;
+    mSpeedMps = 0.0;
     mTarget.reset();
 
     // The trigger's press is tracked in every technique, so that switching technique with the
@@ -209,25 +226,25 @@ void Locomotion::update(const hmd::FrameInput& in, Rig& rig) {
     } else {
         switch (mTechnique) {
             case Technique::Gamepad:
-                updateGamepad(in, rig, dt);
+                updateGamepad(in, rig);
                 break;
             case Technique::RealWalking:
                 break;
             case Technique::JoystickFlying:
-                updateFlying(in, rig, dt);
+                updateFlying(in, rig);
                 break;
             case Technique::PointTeleport:
             case Technique::Dash:
-                updateTarget(in, rig, dt, pressed);
+                updateTarget(in, rig, pressed);
                 break;
         }
     }
 
     mVignette = 0.0;
     if (mSettings.vignetteEnabled)
-        mVignette = std::max(
-            ramp(mSpeedMps, mSettings.vignetteStartMps, mSettings.vignetteFullMps),
-            ramp(mTurnDegPerS, mSettings.vignetteStartDegPerS, mSettings.vignetteFullDegPerS));
+        mVignette = std::max(ramp(mSpeedMps, mSettings.vignetteStartMps, mSettings.vignetteFullMps),
+                             ramp(std::abs(mTurnDegPerS), mSettings.vignetteStartDegPerS,
+                                  mSettings.vignetteFullDegPerS));
 }
 
 void Locomotion::calibrateHeight(const hmd::FrameInput& in, Rig& rig) {
@@ -248,7 +265,13 @@ void Locomotion::calibrateHeight(const hmd::FrameInput& in, Rig& rig) {
     mHeightOffsetM = offset;
 }
 
-void Locomotion::updateGamepad(const hmd::FrameInput& in, Rig& rig, double dt) {
+void Locomotion::command(const glm::dvec3& velocityTracking, const Rig& rig) {
+    if (velocityTracking == glm::dvec3(0.0)) return;
+    mSpeedMps = glm::length(velocityTracking);
+    mVelocity = rig.worldFromTracking().orientation * velocityTracking;
+}
+
+void Locomotion::updateGamepad(const hmd::FrameInput& in, Rig& rig) {
     const hmd::DesktopInput& d = in.desktop;
     const double dz = mSettings.stickDeadzone;
     glm::dvec2 move = shapeStick(d.leftStick, dz);
@@ -268,23 +291,21 @@ void Locomotion::updateGamepad(const hmd::FrameInput& in, Rig& rig, double dt) {
     const double turnInput =
         unitClamp(-right.x + (keyDown(d, "LEFT") ? 1.0 : 0.0) - (keyDown(d, "RIGHT") ? 1.0 : 0.0));
 
-    if (move != glm::dvec2(0.0) || vertical != 0.0) {
-        double boost =
-            std::isfinite(d.rightTrigger) ? std::clamp(double(d.rightTrigger), 0.0, 1.0) : 0.0;
-        if (keyDown(d, "LEFT_SHIFT")) boost = 1.0;
-        const double factor = 1.0 + (mSettings.boostFactor - 1.0) * boost;
-        const glm::dvec3 forward = horizontalGaze(mHead);
-        const glm::dvec3 side(-forward.z, 0.0, forward.x);  // forward x up: the viewer's right
-        const glm::dvec3 velocity =
-            (forward * move.y + side * move.x) * (mSettings.walkSpeedMps * factor) +
-            kUp * (vertical * mSettings.verticalSpeedMps * factor);
-        mSpeedMps = glm::length(velocity);
-        rig.positionWorld += rig.worldFromTracking().orientation * velocity * (rig.scale * dt);
-    }
-    turn(turnInput, dt, rig);
+    // Turn first, so that the motion commanded below already follows the new heading.
+    turn(turnInput, rig);
+    if (move == glm::dvec2(0.0) && vertical == 0.0) return;
+    double boost =
+        std::isfinite(d.rightTrigger) ? std::clamp(double(d.rightTrigger), 0.0, 1.0) : 0.0;
+    if (keyDown(d, "LEFT_SHIFT")) boost = 1.0;
+    const double factor = 1.0 + (mSettings.boostFactor - 1.0) * boost;
+    const glm::dvec3 forward = horizontalGaze(mHead);
+    const glm::dvec3 side(-forward.z, 0.0, forward.x);  // forward x up: the viewer's right
+    command((forward * move.y + side * move.x) * (mSettings.walkSpeedMps * factor) +
+                kUp * (vertical * mSettings.verticalSpeedMps * factor),
+            rig);
 }
 
-void Locomotion::updateFlying(const hmd::FrameInput& in, Rig& rig, double dt) {
+void Locomotion::updateFlying(const hmd::FrameInput& in, const Rig& rig) {
     const hmd::TrackedPose& c = in.controllers[mSettings.rayHand];
     if (!c.valid) return;
     const hmd::ControllerState& b = in.buttons[mSettings.rayHand];
@@ -295,28 +316,22 @@ void Locomotion::updateFlying(const hmd::FrameInput& in, Rig& rig, double dt) {
                                         : c.pose.orientation * glm::dvec3(1.0, 0.0, 0.0);
     const double pull = std::isfinite(b.trigger) ? std::clamp(double(b.trigger), 0.0, 1.0) : 0.0;
     const glm::dvec2 pad = shapeStick(b.axis, 0.0);
-    const glm::dvec3 velocity =
-        along * (mSettings.flySpeedMps * pull + mSettings.flyPadSpeedMps * pad.y) +
-        side * (mSettings.flyPadSpeedMps * pad.x);
-    if (velocity == glm::dvec3(0.0)) return;
-    mSpeedMps = glm::length(velocity);
-    rig.positionWorld += rig.worldFromTracking().orientation * velocity * (rig.scale * dt);
+    command(along * (mSettings.flySpeedMps * pull + mSettings.flyPadSpeedMps * pad.y) +
+                side * (mSettings.flyPadSpeedMps * pad.x),
+            rig);
 }
 
-void Locomotion::updateTarget(const hmd::FrameInput& in, Rig& rig, double dt, bool pressed) {
+void Locomotion::updateTarget(const hmd::FrameInput& in, Rig& rig, bool pressed) {
     const hmd::TrackedPose& c = in.controllers[mSettings.rayHand];
     if (!c.valid) return;
     // The pad's dominant axis decides: y pushes the cross further or pulls it closer, x turns.
     // A thumb resting off-centre on a touchpad then does not do both at once.
     const glm::dvec2 pad = shapeStick(in.buttons[mSettings.rayHand].axis, 0.0);
     if (std::abs(pad.y) >= std::abs(pad.x)) {
-        if (pad.y != 0.0 && dt > 0.0)
-            mTargetDistanceM =
-                std::clamp(mTargetDistanceM + mSettings.targetDistanceRateMps * pad.y * dt,
-                           mSettings.minTargetDistanceM, mSettings.maxTargetDistanceM);
-        turn(0.0, dt, rig);
+        mDistanceRateMps = mSettings.targetDistanceRateMps * pad.y;
+        turn(0.0, rig);
     } else {
-        turn(-pad.x, dt, rig);
+        turn(-pad.x, rig);
     }
 
     TargetMarker m;
@@ -348,6 +363,9 @@ void Locomotion::updateTarget(const hmd::FrameInput& in, Rig& rig, double dt, bo
     if (length == 0.0) return;
     mDash = DashState{in.displayTimeNs, rig.positionWorld, rig.positionWorld + delta, length,
                       mSettings.dashSpeedMps * rig.scale};
+    // Locked from here: no distance change or turn commanded this frame carries into the dash.
+    mDistanceRateMps = 0.0;
+    mTurnDegPerS = 0.0;
     mSpeedMps = mSettings.dashSpeedMps;
 }
 
@@ -366,11 +384,9 @@ void Locomotion::advanceDash(TimeNs t, Rig& rig) {
     mSpeedMps = mSettings.dashSpeedMps;
 }
 
-void Locomotion::turn(double u, double dt, Rig& rig) {
+void Locomotion::turn(double u, Rig& rig) {
     if (mSettings.turnMode == TurnMode::Smooth) {
-        if (u == 0.0) return;
-        mTurnDegPerS = std::abs(u) * mSettings.turnRateDegPerS;
-        if (dt > 0.0) turnAboutHead(u * mSettings.turnRateDegPerS * dt, rig);
+        mTurnDegPerS = u * mSettings.turnRateDegPerS;
         return;
     }
     if (mSnapArmed && std::abs(u) >= mSettings.snapPressInput) {

@@ -112,8 +112,8 @@ class Locomotion {
   public:
     explicit Locomotion(Settings settings = {}, Technique technique = Technique::RealWalking);
 
-    /** Switches at once; a dash under way stops where it is. A trigger held across the switch
-     *  does not count as a press. */
+    /** Switches at once; a dash under way and any held motion stop. A trigger held across the
+     * switch does not count as a press. */
     void setTechnique(Technique technique);
     Technique technique() const { return mTechnique; }
 
@@ -126,9 +126,11 @@ class Locomotion {
      *  none (targets stay at their distance along the ray). */
     void setSurfacePick(SurfacePick* pick) { mPick = pick; }
 
-    /** Steps the rig to in.displayTimeNs. The time since the previous update (zero at the first,
-     *  and for a display time not after the previous one) is the step, capped at maxStepS.
-     *  With zero input the rig is not touched at all. */
+    /** Steps the rig to in.displayTimeNs. Inputs hold from one frame to the next: first the
+     *  motion the previous frame commanded runs for the step (the time since the previous
+     *  update; zero at the first and for a display time not after the previous one; capped at
+     *  maxStepS), then this frame's input takes effect: discrete actions (teleport, snap turn,
+     *  dash start) at once, velocities from now on. With zero input the rig is not touched. */
     void update(const hmd::FrameInput& in, Rig& rig);
 
     /** Comfort vignette strength 0..1 for the frame just updated, from the commanded speed and
@@ -156,12 +158,15 @@ class Locomotion {
 
     double advanceTime(TimeNs t);
     void calibrateHeight(const hmd::FrameInput& in, Rig& rig);
-    void updateGamepad(const hmd::FrameInput& in, Rig& rig, double dt);
-    void updateFlying(const hmd::FrameInput& in, Rig& rig, double dt);
-    void updateTarget(const hmd::FrameInput& in, Rig& rig, double dt, bool pressed);
+    void updateGamepad(const hmd::FrameInput& in, Rig& rig);
+    void updateFlying(const hmd::FrameInput& in, const Rig& rig);
+    void updateTarget(const hmd::FrameInput& in, Rig& rig, bool pressed);
     void advanceDash(TimeNs t, Rig& rig);
-    /** Turns by the turn input u (+1: full left, counter-clockwise) in the current turn mode. */
-    void turn(double u, double dt, Rig& rig);
+    /** Holds a velocity (tracking metres per second, tracking axes) until the next frame. */
+    void command(const glm::dvec3& velocityTracking, const Rig& rig);
+    /** Turn input u (+1: full left, counter-clockwise): a held turn rate in smooth mode, a
+     *  snap at once in snap mode. */
+    void turn(double u, Rig& rig);
     void turnAboutHead(double deltaDeg, Rig& rig) const;
     glm::dvec3 feetWorld(const Rig& rig) const;
 
@@ -179,8 +184,11 @@ class Locomotion {
     std::optional<DashState> mDash;
     std::optional<TargetMarker> mTarget;
     double mVignette = 0.0;
-    double mSpeedMps = 0.0;     ///< commanded speed this frame, tracking m/s
-    double mTurnDegPerS = 0.0;  ///< commanded smooth turn rate this frame
+    // What this frame's input commands, held until the next frame's display time.
+    glm::dvec3 mVelocity{0.0};      ///< world axes, tracking metres per second (times rig scale)
+    double mTurnDegPerS = 0.0;      ///< smooth turning, counter-clockwise positive
+    double mDistanceRateMps = 0.0;  ///< change of the target distance
+    double mSpeedMps = 0.0;         ///< commanded speed, tracking m/s (for the vignette)
 };
 
 }  // namespace pcvr::locomotion
