@@ -1,0 +1,81 @@
+// pcvr demo: the default job on bundled data. Generates a synthetic aerial scan of a city at
+// georeferenced coordinates (so large coordinates are exercised), then replays a bundled trace.
+
+#include "app/Commands.h"
+#include "app/Session.h"
+#include "cloud/Reader.h"
+#include "cloud/SyntheticScan.h"
+#include "core/Log.h"
+#include "hmd/SimulatedHmd.h"
+#include "scenes/Embedded.h"
+
+#include <iostream>
+
+namespace pcvr::app {
+namespace {
+
+constexpr std::uint64_t kDemoPoints = 300'000;
+constexpr std::uint64_t kDemoSeed = 1;
+const glm::dvec3 kDemoOrigin{500000.0, 5700000.0, 100.0};
+
+int demo(const std::string& outDir) {
+    const std::filesystem::path out = outDir;
+    std::error_code ec;
+    std::filesystem::create_directories(out, ec);
+    if (ec)
+        return reportError(Error{ErrorKind::Other, outDir, "", "cannot create: " + ec.message()});
+
+    const std::filesystem::path scan = out / "demo_aerial.las";
+    if (!std::filesystem::exists(scan)) {
+        logInfo("generating " + scan.string());
+        cloud::ScanOptions gen;
+        gen.kind = cloud::ScanKind::Aerial;
+        gen.points = kDemoPoints;
+        gen.seed = kDemoSeed;
+        gen.origin = kDemoOrigin;
+        if (Status s = cloud::writeSyntheticScan(gen, scan); !s) return reportError(s.error());
+    }
+    auto info = cloud::scanCloud(scan);
+    if (!info) return reportError(info.error());
+
+    // Stand above the south edge of the city, looking north over it.
+    const Box3d& b = info->bounds;
+    Scene scene;
+    scene.file = "demo";
+    scene.clouds = {scan};
+    scene.startGiven = true;
+    scene.start.positionWorld = {b.center().x, b.min.y - 0.1 * b.size().y, b.max.z + 30.0};
+    scene.start.headingDeg = 0.0;
+
+    const char* traceText = scenes::find("traces/demo_look.json");
+    if (!traceText)
+        return reportError(Error{ErrorKind::Other, "demo", "", "bundled trace missing"});
+    auto trace = hmd::parseTrace(nlohmann::json::parse(traceText), "traces/demo_look.json");
+    if (!trace) return reportError(trace.error());
+    auto profile = hmd::profileByName(scene.hmdProfile);
+    if (!profile) return reportError(profile.error());
+    hmd::SimulatedHmd hmd(*profile, *trace);
+
+    ReplayOptions options;
+    options.outDir = out / "replay";
+    auto summary = runReplay(scene, hmd, options);
+    if (!summary) return reportError(summary.error());
+    std::cout << "pcvr demo: replayed " << summary->frames << " stereo frames of "
+              << summary->pointsLoaded << " points (mean " << summary->meanCpuMs << " ms CPU, "
+              << summary->meanGpuMs << " ms GPU per frame)\n"
+              << "  frames: " << (options.outDir / "frames").string() << "\n"
+              << "  frame times: " << (options.outDir / "frames.csv").string() << "\n"
+              << "  poses: " << (options.outDir / "poses.csv").string() << "\n";
+    return 0;
+}
+
+}  // namespace
+
+void addDemoCommand(CLI::App& app, int& exitCode) {
+    auto* cmd = app.add_subcommand("demo", "the default job on bundled data (a generated city)");
+    auto out = std::make_shared<std::string>("out/demo");
+    cmd->add_option("--out", *out, "output folder")->capture_default_str();
+    cmd->callback([&exitCode, out] { exitCode = demo(*out); });
+}
+
+}  // namespace pcvr::app

@@ -1,0 +1,93 @@
+// pcvr info FILE [--json]: what a point cloud file holds.
+
+#include "app/Commands.h"
+#include "cloud/Reader.h"
+
+#include <nlohmann/json.hpp>
+
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+namespace pcvr::app {
+namespace {
+
+using nlohmann::json;
+
+json boxJson(const Box3d& b) {
+    if (b.empty()) return nullptr;
+    return {{"min", {b.min.x, b.min.y, b.min.z}}, {"max", {b.max.x, b.max.y, b.max.z}}};
+}
+
+json infoJson(const cloud::CloudInfo& info) {
+    const cloud::CloudHeader& h = info.header;
+    json j;
+    j["format"] = h.format;
+    j["version"] = h.version;
+    j["point_format"] = h.pointFormat >= 0 ? json(h.pointFormat) : json(nullptr);
+    j["points"] = info.points;
+    j["declared_points"] = h.declaredPoints ? json(*h.declaredPoints) : json(nullptr);
+    j["bounds"] = boxJson(info.bounds);
+    j["header_bounds"] = h.headerBounds ? boxJson(*h.headerBounds) : json(nullptr);
+    j["points_outside_header"] = info.pointsOutsideHeader;
+    j["attributes"] = cloud::attributeNames(h.attributes);
+    j["color_depth"] = info.colorDepth;
+    j["crs"] = h.crs;
+    return j;
+}
+
+std::string vec(const glm::dvec3& v) {
+    std::ostringstream s;
+    s << std::setprecision(17) << v.x << ", " << v.y << ", " << v.z;
+    return s.str();
+}
+
+void printText(const std::string& file, const cloud::CloudInfo& info) {
+    const cloud::CloudHeader& h = info.header;
+    std::cout << file << "\n";
+    std::cout << "  format:        " << h.format << (h.version.empty() ? "" : " " + h.version);
+    if (h.pointFormat >= 0) std::cout << ", point format " << h.pointFormat;
+    std::cout << "\n  points:        " << info.points;
+    if (h.declaredPoints && *h.declaredPoints != info.points)
+        std::cout << " (header says " << *h.declaredPoints << ")";
+    std::cout << "\n";
+    if (!info.bounds.empty()) {
+        std::cout << "  bounds min:    " << vec(info.bounds.min) << "\n";
+        std::cout << "  bounds max:    " << vec(info.bounds.max) << "\n";
+    }
+    if (h.headerBounds) {
+        std::cout << "  header min:    " << vec(h.headerBounds->min) << "\n";
+        std::cout << "  header max:    " << vec(h.headerBounds->max) << "\n";
+        if (info.pointsOutsideHeader)
+            std::cout << "  warning:       " << info.pointsOutsideHeader
+                      << " points lie outside the header's bounding box\n";
+    }
+    std::cout << "  attributes:   ";
+    for (const std::string& a : cloud::attributeNames(h.attributes)) std::cout << " " << a;
+    std::cout << "\n  colour depth:  " << info.colorDepth << "\n";
+    std::cout << "  CRS:           " << (h.crs ? "present" : "none") << "\n";
+}
+
+}  // namespace
+
+void addInfoCommand(CLI::App& app, int& exitCode) {
+    auto* cmd = app.add_subcommand("info", "what a point cloud file holds");
+    auto file = std::make_shared<std::string>();
+    auto asJson = std::make_shared<bool>(false);
+    cmd->add_option("FILE", *file, "point cloud file (LAS, PLY, PTS, PTX, XYZ/CSV)")->required();
+    cmd->add_flag("--json", *asJson, "print a JSON object (a stable interface for scripts)");
+    cmd->callback([&exitCode, file, asJson] {
+        auto info = cloud::scanCloud(*file);
+        if (!info) {
+            exitCode = reportError(info.error());
+            return;
+        }
+        if (*asJson)
+            std::cout << infoJson(*info).dump(2) << "\n";
+        else
+            printText(*file, *info);
+        exitCode = 0;
+    });
+}
+
+}  // namespace pcvr::app

@@ -1,0 +1,63 @@
+// pcvr replay SCENE --trace TRACE --out DIR: a headless replay of a trace through a simulated
+// headset.
+
+#include "app/Commands.h"
+#include "app/Session.h"
+#include "core/Log.h"
+#include "hmd/SimulatedHmd.h"
+
+#include <iostream>
+
+namespace pcvr::app {
+namespace {
+
+struct ReplayArgs {
+    std::string scene;
+    std::string trace;
+    std::string out;
+    std::int64_t frames = 0;
+    bool noImages = false;
+    int imageEvery = 1;
+};
+
+int replay(const ReplayArgs& a) {
+    auto scene = loadScene(a.scene);
+    if (!scene) return reportError(scene.error());
+    auto trace = hmd::loadTrace(a.trace);
+    if (!trace) return reportError(trace.error());
+    auto profile = hmd::profileByName(scene->hmdProfile, scene->ipdM);
+    if (!profile)
+        return reportError(
+            Error{ErrorKind::BadInput, a.scene, "hmd.profile", profile.error().what});
+    hmd::SimulatedHmd hmd(*profile, *trace, a.frames);
+    ReplayOptions options;
+    options.outDir = a.out;
+    options.writeImages = !a.noImages;
+    options.imageEvery = a.imageEvery;
+    options.frameLimit = a.frames;
+    auto summary = runReplay(*scene, hmd, options);
+    if (!summary) return reportError(summary.error());
+    logInfo("replayed " + std::to_string(summary->frames) + " frames of " +
+            std::to_string(summary->pointsLoaded) + " points; mean CPU " +
+            std::to_string(summary->meanCpuMs) + " ms, GPU " + std::to_string(summary->meanGpuMs) +
+            " ms; wrote " + a.out);
+    return 0;
+}
+
+}  // namespace
+
+void addReplayCommand(CLI::App& app, int& exitCode) {
+    auto* cmd =
+        app.add_subcommand("replay", "headless replay of a trace: frames, frame times, poses");
+    auto a = std::make_shared<ReplayArgs>();
+    cmd->add_option("SCENE", a->scene, "scene file (JSON)")->required();
+    cmd->add_option("--trace", a->trace, "controller trace (JSON)")->required();
+    cmd->add_option("--out", a->out, "output folder")->required();
+    cmd->add_option("--frames", a->frames, "stop after N frames")->check(CLI::NonNegativeNumber);
+    cmd->add_flag("--no-images", a->noImages, "write CSV files only");
+    cmd->add_option("--image-every", a->imageEvery, "write the images of every Nth frame")
+        ->check(CLI::PositiveNumber);
+    cmd->callback([&exitCode, a] { exitCode = replay(*a); });
+}
+
+}  // namespace pcvr::app

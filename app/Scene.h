@@ -1,0 +1,33 @@
+#pragma once
+// Scene files (JSON, docs/scene.md): the clouds, the start pose, the headset and how to draw.
+
+#include "core/Result.h"
+#include "core/Rig.h"
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace pcvr::app {
+
+struct Scene {
+    static constexpr int kVersion = 1;
+    std::filesystem::path file;                 ///< where it was read from
+    std::vector<std::filesystem::path> clouds;  ///< resolved against the scene file's folder
+    Rig start;                                  ///< the rig at the first frame
+    bool startGiven = false;  ///< false: start at the clouds' centre, on the ground
+    std::string hmdProfile = "vive";
+    double ipdM = 0.064;
+    nlohmann::json hmdEffects;  ///< simulated-hardware effects; null when none
+    float pointSizePx = 2.0f;
+    glm::vec3 background{0.0f};
+};
+
+/** Reads a scene file. Errors say `file: key: what`. */
+Result<Scene> loadScene(const std::filesystem::path& file);
+/** Parses a scene document; relative cloud paths are resolved against baseDir. */
+Result<Scene> parseScene(const nlohmann::json& doc, const std::string& fileName,
+                         const std::filesystem::path& baseDir);
+
+}  // namespace pcvr::app
