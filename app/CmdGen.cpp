@@ -1,0 +1,95 @@
+// pcvr gen aerial|mobile|indoor --points N --seed S [--origin E,N,H] -o out.las: a synthetic scan.
+
+#include "app/Commands.h"
+#include "cloud/SyntheticScan.h"
+#include "core/Log.h"
+
+#include <charconv>
+#include <chrono>
+#include <memory>
+#include <sstream>
+#include <string>
+
+namespace pcvr::app {
+namespace {
+
+struct GenArgs {
+    std::string kind;
+    std::uint64_t points = 0;
+    std::uint64_t seed = 1;
+    std::string origin;
+    std::string out;
+    unsigned threads = 0;
+};
+
+/** "E,N,H" as three finite numbers. */
+Result<glm::dvec3> parseOrigin(const std::string& text) {
+    glm::dvec3 v(0.0);
+    std::size_t pos = 0;
+    for (int i = 0; i < 3; ++i) {
+        const std::size_t end = i < 2 ? text.find(',', pos) : text.size();
+        if (end == std::string::npos) break;
+        const std::string part = text.substr(pos, end - pos);
+        const char* first = part.data();
+        const char* last = part.data() + part.size();
+        auto [ptr, ec] = std::from_chars(first, last, v[i]);
+        if (part.empty() || ec != std::errc() || ptr != last || !std::isfinite(v[i])) break;
+        if (i == 2) return v;
+        pos = end + 1;
+    }
+    return badInput("", "--origin", "expected three numbers E,N,H (metres), got '" + text + "'");
+}
+
+int runGen(const GenArgs& args) {
+    auto kind = cloud::parseScanKind(args.kind);
+    if (!kind) return reportError(kind.error());
+    if (args.points == 0) return reportError(badInput("", "--points", "the point count must be at least 1"));
+    cloud::ScanOptions options;
+    options.kind = *kind;
+    options.points = args.points;
+    options.seed = args.seed;
+    options.threads = args.threads;
+    if (!args.origin.empty()) {
+        auto origin = parseOrigin(args.origin);
+        if (!origin) return reportError(origin.error());
+        options.origin = *origin;
+    }
+
+    const auto start = std::chrono::steady_clock::now();
+    std::uint64_t nextReport = args.points / 10;
+    const bool report = args.points >= 5000000 && logLevel() <= LogLevel::Info;
+    auto progress = [&](std::uint64_t written) {
+        if (!report || written < nextReport || written == args.points) return;
+        nextReport += args.points / 10;
+        std::ostringstream s;
+        s << "gen: " << written * 100 / args.points << " % (" << written << " points)";
+        logInfo(s.str());
+    };
+    const Status status = cloud::writeSyntheticScan(options, args.out, progress);
+    if (!status) return reportError(status.error());
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::ostringstream s;
+    s << "gen: wrote " << args.points << " " << cloud::scanKindName(*kind) << " points to "
+      << args.out << " in " << seconds << " s";
+    logInfo(s.str());
+    return 0;
+}
+
+}  // namespace
+
+void addGenCommand(CLI::App& app, int& exitCode) {
+    auto* cmd = app.add_subcommand("gen", "a synthetic scan: a simulated scanner in a procedural scene");
+    auto args = std::make_shared<GenArgs>();
+    cmd->add_option("KIND", args->kind, "aerial (city flight), mobile (street drive) or indoor (rooms)")
+        ->required();
+    cmd->add_option("--points", args->points, "exact number of points")->required();
+    cmd->add_option("--seed", args->seed, "random seed; same arguments give the same file");
+    cmd->add_option("--origin", args->origin,
+                    "E,N,H: georeferenced position of the scene (metres), the LAS offset");
+    cmd->add_option("-o,--out", args->out, "output LAS file")->required();
+    cmd->add_option("--threads", args->threads, "worker threads (0: all cores); output is the same");
+    cmd->callback([&exitCode, args] { exitCode = runGen(*args); });
+}
+
+}  // namespace pcvr::app

@@ -1,0 +1,27 @@
+#pragma once
+// The pcvr command line: each command lives in its own app/Cmd*.cpp and registers itself here.
+
+#include "core/Result.h"
+
+#include <CLI/CLI.hpp>
+
+#include <functional>
+
+namespace pcvr::app {
+
+/** Runs the command line; returns the process exit code (0, 1, 2 bad input, 3 missing runtime). */
+int run(int argc, char** argv);
+
+/** What a command's callback returns: 0 or the exit code of an Error it printed. */
+using CommandResult = int;
+
+/** Prints the error as "pcvr: file: where: what" on stderr and returns its exit code. */
+int reportError(const Error& error);
+
+/** Each command adds a CLI11 subcommand whose callback stores its exit code in exitCode. */
+void addInfoCommand(CLI::App& app, int& exitCode);
+void addReplayCommand(CLI::App& app, int& exitCode);
+void addDemoCommand(CLI::App& app, int& exitCode);
+void addGenCommand(CLI::App& app, int& exitCode);
+
+}  // namespace pcvr::app
