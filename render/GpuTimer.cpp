@@ -1,0 +1,112 @@
+#include "render/GpuTimer.h"
+
+#include <cassert>
+
+namespace pcvr::render {
+
+double TimedFrame::totalMs() const {
+    double sum = 0.0;
+    for (const PassTime& p : passes) sum += p.gpuMs;
+    return sum;
+}
+
+double TimedFrame::ms(std::string_view name) const {
+    double sum = 0.0;
+    for (const PassTime& p : passes)
+        if (p.name == name) sum += p.gpuMs;
+    return sum;
+}
+
+GpuTimer::GpuTimer(int framesInFlight) : mSlots(static_cast<std::size_t>(framesInFlight)) {
+    assert(framesInFlight >= 1);
+}
+
+bool GpuTimer::ready(const Slot& slot) const {
+    for (std::size_t i = 0; i < slot.used; ++i)
+        if (!slot.entries[i].query.available()) return false;
+    return true;
+}
+
+void GpuTimer::collect(Slot& slot) {
+    TimedFrame frame;
+    frame.frame = slot.frame;
+    frame.passes.reserve(slot.used);
+    for (std::size_t i = 0; i < slot.used; ++i) {
+        const Entry& e = slot.entries[i];
+        frame.passes.push_back(PassTime{e.name, static_cast<double>(e.query.result()) * 1e-6});
+    }
+    slot.pending = false;
+    if (!mLatest || mLatest->frame < frame.frame) mLatest = std::move(frame);
+}
+
+void GpuTimer::collectReady() {
+    // Oldest first, and stop at the first frame still in flight: results of one context arrive in
+    // submission order, so nothing newer can be complete either.
+    const std::size_t n = mSlots.size();
+    for (std::size_t k = 0; k < n; ++k) {
+        Slot& slot = mSlots[(mNextFrame + k) % n];
+        if (!slot.pending) continue;
+        if (!ready(slot)) break;
+        collect(slot);
+    }
+}
+
+void GpuTimer::beginFrame() {
+    assert(!mCurrent && "beginFrame() twice without endFrame()");
+    collectReady();
+    Slot& slot = mSlots[mNextFrame % mSlots.size()];
+    if (slot.pending) collect(slot);  // the ring is full: this waits for the oldest frame
+    slot.frame = mNextFrame;
+    slot.used = 0;
+    mCurrent = &slot;
+}
+
+void GpuTimer::begin(std::string_view name) {
+    assert(mCurrent && "begin() outside a frame");
+    assert(!mInPass && "GL_TIME_ELAPSED queries cannot nest");
+    Slot& slot = *mCurrent;
+    if (slot.used == slot.entries.size())
+        slot.entries.push_back(Entry{std::string(), Query::create(GL_TIME_ELAPSED)});
+    Entry& e = slot.entries[slot.used];
+    e.name.assign(name);
+    glBeginQuery(GL_TIME_ELAPSED, e.query.id());
+    mInPass = true;
+}
+
+void GpuTimer::end() {
+    assert(mInPass);
+    glEndQuery(GL_TIME_ELAPSED);
+    ++mCurrent->used;
+    mInPass = false;
+}
+
+void GpuTimer::endFrame() {
+    assert(mCurrent && !mInPass);
+    mCurrent->pending = true;
+    mCurrent = nullptr;
+    ++mNextFrame;
+}
+
+const std::optional<TimedFrame>& GpuTimer::waitAll() {
+    const std::size_t n = mSlots.size();
+    for (std::size_t k = 0; k < n; ++k) {
+        Slot& slot = mSlots[(mNextFrame + k) % n];
+        if (slot.pending) collect(slot);
+    }
+    return mLatest;
+}
+
+PassScope::PassScope(GpuTimer* timer, std::string_view name)
+    : mTimer(timer), mGroup(epoxy_gl_version() >= 43 || epoxy_has_gl_extension("GL_KHR_debug")) {
+    if (mGroup)
+        glPushDebugGroup(GL_DEBUG_SOURCE_APPLICATION, 0, static_cast<GLsizei>(name.size()),
+                         name.data());
+    if (mTimer) mTimer->begin(name);
+}
+
+PassScope::~PassScope() {
+    if (mTimer) mTimer->end();
+    if (mGroup) glPopDebugGroup();
+}
+
+}  // namespace pcvr::render

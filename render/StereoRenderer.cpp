@@ -1,0 +1,161 @@
+#include "render/StereoRenderer.h"
+
+#include "render/detail/Passes.h"
+#include "render/detail/PointPacking.h"
+
+#include <algorithm>
+#include <cassert>
+#include <chrono>
+
+namespace pcvr::render {
+
+StereoRenderer::StereoRenderer(const RenderSettings& settings) : mSettings(settings) {}
+
+StereoRenderer::~StereoRenderer() = default;
+
+Result<std::unique_ptr<StereoRenderer>> StereoRenderer::create(const RenderSettings& settings) {
+    const int version = epoxy_gl_version();
+    if (version < 45)
+        return Error{
+            ErrorKind::MissingRuntime, "OpenGL", "",
+            "OpenGL 4.5 core is required (current context: " + std::to_string(version) + ")"};
+    if (!(settings.pointSizePx > 0.0f))
+        return Error{ErrorKind::BadInput, "render settings", "pointSizePx", "must be positive"};
+    std::unique_ptr<StereoRenderer> r(new StereoRenderer(settings));
+    glGetIntegerv(GL_MAX_TEXTURE_SIZE, &r->mMaxTextureSize);
+    r->mPasses.push_back(std::make_unique<detail::ClearPass>());
+    r->mPasses.push_back(std::make_unique<detail::PointPass>());
+    for (const auto& pass : r->mPasses) PCVR_TRY(pass->setup());
+    return r;
+}
+
+CloudId StereoRenderer::addCloud(const cloud::PointChunk& points, int colorDepth) {
+    const CloudId id{mNextCloud++};
+    const detail::PackedCloud packed = detail::packPoints(points, colorDepth);
+    GpuCloud gpu;
+    gpu.origin = packed.origin;
+    gpu.pointCount = packed.points.size();
+    if (gpu.pointCount > 0) {
+        gpu.vertices = Buffer::create(packed.points.size() * sizeof(detail::PackedPoint),
+                                      packed.points.data());
+        gpu.vertexArray = VertexArray::create();
+        gpu.vertexArray.bindBuffer(0, gpu.vertices, 0, sizeof(detail::PackedPoint));
+        gpu.vertexArray.attribute(0, 0, 3, GL_FLOAT, false, offsetof(detail::PackedPoint, offset));
+        gpu.vertexArray.attribute(1, 0, 4, GL_UNSIGNED_BYTE, true,
+                                  offsetof(detail::PackedPoint, rgba));
+    }
+    mClouds.emplace(id, std::move(gpu));
+    return id;
+}
+
+void StereoRenderer::removeCloud(CloudId id) {
+    mClouds.erase(id);
+}
+
+std::optional<glm::dvec3> StereoRenderer::cloudOrigin(CloudId id) const {
+    auto it = mClouds.find(id);
+    if (it == mClouds.end()) return std::nullopt;
+    return it->second.origin;
+}
+
+void StereoRenderer::prepareTargets(std::span<const View> views) {
+    mTargets.resize(views.size());
+    for (std::size_t i = 0; i < views.size(); ++i) {
+        const View& view = views[i];
+        ViewTarget& target = mTargets[i];
+        const bool usable = view.width > 0 && view.height > 0 && view.width <= mMaxTextureSize &&
+                            view.height <= mMaxTextureSize;
+        if (!usable) {
+            target = ViewTarget{};
+            continue;
+        }
+        if (target.width == view.width && target.height == view.height) continue;
+        target.width = view.width;
+        target.height = view.height;
+        target.color = Texture::create2D(GL_RGBA8, view.width, view.height);
+        target.depth = Texture::create2D(GL_DEPTH_COMPONENT32F, view.width, view.height);
+        target.framebuffer = Framebuffer::create();
+        target.framebuffer.attach(GL_COLOR_ATTACHMENT0, target.color);
+        target.framebuffer.attach(GL_DEPTH_ATTACHMENT, target.depth);
+        target.framebuffer.drawBuffers({GL_COLOR_ATTACHMENT0});
+        // Both formats are required renderable by GL 4.5, so incompleteness is a driver bug.
+        [[maybe_unused]] const Status complete = target.framebuffer.checkComplete("view target");
+        assert(complete.ok());
+    }
+}
+
+FrameTimes StereoRenderer::render(std::span<const View> views) {
+    // Profiling numbers are the one place a clock is read: they describe the run, not its logic.
+    const auto start = std::chrono::steady_clock::now();
+    prepareTargets(views);
+    std::vector<const GpuCloud*> clouds;
+    clouds.reserve(mClouds.size());
+    for (const auto& [id, cloud] : mClouds) clouds.push_back(&cloud);
+
+    FrameTimes times;
+    times.frame = mTimer.nextFrame();
+    FrameContext frame{views, mTargets, clouds, mSettings};
+    mTimer.beginFrame();
+    for (const auto& pass : mPasses) {
+        PassScope scope(&mTimer, pass->name());
+        pass->execute(frame);
+    }
+    mTimer.endFrame();
+    glFlush();
+    times.pointsDrawn = frame.pointsDrawn;
+    times.cpuMs =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+
+    const std::optional<TimedFrame>& gpu =
+        mSettings.syncGpuTimes ? mTimer.waitAll() : mTimer.latest();
+    if (gpu) {
+        times.gpuValid = true;
+        times.gpuFrame = gpu->frame;
+        times.gpuMs = gpu->totalMs();
+        times.passes = gpu->passes;
+    }
+    return times;
+}
+
+std::optional<TimedFrame> StereoRenderer::waitGpuTimes() {
+    return mTimer.waitAll();
+}
+
+namespace {
+template <typename T>
+void flipRows(std::vector<T>& data, std::size_t rowElements, int height) {
+    for (int y = 0; y < height / 2; ++y)
+        std::swap_ranges(data.begin() + y * rowElements, data.begin() + (y + 1) * rowElements,
+                         data.begin() + (height - 1 - y) * rowElements);
+}
+}  // namespace
+
+Image StereoRenderer::readColor(int viewIndex) const {
+    if (viewIndex < 0 || viewIndex >= viewCount()) return Image{};
+    const ViewTarget& target = mTargets[viewIndex];
+    if (!target.valid()) return Image{};
+    Image image{target.width, target.height, 4, {}};
+    image.pixels.resize(static_cast<std::size_t>(target.width) * target.height * 4);
+    glBindBuffer(GL_PIXEL_PACK_BUFFER, 0);
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glGetTextureImage(target.color.id(), 0, GL_RGBA, GL_UNSIGNED_BYTE,
+                      static_cast<GLsizei>(image.pixels.size()), image.pixels.data());
+    // GL's rows run bottom to top; Image's run top to bottom.
+    flipRows(image.pixels, static_cast<std::size_t>(target.width) * 4, target.height);
+    return image;
+}
+
+std::vector<float> StereoRenderer::readDepth(int viewIndex) const {
+    if (viewIndex < 0 || viewIndex >= viewCount()) return {};
+    const ViewTarget& target = mTargets[viewIndex];
+    if (!target.valid()) return {};
+    std::vector<float> depth(static_cast<std::size_t>(target.width) * target.height);
+    glBindBuffer(GL_PIXEL_PACK_BUFFER, 0);
+    glPixelStorei(GL_PACK_ALIGNMENT, 4);
+    glGetTextureImage(target.depth.id(), 0, GL_DEPTH_COMPONENT, GL_FLOAT,
+                      static_cast<GLsizei>(depth.size() * sizeof(float)), depth.data());
+    flipRows(depth, static_cast<std::size_t>(target.width), target.height);
+    return depth;
+}
+
+}  // namespace pcvr::render

@@ -1,0 +1,101 @@
+#pragma once
+// The renderer the app drives: clouds in, one off-screen image per view out.
+
+#include "cloud/Points.h"
+#include "core/Math.h"
+#include "core/Result.h"
+#include "render/GpuTimer.h"
+#include "render/Image.h"
+#include "render/RenderPass.h"
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <span>
+#include <vector>
+
+namespace pcvr::render {
+
+/** Names a cloud added to a renderer. */
+struct CloudId {
+    std::uint32_t value = 0;
+    friend bool operator==(CloudId, CloudId) = default;
+    friend auto operator<=>(CloudId, CloudId) = default;
+};
+
+/** What one render() call cost. */
+struct FrameTimes {
+    std::uint64_t frame = 0;        ///< index of this frame, from 0
+    double cpuMs = 0.0;             ///< wall time spent recording and submitting this frame
+    std::uint64_t pointsDrawn = 0;  ///< points submitted over all views
+    /** GPU results of frame gpuFrame: this frame when RenderSettings::syncGpuTimes, else the
+     *  newest earlier frame whose results have arrived; gpuValid is false until there is one. */
+    bool gpuValid = false;
+    std::uint64_t gpuFrame = 0;
+    double gpuMs = 0.0;            ///< sum of the timed passes
+    std::vector<PassTime> passes;  ///< per named pass ("clear", "points")
+};
+
+/** Draws point clouds for a span of views (two eyes, a mirror, a test camera) into per-view
+ *  targets with reverse-Z depth and camera-relative coordinates. All calls need the GL context
+ *  that was current at create() to be current; the renderer must be destroyed before it. */
+class StereoRenderer {
+  public:
+    /** Builds programs and passes. MissingRuntime error without GL 4.5 core; Error with the
+     *  shader info log if a shader fails. */
+    static Result<std::unique_ptr<StereoRenderer>> create(const RenderSettings& settings);
+    ~StereoRenderer();
+    StereoRenderer(const StereoRenderer&) = delete;
+    StereoRenderer& operator=(const StereoRenderer&) = delete;
+
+    /** Uploads points as float offsets from the cloud's bounds centre (formed in double) with
+     *  RGBA8 colour: rgb scaled by colorDepth (8: 0..255, 16: 0..65535; any other value with rgb
+     *  present means "detect", as cloud::colorDepthOf); without rgb, intensity as grey (0..255 if
+     *  every value fits, else 0..65535); without either, a height ramp over z. An empty chunk gives
+     *  a valid id that draws nothing. */
+    CloudId addCloud(const cloud::PointChunk& points, int colorDepth);
+    /** Frees a cloud's GPU memory; unknown ids are ignored. */
+    void removeCloud(CloudId id);
+    /** The world position a cloud's offsets are relative to; nullopt for unknown ids. */
+    std::optional<glm::dvec3> cloudOrigin(CloudId id) const;
+    std::size_t cloudCount() const { return mClouds.size(); }
+
+    /** Draws every cloud, every point (GL_POINTS), into one target per view, passes in order.
+     *  Views with a non-positive size or larger than GL_MAX_TEXTURE_SIZE are skipped (their
+     *  target stays empty). */
+    FrameTimes render(std::span<const View> views);
+    /** Waits for every frame's GPU results; the newest frame's passes, or nullopt before the
+     *  first render(). */
+    std::optional<TimedFrame> waitGpuTimes();
+
+    /** Colour of view viewIndex of the last render(): RGBA, rows top to bottom. Empty Image for a
+     *  skipped view or an index out of range. Waits for the GPU. */
+    Image readColor(int viewIndex) const;
+    /** Reverse-Z depth of that view, width*height floats, rows top to bottom: near/distance along
+     *  the view axis (1 at the near plane), 0 where nothing was drawn. Empty like readColor. */
+    std::vector<float> readDepth(int viewIndex) const;
+    /** GL name of view viewIndex's colour texture of the last render() (for Hmd::submit); 0 for
+     *  an index out of range. */
+    unsigned colorTexture(int viewIndex) const {
+        return viewIndex >= 0 && viewIndex < viewCount() ? mTargets[viewIndex].color.id() : 0u;
+    }
+    /** Number of views of the last render(). */
+    int viewCount() const { return static_cast<int>(mTargets.size()); }
+
+    const RenderSettings& settings() const { return mSettings; }
+
+  private:
+    explicit StereoRenderer(const RenderSettings& settings);
+    void prepareTargets(std::span<const View> views);
+
+    RenderSettings mSettings;
+    GLint mMaxTextureSize = 0;
+    std::vector<std::unique_ptr<RenderPass>> mPasses;
+    std::map<CloudId, GpuCloud> mClouds;
+    std::uint32_t mNextCloud = 1;
+    std::vector<ViewTarget> mTargets;
+    GpuTimer mTimer;
+};
+
+}  // namespace pcvr::render

@@ -1,0 +1,78 @@
+#include "render/detail/PointPacking.h"
+
+#include <gtest/gtest.h>
+
+namespace pcvr::render::detail {
+namespace {
+
+using Rgba = std::array<std::uint8_t, 4>;
+
+cloud::PointChunk chunkWith(std::uint32_t mask, std::vector<glm::dvec3> positions) {
+    cloud::PointChunk c;
+    c.reset(mask);
+    c.position = std::move(positions);
+    return c;
+}
+
+TEST(PointPacking, OffsetsAreFromBoundsCentreFormedInDouble) {
+    // At 5e6 m a float steps by 0.5 m; offsets formed in double keep the centimetres.
+    const glm::dvec3 base{5e6, -5e6, 120.0};
+    auto c = chunkWith(0, {base + glm::dvec3(-1.25, 0.0, 0.0), base + glm::dvec3(1.25, 0.02, 0.5),
+                           base + glm::dvec3(0.01, -0.02, -0.5)});
+    const PackedCloud packed = packPoints(c, 0);
+    EXPECT_EQ(packed.origin, base);
+    ASSERT_EQ(packed.points.size(), 3u);
+    EXPECT_FLOAT_EQ(packed.points[0].offset[0], -1.25f);
+    EXPECT_FLOAT_EQ(packed.points[1].offset[1], 0.02f);
+    EXPECT_FLOAT_EQ(packed.points[2].offset[0], 0.01f);
+    EXPECT_FLOAT_EQ(packed.points[2].offset[2], -0.5f);
+    // What naive float world coordinates would have kept of that centimetre:
+    EXPECT_NE(static_cast<float>(base.x + 0.01) - static_cast<float>(base.x), 0.01f);
+}
+
+TEST(PointPacking, RgbScaledByColourDepth) {
+    auto c = chunkWith(cloud::kRgb, {{0, 0, 0}, {1, 0, 0}});
+    c.rgb = {{255, 128, 0}, {65535, 32896, 257}};
+    const PackedCloud deep = packPoints(c, 16);
+    EXPECT_EQ(deep.points[0].rgba, (Rgba{1, 0, 0, 255}));
+    EXPECT_EQ(deep.points[1].rgba, (Rgba{255, 128, 1, 255}));
+    // Detected depth: a value above 255 means 16 bits.
+    EXPECT_EQ(packPoints(c, 0).points[1].rgba, deep.points[1].rgba);
+
+    c.rgb = {{255, 128, 0}, {10, 20, 30}};
+    const PackedCloud shallow = packPoints(c, 8);
+    EXPECT_EQ(shallow.points[0].rgba, (Rgba{255, 128, 0, 255}));
+    EXPECT_EQ(shallow.points[1].rgba, (Rgba{10, 20, 30, 255}));
+    EXPECT_EQ(packPoints(c, 3).points[1].rgba, shallow.points[1].rgba);
+}
+
+TEST(PointPacking, IntensityAsGreyWithoutRgb) {
+    auto c = chunkWith(cloud::kIntensity, {{0, 0, 0}, {0, 0, 1}});
+    c.intensity = {100, 200};
+    EXPECT_EQ(packPoints(c, 8).points[1].rgba, (Rgba{200, 200, 200, 255}));
+    c.intensity = {65535, 32768};
+    EXPECT_EQ(packPoints(c, 8).points[0].rgba, (Rgba{255, 255, 255, 255}));
+    EXPECT_EQ(packPoints(c, 8).points[1].rgba, (Rgba{128, 128, 128, 255}));
+}
+
+TEST(PointPacking, HeightRampWithoutColourOrIntensity) {
+    auto c = chunkWith(0, {{0, 0, 10}, {0, 0, 15}, {0, 0, 20}});
+    const PackedCloud packed = packPoints(c, 0);
+    EXPECT_EQ(packed.points[0].rgba, (Rgba{0, 0, 255, 255}));
+    EXPECT_EQ(packed.points[1].rgba, (Rgba{0, 255, 0, 255}));
+    EXPECT_EQ(packed.points[2].rgba, (Rgba{255, 0, 0, 255}));
+    EXPECT_EQ(heightRamp(std::nan("")), heightRamp(0.0));
+    EXPECT_EQ(heightRamp(7.0), heightRamp(1.0));
+    // A flat cloud sits mid-ramp.
+    auto flat = chunkWith(0, {{0, 0, 3}, {1, 1, 3}});
+    EXPECT_EQ(packPoints(flat, 0).points[0].rgba, heightRamp(0.5));
+}
+
+TEST(PointPacking, EmptyChunk) {
+    const PackedCloud packed = packPoints(cloud::PointChunk{}, 8);
+    EXPECT_TRUE(packed.points.empty());
+    EXPECT_EQ(packed.origin, glm::dvec3(0.0));
+}
+
+}  // namespace
+}  // namespace pcvr::render::detail
