@@ -1,5 +1,8 @@
 #include "hmd/Trace.h"
 
+#include "hmd/Profiles.h"
+#include "hmd/Script.h"
+
 #include <unistd.h>
 #include <algorithm>
 #include <cmath>
@@ -134,8 +137,41 @@ Result<Trace> parseTrace(const json& doc, const std::string& file) {
         return top.fail("unknown trace version " + std::to_string(version) + " (this build reads " +
                         std::to_string(Trace::kVersion) + ")");
     Trace trace;
+    if (doc.contains("profile") && !doc["profile"].is_string())
+        return top.fail("profile must be a string");
     trace.profile = doc.value("profile", "");
-    if (doc.contains("effects")) trace.effects = doc["effects"];
+    if (doc.contains("effects")) {
+        if (!doc["effects"].is_object() && !doc["effects"].is_null())
+            return top.fail("effects must be an object");
+        trace.effects = doc["effects"];
+    }
+    if (doc.contains("script")) {
+        if (doc.contains("samples")) return top.fail("a trace has samples or a script, not both");
+        const json& script = doc["script"];
+        if (!script.is_array() || script.empty())
+            return top.fail("script must be a non-empty array of lines");
+        std::vector<std::string> lines;
+        for (const json& line : script) {
+            if (!line.is_string()) return top.fail("script must be a non-empty array of lines");
+            lines.push_back(line.get<std::string>());
+        }
+        double rate = 90.0;
+        if (doc.contains("rate_hz")) {
+            auto r = number(top, doc["rate_hz"], "rate_hz");
+            if (!r) return r.error();
+            rate = *r;
+        } else if (!trace.profile.empty()) {
+            auto p = profileByName(trace.profile);
+            if (!p) return top.fail(p.error().what);
+            rate = p->refreshHz;
+        }
+        // rate and profile lines inside the script win over the header, as in a .pcvrscript.
+        auto expanded = expandScript(lines, file, rate);
+        if (!expanded) return expanded.error();
+        expanded->effects = trace.effects;
+        if (expanded->profile.empty()) expanded->profile = trace.profile;
+        return expanded;
+    }
     if (!doc.contains("samples") || !doc["samples"].is_array() || doc["samples"].empty())
         return top.fail("samples must be a non-empty array");
     const json& samples = doc["samples"];
@@ -168,6 +204,7 @@ Result<Trace> parseTrace(const json& doc, const std::string& file) {
 }
 
 Result<Trace> loadTrace(const std::filesystem::path& file) {
+    if (file.extension() == ".pcvrscript") return loadScript(file);
     std::ifstream in(file);
     if (!in) return badInput(file.string(), "", "cannot open trace");
     json doc = json::parse(in, nullptr, false);

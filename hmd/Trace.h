@@ -33,9 +33,11 @@ struct Trace {
  *  renormalised. */
 inline constexpr double kQuaternionNormTolerance = 1e-3;
 
-/** Parses a trace. Errors name the file and the sample ("sample 12: t_ns not increasing"). */
+/** Parses a trace: its samples, or its "script" lines expanded (hmd/Script.h) at rate_hz, else
+ *  the profile's refresh rate, else 90 Hz. Errors name the file and the sample ("sample 12: t_ns
+ *  not increasing") or the script line ("line 3: unknown command"). */
 Result<Trace> parseTrace(const nlohmann::json& doc, const std::string& fileName);
-/** Reads and parses a trace file (JSON). */
+/** Reads and parses a trace file: JSON (with samples or a script), or a .pcvrscript text. */
 Result<Trace> loadTrace(const std::filesystem::path& file);
 /** The trace as JSON, full double precision; parseTrace(traceToJson(t)) == t. */
 nlohmann::json traceToJson(const Trace& trace);
