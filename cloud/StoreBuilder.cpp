@@ -1,0 +1,755 @@
+// The store builder's driver: reads the inputs once, builds in memory when the points fit and
+// otherwise partitions them on disk (docs/store.md, "Building") until each part fits.
+
+#include "cloud/StoreBuilder.h"
+
+#include "cloud/detail/StoreBuild.h"
+#include "cloud/detail/StoreFormat.h"
+#include "core/Log.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cassert>
+#include <cctype>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+namespace pcvr::cloud {
+namespace {
+
+using namespace detail;
+
+constexpr std::uint32_t kSlabs = 64;  // partitions per on-disk split
+
+Error ioError(const std::filesystem::path& file, const std::string& what) {
+    return Error{ErrorKind::Other, file.string(), "", what + ": " + std::strerror(errno)};
+}
+
+struct FreeDeleter {
+    void operator()(void* p) const { std::free(p); }
+};
+
+/** A temporary file of BuildPoint records and what is known about them. */
+struct TempFile {
+    std::filesystem::path path;
+    std::uint64_t count = 0;
+    Box3d bounds;
+};
+
+void extend(Box3d& b, const BuildPoint& p) {
+    b.extend(glm::dvec3(p.pos[0], p.pos[1], p.pos[2]));
+}
+
+/** Appends records to a temporary file through a buffer. */
+class RecordWriter {
+  public:
+    RecordWriter(std::filesystem::path path, std::size_t bufferRecords)
+        : mFile{std::move(path), 0, {}}, mCapacity(std::max<std::size_t>(bufferRecords, 64)) {}
+    ~RecordWriter() {
+        if (mFd >= 0) ::close(mFd);
+    }
+    RecordWriter(const RecordWriter&) = delete;
+    RecordWriter& operator=(const RecordWriter&) = delete;
+
+    Status append(const BuildPoint& p) {
+        if (mBuffer.empty()) mBuffer.reserve(mCapacity);
+        mBuffer.push_back(p);
+        extend(mFile.bounds, p);
+        ++mFile.count;
+        if (mBuffer.size() == mCapacity) return flush();
+        return Ok{};
+    }
+    Status append(std::span<const BuildPoint> pts) {
+        PCVR_TRY(flush());
+        for (const BuildPoint& p : pts) extend(mFile.bounds, p);
+        mFile.count += pts.size();
+        return writeBytes(pts.data(), pts.size_bytes());
+    }
+    Status flush() {
+        if (mBuffer.empty()) return Ok{};
+        PCVR_TRY(writeBytes(mBuffer.data(), mBuffer.size() * sizeof(BuildPoint)));
+        mBuffer.clear();
+        return Ok{};
+    }
+    /** Flushes, closes and gives the file's description; the buffer is released. */
+    Result<TempFile> finish() {
+        PCVR_TRY(flush());
+        if (mFd >= 0 && ::close(mFd) != 0) {
+            mFd = -1;
+            return ioError(mFile.path, "cannot close temporary file");
+        }
+        mFd = -1;
+        std::vector<BuildPoint>().swap(mBuffer);
+        return mFile;
+    }
+    std::uint64_t count() const { return mFile.count; }
+
+  private:
+    Status writeBytes(const void* data, std::size_t bytes) {
+        if (mFd < 0) {
+            mFd = ::open(mFile.path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
+            if (mFd < 0) return ioError(mFile.path, "cannot create temporary file");
+        }
+        const auto* p = static_cast<const unsigned char*>(data);
+        while (bytes > 0) {
+            const ssize_t w = ::write(mFd, p, bytes);
+            if (w < 0 && errno == EINTR) continue;
+            if (w <= 0) return ioError(mFile.path, "cannot write temporary file");
+            p += w;
+            bytes -= static_cast<std::size_t>(w);
+        }
+        return Ok{};
+    }
+
+    TempFile mFile;
+    std::size_t mCapacity;
+    std::vector<BuildPoint> mBuffer;
+    int mFd = -1;
+};
+
+/** Calls fn(span) for each block of a temporary file's records, then removes the file. */
+template <typename Fn>
+Status forEachBlock(const TempFile& file, std::span<BuildPoint> buffer, Fn&& fn) {
+    const int fd = ::open(file.path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) return ioError(file.path, "cannot open temporary file");
+    std::uint64_t left = file.count;
+    Status status = Ok{};
+    while (left > 0 && status.ok()) {
+        const std::size_t want =
+            static_cast<std::size_t>(std::min<std::uint64_t>(left, buffer.size()));
+        auto* p = reinterpret_cast<unsigned char*>(buffer.data());
+        std::size_t bytes = want * sizeof(BuildPoint), got = 0;
+        while (got < bytes) {
+            const ssize_t r = ::read(fd, p + got, bytes - got);
+            if (r < 0 && errno == EINTR) continue;
+            if (r <= 0) break;
+            got += static_cast<std::size_t>(r);
+        }
+        if (got != bytes) {
+            status = ioError(file.path, "temporary file is short");
+            break;
+        }
+        status = fn(std::span<BuildPoint>(buffer.data(), want));
+        left -= want;
+    }
+    ::close(fd);
+    std::error_code ec;
+    std::filesystem::remove(file.path, ec);
+    return status;
+}
+
+/** Removes a folder and everything in it when it goes out of scope. */
+struct TempDirGuard {
+    std::filesystem::path dir;
+    ~TempDirGuard() {
+        std::error_code ec;
+        if (!dir.empty()) std::filesystem::remove_all(dir, ec);
+    }
+};
+
+/** Removes a file unless released. */
+struct FileGuard {
+    std::filesystem::path file;
+    int fd = -1;
+    ~FileGuard() {
+        if (fd >= 0) ::close(fd);
+        std::error_code ec;
+        if (!file.empty()) std::filesystem::remove(file, ec);
+    }
+};
+
+/** Serialises progress callbacks from the builder's threads. */
+class Progress {
+  public:
+    explicit Progress(const BuildProgressFn& fn) : mFn(fn) {}
+    void report(std::string_view phase, std::uint64_t done, std::uint64_t total) {
+        if (!mFn) return;
+        std::lock_guard lock(mMutex);
+        mFn(BuildProgress{phase, done, total});
+    }
+
+  private:
+    const BuildProgressFn& mFn;
+    std::mutex mMutex;
+};
+
+class Builder {
+  public:
+    Builder(const BuildOptions& options, const std::filesystem::path& store,
+            const BuildProgressFn& progress)
+        : mOptions(options), mStore(store), mProgress(progress) {}
+
+    Result<BuildStats> run(const InputSource& inputs, std::uint64_t expectedPoints);
+
+  private:
+    Status setUpMemory();
+    Status readInputs(const InputSource& inputs, std::uint64_t expectedPoints);
+    Status spill();
+    Status processDisk(std::vector<TempFile> files, std::uint32_t index, bool computeKeys);
+    Result<std::pair<std::vector<TempFile>, std::vector<TempFile>>> splitAtRank(
+        const TempFile& file, int axis, std::uint64_t rank);
+    Result<std::uint64_t> load(const std::vector<TempFile>& files, bool computeKeys);
+    std::filesystem::path tempName();
+    std::size_t slabBufferRecords() const { return mSlabBufferRecords; }
+
+    const BuildOptions& mOptions;
+    std::filesystem::path mStore;
+    Progress mProgress;
+
+    std::uint64_t mBudget = 0;
+    std::size_t mCapacity = 0;  // points in the in-memory buffer
+    std::size_t mSlabBufferRecords = 0;
+    std::size_t mGridCells = 0;
+    unsigned mThreads = 1;
+    std::unique_ptr<BuildPoint[], FreeDeleter> mBuffer;
+    std::size_t mBuffered = 0;
+
+    std::filesystem::path mTempDir;
+    TempDirGuard mTempGuard;
+    std::uint64_t mTempCounter = 0;
+    std::vector<TempFile> mRuns;
+
+    std::uint64_t mPoints = 0;
+    Box3d mBounds;
+    std::uint32_t mAttributes = kStoreAttributes;
+    int mColorDepth = 0;
+    bool mCrs = false;
+    bool mAnyInput = false;
+
+    std::unique_ptr<PriorityGrid> mGrid;
+    std::vector<ShapeNode> mShape;
+    std::unique_ptr<NodeSink> mSink;
+    std::uint32_t mDiskLevels = 0;
+    std::uint64_t mPartitioned = 0;
+};
+
+std::filesystem::path Builder::tempName() {
+    return mTempDir / ("part-" + std::to_string(mTempCounter++) + ".bin");
+}
+
+Status Builder::setUpMemory() {
+    const std::uint32_t k = mOptions.nodePoints;
+    mThreads =
+        mOptions.threads ? mOptions.threads : std::max(1u, std::thread::hardware_concurrency());
+    mBudget = mOptions.maxMemoryBytes ? mOptions.maxMemoryBytes : defaultBuildMemory();
+    // The budget is shared out: 1/16 for the priority grid, up to 1/16 for the write buffers of
+    // an on-disk split, the K-sized sample buffers and per-thread payload buffers, and the rest
+    // for the points held in memory at once.
+    mGridCells =
+        static_cast<std::size_t>(std::clamp<std::uint64_t>(mBudget / 16 / 4, 4096, 1u << 24));
+    mSlabBufferRecords = static_cast<std::size_t>(
+        std::clamp<std::uint64_t>(mBudget / 16 / kSlabs / sizeof(BuildPoint), 256, 32768));
+    const std::uint64_t fixed = mGridCells * 4 + kSlabs * mSlabBufferRecords * sizeof(BuildPoint) +
+                                std::uint64_t{3} * k * sizeof(BuildPoint) +
+                                std::uint64_t{mThreads} * k * 32 + (8u << 20);
+    const std::uint64_t floorPoints = std::uint64_t{4} * k;
+    if (mBudget < fixed + floorPoints * sizeof(BuildPoint)) {
+        const std::uint64_t raised = fixed + floorPoints * sizeof(BuildPoint);
+        logWarn("build: --max-memory " + std::to_string(mBudget) +
+                " bytes is below the floor for " + std::to_string(k) + " points per node; using " +
+                std::to_string(raised));
+        mBudget = raised;
+    }
+    mCapacity = static_cast<std::size_t>((mBudget - fixed) / sizeof(BuildPoint));
+    // malloc without touching: pages count against memory only once points are written there.
+    mBuffer.reset(static_cast<BuildPoint*>(std::malloc(mCapacity * sizeof(BuildPoint))));
+    if (!mBuffer) return Error{ErrorKind::Other, mStore.string(), "", "out of memory"};
+    return Ok{};
+}
+
+Status Builder::spill() {
+    if (mTempDir.empty()) {
+        const std::filesystem::path base =
+            mOptions.tempDir.empty() ? mStore.parent_path() : mOptions.tempDir;
+        mTempDir = (base.empty() ? std::filesystem::path(".") : base) /
+                   (mStore.filename().string() + ".parts-" + std::to_string(::getpid()));
+        std::error_code ec;
+        std::filesystem::create_directories(mTempDir, ec);
+        if (ec)
+            return Error{ErrorKind::Other, mTempDir.string(), "",
+                         "cannot create temporary folder: " + ec.message()};
+        mTempGuard.dir = mTempDir;
+        logInfo("build: inputs exceed the memory budget; partitioning on disk in " +
+                mTempDir.string());
+    }
+    RecordWriter w(tempName(), 0);
+    PCVR_TRY(w.append(std::span<const BuildPoint>(mBuffer.get(), mBuffered)));
+    auto file = w.finish();
+    if (!file) return file.error();
+    mRuns.push_back(*file);
+    mBuffered = 0;
+    return Ok{};
+}
+
+Status Builder::readInputs(const InputSource& inputs, std::uint64_t expectedPoints) {
+    PointChunk chunk;
+    std::uint64_t seq = 0;
+    for (int input = 0;; ++input) {
+        auto next = inputs();
+        if (!next) break;
+        if (!next->ok()) return next->error();
+        std::unique_ptr<PointReader> reader = std::move(next->value());
+        const CloudHeader& h = reader->header();
+        mAttributes &= h.attributes;
+        mCrs = mCrs || h.crs;
+        mAnyInput = true;
+        int detected = 0;
+        for (;;) {
+            auto got = reader->read(chunk, kDefaultChunkPoints);
+            if (!got) return got.error();
+            const std::size_t n = *got;
+            if (n == 0) break;
+            if (chunk.has(kRgb) && !h.declaredColorDepth)
+                detected = std::max(detected, colorDepthOf(chunk));
+            const bool rgb = chunk.has(kRgb), inten = chunk.has(kIntensity),
+                       cls = chunk.has(kClassification);
+            for (std::size_t i = 0; i < n; ++i) {
+                if (mBuffered == mCapacity) PCVR_TRY(spill());
+                const glm::dvec3& pos = chunk.position[i];
+                if (!std::isfinite(pos.x) || !std::isfinite(pos.y) || !std::isfinite(pos.z))
+                    return badInput("input " + std::to_string(input + 1),
+                                    "point " + std::to_string(seq), "non-finite coordinate");
+                BuildPoint& p = mBuffer[mBuffered++];
+                p.pos[0] = pos.x;
+                p.pos[1] = pos.y;
+                p.pos[2] = pos.z;
+                if (rgb) {
+                    p.rgb[0] = chunk.rgb[i].r;
+                    p.rgb[1] = chunk.rgb[i].g;
+                    p.rgb[2] = chunk.rgb[i].b;
+                } else {
+                    p.rgb[0] = p.rgb[1] = p.rgb[2] = 0;
+                }
+                p.intensity = inten ? chunk.intensity[i] : 0;
+                p.meta = (hash50(seq++) << 8) | (cls ? chunk.classification[i] : 0u);
+                mBounds.extend(pos);
+            }
+            mPoints += n;
+            mProgress.report("reading", mPoints, std::max(expectedPoints, mPoints));
+        }
+        if (h.attributes & kRgb)
+            mColorDepth = std::max(mColorDepth, h.declaredColorDepth ? h.declaredColorDepth
+                                                                     : (detected ? detected : 8));
+    }
+    if (!mRuns.empty() && mBuffered > 0) PCVR_TRY(spill());
+    return Ok{};
+}
+
+Result<std::uint64_t> Builder::load(const std::vector<TempFile>& files, bool computeKeys) {
+    std::uint64_t at = 0;
+    for (const TempFile& f : files) {
+        assert(at + f.count <= mCapacity);
+        const std::span<BuildPoint> dest(mBuffer.get() + at, static_cast<std::size_t>(f.count));
+        std::size_t filled = 0;
+        PCVR_TRY(forEachBlock(f, dest, [&](std::span<BuildPoint> block) -> Status {
+            // forEachBlock reads straight into dest when it is large enough: one block.
+            filled += block.size();
+            return Ok{};
+        }));
+        assert(filled == f.count);
+        at += f.count;
+    }
+    if (computeKeys)
+        for (std::uint64_t i = 0; i < at; ++i) {
+            BuildPoint& p = mBuffer[i];
+            setLevel(p, mGrid->level(p.pos, hashOf(p)));
+        }
+    return at;
+}
+
+Result<std::pair<std::vector<TempFile>, std::vector<TempFile>>> Builder::splitAtRank(
+    const TempFile& file, int axis, std::uint64_t rank) {
+    using Parts = std::pair<std::vector<TempFile>, std::vector<TempFile>>;
+    if (rank == 0) return Parts{{}, {file}};
+    if (rank == file.count) return Parts{{file}, {}};
+    const auto byAxis = [axis](const BuildPoint& a, const BuildPoint& b) {
+        return a.pos[axis] < b.pos[axis];
+    };
+    if (file.count <= mCapacity) {
+        auto n = load({file}, false);
+        if (!n) return n.error();
+        BuildPoint* p = mBuffer.get();
+        std::nth_element(p, p + rank, p + *n, byAxis);
+        RecordWriter low(tempName(), 0), high(tempName(), 0);
+        PCVR_TRY(low.append(std::span<const BuildPoint>(p, static_cast<std::size_t>(rank))));
+        PCVR_TRY(high.append(
+            std::span<const BuildPoint>(p + rank, static_cast<std::size_t>(*n - rank))));
+        auto l = low.finish();
+        if (!l) return l.error();
+        auto h = high.finish();
+        if (!h) return h.error();
+        return Parts{{*l}, {*h}};
+    }
+    // A partition larger than memory (heavily clustered data): split it again along the same
+    // axis over its own, narrower range, or by position in the file when every point shares
+    // the coordinate (any split of equal values is exact).
+    const std::span<BuildPoint> block(mBuffer.get(), std::min<std::size_t>(mCapacity, 1u << 16));
+    if (!(file.bounds.max[axis] > file.bounds.min[axis])) {
+        RecordWriter low(tempName(), mSlabBufferRecords), high(tempName(), mSlabBufferRecords);
+        std::uint64_t seen = 0;
+        PCVR_TRY(forEachBlock(file, block, [&](std::span<BuildPoint> pts) -> Status {
+            for (const BuildPoint& p : pts) PCVR_TRY((seen++ < rank ? low : high).append(p));
+            return Ok{};
+        }));
+        auto l = low.finish();
+        if (!l) return l.error();
+        auto h = high.finish();
+        if (!h) return h.error();
+        return Parts{{*l}, {*h}};
+    }
+    const AxisBinner binner(file.bounds, axis, kSlabs);
+    std::vector<std::unique_ptr<RecordWriter>> slabs(kSlabs);
+    PCVR_TRY(forEachBlock(file, block, [&](std::span<BuildPoint> pts) -> Status {
+        for (const BuildPoint& p : pts) {
+            auto& w = slabs[binner(p)];
+            if (!w) w = std::make_unique<RecordWriter>(tempName(), mSlabBufferRecords);
+            PCVR_TRY(w->append(p));
+        }
+        return Ok{};
+    }));
+    Parts parts;
+    std::uint64_t before = 0;
+    for (auto& w : slabs) {
+        if (!w) continue;
+        auto f = w->finish();
+        w.reset();
+        if (!f) return f.error();
+        if (before + f->count <= rank) {
+            parts.first.push_back(*f);
+        } else if (before >= rank) {
+            parts.second.push_back(*f);
+        } else {
+            auto inner = splitAtRank(*f, axis, rank - before);
+            if (!inner) return inner.error();
+            for (TempFile& t : inner->first) parts.first.push_back(std::move(t));
+            for (TempFile& t : inner->second) parts.second.push_back(std::move(t));
+        }
+        before += f->count;
+    }
+    return parts;
+}
+
+Status Builder::processDisk(std::vector<TempFile> files, std::uint32_t index, bool computeKeys) {
+    const ShapeNode& s = mShape[index];
+    Box3d bounds;
+    std::uint64_t count = 0;
+    for (const TempFile& f : files) {
+        bounds.extend(f.bounds);
+        count += f.count;
+    }
+    assert(count == s.subtree);
+    if (count <= mCapacity) {
+        auto n = load(files, computeKeys);
+        if (!n) return n.error();
+        KeyHistogram keys(kKeyBuckets, 0);
+        for (std::uint64_t i = 0; i < *n; ++i) ++keys[keyBucket(mBuffer[i])];
+        buildInMemory(std::span<BuildPoint>(mBuffer.get(), static_cast<std::size_t>(*n)), bounds,
+                      keys, index, mShape, *mSink, mThreads);
+        return mSink->status();
+    }
+    mDiskLevels = std::max(mDiskLevels, s.depth + 1);
+
+    // One streaming pass: the node's sample (its k smallest keys) is kept in memory, every
+    // other point goes to one of kSlabs files by its position along the longest axis.
+    const std::size_t k = s.points;
+    const int axis = longestAxis(bounds);
+    const AxisBinner binner(bounds, axis, kSlabs);
+    std::vector<std::unique_ptr<RecordWriter>> slabs(kSlabs);
+    std::vector<BuildPoint> sample;
+    sample.reserve(2 * k);
+    std::uint64_t threshold = ~std::uint64_t{0};
+    const auto toSlab = [&](const BuildPoint& p) -> Status {
+        auto& w = slabs[binner(p)];
+        if (!w) w = std::make_unique<RecordWriter>(tempName(), mSlabBufferRecords);
+        return w->append(p);
+    };
+    const auto trim = [&]() -> Status {
+        std::nth_element(sample.begin(), sample.begin() + static_cast<std::ptrdiff_t>(k),
+                         sample.end(), keyLess);
+        for (std::size_t i = k; i < sample.size(); ++i) PCVR_TRY(toSlab(sample[i]));
+        sample.resize(k);
+        threshold = 0;
+        for (const BuildPoint& p : sample) threshold = std::max(threshold, p.meta);
+        return Ok{};
+    };
+    const std::span<BuildPoint> block(mBuffer.get(), std::min<std::size_t>(mCapacity, 1u << 16));
+    for (const TempFile& f : files) {
+        PCVR_TRY(forEachBlock(f, block, [&](std::span<BuildPoint> pts) -> Status {
+            for (BuildPoint& p : pts) {
+                if (computeKeys) setLevel(p, mGrid->level(p.pos, hashOf(p)));
+                if (p.meta < threshold) {
+                    sample.push_back(p);
+                    if (sample.size() == 2 * k) PCVR_TRY(trim());
+                } else {
+                    PCVR_TRY(toSlab(p));
+                }
+            }
+            mPartitioned += pts.size();
+            mProgress.report("partitioning", mPartitioned, 0);
+            return Ok{};
+        }));
+    }
+    if (sample.size() > k) PCVR_TRY(trim());
+    assert(sample.size() == k);
+    mSink->emit(index, sample, bounds);
+    PCVR_TRY(mSink->status());
+    std::vector<BuildPoint>().swap(sample);
+
+    std::vector<TempFile> parts;
+    for (auto& w : slabs) {
+        if (!w) continue;
+        auto f = w->finish();
+        w.reset();
+        if (!f) return f.error();
+        parts.push_back(*f);
+    }
+    slabs.clear();
+    const auto first = static_cast<std::uint32_t>(s.firstChild);
+    if (s.childCount == 1) return processDisk(std::move(parts), first, false);
+
+    const std::uint64_t leftCount = mShape[first].subtree;
+    std::vector<TempFile> left, right;
+    std::uint64_t before = 0;
+    for (TempFile& f : parts) {
+        if (before + f.count <= leftCount) {
+            left.push_back(f);
+        } else if (before >= leftCount) {
+            right.push_back(f);
+        } else {
+            auto split = splitAtRank(f, axis, leftCount - before);
+            if (!split) return split.error();
+            for (TempFile& t : split->first) left.push_back(std::move(t));
+            for (TempFile& t : split->second) right.push_back(std::move(t));
+        }
+        before += f.count;
+    }
+    PCVR_TRY(processDisk(std::move(left), first, false));
+    return processDisk(std::move(right), first + 1, false);
+}
+
+Result<BuildStats> Builder::run(const InputSource& inputs, std::uint64_t expectedPoints) {
+    const std::uint32_t k = mOptions.nodePoints;
+    if (k < kMinNodePoints || k > kMaxNodePoints)
+        return badInput(mStore.string(), "",
+                        "points per node " + std::to_string(k) + " out of range (" +
+                            std::to_string(kMinNodePoints) + " to " +
+                            std::to_string(kMaxNodePoints) + ")");
+    PCVR_TRY(setUpMemory());
+    PCVR_TRY(readInputs(inputs, expectedPoints));
+    if (!mAnyInput) return badInput(mStore.string(), "", "no input files");
+    if (mPoints == 0) return badInput(mStore.string(), "", "the inputs hold no point");
+    if (!(mAttributes & kRgb)) mColorDepth = 0;
+    const bool outOfCore = !mRuns.empty();
+    logInfo("build: " + std::to_string(mPoints) + " points, " +
+            (outOfCore ? std::to_string(mRuns.size()) + " partitions on disk"
+                       : std::string("all in memory")));
+
+    // Priority levels need every point's cell first: one pass over memory or the runs.
+    mGrid = std::make_unique<PriorityGrid>(mBounds, mGridCells);
+    if (outOfCore) {
+        std::vector<BuildPoint> block(1u << 16);
+        for (const TempFile& f : mRuns) {
+            const int fd = ::open(f.path.c_str(), O_RDONLY | O_CLOEXEC);
+            if (fd < 0) return ioError(f.path, "cannot open temporary file");
+            for (;;) {
+                const ssize_t r = ::read(fd, block.data(), block.size() * sizeof(BuildPoint));
+                if (r < 0 && errno == EINTR) continue;
+                if (r < 0) {
+                    ::close(fd);
+                    return ioError(f.path, "cannot read temporary file");
+                }
+                if (r == 0) break;
+                // Records are 40 bytes and reads of regular files return whole requests
+                // except at the end, which is a record boundary.
+                const std::size_t n = static_cast<std::size_t>(r) / sizeof(BuildPoint);
+                for (std::size_t i = 0; i < n; ++i) mGrid->add(block[i].pos, hashOf(block[i]));
+            }
+            ::close(fd);
+        }
+    } else {
+        for (std::size_t i = 0; i < mBuffered; ++i) mGrid->add(mBuffer[i].pos, hashOf(mBuffer[i]));
+    }
+
+    mShape = computeShape(mPoints, k);
+    const std::uint64_t payloadOffset = kStoreHeaderSize + mShape.size() * kStoreNodeRecordSize;
+
+    FileGuard out;
+    out.file = mStore;
+    out.file += ".tmp-" + std::to_string(::getpid());
+    out.fd = ::open(out.file.c_str(), O_RDWR | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (out.fd < 0) return ioError(out.file, "cannot create the store's temporary file");
+    mSink = std::make_unique<NodeSink>(out.fd, out.file.string(), mShape, mAttributes, mColorDepth,
+                                       payloadOffset);
+    std::uint64_t lastReport = 0;
+    mSink->onEmitted = [&](std::uint64_t done) {
+        if (done - lastReport < (1u << 20) && done != mPoints) return;
+        lastReport = done;
+        mProgress.report("building", done, mPoints);
+    };
+
+    if (outOfCore) {
+        PCVR_TRY(processDisk(std::move(mRuns), 0, true));
+    } else {
+        const std::span<BuildPoint> all(mBuffer.get(), mBuffered);
+        KeyHistogram keys(kKeyBuckets, 0);
+        // Levels are independent per point: split the pass over the threads.
+        const unsigned parts = all.size() >= (1u << 20) ? mThreads : 1u;
+        std::vector<std::thread> workers;
+        for (unsigned t = 1; t < parts; ++t)
+            workers.emplace_back([&, t] {
+                const std::size_t b = all.size() * t / parts, e = all.size() * (t + 1) / parts;
+                for (std::size_t i = b; i < e; ++i)
+                    setLevel(all[i], mGrid->level(all[i].pos, hashOf(all[i])));
+            });
+        for (std::size_t i = 0, e = all.size() / parts; i < e; ++i)
+            setLevel(all[i], mGrid->level(all[i].pos, hashOf(all[i])));
+        for (std::thread& w : workers) w.join();
+        for (const BuildPoint& p : all) ++keys[keyBucket(p)];
+        buildInMemory(all, mBounds, keys, 0, mShape, *mSink, mThreads);
+        PCVR_TRY(mSink->status());
+    }
+    mBuffer.reset();
+
+    // Table and header last: until the rename, no file under the store's name exists, and the
+    // temporary file lacks its magic until every payload is in place.
+    std::vector<StoreNode>& nodes = mSink->nodes();
+    std::vector<unsigned char> table(nodes.size() * kStoreNodeRecordSize);
+    std::uint32_t depth = 0;
+    for (std::size_t i = 0; i < nodes.size(); ++i) {
+        encodeNode(nodes[i], &table[i * kStoreNodeRecordSize]);
+        depth = std::max(depth, nodes[i].depth);
+    }
+    HeaderFields fields;
+    StoreHeader& h = fields.header;
+    h.points = mPoints;
+    h.nodeCount = static_cast<std::uint32_t>(nodes.size());
+    h.nodePoints = k;
+    h.depth = depth;
+    h.attributes = mAttributes;
+    h.colorDepth = mColorDepth;
+    h.crs = mCrs;
+    h.bounds = mBounds;
+    h.fileSize = mSink->fileSize();
+    fields.tableOffset = kStoreHeaderSize;
+    fields.payloadOffset = payloadOffset;
+    fields.tableChecksum = crc32c(table.data(), table.size());
+    const auto header = encodeHeader(fields);
+    const auto writeAt = [&](const void* data, std::size_t bytes, std::uint64_t at) -> Status {
+        const auto* p = static_cast<const unsigned char*>(data);
+        while (bytes > 0) {
+            const ssize_t w = ::pwrite(out.fd, p, bytes, static_cast<off_t>(at));
+            if (w < 0 && errno == EINTR) continue;
+            if (w <= 0) return ioError(out.file, "cannot write the store");
+            p += w;
+            at += static_cast<std::uint64_t>(w);
+            bytes -= static_cast<std::size_t>(w);
+        }
+        return Ok{};
+    };
+    PCVR_TRY(writeAt(table.data(), table.size(), kStoreHeaderSize));
+    PCVR_TRY(writeAt(header.data(), header.size(), 0));
+    if (::fsync(out.fd) != 0) return ioError(out.file, "cannot flush the store");
+    ::close(out.fd);
+    out.fd = -1;
+    std::error_code ec;
+    std::filesystem::rename(out.file, mStore, ec);
+    if (ec)
+        return Error{ErrorKind::Other, mStore.string(), "",
+                     "cannot rename the store into place: " + ec.message()};
+    out.file.clear();
+
+    BuildStats stats;
+    stats.points = mPoints;
+    stats.nodes = h.nodeCount;
+    stats.depth = depth;
+    stats.colorDepth = mColorDepth;
+    stats.attributes = mAttributes;
+    stats.fileBytes = h.fileSize;
+    stats.memoryBudget = mBudget;
+    stats.inMemoryCapacity = mCapacity;
+    stats.outOfCore = outOfCore;
+    stats.diskLevels = mDiskLevels;
+    return stats;
+}
+
+}  // namespace
+
+Result<BuildStats> buildStore(const InputSource& inputs, const std::filesystem::path& store,
+                              const BuildOptions& options, const BuildProgressFn& progress) {
+    Builder builder(options, store, progress);
+    return builder.run(inputs, 0);
+}
+
+Result<BuildStats> buildStore(std::span<const std::filesystem::path> inputs,
+                              const std::filesystem::path& store, const BuildOptions& options,
+                              const BuildProgressFn& progress) {
+    // Headers first, for the progress total and to fail on a bad input before any work.
+    std::uint64_t expected = 0;
+    for (const std::filesystem::path& file : inputs) {
+        auto reader = openReader(file);
+        if (!reader) return reader.error();
+        expected += (*reader)->header().declaredPoints.value_or(0);
+    }
+    std::size_t next = 0;
+    const InputSource source = [&]() -> std::optional<Result<std::unique_ptr<PointReader>>> {
+        if (next == inputs.size()) return std::nullopt;
+        return openReader(inputs[next++]);
+    };
+    Builder builder(options, store, progress);
+    return builder.run(source, expected);
+}
+
+Result<std::uint64_t> parseMemorySize(std::string_view text) {
+    const std::string s(text);
+    const auto bad = [&] {
+        return badInput("--max-memory", "", "'" + s + "' is not a memory size (e.g. 512M, 1G)");
+    };
+    std::size_t i = 0;
+    while (i < s.size() && (std::isdigit(static_cast<unsigned char>(s[i])) || s[i] == '.')) ++i;
+    if (i == 0) return bad();
+    double value = 0.0;
+    try {
+        std::size_t used = 0;
+        value = std::stod(s.substr(0, i), &used);
+        if (used != i) return bad();
+    } catch (...) {
+        return bad();
+    }
+    std::string suffix = s.substr(i);
+    for (char& c : suffix) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+    if (suffix.size() >= 2 && suffix.substr(suffix.size() - 2) == "IB")
+        suffix.resize(suffix.size() - 2);
+    else if (!suffix.empty() && suffix.back() == 'B')
+        suffix.pop_back();
+    double scale = 1.0;
+    if (suffix == "K")
+        scale = 1024.0;
+    else if (suffix == "M")
+        scale = 1024.0 * 1024;
+    else if (suffix == "G")
+        scale = 1024.0 * 1024 * 1024;
+    else if (suffix == "T")
+        scale = 1024.0 * 1024 * 1024 * 1024;
+    else if (!suffix.empty())
+        return bad();
+    const double bytes = value * scale;
+    if (!(bytes >= 1.0) || bytes > 1.8e19) return bad();
+    return static_cast<std::uint64_t>(bytes);
+}
+
+std::uint64_t defaultBuildMemory() {
+    const long pages = ::sysconf(_SC_PHYS_PAGES);
+    const long pageSize = ::sysconf(_SC_PAGE_SIZE);
+    if (pages <= 0 || pageSize <= 0) return std::uint64_t{1} << 30;
+    return static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(pageSize) / 4;
+}
+
+}  // namespace pcvr::cloud

@@ -1,0 +1,366 @@
+// Store builder and reader: every input point stored exactly once (within the float-offset
+// precision), node sizes, hierarchy invariants, spatial representativeness of the root,
+// determinism, and the out-of-core path forced with a tiny memory budget.
+
+#include "cloud/Store.h"
+#include "cloud/StoreBuilder.h"
+#include "cloud/detail/StoreBuild.h"
+#include "tests/cloud/test_StoreSupport.h"
+#include "tests/support/TestData.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+namespace pcvr::cloud {
+namespace {
+
+using test::BuiltPoint;
+using test::sharedData;
+
+// Every stored coordinate is origin + float(p - origin): off by at most 2^-24 of the offset
+// (half an ulp) plus double rounding far below a nanometre.
+double tolerance(double offset) {
+    return std::abs(offset) * std::ldexp(1.0, -24) + 1e-9;
+}
+
+// Inputs with a unique id per point (intensity + 65536 * classification), so stored points
+// can be matched to input points one to one.
+PointChunk uniformCloud(std::size_t n, const glm::dvec3& origin, const glm::dvec3& size,
+                        std::uint32_t seed) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    PointChunk c;
+    c.reset(kIntensity | kClassification | kRgb);
+    for (std::size_t i = 0; i < n; ++i) {
+        c.position.push_back(origin + glm::dvec3(u(rng), u(rng), u(rng)) * size);
+        c.intensity.push_back(static_cast<std::uint16_t>(i & 0xFFFF));
+        c.classification.push_back(static_cast<std::uint8_t>(i >> 16));
+        c.rgb.push_back(glm::u16vec3(i % 251, (i / 7) % 253, (i / 13) % 255));
+    }
+    return c;
+}
+
+std::uint64_t idOf(std::uint16_t intensity, std::uint8_t cls) {
+    return intensity + (std::uint64_t{cls} << 16);
+}
+
+// Matches every stored point to the input point with its id; checks the count, positions
+// within tolerance, colour, and that no id is seen twice.
+void expectSamePointsById(const PointChunk& input, const std::vector<BuiltPoint>& stored) {
+    ASSERT_EQ(stored.size(), input.size());
+    std::vector<char> seen(input.size(), 0);
+    double worst = 0.0;
+    for (const BuiltPoint& s : stored) {
+        const std::uint64_t id = idOf(s.intensity, s.classification);
+        ASSERT_LT(id, input.size());
+        ASSERT_FALSE(seen[id]) << "point " << id << " stored twice";
+        seen[id] = 1;
+        for (int a = 0; a < 3; ++a) {
+            const double err = std::abs(s.position[a] - input.position[id][a]);
+            ASSERT_LE(err, tolerance(s.offset[a])) << "point " << id << " axis " << a;
+            worst = std::max(worst, err);
+        }
+        ASSERT_EQ(s.rgb, input.rgb[id]);
+    }
+    // The clouds here are at most 1 km across: the stated precision is then 0.1 mm.
+    EXPECT_LE(worst, 1e-4);
+}
+
+TEST(StoreShape, AllNodesFullButTheRightmostLeaf) {
+    for (std::uint64_t n :
+         {1ull, 1000ull, 1024ull, 1025ull, 2048ull, 3000ull, 100000ull, 1234567ull}) {
+        const std::uint32_t k = 1024;
+        const auto shape = detail::computeShape(n, k);
+        ASSERT_EQ(shape.size(), (n + k - 1) / k) << n;
+        std::uint64_t total = 0;
+        int partial = 0;
+        for (std::size_t i = 0; i < shape.size(); ++i) {
+            const auto& s = shape[i];
+            total += s.points;
+            if (s.points != k) {
+                ++partial;
+                EXPECT_EQ(s.childCount, 0u) << "the partial node is a leaf";
+                // Rightmost: every ancestor step goes to the last child.
+                for (std::int32_t c = static_cast<std::int32_t>(i); shape[c].parent >= 0;
+                     c = shape[c].parent) {
+                    const auto& p = shape[shape[c].parent];
+                    EXPECT_EQ(c, p.firstChild + static_cast<std::int32_t>(p.childCount) - 1);
+                }
+            }
+            if (s.childCount == 2) {
+                EXPECT_EQ(shape[s.firstChild].subtree % k, 0u) << "left side is a multiple of K";
+                EXPECT_EQ(shape[s.firstChild].subtree + shape[s.firstChild + 1].subtree + s.points,
+                          s.subtree);
+            }
+            if (i > 0) {
+                EXPECT_LE(shape[i - 1].depth, s.depth) << "breadth-first order";
+            }
+        }
+        EXPECT_EQ(total, n);
+        EXPECT_LE(partial, 1);
+    }
+}
+
+TEST(StoreShape, BalancedDepth) {
+    const auto shape = detail::computeShape(100'000'000, 16384);
+    std::uint32_t depth = 0;
+    for (const auto& s : shape) depth = std::max(depth, s.depth);
+    // 6104 nodes: a perfectly balanced binary tree of them is 12 levels deep.
+    EXPECT_LE(depth, 13u);
+}
+
+TEST(StoreBuild, UniformCloudRoundTrip) {
+    const auto dir = test::scratchDir("StoreBuild.Uniform");
+    const PointChunk input =
+        uniformCloud(200'000, glm::dvec3(1000.0, -200.0, 30.0), glm::dvec3(800.0, 500.0, 40.0), 7);
+    BuildOptions options;
+    options.nodePoints = 1024;
+    auto stats = test::buildFromChunks({input}, dir / "u.pcvr", options);
+    ASSERT_TRUE(stats.ok()) << stats.error().message();
+    EXPECT_FALSE(stats->outOfCore);
+    EXPECT_EQ(stats->points, 200'000u);
+    EXPECT_EQ(stats->colorDepth, 8);
+
+    auto store = Store::open(dir / "u.pcvr");
+    ASSERT_TRUE(store.ok()) << store.error().message();
+    const StoreHeader& h = (*store)->header();
+    EXPECT_EQ(h.points, 200'000u);
+    EXPECT_EQ(h.nodePoints, 1024u);
+    EXPECT_EQ(h.nodeCount, (200'000u + 1023) / 1024);
+    EXPECT_EQ(h.attributes, kRgb | kIntensity | kClassification);
+    auto points = test::readAllNodes(**store);
+    ASSERT_TRUE(points.ok()) << points.error().message();
+    expectSamePointsById(input, *points);
+    test::expectTreeInvariants(**store);
+}
+
+TEST(StoreBuild, RootIsSpatiallyRepresentative) {
+    const auto dir = test::scratchDir("StoreBuild.Root");
+    const glm::dvec3 size(1000.0, 400.0, 60.0);
+    const PointChunk input = uniformCloud(300'000, glm::dvec3(0.0), size, 11);
+    BuildOptions options;
+    options.nodePoints = 2048;
+    ASSERT_TRUE(test::buildFromChunks({input}, dir / "r.pcvr", options).ok());
+    auto store = Store::open(dir / "r.pcvr");
+    ASSERT_TRUE(store.ok());
+    auto root = (*store)->readNode(0);
+    ASSERT_TRUE(root.ok());
+    Box3d box;
+    for (std::size_t i = 0; i < root->size(); ++i) box.extend(root->position(i));
+    for (int a = 0; a < 3; ++a) EXPECT_GT(box.size()[a], 0.9 * size[a]) << "axis " << a;
+    // And spread evenly: every cell of a 16 x 8 grid over x, y holds root points.
+    std::vector<int> cells(16 * 8, 0);
+    for (std::size_t i = 0; i < root->size(); ++i) {
+        const glm::dvec3 p = root->position(i);
+        const int cx = std::min(15, static_cast<int>(p.x / size.x * 16));
+        const int cy = std::min(7, static_cast<int>(p.y / size.y * 8));
+        ++cells[cy * 16 + cx];
+    }
+    EXPECT_GT(*std::min_element(cells.begin(), cells.end()), 0);
+}
+
+TEST(StoreBuild, RootThinsDenseClusters) {
+    // 90% of the points in a 1 m cube, 10% spread over 1 km: a random root would put about 90%
+    // of its points into the cube; the stratified sample covers the whole extent instead.
+    const auto dir = test::scratchDir("StoreBuild.Cluster");
+    PointChunk input = uniformCloud(270'000, glm::dvec3(500.0, 500.0, 10.0), glm::dvec3(1.0), 3);
+    const PointChunk spread =
+        uniformCloud(30'000, glm::dvec3(0.0), glm::dvec3(1000.0, 1000.0, 20.0), 4);
+    input.append(spread);
+    BuildOptions options;
+    options.nodePoints = 2048;
+    ASSERT_TRUE(test::buildFromChunks({input}, dir / "c.pcvr", options).ok());
+    auto store = Store::open(dir / "c.pcvr");
+    ASSERT_TRUE(store.ok());
+    auto root = (*store)->readNode(0);
+    ASSERT_TRUE(root.ok());
+    std::size_t inCluster = 0;
+    for (std::size_t i = 0; i < root->size(); ++i) {
+        const glm::dvec3 p = root->position(i);
+        if (p.x >= 500.0 && p.x <= 501.0 && p.y >= 500.0 && p.y <= 501.0) ++inCluster;
+    }
+    EXPECT_LT(inCluster, root->size() / 2);
+}
+
+TEST(StoreBuild, LargeCoordinatesKeepSubMillimetrePrecision) {
+    const auto dir = test::scratchDir("StoreBuild.Large");
+    const PointChunk input =
+        uniformCloud(50'000, glm::dvec3(1.0e7, -2.0e7, 1.0e5), glm::dvec3(300.0, 200.0, 20.0), 5);
+    BuildOptions options;
+    options.nodePoints = 512;
+    ASSERT_TRUE(test::buildFromChunks({input}, dir / "l.pcvr", options).ok());
+    auto store = Store::open(dir / "l.pcvr");
+    ASSERT_TRUE(store.ok());
+    auto points = test::readAllNodes(**store);
+    ASSERT_TRUE(points.ok());
+    expectSamePointsById(input, *points);
+}
+
+TEST(StoreBuild, DeterministicAcrossRunsAndThreadCounts) {
+    const auto dir = test::scratchDir("StoreBuild.Determinism");
+    const PointChunk input =
+        uniformCloud(400'000, glm::dvec3(0.0), glm::dvec3(100.0, 100.0, 10.0), 9);
+    BuildOptions options;
+    options.nodePoints = 1024;
+    options.threads = 2;
+    ASSERT_TRUE(test::buildFromChunks({input}, dir / "a.pcvr", options).ok());
+    ASSERT_TRUE(test::buildFromChunks({input}, dir / "b.pcvr", options).ok());
+    options.threads = 1;
+    ASSERT_TRUE(test::buildFromChunks({input}, dir / "c.pcvr", options).ok());
+    const std::string a = test::readFile(dir / "a.pcvr");
+    EXPECT_FALSE(a.empty());
+    EXPECT_TRUE(a == test::readFile(dir / "b.pcvr"));
+    EXPECT_TRUE(a == test::readFile(dir / "c.pcvr"));
+}
+
+TEST(StoreBuild, OutOfCoreGivesTheSamePoints) {
+    const auto dir = test::scratchDir("StoreBuild.OutOfCore");
+    const PointChunk input =
+        uniformCloud(300'000, glm::dvec3(-50.0, 20.0, 0.0), glm::dvec3(600.0, 300.0, 30.0), 13);
+    BuildOptions options;
+    options.nodePoints = 1024;
+    options.maxMemoryBytes = 1;  // raised to the floor: a few node buffers
+    options.tempDir = dir;
+    auto stats = test::buildFromChunks({input}, dir / "o.pcvr", options);
+    ASSERT_TRUE(stats.ok()) << stats.error().message();
+    EXPECT_TRUE(stats->outOfCore);
+    EXPECT_GE(stats->diskLevels, 2u);
+    EXPECT_LT(stats->inMemoryCapacity, 100'000u);
+    auto store = Store::open(dir / "o.pcvr");
+    ASSERT_TRUE(store.ok()) << store.error().message();
+    auto points = test::readAllNodes(**store);
+    ASSERT_TRUE(points.ok());
+    expectSamePointsById(input, *points);
+    test::expectTreeInvariants(**store);
+    // Only the store is left behind: partitions and the temporary store are gone.
+    std::vector<std::string> left;
+    for (const auto& e : std::filesystem::directory_iterator(dir))
+        left.push_back(e.path().filename());
+    EXPECT_THAT(left, ::testing::ElementsAre("o.pcvr"));
+}
+
+TEST(StoreBuild, OutOfCoreWithIdenticalPoints) {
+    // Every point at one position: no split plane separates them, so partitions larger than
+    // memory are split by count; each node still gets exactly K points.
+    const auto dir = test::scratchDir("StoreBuild.Identical");
+    PointChunk input = uniformCloud(60'000, glm::dvec3(0.0), glm::dvec3(1.0), 1);
+    for (glm::dvec3& p : input.position) p = glm::dvec3(12.5, -3.25, 7.0);
+    BuildOptions options;
+    options.nodePoints = 256;
+    options.maxMemoryBytes = 1;
+    options.tempDir = dir;
+    auto stats = test::buildFromChunks({input}, dir / "i.pcvr", options);
+    ASSERT_TRUE(stats.ok()) << stats.error().message();
+    EXPECT_TRUE(stats->outOfCore);
+    auto store = Store::open(dir / "i.pcvr");
+    ASSERT_TRUE(store.ok());
+    auto points = test::readAllNodes(**store);
+    ASSERT_TRUE(points.ok());
+    expectSamePointsById(input, *points);
+    test::expectTreeInvariants(**store);
+}
+
+TEST(StoreBuild, SixteenBitColour) {
+    const auto dir = test::scratchDir("StoreBuild.Colour16");
+    PointChunk input = uniformCloud(5'000, glm::dvec3(0.0), glm::dvec3(10.0), 2);
+    for (std::size_t i = 0; i < input.size(); ++i)
+        input.rgb[i] = glm::u16vec3(i * 13 % 65536, 65535 - i, 300 + i);
+    BuildOptions options;
+    options.nodePoints = 256;
+    auto stats = test::buildFromChunks({input}, dir / "c.pcvr", options);
+    ASSERT_TRUE(stats.ok());
+    EXPECT_EQ(stats->colorDepth, 16);
+    auto store = Store::open(dir / "c.pcvr");
+    ASSERT_TRUE(store.ok());
+    EXPECT_EQ((*store)->header().colorDepth, 16);
+    auto node = (*store)->readNode(0);
+    ASSERT_TRUE(node.ok());
+    EXPECT_TRUE(node->rgba8.empty());
+    ASSERT_EQ(node->rgba16.size(), node->size());
+    EXPECT_EQ(node->rgba16[0].a, 65535);
+    auto points = test::readAllNodes(**store);
+    ASSERT_TRUE(points.ok());
+    expectSamePointsById(input, *points);
+}
+
+TEST(StoreBuild, SeveralInputsKeepCommonAttributes) {
+    const auto dir = test::scratchDir("StoreBuild.Several");
+    PointChunk a = uniformCloud(3'000, glm::dvec3(0.0), glm::dvec3(10.0), 21);
+    PointChunk b = uniformCloud(2'000, glm::dvec3(10.0, 0.0, 0.0), glm::dvec3(10.0), 22);
+    b.attributes &= ~kRgb;
+    b.rgb.clear();
+    BuildOptions options;
+    options.nodePoints = 512;
+    auto stats = test::buildFromChunks({a, b}, dir / "s.pcvr", options);
+    ASSERT_TRUE(stats.ok());
+    EXPECT_EQ(stats->points, 5'000u);
+    EXPECT_EQ(stats->attributes, kIntensity | kClassification);
+    EXPECT_EQ(stats->colorDepth, 0);
+    auto store = Store::open(dir / "s.pcvr");
+    ASSERT_TRUE(store.ok());
+    Box3d both;
+    for (const glm::dvec3& p : a.position) both.extend(p);
+    for (const glm::dvec3& p : b.position) both.extend(p);
+    EXPECT_EQ((*store)->header().bounds.min, both.min);
+    EXPECT_EQ((*store)->header().bounds.max, both.max);
+}
+
+TEST(StoreBuild, RejectsEmptyInputAndBadOptions) {
+    const auto dir = test::scratchDir("StoreBuild.Reject");
+    PointChunk empty;
+    empty.reset(kIntensity);
+    auto none = test::buildFromChunks({empty}, dir / "e.pcvr", BuildOptions{});
+    ASSERT_FALSE(none.ok());
+    EXPECT_EQ(none.error().kind, ErrorKind::BadInput);
+    EXPECT_THAT(none.error().message(), ::testing::HasSubstr("no point"));
+    BuildOptions tiny;
+    tiny.nodePoints = 8;
+    auto bad = test::buildFromChunks({uniformCloud(100, glm::dvec3(0.0), glm::dvec3(1.0), 1)},
+                                     dir / "t.pcvr", tiny);
+    ASSERT_FALSE(bad.ok());
+    EXPECT_EQ(bad.error().kind, ErrorKind::BadInput);
+    EXPECT_FALSE(std::filesystem::exists(dir / "e.pcvr"));
+    EXPECT_TRUE(std::filesystem::is_empty(dir));
+}
+
+TEST(StoreBuild, FailingInputLeavesNoStore) {
+    const auto dir = test::scratchDir("StoreBuild.Failing");
+    const std::string las = test::readFile(sharedData("las/autzen_trim.las"));
+    test::writeFile(dir / "cut.las", las.substr(0, las.size() / 2));
+    const std::vector<std::filesystem::path> inputs = {dir / "cut.las"};
+    BuildOptions options;
+    options.nodePoints = 1024;
+    options.maxMemoryBytes = 1;
+    options.tempDir = dir;
+    auto stats = buildStore(inputs, dir / "f.pcvr", options);
+    ASSERT_FALSE(stats.ok());
+    EXPECT_EQ(stats.error().kind, ErrorKind::BadInput);
+    std::vector<std::string> left;
+    for (const auto& e : std::filesystem::directory_iterator(dir))
+        left.push_back(e.path().filename());
+    EXPECT_THAT(left, ::testing::ElementsAre("cut.las"));
+}
+
+TEST(StoreBuild, ParsesMemorySizes) {
+    EXPECT_EQ(*parseMemorySize("512M"), 512ull << 20);
+    EXPECT_EQ(*parseMemorySize("1G"), 1ull << 30);
+    EXPECT_EQ(*parseMemorySize("1.5GiB"), 3ull << 29);
+    EXPECT_EQ(*parseMemorySize("64k"), 64ull << 10);
+    EXPECT_EQ(*parseMemorySize("100000"), 100000ull);
+    EXPECT_EQ(*parseMemorySize("2TB"), 2ull << 40);
+    for (const char* bad : {"", "G", "1X", "-1G", "1.2.3M", "0", "1 G"}) {
+        auto r = parseMemorySize(bad);
+        EXPECT_FALSE(r.ok()) << bad;
+        if (!r.ok()) {
+            EXPECT_EQ(r.error().kind, ErrorKind::BadInput);
+        }
+    }
+    EXPECT_GT(defaultBuildMemory(), 0u);
+}
+
+}  // namespace
+}  // namespace pcvr::cloud
