@@ -68,7 +68,7 @@ void PointChunk::append(const PointChunk& o) {
 int colorDepthOf(const PointChunk& chunk) {
     if (!chunk.has(kRgb)) return 0;
     std::uint16_t maxValue = 0;
-    for (const glm::u16vec3& c : chunk.rgb) maxValue = std::max({maxValue, c.r, c.g, c.b});
+    for (const glm::u16vec3& c : chunk.rgb) maxValue = std::max({maxValue, c.x, c.y, c.z});
     return maxValue <= 255 ? 8 : 16;
 }
 
