@@ -78,12 +78,19 @@ SimulatedHmd::SimulatedHmd(HmdProfile profile, Trace trace, std::int64_t frameLi
 SimulatedHmd::~SimulatedHmd() = default;
 
 TimeNs SimulatedHmd::frameTimeNs(std::int64_t frame) const {
+    if (mTrace.timing == TraceTiming::Samples) {
+        const auto i = static_cast<std::size_t>(std::clamp<std::int64_t>(
+            frame, 0, static_cast<std::int64_t>(mTrace.samples.size()) - 1));
+        return mTrace.samples[i].tNs;
+    }
     // From the frame index each time, so that rounding never accumulates.
     return mTrace.startNs() +
            static_cast<TimeNs>(std::llround(static_cast<double>(frame) * 1e9 / mProfile.refreshHz));
 }
 
 std::int64_t SimulatedHmd::slotCount() const {
+    if (mTrace.timing == TraceTiming::Samples)
+        return static_cast<std::int64_t>(mTrace.samples.size());
     const double span = static_cast<double>(mTrace.endNs() - mTrace.startNs());
     return static_cast<std::int64_t>(std::floor(span * mProfile.refreshHz / 1e9 + 1e-9)) + 1;
 }

@@ -1,6 +1,7 @@
 #pragma once
 // A headset driven by a trace: no device, no wall clock. Frame i is displayed at
-// trace start + i / refresh rate; its poses are the trace sampled at that time. Effects of real
+// trace start + i / refresh rate (or at sample i's time, for a trace timed by its samples); its
+// poses are the trace sampled at that time. Effects of real
 // hardware (hmd/Effects.h) change that only when asked for.
 
 #include "hmd/Effects.h"
@@ -26,8 +27,9 @@ class SimulatedHmd final : public Hmd {
     bool waitFrame(FrameInput& out) override;
     Status submit(unsigned, unsigned) override { return Ok{}; }
 
-    /** The display time of refresh slot i: start + round(i * 1e9 / refreshHz) ns, free of drift.
-     *  Without late frames, frame i is displayed in slot i. */
+    /** The display time of refresh slot i: start + round(i * 1e9 / refreshHz) ns, free of drift;
+     *  for a trace timed by its samples (recordings), sample i's time. Without late frames, frame
+     *  i is displayed in slot i. */
     TimeNs frameTimeNs(std::int64_t frame) const;
     /** Frames until the trace ends (or the frame limit); late frames make fewer. */
     std::int64_t frameCount() const;

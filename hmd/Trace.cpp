@@ -57,7 +57,10 @@ Result<TrackedPose> pose(const Ctx& c, const json& obj) {
     if (std::abs(norm - 1.0) > kQuaternionNormTolerance)
         return c.fail("orientation is not a unit quaternion (norm " + std::to_string(norm) + ")");
     out.pose.position = *p;
-    out.pose.orientation = glm::dquat(qv[0] / norm, qv[1] / norm, qv[2] / norm, qv[3] / norm);
+    // A quaternion normalised in double is left bit for bit as written, so that a recording
+    // reads back as it was recorded; only visibly unnormalised ones are divided by their norm.
+    const double scale = std::abs(norm - 1.0) > 1e-12 ? 1.0 / norm : 1.0;
+    out.pose.orientation = glm::dquat(qv[0] * scale, qv[1] * scale, qv[2] * scale, qv[3] * scale);
     return out;
 }
 
@@ -140,6 +143,13 @@ Result<Trace> parseTrace(const json& doc, const std::string& file) {
     if (doc.contains("profile") && !doc["profile"].is_string())
         return top.fail("profile must be a string");
     trace.profile = doc.value("profile", "");
+    if (doc.contains("timing")) {
+        const json& timing = doc["timing"];
+        if (timing == "samples")
+            trace.timing = TraceTiming::Samples;
+        else if (timing != "refresh")
+            return top.fail("timing must be \"refresh\" or \"samples\"");
+    }
     if (doc.contains("effects")) {
         if (!doc["effects"].is_object() && !doc["effects"].is_null())
             return top.fail("effects must be an object");
@@ -212,40 +222,49 @@ Result<Trace> loadTrace(const std::filesystem::path& file) {
     return parseTrace(doc, file.string());
 }
 
-json traceToJson(const Trace& trace) {
-    json samples = json::array();
-    for (const TraceSample& s : trace.samples) {
-        json j = {{"t_ns", s.tNs}, {"head", poseJson(s.head)}};
-        const char* hands[2] = {"left", "right"};
-        for (int h = 0; h < 2; ++h) {
-            const TrackedPose& p = s.controllers[h];
-            const ControllerState& b = s.buttons[h];
-            if (!p.valid && b == ControllerState{}) continue;
-            json c = poseJson(p);
-            c["trigger"] = b.trigger;
-            c["axis"] = {b.axis.x, b.axis.y};
-            c["grip"] = b.grip;
-            c["axis_touched"] = b.axisTouched;
-            c["axis_clicked"] = b.axisClicked;
-            c["menu"] = b.menu;
-            c["a"] = b.a;
-            c["b"] = b.b;
-            j[hands[h]] = c;
-        }
-        if (!(s.desktop == DesktopInput{})) {
-            const DesktopInput& d = s.desktop;
-            j["desktop"] = {{"keys", d.keysDown},
-                            {"buttons", d.buttonsDown},
-                            {"left_stick", {d.leftStick.x, d.leftStick.y}},
-                            {"right_stick", {d.rightStick.x, d.rightStick.y}},
-                            {"left_trigger", d.leftTrigger},
-                            {"right_trigger", d.rightTrigger}};
-        }
-        samples.push_back(std::move(j));
+json sampleToJson(const TraceSample& s) {
+    json j = {{"t_ns", s.tNs}, {"head", poseJson(s.head)}};
+    const char* hands[2] = {"left", "right"};
+    for (int h = 0; h < 2; ++h) {
+        const TrackedPose& p = s.controllers[h];
+        const ControllerState& b = s.buttons[h];
+        if (!p.valid && b == ControllerState{}) continue;
+        json c = poseJson(p);
+        c["trigger"] = b.trigger;
+        c["axis"] = {b.axis.x, b.axis.y};
+        c["grip"] = b.grip;
+        c["axis_touched"] = b.axisTouched;
+        c["axis_clicked"] = b.axisClicked;
+        c["menu"] = b.menu;
+        c["a"] = b.a;
+        c["b"] = b.b;
+        j[hands[h]] = c;
     }
-    json doc = {{"format", "pcvr-trace"}, {"version", Trace::kVersion}, {"samples", samples}};
+    if (!(s.desktop == DesktopInput{})) {
+        const DesktopInput& d = s.desktop;
+        j["desktop"] = {{"keys", d.keysDown},
+                        {"buttons", d.buttonsDown},
+                        {"left_stick", {d.leftStick.x, d.leftStick.y}},
+                        {"right_stick", {d.rightStick.x, d.rightStick.y}},
+                        {"left_trigger", d.leftTrigger},
+                        {"right_trigger", d.rightTrigger}};
+    }
+    return j;
+}
+
+json traceHeaderJson(const Trace& trace) {
+    json doc = {{"format", "pcvr-trace"}, {"version", Trace::kVersion}};
     if (!trace.profile.empty()) doc["profile"] = trace.profile;
     if (!trace.effects.is_null()) doc["effects"] = trace.effects;
+    if (trace.timing == TraceTiming::Samples) doc["timing"] = "samples";
+    return doc;
+}
+
+json traceToJson(const Trace& trace) {
+    json samples = json::array();
+    for (const TraceSample& s : trace.samples) samples.push_back(sampleToJson(s));
+    json doc = traceHeaderJson(trace);
+    doc["samples"] = std::move(samples);
     return doc;
 }
 
@@ -271,6 +290,9 @@ TraceSample sampleAt(const Trace& trace, TimeNs t) {
                                        [](TimeNs v, const TraceSample& x) { return v < x.tNs; });
     const TraceSample& b = *next;
     const TraceSample& a = *(next - 1);
+    // At a sample's own time, that sample exactly: slerp at 0 need not return its input bit for
+    // bit, and a recording replayed at its own times must give back what was recorded.
+    if (a.tNs == t) return a;
     TraceSample out = a;
     out.tNs = t;
     const double f = static_cast<double>(t - a.tNs) / static_cast<double>(b.tNs - a.tNs);

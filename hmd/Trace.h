@@ -18,10 +18,17 @@ struct TraceSample {
     DesktopInput desktop;
 };
 
+/** When a simulated headset displays its frames. */
+enum class TraceTiming {
+    Refresh,  ///< at the headset's refresh rate from the first sample, sampling in between
+    Samples,  ///< one frame per sample, at the sample's time (recordings of live sessions)
+};
+
 /** A whole trace; samples are strictly increasing in time. */
 struct Trace {
     static constexpr int kVersion = 1;
-    std::string profile;     ///< headset profile the trace asks for ("vive"...); may be empty
+    std::string profile;  ///< headset profile the trace asks for ("vive"...); may be empty
+    TraceTiming timing = TraceTiming::Refresh;
     nlohmann::json effects;  ///< simulated-hardware effects the trace calls for; null if none
     std::vector<TraceSample> samples;
 
@@ -39,6 +46,10 @@ inline constexpr double kQuaternionNormTolerance = 1e-3;
 Result<Trace> parseTrace(const nlohmann::json& doc, const std::string& fileName);
 /** Reads and parses a trace file: JSON (with samples or a script), or a .pcvrscript text. */
 Result<Trace> loadTrace(const std::filesystem::path& file);
+/** One sample as JSON, full double precision (what a trace's samples array holds). */
+nlohmann::json sampleToJson(const TraceSample& sample);
+/** The trace's header (format, version, profile, effects, timing) without samples. */
+nlohmann::json traceHeaderJson(const Trace& trace);
 /** The trace as JSON, full double precision; parseTrace(traceToJson(t)) == t. */
 nlohmann::json traceToJson(const Trace& trace);
 /** Writes a trace crash-safe (temporary file, then rename). */
