@@ -146,46 +146,33 @@ struct Element {
     static std::uint64_t minAsciiBytes() { return 1; }
 };
 
+// Fixed-size loads, so that the compiler emits one move (and one byte swap) per value.
+template <typename T>
+T load(const char* p, bool swap) {
+    std::array<char, sizeof(T)> b;
+    std::memcpy(b.data(), p, sizeof(T));
+    if (swap) std::reverse(b.begin(), b.end());
+    return std::bit_cast<T>(b);
+}
+
 double decode(const char* p, PlyType t, bool swap) {
-    std::array<unsigned char, 8> b{};
-    const std::size_t n = sizeOf(t);
-    std::memcpy(b.data(), p, n);
-    if (swap) std::reverse(b.begin(), b.begin() + static_cast<std::ptrdiff_t>(n));
     switch (t) {
         case PlyType::Int8:
-            return static_cast<double>(std::bit_cast<std::int8_t>(b[0]));
+            return load<std::int8_t>(p, swap);
         case PlyType::UInt8:
-            return b[0];
-        case PlyType::Int16: {
-            std::int16_t v;
-            std::memcpy(&v, b.data(), 2);
-            return v;
-        }
-        case PlyType::UInt16: {
-            std::uint16_t v;
-            std::memcpy(&v, b.data(), 2);
-            return v;
-        }
-        case PlyType::Int32: {
-            std::int32_t v;
-            std::memcpy(&v, b.data(), 4);
-            return v;
-        }
-        case PlyType::UInt32: {
-            std::uint32_t v;
-            std::memcpy(&v, b.data(), 4);
-            return v;
-        }
-        case PlyType::Float32: {
-            float v;
-            std::memcpy(&v, b.data(), 4);
-            return v;
-        }
-        case PlyType::Float64: {
-            double v;
-            std::memcpy(&v, b.data(), 8);
-            return v;
-        }
+            return load<std::uint8_t>(p, swap);
+        case PlyType::Int16:
+            return load<std::int16_t>(p, swap);
+        case PlyType::UInt16:
+            return load<std::uint16_t>(p, swap);
+        case PlyType::Int32:
+            return load<std::int32_t>(p, swap);
+        case PlyType::UInt32:
+            return load<std::uint32_t>(p, swap);
+        case PlyType::Float32:
+            return load<float>(p, swap);
+        case PlyType::Float64:
+            return load<double>(p, swap);
     }
     return 0.0;
 }
@@ -206,7 +193,9 @@ class PlyReader final : public PointReader {
         out.reset(mHeader.attributes);
         if (mError) return *mError;
         const std::uint64_t want = std::min<std::uint64_t>(maxPoints, mVertex.count - mDone);
-        out.position.reserve(static_cast<std::size_t>(want));
+        // A caller may ask for more points than it means to hold; reserve no more than a chunk.
+        out.position.reserve(
+            static_cast<std::size_t>(std::min<std::uint64_t>(want, kDefaultChunkPoints)));
         for (std::uint64_t i = 0; i < want; ++i) {
             Status s = mEncoding == Encoding::Ascii ? readAsciiVertex() : readBinaryVertex();
             if (!s) {
