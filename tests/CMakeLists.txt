@@ -28,3 +28,14 @@ pcvr_test(hmd pcvr::hmd)
 pcvr_test(render pcvr::render pcvr::cloud)
 pcvr_test(locomotion pcvr::locomotion)
 pcvr_test(interaction pcvr::interaction)
+
+# End-to-end tests run the built pcvr binary (tests never link app/).
+file(GLOB _app_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/test_*.cpp)
+if(_app_tests)
+  add_executable(test_app ${_app_tests} app/RunPcvr.cpp)
+  target_link_libraries(test_app PRIVATE pcvr::hmd pcvr::render pcvr_test_support GTest::gtest
+                                         GTest::gtest_main nlohmann_json::nlohmann_json)
+  target_compile_definitions(test_app PRIVATE PCVR_BINARY="$<TARGET_FILE:pcvr>")
+  add_dependencies(test_app pcvr)
+  gtest_discover_tests(test_app DISCOVERY_TIMEOUT 60 PROPERTIES LABELS app)
+endif()

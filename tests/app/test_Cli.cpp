@@ -1,0 +1,167 @@
+// The command line end to end: pcvr info and pcvr replay on real data, exit codes, output files.
+
+#include "render/Image.h"
+#include "tests/app/RunPcvr.h"
+#include "tests/support/TestData.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+
+namespace pcvr::test {
+namespace {
+
+using nlohmann::json;
+
+TEST(CliInfo, JsonDescribesARealLasFile) {
+    const RunResult r = runPcvr({"info", "--json", sharedData("las/autzen_trim.las").string()});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    const json j = json::parse(r.out);
+    EXPECT_EQ(j["format"], "LAS");
+    EXPECT_EQ(j["points"], 110000);
+    EXPECT_EQ(j["color_depth"], 8);
+    EXPECT_EQ(j["crs"], true);
+    EXPECT_EQ(j["points_outside_header"], 0);
+    EXPECT_TRUE(j["header_bounds"].is_object());
+    // Full double precision: the bounds parse back to the exact values of the points.
+    EXPECT_DOUBLE_EQ(j["bounds"]["min"][0].get<double>(), 636001.76);
+    EXPECT_DOUBLE_EQ(j["bounds"]["max"][2].get<double>(), 520.51);
+    const auto attributes = j["attributes"].get<std::vector<std::string>>();
+    EXPECT_NE(std::find(attributes.begin(), attributes.end(), "rgb"), attributes.end());
+}
+
+TEST(CliInfo, JsonForTextAndPlyFilesHasNullHeaderBounds) {
+    const RunResult r = runPcvr({"info", "--json", sharedData("ply/bun_zipper_res4.ply").string()});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    const json j = json::parse(r.out);
+    EXPECT_EQ(j["format"], "PLY");
+    EXPECT_EQ(j["points"], 453);
+    EXPECT_TRUE(j["header_bounds"].is_null());
+    EXPECT_EQ(j["color_depth"], 0);
+    EXPECT_EQ(j["crs"], false);
+}
+
+TEST(CliInfo, HeaderBoxThatMissesPointsIsReported) {
+    const RunResult r = runPcvr({"info", "--json", sharedData("las/test1_4.las").string()});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    const json j = json::parse(r.out);
+    EXPECT_EQ(j["points"], 1000);
+    EXPECT_GT(j["points_outside_header"].get<int>(), 0);
+}
+
+TEST(CliInfo, UnsupportedAndMalformedInputExitWithTwo) {
+    const RunResult e57 = runPcvr({"info", sharedData("e57/bunnyDouble.e57").string()});
+    EXPECT_EQ(e57.exitCode, 2);
+    EXPECT_NE(e57.err.find("E57 is not supported (yet)"), std::string::npos) << e57.err;
+    EXPECT_TRUE(e57.out.empty());
+
+    const auto dir = scratchDir("cli_bad_input");
+    const std::string las = readFile(sharedData("las/1.2-with-color.las"));
+    writeFile(dir / "truncated.las", las.substr(0, 200));
+    const RunResult t = runPcvr({"info", (dir / "truncated.las").string()});
+    EXPECT_EQ(t.exitCode, 2);
+    EXPECT_NE(t.err.find((dir / "truncated.las").string() + ": byte"), std::string::npos) << t.err;
+
+    EXPECT_EQ(runPcvr({"info", (dir / "missing.las").string()}).exitCode, 2);
+    EXPECT_EQ(runPcvr({"no-such-command"}).exitCode, 2);
+    EXPECT_EQ(runPcvr({"info"}).exitCode, 2);
+}
+
+/** A scene with the small coloured Autzen file, standing on its south edge looking north. */
+std::filesystem::path writeScene(const std::filesystem::path& dir) {
+    const json scene = {
+        {"format", "pcvr-scene"},
+        {"version", 1},
+        {"clouds", {{{"path", sharedData("las/1.2-with-color.las").string()}}}},
+        {"start", {{"position", {637200.0, 848900.0, 420.0}}, {"heading_deg", 0.0}}},
+        {"render", {{"point_size_px", 3}}}};
+    const auto file = dir / "scene.json";
+    std::ofstream(file) << scene.dump(1);
+    return file;
+}
+
+std::filesystem::path writeTrace(const std::filesystem::path& dir) {
+    const json trace = {
+        {"format", "pcvr-trace"},
+        {"version", 1},
+        {"samples",
+         {{{"t_ns", 0}, {"head", {{"position", {0, 1.7, 0}}, {"orientation", {1, 0, 0, 0}}}}},
+          {{"t_ns", 30'000'000},
+           {"head", {{"position", {0.3, 1.7, -0.5}}, {"orientation", {1, 0, 0, 0}}}}}}}};
+    const auto file = dir / "trace.json";
+    std::ofstream(file) << trace.dump(1);
+    return file;
+}
+
+std::vector<std::string> lines(const std::filesystem::path& file) {
+    std::ifstream in(file);
+    std::vector<std::string> out;
+    for (std::string l; std::getline(in, l);) out.push_back(l);
+    return out;
+}
+
+TEST(CliReplay, WritesBothEyesFrameTimesAndPoses) {
+    const auto dir = scratchDir("cli_replay");
+    const RunResult r = runPcvr({"replay", writeScene(dir).string(), "--trace",
+                                 writeTrace(dir).string(), "--out", (dir / "out").string()});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    // 30 ms at 90 Hz: frames at 0, 11.1 and 22.2 ms.
+    const auto frames = lines(dir / "out/frames.csv");
+    ASSERT_EQ(frames.size(), 4u);
+    EXPECT_EQ(frames[0], "frame,t_ns,cpu_ms,gpu_ms,points");
+    EXPECT_EQ(frames[2].substr(0, 11), "1,11111111,");
+    EXPECT_EQ(frames[1].substr(frames[1].rfind(',') + 1), "2130");  // 1065 points, both eyes
+    const auto poses = lines(dir / "out/poses.csv");
+    ASSERT_EQ(poses.size(), 4u);
+    EXPECT_EQ(poses[1].substr(0, 25), "0,0,637200,848900,421.69");
+
+    for (const char* eye : {"left", "right"}) {
+        auto img = render::readImage(dir / "out/frames" / (std::string("000002_") + eye + ".png"));
+        ASSERT_TRUE(img.ok()) << img.error().message();
+        EXPECT_EQ(img->width, 1080);
+        EXPECT_EQ(img->height, 1200);
+        std::size_t lit = 0;
+        for (int y = 0; y < img->height; ++y)
+            for (int x = 0; x < img->width; ++x)
+                if (img->at(x, y, 0) + img->at(x, y, 1) + img->at(x, y, 2) > 0) ++lit;
+        EXPECT_GT(lit, 500u) << eye << " eye shows no points";
+    }
+    EXPECT_FALSE(std::filesystem::exists(dir / "out/frames.csv.partial"));
+}
+
+TEST(CliReplay, IsDeterministic) {
+    const auto dir = scratchDir("cli_replay_twice");
+    const auto scene = writeScene(dir);
+    const auto trace = writeTrace(dir);
+    for (const char* out : {"a", "b"})
+        ASSERT_EQ(runPcvr({"replay", scene.string(), "--trace", trace.string(), "--out",
+                           (dir / out).string(), "--frames", "2"})
+                      .exitCode,
+                  0);
+    EXPECT_EQ(readFile(dir / "a/poses.csv"), readFile(dir / "b/poses.csv"));
+    for (const char* f : {"frames/000001_left.png", "frames/000001_right.png"})
+        EXPECT_EQ(readFile(dir / "a" / f), readFile(dir / "b" / f)) << f;
+}
+
+TEST(CliReplay, BadSceneOrTraceExitsWithTwoAndWritesNothing) {
+    const auto dir = scratchDir("cli_replay_bad");
+    writeFile(dir / "bad_trace.json",
+              R"({"format":"pcvr-trace","version":1,"samples":[{"t_ns":0}]})");
+    const RunResult r =
+        runPcvr({"replay", writeScene(dir).string(), "--trace", (dir / "bad_trace.json").string(),
+                 "--out", (dir / "out").string()});
+    EXPECT_EQ(r.exitCode, 2);
+    EXPECT_NE(r.err.find("bad_trace.json: sample 0: missing head"), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "out"));
+
+    writeFile(dir / "bad_scene.json", R"({"format":"pcvr-scene","version":1,"clouds":[]})");
+    const RunResult s = runPcvr({"replay", (dir / "bad_scene.json").string(), "--trace",
+                                 writeTrace(dir).string(), "--out", (dir / "out").string()});
+    EXPECT_EQ(s.exitCode, 2);
+    EXPECT_NE(s.err.find("bad_scene.json: clouds: must be a non-empty array"), std::string::npos)
+        << s.err;
+}
+
+}  // namespace
+}  // namespace pcvr::test
