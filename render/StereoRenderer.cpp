@@ -121,6 +121,16 @@ std::optional<TimedFrame> StereoRenderer::waitGpuTimes() {
     return mTimer.waitAll();
 }
 
+unsigned StereoRenderer::colorTexture(int viewIndex) const {
+    if (viewIndex < 0 || viewIndex >= viewCount()) return 0;
+    return mTargets[viewIndex].color.id();
+}
+
+unsigned StereoRenderer::depthTexture(int viewIndex) const {
+    if (viewIndex < 0 || viewIndex >= viewCount()) return 0;
+    return mTargets[viewIndex].depth.id();
+}
+
 namespace {
 template <typename T>
 void flipRows(std::vector<T>& data, std::size_t rowElements, int height) {

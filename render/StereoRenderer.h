@@ -75,11 +75,12 @@ class StereoRenderer {
     /** Reverse-Z depth of that view, width*height floats, rows top to bottom: near/distance along
      *  the view axis (1 at the near plane), 0 where nothing was drawn. Empty like readColor. */
     std::vector<float> readDepth(int viewIndex) const;
-    /** GL name of view viewIndex's colour texture of the last render() (for Hmd::submit); 0 for
-     *  an index out of range. */
-    unsigned colorTexture(int viewIndex) const {
-        return viewIndex >= 0 && viewIndex < viewCount() ? mTargets[viewIndex].color.id() : 0u;
-    }
+    /** GL name of view viewIndex's RGBA8 colour texture of the last render() (Hmd::submit, a
+     *  mirror blit); 0 for a skipped view or an index out of range. Owned by the
+     *  renderer, valid until the next render() that changes the view's size. */
+    unsigned colorTexture(int viewIndex) const;
+    /** Like colorTexture, for the GL_DEPTH_COMPONENT32F reverse-Z depth texture. */
+    unsigned depthTexture(int viewIndex) const;
     /** Number of views of the last render(). */
     int viewCount() const { return static_cast<int>(mTargets.size()); }
 

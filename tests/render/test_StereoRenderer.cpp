@@ -231,6 +231,11 @@ TEST_F(Renderer, TwoEyesTimesAndSkippedViews) {
     EXPECT_EQ(renderer->readColor(2).height, 32);
     EXPECT_EQ(renderer->readColor(3).pixels.size(), 0u);
     EXPECT_EQ(renderer->readColor(-1).pixels.size(), 0u);
+    EXPECT_EQ(glIsTexture(renderer->colorTexture(0)), GL_TRUE);
+    EXPECT_EQ(glIsTexture(renderer->depthTexture(2)), GL_TRUE);
+    EXPECT_NE(renderer->colorTexture(0), renderer->colorTexture(2));
+    EXPECT_EQ(renderer->colorTexture(1), 0u);
+    EXPECT_EQ(renderer->depthTexture(3), 0u);
 
     renderer->removeCloud(id);
     renderer->removeCloud(CloudId{999});
