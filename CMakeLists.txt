@@ -51,7 +51,12 @@ add_subdirectory(shaders)
 add_subdirectory(scenes)
 pcvr_library(core glm::glm nlohmann_json::nlohmann_json Threads::Threads)
 pcvr_library(cloud pcvr::core)
-pcvr_library(hmd pcvr::core)
+# The simulated headset needs none of these; DesktopHmd and OpenXrHmd draw into a GLFW window.
+pcvr_library(hmd pcvr::core PkgConfig::GLFW PkgConfig::EPOXY)
+if(OPENXR_FOUND)
+  target_link_libraries(pcvr_hmd PUBLIC PkgConfig::OPENXR)
+  target_compile_definitions(pcvr_hmd PUBLIC PCVR_HAVE_OPENXR=1)
+endif()
 pcvr_library(render pcvr::core pcvr::cloud pcvr_shaders PkgConfig::EPOXY PkgConfig::EGL PkgConfig::GLFW
              PkgConfig::OIIO)
 pcvr_library(locomotion pcvr::core pcvr::hmd)

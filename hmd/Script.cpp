@@ -59,7 +59,8 @@ class MotionTrack {
 template <typename V>
 class StepTrack {
   public:
-    explicit StepTrack(V initial = V{}) : mInitial(initial) {}
+    StepTrack() = default;
+    explicit StepTrack(V initial) : mInitial(initial) {}
     V at(TimeNs t) const {
         V v = mInitial;
         for (const auto& [kt, kv] : mKeys)
@@ -79,7 +80,7 @@ class StepTrack {
                                           [](TimeNs x, const auto& k) { return x < k.first; });
         mKeys.insert(pos, {t, v});
     }
-    V mInitial;
+    V mInitial{};
     std::vector<std::pair<TimeNs, V>> mKeys;
 };
 
@@ -99,8 +100,9 @@ glm::dquat lookAlong(const glm::dvec3& dir) {
 }
 
 struct HandTracks {
-    MotionTrack<glm::dvec3> offset;       // from the head, in the body frame
-    MotionTrack<glm::dquat> orientation;  // in the body frame
+    explicit HandTracks(glm::dvec3 rest) : offset(rest) {}
+    MotionTrack<glm::dvec3> offset;  // from the head, in the body frame
+    MotionTrack<glm::dquat> orientation{glm::dquat(1, 0, 0, 0)};  // in the body frame
     StepTrack<float> trigger;
     StepTrack<bool> grip, menu, a, b, axisTouched, axisClicked;
     StepTrack<glm::vec2> axis{glm::vec2(0.0f)};
@@ -113,11 +115,8 @@ struct Body {
     MotionTrack<double> lookYawDeg{0.0};  // the head relative to the body
     MotionTrack<double> lookPitchDeg{0.0};
     StepTrack<bool> headLost;
-    std::array<HandTracks, 2> hands{
-        HandTracks{MotionTrack<glm::dvec3>(glm::dvec3(-0.2, -0.5, -0.3)),
-                   MotionTrack<glm::dquat>(glm::dquat(1, 0, 0, 0))},
-        HandTracks{MotionTrack<glm::dvec3>(glm::dvec3(0.2, -0.5, -0.3)),
-                   MotionTrack<glm::dquat>(glm::dquat(1, 0, 0, 0))}};
+    std::array<HandTracks, 2> hands{HandTracks(glm::dvec3(-0.2, -0.5, -0.3)),
+                                    HandTracks(glm::dvec3(0.2, -0.5, -0.3))};
     std::map<std::string, StepTrack<bool>> keys;
     std::map<std::string, StepTrack<bool>> padButtons;
     std::array<StepTrack<glm::vec2>, 2> sticks{StepTrack<glm::vec2>(glm::vec2(0.0f)),
@@ -206,7 +205,7 @@ class Line {
         return v;
     }
     Result<glm::dvec3> vec3(const char* what) {
-        glm::dvec3 v;
+        glm::dvec3 v{0.0};
         for (int i = 0; i < 3; ++i) {
             auto x = number(what);
             if (!x) return x.error();

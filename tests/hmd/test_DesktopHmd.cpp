@@ -1,0 +1,296 @@
+#include "hmd/DesktopHmd.h"
+
+#include <epoxy/gl.h>
+#define GLFW_INCLUDE_NONE
+#include <GLFW/glfw3.h>
+#include <gtest/gtest.h>
+
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <deque>
+#include <filesystem>
+#include <thread>
+
+extern char** environ;
+
+namespace pcvr::hmd {
+namespace {
+
+HmdProfile vive() {
+    auto p = profileByName("vive");
+    EXPECT_TRUE(p.ok());
+    return *p;
+}
+
+DeskState state(TimeNs t) {
+    DeskState s;
+    s.timeNs = t;
+    s.windowPx = {1280, 720};
+    return s;
+}
+
+/** The window pixel (origin top left) where eye `eye` shows tangent direction (tx, ty), for a
+ *  1280x720 window showing both eyes side by side. */
+glm::dvec2 pixelOf(const EyeInfo& e, int eye, double tx, double ty) {
+    const double slotW = 640.0;
+    const double scale = std::min(slotW / e.width, 720.0 / e.height);
+    const double w = std::floor(e.width * scale);
+    const double h = std::floor(e.height * scale);
+    const double x0 = eye * slotW + std::floor((slotW - w) / 2.0);
+    const double y0 = std::floor((720.0 - h) / 2.0);
+    const double u = (tx - e.fov.left) / (e.fov.right - e.fov.left);
+    const double v = (ty - e.fov.down) / (e.fov.up - e.fov.down);
+    return {x0 + u * w, 720.0 - (y0 + v * h)};
+}
+
+TEST(DeskEmulator, CursorAimsTheRayThroughItsPixel) {
+    const HmdProfile p = vive();
+    DeskEmulator emu(p.eyes);
+    DeskState s = state(0);
+    s.cursorPx = pixelOf(p.eyes[0], 0, 0.0, 0.0);
+    FrameInput f = emu.step(s);
+    EXPECT_TRUE(f.head.valid);
+    EXPECT_EQ(f.head.pose.position, glm::dvec3(0, 1.7, 0));
+    ASSERT_TRUE(f.controllers[kRightHand].valid);
+    EXPECT_NEAR(glm::dot(f.controllers[kRightHand].pose.forward(), glm::dvec3(0, 0, -1)), 1.0,
+                1e-9);
+    // Up and to the right in the right eye's image.
+    s.timeNs = 10;
+    s.cursorPx = pixelOf(p.eyes[1], 1, 0.5, 0.25);
+    f = emu.step(s);
+    EXPECT_NEAR(glm::dot(f.controllers[kRightHand].pose.forward(),
+                         glm::normalize(glm::dvec3(0.5, 0.25, -1))),
+                1.0, 1e-9);
+    // LEFT_CONTROL moves the left hand's aim instead; the right keeps its own.
+    const glm::dvec3 rightBefore = f.controllers[kRightHand].pose.forward();
+    s.timeNs = 20;
+    s.keysDown = {"LEFT_CONTROL"};
+    s.cursorPx = pixelOf(p.eyes[0], 0, -0.5, 0.0);
+    f = emu.step(s);
+    EXPECT_NEAR(
+        glm::dot(f.controllers[kLeftHand].pose.forward(), glm::normalize(glm::dvec3(-0.5, 0, -1))),
+        1.0, 1e-9);
+    EXPECT_NEAR(glm::dot(f.controllers[kRightHand].pose.forward(), rightBefore), 1.0, 1e-12);
+}
+
+TEST(DeskEmulator, RightDragLooksAround) {
+    DeskEmulator emu(vive().eyes, DeskSettings{1.6, 0.1, 0.0, 0.5});
+    DeskState s = state(0);
+    s.mouseButtons[1] = true;
+    s.cursorPx = {600, 300};
+    emu.step(s);
+    s.timeNs = 10;
+    s.cursorPx = {500, 200};  // 100 px left and up: turn left 10 degrees, look up 10 degrees
+    const FrameInput f = emu.step(s);
+    EXPECT_DOUBLE_EQ(emu.yawDeg(), 10.0);
+    EXPECT_DOUBLE_EQ(emu.pitchDeg(), 10.0);
+    const glm::dvec3 fwd = f.head.pose.forward();
+    EXPECT_NEAR(fwd.y, std::sin(glm::radians(10.0)), 1e-12);
+    EXPECT_LT(fwd.x, 0.0);
+    EXPECT_EQ(f.head.pose.position.y, 1.6);
+}
+
+TEST(DeskEmulator, KeysAndGamepadDriveTheControllers) {
+    DeskEmulator emu(vive().eyes);
+    DeskState s = state(0);
+    s.keysDown = {"W", "SPACE", "Q", "I", "L", "TAB", "1"};
+    s.gamepadPresent = true;
+    s.gamepadLeftStick = {0.0f, 1.0f};
+    s.gamepadRightTrigger = 0.5f;
+    s.gamepadButtons = {"A"};
+    FrameInput f = emu.step(s);
+    EXPECT_EQ(f.buttons[kRightHand].trigger, 1.0f);
+    EXPECT_TRUE(f.buttons[kLeftHand].grip);
+    EXPECT_FALSE(f.buttons[kRightHand].grip);
+    EXPECT_EQ(f.buttons[kRightHand].axis, glm::vec2(1, 1));
+    EXPECT_TRUE(f.buttons[kRightHand].axisTouched);
+    EXPECT_TRUE(f.buttons[kRightHand].menu);
+    EXPECT_TRUE(f.buttons[kRightHand].a);
+    EXPECT_EQ(f.desktop.keysDown, s.keysDown);
+    EXPECT_EQ(f.desktop.leftStick, glm::vec2(0, 1));
+    EXPECT_EQ(f.desktop.rightTrigger, 0.5f);
+    EXPECT_EQ(f.desktop.buttonsDown, std::vector<std::string>{"A"});
+
+    s = state(1'000'000'000);
+    s.mouseButtons[0] = true;
+    s.mouseButtons[2] = true;
+    s.scrollY = -2.0;
+    s.gamepadButtons = {"DPAD_LEFT"};
+    f = emu.step(s);
+    EXPECT_EQ(f.buttons[kRightHand].trigger, 1.0f);
+    EXPECT_TRUE(f.buttons[kRightHand].grip);
+    EXPECT_EQ(f.buttons[kRightHand].axis, glm::vec2(-1, -1));
+
+    // ] spreads the hands at 0.5 m/s (for a two-handed gesture); F1 switches to one eye.
+    s = state(1'000'000'000);
+    s.keysDown = {"RIGHT_BRACKET", "F1"};
+    emu.step(s);
+    s.timeNs = 2'000'000'000;
+    f = emu.step(s);
+    EXPECT_NEAR(glm::distance(f.controllers[0].pose.position, f.controllers[1].pose.position), 0.5,
+                1e-9);
+    EXPECT_TRUE(emu.singleEye());
+    s.keysDown = {};
+    s.timeNs = 2'100'000'000;
+    emu.step(s);
+    EXPECT_TRUE(emu.singleEye());  // a held key toggles once
+}
+
+/** A scripted desk: the states a test wants, then the window closed. */
+class ScriptedDesk final : public DeskInputSource {
+  public:
+    explicit ScriptedDesk(std::deque<DeskState> states) : mStates(std::move(states)) {}
+    DeskState poll() override {
+        if (mStates.empty()) {
+            DeskState closed;
+            closed.closeRequested = true;
+            return closed;
+        }
+        DeskState s = mStates.front();
+        mStates.pop_front();
+        return s;
+    }
+
+  private:
+    std::deque<DeskState> mStates;
+};
+
+/** An X display for the window tests: the one in DISPLAY if it opens, else an Xvfb this test
+ *  binary starts (and ends when it exits). */
+class Display {
+  public:
+    static bool ensure(std::string& why) {
+        static Display display;
+        why = display.mWhy;
+        return display.mOk;
+    }
+
+  private:
+    Display() {
+        if (std::getenv("DISPLAY") && glfwInit()) {
+            mOk = true;
+            return;
+        }
+        const int number = 90 + static_cast<int>(::getpid() % 100);
+        const std::string name = ":" + std::to_string(number);
+        const char* argv[] = {"Xvfb",        name.c_str(), "-screen", "0",
+                              "1280x800x24", "-nolisten",  "tcp",     nullptr};
+        if (posix_spawnp(&mPid, "Xvfb", nullptr, nullptr, const_cast<char**>(argv), environ) != 0) {
+            mWhy = "no DISPLAY and Xvfb cannot be started (install xvfb)";
+            return;
+        }
+        const std::filesystem::path socket = "/tmp/.X11-unix/X" + std::to_string(number);
+        for (int i = 0; i < 100 && !std::filesystem::exists(socket); ++i)
+            std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        ::setenv("DISPLAY", name.c_str(), 1);
+        mOk = glfwInit() == GLFW_TRUE;
+        if (!mOk) mWhy = "GLFW cannot start on the Xvfb display " + name;
+    }
+    ~Display() {
+        if (mOk) glfwTerminate();
+        if (mPid > 0) {
+            ::kill(mPid, SIGTERM);
+            ::waitpid(mPid, nullptr, 0);
+        }
+    }
+    pid_t mPid = 0;
+    bool mOk = false;
+    std::string mWhy;
+};
+
+class DesktopWindow : public ::testing::Test {
+  protected:
+    void SetUp() override {
+        std::string why;
+        if (!Display::ensure(why)) GTEST_SKIP() << why;
+        glfwDefaultWindowHints();
+        glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 4);
+        glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 5);
+        glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
+        glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
+        mWindow = glfwCreateWindow(256, 128, "pcvr test", nullptr, nullptr);
+        if (!mWindow) GTEST_SKIP() << "the X display gives no OpenGL 4.5 core window";
+        glfwMakeContextCurrent(mWindow);
+        glfwSwapInterval(0);
+    }
+    void TearDown() override {
+        if (mWindow) glfwDestroyWindow(mWindow);
+    }
+    unsigned solidTexture(int w, int h, const float rgba[4]) {
+        GLuint t = 0;
+        glCreateTextures(GL_TEXTURE_2D, 1, &t);
+        glTextureStorage2D(t, 1, GL_RGBA8, w, h);
+        glClearTexImage(t, 0, GL_RGBA, GL_FLOAT, rgba);
+        return t;
+    }
+    GLFWwindow* mWindow = nullptr;
+};
+
+TEST_F(DesktopWindow, ShowsBothEyesSideBySideAndEndsWhenClosed) {
+    std::deque<DeskState> states;
+    for (int i = 0; i < 3; ++i) states.push_back(state(i * 16'000'000));
+    states[2].keysDown = {"F1"};
+    auto hmd = DesktopHmd::create(mWindow, vive(), std::make_unique<ScriptedDesk>(states));
+    ASSERT_TRUE(hmd.ok()) << hmd.error().message();
+    EXPECT_EQ((*hmd)->eye(Eye::Left).width, 540);
+    const float red[4] = {1, 0, 0, 1};
+    const float green[4] = {0, 1, 0, 1};
+    const unsigned left = solidTexture(108, 120, red);
+    const unsigned right = solidTexture(108, 120, green);
+
+    FrameInput f;
+    ASSERT_TRUE((*hmd)->waitFrame(f));
+    ASSERT_TRUE((*hmd)->submit(left, right).ok());
+    // The frame just shown: left half red, right half green, letterboxed in black.
+    const auto pixel = [&](int x, int y) {
+        std::vector<unsigned char> img(256 * 128 * 4);
+        glGetTextureImage((*hmd)->mirrorTexture(), 0, GL_RGBA, GL_UNSIGNED_BYTE,
+                          static_cast<GLsizei>(img.size()), img.data());
+        const unsigned char* p = &img[(static_cast<std::size_t>(y) * 256 + x) * 4];
+        return glm::ivec3(p[0], p[1], p[2]);
+    };
+    ASSERT_NE((*hmd)->mirrorTexture(), 0u);
+    EXPECT_EQ(pixel(64, 64), glm::ivec3(255, 0, 0));
+    EXPECT_EQ(pixel(192, 64), glm::ivec3(0, 255, 0));
+    EXPECT_EQ(pixel(2, 64), glm::ivec3(0, 0, 0));  // left of the letterboxed image
+    ASSERT_TRUE((*hmd)->waitFrame(f));
+    ASSERT_TRUE((*hmd)->submit(left, right).ok());
+    ASSERT_TRUE((*hmd)->waitFrame(f));  // F1: one eye, the left, over the whole window
+    ASSERT_TRUE((*hmd)->submit(left, right).ok());
+    EXPECT_EQ(pixel(128, 64), glm::ivec3(255, 0, 0));
+    EXPECT_EQ(pixel(250, 64), glm::ivec3(0, 0, 0));
+    EXPECT_EQ(f.frameIndex, 2);
+    EXPECT_FALSE((*hmd)->waitFrame(f));  // the scripted window closes
+    EXPECT_EQ((*hmd)->framesShown(), 3);
+    EXPECT_EQ(glGetError(), static_cast<GLenum>(GL_NO_ERROR));
+    GLuint textures[2] = {left, right};
+    glDeleteTextures(2, textures);
+}
+
+TEST_F(DesktopWindow, GlfwInputEndsTheSessionWhenTheWindowCloses) {
+    DesktopOptions options;
+    options.frameLimit = 50;
+    auto hmd = DesktopHmd::create(mWindow, vive(), nullptr, options);
+    ASSERT_TRUE(hmd.ok()) << hmd.error().message();
+    EXPECT_GT((*hmd)->refreshHz(), 0.0);
+    FrameInput f;
+    TimeNs last = 0;
+    for (int i = 0; i < 3; ++i) {
+        ASSERT_TRUE((*hmd)->waitFrame(f));
+        EXPECT_GT(f.displayTimeNs, last);
+        last = f.displayTimeNs;
+        EXPECT_TRUE(f.head.valid);
+        ASSERT_TRUE((*hmd)->submit(0, 0).ok());
+    }
+    glfwSetWindowShouldClose(mWindow, GLFW_TRUE);
+    EXPECT_FALSE((*hmd)->waitFrame(f));
+    EXPECT_FALSE(DesktopHmd::create(nullptr, vive(), nullptr).ok());
+}
+
+}  // namespace
+}  // namespace pcvr::hmd
