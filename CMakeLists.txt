@@ -54,7 +54,8 @@ pcvr_library(cloud pcvr::core)
 # The simulated headset needs none of these; DesktopHmd and OpenXrHmd draw into a GLFW window.
 pcvr_library(hmd pcvr::core PkgConfig::GLFW PkgConfig::EPOXY)
 if(OPENXR_FOUND)
-  target_link_libraries(pcvr_hmd PUBLIC PkgConfig::OPENXR)
+  pkg_check_modules(X11 REQUIRED IMPORTED_TARGET x11)  # the Xlib/GLX session binding
+  target_link_libraries(pcvr_hmd PUBLIC PkgConfig::OPENXR PkgConfig::X11)
   target_compile_definitions(pcvr_hmd PUBLIC PCVR_HAVE_OPENXR=1)
 endif()
 pcvr_library(render pcvr::core pcvr::cloud pcvr_shaders PkgConfig::EPOXY PkgConfig::EGL PkgConfig::GLFW
