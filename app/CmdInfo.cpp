@@ -2,6 +2,7 @@
 
 #include "app/Commands.h"
 #include "cloud/Reader.h"
+#include "cloud/Store.h"
 
 #include <nlohmann/json.hpp>
 
@@ -68,6 +69,49 @@ void printText(const std::string& file, const cloud::CloudInfo& info) {
     std::cout << "  CRS:           " << (h.crs ? "present" : "none") << "\n";
 }
 
+// A store is described with the same keys as a point cloud file, plus its tree. Every node is
+// read and its checksum verified, as a file's points are all read.
+Result<nlohmann::json> storeJson(const std::string& file) {
+    auto store = cloud::Store::open(file);
+    if (!store) return store.error();
+    for (std::uint32_t i = 0; i < (*store)->nodes().size(); ++i) {
+        auto node = (*store)->readNode(i);
+        if (!node) return node.error();
+    }
+    const cloud::StoreHeader& h = (*store)->header();
+    json j;
+    j["format"] = "pcvr-store";
+    j["version"] = std::to_string(h.version);
+    j["point_format"] = nullptr;
+    j["points"] = h.points;
+    j["declared_points"] = h.points;
+    j["bounds"] = boxJson(h.bounds);
+    j["header_bounds"] = boxJson(h.bounds);
+    j["points_outside_header"] = 0;
+    j["attributes"] = cloud::attributeNames(h.attributes);
+    j["color_depth"] = h.colorDepth;
+    j["crs"] = h.crs;
+    j["nodes"] = h.nodeCount;
+    j["node_points"] = h.nodePoints;
+    j["depth"] = h.depth;
+    return j;
+}
+
+void printStoreText(const std::string& file, const json& j) {
+    std::cout << file << "\n";
+    std::cout << "  format:        pcvr-store " << j["version"].get<std::string>() << "\n";
+    std::cout << "  points:        " << j["points"] << "\n";
+    const auto& b = j["bounds"];
+    std::cout << "  bounds min:    " << vec({b["min"][0], b["min"][1], b["min"][2]}) << "\n";
+    std::cout << "  bounds max:    " << vec({b["max"][0], b["max"][1], b["max"][2]}) << "\n";
+    std::cout << "  attributes:   ";
+    for (const auto& a : j["attributes"]) std::cout << " " << a.get<std::string>();
+    std::cout << "\n  colour depth:  " << j["color_depth"] << "\n";
+    std::cout << "  CRS:           " << (j["crs"].get<bool>() ? "present" : "none") << "\n";
+    std::cout << "  nodes:         " << j["nodes"] << " of " << j["node_points"]
+              << " points, depth " << j["depth"] << "\n";
+}
+
 }  // namespace
 
 void addInfoCommand(CLI::App& app, int& exitCode) {
@@ -77,6 +121,19 @@ void addInfoCommand(CLI::App& app, int& exitCode) {
     cmd->add_option("FILE", *file, "point cloud file (LAS, PLY, PTS, PTX, XYZ/CSV)")->required();
     cmd->add_flag("--json", *asJson, "print a JSON object (a stable interface for scripts)");
     cmd->callback([&exitCode, file, asJson] {
+        if (cloud::isStoreFile(*file)) {
+            auto store = storeJson(*file);
+            if (!store) {
+                exitCode = reportError(store.error());
+                return;
+            }
+            if (*asJson)
+                std::cout << store->dump(2) << "\n";
+            else
+                printStoreText(*file, *store);
+            exitCode = 0;
+            return;
+        }
         auto info = cloud::scanCloud(*file);
         if (!info) {
             exitCode = reportError(info.error());

@@ -1,0 +1,182 @@
+// Store build throughput and peak memory on generated scans:
+//   bench_build [--points 10M,20M,100M] [--kind aerial] [--max-memory 1G] [--node-points 16384]
+//               [--threads N] [--dir DIR] [--keep]
+// For each size a synthetic LAS scan is generated into DIR (not timed), then a child process
+// builds the store; its wall time and peak RSS (wait4 / getrusage of the child alone) are
+// reported. Generated files are deleted afterwards unless --keep.
+
+#include "cloud/StoreBuilder.h"
+#include "cloud/SyntheticScan.h"
+#include "core/Log.h"
+
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace {
+
+using namespace pcvr;
+
+struct Args {
+    std::vector<std::uint64_t> sizes{10'000'000, 20'000'000, 100'000'000};
+    std::string kind = "aerial";
+    std::uint64_t maxMemory = 1ull << 30;
+    std::uint32_t nodePoints = 16384;
+    unsigned threads = 0;
+    std::filesystem::path dir = std::filesystem::temp_directory_path() / "pcvr-bench-build";
+    bool keep = false;
+};
+
+bool parseCount(const std::string& text, std::uint64_t& out) {
+    auto bytes = cloud::parseMemorySize(text);  // same suffix grammar, but decimal for counts
+    if (!bytes) return false;
+    const char last = text.empty() ? '0' : static_cast<char>(std::toupper(text.back()));
+    double scale = 1.0;
+    std::string digits = text;
+    if (last == 'K' || last == 'M' || last == 'G') {
+        scale = last == 'K' ? 1e3 : last == 'M' ? 1e6 : 1e9;
+        digits.pop_back();
+    }
+    out = static_cast<std::uint64_t>(std::stod(digits) * scale);
+    return out > 0;
+}
+
+bool parseArgs(int argc, char** argv, Args& a) {
+    for (int i = 1; i < argc; ++i) {
+        const std::string arg = argv[i];
+        const auto value = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
+        if (arg == "--points") {
+            a.sizes.clear();
+            std::string list = value();
+            for (std::size_t pos = 0; pos <= list.size();) {
+                const std::size_t end = std::min(list.find(',', pos), list.size());
+                std::uint64_t n = 0;
+                if (!parseCount(list.substr(pos, end - pos), n)) return false;
+                a.sizes.push_back(n);
+                pos = end + 1;
+            }
+        } else if (arg == "--kind") {
+            a.kind = value();
+        } else if (arg == "--max-memory") {
+            auto m = cloud::parseMemorySize(value());
+            if (!m) return false;
+            a.maxMemory = *m;
+        } else if (arg == "--node-points") {
+            a.nodePoints = static_cast<std::uint32_t>(std::stoul(value()));
+        } else if (arg == "--threads") {
+            a.threads = static_cast<unsigned>(std::stoul(value()));
+        } else if (arg == "--dir") {
+            a.dir = value();
+        } else if (arg == "--keep") {
+            a.keep = true;
+        } else {
+            return false;
+        }
+    }
+    return true;
+}
+
+double seconds(std::chrono::steady_clock::time_point since) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    Args args;
+    if (!parseArgs(argc, argv, args)) {
+        std::fprintf(stderr,
+                     "usage: bench_build [--points 10M,20M,100M] [--kind aerial|mobile|indoor] "
+                     "[--max-memory 1G] [--node-points K] [--threads N] [--dir DIR] [--keep]\n");
+        return 2;
+    }
+    auto kind = cloud::parseScanKind(args.kind);
+    if (!kind) {
+        std::fprintf(stderr, "%s\n", kind.error().message().c_str());
+        return 2;
+    }
+    std::filesystem::create_directories(args.dir);
+    setLogLevel(LogLevel::Warn);
+    std::printf("%-12s %-8s %10s %10s %12s %12s %10s %s\n", "points", "kind", "gen s", "build s",
+                "M points/s", "peak RSS MB", "store MB", "mode");
+    for (std::uint64_t n : args.sizes) {
+        const auto las = args.dir / ("scan-" + std::to_string(n) + ".las");
+        const auto store = args.dir / ("scan-" + std::to_string(n) + ".pcvr");
+        double genSeconds = 0.0;
+        if (!std::filesystem::exists(las)) {
+            cloud::ScanOptions scan;
+            scan.kind = *kind;
+            scan.points = n;
+            scan.seed = 1;
+            scan.origin = glm::dvec3(4.5e5, 5.4e6, 0.0);
+            const auto t0 = std::chrono::steady_clock::now();
+            const Status s = cloud::writeSyntheticScan(scan, las);
+            if (!s.ok()) {
+                std::fprintf(stderr, "%s\n", s.error().message().c_str());
+                return 1;
+            }
+            genSeconds = seconds(t0);
+        }
+        std::fflush(stdout);
+        // The build runs in a child so that its peak RSS is its own, not the generator's.
+        int pipeFd[2];
+        if (::pipe(pipeFd) != 0) return 1;
+        const auto t0 = std::chrono::steady_clock::now();
+        const pid_t child = ::fork();
+        if (child == 0) {
+            ::close(pipeFd[0]);
+            cloud::BuildOptions options;
+            options.nodePoints = args.nodePoints;
+            options.maxMemoryBytes = args.maxMemory;
+            options.threads = args.threads;
+            options.tempDir = args.dir;
+            const std::vector<std::filesystem::path> inputs = {las};
+            auto stats = cloud::buildStore(inputs, store, options);
+            std::string line;
+            if (!stats) {
+                line = "error " + stats.error().message();
+            } else {
+                line = std::to_string(stats->fileBytes) + " " +
+                       (stats->outOfCore ? "out-of-core," : "in-memory,") +
+                       std::to_string(stats->diskLevels) + "-disk-levels," +
+                       std::to_string(stats->inMemoryCapacity) + "-in-memory";
+            }
+            if (::write(pipeFd[1], line.data(), line.size()) < 0) _exit(1);
+            _exit(stats ? 0 : 1);
+        }
+        ::close(pipeFd[1]);
+        char buffer[512] = {};
+        std::size_t got = 0;
+        for (ssize_t r; (r = ::read(pipeFd[0], buffer + got, sizeof(buffer) - 1 - got)) > 0;)
+            got += static_cast<std::size_t>(r);
+        ::close(pipeFd[0]);
+        int status = 0;
+        struct rusage usage {};
+        ::wait4(child, &status, 0, &usage);
+        const double buildSeconds = seconds(t0);
+        if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+            std::fprintf(stderr, "build of %llu points failed: %s\n",
+                         static_cast<unsigned long long>(n), buffer);
+            return 1;
+        }
+        unsigned long long bytes = 0;
+        char mode[256] = {};
+        std::sscanf(buffer, "%llu %255s", &bytes, mode);
+        std::printf("%-12llu %-8s %10.1f %10.2f %12.2f %12.0f %10.0f %s\n",
+                    static_cast<unsigned long long>(n), args.kind.c_str(), genSeconds, buildSeconds,
+                    static_cast<double>(n) / buildSeconds / 1e6,
+                    static_cast<double>(usage.ru_maxrss) / 1024.0,
+                    static_cast<double>(bytes) / 1048576.0, mode);
+        std::fflush(stdout);
+        std::filesystem::remove(store);
+        if (!args.keep) std::filesystem::remove(las);
+    }
+    return 0;
+}
