@@ -103,6 +103,11 @@ Result<Scene> parseScene(const json& doc, const std::string& file,
             scene.background = glm::vec3(glm::clamp(*b, 0.0, 1.0));
         }
     }
+    if (doc.contains("locomotion")) {
+        auto loco = locomotion::parseConfig(doc["locomotion"], file);
+        if (!loco) return loco.error();
+        scene.locomotion = *loco;
+    }
     return scene;
 }
 

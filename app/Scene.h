@@ -3,6 +3,7 @@
 
 #include "core/Result.h"
 #include "core/Rig.h"
+#include "locomotion/Config.h"
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -22,6 +23,7 @@ struct Scene {
     nlohmann::json hmdEffects;  ///< simulated-hardware effects; null when none
     float pointSizePx = 2.0f;
     glm::vec3 background{0.0f};
+    locomotion::Config locomotion;  ///< technique and settings; default: real walking
 };
 
 /** Reads a scene file. Errors say `file: key: what`. */

@@ -2,6 +2,8 @@
 
 #include "cloud/Reader.h"
 #include "core/Log.h"
+#include "locomotion/Locomotion.h"
+#include "locomotion/SurfacePick.h"
 #include "render/GlContext.h"
 #include "render/Image.h"
 #include "render/StereoRenderer.h"
@@ -79,11 +81,15 @@ Result<ReplaySummary> runReplay(const Scene& scene, hmd::Hmd& hmd, const ReplayO
 
     ReplaySummary summary;
     Box3d bounds;
+    locomotion::Config loco = scene.locomotion;
+    std::vector<glm::dvec3> pickPoints;  // only when the scene snaps targets to the surface
     for (const std::filesystem::path& file : scene.clouds) {
         auto info = cloud::scanCloud(file);
         if (!info) return info.error();
         auto points = cloud::readAll(file, kMaxReplayPoints);
         if (!points) return points.error();
+        if (loco.settings.snapToSurface)
+            pickPoints.insert(pickPoints.end(), points->position.begin(), points->position.end());
         (*renderer)->addCloud(*points, info->colorDepth);
         bounds.extend(info->bounds);
         summary.pointsLoaded += points->size();
@@ -103,13 +109,23 @@ Result<ReplaySummary> runReplay(const Scene& scene, hmd::Hmd& hmd, const ReplayO
                    "rig_x,rig_y,rig_z,rig_heading_deg,rig_scale,"
                    "left_valid,left_x,left_y,left_z,right_valid,right_x,right_y,right_z\n";
 
-    const Rig rig = startRig(scene, bounds);
+    // Teleports and dashes stay inside the clouds unless the scene gives its own box.
+    if (!loco.boundsGiven) loco.settings.bounds = bounds;
+    locomotion::Locomotion locomotion(loco.settings, loco.technique);
+    std::optional<locomotion::PointSetPick> pick;
+    if (loco.settings.snapToSurface) {
+        pick.emplace(pickPoints, loco.pickRadiusM);
+        pickPoints = {};
+        locomotion.setSurfacePick(&*pick);
+    }
+    Rig rig = startRig(scene, bounds);
     hmd::FrameInput input;
     double cpuSum = 0.0;
     double gpuSum = 0.0;
     while (hmd.waitFrame(input)) {
         if (options.frameLimit > 0 && summary.frames >= options.frameLimit) break;
         const auto cpuStart = std::chrono::steady_clock::now();
+        locomotion.update(input, rig);
         const std::array<View, 2> views = hmd::eyeViews(hmd, rig, input.head.pose);
         const render::FrameTimes times = (*renderer)->render(views);
         PCVR_TRY(hmd.submit((*renderer)->colorTexture(0), (*renderer)->colorTexture(1)));

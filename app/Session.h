@@ -26,7 +26,8 @@ struct ReplaySummary {
 };
 
 /** Runs a whole replay headlessly: loads the scene's clouds, steps the headset until it ends,
- *  renders both eyes per frame and writes DIR/frames.csv, DIR/poses.csv and the frame images.
+ *  moves the rig each frame through the scene's locomotion, renders both eyes per frame and
+ *  writes DIR/frames.csv, DIR/poses.csv and the frame images.
  *  CSV files are written under temporary names and renamed when the replay completes, so an
  *  interrupted replay leaves no CSV that looks complete. */
 Result<ReplaySummary> runReplay(const Scene& scene, hmd::Hmd& hmd, const ReplayOptions& options);

@@ -261,7 +261,12 @@ void Locomotion::calibrateHeight(const hmd::FrameInput& in, Rig& rig) {
     }
     if (offset == mHeightOffsetM) return;
     // Tracking +Y is world +Z at every heading, so the offset is a pure change of altitude.
-    rig.positionWorld.z += (offset - mHeightOffsetM) * rig.scale;
+    const double rise = (offset - mHeightOffsetM) * rig.scale;
+    rig.positionWorld.z += rise;
+    if (mDash) {  // a dash under way keeps gliding to the same place above the floor
+        mDash->fromWorld.z += rise;
+        mDash->toWorld.z += rise;
+    }
     mHeightOffsetM = offset;
 }
 
