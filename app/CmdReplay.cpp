@@ -4,7 +4,7 @@
 #include "app/Commands.h"
 #include "app/Session.h"
 #include "core/Log.h"
-#include "hmd/SimulatedHmd.h"
+#include "hmd/HmdFactory.h"
 
 #include <iostream>
 
@@ -29,13 +29,16 @@ int replay(const ReplayArgs& a) {
     if (!profile)
         return reportError(
             Error{ErrorKind::BadInput, a.scene, "hmd.profile", profile.error().what});
-    hmd::SimulatedHmd hmd(*profile, *trace, a.frames);
+    // The trace's effects and the scene's together; none: the ideal headset.
+    auto hmd = hmd::createSimulatedHmd(*profile, std::move(*trace), a.trace, scene->hmdEffects,
+                                       a.scene, a.frames);
+    if (!hmd) return reportError(hmd.error());
     ReplayOptions options;
     options.outDir = a.out;
     options.writeImages = !a.noImages;
     options.imageEvery = a.imageEvery;
     options.frameLimit = a.frames;
-    auto summary = runReplay(*scene, hmd, options);
+    auto summary = runReplay(*scene, **hmd, options);
     if (!summary) return reportError(summary.error());
     logInfo("replayed " + std::to_string(summary->frames) + " frames of " +
             std::to_string(summary->pointsLoaded) + " points; mean CPU " +

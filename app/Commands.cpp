@@ -23,6 +23,7 @@ int run(int argc, char** argv) {
     addReplayCommand(app, exitCode);
     addDemoCommand(app, exitCode);
     addGenCommand(app, exitCode);
+    addViewCommand(app, exitCode);
     addBuildCommand(app, exitCode);
     app.parse_complete_callback([&] {
         if (quiet) setLogLevel(LogLevel::Error);

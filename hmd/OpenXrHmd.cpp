@@ -35,9 +35,13 @@ std::string openXrMissingRuntimeHelp() {
 
 #ifndef PCVR_HAVE_OPENXR
 
-Result<std::unique_ptr<Hmd>> createOpenXrHmd(GLFWwindow*, const OpenXrOptions&) {
+Status probeOpenXrRuntime() {
     return Error{ErrorKind::MissingRuntime, "", "openxr",
                  "this build has no OpenXR (install libopenxr-dev and rebuild)"};
+}
+
+Result<std::unique_ptr<Hmd>> createOpenXrHmd(GLFWwindow*, const OpenXrOptions&) {
+    return probeOpenXrRuntime().error();
 }
 
 #else
@@ -595,6 +599,20 @@ Status OpenXrHmd::submit(unsigned leftTexture, unsigned rightTexture) {
 }
 
 }  // namespace
+
+Status probeOpenXrRuntime() {
+    XrInstanceCreateInfo ici{XR_TYPE_INSTANCE_CREATE_INFO};
+    std::strncpy(ici.applicationInfo.applicationName, "pcvr-probe",
+                 XR_MAX_APPLICATION_NAME_SIZE - 1);
+    ici.applicationInfo.apiVersion = XR_MAKE_VERSION(1, 0, 0);
+    XrInstance instance = XR_NULL_HANDLE;
+    const XrResult r = xrCreateInstance(&ici, &instance);
+    if (XR_FAILED(r))
+        return Error{ErrorKind::MissingRuntime, "", "openxr",
+                     openXrMissingRuntimeHelp() + " [" + resultName(XR_NULL_HANDLE, r) + "]"};
+    xrDestroyInstance(instance);
+    return Ok{};
+}
 
 Result<std::unique_ptr<Hmd>> createOpenXrHmd(GLFWwindow* window, const OpenXrOptions& options) {
     auto hmd = std::make_unique<OpenXrHmd>();

@@ -21,6 +21,10 @@ struct OpenXrOptions {
 /** The message for a missing runtime: what to install or set. */
 std::string openXrMissingRuntimeHelp();
 
+/** Ok when an OpenXR runtime answers (an instance can be made); else MissingRuntime with
+ *  openXrMissingRuntimeHelp(). Needs no window: run it before opening one. */
+Status probeOpenXrRuntime();
+
 /** Creates an OpenXR headset. The window's GL context must be current and stay current on this
  *  thread, and the window must outlive the headset. Errors: MissingRuntime (exit code 3) when no
  *  runtime is installed or reachable (XR_RUNTIME_JSON naming a missing file, say), when the

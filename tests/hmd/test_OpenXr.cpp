@@ -110,10 +110,13 @@ TEST(OpenXrHmd, WithoutARuntimeSaysWhatToInstallAndExitsWithThree) {
     const std::string saved = old ? old : "";
     ::setenv("XR_RUNTIME_JSON", "/nonexistent/pcvr-test/openxr_runtime.json", 1);
     auto hmd = createOpenXrHmd(nullptr);
+    const Status probe = probeOpenXrRuntime();
     if (old)
         ::setenv("XR_RUNTIME_JSON", saved.c_str(), 1);
     else
         ::unsetenv("XR_RUNTIME_JSON");
+    ASSERT_FALSE(probe.ok());
+    EXPECT_EQ(probe.error().kind, ErrorKind::MissingRuntime);
     ASSERT_FALSE(hmd.ok());
     EXPECT_EQ(hmd.error().kind, ErrorKind::MissingRuntime);
     EXPECT_EQ(hmd.error().exitCode(), 3);

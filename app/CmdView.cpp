@@ -1,0 +1,154 @@
+// pcvr view SCENE [--hmd desktop|openxr|sim:TRACE] [--frames N] [--record FILE]: a live session
+// on a window, a headset, or a simulated headset (headless).
+
+#include "app/Commands.h"
+#include "app/Session.h"
+#include "cloud/Reader.h"
+#include "core/Log.h"
+#include "hmd/HmdFactory.h"
+#include "hmd/TraceRecorder.h"
+#include "locomotion/Locomotion.h"
+#include "locomotion/SurfacePick.h"
+#include "render/GlContext.h"
+#include "render/StereoRenderer.h"
+
+#include <chrono>
+#include <optional>
+
+namespace pcvr::app {
+namespace {
+
+/** Clouds are held whole in memory until the LOD store replaces this path. */
+constexpr std::size_t kMaxViewPoints = std::size_t{200} << 20;
+
+struct ViewArgs {
+    std::string scene;
+    std::string hmd = "desktop";
+    std::int64_t frames = 0;
+    std::string record;
+    std::string locomotion;
+    int windowWidth = 1280;
+    int windowHeight = 720;
+};
+
+Result<int> view(const ViewArgs& a) {
+    auto scene = loadScene(a.scene);
+    if (!scene) return scene.error();
+    auto spec = hmd::parseHmdSpec(a.hmd);
+    if (!spec) return spec.error();
+    locomotion::Config loco = scene->locomotion;
+    if (!a.locomotion.empty()) {
+        const auto t = locomotion::techniqueFromName(a.locomotion);
+        if (!t)
+            return badInput("", "--locomotion",
+                            "unknown technique '" + a.locomotion +
+                                "' (gamepad, walking, flying, teleport, dash)");
+        loco.technique = *t;
+    }
+
+    // Without a runtime there is no point in opening a window, and the message should say so.
+    if (spec->kind == hmd::HmdKind::OpenXr) PCVR_TRY(hmd::probeOpenXrRuntime());
+    // A window when the headset shows one (its context is the renderer's), else headless.
+    auto context = hmd::needsWindow(*spec) ? render::GlContext::createWindow(
+                                                 a.windowWidth, a.windowHeight, "pcvr " + a.scene)
+                                           : render::GlContext::createHeadless();
+    if (!context) return context.error();
+    logInfo("GL renderer: " + (*context)->rendererName());
+
+    hmd::HmdRequest request;
+    request.spec = *spec;
+    request.profile = scene->hmdProfile;
+    request.ipdM = scene->ipdM;
+    request.sceneEffects = scene->hmdEffects;
+    request.sceneFile = a.scene;
+    request.frameLimit = a.frames;
+    request.window = (*context)->window();
+    auto headset = hmd::createHmd(request);
+    if (!headset) return headset.error();
+    hmd::Hmd& hmd = **headset;
+    logInfo("headset: " + hmd.name());
+
+    render::RenderSettings settings;
+    settings.pointSizePx = scene->pointSizePx;
+    settings.background = scene->background;
+    auto renderer = render::StereoRenderer::create(settings);
+    if (!renderer) return renderer.error();
+    Box3d bounds;
+    std::vector<glm::dvec3> pickPoints;
+    for (const std::filesystem::path& file : scene->clouds) {
+        auto info = cloud::scanCloud(file);
+        if (!info) return info.error();
+        auto points = cloud::readAll(file, kMaxViewPoints);
+        if (!points) return points.error();
+        if (loco.settings.snapToSurface)
+            pickPoints.insert(pickPoints.end(), points->position.begin(), points->position.end());
+        (*renderer)->addCloud(*points, info->colorDepth);
+        bounds.extend(info->bounds);
+    }
+    if (!loco.boundsGiven) loco.settings.bounds = bounds;
+    locomotion::Locomotion locomotion(loco.settings, loco.technique);
+    std::optional<locomotion::PointSetPick> pick;
+    if (loco.settings.snapToSurface) {
+        pick.emplace(pickPoints, loco.pickRadiusM);
+        pickPoints = {};
+        locomotion.setSurfacePick(&*pick);
+    }
+
+    std::unique_ptr<hmd::TraceRecorder> recorder;
+    if (!a.record.empty()) {
+        auto r = hmd::TraceRecorder::create(a.record, scene->hmdProfile);
+        if (!r) return r.error();
+        recorder = std::move(*r);
+    }
+
+    Rig rig = startRig(*scene, bounds);
+    hmd::FrameInput input;
+    std::int64_t frames = 0;
+    const auto start = std::chrono::steady_clock::now();
+    while (hmd.waitFrame(input)) {
+        if (recorder) {
+            auto kept = recorder->add(input);
+            if (!kept) return kept.error();
+        }
+        locomotion.update(input, rig);
+        const std::array<View, 2> views = hmd::eyeViews(hmd, rig, input.head.pose);
+        (*renderer)->render(views);
+        PCVR_TRY(hmd.submit((*renderer)->colorTexture(0), (*renderer)->colorTexture(1)));
+        ++frames;
+    }
+    if (recorder) {
+        PCVR_TRY(recorder->finish());
+        logInfo("recorded " + std::to_string(recorder->sampleCount()) + " frames to " + a.record);
+    }
+    const double s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    logInfo("showed " + std::to_string(frames) + " frames in " + std::to_string(s) + " s on " +
+            hmd.name());
+    return 0;
+}
+
+}  // namespace
+
+void addViewCommand(CLI::App& app, int& exitCode) {
+    auto* cmd = app.add_subcommand(
+        "view", "live session: a desk window, an OpenXR headset, or a simulated headset");
+    auto a = std::make_shared<ViewArgs>();
+    cmd->add_option("SCENE", a->scene, "scene file (JSON)")->required();
+    cmd->add_option("--hmd", a->hmd,
+                    "desktop (window, keyboard, mouse, gamepad), openxr, or sim:TRACE")
+        ->capture_default_str();
+    cmd->add_option("--frames", a->frames, "end cleanly after N frames")
+        ->check(CLI::NonNegativeNumber);
+    cmd->add_option("--record", a->record, "record the session to a trace (JSON)");
+    cmd->add_option("--locomotion", a->locomotion,
+                    "override the scene's technique: gamepad, walking, flying, teleport, dash");
+    cmd->add_option("--width", a->windowWidth, "window width, pixels")->check(CLI::Range(64, 8192));
+    cmd->add_option("--height", a->windowHeight, "window height, pixels")
+        ->check(CLI::Range(64, 8192));
+    cmd->callback([&exitCode, a] {
+        auto r = view(*a);
+        exitCode = r.ok() ? *r : reportError(r.error());
+    });
+}
+
+}  // namespace pcvr::app

@@ -1,0 +1,60 @@
+#include "hmd/HmdFactory.h"
+
+namespace pcvr::hmd {
+
+Result<HmdSpec> parseHmdSpec(const std::string& text) {
+    HmdSpec spec;
+    if (text == "desktop") {
+        spec.kind = HmdKind::Desktop;
+    } else if (text == "openxr") {
+        spec.kind = HmdKind::OpenXr;
+    } else if (text.rfind("sim:", 0) == 0 && text.size() > 4) {
+        spec.kind = HmdKind::Simulated;
+        spec.trace = text.substr(4);
+    } else {
+        return badInput("", "--hmd",
+                        "'" + text + "' is not a headset (desktop, openxr or sim:TRACE)");
+    }
+    return spec;
+}
+
+Result<std::unique_ptr<SimulatedHmd>> createSimulatedHmd(const HmdProfile& profile, Trace trace,
+                                                         const std::string& traceFile,
+                                                         const nlohmann::json& sceneEffects,
+                                                         const std::string& sceneFile,
+                                                         std::int64_t frameLimit) {
+    auto effects = resolveEffects(trace.effects, traceFile, sceneEffects, sceneFile);
+    if (!effects) return effects.error();
+    return std::make_unique<SimulatedHmd>(profile, std::move(trace), frameLimit, *effects);
+}
+
+Result<std::unique_ptr<Hmd>> createHmd(const HmdRequest& r) {
+    auto profile = profileByName(r.profile, r.ipdM);
+    if (!profile)
+        return Error{ErrorKind::BadInput, r.sceneFile, "hmd.profile", profile.error().what};
+    switch (r.spec.kind) {
+        case HmdKind::Simulated: {
+            auto trace = loadTrace(r.spec.trace);
+            if (!trace) return trace.error();
+            auto sim = createSimulatedHmd(*profile, std::move(*trace), r.spec.trace.string(),
+                                          r.sceneEffects, r.sceneFile, r.frameLimit);
+            if (!sim) return sim.error();
+            return std::unique_ptr<Hmd>(std::move(*sim));
+        }
+        case HmdKind::Desktop: {
+            DesktopOptions options;
+            options.frameLimit = r.frameLimit;
+            auto desk = DesktopHmd::create(r.window, *profile, nullptr, options);
+            if (!desk) return desk.error();
+            return std::unique_ptr<Hmd>(std::move(*desk));
+        }
+        case HmdKind::OpenXr: {
+            OpenXrOptions options;
+            options.frameLimit = r.frameLimit;
+            return createOpenXrHmd(r.window, options);
+        }
+    }
+    return badInput("", "--hmd", "unknown headset kind");
+}
+
+}  // namespace pcvr::hmd

@@ -1,0 +1,56 @@
+#pragma once
+// One place that turns the command line's --hmd into a headset: sim:TRACE, desktop, openxr.
+
+#include "hmd/DesktopHmd.h"
+#include "hmd/OpenXrHmd.h"
+#include "hmd/SimulatedHmd.h"
+
+#include <filesystem>
+#include <memory>
+
+struct GLFWwindow;
+
+namespace pcvr::hmd {
+
+enum class HmdKind { Simulated, Desktop, OpenXr };
+
+/** A parsed --hmd argument. */
+struct HmdSpec {
+    HmdKind kind = HmdKind::Desktop;
+    std::filesystem::path trace;  ///< Simulated: the trace (JSON or .pcvrscript)
+};
+
+/** "sim:TRACE", "desktop" or "openxr"; anything else (or "sim:" without a trace) is BadInput
+ *  naming the three. */
+Result<HmdSpec> parseHmdSpec(const std::string& text);
+
+/** Desktop and OpenXR headsets draw into a window (its GL context is the renderer's); a
+ *  simulated one needs none. */
+inline bool needsWindow(const HmdSpec& spec) {
+    return spec.kind != HmdKind::Simulated;
+}
+
+/** Everything the factory needs besides the spec: the scene's headset settings. */
+struct HmdRequest {
+    HmdSpec spec;
+    std::string profile = "vive";  ///< headset profile (simulated and desktop eyes)
+    double ipdM = 0.0;             ///< > 0 overrides the profile's IPD
+    nlohmann::json sceneEffects;   ///< the scene's hmd.effects (simulated only); null: none
+    std::string sceneFile;         ///< for errors in sceneEffects
+    std::int64_t frameLimit = 0;   ///< > 0: the session ends after that many frames
+    GLFWwindow* window = nullptr;  ///< needed when needsWindow(spec); not owned
+};
+
+/** The headset asked for. A simulated headset loads its trace and applies the effects of the
+ *  trace header and the scene together (resolveEffects). Errors: BadInput for a bad profile,
+ *  trace or effects; MissingRuntime when the window or runtime a headset needs is missing. */
+Result<std::unique_ptr<Hmd>> createHmd(const HmdRequest& request);
+
+/** A simulated headset for an already loaded trace, with the trace's and the scene's effects. */
+Result<std::unique_ptr<SimulatedHmd>> createSimulatedHmd(const HmdProfile& profile, Trace trace,
+                                                         const std::string& traceFile,
+                                                         const nlohmann::json& sceneEffects,
+                                                         const std::string& sceneFile,
+                                                         std::int64_t frameLimit);
+
+}  // namespace pcvr::hmd
