@@ -14,6 +14,17 @@ bool finite(const glm::dvec3& v) {
     return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
 }
 
+/** Euclidean length without overflow or underflow, like std::hypot but without its cost (it
+ *  is several times slower than this and ran three times per node). */
+double length(const glm::dvec3& v) {
+    const double m = std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)});
+    if (m > 1e150 || (m < 1e-150 && m > 0.0)) {
+        const glm::dvec3 u = v / m;
+        return m * std::sqrt(glm::dot(u, u));
+    }
+    return std::sqrt(glm::dot(v, v));
+}
+
 /** Heap order: a below b when a is less important; equal priorities go by cloud, then node, so
  *  the pop order never depends on the heap's internal layout. */
 template <typename C>
@@ -32,8 +43,7 @@ double Selector::priorityOf(const StoreNode& node) const {
     // in double: at 1e7 m coordinates that keeps nanometre resolution.
     const glm::dvec3 half = (box.max - box.min) * 0.5;
     const glm::dvec3 centre = box.min + half;
-    // hypot does not overflow where the sum of squares would.
-    const double radius = std::hypot(half.x, half.y, half.z);
+    const double radius = length(half);
     double best = -1.0;
     for (const Frustum& f : mFrusta) {
         const glm::dvec3 c = centre - f.eye;
@@ -45,7 +55,7 @@ double Selector::priorityOf(const StoreNode& node) const {
             inside = glm::dot(n, c) + f.offset[p] + reach >= 0.0;
         }
         if (!inside) continue;
-        const double distance = std::hypot(c.x, c.y, c.z);
+        const double distance = length(c);
         if (distance <= radius) return kInsidePriority;
         // Tangent of the sphere's angular radius, written so that a huge distance-to-radius
         // ratio goes to 0 instead of overflowing.
@@ -127,8 +137,7 @@ void Selector::select(std::span<const std::span<const StoreNode>> clouds,
         s.points = node.points;
         s.rank = rank++;
         s.priority = top.priority;
-        const glm::dvec3 toCentre = node.bounds.center() - middle;
-        s.distanceM = std::hypot(toCentre.x, toCentre.y, toCentre.z);
+        s.distanceM = length(node.bounds.center() - middle);
 
         // Refine while the node's points are sparser than the pixels of its disc; the area is
         // +inf for an eye inside the node, so those always refine.
