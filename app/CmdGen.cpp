@@ -15,8 +15,8 @@ namespace {
 
 struct GenArgs {
     std::string kind;
-    std::uint64_t points = 0;
-    std::uint64_t seed = 1;
+    std::string points;
+    std::string seed = "1";
     std::string origin;
     std::string out;
     unsigned threads = 0;
@@ -40,14 +40,28 @@ Result<glm::dvec3> parseOrigin(const std::string& text) {
     return badInput("", "--origin", "expected three numbers E,N,H (metres), got '" + text + "'");
 }
 
+/** A decimal count: digits only (CLI11 would wrap "-3" around to 2^64 - 3). */
+Result<std::uint64_t> parseCount(const std::string& text, const char* option) {
+    std::uint64_t v = 0;
+    auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+    if (text.empty() || ec != std::errc() || ptr != text.data() + text.size())
+        return badInput("", option, "expected a non-negative integer, got '" + text + "'");
+    return v;
+}
+
 int runGen(const GenArgs& args) {
     auto kind = cloud::parseScanKind(args.kind);
     if (!kind) return reportError(kind.error());
-    if (args.points == 0) return reportError(badInput("", "--points", "the point count must be at least 1"));
+    auto points = parseCount(args.points, "--points");
+    if (!points) return reportError(points.error());
+    if (*points == 0)
+        return reportError(badInput("", "--points", "the point count must be at least 1"));
+    auto seed = parseCount(args.seed, "--seed");
+    if (!seed) return reportError(seed.error());
     cloud::ScanOptions options;
     options.kind = *kind;
-    options.points = args.points;
-    options.seed = args.seed;
+    options.points = *points;
+    options.seed = *seed;
     options.threads = args.threads;
     if (!args.origin.empty()) {
         auto origin = parseOrigin(args.origin);
@@ -56,13 +70,14 @@ int runGen(const GenArgs& args) {
     }
 
     const auto start = std::chrono::steady_clock::now();
-    std::uint64_t nextReport = args.points / 10;
-    const bool report = args.points >= 5000000 && logLevel() <= LogLevel::Info;
+    const std::uint64_t total = *points;
+    std::uint64_t nextReport = total / 10;
+    const bool report = total >= 5000000 && logLevel() <= LogLevel::Info;
     auto progress = [&](std::uint64_t written) {
-        if (!report || written < nextReport || written == args.points) return;
-        nextReport += args.points / 10;
+        if (!report || written < nextReport || written == total) return;
+        nextReport += total / 10;
         std::ostringstream s;
-        s << "gen: " << written * 100 / args.points << " % (" << written << " points)";
+        s << "gen: " << written * 100 / total << " % (" << written << " points)";
         logInfo(s.str());
     };
     const Status status = cloud::writeSyntheticScan(options, args.out, progress);
@@ -70,8 +85,8 @@ int runGen(const GenArgs& args) {
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::ostringstream s;
-    s << "gen: wrote " << args.points << " " << cloud::scanKindName(*kind) << " points to "
-      << args.out << " in " << seconds << " s";
+    s << "gen: wrote " << total << " " << cloud::scanKindName(*kind) << " points to " << args.out
+      << " in " << seconds << " s";
     logInfo(s.str());
     return 0;
 }
@@ -79,16 +94,19 @@ int runGen(const GenArgs& args) {
 }  // namespace
 
 void addGenCommand(CLI::App& app, int& exitCode) {
-    auto* cmd = app.add_subcommand("gen", "a synthetic scan: a simulated scanner in a procedural scene");
+    auto* cmd =
+        app.add_subcommand("gen", "a synthetic scan: a simulated scanner in a procedural scene");
     auto args = std::make_shared<GenArgs>();
-    cmd->add_option("KIND", args->kind, "aerial (city flight), mobile (street drive) or indoor (rooms)")
+    cmd->add_option("KIND", args->kind,
+                    "aerial (city flight), mobile (street drive) or indoor (rooms)")
         ->required();
     cmd->add_option("--points", args->points, "exact number of points")->required();
     cmd->add_option("--seed", args->seed, "random seed; same arguments give the same file");
     cmd->add_option("--origin", args->origin,
                     "E,N,H: georeferenced position of the scene (metres), the LAS offset");
     cmd->add_option("-o,--out", args->out, "output LAS file")->required();
-    cmd->add_option("--threads", args->threads, "worker threads (0: all cores); output is the same");
+    cmd->add_option("--threads", args->threads,
+                    "worker threads (0: all cores); output is the same");
     cmd->callback([&exitCode, args] { exitCode = runGen(*args); });
 }
 

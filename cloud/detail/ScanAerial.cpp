@@ -27,7 +27,7 @@ constexpr double kTerrainAmplitude = 8.4;  // |terrain| never exceeds this
 constexpr double kLayerTop = 80.0;         // nothing stands higher above the highest terrain
 
 constexpr int kMaxParts = 2;
-constexpr int kMaxTrees = 8;
+constexpr int kMaxTrees = 16;
 
 enum class BlockType { Built, Park, Field };
 
@@ -117,6 +117,9 @@ class AerialSource final : public ScanSource {
         const auto perPass = pulsesPerPass();
         const auto perStrip = static_cast<std::uint64_t>(mLines * mPerLine);
         const auto perLine = static_cast<std::uint64_t>(mPerLine);
+        double warmRange = 0.0;
+        std::uint64_t wobbleLine = ~0ull;
+        double rollWobble = 0.0, pitch = 0.0;
         for (std::uint64_t p = first; p < first + count; ++p) {
             const std::uint64_t pass = p / perPass;
             const std::uint64_t q = p % perPass;
@@ -131,9 +134,13 @@ class AerialSource final : public ScanSource {
             // The mirror swings one way on even lines and back on odd ones; the aircraft rolls
             // and pitches a little, so the pattern is not a perfect grid.
             const double sweep = (line % 2 == 0) ? inLine : 1.0 - inLine;
-            const double roll =
-                -mHalfAngle + 2.0 * mHalfAngle * sweep + 0.002 * std::sin(0.31 * gps + mRollPhase);
-            const double pitch = 0.0015 * std::sin(0.23 * gps + mPitchPhase);
+            const std::uint64_t lineKey = p / perLine;
+            if (lineKey != wobbleLine) {  // attitude drifts slowly: once per scan line is enough
+                wobbleLine = lineKey;
+                rollWobble = 0.002 * std::sin(0.31 * gps + mRollPhase);
+                pitch = 0.0015 * std::sin(0.23 * gps + mPitchPhase);
+            }
+            const double roll = -mHalfAngle + 2.0 * mHalfAngle * sweep + rollWobble;
             double along = tStrip * kSpeedMps;
             if (strip % 2 == 1) along = mSide - along;
             const double shift = (pass / 2) % 2 == 1 ? 0.5 : 0.0;
@@ -148,7 +155,7 @@ class AerialSource final : public ScanSource {
             Ray ray{origin, glm::normalize(dir)};
             Rng rng(hashOf(mSeed, p, 0x5CA7));
             Pulse pulse;
-            cast(ray, rng, cache, pulse);
+            cast(ray, rng, cache, warmRange, pulse);
             // Returns outside the project area are clipped, as delivered tiles are.
             int kept = 0;
             for (int e = 0; e < pulse.count; ++e) {
@@ -212,34 +219,64 @@ class AerialSource final : public ScanSource {
         return part;
     }
 
+    /** A tree (or shrub) at (tx, ty) unless its crown would touch a building part. */
+    bool addTreeAt(Lot& lot, Rng& rng, double tx, double ty, double r, bool shrub,
+                   const Part* avoid, int avoidCount) const {
+        if (lot.trees >= kMaxTrees) return false;
+        for (int a = 0; a < avoidCount; ++a) {
+            // planes 0-3 are the footprint: -x <= -x0, x <= x1, -y <= -y0, y <= y1
+            const auto& pl = avoid[a].planes;
+            const bool clear = tx + r + 0.5 < -pl[0].d || tx - r - 0.5 > pl[1].d ||
+                               ty + r + 0.5 < -pl[2].d || ty - r - 0.5 > pl[3].d;
+            if (!clear) return false;
+        }
+        Tree& t = lot.tree[lot.trees++];
+        const double ground = terrain(tx, ty);
+        const double rz = shrub ? r * rng.range(0.5, 0.8) : r * rng.range(0.8, 1.4);
+        const double trunk = shrub ? 0.0 : rng.range(1.5, 5.0);
+        t.centre = glm::dvec3(tx, ty, ground + trunk + rz);
+        t.radii = glm::dvec3(r, r, rz);
+        t.groundZ = ground;
+        const float g = static_cast<float>(rng.range(0.75, 1.15));
+        const bool conifer = !shrub && rng.chance(0.25);
+        const glm::vec3 leaf = conifer ? glm::vec3(40, 70, 45) : glm::vec3(70, 110, 50);
+        t.leaves = makeSurface(leaf * g, 0.45f, 5, 0.12f);
+        return true;
+    }
+
+    /** A tree somewhere in [x0, x1] x [y0, y1], a few tries to avoid buildings. */
     void addTree(Lot& lot, Rng& rng, double x0, double x1, double y0, double y1, bool shrub,
                  const Part* avoid, int avoidCount) const {
-        if (lot.trees >= kMaxTrees) return;
         for (int attempt = 0; attempt < 6; ++attempt) {
             double r = shrub ? rng.range(0.5, 1.5) : rng.range(2.0, 5.0);
             r = std::min(r, 0.45 * std::min(x1 - x0, y1 - y0));
             if (r < 0.3) return;
             const double tx = rng.range(x0 + r, x1 - r), ty = rng.range(y0 + r, y1 - r);
-            bool clear = true;
-            for (int a = 0; a < avoidCount && clear; ++a) {
-                // planes 0-3 are the footprint: -x <= -x0, x <= x1, -y <= -y0, y <= y1
-                const auto& pl = avoid[a].planes;
-                clear = tx + r + 0.5 < -pl[0].d || tx - r - 0.5 > pl[1].d ||
-                        ty + r + 0.5 < -pl[2].d || ty - r - 0.5 > pl[3].d;
+            if (addTreeAt(lot, rng, tx, ty, r, shrub, avoid, avoidCount)) return;
+        }
+    }
+
+    /** Rows of street trees on the sidewalks the lot faces (its cell includes half the street). */
+    void addStreetTrees(Lot& lot, Rng& rng, std::int64_t i, std::int64_t j, std::int64_t li,
+                        std::int64_t lj) const {
+        const double cx0 = static_cast<double>(i) * kLotPitch,
+                     cy0 = static_cast<double>(j) * kLotPitch;
+        for (int edge = 0; edge < 4; ++edge) {
+            const bool faces = (edge == 0 && li == 0) || (edge == 1 && li == 2) ||
+                               (edge == 2 && lj == 0) || (edge == 3 && lj == 2);
+            if (!faces) continue;
+            for (double along = 5.0; along <= kLotPitch - 5.0; along += 10.0) {
+                if (!rng.chance(0.7)) continue;
+                const double r = rng.range(1.8, 3.0);
+                const double off = kStreetHalf - 1.0;  // on the sidewalk, near the kerb
+                const double tx = edge == 0   ? cx0 + off
+                                  : edge == 1 ? cx0 + kLotPitch - off
+                                              : cx0 + along;
+                const double ty = edge == 2   ? cy0 + off
+                                  : edge == 3 ? cy0 + kLotPitch - off
+                                              : cy0 + along;
+                addTreeAt(lot, rng, tx, ty, r, false, lot.part, lot.parts);
             }
-            if (!clear) continue;
-            Tree& t = lot.tree[lot.trees++];
-            const double ground = terrain(tx, ty);
-            const double rz = shrub ? r * rng.range(0.5, 0.8) : r * rng.range(0.8, 1.4);
-            const double trunk = shrub ? 0.0 : rng.range(1.5, 5.0);
-            t.centre = glm::dvec3(tx, ty, ground + trunk + rz);
-            t.radii = glm::dvec3(r, r, rz);
-            t.groundZ = ground;
-            const float g = static_cast<float>(rng.range(0.75, 1.15));
-            const bool conifer = !shrub && rng.chance(0.25);
-            const glm::vec3 leaf = conifer ? glm::vec3(40, 70, 45) : glm::vec3(70, 110, 50);
-            t.leaves = makeSurface(leaf * g, 0.45f, 5, 0.12f);
-            return;
         }
     }
 
@@ -311,12 +348,14 @@ class AerialSource final : public ScanSource {
                                  makeSurface(kFlat[rng.below(3)], 0.35f, 6), facade);
                 }
             }
-            const int yardTrees = rng.below(3);
+            const int yardTrees = 1 + rng.below(3);
             for (int t = 0; t < yardTrees; ++t)
                 addTree(lot, rng, x0, x1, y0, y1, rng.chance(0.4), lot.part, lot.parts);
+            addStreetTrees(lot, rng, i, j, li, lj);
             return;
         }
-        const int trees = lot.type == BlockType::Park ? 3 + rng.below(5) : rng.below(3);
+        if (lot.type != BlockType::Field) addStreetTrees(lot, rng, i, j, li, lj);
+        const int trees = lot.type == BlockType::Park ? 5 + rng.below(6) : rng.below(4);
         for (int t = 0; t < trees; ++t) addTree(lot, rng, x0, x1, y0, y1, false, nullptr, 0);
         const int shrubs = rng.below(3);
         for (int t = 0; t < shrubs; ++t) addTree(lot, rng, x0, x1, y0, y1, true, nullptr, 0);
@@ -353,15 +392,22 @@ class AerialSource final : public ScanSource {
                            0.4f, 2, 0.08f);
     }
 
-    void cast(const Ray& ray, Rng& rng, std::array<Lot, 16>& cache, Pulse& pulse) const {
+    void cast(const Ray& ray, Rng& rng, std::array<Lot, 16>& cache, double& warmRange,
+              Pulse& pulse) const {
         // Terrain: fixed-point iteration on the heightfield; it contracts fast because rays are
         // within 20 degrees of nadir and slopes are gentle.
+        // Neighbouring pulses hit nearly the same height, so the previous range is a warm start.
         const double dz = -ray.direction.z;
-        double tGround = (ray.origin.z - terrain(ray.origin.x, ray.origin.y)) / dz;
-        for (int it = 0; it < 4; ++it) {
+        double tGround =
+            warmRange > 0.0 ? warmRange : (ray.origin.z - terrain(ray.origin.x, ray.origin.y)) / dz;
+        for (int it = 0; it < 10; ++it) {
             const glm::dvec3 p = ray.origin + ray.direction * tGround;
-            tGround = (ray.origin.z - terrain(p.x, p.y)) / dz;
+            const double next = (ray.origin.z - terrain(p.x, p.y)) / dz;
+            const bool converged = std::abs(next - tGround) < 1e-4;
+            tGround = next;
+            if (converged) break;
         }
+        warmRange = tGround;
         double tSolid = tGround;
         glm::dvec3 solidNormal(0.0, 0.0, 1.0);
         const Surface* solidSurface = nullptr;

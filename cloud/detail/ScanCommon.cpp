@@ -20,7 +20,7 @@ void emitPulse(const Pulse& pulse, const Ray& ray, double gpsTime, double rangeS
         glm::u16vec3 rgb;
         for (int c = 0; c < 3; ++c) {
             const double v = e.surface.color[c] * shade + 3.0 * rng.normal();
-            rgb[c] = static_cast<std::uint16_t>(std::clamp(std::lround(v), 0L, 255L));
+            rgb[c] = static_cast<std::uint16_t>(std::clamp(v, 0.0, 255.0) + 0.5);
         }
         out.rgb.push_back(rgb);
         out.classification.push_back(e.surface.classification);

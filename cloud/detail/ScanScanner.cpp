@@ -56,7 +56,7 @@ std::unique_ptr<detail::ScanSource> makeSource(ScanKind kind, std::uint64_t seed
 /** Points per pulse over one pass, from short runs of pulses spread over the whole plan (the
  *  whole pass when it is small). */
 double pilotPointsPerPulse(const detail::ScanSource& source, std::uint64_t seed) {
-    constexpr std::uint64_t kRuns = 1024, kRun = 8;
+    constexpr std::uint64_t kRuns = 4096, kRun = 4;
     const std::uint64_t perPass = source.pulsesPerPass();
     PointChunk chunk;
     chunk.reset(kScanAttributes);
@@ -175,7 +175,7 @@ Result<std::unique_ptr<SyntheticScanner>> SyntheticScanner::create(const ScanOpt
                                                                : 1.0;
     impl->source = makeSource(options.kind, options.seed, options.points, pointsPerPulse);
     if (options.kind != ScanKind::Indoor) {
-        for (int round = 0; round < 2; ++round) {
+        for (int round = 0; round < 3; ++round) {
             pointsPerPulse = pilotPointsPerPulse(*impl->source, options.seed);
             impl->source = makeSource(options.kind, options.seed, options.points, pointsPerPulse);
         }
