@@ -98,9 +98,15 @@ void expectRoundTrip(const std::filesystem::path& file, const LasWriteOptions& o
         ASSERT_EQ(out->returnNumber[i], in.returnNumber[i]) << i;
         ASSERT_EQ(out->numberOfReturns[i], in.numberOfReturns[i]) << i;
         ASSERT_EQ(out->classification[i], in.classification[i]) << i;
-        if (out->has(kGpsTime)) ASSERT_EQ(out->gpsTime[i], in.gpsTime[i]) << i;
-        if (out->has(kRgb)) ASSERT_EQ(out->rgb[i], in.rgb[i]) << i;
-        if (out->has(kNir)) ASSERT_EQ(out->nir[i], in.nir[i]) << i;
+        if (out->has(kGpsTime)) {
+            ASSERT_EQ(out->gpsTime[i], in.gpsTime[i]) << i;
+        }
+        if (out->has(kRgb)) {
+            ASSERT_EQ(out->rgb[i], in.rgb[i]) << i;
+        }
+        if (out->has(kNir)) {
+            ASSERT_EQ(out->nir[i], in.nir[i]) << i;
+        }
     }
 }
 
