@@ -8,6 +8,7 @@
 #include "core/Log.h"
 
 #include <fcntl.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -33,8 +34,31 @@ Error ioError(const std::filesystem::path& file, const std::string& what) {
     return Error{ErrorKind::Other, file.string(), "", what + ": " + std::strerror(errno)};
 }
 
-struct FreeDeleter {
-    void operator()(void* p) const { std::free(p); }
+/** Anonymous memory for the point buffer: pages count only once written, and transparent huge
+ *  pages (where the kernel offers them) cut the page faults of first touch 512-fold. */
+class PointBuffer {
+  public:
+    bool allocate(std::size_t points) {
+        release();
+        mBytes = points * sizeof(BuildPoint);
+        void* p =
+            ::mmap(nullptr, mBytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+        if (p == MAP_FAILED) return false;
+        ::madvise(p, mBytes, MADV_HUGEPAGE);
+        mData = static_cast<BuildPoint*>(p);
+        return true;
+    }
+    void release() {
+        if (mData) ::munmap(mData, mBytes);
+        mData = nullptr;
+    }
+    ~PointBuffer() { release(); }
+    BuildPoint* get() const { return mData; }
+    BuildPoint& operator[](std::size_t i) const { return mData[i]; }
+
+  private:
+    BuildPoint* mData = nullptr;
+    std::size_t mBytes = 0;
 };
 
 /** A temporary file of BuildPoint records and what is known about them. */
@@ -187,18 +211,23 @@ class Builder {
             const BuildProgressFn& progress)
         : mOptions(options), mStore(store), mProgress(progress) {}
 
-    Result<BuildStats> run(const InputSource& inputs, std::uint64_t expectedPoints);
+    Result<BuildStats> run(std::size_t inputCount, const InputOpener& open,
+                           std::uint64_t expectedPoints);
 
   private:
+    using BlockFn = std::function<Status(std::span<BuildPoint>)>;
     Status setUpMemory();
-    Status readInputs(const InputSource& inputs, std::uint64_t expectedPoints);
-    Status spill();
-    Status processDisk(std::vector<TempFile> files, std::uint32_t index, bool computeKeys);
+    Status ensureTempDir();
+    Status readInputs(std::uint64_t expectedPoints);
+    Status streamInputs(bool computeKeys, const BlockFn& fn);
+    Status processDisk(std::vector<TempFile> files, std::uint32_t index);
+    Status processRoot();
+    Status partition(std::uint32_t index, const Box3d& bounds,
+                     const std::function<Status(const BlockFn&)>& stream);
     Result<std::pair<std::vector<TempFile>, std::vector<TempFile>>> splitAtRank(
         const TempFile& file, int axis, std::uint64_t rank);
-    Result<std::uint64_t> load(const std::vector<TempFile>& files, bool computeKeys);
+    Result<std::uint64_t> load(const std::vector<TempFile>& files);
     std::filesystem::path tempName();
-    std::size_t slabBufferRecords() const { return mSlabBufferRecords; }
 
     const BuildOptions& mOptions;
     std::filesystem::path mStore;
@@ -209,20 +238,22 @@ class Builder {
     std::size_t mSlabBufferRecords = 0;
     std::size_t mGridCells = 0;
     unsigned mThreads = 1;
-    std::unique_ptr<BuildPoint[], FreeDeleter> mBuffer;
+    PointBuffer mBuffer;
     std::size_t mBuffered = 0;
+
+    std::size_t mInputCount = 0;
+    const InputOpener* mOpen = nullptr;
+    bool mOverflow = false;  // the points do not fit in memory: out of core
 
     std::filesystem::path mTempDir;
     TempDirGuard mTempGuard;
     std::uint64_t mTempCounter = 0;
-    std::vector<TempFile> mRuns;
 
     std::uint64_t mPoints = 0;
     Box3d mBounds;
     std::uint32_t mAttributes = kStoreAttributes;
     int mColorDepth = 0;
     bool mCrs = false;
-    bool mAnyInput = false;
 
     std::unique_ptr<PriorityGrid> mGrid;
     std::vector<ShapeNode> mShape;
@@ -240,9 +271,9 @@ Status Builder::setUpMemory() {
     mThreads =
         mOptions.threads ? mOptions.threads : std::max(1u, std::thread::hardware_concurrency());
     mBudget = mOptions.maxMemoryBytes ? mOptions.maxMemoryBytes : defaultBuildMemory();
-    // The budget is shared out: 1/16 for the priority grid, up to 1/16 for the write buffers of
-    // an on-disk split, the K-sized sample buffers and per-thread payload buffers, and the rest
-    // for the points held in memory at once.
+    // The budget is shared out: up to 1/16 (at most 16 MiB) for the priority grid, up to 1/16
+    // (at most 20 MiB) for the write buffers of an on-disk split, the K-sized sample buffers and
+    // per-thread payload buffers, and the rest for the points held in memory at once.
     mGridCells =
         static_cast<std::size_t>(std::clamp<std::uint64_t>(mBudget / 16 / 4, 4096, 1u << 24));
     mSlabBufferRecords = static_cast<std::size_t>(
@@ -259,48 +290,64 @@ Status Builder::setUpMemory() {
         mBudget = raised;
     }
     mCapacity = static_cast<std::size_t>((mBudget - fixed) / sizeof(BuildPoint));
-    // malloc without touching: pages count against memory only once points are written there.
-    mBuffer.reset(static_cast<BuildPoint*>(std::malloc(mCapacity * sizeof(BuildPoint))));
-    if (!mBuffer) return Error{ErrorKind::Other, mStore.string(), "", "out of memory"};
+    if (!mBuffer.allocate(mCapacity))
+        return Error{ErrorKind::Other, mStore.string(), "", "out of memory"};
     return Ok{};
 }
 
-Status Builder::spill() {
-    if (mTempDir.empty()) {
-        const std::filesystem::path base =
-            mOptions.tempDir.empty() ? mStore.parent_path() : mOptions.tempDir;
-        mTempDir = (base.empty() ? std::filesystem::path(".") : base) /
-                   (mStore.filename().string() + ".parts-" + std::to_string(::getpid()));
-        std::error_code ec;
-        std::filesystem::create_directories(mTempDir, ec);
-        if (ec)
-            return Error{ErrorKind::Other, mTempDir.string(), "",
-                         "cannot create temporary folder: " + ec.message()};
-        mTempGuard.dir = mTempDir;
-        logInfo("build: inputs exceed the memory budget; partitioning on disk in " +
-                mTempDir.string());
+Status Builder::ensureTempDir() {
+    if (!mTempDir.empty()) return Ok{};
+    const std::filesystem::path base =
+        mOptions.tempDir.empty() ? mStore.parent_path() : mOptions.tempDir;
+    mTempDir = (base.empty() ? std::filesystem::path(".") : base) /
+               (mStore.filename().string() + ".parts-" + std::to_string(::getpid()));
+    std::error_code ec;
+    std::filesystem::create_directories(mTempDir, ec);
+    if (ec)
+        return Error{ErrorKind::Other, mTempDir.string(), "",
+                     "cannot create temporary folder: " + ec.message()};
+    mTempGuard.dir = mTempDir;
+    logInfo("build: the points exceed the memory budget; partitioning on disk in " +
+            mTempDir.string());
+    return Ok{};
+}
+
+/** Converts a reader's chunk to build records; seq numbers the points across all inputs. */
+Status convert(const PointChunk& chunk, std::size_t input, std::uint64_t seq, BuildPoint* out) {
+    const bool rgb = chunk.has(kRgb), inten = chunk.has(kIntensity),
+               cls = chunk.has(kClassification);
+    const std::size_t n = chunk.size();
+    for (std::size_t i = 0; i < n; ++i) {
+        const glm::dvec3& pos = chunk.position[i];
+        if (!std::isfinite(pos.x) || !std::isfinite(pos.y) || !std::isfinite(pos.z))
+            return badInput("input " + std::to_string(input + 1),
+                            "point " + std::to_string(seq + i), "non-finite coordinate");
+        BuildPoint& p = out[i];
+        p.pos[0] = pos.x;
+        p.pos[1] = pos.y;
+        p.pos[2] = pos.z;
+        if (rgb) {
+            p.rgb[0] = chunk.rgb[i].r;
+            p.rgb[1] = chunk.rgb[i].g;
+            p.rgb[2] = chunk.rgb[i].b;
+        } else {
+            p.rgb[0] = p.rgb[1] = p.rgb[2] = 0;
+        }
+        p.intensity = inten ? chunk.intensity[i] : 0;
+        p.meta = (hash50(seq + i) << 8) | (cls ? chunk.classification[i] : 0u);
     }
-    RecordWriter w(tempName(), 0);
-    PCVR_TRY(w.append(std::span<const BuildPoint>(mBuffer.get(), mBuffered)));
-    auto file = w.finish();
-    if (!file) return file.error();
-    mRuns.push_back(*file);
-    mBuffered = 0;
     return Ok{};
 }
 
-Status Builder::readInputs(const InputSource& inputs, std::uint64_t expectedPoints) {
+Status Builder::readInputs(std::uint64_t expectedPoints) {
     PointChunk chunk;
-    std::uint64_t seq = 0;
-    for (int input = 0;; ++input) {
-        auto next = inputs();
-        if (!next) break;
-        if (!next->ok()) return next->error();
-        std::unique_ptr<PointReader> reader = std::move(next->value());
+    for (std::size_t input = 0; input < mInputCount; ++input) {
+        auto opened = (*mOpen)(input);
+        if (!opened) return opened.error();
+        std::unique_ptr<PointReader> reader = std::move(*opened);
         const CloudHeader& h = reader->header();
         mAttributes &= h.attributes;
         mCrs = mCrs || h.crs;
-        mAnyInput = true;
         int detected = 0;
         for (;;) {
             auto got = reader->read(chunk, kDefaultChunkPoints);
@@ -309,29 +356,21 @@ Status Builder::readInputs(const InputSource& inputs, std::uint64_t expectedPoin
             if (n == 0) break;
             if (chunk.has(kRgb) && !h.declaredColorDepth)
                 detected = std::max(detected, colorDepthOf(chunk));
-            const bool rgb = chunk.has(kRgb), inten = chunk.has(kIntensity),
-                       cls = chunk.has(kClassification);
-            for (std::size_t i = 0; i < n; ++i) {
-                if (mBuffered == mCapacity) PCVR_TRY(spill());
-                const glm::dvec3& pos = chunk.position[i];
-                if (!std::isfinite(pos.x) || !std::isfinite(pos.y) || !std::isfinite(pos.z))
-                    return badInput("input " + std::to_string(input + 1),
-                                    "point " + std::to_string(seq), "non-finite coordinate");
-                BuildPoint& p = mBuffer[mBuffered++];
-                p.pos[0] = pos.x;
-                p.pos[1] = pos.y;
-                p.pos[2] = pos.z;
-                if (rgb) {
-                    p.rgb[0] = chunk.rgb[i].r;
-                    p.rgb[1] = chunk.rgb[i].g;
-                    p.rgb[2] = chunk.rgb[i].b;
-                } else {
-                    p.rgb[0] = p.rgb[1] = p.rgb[2] = 0;
+            if (!mOverflow && mBuffered + n > mCapacity) mOverflow = true;
+            if (!mOverflow) {
+                PCVR_TRY(convert(chunk, input, mPoints, mBuffer.get() + mBuffered));
+                mBuffered += n;
+            } else {
+                // Out of core the inputs are read again later; this pass only needs the bounds.
+                for (std::size_t i = 0; i < n; ++i) {
+                    const glm::dvec3& pos = chunk.position[i];
+                    if (!std::isfinite(pos.x) || !std::isfinite(pos.y) || !std::isfinite(pos.z))
+                        return badInput("input " + std::to_string(input + 1),
+                                        "point " + std::to_string(mPoints + i),
+                                        "non-finite coordinate");
                 }
-                p.intensity = inten ? chunk.intensity[i] : 0;
-                p.meta = (hash50(seq++) << 8) | (cls ? chunk.classification[i] : 0u);
-                mBounds.extend(pos);
             }
+            for (const glm::dvec3& pos : chunk.position) mBounds.extend(pos);
             mPoints += n;
             mProgress.report("reading", mPoints, std::max(expectedPoints, mPoints));
         }
@@ -339,11 +378,39 @@ Status Builder::readInputs(const InputSource& inputs, std::uint64_t expectedPoin
             mColorDepth = std::max(mColorDepth, h.declaredColorDepth ? h.declaredColorDepth
                                                                      : (detected ? detected : 8));
     }
-    if (!mRuns.empty() && mBuffered > 0) PCVR_TRY(spill());
     return Ok{};
 }
 
-Result<std::uint64_t> Builder::load(const std::vector<TempFile>& files, bool computeKeys) {
+Status Builder::streamInputs(bool computeKeys, const BlockFn& fn) {
+    PointChunk chunk;
+    std::vector<BuildPoint> block(kDefaultChunkPoints);
+    std::uint64_t seq = 0;
+    for (std::size_t input = 0; input < mInputCount; ++input) {
+        auto opened = (*mOpen)(input);
+        if (!opened) return opened.error();
+        std::unique_ptr<PointReader> reader = std::move(*opened);
+        for (;;) {
+            auto got = reader->read(chunk, kDefaultChunkPoints);
+            if (!got) return got.error();
+            const std::size_t n = *got;
+            if (n == 0) break;
+            if (seq + n > mPoints) break;
+            PCVR_TRY(convert(chunk, input, seq, block.data()));
+            if (computeKeys)
+                for (std::size_t i = 0; i < n; ++i)
+                    setLevel(block[i], mGrid->level(block[i].pos, hashOf(block[i])));
+            PCVR_TRY(fn(std::span<BuildPoint>(block.data(), n)));
+            seq += n;
+        }
+    }
+    if (seq != mPoints)
+        return Error{ErrorKind::Other, mStore.string(), "",
+                     "the inputs changed during the build (" + std::to_string(mPoints) +
+                         " points, then " + std::to_string(seq) + ")"};
+    return Ok{};
+}
+
+Result<std::uint64_t> Builder::load(const std::vector<TempFile>& files) {
     std::uint64_t at = 0;
     for (const TempFile& f : files) {
         assert(at + f.count <= mCapacity);
@@ -357,11 +424,6 @@ Result<std::uint64_t> Builder::load(const std::vector<TempFile>& files, bool com
         assert(filled == f.count);
         at += f.count;
     }
-    if (computeKeys)
-        for (std::uint64_t i = 0; i < at; ++i) {
-            BuildPoint& p = mBuffer[i];
-            setLevel(p, mGrid->level(p.pos, hashOf(p)));
-        }
     return at;
 }
 
@@ -374,7 +436,7 @@ Result<std::pair<std::vector<TempFile>, std::vector<TempFile>>> Builder::splitAt
         return a.pos[axis] < b.pos[axis];
     };
     if (file.count <= mCapacity) {
-        auto n = load({file}, false);
+        auto n = load({file});
         if (!n) return n.error();
         BuildPoint* p = mBuffer.get();
         std::nth_element(p, p + rank, p + *n, byAxis);
@@ -437,17 +499,16 @@ Result<std::pair<std::vector<TempFile>, std::vector<TempFile>>> Builder::splitAt
     return parts;
 }
 
-Status Builder::processDisk(std::vector<TempFile> files, std::uint32_t index, bool computeKeys) {
-    const ShapeNode& s = mShape[index];
+Status Builder::processDisk(std::vector<TempFile> files, std::uint32_t index) {
     Box3d bounds;
     std::uint64_t count = 0;
     for (const TempFile& f : files) {
         bounds.extend(f.bounds);
         count += f.count;
     }
-    assert(count == s.subtree);
+    assert(count == mShape[index].subtree);
     if (count <= mCapacity) {
-        auto n = load(files, computeKeys);
+        auto n = load(files);
         if (!n) return n.error();
         KeyHistogram keys(kKeyBuckets, 0);
         for (std::uint64_t i = 0; i < *n; ++i) ++keys[keyBucket(mBuffer[i])];
@@ -455,6 +516,22 @@ Status Builder::processDisk(std::vector<TempFile> files, std::uint32_t index, bo
                       keys, index, mShape, *mSink, mThreads);
         return mSink->status();
     }
+    const std::span<BuildPoint> block(mBuffer.get(), std::min<std::size_t>(mCapacity, 1u << 16));
+    return partition(index, bounds, [&](const BlockFn& fn) -> Status {
+        for (const TempFile& f : files) PCVR_TRY(forEachBlock(f, block, fn));
+        return Ok{};
+    });
+}
+
+Status Builder::processRoot() {
+    return partition(0, mBounds,
+                     [&](const BlockFn& fn) -> Status { return streamInputs(true, fn); });
+}
+
+Status Builder::partition(std::uint32_t index, const Box3d& bounds,
+                          const std::function<Status(const BlockFn&)>& stream) {
+    PCVR_TRY(ensureTempDir());
+    const ShapeNode& s = mShape[index];
     mDiskLevels = std::max(mDiskLevels, s.depth + 1);
 
     // One streaming pass: the node's sample (its k smallest keys) is kept in memory, every
@@ -480,23 +557,19 @@ Status Builder::processDisk(std::vector<TempFile> files, std::uint32_t index, bo
         for (const BuildPoint& p : sample) threshold = std::max(threshold, p.meta);
         return Ok{};
     };
-    const std::span<BuildPoint> block(mBuffer.get(), std::min<std::size_t>(mCapacity, 1u << 16));
-    for (const TempFile& f : files) {
-        PCVR_TRY(forEachBlock(f, block, [&](std::span<BuildPoint> pts) -> Status {
-            for (BuildPoint& p : pts) {
-                if (computeKeys) setLevel(p, mGrid->level(p.pos, hashOf(p)));
-                if (p.meta < threshold) {
-                    sample.push_back(p);
-                    if (sample.size() == 2 * k) PCVR_TRY(trim());
-                } else {
-                    PCVR_TRY(toSlab(p));
-                }
+    PCVR_TRY(stream([&](std::span<BuildPoint> pts) -> Status {
+        for (const BuildPoint& p : pts) {
+            if (p.meta < threshold) {
+                sample.push_back(p);
+                if (sample.size() == 2 * k) PCVR_TRY(trim());
+            } else {
+                PCVR_TRY(toSlab(p));
             }
-            mPartitioned += pts.size();
-            mProgress.report("partitioning", mPartitioned, 0);
-            return Ok{};
-        }));
-    }
+        }
+        mPartitioned += pts.size();
+        mProgress.report("partitioning", mPartitioned, 0);
+        return Ok{};
+    }));
     if (sample.size() > k) PCVR_TRY(trim());
     assert(sample.size() == k);
     mSink->emit(index, sample, bounds);
@@ -513,7 +586,7 @@ Status Builder::processDisk(std::vector<TempFile> files, std::uint32_t index, bo
     }
     slabs.clear();
     const auto first = static_cast<std::uint32_t>(s.firstChild);
-    if (s.childCount == 1) return processDisk(std::move(parts), first, false);
+    if (s.childCount == 1) return processDisk(std::move(parts), first);
 
     const std::uint64_t leftCount = mShape[first].subtree;
     std::vector<TempFile> left, right;
@@ -531,11 +604,14 @@ Status Builder::processDisk(std::vector<TempFile> files, std::uint32_t index, bo
         }
         before += f.count;
     }
-    PCVR_TRY(processDisk(std::move(left), first, false));
-    return processDisk(std::move(right), first + 1, false);
+    PCVR_TRY(processDisk(std::move(left), first));
+    return processDisk(std::move(right), first + 1);
 }
 
-Result<BuildStats> Builder::run(const InputSource& inputs, std::uint64_t expectedPoints) {
+Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
+                                std::uint64_t expectedPoints) {
+    mInputCount = inputCount;
+    mOpen = &open;
     const std::uint32_t k = mOptions.nodePoints;
     if (k < kMinNodePoints || k > kMaxNodePoints)
         return badInput(mStore.string(), "",
@@ -543,37 +619,24 @@ Result<BuildStats> Builder::run(const InputSource& inputs, std::uint64_t expecte
                             std::to_string(kMinNodePoints) + " to " +
                             std::to_string(kMaxNodePoints) + ")");
     PCVR_TRY(setUpMemory());
-    PCVR_TRY(readInputs(inputs, expectedPoints));
-    if (!mAnyInput) return badInput(mStore.string(), "", "no input files");
+    PCVR_TRY(readInputs(expectedPoints));
+    if (inputCount == 0) return badInput(mStore.string(), "", "no input files");
     if (mPoints == 0) return badInput(mStore.string(), "", "the inputs hold no point");
     if (!(mAttributes & kRgb)) mColorDepth = 0;
-    const bool outOfCore = !mRuns.empty();
+    const bool outOfCore = mOverflow;
     logInfo("build: " + std::to_string(mPoints) + " points, " +
-            (outOfCore ? std::to_string(mRuns.size()) + " partitions on disk"
+            (outOfCore ? std::string("more than the ") + std::to_string(mCapacity) +
+                             " that fit in memory: out of core"
                        : std::string("all in memory")));
 
-    // Priority levels need every point's cell first: one pass over memory or the runs.
+    // Priority levels need every point's cell first: one pass over memory, or over the inputs
+    // (read again: cheaper than writing every point to disk and reading it back).
     mGrid = std::make_unique<PriorityGrid>(mBounds, mGridCells);
     if (outOfCore) {
-        std::vector<BuildPoint> block(1u << 16);
-        for (const TempFile& f : mRuns) {
-            const int fd = ::open(f.path.c_str(), O_RDONLY | O_CLOEXEC);
-            if (fd < 0) return ioError(f.path, "cannot open temporary file");
-            for (;;) {
-                const ssize_t r = ::read(fd, block.data(), block.size() * sizeof(BuildPoint));
-                if (r < 0 && errno == EINTR) continue;
-                if (r < 0) {
-                    ::close(fd);
-                    return ioError(f.path, "cannot read temporary file");
-                }
-                if (r == 0) break;
-                // Records are 40 bytes and reads of regular files return whole requests
-                // except at the end, which is a record boundary.
-                const std::size_t n = static_cast<std::size_t>(r) / sizeof(BuildPoint);
-                for (std::size_t i = 0; i < n; ++i) mGrid->add(block[i].pos, hashOf(block[i]));
-            }
-            ::close(fd);
-        }
+        PCVR_TRY(streamInputs(false, [&](std::span<BuildPoint> pts) -> Status {
+            for (const BuildPoint& p : pts) mGrid->add(p.pos, hashOf(p));
+            return Ok{};
+        }));
     } else {
         for (std::size_t i = 0; i < mBuffered; ++i) mGrid->add(mBuffer[i].pos, hashOf(mBuffer[i]));
     }
@@ -596,7 +659,7 @@ Result<BuildStats> Builder::run(const InputSource& inputs, std::uint64_t expecte
     };
 
     if (outOfCore) {
-        PCVR_TRY(processDisk(std::move(mRuns), 0, true));
+        PCVR_TRY(processRoot());
     } else {
         const std::span<BuildPoint> all(mBuffer.get(), mBuffered);
         KeyHistogram keys(kKeyBuckets, 0);
@@ -616,7 +679,7 @@ Result<BuildStats> Builder::run(const InputSource& inputs, std::uint64_t expecte
         buildInMemory(all, mBounds, keys, 0, mShape, *mSink, mThreads);
         PCVR_TRY(mSink->status());
     }
-    mBuffer.reset();
+    mBuffer.release();
 
     // Table and header last: until the rename, no file under the store's name exists, and the
     // temporary file lacks its magic until every payload is in place.
@@ -682,10 +745,11 @@ Result<BuildStats> Builder::run(const InputSource& inputs, std::uint64_t expecte
 
 }  // namespace
 
-Result<BuildStats> buildStore(const InputSource& inputs, const std::filesystem::path& store,
-                              const BuildOptions& options, const BuildProgressFn& progress) {
+Result<BuildStats> buildStore(std::size_t inputCount, const InputOpener& open,
+                              const std::filesystem::path& store, const BuildOptions& options,
+                              const BuildProgressFn& progress) {
     Builder builder(options, store, progress);
-    return builder.run(inputs, 0);
+    return builder.run(inputCount, open, 0);
 }
 
 Result<BuildStats> buildStore(std::span<const std::filesystem::path> inputs,
@@ -698,13 +762,9 @@ Result<BuildStats> buildStore(std::span<const std::filesystem::path> inputs,
         if (!reader) return reader.error();
         expected += (*reader)->header().declaredPoints.value_or(0);
     }
-    std::size_t next = 0;
-    const InputSource source = [&]() -> std::optional<Result<std::unique_ptr<PointReader>>> {
-        if (next == inputs.size()) return std::nullopt;
-        return openReader(inputs[next++]);
-    };
+    const InputOpener open = [&](std::size_t i) { return openReader(inputs[i]); };
     Builder builder(options, store, progress);
-    return builder.run(source, expected);
+    return builder.run(inputs.size(), open, expected);
 }
 
 Result<std::uint64_t> parseMemorySize(std::string_view text) {

@@ -52,17 +52,19 @@ struct BuildStats {
     std::uint32_t diskLevels = 0;        ///< tree levels split on disk (0: all in memory)
 };
 
-/** Opens the next input, or says there is none (nullopt) once all have been handed out. */
-using InputSource = std::function<std::optional<Result<std::unique_ptr<PointReader>>>()>;
+/** Opens input `index` (0-based) of a build. Inputs larger than memory are opened up to three
+ *  times (bounds, priority grid, root partition) and must give the same points each time. */
+using InputOpener = std::function<Result<std::unique_ptr<PointReader>>(std::size_t index)>;
 
-/** Builds a store at `store` from every point of the inputs, which must share one coordinate
- *  frame. Stores positions, RGB, intensity and classification (the attributes every input has).
- *  The store appears only when complete: it is written to a temporary file that is renamed into
- *  place, and temporary partition files are removed on success and failure alike. Reader errors
- *  come back as they are; BadInput when the inputs hold no point or options are out of range;
- *  Other on I/O failures. */
-Result<BuildStats> buildStore(const InputSource& inputs, const std::filesystem::path& store,
-                              const BuildOptions& options, const BuildProgressFn& progress = {});
+/** Builds a store at `store` from every point of the inputs 0..inputCount-1, which must share
+ *  one coordinate frame. Stores positions, RGB, intensity and classification (the attributes
+ *  every input has). The store appears only when complete: it is written to a temporary file
+ *  that is renamed into place, and temporary partition files are removed on success and failure
+ *  alike. Reader errors come back as they are; BadInput when the inputs hold no point, a
+ *  coordinate is not finite or options are out of range; Other on I/O failures. */
+Result<BuildStats> buildStore(std::size_t inputCount, const InputOpener& open,
+                              const std::filesystem::path& store, const BuildOptions& options,
+                              const BuildProgressFn& progress = {});
 
 /** buildStore over files opened with openReader, one after the other. */
 Result<BuildStats> buildStore(std::span<const std::filesystem::path> inputs,

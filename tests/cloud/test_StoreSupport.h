@@ -39,14 +39,11 @@ class ChunkReader : public cloud::PointReader {
 inline Result<cloud::BuildStats> buildFromChunks(const std::vector<cloud::PointChunk>& chunks,
                                                  const std::filesystem::path& store,
                                                  const cloud::BuildOptions& options) {
-    std::size_t next = 0;
-    const cloud::InputSource source =
-        [&]() -> std::optional<Result<std::unique_ptr<cloud::PointReader>>> {
-        if (next == chunks.size()) return std::nullopt;
-        return Result<std::unique_ptr<cloud::PointReader>>(
-            std::make_unique<ChunkReader>(chunks[next++]));
+    const cloud::InputOpener open =
+        [&](std::size_t i) -> Result<std::unique_ptr<cloud::PointReader>> {
+        return std::unique_ptr<cloud::PointReader>(std::make_unique<ChunkReader>(chunks[i]));
     };
-    return cloud::buildStore(source, store, options);
+    return cloud::buildStore(chunks.size(), open, store, options);
 }
 
 /** One stored point, decoded, with the offset it was stored as. */
