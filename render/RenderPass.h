@@ -3,6 +3,7 @@
 // execute, run in order by the StereoRenderer, each in a debug group and timed under its name.
 
 #include "core/Math.h"
+#include "render/ChunkPool.h"
 #include "render/Gl.h"
 
 #include <cstdint>
@@ -46,6 +47,10 @@ struct FrameContext {
     std::span<const GpuCloud* const> clouds;
     const RenderSettings& settings;
     std::uint64_t pointsDrawn = 0;  ///< passes that draw points add to it
+    /** Store nodes resident in pool to draw after the clouds, front to back; none without a
+     *  pool. */
+    const ChunkPool* pool = nullptr;
+    std::span<const DrawNode> nodes;
 };
 
 /** A named step of a frame. setup() runs once, before the first execute(), with the context

@@ -85,6 +85,16 @@ void StereoRenderer::prepareTargets(std::span<const View> views) {
 }
 
 FrameTimes StereoRenderer::render(std::span<const View> views) {
+    return renderFrame(views, nullptr, {});
+}
+
+FrameTimes StereoRenderer::render(std::span<const View> views, const ChunkPool& pool,
+                                  std::span<const DrawNode> nodes) {
+    return renderFrame(views, &pool, nodes);
+}
+
+FrameTimes StereoRenderer::renderFrame(std::span<const View> views, const ChunkPool* pool,
+                                       std::span<const DrawNode> nodes) {
     // Profiling numbers are the one place a clock is read: they describe the run, not its logic.
     const auto start = std::chrono::steady_clock::now();
     prepareTargets(views);
@@ -95,6 +105,8 @@ FrameTimes StereoRenderer::render(std::span<const View> views) {
     FrameTimes times;
     times.frame = mTimer.nextFrame();
     FrameContext frame{views, mTargets, clouds, mSettings};
+    frame.pool = pool;
+    frame.nodes = nodes;
     mTimer.beginFrame();
     for (const auto& pass : mPasses) {
         PassScope scope(&mTimer, pass->name());

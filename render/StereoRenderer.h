@@ -4,6 +4,7 @@
 #include "cloud/Points.h"
 #include "core/Math.h"
 #include "core/Result.h"
+#include "render/ChunkPool.h"
 #include "render/GpuTimer.h"
 #include "render/Image.h"
 #include "render/RenderPass.h"
@@ -65,6 +66,12 @@ class StereoRenderer {
      *  Views with a non-positive size or larger than GL_MAX_TEXTURE_SIZE are skipped (their
      *  target stays empty). */
     FrameTimes render(std::span<const View> views);
+    /** Like render(views), then draws the given store nodes from pool (in the order given: front
+     *  to back is fastest), each with the camera-relative transform of its own origin. Nodes
+     *  naming a chunk out of range or more points than a chunk holds are skipped. The pool must
+     *  belong to this renderer's context. */
+    FrameTimes render(std::span<const View> views, const ChunkPool& pool,
+                      std::span<const DrawNode> nodes);
     /** Waits for every frame's GPU results; the newest frame's passes, or nullopt before the
      *  first render(). */
     std::optional<TimedFrame> waitGpuTimes();
@@ -89,6 +96,8 @@ class StereoRenderer {
   private:
     explicit StereoRenderer(const RenderSettings& settings);
     void prepareTargets(std::span<const View> views);
+    FrameTimes renderFrame(std::span<const View> views, const ChunkPool* pool,
+                           std::span<const DrawNode> nodes);
 
     RenderSettings mSettings;
     GLint mMaxTextureSize = 0;

@@ -67,6 +67,24 @@ void PointPass::execute(FrameContext& frame) {
                                           sizeof(PackedPoint));
             frame.pointsDrawn += cloud->pointCount;
         }
+        if (frame.pool && !frame.nodes.empty()) {
+            const ChunkPool& pool = *frame.pool;
+            pool.vertexArray().bind();
+            for (const DrawNode& node : frame.nodes) {
+                if (node.points == 0 || node.chunk >= pool.chunkCount() ||
+                    node.points > pool.chunkPoints())
+                    continue;
+                // One uniform per node: its origin is subtracted from the eye in double, so
+                // nodes of a store at 1e7 m draw as steadily as clouds near the origin.
+                const glm::mat4 mvp = cameraRelativeMvp(frame.views[v], node.origin);
+                glProgramUniformMatrix4fv(mProgram.id(), kMvpLocation, 1, GL_FALSE,
+                                          glm::value_ptr(mvp));
+                // create() keeps chunkCount * chunkPoints below 2^31, so the first vertex fits.
+                glDrawArrays(GL_POINTS, static_cast<GLint>(node.chunk * pool.chunkPoints()),
+                             static_cast<GLsizei>(node.points));
+                frame.pointsDrawn += node.points;
+            }
+        }
     }
     glBindVertexArray(0);
     glBindFramebuffer(GL_FRAMEBUFFER, 0);

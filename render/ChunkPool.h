@@ -1,0 +1,110 @@
+#pragma once
+// A GPU pool of equal-sized chunks, one store node per chunk, in one vertex buffer.
+
+#include "cloud/Store.h"
+#include "core/Result.h"
+#include "render/Gl.h"
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <unordered_map>
+#include <vector>
+
+namespace pcvr::render {
+
+/** How a store's node points become RGBA8, the same for every node of the store so that
+ *  neighbouring nodes match. */
+struct NodeColoring {
+    /** 8 or 16: the payload's rgba8 or rgba16 (16-bit colour is reduced to 8 bits, rounded);
+     *  anything else, or a node without colour: intensity, else the height ramp. */
+    int colorDepth = 0;
+    std::uint16_t intensityMax = 65535;  ///< intensity shown as grey intensity / intensityMax
+    double zMinM = 0.0;                  ///< height ramp from blue at zMinM ...
+    double zMaxM = 0.0;                  ///< ... to red at zMaxM (world metres)
+};
+
+/** The coloring of a store: its colour depth, intensity full scale 255 when every intensity of
+ *  the root (a sample of the whole cloud) fits 8 bits and 65535 otherwise, the height ramp over
+ *  the store's bounds. */
+NodeColoring coloringFor(const cloud::StoreHeader& header, const cloud::NodePoints& root);
+
+/** One resident node to draw: a pool chunk, how many of its points, and the world position its
+ *  float offsets are relative to. */
+struct DrawNode {
+    std::uint32_t chunk = 0;
+    std::uint32_t points = 0;
+    glm::dvec3 origin{0.0};
+};
+
+/** chunkCount chunks of chunkPoints vertices each (16 bytes: float offsets and RGBA8, the
+ *  layout of StereoRenderer's clouds) in one immutable GL buffer; chunk i starts at vertex
+ *  i * chunkPoints. Callers name nodes with their own 64-bit keys (cloud::NodeKey::packed()).
+ *
+ *  Frames: beginFrame(), then use() or upload() for each node the frame draws. A chunk used in
+ *  the current frame is pinned; upload() takes a free chunk, else evicts the chunk used least
+ *  recently before this frame. Needs the GL context current that was current at create(), and
+ *  must be destroyed before it. */
+class ChunkPool {
+  public:
+    using Key = std::uint64_t;
+
+    /** chunkPoints and chunkCount >= 1, chunkPoints * chunkCount below 2^31 vertices (GLint
+     *  first vertex). BadInput when out of range; Other when GL cannot allocate the buffer. */
+    static Result<std::unique_ptr<ChunkPool>> create(std::uint32_t chunkPoints,
+                                                     std::uint32_t chunkCount);
+    ChunkPool(const ChunkPool&) = delete;
+    ChunkPool& operator=(const ChunkPool&) = delete;
+
+    /** Starts a frame: no chunk is pinned until use() or upload() pins it. */
+    void beginFrame();
+    /** The chunk holding key, pinned for this frame; nullopt when key is not resident. */
+    std::optional<std::uint32_t> use(Key key);
+    /** True when key is resident (does not pin it). */
+    bool contains(Key key) const { return mChunkOf.count(key) > 0; }
+    /** Packs points (see NodeColoring) into a chunk for key and pins it: key's own chunk if
+     *  resident, else a free one, else the least recently used unpinned one (evicted). nullopt,
+     *  uploading nothing, when points holds more than chunkPoints() points or every chunk is
+     *  pinned. */
+    std::optional<std::uint32_t> upload(Key key, const cloud::NodePoints& points,
+                                        const NodeColoring& coloring);
+
+    /** The draw entry of a resident chunk (points, origin as uploaded). */
+    DrawNode drawNode(std::uint32_t chunk) const;
+
+    std::uint32_t chunkPoints() const { return mChunkPoints; }
+    std::uint32_t chunkCount() const { return static_cast<std::uint32_t>(mChunks.size()); }
+    std::uint32_t residentCount() const { return static_cast<std::uint32_t>(mChunkOf.size()); }
+    std::uint64_t uploads() const { return mUploads; }
+    std::uint64_t evictions() const { return mEvictions; }
+
+    /** The vertex buffer and a vertex array reading it (attribute 0: offset, 1: colour). */
+    const Buffer& buffer() const { return mBuffer; }
+    const VertexArray& vertexArray() const { return mVertexArray; }
+
+  private:
+    struct Chunk {
+        bool used = false;
+        Key key = 0;
+        std::uint32_t points = 0;
+        glm::dvec3 origin{0.0};
+        std::uint64_t lastUse = 0;  ///< mClock at the last use() or upload()
+        std::uint64_t frame = 0;    ///< frame of the last use() or upload()
+    };
+
+    ChunkPool() = default;
+    void touch(std::uint32_t chunk);
+
+    std::uint32_t mChunkPoints = 0;
+    std::vector<Chunk> mChunks;
+    std::unordered_map<Key, std::uint32_t> mChunkOf;
+    std::vector<std::uint32_t> mFree;  ///< free chunks, the lowest index last
+    std::uint64_t mFrame = 1;
+    std::uint64_t mClock = 0;
+    std::uint64_t mUploads = 0;
+    std::uint64_t mEvictions = 0;
+    Buffer mBuffer;
+    VertexArray mVertexArray;
+};
+
+}  // namespace pcvr::render
