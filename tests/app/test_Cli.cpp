@@ -114,7 +114,7 @@ TEST(CliReplay, WritesBothEyesFrameTimesAndPoses) {
     EXPECT_EQ(frames[1].substr(frames[1].rfind(',') + 1), "2130");  // 1065 points, both eyes
     const auto poses = lines(dir / "out/poses.csv");
     ASSERT_EQ(poses.size(), 4u);
-    EXPECT_EQ(poses[1].substr(0, 25), "0,0,637200,848900,421.69");
+    EXPECT_EQ(poses[1].rfind("0,0,637200,848900,421.69", 0), 0u) << poses[1];
 
     for (const char* eye : {"left", "right"}) {
         auto img = render::readImage(dir / "out/frames" / (std::string("000002_") + eye + ".png"));
