@@ -1,14 +1,16 @@
 // Store build throughput and peak memory on generated scans:
 //   bench_build [--points 10M,20M,100M] [--kind aerial] [--max-memory 1G] [--node-points 16384]
-//               [--threads N] [--dir DIR] [--keep]
+//               [--threads N] [--cpus N] [--dir DIR] [--keep]
 // For each size a synthetic LAS scan is generated into DIR (not timed), then a child process
 // builds the store; its wall time and peak RSS (wait4 / getrusage of the child alone) are
-// reported. Generated files are deleted afterwards unless --keep.
+// reported. --cpus N pins the build (not the generator) to the first N CPUs, to measure a small
+// machine on a large one. Generated files are deleted afterwards unless --keep.
 
 #include "cloud/StoreBuilder.h"
 #include "cloud/SyntheticScan.h"
 #include "core/Log.h"
 
+#include <sched.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -30,6 +32,7 @@ struct Args {
     std::uint64_t maxMemory = 1ull << 30;
     std::uint32_t nodePoints = 16384;
     unsigned threads = 0;
+    unsigned cpus = 0;
     std::filesystem::path dir = std::filesystem::temp_directory_path() / "pcvr-bench-build";
     bool keep = false;
 };
@@ -72,6 +75,8 @@ bool parseArgs(int argc, char** argv, Args& a) {
             a.nodePoints = static_cast<std::uint32_t>(std::stoul(value()));
         } else if (arg == "--threads") {
             a.threads = static_cast<unsigned>(std::stoul(value()));
+        } else if (arg == "--cpus") {
+            a.cpus = static_cast<unsigned>(std::stoul(value()));
         } else if (arg == "--dir") {
             a.dir = value();
         } else if (arg == "--keep") {
@@ -94,7 +99,8 @@ int main(int argc, char** argv) {
     if (!parseArgs(argc, argv, args)) {
         std::fprintf(stderr,
                      "usage: bench_build [--points 10M,20M,100M] [--kind aerial|mobile|indoor] "
-                     "[--max-memory 1G] [--node-points K] [--threads N] [--dir DIR] [--keep]\n");
+                     "[--max-memory 1G] [--node-points K] [--threads N] [--cpus N] [--dir DIR] "
+                     "[--keep]\n");
         return 2;
     }
     auto kind = cloud::parseScanKind(args.kind);
@@ -104,8 +110,8 @@ int main(int argc, char** argv) {
     }
     std::filesystem::create_directories(args.dir);
     setLogLevel(LogLevel::Warn);
-    std::printf("%-12s %-8s %10s %10s %12s %12s %10s %s\n", "points", "kind", "gen s", "build s",
-                "M points/s", "peak RSS MB", "store MB", "mode");
+    std::printf("%-12s %-8s %8s %9s %9s %11s %12s %9s %s\n", "points", "kind", "gen s", "build s",
+                "cpu s", "M points/s", "peak RSS MB", "store MB", "mode");
     for (std::uint64_t n : args.sizes) {
         const auto las = args.dir / ("scan-" + std::to_string(n) + ".las");
         const auto store = args.dir / ("scan-" + std::to_string(n) + ".pcvr");
@@ -132,6 +138,12 @@ int main(int argc, char** argv) {
         const pid_t child = ::fork();
         if (child == 0) {
             ::close(pipeFd[0]);
+            if (args.cpus > 0) {
+                cpu_set_t set;
+                CPU_ZERO(&set);
+                for (unsigned c = 0; c < args.cpus; ++c) CPU_SET(c, &set);
+                if (::sched_setaffinity(0, sizeof(set), &set) != 0) _exit(1);
+            }
             cloud::BuildOptions options;
             options.nodePoints = args.nodePoints;
             options.maxMemoryBytes = args.maxMemory;
@@ -169,9 +181,12 @@ int main(int argc, char** argv) {
         unsigned long long bytes = 0;
         char mode[256] = {};
         std::sscanf(buffer, "%llu %255s", &bytes, mode);
-        std::printf("%-12llu %-8s %10.1f %10.2f %12.2f %12.0f %10.0f %s\n",
+        const double cpuSeconds =
+            static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+            1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+        std::printf("%-12llu %-8s %8.1f %9.2f %9.2f %11.2f %12.0f %9.0f %s\n",
                     static_cast<unsigned long long>(n), args.kind.c_str(), genSeconds, buildSeconds,
-                    static_cast<double>(n) / buildSeconds / 1e6,
+                    cpuSeconds, static_cast<double>(n) / buildSeconds / 1e6,
                     static_cast<double>(usage.ru_maxrss) / 1024.0,
                     static_cast<double>(bytes) / 1048576.0, mode);
         std::fflush(stdout);

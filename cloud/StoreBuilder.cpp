@@ -275,9 +275,9 @@ Status Builder::setUpMemory() {
     // (at most 20 MiB) for the write buffers of an on-disk split, the K-sized sample buffers and
     // per-thread payload buffers, and the rest for the points held in memory at once.
     mGridCells =
-        static_cast<std::size_t>(std::clamp<std::uint64_t>(mBudget / 16 / 4, 4096, 1u << 24));
+        static_cast<std::size_t>(std::clamp<std::uint64_t>(mBudget / 16 / 4, 4096, 1u << 22));
     mSlabBufferRecords = static_cast<std::size_t>(
-        std::clamp<std::uint64_t>(mBudget / 16 / kSlabs / sizeof(BuildPoint), 256, 32768));
+        std::clamp<std::uint64_t>(mBudget / 16 / kSlabs / sizeof(BuildPoint), 256, 8192));
     const std::uint64_t fixed = mGridCells * 4 + kSlabs * mSlabBufferRecords * sizeof(BuildPoint) +
                                 std::uint64_t{3} * k * sizeof(BuildPoint) +
                                 std::uint64_t{mThreads} * k * 32 + (8u << 20);
