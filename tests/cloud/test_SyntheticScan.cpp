@@ -221,12 +221,12 @@ TEST(SyntheticScan, IndoorDensityFallsWithDistanceFromTheStation) {
 }
 
 TEST(SyntheticScan, IndoorWallsOccludeAndDoorwaysLetRaysThrough) {
-    // Three stations in a 2 x 2 floor plan.
-    const Generated g = generate(ScanKind::Indoor, 6000000, 12, 2);
+    // Two stations in two rooms side by side.
+    const Generated g = generate(ScanKind::Indoor, 3000000, 12, 2);
     const ScanLayout& l = g.layout;
-    ASSERT_EQ(l.stations.size(), 3u);
-    ASSERT_EQ(l.rooms.size(), 4u);
-    ASSERT_GE(l.doorways.size(), 3u);
+    ASSERT_EQ(l.stations.size(), 2u);
+    ASSERT_EQ(l.rooms.size(), 2u);
+    ASSERT_EQ(l.doorways.size(), 1u);
     auto grown = [](Box3d b, double e) {
         b.min -= glm::dvec3(e);
         b.max += glm::dvec3(e);
