@@ -1,9 +1,11 @@
 // pcvr demo: the default job on bundled data. Generates a synthetic aerial scan of a city at
-// georeferenced coordinates (so large coordinates are exercised), then replays a bundled trace.
+// georeferenced coordinates (so large coordinates are exercised), builds a LOD store of it, then
+// replays a bundled trace through the store.
 
 #include "app/Commands.h"
 #include "app/Session.h"
-#include "cloud/Reader.h"
+#include "cloud/Store.h"
+#include "cloud/StoreBuilder.h"
 #include "cloud/SyntheticScan.h"
 #include "core/Log.h"
 #include "hmd/SimulatedHmd.h"
@@ -35,14 +37,25 @@ int demo(const std::string& outDir) {
         gen.origin = kDemoOrigin;
         if (Status s = cloud::writeSyntheticScan(gen, scan); !s) return reportError(s.error());
     }
-    auto info = cloud::scanCloud(scan);
-    if (!info) return reportError(info.error());
+    // The replay streams the city from a LOD store, as it would a scan of billions of points.
+    const std::filesystem::path store = out / "demo_aerial.pcvr";
+    if (!std::filesystem::exists(store)) {
+        logInfo("building " + store.string());
+        const std::filesystem::path inputs[1] = {scan};
+        auto built = cloud::buildStore(inputs, store, cloud::BuildOptions{});
+        if (!built) return reportError(built.error());
+    }
+    Box3d b;
+    {
+        auto opened = cloud::Store::open(store);
+        if (!opened) return reportError(opened.error());
+        b = (*opened)->header().bounds;
+    }
 
     // Stand above the south edge of the city, looking north over it.
-    const Box3d& b = info->bounds;
     Scene scene;
     scene.file = "demo";
-    scene.clouds = {scan};
+    scene.clouds = {store};
     scene.startGiven = true;
     scene.start.positionWorld = {b.center().x, b.min.y - 0.1 * b.size().y, b.max.z + 30.0};
     scene.start.headingDeg = 0.0;
@@ -62,7 +75,8 @@ int demo(const std::string& outDir) {
     if (!summary) return reportError(summary.error());
     std::cout << "pcvr demo: replayed " << summary->frames << " stereo frames of "
               << summary->pointsLoaded << " points (mean " << summary->meanCpuMs << " ms CPU, "
-              << summary->meanGpuMs << " ms GPU per frame)\n"
+              << summary->meanGpuMs << " ms GPU per frame; first frame " << summary->firstFrameMs
+              << " ms after opening the store)\n"
               << "  frames: " << (options.outDir / "frames").string() << "\n"
               << "  frame times: " << (options.outDir / "frames.csv").string() << "\n"
               << "  poses: " << (options.outDir / "poses.csv").string() << "\n";

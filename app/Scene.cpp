@@ -103,6 +103,18 @@ Result<Scene> parseScene(const json& doc, const std::string& file,
             scene.background = glm::vec3(glm::clamp(*b, 0.0, 1.0));
         }
     }
+    if (doc.contains("budget")) {
+        const json& b = doc["budget"];
+        if (!b.is_object()) return badInput(file, "budget", "must be an object");
+        if (b.contains("points")) {
+            const json& n = b["points"];
+            const std::uint64_t top = Scene::kMaxBudgetPoints;
+            if (!n.is_number_integer() || n.get<std::int64_t>() < 1 || n.get<std::uint64_t>() > top)
+                return badInput(file, "budget.points",
+                                "must be an integer from 1 to " + std::to_string(top));
+            scene.budgetPoints = n.get<std::uint64_t>();
+        }
+    }
     if (doc.contains("locomotion")) {
         auto loco = locomotion::parseConfig(doc["locomotion"], file);
         if (!loco) return loco.error();

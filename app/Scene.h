@@ -5,6 +5,7 @@
 #include "core/Rig.h"
 #include "locomotion/Config.h"
 
+#include <cstdint>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -14,9 +15,13 @@ namespace pcvr::app {
 
 struct Scene {
     static constexpr int kVersion = 1;
-    std::filesystem::path file;                 ///< where it was read from
-    std::vector<std::filesystem::path> clouds;  ///< resolved against the scene file's folder
-    Rig start;                                  ///< the rig at the first frame
+    /** Largest "budget.points" a scene may ask for (the GPU chunk pool holds about twice it). */
+    static constexpr std::uint64_t kMaxBudgetPoints = 200'000'000;
+    std::filesystem::path file;  ///< where it was read from
+    /** Point cloud files or LOD stores (cloud::isStoreFile), resolved against the scene file's
+     *  folder. */
+    std::vector<std::filesystem::path> clouds;
+    Rig start;                ///< the rig at the first frame
     bool startGiven = false;  ///< false: start at the clouds' centre, on the ground
     std::string hmdProfile = "vive";
     double ipdM = 0.064;
@@ -24,6 +29,9 @@ struct Scene {
     float pointSizePx = 2.0f;
     glm::vec3 background{0.0f};
     locomotion::Config locomotion;  ///< technique and settings; default: real walking
+    /** Points drawn per frame from all the scene's stores together (both eyes see the same
+     *  selection); plain files are drawn whole and not counted. */
+    std::uint64_t budgetPoints = 2'000'000;
 };
 
 /** Reads a scene file. Errors say `file: key: what`. */

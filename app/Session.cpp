@@ -1,9 +1,13 @@
 #include "app/Session.h"
 
 #include "cloud/Reader.h"
+#include "cloud/Selector.h"
+#include "cloud/Store.h"
+#include "cloud/Streamer.h"
 #include "core/Log.h"
 #include "locomotion/Locomotion.h"
 #include "locomotion/SurfacePick.h"
+#include "render/ChunkPool.h"
 #include "render/GlContext.h"
 #include "render/Image.h"
 #include "render/StereoRenderer.h"
@@ -17,8 +21,115 @@
 namespace pcvr::app {
 namespace {
 
-/** Clouds are held whole in memory until the LOD store replaces this path. */
+/** Plain files are held whole in memory; larger ones have to be built into a LOD store. */
 constexpr std::size_t kMaxReplayPoints = std::size_t{200} << 20;
+/** Points of a store's top levels given to the surface pick (the whole store would not fit). */
+constexpr std::uint64_t kStorePickPoints = 1'000'000;
+/** Largest GPU chunk pool, in points (16 bytes each): 4 GiB. */
+constexpr std::uint64_t kMaxPoolPoints = std::uint64_t{1} << 28;
+/** Decoded RAM bytes per store point at most: float offsets, RGBA16, intensity, class. */
+constexpr std::uint64_t kDecodedBytesPerPoint = 12 + 8 + 2 + 1;
+
+/** The scene's LOD stores on their way to the screen: each frame selects nodes for both eyes
+ *  under the scene's budget, loads them synchronously (a replay must not depend on disk speed),
+ *  uploads what the GPU pool lacks and draws them front to back. */
+class StoreClouds {
+  public:
+    /** Needs the renderer's GL context current. */
+    static Result<std::unique_ptr<StoreClouds>> create(
+        std::vector<std::unique_ptr<cloud::Store>> stores, std::uint64_t budgetPoints) {
+        std::unique_ptr<StoreClouds> s(new StoreClouds());
+        s->mStores = std::move(stores);
+        std::uint32_t minK = ~0u, maxK = 1;
+        std::vector<const cloud::Store*> raw;
+        for (const auto& store : s->mStores) {
+            raw.push_back(store.get());
+            s->mTables.push_back(store->nodes());
+            minK = std::min(minK, std::max(1u, store->header().nodePoints));
+            maxK = std::max(maxK, store->header().nodePoints);
+            // The root samples the whole cloud: it fixes the intensity scale for every node.
+            auto root = store->readNode(0);
+            if (!root) return root.error();
+            s->mColoring.push_back(render::coloringFor(store->header(), *root));
+        }
+        cloud::SelectorSettings select;
+        select.pointBudget = budgetPoints;
+        s->mSelector.setSettings(select);
+
+        // A frame takes at most budget / K nodes plus one partial leaf per store; twice that
+        // keeps the last frames' nodes on the GPU while the view moves.
+        const std::uint64_t frameNodes = budgetPoints / minK + s->mStores.size();
+        std::uint64_t chunks = 2 * frameNodes + 16;
+        if (chunks * maxK > kMaxPoolPoints) {
+            chunks = std::max<std::uint64_t>(1, kMaxPoolPoints / maxK);
+            logWarn("stores of " + std::to_string(minK) + " to " + std::to_string(maxK) +
+                    " points per node: the GPU pool holds " + std::to_string(chunks) +
+                    " nodes, fewer than a frame may select");
+        }
+        auto pool = render::ChunkPool::create(maxK, static_cast<std::uint32_t>(chunks));
+        if (!pool) return pool.error();
+        s->mPool = std::move(pool).value();
+
+        cloud::StreamerSettings stream;
+        stream.synchronous = true;
+        stream.cacheBytes = std::max<std::uint64_t>(
+            std::uint64_t{64} << 20,
+            3 * (budgetPoints + s->mStores.size() * maxK) * kDecodedBytesPerPoint);
+        s->mStreamer = std::make_unique<cloud::Streamer>(std::move(raw), stream);
+        return s;
+    }
+
+    /** One frame for views; the first failed node read is the error. */
+    Result<render::FrameTimes> render(render::StereoRenderer& renderer,
+                                      std::span<const View> views) {
+        mSelector.select(mTables, views, mSelection);
+        mKeys.resize(mSelection.nodes.size());
+        for (const cloud::SelectedNode& n : mSelection.nodes) mKeys[n.rank] = {n.cloud, n.node};
+        mStreamer->request(mKeys);
+        if (std::vector<Error> errors = mStreamer->takeErrors(); !errors.empty())
+            return errors.front();
+        mPool->beginFrame();
+        mDraw.clear();
+        for (const cloud::SelectedNode& n : mSelection.nodes) {
+            const cloud::NodeKey key{n.cloud, n.node};
+            std::optional<std::uint32_t> chunk = mPool->use(key.packed());
+            if (!chunk) {
+                const std::shared_ptr<const cloud::NodePoints> points = mStreamer->find(key);
+                if (!points) continue;
+                chunk = mPool->upload(key.packed(), *points, mColoring[n.cloud]);
+                if (!chunk) continue;
+            }
+            mDraw.push_back(mPool->drawNode(*chunk));
+        }
+        return renderer.render(views, *mPool, mDraw);
+    }
+
+  private:
+    StoreClouds() = default;
+
+    std::vector<std::unique_ptr<cloud::Store>> mStores;
+    std::vector<std::span<const cloud::StoreNode>> mTables;
+    std::vector<render::NodeColoring> mColoring;
+    cloud::Selector mSelector;
+    cloud::Selection mSelection;
+    std::unique_ptr<cloud::Streamer> mStreamer;
+    std::unique_ptr<render::ChunkPool> mPool;
+    std::vector<cloud::NodeKey> mKeys;
+    std::vector<render::DrawNode> mDraw;
+};
+
+/** The points of a store's first nodes (its coarsest levels), up to kStorePickPoints. */
+Status addTopLevels(const cloud::Store& store, std::vector<glm::dvec3>& out) {
+    std::uint64_t taken = 0;
+    for (std::uint32_t i = 0; i < store.nodes().size(); ++i) {
+        if (taken + store.nodes()[i].points > kStorePickPoints && taken > 0) break;
+        auto node = store.readNode(i);
+        if (!node) return node.error();
+        for (std::size_t j = 0; j < node->size(); ++j) out.push_back(node->position(j));
+        taken += node->size();
+    }
+    return Ok{};
+}
 
 /** A CSV written under a temporary name and renamed into place by commit(). */
 class CsvFile {
@@ -83,9 +194,26 @@ Result<ReplaySummary> runReplay(const Scene& scene, hmd::Hmd& hmd, const ReplayO
     Box3d bounds;
     locomotion::Config loco = scene.locomotion;
     std::vector<glm::dvec3> pickPoints;  // only when the scene snaps targets to the surface
+    const auto loadStart = std::chrono::steady_clock::now();
+    std::vector<std::unique_ptr<cloud::Store>> stores;
     for (const std::filesystem::path& file : scene.clouds) {
+        if (cloud::isStoreFile(file)) {
+            auto store = cloud::Store::open(file);
+            if (!store) return store.error();
+            if (loco.settings.snapToSurface) PCVR_TRY(addTopLevels(**store, pickPoints));
+            bounds.extend((*store)->header().bounds);
+            summary.pointsLoaded += (*store)->header().points;
+            stores.push_back(std::move(store).value());
+            continue;
+        }
         auto info = cloud::scanCloud(file);
         if (!info) return info.error();
+        if (info->points > kMaxReplayPoints)
+            return badInput(file.string(), "",
+                            std::to_string(info->points) + " points are more than a plain file " +
+                                "may hold here (" + std::to_string(kMaxReplayPoints) +
+                                "); build a LOD store with `pcvr build " + file.string() +
+                                " -o STORE` and name the store in the scene");
         auto points = cloud::readAll(file, kMaxReplayPoints);
         if (!points) return points.error();
         if (loco.settings.snapToSurface)
@@ -93,6 +221,13 @@ Result<ReplaySummary> runReplay(const Scene& scene, hmd::Hmd& hmd, const ReplayO
         (*renderer)->addCloud(*points, info->colorDepth);
         bounds.extend(info->bounds);
         summary.pointsLoaded += points->size();
+    }
+
+    std::unique_ptr<StoreClouds> storeClouds;
+    if (!stores.empty()) {
+        auto created = StoreClouds::create(std::move(stores), scene.budgetPoints);
+        if (!created) return created.error();
+        storeClouds = std::move(created).value();
     }
 
     std::error_code ec;
@@ -127,7 +262,21 @@ Result<ReplaySummary> runReplay(const Scene& scene, hmd::Hmd& hmd, const ReplayO
         const auto cpuStart = std::chrono::steady_clock::now();
         locomotion.update(input, rig);
         const std::array<View, 2> views = hmd::eyeViews(hmd, rig, input.head.pose);
-        const render::FrameTimes times = (*renderer)->render(views);
+        render::FrameTimes times;
+        if (storeClouds) {
+            auto frame = storeClouds->render(**renderer, views);
+            if (!frame) return frame.error();
+            times = std::move(frame).value();
+        } else {
+            times = (*renderer)->render(views);
+        }
+        if (summary.frames == 0) {
+            summary.firstFrameMs = std::chrono::duration<double, std::milli>(
+                                       std::chrono::steady_clock::now() - loadStart)
+                                       .count();
+            logInfo("first frame " + std::to_string(summary.firstFrameMs) +
+                    " ms after opening the clouds");
+        }
         PCVR_TRY(hmd.submit((*renderer)->colorTexture(0), (*renderer)->colorTexture(1)));
         const double cpuMs =
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - cpuStart)

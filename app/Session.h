@@ -23,6 +23,9 @@ struct ReplaySummary {
     std::uint64_t pointsLoaded = 0;
     double meanCpuMs = 0.0;
     double meanGpuMs = 0.0;
+    /** Wall time from opening the clouds to the end of the first frame's render (stores: only
+     *  the nodes that frame selects are read). */
+    double firstFrameMs = 0.0;
 };
 
 /** Runs a whole replay headlessly: loads the scene's clouds, steps the headset until it ends,

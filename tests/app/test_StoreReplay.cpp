@@ -1,0 +1,157 @@
+// pcvr replay through a LOD store: `pcvr build`, a scene naming the store with a point budget,
+// frames.csv counting the points drawn, determinism, bad budgets and damaged stores.
+
+#include "cloud/Store.h"
+#include "render/Image.h"
+#include "tests/app/RunPcvr.h"
+#include "tests/support/TestData.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+
+namespace pcvr::test {
+namespace {
+
+using nlohmann::json;
+
+/** The small coloured Autzen file (1065 points) as a store of 64-point nodes. */
+std::filesystem::path buildStore(const std::filesystem::path& dir) {
+    const auto store = dir / "autzen.pcvr";
+    const RunResult r = runPcvr({"build", sharedData("las/1.2-with-color.las").string(), "-o",
+                                 store.string(), "--node-points", "64", "--quiet"});
+    EXPECT_EQ(r.exitCode, 0) << r.err;
+    return store;
+}
+
+std::filesystem::path writeScene(const std::filesystem::path& dir, const std::string& name,
+                                 const std::filesystem::path& cloud, const json& budget) {
+    json scene = {{"format", "pcvr-scene"},
+                  {"version", 1},
+                  {"clouds", {{{"path", cloud.string()}}}},
+                  {"start", {{"position", {637200.0, 848900.0, 420.0}}, {"heading_deg", 0.0}}},
+                  {"render", {{"point_size_px", 3}}}};
+    if (!budget.is_null()) scene["budget"] = budget;
+    const auto file = dir / name;
+    std::ofstream(file) << scene.dump(1);
+    return file;
+}
+
+std::filesystem::path writeTrace(const std::filesystem::path& dir) {
+    const json trace = {
+        {"format", "pcvr-trace"},
+        {"version", 1},
+        {"samples",
+         {{{"t_ns", 0}, {"head", {{"position", {0, 1.7, 0}}, {"orientation", {1, 0, 0, 0}}}}},
+          {{"t_ns", 30'000'000},
+           {"head", {{"position", {0.3, 1.7, -0.5}}, {"orientation", {1, 0, 0, 0}}}}}}}};
+    const auto file = dir / "trace.json";
+    std::ofstream(file) << trace.dump(1);
+    return file;
+}
+
+/** The points column of frames.csv, one entry per frame. */
+std::vector<std::uint64_t> pointsColumn(const std::filesystem::path& csv) {
+    std::ifstream in(csv);
+    std::vector<std::uint64_t> out;
+    std::string line;
+    std::getline(in, line);
+    EXPECT_EQ(line, "frame,t_ns,cpu_ms,gpu_ms,points");
+    while (std::getline(in, line)) out.push_back(std::stoull(line.substr(line.rfind(',') + 1)));
+    return out;
+}
+
+RunResult replay(const std::filesystem::path& scene, const std::filesystem::path& trace,
+                 const std::filesystem::path& out) {
+    return runPcvr({"replay", scene.string(), "--trace", trace.string(), "--out", out.string()});
+}
+
+TEST(StoreReplay, DrawsTheSelectionUnderTheBudget) {
+    const auto dir = scratchDir("store_replay");
+    const auto store = buildStore(dir);
+    const auto trace = writeTrace(dir);
+
+    // A budget above the store's size: every visible node, at most all points in both eyes.
+    RunResult r =
+        replay(writeScene(dir, "all.json", store, {{"points", 100000}}), trace, dir / "all");
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    const auto all = pointsColumn(dir / "all/frames.csv");
+    ASSERT_EQ(all.size(), 3u);
+    for (std::uint64_t p : all) {
+        EXPECT_GT(p, 0u);
+        EXPECT_LE(p, 2u * 1065u);
+    }
+    // 300 points: at most four 64-point nodes, the same selection for both eyes.
+    r = replay(writeScene(dir, "small.json", store, {{"points", 300}}), trace, dir / "small");
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    const auto small = pointsColumn(dir / "small/frames.csv");
+    ASSERT_EQ(small.size(), 3u);
+    for (std::size_t i = 0; i < small.size(); ++i) {
+        EXPECT_GT(small[i], 0u);
+        EXPECT_LE(small[i], 2u * 300u);
+        EXPECT_LT(small[i], all[i]);
+    }
+    for (const char* eye : {"left", "right"}) {
+        auto img = render::readImage(dir / "all/frames" / (std::string("000002_") + eye + ".png"));
+        ASSERT_TRUE(img.ok()) << img.error().message();
+        std::size_t lit = 0;
+        for (int y = 0; y < img->height; ++y)
+            for (int x = 0; x < img->width; ++x)
+                if (img->at(x, y, 0) + img->at(x, y, 1) + img->at(x, y, 2) > 0) ++lit;
+        EXPECT_GT(lit, 500u) << eye << " eye shows no points";
+    }
+}
+
+TEST(StoreReplay, IsDeterministic) {
+    const auto dir = scratchDir("store_replay_twice");
+    const auto store = buildStore(dir);
+    const auto trace = writeTrace(dir);
+    const auto scene = writeScene(dir, "scene.json", store, {{"points", 500}});
+    ASSERT_EQ(replay(scene, trace, dir / "a").exitCode, 0);
+    ASSERT_EQ(replay(scene, trace, dir / "b").exitCode, 0);
+    EXPECT_EQ(pointsColumn(dir / "a/frames.csv"), pointsColumn(dir / "b/frames.csv"));
+    for (const char* eye : {"left", "right"}) {
+        const std::string name = std::string("frames/000002_") + eye + ".png";
+        auto a = render::readImage(dir / "a" / name);
+        auto b = render::readImage(dir / "b" / name);
+        ASSERT_TRUE(a.ok() && b.ok());
+        EXPECT_EQ(a->pixels, b->pixels) << name;
+    }
+}
+
+TEST(StoreReplay, BadBudgetIsBadInput) {
+    const auto dir = scratchDir("store_replay_budget");
+    const auto trace = writeTrace(dir);
+    const auto las = sharedData("las/1.2-with-color.las");
+    for (const json& budget : {json{{"points", 0}}, json{{"points", -5}}, json{{"points", 1.5}},
+                               json{{"points", "many"}}, json{{"points", 1e12}}, json(7)}) {
+        const auto scene = writeScene(dir, "scene.json", las, budget);
+        const RunResult r = replay(scene, trace, dir / "out");
+        EXPECT_EQ(r.exitCode, 2) << budget.dump();
+        EXPECT_NE(r.err.find("budget"), std::string::npos) << r.err;
+    }
+}
+
+TEST(StoreReplay, DamagedNodeIsBadInputNotACrash) {
+    const auto dir = scratchDir("store_replay_damaged");
+    const auto store = buildStore(dir);
+    std::uint64_t rootPayload = 0;
+    {
+        auto opened = cloud::Store::open(store);
+        ASSERT_TRUE(opened.ok()) << opened.error().message();
+        rootPayload = (*opened)->nodes()[0].offset;
+    }
+    std::string bytes = readFile(store);
+    bytes[rootPayload + 3] = static_cast<char>(bytes[rootPayload + 3] ^ 0x41);
+    const auto damaged = dir / "damaged.pcvr";
+    writeFile(damaged, bytes);
+    const RunResult r =
+        replay(writeScene(dir, "scene.json", damaged, nullptr), writeTrace(dir), dir / "out");
+    EXPECT_EQ(r.exitCode, 2) << r.err;
+    EXPECT_NE(r.err.find("damaged.pcvr"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("node 0"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace pcvr::test
