@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cassert>
 #include <cctype>
 #include <cerrno>
@@ -651,10 +652,11 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
     if (out.fd < 0) return ioError(out.file, "cannot create the store's temporary file");
     mSink = std::make_unique<NodeSink>(out.fd, out.file.string(), mShape, mAttributes, mColorDepth,
                                        payloadOffset);
-    std::uint64_t lastReport = 0;
+    // Nodes are emitted from several threads: claim each report step with one atomic exchange.
+    std::atomic<std::uint64_t> lastReport{0};
     mSink->onEmitted = [&](std::uint64_t done) {
-        if (done - lastReport < (1u << 20) && done != mPoints) return;
-        lastReport = done;
+        const std::uint64_t step = done >> 20;
+        if (step == lastReport.exchange(step) && done != mPoints) return;
         mProgress.report("building", done, mPoints);
     };
 
