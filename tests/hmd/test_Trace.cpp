@@ -62,6 +62,25 @@ TEST(Trace, MalformedTracesNameTheSample) {
     EXPECT_EQ(errorOf(traceDoc(json::array())), "t.json: samples must be a non-empty array");
 }
 
+TEST(Trace, MalformedHeaderFieldsAreNamed) {
+    json t = traceDoc({sample(0, {0, 0, 0})});
+    t["timing"] = "vsync";
+    EXPECT_EQ(errorOf(t), "t.json: timing must be \"refresh\" or \"samples\"");
+    t["timing"] = "samples";
+    EXPECT_EQ(errorOf(t), "ok");
+    json e = traceDoc({sample(0, {0, 0, 0})});
+    e["effects"] = json::array();
+    EXPECT_EQ(errorOf(e), "t.json: effects must be an object");
+    json p = traceDoc({sample(0, {0, 0, 0})});
+    p["profile"] = 3;
+    EXPECT_EQ(errorOf(p), "t.json: profile must be a string");
+    json r = {
+        {"format", "pcvr-trace"}, {"version", 1}, {"script", {"hold 1 s"}}, {"rate_hz", nullptr}};
+    EXPECT_EQ(errorOf(r), "t.json: rate_hz must be a number");
+    r["rate_hz"] = -5;
+    EXPECT_EQ(errorOf(r), "t.json: sample rate must be positive");
+}
+
 TEST(Trace, RenormalisesQuaternionsWithinTolerance) {
     const double s = 1.0 + kQuaternionNormTolerance / 2;
     auto t = parseTrace(traceDoc({sample(0, {0, 0, 0}, {s, 0, 0, 0})}), "t.json");
