@@ -29,94 +29,8 @@ constexpr std::uint64_t kStorePickPoints = 1'000'000;
 constexpr std::uint64_t kMaxPoolPoints = std::uint64_t{1} << 28;
 /** Decoded RAM bytes per store point at most: float offsets, RGBA16, intensity, class. */
 constexpr std::uint64_t kDecodedBytesPerPoint = 12 + 8 + 2 + 1;
-
-/** The scene's LOD stores on their way to the screen: each frame selects nodes for both eyes
- *  under the scene's budget, loads them synchronously (a replay must not depend on disk speed),
- *  uploads what the GPU pool lacks and draws them front to back. */
-class StoreClouds {
-  public:
-    /** Needs the renderer's GL context current. */
-    static Result<std::unique_ptr<StoreClouds>> create(
-        std::vector<std::unique_ptr<cloud::Store>> stores, std::uint64_t budgetPoints) {
-        std::unique_ptr<StoreClouds> s(new StoreClouds());
-        s->mStores = std::move(stores);
-        std::uint32_t minK = ~0u, maxK = 1;
-        std::vector<const cloud::Store*> raw;
-        for (const auto& store : s->mStores) {
-            raw.push_back(store.get());
-            s->mTables.push_back(store->nodes());
-            minK = std::min(minK, std::max(1u, store->header().nodePoints));
-            maxK = std::max(maxK, store->header().nodePoints);
-            // The root samples the whole cloud: it fixes the intensity scale for every node.
-            auto root = store->readNode(0);
-            if (!root) return root.error();
-            s->mColoring.push_back(render::coloringFor(store->header(), *root));
-        }
-        cloud::SelectorSettings select;
-        select.pointBudget = budgetPoints;
-        s->mSelector.setSettings(select);
-
-        // A frame takes at most budget / K nodes plus one partial leaf per store; twice that
-        // keeps the last frames' nodes on the GPU while the view moves.
-        const std::uint64_t frameNodes = budgetPoints / minK + s->mStores.size();
-        std::uint64_t chunks = 2 * frameNodes + 16;
-        if (chunks * maxK > kMaxPoolPoints) {
-            chunks = std::max<std::uint64_t>(1, kMaxPoolPoints / maxK);
-            logWarn("stores of " + std::to_string(minK) + " to " + std::to_string(maxK) +
-                    " points per node: the GPU pool holds " + std::to_string(chunks) +
-                    " nodes, fewer than a frame may select");
-        }
-        auto pool = render::ChunkPool::create(maxK, static_cast<std::uint32_t>(chunks));
-        if (!pool) return pool.error();
-        s->mPool = std::move(pool).value();
-
-        cloud::StreamerSettings stream;
-        stream.synchronous = true;
-        stream.cacheBytes = std::max<std::uint64_t>(
-            std::uint64_t{64} << 20,
-            3 * (budgetPoints + s->mStores.size() * maxK) * kDecodedBytesPerPoint);
-        s->mStreamer = std::make_unique<cloud::Streamer>(std::move(raw), stream);
-        return s;
-    }
-
-    /** One frame for views; the first failed node read is the error. */
-    Result<render::FrameTimes> render(render::StereoRenderer& renderer,
-                                      std::span<const View> views) {
-        mSelector.select(mTables, views, mSelection);
-        mKeys.resize(mSelection.nodes.size());
-        for (const cloud::SelectedNode& n : mSelection.nodes) mKeys[n.rank] = {n.cloud, n.node};
-        mStreamer->request(mKeys);
-        if (std::vector<Error> errors = mStreamer->takeErrors(); !errors.empty())
-            return errors.front();
-        mPool->beginFrame();
-        mDraw.clear();
-        for (const cloud::SelectedNode& n : mSelection.nodes) {
-            const cloud::NodeKey key{n.cloud, n.node};
-            std::optional<std::uint32_t> chunk = mPool->use(key.packed());
-            if (!chunk) {
-                const std::shared_ptr<const cloud::NodePoints> points = mStreamer->find(key);
-                if (!points) continue;
-                chunk = mPool->upload(key.packed(), *points, mColoring[n.cloud]);
-                if (!chunk) continue;
-            }
-            mDraw.push_back(mPool->drawNode(*chunk));
-        }
-        return renderer.render(views, *mPool, mDraw);
-    }
-
-  private:
-    StoreClouds() = default;
-
-    std::vector<std::unique_ptr<cloud::Store>> mStores;
-    std::vector<std::span<const cloud::StoreNode>> mTables;
-    std::vector<render::NodeColoring> mColoring;
-    cloud::Selector mSelector;
-    cloud::Selection mSelection;
-    std::unique_ptr<cloud::Streamer> mStreamer;
-    std::unique_ptr<render::ChunkPool> mPool;
-    std::vector<cloud::NodeKey> mKeys;
-    std::vector<render::DrawNode> mDraw;
-};
+/** Chunk uploads per live frame (replays upload all): 32 nodes of 16 Ki points are 8 MiB. */
+constexpr std::uint32_t kLiveUploadsPerFrame = 32;
 
 /** The points of a store's first nodes (its coarsest levels), up to kStorePickPoints. */
 Status addTopLevels(const cloud::Store& store, std::vector<glm::dvec3>& out) {
@@ -167,6 +81,81 @@ std::string frameName(std::int64_t frame, const char* eye) {
 }
 
 }  // namespace
+
+Result<std::unique_ptr<StoreClouds>> StoreClouds::create(
+    std::vector<std::unique_ptr<cloud::Store>> stores, std::uint64_t budgetPoints,
+    bool synchronous) {
+    std::unique_ptr<StoreClouds> s(new StoreClouds());
+    s->mStores = std::move(stores);
+    s->mSynchronous = synchronous;
+    std::uint32_t minK = ~0u, maxK = 1;
+    std::vector<const cloud::Store*> raw;
+    for (const auto& store : s->mStores) {
+        raw.push_back(store.get());
+        s->mTables.push_back(store->nodes());
+        minK = std::min(minK, std::max(1u, store->header().nodePoints));
+        maxK = std::max(maxK, store->header().nodePoints);
+        // The root samples the whole cloud: it fixes the intensity scale for every node.
+        auto root = store->readNode(0);
+        if (!root) return root.error();
+        s->mColoring.push_back(render::coloringFor(store->header(), *root));
+    }
+    cloud::SelectorSettings select;
+    select.pointBudget = budgetPoints;
+    s->mSelector.setSettings(select);
+
+    // A frame takes at most budget / K nodes plus one partial leaf per store; twice that keeps
+    // the last frames' nodes on the GPU while the view moves.
+    const std::uint64_t frameNodes = budgetPoints / minK + s->mStores.size();
+    std::uint64_t chunks = 2 * frameNodes + 16;
+    if (chunks * maxK > kMaxPoolPoints) {
+        chunks = std::max<std::uint64_t>(1, kMaxPoolPoints / maxK);
+        logWarn("stores of " + std::to_string(minK) + " to " + std::to_string(maxK) +
+                " points per node: the GPU pool holds " + std::to_string(chunks) +
+                " nodes, fewer than a frame may select");
+    }
+    auto pool = render::ChunkPool::create(maxK, static_cast<std::uint32_t>(chunks));
+    if (!pool) return pool.error();
+    s->mPool = std::move(pool).value();
+
+    cloud::StreamerSettings stream;
+    stream.synchronous = synchronous;
+    stream.cacheBytes = std::max<std::uint64_t>(
+        std::uint64_t{64} << 20,
+        3 * (budgetPoints + s->mStores.size() * maxK) * kDecodedBytesPerPoint);
+    s->mStreamer = std::make_unique<cloud::Streamer>(std::move(raw), stream);
+    return s;
+}
+
+StoreClouds::~StoreClouds() = default;
+
+Result<render::FrameTimes> StoreClouds::render(render::StereoRenderer& renderer,
+                                               std::span<const View> views) {
+    mSelector.select(mTables, views, mSelection);
+    mKeys.resize(mSelection.nodes.size());
+    for (const cloud::SelectedNode& n : mSelection.nodes) mKeys[n.rank] = {n.cloud, n.node};
+    mStreamer->request(mKeys);
+    if (std::vector<Error> errors = mStreamer->takeErrors(); !errors.empty()) return errors.front();
+    mPool->beginFrame();
+    mDraw.clear();
+    // Pin the resident nodes first so that no upload of this frame evicts one of them. Live
+    // sessions then upload the most important missing nodes, a few per frame, so that one frame
+    // never stalls on a burst of uploads; replays upload all of them.
+    for (const cloud::NodeKey& key : mKeys) mPool->use(key.packed());
+    std::uint32_t uploads = 0;
+    for (const cloud::NodeKey& key : mKeys) {
+        if (mPool->contains(key.packed())) continue;
+        if (!mSynchronous && uploads >= kLiveUploadsPerFrame) break;
+        const std::shared_ptr<const cloud::NodePoints> points = mStreamer->find(key);
+        if (!points) continue;
+        if (mPool->upload(key.packed(), *points, mColoring[key.store])) ++uploads;
+    }
+    for (const cloud::SelectedNode& n : mSelection.nodes)
+        if (std::optional<std::uint32_t> chunk =
+                mPool->use(cloud::NodeKey{n.cloud, n.node}.packed()))
+            mDraw.push_back(mPool->drawNode(*chunk));
+    return renderer.render(views, *mPool, mDraw);
+}
 
 Rig startRig(const Scene& scene, const Box3d& bounds) {
     Rig rig = scene.start;
@@ -225,7 +214,8 @@ Result<ReplaySummary> runReplay(const Scene& scene, hmd::Hmd& hmd, const ReplayO
 
     std::unique_ptr<StoreClouds> storeClouds;
     if (!stores.empty()) {
-        auto created = StoreClouds::create(std::move(stores), scene.budgetPoints);
+        auto created =
+            StoreClouds::create(std::move(stores), scene.budgetPoints, /*synchronous=*/true);
         if (!created) return created.error();
         storeClouds = std::move(created).value();
     }

@@ -2,10 +2,18 @@
 // The session loop shared by replay, demo and view: headset -> rig -> views -> renderer -> files.
 
 #include "app/Scene.h"
+#include "cloud/Selector.h"
+#include "cloud/Store.h"
+#include "cloud/Streamer.h"
 #include "hmd/Hmd.h"
+#include "render/ChunkPool.h"
+#include "render/StereoRenderer.h"
 
 #include <filesystem>
+#include <memory>
 #include <optional>
+#include <span>
+#include <vector>
 
 namespace pcvr::app {
 
@@ -26,6 +34,45 @@ struct ReplaySummary {
     /** Wall time from opening the clouds to the end of the first frame's render (stores: only
      *  the nodes that frame selects are read). */
     double firstFrameMs = 0.0;
+};
+
+/** A scene's LOD stores on their way to the screen. Each frame selects nodes for all its views
+ *  under the scene's point budget (cloud::Selector), asks the streamer for them in priority
+ *  order, uploads what the GPU chunk pool lacks and draws the resident ones front to back.
+ *  Synchronous (replays): every selected node is read and uploaded before the frame is drawn, so
+ *  a replay does not depend on disk speed. Asynchronous (live sessions): IO threads read in the
+ *  background, a few uploads per frame, and nodes not yet resident are left out of the frame. */
+class StoreClouds {
+  public:
+    /** Needs the renderer's GL context current (it allocates the chunk pool) and stays bound to
+     *  it. Reads every store's root for its colouring; read errors are returned. */
+    static Result<std::unique_ptr<StoreClouds>> create(
+        std::vector<std::unique_ptr<cloud::Store>> stores, std::uint64_t budgetPoints,
+        bool synchronous);
+    ~StoreClouds();
+    StoreClouds(const StoreClouds&) = delete;
+    StoreClouds& operator=(const StoreClouds&) = delete;
+
+    /** Selects, streams, uploads and draws one frame; the first failed node read is the error
+     *  (BadInput `store: byte N: node I: what` for a damaged store). */
+    Result<render::FrameTimes> render(render::StereoRenderer& renderer,
+                                      std::span<const View> views);
+    /** The last frame's selection. */
+    const cloud::Selection& selection() const { return mSelection; }
+
+  private:
+    StoreClouds() = default;
+
+    std::vector<std::unique_ptr<cloud::Store>> mStores;
+    std::vector<std::span<const cloud::StoreNode>> mTables;
+    std::vector<render::NodeColoring> mColoring;
+    bool mSynchronous = true;
+    cloud::Selector mSelector;
+    cloud::Selection mSelection;
+    std::unique_ptr<cloud::Streamer> mStreamer;
+    std::unique_ptr<render::ChunkPool> mPool;
+    std::vector<cloud::NodeKey> mKeys;  ///< the selection in rank order
+    std::vector<render::DrawNode> mDraw;
 };
 
 /** Runs a whole replay headlessly: loads the scene's clouds, steps the headset until it ends,
