@@ -23,7 +23,7 @@ GpuTimer::GpuTimer(int framesInFlight) : mSlots(static_cast<std::size_t>(framesI
 
 bool GpuTimer::ready(const Slot& slot) const {
     for (std::size_t i = 0; i < slot.used; ++i)
-        if (!slot.entries[i].query.available()) return false;
+        if (!slot.entries[i].stop.available()) return false;
     return true;
 }
 
@@ -33,7 +33,10 @@ void GpuTimer::collect(Slot& slot) {
     frame.passes.reserve(slot.used);
     for (std::size_t i = 0; i < slot.used; ++i) {
         const Entry& e = slot.entries[i];
-        frame.passes.push_back(PassTime{e.name, static_cast<double>(e.query.result()) * 1e-6});
+        const std::uint64_t t0 = e.start.result();
+        const std::uint64_t t1 = e.stop.result();
+        frame.passes.push_back(
+            PassTime{e.name, t1 > t0 ? static_cast<double>(t1 - t0) * 1e-6 : 0.0});
     }
     slot.pending = false;
     if (!mLatest || mLatest->frame < frame.frame) mLatest = std::move(frame);
@@ -63,19 +66,20 @@ void GpuTimer::beginFrame() {
 
 void GpuTimer::begin(std::string_view name) {
     assert(mCurrent && "begin() outside a frame");
-    assert(!mInPass && "GL_TIME_ELAPSED queries cannot nest");
+    assert(!mInPass && "passes do not nest");
     Slot& slot = *mCurrent;
     if (slot.used == slot.entries.size())
-        slot.entries.push_back(Entry{std::string(), Query::create(GL_TIME_ELAPSED)});
+        slot.entries.push_back(
+            Entry{std::string(), Query::create(GL_TIMESTAMP), Query::create(GL_TIMESTAMP)});
     Entry& e = slot.entries[slot.used];
     e.name.assign(name);
-    glBeginQuery(GL_TIME_ELAPSED, e.query.id());
+    glQueryCounter(e.start.id(), GL_TIMESTAMP);
     mInPass = true;
 }
 
 void GpuTimer::end() {
     assert(mInPass);
-    glEndQuery(GL_TIME_ELAPSED);
+    glQueryCounter(mCurrent->entries[mCurrent->used].stop.id(), GL_TIMESTAMP);
     ++mCurrent->used;
     mInPass = false;
 }

@@ -52,9 +52,12 @@ class GpuTimer {
     std::uint64_t nextFrame() const { return mNextFrame; }
 
   private:
+    /** A pass timed by two GL_TIMESTAMP counters rather than a GL_TIME_ELAPSED query: Mesa's
+     *  llvmpipe measures a context's first elapsed-time query from time zero. */
     struct Entry {
         std::string name;
-        Query query;
+        Query start;
+        Query stop;
     };
     struct Slot {
         std::uint64_t frame = 0;

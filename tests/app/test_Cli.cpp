@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include <fstream>
+#include <sstream>
 
 namespace pcvr::test {
 namespace {
@@ -112,6 +113,17 @@ TEST(CliReplay, WritesBothEyesFrameTimesAndPoses) {
     EXPECT_EQ(frames[0], "frame,t_ns,cpu_ms,gpu_ms,points");
     EXPECT_EQ(frames[2].substr(0, 11), "1,11111111,");
     EXPECT_EQ(frames[1].substr(frames[1].rfind(',') + 1), "2130");  // 1065 points, both eyes
+    // GPU time of every frame is positive and bounded by a sane wall time (llvmpipe once gave
+    // the machine's uptime for the first elapsed-time query of a context).
+    for (std::size_t i = 1; i < frames.size(); ++i) {
+        std::vector<std::string> cols;
+        std::stringstream row(frames[i]);
+        for (std::string c; std::getline(row, c, ',');) cols.push_back(c);
+        ASSERT_EQ(cols.size(), 5u) << frames[i];
+        const double gpuMs = std::stod(cols[3]);
+        EXPECT_GT(gpuMs, 0.0) << frames[i];
+        EXPECT_LT(gpuMs, 60'000.0) << frames[i];
+    }
     const auto poses = lines(dir / "out/poses.csv");
     ASSERT_EQ(poses.size(), 4u);
     EXPECT_EQ(poses[1].rfind("0,0,637200,848900,421.69", 0), 0u) << poses[1];
