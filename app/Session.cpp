@@ -131,10 +131,17 @@ StoreClouds::~StoreClouds() = default;
 
 Result<render::FrameTimes> StoreClouds::render(render::StereoRenderer& renderer,
                                                std::span<const View> views) {
+    using Clock = std::chrono::steady_clock;
+    const auto ms = [](Clock::time_point a, Clock::time_point b) {
+        return std::chrono::duration<double, std::milli>(b - a).count();
+    };
+    const auto t0 = Clock::now();
     mSelector.select(mTables, views, mSelection);
     mKeys.resize(mSelection.nodes.size());
     for (const cloud::SelectedNode& n : mSelection.nodes) mKeys[n.rank] = {n.cloud, n.node};
+    const auto t1 = Clock::now();
     mStreamer->request(mKeys);
+    const auto t2 = Clock::now();
     if (std::vector<Error> errors = mStreamer->takeErrors(); !errors.empty()) return errors.front();
     mPool->beginFrame();
     mDraw.clear();
@@ -150,6 +157,7 @@ Result<render::FrameTimes> StoreClouds::render(render::StereoRenderer& renderer,
         if (!points) continue;
         if (mPool->upload(key.packed(), *points, mColoring[key.store])) ++uploads;
     }
+    mTimes = Times{ms(t0, t1), ms(t1, t2), ms(t2, Clock::now()), uploads};
     for (const cloud::SelectedNode& n : mSelection.nodes)
         if (std::optional<std::uint32_t> chunk =
                 mPool->use(cloud::NodeKey{n.cloud, n.node}.packed()))
@@ -218,6 +226,11 @@ Result<ReplaySummary> runReplay(const Scene& scene, hmd::Hmd& hmd, const ReplayO
             StoreClouds::create(std::move(stores), scene.budgetPoints, /*synchronous=*/true);
         if (!created) return created.error();
         storeClouds = std::move(created).value();
+        logInfo("stores open, GPU pool ready: " +
+                std::to_string(std::chrono::duration<double, std::milli>(
+                                   std::chrono::steady_clock::now() - loadStart)
+                                   .count()) +
+                " ms");
     }
 
     std::error_code ec;
@@ -264,8 +277,17 @@ Result<ReplaySummary> runReplay(const Scene& scene, hmd::Hmd& hmd, const ReplayO
             summary.firstFrameMs = std::chrono::duration<double, std::milli>(
                                        std::chrono::steady_clock::now() - loadStart)
                                        .count();
+            std::string split;
+            if (storeClouds) {
+                const StoreClouds::Times& t = storeClouds->lastTimes();
+                split = " (stores: select " + std::to_string(t.selectMs) + " ms, read " +
+                        std::to_string(t.streamMs) + " ms, upload " + std::to_string(t.uploadMs) +
+                        " ms for " + std::to_string(t.uploads) + " nodes of " +
+                        std::to_string(storeClouds->selection().points) + " points; draw " +
+                        std::to_string(times.cpuMs) + " ms CPU)";
+            }
             logInfo("first frame " + std::to_string(summary.firstFrameMs) +
-                    " ms after opening the clouds");
+                    " ms after opening the clouds" + split);
         }
         PCVR_TRY(hmd.submit((*renderer)->colorTexture(0), (*renderer)->colorTexture(1)));
         const double cpuMs =

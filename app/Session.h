@@ -60,6 +60,15 @@ class StoreClouds {
     /** The last frame's selection. */
     const cloud::Selection& selection() const { return mSelection; }
 
+    /** Where the last render() spent its wall time (profiling only; logic never reads it). */
+    struct Times {
+        double selectMs = 0.0;  ///< cloud::Selector
+        double streamMs = 0.0;  ///< Streamer::request: disk reads in synchronous mode
+        double uploadMs = 0.0;  ///< packing and uploading into the chunk pool
+        std::uint32_t uploads = 0;
+    };
+    const Times& lastTimes() const { return mTimes; }
+
   private:
     StoreClouds() = default;
 
@@ -73,6 +82,7 @@ class StoreClouds {
     std::unique_ptr<render::ChunkPool> mPool;
     std::vector<cloud::NodeKey> mKeys;  ///< the selection in rank order
     std::vector<render::DrawNode> mDraw;
+    Times mTimes;
 };
 
 /** Runs a whole replay headlessly: loads the scene's clouds, steps the headset until it ends,
