@@ -131,7 +131,14 @@ INSTANTIATE_TEST_SUITE_P(
                       // No colour; intensity as stored by the PLY reader.
                       FileCase{{"ply/bun_zipper.ply"}, kIntensity, 1024},
                       // Raw integers near the int32 limit, scale 1.16e-6, offsets 1.7e6.
-                      FileCase{{"las/test1_4.las"}, kIntensity | kClassification, 64}));
+                      FileCase{{"las/test1_4.las"}, kIntensity | kClassification, 64}),
+    [](const ::testing::TestParamInfo<FileCase>& info) {
+        std::string name = std::filesystem::path(info.param.files.front()).stem().string();
+        if (info.param.files.size() > 1) name += "_and_more";
+        for (char& ch : name)
+            if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+        return name;
+    });
 
 TEST(StoreFromFiles, GeneratedScansOfEachKind) {
     const auto dir = test::scratchDir("StoreFromFiles.Scans");

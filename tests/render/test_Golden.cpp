@@ -9,7 +9,7 @@
 // To regenerate after an intended change:
 //   PCVR_UPDATE_GOLDEN=1 build-render/tests/test_render --gtest_filter='Golden*'
 // then look at the new PNG before committing it. On failure the rendered image and a diff image
-// (red: differing pixels) are written to <build>/test-scratch/golden/.
+// (red: differing pixels) are written to <build>/test-scratch/golden.<pid>/.
 
 #include "render/StereoRenderer.h"
 #include "tests/render/GlTest.h"

@@ -1,5 +1,7 @@
 #include "tests/support/TestData.h"
 
+#include <unistd.h>
+
 #include <fstream>
 #include <sstream>
 
@@ -14,7 +16,9 @@ std::filesystem::path sourcePath(const std::string& relative) {
 }
 
 std::filesystem::path scratchDir(const std::string& name) {
-    const std::filesystem::path dir = std::filesystem::path(PCVR_TEST_SCRATCH) / name;
+    // The process id keeps tests that ctest runs in parallel out of each other's folders.
+    const std::filesystem::path dir =
+        std::filesystem::path(PCVR_TEST_SCRATCH) / (name + "." + std::to_string(::getpid()));
     std::filesystem::remove_all(dir);
     std::filesystem::create_directories(dir);
     return dir;

@@ -8,7 +8,8 @@ namespace pcvr::test {
 std::filesystem::path sharedData(const std::string& relative);
 /** A path under the project source tree. */
 std::filesystem::path sourcePath(const std::string& relative);
-/** A fresh, empty scratch folder for one test (build/test-scratch/<name>), created on call. */
+/** A fresh, empty scratch folder for one test (build/test-scratch/<name>.<pid>), created on call;
+ *  unique per process, so tests that ctest runs in parallel never share one. */
 std::filesystem::path scratchDir(const std::string& name);
 /** Writes bytes to a file (for corrupted copies made at test time). */
 void writeFile(const std::filesystem::path& file, const std::string& bytes);
