@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
@@ -173,6 +174,18 @@ TEST(CliReplay, BadSceneOrTraceExitsWithTwoAndWritesNothing) {
     EXPECT_EQ(s.exitCode, 2);
     EXPECT_NE(s.err.find("bad_scene.json: clouds: must be a non-empty array"), std::string::npos)
         << s.err;
+}
+
+TEST(CliReplay, WithoutOpenGl45ExitsWithThreeAndWritesNothing) {
+    const auto dir = scratchDir("cli_replay_no_gl45");
+    // Mesa then offers at most OpenGL 3.3, as an old driver would.
+    ::setenv("MESA_GL_VERSION_OVERRIDE", "3.3", 1);
+    const RunResult r = runPcvr({"replay", writeScene(dir).string(), "--trace",
+                                 writeTrace(dir).string(), "--out", (dir / "out").string()});
+    ::unsetenv("MESA_GL_VERSION_OVERRIDE");
+    EXPECT_EQ(r.exitCode, 3) << r.err;
+    EXPECT_NE(r.err.find("OpenGL 4.5"), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "out/frames.csv"));
 }
 
 }  // namespace
