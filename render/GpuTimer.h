@@ -1,5 +1,5 @@
 #pragma once
-// Named GPU pass timings from GL_TIME_ELAPSED queries, read frames later so that reading never
+// Named GPU pass timings from GL_TIMESTAMP query pairs, read frames later so that reading never
 // stalls the pipeline in a live session; waitAll() gives exact per-frame numbers in replay.
 
 #include "render/Gl.h"

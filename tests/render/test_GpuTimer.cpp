@@ -43,7 +43,12 @@ TEST_F(GpuTimerTest, NamesPassesAndDeliversEveryFrame) {
     ASSERT_EQ(last->passes.size(), 2u);
     EXPECT_EQ(last->passes[0].name, "first");
     EXPECT_EQ(last->passes[1].name, "second");
-    for (const PassTime& p : last->passes) EXPECT_GE(p.gpuMs, 0.0);
+    // A few clears of 64 x 64 pixels take well under a second even on llvmpipe; a first
+    // GL_TIME_ELAPSED query there once reported the context's uptime instead.
+    for (const PassTime& p : last->passes) {
+        EXPECT_GE(p.gpuMs, 0.0);
+        EXPECT_LT(p.gpuMs, 1000.0);
+    }
     EXPECT_DOUBLE_EQ(last->totalMs(), last->passes[0].gpuMs + last->passes[1].gpuMs);
     EXPECT_DOUBLE_EQ(last->ms("second"), last->passes[1].gpuMs);
     EXPECT_DOUBLE_EQ(last->ms("absent"), 0.0);

@@ -224,6 +224,7 @@ TEST_F(Renderer, TwoEyesTimesAndSkippedViews) {
     EXPECT_EQ(t.passes[0].name, "clear");
     EXPECT_EQ(t.passes[1].name, "points");
     EXPECT_DOUBLE_EQ(t.gpuMs, t.passes[0].gpuMs + t.passes[1].gpuMs);
+    EXPECT_LT(t.gpuMs, 1000.0);  // 200 points on llvmpipe: milliseconds, not the context's uptime
     EXPECT_EQ(renderer->viewCount(), 3);
     EXPECT_EQ(renderer->readColor(0).width, 48);
     EXPECT_EQ(renderer->readColor(1).pixels.size(), 0u);
