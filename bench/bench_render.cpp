@@ -75,7 +75,7 @@ void BM_StereoPoints(benchmark::State& state) {
         benchmark::Counter(static_cast<double>(points), benchmark::Counter::kIsRate);
     state.counters["gpu_ms"] = benchmark::Counter(gpuMs, benchmark::Counter::kAvgIterations);
     state.counters["cpu_ms"] = benchmark::Counter(cpuMs, benchmark::Counter::kAvgIterations);
-    state.SetLabel(context.value()->rendererName());
+    state.SetLabel(context.value()->rendererName() + " via " + context.value()->platformName());
 }
 BENCHMARK(BM_StereoPoints)->Arg(1000)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 
