@@ -3,23 +3,17 @@
 
 #include "app/Commands.h"
 #include "app/Session.h"
-#include "cloud/Reader.h"
 #include "core/Log.h"
 #include "hmd/HmdFactory.h"
 #include "hmd/TraceRecorder.h"
 #include "locomotion/Locomotion.h"
-#include "locomotion/SurfacePick.h"
 #include "render/GlContext.h"
 #include "render/StereoRenderer.h"
 
 #include <chrono>
-#include <optional>
 
 namespace pcvr::app {
 namespace {
-
-/** Clouds are held whole in memory until the LOD store replaces this path. */
-constexpr std::size_t kMaxViewPoints = std::size_t{200} << 20;
 
 struct ViewArgs {
     std::string scene;
@@ -73,26 +67,11 @@ Result<int> view(const ViewArgs& a) {
     settings.background = scene->background;
     auto renderer = render::StereoRenderer::create(settings);
     if (!renderer) return renderer.error();
-    Box3d bounds;
-    std::vector<glm::dvec3> pickPoints;
-    for (const std::filesystem::path& file : scene->clouds) {
-        auto info = cloud::scanCloud(file);
-        if (!info) return info.error();
-        auto points = cloud::readAll(file, kMaxViewPoints);
-        if (!points) return points.error();
-        if (loco.settings.snapToSurface)
-            pickPoints.insert(pickPoints.end(), points->position.begin(), points->position.end());
-        (*renderer)->addCloud(*points, info->colorDepth);
-        bounds.extend(info->bounds);
-    }
-    if (!loco.boundsGiven) loco.settings.bounds = bounds;
-    locomotion::Locomotion locomotion(loco.settings, loco.technique);
-    std::optional<locomotion::PointSetPick> pick;
-    if (loco.settings.snapToSurface) {
-        pick.emplace(pickPoints, loco.pickRadiusM);
-        pickPoints = {};
-        locomotion.setSurfacePick(&*pick);
-    }
+    // Stores stream in the background: a live frame draws the nodes already resident rather
+    // than wait for the disk.
+    auto loaded = SessionClouds::load(*scene, loco, **renderer, /*synchronous=*/false);
+    if (!loaded) return loaded.error();
+    SessionClouds clouds = std::move(loaded).value();
 
     std::unique_ptr<hmd::TraceRecorder> recorder;
     if (!a.record.empty()) {
@@ -101,7 +80,7 @@ Result<int> view(const ViewArgs& a) {
         recorder = std::move(*r);
     }
 
-    Rig rig = startRig(*scene, bounds);
+    Rig rig = startRig(*scene, clouds.bounds);
     hmd::FrameInput input;
     std::int64_t frames = 0;
     const auto start = std::chrono::steady_clock::now();
@@ -110,9 +89,9 @@ Result<int> view(const ViewArgs& a) {
             auto kept = recorder->add(input);
             if (!kept) return kept.error();
         }
-        locomotion.update(input, rig);
+        clouds.locomotion->update(input, rig);
         const std::array<View, 2> views = hmd::eyeViews(hmd, rig, input.head.pose);
-        (*renderer)->render(views);
+        PCVR_TRY(clouds.render(**renderer, views));
         PCVR_TRY(hmd.submit((*renderer)->colorTexture(0), (*renderer)->colorTexture(1)));
         ++frames;
     }

@@ -21,8 +21,6 @@
 namespace pcvr::app {
 namespace {
 
-/** Plain files are held whole in memory; larger ones have to be built into a LOD store. */
-constexpr std::size_t kMaxReplayPoints = std::size_t{200} << 20;
 /** Points of a store's top levels given to the surface pick (the whole store would not fit). */
 constexpr std::uint64_t kStorePickPoints = 1'000'000;
 /** Largest GPU chunk pool, in points (16 bytes each): 4 GiB. */
@@ -174,6 +172,69 @@ Rig startRig(const Scene& scene, const Box3d& bounds) {
     return rig;
 }
 
+Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::Config& loco,
+                                          render::StereoRenderer& renderer, bool synchronous) {
+    const auto loadStart = std::chrono::steady_clock::now();
+    const bool snap = loco.settings.snapToSurface;
+    SessionClouds s;
+    std::vector<glm::dvec3> pickPoints;  // only when the scene snaps targets to the surface
+    std::vector<std::unique_ptr<cloud::Store>> stores;
+    for (const std::filesystem::path& file : scene.clouds) {
+        if (cloud::isStoreFile(file)) {
+            auto store = cloud::Store::open(file);
+            if (!store) return store.error();
+            if (snap) PCVR_TRY(addTopLevels(**store, pickPoints));
+            s.bounds.extend((*store)->header().bounds);
+            s.pointsLoaded += (*store)->header().points;
+            stores.push_back(std::move(store).value());
+            continue;
+        }
+        auto info = cloud::scanCloud(file);
+        if (!info) return info.error();
+        if (info->points > kMaxPlainPoints)
+            return badInput(file.string(), "",
+                            std::to_string(info->points) + " points are more than a plain file " +
+                                "may hold here (" + std::to_string(kMaxPlainPoints) +
+                                "); build a LOD store with `pcvr build " + file.string() +
+                                " -o STORE` and name the store in the scene");
+        auto points = cloud::readAll(file, kMaxPlainPoints);
+        if (!points) return points.error();
+        if (snap)
+            pickPoints.insert(pickPoints.end(), points->position.begin(), points->position.end());
+        renderer.addCloud(*points, info->colorDepth);
+        s.bounds.extend(info->bounds);
+        s.pointsLoaded += points->size();
+    }
+
+    if (!stores.empty()) {
+        auto created = StoreClouds::create(std::move(stores), scene.budgetPoints, synchronous);
+        if (!created) return created.error();
+        s.stores = std::move(created).value();
+        logInfo(std::string("stores open (") + (synchronous ? "synchronous" : "streaming") +
+                "), GPU pool ready: " +
+                std::to_string(std::chrono::duration<double, std::milli>(
+                                   std::chrono::steady_clock::now() - loadStart)
+                                   .count()) +
+                " ms");
+    }
+
+    // Teleports and dashes stay inside the clouds unless the scene gives its own box.
+    locomotion::Settings settings = loco.settings;
+    if (!loco.boundsGiven) settings.bounds = s.bounds;
+    s.locomotion = std::make_unique<locomotion::Locomotion>(settings, loco.technique);
+    if (snap) {
+        s.pick = std::make_unique<locomotion::PointSetPick>(pickPoints, loco.pickRadiusM);
+        s.locomotion->setSurfacePick(s.pick.get());
+    }
+    return s;
+}
+
+Result<render::FrameTimes> SessionClouds::render(render::StereoRenderer& renderer,
+                                                 std::span<const View> views) {
+    if (stores) return stores->render(renderer, views);
+    return renderer.render(views);
+}
+
 Result<ReplaySummary> runReplay(const Scene& scene, hmd::Hmd& hmd, const ReplayOptions& options) {
     auto context = render::GlContext::createHeadless();
     if (!context) return context.error();
@@ -188,50 +249,11 @@ Result<ReplaySummary> runReplay(const Scene& scene, hmd::Hmd& hmd, const ReplayO
     if (!renderer) return renderer.error();
 
     ReplaySummary summary;
-    Box3d bounds;
-    locomotion::Config loco = scene.locomotion;
-    std::vector<glm::dvec3> pickPoints;  // only when the scene snaps targets to the surface
     const auto loadStart = std::chrono::steady_clock::now();
-    std::vector<std::unique_ptr<cloud::Store>> stores;
-    for (const std::filesystem::path& file : scene.clouds) {
-        if (cloud::isStoreFile(file)) {
-            auto store = cloud::Store::open(file);
-            if (!store) return store.error();
-            if (loco.settings.snapToSurface) PCVR_TRY(addTopLevels(**store, pickPoints));
-            bounds.extend((*store)->header().bounds);
-            summary.pointsLoaded += (*store)->header().points;
-            stores.push_back(std::move(store).value());
-            continue;
-        }
-        auto info = cloud::scanCloud(file);
-        if (!info) return info.error();
-        if (info->points > kMaxReplayPoints)
-            return badInput(file.string(), "",
-                            std::to_string(info->points) + " points are more than a plain file " +
-                                "may hold here (" + std::to_string(kMaxReplayPoints) +
-                                "); build a LOD store with `pcvr build " + file.string() +
-                                " -o STORE` and name the store in the scene");
-        auto points = cloud::readAll(file, kMaxReplayPoints);
-        if (!points) return points.error();
-        if (loco.settings.snapToSurface)
-            pickPoints.insert(pickPoints.end(), points->position.begin(), points->position.end());
-        (*renderer)->addCloud(*points, info->colorDepth);
-        bounds.extend(info->bounds);
-        summary.pointsLoaded += points->size();
-    }
-
-    std::unique_ptr<StoreClouds> storeClouds;
-    if (!stores.empty()) {
-        auto created =
-            StoreClouds::create(std::move(stores), scene.budgetPoints, /*synchronous=*/true);
-        if (!created) return created.error();
-        storeClouds = std::move(created).value();
-        logInfo("stores open, GPU pool ready: " +
-                std::to_string(std::chrono::duration<double, std::milli>(
-                                   std::chrono::steady_clock::now() - loadStart)
-                                   .count()) +
-                " ms");
-    }
+    auto loaded = SessionClouds::load(scene, scene.locomotion, **renderer, /*synchronous=*/true);
+    if (!loaded) return loaded.error();
+    SessionClouds clouds = std::move(loaded).value();
+    summary.pointsLoaded = clouds.pointsLoaded;
 
     std::error_code ec;
     const std::filesystem::path framesDir = options.outDir / "frames";
@@ -247,43 +269,29 @@ Result<ReplaySummary> runReplay(const Scene& scene, hmd::Hmd& hmd, const ReplayO
                    "rig_x,rig_y,rig_z,rig_heading_deg,rig_scale,"
                    "left_valid,left_x,left_y,left_z,right_valid,right_x,right_y,right_z\n";
 
-    // Teleports and dashes stay inside the clouds unless the scene gives its own box.
-    if (!loco.boundsGiven) loco.settings.bounds = bounds;
-    locomotion::Locomotion locomotion(loco.settings, loco.technique);
-    std::optional<locomotion::PointSetPick> pick;
-    if (loco.settings.snapToSurface) {
-        pick.emplace(pickPoints, loco.pickRadiusM);
-        pickPoints = {};
-        locomotion.setSurfacePick(&*pick);
-    }
-    Rig rig = startRig(scene, bounds);
+    Rig rig = startRig(scene, clouds.bounds);
     hmd::FrameInput input;
     double cpuSum = 0.0;
     double gpuSum = 0.0;
     while (hmd.waitFrame(input)) {
         if (options.frameLimit > 0 && summary.frames >= options.frameLimit) break;
         const auto cpuStart = std::chrono::steady_clock::now();
-        locomotion.update(input, rig);
+        clouds.locomotion->update(input, rig);
         const std::array<View, 2> views = hmd::eyeViews(hmd, rig, input.head.pose);
-        render::FrameTimes times;
-        if (storeClouds) {
-            auto frame = storeClouds->render(**renderer, views);
-            if (!frame) return frame.error();
-            times = std::move(frame).value();
-        } else {
-            times = (*renderer)->render(views);
-        }
+        auto frame = clouds.render(**renderer, views);
+        if (!frame) return frame.error();
+        const render::FrameTimes times = std::move(frame).value();
         if (summary.frames == 0) {
             summary.firstFrameMs = std::chrono::duration<double, std::milli>(
                                        std::chrono::steady_clock::now() - loadStart)
                                        .count();
             std::string split;
-            if (storeClouds) {
-                const StoreClouds::Times& t = storeClouds->lastTimes();
+            if (clouds.stores) {
+                const StoreClouds::Times& t = clouds.stores->lastTimes();
                 split = " (stores: select " + std::to_string(t.selectMs) + " ms, read " +
                         std::to_string(t.streamMs) + " ms, upload " + std::to_string(t.uploadMs) +
                         " ms for " + std::to_string(t.uploads) + " nodes of " +
-                        std::to_string(storeClouds->selection().points) + " points; draw " +
+                        std::to_string(clouds.stores->selection().points) + " points; draw " +
                         std::to_string(times.cpuMs) + " ms CPU)";
             }
             logInfo("first frame " + std::to_string(summary.firstFrameMs) +

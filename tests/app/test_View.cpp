@@ -1,5 +1,6 @@
 // pcvr view end to end: a live session on a simulated headset recorded with --record, the
-// recording replayed, and the missing-runtime path of --hmd openxr.
+// recording replayed, a live session streaming a LOD store, and the missing-runtime path of
+// --hmd openxr.
 
 #include "hmd/Trace.h"
 #include "tests/app/RunPcvr.h"
@@ -49,6 +50,31 @@ TEST(CliView, RecordingASessionReplaysToTheSamePoses) {
     const std::string poses = readFile(dir / "a" / "poses.csv");
     EXPECT_EQ(poses, readFile(dir / "b" / "poses.csv"));
     EXPECT_EQ(std::count(poses.begin(), poses.end(), '\n'), 61);
+}
+
+TEST(CliView, StreamsALodStoreWithoutBlocking) {
+    const auto dir = scratchDir("cli_view_store");
+    const auto store = dir / "autzen.pcvr";
+    RunResult r = runPcvr({"build", sharedData("las/autzen_trim.las").string(), "-o",
+                           store.string(), "--node-points", "1024", "--quiet"});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    // Teleports snap to the surface: the pick is built from the store's top levels.
+    const auto scene = dir / "scene.json";
+    writeFile(scene, R"({"format": "pcvr-scene", "version": 1, "clouds": [{"path": ")" +
+                         store.string() +
+                         R"("}], "budget": {"points": 20000},
+                         "locomotion": {"technique": "teleport", "snap_to_surface": true}})");
+    const std::string trace = sourcePath("scenes/traces/teleport.json").string();
+    const std::string rec = (dir / "rec.json").string();
+    r = runPcvr(
+        {"view", scene.string(), "--hmd", "sim:" + trace, "--frames", "40", "--record", rec});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    // A live session opens its stores for streaming (nodes arrive over frames).
+    EXPECT_NE(r.err.find("stores open (streaming)"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("showed 40 frames"), std::string::npos) << r.err;
+    auto recorded = hmd::loadTrace(rec);
+    ASSERT_TRUE(recorded.ok()) << recorded.error().message();
+    EXPECT_EQ(recorded->samples.size(), 40u);
 }
 
 TEST(CliView, OpenXrWithoutARuntimeExitsWithThree) {
