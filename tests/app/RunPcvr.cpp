@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <filesystem>
+#include <fstream>
 
 namespace pcvr::test {
 
@@ -40,6 +41,34 @@ RunResult runPcvr(const std::vector<std::string>& args) {
     result.err = readFile(errFile);
     std::filesystem::remove_all(dir);
     return result;
+}
+
+std::filesystem::path writeAutzenScene(const std::filesystem::path& dir, const std::string& name,
+                                       const std::filesystem::path& cloud,
+                                       const nlohmann::json& budget) {
+    nlohmann::json scene = {
+        {"format", "pcvr-scene"},
+        {"version", 1},
+        {"clouds", {{{"path", cloud.string()}}}},
+        {"start", {{"position", {637200.0, 848900.0, 420.0}}, {"heading_deg", 0.0}}},
+        {"render", {{"point_size_px", 3}}}};
+    if (!budget.is_null()) scene["budget"] = budget;
+    const auto file = dir / name;
+    std::ofstream(file) << scene.dump(1);
+    return file;
+}
+
+std::filesystem::path writeShortTrace(const std::filesystem::path& dir) {
+    const nlohmann::json trace = {
+        {"format", "pcvr-trace"},
+        {"version", 1},
+        {"samples",
+         {{{"t_ns", 0}, {"head", {{"position", {0, 1.7, 0}}, {"orientation", {1, 0, 0, 0}}}}},
+          {{"t_ns", 30'000'000},
+           {"head", {{"position", {0.3, 1.7, -0.5}}, {"orientation", {1, 0, 0, 0}}}}}}}};
+    const auto file = dir / "trace.json";
+    std::ofstream(file) << trace.dump(1);
+    return file;
 }
 
 }  // namespace pcvr::test

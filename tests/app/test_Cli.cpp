@@ -72,28 +72,7 @@ TEST(CliInfo, UnsupportedAndMalformedInputExitWithTwo) {
 
 /** A scene with the small coloured Autzen file, standing on its south edge looking north. */
 std::filesystem::path writeScene(const std::filesystem::path& dir) {
-    const json scene = {
-        {"format", "pcvr-scene"},
-        {"version", 1},
-        {"clouds", {{{"path", sharedData("las/1.2-with-color.las").string()}}}},
-        {"start", {{"position", {637200.0, 848900.0, 420.0}}, {"heading_deg", 0.0}}},
-        {"render", {{"point_size_px", 3}}}};
-    const auto file = dir / "scene.json";
-    std::ofstream(file) << scene.dump(1);
-    return file;
-}
-
-std::filesystem::path writeTrace(const std::filesystem::path& dir) {
-    const json trace = {
-        {"format", "pcvr-trace"},
-        {"version", 1},
-        {"samples",
-         {{{"t_ns", 0}, {"head", {{"position", {0, 1.7, 0}}, {"orientation", {1, 0, 0, 0}}}}},
-          {{"t_ns", 30'000'000},
-           {"head", {{"position", {0.3, 1.7, -0.5}}, {"orientation", {1, 0, 0, 0}}}}}}}};
-    const auto file = dir / "trace.json";
-    std::ofstream(file) << trace.dump(1);
-    return file;
+    return writeAutzenScene(dir, "scene.json", sharedData("las/1.2-with-color.las"));
 }
 
 std::vector<std::string> lines(const std::filesystem::path& file) {
@@ -106,7 +85,7 @@ std::vector<std::string> lines(const std::filesystem::path& file) {
 TEST(CliReplay, WritesBothEyesFrameTimesAndPoses) {
     const auto dir = scratchDir("cli_replay");
     const RunResult r = runPcvr({"replay", writeScene(dir).string(), "--trace",
-                                 writeTrace(dir).string(), "--out", (dir / "out").string()});
+                                 writeShortTrace(dir).string(), "--out", (dir / "out").string()});
     ASSERT_EQ(r.exitCode, 0) << r.err;
     // 30 ms at 90 Hz: frames at 0, 11.1 and 22.2 ms.
     const auto frames = lines(dir / "out/frames.csv");
@@ -146,7 +125,7 @@ TEST(CliReplay, WritesBothEyesFrameTimesAndPoses) {
 TEST(CliReplay, IsDeterministic) {
     const auto dir = scratchDir("cli_replay_twice");
     const auto scene = writeScene(dir);
-    const auto trace = writeTrace(dir);
+    const auto trace = writeShortTrace(dir);
     for (const char* out : {"a", "b"})
         ASSERT_EQ(runPcvr({"replay", scene.string(), "--trace", trace.string(), "--out",
                            (dir / out).string(), "--frames", "2"})
@@ -170,7 +149,7 @@ TEST(CliReplay, BadSceneOrTraceExitsWithTwoAndWritesNothing) {
 
     writeFile(dir / "bad_scene.json", R"({"format":"pcvr-scene","version":1,"clouds":[]})");
     const RunResult s = runPcvr({"replay", (dir / "bad_scene.json").string(), "--trace",
-                                 writeTrace(dir).string(), "--out", (dir / "out").string()});
+                                 writeShortTrace(dir).string(), "--out", (dir / "out").string()});
     EXPECT_EQ(s.exitCode, 2);
     EXPECT_NE(s.err.find("bad_scene.json: clouds: must be a non-empty array"), std::string::npos)
         << s.err;
@@ -181,7 +160,7 @@ TEST(CliReplay, WithoutOpenGl45ExitsWithThreeAndWritesNothing) {
     // Mesa then offers at most OpenGL 3.3, as an old driver would.
     ::setenv("MESA_GL_VERSION_OVERRIDE", "3.3", 1);
     const RunResult r = runPcvr({"replay", writeScene(dir).string(), "--trace",
-                                 writeTrace(dir).string(), "--out", (dir / "out").string()});
+                                 writeShortTrace(dir).string(), "--out", (dir / "out").string()});
     ::unsetenv("MESA_GL_VERSION_OVERRIDE");
     EXPECT_EQ(r.exitCode, 3) << r.err;
     EXPECT_NE(r.err.find("OpenGL 4.5"), std::string::npos) << r.err;

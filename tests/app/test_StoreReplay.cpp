@@ -25,32 +25,6 @@ std::filesystem::path buildStore(const std::filesystem::path& dir) {
     return store;
 }
 
-std::filesystem::path writeScene(const std::filesystem::path& dir, const std::string& name,
-                                 const std::filesystem::path& cloud, const json& budget) {
-    json scene = {{"format", "pcvr-scene"},
-                  {"version", 1},
-                  {"clouds", {{{"path", cloud.string()}}}},
-                  {"start", {{"position", {637200.0, 848900.0, 420.0}}, {"heading_deg", 0.0}}},
-                  {"render", {{"point_size_px", 3}}}};
-    if (!budget.is_null()) scene["budget"] = budget;
-    const auto file = dir / name;
-    std::ofstream(file) << scene.dump(1);
-    return file;
-}
-
-std::filesystem::path writeTrace(const std::filesystem::path& dir) {
-    const json trace = {
-        {"format", "pcvr-trace"},
-        {"version", 1},
-        {"samples",
-         {{{"t_ns", 0}, {"head", {{"position", {0, 1.7, 0}}, {"orientation", {1, 0, 0, 0}}}}},
-          {{"t_ns", 30'000'000},
-           {"head", {{"position", {0.3, 1.7, -0.5}}, {"orientation", {1, 0, 0, 0}}}}}}}};
-    const auto file = dir / "trace.json";
-    std::ofstream(file) << trace.dump(1);
-    return file;
-}
-
 /** The points column of frames.csv, one entry per frame. */
 std::vector<std::uint64_t> pointsColumn(const std::filesystem::path& csv) {
     std::ifstream in(csv);
@@ -70,11 +44,11 @@ RunResult replay(const std::filesystem::path& scene, const std::filesystem::path
 TEST(StoreReplay, DrawsTheSelectionUnderTheBudget) {
     const auto dir = scratchDir("store_replay");
     const auto store = buildStore(dir);
-    const auto trace = writeTrace(dir);
+    const auto trace = writeShortTrace(dir);
 
     // A budget above the store's size: every visible node, at most all points in both eyes.
     RunResult r =
-        replay(writeScene(dir, "all.json", store, {{"points", 100000}}), trace, dir / "all");
+        replay(writeAutzenScene(dir, "all.json", store, {{"points", 100000}}), trace, dir / "all");
     ASSERT_EQ(r.exitCode, 0) << r.err;
     const auto all = pointsColumn(dir / "all/frames.csv");
     ASSERT_EQ(all.size(), 3u);
@@ -83,7 +57,7 @@ TEST(StoreReplay, DrawsTheSelectionUnderTheBudget) {
         EXPECT_LE(p, 2u * 1065u);
     }
     // 300 points: at most four 64-point nodes, the same selection for both eyes.
-    r = replay(writeScene(dir, "small.json", store, {{"points", 300}}), trace, dir / "small");
+    r = replay(writeAutzenScene(dir, "small.json", store, {{"points", 300}}), trace, dir / "small");
     ASSERT_EQ(r.exitCode, 0) << r.err;
     const auto small = pointsColumn(dir / "small/frames.csv");
     ASSERT_EQ(small.size(), 3u);
@@ -106,8 +80,8 @@ TEST(StoreReplay, DrawsTheSelectionUnderTheBudget) {
 TEST(StoreReplay, IsDeterministic) {
     const auto dir = scratchDir("store_replay_twice");
     const auto store = buildStore(dir);
-    const auto trace = writeTrace(dir);
-    const auto scene = writeScene(dir, "scene.json", store, {{"points", 500}});
+    const auto trace = writeShortTrace(dir);
+    const auto scene = writeAutzenScene(dir, "scene.json", store, {{"points", 500}});
     ASSERT_EQ(replay(scene, trace, dir / "a").exitCode, 0);
     ASSERT_EQ(replay(scene, trace, dir / "b").exitCode, 0);
     EXPECT_EQ(pointsColumn(dir / "a/frames.csv"), pointsColumn(dir / "b/frames.csv"));
@@ -122,11 +96,11 @@ TEST(StoreReplay, IsDeterministic) {
 
 TEST(StoreReplay, BadBudgetIsBadInput) {
     const auto dir = scratchDir("store_replay_budget");
-    const auto trace = writeTrace(dir);
+    const auto trace = writeShortTrace(dir);
     const auto las = sharedData("las/1.2-with-color.las");
     for (const json& budget : {json{{"points", 0}}, json{{"points", -5}}, json{{"points", 1.5}},
                                json{{"points", "many"}}, json{{"points", 1e12}}, json(7)}) {
-        const auto scene = writeScene(dir, "scene.json", las, budget);
+        const auto scene = writeAutzenScene(dir, "scene.json", las, budget);
         const RunResult r = replay(scene, trace, dir / "out");
         EXPECT_EQ(r.exitCode, 2) << budget.dump();
         EXPECT_NE(r.err.find("budget"), std::string::npos) << r.err;
@@ -146,8 +120,8 @@ TEST(StoreReplay, DamagedNodeIsBadInputNotACrash) {
     bytes[rootPayload + 3] = static_cast<char>(bytes[rootPayload + 3] ^ 0x41);
     const auto damaged = dir / "damaged.pcvr";
     writeFile(damaged, bytes);
-    const RunResult r =
-        replay(writeScene(dir, "scene.json", damaged, nullptr), writeTrace(dir), dir / "out");
+    const RunResult r = replay(writeAutzenScene(dir, "scene.json", damaged, nullptr),
+                               writeShortTrace(dir), dir / "out");
     EXPECT_EQ(r.exitCode, 2) << r.err;
     EXPECT_NE(r.err.find("damaged.pcvr"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("node 0"), std::string::npos) << r.err;

@@ -1,4 +1,5 @@
 #include "cloud/Reader.h"
+#include "tests/cloud/ReadSupport.h"
 #include "tests/support/TestData.h"
 
 #include <gtest/gtest.h>
@@ -11,32 +12,14 @@
 namespace pcvr::cloud {
 namespace {
 
+using test::errorOf;
 using test::readFile;
+using test::readOrFail;
 using test::scratchDir;
 using test::sharedData;
 using test::writeFile;
 
 constexpr std::uint32_t kDerivedAttributes = kRgb | kIntensity | kClassification;
-
-PointChunk readOrFail(const std::filesystem::path& file) {
-    auto all = readAll(file, 1u << 24);
-    EXPECT_TRUE(all.ok()) << (all.ok() ? "" : all.error().message());
-    return all.ok() ? std::move(all).value() : PointChunk{};
-}
-
-// The error that opening or reading the whole file gives; fails the test if there is none.
-Error errorOf(const std::filesystem::path& file) {
-    auto reader = openReader(file);
-    if (!reader) return reader.error();
-    PointChunk chunk;
-    for (;;) {
-        auto n = (*reader)->read(chunk, 1000);
-        if (!n) return n.error();
-        if (*n == 0) break;
-    }
-    ADD_FAILURE() << file << " read without error";
-    return Error{};
-}
 
 template <typename T>
 void putBig(std::string& out, T v) {

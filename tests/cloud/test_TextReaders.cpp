@@ -1,4 +1,5 @@
 #include "cloud/Reader.h"
+#include "tests/cloud/ReadSupport.h"
 #include "tests/support/TestData.h"
 
 #include <gtest/gtest.h>
@@ -6,28 +7,11 @@
 namespace pcvr::cloud {
 namespace {
 
+using test::errorOf;
+using test::readOrFail;
 using test::scratchDir;
 using test::sharedData;
 using test::writeFile;
-
-PointChunk readOrFail(const std::filesystem::path& file) {
-    auto all = readAll(file, 1u << 24);
-    EXPECT_TRUE(all.ok()) << (all.ok() ? "" : all.error().message());
-    return all.ok() ? std::move(all).value() : PointChunk{};
-}
-
-Error errorOf(const std::filesystem::path& file) {
-    auto reader = openReader(file);
-    if (!reader) return reader.error();
-    PointChunk chunk;
-    for (;;) {
-        auto n = (*reader)->read(chunk, 1000);
-        if (!n) return n.error();
-        if (*n == 0) break;
-    }
-    ADD_FAILURE() << file << " read without error";
-    return Error{};
-}
 
 void expectLineError(const Error& e, const std::filesystem::path& file, int line,
                      const std::string& whatPart) {
