@@ -16,16 +16,11 @@ namespace {
 
 namespace las = detail::las;
 using las::store;
+using las::toString;
 
 // Records are encoded and written in blocks of this many bytes, so a chunk of any size costs a
 // bounded buffer.
 constexpr std::size_t kBlockBytes = std::size_t{1} << 20;
-
-std::string toString(double v) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.17g", v);
-    return buf;
-}
 
 /** The stored integer for a coordinate; false when it does not fit int32 (or is NaN). Rounds to
  *  nearest, halves away from zero, as llround does, but inline: std::round is a libm call that

@@ -6,7 +6,9 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
+#include <string>
 
 namespace pcvr::cloud::detail::las {
 
@@ -124,6 +126,13 @@ inline T load(const unsigned char* p) {
 template <typename T>
 inline void store(unsigned char* p, T v) {
     std::memcpy(p, &v, sizeof v);
+}
+
+/** v with full double precision (%.17g), for error messages about header values. */
+inline std::string toString(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.17g", v);
+    return buf;
 }
 
 }  // namespace pcvr::cloud::detail::las

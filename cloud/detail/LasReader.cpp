@@ -23,16 +23,11 @@ namespace pcvr::cloud::detail {
 namespace {
 
 using las::load;
+using las::toString;
 
 // Bytes of point records read per block: large enough that the system call cost vanishes, small
 // enough to stay in cache while the attribute loops run over it.
 constexpr std::size_t kBlockBytes = std::size_t{1} << 20;
-
-std::string toString(double v) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.17g", v);
-    return buf;
-}
 
 /** Everything the header says that the point loop needs. */
 struct LasLayout {

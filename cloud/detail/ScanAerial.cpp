@@ -57,15 +57,6 @@ struct Lot {
     bool paved = false;
 };
 
-Surface makeSurface(glm::vec3 rgb, float reflectance, std::uint8_t cls, float noise = 0.06f) {
-    Surface s;
-    s.color = rgb;
-    s.reflectance = reflectance;
-    s.classification = cls;
-    s.colorNoise = noise;
-    return s;
-}
-
 HalfSpace plane(glm::dvec3 n, double d) {
     const double len = glm::length(n);
     return HalfSpace{n / len, d / len};

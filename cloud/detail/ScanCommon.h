@@ -90,6 +90,12 @@ struct Surface {
     float colorNoise = 0.06f;  ///< relative per-point colour variation
 };
 
+/** A surface of colour rgb (0..255), reflectance 0..1, LAS class cls and relative colour noise. */
+inline Surface makeSurface(glm::vec3 rgb, float reflectance, std::uint8_t cls,
+                           float colorNoise = 0.06f) {
+    return Surface{rgb, reflectance, cls, colorNoise};
+}
+
 /** One echo of a pulse: where along the ray and off what. */
 struct Echo {
     double t = 0.0;

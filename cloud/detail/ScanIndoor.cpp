@@ -29,20 +29,14 @@ struct Item {
     Surface surface;
 };
 
+/** Indoor paint and wood vary less in colour than outdoor materials. */
+constexpr float kIndoorNoise = 0.04f;
+
 struct Room {
     Surface wall, floor, ceiling;
     int floorPattern = 0;  // 0 planks, 1 tiles, 2 carpet
     std::size_t firstItem = 0, itemCount = 0;
 };
-
-Surface surf(glm::vec3 rgb, float reflectance, std::uint8_t cls, float noise = 0.04f) {
-    Surface s;
-    s.color = rgb;
-    s.reflectance = reflectance;
-    s.classification = cls;
-    s.colorNoise = noise;
-    return s;
-}
 
 class IndoorSource final : public ScanSource {
   public:
@@ -90,11 +84,11 @@ class IndoorSource final : public ScanSource {
         for (std::int64_t j = 0; j < mNy; ++j) {
             for (std::int64_t i = 0; i < mNx; ++i) {
                 Room& room = mRooms[static_cast<std::size_t>(j * mNx + i)];
-                room.wall = surf(kWalls[rng.below(5)], 0.8f, 6);
-                room.ceiling = surf({240, 240, 238}, 0.85f, 6, 0.02f);
+                room.wall = makeSurface(kWalls[rng.below(5)], 0.8f, 6, kIndoorNoise);
+                room.ceiling = makeSurface({240, 240, 238}, 0.85f, 6, 0.02f);
                 room.floorPattern = rng.below(3);
                 static const glm::vec3 kFloors[] = {{155, 112, 72}, {180, 178, 172}, {70, 75, 95}};
-                room.floor = surf(kFloors[room.floorPattern], 0.45f, 2, 0.05f);
+                room.floor = makeSurface(kFloors[room.floorPattern], 0.45f, 2, 0.05f);
                 const glm::dvec2 lo(mX[static_cast<std::size_t>(i)] + kWallHalf,
                                     mY[static_cast<std::size_t>(j)] + kWallHalf);
                 const glm::dvec2 hi(mX[static_cast<std::size_t>(i + 1)] - kWallHalf,
@@ -225,7 +219,8 @@ class IndoorSource final : public ScanSource {
     void furnish(Rng& rng, const glm::dvec2& lo, const glm::dvec2& hi, const glm::dvec2& station) {
         const std::size_t from = mItems.size();
         const Surface wood =
-            surf(glm::vec3(150, 105, 65) * static_cast<float>(rng.range(0.8, 1.2)), 0.5f, 1);
+            makeSurface(glm::vec3(150, 105, 65) * static_cast<float>(rng.range(0.8, 1.2)), 0.5f, 1,
+                        kIndoorNoise);
         const int tables = 1 + rng.below(2);
         for (int t = 0; t < tables; ++t) {
             for (int attempt = 0; attempt < 10; ++attempt) {
@@ -252,10 +247,10 @@ class IndoorSource final : public ScanSource {
                 const double y = rng.range(lo.y + 0.05, std::max(lo.y + 0.05, hi.y - s - 0.05));
                 const glm::dvec3 a(x, y, 0.0), b(x + s, y + s, h);
                 if (b.x > hi.x || b.y > hi.y || !freeSpot(a, b, from, station)) continue;
-                mItems.push_back(
-                    Item{a, b,
-                         surf(glm::vec3(185, 145, 95) * static_cast<float>(rng.range(0.85, 1.1)),
-                              0.55f, 1)});
+                mItems.push_back(Item{
+                    a, b,
+                    makeSurface(glm::vec3(185, 145, 95) * static_cast<float>(rng.range(0.85, 1.1)),
+                                0.55f, 1, kIndoorNoise)});
                 break;
             }
         }
@@ -272,7 +267,8 @@ class IndoorSource final : public ScanSource {
                 if (b.y > hi.y || !freeSpot(a, b, from, station)) continue;
                 static const glm::vec3 kCabinets[] = {
                     {225, 225, 222}, {120, 122, 128}, {160, 118, 80}};
-                mItems.push_back(Item{a, b, surf(kCabinets[rng.below(3)], 0.6f, 1)});
+                mItems.push_back(
+                    Item{a, b, makeSurface(kCabinets[rng.below(3)], 0.6f, 1, kIndoorNoise)});
                 break;
             }
         }

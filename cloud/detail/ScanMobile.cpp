@@ -31,15 +31,6 @@ constexpr double kTreePitch = 12.0;
 constexpr double kCarPitch = 6.0;
 constexpr double kBaseAmplitude = 2.0;
 
-Surface surf(glm::vec3 rgb, float reflectance, std::uint8_t cls, float noise = 0.06f) {
-    Surface s;
-    s.color = rgb;
-    s.reflectance = reflectance;
-    s.classification = cls;
-    s.colorNoise = noise;
-    return s;
-}
-
 struct Building {
     bool present = false;
     double x0 = 0.0, x1 = 0.0;  // along the street
@@ -167,9 +158,9 @@ class MobileSource final : public ScanSource {
             static const glm::vec3 kPlaster[] = {{215, 205, 185}, {235, 230, 220}, {170, 90, 70},
                                                  {200, 180, 150}, {160, 165, 170}, {225, 200, 160}};
             static const glm::vec3 kRoof[] = {{160, 70, 50}, {90, 90, 95}, {60, 60, 65}};
-            b.facade = surf(kPlaster[rng.below(6)], 0.55f, 6);
-            b.roof = surf(kRoof[rng.below(3)], 0.35f, 6);
-            b.glass = surf({45, 55, 65}, 0.08f, 6, 0.1f);
+            b.facade = makeSurface(kPlaster[rng.below(6)], 0.55f, 6);
+            b.roof = makeSurface(kRoof[rng.below(3)], 0.35f, 6);
+            b.glass = makeSurface({45, 55, 65}, 0.08f, 6, 0.1f);
         }
         const auto poleCell = static_cast<std::int64_t>(std::floor(x / kPolePitch));
         if (poleCell != s.poleKey) {
@@ -194,9 +185,9 @@ class MobileSource final : public ScanSource {
             t.trunkR = rng.range(0.12, 0.25);
             t.trunkTop = rng.range(2.5, 4.0);
             t.crownZ = kKerbHeight + t.trunkTop + t.radii.z * 0.8;
-            t.leaves = surf(glm::vec3(65, 110, 50) * static_cast<float>(rng.range(0.8, 1.15)),
-                            0.45f, 5, 0.12f);
-            t.bark = surf({95, 75, 60}, 0.35f, 5);
+            t.leaves = makeSurface(
+                glm::vec3(65, 110, 50) * static_cast<float>(rng.range(0.8, 1.15)), 0.45f, 5, 0.12f);
+            t.bark = makeSurface({95, 75, 60}, 0.35f, 5);
         }
         const auto carCell = static_cast<std::int64_t>(std::floor(x / kCarPitch));
         if (carCell != s.carKey) {
@@ -223,9 +214,9 @@ class MobileSource final : public ScanSource {
             }
             static const glm::vec3 kPaint[] = {{200, 30, 30}, {230, 230, 230}, {30, 30, 35},
                                                {40, 70, 150}, {150, 150, 155}, {90, 90, 90}};
-            c.paint = surf(kPaint[rng.below(6)], 0.6f, 1, 0.05f);
-            c.glass = surf({35, 40, 45}, 0.1f, 1, 0.1f);
-            c.tyre = surf({25, 25, 25}, 0.1f, 1, 0.1f);
+            c.paint = makeSurface(kPaint[rng.below(6)], 0.6f, 1, 0.05f);
+            c.glass = makeSurface({35, 40, 45}, 0.1f, 1, 0.1f);
+            c.tyre = makeSurface({25, 25, 25}, 0.1f, 1, 0.1f);
         }
     }
 
@@ -272,14 +263,14 @@ class MobileSource final : public ScanSource {
             y = oy + dy * t;
         }
         if (std::abs(y) <= kKerbY) {
-            Surface s = surf({70, 70, 73}, 0.15f, 2, 0.08f);
+            Surface s = makeSurface({70, 70, 73}, 0.15f, 2, 0.08f);
             const double ay = std::abs(y);
             const bool centre = ay < 0.06 && std::fmod(std::abs(x), 8.0) < 4.0;
             const bool edge = ay > kCarriageHalf - 0.12 && ay < kCarriageHalf;
             if (centre || edge)
-                s = surf({225, 225, 220}, 0.6f, 2, 0.04f);
+                s = makeSurface({225, 225, 220}, 0.6f, 2, 0.04f);
             else if (ay > kCarriageHalf)
-                s = surf({82, 80, 80}, 0.18f, 2, 0.08f);
+                s = makeSurface({82, 80, 80}, 0.18f, 2, 0.08f);
             take(best, t, {0, 0, 1}, s);
             return;
         }
@@ -288,7 +279,7 @@ class MobileSource final : public ScanSource {
         const double zk = ray.origin.z + dz * tk;
         const double gutter = base - 0.015 * kKerbY;
         if (zk < base + kKerbHeight && zk >= gutter) {
-            take(best, tk, {0, -side, 0}, surf({175, 172, 165}, 0.4f, 2));
+            take(best, tk, {0, -side, 0}, makeSurface({175, 172, 165}, 0.4f, 2));
             return;
         }
         const double ts = (base + kKerbHeight - ray.origin.z) / dz;
@@ -302,9 +293,9 @@ class MobileSource final : public ScanSource {
                                                static_cast<std::int64_t>(std::floor(xs / 0.4)),
                                                static_cast<std::int64_t>(std::floor(ys / 0.4))));
             take(best, ts, {0, 0, 1},
-                 surf(glm::vec3(160, 152, 140) * static_cast<float>(tone), 0.3f, 2, 0.04f));
+                 makeSurface(glm::vec3(160, 152, 140) * static_cast<float>(tone), 0.3f, 2, 0.04f));
         } else {
-            take(best, ts, {0, 0, 1}, surf({90, 120, 60}, 0.4f, 2, 0.1f));
+            take(best, ts, {0, 0, 1}, makeSurface({90, 120, 60}, 0.4f, 2, 0.1f));
         }
     }
 
@@ -363,13 +354,13 @@ class MobileSource final : public ScanSource {
             double t;
             glm::dvec3 n;
             if (rayCylinder(ray, sd.pole.x, sd.pole.y, sd.pole.r, base, base + sd.pole.top, t, n))
-                take(best, t, n, surf({120, 125, 130}, 0.5f, 1));
+                take(best, t, n, makeSurface({120, 125, 130}, 0.5f, 1));
             const glm::dvec3 armLo(sd.pole.x - 0.06, std::min(sd.pole.y, sd.pole.y - side * 1.6),
                                    base + sd.pole.top - 0.25);
             const glm::dvec3 armHi(sd.pole.x + 0.06, std::max(sd.pole.y, sd.pole.y - side * 1.6),
                                    base + sd.pole.top - 0.1);
             if (rayBox(ray, armLo, armHi, 0.0, t, n))
-                take(best, t, n, surf({120, 125, 130}, 0.5f, 1));
+                take(best, t, n, makeSurface({120, 125, 130}, 0.5f, 1));
             if (sd.car.present) {
                 const glm::dvec3 lift(0.0, 0.0, base - 0.015 * std::abs(sd.car.bodyLo.y));
                 if (rayBox(ray, sd.car.bodyLo + lift, sd.car.bodyHi + lift, 0.0, t, n))
@@ -396,7 +387,7 @@ class MobileSource final : public ScanSource {
                     12.0 + 12.0 * unitOf(hashOf(mSeed, static_cast<std::uint64_t>(seg),
                                                 side > 0 ? 1u : 2u, 0x505));
                 if (z >= -0.5 && z <= height)
-                    take(best, t, {0.0, -side, 0.0}, surf({185, 180, 170}, 0.5f, 6));
+                    take(best, t, {0.0, -side, 0.0}, makeSurface({185, 180, 170}, 0.5f, 6));
             }
         }
         // Crowns in front of the first solid surface give echoes; the rest of the pulse goes on.
