@@ -1,6 +1,25 @@
 #include "hmd/HmdFactory.h"
 
+#include <cstdlib>
+
 namespace pcvr::hmd {
+
+bool needsWindow(const HmdSpec& spec) {
+    switch (spec.kind) {
+        case HmdKind::Desktop:
+            return true;
+        case HmdKind::OpenXr: {
+            const auto set = [](const char* name) {
+                const char* v = std::getenv(name);
+                return v != nullptr && *v != '\0';
+            };
+            return set("DISPLAY") || set("WAYLAND_DISPLAY");
+        }
+        case HmdKind::Simulated:
+            return false;
+    }
+    return false;
+}
 
 Result<HmdSpec> parseHmdSpec(const std::string& text) {
     HmdSpec spec;

@@ -24,11 +24,10 @@ struct HmdSpec {
  *  naming the three. */
 Result<HmdSpec> parseHmdSpec(const std::string& text);
 
-/** Desktop and OpenXR headsets draw into a window (its GL context is the renderer's); a
- *  simulated one needs none. */
-inline bool needsWindow(const HmdSpec& spec) {
-    return spec.kind != HmdKind::Simulated;
-}
+/** Whether the headset gets a window (whose GL context is then the renderer's): the desktop
+ *  always; OpenXR where there is a display to open one on (it mirrors the left eye; without a
+ *  display the session binds a headless EGL context); a simulated headset never. */
+bool needsWindow(const HmdSpec& spec);
 
 /** Everything the factory needs besides the spec: the scene's headset settings. */
 struct HmdRequest {

@@ -95,9 +95,13 @@ class OpenXrHmd final : public Hmd {
     void loadVisibilityMask(int eye);
     /** Handles queued events; false once the session is over. */
     bool pollEvents();
+    /** Asks the runtime to end the session; false when it cannot (not running). */
+    bool requestExit(const char* why);
     void endFrameWithoutLayers();
+    void mirror(unsigned leftTexture);
     void readControllers(FrameInput& out);
 
+    GLFWwindow* mWindow = nullptr;
     XrInstance mInstance = XR_NULL_HANDLE;
     XrSystemId mSystem = XR_NULL_SYSTEM_ID;
     XrSession mSession = XR_NULL_HANDLE;
@@ -122,8 +126,10 @@ class OpenXrHmd final : public Hmd {
     bool mExitRequested = false;
     bool mOver = false;
     bool mFrameBegun = false;
+    std::chrono::steady_clock::time_point mExitDeadline;
     XrFrameState mFrameState{XR_TYPE_FRAME_STATE};
     GLuint mFramebuffers[2] = {0, 0};
+    std::string mBinding;
 };
 
 OpenXrHmd::~OpenXrHmd() {
@@ -141,6 +147,7 @@ OpenXrHmd::~OpenXrHmd() {
 
 Status OpenXrHmd::init(GLFWwindow* window, const OpenXrOptions& options) {
     mFrameLimit = options.frameLimit;
+    mWindow = window;
     // Which extensions the runtime offers; with no runtime this fails already.
     std::uint32_t count = 0;
     XrResult r = xrEnumerateInstanceExtensionProperties(nullptr, 0, &count, nullptr);
@@ -188,8 +195,6 @@ Status OpenXrHmd::init(GLFWwindow* window, const OpenXrOptions& options) {
     XrSystemProperties sp{XR_TYPE_SYSTEM_PROPERTIES};
     if (XR_SUCCEEDED(xrGetSystemProperties(mInstance, mSystem, &sp))) mSystemName = sp.systemName;
 
-    if (window == nullptr)
-        return Error{ErrorKind::Other, "", "openxr", "needs a window with a current GL context"};
     PFN_xrGetOpenGLGraphicsRequirementsKHR requirements = nullptr;
     xrGetInstanceProcAddr(mInstance, "xrGetOpenGLGraphicsRequirementsKHR",
                           reinterpret_cast<PFN_xrVoidFunction*>(&requirements));
@@ -204,8 +209,13 @@ Status OpenXrHmd::init(GLFWwindow* window, const OpenXrOptions& options) {
         xrGetInstanceProcAddr(mInstance, "xrGetVisibilityMaskKHR",
                               reinterpret_cast<PFN_xrVoidFunction*>(&mGetVisibilityMask));
 
+    if (!window && !egl)
+        return Error{ErrorKind::MissingRuntime, "", "openxr",
+                     "no display to open a window on (DISPLAY is unset) and the OpenXR runtime "
+                     "does not offer XR_MNDX_egl_enable for a headless session: run pcvr on an X "
+                     "display"};
     std::string why;
-    r = detail::createGlSession(mInstance, mSystem, window, egl, &mSession, why);
+    r = detail::createGlSession(mInstance, mSystem, window, egl, &mSession, mBinding, why);
     if (XR_FAILED(r)) {
         mSession = XR_NULL_HANDLE;
         return fail(r, why);
@@ -226,8 +236,10 @@ Status OpenXrHmd::init(GLFWwindow* window, const OpenXrOptions& options) {
     PCVR_TRY(createActions());
     PCVR_TRY(createSwapchains());
     glCreateFramebuffers(2, mFramebuffers);
+    // The window mirrors the left eye; the headset, not the monitor, paces the frames.
+    if (mWindow) glfwSwapInterval(0);
     logInfo("openxr: " + mSystemName + ", " + std::to_string(mEyes[0].width) + "x" +
-            std::to_string(mEyes[0].height) + " per eye");
+            std::to_string(mEyes[0].height) + " per eye, " + mBinding + " binding");
     return Ok{};
 }
 
@@ -451,16 +463,30 @@ void OpenXrHmd::endFrameWithoutLayers() {
     mFrameBegun = false;
 }
 
+bool OpenXrHmd::requestExit(const char* why) {
+    mExitRequested = true;
+    mExitDeadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    logInfo(std::string("openxr: ending the session (") + why + ")");
+    return mRunning && XR_SUCCEEDED(xrRequestExitSession(mSession));
+}
+
 bool OpenXrHmd::waitFrame(FrameInput& out) {
     if (mFrameBegun) endFrameWithoutLayers();
     for (;;) {
         if (!pollEvents()) return false;
-        if (mFrameLimit > 0 && mFrames >= mFrameLimit && !mExitRequested) {
-            // Ending cleanly: ask, then wait for STOPPING to end the session (pollEvents).
-            mExitRequested = true;
-            if (XR_FAILED(xrRequestExitSession(mSession))) return false;
+        if (!mExitRequested) {
+            const bool closed = mWindow && glfwWindowShouldClose(mWindow);
+            const bool done = mFrameLimit > 0 && mFrames >= mFrameLimit;
+            // Ending cleanly: ask, keep the frame loop going until the runtime says STOPPING,
+            // then end the session (pollEvents) and wait for EXITING.
+            if ((closed || done) && !requestExit(closed ? "window closed" : "frame limit"))
+                return false;
+        } else if (std::chrono::steady_clock::now() > mExitDeadline) {
+            logWarn("openxr: the runtime did not end the session within 10 s");
+            return false;
         }
-        if (!mRunning || mExitRequested) {
+        if (!mRunning) {
+            if (mWindow) glfwPollEvents();
             std::this_thread::sleep_for(std::chrono::milliseconds(5));
             continue;
         }
@@ -470,6 +496,10 @@ bool OpenXrHmd::waitFrame(FrameInput& out) {
         XrFrameBeginInfo bi{XR_TYPE_FRAME_BEGIN_INFO};
         if (XR_FAILED(xrBeginFrame(mSession, &bi))) return false;
         mFrameBegun = true;
+        if (mExitRequested) {  // frames between the request and STOPPING show nothing new
+            endFrameWithoutLayers();
+            continue;
+        }
         break;
     }
     const XrTime t = mFrameState.predictedDisplayTime;
@@ -595,7 +625,33 @@ Status OpenXrHmd::submit(unsigned leftTexture, unsigned rightTexture) {
     mFrameBegun = false;
     const XrResult r = xrEndFrame(mSession, &ei);
     if (XR_FAILED(r)) return fail(r, "xrEndFrame failed");
+    mirror(leftTexture);
     return Ok{};
+}
+
+void OpenXrHmd::mirror(unsigned leftTexture) {
+    if (!mWindow || leftTexture == 0) return;
+    int ww = 0;
+    int wh = 0;
+    glfwGetFramebufferSize(mWindow, &ww, &wh);
+    int tw = 0;
+    int th = 0;
+    glGetTextureLevelParameteriv(leftTexture, 0, GL_TEXTURE_WIDTH, &tw);
+    glGetTextureLevelParameteriv(leftTexture, 0, GL_TEXTURE_HEIGHT, &th);
+    if (ww <= 0 || wh <= 0 || tw <= 0 || th <= 0) return;
+    // Letterboxed, aspect kept.
+    const double scale = std::min(static_cast<double>(ww) / tw, static_cast<double>(wh) / th);
+    const int w = static_cast<int>(tw * scale);
+    const int h = static_cast<int>(th * scale);
+    const int x = (ww - w) / 2;
+    const int y = (wh - h) / 2;
+    glNamedFramebufferTexture(mFramebuffers[0], GL_COLOR_ATTACHMENT0, leftTexture, 0);
+    const float black[4] = {0, 0, 0, 1};
+    glClearNamedFramebufferfv(0, GL_COLOR, 0, black);
+    glBlitNamedFramebuffer(mFramebuffers[0], 0, 0, 0, tw, th, x, y, x + w, y + h,
+                           GL_COLOR_BUFFER_BIT, GL_LINEAR);
+    glfwSwapBuffers(mWindow);
+    glfwPollEvents();
 }
 
 }  // namespace

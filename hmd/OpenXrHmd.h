@@ -25,11 +25,14 @@ std::string openXrMissingRuntimeHelp();
  *  openXrMissingRuntimeHelp(). Needs no window: run it before opening one. */
 Status probeOpenXrRuntime();
 
-/** Creates an OpenXR headset. The window's GL context must be current and stay current on this
- *  thread, and the window must outlive the headset. Errors: MissingRuntime (exit code 3) when no
- *  runtime is installed or reachable (XR_RUNTIME_JSON naming a missing file, say), when the
- *  runtime has no headset or no OpenGL support; Other for runtime failures. Never reads stdin.
- *  Without OpenXR at build time, always MissingRuntime. */
+/** Creates an OpenXR headset on the current GL context, which must stay current on this thread:
+ *  a window's (the session binds it through Xlib/GLX, or EGL for a window made through EGL; the
+ *  window then mirrors the left eye and closing it ends the session) or, with window null, a
+ *  headless EGL context (bound through XR_MNDX_egl_enable; needs a runtime that offers it). The
+ *  window must outlive the headset. Errors: MissingRuntime (exit code 3) when no runtime is
+ *  installed or reachable (XR_RUNTIME_JSON naming a missing file, say), when the runtime has no
+ *  headset or no OpenGL support; Other for runtime failures. Never reads stdin (Monado closes
+ *  it). Without OpenXR at build time, always MissingRuntime. */
 Result<std::unique_ptr<Hmd>> createOpenXrHmd(GLFWwindow* window, const OpenXrOptions& options = {});
 
 }  // namespace pcvr::hmd

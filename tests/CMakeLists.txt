@@ -2,7 +2,7 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # Helpers every test binary may use: paths to ../shared/data and a scratch folder.
-add_library(pcvr_test_support STATIC support/TestData.cpp)
+add_library(pcvr_test_support STATIC support/TestData.cpp support/XServer.cpp)
 target_include_directories(pcvr_test_support PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_definitions(pcvr_test_support PRIVATE
   PCVR_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data"
@@ -22,9 +22,38 @@ function(pcvr_test module)
   gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${module})
 endfunction()
 
+# A strict OpenXR runtime standing in for Monado's simulated headset (tests/hmd/xr_runtime): the
+# Khronos loader loads it through the manifest below when XR_RUNTIME_JSON names it.
+if(OPENXR_FOUND)
+  add_library(pcvr_test_xr_runtime MODULE hmd/xr_runtime/TestRuntime.cpp)
+  target_include_directories(pcvr_test_xr_runtime PRIVATE ${OPENXR_INCLUDE_DIRS})
+  target_link_libraries(pcvr_test_xr_runtime PRIVATE PkgConfig::EPOXY glm::glm
+                                                     nlohmann_json::nlohmann_json)
+  set_target_properties(pcvr_test_xr_runtime PROPERTIES CXX_VISIBILITY_PRESET hidden)
+  set(PCVR_TEST_XR_MANIFEST ${CMAKE_BINARY_DIR}/tests/pcvr_test_xr_runtime.json)
+  file(GENERATE OUTPUT ${PCVR_TEST_XR_MANIFEST} CONTENT "{
+  \"file_format_version\": \"1.0.0\",
+  \"runtime\": {
+    \"name\": \"pcvr test runtime\",
+    \"library_path\": \"$<TARGET_FILE:pcvr_test_xr_runtime>\"
+  }
+}
+")
+endif()
+
+# pcvr_uses_test_runtime(TARGET): the test binary finds the manifest at PCVR_TEST_XR_RUNTIME_JSON.
+function(pcvr_uses_test_runtime target)
+  if(TARGET pcvr_test_xr_runtime)
+    add_dependencies(${target} pcvr_test_xr_runtime)
+    target_compile_definitions(${target} PRIVATE
+                               PCVR_TEST_XR_RUNTIME_JSON="${PCVR_TEST_XR_MANIFEST}")
+  endif()
+endfunction()
+
 pcvr_test(core pcvr::core)
 pcvr_test(cloud pcvr::cloud)
-pcvr_test(hmd pcvr::hmd)
+pcvr_test(hmd pcvr::hmd pcvr::render)
+pcvr_uses_test_runtime(test_hmd)
 pcvr_test(render pcvr::render pcvr::cloud)
 pcvr_test(locomotion pcvr::locomotion)
 pcvr_test(interaction pcvr::interaction)
@@ -37,5 +66,6 @@ if(_app_tests)
                                          GTest::gtest_main nlohmann_json::nlohmann_json)
   target_compile_definitions(test_app PRIVATE PCVR_BINARY="$<TARGET_FILE:pcvr>")
   add_dependencies(test_app pcvr)
+  pcvr_uses_test_runtime(test_app)
   gtest_discover_tests(test_app DISCOVERY_TIMEOUT 60 PROPERTIES LABELS app)
 endif()

@@ -18,41 +18,49 @@ extern "C" {
 Display* glfwGetX11Display(void);
 GLXContext glfwGetGLXContext(GLFWwindow* window);
 GLXWindow glfwGetGLXWindow(GLFWwindow* window);
-EGLDisplay glfwGetEGLDisplay(void);
-EGLContext glfwGetEGLContext(GLFWwindow* window);
 }
 
 namespace pcvr::hmd::detail {
 
 XrResult createGlSession(XrInstance instance, XrSystemId system, GLFWwindow* window,
-                         bool eglOffered, XrSession* session, std::string& why) {
+                         bool eglEnabled, XrSession* session, std::string& binding,
+                         std::string& why) {
     XrSessionCreateInfo info{XR_TYPE_SESSION_CREATE_INFO};
     info.systemId = system;
 
-    // GLFW reports an error (and returns null) for the API its context was not made with.
-    const EGLContext eglContext = eglOffered ? glfwGetEGLContext(window) : EGL_NO_CONTEXT;
+    // An EGL context is current when the window was made through EGL (Wayland, or GLFW told
+    // to) or when there is no window at all (a headless EGL context); else the window's is GLX.
+    const EGLContext eglContext = eglEnabled ? eglGetCurrentContext() : EGL_NO_CONTEXT;
     XrGraphicsBindingEGLMNDX egl{XR_TYPE_GRAPHICS_BINDING_EGL_MNDX};
     XrGraphicsBindingOpenGLXlibKHR glx{XR_TYPE_GRAPHICS_BINDING_OPENGL_XLIB_KHR};
     if (eglContext != EGL_NO_CONTEXT) {
         egl.getProcAddress = eglGetProcAddress;
-        egl.display = glfwGetEGLDisplay();
+        egl.display = eglGetCurrentDisplay();
         egl.context = eglContext;
         EGLint configId = 0;
         eglQueryContext(egl.display, eglContext, EGL_CONFIG_ID, &configId);
-        const EGLint attribs[] = {EGL_CONFIG_ID, configId, EGL_NONE};
-        EGLint count = 0;
-        eglChooseConfig(egl.display, attribs, &egl.config, 1, &count);
-        if (count != 1) {
-            why = "cannot find the EGL config of the window's context";
-            return XR_ERROR_GRAPHICS_DEVICE_INVALID;
+        egl.config = EGL_NO_CONFIG_KHR;  // a context made without a config (surfaceless)
+        if (configId != 0) {
+            const EGLint attribs[] = {EGL_CONFIG_ID, configId, EGL_NONE};
+            EGLint count = 0;
+            eglChooseConfig(egl.display, attribs, &egl.config, 1, &count);
+            if (count != 1) {
+                why = "cannot find the EGL config of the current context";
+                return XR_ERROR_GRAPHICS_DEVICE_INVALID;
+            }
         }
         info.next = &egl;
+        binding = "EGL (XR_MNDX_egl_enable)";
     } else {
-        glx.xDisplay = glfwGetX11Display();
-        glx.glxContext = glfwGetGLXContext(window);
-        glx.glxDrawable = glfwGetGLXWindow(window);
+        // GLFW reports an error (and returns null) for a window whose context is not GLX.
+        glx.xDisplay = window ? glfwGetX11Display() : nullptr;
+        glx.glxContext = window ? glfwGetGLXContext(window) : nullptr;
+        glx.glxDrawable = window ? glfwGetGLXWindow(window) : 0;
         if (!glx.xDisplay || !glx.glxContext) {
-            why = "the window has neither a GLX nor (with XR_MNDX_egl_enable) an EGL context";
+            why = window ? "the window has neither a GLX context nor (the runtime lacking "
+                           "XR_MNDX_egl_enable) a usable EGL one"
+                         : "no window for the Xlib/GLX binding and the runtime does not offer "
+                           "XR_MNDX_egl_enable for a headless EGL context";
             return XR_ERROR_GRAPHICS_DEVICE_INVALID;
         }
         int fbConfigId = 0;
@@ -70,9 +78,10 @@ XrResult createGlSession(XrInstance instance, XrSystemId system, GLFWwindow* win
         }
         if (configs) XFree(configs);
         info.next = &glx;
+        binding = "Xlib/GLX";
     }
     const XrResult r = xrCreateSession(instance, &info, session);
-    if (XR_FAILED(r)) why = "xrCreateSession failed";
+    if (XR_FAILED(r)) why = "xrCreateSession with the " + binding + " binding failed";
     return r;
 }
 

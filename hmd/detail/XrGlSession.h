@@ -10,10 +10,12 @@ struct GLFWwindow;
 
 namespace pcvr::hmd::detail {
 
-/** Creates a session bound to the window's GL context, which must be current: through EGL
- *  (XR_MNDX_egl_enable) when the runtime offers it (eglOffered) and the context is an EGL one,
- *  else through Xlib/GLX. On failure returns the runtime's result and says why. */
+/** Creates a session bound to the current GL context: through EGL (XR_MNDX_egl_enable, enabled
+ *  on the instance: eglEnabled) when the current context is an EGL one (a headless context, or a
+ *  window made through EGL), else through Xlib/GLX on the window's context. binding names the
+ *  one used. On failure returns the runtime's result and says why. */
 XrResult createGlSession(XrInstance instance, XrSystemId system, GLFWwindow* window,
-                         bool eglOffered, XrSession* session, std::string& why);
+                         bool eglEnabled, XrSession* session, std::string& binding,
+                         std::string& why);
 
 }  // namespace pcvr::hmd::detail

@@ -1,22 +1,12 @@
 #include "hmd/DesktopHmd.h"
+#include "tests/support/XServer.h"
 
 #include <epoxy/gl.h>
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
 #include <gtest/gtest.h>
 
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
-#include <chrono>
-#include <cstdlib>
 #include <deque>
-#include <filesystem>
-#include <thread>
-
-extern char** environ;
 
 namespace pcvr::hmd {
 namespace {
@@ -160,54 +150,25 @@ class ScriptedDesk final : public DeskInputSource {
     std::deque<DeskState> mStates;
 };
 
-/** An X display for the window tests: the one in DISPLAY if it opens, else an Xvfb this test
- *  binary starts (and ends when it exits). */
-class Display {
-  public:
-    static bool ensure(std::string& why) {
-        static Display display;
-        why = display.mWhy;
-        return display.mOk;
+/** GLFW on an X display (tests/support/XServer.h), initialised once for the test binary. */
+bool glfwOnX(std::string& why) {
+    static const bool ok = [] {
+        std::string w;
+        if (!test::ensureXDisplay(w)) return false;
+        return glfwInit() == GLFW_TRUE;
+    }();
+    if (!ok) {
+        test::ensureXDisplay(why);
+        if (why.empty()) why = "GLFW cannot start on the X display";
     }
-
-  private:
-    Display() {
-        if (std::getenv("DISPLAY") && glfwInit()) {
-            mOk = true;
-            return;
-        }
-        const int number = 90 + static_cast<int>(::getpid() % 100);
-        const std::string name = ":" + std::to_string(number);
-        const char* argv[] = {"Xvfb",        name.c_str(), "-screen", "0",
-                              "1280x800x24", "-nolisten",  "tcp",     nullptr};
-        if (posix_spawnp(&mPid, "Xvfb", nullptr, nullptr, const_cast<char**>(argv), environ) != 0) {
-            mWhy = "no DISPLAY and Xvfb cannot be started (install xvfb)";
-            return;
-        }
-        const std::filesystem::path socket = "/tmp/.X11-unix/X" + std::to_string(number);
-        for (int i = 0; i < 100 && !std::filesystem::exists(socket); ++i)
-            std::this_thread::sleep_for(std::chrono::milliseconds(50));
-        ::setenv("DISPLAY", name.c_str(), 1);
-        mOk = glfwInit() == GLFW_TRUE;
-        if (!mOk) mWhy = "GLFW cannot start on the Xvfb display " + name;
-    }
-    ~Display() {
-        if (mOk) glfwTerminate();
-        if (mPid > 0) {
-            ::kill(mPid, SIGTERM);
-            ::waitpid(mPid, nullptr, 0);
-        }
-    }
-    pid_t mPid = 0;
-    bool mOk = false;
-    std::string mWhy;
-};
+    return ok;
+}
 
 class DesktopWindow : public ::testing::Test {
   protected:
     void SetUp() override {
         std::string why;
-        if (!Display::ensure(why)) GTEST_SKIP() << why;
+        if (!glfwOnX(why)) GTEST_SKIP() << why;
         glfwDefaultWindowHints();
         glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 4);
         glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 5);

@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+#include <optional>
+
 namespace pcvr::hmd {
 namespace {
 
@@ -13,10 +16,38 @@ TEST(HmdFactory, ParsesTheThreeKinds) {
     EXPECT_EQ(sim->trace, "scenes/traces/walk_forward.json");
     EXPECT_FALSE(needsWindow(*sim));
     EXPECT_EQ(parseHmdSpec("desktop")->kind, HmdKind::Desktop);
-    EXPECT_TRUE(needsWindow(*parseHmdSpec("openxr")));
+    EXPECT_TRUE(needsWindow(*parseHmdSpec("desktop")));
     EXPECT_EQ(parseHmdSpec("vive").error().message(),
               "--hmd: 'vive' is not a headset (desktop, openxr or sim:TRACE)");
     EXPECT_FALSE(parseHmdSpec("sim:").ok());
+}
+
+TEST(HmdFactory, OpenXrGetsAWindowOnlyWhereADisplayIs) {
+    const auto saved = [](const char* name) {
+        const char* v = std::getenv(name);
+        return v ? std::optional<std::string>(v) : std::nullopt;
+    };
+    const auto display = saved("DISPLAY");
+    const auto wayland = saved("WAYLAND_DISPLAY");
+    const HmdSpec openxr = *parseHmdSpec("openxr");
+    ::unsetenv("DISPLAY");
+    ::unsetenv("WAYLAND_DISPLAY");
+    EXPECT_FALSE(needsWindow(openxr));  // headless: the session binds an EGL context
+    ::setenv("DISPLAY", "", 1);
+    EXPECT_FALSE(needsWindow(openxr));
+    ::setenv("DISPLAY", ":7", 1);
+    EXPECT_TRUE(needsWindow(openxr));
+    ::unsetenv("DISPLAY");
+    ::setenv("WAYLAND_DISPLAY", "wayland-0", 1);
+    EXPECT_TRUE(needsWindow(openxr));
+    const auto restore = [](const char* name, const std::optional<std::string>& v) {
+        if (v)
+            ::setenv(name, v->c_str(), 1);
+        else
+            ::unsetenv(name);
+    };
+    restore("DISPLAY", display);
+    restore("WAYLAND_DISPLAY", wayland);
 }
 
 TEST(HmdFactory, SimulatedHeadsetAppliesTraceAndSceneEffects) {
