@@ -5,10 +5,12 @@
 #include "hmd/Trace.h"
 #include "tests/app/RunPcvr.h"
 #include "tests/support/TestData.h"
+#include "tests/support/XServer.h"
 
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <optional>
 
 namespace pcvr::test {
 namespace {
@@ -87,6 +89,88 @@ TEST(CliView, OpenXrWithoutARuntimeExitsWithThree) {
     EXPECT_NE(r.err.find("no OpenXR runtime"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("XR_RUNTIME_JSON"), std::string::npos) << r.err;
 }
+
+#ifdef PCVR_TEST_XR_RUNTIME_JSON
+
+/** Sets an environment variable for one test and restores it after. */
+class ScopedEnv {
+  public:
+    ScopedEnv(const char* name, const char* value) : mName(name) {
+        if (const char* old = std::getenv(name)) mOld = old;
+        if (value)
+            ::setenv(name, value, 1);
+        else
+            ::unsetenv(name);
+    }
+    ~ScopedEnv() {
+        if (mOld)
+            ::setenv(mName.c_str(), mOld->c_str(), 1);
+        else
+            ::unsetenv(mName.c_str());
+    }
+
+  private:
+    std::string mName;
+    std::optional<std::string> mOld;
+};
+
+/** pcvr view --hmd openxr on the test runtime (tests/hmd/xr_runtime) for 10 frames, recorded;
+ *  checks what the runtime reports and that the recording holds the poses it served. */
+void viewOnTheTestRuntime(const std::string& name, const std::string& binding) {
+    const auto dir = scratchDir(name);
+    const auto scene = writeAutzenScene(dir, "scene.json", sharedData("las/autzen_trim.las"));
+    const std::string report = (dir / "report.json").string();
+    const std::string rec = (dir / "rec.json").string();
+    ScopedEnv runtime("XR_RUNTIME_JSON", PCVR_TEST_XR_RUNTIME_JSON);
+    ScopedEnv reportTo("PCVR_TEST_XR_REPORT", report.c_str());
+    const RunResult r =
+        runPcvr({"view", scene.string(), "--hmd", "openxr", "--frames", "10", "--record", rec});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_NE(r.err.find(binding + " binding"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("showed 10 frames"), std::string::npos) << r.err;
+
+    const nlohmann::json rep = nlohmann::json::parse(readFile(report));
+    EXPECT_EQ(rep["violations"], nlohmann::json::array()) << rep["violations"].dump(1);
+    EXPECT_TRUE(rep["session_ended"].get<bool>());
+    EXPECT_EQ(rep["state_at_destroy"], "XR_SESSION_STATE_EXITING");
+    EXPECT_EQ(rep["swapchains_destroyed"], 2);  // the runtime closed stdin: pcvr did not care
+    EXPECT_EQ(rep["frames_with_layers"], 9);
+    // The compositor got the city: both eyes' images show points, and not the same ones.
+    const nlohmann::json& last = rep["frames"][9]["shown"];
+    ASSERT_EQ(last.size(), 2u);
+    for (int e = 0; e < 2; ++e) {
+        EXPECT_EQ(last[e]["rect"], nlohmann::json({0, 0, 320, 240}));
+        EXPECT_GT(last[e]["differing_fraction"].get<double>(), 0.05) << last[e].dump();
+    }
+    EXPECT_NE(last[0]["mean_rgb"], last[1]["mean_rgb"]);
+
+    // The recording holds the head the runtime served, at its display times.
+    auto recorded = hmd::loadTrace(rec);
+    ASSERT_TRUE(recorded.ok()) << recorded.error().message();
+    ASSERT_EQ(recorded->samples.size(), 10u);
+    for (std::size_t i = 0; i < 10; ++i) {
+        const nlohmann::json& t = rep["frames"][i];
+        const hmd::TraceSample& s = recorded->samples[i];
+        EXPECT_EQ(s.tNs, t["display_ns"].get<std::int64_t>());
+        const glm::dvec3 head(t["head"][0].get<double>(), t["head"][1].get<double>(),
+                              t["head"][2].get<double>());
+        EXPECT_LT(glm::length(s.head.pose.position - head), 1e-5) << "frame " << i;
+    }
+}
+
+TEST(CliView, OpenXrHeadlessBindsEglAndEndsCleanly) {
+    ScopedEnv noX("DISPLAY", nullptr);
+    ScopedEnv noWayland("WAYLAND_DISPLAY", nullptr);
+    viewOnTheTestRuntime("cli_view_openxr_egl", "EGL (XR_MNDX_egl_enable)");
+}
+
+TEST(CliView, OpenXrOnAnXDisplayBindsGlxAndEndsCleanly) {
+    std::string why;
+    if (!ensureXDisplay(why)) GTEST_SKIP() << why;
+    viewOnTheTestRuntime("cli_view_openxr_glx", "Xlib/GLX");
+}
+
+#endif
 
 TEST(CliView, UnknownHeadsetIsBadInput) {
     const auto dir = scratchDir("cli_view_bad");
