@@ -2,6 +2,7 @@
 
 #include "render/Image.h"
 #include "tests/app/RunPcvr.h"
+#include "tests/support/ScopedEnv.h"
 #include "tests/support/TestData.h"
 
 #include <gtest/gtest.h>
@@ -158,10 +159,9 @@ TEST(CliReplay, BadSceneOrTraceExitsWithTwoAndWritesNothing) {
 TEST(CliReplay, WithoutOpenGl45ExitsWithThreeAndWritesNothing) {
     const auto dir = scratchDir("cli_replay_no_gl45");
     // Mesa then offers at most OpenGL 3.3, as an old driver would.
-    ::setenv("MESA_GL_VERSION_OVERRIDE", "3.3", 1);
+    const ScopedEnv oldDriver("MESA_GL_VERSION_OVERRIDE", "3.3");
     const RunResult r = runPcvr({"replay", writeScene(dir).string(), "--trace",
                                  writeShortTrace(dir).string(), "--out", (dir / "out").string()});
-    ::unsetenv("MESA_GL_VERSION_OVERRIDE");
     EXPECT_EQ(r.exitCode, 3) << r.err;
     EXPECT_NE(r.err.find("OpenGL 4.5"), std::string::npos) << r.err;
     EXPECT_FALSE(std::filesystem::exists(dir / "out/frames.csv"));

@@ -4,13 +4,13 @@
 
 #include "hmd/Trace.h"
 #include "tests/app/RunPcvr.h"
+#include "tests/support/ScopedEnv.h"
 #include "tests/support/TestData.h"
 #include "tests/support/XServer.h"
 
 #include <gtest/gtest.h>
 
 #include <cstdlib>
-#include <optional>
 
 namespace pcvr::test {
 namespace {
@@ -81,38 +81,15 @@ TEST(CliView, StreamsALodStoreWithoutBlocking) {
 
 TEST(CliView, OpenXrWithoutARuntimeExitsWithThree) {
     const auto dir = scratchDir("cli_view_openxr");
-    ::setenv("XR_RUNTIME_JSON", (dir / "no_runtime.json").c_str(), 1);
+    const ScopedEnv missing("XR_RUNTIME_JSON", (dir / "no_runtime.json").c_str());
     const RunResult r =
         runPcvr({"view", writeScene(dir).string(), "--hmd", "openxr", "--frames", "3"});
-    ::unsetenv("XR_RUNTIME_JSON");
     EXPECT_EQ(r.exitCode, 3) << r.err;
     EXPECT_NE(r.err.find("no OpenXR runtime"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("XR_RUNTIME_JSON"), std::string::npos) << r.err;
 }
 
 #ifdef PCVR_TEST_XR_RUNTIME_JSON
-
-/** Sets an environment variable for one test and restores it after. */
-class ScopedEnv {
-  public:
-    ScopedEnv(const char* name, const char* value) : mName(name) {
-        if (const char* old = std::getenv(name)) mOld = old;
-        if (value)
-            ::setenv(name, value, 1);
-        else
-            ::unsetenv(name);
-    }
-    ~ScopedEnv() {
-        if (mOld)
-            ::setenv(mName.c_str(), mOld->c_str(), 1);
-        else
-            ::unsetenv(mName.c_str());
-    }
-
-  private:
-    std::string mName;
-    std::optional<std::string> mOld;
-};
 
 /** pcvr view --hmd openxr on the test runtime (tests/hmd/xr_runtime) for 10 frames, recorded;
  *  checks what the runtime reports and that the recording holds the poses it served. */

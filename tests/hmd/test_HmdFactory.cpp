@@ -1,10 +1,8 @@
 #include "hmd/HmdFactory.h"
+#include "tests/support/ScopedEnv.h"
 #include "tests/support/TestData.h"
 
 #include <gtest/gtest.h>
-
-#include <cstdlib>
-#include <optional>
 
 namespace pcvr::hmd {
 namespace {
@@ -23,31 +21,20 @@ TEST(HmdFactory, ParsesTheThreeKinds) {
 }
 
 TEST(HmdFactory, OpenXrGetsAWindowOnlyWhereADisplayIs) {
-    const auto saved = [](const char* name) {
-        const char* v = std::getenv(name);
-        return v ? std::optional<std::string>(v) : std::nullopt;
-    };
-    const auto display = saved("DISPLAY");
-    const auto wayland = saved("WAYLAND_DISPLAY");
     const HmdSpec openxr = *parseHmdSpec("openxr");
-    ::unsetenv("DISPLAY");
-    ::unsetenv("WAYLAND_DISPLAY");
+    test::ScopedEnv x("DISPLAY", nullptr);
+    test::ScopedEnv wayland("WAYLAND_DISPLAY", nullptr);
     EXPECT_FALSE(needsWindow(openxr));  // headless: the session binds an EGL context
-    ::setenv("DISPLAY", "", 1);
-    EXPECT_FALSE(needsWindow(openxr));
-    ::setenv("DISPLAY", ":7", 1);
+    {
+        test::ScopedEnv empty("DISPLAY", "");
+        EXPECT_FALSE(needsWindow(openxr));
+    }
+    {
+        test::ScopedEnv set("DISPLAY", ":7");
+        EXPECT_TRUE(needsWindow(openxr));
+    }
+    test::ScopedEnv set("WAYLAND_DISPLAY", "wayland-0");
     EXPECT_TRUE(needsWindow(openxr));
-    ::unsetenv("DISPLAY");
-    ::setenv("WAYLAND_DISPLAY", "wayland-0", 1);
-    EXPECT_TRUE(needsWindow(openxr));
-    const auto restore = [](const char* name, const std::optional<std::string>& v) {
-        if (v)
-            ::setenv(name, v->c_str(), 1);
-        else
-            ::unsetenv(name);
-    };
-    restore("DISPLAY", display);
-    restore("WAYLAND_DISPLAY", wayland);
 }
 
 TEST(HmdFactory, SimulatedHeadsetAppliesTraceAndSceneEffects) {

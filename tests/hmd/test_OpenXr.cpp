@@ -1,5 +1,6 @@
 #include "hmd/OpenXrHmd.h"
 #include "hmd/detail/XrConvert.h"
+#include "tests/support/ScopedEnv.h"
 
 #include <gtest/gtest.h>
 
@@ -106,15 +107,9 @@ TEST(OpenXrConvert, VisibilityMaskBecomesAHiddenAreaMeshInTheViewport) {
 #endif
 
 TEST(OpenXrHmd, WithoutARuntimeSaysWhatToInstallAndExitsWithThree) {
-    const char* old = std::getenv("XR_RUNTIME_JSON");
-    const std::string saved = old ? old : "";
-    ::setenv("XR_RUNTIME_JSON", "/nonexistent/pcvr-test/openxr_runtime.json", 1);
+    test::ScopedEnv missing("XR_RUNTIME_JSON", "/nonexistent/pcvr-test/openxr_runtime.json");
     auto hmd = createOpenXrHmd(nullptr);
     const Status probe = probeOpenXrRuntime();
-    if (old)
-        ::setenv("XR_RUNTIME_JSON", saved.c_str(), 1);
-    else
-        ::unsetenv("XR_RUNTIME_JSON");
     ASSERT_FALSE(probe.ok());
     EXPECT_EQ(probe.error().kind, ErrorKind::MissingRuntime);
     ASSERT_FALSE(hmd.ok());

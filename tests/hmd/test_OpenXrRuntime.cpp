@@ -7,6 +7,7 @@
 #include "hmd/HiddenArea.h"
 #include "hmd/OpenXrHmd.h"
 #include "render/GlContext.h"
+#include "tests/support/ScopedEnv.h"
 #include "tests/support/TestData.h"
 
 #ifdef PCVR_TEST_XR_RUNTIME_JSON
@@ -22,7 +23,7 @@
 
 #include <cstdlib>
 #include <cstring>
-#include <optional>
+#include <memory>
 
 namespace pcvr::hmd {
 namespace {
@@ -39,36 +40,25 @@ class RuntimeEnv {
   public:
     explicit RuntimeEnv(const std::string& name) : mDir(test::scratchDir(name)) {
         set("XR_RUNTIME_JSON", PCVR_TEST_XR_RUNTIME_JSON);
-        set("PCVR_TEST_XR_REPORT", (mDir / "report.json").string());
-        set("PCVR_TEST_XR_PROFILE", std::nullopt);
-        set("PCVR_TEST_XR_EXTENSIONS", std::nullopt);
+        set("PCVR_TEST_XR_REPORT", (mDir / "report.json").c_str());
+        set("PCVR_TEST_XR_PROFILE", nullptr);
+        set("PCVR_TEST_XR_EXTENSIONS", nullptr);
+        set("PCVR_TEST_XR_HZ", nullptr);
     }
-    ~RuntimeEnv() {
-        for (const auto& [name, value] : mSaved) {
-            if (value)
-                ::setenv(name.c_str(), value->c_str(), 1);
-            else
-                ::unsetenv(name.c_str());
-        }
-    }
-    void set(const std::string& name, const std::optional<std::string>& value) {
-        if (!mSaved.count(name)) {
-            const char* old = std::getenv(name.c_str());
-            mSaved[name] = old ? std::optional<std::string>(old) : std::nullopt;
-        }
-        if (value)
-            ::setenv(name.c_str(), value->c_str(), 1);
-        else
-            ::unsetenv(name.c_str());
+    void set(const std::string& name, const char* value) {
+        mEnv.push_back(std::make_unique<test::ScopedEnv>(name, value));
     }
     json report() const {
         const std::string text = test::readFile(mDir / "report.json");
         return text.empty() ? json() : json::parse(text);
     }
+    ~RuntimeEnv() {
+        while (!mEnv.empty()) mEnv.pop_back();  // newest first
+    }
 
   private:
     std::filesystem::path mDir;
-    std::map<std::string, std::optional<std::string>> mSaved;
+    std::vector<std::unique_ptr<test::ScopedEnv>> mEnv;
 };
 
 class OpenXrRuntime : public ::testing::Test {
@@ -250,7 +240,7 @@ class OpenXrProfiles : public OpenXrRuntime, public ::testing::WithParamInterfac
 TEST_P(OpenXrProfiles, ControllersComeThroughTheBindings) {
     const std::string profile = GetParam();
     RuntimeEnv env("openxr_profile");
-    env.set("PCVR_TEST_XR_PROFILE", profile);
+    env.set("PCVR_TEST_XR_PROFILE", profile.c_str());
     env.set("PCVR_TEST_XR_HZ", "90");  // the script is in frames: a faster clock, same frames
     const std::vector<FrameInput> frames = runSession(10, nullptr, nullptr);
     ASSERT_EQ(frames.size(), 10u);
@@ -278,7 +268,7 @@ INSTANTIATE_TEST_SUITE_P(Profiles, OpenXrProfiles,
 
 TEST_F(OpenXrRuntime, WithoutTheEglExtensionAHeadlessSessionSaysWhatIsMissing) {
     RuntimeEnv env("openxr_no_egl");
-    env.set("PCVR_TEST_XR_EXTENSIONS", std::string("XR_KHR_opengl_enable"));
+    env.set("PCVR_TEST_XR_EXTENSIONS", "XR_KHR_opengl_enable");
     auto hmd = createOpenXrHmd(nullptr);
     ASSERT_FALSE(hmd.ok());
     EXPECT_EQ(hmd.error().exitCode(), 3);
@@ -288,7 +278,7 @@ TEST_F(OpenXrRuntime, WithoutTheEglExtensionAHeadlessSessionSaysWhatIsMissing) {
 
 TEST_F(OpenXrRuntime, WithoutAVisibilityMaskEveryPixelIsShown) {
     RuntimeEnv env("openxr_no_mask");
-    env.set("PCVR_TEST_XR_EXTENSIONS", std::string("XR_KHR_opengl_enable,XR_MNDX_egl_enable"));
+    env.set("PCVR_TEST_XR_EXTENSIONS", "XR_KHR_opengl_enable,XR_MNDX_egl_enable");
     std::array<EyeInfo, 2> eyes;
     ASSERT_EQ(runSession(3, &eyes, nullptr).size(), 3u);
     EXPECT_TRUE(eyes[0].hiddenArea.vertices.empty());
