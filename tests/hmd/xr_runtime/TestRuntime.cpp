@@ -1552,72 +1552,61 @@ double scalarInput(int hand, const std::string& input, std::int64_t frame) {
     return inputAt(hand, input, frame);
 }
 
-XRAPI_ATTR XrResult XRAPI_CALL rtGetActionStateBoolean(XrSession session,
-                                                       const XrActionStateGetInfo* info,
-                                                       XrActionStateBoolean* state) {
-    const char* fn = "xrGetActionStateBoolean";
+/** The state of a value action: checks the query, then folds every input bound to the action
+ *  on the hands asked for into the state (isActive once one is bound). */
+template <class State, class Fold>
+XrResult valueState(const char* fn, XrSession session, const XrActionStateGetInfo* info,
+                    XrActionType type, XrStructureType stateType, State* state, Fold fold) {
     SessionObj* s;
     ActionObj* a;
     std::vector<int> hands;
-    if (XrResult r = queryHands(fn, session, info, XR_ACTION_TYPE_BOOLEAN_INPUT, s, a, hands);
-        XR_FAILED(r))
-        return r;
-    CHECK_TYPE(fn, state, XR_TYPE_ACTION_STATE_BOOLEAN);
-    *state = XrActionStateBoolean{XR_TYPE_ACTION_STATE_BOOLEAN};
+    if (XrResult r = queryHands(fn, session, info, type, s, a, hands); XR_FAILED(r)) return r;
+    CHECK_TYPE(fn, state, stateType);
+    *state = State{stateType};
     if (!s->actionsSynced) return XR_SUCCESS;
     for (int h : hands)
         for (const std::string& in : boundInputs(s, a, h)) {
             state->isActive = XR_TRUE;
-            if (scalarInput(h, in, s->syncedFrame) > 0.5) state->currentState = XR_TRUE;
+            fold(*state, h, in, s->syncedFrame);
         }
     return XR_SUCCESS;
+}
+
+XRAPI_ATTR XrResult XRAPI_CALL rtGetActionStateBoolean(XrSession session,
+                                                       const XrActionStateGetInfo* info,
+                                                       XrActionStateBoolean* state) {
+    return valueState(
+        "xrGetActionStateBoolean", session, info, XR_ACTION_TYPE_BOOLEAN_INPUT,
+        XR_TYPE_ACTION_STATE_BOOLEAN, state,
+        [](XrActionStateBoolean& st, int h, const std::string& in, std::int64_t frame) {
+            if (scalarInput(h, in, frame) > 0.5) st.currentState = XR_TRUE;
+        });
 }
 
 XRAPI_ATTR XrResult XRAPI_CALL rtGetActionStateFloat(XrSession session,
                                                      const XrActionStateGetInfo* info,
                                                      XrActionStateFloat* state) {
-    const char* fn = "xrGetActionStateFloat";
-    SessionObj* s;
-    ActionObj* a;
-    std::vector<int> hands;
-    if (XrResult r = queryHands(fn, session, info, XR_ACTION_TYPE_FLOAT_INPUT, s, a, hands);
-        XR_FAILED(r))
-        return r;
-    CHECK_TYPE(fn, state, XR_TYPE_ACTION_STATE_FLOAT);
-    *state = XrActionStateFloat{XR_TYPE_ACTION_STATE_FLOAT};
-    if (!s->actionsSynced) return XR_SUCCESS;
-    for (int h : hands)
-        for (const std::string& in : boundInputs(s, a, h)) {
-            state->isActive = XR_TRUE;
-            state->currentState = std::max(state->currentState,
-                                           static_cast<float>(scalarInput(h, in, s->syncedFrame)));
-        }
-    return XR_SUCCESS;
+    return valueState("xrGetActionStateFloat", session, info, XR_ACTION_TYPE_FLOAT_INPUT,
+                      XR_TYPE_ACTION_STATE_FLOAT, state,
+                      [](XrActionStateFloat& st, int h, const std::string& in, std::int64_t frame) {
+                          st.currentState = std::max(st.currentState,
+                                                     static_cast<float>(scalarInput(h, in, frame)));
+                      });
 }
 
 XRAPI_ATTR XrResult XRAPI_CALL rtGetActionStateVector2f(XrSession session,
                                                         const XrActionStateGetInfo* info,
                                                         XrActionStateVector2f* state) {
-    const char* fn = "xrGetActionStateVector2f";
-    SessionObj* s;
-    ActionObj* a;
-    std::vector<int> hands;
-    if (XrResult r = queryHands(fn, session, info, XR_ACTION_TYPE_VECTOR2F_INPUT, s, a, hands);
-        XR_FAILED(r))
-        return r;
-    CHECK_TYPE(fn, state, XR_TYPE_ACTION_STATE_VECTOR2F);
-    *state = XrActionStateVector2f{XR_TYPE_ACTION_STATE_VECTOR2F};
-    if (!s->actionsSynced) return XR_SUCCESS;
-    for (int h : hands)
-        for (const std::string& in : boundInputs(s, a, h)) {
-            state->isActive = XR_TRUE;
-            const float x = static_cast<float>(inputAt(h, in + "/x", s->syncedFrame));
-            const float y = static_cast<float>(inputAt(h, in + "/y", s->syncedFrame));
-            if (x * x + y * y > state->currentState.x * state->currentState.x +
-                                    state->currentState.y * state->currentState.y)
-                state->currentState = {x, y};
-        }
-    return XR_SUCCESS;
+    return valueState(
+        "xrGetActionStateVector2f", session, info, XR_ACTION_TYPE_VECTOR2F_INPUT,
+        XR_TYPE_ACTION_STATE_VECTOR2F, state,
+        [](XrActionStateVector2f& st, int h, const std::string& in, std::int64_t frame) {
+            // The largest deflection of the bound sticks or pads wins.
+            const float x = static_cast<float>(inputAt(h, in + "/x", frame));
+            const float y = static_cast<float>(inputAt(h, in + "/y", frame));
+            const XrVector2f& c = st.currentState;
+            if (x * x + y * y > c.x * c.x + c.y * c.y) st.currentState = {x, y};
+        });
 }
 
 XRAPI_ATTR XrResult XRAPI_CALL rtGetActionStatePose(XrSession session,
