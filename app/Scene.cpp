@@ -19,7 +19,7 @@ Result<glm::vec<N, double>> numbers(const json& j, const std::string& file,
                                     const std::string& key) {
     if (!j.is_array() || j.size() != N)
         return badInput(file, key, "must be an array of " + std::to_string(N) + " numbers");
-    glm::vec<N, double> v;
+    glm::vec<N, double> v(0.0);
     for (int i = 0; i < N; ++i) {
         auto x = finiteNumber(j[i], file, key);
         if (!x) return x.error();

@@ -121,16 +121,6 @@ class GlfwInputSource final : public DeskInputSource {
     double mScroll = 0.0;
 };
 
-/** Where eye `eye` of `shown` is drawn in a window of size px: equal slots side by side, the
- *  image centred in its slot at its own aspect. x, y of the lower left corner, then w, h. */
-glm::dvec4 eyeRect(int eye, int shown, glm::dvec2 px, glm::dvec2 image) {
-    const double slotW = std::floor(px.x / shown);
-    const double scale = std::min(slotW / image.x, px.y / image.y);
-    const double w = std::floor(image.x * scale);
-    const double h = std::floor(image.y * scale);
-    return {eye * slotW + std::floor((slotW - w) / 2.0), std::floor((px.y - h) / 2.0), w, h};
-}
-
 bool has(const std::vector<std::string>& names, const char* name) {
     return std::find(names.begin(), names.end(), name) != names.end();
 }
@@ -162,7 +152,7 @@ std::optional<glm::dvec3> DeskEmulator::rayThrough(const DeskState& s,
     const glm::dvec2 cursor{s.cursorPx.x, px.y - s.cursorPx.y};
     for (int eye = 0; eye < shown; ++eye) {
         const glm::dvec4 r =
-            eyeRect(eye, shown, px, glm::dvec2(mEyes[eye].width, mEyes[eye].height));
+            detail::eyeRect(eye, shown, px, glm::dvec2(mEyes[eye].width, mEyes[eye].height));
         const double u = (cursor.x - r.x) / r.z;
         const double v = (cursor.y - r.y) / r.w;
         if (u < 0.0 || u > 1.0 || v < 0.0 || v > 1.0) continue;
@@ -254,9 +244,9 @@ DesktopHmd::DesktopHmd(GLFWwindow* window, std::array<EyeInfo, 2> eyes,
       mRefreshHz(refreshHz) {}
 
 DesktopHmd::~DesktopHmd() {
-    if (glfwGetCurrentContext() != mWindow) return;
-    if (mFramebuffers[0] != 0) glDeleteFramebuffers(3, mFramebuffers);
-    if (mMirror != 0) glDeleteTextures(1, &mMirror);
+    // Without the window's context current the mirror's GL objects cannot be freed; they go
+    // with the context.
+    if (glfwGetCurrentContext() != mWindow) mMirror.forget();
 }
 
 Result<std::unique_ptr<DesktopHmd>> DesktopHmd::create(GLFWwindow* window,
@@ -297,43 +287,9 @@ bool DesktopHmd::waitFrame(FrameInput& out) {
 Status DesktopHmd::submit(unsigned leftTexture, unsigned rightTexture) {
     if (glfwGetCurrentContext() != mWindow)
         return Error{ErrorKind::Other, "", "desktop", "the window's context is not current"};
-    int fbw = 0;
-    int fbh = 0;
-    glfwGetFramebufferSize(mWindow, &fbw, &fbh);
-    if (fbw <= 0 || fbh <= 0) return Ok{};  // minimised: nothing to show
-    if (mFramebuffers[0] == 0) glCreateFramebuffers(3, mFramebuffers);
-    // The eyes go into a mirror texture of the window's size first, then to the window: the
-    // mirror can be read back (screenshots, tests), a swapped window's buffers cannot.
-    if (mMirrorSize != glm::ivec2(fbw, fbh)) {
-        if (mMirror != 0) glDeleteTextures(1, &mMirror);
-        glCreateTextures(GL_TEXTURE_2D, 1, &mMirror);
-        glTextureStorage2D(mMirror, 1, GL_RGBA8, fbw, fbh);
-        glNamedFramebufferTexture(mFramebuffers[2], GL_COLOR_ATTACHMENT0, mMirror, 0);
-        mMirrorSize = {fbw, fbh};
-    }
-    const float black[4] = {0.0f, 0.0f, 0.0f, 1.0f};
-    glClearNamedFramebufferfv(mFramebuffers[2], GL_COLOR, 0, black);
-    const bool single = mEmulator.singleEye();
     const unsigned textures[2] = {leftTexture, rightTexture};
-    const int shown = single ? 1 : 2;
-    for (int e = 0; e < shown; ++e) {
-        if (textures[e] == 0) continue;
-        int tw = 0;
-        int th = 0;
-        glGetTextureLevelParameteriv(textures[e], 0, GL_TEXTURE_WIDTH, &tw);
-        glGetTextureLevelParameteriv(textures[e], 0, GL_TEXTURE_HEIGHT, &th);
-        if (tw <= 0 || th <= 0) continue;
-        glNamedFramebufferTexture(mFramebuffers[e], GL_COLOR_ATTACHMENT0, textures[e], 0);
-        const glm::dvec4 r = eyeRect(e, shown, glm::dvec2(fbw, fbh), glm::dvec2(tw, th));
-        const int x0 = static_cast<int>(r.x);
-        const int y0 = static_cast<int>(r.y);
-        glBlitNamedFramebuffer(mFramebuffers[e], mFramebuffers[2], 0, 0, tw, th, x0, y0,
-                               x0 + static_cast<int>(r.z), y0 + static_cast<int>(r.w),
-                               GL_COLOR_BUFFER_BIT, GL_LINEAR);
-    }
-    glBlitNamedFramebuffer(mFramebuffers[2], 0, 0, 0, fbw, fbh, 0, 0, fbw, fbh, GL_COLOR_BUFFER_BIT,
-                           GL_NEAREST);
-    glfwSwapBuffers(mWindow);
+    if (!mMirror.show(mWindow, textures, mEmulator.singleEye() ? 1 : 2))
+        return Ok{};  // minimised: nothing to show
     ++mShown;
     return Ok{};
 }

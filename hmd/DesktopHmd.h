@@ -17,6 +17,7 @@
 // gamepad/keyboard locomotion reads), with the gamepad's sticks, triggers and buttons.
 
 #include "hmd/Profiles.h"
+#include "hmd/detail/WindowMirror.h"
 
 #include <array>
 #include <memory>
@@ -123,7 +124,7 @@ class DesktopHmd final : public Hmd {
     std::int64_t framesShown() const { return mShown; }
     /** GL name of an RGBA8 texture holding what the window shows since the last submit() (its
      *  framebuffer size, rows bottom to top); 0 before the first. Owned by this object. */
-    unsigned mirrorTexture() const { return mMirror; }
+    unsigned mirrorTexture() const override { return mMirror.texture(); }
 
   private:
     DesktopHmd(GLFWwindow* window, std::array<EyeInfo, 2> eyes,
@@ -139,9 +140,7 @@ class DesktopHmd final : public Hmd {
     std::int64_t mFrames = 0;
     std::int64_t mShown = 0;
     TimeNs mLastNs = 0;
-    unsigned mFramebuffers[3] = {0, 0, 0};  ///< left eye, right eye, mirror
-    unsigned mMirror = 0;
-    glm::ivec2 mMirrorSize{0};
+    detail::WindowMirror mMirror;
 };
 
 }  // namespace pcvr::hmd

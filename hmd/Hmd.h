@@ -102,6 +102,10 @@ class Hmd {
     /** Hands both eyes' colour textures (GL texture names) to the headset. A simulated headset
      * keeps nothing; a desktop headset mirrors them in its window. */
     virtual Status submit(unsigned leftTexture, unsigned rightTexture) = 0;
+    /** GL name of an RGBA8 texture holding what the headset's window shows since the last
+     *  submit() (its framebuffer size, rows bottom to top): screenshots, tests. 0 without a
+     *  window or before the first submit. Owned by the headset. */
+    virtual unsigned mirrorTexture() const { return 0; }
 };
 
 /** The world-space views of both eyes for a head pose in tracking space, placed by the rig. */

@@ -6,6 +6,7 @@
 
 #include "core/Log.h"
 #include "hmd/Profiles.h"
+#include "hmd/detail/WindowMirror.h"
 #include "hmd/detail/XrConvert.h"
 #include "hmd/detail/XrGlSession.h"
 
@@ -84,6 +85,7 @@ class OpenXrHmd final : public Hmd {
     double refreshHz() const override { return mRefreshHz; }
     bool waitFrame(FrameInput& out) override;
     Status submit(unsigned leftTexture, unsigned rightTexture) override;
+    unsigned mirrorTexture() const override { return mMirror.texture(); }
 
   private:
     Error fail(XrResult r, const std::string& what) const {
@@ -129,6 +131,7 @@ class OpenXrHmd final : public Hmd {
     std::chrono::steady_clock::time_point mExitDeadline;
     XrFrameState mFrameState{XR_TYPE_FRAME_STATE};
     GLuint mFramebuffers[2] = {0, 0};
+    detail::WindowMirror mMirror;
     std::string mBinding;
 };
 
@@ -630,27 +633,8 @@ Status OpenXrHmd::submit(unsigned leftTexture, unsigned rightTexture) {
 }
 
 void OpenXrHmd::mirror(unsigned leftTexture) {
-    if (!mWindow || leftTexture == 0) return;
-    int ww = 0;
-    int wh = 0;
-    glfwGetFramebufferSize(mWindow, &ww, &wh);
-    int tw = 0;
-    int th = 0;
-    glGetTextureLevelParameteriv(leftTexture, 0, GL_TEXTURE_WIDTH, &tw);
-    glGetTextureLevelParameteriv(leftTexture, 0, GL_TEXTURE_HEIGHT, &th);
-    if (ww <= 0 || wh <= 0 || tw <= 0 || th <= 0) return;
-    // Letterboxed, aspect kept.
-    const double scale = std::min(static_cast<double>(ww) / tw, static_cast<double>(wh) / th);
-    const int w = static_cast<int>(tw * scale);
-    const int h = static_cast<int>(th * scale);
-    const int x = (ww - w) / 2;
-    const int y = (wh - h) / 2;
-    glNamedFramebufferTexture(mFramebuffers[0], GL_COLOR_ATTACHMENT0, leftTexture, 0);
-    const float black[4] = {0, 0, 0, 1};
-    glClearNamedFramebufferfv(0, GL_COLOR, 0, black);
-    glBlitNamedFramebuffer(mFramebuffers[0], 0, 0, 0, tw, th, x, y, x + w, y + h,
-                           GL_COLOR_BUFFER_BIT, GL_LINEAR);
-    glfwSwapBuffers(mWindow);
+    if (!mWindow) return;
+    mMirror.show(mWindow, &leftTexture, 1);
     glfwPollEvents();
 }
 

@@ -9,6 +9,7 @@
 #include "render/GlContext.h"
 #include "tests/support/ScopedEnv.h"
 #include "tests/support/TestData.h"
+#include "tests/support/XServer.h"
 
 #ifdef PCVR_TEST_XR_RUNTIME_JSON
 
@@ -202,6 +203,53 @@ TEST_F(OpenXrRuntime, SessionRunsItsFramesAndEndsCleanly) {
         expectNear(f.controllers[0].pose, poseOf(t["left_aim"]), 1e-5, "left aim");
         expectNear(f.controllers[1].pose, poseOf(t["right_aim"]), 1e-5, "right aim");
     }
+}
+
+TEST(OpenXrWindow, GlxSessionMirrorsTheLeftEyeInTheWindow) {
+    std::string why;
+    if (!test::ensureXDisplay(why)) GTEST_SKIP() << why;
+    auto ctx = render::GlContext::createWindow(256, 128, "pcvr openxr test");
+    if (!ctx) GTEST_SKIP() << ctx.error().message();
+    RuntimeEnv env("openxr_glx");
+    OpenXrOptions options;
+    options.frameLimit = 3;
+    auto hmd = createOpenXrHmd((*ctx)->window(), options);
+    ASSERT_TRUE(hmd.ok()) << hmd.error().message();
+    const float red[4] = {1, 0, 0, 1};
+    const float green[4] = {0, 1, 0, 1};
+    GLuint textures[2];
+    glCreateTextures(GL_TEXTURE_2D, 2, textures);
+    for (int i = 0; i < 2; ++i) {
+        glTextureStorage2D(textures[i], 1, GL_RGBA8, 160, 120);
+        glClearTexImage(textures[i], 0, GL_RGBA, GL_FLOAT, i == 0 ? red : green);
+    }
+    FrameInput in;
+    int frames = 0;
+    while ((*hmd)->waitFrame(in)) {
+        ASSERT_TRUE((*hmd)->submit(textures[0], textures[1]).ok());
+        ++frames;
+        // From the second frame (the first is not rendered) the window shows the left eye,
+        // letterboxed (4:3 in 2:1): red in the middle, black at the sides.
+        const unsigned mirror = (*hmd)->mirrorTexture();
+        if (frames == 1) continue;
+        ASSERT_NE(mirror, 0u);
+        std::vector<unsigned char> px(256 * 128 * 4);
+        glGetTextureImage(mirror, 0, GL_RGBA, GL_UNSIGNED_BYTE, static_cast<GLsizei>(px.size()),
+                          px.data());
+        const auto pixel = [&](int x, int y) {
+            const unsigned char* p = &px[(static_cast<std::size_t>(y) * 256 + x) * 4];
+            return glm::ivec3(p[0], p[1], p[2]);
+        };
+        EXPECT_EQ(pixel(128, 64), glm::ivec3(255, 0, 0));
+        EXPECT_EQ(pixel(5, 64), glm::ivec3(0, 0, 0));
+    }
+    EXPECT_EQ(frames, 3);
+    hmd->reset();
+    glDeleteTextures(2, textures);
+    const json r = env.report();
+    EXPECT_EQ(r["binding"], "xlib");
+    EXPECT_EQ(r["violations"], json::array()) << r["violations"].dump(1);
+    EXPECT_TRUE(r["session_ended"].get<bool>());
 }
 
 /** What pcvr's bindings should make of the runtime's raw inputs, per profile. */
