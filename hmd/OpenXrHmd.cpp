@@ -16,7 +16,11 @@
 #define XR_USE_GRAPHICS_API_OPENGL
 #include <openxr/openxr_platform.h>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstring>
 #include <thread>
@@ -113,6 +117,8 @@ class OpenXrHmd final : public Hmd {
     std::array<XrAction, kActionCount> mActions{};
     std::array<XrPath, 2> mHands{};
     std::array<XrSpace, 2> mAimSpaces{};
+    TrackedPose mHead;                        ///< last located, stage space
+    std::array<TrackedPose, 2> mControllers;  ///< last located aim poses, stage space
     std::array<Swapchain, 2> mSwapchains;
     std::array<EyeInfo, 2> mEyes;
     std::array<XrView, 2> mViews{XrView{XR_TYPE_VIEW}, XrView{XR_TYPE_VIEW}};
@@ -135,10 +141,23 @@ class OpenXrHmd final : public Hmd {
     std::string mBinding;
 };
 
+/** Monado closes file descriptor 0 when a swapchain is destroyed. Whatever opened next would
+ *  get descriptor 0 and be closed by the next teardown (the X connection, a file being
+ *  written); /dev/null takes the place instead. */
+void keepDescriptorZeroHarmless() {
+    if (::fcntl(0, F_GETFD) == -1 && errno == EBADF) {
+        const int fd = ::open("/dev/null", O_RDONLY);
+        if (fd > 0) ::close(fd);  // 0 was taken meanwhile: nothing to guard
+    }
+}
+
 OpenXrHmd::~OpenXrHmd() {
     if (mFramebuffers[0] != 0) glDeleteFramebuffers(2, mFramebuffers);
     for (Swapchain& s : mSwapchains)
-        if (s.handle != XR_NULL_HANDLE) xrDestroySwapchain(s.handle);
+        if (s.handle != XR_NULL_HANDLE) {
+            xrDestroySwapchain(s.handle);
+            keepDescriptorZeroHarmless();
+        }
     for (XrSpace s : mAimSpaces)
         if (s != XR_NULL_HANDLE) xrDestroySpace(s);
     if (mViewSpace != XR_NULL_HANDLE) xrDestroySpace(mViewSpace);
@@ -512,9 +531,12 @@ bool OpenXrHmd::waitFrame(FrameInput& out) {
     out = FrameInput{};
     out.frameIndex = mFrames++;
     out.displayTimeNs = t;
+    // Poses the runtime cannot give keep their last value, flagged invalid.
     XrSpaceLocation head{XR_TYPE_SPACE_LOCATION};
+    mHead.valid = false;
     if (XR_SUCCEEDED(xrLocateSpace(mViewSpace, mStage, t, &head)))
-        out.head = detail::trackedFromXr(head);
+        mHead = detail::trackedFromXr(head, mHead);
+    out.head = mHead;
 
     // The eyes relative to the head: the renderer composes them with the head pose.
     XrViewLocateInfo li{XR_TYPE_VIEW_LOCATE_INFO};
@@ -523,7 +545,10 @@ bool OpenXrHmd::waitFrame(FrameInput& out) {
     li.space = mViewSpace;
     XrViewState vs{XR_TYPE_VIEW_STATE};
     std::uint32_t n = 0;
-    if (XR_SUCCEEDED(xrLocateViews(mSession, &li, &vs, 2, &n, mViews.data())) && n == 2)
+    constexpr XrViewStateFlags kViewsValid =
+        XR_VIEW_STATE_POSITION_VALID_BIT | XR_VIEW_STATE_ORIENTATION_VALID_BIT;
+    if (XR_SUCCEEDED(xrLocateViews(mSession, &li, &vs, 2, &n, mViews.data())) && n == 2 &&
+        (vs.viewStateFlags & kViewsValid) == kViewsValid)
         for (int e = 0; e < 2; ++e) {
             mEyes[e].fov = detail::fovFromXr(mViews[e].fov);
             mEyes[e].eyeInHead = detail::poseFromXr(mViews[e].pose);
@@ -538,7 +563,11 @@ void OpenXrHmd::readControllers(FrameInput& out) {
     XrActionsSyncInfo si{XR_TYPE_ACTIONS_SYNC_INFO};
     si.countActiveActionSets = 1;
     si.activeActionSets = &active;
-    if (XR_FAILED(xrSyncActions(mSession, &si))) return;
+    if (XR_FAILED(xrSyncActions(mSession, &si))) {
+        for (TrackedPose& c : mControllers) c.valid = false;
+        out.controllers = mControllers;
+        return;
+    }
     for (int h = 0; h < 2; ++h) {
         XrActionStateGetInfo gi{XR_TYPE_ACTION_STATE_GET_INFO};
         gi.subactionPath = mHands[h];
@@ -568,8 +597,10 @@ void OpenXrHmd::readControllers(FrameInput& out) {
         b.a = boolOf(kA);
         b.b = boolOf(kB);
         XrSpaceLocation loc{XR_TYPE_SPACE_LOCATION};
+        mControllers[h].valid = false;
         if (XR_SUCCEEDED(xrLocateSpace(mAimSpaces[h], mStage, out.displayTimeNs, &loc)))
-            out.controllers[h] = detail::trackedFromXr(loc);
+            mControllers[h] = detail::trackedFromXr(loc, mControllers[h]);
+        out.controllers[h] = mControllers[h];
     }
 }
 
@@ -579,10 +610,9 @@ Status OpenXrHmd::submit(unsigned leftTexture, unsigned rightTexture) {
         endFrameWithoutLayers();
         return Ok{};
     }
-    // The projection views are where the eyes were located this frame, in stage space.
-    XrSpaceLocation head{XR_TYPE_SPACE_LOCATION};
-    xrLocateSpace(mViewSpace, mStage, mFrameState.predictedDisplayTime, &head);
-    const Pose headPose = detail::poseFromXr(head.pose);
+    // The projection views are where the eyes were rendered from: the head pose this frame
+    // delivered (the last known one while tracking is lost), in stage space.
+    const Pose headPose = mHead.pose;
     std::array<XrCompositionLayerProjectionView, 2> views{};
     const unsigned textures[2] = {leftTexture, rightTexture};
     for (int e = 0; e < 2; ++e) {

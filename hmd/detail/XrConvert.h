@@ -55,14 +55,19 @@ inline XrPosef poseToXr(const Pose& p) {
     return out;
 }
 
-/** A pose with validity from XrSpaceLocation flags: valid when both position and orientation
- *  are valid (tracked or inferred). */
-inline TrackedPose trackedFromXr(const XrSpaceLocation& l) {
-    constexpr XrSpaceLocationFlags kBoth =
-        XR_SPACE_LOCATION_POSITION_VALID_BIT | XR_SPACE_LOCATION_ORIENTATION_VALID_BIT;
+/** The pose after a location, given the last one: the parts the flags say are valid (tracked or
+ *  inferred) replace last's, the others are kept (a runtime that loses position still reports
+ *  orientation; what it puts in invalid fields is undefined). Valid only when both parts are,
+ *  as the simulated headset keeps reporting the last pose, flagged invalid, during a loss. */
+inline TrackedPose trackedFromXr(const XrSpaceLocation& l, const TrackedPose& last) {
+    const bool position = (l.locationFlags & XR_SPACE_LOCATION_POSITION_VALID_BIT) != 0;
+    const bool orientation = (l.locationFlags & XR_SPACE_LOCATION_ORIENTATION_VALID_BIT) != 0;
     TrackedPose t;
-    t.valid = (l.locationFlags & kBoth) == kBoth;
-    if (t.valid) t.pose = poseFromXr(l.pose);
+    t.pose = last.pose;
+    const Pose located = poseFromXr(l.pose);
+    if (position) t.pose.position = located.position;
+    if (orientation) t.pose.orientation = located.orientation;
+    t.valid = position && orientation;
     return t;
 }
 

@@ -11,7 +11,7 @@
 
 namespace pcvr::test {
 
-RunResult runPcvr(const std::vector<std::string>& args) {
+RunResult runPcvr(const std::vector<std::string>& args, bool stdinClosed) {
     static std::atomic<int> counter{0};
     const std::filesystem::path dir =
         std::filesystem::temp_directory_path() /
@@ -25,6 +25,7 @@ RunResult runPcvr(const std::vector<std::string>& args) {
         if (!std::freopen(outFile.c_str(), "w", stdout) ||
             !std::freopen(errFile.c_str(), "w", stderr))
             ::_exit(127);
+        if (stdinClosed) ::close(0);
         std::vector<char*> argv;
         std::string binary = PCVR_BINARY;
         argv.push_back(binary.data());

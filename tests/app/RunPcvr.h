@@ -13,8 +13,9 @@ struct RunResult {
     std::string err;  ///< stderr
 };
 
-/** Runs the built pcvr binary with args (no shell), capturing stdout and stderr. */
-RunResult runPcvr(const std::vector<std::string>& args);
+/** Runs the built pcvr binary with args (no shell), capturing stdout and stderr; with
+ *  stdinClosed, its standard input is closed (as `pcvr ... <&-` would start it). */
+RunResult runPcvr(const std::vector<std::string>& args, bool stdinClosed = false);
 
 /** Writes dir/name: a scene with one cloud, standing on the south edge of the Autzen data
  *  (637200, 848900, 420) looking north, points 3 px; `budget` (if not null) as its "budget". */

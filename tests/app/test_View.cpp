@@ -93,7 +93,8 @@ TEST(CliView, OpenXrWithoutARuntimeExitsWithThree) {
 
 /** pcvr view --hmd openxr on the test runtime (tests/hmd/xr_runtime) for 10 frames, recorded;
  *  checks what the runtime reports and that the recording holds the poses it served. */
-void viewOnTheTestRuntime(const std::string& name, const std::string& binding) {
+void viewOnTheTestRuntime(const std::string& name, const std::string& binding,
+                          bool stdinClosed = false) {
     const auto dir = scratchDir(name);
     const auto scene = writeAutzenScene(dir, "scene.json", sharedData("las/autzen_trim.las"));
     const std::string report = (dir / "report.json").string();
@@ -101,7 +102,8 @@ void viewOnTheTestRuntime(const std::string& name, const std::string& binding) {
     ScopedEnv runtime("XR_RUNTIME_JSON", PCVR_TEST_XR_RUNTIME_JSON);
     ScopedEnv reportTo("PCVR_TEST_XR_REPORT", report.c_str());
     const RunResult r =
-        runPcvr({"view", scene.string(), "--hmd", "openxr", "--frames", "10", "--record", rec});
+        runPcvr({"view", scene.string(), "--hmd", "openxr", "--frames", "10", "--record", rec},
+                stdinClosed);
     ASSERT_EQ(r.exitCode, 0) << r.err;
     EXPECT_NE(r.err.find(binding + " binding"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("showed 10 frames"), std::string::npos) << r.err;
@@ -145,6 +147,14 @@ TEST(CliView, OpenXrOnAnXDisplayBindsGlxAndEndsCleanly) {
     std::string why;
     if (!ensureXDisplay(why)) GTEST_SKIP() << why;
     viewOnTheTestRuntime("cli_view_openxr_glx", "Xlib/GLX");
+}
+
+// Started without standard input, the first descriptor pcvr opened would be 0, which the runtime
+// (like Monado) closes when a swapchain goes: pcvr keeps /dev/null there.
+TEST(CliView, OpenXrWithStdinClosedLosesNothing) {
+    std::string why;
+    if (!ensureXDisplay(why)) GTEST_SKIP() << why;
+    viewOnTheTestRuntime("cli_view_openxr_no_stdin", "Xlib/GLX", /*stdinClosed=*/true);
 }
 
 #endif

@@ -68,11 +68,29 @@ TEST(OpenXrConvert, PosesKeepQuaternionOrderAndAreRenormalised) {
 
     XrSpaceLocation loc{XR_TYPE_SPACE_LOCATION};
     loc.pose = p;
+    TrackedPose last;
+    last.pose = Pose{glm::dvec3(7, 8, 9), glm::angleAxis(0.2, glm::dvec3(0, 1, 0))};
+    last.valid = true;
+    // Orientation only (position lost): the new orientation, the last position, invalid.
     loc.locationFlags = XR_SPACE_LOCATION_ORIENTATION_VALID_BIT;
-    EXPECT_FALSE(detail::trackedFromXr(loc).valid);
-    loc.locationFlags |= XR_SPACE_LOCATION_POSITION_VALID_BIT;
-    EXPECT_TRUE(detail::trackedFromXr(loc).valid);
-    EXPECT_EQ(detail::trackedFromXr(loc).pose.position, glm::dvec3(1, 2, -3));
+    TrackedPose t = detail::trackedFromXr(loc, last);
+    EXPECT_FALSE(t.valid);
+    EXPECT_EQ(t.pose.position, glm::dvec3(7, 8, 9));
+    EXPECT_NEAR(std::abs(glm::dot(t.pose.orientation, q)), 1.0, 1e-6);
+    // Nothing valid: the last pose, whatever the runtime wrote.
+    loc.locationFlags = 0;
+    loc.pose.position = {NAN, NAN, NAN};
+    t = detail::trackedFromXr(loc, last);
+    EXPECT_FALSE(t.valid);
+    EXPECT_EQ(t.pose.position, last.pose.position);
+    EXPECT_EQ(t.pose.orientation, last.pose.orientation);
+    // Both valid.
+    loc.pose = p;
+    loc.locationFlags =
+        XR_SPACE_LOCATION_ORIENTATION_VALID_BIT | XR_SPACE_LOCATION_POSITION_VALID_BIT;
+    t = detail::trackedFromXr(loc, last);
+    EXPECT_TRUE(t.valid);
+    EXPECT_EQ(t.pose.position, glm::dvec3(1, 2, -3));
 }
 
 TEST(OpenXrConvert, VisibilityMaskBecomesAHiddenAreaMeshInTheViewport) {

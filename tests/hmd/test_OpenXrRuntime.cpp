@@ -314,6 +314,42 @@ TEST_P(OpenXrProfiles, ControllersComeThroughTheBindings) {
 INSTANTIATE_TEST_SUITE_P(Profiles, OpenXrProfiles,
                          ::testing::Values(kSimple, kVive, kTouch, kIndex));
 
+// While the headset is out of the trackers' view the runtime says so: pcvr keeps the last pose
+// (updating the orientation where the runtime still has it), flagged invalid, and never hands
+// the compositor the undefined (here NaN) values of the lost parts.
+TEST_F(OpenXrRuntime, LostHeadTrackingKeepsTheLastPoseFlaggedInvalid) {
+    for (const bool keepsOrientation : {true, false}) {
+        SCOPED_TRACE(keepsOrientation ? "orientation kept" : "all lost");
+        RuntimeEnv env("openxr_head_lost");
+        env.set("PCVR_TEST_XR_HEAD_LOST", keepsOrientation ? "3:5:orientation" : "3:5");
+        env.set("PCVR_TEST_XR_HZ", "90");
+        std::array<EyeInfo, 2> eyes;
+        const std::vector<FrameInput> frames = runSession(8, &eyes, nullptr);
+        ASSERT_EQ(frames.size(), 8u);
+        const json r = env.report();
+        EXPECT_EQ(r["violations"], json::array()) << r["violations"].dump(1);
+        EXPECT_EQ(r["frames_with_layers"], 7);
+        const Pose before = poseOf(r["frames"][2]["head"]);
+        for (std::size_t i = 0; i < frames.size(); ++i) {
+            const bool lost = i == 3 || i == 4;
+            const Pose truth = poseOf(r["frames"][i]["head"]);
+            EXPECT_EQ(frames[i].head.valid, !lost) << "frame " << i;
+            EXPECT_EQ(r["frames"][i]["head_validity"], lost ? (keepsOrientation ? 2 : 0) : 3);
+            if (!lost) {
+                expectNear(frames[i].head.pose, truth, 1e-5, "tracked head");
+                continue;
+            }
+            EXPECT_LT(glm::length(frames[i].head.pose.position - before.position), 1e-5);
+            const glm::dquat want = keepsOrientation ? truth.orientation : before.orientation;
+            EXPECT_GT(std::abs(glm::dot(frames[i].head.pose.orientation, want)), 1.0 - 1e-5);
+            // What the compositor got for the frame: the pose it was rendered from.
+            expectNear(poseOf(r["frames"][i]["shown"][0]["pose"]),
+                       frames[i].head.pose * eyes[0].eyeInHead, 1e-5, "layer pose");
+        }
+        EXPECT_NEAR(eyes[0].eyeInHead.position.x, -0.0315, 1e-6);
+    }
+}
+
 TEST_F(OpenXrRuntime, WithoutTheEglExtensionAHeadlessSessionSaysWhatIsMissing) {
     RuntimeEnv env("openxr_no_egl");
     env.set("PCVR_TEST_XR_EXTENSIONS", "XR_KHR_opengl_enable");

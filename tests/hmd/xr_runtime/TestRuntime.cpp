@@ -19,6 +19,8 @@
 //   PCVR_TEST_XR_PROFILE     the simulated controllers' interaction profile
 //                            (default /interaction_profiles/khr/simple_controller)
 //   PCVR_TEST_XR_HZ          refresh rate (default 20)
+//   PCVR_TEST_XR_HEAD_LOST   FROM:TO[:orientation]: head tracking lost in frames [FROM, TO)
+//                            (position and orientation, or position only); invalid parts NaN
 
 #define XR_USE_PLATFORM_XLIB
 #define XR_USE_PLATFORM_EGL
@@ -43,6 +45,7 @@
 #include <cstring>
 #include <deque>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <set>
@@ -200,6 +203,11 @@ struct Runtime {
     std::string profileOfDevice = kSimple;
     std::int64_t periodNs = 50'000'000;
     std::string reportPath;
+    // Frames [headLostFrom, headLostTo) lose head tracking: position (and, unless
+    // headKeepsOrientation, orientation) invalid, as when the headset leaves the trackers' view.
+    std::int64_t headLostFrom = -1;
+    std::int64_t headLostTo = -1;
+    bool headKeepsOrientation = false;
     bool requirementsQueried = false;
     std::int64_t epochNs = 0;
     SessionObj* session = nullptr;
@@ -445,25 +453,68 @@ json poseJson(const glm::dvec3& p, const glm::dquat& q) {
     return json::array({p.x, p.y, p.z, q.w, q.x, q.y, q.z});
 }
 
-/** The pose of a space in stage space at time t; false when it is not located (an action space
- *  with no active controller). */
-bool spaceInStage(const SpaceObj* s, std::int64_t t, glm::dvec3& p, glm::dquat& q) {
+constexpr int kPositionValid = 1;
+constexpr int kOrientationValid = 2;
+constexpr int kBothValid = kPositionValid | kOrientationValid;
+
+/** The frame whose display time t is (or the latest before it); -1 before the first. */
+std::int64_t frameAt(const SessionObj* s, std::int64_t t) {
+    std::int64_t frame = -1;
+    for (const auto& [f, display] : s->displayOfFrame)
+        if (display <= t) frame = f;
+    return frame;
+}
+
+/** What of the head is tracked at time t: kBothValid, or less in the lost frames. */
+int headValidity(const SessionObj* s, std::int64_t t) {
+    const Runtime& r = rt();
+    const std::int64_t f = frameAt(s, t);
+    if (f < r.headLostFrom || f >= r.headLostTo) return kBothValid;
+    return r.headKeepsOrientation ? kOrientationValid : 0;
+}
+
+/** The pose of a space in stage space at time t and which of its parts are valid (0: not
+ *  located, e.g. an action space with no active controller). */
+int spaceInStage(const SpaceObj* s, std::int64_t t, glm::dvec3& p, glm::dquat& q) {
     glm::dvec3 base(0.0);
     glm::dquat rot(1, 0, 0, 0);
+    int valid = kBothValid;
     if (s->action) {
         const int hand = handOfUserPath(pathString(s->subaction));
         const SessionObj* session = s->session;
         if (hand < 0 || session->profile.empty() || session->state != XR_SESSION_STATE_FOCUSED)
-            return false;
+            return 0;
         controllerAt(hand, t, base, rot);
     } else if (s->reference == XR_REFERENCE_SPACE_TYPE_VIEW) {
         headAt(t, base, rot);
+        valid = headValidity(s->session, t);
     } else if (s->reference == XR_REFERENCE_SPACE_TYPE_LOCAL) {
         base = glm::dvec3(0.0, 1.6, 0.0);  // where the head was when the session began
     }
     p = base + rot * s->offsetPosition;
     q = rot * s->offsetRotation;
-    return true;
+    return valid;
+}
+
+/** Which parts of a's pose in b are valid: both spaces' valid parts, except that two spaces
+ *  fixed to the head are always known relative to each other. */
+int relativeValidity(const SpaceObj* a, int va, const SpaceObj* b, int vb) {
+    const auto onHead = [](const SpaceObj* x) {
+        return !x->action && x->reference == XR_REFERENCE_SPACE_TYPE_VIEW;
+    };
+    if (onHead(a) && onHead(b)) return kBothValid;
+    return va & vb;
+}
+
+/** a's pose in b's space; the invalid parts are NaN, so that an application using them shows. */
+XrPosef relativePose(const glm::dvec3& pa, const glm::dquat& qa, const glm::dvec3& pb,
+                     const glm::dquat& qb, int valid) {
+    const glm::dquat inv = glm::inverse(qb);
+    XrPosef out = toXr(inv * (pa - pb), inv * qa);
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    if (!(valid & kPositionValid)) out.position = {nan, nan, nan};
+    if (!(valid & kOrientationValid)) out.orientation = {nan, nan, nan, nan};
+    return out;
 }
 
 // ---- Instance ----------------------------------------------------------------------------------
@@ -536,6 +587,16 @@ XRAPI_ATTR XrResult XRAPI_CALL rtCreateInstance(const XrInstanceCreateInfo* info
     if (const char* hz = std::getenv("PCVR_TEST_XR_HZ"))
         r.periodNs = static_cast<std::int64_t>(1e9 / std::max(1.0, std::atof(hz)));
     if (const char* path = std::getenv("PCVR_TEST_XR_REPORT")) r.reportPath = path;
+    if (const char* lost = std::getenv("PCVR_TEST_XR_HEAD_LOST")) {
+        long long from = -1;
+        long long to = -1;
+        char mode[16] = {};
+        if (std::sscanf(lost, "%lld:%lld:%15s", &from, &to, mode) >= 2) {
+            r.headLostFrom = from;
+            r.headLostTo = to;
+            r.headKeepsOrientation = std::strcmp(mode, "orientation") == 0;
+        }
+    }
     r.epochNs = monotonicNs();
     r.instance = true;
     r.report = json{{"application", info->applicationInfo.applicationName},
@@ -962,15 +1023,16 @@ XRAPI_ATTR XrResult XRAPI_CALL rtLocateSpace(XrSpace space, XrSpace baseSpace, X
     if (time <= 0) return breach(XR_ERROR_TIME_INVALID, fn, "time <= 0");
     glm::dvec3 pa, pb;
     glm::dquat qa, qb;
-    if (!spaceInStage(a, time, pa, qa) || !spaceInStage(b, time, pb, qb)) {
-        location->locationFlags = 0;
-        return XR_SUCCESS;
-    }
-    const glm::dquat inv = glm::inverse(qb);
-    location->pose = toXr(inv * (pa - pb), inv * qa);
-    location->locationFlags =
-        XR_SPACE_LOCATION_POSITION_VALID_BIT | XR_SPACE_LOCATION_ORIENTATION_VALID_BIT |
-        XR_SPACE_LOCATION_POSITION_TRACKED_BIT | XR_SPACE_LOCATION_ORIENTATION_TRACKED_BIT;
+    const int valid =
+        relativeValidity(a, spaceInStage(a, time, pa, qa), b, spaceInStage(b, time, pb, qb));
+    location->pose = relativePose(pa, qa, pb, qb, valid);
+    location->locationFlags = 0;
+    if (valid & kPositionValid)
+        location->locationFlags |=
+            XR_SPACE_LOCATION_POSITION_VALID_BIT | XR_SPACE_LOCATION_POSITION_TRACKED_BIT;
+    if (valid & kOrientationValid)
+        location->locationFlags |=
+            XR_SPACE_LOCATION_ORIENTATION_VALID_BIT | XR_SPACE_LOCATION_ORIENTATION_TRACKED_BIT;
     return XR_SUCCESS;
 }
 
@@ -990,23 +1052,28 @@ XRAPI_ATTR XrResult XRAPI_CALL rtLocateViews(XrSession session, const XrViewLoca
     *count = 2;
     if (capacity == 0) return XR_SUCCESS;
     if (capacity < 2) return XR_ERROR_SIZE_INSUFFICIENT;
+    // The views ride on the head: located like a space fixed to the view space.
+    SpaceObj viewSpace;
+    viewSpace.session = s;
+    viewSpace.reference = XR_REFERENCE_SPACE_TYPE_VIEW;
     glm::dvec3 head, pb;
     glm::dquat headQ, qb;
-    headAt(info->displayTime, head, headQ);
-    if (!spaceInStage(base, info->displayTime, pb, qb)) {
-        state->viewStateFlags = 0;
-        return XR_SUCCESS;
-    }
-    const glm::dquat inv = glm::inverse(qb);
+    const int valid =
+        relativeValidity(&viewSpace, spaceInStage(&viewSpace, info->displayTime, head, headQ), base,
+                         spaceInStage(base, info->displayTime, pb, qb));
     for (uint32_t e = 0; e < 2; ++e) {
         CHECK_TYPE(fn, &views[e], XR_TYPE_VIEW);
         const glm::dvec3 eye = head + headQ * glm::dvec3(e == 0 ? -kIpd / 2 : kIpd / 2, 0, 0);
-        views[e].pose = toXr(inv * (eye - pb), inv * headQ);
+        views[e].pose = relativePose(eye, headQ, pb, qb, valid);
         views[e].fov = fovOf(e);
     }
-    state->viewStateFlags = XR_VIEW_STATE_POSITION_VALID_BIT | XR_VIEW_STATE_ORIENTATION_VALID_BIT |
-                            XR_VIEW_STATE_POSITION_TRACKED_BIT |
-                            XR_VIEW_STATE_ORIENTATION_TRACKED_BIT;
+    state->viewStateFlags = 0;
+    if (valid & kPositionValid)
+        state->viewStateFlags |=
+            XR_VIEW_STATE_POSITION_VALID_BIT | XR_VIEW_STATE_POSITION_TRACKED_BIT;
+    if (valid & kOrientationValid)
+        state->viewStateFlags |=
+            XR_VIEW_STATE_ORIENTATION_VALID_BIT | XR_VIEW_STATE_ORIENTATION_TRACKED_BIT;
     return XR_SUCCESS;
 }
 
@@ -1214,7 +1281,8 @@ XRAPI_ATTR XrResult XRAPI_CALL rtWaitFrame(XrSession session, const XrFrameWaitI
                                {"display_ns", display},
                                {"should_render", state->shouldRender == XR_TRUE},
                                {"state", stateName(s->state)},
-                               {"head", poseJson(p, q)}});
+                               {"head", poseJson(p, q)},
+                               {"head_validity", headValidity(s, display)}});
     return XR_SUCCESS;
 }
 
