@@ -350,6 +350,23 @@ TEST_F(OpenXrRuntime, LostHeadTrackingKeepsTheLastPoseFlaggedInvalid) {
     }
 }
 
+// The user quits from the runtime (its own menu, monado-ctl, SteamVR's close): STOPPING arrives
+// unasked; pcvr ends the session, sees EXITING and returns from waitFrame for good.
+TEST_F(OpenXrRuntime, TheRuntimeEndingTheSessionEndsItCleanly) {
+    RuntimeEnv env("openxr_runtime_stops");
+    env.set("PCVR_TEST_XR_STOP_AT", "5");
+    env.set("PCVR_TEST_XR_HZ", "90");
+    const std::vector<FrameInput> frames = runSession(0, nullptr, nullptr);
+    EXPECT_EQ(frames.size(), 5u);
+    const json r = env.report();
+    EXPECT_EQ(r["violations"], json::array()) << r["violations"].dump(1);
+    EXPECT_FALSE(r["exit_requested"].get<bool>());
+    EXPECT_TRUE(r["runtime_stopped"].get<bool>());
+    EXPECT_TRUE(r["session_ended"].get<bool>());
+    EXPECT_EQ(r["state_at_destroy"], "XR_SESSION_STATE_EXITING");
+    EXPECT_EQ(r["frames_ended"], r["frames_begun"]);
+}
+
 TEST_F(OpenXrRuntime, WithoutTheEglExtensionAHeadlessSessionSaysWhatIsMissing) {
     RuntimeEnv env("openxr_no_egl");
     env.set("PCVR_TEST_XR_EXTENSIONS", "XR_KHR_opengl_enable");

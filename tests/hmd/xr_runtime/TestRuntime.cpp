@@ -19,6 +19,7 @@
 //   PCVR_TEST_XR_PROFILE     the simulated controllers' interaction profile
 //                            (default /interaction_profiles/khr/simple_controller)
 //   PCVR_TEST_XR_HZ          refresh rate (default 20)
+//   PCVR_TEST_XR_STOP_AT     N: after frame N - 1 the runtime ends the session itself
 //   PCVR_TEST_XR_HEAD_LOST   FROM:TO[:orientation]: head tracking lost in frames [FROM, TO)
 //                            (position and orientation, or position only); invalid parts NaN
 
@@ -159,6 +160,7 @@ struct SessionObj : Object {
     XrSessionState state = XR_SESSION_STATE_IDLE;
     bool running = false;
     bool exitRequested = false;
+    bool runtimeStopped = false;  // the runtime ended the session on its own
     bool ended = false;
     std::int64_t waits = 0;          // xrWaitFrame calls since xrBeginSession
     std::int64_t waitedFrame = -1;   // the frame xrWaitFrame returned and xrBeginFrame may take
@@ -208,6 +210,9 @@ struct Runtime {
     std::int64_t headLostFrom = -1;
     std::int64_t headLostTo = -1;
     bool headKeepsOrientation = false;
+    // > 0: at this frame the runtime ends the session itself, as when the user quits from the
+    // runtime's own interface (STOPPING without a request, EXITING after xrEndSession).
+    std::int64_t stopAtFrame = -1;
     bool requirementsQueried = false;
     std::int64_t epochNs = 0;
     SessionObj* session = nullptr;
@@ -587,6 +592,7 @@ XRAPI_ATTR XrResult XRAPI_CALL rtCreateInstance(const XrInstanceCreateInfo* info
     if (const char* hz = std::getenv("PCVR_TEST_XR_HZ"))
         r.periodNs = static_cast<std::int64_t>(1e9 / std::max(1.0, std::atof(hz)));
     if (const char* path = std::getenv("PCVR_TEST_XR_REPORT")) r.reportPath = path;
+    if (const char* stop = std::getenv("PCVR_TEST_XR_STOP_AT")) r.stopAtFrame = std::atoll(stop);
     if (const char* lost = std::getenv("PCVR_TEST_XR_HEAD_LOST")) {
         long long from = -1;
         long long to = -1;
@@ -920,7 +926,7 @@ XRAPI_ATTR XrResult XRAPI_CALL rtEndSession(XrSession session) {
     s->ended = true;
     rt().report["session_ended"] = true;
     pushState(s, XR_SESSION_STATE_IDLE);
-    if (s->exitRequested) pushState(s, XR_SESSION_STATE_EXITING);
+    if (s->exitRequested || s->runtimeStopped) pushState(s, XR_SESSION_STATE_EXITING);
     return XR_SUCCESS;
 }
 
@@ -1406,6 +1412,13 @@ XRAPI_ATTR XrResult XRAPI_CALL rtEndFrame(XrSession session, const XrFrameEndInf
         pushState(s, XR_SESSION_STATE_SYNCHRONIZED);
         pushState(s, XR_SESSION_STATE_VISIBLE);
         pushState(s, XR_SESSION_STATE_FOCUSED);
+    }
+    if (frame + 1 == rt().stopAtFrame && !s->exitRequested && !s->runtimeStopped) {
+        s->runtimeStopped = true;
+        rt().report["runtime_stopped"] = true;
+        if (s->state == XR_SESSION_STATE_FOCUSED) pushState(s, XR_SESSION_STATE_VISIBLE);
+        if (s->state == XR_SESSION_STATE_VISIBLE) pushState(s, XR_SESSION_STATE_SYNCHRONIZED);
+        pushState(s, XR_SESSION_STATE_STOPPING);
     }
     return XR_SUCCESS;
 }
