@@ -22,6 +22,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cstdio>
 #include <cstring>
 #include <thread>
 
@@ -267,8 +268,8 @@ Status OpenXrHmd::init(GLFWwindow* window, const OpenXrOptions& options) {
 
 Status OpenXrHmd::createActions() {
     XrActionSetCreateInfo asi{XR_TYPE_ACTION_SET_CREATE_INFO};
-    std::strcpy(asi.actionSetName, "pcvr");
-    std::strcpy(asi.localizedActionSetName, "pcvr");
+    std::snprintf(asi.actionSetName, sizeof asi.actionSetName, "pcvr");
+    std::snprintf(asi.localizedActionSetName, sizeof asi.localizedActionSetName, "pcvr");
     XrResult r = xrCreateActionSet(mInstance, &asi, &mActionSet);
     if (XR_FAILED(r)) return fail(r, "cannot create the action set");
     xrStringToPath(mInstance, "/user/hand/left", &mHands[0]);
@@ -288,8 +289,8 @@ Status OpenXrHmd::createActions() {
                                     {"aim", XR_ACTION_TYPE_POSE_INPUT}};
     for (int a = 0; a < kActionCount; ++a) {
         XrActionCreateInfo ai{XR_TYPE_ACTION_CREATE_INFO};
-        std::strcpy(ai.actionName, defs[a].name);
-        std::strcpy(ai.localizedActionName, defs[a].name);
+        std::snprintf(ai.actionName, sizeof ai.actionName, "%s", defs[a].name);
+        std::snprintf(ai.localizedActionName, sizeof ai.localizedActionName, "%s", defs[a].name);
         ai.actionType = defs[a].type;
         ai.countSubactionPaths = 2;
         ai.subactionPaths = mHands.data();
