@@ -33,9 +33,10 @@ namespace pcvr::hmd {
 std::string openXrMissingRuntimeHelp() {
     const char* json = std::getenv("XR_RUNTIME_JSON");
     return std::string(
-               "no OpenXR runtime: install one (Monado: apt install monado-service, then "
-               "run monado-service; or SteamVR and set it as the OpenXR runtime) or set "
-               "XR_RUNTIME_JSON to a runtime's manifest (XR_RUNTIME_JSON is ") +
+               "no OpenXR runtime: install one and make it the active runtime (Monado: "
+               "monado-service and libopenxr1-monado where the distribution packages them, "
+               "then start monado-service; or SteamVR), or set XR_RUNTIME_JSON to a runtime's "
+               "manifest (XR_RUNTIME_JSON is ") +
            (json ? std::string("'") + json + "'" : std::string("unset")) + ")";
 }
 
