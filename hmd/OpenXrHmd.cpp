@@ -137,6 +137,8 @@ class OpenXrHmd final : public Hmd {
     bool mOver = false;
     bool mFrameBegun = false;
     std::chrono::steady_clock::time_point mExitDeadline;
+    std::chrono::steady_clock::time_point mWaitingSince;  ///< since when the session is not running
+    bool mSaidWaiting = false;
     XrFrameState mFrameState{XR_TYPE_FRAME_STATE};
     GLuint mFramebuffers[2] = {0, 0};
     detail::WindowMirror mMirror;
@@ -510,10 +512,21 @@ bool OpenXrHmd::waitFrame(FrameInput& out) {
             return false;
         }
         if (!mRunning) {
+            // A runtime starts the session when the headset is ready (worn, awake); say so
+            // once rather than wait in silence.
+            const auto now = std::chrono::steady_clock::now();
+            if (mWaitingSince == std::chrono::steady_clock::time_point{}) mWaitingSince = now;
+            if (!mSaidWaiting && !mExitRequested && now - mWaitingSince > std::chrono::seconds(3)) {
+                logInfo(
+                    "openxr: waiting for the runtime to start the session (is the headset "
+                    "on and awake?)");
+                mSaidWaiting = true;
+            }
             if (mWindow) glfwPollEvents();
             std::this_thread::sleep_for(std::chrono::milliseconds(5));
             continue;
         }
+        mWaitingSince = {};
         XrFrameWaitInfo wi{XR_TYPE_FRAME_WAIT_INFO};
         mFrameState = XrFrameState{XR_TYPE_FRAME_STATE};
         if (XR_FAILED(xrWaitFrame(mSession, &wi, &mFrameState))) return false;
