@@ -522,6 +522,17 @@ XrPosef relativePose(const glm::dvec3& pa, const glm::dquat& qa, const glm::dvec
     return out;
 }
 
+/** The two-call idiom for a fixed list: the count, then the values once there is room. */
+template <class T, std::size_t N>
+XrResult twoCall(const T (&values)[N], uint32_t capacity, uint32_t* count, T* out) {
+    if (!count) return XR_ERROR_VALIDATION_FAILURE;
+    *count = static_cast<uint32_t>(N);
+    if (capacity == 0) return XR_SUCCESS;
+    if (capacity < N) return XR_ERROR_SIZE_INSUFFICIENT;
+    std::copy(values, values + N, out);
+    return XR_SUCCESS;
+}
+
 // ---- Instance ----------------------------------------------------------------------------------
 
 XRAPI_ATTR XrResult XRAPI_CALL rtEnumerateInstanceExtensionProperties(
@@ -746,10 +757,8 @@ XRAPI_ATTR XrResult XRAPI_CALL rtEnumerateViewConfigurations(XrInstance instance
                                                              XrViewConfigurationType* types) {
     if (!validInstance(instance)) return XR_ERROR_HANDLE_INVALID;
     if (system != kSystem) return XR_ERROR_SYSTEM_INVALID;
-    *count = 1;
-    if (capacity == 0) return XR_SUCCESS;
-    types[0] = XR_VIEW_CONFIGURATION_TYPE_PRIMARY_STEREO;
-    return XR_SUCCESS;
+    const XrViewConfigurationType all[] = {XR_VIEW_CONFIGURATION_TYPE_PRIMARY_STEREO};
+    return twoCall(all, capacity, count, types);
 }
 
 XRAPI_ATTR XrResult XRAPI_CALL rtGetViewConfigurationProperties(
@@ -797,9 +806,8 @@ XRAPI_ATTR XrResult XRAPI_CALL rtEnumerateEnvironmentBlendModes(XrInstance insta
                                                                 XrEnvironmentBlendMode* modes) {
     if (!validInstance(instance)) return XR_ERROR_HANDLE_INVALID;
     if (system != kSystem) return XR_ERROR_SYSTEM_INVALID;
-    *count = 1;
-    if (capacity > 0) modes[0] = XR_ENVIRONMENT_BLEND_MODE_OPAQUE;
-    return XR_SUCCESS;
+    const XrEnvironmentBlendMode all[] = {XR_ENVIRONMENT_BLEND_MODE_OPAQUE};
+    return twoCall(all, capacity, count, modes);
 }
 
 XRAPI_ATTR XrResult XRAPI_CALL rtGetOpenGLGraphicsRequirementsKHR(
@@ -938,11 +946,7 @@ XRAPI_ATTR XrResult XRAPI_CALL rtEnumerateReferenceSpaces(XrSession session, uin
     if (!sessionOf(session)) return XR_ERROR_HANDLE_INVALID;
     const XrReferenceSpaceType all[] = {XR_REFERENCE_SPACE_TYPE_VIEW, XR_REFERENCE_SPACE_TYPE_LOCAL,
                                         XR_REFERENCE_SPACE_TYPE_STAGE};
-    *count = 3;
-    if (capacity == 0) return XR_SUCCESS;
-    if (capacity < 3) return XR_ERROR_SIZE_INSUFFICIENT;
-    std::copy(std::begin(all), std::end(all), spaces);
-    return XR_SUCCESS;
+    return twoCall(all, capacity, count, spaces);
 }
 
 bool validPose(const XrPosef& p) {
@@ -1134,11 +1138,7 @@ XRAPI_ATTR XrResult XRAPI_CALL rtEnumerateSwapchainFormats(XrSession session, ui
                                                            uint32_t* count, int64_t* formats) {
     if (!sessionOf(session)) return XR_ERROR_HANDLE_INVALID;
     const int64_t all[] = {GL_SRGB8_ALPHA8, GL_RGBA8, GL_DEPTH_COMPONENT16};
-    *count = 3;
-    if (capacity == 0) return XR_SUCCESS;
-    if (capacity < 3) return XR_ERROR_SIZE_INSUFFICIENT;
-    std::copy(std::begin(all), std::end(all), formats);
-    return XR_SUCCESS;
+    return twoCall(all, capacity, count, formats);
 }
 
 XRAPI_ATTR XrResult XRAPI_CALL rtCreateSwapchain(XrSession session,
