@@ -65,6 +65,9 @@ std::string resultName(XrInstance instance, XrResult r) {
     return "XrResult " + std::to_string(static_cast<int>(r));
 }
 
+/** Where a runtime has no stage space: the eyes' height above the floor when the session begins. */
+constexpr double kAssumedEyeHeightM = 1.6;
+
 /** Runtime failures that mean "there is no usable runtime or headset here". */
 bool meansMissing(XrResult r) {
     return r == XR_ERROR_RUNTIME_UNAVAILABLE || r == XR_ERROR_RUNTIME_FAILURE ||
@@ -250,11 +253,17 @@ Status OpenXrHmd::init(GLFWwindow* window, const OpenXrOptions& options) {
     rs.poseInReferenceSpace.orientation.w = 1.0f;
     rs.referenceSpaceType = XR_REFERENCE_SPACE_TYPE_STAGE;
     if (XR_FAILED(xrCreateReferenceSpace(mSession, &rs, &mStage))) {
-        // Seated setups have no stage; a local space is the floorless fallback.
-        logWarn("openxr: no stage space, using the local space");
+        // Seated setups have no stage. The local space has its origin at the head where the
+        // session began; the tracking space goes a standing eye height below it, so that the
+        // viewer stands on the ground rather than has the eyes in it.
+        logWarn(
+            "openxr: no stage space: tracking from the local space, the floor assumed 1.6 m "
+            "below the head at the start");
         rs.referenceSpaceType = XR_REFERENCE_SPACE_TYPE_LOCAL;
+        rs.poseInReferenceSpace.position.y = -static_cast<float>(kAssumedEyeHeightM);
         if (XR_FAILED(r = xrCreateReferenceSpace(mSession, &rs, &mStage)))
             return fail(r, "cannot create a reference space");
+        rs.poseInReferenceSpace.position.y = 0.0f;
     }
     rs.referenceSpaceType = XR_REFERENCE_SPACE_TYPE_VIEW;
     if (XR_FAILED(r = xrCreateReferenceSpace(mSession, &rs, &mViewSpace)))

@@ -367,6 +367,24 @@ TEST_F(OpenXrRuntime, TheRuntimeEndingTheSessionEndsItCleanly) {
     EXPECT_EQ(r["frames_ended"], r["frames_begun"]);
 }
 
+// Without a stage the local space is all there is, with its origin at the head: pcvr tracks from
+// an assumed standing eye height (1.6 m) below it, so the head is not at floor level. The test
+// runtime's local origin is 1.6 m above its stage, so the poses come out as on the stage.
+TEST_F(OpenXrRuntime, WithoutAStageTheFloorIsAnEyeHeightBelowTheStartingHead) {
+    RuntimeEnv env("openxr_no_stage");
+    env.set("PCVR_TEST_XR_NO_STAGE", "1");
+    env.set("PCVR_TEST_XR_HZ", "90");
+    const std::vector<FrameInput> frames = runSession(4, nullptr, nullptr);
+    ASSERT_EQ(frames.size(), 4u);
+    const json r = env.report();
+    EXPECT_EQ(r["violations"], json::array()) << r["violations"].dump(1);
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+        ASSERT_TRUE(frames[i].head.valid);
+        expectNear(frames[i].head.pose, poseOf(r["frames"][i]["head"]), 1e-5, "head");
+        EXPECT_GT(frames[i].head.pose.position.y, 1.5);
+    }
+}
+
 TEST_F(OpenXrRuntime, WithoutTheEglExtensionAHeadlessSessionSaysWhatIsMissing) {
     RuntimeEnv env("openxr_no_egl");
     env.set("PCVR_TEST_XR_EXTENSIONS", "XR_KHR_opengl_enable");

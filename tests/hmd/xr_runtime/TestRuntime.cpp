@@ -19,6 +19,7 @@
 //   PCVR_TEST_XR_PROFILE     the simulated controllers' interaction profile
 //                            (default /interaction_profiles/khr/simple_controller)
 //   PCVR_TEST_XR_HZ          refresh rate (default 20)
+//   PCVR_TEST_XR_NO_STAGE    set: no stage space (a seated setup)
 //   PCVR_TEST_XR_STOP_AT     N: after frame N - 1 the runtime ends the session itself
 //   PCVR_TEST_XR_HEAD_LOST   FROM:TO[:orientation]: head tracking lost in frames [FROM, TO)
 //                            (position and orientation, or position only); invalid parts NaN
@@ -213,6 +214,7 @@ struct Runtime {
     // > 0: at this frame the runtime ends the session itself, as when the user quits from the
     // runtime's own interface (STOPPING without a request, EXITING after xrEndSession).
     std::int64_t stopAtFrame = -1;
+    bool noStage = false;  // a seated setup: no stage space
     bool requirementsQueried = false;
     std::int64_t epochNs = 0;
     SessionObj* session = nullptr;
@@ -604,6 +606,7 @@ XRAPI_ATTR XrResult XRAPI_CALL rtCreateInstance(const XrInstanceCreateInfo* info
         r.periodNs = static_cast<std::int64_t>(1e9 / std::max(1.0, std::atof(hz)));
     if (const char* path = std::getenv("PCVR_TEST_XR_REPORT")) r.reportPath = path;
     if (const char* stop = std::getenv("PCVR_TEST_XR_STOP_AT")) r.stopAtFrame = std::atoll(stop);
+    r.noStage = std::getenv("PCVR_TEST_XR_NO_STAGE") != nullptr;
     if (const char* lost = std::getenv("PCVR_TEST_XR_HEAD_LOST")) {
         long long from = -1;
         long long to = -1;
@@ -946,7 +949,10 @@ XRAPI_ATTR XrResult XRAPI_CALL rtEnumerateReferenceSpaces(XrSession session, uin
     if (!sessionOf(session)) return XR_ERROR_HANDLE_INVALID;
     const XrReferenceSpaceType all[] = {XR_REFERENCE_SPACE_TYPE_VIEW, XR_REFERENCE_SPACE_TYPE_LOCAL,
                                         XR_REFERENCE_SPACE_TYPE_STAGE};
-    return twoCall(all, capacity, count, spaces);
+    const XrReferenceSpaceType seated[] = {XR_REFERENCE_SPACE_TYPE_VIEW,
+                                           XR_REFERENCE_SPACE_TYPE_LOCAL};
+    return rt().noStage ? twoCall(seated, capacity, count, spaces)
+                        : twoCall(all, capacity, count, spaces);
 }
 
 bool validPose(const XrPosef& p) {
@@ -970,10 +976,11 @@ XRAPI_ATTR XrResult XRAPI_CALL rtCreateReferenceSpace(XrSession session,
     SessionObj* s = sessionOf(session);
     if (!s) return XR_ERROR_HANDLE_INVALID;
     CHECK_TYPE(fn, info, XR_TYPE_REFERENCE_SPACE_CREATE_INFO);
-    if (info->referenceSpaceType != XR_REFERENCE_SPACE_TYPE_VIEW &&
-        info->referenceSpaceType != XR_REFERENCE_SPACE_TYPE_LOCAL &&
-        info->referenceSpaceType != XR_REFERENCE_SPACE_TYPE_STAGE)
-        return XR_ERROR_REFERENCE_SPACE_UNSUPPORTED;
+    const XrReferenceSpaceType type = info->referenceSpaceType;
+    const bool offered = type == XR_REFERENCE_SPACE_TYPE_VIEW ||
+                         type == XR_REFERENCE_SPACE_TYPE_LOCAL ||
+                         (type == XR_REFERENCE_SPACE_TYPE_STAGE && !rt().noStage);
+    if (!offered) return XR_ERROR_REFERENCE_SPACE_UNSUPPORTED;
     if (!validPose(info->poseInReferenceSpace))
         return breach(XR_ERROR_POSE_INVALID, fn, "poseInReferenceSpace is not a unit pose");
     auto* sp = new SpaceObj;
