@@ -1,4 +1,5 @@
 #include "hmd/DesktopHmd.h"
+#include "hmd/detail/Orientation.h"
 
 #include <epoxy/gl.h>
 #define GLFW_INCLUDE_NONE
@@ -125,15 +126,6 @@ bool has(const std::vector<std::string>& names, const char* name) {
     return std::find(names.begin(), names.end(), name) != names.end();
 }
 
-/** The orientation whose -Z points along dir, with no roll. */
-glm::dquat lookAlong(const glm::dvec3& dir) {
-    const glm::dvec3 d = glm::normalize(dir);
-    const double yaw = std::atan2(-d.x, -d.z);
-    const double pitch = std::asin(std::clamp(d.y, -1.0, 1.0));
-    return glm::normalize(glm::angleAxis(yaw, glm::dvec3(0, 1, 0)) *
-                          glm::angleAxis(pitch, glm::dvec3(1, 0, 0)));
-}
-
 }  // namespace
 
 std::unique_ptr<DeskInputSource> glfwInputSource(GLFWwindow* window) {
@@ -194,7 +186,7 @@ FrameInput DeskEmulator::step(const DeskState& s) {
     const int other = 1 - active;
     // The ray follows the cursor unless the mouse is looking around.
     if (!s.mouseButtons[1])
-        if (auto dir = rayThrough(s, head)) mAim[active] = lookAlong(*dir);
+        if (auto dir = rayThrough(s, head)) mAim[active] = detail::lookAlong(*dir);
     for (int h = 0; h < 2; ++h) {
         const double side = (h == kLeftHand ? -0.5 : 0.5) * mSpreadM;
         in.controllers[h].valid = true;

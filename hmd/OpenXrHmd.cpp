@@ -134,7 +134,6 @@ class OpenXrHmd final : public Hmd {
     double mRefreshHz = 90.0;
     std::int64_t mFrameLimit = 0;
     std::int64_t mFrames = 0;
-    XrSessionState mState = XR_SESSION_STATE_UNKNOWN;
     bool mRunning = false;
     bool mExitRequested = false;
     bool mOver = false;
@@ -461,17 +460,17 @@ bool OpenXrHmd::pollEvents() {
         switch (event.type) {
             case XR_TYPE_EVENT_DATA_SESSION_STATE_CHANGED: {
                 const auto& e = reinterpret_cast<const XrEventDataSessionStateChanged&>(event);
-                mState = e.state;
-                if (mState == XR_SESSION_STATE_READY) {
+                const XrSessionState state = e.state;
+                if (state == XR_SESSION_STATE_READY) {
                     XrSessionBeginInfo bi{XR_TYPE_SESSION_BEGIN_INFO};
                     bi.primaryViewConfigurationType = XR_VIEW_CONFIGURATION_TYPE_PRIMARY_STEREO;
                     mRunning = XR_SUCCEEDED(xrBeginSession(mSession, &bi));
-                } else if (mState == XR_SESSION_STATE_STOPPING) {
+                } else if (state == XR_SESSION_STATE_STOPPING) {
                     xrEndSession(mSession);
                     mRunning = false;
                     if (mExitRequested) mOver = true;
-                } else if (mState == XR_SESSION_STATE_EXITING ||
-                           mState == XR_SESSION_STATE_LOSS_PENDING) {
+                } else if (state == XR_SESSION_STATE_EXITING ||
+                           state == XR_SESSION_STATE_LOSS_PENDING) {
                     mOver = true;
                 }
                 break;

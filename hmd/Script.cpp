@@ -1,6 +1,7 @@
 #include "hmd/Script.h"
 
 #include "hmd/Profiles.h"
+#include "hmd/detail/Orientation.h"
 
 #include <algorithm>
 #include <cmath>
@@ -88,15 +89,6 @@ class StepTrack {
 
 glm::dquat yawRotation(double deg) {
     return glm::angleAxis(glm::radians(deg), glm::dvec3(0.0, 1.0, 0.0));
-}
-
-/** The orientation whose -Z points along dir, with no roll (its X stays horizontal). */
-glm::dquat lookAlong(const glm::dvec3& dir) {
-    const glm::dvec3 d = glm::normalize(dir);
-    const double yaw = std::atan2(-d.x, -d.z);
-    const double pitch = std::asin(std::clamp(d.y, -1.0, 1.0));
-    return glm::normalize(glm::angleAxis(yaw, glm::dvec3(0, 1, 0)) *
-                          glm::angleAxis(pitch, glm::dvec3(1, 0, 0)));
 }
 
 struct HandTracks {
@@ -348,7 +340,8 @@ Result<TimeNs> command(Line& l, Body& body, TimeNs t0) {
         const TimeNs t1 = t0 + *d;
         const glm::dvec3 dir = *p - body.handPosition(*h, t1);
         if (glm::length(dir) < 1e-9) return l.fail("the target is where the hand is");
-        const glm::dquat local = glm::inverse(yawRotation(body.yawDeg.at(t1))) * lookAlong(dir);
+        const glm::dquat local =
+            glm::inverse(yawRotation(body.yawDeg.at(t1))) * detail::lookAlong(dir);
         return motion(body.hands[*h].orientation, *d, glm::normalize(local), "hand's aim");
     }
     if (cmd == "press") {

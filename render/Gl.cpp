@@ -137,22 +137,24 @@ Result<std::string> injectDefines(const std::string& name, const std::string& te
 
 namespace {
 
-std::string shaderInfoLog(GLuint shader) {
+/** A shader's or program's info log (getIv and getLog: glGetShaderiv and glGetShaderInfoLog,
+ *  or the program ones), without trailing NULs and newlines. */
+template <class GetIv, class GetLog>
+std::string infoLog(GLuint object, GetIv getIv, GetLog getLog) {
     GLint length = 0;
-    glGetShaderiv(shader, GL_INFO_LOG_LENGTH, &length);
+    getIv(object, GL_INFO_LOG_LENGTH, &length);
     std::string log(static_cast<std::size_t>(length > 0 ? length : 0), '\0');
-    if (length > 0) glGetShaderInfoLog(shader, length, nullptr, log.data());
+    if (length > 0) getLog(object, length, nullptr, log.data());
     while (!log.empty() && (log.back() == '\0' || log.back() == '\n')) log.pop_back();
     return log;
 }
 
+std::string shaderInfoLog(GLuint shader) {
+    return infoLog(shader, glGetShaderiv, glGetShaderInfoLog);
+}
+
 std::string programInfoLog(GLuint program) {
-    GLint length = 0;
-    glGetProgramiv(program, GL_INFO_LOG_LENGTH, &length);
-    std::string log(static_cast<std::size_t>(length > 0 ? length : 0), '\0');
-    if (length > 0) glGetProgramInfoLog(program, length, nullptr, log.data());
-    while (!log.empty() && (log.back() == '\0' || log.back() == '\n')) log.pop_back();
-    return log;
+    return infoLog(program, glGetProgramiv, glGetProgramInfoLog);
 }
 
 }  // namespace

@@ -47,6 +47,7 @@
 #include <cstring>
 #include <deque>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <map>
 #include <memory>
@@ -168,8 +169,9 @@ struct SessionObj : Object {
     std::int64_t begunFrame = -1;    // the frame between xrBeginFrame and xrEndFrame
     std::int64_t lastDisplayNs = 0;  // predicted display time of the last waited frame
     std::int64_t begunDisplayNs = 0;
-    std::map<std::int64_t, std::int64_t> displayOfFrame;
-    std::string profile;  // the interaction profile in use, empty before attaching
+    std::map<std::int64_t, std::int64_t> frameOfDisplay;  // display time -> frame, recent ones
+    std::size_t reportBase = 0;  // where this run's frame 0 stands in the report's frames
+    std::string profile;         // the interaction profile in use, empty before attaching
     bool actionsSynced = false;
     std::int64_t syncedFrame = -1;
 };
@@ -466,10 +468,16 @@ constexpr int kBothValid = kPositionValid | kOrientationValid;
 
 /** The frame whose display time t is (or the latest before it); -1 before the first. */
 std::int64_t frameAt(const SessionObj* s, std::int64_t t) {
-    std::int64_t frame = -1;
-    for (const auto& [f, display] : s->displayOfFrame)
-        if (display <= t) frame = f;
-    return frame;
+    const auto after = s->frameOfDisplay.upper_bound(t);
+    return after == s->frameOfDisplay.begin() ? -1 : std::prev(after)->second;
+}
+
+/** The report's record of a frame of the running session; null when frames are not recorded
+ *  (no report asked for: a long session by hand would grow it without end). */
+json* reportFrame(const SessionObj* s, std::int64_t frame) {
+    json& frames = rt().report["frames"];
+    const std::size_t i = s->reportBase + static_cast<std::size_t>(frame);
+    return frame >= 0 && i < frames.size() ? &frames[i] : nullptr;
 }
 
 /** What of the head is tracked at time t: kBothValid, or less in the lost frames. */
@@ -908,6 +916,8 @@ XRAPI_ATTR XrResult XRAPI_CALL rtBeginSession(XrSession session, const XrSession
         return XR_ERROR_VIEW_CONFIGURATION_TYPE_UNSUPPORTED;
     s->running = true;
     s->waits = 0;
+    s->frameOfDisplay.clear();
+    s->reportBase = rt().report["frames"].size();
     rt().report["session_begun"] = true;
     return XR_SUCCESS;
 }
@@ -1279,7 +1289,8 @@ XRAPI_ATTR XrResult XRAPI_CALL rtWaitFrame(XrSession session, const XrFrameWaitI
     s->lastDisplayNs = display;
     const std::int64_t frame = s->waits++;
     s->waitedFrame = frame;
-    s->displayOfFrame[frame] = display;
+    s->frameOfDisplay[display] = frame;
+    if (s->frameOfDisplay.size() > 256) s->frameOfDisplay.erase(s->frameOfDisplay.begin());
     state->predictedDisplayTime = display;
     state->predictedDisplayPeriod = period;
     state->shouldRender =
@@ -1287,6 +1298,7 @@ XRAPI_ATTR XrResult XRAPI_CALL rtWaitFrame(XrSession session, const XrFrameWaitI
                                                                                      : XR_FALSE;
     json& r = rt().report;
     r["frames_waited"] = r["frames_waited"].get<int>() + 1;
+    if (rt().reportPath.empty()) return XR_SUCCESS;
     glm::dvec3 p;
     glm::dquat q;
     headAt(display, p, q);
@@ -1309,7 +1321,7 @@ XRAPI_ATTR XrResult XRAPI_CALL rtBeginFrame(XrSession session, const XrFrameBegi
         return breach(XR_ERROR_CALL_ORDER_INVALID, fn, "no xrWaitFrame before xrBeginFrame");
     const bool discarded = s->begunFrame >= 0;
     s->begunFrame = s->waitedFrame;
-    s->begunDisplayNs = s->displayOfFrame[s->waitedFrame];
+    s->begunDisplayNs = s->lastDisplayNs;  // the waited frame is the last one waited
     s->waitedFrame = -1;
     json& r = rt().report;
     r["frames_begun"] = r["frames_begun"].get<int>() + 1;
@@ -1412,8 +1424,7 @@ XRAPI_ATTR XrResult XRAPI_CALL rtEndFrame(XrSession session, const XrFrameEndInf
     json& rep = rt().report;
     rep["frames_ended"] = rep["frames_ended"].get<int>() + 1;
     if (info->layerCount > 0) rep["frames_with_layers"] = rep["frames_with_layers"].get<int>() + 1;
-    for (json& f : rep["frames"])
-        if (f["frame"] == frame) f["shown"] = shown;
+    if (json* f = reportFrame(s, frame)) (*f)["shown"] = shown;
     // Like Monado: once the application has run a frame, the session becomes visible and focused.
     if (s->state == XR_SESSION_STATE_READY) {
         pushState(s, XR_SESSION_STATE_SYNCHRONIZED);
@@ -1577,22 +1588,20 @@ XRAPI_ATTR XrResult XRAPI_CALL rtSyncActions(XrSession session, const XrActionsS
     s->syncedFrame = s->waits - 1;
     // The truth at this frame, for the tests: the aim poses and every pressed input.
     const std::int64_t frame = s->syncedFrame;
-    json& r = rt().report;
-    for (json& f : r["frames"]) {
-        if (f["frame"] != frame) continue;
-        const std::int64_t t = s->displayOfFrame[frame];
+    if (json* f = reportFrame(s, frame)) {
+        const std::int64_t t = s->lastDisplayNs;
         json inputs = json::object();
         for (int hand = 0; hand < 2; ++hand) {
             glm::dvec3 p;
             glm::dquat q;
             controllerAt(hand, t, p, q);
-            f[hand == 0 ? "left_aim" : "right_aim"] = poseJson(p, q);
+            (*f)[hand == 0 ? "left_aim" : "right_aim"] = poseJson(p, q);
             for (const std::string& in : profileInputs(s->profile, hand)) {
                 const double v = inputAt(hand, in, frame);
                 if (v != 0.0) inputs[(hand == 0 ? "left/" : "right/") + in] = v;
             }
         }
-        f["inputs"] = inputs;
+        (*f)["inputs"] = inputs;
     }
     return XR_SUCCESS;
 }
