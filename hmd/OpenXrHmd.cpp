@@ -9,6 +9,7 @@
 #include "hmd/detail/WindowMirror.h"
 #include "hmd/detail/XrConvert.h"
 #include "hmd/detail/XrGlSession.h"
+#include "render/gl/Gl.h"
 
 #include <epoxy/gl.h>
 #define GLFW_INCLUDE_NONE
@@ -142,7 +143,8 @@ class OpenXrHmd final : public Hmd {
     std::chrono::steady_clock::time_point mWaitingSince;  ///< since when the session is not running
     bool mSaidWaiting = false;
     XrFrameState mFrameState{XR_TYPE_FRAME_STATE};
-    GLuint mFramebuffers[2] = {0, 0};
+    gl::Framebuffer mEyeSource;  ///< reads the renderer's eye texture
+    gl::Framebuffer mSwapImage;  ///< draws into the acquired swapchain image
     detail::WindowMirror mMirror;
     std::string mBinding;
 };
@@ -158,7 +160,9 @@ void keepDescriptorZeroHarmless() {
 }
 
 OpenXrHmd::~OpenXrHmd() {
-    if (mFramebuffers[0] != 0) glDeleteFramebuffers(2, mFramebuffers);
+    // The framebuffers go first: one still holds a swapchain image, which goes with its swapchain.
+    mEyeSource = gl::Framebuffer();
+    mSwapImage = gl::Framebuffer();
     for (Swapchain& s : mSwapchains)
         if (s.handle != XR_NULL_HANDLE) {
             xrDestroySwapchain(s.handle);
@@ -269,7 +273,8 @@ Status OpenXrHmd::init(GLFWwindow* window, const OpenXrOptions& options) {
         return fail(r, "cannot create the view space");
     PCVR_TRY(createActions());
     PCVR_TRY(createSwapchains());
-    glCreateFramebuffers(2, mFramebuffers);
+    mEyeSource = gl::Framebuffer::create();
+    mSwapImage = gl::Framebuffer::create();
     // The window mirrors the left eye; the headset, not the monitor, paces the frames.
     if (mWindow) glfwSwapInterval(0);
     logInfo("openxr: " + mSystemName + ", " + std::to_string(mEyes[0].width) + "x" +
@@ -648,14 +653,14 @@ Status OpenXrHmd::submit(unsigned leftTexture, unsigned rightTexture) {
         wi.timeout = XR_INFINITE_DURATION;
         if (XR_FAILED(r = xrWaitSwapchainImage(s.handle, &wi)))
             return fail(r, "cannot wait for a swapchain image");
-        glNamedFramebufferTexture(mFramebuffers[1], GL_COLOR_ATTACHMENT0, s.images[index].image, 0);
+        mSwapImage.attach(GL_COLOR_ATTACHMENT0, s.images[index].image);
         if (textures[e] != 0) {
             int tw = 0;
             int th = 0;
             glGetTextureLevelParameteriv(textures[e], 0, GL_TEXTURE_WIDTH, &tw);
             glGetTextureLevelParameteriv(textures[e], 0, GL_TEXTURE_HEIGHT, &th);
-            glNamedFramebufferTexture(mFramebuffers[0], GL_COLOR_ATTACHMENT0, textures[e], 0);
-            glBlitNamedFramebuffer(mFramebuffers[0], mFramebuffers[1], 0, 0, tw, th, 0, 0, s.width,
+            mEyeSource.attach(GL_COLOR_ATTACHMENT0, textures[e]);
+            glBlitNamedFramebuffer(mEyeSource.id(), mSwapImage.id(), 0, 0, tw, th, 0, 0, s.width,
                                    s.height, GL_COLOR_BUFFER_BIT, GL_LINEAR);
         }
         XrSwapchainImageReleaseInfo ri{XR_TYPE_SWAPCHAIN_IMAGE_RELEASE_INFO};

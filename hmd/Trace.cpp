@@ -1,9 +1,9 @@
 #include "hmd/Trace.h"
 
+#include "core/AtomicFile.h"
 #include "hmd/Profiles.h"
 #include "hmd/Script.h"
 
-#include <unistd.h>
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -269,17 +269,10 @@ json traceToJson(const Trace& trace) {
 }
 
 Status saveTrace(const std::filesystem::path& file, const Trace& trace) {
-    const std::filesystem::path tmp = file.string() + ".tmp-" + std::to_string(::getpid());
-    {
-        std::ofstream out(tmp, std::ios::trunc);
-        if (!out) return Error{ErrorKind::Other, file.string(), "", "cannot write trace"};
-        out << traceToJson(trace).dump(1) << "\n";
-        if (!out) return Error{ErrorKind::Other, file.string(), "", "write failed"};
-    }
-    std::error_code ec;
-    std::filesystem::rename(tmp, file, ec);
-    if (ec) return Error{ErrorKind::Other, file.string(), "", "rename failed: " + ec.message()};
-    return Ok{};
+    auto out = AtomicFile::create(file);
+    if (!out) return out.error();
+    out->stream() << traceToJson(trace).dump(1) << "\n";
+    return out->commit();
 }
 
 TraceSample sampleAt(const Trace& trace, TimeNs t) {

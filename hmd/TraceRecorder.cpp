@@ -31,17 +31,15 @@ TraceSample sampleFromFrame(const FrameInput& frame) {
     return s;
 }
 
-TraceRecorder::TraceRecorder(std::filesystem::path file, std::filesystem::path partial)
-    : mFile(std::move(file)), mPartial(std::move(partial)) {}
+TraceRecorder::TraceRecorder(AtomicFile out) : mOut(std::move(out)) {}
 
 TraceRecorder::~TraceRecorder() = default;
 
 Result<std::unique_ptr<TraceRecorder>> TraceRecorder::create(const std::filesystem::path& file,
                                                              const std::string& profile) {
-    std::unique_ptr<TraceRecorder> r(new TraceRecorder(file, file.string() + ".partial"));
-    r->mOut.open(r->mPartial, std::ios::trunc);
-    if (!r->mOut)
-        return Error{ErrorKind::Other, r->mPartial.string(), "", "cannot write the recording"};
+    auto out = AtomicFile::create(file, AtomicFile::Uncommitted::Keep);
+    if (!out) return out.error();
+    std::unique_ptr<TraceRecorder> r(new TraceRecorder(std::move(out).value()));
     Trace header;
     header.profile = profile;
     header.timing = TraceTiming::Samples;
@@ -49,24 +47,25 @@ Result<std::unique_ptr<TraceRecorder>> TraceRecorder::create(const std::filesyst
     // leaves a file that finish() only has to close.
     std::string text = traceHeaderJson(header).dump();
     text.pop_back();
-    r->mOut << text << ",\"samples\":[";
-    r->mOut.flush();
-    if (!r->mOut) return Error{ErrorKind::Other, r->mPartial.string(), "", "write failed"};
+    r->mOut.stream() << text << ",\"samples\":[";
+    PCVR_TRY(r->mOut.flush());
     return r;
 }
 
 Result<bool> TraceRecorder::add(const FrameInput& frame) {
-    if (mFinished) return Error{ErrorKind::Other, mFile.string(), "", "recording already finished"};
+    if (mFinished)
+        return Error{ErrorKind::Other, mOut.path().string(), "", "recording already finished"};
     if (mSamples > 0 && frame.displayTimeNs <= mLastNs) return false;
-    mOut << (mSamples > 0 ? ",\n" : "\n") << sampleToJson(sampleFromFrame(frame)).dump();
+    mOut.stream() << (mSamples > 0 ? ",\n" : "\n") << sampleToJson(sampleFromFrame(frame)).dump();
     if (mSamples == 0) mLastFlushNs = frame.displayTimeNs;
     ++mSamples;
     mLastNs = frame.displayTimeNs;
     if (mLastNs - mLastFlushNs >= 1'000'000'000) {
-        mOut.flush();
+        PCVR_TRY(mOut.flush());
         mLastFlushNs = mLastNs;
     }
-    if (!mOut) return Error{ErrorKind::Other, mPartial.string(), "", "write failed"};
+    if (!mOut.stream())
+        return Error{ErrorKind::Other, mOut.partialPath().string(), "", "write failed"};
     return true;
 }
 
@@ -74,18 +73,11 @@ Status TraceRecorder::finish() {
     if (mFinished) return Ok{};
     mFinished = true;
     if (mSamples == 0) {
-        mOut.close();
-        std::error_code ec;
-        std::filesystem::remove(mPartial, ec);
-        return Error{ErrorKind::Other, mFile.string(), "", "no frame was recorded"};
+        mOut.discard();
+        return Error{ErrorKind::Other, mOut.path().string(), "", "no frame was recorded"};
     }
-    mOut << "\n]}\n";
-    mOut.close();
-    if (!mOut) return Error{ErrorKind::Other, mPartial.string(), "", "write failed"};
-    std::error_code ec;
-    std::filesystem::rename(mPartial, mFile, ec);
-    if (ec) return Error{ErrorKind::Other, mFile.string(), "", "rename failed: " + ec.message()};
-    return Ok{};
+    mOut.stream() << "\n]}\n";
+    return mOut.commit();
 }
 
 }  // namespace pcvr::hmd

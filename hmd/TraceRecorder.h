@@ -1,10 +1,10 @@
 #pragma once
 // Records what any headset delivers, frame by frame, as a trace that replays to the same poses.
 
+#include "core/AtomicFile.h"
 #include "hmd/Trace.h"
 
 #include <filesystem>
-#include <fstream>
 #include <memory>
 
 namespace pcvr::hmd {
@@ -15,13 +15,15 @@ TraceSample sampleFromFrame(const FrameInput& frame);
 
 /** Writes a trace while a session runs. Samples stream to FILE.partial, flushed at least once a
  *  second of trace time; finish() completes the JSON and renames it to FILE, so FILE is never
- *  seen half-written and a crash leaves an earlier FILE untouched. The trace is timed by its
+ *  seen half-written; a crash, or the recorder gone without finish(), leaves an earlier FILE
+ *  untouched and FILE.partial with every flushed frame (docs/trace.md). The trace is timed by its
  *  samples (docs/trace.md): replayed, frame i is displayed at the time the recorded frame i was,
  *  with the same poses and buttons. Not thread-safe. */
 class TraceRecorder {
   public:
     /** Starts FILE.partial with the header; profile names the headset profile to replay with
-     *  (may be empty). Error kind Other when the file cannot be written. */
+     *  (may be empty). Error kind Other when the file cannot be written or another recorder is
+     *  writing FILE. */
     static Result<std::unique_ptr<TraceRecorder>> create(const std::filesystem::path& file,
                                                          const std::string& profile);
     ~TraceRecorder();
@@ -36,14 +38,13 @@ class TraceRecorder {
      *  trace is not a trace) and FILE is left as it was. */
     Status finish();
     std::int64_t sampleCount() const { return mSamples; }
-    const std::filesystem::path& partialPath() const { return mPartial; }
+    const std::filesystem::path& partialPath() const { return mOut.partialPath(); }
 
   private:
-    TraceRecorder(std::filesystem::path file, std::filesystem::path partial);
+    explicit TraceRecorder(AtomicFile out);
 
-    std::filesystem::path mFile;
-    std::filesystem::path mPartial;
-    std::ofstream mOut;
+    /** Kept when the recorder goes without finish(): an interrupted recording is recoverable. */
+    AtomicFile mOut;
     std::int64_t mSamples = 0;
     TimeNs mLastNs = 0;
     TimeNs mLastFlushNs = 0;

@@ -70,7 +70,7 @@ void GpuTimer::begin(std::string_view name) {
     Slot& slot = *mCurrent;
     if (slot.used == slot.entries.size())
         slot.entries.push_back(
-            Entry{std::string(), Query::create(GL_TIMESTAMP), Query::create(GL_TIMESTAMP)});
+            Entry{std::string(), gl::Query::create(GL_TIMESTAMP), gl::Query::create(GL_TIMESTAMP)});
     Entry& e = slot.entries[slot.used];
     e.name.assign(name);
     glQueryCounter(e.start.id(), GL_TIMESTAMP);

@@ -2,7 +2,7 @@
 // Named GPU pass timings from GL_TIMESTAMP query pairs, read frames later so that reading never
 // stalls the pipeline in a live session; waitAll() gives exact per-frame numbers in replay.
 
-#include "render/Gl.h"
+#include "render/gl/Gl.h"
 
 #include <cstddef>
 #include <cstdint>
@@ -56,8 +56,8 @@ class GpuTimer {
      *  llvmpipe measures a context's first elapsed-time query from time zero. */
     struct Entry {
         std::string name;
-        Query start;
-        Query stop;
+        gl::Query start;
+        gl::Query stop;
     };
     struct Slot {
         std::uint64_t frame = 0;

@@ -1,18 +1,15 @@
 #include "render/Image.h"
 
+#include "core/AtomicFile.h"
+
 #include <OpenImageIO/imageio.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cstdlib>
-#include <system_error>
 
 namespace pcvr::render {
 
 namespace {
-std::atomic<unsigned> gTempCounter{0};
-
 Error ioError(const std::filesystem::path& path, std::string what) {
     return Error{ErrorKind::Other, path.string(), "", std::move(what)};
 }
@@ -20,40 +17,24 @@ Error ioError(const std::filesystem::path& path, std::string what) {
 
 Status writePng(const std::filesystem::path& path, const Image& image) {
     if (!image.valid()) return ioError(path, "not a valid image (size or channel count)");
-    // The temporary lives in the target folder so that the rename cannot cross file systems;
-    // pid and counter keep concurrent writers (tests in parallel) apart.
-    std::string tempName = ".";
-    tempName += path.filename().string();
-    tempName += ".tmp";
-    tempName += std::to_string(getpid());
-    tempName += '-';
-    tempName += std::to_string(gTempCounter++);
-    const std::filesystem::path temp = path.parent_path() / tempName;
+    auto file = AtomicFile::create(path);
+    if (!file) return file.error();
     std::unique_ptr<OIIO::ImageOutput> out = OIIO::ImageOutput::create("png");
     if (!out) return ioError(path, "no PNG writer: " + OIIO::geterror());
     OIIO::ImageSpec spec(image.width, image.height, image.channels, OIIO::TypeDesc::UINT8);
     // The pixels are straight (unassociated) alpha, as PNG stores them: no premultiply round trip.
     spec.attribute("oiio:UnassociatedAlpha", 1);
-    if (!out->open(temp.string(), spec)) {
+    // OpenImageIO writes the file itself, under the partial name; the format is PNG whatever
+    // that name's extension says.
+    if (!out->open(file->partialPath().string(), spec)) {
         std::string why = out->geterror();
         return ioError(path, "cannot create: " + (why.empty() ? "open failed" : why));
     }
     const bool written = out->write_image(OIIO::TypeDesc::UINT8, image.pixels.data());
     std::string why = out->geterror();
     const bool closed = out->close();
-    if (!written || !closed) {
-        std::error_code ignored;
-        std::filesystem::remove(temp, ignored);
-        return ioError(path, "write failed: " + why);
-    }
-    std::error_code ec;
-    std::filesystem::rename(temp, path, ec);
-    if (ec) {
-        std::error_code ignored;
-        std::filesystem::remove(temp, ignored);
-        return ioError(path, "rename failed: " + ec.message());
-    }
-    return Ok{};
+    if (!written || !closed) return ioError(path, "write failed: " + why);
+    return file->commit();
 }
 
 Result<Image> readImage(const std::filesystem::path& path) {

@@ -3,6 +3,8 @@
 // mirror texture of the window's size (which can be read back; a swapped window's buffers
 // cannot) and from there into the window. Used by DesktopHmd and OpenXrHmd.
 
+#include "render/gl/Gl.h"
+
 #include <glm/glm.hpp>
 
 struct GLFWwindow;
@@ -18,26 +20,24 @@ class WindowMirror {
     WindowMirror() = default;
     WindowMirror(const WindowMirror&) = delete;
     WindowMirror& operator=(const WindowMirror&) = delete;
-    /** Frees its GL objects; the window's context must be current. */
-    ~WindowMirror();
+    /** Frees its GL objects (unless forget() let go of them); the window's context must be
+     *  current. */
+    ~WindowMirror() = default;
 
     /** Shows textures[0..count) (GL names; 0 leaves its slot black) in the window, whose context
      *  must be current, and swaps its buffers. False when the window has no size (minimised). */
     bool show(GLFWwindow* window, const unsigned* textures, int count);
     /** Lets go of the GL objects without freeing them (their context is gone or not current; they
      *  go with it). */
-    void forget() {
-        mFramebuffers[0] = mFramebuffers[1] = mFramebuffers[2] = 0;
-        mMirror = 0;
-    }
+    void forget();
     /** An RGBA8 texture of the window's framebuffer size holding what the last show() drew
      *  (rows bottom to top); 0 before the first. */
-    unsigned texture() const { return mMirror; }
+    unsigned texture() const { return mMirror.id(); }
 
   private:
-    unsigned mFramebuffers[3] = {0, 0, 0};  ///< left eye, right eye, mirror
-    unsigned mMirror = 0;
-    glm::ivec2 mSize{0};
+    gl::Framebuffer mEyes[2];  ///< read framebuffers for the left and right eye's texture
+    gl::Framebuffer mTarget;   ///< draws into mMirror
+    gl::Texture mMirror;
 };
 
 }  // namespace pcvr::hmd::detail

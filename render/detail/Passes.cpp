@@ -24,7 +24,7 @@ void ClearPass::execute(FrameContext& frame) {
 }
 
 Status PointPass::setup() {
-    Result<Program> program = Program::fromEmbedded(
+    Result<gl::Program> program = gl::Program::fromEmbedded(
         {{GL_VERTEX_SHADER, "points.vert"}, {GL_FRAGMENT_SHADER, "points.frag"}});
     if (!program) return program.error();
     mProgram = std::move(program).value();

@@ -24,7 +24,7 @@ class PointPass final : public RenderPass {
     static constexpr std::uint64_t kMaxPointsPerDraw = std::uint64_t{1} << 28;
 
   private:
-    Program mProgram;
+    gl::Program mProgram;
 };
 
 }  // namespace pcvr::render::detail

@@ -1,4 +1,5 @@
 #include "hmd/DesktopHmd.h"
+#include "hmd/detail/WindowMirror.h"
 #include "tests/support/XServer.h"
 
 #include <epoxy/gl.h>
@@ -231,6 +232,47 @@ TEST_F(DesktopWindow, ShowsBothEyesSideBySideAndEndsWhenClosed) {
     EXPECT_EQ(glGetError(), static_cast<GLenum>(GL_NO_ERROR));
     GLuint textures[2] = {left, right};
     glDeleteTextures(2, textures);
+}
+
+/** Framebuffers and textures alive among the first GL names (a fresh context hands out small
+ *  ones), to see what an object made and freed. */
+glm::ivec2 liveGlNames() {
+    glm::ivec2 live(0);
+    for (GLuint n = 1; n < 256; ++n) {
+        live.x += glIsFramebuffer(n) == GL_TRUE;
+        live.y += glIsTexture(n) == GL_TRUE;
+    }
+    return live;
+}
+
+TEST_F(DesktopWindow, MirrorFreesWhatItMadeAndOnlyThat) {
+    const float red[4] = {1, 0, 0, 1};
+    const unsigned eye = solidTexture(32, 32, red);
+    const glm::ivec2 before = liveGlNames();
+    {
+        detail::WindowMirror mirror;
+        EXPECT_EQ(mirror.texture(), 0u);
+        for (int frame = 0; frame < 3; ++frame) ASSERT_TRUE(mirror.show(mWindow, &eye, 1));
+        EXPECT_NE(mirror.texture(), 0u);
+        // Two eye framebuffers, the mirror's framebuffer and its texture, however many frames.
+        EXPECT_EQ(liveGlNames(), before + glm::ivec2(3, 1));
+    }
+    EXPECT_EQ(liveGlNames(), before);
+    EXPECT_EQ(glIsTexture(eye), GL_TRUE);  // the eye texture is the caller's
+
+    // forget(): the context keeps the objects (freed with it), the mirror frees none.
+    unsigned kept = 0;
+    {
+        detail::WindowMirror mirror;
+        ASSERT_TRUE(mirror.show(mWindow, &eye, 1));
+        kept = mirror.texture();
+        mirror.forget();
+        EXPECT_EQ(mirror.texture(), 0u);
+    }
+    EXPECT_EQ(liveGlNames(), before + glm::ivec2(3, 1));
+    EXPECT_EQ(glIsTexture(kept), GL_TRUE);
+    EXPECT_EQ(glGetError(), static_cast<GLenum>(GL_NO_ERROR));
+    glDeleteTextures(1, &eye);
 }
 
 TEST_F(DesktopWindow, GlfwInputEndsTheSessionWhenTheWindowCloses) {

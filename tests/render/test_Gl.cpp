@@ -1,8 +1,10 @@
-#include "render/Gl.h"
+#include "render/gl/Gl.h"
 #include "tests/render/GlTest.h"
 
 namespace pcvr::render::test {
 namespace {
+
+using namespace pcvr::gl;
 
 using GlObjects = GlTest;
 

@@ -7,14 +7,14 @@ namespace {
 using GpuTimerTest = GlTest;
 
 // Some GPU work to time: clears of a small target.
-void clearSome(const Framebuffer& fb, int times) {
+void clearSome(const gl::Framebuffer& fb, int times) {
     const float color[4] = {0.2f, 0.3f, 0.4f, 1.0f};
     for (int i = 0; i < times; ++i) glClearNamedFramebufferfv(fb.id(), GL_COLOR, 0, color);
 }
 
 TEST_F(GpuTimerTest, NamesPassesAndDeliversEveryFrame) {
-    Texture color = Texture::create2D(GL_RGBA8, 64, 64);
-    Framebuffer fb = Framebuffer::create();
+    gl::Texture color = gl::Texture::create2D(GL_RGBA8, 64, 64);
+    gl::Framebuffer fb = gl::Framebuffer::create();
     fb.attach(GL_COLOR_ATTACHMENT0, color);
     GpuTimer timer(3);
     EXPECT_FALSE(timer.latest().has_value());

@@ -12,7 +12,7 @@
 #include <utility>
 #include <vector>
 
-namespace pcvr::render {
+namespace pcvr::gl {
 
 /** Owns one GL name; Deleter is a function that deletes it. Default-constructed holds 0. */
 template <void (*Deleter)(GLuint)>
@@ -38,6 +38,9 @@ class GlName {
         if (mId) Deleter(mId);
         mId = 0;
     }
+    /** Gives up ownership without deleting (the context is gone or not current); returns the
+     *  name, now held by no one. */
+    GLuint release() { return std::exchange(mId, 0); }
 
   private:
     GLuint mId = 0;
@@ -103,6 +106,11 @@ class Texture {
     int height() const { return mHeight; }
     GLenum format() const { return mFormat; }
     explicit operator bool() const { return bool(mName); }
+    /** Lets go of the texture without deleting it (GlName::release()). */
+    void release() {
+        mName.release();
+        *this = Texture();
+    }
 
   private:
     GlName<detail::deleteTexture> mName;
@@ -118,6 +126,8 @@ class Framebuffer {
     static Framebuffer create();
     /** Attaches level 0 of texture at attachment (GL_COLOR_ATTACHMENT0, GL_DEPTH_ATTACHMENT...). */
     void attach(GLenum attachment, const Texture& texture);
+    /** Attaches level 0 of a texture owned elsewhere (GL name; 0 detaches). */
+    void attach(GLenum attachment, GLuint texture);
     /** Draw buffers for colour attachments, in fragment output order. */
     void drawBuffers(const std::vector<GLenum>& attachments);
     /** Error unless glCheckNamedFramebufferStatus says complete; `name` labels the error. */
@@ -125,6 +135,9 @@ class Framebuffer {
     void bind() const { glBindFramebuffer(GL_FRAMEBUFFER, mName.id()); }
 
     GLuint id() const { return mName.id(); }
+    explicit operator bool() const { return bool(mName); }
+    /** Lets go of the framebuffer without deleting it (GlName::release()). */
+    void release() { mName.release(); }
 
   private:
     GlName<detail::deleteFramebuffer> mName;
@@ -188,4 +201,4 @@ class Query {
     GLenum mTarget = 0;
 };
 
-}  // namespace pcvr::render
+}  // namespace pcvr::gl

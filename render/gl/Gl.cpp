@@ -1,10 +1,10 @@
-#include "render/Gl.h"
+#include "render/gl/Gl.h"
 
 #include "shaders/Embedded.h"
 
 #include <cassert>
 
-namespace pcvr::render {
+namespace pcvr::gl {
 
 namespace detail {
 void deleteBuffer(GLuint id) {
@@ -92,7 +92,11 @@ Framebuffer Framebuffer::create() {
 }
 
 void Framebuffer::attach(GLenum attachment, const Texture& texture) {
-    glNamedFramebufferTexture(mName.id(), attachment, texture.id(), 0);
+    attach(attachment, texture.id());
+}
+
+void Framebuffer::attach(GLenum attachment, GLuint texture) {
+    glNamedFramebufferTexture(mName.id(), attachment, texture, 0);
 }
 
 void Framebuffer::drawBuffers(const std::vector<GLenum>& attachments) {
@@ -234,4 +238,4 @@ GLuint64 Query::result() const {
     return value;
 }
 
-}  // namespace pcvr::render
+}  // namespace pcvr::gl
