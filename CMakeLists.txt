@@ -30,43 +30,45 @@ pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
 pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
 pkg_check_modules(OPENXR IMPORTED_TARGET openxr)
 
-# pcvr_library(NAME DEPS...): one folder, one library; public headers at the folder root,
-# internals in detail/. Sources are every .cpp of the folder (and detail/).
-function(pcvr_library name)
-  file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp
-       ${CMAKE_CURRENT_SOURCE_DIR}/${name}/detail/*.cpp)
-  if(_src)
-    add_library(pcvr_${name} STATIC ${_src})
-    target_include_directories(pcvr_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-    target_link_libraries(pcvr_${name} PUBLIC ${ARGN})
-  else()  # a folder whose first source has not landed yet
-    add_library(pcvr_${name} INTERFACE)
-    target_include_directories(pcvr_${name} INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
-    target_link_libraries(pcvr_${name} INTERFACE ${ARGN})
-  endif()
+# pcvr_library(DIR DEPS...): one folder, one library pcvr_<DIR with / as _> (alias pcvr::...);
+# public headers at the folder root, internals in detail/. Sources are every .cpp of the folder
+# (and detail/). Which library may include which is checked by tools/check_layers.cmake.
+function(pcvr_library dir)
+  string(REPLACE "/" "_" name ${dir})
+  file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp
+       ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/detail/*.cpp)
+  add_library(pcvr_${name} STATIC ${_src})
+  target_include_directories(pcvr_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(pcvr_${name} PUBLIC ${ARGN})
   add_library(pcvr::${name} ALIAS pcvr_${name})
 endfunction()
 
 add_subdirectory(shaders)
 add_subdirectory(scenes)
 pcvr_library(core glm::glm nlohmann_json::nlohmann_json Threads::Threads)
-pcvr_library(cloud pcvr::core)
+pcvr_library(cloud/io pcvr::core)
+pcvr_library(cloud/scan pcvr::cloud_io)
+pcvr_library(cloud/store pcvr::cloud_io)
+# RAII GL objects, below both hmd/ and render/; programs built from shaders embedded in pcvr_shaders.
+pcvr_library(render/gl pcvr::core pcvr_shaders PkgConfig::EPOXY)
 # The simulated headset needs none of these; DesktopHmd and OpenXrHmd draw into a GLFW window.
-pcvr_library(hmd pcvr::core PkgConfig::GLFW PkgConfig::EPOXY)
+pcvr_library(hmd pcvr::core pcvr::render_gl PkgConfig::GLFW PkgConfig::EPOXY)
 if(OPENXR_FOUND)
   pkg_check_modules(X11 REQUIRED IMPORTED_TARGET x11)  # the Xlib/GLX session binding
   target_link_libraries(pcvr_hmd PUBLIC PkgConfig::OPENXR PkgConfig::X11)
   target_compile_definitions(pcvr_hmd PUBLIC PCVR_HAVE_OPENXR=1)
 endif()
-pcvr_library(render pcvr::core pcvr::cloud pcvr_shaders PkgConfig::EPOXY PkgConfig::EGL PkgConfig::GLFW
-             PkgConfig::OIIO)
+pcvr_library(render pcvr::core pcvr::render_gl pcvr::cloud_store pcvr_shaders PkgConfig::EPOXY
+             PkgConfig::EGL PkgConfig::GLFW PkgConfig::OIIO)
 pcvr_library(locomotion pcvr::core pcvr::hmd)
-pcvr_library(interaction pcvr::core)
+# The session: scene files, the frame step and replays; what app/ hands a command's work to.
+pcvr_library(app/session pcvr::core pcvr::cloud_io pcvr::cloud_store pcvr::hmd pcvr::render
+             pcvr::locomotion)
 
+# The pcvr command line: app/*.cpp only parses and wires libraries together.
 file(GLOB _app_src CONFIGURE_DEPENDS app/*.cpp)
 add_executable(pcvr ${_app_src})
-target_link_libraries(pcvr PRIVATE pcvr_scenes pcvr::core pcvr::cloud pcvr::hmd pcvr::render pcvr::locomotion
-                                   pcvr::interaction)
+target_link_libraries(pcvr PRIVATE pcvr_scenes pcvr::app_session pcvr::cloud_scan)
 target_include_directories(pcvr PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
 if(PCVR_BUILD_TESTS)

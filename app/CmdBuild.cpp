@@ -2,8 +2,9 @@
 // [--quiet]: a LOD store (balanced multi-resolution kd-tree) from point cloud files, out of core.
 
 #include "app/Commands.h"
-#include "cloud/StoreBuilder.h"
+#include "cloud/store/StoreBuilder.h"
 #include "core/Log.h"
+#include "core/Units.h"
 
 #include <unistd.h>
 
@@ -80,7 +81,7 @@ int runBuild(const BuildArgs& args) {
     options.threads = args.threads;
     options.tempDir = args.tempDir;
     if (!args.maxMemory.empty()) {
-        auto bytes = cloud::parseMemorySize(args.maxMemory);
+        auto bytes = parseMemorySize(args.maxMemory);
         if (!bytes) return reportError(bytes.error());
         options.maxMemoryBytes = *bytes;
     }

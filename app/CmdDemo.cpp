@@ -3,12 +3,13 @@
 // replays a bundled trace through the store.
 
 #include "app/Commands.h"
-#include "app/Session.h"
-#include "cloud/Store.h"
-#include "cloud/StoreBuilder.h"
-#include "cloud/SyntheticScan.h"
+#include "app/session/Replay.h"
+#include "app/session/Scene.h"
+#include "cloud/scan/SyntheticScan.h"
+#include "cloud/store/Store.h"
+#include "cloud/store/StoreBuilder.h"
 #include "core/Log.h"
-#include "hmd/SimulatedHmd.h"
+#include "hmd/HmdFactory.h"
 #include "scenes/Embedded.h"
 
 #include <iostream>
@@ -53,7 +54,7 @@ int demo(const std::string& outDir) {
     }
 
     // Stand above the south edge of the city, looking north over it.
-    Scene scene;
+    session::Scene scene;
     scene.file = "demo";
     scene.clouds = {store};
     scene.startGiven = true;
@@ -65,13 +66,18 @@ int demo(const std::string& outDir) {
         return reportError(Error{ErrorKind::Other, "demo", "", "bundled trace missing"});
     auto trace = hmd::parseTrace(nlohmann::json::parse(traceText), "traces/demo_look.json");
     if (!trace) return reportError(trace.error());
-    auto profile = hmd::profileByName(scene.hmdProfile);
-    if (!profile) return reportError(profile.error());
-    hmd::SimulatedHmd hmd(*profile, *trace);
+    hmd::HmdRequest request;
+    request.spec = hmd::HmdSpec{hmd::HmdKind::Simulated, "traces/demo_look.json"};
+    request.trace = std::move(*trace);
+    request.profile = scene.hmdProfile;
+    request.ipdM = scene.ipdM;
+    request.sceneFile = scene.file.string();
+    auto hmd = hmd::createHmd(request);
+    if (!hmd) return reportError(hmd.error());
 
-    ReplayOptions options;
+    session::ReplayOptions options;
     options.outDir = out / "replay";
-    auto summary = runReplay(scene, hmd, options);
+    auto summary = session::runReplay(scene, **hmd, options);
     if (!summary) return reportError(summary.error());
     std::cout << "pcvr demo: replayed " << summary->frames << " stereo frames of "
               << summary->pointsLoaded << " points (mean " << summary->meanCpuMs << " ms CPU, "

@@ -1,7 +1,7 @@
 // pcvr gen aerial|mobile|indoor --points N --seed S [--origin E,N,H] -o out.las: a synthetic scan.
 
 #include "app/Commands.h"
-#include "cloud/SyntheticScan.h"
+#include "cloud/scan/SyntheticScan.h"
 #include "core/Log.h"
 
 #include <charconv>

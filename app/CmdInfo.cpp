@@ -1,8 +1,8 @@
 // pcvr info FILE [--json]: what a point cloud file holds.
 
 #include "app/Commands.h"
-#include "cloud/Reader.h"
-#include "cloud/Store.h"
+#include "cloud/io/Reader.h"
+#include "cloud/store/Store.h"
 
 #include <nlohmann/json.hpp>
 

@@ -2,7 +2,8 @@
 // headset.
 
 #include "app/Commands.h"
-#include "app/Session.h"
+#include "app/session/Replay.h"
+#include "app/session/Scene.h"
 #include "core/Log.h"
 #include "hmd/HmdFactory.h"
 
@@ -21,24 +22,22 @@ struct ReplayArgs {
 };
 
 int replay(const ReplayArgs& a) {
-    auto scene = loadScene(a.scene);
+    auto scene = session::loadScene(a.scene);
     if (!scene) return reportError(scene.error());
-    auto trace = hmd::loadTrace(a.trace);
-    if (!trace) return reportError(trace.error());
-    auto profile = hmd::profileByName(scene->hmdProfile, scene->ipdM);
-    if (!profile)
-        return reportError(
-            Error{ErrorKind::BadInput, a.scene, "hmd.profile", profile.error().what});
-    // The trace's effects and the scene's together; none: the ideal headset.
-    auto hmd = hmd::createSimulatedHmd(*profile, std::move(*trace), a.trace, scene->hmdEffects,
-                                       a.scene, a.frames);
+    hmd::HmdRequest request;
+    request.spec = hmd::HmdSpec{hmd::HmdKind::Simulated, a.trace};
+    request.profile = scene->hmdProfile;
+    request.ipdM = scene->ipdM;
+    request.sceneEffects = scene->hmdEffects;
+    request.sceneFile = a.scene;
+    request.frameLimit = a.frames;
+    auto hmd = hmd::createHmd(request);
     if (!hmd) return reportError(hmd.error());
-    ReplayOptions options;
+    session::ReplayOptions options;
     options.outDir = a.out;
     options.writeImages = !a.noImages;
     options.imageEvery = a.imageEvery;
-    options.frameLimit = a.frames;
-    auto summary = runReplay(*scene, **hmd, options);
+    auto summary = session::runReplay(*scene, **hmd, options);
     if (!summary) return reportError(summary.error());
     logInfo("replayed " + std::to_string(summary->frames) + " frames of " +
             std::to_string(summary->pointsLoaded) + " points; mean CPU " +

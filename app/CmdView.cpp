@@ -2,13 +2,13 @@
 // on a window, a headset, or a simulated headset (headless).
 
 #include "app/Commands.h"
-#include "app/Session.h"
+#include "app/session/Scene.h"
+#include "app/session/Session.h"
 #include "core/Log.h"
 #include "hmd/HmdFactory.h"
 #include "hmd/TraceRecorder.h"
 #include "locomotion/Locomotion.h"
 #include "render/GlContext.h"
-#include "render/StereoRenderer.h"
 
 #include <chrono>
 
@@ -26,7 +26,7 @@ struct ViewArgs {
 };
 
 Result<int> view(const ViewArgs& a) {
-    auto scene = loadScene(a.scene);
+    auto scene = session::loadScene(a.scene);
     if (!scene) return scene.error();
     auto spec = hmd::parseHmdSpec(a.hmd);
     if (!spec) return spec.error();
@@ -62,16 +62,13 @@ Result<int> view(const ViewArgs& a) {
     hmd::Hmd& hmd = **headset;
     logInfo("headset: " + hmd.name());
 
-    render::RenderSettings settings;
-    settings.pointSizePx = scene->pointSizePx;
-    settings.background = scene->background;
-    auto renderer = render::StereoRenderer::create(settings);
-    if (!renderer) return renderer.error();
     // Stores stream in the background: a live frame draws the nodes already resident rather
     // than wait for the disk.
-    auto loaded = SessionClouds::load(*scene, loco, **renderer, /*synchronous=*/false);
-    if (!loaded) return loaded.error();
-    SessionClouds clouds = std::move(loaded).value();
+    session::SessionOptions options;
+    options.replay = false;
+    options.locomotion = loco;
+    auto live = session::Session::create(*scene, hmd, options);
+    if (!live) return live.error();
 
     std::unique_ptr<hmd::TraceRecorder> recorder;
     if (!a.record.empty()) {
@@ -80,28 +77,20 @@ Result<int> view(const ViewArgs& a) {
         recorder = std::move(*r);
     }
 
-    Rig rig = startRig(*scene, clouds.bounds);
-    hmd::FrameInput input;
-    std::int64_t frames = 0;
     const auto start = std::chrono::steady_clock::now();
-    while (hmd.waitFrame(input)) {
-        if (recorder) {
-            auto kept = recorder->add(input);
-            if (!kept) return kept.error();
-        }
-        clouds.locomotion->update(input, rig);
-        const std::array<View, 2> views = hmd::eyeViews(hmd, rig, input.head.pose);
-        PCVR_TRY(clouds.render(**renderer, views));
-        PCVR_TRY(hmd.submit((*renderer)->colorTexture(0), (*renderer)->colorTexture(1)));
-        ++frames;
-    }
+    auto frames = (*live)->run([&](const hmd::FrameInput& input, const session::FrameResult&) {
+        if (!recorder) return Status(Ok{});
+        auto kept = recorder->add(input);
+        return kept ? Status(Ok{}) : Status(kept.error());
+    });
+    if (!frames) return frames.error();
     if (recorder) {
         PCVR_TRY(recorder->finish());
         logInfo("recorded " + std::to_string(recorder->sampleCount()) + " frames to " + a.record);
     }
     const double s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    logInfo("showed " + std::to_string(frames) + " frames in " + std::to_string(s) + " s on " +
+    logInfo("showed " + std::to_string(*frames) + " frames in " + std::to_string(s) + " s on " +
             hmd.name());
     return 0;
 }

@@ -12,9 +12,6 @@ namespace pcvr::app {
 /** Runs the command line; returns the process exit code (0, 1, 2 bad input, 3 missing runtime). */
 int run(int argc, char** argv);
 
-/** What a command's callback returns: 0 or the exit code of an Error it printed. */
-using CommandResult = int;
-
 /** Prints the error as "pcvr: file: where: what" on stderr and returns its exit code. */
 int reportError(const Error& error);
 

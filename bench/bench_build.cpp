@@ -6,9 +6,10 @@
 // reported. --cpus N pins the build (not the generator) to the first N CPUs, to measure a small
 // machine on a large one. Generated files are deleted afterwards unless --keep.
 
-#include "cloud/StoreBuilder.h"
-#include "cloud/SyntheticScan.h"
+#include "cloud/scan/SyntheticScan.h"
+#include "cloud/store/StoreBuilder.h"
 #include "core/Log.h"
+#include "core/Units.h"
 
 #include <sched.h>
 #include <sys/resource.h>
@@ -38,7 +39,7 @@ struct Args {
 };
 
 bool parseCount(const std::string& text, std::uint64_t& out) {
-    auto bytes = cloud::parseMemorySize(text);  // same suffix grammar, but decimal for counts
+    auto bytes = parseMemorySize(text);  // same suffix grammar, but decimal for counts
     if (!bytes) return false;
     const char last = text.empty() ? '0' : static_cast<char>(std::toupper(text.back()));
     double scale = 1.0;
@@ -68,7 +69,7 @@ bool parseArgs(int argc, char** argv, Args& a) {
         } else if (arg == "--kind") {
             a.kind = value();
         } else if (arg == "--max-memory") {
-            auto m = cloud::parseMemorySize(value());
+            auto m = parseMemorySize(value());
             if (!m) return false;
             a.maxMemory = *m;
         } else if (arg == "--node-points") {

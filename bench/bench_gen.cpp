@@ -1,7 +1,7 @@
 // Synthetic scan throughput: points per second generated in memory and written to LAS, for each
 // scanner, at 1 M and 10 M points. Wall-clock rates (the scanner uses all cores).
 
-#include "cloud/SyntheticScan.h"
+#include "cloud/scan/SyntheticScan.h"
 
 #include <benchmark/benchmark.h>
 

@@ -7,8 +7,8 @@
 //   four_stores/2M the same city as four stores of 25,000 nodes side by side, 2 M budget
 // Each iteration turns the head to one of 16 headings so that no two frames in a row match.
 
-#include "cloud/Selector.h"
-#include "cloud/detail/SelectorSynthetic.h"
+#include "cloud/store/Selector.h"
+#include "cloud/store/detail/SelectorSynthetic.h"
 
 #include <benchmark/benchmark.h>
 #include <glm/gtc/quaternion.hpp>

@@ -37,28 +37,20 @@ Result<HmdSpec> parseHmdSpec(const std::string& text) {
     return spec;
 }
 
-Result<std::unique_ptr<SimulatedHmd>> createSimulatedHmd(const HmdProfile& profile, Trace trace,
-                                                         const std::string& traceFile,
-                                                         const nlohmann::json& sceneEffects,
-                                                         const std::string& sceneFile,
-                                                         std::int64_t frameLimit) {
-    auto effects = resolveEffects(trace.effects, traceFile, sceneEffects, sceneFile);
-    if (!effects) return effects.error();
-    return std::make_unique<SimulatedHmd>(profile, std::move(trace), frameLimit, *effects);
-}
-
 Result<std::unique_ptr<Hmd>> createHmd(const HmdRequest& r) {
     auto profile = profileByName(r.profile, r.ipdM);
     if (!profile)
         return Error{ErrorKind::BadInput, r.sceneFile, "hmd.profile", profile.error().what};
     switch (r.spec.kind) {
         case HmdKind::Simulated: {
-            auto trace = loadTrace(r.spec.trace);
+            Result<Trace> trace = r.trace ? Result<Trace>(*r.trace) : loadTrace(r.spec.trace);
             if (!trace) return trace.error();
-            auto sim = createSimulatedHmd(*profile, std::move(*trace), r.spec.trace.string(),
-                                          r.sceneEffects, r.sceneFile, r.frameLimit);
-            if (!sim) return sim.error();
-            return std::unique_ptr<Hmd>(std::move(*sim));
+            // The trace's effects and the scene's together; none: the ideal headset.
+            auto effects =
+                resolveEffects(trace->effects, r.spec.trace.string(), r.sceneEffects, r.sceneFile);
+            if (!effects) return effects.error();
+            return std::unique_ptr<Hmd>(std::make_unique<SimulatedHmd>(*profile, std::move(*trace),
+                                                                       r.frameLimit, *effects));
         }
         case HmdKind::Desktop: {
             DesktopOptions options;

@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <optional>
 
 struct GLFWwindow;
 
@@ -32,6 +33,9 @@ bool needsWindow(const HmdSpec& spec);
 /** Everything the factory needs besides the spec: the scene's headset settings. */
 struct HmdRequest {
     HmdSpec spec;
+    /** Simulated: a trace already loaded (a bundled one), used instead of reading spec.trace,
+     *  which then only names it in errors. */
+    std::optional<Trace> trace;
     std::string profile = "vive";  ///< headset profile (simulated and desktop eyes)
     double ipdM = 0.0;             ///< > 0 overrides the profile's IPD
     nlohmann::json sceneEffects;   ///< the scene's hmd.effects (simulated only); null: none
@@ -44,12 +48,5 @@ struct HmdRequest {
  *  trace header and the scene together (resolveEffects). Errors: BadInput for a bad profile,
  *  trace or effects; MissingRuntime when the window or runtime a headset needs is missing. */
 Result<std::unique_ptr<Hmd>> createHmd(const HmdRequest& request);
-
-/** A simulated headset for an already loaded trace, with the trace's and the scene's effects. */
-Result<std::unique_ptr<SimulatedHmd>> createSimulatedHmd(const HmdProfile& profile, Trace trace,
-                                                         const std::string& traceFile,
-                                                         const nlohmann::json& sceneEffects,
-                                                         const std::string& sceneFile,
-                                                         std::int64_t frameLimit);
 
 }  // namespace pcvr::hmd

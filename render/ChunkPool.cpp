@@ -10,36 +10,25 @@
 namespace pcvr::render {
 namespace {
 
-std::uint8_t scaleTo8(std::uint32_t value, std::uint32_t maxValue) {
-    const std::uint32_t v = std::min(value, maxValue);
-    return static_cast<std::uint8_t>((v * 255u + maxValue / 2) / maxValue);
-}
-
 void pack(const cloud::NodePoints& points, const NodeColoring& coloring, detail::PackedPoint* out) {
     const std::size_t n = points.size();
     for (std::size_t i = 0; i < n; ++i) std::memcpy(out[i].offset, &points.offsets[i], 12);
     if (coloring.colorDepth == 8 && points.rgba8.size() == n) {
-        for (std::size_t i = 0; i < n; ++i) {
-            const glm::u8vec4 c = points.rgba8[i];
-            out[i].rgba = {c.r, c.g, c.b, 255};
-        }
+        detail::packRgb(
+            n, [&](std::size_t i) { return points.rgba8[i]; }, 255, out);
     } else if (coloring.colorDepth == 16 && points.rgba16.size() == n) {
-        for (std::size_t i = 0; i < n; ++i) {
-            const glm::u16vec4 c = points.rgba16[i];
-            out[i].rgba = {scaleTo8(c.r, 65535), scaleTo8(c.g, 65535), scaleTo8(c.b, 65535), 255};
-        }
+        detail::packRgb(
+            n, [&](std::size_t i) { return points.rgba16[i]; }, 65535, out);
     } else if (points.intensity.size() == n && n > 0) {
-        const std::uint32_t top = std::max<std::uint32_t>(1, coloring.intensityMax);
-        for (std::size_t i = 0; i < n; ++i) {
-            const std::uint8_t g = scaleTo8(points.intensity[i], top);
-            out[i].rgba = {g, g, g, 255};
-        }
+        detail::packIntensity(points.intensity, std::max<std::uint32_t>(1, coloring.intensityMax),
+                              out);
     } else {
-        const double range = coloring.zMaxM - coloring.zMinM;
-        for (std::size_t i = 0; i < n; ++i) {
-            const double z = points.origin.z + static_cast<double>(points.offsets[i].z);
-            out[i].rgba = detail::heightRamp(range > 0.0 ? (z - coloring.zMinM) / range : 0.5);
-        }
+        detail::packHeight(
+            n,
+            [&](std::size_t i) {
+                return points.origin.z + static_cast<double>(points.offsets[i].z);
+            },
+            coloring.zMinM, coloring.zMaxM, out);
     }
 }
 
@@ -72,14 +61,14 @@ Result<std::unique_ptr<ChunkPool>> ChunkPool::create(std::uint32_t chunkPoints,
     pool->mFree.resize(chunkCount);
     for (std::uint32_t i = 0; i < chunkCount; ++i) pool->mFree[i] = chunkCount - 1 - i;
     pool->mBuffer =
-        Buffer::create(vertices * sizeof(detail::PackedPoint), nullptr, GL_DYNAMIC_STORAGE_BIT);
+        gl::Buffer::create(vertices * sizeof(detail::PackedPoint), nullptr, GL_DYNAMIC_STORAGE_BIT);
     // Only running out of memory is expected here; other errors would be bugs for the debug
     // context to report.
     if (glGetError() == GL_OUT_OF_MEMORY)
         return Error{ErrorKind::Other, "chunk pool", "",
                      "cannot allocate " + std::to_string(vertices * sizeof(detail::PackedPoint)) +
                          " bytes of GPU memory"};
-    pool->mVertexArray = VertexArray::create();
+    pool->mVertexArray = gl::VertexArray::create();
     pool->mVertexArray.bindBuffer(0, pool->mBuffer, 0, sizeof(detail::PackedPoint));
     pool->mVertexArray.attribute(0, 0, 3, GL_FLOAT, false, offsetof(detail::PackedPoint, offset));
     pool->mVertexArray.attribute(1, 0, 4, GL_UNSIGNED_BYTE, true,

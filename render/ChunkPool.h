@@ -1,9 +1,9 @@
 #pragma once
 // A GPU pool of equal-sized chunks, one store node per chunk, in one vertex buffer.
 
-#include "cloud/Store.h"
+#include "cloud/store/Store.h"
 #include "core/Result.h"
-#include "render/Gl.h"
+#include "render/gl/Gl.h"
 
 #include <cstdint>
 #include <memory>
@@ -39,7 +39,7 @@ struct DrawNode {
 
 /** chunkCount chunks of chunkPoints vertices each (16 bytes: float offsets and RGBA8, the
  *  layout of StereoRenderer's clouds) in one immutable GL buffer; chunk i starts at vertex
- *  i * chunkPoints. Callers name nodes with their own 64-bit keys (cloud::NodeKey::packed()).
+ *  i * chunkPoints. Nodes are named by their cloud::NodeKey.
  *
  *  Frames: beginFrame(), then use() or upload() for each node the frame draws. A chunk used in
  *  the current frame is pinned; upload() takes a free chunk, else evicts the chunk used least
@@ -47,7 +47,7 @@ struct DrawNode {
  *  must be destroyed before it. */
 class ChunkPool {
   public:
-    using Key = std::uint64_t;
+    using Key = cloud::NodeKey;
 
     /** chunkPoints and chunkCount >= 1, chunkPoints * chunkCount below 2^31 vertices (GLint
      *  first vertex). BadInput when out of range; Other when GL cannot allocate the buffer. */
@@ -79,13 +79,13 @@ class ChunkPool {
     std::uint64_t evictions() const { return mEvictions; }
 
     /** The vertex buffer and a vertex array reading it (attribute 0: offset, 1: colour). */
-    const Buffer& buffer() const { return mBuffer; }
-    const VertexArray& vertexArray() const { return mVertexArray; }
+    const gl::Buffer& buffer() const { return mBuffer; }
+    const gl::VertexArray& vertexArray() const { return mVertexArray; }
 
   private:
     struct Chunk {
         bool used = false;
-        Key key = 0;
+        Key key;
         std::uint32_t points = 0;
         glm::dvec3 origin{0.0};
         std::uint64_t lastUse = 0;  ///< mClock at the last use() or upload()
@@ -103,8 +103,8 @@ class ChunkPool {
     std::uint64_t mClock = 0;
     std::uint64_t mUploads = 0;
     std::uint64_t mEvictions = 0;
-    Buffer mBuffer;
-    VertexArray mVertexArray;
+    gl::Buffer mBuffer;
+    gl::VertexArray mVertexArray;
 };
 
 }  // namespace pcvr::render

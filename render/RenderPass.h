@@ -4,7 +4,7 @@
 
 #include "core/Math.h"
 #include "render/ChunkPool.h"
-#include "render/Gl.h"
+#include "render/gl/Gl.h"
 
 #include <cstdint>
 #include <span>
@@ -25,9 +25,9 @@ struct RenderSettings {
 struct ViewTarget {
     int width = 0;
     int height = 0;
-    Texture color;
-    Texture depth;
-    Framebuffer framebuffer;
+    gl::Texture color;
+    gl::Texture depth;
+    gl::Framebuffer framebuffer;
     /** False for a view that was skipped (non-positive or too large size). */
     bool valid() const { return width > 0 && height > 0; }
 };
@@ -36,8 +36,8 @@ struct ViewTarget {
 struct GpuCloud {
     glm::dvec3 origin{0.0};  ///< world position (metres) that offsets are relative to
     std::uint64_t pointCount = 0;
-    Buffer vertices;
-    VertexArray vertexArray;
+    gl::Buffer vertices;
+    gl::VertexArray vertexArray;
 };
 
 /** Everything a pass may read or draw into during one frame. */

@@ -36,9 +36,9 @@ CloudId StereoRenderer::addCloud(const cloud::PointChunk& points, int colorDepth
     gpu.origin = packed.origin;
     gpu.pointCount = packed.points.size();
     if (gpu.pointCount > 0) {
-        gpu.vertices = Buffer::create(packed.points.size() * sizeof(detail::PackedPoint),
-                                      packed.points.data());
-        gpu.vertexArray = VertexArray::create();
+        gpu.vertices = gl::Buffer::create(packed.points.size() * sizeof(detail::PackedPoint),
+                                          packed.points.data());
+        gpu.vertexArray = gl::VertexArray::create();
         gpu.vertexArray.bindBuffer(0, gpu.vertices, 0, sizeof(detail::PackedPoint));
         gpu.vertexArray.attribute(0, 0, 3, GL_FLOAT, false, offsetof(detail::PackedPoint, offset));
         gpu.vertexArray.attribute(1, 0, 4, GL_UNSIGNED_BYTE, true,
@@ -72,9 +72,9 @@ void StereoRenderer::prepareTargets(std::span<const View> views) {
         if (target.width == view.width && target.height == view.height) continue;
         target.width = view.width;
         target.height = view.height;
-        target.color = Texture::create2D(GL_RGBA8, view.width, view.height);
-        target.depth = Texture::create2D(GL_DEPTH_COMPONENT32F, view.width, view.height);
-        target.framebuffer = Framebuffer::create();
+        target.color = gl::Texture::create2D(GL_RGBA8, view.width, view.height);
+        target.depth = gl::Texture::create2D(GL_DEPTH_COMPONENT32F, view.width, view.height);
+        target.framebuffer = gl::Framebuffer::create();
         target.framebuffer.attach(GL_COLOR_ATTACHMENT0, target.color);
         target.framebuffer.attach(GL_DEPTH_ATTACHMENT, target.depth);
         target.framebuffer.drawBuffers({GL_COLOR_ATTACHMENT0});

@@ -1,7 +1,7 @@
 #pragma once
 // The renderer the app drives: clouds in, one off-screen image per view out.
 
-#include "cloud/Points.h"
+#include "cloud/io/Points.h"
 #include "core/Math.h"
 #include "core/Result.h"
 #include "render/ChunkPool.h"

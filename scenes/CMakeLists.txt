@@ -1,5 +1,5 @@
 # Embeds the bundled scenes and traces, so the program needs no files beside it:
-# pcvr::scenes::find("traces/demo_walk.json").
+# pcvr::scenes::find("traces/demo_look.json").
 file(GLOB _files CONFIGURE_DEPENDS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}
      ${CMAKE_CURRENT_SOURCE_DIR}/*.json ${CMAKE_CURRENT_SOURCE_DIR}/traces/*.json)
 set(_abs "")

@@ -51,12 +51,12 @@ function(pcvr_uses_test_runtime target)
 endfunction()
 
 pcvr_test(core pcvr::core)
-pcvr_test(cloud pcvr::cloud)
+pcvr_test(cloud pcvr::cloud_io pcvr::cloud_scan pcvr::cloud_store)
 pcvr_test(hmd pcvr::hmd pcvr::render)
 pcvr_uses_test_runtime(test_hmd)
-pcvr_test(render pcvr::render pcvr::cloud)
+pcvr_test(render pcvr::render pcvr::cloud_io pcvr::cloud_store)
 pcvr_test(locomotion pcvr::locomotion)
-pcvr_test(interaction pcvr::interaction)
+pcvr_test(session pcvr::app_session pcvr::cloud_scan)
 
 # End-to-end tests run the built pcvr binary (tests never link app/).
 file(GLOB _app_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/test_*.cpp)
@@ -69,3 +69,13 @@ if(_app_tests)
   pcvr_uses_test_runtime(test_app)
   gtest_discover_tests(test_app DISCOVERY_TIMEOUT 60 PROPERTIES LABELS app)
 endif()
+
+# Layering: each library includes only those below it (tools/check_layers.cmake); the second test
+# checks that the check itself fails on a tree with one breach.
+add_test(NAME Layers.SourceTreeKeepsToItsLayers
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -P ${CMAKE_SOURCE_DIR}/tools/check_layers.cmake)
+add_test(NAME Layers.ABreachFailsTheCheck
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/support/layers_breach
+                 -P ${CMAKE_SOURCE_DIR}/tools/check_layers.cmake)
+set_tests_properties(Layers.SourceTreeKeepsToItsLayers Layers.ABreachFailsTheCheck PROPERTIES LABELS layers)
+set_tests_properties(Layers.ABreachFailsTheCheck PROPERTIES PASS_REGULAR_EXPRESSION "check_layers: 1 includes break the layering")

@@ -5,13 +5,6 @@
 
 namespace pcvr::render::detail {
 
-namespace {
-std::uint8_t scaleTo8(std::uint32_t value, std::uint32_t maxValue) {
-    const std::uint32_t v = std::min(value, maxValue);
-    return static_cast<std::uint8_t>((v * 255u + maxValue / 2) / maxValue);
-}
-}  // namespace
-
 std::array<std::uint8_t, 4> heightRamp(double t) {
     static const double kStops[5][3] = {
         {0.0, 0.0, 1.0}, {0.0, 1.0, 1.0}, {0.0, 1.0, 0.0}, {1.0, 1.0, 0.0}, {1.0, 0.0, 0.0}};
@@ -43,29 +36,27 @@ PackedCloud packPoints(const cloud::PointChunk& points, int colorDepth) {
     }
     if (points.has(cloud::kRgb) && points.rgb.size() == n) {
         if (colorDepth != 8 && colorDepth != 16) colorDepth = cloud::colorDepthOf(points);
-        const std::uint32_t maxValue = colorDepth == 16 ? 65535u : 255u;
-        for (std::size_t i = 0; i < n; ++i) {
-            const glm::u16vec3 c = points.rgb[i];
-            out.points[i].rgba = {scaleTo8(c.r, maxValue), scaleTo8(c.g, maxValue),
-                                  scaleTo8(c.b, maxValue), 255};
-        }
+        packRgb(
+            n, [&](std::size_t i) { return points.rgb[i]; }, colorDepth == 16 ? 65535u : 255u,
+            out.points.data());
     } else if (points.has(cloud::kIntensity) && points.intensity.size() == n) {
         const std::uint16_t top =
             n ? *std::max_element(points.intensity.begin(), points.intensity.end()) : 0;
-        const std::uint32_t maxValue = top <= 255 ? 255u : 65535u;
-        for (std::size_t i = 0; i < n; ++i) {
-            const std::uint8_t g = scaleTo8(points.intensity[i], maxValue);
-            out.points[i].rgba = {g, g, g, 255};
-        }
+        packIntensity(points.intensity, top <= 255 ? 255u : 65535u, out.points.data());
     } else {
-        const double low = bounds.min.z;
-        const double range = bounds.max.z - bounds.min.z;
-        for (std::size_t i = 0; i < n; ++i) {
-            const double t = range > 0.0 ? (points.position[i].z - low) / range : 0.5;
-            out.points[i].rgba = heightRamp(t);
-        }
+        packHeight(
+            n, [&](std::size_t i) { return points.position[i].z; }, bounds.min.z, bounds.max.z,
+            out.points.data());
     }
     return out;
+}
+
+void packIntensity(std::span<const std::uint16_t> intensity, std::uint32_t maxValue,
+                   PackedPoint* out) {
+    for (std::size_t i = 0; i < intensity.size(); ++i) {
+        const std::uint8_t g = scaleTo8(intensity[i], maxValue);
+        out[i].rgba = {g, g, g, 255};
+    }
 }
 
 }  // namespace pcvr::render::detail

@@ -1,7 +1,7 @@
 // pcvr replay through a LOD store: `pcvr build`, a scene naming the store with a point budget,
 // frames.csv counting the points drawn, determinism, bad budgets and damaged stores.
 
-#include "cloud/Store.h"
+#include "cloud/store/Store.h"
 #include "render/Image.h"
 #include "tests/app/RunPcvr.h"
 #include "tests/support/TestData.h"

@@ -1,7 +1,7 @@
 #pragma once
 // Reading helpers shared by the reader tests.
 
-#include "cloud/Reader.h"
+#include "cloud/io/Reader.h"
 
 #include <gtest/gtest.h>
 

@@ -1,7 +1,7 @@
 // The same 1,065 Autzen points in three formats: LAS (the source), PTX (a 15 x 71 grid written from
 // it) and the derived binary PLY. Readers must agree on every position and colour.
 
-#include "cloud/Reader.h"
+#include "cloud/io/Reader.h"
 #include "tests/support/TestData.h"
 
 #include <gtest/gtest.h>

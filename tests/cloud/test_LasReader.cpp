@@ -1,8 +1,8 @@
 // LAS reader on the real files of ../shared/data/las (expected values from SOURCES.md and from
 // decoding the records independently), plus malformed copies made at test time.
 
-#include "cloud/Reader.h"
-#include "cloud/detail/Readers.h"
+#include "cloud/io/Reader.h"
+#include "cloud/io/detail/Readers.h"
 #include "core/Log.h"
 #include "tests/support/TestData.h"
 

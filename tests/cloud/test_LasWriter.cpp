@@ -1,8 +1,8 @@
 // LAS writer: round trips through the LAS reader, header counts and bounds, crash safety and
 // rejected input.
 
-#include "cloud/LasWriter.h"
-#include "cloud/Reader.h"
+#include "cloud/io/LasWriter.h"
+#include "cloud/io/Reader.h"
 #include "tests/support/TestData.h"
 
 #include <gmock/gmock.h>

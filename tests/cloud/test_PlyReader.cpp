@@ -1,4 +1,4 @@
-#include "cloud/Reader.h"
+#include "cloud/io/Reader.h"
 #include "tests/cloud/ReadSupport.h"
 #include "tests/support/TestData.h"
 

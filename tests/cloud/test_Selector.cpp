@@ -1,5 +1,5 @@
-#include "cloud/Selector.h"
-#include "cloud/detail/SelectorSynthetic.h"
+#include "cloud/store/Selector.h"
+#include "cloud/store/detail/SelectorSynthetic.h"
 #include "tests/cloud/test_StoreSupport.h"
 #include "tests/support/TestData.h"
 
@@ -61,13 +61,14 @@ std::set<std::uint32_t> nodesOf(const Selection& s, std::uint32_t cloud) {
 /** Every selected node's parent is selected and was taken before it. */
 void expectParentsFirst(const Selection& s, const std::vector<Nodes>& clouds) {
     std::map<std::pair<std::uint32_t, std::uint32_t>, std::uint32_t> rank;
-    for (const SelectedNode& n : s.nodes) rank[{n.cloud, n.node}] = n.rank;
+    for (std::uint32_t i = 0; i < s.nodes.size(); ++i)
+        rank[{s.nodes[i].cloud, s.nodes[i].node}] = i;
     for (const SelectedNode& n : s.nodes) {
         const std::int32_t parent = clouds[n.cloud][n.node].parent;
         if (parent < 0) continue;
         auto it = rank.find({n.cloud, static_cast<std::uint32_t>(parent)});
         ASSERT_NE(it, rank.end()) << "node " << n.node << " without its parent " << parent;
-        EXPECT_LT(it->second, n.rank);
+        EXPECT_LT(it->second, rank.at({n.cloud, n.node}));
     }
 }
 
@@ -173,18 +174,18 @@ TEST(Selector, RanksFollowProjectedSize) {
     settings.pointBudget = 10 * 40;
     const Selection s = run(settings, clouds, std::span(&view, 1));
     ASSERT_EQ(s.nodes.size(), 40u);
-    std::vector<const SelectedNode*> byRank(s.nodes.size());
-    for (const SelectedNode& n : s.nodes) byRank.at(n.rank) = &n;
-    // Each node taken had the largest priority in the queue, so a rise from one rank to the next
-    // can only come from a child queued when the node before it was taken.
-    for (std::size_t r = 1; r < byRank.size(); ++r) {
-        const SelectedNode& prev = *byRank[r - 1];
-        const SelectedNode& cur = *byRank[r];
-        if (cur.priority > prev.priority)
+    // nodes is in priority order: each node taken had the largest priority in the queue, so a
+    // rise from one node to the next can only come from a child queued when the node before it
+    // was taken.
+    for (std::size_t r = 1; r < s.nodes.size(); ++r) {
+        const SelectedNode& prev = s.nodes[r - 1];
+        const SelectedNode& cur = s.nodes[r];
+        if (cur.priority > prev.priority) {
             EXPECT_EQ(clouds[0][cur.node].parent, static_cast<std::int32_t>(prev.node));
+        }
     }
     // The root is the largest thing on screen.
-    EXPECT_EQ(byRank[0]->node, 0u);
+    EXPECT_EQ(s.nodes[0].node, 0u);
 }
 
 TEST(Selector, DetailStopsNearOnePointPerPixel) {
@@ -239,10 +240,8 @@ TEST(Selector, EyeInsideANodeGivesItTopPriority) {
     settings.pointBudget = 50'000;
     const Selection s = run(settings, clouds, std::span(&view, 1));
     ASSERT_FALSE(s.nodes.empty());
-    std::vector<const SelectedNode*> byRank(s.nodes.size());
-    for (const SelectedNode& n : s.nodes) byRank.at(n.rank) = &n;
-    EXPECT_EQ(byRank[0]->node, 0u);
-    EXPECT_EQ(byRank[0]->priority, std::numeric_limits<double>::max());
+    EXPECT_EQ(s.nodes[0].node, 0u);
+    EXPECT_EQ(s.nodes[0].priority, std::numeric_limits<double>::max());
     for (const SelectedNode& n : s.nodes) {
         EXPECT_TRUE(std::isfinite(n.priority));
         EXPECT_TRUE(std::isfinite(n.distanceM));
@@ -328,15 +327,16 @@ TEST(Selector, FrontToBackAndDeterministic) {
     Selector selector(settings);
     const Selection a = run(selector, clouds, views);
     ASSERT_GT(a.nodes.size(), 100u);
-    for (std::size_t i = 1; i < a.nodes.size(); ++i)
-        EXPECT_LE(a.nodes[i - 1].distanceM, a.nodes[i].distanceM);
+    ASSERT_EQ(a.frontToBack.size(), a.nodes.size());
+    for (std::size_t i = 1; i < a.frontToBack.size(); ++i)
+        EXPECT_LE(a.nodes[a.frontToBack[i - 1]].distanceM, a.nodes[a.frontToBack[i]].distanceM);
     // Identical clouds tie everywhere: ties are broken by cloud index, the same every time.
     const Selection b = run(selector, clouds, views);
     ASSERT_EQ(a.nodes.size(), b.nodes.size());
     for (std::size_t i = 0; i < a.nodes.size(); ++i) {
         EXPECT_EQ(a.nodes[i].cloud, b.nodes[i].cloud);
         EXPECT_EQ(a.nodes[i].node, b.nodes[i].node);
-        EXPECT_EQ(a.nodes[i].rank, b.nodes[i].rank);
+        EXPECT_EQ(a.frontToBack[i], b.frontToBack[i]);
     }
 }
 

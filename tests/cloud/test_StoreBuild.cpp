@@ -2,9 +2,9 @@
 // precision), node sizes, hierarchy invariants, spatial representativeness of the root,
 // determinism, and the out-of-core path forced with a tiny memory budget.
 
-#include "cloud/Store.h"
-#include "cloud/StoreBuilder.h"
-#include "cloud/detail/StoreBuild.h"
+#include "cloud/store/Store.h"
+#include "cloud/store/StoreBuilder.h"
+#include "cloud/store/detail/StoreBuild.h"
 #include "tests/cloud/test_StoreSupport.h"
 #include "tests/support/TestData.h"
 
@@ -345,20 +345,7 @@ TEST(StoreBuild, FailingInputLeavesNoStore) {
     EXPECT_THAT(left, ::testing::ElementsAre("cut.las"));
 }
 
-TEST(StoreBuild, ParsesMemorySizes) {
-    EXPECT_EQ(*parseMemorySize("512M"), 512ull << 20);
-    EXPECT_EQ(*parseMemorySize("1G"), 1ull << 30);
-    EXPECT_EQ(*parseMemorySize("1.5GiB"), 3ull << 29);
-    EXPECT_EQ(*parseMemorySize("64k"), 64ull << 10);
-    EXPECT_EQ(*parseMemorySize("100000"), 100000ull);
-    EXPECT_EQ(*parseMemorySize("2TB"), 2ull << 40);
-    for (const char* bad : {"", "G", "1X", "-1G", "1.2.3M", "0", "1 G"}) {
-        auto r = parseMemorySize(bad);
-        EXPECT_FALSE(r.ok()) << bad;
-        if (!r.ok()) {
-            EXPECT_EQ(r.error().kind, ErrorKind::BadInput);
-        }
-    }
+TEST(StoreBuild, DefaultMemoryIsAShareOfThePhysical) {
     EXPECT_GT(defaultBuildMemory(), 0u);
 }
 

@@ -1,11 +1,11 @@
 // Stores built from the real files of ../shared/data and from generated scans, and damaged
 // stores (made at test time in a scratch folder) that must be reported, never read as garbage.
 
-#include "cloud/Reader.h"
-#include "cloud/Store.h"
-#include "cloud/StoreBuilder.h"
-#include "cloud/SyntheticScan.h"
-#include "cloud/detail/StoreFormat.h"
+#include "cloud/io/Reader.h"
+#include "cloud/scan/SyntheticScan.h"
+#include "cloud/store/Store.h"
+#include "cloud/store/StoreBuilder.h"
+#include "cloud/store/detail/StoreFormat.h"
 #include "tests/cloud/test_StoreSupport.h"
 #include "tests/support/TestData.h"
 

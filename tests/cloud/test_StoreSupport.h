@@ -2,8 +2,8 @@
 // Helpers shared by the store tests: build from in-memory chunks, read every node back, check
 // the tree's invariants.
 
-#include "cloud/Store.h"
-#include "cloud/StoreBuilder.h"
+#include "cloud/store/Store.h"
+#include "cloud/store/StoreBuilder.h"
 
 #include <gtest/gtest.h>
 

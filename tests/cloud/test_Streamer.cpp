@@ -1,4 +1,4 @@
-#include "cloud/Streamer.h"
+#include "cloud/store/Streamer.h"
 #include "tests/cloud/test_StoreSupport.h"
 #include "tests/support/TestData.h"
 

@@ -1,5 +1,5 @@
-#include "cloud/Reader.h"
-#include "cloud/SyntheticScan.h"
+#include "cloud/io/Reader.h"
+#include "cloud/scan/SyntheticScan.h"
 #include "tests/support/TestData.h"
 
 #include <gtest/gtest.h>

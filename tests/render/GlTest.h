@@ -2,7 +2,7 @@
 // GlTest: a fixture that owns a headless GL 4.5 debug context for each test and fails the test on
 // any GL error the KHR_debug callback reports (or glGetError still holds) by the end of it.
 
-#include "cloud/Points.h"
+#include "cloud/io/Points.h"
 #include "core/Math.h"
 #include "render/GlContext.h"
 

@@ -41,6 +41,11 @@ std::vector<detail::PackedPoint> readChunk(const ChunkPool& pool, std::uint32_t 
     return out;
 }
 
+/** Node k of store 1 (store 0 would hide a key that ignores the store). */
+cloud::NodeKey key(std::uint32_t k) {
+    return {1, k};
+}
+
 TEST_F(Pool, RejectsSizesOutOfRange) {
     EXPECT_FALSE(ChunkPool::create(0, 4).ok());
     EXPECT_FALSE(ChunkPool::create(16, 0).ok());
@@ -55,10 +60,10 @@ TEST_F(Pool, UploadPacksOffsetsAndColours) {
     ChunkPool& pool = **created;
     pool.beginFrame();
     const cloud::NodePoints a = nodeOf(5, {1e7, 2e7, 30.0}, {10, 20, 30, 255});
-    const auto chunk = pool.upload(42, a, rgb8());
+    const auto chunk = pool.upload(key(42), a, rgb8());
     ASSERT_TRUE(chunk);
-    EXPECT_EQ(pool.use(42), chunk);
-    EXPECT_FALSE(pool.use(43));
+    EXPECT_EQ(pool.use(key(42)), chunk);
+    EXPECT_FALSE(pool.use(key(43)));
     const DrawNode draw = pool.drawNode(*chunk);
     EXPECT_EQ(draw.points, 5u);
     EXPECT_EQ(draw.origin, a.origin);
@@ -76,7 +81,7 @@ TEST_F(Pool, UploadPacksOffsetsAndColours) {
     wide.rgba16 = {{65535, 0, 32768, 65535}, {257, 128, 65279, 65535}, {300, 400, 500, 0}};
     NodeColoring c16;
     c16.colorDepth = 16;
-    const auto w = pool.upload(7, wide, c16);
+    const auto w = pool.upload(key(7), wide, c16);
     ASSERT_TRUE(w);
     const auto wp = readChunk(pool, *w, 3);
     EXPECT_EQ(wp[0].rgba, (std::array<std::uint8_t, 4>{255, 0, 128, 255}));
@@ -89,7 +94,7 @@ TEST_F(Pool, UploadPacksOffsetsAndColours) {
     grey.intensity = {255, 128};
     NodeColoring ci;
     ci.intensityMax = 255;
-    const auto g = pool.upload(8, grey, ci);
+    const auto g = pool.upload(key(8), grey, ci);
     ASSERT_TRUE(g);
     EXPECT_EQ(readChunk(pool, *g, 2)[1].rgba, (std::array<std::uint8_t, 4>{128, 128, 128, 255}));
     cloud::NodePoints bare;
@@ -98,7 +103,7 @@ TEST_F(Pool, UploadPacksOffsetsAndColours) {
     NodeColoring ramp;
     ramp.zMinM = 90.0;
     ramp.zMaxM = 110.0;
-    const auto h = pool.upload(9, bare, ramp);
+    const auto h = pool.upload(key(9), bare, ramp);
     ASSERT_TRUE(h);
     const auto hp = readChunk(pool, *h, 2);
     EXPECT_EQ(hp[0].rgba, detail::heightRamp(0.0));
@@ -127,30 +132,30 @@ TEST_F(Pool, EvictsLeastRecentlyUsedAndNeverThisFramesChunks) {
     ChunkPool& pool = **created;
     const cloud::NodePoints p = nodeOf(4, {0, 0, 0}, {1, 2, 3, 255});
     pool.beginFrame();
-    for (ChunkPool::Key k : {1u, 2u, 3u}) ASSERT_TRUE(pool.upload(k, p, rgb8()));
+    for (std::uint32_t k : {1u, 2u, 3u}) ASSERT_TRUE(pool.upload(key(k), p, rgb8()));
     // Every chunk is pinned by this frame: a fourth node finds no room.
-    EXPECT_FALSE(pool.upload(4, p, rgb8()));
+    EXPECT_FALSE(pool.upload(key(4), p, rgb8()));
     EXPECT_EQ(pool.residentCount(), 3u);
     EXPECT_EQ(pool.evictions(), 0u);
 
     pool.beginFrame();
-    ASSERT_TRUE(pool.use(1));  // 2 is now the least recently used
-    const auto four = pool.upload(4, p, rgb8());
+    ASSERT_TRUE(pool.use(key(1)));  // 2 is now the least recently used
+    const auto four = pool.upload(key(4), p, rgb8());
     ASSERT_TRUE(four);
-    EXPECT_TRUE(pool.contains(1));
-    EXPECT_FALSE(pool.contains(2));
-    EXPECT_TRUE(pool.contains(3));
-    EXPECT_TRUE(pool.contains(4));
+    EXPECT_TRUE(pool.contains(key(1)));
+    EXPECT_FALSE(pool.contains(key(2)));
+    EXPECT_TRUE(pool.contains(key(3)));
+    EXPECT_TRUE(pool.contains(key(4)));
     EXPECT_EQ(pool.evictions(), 1u);
-    const auto five = pool.upload(5, p, rgb8());  // evicts 3, the only unpinned one
+    const auto five = pool.upload(key(5), p, rgb8());  // evicts 3, the only unpinned one
     ASSERT_TRUE(five);
-    EXPECT_FALSE(pool.contains(3));
-    EXPECT_FALSE(pool.upload(6, p, rgb8()));
+    EXPECT_FALSE(pool.contains(key(3)));
+    EXPECT_FALSE(pool.upload(key(6), p, rgb8()));
 
     // Uploading a resident key again reuses its chunk; too many points are refused.
     pool.beginFrame();
-    EXPECT_EQ(pool.upload(4, p, rgb8()), four);
-    EXPECT_FALSE(pool.upload(7, nodeOf(5, {0, 0, 0}, {1, 2, 3, 255}), rgb8()));
+    EXPECT_EQ(pool.upload(key(4), p, rgb8()), four);
+    EXPECT_FALSE(pool.upload(key(7), nodeOf(5, {0, 0, 0}, {1, 2, 3, 255}), rgb8()));
     EXPECT_EQ(pool.residentCount(), 3u);
 }
 
@@ -171,13 +176,13 @@ TEST_F(Pool, RendererDrawsResidentNodesCameraRelative) {
     const glm::dvec3 right = unprojectPixel(view, {48.5, 20.5}, 3.0);
     pool.beginFrame();
     std::vector<DrawNode> nodes;
-    for (const auto& [key, world, colour] : {std::tuple{1u, left, glm::u8vec4(255, 0, 0, 255)},
-                                             std::tuple{2u, right, glm::u8vec4(0, 255, 0, 255)}}) {
+    for (const auto& [id, world, colour] : {std::tuple{1u, left, glm::u8vec4(255, 0, 0, 255)},
+                                            std::tuple{2u, right, glm::u8vec4(0, 255, 0, 255)}}) {
         cloud::NodePoints p;
         p.origin = world + glm::dvec3(-100.25, 50.5, 7.75);  // offsets are not tiny
         p.offsets = {glm::vec3(world - p.origin)};
         p.rgba8 = {colour};
-        const auto chunk = pool.upload(key, p, rgb8());
+        const auto chunk = pool.upload(cloud::NodeKey{0, id}, p, rgb8());
         ASSERT_TRUE(chunk);
         nodes.push_back(pool.drawNode(*chunk));
     }

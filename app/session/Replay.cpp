@@ -1,0 +1,121 @@
+#include "app/session/Replay.h"
+
+#include "core/AtomicFile.h"
+#include "core/Log.h"
+#include "render/GlContext.h"
+#include "render/Image.h"
+
+#include <cstdio>
+#include <iomanip>
+#include <string>
+
+namespace pcvr::session {
+namespace {
+
+void writeVec(std::ostream& o, const glm::dvec3& v) {
+    o << ',' << v.x << ',' << v.y << ',' << v.z;
+}
+
+std::string frameName(std::int64_t frame, const char* eye) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%06lld_%s.png", static_cast<long long>(frame), eye);
+    return buf;
+}
+
+}  // namespace
+
+struct ReplayFiles::Files {
+    AtomicFile frames;
+    AtomicFile poses;
+};
+
+ReplayFiles::ReplayFiles(const ReplayOptions& options) : mOptions(options) {}
+ReplayFiles::~ReplayFiles() = default;
+
+Result<std::unique_ptr<ReplayFiles>> ReplayFiles::create(const ReplayOptions& options) {
+    std::error_code ec;
+    const std::filesystem::path framesDir = options.outDir / "frames";
+    std::filesystem::create_directories(framesDir, ec);
+    if (ec)
+        return Error{ErrorKind::Other, framesDir.string(), "", "cannot create: " + ec.message()};
+    auto frames = AtomicFile::create(options.outDir / "frames.csv");
+    if (!frames) return frames.error();
+    auto poses = AtomicFile::create(options.outDir / "poses.csv");
+    if (!poses) return poses.error();
+    std::unique_ptr<ReplayFiles> r(new ReplayFiles(options));
+    r->mFiles.reset(new Files{std::move(frames).value(), std::move(poses).value()});
+    r->mFiles->frames.stream() << std::setprecision(17) << "frame,t_ns,cpu_ms,gpu_ms,points\n";
+    r->mFiles->poses.stream()
+        << std::setprecision(17)
+        << "frame,t_ns,head_x,head_y,head_z,head_qw,head_qx,head_qy,head_qz,"
+           "rig_x,rig_y,rig_z,rig_heading_deg,rig_scale,"
+           "left_valid,left_x,left_y,left_z,right_valid,right_x,right_y,right_z\n";
+    return r;
+}
+
+Status ReplayFiles::add(const hmd::FrameInput& input, const FrameResult& frame,
+                        const render::StereoRenderer& renderer) {
+    if (mOptions.writeImages && input.frameIndex % std::max(1, mOptions.imageEvery) == 0) {
+        const char* eyes[2] = {"left", "right"};
+        for (int e = 0; e < 2; ++e)
+            PCVR_TRY(
+                render::writePng(mOptions.outDir / "frames" / frameName(input.frameIndex, eyes[e]),
+                                 renderer.readColor(e)));
+    }
+    mFiles->frames.stream() << input.frameIndex << ',' << input.displayTimeNs << ',' << frame.cpuMs
+                            << ',' << frame.times.gpuMs << ',' << frame.times.pointsDrawn << '\n';
+
+    const Rig& rig = frame.rig;
+    const Pose& head = frame.headWorld;
+    std::ostream& p = mFiles->poses.stream();
+    p << input.frameIndex << ',' << input.displayTimeNs;
+    writeVec(p, head.position);
+    p << ',' << head.orientation.w << ',' << head.orientation.x << ',' << head.orientation.y << ','
+      << head.orientation.z;
+    writeVec(p, rig.positionWorld);
+    p << ',' << rig.headingDeg << ',' << rig.scale;
+    for (const hmd::TrackedPose& c : input.controllers) {
+        p << ',' << (c.valid ? 1 : 0);
+        writeVec(p, c.valid ? rig.worldPoint(c.pose.position) : glm::dvec3(0.0));
+    }
+    p << '\n';
+    return Ok{};
+}
+
+Status ReplayFiles::commit() {
+    PCVR_TRY(mFiles->frames.commit());
+    return mFiles->poses.commit();
+}
+
+Result<ReplaySummary> runReplay(const Scene& scene, hmd::Hmd& hmd, const ReplayOptions& options) {
+    auto context = render::GlContext::createHeadless();
+    if (!context) return context.error();
+    logInfo("GL renderer: " + (*context)->rendererName());
+
+    auto session = Session::create(scene, hmd, SessionOptions{});
+    if (!session) return session.error();
+    auto files = ReplayFiles::create(options);
+    if (!files) return files.error();
+
+    ReplaySummary summary;
+    summary.pointsLoaded = (*session)->clouds().pointsLoaded;
+    double cpuSum = 0.0;
+    double gpuSum = 0.0;
+    render::StereoRenderer& renderer = (*session)->renderer();
+    auto frames = (*session)->run([&](const hmd::FrameInput& input, const FrameResult& frame) {
+        cpuSum += frame.cpuMs;
+        gpuSum += frame.times.gpuMs;
+        return (*files)->add(input, frame, renderer);
+    });
+    if (!frames) return frames.error();
+    PCVR_TRY((*files)->commit());
+    summary.frames = *frames;
+    summary.firstFrameMs = (*session)->firstFrameMs();
+    if (summary.frames > 0) {
+        summary.meanCpuMs = cpuSum / static_cast<double>(summary.frames);
+        summary.meanGpuMs = gpuSum / static_cast<double>(summary.frames);
+    }
+    return summary;
+}
+
+}  // namespace pcvr::session

@@ -1,0 +1,54 @@
+#pragma once
+// A scene's clouds loaded for a session: plain files on the renderer, stores through StoreClouds,
+// and the locomotion bounded by them.
+
+#include "app/session/Scene.h"
+#include "core/Math.h"
+#include "core/Result.h"
+#include "locomotion/Config.h"
+#include "locomotion/Locomotion.h"
+#include "locomotion/SurfacePick.h"
+#include "render/StereoRenderer.h"
+#include "render/StoreClouds.h"
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <span>
+
+namespace pcvr::session {
+
+/** Plain files are read whole and handed to the renderer (at most kMaxPlainPoints each; a larger
+ *  one is BadInput naming `pcvr build`); LOD stores are opened and drawn through
+ *  render::StoreClouds. Movable; the locomotion's surface pick lives on the heap, so it stays
+ *  valid across moves. */
+struct SessionClouds {
+    /** Points a plain file may hold here; larger clouds have to be built into a LOD store. */
+    static constexpr std::size_t kMaxPlainPoints = std::size_t{200} << 20;
+
+    /** Needs the renderer's GL context current. loco is the scene's locomotion (with any
+     *  command-line override); without its own box, moves are bounded by the clouds' bounds.
+     *  synchronous: true for replays, false for live sessions, which must not wait on disk
+     *  reads (render::StoreCloudsSettings). Read errors are returned. */
+    static Result<SessionClouds> load(const Scene& scene, const locomotion::Config& loco,
+                                      render::StereoRenderer& renderer, bool synchronous);
+
+    /** Draws one frame: through the stores when the scene has any (plain files are drawn with
+     *  them), else the renderer's resident clouds. Errors are StoreClouds::render's. */
+    Result<render::FrameTimes> render(render::StereoRenderer& renderer,
+                                      std::span<const View> views);
+
+    Box3d bounds;                                 ///< of all the scene's clouds, world metres
+    std::uint64_t pointsLoaded = 0;               ///< plain files' points plus the stores' sizes
+    std::unique_ptr<render::StoreClouds> stores;  ///< null when the scene names no store
+    /** The surface pick when the scene snaps targets to the surface (a store gives its top
+     *  levels), else null; declared before locomotion, which points at it. */
+    std::unique_ptr<locomotion::PointSetPick> pick;
+    std::unique_ptr<locomotion::Locomotion> locomotion;  ///< never null after load()
+};
+
+/** The rig at the first frame: the scene's start, or (without one) the centre of the clouds'
+ *  bounds at the height of their lowest point. */
+Rig startRig(const Scene& scene, const Box3d& cloudBounds);
+
+}  // namespace pcvr::session

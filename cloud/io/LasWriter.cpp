@@ -1,0 +1,274 @@
+#include "cloud/io/LasWriter.h"
+
+#include "cloud/io/detail/LasFormat.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <string_view>
+
+namespace pcvr::cloud {
+namespace {
+
+namespace las = detail::las;
+using las::store;
+using las::toString;
+
+// Records are encoded and written in blocks of this many bytes, so a chunk of any size costs a
+// bounded buffer.
+constexpr std::size_t kBlockBytes = std::size_t{1} << 20;
+
+/** The stored integer for a coordinate; false when it does not fit int32 (or is NaN). Rounds to
+ *  nearest, halves away from zero, as llround does, but inline: std::round is a libm call that
+ *  showed as a tenth of the write time. */
+bool quantize(double value, double offset, double scale, std::int32_t& raw) {
+    const double v = (value - offset) / scale;
+    if (!(v > -2147483649.0 && v < 2147483648.0)) return false;
+    auto r = static_cast<std::int64_t>(v);  // towards zero
+    const double frac = v - static_cast<double>(r);
+    if (frac >= 0.5)
+        ++r;
+    else if (frac <= -0.5)
+        --r;
+    if (r < std::numeric_limits<std::int32_t>::min() ||
+        r > std::numeric_limits<std::int32_t>::max())
+        return false;
+    raw = static_cast<std::int32_t>(r);
+    return true;
+}
+
+void padded(unsigned char* dst, std::size_t size, const char* text) {
+    std::memcpy(dst, text, std::min(size, std::strlen(text)));
+}
+
+}  // namespace
+
+Result<std::unique_ptr<LasWriter>> LasWriter::create(const std::filesystem::path& file,
+                                                     const LasWriteOptions& options) {
+    const std::string name = file.string();
+    int maxFormat = 0;
+    if (options.version == "1.2")
+        maxFormat = 3;
+    else if (options.version == "1.4")
+        maxFormat = las::kMaxPointFormat;
+    else
+        return badInput(name, "",
+                        "LAS version '" + options.version + "' cannot be written (1.2 or 1.4)");
+    if (options.pointFormat < 0 || options.pointFormat > maxFormat)
+        return badInput(name, "",
+                        "point format " + std::to_string(options.pointFormat) +
+                            " cannot be written in LAS " + options.version + " (0-" +
+                            std::to_string(maxFormat) + ")");
+    for (int a = 0; a < 3; ++a) {
+        if (!las::validScale(options.scale[a]))
+            return badInput(name, "",
+                            "scale " + toString(options.scale[a]) +
+                                " is not a usable scale (positive, 1e-12 to 1e6)");
+        if (!las::validOffset(options.offset[a]))
+            return badInput(name, "",
+                            "offset " + toString(options.offset[a]) +
+                                " is not finite or absurdly large (|offset| > 1e15)");
+    }
+    if (options.wktCrs && (options.crsWkt.empty() ||
+                           options.crsWkt.size() + 1 > std::numeric_limits<std::uint16_t>::max()))
+        return badInput(name, "", "the WKT of the CRS must hold 1 to 65534 characters");
+
+    auto out = AtomicFile::create(file);
+    if (!out) return out.error();
+
+    std::unique_ptr<LasWriter> writer(new LasWriter(std::move(out).value(), options));
+    // The header is written now as a placeholder so that points can follow; close() rewrites it.
+    std::ostream& stream = writer->mOut.stream();
+    const std::vector<unsigned char> header = writer->headerBytes();
+    stream.write(reinterpret_cast<const char*>(header.data()),
+                 static_cast<std::streamsize>(header.size()));
+    if (options.wktCrs) {
+        unsigned char vlr[las::kVlrHeaderSize] = {};
+        padded(vlr + las::kVlrUserId, 16, las::kProjectionUserId);
+        store<std::uint16_t>(vlr + las::kVlrRecordId, las::kWktId);
+        store<std::uint16_t>(vlr + las::kVlrLength,
+                             static_cast<std::uint16_t>(options.crsWkt.size() + 1));
+        padded(vlr + las::kVlrDescription, 32, "OGC WKT coordinate system");
+        stream.write(reinterpret_cast<const char*>(vlr), sizeof vlr);
+        stream.write(options.crsWkt.c_str(),
+                     static_cast<std::streamsize>(options.crsWkt.size() + 1));
+    }
+    if (!stream) return writer->ioError("cannot write the LAS header").error();
+    return writer;
+}
+
+LasWriter::LasWriter(AtomicFile out, const LasWriteOptions& options)
+    : mOut(std::move(out)),
+      mOptions(options),
+      mMinor(options.version == "1.4" ? 4 : 2),
+      mRecordLength(static_cast<std::size_t>(las::kLayouts[options.pointFormat].minRecordLength)),
+      mHeaderSize(static_cast<std::uint32_t>(las::minHeaderSize(mMinor))) {
+    mPointOffset = mHeaderSize;
+    if (options.wktCrs)
+        mPointOffset += static_cast<std::uint32_t>(las::kVlrHeaderSize + options.crsWkt.size() + 1);
+}
+
+Status LasWriter::ioError(const std::string& what) {
+    mFailed = true;
+    return Error{ErrorKind::Other, mOut.partialPath().string(), "", what};
+}
+
+Status LasWriter::write(const PointChunk& points) {
+    if (mClosed || mFailed)
+        return Error{ErrorKind::Other, mOut.path().string(), "",
+                     "LAS writer used after close or failure"};
+    const las::PointLayout& f = las::kLayouts[mOptions.pointFormat];
+    const std::size_t n = points.size();
+    const std::string name = mOut.path().string();
+    if (mMinor < 4 && mCount + n > std::numeric_limits<std::uint32_t>::max())
+        return badInput(name, "point " + std::to_string(std::numeric_limits<std::uint32_t>::max()),
+                        "LAS 1.2 holds at most 4294967295 points; write LAS 1.4");
+
+    // Everything is checked before anything is written, so a rejected chunk leaves the file as
+    // it was.
+    static const char* kAxes[] = {"x", "y", "z"};
+    const int maxReturn = f.extended ? 15 : 7;
+    const bool hasRet = points.has(kReturnNumber);
+    const bool hasNum = points.has(kNumberOfReturns);
+    const bool hasCls = points.has(kClassification);
+    for (std::size_t i = 0; i < n; ++i) {
+        for (int a = 0; a < 3; ++a) {
+            std::int32_t raw;
+            if (!quantize(points.position[i][a], mOptions.offset[a], mOptions.scale[a], raw)) {
+                const double reach = mOptions.scale[a] * 2147483647.0;
+                return badInput(name, "point " + std::to_string(mCount + i),
+                                std::string(kAxes[a]) + " = " + toString(points.position[i][a]) +
+                                    " does not fit a 32-bit integer with scale " +
+                                    toString(mOptions.scale[a]) + " and offset " +
+                                    toString(mOptions.offset[a]) + " (range " +
+                                    toString(mOptions.offset[a] - reach) + " to " +
+                                    toString(mOptions.offset[a] + reach) + ")");
+            }
+        }
+        if ((hasRet && points.returnNumber[i] > maxReturn) ||
+            (hasNum && points.numberOfReturns[i] > maxReturn))
+            return badInput(name, "point " + std::to_string(mCount + i),
+                            "return number or count above " + std::to_string(maxReturn) +
+                                " does not fit point format " +
+                                std::to_string(mOptions.pointFormat));
+        if (hasCls && !f.extended && points.classification[i] > 31)
+            return badInput(name, "point " + std::to_string(mCount + i),
+                            "class " + std::to_string(points.classification[i]) +
+                                " does not fit point format " +
+                                std::to_string(mOptions.pointFormat) + " (0-31; use 6-10)");
+    }
+
+    const std::size_t stride = mRecordLength;
+    const std::size_t block = std::max<std::size_t>(1, kBlockBytes / stride);
+    for (std::size_t start = 0; start < n; start += block) {
+        const std::size_t records = std::min(block, n - start);
+        mBuffer.assign(records * stride, 0);
+        for (std::size_t k = 0; k < records; ++k) {
+            const std::size_t i = start + k;
+            unsigned char* r = mBuffer.data() + k * stride;
+            std::int32_t xyz[3] = {0, 0, 0};
+            for (int a = 0; a < 3; ++a)
+                quantize(points.position[i][a], mOptions.offset[a], mOptions.scale[a], xyz[a]);
+            std::memcpy(r, xyz, sizeof xyz);
+            const glm::ivec3 raw(xyz[0], xyz[1], xyz[2]);
+            if (mCount == 0 && i == 0) {
+                mRawMin = raw;
+                mRawMax = raw;
+            } else {
+                mRawMin = glm::min(mRawMin, raw);
+                mRawMax = glm::max(mRawMax, raw);
+            }
+            if (points.has(kIntensity))
+                store<std::uint16_t>(r + las::kIntensity, points.intensity[i]);
+            const unsigned ret = hasRet ? points.returnNumber[i] : 0;
+            const unsigned num = hasNum ? points.numberOfReturns[i] : 0;
+            if (ret >= 1) ++mByReturn[ret - 1];
+            if (f.extended) {
+                r[las::kReturnByte] = static_cast<unsigned char>(ret | num << 4);
+                if (hasCls) r[las::kExtendedClassification] = points.classification[i];
+            } else {
+                r[las::kReturnByte] = static_cast<unsigned char>(ret | num << 3);
+                if (hasCls) r[las::kLegacyClassification] = points.classification[i];
+            }
+            if (f.gpsTime >= 0 && points.has(kGpsTime))
+                store<double>(r + f.gpsTime, points.gpsTime[i]);
+            if (f.rgb >= 0 && points.has(kRgb)) {
+                const glm::u16vec3 c = points.rgb[i];
+                const std::uint16_t rgb[3] = {c.x, c.y, c.z};
+                std::memcpy(r + f.rgb, rgb, sizeof rgb);
+            }
+            if (f.nir >= 0 && points.has(kNir)) store<std::uint16_t>(r + f.nir, points.nir[i]);
+        }
+        const Status written = mOut.write(
+            std::string_view(reinterpret_cast<const char*>(mBuffer.data()), mBuffer.size()));
+        if (!written) {
+            mFailed = true;
+            return written;
+        }
+    }
+    mCount += n;
+    return Ok{};
+}
+
+std::vector<unsigned char> LasWriter::headerBytes() const {
+    std::vector<unsigned char> h(mHeaderSize, 0);
+    unsigned char* p = h.data();
+    std::memcpy(p + las::kSignature, "LASF", 4);
+    const bool wktBit = mMinor >= 4 && mOptions.wktCrs;
+    store<std::uint16_t>(p + las::kGlobalEncoding, wktBit ? las::kGlobalEncodingWkt : 0);
+    p[las::kVersionMajor] = 1;
+    p[las::kVersionMinor] = static_cast<unsigned char>(mMinor);
+    padded(p + las::kSystemId, 32, "OTHER");
+    padded(p + las::kSoftware, 32, "pcvr");
+    // The creation date stays 0 ("unknown") so that the same points give the same file.
+    store<std::uint16_t>(p + las::kHeaderSize, static_cast<std::uint16_t>(mHeaderSize));
+    store<std::uint32_t>(p + las::kOffsetToPoints, mPointOffset);
+    store<std::uint32_t>(p + las::kVlrCount, mOptions.wktCrs ? 1u : 0u);
+    p[las::kPointFormat] = static_cast<unsigned char>(mOptions.pointFormat);
+    store<std::uint16_t>(p + las::kRecordLength, static_cast<std::uint16_t>(mRecordLength));
+
+    // LAS 1.4 wants the legacy counts zero for formats 6-10 and for counts beyond 32 bits.
+    const bool legacy = (mMinor < 4 || mOptions.pointFormat <= 5) &&
+                        mCount <= std::numeric_limits<std::uint32_t>::max();
+    if (legacy) {
+        store<std::uint32_t>(p + las::kLegacyCount, static_cast<std::uint32_t>(mCount));
+        for (int r = 0; r < las::kLegacyReturns; ++r)
+            store<std::uint32_t>(p + las::kLegacyByReturn + 4 * r,
+                                 static_cast<std::uint32_t>(mByReturn[r]));
+    }
+    for (int a = 0; a < 3; ++a) {
+        store<double>(p + las::kScale + 8 * a, mOptions.scale[a]);
+        store<double>(p + las::kOffset + 8 * a, mOptions.offset[a]);
+        // The box of the stored integers, computed as a reader computes each point, so every
+        // point read back lies inside it.
+        const double lo = mCount ? mRawMin[a] * mOptions.scale[a] + mOptions.offset[a] : 0.0;
+        const double hi = mCount ? mRawMax[a] * mOptions.scale[a] + mOptions.offset[a] : 0.0;
+        store<double>(p + las::kBounds + 16 * a, hi);
+        store<double>(p + las::kBounds + 16 * a + 8, lo);
+    }
+    if (mMinor >= 4) {
+        store<std::uint64_t>(p + las::kCount64, mCount);
+        for (int r = 0; r < las::kReturns64; ++r)
+            store<std::uint64_t>(p + las::kByReturn64 + 8 * r, mByReturn[r]);
+    }
+    return h;
+}
+
+Status LasWriter::close() {
+    if (mClosed || mFailed)
+        return Error{ErrorKind::Other, mOut.path().string(), "",
+                     "LAS writer used after close or failure"};
+    const std::vector<unsigned char> header = headerBytes();
+    Status status = mOut.writeAt(header.data(), header.size(), 0);
+    if (status) status = mOut.commit();
+    if (!status) {
+        mFailed = true;
+        return status;
+    }
+    mClosed = true;
+    return Ok{};
+}
+
+}  // namespace pcvr::cloud

@@ -1,0 +1,87 @@
+#include "cloud/io/Reader.h"
+
+#include "cloud/io/detail/Readers.h"
+
+#include <array>
+#include <cctype>
+#include <fstream>
+
+namespace pcvr::cloud {
+namespace {
+
+std::string lowerExtension(const std::filesystem::path& file) {
+    std::string ext = file.extension().string();
+    for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return ext;
+}
+
+}  // namespace
+
+Result<std::unique_ptr<PointReader>> openReader(const std::filesystem::path& file) {
+    const std::string name = file.string();
+    std::ifstream in(file, std::ios::binary);
+    if (!in) return Error{ErrorKind::BadInput, name, "", "cannot open file"};
+    std::array<char, 8> magic{};
+    in.read(magic.data(), magic.size());
+    const std::string head(magic.data(), static_cast<std::size_t>(in.gcount()));
+    in.close();
+
+    const std::string ext = lowerExtension(file);
+    if (ext == ".laz") return badInput(name, "", "LAZ (compressed LAS) is not supported (yet)");
+    if (head.rfind("ASTM-E57", 0) == 0 || ext == ".e57")
+        return badInput(name, "", "E57 is not supported (yet)");
+    if (head.rfind("LASF", 0) == 0) return detail::openLas(file);
+    if (head.rfind("ply", 0) == 0) return detail::openPly(file);
+    if (ext == ".las") return badInputAt(name, 0, "not a LAS file (no LASF signature)");
+    if (ext == ".ply") return badInputAt(name, 0, "not a PLY file (no ply magic)");
+    if (ext == ".pts") return detail::openPts(file);
+    if (ext == ".ptx") return detail::openPtx(file);
+    if (ext == ".xyz" || ext == ".txt" || ext == ".csv") return detail::openXyz(file);
+    return badInput(name, "", "unknown point cloud format '" + ext + "': not supported (yet)");
+}
+
+Result<CloudInfo> scanCloud(const std::filesystem::path& file) {
+    auto reader = openReader(file);
+    if (!reader) return reader.error();
+    CloudInfo info;
+    info.header = (*reader)->header();
+    const std::optional<Box3d>& hb = info.header.headerBounds;
+    int detected = 0;
+    PointChunk chunk;
+    for (;;) {
+        auto n = (*reader)->read(chunk, kDefaultChunkPoints);
+        if (!n) return n.error();
+        if (*n == 0) break;
+        info.points += *n;
+        for (const glm::dvec3& p : chunk.position) {
+            info.bounds.extend(p);
+            if (hb && !hb->contains(p)) ++info.pointsOutsideHeader;
+        }
+        detected = std::max(detected, colorDepthOf(chunk));
+    }
+    const bool hasColor = (info.header.attributes & kRgb) != 0;
+    info.colorDepth = !hasColor                        ? 0
+                      : info.header.declaredColorDepth ? info.header.declaredColorDepth
+                                                       : (detected ? detected : 8);
+    return info;
+}
+
+Result<PointChunk> readAll(const std::filesystem::path& file, std::size_t maxPoints) {
+    auto reader = openReader(file);
+    if (!reader) return reader.error();
+    PointChunk all;
+    all.reset((*reader)->header().attributes);
+    PointChunk chunk;
+    for (;;) {
+        auto n = (*reader)->read(chunk, kDefaultChunkPoints);
+        if (!n) return n.error();
+        if (*n == 0) break;
+        if (all.size() + *n > maxPoints)
+            return badInput(file.string(), "",
+                            "more than " + std::to_string(maxPoints) + " points to hold in memory");
+        all.append(chunk);
+    }
+    return all;
+}
+
+}  // namespace pcvr::cloud

@@ -1,0 +1,62 @@
+#pragma once
+// Point cloud readers: one interface, chosen by file content and extension.
+
+#include "cloud/io/Points.h"
+#include "core/Result.h"
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+
+namespace pcvr::cloud {
+
+/** What a file says about itself before any point is read. */
+struct CloudHeader {
+    std::string format;    ///< "LAS", "PLY", "PTS", "PTX", "XYZ", "CSV"
+    std::string version;   ///< "1.4", "binary_little_endian 1.0", ... ; empty if none
+    int pointFormat = -1;  ///< LAS point data format 0-10; -1 for other formats
+    std::optional<std::uint64_t> declaredPoints;  ///< the count the header states, if it states one
+    std::optional<Box3d> headerBounds;            ///< the box the header states, if it states one
+    std::uint32_t attributes = 0;  ///< Attribute bits every point of the file carries
+    int declaredColorDepth = 0;    ///< 8 or 16 where the type says so (PLY uchar/ushort); 0: detect
+    bool crs = false;  ///< a coordinate reference system is present (LAS GeoTIFF/WKT VLR)
+};
+
+/** Streams the points of one file in chunks of bounded size, so files larger than RAM can be read.
+ *  Errors carry `file: byte offset or line: what`. Not thread-safe; one reader per thread. */
+class PointReader {
+  public:
+    virtual ~PointReader() = default;
+    virtual const CloudHeader& header() const = 0;
+    /** Resets out to header().attributes and fills it with up to maxPoints (> 0) next points.
+     *  Returns how many were read; 0 means the end of the file. After an error the reader is
+     *  unusable. */
+    virtual Result<std::size_t> read(PointChunk& out, std::size_t maxPoints) = 0;
+};
+
+/** Opens a point cloud file, choosing the reader by its first bytes and its extension.
+ *  LAZ, E57 and unknown formats give a BadInput error saying they are not supported (yet). */
+Result<std::unique_ptr<PointReader>> openReader(const std::filesystem::path& file);
+
+/** What a full pass over a file finds. */
+struct CloudInfo {
+    CloudHeader header;
+    std::uint64_t points = 0;  ///< points actually read
+    Box3d bounds;              ///< from the points (empty if there are none)
+    std::uint64_t pointsOutsideHeader =
+        0;               ///< points outside header.headerBounds (0 if none stated)
+    int colorDepth = 0;  ///< 0 (no colour), 8 or 16: declared, else detected
+};
+
+/** Reads every point of a file once (in bounded chunks) and reports what it holds. */
+Result<CloudInfo> scanCloud(const std::filesystem::path& file);
+
+/** Reads a whole file into memory; BadInput if it holds more than maxPoints points. */
+Result<PointChunk> readAll(const std::filesystem::path& file, std::size_t maxPoints);
+
+/** The number of points per chunk that scanCloud and readAll ask readers for. */
+inline constexpr std::size_t kDefaultChunkPoints = 1u << 16;
+
+}  // namespace pcvr::cloud

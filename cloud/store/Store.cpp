@@ -1,0 +1,264 @@
+#include "cloud/store/Store.h"
+
+#include "cloud/store/detail/StoreFormat.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+namespace pcvr::cloud {
+namespace {
+
+using namespace detail;
+
+std::string hex32(std::uint32_t v) {
+    std::ostringstream s;
+    s << "0x" << std::hex << v;
+    return s.str();
+}
+
+// pread until done or EOF; returns bytes read, or -1 with errno set.
+long long preadAll(int fd, void* buffer, std::size_t bytes, std::uint64_t offset) {
+    auto* p = static_cast<unsigned char*>(buffer);
+    std::size_t got = 0;
+    while (got < bytes) {
+        const ssize_t n = ::pread(fd, p + got, bytes - got, static_cast<off_t>(offset + got));
+        if (n < 0) {
+            if (errno == EINTR) continue;
+            return -1;
+        }
+        if (n == 0) break;
+        got += static_cast<std::size_t>(n);
+    }
+    return static_cast<long long>(got);
+}
+
+bool finiteBox(const Box3d& b) {
+    for (int a = 0; a < 3; ++a)
+        if (!std::isfinite(b.min[a]) || !std::isfinite(b.max[a]) || b.min[a] > b.max[a])
+            return false;
+    return true;
+}
+
+}  // namespace
+
+std::size_t storeBytesPerPoint(std::uint32_t attributes, int colorDepth) {
+    std::size_t bytes = 3 * sizeof(float);
+    if (attributes & kRgb) bytes += colorDepth == 16 ? 8 : 4;
+    if (attributes & kIntensity) bytes += 2;
+    if (attributes & kClassification) bytes += 1;
+    return bytes;
+}
+
+bool isStoreFile(const std::filesystem::path& file) {
+    std::ifstream in(file, std::ios::binary);
+    char magic[sizeof(kStoreMagic)] = {};
+    in.read(magic, sizeof(magic));
+    return in.gcount() == sizeof(magic) && std::memcmp(magic, kStoreMagic, sizeof(magic)) == 0;
+}
+
+Store::~Store() {
+    if (mFd >= 0) ::close(mFd);
+}
+
+Result<std::unique_ptr<Store>> Store::open(const std::filesystem::path& file) {
+    const std::string name = file.string();
+    std::unique_ptr<Store> store(new Store());
+    store->mPath = file;
+    store->mFd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
+    if (store->mFd < 0)
+        return Error{ErrorKind::BadInput, name, "",
+                     std::string("cannot open: ") + std::strerror(errno)};
+    struct stat st {};
+    if (::fstat(store->mFd, &st) != 0)
+        return Error{ErrorKind::Other, name, "",
+                     std::string("cannot stat: ") + std::strerror(errno)};
+    const std::uint64_t actualSize = static_cast<std::uint64_t>(st.st_size);
+
+    std::array<unsigned char, kStoreHeaderSize> hb{};
+    const long long got = preadAll(store->mFd, hb.data(), hb.size(), 0);
+    if (got < 0) return Error{ErrorKind::Other, name, "byte 0", std::strerror(errno)};
+    if (got < static_cast<long long>(sizeof(kStoreMagic)) ||
+        std::memcmp(hb.data(), kStoreMagic, sizeof(kStoreMagic)) != 0)
+        return badInputAt(name, 0, "not a pcvr store (bad magic)");
+    if (got < static_cast<long long>(kStoreHeaderSize))
+        return badInputAt(name, static_cast<unsigned long long>(got),
+                          "truncated header: " + std::to_string(got) + " of " +
+                              std::to_string(kStoreHeaderSize) + " bytes");
+    const std::uint32_t version = getLe<std::uint32_t>(&hb[kHeaderVersionAt]);
+    if (version != kStoreVersion)
+        return badInputAt(name, kHeaderVersionAt,
+                          "unsupported store version " + std::to_string(version) +
+                              " (this build reads version " + std::to_string(kStoreVersion) + ")");
+    const std::uint32_t headerCrc = getLe<std::uint32_t>(&hb[kHeaderChecksumAt]);
+    const std::uint32_t headerActual = crc32c(hb.data(), kHeaderChecksumAt);
+    if (headerCrc != headerActual)
+        return badInputAt(name, kHeaderChecksumAt,
+                          "header checksum mismatch (stored " + hex32(headerCrc) + ", computed " +
+                              hex32(headerActual) + ")");
+    if (getLe<std::uint32_t>(&hb[kHeaderHeaderSizeAt]) != kStoreHeaderSize)
+        return badInputAt(name, kHeaderHeaderSizeAt, "unexpected header size");
+    if (getLe<std::uint32_t>(&hb[kHeaderRecordSizeAt]) != kStoreNodeRecordSize)
+        return badInputAt(name, kHeaderRecordSizeAt, "unexpected node record size");
+
+    const HeaderFields f = decodeHeader(hb);
+    const StoreHeader& h = f.header;
+    if (h.fileSize != actualSize)
+        return badInputAt(name, kHeaderFileSizeAt,
+                          "file has " + std::to_string(actualSize) + " bytes, header says " +
+                              std::to_string(h.fileSize) +
+                              (actualSize < h.fileSize ? " (truncated)" : " (trailing data)"));
+    if (h.nodePoints < kMinNodePoints || h.nodePoints > kMaxNodePoints)
+        return badInputAt(name, kHeaderNodePointsAt,
+                          "node size " + std::to_string(h.nodePoints) + " out of range");
+    if (h.points == 0) return badInputAt(name, kHeaderPointsAt, "store holds no point");
+    const std::uint64_t expectedNodes = (h.points + h.nodePoints - 1) / h.nodePoints;
+    if (h.nodeCount != expectedNodes)
+        return badInputAt(name, kHeaderNodeCountAt,
+                          std::to_string(h.nodeCount) + " nodes inconsistent with " +
+                              std::to_string(h.points) + " points of " +
+                              std::to_string(h.nodePoints) + " per node");
+    if ((h.attributes & ~kStoreAttributes) != 0)
+        return badInputAt(name, kHeaderAttributesAt, "unknown attribute bits");
+    const bool rgb = (h.attributes & kRgb) != 0;
+    if ((rgb && h.colorDepth != 8 && h.colorDepth != 16) || (!rgb && h.colorDepth != 0))
+        return badInputAt(
+            name, kHeaderColorDepthAt,
+            "colour depth " + std::to_string(h.colorDepth) + " inconsistent with the attributes");
+    if (!finiteBox(h.bounds)) return badInputAt(name, kHeaderBoundsAt, "invalid bounds");
+    const std::uint64_t tableBytes = std::uint64_t{h.nodeCount} * kStoreNodeRecordSize;
+    if (f.tableOffset != kStoreHeaderSize || f.payloadOffset != f.tableOffset + tableBytes)
+        return badInputAt(name, kHeaderTableOffsetAt, "inconsistent table or payload offset");
+    if (f.payloadOffset > actualSize)
+        return badInputAt(name, kHeaderNodeCountAt, "node table runs past the end of the file");
+
+    std::vector<unsigned char> table(tableBytes);
+    const long long tgot = preadAll(store->mFd, table.data(), table.size(), f.tableOffset);
+    if (tgot < 0) return Error{ErrorKind::Other, name, "byte 256", std::strerror(errno)};
+    if (static_cast<std::uint64_t>(tgot) != tableBytes)
+        return badInputAt(name, f.tableOffset + static_cast<std::uint64_t>(tgot),
+                          "truncated node table");
+    const std::uint32_t tableActual = crc32c(table.data(), table.size());
+    if (tableActual != f.tableChecksum)
+        return badInputAt(name, kHeaderTableChecksumAt,
+                          "node table checksum mismatch (stored " + hex32(f.tableChecksum) +
+                              ", computed " + hex32(tableActual) + ")");
+
+    store->mBytesPerPoint = storeBytesPerPoint(h.attributes, h.colorDepth);
+    std::vector<StoreNode>& nodes = store->mNodes;
+    nodes.resize(h.nodeCount);
+    std::uint64_t sum = 0;
+    std::uint32_t partial = 0;
+    std::uint32_t maxDepth = 0;
+    for (std::uint32_t i = 0; i < h.nodeCount; ++i) {
+        const std::uint64_t at = f.tableOffset + std::uint64_t{i} * kStoreNodeRecordSize;
+        StoreNode& n = nodes[i];
+        n = decodeNode(&table[at - f.tableOffset]);
+        const std::string node = "node " + std::to_string(i) + ": ";
+        if (n.points == 0 || n.points > h.nodePoints)
+            return badInputAt(name, at + kNodePointsAt,
+                              node + "point count " + std::to_string(n.points) + " out of range");
+        if (n.points != h.nodePoints && ++partial > 1)
+            return badInputAt(name, at + kNodePointsAt, node + "a second partial node");
+        sum += n.points;
+        if (n.childCount > 2 || (n.childCount == 0) != (n.firstChild < 0) ||
+            (n.childCount > 0 &&
+             (static_cast<std::uint32_t>(n.firstChild) <= i ||
+              std::uint64_t{static_cast<std::uint32_t>(n.firstChild)} + n.childCount >
+                  h.nodeCount)))
+            return badInputAt(name, at + kNodeFirstChildAt, node + "invalid children");
+        if (i == 0) {
+            if (n.parent != -1 || n.depth != 0)
+                return badInputAt(name, at + kNodeParentAt, node + "the root has a parent");
+        } else {
+            if (n.parent < 0 || static_cast<std::uint32_t>(n.parent) >= i)
+                return badInputAt(name, at + kNodeParentAt, node + "invalid parent");
+            const StoreNode& p = nodes[static_cast<std::uint32_t>(n.parent)];
+            if (p.firstChild < 0 || i < static_cast<std::uint32_t>(p.firstChild) ||
+                i >= static_cast<std::uint32_t>(p.firstChild) + p.childCount)
+                return badInputAt(name, at + kNodeParentAt, node + "parent does not list it");
+            if (n.depth != p.depth + 1)
+                return badInputAt(name, at + kNodeDepthAt, node + "depth inconsistent with parent");
+        }
+        maxDepth = std::max(maxDepth, n.depth);
+        if (!finiteBox(n.bounds)) return badInputAt(name, at, node + "invalid bounds");
+        if (n.byteSize != std::uint64_t{n.points} * store->mBytesPerPoint)
+            return badInputAt(name, at + kNodeByteSizeAt, node + "payload size inconsistent");
+        if (n.offset < f.payloadOffset || n.offset > actualSize ||
+            n.byteSize > actualSize - n.offset)
+            return badInputAt(name, at + kNodeOffsetAt, node + "payload past the end of the file");
+    }
+    // Every non-root node names a parent that lists it, and every listed child index is in
+    // range; counting children then shows the links form one tree (no node listed twice).
+    std::uint64_t listed = 0;
+    for (const StoreNode& n : nodes) listed += n.childCount;
+    if (listed != h.nodeCount - 1u)
+        return badInputAt(name, f.tableOffset, "node links do not form a tree");
+    if (sum != h.points)
+        return badInputAt(name, kHeaderPointsAt,
+                          "nodes hold " + std::to_string(sum) + " points, header says " +
+                              std::to_string(h.points));
+    if (maxDepth != h.depth)
+        return badInputAt(name, kHeaderDepthAt, "depth inconsistent with the node table");
+    store->mHeader = h;
+    return store;
+}
+
+Result<NodePoints> Store::readNode(std::uint32_t index) const {
+    const std::string name = mPath.string();
+    if (index >= mNodes.size())
+        return badInput(name, "",
+                        "node " + std::to_string(index) + " out of range (" +
+                            std::to_string(mNodes.size()) + " nodes)");
+    const StoreNode& n = mNodes[index];
+    const std::string node = "node " + std::to_string(index) + ": ";
+    std::vector<unsigned char> bytes(n.byteSize);
+    const long long got = preadAll(mFd, bytes.data(), bytes.size(), n.offset);
+    if (got < 0)
+        return Error{ErrorKind::Other, name, "byte " + std::to_string(n.offset),
+                     std::strerror(errno)};
+    if (static_cast<std::uint64_t>(got) != n.byteSize)
+        return badInputAt(name, n.offset + static_cast<std::uint64_t>(got),
+                          node + "truncated payload");
+    const std::uint32_t actual = crc32c(bytes.data(), bytes.size());
+    if (actual != n.checksum)
+        return badInputAt(name, n.offset,
+                          node + "checksum mismatch (stored " + hex32(n.checksum) + ", computed " +
+                              hex32(actual) + ")");
+
+    NodePoints out;
+    out.origin = n.origin;
+    const std::size_t count = n.points;
+    const unsigned char* p = bytes.data();
+    out.offsets.resize(count);
+    std::memcpy(out.offsets.data(), p, count * sizeof(glm::vec3));
+    p += count * sizeof(glm::vec3);
+    if (mHeader.attributes & kRgb) {
+        if (mHeader.colorDepth == 16) {
+            out.rgba16.resize(count);
+            std::memcpy(out.rgba16.data(), p, count * sizeof(glm::u16vec4));
+            p += count * sizeof(glm::u16vec4);
+        } else {
+            out.rgba8.resize(count);
+            std::memcpy(out.rgba8.data(), p, count * sizeof(glm::u8vec4));
+            p += count * sizeof(glm::u8vec4);
+        }
+    }
+    if (mHeader.attributes & kIntensity) {
+        out.intensity.resize(count);
+        std::memcpy(out.intensity.data(), p, count * sizeof(std::uint16_t));
+        p += count * sizeof(std::uint16_t);
+    }
+    if (mHeader.attributes & kClassification) {
+        out.classification.assign(p, p + count);
+    }
+    return out;
+}
+
+}  // namespace pcvr::cloud

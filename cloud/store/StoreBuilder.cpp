@@ -1,0 +1,748 @@
+// The store builder's driver: reads the inputs once, builds in memory when the points fit and
+// otherwise partitions them on disk (docs/store.md, "Building") until each part fits.
+
+#include "cloud/store/StoreBuilder.h"
+
+#include "cloud/store/detail/StoreBuild.h"
+#include "cloud/store/detail/StoreFormat.h"
+#include "core/AtomicFile.h"
+#include "core/Log.h"
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cassert>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+namespace pcvr::cloud {
+namespace {
+
+using namespace detail;
+
+constexpr std::uint32_t kSlabs = 64;  // partitions per on-disk split
+
+Error ioError(const std::filesystem::path& file, const std::string& what) {
+    return Error{ErrorKind::Other, file.string(), "", what + ": " + std::strerror(errno)};
+}
+
+/** Anonymous memory for the point buffer: pages count only once written, and transparent huge
+ *  pages (where the kernel offers them) cut the page faults of first touch 512-fold. */
+class PointBuffer {
+  public:
+    bool allocate(std::size_t points) {
+        release();
+        mBytes = points * sizeof(BuildPoint);
+        void* p =
+            ::mmap(nullptr, mBytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+        if (p == MAP_FAILED) return false;
+        ::madvise(p, mBytes, MADV_HUGEPAGE);
+        mData = static_cast<BuildPoint*>(p);
+        return true;
+    }
+    void release() {
+        if (mData) ::munmap(mData, mBytes);
+        mData = nullptr;
+    }
+    ~PointBuffer() { release(); }
+    BuildPoint* get() const { return mData; }
+    BuildPoint& operator[](std::size_t i) const { return mData[i]; }
+
+  private:
+    BuildPoint* mData = nullptr;
+    std::size_t mBytes = 0;
+};
+
+/** A temporary file of BuildPoint records and what is known about them. */
+struct TempFile {
+    std::filesystem::path path;
+    std::uint64_t count = 0;
+    Box3d bounds;
+};
+
+void extend(Box3d& b, const BuildPoint& p) {
+    b.extend(glm::dvec3(p.pos[0], p.pos[1], p.pos[2]));
+}
+
+/** Appends records to a temporary file through a buffer. */
+class RecordWriter {
+  public:
+    RecordWriter(std::filesystem::path path, std::size_t bufferRecords)
+        : mFile{std::move(path), 0, {}}, mCapacity(std::max<std::size_t>(bufferRecords, 64)) {}
+    ~RecordWriter() {
+        if (mFd >= 0) ::close(mFd);
+    }
+    RecordWriter(const RecordWriter&) = delete;
+    RecordWriter& operator=(const RecordWriter&) = delete;
+
+    Status append(const BuildPoint& p) {
+        if (mBuffer.empty()) mBuffer.reserve(mCapacity);
+        mBuffer.push_back(p);
+        extend(mFile.bounds, p);
+        ++mFile.count;
+        if (mBuffer.size() == mCapacity) return flush();
+        return Ok{};
+    }
+    Status append(std::span<const BuildPoint> pts) {
+        PCVR_TRY(flush());
+        for (const BuildPoint& p : pts) extend(mFile.bounds, p);
+        mFile.count += pts.size();
+        return writeBytes(pts.data(), pts.size_bytes());
+    }
+    Status flush() {
+        if (mBuffer.empty()) return Ok{};
+        PCVR_TRY(writeBytes(mBuffer.data(), mBuffer.size() * sizeof(BuildPoint)));
+        mBuffer.clear();
+        return Ok{};
+    }
+    /** Flushes, closes and gives the file's description; the buffer is released. */
+    Result<TempFile> finish() {
+        PCVR_TRY(flush());
+        if (mFd >= 0 && ::close(mFd) != 0) {
+            mFd = -1;
+            return ioError(mFile.path, "cannot close temporary file");
+        }
+        mFd = -1;
+        std::vector<BuildPoint>().swap(mBuffer);
+        return mFile;
+    }
+    std::uint64_t count() const { return mFile.count; }
+
+  private:
+    Status writeBytes(const void* data, std::size_t bytes) {
+        if (mFd < 0) {
+            mFd = ::open(mFile.path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
+            if (mFd < 0) return ioError(mFile.path, "cannot create temporary file");
+        }
+        const auto* p = static_cast<const unsigned char*>(data);
+        while (bytes > 0) {
+            const ssize_t w = ::write(mFd, p, bytes);
+            if (w < 0 && errno == EINTR) continue;
+            if (w <= 0) return ioError(mFile.path, "cannot write temporary file");
+            p += w;
+            bytes -= static_cast<std::size_t>(w);
+        }
+        return Ok{};
+    }
+
+    TempFile mFile;
+    std::size_t mCapacity;
+    std::vector<BuildPoint> mBuffer;
+    int mFd = -1;
+};
+
+/** Calls fn(span) for each block of a temporary file's records, then removes the file. */
+template <typename Fn>
+Status forEachBlock(const TempFile& file, std::span<BuildPoint> buffer, Fn&& fn) {
+    const int fd = ::open(file.path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) return ioError(file.path, "cannot open temporary file");
+    std::uint64_t left = file.count;
+    Status status = Ok{};
+    while (left > 0 && status.ok()) {
+        const std::size_t want =
+            static_cast<std::size_t>(std::min<std::uint64_t>(left, buffer.size()));
+        auto* p = reinterpret_cast<unsigned char*>(buffer.data());
+        std::size_t bytes = want * sizeof(BuildPoint), got = 0;
+        while (got < bytes) {
+            const ssize_t r = ::read(fd, p + got, bytes - got);
+            if (r < 0 && errno == EINTR) continue;
+            if (r <= 0) break;
+            got += static_cast<std::size_t>(r);
+        }
+        if (got != bytes) {
+            status = ioError(file.path, "temporary file is short");
+            break;
+        }
+        status = fn(std::span<BuildPoint>(buffer.data(), want));
+        left -= want;
+    }
+    ::close(fd);
+    std::error_code ec;
+    std::filesystem::remove(file.path, ec);
+    return status;
+}
+
+/** Removes a folder and everything in it when it goes out of scope. */
+struct TempDirGuard {
+    std::filesystem::path dir;
+    ~TempDirGuard() {
+        std::error_code ec;
+        if (!dir.empty()) std::filesystem::remove_all(dir, ec);
+    }
+};
+
+/** Serialises progress callbacks from the builder's threads. */
+class Progress {
+  public:
+    explicit Progress(const BuildProgressFn& fn) : mFn(fn) {}
+    void report(std::string_view phase, std::uint64_t done, std::uint64_t total) {
+        if (!mFn) return;
+        std::lock_guard lock(mMutex);
+        mFn(BuildProgress{phase, done, total});
+    }
+
+  private:
+    const BuildProgressFn& mFn;
+    std::mutex mMutex;
+};
+
+class Builder {
+  public:
+    Builder(const BuildOptions& options, const std::filesystem::path& store,
+            const BuildProgressFn& progress)
+        : mOptions(options), mStore(store), mProgress(progress) {}
+
+    Result<BuildStats> run(std::size_t inputCount, const InputOpener& open,
+                           std::uint64_t expectedPoints);
+
+  private:
+    using BlockFn = std::function<Status(std::span<BuildPoint>)>;
+    Status setUpMemory();
+    Status ensureTempDir();
+    Status readInputs(std::uint64_t expectedPoints);
+    Status streamInputs(bool computeKeys, const BlockFn& fn);
+    Status processDisk(std::vector<TempFile> files, std::uint32_t index);
+    Status processRoot();
+    Status partition(std::uint32_t index, const Box3d& bounds,
+                     const std::function<Status(const BlockFn&)>& stream);
+    Result<std::pair<std::vector<TempFile>, std::vector<TempFile>>> splitAtRank(
+        const TempFile& file, int axis, std::uint64_t rank);
+    Result<std::uint64_t> load(const std::vector<TempFile>& files);
+    std::filesystem::path tempName();
+
+    const BuildOptions& mOptions;
+    std::filesystem::path mStore;
+    Progress mProgress;
+
+    std::uint64_t mBudget = 0;
+    std::size_t mCapacity = 0;  // points in the in-memory buffer
+    std::size_t mSlabBufferRecords = 0;
+    std::size_t mGridCells = 0;
+    unsigned mThreads = 1;
+    PointBuffer mBuffer;
+    std::size_t mBuffered = 0;
+
+    std::size_t mInputCount = 0;
+    const InputOpener* mOpen = nullptr;
+    bool mOverflow = false;  // the points do not fit in memory: out of core
+
+    std::filesystem::path mTempDir;
+    TempDirGuard mTempGuard;
+    std::uint64_t mTempCounter = 0;
+
+    std::uint64_t mPoints = 0;
+    Box3d mBounds;
+    std::uint32_t mAttributes = kStoreAttributes;
+    int mColorDepth = 0;
+    bool mCrs = false;
+
+    std::unique_ptr<PriorityGrid> mGrid;
+    std::vector<ShapeNode> mShape;
+    std::unique_ptr<NodeSink> mSink;
+    std::uint32_t mDiskLevels = 0;
+    std::uint64_t mPartitioned = 0;
+};
+
+std::filesystem::path Builder::tempName() {
+    return mTempDir / ("part-" + std::to_string(mTempCounter++) + ".bin");
+}
+
+Status Builder::setUpMemory() {
+    const std::uint32_t k = mOptions.nodePoints;
+    mThreads =
+        mOptions.threads ? mOptions.threads : std::max(1u, std::thread::hardware_concurrency());
+    mBudget = mOptions.maxMemoryBytes ? mOptions.maxMemoryBytes : defaultBuildMemory();
+    // The budget is shared out: up to 1/16 (at most 16 MiB) for the priority grid, up to 1/16
+    // (at most 20 MiB) for the write buffers of an on-disk split, the K-sized sample buffers and
+    // per-thread payload buffers, and the rest for the points held in memory at once.
+    mGridCells =
+        static_cast<std::size_t>(std::clamp<std::uint64_t>(mBudget / 16 / 4, 4096, 1u << 22));
+    mSlabBufferRecords = static_cast<std::size_t>(
+        std::clamp<std::uint64_t>(mBudget / 16 / kSlabs / sizeof(BuildPoint), 256, 8192));
+    const std::uint64_t fixed = mGridCells * 4 + kSlabs * mSlabBufferRecords * sizeof(BuildPoint) +
+                                std::uint64_t{3} * k * sizeof(BuildPoint) +
+                                std::uint64_t{mThreads} * k * 32 + (8u << 20);
+    const std::uint64_t floorPoints = std::uint64_t{4} * k;
+    if (mBudget < fixed + floorPoints * sizeof(BuildPoint)) {
+        const std::uint64_t raised = fixed + floorPoints * sizeof(BuildPoint);
+        logWarn("build: --max-memory " + std::to_string(mBudget) +
+                " bytes is below the floor for " + std::to_string(k) + " points per node; using " +
+                std::to_string(raised));
+        mBudget = raised;
+    }
+    mCapacity = static_cast<std::size_t>((mBudget - fixed) / sizeof(BuildPoint));
+    if (!mBuffer.allocate(mCapacity))
+        return Error{ErrorKind::Other, mStore.string(), "", "out of memory"};
+    return Ok{};
+}
+
+Status Builder::ensureTempDir() {
+    if (!mTempDir.empty()) return Ok{};
+    const std::filesystem::path base =
+        mOptions.tempDir.empty() ? mStore.parent_path() : mOptions.tempDir;
+    mTempDir = (base.empty() ? std::filesystem::path(".") : base) /
+               (mStore.filename().string() + ".parts-" + std::to_string(::getpid()));
+    std::error_code ec;
+    std::filesystem::create_directories(mTempDir, ec);
+    if (ec)
+        return Error{ErrorKind::Other, mTempDir.string(), "",
+                     "cannot create temporary folder: " + ec.message()};
+    mTempGuard.dir = mTempDir;
+    logInfo("build: the points exceed the memory budget; partitioning on disk in " +
+            mTempDir.string());
+    return Ok{};
+}
+
+/** Converts a reader's chunk to build records; seq numbers the points across all inputs. */
+Status convert(const PointChunk& chunk, std::size_t input, std::uint64_t seq, BuildPoint* out) {
+    const bool rgb = chunk.has(kRgb), inten = chunk.has(kIntensity),
+               cls = chunk.has(kClassification);
+    const std::size_t n = chunk.size();
+    for (std::size_t i = 0; i < n; ++i) {
+        const glm::dvec3& pos = chunk.position[i];
+        if (!std::isfinite(pos.x) || !std::isfinite(pos.y) || !std::isfinite(pos.z))
+            return badInput("input " + std::to_string(input + 1),
+                            "point " + std::to_string(seq + i), "non-finite coordinate");
+        BuildPoint& p = out[i];
+        p.pos[0] = pos.x;
+        p.pos[1] = pos.y;
+        p.pos[2] = pos.z;
+        if (rgb) {
+            p.rgb[0] = chunk.rgb[i].r;
+            p.rgb[1] = chunk.rgb[i].g;
+            p.rgb[2] = chunk.rgb[i].b;
+        } else {
+            p.rgb[0] = p.rgb[1] = p.rgb[2] = 0;
+        }
+        p.intensity = inten ? chunk.intensity[i] : 0;
+        p.meta = (hash50(seq + i) << 8) | (cls ? chunk.classification[i] : 0u);
+    }
+    return Ok{};
+}
+
+Status Builder::readInputs(std::uint64_t expectedPoints) {
+    PointChunk chunk;
+    for (std::size_t input = 0; input < mInputCount; ++input) {
+        auto opened = (*mOpen)(input);
+        if (!opened) return opened.error();
+        std::unique_ptr<PointReader> reader = std::move(*opened);
+        const CloudHeader& h = reader->header();
+        mAttributes &= h.attributes;
+        mCrs = mCrs || h.crs;
+        int detected = 0;
+        for (;;) {
+            auto got = reader->read(chunk, kDefaultChunkPoints);
+            if (!got) return got.error();
+            const std::size_t n = *got;
+            if (n == 0) break;
+            if (chunk.has(kRgb) && !h.declaredColorDepth)
+                detected = std::max(detected, colorDepthOf(chunk));
+            if (!mOverflow && mBuffered + n > mCapacity) mOverflow = true;
+            if (!mOverflow) {
+                PCVR_TRY(convert(chunk, input, mPoints, mBuffer.get() + mBuffered));
+                mBuffered += n;
+            } else {
+                // Out of core the inputs are read again later; this pass only needs the bounds.
+                for (std::size_t i = 0; i < n; ++i) {
+                    const glm::dvec3& pos = chunk.position[i];
+                    if (!std::isfinite(pos.x) || !std::isfinite(pos.y) || !std::isfinite(pos.z))
+                        return badInput("input " + std::to_string(input + 1),
+                                        "point " + std::to_string(mPoints + i),
+                                        "non-finite coordinate");
+                }
+            }
+            for (const glm::dvec3& pos : chunk.position) mBounds.extend(pos);
+            mPoints += n;
+            mProgress.report("reading", mPoints, std::max(expectedPoints, mPoints));
+        }
+        if (h.attributes & kRgb)
+            mColorDepth = std::max(mColorDepth, h.declaredColorDepth ? h.declaredColorDepth
+                                                                     : (detected ? detected : 8));
+    }
+    return Ok{};
+}
+
+Status Builder::streamInputs(bool computeKeys, const BlockFn& fn) {
+    PointChunk chunk;
+    std::vector<BuildPoint> block(kDefaultChunkPoints);
+    std::uint64_t seq = 0;
+    for (std::size_t input = 0; input < mInputCount; ++input) {
+        auto opened = (*mOpen)(input);
+        if (!opened) return opened.error();
+        std::unique_ptr<PointReader> reader = std::move(*opened);
+        for (;;) {
+            auto got = reader->read(chunk, kDefaultChunkPoints);
+            if (!got) return got.error();
+            const std::size_t n = *got;
+            if (n == 0) break;
+            if (seq + n > mPoints) break;
+            PCVR_TRY(convert(chunk, input, seq, block.data()));
+            if (computeKeys)
+                for (std::size_t i = 0; i < n; ++i)
+                    setLevel(block[i], mGrid->level(block[i].pos, hashOf(block[i])));
+            PCVR_TRY(fn(std::span<BuildPoint>(block.data(), n)));
+            seq += n;
+        }
+    }
+    if (seq != mPoints)
+        return Error{ErrorKind::Other, mStore.string(), "",
+                     "the inputs changed during the build (" + std::to_string(mPoints) +
+                         " points, then " + std::to_string(seq) + ")"};
+    return Ok{};
+}
+
+Result<std::uint64_t> Builder::load(const std::vector<TempFile>& files) {
+    std::uint64_t at = 0;
+    for (const TempFile& f : files) {
+        assert(at + f.count <= mCapacity);
+        const std::span<BuildPoint> dest(mBuffer.get() + at, static_cast<std::size_t>(f.count));
+        std::size_t filled = 0;
+        PCVR_TRY(forEachBlock(f, dest, [&](std::span<BuildPoint> block) -> Status {
+            // forEachBlock reads straight into dest when it is large enough: one block.
+            filled += block.size();
+            return Ok{};
+        }));
+        assert(filled == f.count);
+        at += f.count;
+    }
+    return at;
+}
+
+Result<std::pair<std::vector<TempFile>, std::vector<TempFile>>> Builder::splitAtRank(
+    const TempFile& file, int axis, std::uint64_t rank) {
+    using Parts = std::pair<std::vector<TempFile>, std::vector<TempFile>>;
+    if (rank == 0) return Parts{{}, {file}};
+    if (rank == file.count) return Parts{{file}, {}};
+    const auto byAxis = [axis](const BuildPoint& a, const BuildPoint& b) {
+        return a.pos[axis] < b.pos[axis];
+    };
+    if (file.count <= mCapacity) {
+        auto n = load({file});
+        if (!n) return n.error();
+        BuildPoint* p = mBuffer.get();
+        std::nth_element(p, p + rank, p + *n, byAxis);
+        RecordWriter low(tempName(), 0), high(tempName(), 0);
+        PCVR_TRY(low.append(std::span<const BuildPoint>(p, static_cast<std::size_t>(rank))));
+        PCVR_TRY(high.append(
+            std::span<const BuildPoint>(p + rank, static_cast<std::size_t>(*n - rank))));
+        auto l = low.finish();
+        if (!l) return l.error();
+        auto h = high.finish();
+        if (!h) return h.error();
+        return Parts{{*l}, {*h}};
+    }
+    // A partition larger than memory (heavily clustered data): split it again along the same
+    // axis over its own, narrower range, or by position in the file when every point shares
+    // the coordinate (any split of equal values is exact).
+    const std::span<BuildPoint> block(mBuffer.get(), std::min<std::size_t>(mCapacity, 1u << 16));
+    if (!(file.bounds.max[axis] > file.bounds.min[axis])) {
+        RecordWriter low(tempName(), mSlabBufferRecords), high(tempName(), mSlabBufferRecords);
+        std::uint64_t seen = 0;
+        PCVR_TRY(forEachBlock(file, block, [&](std::span<BuildPoint> pts) -> Status {
+            for (const BuildPoint& p : pts) PCVR_TRY((seen++ < rank ? low : high).append(p));
+            return Ok{};
+        }));
+        auto l = low.finish();
+        if (!l) return l.error();
+        auto h = high.finish();
+        if (!h) return h.error();
+        return Parts{{*l}, {*h}};
+    }
+    const AxisBinner binner(file.bounds, axis, kSlabs);
+    std::vector<std::unique_ptr<RecordWriter>> slabs(kSlabs);
+    PCVR_TRY(forEachBlock(file, block, [&](std::span<BuildPoint> pts) -> Status {
+        for (const BuildPoint& p : pts) {
+            auto& w = slabs[binner(p)];
+            if (!w) w = std::make_unique<RecordWriter>(tempName(), mSlabBufferRecords);
+            PCVR_TRY(w->append(p));
+        }
+        return Ok{};
+    }));
+    Parts parts;
+    std::uint64_t before = 0;
+    for (auto& w : slabs) {
+        if (!w) continue;
+        auto f = w->finish();
+        w.reset();
+        if (!f) return f.error();
+        if (before + f->count <= rank) {
+            parts.first.push_back(*f);
+        } else if (before >= rank) {
+            parts.second.push_back(*f);
+        } else {
+            auto inner = splitAtRank(*f, axis, rank - before);
+            if (!inner) return inner.error();
+            for (TempFile& t : inner->first) parts.first.push_back(std::move(t));
+            for (TempFile& t : inner->second) parts.second.push_back(std::move(t));
+        }
+        before += f->count;
+    }
+    return parts;
+}
+
+Status Builder::processDisk(std::vector<TempFile> files, std::uint32_t index) {
+    Box3d bounds;
+    std::uint64_t count = 0;
+    for (const TempFile& f : files) {
+        bounds.extend(f.bounds);
+        count += f.count;
+    }
+    assert(count == mShape[index].subtree);
+    if (count <= mCapacity) {
+        auto n = load(files);
+        if (!n) return n.error();
+        KeyHistogram keys(kKeyBuckets, 0);
+        for (std::uint64_t i = 0; i < *n; ++i) ++keys[keyBucket(mBuffer[i])];
+        buildInMemory(std::span<BuildPoint>(mBuffer.get(), static_cast<std::size_t>(*n)), bounds,
+                      keys, index, mShape, *mSink, mThreads);
+        return mSink->status();
+    }
+    const std::span<BuildPoint> block(mBuffer.get(), std::min<std::size_t>(mCapacity, 1u << 16));
+    return partition(index, bounds, [&](const BlockFn& fn) -> Status {
+        for (const TempFile& f : files) PCVR_TRY(forEachBlock(f, block, fn));
+        return Ok{};
+    });
+}
+
+Status Builder::processRoot() {
+    return partition(0, mBounds,
+                     [&](const BlockFn& fn) -> Status { return streamInputs(true, fn); });
+}
+
+Status Builder::partition(std::uint32_t index, const Box3d& bounds,
+                          const std::function<Status(const BlockFn&)>& stream) {
+    PCVR_TRY(ensureTempDir());
+    const ShapeNode& s = mShape[index];
+    mDiskLevels = std::max(mDiskLevels, s.depth + 1);
+
+    // One streaming pass: the node's sample (its k smallest keys) is kept in memory, every
+    // other point goes to one of kSlabs files by its position along the longest axis.
+    const std::size_t k = s.points;
+    const int axis = longestAxis(bounds);
+    const AxisBinner binner(bounds, axis, kSlabs);
+    std::vector<std::unique_ptr<RecordWriter>> slabs(kSlabs);
+    std::vector<BuildPoint> sample;
+    sample.reserve(2 * k);
+    std::uint64_t threshold = ~std::uint64_t{0};
+    const auto toSlab = [&](const BuildPoint& p) -> Status {
+        auto& w = slabs[binner(p)];
+        if (!w) w = std::make_unique<RecordWriter>(tempName(), mSlabBufferRecords);
+        return w->append(p);
+    };
+    const auto trim = [&]() -> Status {
+        std::nth_element(sample.begin(), sample.begin() + static_cast<std::ptrdiff_t>(k),
+                         sample.end(), keyLess);
+        for (std::size_t i = k; i < sample.size(); ++i) PCVR_TRY(toSlab(sample[i]));
+        sample.resize(k);
+        threshold = 0;
+        for (const BuildPoint& p : sample) threshold = std::max(threshold, p.meta);
+        return Ok{};
+    };
+    PCVR_TRY(stream([&](std::span<BuildPoint> pts) -> Status {
+        for (const BuildPoint& p : pts) {
+            if (p.meta < threshold) {
+                sample.push_back(p);
+                if (sample.size() == 2 * k) PCVR_TRY(trim());
+            } else {
+                PCVR_TRY(toSlab(p));
+            }
+        }
+        mPartitioned += pts.size();
+        mProgress.report("partitioning", mPartitioned, 0);
+        return Ok{};
+    }));
+    if (sample.size() > k) PCVR_TRY(trim());
+    assert(sample.size() == k);
+    mSink->emit(index, sample, bounds);
+    PCVR_TRY(mSink->status());
+    std::vector<BuildPoint>().swap(sample);
+
+    std::vector<TempFile> parts;
+    for (auto& w : slabs) {
+        if (!w) continue;
+        auto f = w->finish();
+        w.reset();
+        if (!f) return f.error();
+        parts.push_back(*f);
+    }
+    slabs.clear();
+    const auto first = static_cast<std::uint32_t>(s.firstChild);
+    if (s.childCount == 1) return processDisk(std::move(parts), first);
+
+    const std::uint64_t leftCount = mShape[first].subtree;
+    std::vector<TempFile> left, right;
+    std::uint64_t before = 0;
+    for (TempFile& f : parts) {
+        if (before + f.count <= leftCount) {
+            left.push_back(f);
+        } else if (before >= leftCount) {
+            right.push_back(f);
+        } else {
+            auto split = splitAtRank(f, axis, leftCount - before);
+            if (!split) return split.error();
+            for (TempFile& t : split->first) left.push_back(std::move(t));
+            for (TempFile& t : split->second) right.push_back(std::move(t));
+        }
+        before += f.count;
+    }
+    PCVR_TRY(processDisk(std::move(left), first));
+    return processDisk(std::move(right), first + 1);
+}
+
+Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
+                                std::uint64_t expectedPoints) {
+    mInputCount = inputCount;
+    mOpen = &open;
+    const std::uint32_t k = mOptions.nodePoints;
+    if (k < kMinNodePoints || k > kMaxNodePoints)
+        return badInput(mStore.string(), "",
+                        "points per node " + std::to_string(k) + " out of range (" +
+                            std::to_string(kMinNodePoints) + " to " +
+                            std::to_string(kMaxNodePoints) + ")");
+    PCVR_TRY(setUpMemory());
+    PCVR_TRY(readInputs(expectedPoints));
+    if (inputCount == 0) return badInput(mStore.string(), "", "no input files");
+    if (mPoints == 0) return badInput(mStore.string(), "", "the inputs hold no point");
+    if (!(mAttributes & kRgb)) mColorDepth = 0;
+    const bool outOfCore = mOverflow;
+    logInfo("build: " + std::to_string(mPoints) + " points, " +
+            (outOfCore ? std::string("more than the ") + std::to_string(mCapacity) +
+                             " that fit in memory: out of core"
+                       : std::string("all in memory")));
+
+    // Priority levels need every point's cell first: one pass over memory, or over the inputs
+    // (read again: cheaper than writing every point to disk and reading it back).
+    mGrid = std::make_unique<PriorityGrid>(mBounds, mGridCells);
+    if (outOfCore) {
+        PCVR_TRY(streamInputs(false, [&](std::span<BuildPoint> pts) -> Status {
+            for (const BuildPoint& p : pts) mGrid->add(p.pos, hashOf(p));
+            return Ok{};
+        }));
+    } else {
+        for (std::size_t i = 0; i < mBuffered; ++i) mGrid->add(mBuffer[i].pos, hashOf(mBuffer[i]));
+    }
+
+    mShape = computeShape(mPoints, k);
+    const std::uint64_t payloadOffset = kStoreHeaderSize + mShape.size() * kStoreNodeRecordSize;
+
+    // Payloads are written with pwrite from several threads, the table and header last; the one
+    // sync is commit()'s.
+    auto created = AtomicFile::create(mStore);
+    if (!created) return created.error();
+    AtomicFile& out = *created;
+    mSink = std::make_unique<NodeSink>(out.fd(), out.partialPath().string(), mShape, mAttributes,
+                                       mColorDepth, payloadOffset);
+    // Nodes are emitted from several threads: claim each report step with one atomic exchange.
+    std::atomic<std::uint64_t> lastReport{0};
+    mSink->onEmitted = [&](std::uint64_t done) {
+        const std::uint64_t step = done >> 20;
+        if (step == lastReport.exchange(step) && done != mPoints) return;
+        mProgress.report("building", done, mPoints);
+    };
+
+    if (outOfCore) {
+        PCVR_TRY(processRoot());
+    } else {
+        const std::span<BuildPoint> all(mBuffer.get(), mBuffered);
+        KeyHistogram keys(kKeyBuckets, 0);
+        // Levels are independent per point: split the pass over the threads.
+        const unsigned parts = all.size() >= (1u << 20) ? mThreads : 1u;
+        std::vector<std::thread> workers;
+        for (unsigned t = 1; t < parts; ++t)
+            workers.emplace_back([&, t] {
+                const std::size_t b = all.size() * t / parts, e = all.size() * (t + 1) / parts;
+                for (std::size_t i = b; i < e; ++i)
+                    setLevel(all[i], mGrid->level(all[i].pos, hashOf(all[i])));
+            });
+        for (std::size_t i = 0, e = all.size() / parts; i < e; ++i)
+            setLevel(all[i], mGrid->level(all[i].pos, hashOf(all[i])));
+        for (std::thread& w : workers) w.join();
+        for (const BuildPoint& p : all) ++keys[keyBucket(p)];
+        buildInMemory(all, mBounds, keys, 0, mShape, *mSink, mThreads);
+        PCVR_TRY(mSink->status());
+    }
+    mBuffer.release();
+
+    // Table and header last: until the rename, no file under the store's name exists, and the
+    // partial file lacks its magic until every payload is in place.
+    std::vector<StoreNode>& nodes = mSink->nodes();
+    std::vector<unsigned char> table(nodes.size() * kStoreNodeRecordSize);
+    std::uint32_t depth = 0;
+    for (std::size_t i = 0; i < nodes.size(); ++i) {
+        encodeNode(nodes[i], &table[i * kStoreNodeRecordSize]);
+        depth = std::max(depth, nodes[i].depth);
+    }
+    HeaderFields fields;
+    StoreHeader& h = fields.header;
+    h.points = mPoints;
+    h.nodeCount = static_cast<std::uint32_t>(nodes.size());
+    h.nodePoints = k;
+    h.depth = depth;
+    h.attributes = mAttributes;
+    h.colorDepth = mColorDepth;
+    h.crs = mCrs;
+    h.bounds = mBounds;
+    h.fileSize = mSink->fileSize();
+    fields.tableOffset = kStoreHeaderSize;
+    fields.payloadOffset = payloadOffset;
+    fields.tableChecksum = crc32c(table.data(), table.size());
+    const auto header = encodeHeader(fields);
+    PCVR_TRY(out.writeAt(table.data(), table.size(), kStoreHeaderSize));
+    PCVR_TRY(out.writeAt(header.data(), header.size(), 0));
+    PCVR_TRY(out.commit());
+
+    BuildStats stats;
+    stats.points = mPoints;
+    stats.nodes = h.nodeCount;
+    stats.depth = depth;
+    stats.colorDepth = mColorDepth;
+    stats.attributes = mAttributes;
+    stats.fileBytes = h.fileSize;
+    stats.memoryBudget = mBudget;
+    stats.inMemoryCapacity = mCapacity;
+    stats.outOfCore = outOfCore;
+    stats.diskLevels = mDiskLevels;
+    return stats;
+}
+
+}  // namespace
+
+Result<BuildStats> buildStore(std::size_t inputCount, const InputOpener& open,
+                              const std::filesystem::path& store, const BuildOptions& options,
+                              const BuildProgressFn& progress) {
+    Builder builder(options, store, progress);
+    return builder.run(inputCount, open, 0);
+}
+
+Result<BuildStats> buildStore(std::span<const std::filesystem::path> inputs,
+                              const std::filesystem::path& store, const BuildOptions& options,
+                              const BuildProgressFn& progress) {
+    // Headers first, for the progress total and to fail on a bad input before any work.
+    std::uint64_t expected = 0;
+    for (const std::filesystem::path& file : inputs) {
+        auto reader = openReader(file);
+        if (!reader) return reader.error();
+        expected += (*reader)->header().declaredPoints.value_or(0);
+    }
+    const InputOpener open = [&](std::size_t i) { return openReader(inputs[i]); };
+    Builder builder(options, store, progress);
+    return builder.run(inputs.size(), open, expected);
+}
+
+std::uint64_t defaultBuildMemory() {
+    const long pages = ::sysconf(_SC_PHYS_PAGES);
+    const long pageSize = ::sysconf(_SC_PAGE_SIZE);
+    if (pages <= 0 || pageSize <= 0) return std::uint64_t{1} << 30;
+    return static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(pageSize) / 4;
+}
+
+}  // namespace pcvr::cloud

@@ -1,0 +1,77 @@
+#pragma once
+// Builds a LOD store (cloud/store/Store.h) from point cloud files, out of core: memory stays under
+// a bound however large the inputs are.
+
+#include "cloud/io/Reader.h"
+#include "core/Result.h"
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace pcvr::cloud {
+
+/** How a store is built. */
+struct BuildOptions {
+    std::uint32_t nodePoints = 16384;  ///< K, points per node: 64 to 16,777,216
+    /** Bound on the builder's own memory in bytes (readers and the C++ runtime come on top);
+     *  0: a quarter of the physical memory. Inputs larger than this go through temporary files.
+     *  Raised to a floor of a few K-sized buffers when smaller (logged). */
+    std::uint64_t maxMemoryBytes = 0;
+    unsigned threads = 0;           ///< worker threads, 0: hardware concurrency; output is the same
+    std::filesystem::path tempDir;  ///< temporary files; empty: the output's folder
+};
+
+/** Where a build is; given to the progress callback. */
+struct BuildProgress {
+    std::string_view phase;   ///< "reading", "partitioning" (out of core) or "building"
+    std::uint64_t done = 0;   ///< points through this phase so far
+    std::uint64_t total = 0;  ///< points this phase will handle; 0 if not known yet
+};
+
+/** Called now and then from any builder thread, one call at a time. */
+using BuildProgressFn = std::function<void(const BuildProgress&)>;
+
+/** What a finished build did. */
+struct BuildStats {
+    std::uint64_t points = 0;
+    std::uint32_t nodes = 0;
+    std::uint32_t depth = 0;
+    int colorDepth = 0;
+    std::uint32_t attributes = 0;
+    std::uint64_t fileBytes = 0;
+    std::uint64_t memoryBudget = 0;      ///< the bound in effect (after defaults and floors)
+    std::uint64_t inMemoryCapacity = 0;  ///< points the builder holds in memory at once
+    bool outOfCore = false;              ///< temporary partition files were used
+    std::uint32_t diskLevels = 0;        ///< tree levels split on disk (0: all in memory)
+};
+
+/** Opens input `index` (0-based) of a build. Inputs larger than memory are opened up to three
+ *  times (bounds, priority grid, root partition) and must give the same points each time. */
+using InputOpener = std::function<Result<std::unique_ptr<PointReader>>(std::size_t index)>;
+
+/** Builds a store at `store` from every point of the inputs 0..inputCount-1, which must share
+ *  one coordinate frame. Stores positions, RGB, intensity and classification (the attributes
+ *  every input has). The store appears only when complete: it is written to a temporary file
+ *  that is renamed into place, and temporary partition files are removed on success and failure
+ *  alike. Reader errors come back as they are; BadInput when the inputs hold no point, a
+ *  coordinate is not finite or options are out of range; Other on I/O failures. */
+Result<BuildStats> buildStore(std::size_t inputCount, const InputOpener& open,
+                              const std::filesystem::path& store, const BuildOptions& options,
+                              const BuildProgressFn& progress = {});
+
+/** buildStore over files opened with openReader, one after the other. */
+Result<BuildStats> buildStore(std::span<const std::filesystem::path> inputs,
+                              const std::filesystem::path& store, const BuildOptions& options,
+                              const BuildProgressFn& progress = {});
+
+/** A quarter of the physical memory, the default of BuildOptions::maxMemoryBytes. */
+std::uint64_t defaultBuildMemory();
+
+}  // namespace pcvr::cloud

@@ -1,0 +1,85 @@
+#pragma once
+// Byte layout of the store file (docs/store.md), shared by the builder and the reader.
+
+#include "cloud/store/Store.h"
+
+#include <array>
+#include <bit>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <span>
+#include <type_traits>
+
+namespace pcvr::cloud::detail {
+
+// Payloads are memcpy'd floats and integers: the format is little-endian, like every target.
+static_assert(std::endian::native == std::endian::little);
+
+inline constexpr std::size_t kStoreHeaderSize = 256;
+inline constexpr std::size_t kStoreNodeRecordSize = 112;
+/** Byte offsets of header fields. */
+inline constexpr std::size_t kHeaderVersionAt = 8;
+inline constexpr std::size_t kHeaderHeaderSizeAt = 12;
+inline constexpr std::size_t kHeaderRecordSizeAt = 16;
+inline constexpr std::size_t kHeaderNodePointsAt = 20;
+inline constexpr std::size_t kHeaderNodeCountAt = 24;
+inline constexpr std::size_t kHeaderDepthAt = 28;
+inline constexpr std::size_t kHeaderPointsAt = 32;
+inline constexpr std::size_t kHeaderAttributesAt = 40;
+inline constexpr std::size_t kHeaderColorDepthAt = 44;
+inline constexpr std::size_t kHeaderFlagsAt = 48;
+inline constexpr std::size_t kHeaderBoundsAt = 56;
+inline constexpr std::size_t kHeaderTableOffsetAt = 104;
+inline constexpr std::size_t kHeaderPayloadOffsetAt = 112;
+inline constexpr std::size_t kHeaderFileSizeAt = 120;
+inline constexpr std::size_t kHeaderTableChecksumAt = 128;
+inline constexpr std::size_t kHeaderChecksumAt = 252;
+/** Byte offsets of fields within a node record. */
+inline constexpr std::size_t kNodePointsAt = 72;
+inline constexpr std::size_t kNodeFirstChildAt = 76;
+inline constexpr std::size_t kNodeChildCountAt = 80;
+inline constexpr std::size_t kNodeParentAt = 84;
+inline constexpr std::size_t kNodeDepthAt = 88;
+inline constexpr std::size_t kNodeChecksumAt = 92;
+inline constexpr std::size_t kNodeOffsetAt = 96;
+inline constexpr std::size_t kNodeByteSizeAt = 104;
+
+inline constexpr std::uint32_t kFlagCrs = 1u;
+/** K must lie in this range (a node's payload then stays far below 4 GiB). */
+inline constexpr std::uint32_t kMinNodePoints = 64;
+inline constexpr std::uint32_t kMaxNodePoints = 1u << 24;
+
+/** CRC-32C (Castagnoli), continuing from crc (0 to start); SSE 4.2 where the CPU has it. */
+std::uint32_t crc32c(const void* data, std::size_t bytes, std::uint32_t crc = 0);
+
+/** Little-endian field access on byte buffers (the format is little-endian everywhere). */
+template <typename T>
+void putLe(unsigned char* at, T value) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    std::memcpy(at, &value, sizeof(T));
+}
+template <typename T>
+T getLe(const unsigned char* at) {
+    T value;
+    std::memcpy(&value, at, sizeof(T));
+    return value;
+}
+
+/** Header fields as stored, including the file layout the reader checks. */
+struct HeaderFields {
+    StoreHeader header;
+    std::uint64_t tableOffset = 0;
+    std::uint64_t payloadOffset = 0;
+    std::uint32_t tableChecksum = 0;
+};
+
+/** Encodes the header (with its own checksum in the last 4 bytes). */
+std::array<unsigned char, kStoreHeaderSize> encodeHeader(const HeaderFields& fields);
+/** Decodes without validating; the caller checks magic, version and checksum first. */
+HeaderFields decodeHeader(std::span<const unsigned char, kStoreHeaderSize> bytes);
+
+void encodeNode(const StoreNode& node, unsigned char* record);
+StoreNode decodeNode(const unsigned char* record);
+
+}  // namespace pcvr::cloud::detail

@@ -1,0 +1,97 @@
+#pragma once
+// A scene's LOD stores on their way to the screen: selection -> streaming -> GPU pool -> draw list.
+
+#include "cloud/store/Selector.h"
+#include "cloud/store/Store.h"
+#include "cloud/store/Streamer.h"
+#include "core/Result.h"
+#include "render/ChunkPool.h"
+#include "render/StereoRenderer.h"
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <vector>
+
+namespace pcvr::render {
+
+/** How StoreClouds streams. */
+struct StoreCloudsSettings {
+    /** Points drawn per frame from all stores together (both eyes see the same selection). */
+    std::uint64_t budgetPoints = 2'000'000;
+    /** true (replays): every selected node is read and uploaded before the frame is drawn, so a
+     *  replay does not depend on disk speed. false (live sessions): IO threads read in the
+     *  background, at most uploadsPerFrame uploads per frame, and nodes not yet resident are
+     *  left out of the frame. */
+    bool synchronous = true;
+    std::uint32_t uploadsPerFrame = 32;  ///< asynchronous only: 32 nodes of 16 Ki points, 8 MiB
+    /** GPU pool chunks; 0: twice what a frame may select, within kMaxPoolPoints. */
+    std::uint32_t poolChunks = 0;
+};
+
+/** Where the last prepare() spent its wall time (profiling only; logic never reads it). */
+struct StoreFrameTimes {
+    double selectMs = 0.0;  ///< cloud::Selector
+    double streamMs = 0.0;  ///< Streamer::request: disk reads in synchronous mode
+    double uploadMs = 0.0;  ///< packing and uploading into the chunk pool
+    std::uint32_t uploads = 0;
+};
+
+/** Each frame selects nodes of every store for all its views under one point budget
+ *  (cloud::Selector), asks the streamer for them in priority order, uploads what the GPU chunk
+ *  pool lacks (most important first) and lists the resident ones in draw order, front to back.
+ *  Every resident selected node is pinned in the pool before any upload of the frame, so an
+ *  upload never evicts a node the frame draws. Needs the GL context current that was current at
+ *  create(), and must be destroyed before it. */
+class StoreClouds {
+  public:
+    /** Largest GPU chunk pool, in points (16 bytes each): 4 GiB. */
+    static constexpr std::uint64_t kMaxPoolPoints = std::uint64_t{1} << 28;
+
+    /** Takes the open stores (at least one) and reads every root for its colouring; read errors
+     *  are returned, GL allocation failures are Other. */
+    static Result<std::unique_ptr<StoreClouds>> create(
+        std::vector<std::unique_ptr<cloud::Store>> stores, const StoreCloudsSettings& settings);
+    ~StoreClouds();
+    StoreClouds(const StoreClouds&) = delete;
+    StoreClouds& operator=(const StoreClouds&) = delete;
+
+    /** Selects, streams and uploads one frame for views; the draw list is then drawList(). A
+     *  failed node read is reported once, by the first prepare() after it, as the error
+     *  (BadInput `store: byte N: node I: what` for a damaged store), and that frame uploads
+     *  nothing and draws nothing; later frames go on without the node. */
+    Status prepare(std::span<const View> views);
+    /** prepare(views), then renderer.render(views, pool(), drawList()). */
+    Result<FrameTimes> render(StereoRenderer& renderer, std::span<const View> views);
+
+    /** The last frame's selection: nodes in priority order, frontToBack its draw order. */
+    const cloud::Selection& selection() const { return mSelection; }
+    /** The last frame's resident selected nodes, front to back (a subset of the selection). */
+    std::span<const DrawNode> drawList() const { return mDraw; }
+    const ChunkPool& pool() const { return *mPool; }
+    const cloud::Streamer& streamer() const { return *mStreamer; }
+    /** Waits until the streamer's IO threads have read what was requested (returns at once when
+     *  synchronous); for tests and benchmarks, which want the next frame to find them. */
+    void waitForStreaming() { mStreamer->waitIdle(); }
+    const StoreFrameTimes& lastTimes() const { return mTimes; }
+    const StoreCloudsSettings& settings() const { return mSettings; }
+
+  private:
+    StoreClouds() = default;
+
+    StoreCloudsSettings mSettings;
+    std::vector<std::unique_ptr<cloud::Store>> mStores;
+    std::vector<std::span<const cloud::StoreNode>> mTables;
+    std::vector<NodeColoring> mColoring;
+    cloud::Selector mSelector;
+    cloud::Selection mSelection;
+    std::unique_ptr<cloud::Streamer> mStreamer;
+    std::unique_ptr<ChunkPool> mPool;
+    std::vector<cloud::NodeKey> mKeys;                  ///< the selection in priority order
+    std::vector<std::optional<std::uint32_t>> mChunks;  ///< pool chunk per selected node
+    std::vector<DrawNode> mDraw;
+    StoreFrameTimes mTimes;
+};
+
+}  // namespace pcvr::render

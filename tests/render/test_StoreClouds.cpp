@@ -1,0 +1,284 @@
+// The store orchestration on a real scan: selection -> streaming -> GPU pool -> draw list.
+
+#include "render/StoreClouds.h"
+
+#include "cloud/store/StoreBuilder.h"
+#include "tests/render/GlTest.h"
+#include "tests/support/TestData.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <set>
+
+namespace pcvr::render::test {
+namespace {
+
+/** autzen_trim.las (110,000 points) built into a store of 4096-point nodes (27 nodes), once per
+ *  test binary. */
+const std::filesystem::path& autzenStore() {
+    static const std::filesystem::path store = [] {
+        const auto path = pcvr::test::scratchDir("store_clouds") / "autzen.pcvr";
+        const std::filesystem::path inputs[1] = {pcvr::test::sharedData("las/autzen_trim.las")};
+        cloud::BuildOptions options;
+        options.nodePoints = 4096;
+        auto built = cloud::buildStore(inputs, path, options);
+        EXPECT_TRUE(built.ok()) << built.error().message();
+        return path;
+    }();
+    return store;
+}
+
+std::vector<std::unique_ptr<cloud::Store>> openStores(const std::filesystem::path& file) {
+    std::vector<std::unique_ptr<cloud::Store>> stores;
+    auto store = cloud::Store::open(file);
+    EXPECT_TRUE(store.ok()) << store.error().message();
+    if (store) stores.push_back(std::move(store).value());
+    return stores;
+}
+
+/** 320 x 240 pixels looking straight down on the scan from 400 m above its middle. */
+View overhead() {
+    return makeView(320, 240, Pose{{636590.0, 849216.0, 900.0}, {1, 0, 0, 0}});
+}
+
+/** Looking straight down from below the scan: nothing to see. */
+View downwardFromBelow() {
+    return makeView(128, 96, Pose{{636590.0, 849216.0, 100.0}, {1, 0, 0, 0}});
+}
+
+StoreCloudsSettings syncSettings(std::uint64_t budget) {
+    StoreCloudsSettings s;
+    s.budgetPoints = budget;
+    s.synchronous = true;
+    return s;
+}
+
+class StoreCloudsTest : public GlTest {
+  protected:
+    std::unique_ptr<StoreClouds> create(const StoreCloudsSettings& settings,
+                                        const std::filesystem::path& file = autzenStore()) {
+        auto created = StoreClouds::create(openStores(file), settings);
+        EXPECT_TRUE(created.ok()) << created.error().message();
+        return created ? std::move(created).value() : nullptr;
+    }
+};
+
+TEST_F(StoreCloudsTest, SelectionBecomesAFrontToBackDrawListOfResidentNodes) {
+    auto clouds = create(syncSettings(60'000));
+    ASSERT_TRUE(clouds);
+    const View view = overhead();
+    ASSERT_TRUE(clouds->prepare(std::span(&view, 1)).ok());
+
+    const cloud::Selection& s = clouds->selection();
+    ASSERT_GT(s.nodes.size(), 3u);
+    EXPECT_LE(s.points, 60'000u);
+    EXPECT_TRUE(s.budgetReached);
+    // Priority order: the root first, each parent before its children.
+    EXPECT_EQ(s.nodes[0].node, 0u);
+    const auto table = cloud::Store::open(autzenStore()).value()->nodes();
+    std::set<std::uint32_t> seen;
+    for (const cloud::SelectedNode& n : s.nodes) {
+        if (n.node != 0) EXPECT_TRUE(seen.count(table[n.node].parent)) << "node " << n.node;
+        seen.insert(n.node);
+    }
+    // Draw order: every selected node once, front to back.
+    ASSERT_EQ(s.frontToBack.size(), s.nodes.size());
+    EXPECT_EQ(std::set<std::uint32_t>(s.frontToBack.begin(), s.frontToBack.end()).size(),
+              s.nodes.size());
+    for (std::size_t i = 1; i < s.frontToBack.size(); ++i)
+        EXPECT_LE(s.nodes[s.frontToBack[i - 1]].distanceM, s.nodes[s.frontToBack[i]].distanceM);
+
+    // Synchronous: every selected node is resident and drawn, in that order, with its points.
+    const std::span<const DrawNode> draw = clouds->drawList();
+    ASSERT_EQ(draw.size(), s.nodes.size());
+    std::uint64_t points = 0;
+    for (std::size_t i = 0; i < draw.size(); ++i) {
+        const cloud::SelectedNode& n = s.nodes[s.frontToBack[i]];
+        EXPECT_EQ(draw[i].points, n.points) << i;
+        const auto node = cloud::Store::open(autzenStore()).value()->readNode(n.node);
+        ASSERT_TRUE(node.ok());
+        EXPECT_EQ(draw[i].origin, node->origin) << i;
+        points += draw[i].points;
+    }
+    EXPECT_EQ(points, s.points);
+    EXPECT_EQ(clouds->pool().uploads(), s.nodes.size());
+    EXPECT_EQ(clouds->lastTimes().uploads, s.nodes.size());
+
+    // The same view again: nothing is read or uploaded twice.
+    auto renderer = StereoRenderer::create(RenderSettings{});
+    ASSERT_TRUE(renderer.ok());
+    auto frame = clouds->render(**renderer, std::span(&view, 1));
+    ASSERT_TRUE(frame.ok());
+    EXPECT_EQ(frame->pointsDrawn, s.points);
+    EXPECT_EQ(clouds->pool().uploads(), s.nodes.size());
+    EXPECT_EQ(clouds->lastTimes().uploads, 0u);
+    EXPECT_EQ(clouds->streamer().stats().loads, s.nodes.size());
+    const Image image = (*renderer)->readColor(0);
+    int lit = 0;
+    for (int y = 0; y < image.height; ++y)
+        for (int x = 0; x < image.width; ++x)
+            lit += image.at(x, y, 0) || image.at(x, y, 1) || image.at(x, y, 2);
+    EXPECT_GT(lit, 1000);
+    expectNoGlErrors();
+}
+
+TEST_F(StoreCloudsTest, EmptySelectionDrawsNothing) {
+    auto clouds = create(syncSettings(60'000));
+    ASSERT_TRUE(clouds);
+    auto renderer = StereoRenderer::create(RenderSettings{});
+    ASSERT_TRUE(renderer.ok());
+    const View view = downwardFromBelow();
+    auto frame = clouds->render(**renderer, std::span(&view, 1));
+    ASSERT_TRUE(frame.ok()) << frame.error().message();
+    EXPECT_TRUE(clouds->selection().nodes.empty());
+    EXPECT_TRUE(clouds->selection().frontToBack.empty());
+    EXPECT_TRUE(clouds->drawList().empty());
+    EXPECT_EQ(frame->pointsDrawn, 0u);
+    EXPECT_EQ(clouds->pool().uploads(), 0u);
+
+    // No view at all selects nothing either.
+    ASSERT_TRUE(clouds->prepare({}).ok());
+    EXPECT_TRUE(clouds->drawList().empty());
+}
+
+TEST_F(StoreCloudsTest, PoolEvictsOnlyNodesTheFrameDoesNotDraw) {
+    // Two views that see different halves of the scan, alternately, with a pool that holds one
+    // frame's nodes and a few more: each frame evicts the other's nodes, never its own.
+    StoreCloudsSettings settings = syncSettings(30'000);
+    View west = makeView(128, 96, Pose{{636300.0, 849216.0, 700.0}, {1, 0, 0, 0}},
+                         FovTangents{-0.3, 0.3, 0.3, -0.3});
+    View east = west;
+    east.eyeInWorld.position.x = 636900.0;
+    settings.poolChunks = 12;
+    auto clouds = create(settings);
+    ASSERT_TRUE(clouds);
+    std::uint64_t evictionsBefore = 0;
+    for (int frame = 0; frame < 6; ++frame) {
+        const View& view = frame % 2 ? east : west;
+        ASSERT_TRUE(clouds->prepare(std::span(&view, 1)).ok());
+        const cloud::Selection& s = clouds->selection();
+        ASSERT_LE(s.nodes.size(), 12u) << "frame " << frame;
+        EXPECT_EQ(clouds->drawList().size(), s.nodes.size()) << "frame " << frame;
+        std::uint64_t points = 0;
+        for (const DrawNode& d : clouds->drawList()) points += d.points;
+        EXPECT_EQ(points, s.points) << "frame " << frame;
+        if (frame >= 2) EXPECT_GT(clouds->pool().evictions(), evictionsBefore) << frame;
+        evictionsBefore = clouds->pool().evictions();
+    }
+}
+
+TEST_F(StoreCloudsTest, UploadsNeverEvictANodeTheFrameDraws) {
+    // Frame 1 sees the west half, frame 2 both halves (a superset: no budget limit). The pool
+    // holds frame 1's nodes and one more, so frame 2's new nodes can only take the free chunk:
+    // evicting one of frame 1's nodes, all of which frame 2 draws too, would be wrong.
+    const View west = makeView(128, 96, Pose{{636300.0, 849216.0, 700.0}, {1, 0, 0, 0}},
+                               FovTangents{-0.3, 0.3, 0.3, -0.3});
+    View east = west;
+    east.eyeInWorld.position.x = 636900.0;
+    const std::array<View, 2> both{west, east};
+    std::size_t first = 0, second = 0;
+    {
+        auto probe = create(syncSettings(1'000'000));
+        ASSERT_TRUE(probe);
+        ASSERT_TRUE(probe->prepare(std::span(&west, 1)).ok());
+        first = probe->selection().nodes.size();
+        ASSERT_TRUE(probe->prepare(both).ok());
+        second = probe->selection().nodes.size();
+    }
+    ASSERT_GE(second, first + 2);
+    StoreCloudsSettings settings = syncSettings(1'000'000);
+    settings.poolChunks = static_cast<std::uint32_t>(first + 1);
+    auto clouds = create(settings);
+    ASSERT_TRUE(clouds);
+    ASSERT_TRUE(clouds->prepare(std::span(&west, 1)).ok());
+    std::set<std::pair<double, double>> frameOne;
+    for (const DrawNode& d : clouds->drawList()) frameOne.insert({d.origin.x, d.origin.y});
+    ASSERT_EQ(frameOne.size(), first);
+    ASSERT_TRUE(clouds->prepare(both).ok());
+    EXPECT_EQ(clouds->pool().evictions(), 0u);
+    EXPECT_EQ(clouds->drawList().size(), first + 1);
+    std::set<std::pair<double, double>> frameTwo;
+    for (const DrawNode& d : clouds->drawList()) frameTwo.insert({d.origin.x, d.origin.y});
+    for (const auto& origin : frameOne) EXPECT_TRUE(frameTwo.count(origin));
+}
+
+TEST_F(StoreCloudsTest, PoolSmallerThanAFrameKeepsTheMostImportantNodes) {
+    StoreCloudsSettings settings = syncSettings(60'000);
+    settings.poolChunks = 4;
+    auto clouds = create(settings);
+    ASSERT_TRUE(clouds);
+    const View view = overhead();
+    ASSERT_TRUE(clouds->prepare(std::span(&view, 1)).ok());
+    const cloud::Selection& s = clouds->selection();
+    ASSERT_GT(s.nodes.size(), 4u);
+    ASSERT_EQ(clouds->drawList().size(), 4u);
+    std::set<glm::dvec3::value_type> drawn;
+    for (const DrawNode& d : clouds->drawList()) drawn.insert(d.origin.x + d.origin.y);
+    auto store = cloud::Store::open(autzenStore());
+    ASSERT_TRUE(store.ok());
+    for (std::uint32_t i = 0; i < 4; ++i) {
+        const auto node = (*store)->readNode(s.nodes[i].node);
+        ASSERT_TRUE(node.ok());
+        EXPECT_TRUE(drawn.count(node->origin.x + node->origin.y)) << "rank " << i;
+    }
+}
+
+TEST_F(StoreCloudsTest, DamagedNodeIsReportedOnceAndLeftOut) {
+    const auto file = pcvr::test::scratchDir("store_clouds_damaged") / "autzen.pcvr";
+    std::filesystem::copy_file(autzenStore(), file,
+                               std::filesystem::copy_options::overwrite_existing);
+    std::uint32_t damaged = 0;
+    {
+        auto store = cloud::Store::open(file);
+        ASSERT_TRUE(store.ok());
+        damaged = (*store)->nodes()[0].firstChild;  // a child of the root: always selected here
+        const std::uint64_t offset = (*store)->nodes()[damaged].offset + 5;
+        std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
+        f.seekg(static_cast<std::streamoff>(offset));
+        char byte = 0;
+        f.read(&byte, 1);
+        byte = static_cast<char>(byte ^ 0x5a);
+        f.seekp(static_cast<std::streamoff>(offset));
+        f.write(&byte, 1);
+    }
+    auto clouds = create(syncSettings(60'000), file);
+    ASSERT_TRUE(clouds);
+    const View view = overhead();
+    const Status first = clouds->prepare(std::span(&view, 1));
+    ASSERT_FALSE(first.ok());
+    EXPECT_EQ(first.error().kind, ErrorKind::BadInput);
+    EXPECT_NE(first.error().message().find("node " + std::to_string(damaged)), std::string::npos)
+        << first.error().message();
+    EXPECT_TRUE(clouds->drawList().empty());
+
+    // The next frame goes on without it: every other selected node is drawn.
+    ASSERT_TRUE(clouds->prepare(std::span(&view, 1)).ok());
+    const cloud::Selection& s = clouds->selection();
+    EXPECT_EQ(clouds->drawList().size(), s.nodes.size() - 1);
+    EXPECT_EQ(clouds->streamer().stats().failures, 1u);
+}
+
+TEST_F(StoreCloudsTest, LiveStreamingUploadsAFewNodesPerFrameUntilAllAreDrawn) {
+    StoreCloudsSettings settings = syncSettings(60'000);
+    settings.synchronous = false;
+    settings.uploadsPerFrame = 2;
+    auto clouds = create(settings);
+    ASSERT_TRUE(clouds);
+    const View view = overhead();
+    std::size_t drawn = 0;
+    int frames = 0;
+    for (; frames < 200; ++frames) {
+        ASSERT_TRUE(clouds->prepare(std::span(&view, 1)).ok());
+        EXPECT_LE(clouds->lastTimes().uploads, 2u);
+        EXPECT_LE(clouds->drawList().size(), drawn + 2) << "frame " << frames;
+        drawn = clouds->drawList().size();
+        if (drawn == clouds->selection().nodes.size()) break;
+        clouds->waitForStreaming();
+    }
+    EXPECT_EQ(drawn, clouds->selection().nodes.size());
+    EXPECT_GE(frames, static_cast<int>(drawn / 2) - 1);
+}
+
+}  // namespace
+}  // namespace pcvr::render::test

@@ -1,0 +1,221 @@
+// The frame step that replay, view, demo and profile drive, on a real scan and a real store.
+
+#include "app/session/Replay.h"
+#include "app/session/Session.h"
+
+#include "cloud/store/StoreBuilder.h"
+#include "hmd/HmdFactory.h"
+#include "hmd/Script.h"
+#include "tests/render/GlTest.h"
+#include "tests/support/TestData.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+namespace pcvr::session {
+namespace {
+
+using render::test::GlTest;
+
+/** autzen_trim.las seen from the south edge, 60 m up, looking north (a fixed start). */
+Scene autzenScene(const std::filesystem::path& cloud) {
+    Scene scene;
+    scene.file = "test";
+    scene.clouds = {cloud};
+    scene.startGiven = true;
+    scene.start.positionWorld = {636600.0, 848900.0, 460.0};
+    scene.pointSizePx = 2.0f;
+    return scene;
+}
+
+/** A simulated Vive at a small eye size (the step draws at whatever size the headset asks) on
+ *  a script: walk 2 m forward in 0.1 s, then turn. */
+std::unique_ptr<hmd::Hmd> simulated(std::int64_t frameLimit = 0) {
+    auto trace = hmd::parseScriptText(
+        "start 0 1.7 0\nwalk forward 2 in 0.1 s\nturn by 90 in 0.05 s\n", "test.pcvrscript", 90.0);
+    EXPECT_TRUE(trace.ok()) << trace.error().message();
+    hmd::HmdRequest request;
+    request.spec = hmd::HmdSpec{hmd::HmdKind::Simulated, "test.pcvrscript"};
+    request.trace = std::move(*trace);
+    request.frameLimit = frameLimit;
+    auto created = hmd::createHmd(request);
+    EXPECT_TRUE(created.ok()) << created.error().message();
+    return created ? std::move(created).value() : nullptr;
+}
+
+class SessionTest : public GlTest {};
+
+TEST_F(SessionTest, StepMovesTheRigFormsBothEyesAndDraws) {
+    auto hmd = simulated();
+    ASSERT_TRUE(hmd);
+    SessionOptions options;
+    options.locomotion = locomotion::Config{};
+    options.locomotion->technique = locomotion::Technique::RealWalking;
+    auto session =
+        Session::create(autzenScene(test::sharedData("las/autzen_trim.las")), *hmd, options);
+    ASSERT_TRUE(session.ok()) << session.error().message();
+    EXPECT_EQ((*session)->clouds().pointsLoaded, 110'000u);
+    EXPECT_EQ((*session)->firstFrameMs(), 0.0);
+
+    std::vector<FrameResult> results;
+    std::vector<hmd::FrameInput> inputs;
+    auto frames = (*session)->run([&](const hmd::FrameInput& in, const FrameResult& r) {
+        inputs.push_back(in);
+        results.push_back(r);
+        return Status(Ok{});
+    });
+    ASSERT_TRUE(frames.ok()) << frames.error().message();
+    // 0.15 s of script at 90 Hz: frames at 0, 1/90 s ... 0.15 s.
+    EXPECT_EQ(*frames, 14);
+    ASSERT_EQ(results.size(), 14u);
+    EXPECT_GT((*session)->firstFrameMs(), 0.0);
+    for (std::size_t i = 0; i < results.size(); ++i) {
+        const FrameResult& r = results[i];
+        EXPECT_EQ(r.frameIndex, inputs[i].frameIndex);
+        EXPECT_EQ(r.displayTimeNs, inputs[i].displayTimeNs);
+        // Real walking leaves the rig at the start: the head moves through the tracking space.
+        EXPECT_EQ(r.rig.positionWorld, glm::dvec3(636600.0, 848900.0, 460.0));
+        const Pose head = r.rig.worldPose(inputs[i].head.pose);
+        EXPECT_EQ(r.headWorld.position, head.position);
+        const std::array<View, 2> eyes = hmd::eyeViews(*hmd, r.rig, inputs[i].head.pose);
+        for (int e = 0; e < 2; ++e) {
+            EXPECT_EQ(r.views[e].eyeInWorld.position, eyes[e].eyeInWorld.position);
+            EXPECT_EQ(r.views[e].width, 1080);
+        }
+        EXPECT_EQ(r.times.pointsDrawn, 2 * 110'000u) << "both eyes draw the whole plain file";
+        EXPECT_TRUE(r.times.gpuValid) << "replays report each frame's own GPU time";
+        EXPECT_EQ(r.times.gpuFrame, r.times.frame);
+        EXPECT_FALSE(r.storeTimes);
+        EXPECT_GT(r.cpuMs, 0.0);
+    }
+    // The head walked 2 m north (the rig faces north: heading 0 looks along +Y).
+    const glm::dvec3 walked =
+        results.back().headWorld.position - results.front().headWorld.position;
+    EXPECT_NEAR(walked.y, 2.0, 1e-9);
+    EXPECT_NEAR(walked.x, 0.0, 1e-9);
+    expectNoGlErrors();
+}
+
+TEST_F(SessionTest, SameSceneAndTraceGiveTheSameFramesAndImages) {
+    const Scene scene = autzenScene(test::sharedData("las/autzen_trim.las"));
+    std::vector<std::vector<std::uint8_t>> images[2];
+    std::vector<glm::dvec3> heads[2];
+    for (int run = 0; run < 2; ++run) {
+        auto hmd = simulated(6);
+        ASSERT_TRUE(hmd);
+        auto session = Session::create(scene, *hmd, SessionOptions{});
+        ASSERT_TRUE(session.ok()) << session.error().message();
+        render::StereoRenderer& renderer = (*session)->renderer();
+        auto frames = (*session)->run([&](const hmd::FrameInput&, const FrameResult& r) {
+            heads[run].push_back(r.headWorld.position);
+            for (int e = 0; e < 2; ++e) images[run].push_back(renderer.readColor(e).pixels);
+            return Status(Ok{});
+        });
+        ASSERT_TRUE(frames.ok());
+        EXPECT_EQ(*frames, 6) << "the headset's frame limit ends the session";
+    }
+    ASSERT_EQ(images[0].size(), 12u);
+    EXPECT_EQ(heads[0], heads[1]);
+    std::size_t lit = 0;
+    for (std::size_t i = 0; i < images[0].size(); ++i) {
+        ASSERT_FALSE(images[0][i].empty());
+        EXPECT_EQ(images[0][i], images[1][i]) << "image " << i;
+        for (std::size_t p = 0; p < images[0][i].size(); p += 4) lit += images[0][i][p + 1] > 0;
+    }
+    EXPECT_GT(lit, 12u * 1000u);
+}
+
+TEST_F(SessionTest, ASinkErrorEndsTheSessionWithIt) {
+    auto hmd = simulated();
+    ASSERT_TRUE(hmd);
+    auto session = Session::create(autzenScene(test::sharedData("las/autzen_trim.las")), *hmd,
+                                   SessionOptions{});
+    ASSERT_TRUE(session.ok());
+    int calls = 0;
+    auto frames = (*session)->run([&](const hmd::FrameInput&, const FrameResult&) {
+        return ++calls == 3 ? Status(badInput("sink", "", "full")) : Status(Ok{});
+    });
+    ASSERT_FALSE(frames.ok());
+    EXPECT_EQ(frames.error().message(), "sink: full");
+    EXPECT_EQ(calls, 3);
+}
+
+TEST_F(SessionTest, RenderSettingsComeFromTheScene) {
+    Scene scene;
+    scene.pointSizePx = 5.0f;
+    scene.background = {0.1f, 0.2f, 0.3f};
+    SessionOptions live;
+    live.replay = false;
+    const render::RenderSettings a = renderSettingsFor(scene, SessionOptions{});
+    const render::RenderSettings b = renderSettingsFor(scene, live);
+    EXPECT_EQ(a.pointSizePx, 5.0f);
+    EXPECT_EQ(a.background, glm::vec3(0.1f, 0.2f, 0.3f));
+    EXPECT_TRUE(a.syncGpuTimes);
+    EXPECT_FALSE(b.syncGpuTimes);
+}
+
+TEST_F(SessionTest, StoreScenesStreamThroughTheStoreAndReportItsTimes) {
+    const auto dir = test::scratchDir("session_store");
+    const auto store = dir / "autzen.pcvr";
+    const std::filesystem::path inputs[1] = {test::sharedData("las/autzen_trim.las")};
+    cloud::BuildOptions build;
+    build.nodePoints = 4096;
+    ASSERT_TRUE(cloud::buildStore(inputs, store, build).ok());
+    Scene scene = autzenScene(store);
+    scene.budgetPoints = 30'000;
+    auto hmd = simulated(3);
+    ASSERT_TRUE(hmd);
+    auto session = Session::create(scene, *hmd, SessionOptions{});
+    ASSERT_TRUE(session.ok()) << session.error().message();
+    ASSERT_TRUE((*session)->clouds().stores);
+    std::vector<FrameResult> results;
+    ASSERT_TRUE((*session)
+                    ->run([&](const hmd::FrameInput&, const FrameResult& r) {
+                        results.push_back(r);
+                        return Status(Ok{});
+                    })
+                    .ok());
+    ASSERT_EQ(results.size(), 3u);
+    const cloud::Selection& s = (*session)->clouds().stores->selection();
+    ASSERT_FALSE(s.nodes.empty());
+    EXPECT_LE(s.points, 30'000u);
+    ASSERT_TRUE(results[0].storeTimes);
+    EXPECT_GT(results[0].storeTimes->uploads, 0u) << "synchronous: the first frame uploads";
+    EXPECT_EQ(results.back().times.pointsDrawn, 2 * s.points) << "the selection, in both eyes";
+}
+
+TEST_F(SessionTest, ReplayFilesAppearOnlyWhenCommitted) {
+    const auto dir = test::scratchDir("session_replay_files");
+    ReplayOptions options;
+    options.outDir = dir;
+    options.imageEvery = 2;
+    auto hmd = simulated(3);
+    ASSERT_TRUE(hmd);
+    auto session = Session::create(autzenScene(test::sharedData("las/autzen_trim.las")), *hmd,
+                                   SessionOptions{});
+    ASSERT_TRUE(session.ok());
+    auto files = ReplayFiles::create(options);
+    ASSERT_TRUE(files.ok()) << files.error().message();
+    ASSERT_TRUE((*session)
+                    ->run([&](const hmd::FrameInput& in, const FrameResult& r) {
+                        return (*files)->add(in, r, (*session)->renderer());
+                    })
+                    .ok());
+    EXPECT_FALSE(std::filesystem::exists(dir / "frames.csv"));
+    EXPECT_FALSE(std::filesystem::exists(dir / "poses.csv"));
+    ASSERT_TRUE((*files)->commit().ok());
+    const std::string poses = test::readFile(dir / "poses.csv");
+    EXPECT_EQ(std::count(poses.begin(), poses.end(), '\n'), 4) << poses;
+    EXPECT_EQ(poses.rfind("frame,t_ns,head_x,", 0), 0u);
+    const std::string frames = test::readFile(dir / "frames.csv");
+    EXPECT_EQ(std::count(frames.begin(), frames.end(), '\n'), 4) << frames;
+    // Images of frames 0 and 2 (every second frame), both eyes.
+    EXPECT_TRUE(std::filesystem::exists(dir / "frames" / "000000_left.png"));
+    EXPECT_TRUE(std::filesystem::exists(dir / "frames" / "000000_right.png"));
+    EXPECT_FALSE(std::filesystem::exists(dir / "frames" / "000001_left.png"));
+    EXPECT_TRUE(std::filesystem::exists(dir / "frames" / "000002_right.png"));
+}
+
+}  // namespace
+}  // namespace pcvr::session
