@@ -2,6 +2,7 @@
 // Byte layout of the store file (docs/store.md), shared by the builder and the reader.
 
 #include "cloud/store/Store.h"
+#include "core/Crc32c.h"
 
 #include <array>
 #include <bit>
@@ -50,8 +51,7 @@ inline constexpr std::uint32_t kFlagCrs = 1u;
 inline constexpr std::uint32_t kMinNodePoints = 64;
 inline constexpr std::uint32_t kMaxNodePoints = 1u << 24;
 
-/** CRC-32C (Castagnoli), continuing from crc (0 to start); SSE 4.2 where the CPU has it. */
-std::uint32_t crc32c(const void* data, std::size_t bytes, std::uint32_t crc = 0);
+using ::pcvr::crc32c;  // core/Crc32c.h: headers, the table and node payloads
 
 /** Little-endian field access on byte buffers (the format is little-endian everywhere). */
 template <typename T>
