@@ -1,5 +1,6 @@
 #include "cloud/io/Reader.h"
 
+#include "cloud/io/detail/FileCheck.h"
 #include "cloud/io/detail/Readers.h"
 
 #include <array>
@@ -19,12 +20,16 @@ std::string lowerExtension(const std::filesystem::path& file) {
 
 Result<std::unique_ptr<PointReader>> openReader(const std::filesystem::path& file) {
     const std::string name = file.string();
+    PCVR_TRY(detail::checkRegularFile(file));
     std::ifstream in(file, std::ios::binary);
-    if (!in) return Error{ErrorKind::BadInput, name, "", "cannot open file"};
+    if (!in) return detail::openError(name);
     std::array<char, 8> magic{};
     in.read(magic.data(), magic.size());
     const std::string head(magic.data(), static_cast<std::size_t>(in.gcount()));
     in.close();
+    // One rule for every format: a file of 0 bytes is not a point cloud and is bad input (a text
+    // file of blank lines, or a LAS or PLY header that declares no point, holds 0 points).
+    if (head.empty()) return badInput(name, "", "the file is empty (0 bytes)");
 
     const std::string ext = lowerExtension(file);
     if (ext == ".laz") return badInput(name, "", "LAZ (compressed LAS) is not supported (yet)");
@@ -37,6 +42,14 @@ Result<std::unique_ptr<PointReader>> openReader(const std::filesystem::path& fil
     if (ext == ".pts") return detail::openPts(file);
     if (ext == ".ptx") return detail::openPtx(file);
     if (ext == ".xyz" || ext == ".txt" || ext == ".csv") return detail::openXyz(file);
+    if (ext == ".pcvr")
+        return badInputAt(name, 0,
+                          "not a pcvr store: its first bytes are not the store's magic (damaged "
+                          "or not a store; rebuild it with pcvr build)");
+    if (ext.empty())
+        return badInput(name, "",
+                        "no file extension to tell the format by (LAS and PLY files are known by "
+                        "their first bytes; text files need .pts, .ptx, .xyz, .txt or .csv)");
     return badInput(name, "", "unknown point cloud format '" + ext + "': not supported (yet)");
 }
 

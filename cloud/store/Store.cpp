@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -44,6 +45,23 @@ bool finiteBox(const Box3d& b) {
         if (!std::isfinite(b.min[a]) || !std::isfinite(b.max[a]) || b.min[a] > b.max[a])
             return false;
     return true;
+}
+
+// Inside b, each axis widened by slack times the box's size on that axis and by double rounding:
+// the builder's origins are box centres, its float offsets are within 2^-24 of their magnitude.
+bool withinBox(const glm::dvec3& p, const Box3d& b, double slack) {
+    for (int a = 0; a < 3; ++a) {
+        const double pad = slack * (b.max[a] - b.min[a]) + 1e-9 +
+                           1e-15 * std::max(std::abs(b.min[a]), std::abs(b.max[a]));
+        if (!(p[a] >= b.min[a] - pad && p[a] <= b.max[a] + pad)) return false;
+    }
+    return true;
+}
+
+std::string vec3Text(const glm::dvec3& v) {
+    std::ostringstream s;
+    s << "(" << v.x << ", " << v.y << ", " << v.z << ")";
+    return s.str();
 }
 
 }  // namespace
@@ -188,6 +206,10 @@ Result<std::unique_ptr<Store>> Store::open(const std::filesystem::path& file) {
         }
         maxDepth = std::max(maxDepth, n.depth);
         if (!finiteBox(n.bounds)) return badInputAt(name, at, node + "invalid bounds");
+        if (!withinBox(n.origin, n.bounds, 0.0))
+            return badInputAt(name, at + kNodeOriginAt,
+                              node + "origin " + vec3Text(n.origin) +
+                                  " is not a finite position inside the node's bounds");
         if (n.byteSize != std::uint64_t{n.points} * store->mBytesPerPoint)
             return badInputAt(name, at + kNodeByteSizeAt, node + "payload size inconsistent");
         if (n.offset < f.payloadOffset || n.offset > actualSize ||
@@ -238,6 +260,14 @@ Result<NodePoints> Store::readNode(std::uint32_t index) const {
     const unsigned char* p = bytes.data();
     out.offsets.resize(count);
     std::memcpy(out.offsets.data(), p, count * sizeof(glm::vec3));
+    // A checksum only proves the bytes are those written; a payload written wrong (or forged with
+    // a matching checksum) must still never put NaN, infinities or far-off points on the GPU.
+    for (std::size_t i = 0; i < count; ++i)
+        if (!withinBox(out.position(i), n.bounds, 1e-6))
+            return badInputAt(name, n.offset + i * sizeof(glm::vec3),
+                              node + "point " + std::to_string(i) + " at " +
+                                  vec3Text(out.position(i)) + " lies outside the node's bounds " +
+                                  vec3Text(n.bounds.min) + " - " + vec3Text(n.bounds.max));
     p += count * sizeof(glm::vec3);
     if (mHeader.attributes & kRgb) {
         if (mHeader.colorDepth == 16) {

@@ -203,12 +203,19 @@ class Builder {
 
     Result<BuildStats> run(std::size_t inputCount, const InputOpener& open,
                            std::uint64_t expectedPoints);
+    /** Names the inputs in error messages; without names they are "input 1", "input 2"... */
+    void setInputNames(std::vector<std::string> names) { mInputNames = std::move(names); }
 
   private:
     using BlockFn = std::function<Status(std::span<BuildPoint>)>;
     Status setUpMemory();
     Status ensureTempDir();
     Status readInputs(std::uint64_t expectedPoints);
+    Status checkExtent() const;
+    std::string inputName(std::size_t input) const {
+        return input < mInputNames.size() ? mInputNames[input]
+                                          : "input " + std::to_string(input + 1);
+    }
     Status streamInputs(bool computeKeys, const BlockFn& fn);
     Status processDisk(std::vector<TempFile> files, std::uint32_t index);
     Status processRoot();
@@ -233,6 +240,7 @@ class Builder {
 
     std::size_t mInputCount = 0;
     const InputOpener* mOpen = nullptr;
+    std::vector<std::string> mInputNames;
     bool mOverflow = false;  // the points do not fit in memory: out of core
 
     std::filesystem::path mTempDir;
@@ -303,15 +311,16 @@ Status Builder::ensureTempDir() {
 }
 
 /** Converts a reader's chunk to build records; seq numbers the points across all inputs. */
-Status convert(const PointChunk& chunk, std::size_t input, std::uint64_t seq, BuildPoint* out) {
+Status convert(const PointChunk& chunk, const std::string& input, std::uint64_t seq,
+               BuildPoint* out) {
     const bool rgb = chunk.has(kRgb), inten = chunk.has(kIntensity),
                cls = chunk.has(kClassification);
     const std::size_t n = chunk.size();
     for (std::size_t i = 0; i < n; ++i) {
         const glm::dvec3& pos = chunk.position[i];
         if (!std::isfinite(pos.x) || !std::isfinite(pos.y) || !std::isfinite(pos.z))
-            return badInput("input " + std::to_string(input + 1),
-                            "point " + std::to_string(seq + i), "non-finite coordinate");
+            return badInput(input, "point " + std::to_string(seq + i),
+                            "coordinate is NaN or infinite");
         BuildPoint& p = out[i];
         p.pos[0] = pos.x;
         p.pos[1] = pos.y;
@@ -348,16 +357,15 @@ Status Builder::readInputs(std::uint64_t expectedPoints) {
                 detected = std::max(detected, colorDepthOf(chunk));
             if (!mOverflow && mBuffered + n > mCapacity) mOverflow = true;
             if (!mOverflow) {
-                PCVR_TRY(convert(chunk, input, mPoints, mBuffer.get() + mBuffered));
+                PCVR_TRY(convert(chunk, inputName(input), mPoints, mBuffer.get() + mBuffered));
                 mBuffered += n;
             } else {
                 // Out of core the inputs are read again later; this pass only needs the bounds.
                 for (std::size_t i = 0; i < n; ++i) {
                     const glm::dvec3& pos = chunk.position[i];
                     if (!std::isfinite(pos.x) || !std::isfinite(pos.y) || !std::isfinite(pos.z))
-                        return badInput("input " + std::to_string(input + 1),
-                                        "point " + std::to_string(mPoints + i),
-                                        "non-finite coordinate");
+                        return badInput(inputName(input), "point " + std::to_string(mPoints + i),
+                                        "coordinate is NaN or infinite");
                 }
             }
             for (const glm::dvec3& pos : chunk.position) mBounds.extend(pos);
@@ -367,6 +375,33 @@ Status Builder::readInputs(std::uint64_t expectedPoints) {
         if (h.attributes & kRgb)
             mColorDepth = std::max(mColorDepth, h.declaredColorDepth ? h.declaredColorDepth
                                                                      : (detected ? detected : 8));
+    }
+    return Ok{};
+}
+
+// Nodes keep float offsets from a double origin (the centre of their points' box); a span whose
+// extent overflows a double, or is so wide that float offsets lose all meaning, or coordinates so
+// large that a centre overflows, would store infinities or garbage.
+Status Builder::checkExtent() const {
+    const glm::dvec3 extent = mBounds.max - mBounds.min;
+    const std::string file = mInputCount == 1 ? inputName(0) : mStore.string();
+    for (int axis = 0; axis < 3; ++axis) {
+        const double far = std::max(std::abs(mBounds.min[axis]), std::abs(mBounds.max[axis]));
+        if (far > kMaxBuildCoordinateM) {
+            std::ostringstream what;
+            what << "coordinate "
+                 << (far == std::abs(mBounds.min[axis]) ? mBounds.min[axis] : mBounds.max[axis])
+                 << " along "
+                 << "xyz"[axis] << " is beyond the +-" << kMaxBuildCoordinateM
+                 << " m a store can hold";
+            return badInput(file, "", what.str());
+        }
+        if (extent[axis] <= kMaxBuildExtentM) continue;
+        std::ostringstream what;
+        what << "the points span " << extent[axis] << " m along "
+             << "xyz"[axis] << " (from " << mBounds.min[axis] << " to " << mBounds.max[axis]
+             << "), more than the " << kMaxBuildExtentM << " m a store can hold";
+        return badInput(file, "", what.str());
     }
     return Ok{};
 }
@@ -385,7 +420,7 @@ Status Builder::streamInputs(bool computeKeys, const BlockFn& fn) {
             const std::size_t n = *got;
             if (n == 0) break;
             if (seq + n > mPoints) break;
-            PCVR_TRY(convert(chunk, input, seq, block.data()));
+            PCVR_TRY(convert(chunk, inputName(input), seq, block.data()));
             if (computeKeys)
                 for (std::size_t i = 0; i < n; ++i)
                     setLevel(block[i], mGrid->level(block[i].pos, hashOf(block[i])));
@@ -612,6 +647,7 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
     PCVR_TRY(readInputs(expectedPoints));
     if (inputCount == 0) return badInput(mStore.string(), "", "no input files");
     if (mPoints == 0) return badInput(mStore.string(), "", "the inputs hold no point");
+    PCVR_TRY(checkExtent());
     if (!(mAttributes & kRgb)) mColorDepth = 0;
     const bool outOfCore = mOverflow;
     logInfo("build: " + std::to_string(mPoints) + " points, " +
@@ -735,6 +771,9 @@ Result<BuildStats> buildStore(std::span<const std::filesystem::path> inputs,
     }
     const InputOpener open = [&](std::size_t i) { return openReader(inputs[i]); };
     Builder builder(options, store, progress);
+    std::vector<std::string> names;
+    for (const std::filesystem::path& file : inputs) names.push_back(file.string());
+    builder.setInputNames(std::move(names));
     return builder.run(inputs.size(), open, expected);
 }
 

@@ -28,6 +28,12 @@ struct BuildOptions {
     std::filesystem::path tempDir;  ///< temporary files; empty: the output's folder
 };
 
+/** Widest span of the points along any axis, in metres, that a build accepts: nodes store float
+ *  offsets from a double origin, and wider (or overflowing) extents are BadInput. */
+inline constexpr double kMaxBuildExtentM = 1e9;
+/** Largest |coordinate|, in metres, that a build accepts (as the LAS reader's offsets). */
+inline constexpr double kMaxBuildCoordinateM = 1e15;
+
 /** Where a build is; given to the progress callback. */
 struct BuildProgress {
     std::string_view phase;   ///< "reading", "partitioning" (out of core) or "building"
@@ -61,7 +67,8 @@ using InputOpener = std::function<Result<std::unique_ptr<PointReader>>(std::size
  *  every input has). The store appears only when complete: it is written to a temporary file
  *  that is renamed into place, and temporary partition files are removed on success and failure
  *  alike. Reader errors come back as they are; BadInput when the inputs hold no point, a
- *  coordinate is not finite or options are out of range; Other on I/O failures. */
+ *  coordinate is not finite or beyond kMaxBuildCoordinateM, the extent exceeds kMaxBuildExtentM
+ *  or options are out of range; Other on I/O failures. */
 Result<BuildStats> buildStore(std::size_t inputCount, const InputOpener& open,
                               const std::filesystem::path& store, const BuildOptions& options,
                               const BuildProgressFn& progress = {});

@@ -345,6 +345,43 @@ TEST(StoreBuild, FailingInputLeavesNoStore) {
     EXPECT_THAT(left, ::testing::ElementsAre("cut.las"));
 }
 
+// Finite coordinates whose extent overflows a double crashed the build (all three axes) or
+// stored infinite float offsets (one axis); coordinates so large that a node's centre overflows
+// are as bad.
+TEST(StoreBuild, ExtentsAndCoordinatesBeyondAFloatOffsetAreBadInput) {
+    const auto dir = test::scratchDir("StoreBuild.Extent");
+    struct Case {
+        const char* file;
+        const char* text;
+        const char* what;
+    };
+    const std::vector<Case> cases = {
+        {"all.xyz", "-1e308 -1e308 -1e308\n1e308 1e308 1e308\n", "coordinate -1e+308 along x"},
+        {"one.xyz", "-1e300 0 0\n1e300 0 0\n", "coordinate -1e+300 along x"},
+        {"wide.xyz", "0 0 -6e8\n0 0 6e8\n", "the points span 1.2e+09 m along z"},
+        {"far.xyz", "0 1.6e308 0\n0 1.6e308 0\n", "coordinate 1.6e+308 along y"},
+    };
+    for (const Case& c : cases) {
+        test::writeFile(dir / c.file, c.text);
+        const std::vector<std::filesystem::path> inputs = {dir / c.file};
+        auto stats = buildStore(inputs, dir / "s.pcvr", BuildOptions{});
+        ASSERT_FALSE(stats.ok()) << c.file;
+        EXPECT_EQ(stats.error().kind, ErrorKind::BadInput) << c.file;
+        EXPECT_EQ(stats.error().file, (dir / c.file).string()) << c.file;
+        EXPECT_THAT(stats.error().what, ::testing::HasSubstr(c.what)) << c.file;
+        EXPECT_FALSE(std::filesystem::exists(dir / "s.pcvr")) << c.file;
+    }
+    // Up to the limits the build works and keeps finite offsets.
+    test::writeFile(dir / "ok.xyz", "0 0 -4e8\n0 0 4e8\n1e7 2e7 0\n");
+    const std::vector<std::filesystem::path> ok = {dir / "ok.xyz"};
+    ASSERT_TRUE(buildStore(ok, dir / "ok.pcvr", BuildOptions{}).ok());
+    auto store = Store::open(dir / "ok.pcvr");
+    ASSERT_TRUE(store.ok()) << store.error().message();
+    auto points = test::readAllNodes(**store);
+    ASSERT_TRUE(points.ok()) << points.error().message();
+    EXPECT_EQ(points->size(), 3u);
+}
+
 TEST(StoreBuild, DefaultMemoryIsAShareOfThePhysical) {
     EXPECT_GT(defaultBuildMemory(), 0u);
 }

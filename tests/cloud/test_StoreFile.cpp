@@ -310,6 +310,55 @@ TEST(StoreDamaged, InconsistentTablesBehindValidChecksums) {
     }
 }
 
+// What checksums cannot catch: a store written wrong (or forged) with matching checksums must not
+// put NaN, infinities or far-off points on the GPU.
+TEST(StoreDamaged, NonFiniteOrStrayOriginsAndPositionsBehindValidChecksums) {
+    using namespace detail;
+    const auto dir = test::scratchDir("StoreDamaged.Values");
+    const std::string bytes = makeStore(dir);
+    const std::size_t node3 = kStoreHeaderSize + 3 * kStoreNodeRecordSize;
+    for (double bad : {std::nan(""), 1e308, -std::numeric_limits<double>::infinity()}) {
+        std::string damaged = bytes;
+        auto* b = reinterpret_cast<unsigned char*>(damaged.data());
+        putLe<double>(b + node3 + kNodeOriginAt + 8, bad);
+        reseal(damaged);
+        test::writeFile(dir / "origin.pcvr", damaged);
+        const Error e = openError(dir / "origin.pcvr");
+        EXPECT_EQ(e.kind, ErrorKind::BadInput) << bad;
+        EXPECT_THAT(e.message(),
+                    HasSubstr("origin.pcvr: byte " + std::to_string(node3 + kNodeOriginAt) +
+                              ": node 3: origin"))
+            << bad;
+        EXPECT_THAT(e.message(), HasSubstr("is not a finite position inside the node's bounds"))
+            << bad;
+    }
+
+    auto good = Store::open(dir / "good.pcvr");
+    ASSERT_TRUE(good.ok());
+    const StoreNode node = (*good)->nodes()[5];
+    for (float bad : {std::nanf(""), 1e30f}) {
+        std::string damaged = bytes;
+        auto* b = reinterpret_cast<unsigned char*>(damaged.data());
+        const std::size_t point = 7;
+        putLe<float>(b + node.offset + point * 12 + 4, bad);
+        putLe<std::uint32_t>(b + kStoreHeaderSize + 5 * kStoreNodeRecordSize + kNodeChecksumAt,
+                             crc32c(b + node.offset, node.byteSize));
+        reseal(damaged);
+        test::writeFile(dir / "points.pcvr", damaged);
+        auto store = Store::open(dir / "points.pcvr");
+        ASSERT_TRUE(store.ok()) << store.error().message();
+        EXPECT_TRUE((*store)->readNode(4).ok());
+        auto read = (*store)->readNode(5);
+        ASSERT_FALSE(read.ok()) << bad;
+        EXPECT_EQ(read.error().kind, ErrorKind::BadInput);
+        EXPECT_THAT(read.error().message(),
+                    HasSubstr("points.pcvr: byte " + std::to_string(node.offset + point * 12) +
+                              ": node 5: point 7 at ("))
+            << bad;
+        EXPECT_THAT(read.error().message(), HasSubstr("lies outside the node's bounds")) << bad;
+    }
+}
+
 TEST(StoreDamaged, ReadNodeOutOfRange) {
     const auto dir = test::scratchDir("StoreDamaged.Range");
     makeStore(dir);

@@ -2,6 +2,7 @@
 // size before anything is allocated; points are then streamed in blocks of bounded size and decoded
 // from a byte buffer, one tight loop per attribute.
 
+#include "cloud/io/detail/FileCheck.h"
 #include "cloud/io/detail/LasFormat.h"
 #include "cloud/io/detail/Readers.h"
 #include "core/Log.h"
@@ -221,7 +222,7 @@ Result<std::unique_ptr<PointReader>> openLas(const std::filesystem::path& file) 
     const std::uint64_t fileSize = std::filesystem::file_size(file, ec);
     if (ec) return Error{ErrorKind::BadInput, name, "", "cannot read file: " + ec.message()};
     std::ifstream in(file, std::ios::binary);
-    if (!in) return Error{ErrorKind::BadInput, name, "", "cannot open file"};
+    if (!in) return openError(name);
 
     std::array<unsigned char, las::kMaxHeaderSize> h{};
     const std::size_t headBytes =

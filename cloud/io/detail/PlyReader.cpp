@@ -255,8 +255,11 @@ class PlyReader final : public PointReader {
                 haveFormat = true;
             } else if (key == "element") {
                 Element e;
-                if (tok.size() != 3 || !parseUint(tok[2], e.count))
-                    return headerError("expected 'element <name> <count>'");
+                if (tok.size() != 3) return headerError("expected 'element <name> <count>'");
+                if (!parseUint(tok[2], e.count))
+                    return headerError("element " + quote(tok[1]) + " count " + quote(tok[2]) +
+                                       " is not a whole number from 0 to " +
+                                       std::to_string(~std::uint64_t{0}));
                 e.name = std::string(tok[1]);
                 e.headerLine = mIn.line();
                 mElements.push_back(std::move(e));

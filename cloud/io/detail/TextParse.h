@@ -3,6 +3,7 @@
 // bytes and lines with their position, field splitting and number parsing, and the clamped
 // conversions of attribute values to the integer types of PointChunk.
 
+#include "cloud/io/detail/FileCheck.h"
 #include "core/Result.h"
 
 #include <algorithm>
@@ -33,7 +34,7 @@ class InputFile {
     Status open(const std::filesystem::path& file) {
         mName = file.string();
         mFile.reset(std::fopen(mName.c_str(), "rb"));
-        if (!mFile) return Error{ErrorKind::BadInput, mName, "", "cannot open file"};
+        if (!mFile) return openError(mName);
         std::error_code ec;
         mSize = std::filesystem::file_size(file, ec);
         if (ec) return Error{ErrorKind::BadInput, mName, "", "cannot read file size"};

@@ -274,6 +274,11 @@ class PtxReader final : public TextReader {
             for (int j = 0; j < 3; ++j)
                 s.position[j] =
                     p.x * mMatrix[0][j] + p.y * mMatrix[1][j] + p.z * mMatrix[2][j] + mMatrix[3][j];
+            // Finite values and a finite matrix can still overflow to infinity (or NaN).
+            if (!std::isfinite(s.position.x) || !std::isfinite(s.position.y) ||
+                !std::isfinite(s.position.z))
+                return lineError("coordinate is NaN or infinite after the transform of scan " +
+                                 std::to_string(mScan) + " (its matrix overflows the point)");
             if (mColumns >= 4) {
                 double v = 0;
                 PCVR_TRY(number(mFields[3], "intensity", v));

@@ -37,6 +37,7 @@ inline constexpr std::size_t kHeaderFileSizeAt = 120;
 inline constexpr std::size_t kHeaderTableChecksumAt = 128;
 inline constexpr std::size_t kHeaderChecksumAt = 252;
 /** Byte offsets of fields within a node record. */
+inline constexpr std::size_t kNodeOriginAt = 48;
 inline constexpr std::size_t kNodePointsAt = 72;
 inline constexpr std::size_t kNodeFirstChildAt = 76;
 inline constexpr std::size_t kNodeChildCountAt = 80;
