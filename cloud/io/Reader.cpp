@@ -32,7 +32,7 @@ Result<std::unique_ptr<PointReader>> openReader(const std::filesystem::path& fil
     if (head.empty()) return badInput(name, "", "the file is empty (0 bytes)");
 
     const std::string ext = lowerExtension(file);
-    if (ext == ".laz") return badInput(name, "", "LAZ (compressed LAS) is not supported (yet)");
+    if (ext == ".laz") return detail::openLaz(file);
     if (head.rfind("ASTM-E57", 0) == 0 || ext == ".e57")
         return badInput(name, "", "E57 is not supported (yet)");
     if (head.rfind("LASF", 0) == 0) return detail::openLas(file);

@@ -9,19 +9,44 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace pcvr::cloud {
 
+/** How a LAZ file is compressed (its LASzip VLR and chunk table). */
+struct LazInfo {
+    std::string compressor;       ///< "pointwise chunked" (formats 0-5) or "layered chunked" (6-10)
+    std::string laszipVersion;    ///< of the writer, "3.4r3"
+    std::uint32_t chunkSize = 0;  ///< points per chunk; 0 when chunks vary in size
+    std::uint64_t chunks = 0;
+    std::vector<std::string> items;  ///< "POINT10 v2", "RGB12 v2", ...
+};
+
+/** A COPC file's info VLR and a summary of its hierarchy (the octree of LAZ chunks). */
+struct CopcInfo {
+    glm::dvec3 center{0.0};
+    double halfSize = 0.0;  ///< of the root cube, in file units
+    double spacing = 0.0;   ///< between points at the root level
+    std::uint64_t rootHierarchyOffset = 0, rootHierarchySize = 0;
+    double gpsTimeMin = 0.0, gpsTimeMax = 0.0;
+    std::uint64_t hierarchyPages = 0;  ///< pages read (the root and the pages it links)
+    std::uint64_t nodes = 0;           ///< nodes with points
+    std::uint64_t nodePoints = 0;      ///< points the nodes hold together
+    int maxLevel = -1;                 ///< deepest octree level with points
+};
+
 /** What a file says about itself before any point is read. */
 struct CloudHeader {
-    std::string format;    ///< "LAS", "PLY", "PTS", "PTX", "XYZ", "CSV"
+    std::string format;    ///< "LAS", "LAZ", "PLY", "PTS", "PTX", "XYZ", "CSV"
     std::string version;   ///< "1.4", "binary_little_endian 1.0", ... ; empty if none
     int pointFormat = -1;  ///< LAS point data format 0-10; -1 for other formats
     std::optional<std::uint64_t> declaredPoints;  ///< the count the header states, if it states one
     std::optional<Box3d> headerBounds;            ///< the box the header states, if it states one
     std::uint32_t attributes = 0;  ///< Attribute bits every point of the file carries
     int declaredColorDepth = 0;    ///< 8 or 16 where the type says so (PLY uchar/ushort); 0: detect
-    bool crs = false;  ///< a coordinate reference system is present (LAS GeoTIFF/WKT VLR)
+    bool crs = false;            ///< a coordinate reference system is present (LAS GeoTIFF/WKT VLR)
+    std::optional<LazInfo> laz;  ///< LAZ files only
+    std::optional<CopcInfo> copc;  ///< COPC files (LAZ with a COPC info VLR) only
 };
 
 /** Streams the points of one file in chunks of bounded size, so files larger than RAM can be read.

@@ -6,6 +6,10 @@
 namespace pcvr::cloud::detail {
 
 Result<std::unique_ptr<PointReader>> openLas(const std::filesystem::path& file);
+/** LAZ and COPC; chunks are decoded ahead on up to `threads` threads (0: one per core, up to 8;
+ *  1: on the calling thread). */
+Result<std::unique_ptr<PointReader>> openLaz(const std::filesystem::path& file,
+                                             unsigned threads = 0);
 Result<std::unique_ptr<PointReader>> openPly(const std::filesystem::path& file);
 Result<std::unique_ptr<PointReader>> openPts(const std::filesystem::path& file);
 Result<std::unique_ptr<PointReader>> openPtx(const std::filesystem::path& file);

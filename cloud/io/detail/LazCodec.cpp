@@ -1,0 +1,981 @@
+// LASzip item decoders, written from the public description of LASzip's codecs:
+//  - point-wise (formats 0-5, item version 2): every point is coded field after field, each
+//    field predicted from the previous point (x/y from a running median of differences, z from
+//    the last point of the same return level, GPS time as a multiple of the last difference).
+//  - layered (formats 6-10, item version 3): the same predictions, but each field goes into its
+//    own arithmetic-coded layer, per scanner channel context, so that a layer that never changes
+//    within a chunk costs nothing.
+// The first point of every chunk is stored raw; the decoders start from it.
+
+#include "cloud/io/detail/LazCodec.h"
+
+#include "cloud/io/detail/LasFormat.h"
+#include "cloud/io/detail/LazDecoder.h"
+
+#include <array>
+#include <cstring>
+#include <memory>
+#include <optional>
+
+namespace pcvr::cloud::detail::laz {
+namespace {
+
+using las::load;
+using las::store;
+
+std::uint8_t fold(std::int32_t v) {
+    return static_cast<std::uint8_t>(v < 0 ? v + 256 : (v > 255 ? v - 256 : v));
+}
+std::int32_t clamp255(std::int32_t v) {
+    return v <= 0 ? 0 : (v >= 255 ? 255 : v);
+}
+
+/** Median of the last five values, updated in place (LASzip's StreamingMedian5). */
+class Median5 {
+  public:
+    void add(std::int32_t v) {
+        std::int32_t* x = mValues.data();
+        if (mHigh) {
+            if (v < x[2]) {
+                x[4] = x[3];
+                x[3] = x[2];
+                if (v < x[0]) {
+                    x[2] = x[1];
+                    x[1] = x[0];
+                    x[0] = v;
+                } else if (v < x[1]) {
+                    x[2] = x[1];
+                    x[1] = v;
+                } else {
+                    x[2] = v;
+                }
+            } else {
+                if (v < x[3]) {
+                    x[4] = x[3];
+                    x[3] = v;
+                } else {
+                    x[4] = v;
+                }
+                mHigh = false;
+            }
+        } else {
+            if (x[2] < v) {
+                x[0] = x[1];
+                x[1] = x[2];
+                if (x[4] < v) {
+                    x[2] = x[3];
+                    x[3] = x[4];
+                    x[4] = v;
+                } else if (x[3] < v) {
+                    x[2] = x[3];
+                    x[3] = v;
+                } else {
+                    x[2] = v;
+                }
+            } else {
+                if (x[1] < v) {
+                    x[0] = x[1];
+                    x[1] = v;
+                } else {
+                    x[0] = v;
+                }
+                mHigh = true;
+            }
+        }
+    }
+    std::int32_t get() const { return mValues[2]; }
+
+  private:
+    std::array<std::int32_t, 5> mValues{};
+    bool mHigh = true;
+};
+
+// Context tables of LASzip: the return map folds (number of returns n, return number r) into a
+// context, the return level is the distance |n - r| (capped).
+constexpr std::uint8_t kReturnMap[8][8] = {
+    {15, 14, 13, 12, 11, 10, 9, 8},  {14, 0, 1, 3, 6, 10, 10, 9},
+    {13, 1, 2, 4, 7, 11, 11, 10},    {12, 3, 4, 5, 8, 12, 12, 11},
+    {11, 6, 7, 8, 9, 13, 13, 12},    {10, 10, 11, 12, 13, 14, 14, 13},
+    {9, 10, 11, 12, 13, 14, 15, 14}, {8, 9, 10, 11, 12, 13, 14, 15},
+};
+constexpr std::uint8_t kReturnMap6[16][16] = {
+    {0, 1, 2, 3, 4, 5, 3, 4, 4, 5, 5, 5, 5, 5, 5, 5},
+    {1, 0, 1, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3},
+    {2, 1, 2, 4, 4, 4, 4, 4, 4, 4, 4, 3, 3, 3, 3, 3},
+    {3, 3, 4, 5, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4},
+    {4, 3, 4, 4, 5, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4},
+    {5, 3, 4, 4, 4, 5, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4},
+    {3, 3, 4, 4, 4, 4, 5, 4, 4, 4, 4, 4, 4, 4, 4, 4},
+    {4, 3, 4, 4, 4, 4, 4, 5, 4, 4, 4, 4, 4, 4, 4, 4},
+    {4, 3, 4, 4, 4, 4, 4, 4, 5, 4, 4, 4, 4, 4, 4, 4},
+    {5, 3, 4, 4, 4, 4, 4, 4, 4, 5, 4, 4, 4, 4, 4, 4},
+    {5, 3, 4, 4, 4, 4, 4, 4, 4, 4, 5, 4, 4, 4, 4, 4},
+    {5, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4, 5, 5, 4, 4, 4},
+    {5, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4, 5, 5, 5, 4, 4},
+    {5, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4, 4, 5, 5, 5, 4},
+    {5, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 5, 5, 5},
+    {5, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 5, 5},
+};
+std::uint32_t returnLevel(std::uint32_t n, std::uint32_t r, std::uint32_t cap) {
+    const std::uint32_t d = n > r ? n - r : r - n;
+    return d < cap ? d : cap;
+}
+/** k with its lowest bit cleared, capped: the context that x's corrector size gives y and z. */
+std::uint32_t kContext(std::uint32_t k, std::uint32_t cap) {
+    return k < cap ? (k & ~1u) : cap;
+}
+
+// GPS time: a difference is coded as a multiple (-10..500) of the last one, or in full.
+constexpr std::int32_t kGpsMulti = 500;
+constexpr std::int32_t kGpsMultiMinus = -10;
+
+/** The GPS time state of LASzip: four sequences (for interleaved flight lines), each with its
+ *  last time and last difference. version 2 (point-wise) and 3 (layered) differ only in the
+ *  symbol codes of the escape cases. */
+class GpsTimeDecoder {
+  public:
+    GpsTimeDecoder(bool layered, std::uint64_t first)
+        : mLayered(layered),
+          mCodeFull(layered ? kGpsMulti - kGpsMultiMinus + 1 : kGpsMulti - kGpsMultiMinus + 2),
+          mMulti(layered ? kGpsMulti - kGpsMultiMinus + 5 : kGpsMulti - kGpsMultiMinus + 6),
+          mZeroDiff(layered ? 5 : 6),
+          mIc(32, 9) {
+        mTime[0] = static_cast<std::int64_t>(first);
+    }
+
+    std::uint64_t read(ArithmeticDecoder& dec) {
+        // A switch to another sequence re-reads; bounded because each switch is one symbol.
+        for (int guard = 0; guard < 64; ++guard) {
+            if (step(dec)) break;
+        }
+        return static_cast<std::uint64_t>(mTime[mLast]);
+    }
+
+  private:
+    // One coded step; false when it only switched the sequence and the time is still to come.
+    bool step(ArithmeticDecoder& dec) {
+        if (mDiff[mLast] == 0) {
+            const std::int32_t multi = static_cast<std::int32_t>(dec.decodeSymbol(mZeroDiff));
+            const std::int32_t small = mLayered ? 0 : 1;  // "fits 32 bits"
+            if (multi == small) {
+                mDiff[mLast] = mIc.decompress(dec, 0, 0);
+                mTime[mLast] += mDiff[mLast];
+                mExtreme[mLast] = 0;
+            } else if (multi == small + 1) {
+                full(dec);
+            } else if (multi > small + 1) {
+                mLast = (mLast + static_cast<std::uint32_t>(multi - small - 1)) & 3;
+                return false;
+            }
+            return true;
+        }
+        std::int32_t multi = static_cast<std::int32_t>(dec.decodeSymbol(mMulti));
+        if (multi == 1) {
+            mTime[mLast] += mIc.decompress(dec, mDiff[mLast], 1);
+            mExtreme[mLast] = 0;
+        } else if (multi < mCodeFull - (mLayered ? 0 : 1)) {
+            // version 2 keeps one code (511) for "unchanged"; version 3 has none.
+            std::int32_t diff;
+            const std::int32_t last = mDiff[mLast];
+            if (multi == 0) {
+                diff = mIc.decompress(dec, 0, 7);
+                extreme(diff);
+            } else if (multi < kGpsMulti) {
+                diff = mIc.decompress(dec, mul(multi, last), multi < 10 ? 2 : 3);
+            } else if (multi == kGpsMulti) {
+                diff = mIc.decompress(dec, mul(kGpsMulti, last), 4);
+                extreme(diff);
+            } else {
+                multi = kGpsMulti - multi;
+                if (multi > kGpsMultiMinus) {
+                    diff = mIc.decompress(dec, mul(multi, last), 5);
+                } else {
+                    diff = mIc.decompress(dec, mul(kGpsMultiMinus, last), 6);
+                    extreme(diff);
+                }
+            }
+            mTime[mLast] += diff;
+        } else if (multi == mCodeFull) {
+            full(dec);
+        } else if (multi > mCodeFull) {
+            mLast = (mLast + static_cast<std::uint32_t>(multi - mCodeFull)) & 3;
+            return false;
+        }
+        return true;
+    }
+    static std::int32_t mul(std::int32_t a, std::int32_t b) {
+        return static_cast<std::int32_t>(static_cast<std::uint32_t>(a) *
+                                         static_cast<std::uint32_t>(b));
+    }
+    void extreme(std::int32_t diff) {
+        if (++mExtreme[mLast] > 3) {
+            mDiff[mLast] = diff;
+            mExtreme[mLast] = 0;
+        }
+    }
+    // A new sequence: the upper 32 bits predicted from the current one, the lower ones raw.
+    void full(ArithmeticDecoder& dec) {
+        mNext = (mNext + 1) & 3;
+        const auto upper = static_cast<std::uint32_t>(mIc.decompress(
+            dec, static_cast<std::int32_t>(static_cast<std::uint64_t>(mTime[mLast]) >> 32), 8));
+        const std::uint64_t t = (static_cast<std::uint64_t>(upper) << 32) | dec.readInt();
+        mTime[mNext] = static_cast<std::int64_t>(t);
+        mLast = mNext;
+        mDiff[mLast] = 0;
+        mExtreme[mLast] = 0;
+    }
+
+    bool mLayered;
+    std::int32_t mCodeFull;
+    SymbolModel mMulti, mZeroDiff;
+    IntegerDecompressor mIc;
+    std::uint32_t mLast = 0, mNext = 0;
+    std::array<std::int64_t, 4> mTime{};
+    std::array<std::int32_t, 4> mDiff{};
+    std::array<std::int32_t, 4> mExtreme{};
+};
+
+/** RGB as LASzip codes it: which bytes changed, low and high bytes of red, green and blue each
+ *  predicted from the last colour plus red's change. Shared by RGB12 v2 and the RGB layer. */
+class RgbDecoder {
+  public:
+    explicit RgbDecoder(const unsigned char* first) : mByteUsed(128) {
+        for (auto& m : mDiff) m.init(256);
+        std::memcpy(mLast.data(), first, 6);
+    }
+    void read(ArithmeticDecoder& dec, unsigned char* item) {
+        std::array<std::uint16_t, 3> c{};
+        const std::uint32_t sym = dec.decodeSymbol(mByteUsed);
+        const auto& l = mLast;
+        auto corr = [&](int i) { return static_cast<std::int32_t>(dec.decodeSymbol(mDiff[i])); };
+        c[0] = (sym & 1) ? fold(corr(0) + (l[0] & 0xFF)) : (l[0] & 0xFF);
+        c[0] |= (sym & 2) ? static_cast<std::uint16_t>(fold(corr(1) + (l[0] >> 8)) << 8)
+                          : (l[0] & 0xFF00);
+        if (sym & (1 << 6)) {
+            std::int32_t diff = (c[0] & 0xFF) - (l[0] & 0xFF);
+            c[1] = (sym & 4) ? fold(corr(2) + clamp255(diff + (l[1] & 0xFF))) : (l[1] & 0xFF);
+            if (sym & 16) {
+                const std::int32_t k = corr(4);
+                diff = (diff + ((c[1] & 0xFF) - (l[1] & 0xFF))) / 2;
+                c[2] = fold(k + clamp255(diff + (l[2] & 0xFF)));
+            } else {
+                c[2] = l[2] & 0xFF;
+            }
+            diff = (c[0] >> 8) - (l[0] >> 8);
+            c[1] |=
+                (sym & 8)
+                    ? static_cast<std::uint16_t>(fold(corr(3) + clamp255(diff + (l[1] >> 8))) << 8)
+                    : (l[1] & 0xFF00);
+            if (sym & 32) {
+                const std::int32_t k = corr(5);
+                diff = (diff + ((c[1] >> 8) - (l[1] >> 8))) / 2;
+                c[2] |= static_cast<std::uint16_t>(fold(k + clamp255(diff + (l[2] >> 8))) << 8);
+            } else {
+                c[2] |= l[2] & 0xFF00;
+            }
+        } else {
+            c[1] = c[2] = c[0];
+        }
+        mLast = c;
+        std::memcpy(item, c.data(), 6);
+    }
+    const unsigned char* last() const {
+        return reinterpret_cast<const unsigned char*>(mLast.data());
+    }
+
+  private:
+    SymbolModel mByteUsed;
+    std::array<SymbolModel, 6> mDiff;
+    std::array<std::uint16_t, 3> mLast{};
+};
+
+// ---------------------------------------------------------------------------------------------
+// Point-wise items (version 2)
+
+class PointwiseItem {
+  public:
+    virtual ~PointwiseItem() = default;
+    virtual void read(ArithmeticDecoder& dec, unsigned char* item) = 0;
+};
+
+/** X, Y, Z, intensity, return and class bytes, scan angle, user data, point source (20 bytes). */
+class Point10v2 final : public PointwiseItem {
+  public:
+    explicit Point10v2(const unsigned char* first)
+        : mChanged(64), mIntensity(16, 4), mPointSource(16), mDx(32, 2), mDy(32, 22), mZ(32, 20) {
+        mScanAngle[0].init(256);
+        mScanAngle[1].init(256);
+        std::memcpy(mLast.data(), first, 20);
+        mLast[12] = mLast[13] = 0;  // intensity is predicted from zero, not from the raw point
+    }
+
+    void read(ArithmeticDecoder& dec, unsigned char* item) override {
+        unsigned char* l = mLast.data();
+        const std::uint32_t changed = dec.decodeSymbol(mChanged);
+        std::uint32_t r, n, m, lv;
+        auto contexts = [&] {
+            r = l[14] & 7;
+            n = (l[14] >> 3) & 7;
+            m = kReturnMap[n][r];
+            lv = returnLevel(n, r, 7);
+        };
+        if (changed) {
+            if (changed & 32)
+                l[14] = static_cast<unsigned char>(dec.decodeSymbol(lazy(mBitByte, l[14])));
+            contexts();
+            if (changed & 16) {
+                const auto v = static_cast<std::uint16_t>(
+                    mIntensity.decompress(dec, mLastIntensity[m], m < 3 ? m : 3));
+                mLastIntensity[m] = v;
+                store(l + 12, v);
+            } else {
+                store(l + 12, mLastIntensity[m]);
+            }
+            if (changed & 8)
+                l[15] = static_cast<unsigned char>(dec.decodeSymbol(lazy(mClass, l[15])));
+            if (changed & 4) {
+                const std::uint32_t dir = (l[14] >> 6) & 1;
+                l[16] = fold(static_cast<std::int32_t>(dec.decodeSymbol(mScanAngle[dir])) + l[16]);
+            }
+            if (changed & 2)
+                l[17] = static_cast<unsigned char>(dec.decodeSymbol(lazy(mUserData, l[17])));
+            if (changed & 1) {
+                const auto v = static_cast<std::uint16_t>(
+                    mPointSource.decompress(dec, load<std::uint16_t>(l + 18)));
+                store(l + 18, v);
+            }
+        } else {
+            contexts();
+        }
+        const std::int32_t dx = mDx.decompress(dec, mXDiff[m].get(), n == 1);
+        store(l, static_cast<std::int32_t>(static_cast<std::uint32_t>(load<std::int32_t>(l)) +
+                                           static_cast<std::uint32_t>(dx)));
+        mXDiff[m].add(dx);
+        const std::int32_t dy =
+            mDy.decompress(dec, mYDiff[m].get(), (n == 1) + kContext(mDx.k(), 20));
+        store(l + 4,
+              static_cast<std::int32_t>(static_cast<std::uint32_t>(load<std::int32_t>(l + 4)) +
+                                        static_cast<std::uint32_t>(dy)));
+        mYDiff[m].add(dy);
+        const std::int32_t z =
+            mZ.decompress(dec, mLastHeight[lv], (n == 1) + kContext((mDx.k() + mDy.k()) / 2, 18));
+        store(l + 8, z);
+        mLastHeight[lv] = z;
+        std::memcpy(item, l, 20);
+    }
+
+  private:
+    // Byte models per previous byte value, made on first use (most files use a handful).
+    static SymbolModel& lazy(std::array<std::unique_ptr<SymbolModel>, 256>& models, unsigned v) {
+        auto& m = models[v];
+        if (!m) m = std::make_unique<SymbolModel>(256);
+        return *m;
+    }
+
+    std::array<unsigned char, 20> mLast{};
+    std::array<std::uint16_t, 16> mLastIntensity{};
+    std::array<Median5, 16> mXDiff, mYDiff;
+    std::array<std::int32_t, 8> mLastHeight{};
+    SymbolModel mChanged;
+    std::array<SymbolModel, 2> mScanAngle;
+    std::array<std::unique_ptr<SymbolModel>, 256> mBitByte, mClass, mUserData;
+    IntegerDecompressor mIntensity, mPointSource, mDx, mDy, mZ;
+};
+
+class GpsTime11v2 final : public PointwiseItem {
+  public:
+    explicit GpsTime11v2(const unsigned char* first) : mGps(false, load<std::uint64_t>(first)) {}
+    void read(ArithmeticDecoder& dec, unsigned char* item) override { store(item, mGps.read(dec)); }
+
+  private:
+    GpsTimeDecoder mGps;
+};
+
+class Rgb12v2 final : public PointwiseItem {
+  public:
+    explicit Rgb12v2(const unsigned char* first) : mRgb(first) {}
+    void read(ArithmeticDecoder& dec, unsigned char* item) override { mRgb.read(dec, item); }
+
+  private:
+    RgbDecoder mRgb;
+};
+
+/** Extra bytes: each byte the last value plus a coded difference. */
+class Byte10v2 final : public PointwiseItem {
+  public:
+    Byte10v2(const unsigned char* first, std::size_t n) : mLast(first, first + n), mModels(n) {
+        for (auto& m : mModels) m.init(256);
+    }
+    void read(ArithmeticDecoder& dec, unsigned char* item) override {
+        for (std::size_t i = 0; i < mLast.size(); ++i) {
+            mLast[i] = fold(mLast[i] + static_cast<std::int32_t>(dec.decodeSymbol(mModels[i])));
+            item[i] = mLast[i];
+        }
+    }
+
+  private:
+    std::vector<unsigned char> mLast;
+    std::vector<SymbolModel> mModels;
+};
+
+std::string decodePointwise(const Laszip& laszip, std::size_t recordLength,
+                            const unsigned char* data, std::size_t size, std::size_t points,
+                            unsigned char* out) {
+    if (size < recordLength) return "the chunk is shorter than its first, raw point";
+    std::memcpy(out, data, recordLength);
+    if (points == 1) return {};
+    std::vector<std::unique_ptr<PointwiseItem>> items;
+    std::vector<std::size_t> offsets;
+    std::size_t at = 0;
+    for (const Item& it : laszip.items) {
+        const unsigned char* first = out + at;
+        switch (it.type) {
+            case kItemPoint10:
+                items.push_back(std::make_unique<Point10v2>(first));
+                break;
+            case kItemGpsTime11:
+                items.push_back(std::make_unique<GpsTime11v2>(first));
+                break;
+            case kItemRgb12:
+                items.push_back(std::make_unique<Rgb12v2>(first));
+                break;
+            default:
+                items.push_back(std::make_unique<Byte10v2>(first, it.size));
+                break;
+        }
+        offsets.push_back(at);
+        at += it.size;
+    }
+    ArithmeticDecoder dec(data + recordLength, size - recordLength);
+    for (std::size_t p = 1; p < points; ++p) {
+        unsigned char* rec = out + p * recordLength;
+        for (std::size_t i = 0; i < items.size(); ++i) items[i]->read(dec, rec + offsets[i]);
+    }
+    if (dec.overrun()) return "compressed data ends before the chunk's last point";
+    return {};
+}
+
+// ---------------------------------------------------------------------------------------------
+// Layered items (version 3)
+
+/** The fields of a LAS 1.4 point record (formats 6-10, first 30 bytes) as the layers code them. */
+struct Point14 {
+    std::int32_t x = 0, y = 0, z = 0;
+    std::uint16_t intensity = 0;
+    std::uint32_t returnNumber = 0, numberOfReturns = 0;
+    std::uint32_t classFlags = 0, scannerChannel = 0, scanDirection = 0, edge = 0;
+    std::uint32_t classification = 0, userData = 0;
+    std::int16_t scanAngle = 0;
+    std::uint16_t pointSource = 0;
+    std::uint64_t gpsTime = 0;
+    bool gpsTimeChanged = false;
+
+    static Point14 parse(const unsigned char* r) {
+        Point14 p;
+        p.x = load<std::int32_t>(r);
+        p.y = load<std::int32_t>(r + 4);
+        p.z = load<std::int32_t>(r + 8);
+        p.intensity = load<std::uint16_t>(r + 12);
+        p.returnNumber = r[14] & 15;
+        p.numberOfReturns = r[14] >> 4;
+        p.classFlags = r[15] & 15;
+        p.scannerChannel = (r[15] >> 4) & 3;
+        p.scanDirection = (r[15] >> 6) & 1;
+        p.edge = r[15] >> 7;
+        p.classification = r[16];
+        p.userData = r[17];
+        p.scanAngle = load<std::int16_t>(r + 18);
+        p.pointSource = load<std::uint16_t>(r + 20);
+        p.gpsTime = load<std::uint64_t>(r + 22);
+        return p;
+    }
+    void write(unsigned char* r) const {
+        store(r, x);
+        store(r + 4, y);
+        store(r + 8, z);
+        store(r + 12, intensity);
+        r[14] = static_cast<unsigned char>((returnNumber & 15) | (numberOfReturns << 4));
+        r[15] = static_cast<unsigned char>(classFlags | (scannerChannel << 4) |
+                                           (scanDirection << 6) | (edge << 7));
+        r[16] = static_cast<unsigned char>(classification);
+        r[17] = static_cast<unsigned char>(userData);
+        store(r + 18, scanAngle);
+        store(r + 20, pointSource);
+        store(r + 22, gpsTime);
+    }
+};
+
+/** One layer: its bytes and a decoder over them, live only when the layer has bytes. */
+struct Layer {
+    const unsigned char* data = nullptr;
+    std::uint32_t size = 0;
+    ArithmeticDecoder dec;
+    bool live() const { return size != 0; }
+    void start() {
+        if (size) dec.init(data, size);
+    }
+};
+
+/** The models of one scanner channel: a channel's points predict only from that channel. */
+struct Point14Context {
+    explicit Point14Context(const Point14& from)
+        : last(from),
+          scannerChannel(3),
+          returnNumberGpsSame(13),
+          dx(32, 2),
+          dy(32, 22),
+          dz(32, 20),
+          intensity(16, 4),
+          scanAngle(16, 2),
+          pointSource(16),
+          gps(true, from.gpsTime) {
+        for (auto& m : changed) m.init(128);
+        lastIntensity.fill(from.intensity);
+        lastZ.fill(from.z);
+        last.gpsTimeChanged = false;
+    }
+
+    Point14 last;
+    std::array<std::uint16_t, 8> lastIntensity{};
+    std::array<Median5, 12> xDiff, yDiff;
+    std::array<std::int32_t, 8> lastZ{};
+    std::array<SymbolModel, 8> changed;
+    SymbolModel scannerChannel, returnNumberGpsSame;
+    std::array<std::unique_ptr<SymbolModel>, 16> numberOfReturns, returnNumber;
+    IntegerDecompressor dx, dy, dz;
+    std::array<std::unique_ptr<SymbolModel>, 64> classification, flags, userData;
+    IntegerDecompressor intensity, scanAngle, pointSource;
+    GpsTimeDecoder gps;
+};
+
+SymbolModel& lazyModel(std::unique_ptr<SymbolModel>& m, std::uint32_t symbols) {
+    if (!m) m = std::make_unique<SymbolModel>(symbols);
+    return *m;
+}
+
+/** POINT14 v3: nine layers (returns and XY, Z, class, flags, intensity, scan angle, user data,
+ *  point source, GPS time). Sets the scanner channel context the other items follow. */
+class Point14v3 {
+  public:
+    static constexpr int kLayers = 9;
+    enum { kXY, kZ, kClass, kFlags, kIntensity, kScanAngle, kUserData, kPointSource, kGps };
+
+    std::array<Layer, kLayers> layers;
+
+    void start(const unsigned char* first) {
+        for (Layer& l : layers) l.start();
+        const Point14 p = Point14::parse(first);
+        mCurrent = p.scannerChannel;
+        mContexts[mCurrent].emplace(p);
+    }
+    std::uint32_t channel() const { return mCurrent; }
+
+    void read(unsigned char* item) {
+        ArithmeticDecoder& dec = layers[kXY].dec;
+        Point14Context* c = &*mContexts[mCurrent];
+        Point14* l = &c->last;
+        // Context from the last point: first (1) / last (2) return, and whether its time changed.
+        std::uint32_t lpr = (l->returnNumber == 1 ? 1 : 0) +
+                            (l->returnNumber >= l->numberOfReturns ? 2 : 0) +
+                            (l->gpsTimeChanged ? 4 : 0);
+        const std::uint32_t changed = dec.decodeSymbol(c->changed[lpr]);
+        if (changed & (1 << 6)) {
+            const std::uint32_t diff = dec.decodeSymbol(c->scannerChannel);
+            const std::uint32_t channel = (mCurrent + diff + 1) % 4;
+            if (!mContexts[channel]) mContexts[channel].emplace(*l);
+            mCurrent = channel;
+            c = &*mContexts[mCurrent];
+            l = &c->last;
+            l->scannerChannel = channel;
+        }
+        const bool pointSourceChanged = (changed & (1 << 5)) != 0;
+        const bool gpsChanged = (changed & (1 << 4)) != 0;
+        const bool scanAngleChanged = (changed & (1 << 3)) != 0;
+
+        const std::uint32_t lastN = l->numberOfReturns;
+        const std::uint32_t lastR = l->returnNumber;
+        std::uint32_t n = lastN;
+        if (changed & (1 << 2)) {
+            n = dec.decodeSymbol(lazyModel(c->numberOfReturns[lastN], 16));
+            l->numberOfReturns = n;
+        }
+        std::uint32_t r = lastR;
+        switch (changed & 3) {
+            case 0:
+                break;
+            case 1:
+                r = (lastR + 1) % 16;
+                break;
+            case 2:
+                r = (lastR + 15) % 16;
+                break;
+            default:
+                if (gpsChanged)
+                    r = dec.decodeSymbol(lazyModel(c->returnNumber[lastR], 16));
+                else
+                    r = (lastR + dec.decodeSymbol(c->returnNumberGpsSame) + 2) % 16;
+        }
+        l->returnNumber = r;
+
+        const std::uint32_t m = kReturnMap6[n][r];
+        const std::uint32_t lv = returnLevel(n, r, 7);
+        const std::uint32_t cpr = (r == 1 ? 2 : 0) + (r >= n ? 1 : 0);
+        const std::uint32_t xy = (m << 1) | (gpsChanged ? 1 : 0);
+
+        const std::int32_t dx = c->dx.decompress(dec, c->xDiff[xy].get(), n == 1);
+        l->x = static_cast<std::int32_t>(static_cast<std::uint32_t>(l->x) +
+                                         static_cast<std::uint32_t>(dx));
+        c->xDiff[xy].add(dx);
+        const std::int32_t dy =
+            c->dy.decompress(dec, c->yDiff[xy].get(), (n == 1) + kContext(c->dx.k(), 20));
+        l->y = static_cast<std::int32_t>(static_cast<std::uint32_t>(l->y) +
+                                         static_cast<std::uint32_t>(dy));
+        c->yDiff[xy].add(dy);
+
+        if (layers[kZ].live()) {
+            const std::uint32_t k = (c->dx.k() + c->dy.k()) / 2;
+            l->z = c->dz.decompress(layers[kZ].dec, c->lastZ[lv], (n == 1) + kContext(k, 18));
+            c->lastZ[lv] = l->z;
+        }
+        if (layers[kClass].live()) {
+            const std::uint32_t ccc = ((l->classification & 0x1F) << 1) + (cpr == 3 ? 1 : 0);
+            l->classification =
+                layers[kClass].dec.decodeSymbol(lazyModel(c->classification[ccc], 256));
+        }
+        if (layers[kFlags].live()) {
+            const std::uint32_t lastFlags =
+                (l->edge << 5) | (l->scanDirection << 4) | l->classFlags;
+            const std::uint32_t f =
+                layers[kFlags].dec.decodeSymbol(lazyModel(c->flags[lastFlags], 64));
+            l->edge = (f >> 5) & 1;
+            l->scanDirection = (f >> 4) & 1;
+            l->classFlags = f & 0x0F;
+        }
+        if (layers[kIntensity].live()) {
+            const std::uint32_t at = (cpr << 1) | (gpsChanged ? 1 : 0);
+            const auto v = static_cast<std::uint16_t>(
+                c->intensity.decompress(layers[kIntensity].dec, c->lastIntensity[at], cpr));
+            c->lastIntensity[at] = v;
+            l->intensity = v;
+        }
+        if (layers[kScanAngle].live() && scanAngleChanged)
+            l->scanAngle = static_cast<std::int16_t>(
+                c->scanAngle.decompress(layers[kScanAngle].dec, l->scanAngle, gpsChanged));
+        if (layers[kUserData].live())
+            l->userData =
+                layers[kUserData].dec.decodeSymbol(lazyModel(c->userData[l->userData / 4], 256));
+        if (layers[kPointSource].live() && pointSourceChanged)
+            l->pointSource = static_cast<std::uint16_t>(
+                c->pointSource.decompress(layers[kPointSource].dec, l->pointSource));
+        if (layers[kGps].live() && gpsChanged) l->gpsTime = c->gps.read(layers[kGps].dec);
+
+        l->write(item);
+        l->gpsTimeChanged = gpsChanged;
+    }
+
+  private:
+    std::array<std::optional<Point14Context>, 4> mContexts;
+    std::uint32_t mCurrent = 0;
+};
+
+/** RGB14 / RGBNIR14 v3: colour (and NIR) layers, with one model set per scanner channel. */
+class Rgb14v3 {
+  public:
+    explicit Rgb14v3(bool nir) : mNir(nir) {}
+    Layer rgb, nir;
+
+    void start(const unsigned char* first, std::uint32_t channel) {
+        rgb.start();
+        nir.start();
+        mCurrent = channel;
+        mContexts[channel].emplace(first, mNir);
+    }
+    void read(unsigned char* item, std::uint32_t channel) {
+        if (channel != mCurrent) {
+            if (!mContexts[channel]) {
+                const std::array<unsigned char, 8> from = mContexts[mCurrent]->lastBytes();
+                mContexts[channel].emplace(from.data(), mNir);
+            }
+            mCurrent = channel;
+        }
+        Context& c = *mContexts[mCurrent];
+        if (rgb.live())
+            c.rgb.read(rgb.dec, item);
+        else
+            std::memcpy(item, c.rgb.last(), 6);
+        if (!mNir) return;
+        if (nir.live()) {
+            const std::uint32_t sym = nir.dec.decodeSymbol(c.nirUsed);
+            std::uint16_t v =
+                (sym & 1) ? fold(static_cast<std::int32_t>(nir.dec.decodeSymbol(c.nirDiff[0])) +
+                                 (c.lastNir & 0xFF))
+                          : (c.lastNir & 0xFF);
+            v |= (sym & 2)
+                     ? static_cast<std::uint16_t>(
+                           fold(static_cast<std::int32_t>(nir.dec.decodeSymbol(c.nirDiff[1])) +
+                                (c.lastNir >> 8))
+                           << 8)
+                     : (c.lastNir & 0xFF00);
+            c.lastNir = v;
+        }
+        store(item + 6, c.lastNir);
+    }
+
+  private:
+    struct Context {
+        Context(const unsigned char* first, bool withNir)
+            : rgb(first), nirUsed(4), lastNir(withNir ? load<std::uint16_t>(first + 6) : 0) {
+            nirDiff[0].init(256);
+            nirDiff[1].init(256);
+        }
+        std::array<unsigned char, 8> lastBytes() const {
+            std::array<unsigned char, 8> b{};
+            std::memcpy(b.data(), rgb.last(), 6);
+            store(b.data() + 6, lastNir);
+            return b;
+        }
+        RgbDecoder rgb;
+        SymbolModel nirUsed;
+        std::array<SymbolModel, 2> nirDiff;
+        std::uint16_t lastNir;
+    };
+    bool mNir;
+    std::array<std::optional<Context>, 4> mContexts;
+    std::uint32_t mCurrent = 0;
+};
+
+/** BYTE14 v3: each extra byte its own layer. */
+class Byte14v3 {
+  public:
+    explicit Byte14v3(std::size_t n) : layers(n), mN(n) {}
+    std::vector<Layer> layers;
+
+    void start(const unsigned char* first, std::uint32_t channel) {
+        for (Layer& l : layers) l.start();
+        mCurrent = channel;
+        mContexts[channel].emplace(first, mN);
+    }
+    void read(unsigned char* item, std::uint32_t channel) {
+        if (channel != mCurrent) {
+            if (!mContexts[channel]) {
+                const std::vector<unsigned char> from = mContexts[mCurrent]->last;
+                mContexts[channel].emplace(from.data(), mN);
+            }
+            mCurrent = channel;
+        }
+        Context& c = *mContexts[mCurrent];
+        for (std::size_t i = 0; i < mN; ++i) {
+            if (layers[i].live())
+                c.last[i] = fold(
+                    c.last[i] + static_cast<std::int32_t>(layers[i].dec.decodeSymbol(c.models[i])));
+            item[i] = c.last[i];
+        }
+    }
+
+  private:
+    struct Context {
+        Context(const unsigned char* first, std::size_t n) : last(first, first + n), models(n) {
+            for (auto& m : models) m.init(256);
+        }
+        std::vector<unsigned char> last;
+        std::vector<SymbolModel> models;
+    };
+    std::size_t mN;
+    std::array<std::optional<Context>, 4> mContexts;
+    std::uint32_t mCurrent = 0;
+};
+
+std::string decodeLayered(const Laszip& laszip, std::size_t recordLength, const unsigned char* data,
+                          std::size_t size, std::size_t points, unsigned char* out) {
+    if (size < recordLength) return "the chunk is shorter than its first, raw point";
+    std::memcpy(out, data, recordLength);
+    std::size_t at = recordLength;
+    auto u32 = [&](std::uint32_t& v) {
+        if (size - at < 4) return false;
+        v = load<std::uint32_t>(data + at);
+        at += 4;
+        return true;
+    };
+    std::uint32_t count = 0;
+    if (!u32(count)) return "the chunk ends inside its point count";
+    if (count != points)
+        return "the chunk says it holds " + std::to_string(count) + " points, the chunk table " +
+               std::to_string(points);
+
+    // Layer sizes of every item, in item order, then the layers' bytes in the same order.
+    Point14v3 point;
+    std::optional<Rgb14v3> rgb;
+    std::optional<Byte14v3> extra;
+    std::vector<Layer*> all;
+    for (const Item& it : laszip.items) {
+        if (it.type == kItemPoint14) {
+            for (Layer& l : point.layers) all.push_back(&l);
+        } else if (it.type == kItemRgb14 || it.type == kItemRgbNir14) {
+            rgb.emplace(it.type == kItemRgbNir14);
+            all.push_back(&rgb->rgb);
+            if (it.type == kItemRgbNir14) all.push_back(&rgb->nir);
+        } else {
+            extra.emplace(it.size);
+            for (Layer& l : extra->layers) all.push_back(&l);
+        }
+    }
+    for (Layer* l : all)
+        if (!u32(l->size)) return "the chunk ends inside its table of layer sizes";
+    for (std::size_t i = 0; i < all.size(); ++i) {
+        if (all[i]->size > size - at)
+            return "layer " + std::to_string(i) + " (" + std::to_string(all[i]->size) +
+                   " bytes) runs past the end of the chunk";
+        all[i]->data = data + at;
+        at += all[i]->size;
+    }
+    if (points == 1) return {};
+    if (!point.layers[Point14v3::kXY].live()) return "the chunk has no coordinate layer";
+
+    // Item offsets: POINT14 always first (30 bytes), then colour, then extra bytes.
+    std::size_t rgbAt = 0, extraAt = 0, off = 0;
+    for (const Item& it : laszip.items) {
+        if (it.type == kItemRgb14 || it.type == kItemRgbNir14) rgbAt = off;
+        if (it.type == kItemByte14) extraAt = off;
+        off += it.size;
+    }
+    point.start(out);
+    if (rgb) rgb->start(out + rgbAt, point.channel());
+    if (extra) extra->start(out + extraAt, point.channel());
+    for (std::size_t p = 1; p < points; ++p) {
+        unsigned char* rec = out + p * recordLength;
+        point.read(rec);
+        if (rgb) rgb->read(rec + rgbAt, point.channel());
+        if (extra) extra->read(rec + extraAt, point.channel());
+    }
+    for (std::size_t i = 0; i < all.size(); ++i)
+        if (all[i]->live() && all[i]->dec.overrun())
+            return "layer " + std::to_string(i) + " ends before the chunk's last point";
+    return {};
+}
+
+}  // namespace
+
+std::string itemName(std::uint16_t type) {
+    switch (type) {
+        case kItemByte:
+            return "BYTE";
+        case kItemPoint10:
+            return "POINT10";
+        case kItemGpsTime11:
+            return "GPSTIME11";
+        case kItemRgb12:
+            return "RGB12";
+        case kItemWavePacket13:
+            return "WAVEPACKET13";
+        case kItemPoint14:
+            return "POINT14";
+        case kItemRgb14:
+            return "RGB14";
+        case kItemRgbNir14:
+            return "RGBNIR14";
+        case kItemWavePacket14:
+            return "WAVEPACKET14";
+        case kItemByte14:
+            return "BYTE14";
+        default:
+            return "item type " + std::to_string(type);
+    }
+}
+
+std::string parseLaszip(const unsigned char* data, std::size_t size, Laszip& out) {
+    constexpr std::size_t kFixed = 34;
+    if (size < kFixed)
+        return "LASzip VLR of " + std::to_string(size) + " bytes is shorter than its " +
+               std::to_string(kFixed) + "-byte fixed part";
+    out.compressor = load<std::uint16_t>(data);
+    out.coder = load<std::uint16_t>(data + 2);
+    out.versionMajor = data[4];
+    out.versionMinor = data[5];
+    out.versionRevision = load<std::uint16_t>(data + 6);
+    out.options = load<std::uint32_t>(data + 8);
+    out.chunkSize = load<std::uint32_t>(data + 12);
+    const std::size_t count = load<std::uint16_t>(data + 32);
+    if (size < kFixed + 6 * count)
+        return "LASzip VLR lists " + std::to_string(count) + " items but holds " +
+               std::to_string(size) + " bytes (" + std::to_string(kFixed + 6 * count) + " needed)";
+    out.items.clear();
+    for (std::size_t i = 0; i < count; ++i) {
+        const unsigned char* p = data + kFixed + 6 * i;
+        out.items.push_back(
+            {load<std::uint16_t>(p), load<std::uint16_t>(p + 2), load<std::uint16_t>(p + 4)});
+    }
+    return {};
+}
+
+std::string checkSupported(const Laszip& laszip, std::size_t recordLength) {
+    if (laszip.coder != 0)
+        return "LASzip coder " + std::to_string(laszip.coder) +
+               " is unknown (0, arithmetic, is defined)";
+    const bool layered = laszip.compressor == kCompressorLayeredChunked;
+    if (laszip.compressor != kCompressorPointwiseChunked && !layered) {
+        if (laszip.compressor == kCompressorPointwise)
+            return "LASzip compressor 1 (point-wise without chunks, LASzip 1.x) is not supported "
+                   "(yet)";
+        return "LASzip compressor " + std::to_string(laszip.compressor) + " is unknown";
+    }
+    if (laszip.items.empty()) return "LASzip VLR lists no items";
+    std::size_t total = 0;
+    for (std::size_t i = 0; i < laszip.items.size(); ++i) {
+        const Item& it = laszip.items[i];
+        const std::string name = itemName(it.type) + " version " + std::to_string(it.version);
+        total += it.size;
+        std::size_t want = 0;
+        bool ok = false;
+        switch (it.type) {
+            case kItemPoint10:
+                want = 20, ok = !layered && i == 0 && it.version == 2;
+                break;
+            case kItemGpsTime11:
+                want = 8, ok = !layered && it.version == 2;
+                break;
+            case kItemRgb12:
+                want = 6, ok = !layered && it.version == 2;
+                break;
+            case kItemByte:
+                ok = !layered && it.version == 2 && it.size > 0;
+                break;
+            case kItemPoint14:
+                want = 30, ok = layered && i == 0 && it.version == 3;
+                break;
+            case kItemRgb14:
+                want = 6, ok = layered && it.version == 3;
+                break;
+            case kItemRgbNir14:
+                want = 8, ok = layered && it.version == 3;
+                break;
+            case kItemByte14:
+                ok = layered && it.version == 3 && it.size > 0;
+                break;
+            default:
+                break;
+        }
+        if (!ok) {
+            if (it.version < 2 && !layered)
+                return "LASzip item " + name + " (LASzip 1.x) is not supported (yet)";
+            return "LASzip item " + name + (i == 0 ? "" : " at position " + std::to_string(i)) +
+                   " is not supported with compressor " + std::to_string(laszip.compressor) +
+                   " (yet)";
+        }
+        if (want && it.size != want)
+            return "LASzip item " + name + " has size " + std::to_string(it.size) + ", not " +
+                   std::to_string(want);
+    }
+    if (total != recordLength)
+        return "LASzip items cover " + std::to_string(total) + " bytes of the " +
+               std::to_string(recordLength) + "-byte point record";
+    return {};
+}
+
+std::string decodeChunk(const Laszip& laszip, std::size_t recordLength, const unsigned char* data,
+                        std::size_t size, std::size_t points, unsigned char* out) {
+    if (laszip.compressor == kCompressorLayeredChunked)
+        return decodeLayered(laszip, recordLength, data, size, points, out);
+    return decodePointwise(laszip, recordLength, data, size, points, out);
+}
+
+}  // namespace pcvr::cloud::detail::laz

@@ -1,0 +1,317 @@
+#pragma once
+// The entropy decoder of LASzip (LAZ), written from its public description: a 32-bit range
+// (arithmetic) decoder after Amir Said's FastAC, adaptive bit and symbol models, and the integer
+// decompressor that codes a corrector to a prediction as a bit-length class plus low bits.
+// Everything here works on one in-memory buffer; reading past its end yields zeros and sets
+// overrun(), which the callers turn into a "damaged chunk" error.
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace pcvr::cloud::detail::laz {
+
+inline constexpr std::uint32_t kMinLength = 0x01000000u;  // renormalise below 2^24
+inline constexpr std::uint32_t kMaxLength = 0xFFFFFFFFu;
+inline constexpr int kBitLengthShift = 13;  // bit model probabilities in 1/2^13
+inline constexpr std::uint32_t kBitMaxCount = 1u << kBitLengthShift;
+inline constexpr int kSymbolLengthShift = 15;  // symbol model distributions in 1/2^15
+inline constexpr std::uint32_t kSymbolMaxCount = 1u << kSymbolLengthShift;
+
+/** Adaptive binary model: counts zeros, re-estimates the probability on a growing cycle. */
+class BitModel {
+  public:
+    BitModel() { reset(); }
+    void reset() {
+        mBit0Count = 1;
+        mBitCount = 2;
+        mBit0Prob = 1u << (kBitLengthShift - 1);
+        mUpdateCycle = mBitsUntilUpdate = 4;
+    }
+
+  private:
+    friend class ArithmeticDecoder;
+    void update() {
+        if ((mBitCount += mUpdateCycle) > kBitMaxCount) {
+            mBitCount = (mBitCount + 1) >> 1;
+            mBit0Count = (mBit0Count + 1) >> 1;
+            if (mBit0Count == mBitCount) ++mBitCount;
+        }
+        const std::uint32_t scale = 0x80000000u / mBitCount;
+        mBit0Prob = (mBit0Count * scale) >> (31 - kBitLengthShift);
+        mUpdateCycle = (5 * mUpdateCycle) >> 2;
+        if (mUpdateCycle > 64) mUpdateCycle = 64;
+        mBitsUntilUpdate = mUpdateCycle;
+    }
+
+    std::uint32_t mBit0Count, mBitCount, mBit0Prob, mUpdateCycle, mBitsUntilUpdate;
+};
+
+/** Adaptive model over symbols 0..n-1; models of more than 16 symbols keep a lookup table that
+ *  narrows the search for the decoded symbol. */
+class SymbolModel {
+  public:
+    explicit SymbolModel(std::uint32_t symbols = 2) { init(symbols); }
+    void init(std::uint32_t symbols) {
+        mSymbols = symbols;
+        mLastSymbol = symbols - 1;
+        if (symbols > 16) {
+            std::uint32_t tableBits = 3;
+            while (symbols > (1u << (tableBits + 2))) ++tableBits;
+            mTableSize = 1u << tableBits;
+            mTableShift = kSymbolLengthShift - tableBits;
+            mTable.assign(mTableSize + 2, 0);
+        } else {
+            mTableSize = mTableShift = 0;
+            mTable.clear();
+        }
+        mDistribution.assign(symbols, 0);
+        mCount.assign(symbols, 1);
+        mTotalCount = 0;
+        mUpdateCycle = symbols;
+        update();
+        mSymbolsUntilUpdate = mUpdateCycle = (symbols + 6) >> 1;
+    }
+    std::uint32_t symbols() const { return mSymbols; }
+
+  private:
+    friend class ArithmeticDecoder;
+    void update() {
+        if ((mTotalCount += mUpdateCycle) > kSymbolMaxCount) {
+            mTotalCount = 0;
+            for (std::uint32_t& c : mCount) mTotalCount += (c = (c + 1) >> 1);
+        }
+        const std::uint32_t scale = 0x80000000u / mTotalCount;
+        std::uint32_t sum = 0;
+        if (mTableSize == 0) {
+            for (std::uint32_t k = 0; k < mSymbols; ++k) {
+                mDistribution[k] = (scale * sum) >> (31 - kSymbolLengthShift);
+                sum += mCount[k];
+            }
+        } else {
+            std::uint32_t s = 0;
+            for (std::uint32_t k = 0; k < mSymbols; ++k) {
+                mDistribution[k] = (scale * sum) >> (31 - kSymbolLengthShift);
+                sum += mCount[k];
+                const std::uint32_t w = mDistribution[k] >> mTableShift;
+                while (s < w) mTable[++s] = k - 1;
+            }
+            mTable[0] = 0;
+            while (s <= mTableSize) mTable[++s] = mSymbols - 1;
+        }
+        mUpdateCycle = (5 * mUpdateCycle) >> 2;
+        const std::uint32_t maxCycle = (mSymbols + 6) << 3;
+        if (mUpdateCycle > maxCycle) mUpdateCycle = maxCycle;
+        mSymbolsUntilUpdate = mUpdateCycle;
+    }
+
+    std::vector<std::uint32_t> mDistribution, mCount, mTable;
+    std::uint32_t mSymbols = 0, mLastSymbol = 0, mTableSize = 0, mTableShift = 0;
+    std::uint32_t mTotalCount = 0, mUpdateCycle = 0, mSymbolsUntilUpdate = 0;
+};
+
+/** Range decoder over [data, data + size). */
+class ArithmeticDecoder {
+  public:
+    ArithmeticDecoder() = default;
+    ArithmeticDecoder(const unsigned char* data, std::size_t size) { init(data, size); }
+
+    /** Starts decoding at data: the first four bytes seed the value. */
+    void init(const unsigned char* data, std::size_t size) {
+        mAt = data;
+        mEnd = data + size;
+        mOverrun = 0;
+        mLength = kMaxLength;
+        mValue = 0;
+        for (int i = 0; i < 4; ++i) mValue = (mValue << 8) | byte();
+    }
+    /** True when decoding needed bytes past the end of the buffer (a damaged or cut stream). */
+    bool overrun() const { return mOverrun != 0; }
+
+    std::uint32_t decodeBit(BitModel& m) {
+        const std::uint32_t x = m.mBit0Prob * (mLength >> kBitLengthShift);
+        std::uint32_t sym;
+        if (mValue < x) {
+            sym = 0;
+            mLength = x;
+            ++m.mBit0Count;
+        } else {
+            sym = 1;
+            mValue -= x;
+            mLength -= x;
+        }
+        if (mLength < kMinLength) renormalise();
+        if (--m.mBitsUntilUpdate == 0) m.update();
+        return sym;
+    }
+
+    std::uint32_t decodeSymbol(SymbolModel& m) {
+        std::uint32_t sym, x, y = mLength;
+        if (m.mTableSize) {
+            mLength >>= kSymbolLengthShift;
+            const std::uint32_t dv = mValue / mLength;
+            std::uint32_t t = dv >> m.mTableShift;
+            if (t > m.mTableSize) t = m.mTableSize;  // only on damaged input
+            sym = m.mTable[t];
+            std::uint32_t n = m.mTable[t + 1] + 1;
+            while (n > sym + 1) {
+                const std::uint32_t k = (sym + n) >> 1;
+                if (m.mDistribution[k] > dv)
+                    n = k;
+                else
+                    sym = k;
+            }
+            x = m.mDistribution[sym] * mLength;
+            if (sym != m.mLastSymbol) y = m.mDistribution[sym + 1] * mLength;
+        } else {
+            x = sym = 0;
+            mLength >>= kSymbolLengthShift;
+            std::uint32_t n = m.mSymbols;
+            std::uint32_t k = n >> 1;
+            do {
+                const std::uint32_t z = mLength * m.mDistribution[k];
+                if (z > mValue) {
+                    n = k;
+                    y = z;
+                } else {
+                    sym = k;
+                    x = z;
+                }
+            } while ((k = (sym + n) >> 1) != sym);
+        }
+        mValue -= x;
+        mLength = y - x;
+        if (mLength < kMinLength) renormalise();
+        ++m.mCount[sym];
+        if (--m.mSymbolsUntilUpdate == 0) m.update();
+        return sym;
+    }
+
+    /** bits (1-32) raw bits, most significant part first for more than 19. */
+    std::uint32_t readBits(std::uint32_t bits) {
+        if (bits > 19) {
+            const std::uint32_t lower = readShort();
+            const std::uint32_t upper = readBits(bits - 16);
+            return (upper << 16) | lower;
+        }
+        mLength >>= bits;
+        const std::uint32_t sym = mValue / mLength;
+        mValue -= mLength * sym;
+        if (mLength < kMinLength) renormalise();
+        return sym;
+    }
+    std::uint32_t readShort() {
+        mLength >>= 16;
+        const std::uint32_t sym = mValue / mLength;
+        mValue -= mLength * sym;
+        if (mLength < kMinLength) renormalise();
+        return sym & 0xFFFFu;
+    }
+    std::uint32_t readInt() {
+        const std::uint32_t lower = readShort();
+        const std::uint32_t upper = readShort();
+        return (upper << 16) | lower;
+    }
+
+  private:
+    std::uint32_t byte() {
+        if (mAt < mEnd) return *mAt++;
+        ++mOverrun;
+        return 0;
+    }
+    void renormalise() {
+        do {
+            mValue = (mValue << 8) | byte();
+        } while ((mLength <<= 8) < kMinLength);
+    }
+
+    const unsigned char* mAt = nullptr;
+    const unsigned char* mEnd = nullptr;
+    std::uint32_t mOverrun = 0;
+    std::uint32_t mValue = 0;
+    std::uint32_t mLength = kMaxLength;
+};
+
+/** Decodes integers as prediction + corrector. The corrector's bit length k (0-32) is coded with
+ *  a per-context model; its value with a model per k (up to bitsHigh bits) plus raw low bits.
+ *  k of the last call (k()) is context for the coordinates that follow it. */
+class IntegerDecompressor {
+  public:
+    IntegerDecompressor() = default;
+    explicit IntegerDecompressor(std::uint32_t bits, std::uint32_t contexts = 1,
+                                 std::uint32_t bitsHigh = 8, std::uint32_t range = 0) {
+        init(bits, contexts, bitsHigh, range);
+    }
+
+    void init(std::uint32_t bits, std::uint32_t contexts, std::uint32_t bitsHigh = 8,
+              std::uint32_t range = 0) {
+        mBitsHigh = bitsHigh;
+        if (range) {
+            mCorrBits = 0;
+            mCorrRange = range;
+            while (range) {
+                range >>= 1;
+                ++mCorrBits;
+            }
+            if (mCorrRange == (1u << (mCorrBits - 1))) --mCorrBits;
+            mCorrMin = -static_cast<std::int32_t>(mCorrRange / 2);
+        } else if (bits && bits < 32) {
+            mCorrBits = bits;
+            mCorrRange = 1u << bits;
+            mCorrMin = -static_cast<std::int32_t>(mCorrRange / 2);
+        } else {
+            mCorrBits = 32;
+            mCorrRange = 0;
+            mCorrMin = INT32_MIN;
+        }
+        mBits.assign(contexts, SymbolModel(mCorrBits + 1));
+        mCorrector0.reset();
+        mCorrector.clear();
+        mCorrector.reserve(mCorrBits + 1);
+        mCorrector.emplace_back(2);  // unused slot: k = 0 codes through the bit model
+        for (std::uint32_t i = 1; i <= mCorrBits; ++i)
+            mCorrector.emplace_back(i <= mBitsHigh ? (1u << i) : (1u << mBitsHigh));
+        mK = 0;
+    }
+
+    std::int32_t decompress(ArithmeticDecoder& dec, std::int32_t pred, std::uint32_t context = 0) {
+        std::uint32_t real = static_cast<std::uint32_t>(pred) +
+                             static_cast<std::uint32_t>(readCorrector(dec, mBits[context]));
+        // Wrap into the corrector's range (no-op for 32 bits, where the range is 0).
+        if (static_cast<std::int32_t>(real) < 0)
+            real += mCorrRange;
+        else if (real >= mCorrRange)
+            real -= mCorrRange;
+        return static_cast<std::int32_t>(real);
+    }
+    std::uint32_t k() const { return mK; }
+
+  private:
+    std::int32_t readCorrector(ArithmeticDecoder& dec, SymbolModel& bitsModel) {
+        mK = dec.decodeSymbol(bitsModel);
+        if (mK == 0) return static_cast<std::int32_t>(dec.decodeBit(mCorrector0));
+        if (mK >= 32) return mCorrMin;
+        std::int64_t c;
+        if (mK <= mBitsHigh) {
+            c = dec.decodeSymbol(mCorrector[mK]);
+        } else {
+            const std::uint32_t low = mK - mBitsHigh;
+            c = dec.decodeSymbol(mCorrector[mK]);
+            c = (c << low) | dec.readBits(low);
+        }
+        // Values 2^(k-1) .. 2^k - 1 stand for themselves + 1; smaller ones for negatives.
+        if (c >= (std::int64_t{1} << (mK - 1)))
+            c += 1;
+        else
+            c -= (std::int64_t{1} << mK) - 1;
+        return static_cast<std::int32_t>(c);
+    }
+
+    std::vector<SymbolModel> mBits;
+    BitModel mCorrector0;
+    std::vector<SymbolModel> mCorrector;
+    std::uint32_t mBitsHigh = 8, mCorrBits = 0, mCorrRange = 0, mK = 0;
+    std::int32_t mCorrMin = 0;
+};
+
+}  // namespace pcvr::cloud::detail::laz

@@ -1,0 +1,609 @@
+// LAZ (LASzip-compressed LAS 1.0-1.4) and COPC reader. The LAS header is validated as the LAS
+// reader does; the LASzip VLR names the codec and the chunk size; the chunk table (found through
+// the 8 bytes at the start of the point data) gives each chunk's bytes and, for variable chunks,
+// its points. Chunks are read in file order and decoded ahead on worker threads, then turned into
+// PointChunks with the same attribute rules as uncompressed LAS.
+
+#include "cloud/io/detail/LasFormat.h"
+#include "cloud/io/detail/LazCodec.h"
+#include "cloud/io/detail/LazDecoder.h"
+#include "cloud/io/detail/Readers.h"
+#include "core/Log.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <deque>
+#include <fstream>
+#include <future>
+#include <memory>
+#include <optional>
+#include <string>
+#include <system_error>
+#include <thread>
+#include <vector>
+
+namespace pcvr::cloud::detail {
+namespace {
+
+using las::load;
+using las::toString;
+
+// A chunk's decoded records are held whole; a chunk table claiming more points per chunk than
+// this is taken as damaged rather than allocated (writers use 50,000; COPC nodes a few 100,000).
+constexpr std::uint64_t kMaxChunkPoints = std::uint64_t{1} << 24;
+constexpr char kCopcUserId[] = "copc";
+constexpr std::uint16_t kCopcInfoId = 1;
+constexpr std::uint16_t kCopcHierarchyId = 1000;
+constexpr std::size_t kCopcInfoSize = 160;
+constexpr std::size_t kCopcEntrySize = 32;
+
+struct Chunk {
+    std::uint64_t offset = 0;  ///< first byte in the file
+    std::uint64_t bytes = 0;
+    std::uint64_t points = 0;
+};
+
+struct LazLayout {
+    las::PointLayout fields{};
+    std::size_t recordLength = 0;
+    std::uint64_t count = 0;
+    glm::dvec3 scale{1.0};
+    glm::dvec3 offset{0.0};
+};
+
+bool readAt(std::ifstream& in, std::uint64_t offset, unsigned char* dst, std::size_t size) {
+    in.clear();
+    in.seekg(static_cast<std::streamoff>(offset));
+    in.read(reinterpret_cast<char*>(dst), static_cast<std::streamsize>(size));
+    return static_cast<std::size_t>(in.gcount()) == size;
+}
+
+bool userIdIs(const unsigned char* userId, const char* id) {
+    char buf[17] = {};
+    std::memcpy(buf, userId, 16);
+    return std::strcmp(buf, id) == 0;
+}
+
+/** Decoded records of one chunk, or why it could not be decoded. */
+struct Decoded {
+    std::vector<unsigned char> records;
+    std::string error;
+};
+
+Decoded decode(const laz::Laszip& laszip, std::size_t recordLength,
+               std::vector<unsigned char> bytes, std::uint64_t points) {
+    Decoded d;
+    d.records.resize(static_cast<std::size_t>(points) * recordLength);
+    d.error = laz::decodeChunk(laszip, recordLength, bytes.data(), bytes.size(),
+                               static_cast<std::size_t>(points), d.records.data());
+    return d;
+}
+
+class LazReader final : public PointReader {
+  public:
+    LazReader(std::string name, std::ifstream in, CloudHeader header, LazLayout layout,
+              laz::Laszip laszip, std::vector<Chunk> chunks, unsigned threads)
+        : mName(std::move(name)),
+          mIn(std::move(in)),
+          mHeader(std::move(header)),
+          mLayout(layout),
+          mLaszip(std::move(laszip)),
+          mChunks(std::move(chunks)),
+          mThreads(threads) {}
+
+    ~LazReader() override {
+        for (auto& f : mPending) f.wait();
+    }
+
+    const CloudHeader& header() const override { return mHeader; }
+
+    Result<std::size_t> read(PointChunk& out, std::size_t maxPoints) override {
+        if (mError) return *mError;
+        out.reset(mHeader.attributes);
+        std::size_t done = 0;
+        while (done < maxPoints) {
+            if (mAt == mRecordsPoints) {
+                if (mNextChunk == mChunks.size()) break;
+                if (auto e = nextChunk()) {
+                    mError = *e;
+                    return *mError;
+                }
+                continue;
+            }
+            const std::size_t n = std::min<std::size_t>(maxPoints - done, mRecordsPoints - mAt);
+            append(out, mAt, n);
+            mAt += n;
+            done += n;
+        }
+        return done;
+    }
+
+  private:
+    // Starts decoding chunks ahead until `mThreads` are in flight, then takes the oldest.
+    std::optional<Error> nextChunk() {
+        while (mPending.size() < std::max(1u, mThreads) && mIssued < mChunks.size()) {
+            const Chunk& c = mChunks[mIssued];
+            std::vector<unsigned char> bytes(static_cast<std::size_t>(c.bytes));
+            if (!readAt(mIn, c.offset, bytes.data(), bytes.size()))
+                return badInputAt(mName, c.offset,
+                                  "chunk " + std::to_string(mIssued) + " of " +
+                                      std::to_string(mChunks.size()) +
+                                      ": the file ends inside the chunk (truncated?)");
+            if (mThreads <= 1) {
+                std::promise<Decoded> p;
+                p.set_value(decode(mLaszip, mLayout.recordLength, std::move(bytes), c.points));
+                mPending.push_back(p.get_future());
+            } else {
+                mPending.push_back(std::async(std::launch::async, decode, std::cref(mLaszip),
+                                              mLayout.recordLength, std::move(bytes), c.points));
+            }
+            ++mIssued;
+        }
+        Decoded d = mPending.front().get();
+        mPending.pop_front();
+        const std::size_t index = mNextChunk++;
+        if (!d.error.empty())
+            return badInputAt(mName, mChunks[index].offset,
+                              "chunk " + std::to_string(index) + " of " +
+                                  std::to_string(mChunks.size()) + " is damaged: " + d.error);
+        mRecords = std::move(d.records);
+        mRecordsPoints = static_cast<std::size_t>(mChunks[index].points);
+        mAt = 0;
+        return std::nullopt;
+    }
+
+    // Records [from, from + n) of the current chunk onto the end of out, with the LAS reader's
+    // attribute rules (legacy class byte without its flags, 4-bit returns in formats 6-10).
+    void append(PointChunk& out, std::size_t from, std::size_t n) const {
+        const std::size_t at = out.size();
+        const std::size_t size = at + n;
+        out.position.resize(size);
+        out.intensity.resize(size);
+        out.returnNumber.resize(size);
+        out.numberOfReturns.resize(size);
+        out.classification.resize(size);
+        const las::PointLayout& f = mLayout.fields;
+        if (f.gpsTime >= 0) out.gpsTime.resize(size);
+        if (f.rgb >= 0) out.rgb.resize(size);
+        if (f.nir >= 0) out.nir.resize(size);
+        const std::size_t stride = mLayout.recordLength;
+        const unsigned char* base = mRecords.data() + from * stride;
+        const glm::dvec3 s = mLayout.scale;
+        const glm::dvec3 o = mLayout.offset;
+        for (std::size_t i = 0; i < n; ++i) {
+            const unsigned char* r = base + i * stride;
+            std::int32_t xyz[3];
+            std::memcpy(xyz, r, sizeof xyz);
+            out.position[at + i] =
+                glm::dvec3(xyz[0] * s.x + o.x, xyz[1] * s.y + o.y, xyz[2] * s.z + o.z);
+            out.intensity[at + i] = load<std::uint16_t>(r + las::kIntensity);
+            if (f.extended) {
+                out.returnNumber[at + i] = r[las::kReturnByte] & 0x0F;
+                out.numberOfReturns[at + i] = r[las::kReturnByte] >> 4;
+                out.classification[at + i] = r[las::kExtendedClassification];
+            } else {
+                out.returnNumber[at + i] = r[las::kReturnByte] & 0x07;
+                out.numberOfReturns[at + i] = (r[las::kReturnByte] >> 3) & 0x07;
+                out.classification[at + i] = r[las::kLegacyClassification] & 0x1F;
+            }
+            if (f.gpsTime >= 0) out.gpsTime[at + i] = load<double>(r + f.gpsTime);
+            if (f.rgb >= 0) {
+                std::uint16_t c[3];
+                std::memcpy(c, r + f.rgb, sizeof c);
+                out.rgb[at + i] = glm::u16vec3(c[0], c[1], c[2]);
+            }
+            if (f.nir >= 0) out.nir[at + i] = load<std::uint16_t>(r + f.nir);
+        }
+    }
+
+    std::string mName;
+    std::ifstream mIn;
+    CloudHeader mHeader;
+    LazLayout mLayout;
+    laz::Laszip mLaszip;
+    std::vector<Chunk> mChunks;
+    unsigned mThreads;
+    std::deque<std::future<Decoded>> mPending;
+    std::size_t mIssued = 0;     // chunks read from the file and handed to a decoder
+    std::size_t mNextChunk = 0;  // chunks taken from mPending
+    std::vector<unsigned char> mRecords;
+    std::size_t mRecordsPoints = 0;
+    std::size_t mAt = 0;
+    std::optional<Error> mError;
+};
+
+/** What the VLRs (and EVLRs) hold that the reader needs. */
+struct Vlrs {
+    std::optional<laz::Laszip> laszip;
+    std::uint64_t laszipAt = 0;
+    bool crs = false;
+    std::optional<CopcInfo> copc;
+    std::uint64_t copcAt = 0;
+};
+
+bool isProjection(const unsigned char* h) {
+    const auto id = load<std::uint16_t>(h + las::kVlrRecordId);
+    return userIdIs(h + las::kVlrUserId, las::kProjectionUserId) &&
+           (id == las::kGeoKeyDirectoryId || id == las::kWktId);
+}
+
+Result<Vlrs> readVlrs(std::ifstream& in, const std::string& name, std::uint64_t headerSize,
+                      std::uint32_t vlrCount, std::uint64_t pointOffset) {
+    Vlrs v;
+    std::uint64_t at = headerSize;
+    for (std::uint32_t i = 0; i < vlrCount; ++i) {
+        std::array<unsigned char, las::kVlrHeaderSize> h{};
+        if (at + h.size() > pointOffset || !readAt(in, at, h.data(), h.size())) {
+            if (v.laszip) {
+                logWarn(name + ": byte " + std::to_string(at) + ": VLR " + std::to_string(i) +
+                        " of " + std::to_string(vlrCount) +
+                        " runs past the point data; ignoring the rest");
+                break;
+            }
+            return badInputAt(name, at,
+                              "VLR " + std::to_string(i) + " of " + std::to_string(vlrCount) +
+                                  " runs past the point data, before the LASzip VLR was found");
+        }
+        const auto id = load<std::uint16_t>(h.data() + las::kVlrRecordId);
+        const std::size_t length = load<std::uint16_t>(h.data() + las::kVlrLength);
+        const std::uint64_t body = at + h.size();
+        v.crs = v.crs || isProjection(h.data());
+        const bool laszip =
+            userIdIs(h.data() + las::kVlrUserId, laz::kLaszipUserId) && id == laz::kLaszipRecordId;
+        const bool copc = userIdIs(h.data() + las::kVlrUserId, kCopcUserId) && id == kCopcInfoId;
+        if (laszip || copc) {
+            if (body + length > pointOffset)
+                return badInputAt(name, at + las::kVlrLength,
+                                  std::string(laszip ? "LASzip" : "COPC info") + " VLR of " +
+                                      std::to_string(length) + " bytes runs past the point data");
+            std::vector<unsigned char> data(length);
+            if (!readAt(in, body, data.data(), data.size()))
+                return Error{ErrorKind::Other, name, "", "read error in a VLR"};
+            if (laszip) {
+                laz::Laszip z;
+                const std::string e = laz::parseLaszip(data.data(), data.size(), z);
+                if (!e.empty()) return badInputAt(name, body, e);
+                v.laszip = std::move(z);
+                v.laszipAt = body;
+            } else {
+                if (length < kCopcInfoSize)
+                    return badInputAt(name, at + las::kVlrLength,
+                                      "COPC info VLR of " + std::to_string(length) +
+                                          " bytes is shorter than its 160 bytes");
+                CopcInfo c;
+                const unsigned char* p = data.data();
+                c.center = {load<double>(p), load<double>(p + 8), load<double>(p + 16)};
+                c.halfSize = load<double>(p + 24);
+                c.spacing = load<double>(p + 32);
+                c.rootHierarchyOffset = load<std::uint64_t>(p + 40);
+                c.rootHierarchySize = load<std::uint64_t>(p + 48);
+                c.gpsTimeMin = load<double>(p + 56);
+                c.gpsTimeMax = load<double>(p + 64);
+                v.copc = c;
+                v.copcAt = body;
+            }
+        }
+        at = body + length;
+    }
+    return v;
+}
+
+// The EVLRs only matter for a CRS (WKT); a broken chain is warned about, as the LAS reader does.
+bool findCrsInEvlrs(std::ifstream& in, const std::string& name, std::uint64_t start,
+                    std::uint32_t count, std::uint64_t fileSize) {
+    std::uint64_t at = start;
+    for (std::uint32_t i = 0; i < count; ++i) {
+        std::array<unsigned char, las::kEvlrHeaderSize> h{};
+        if (at > fileSize || fileSize - at < h.size() || !readAt(in, at, h.data(), h.size())) {
+            logWarn(name + ": byte " + std::to_string(at) + ": EVLR " + std::to_string(i) + " of " +
+                    std::to_string(count) + " runs past the end of the file; ignoring the rest");
+            return false;
+        }
+        if (isProjection(h.data())) return true;
+        const auto length = load<std::uint64_t>(h.data() + las::kVlrLength);
+        if (length > fileSize) break;
+        at += h.size() + length;
+    }
+    return false;
+}
+
+// Walks the COPC hierarchy from its root page: entries (level, x, y, z, offset, bytes, points)
+// whose point count -1 links a child page. Pages must lie inside the file and are visited once.
+Status summariseCopc(std::ifstream& in, const std::string& name, std::uint64_t fileSize,
+                     CopcInfo& c) {
+    std::vector<std::pair<std::uint64_t, std::uint64_t>> pages{
+        {c.rootHierarchyOffset, c.rootHierarchySize}};
+    std::vector<std::uint64_t> seen;
+    while (!pages.empty()) {
+        const auto [offset, size] = pages.back();
+        pages.pop_back();
+        if (std::find(seen.begin(), seen.end(), offset) != seen.end()) continue;
+        seen.push_back(offset);
+        if (offset > fileSize || size > fileSize - offset || size % kCopcEntrySize != 0)
+            return badInputAt(name, offset,
+                              "COPC hierarchy page of " + std::to_string(size) +
+                                  " bytes does not fit the file or is not a whole number of "
+                                  "32-byte entries");
+        std::vector<unsigned char> page(static_cast<std::size_t>(size));
+        if (!readAt(in, offset, page.data(), page.size()))
+            return Error{ErrorKind::Other, name, "", "read error in the COPC hierarchy"};
+        ++c.hierarchyPages;
+        for (std::size_t e = 0; e < page.size(); e += kCopcEntrySize) {
+            const unsigned char* p = page.data() + e;
+            const auto level = load<std::int32_t>(p);
+            const auto at = load<std::uint64_t>(p + 16);
+            const auto bytes = load<std::int32_t>(p + 24);
+            const auto points = load<std::int32_t>(p + 28);
+            if (points == -1) {
+                if (bytes < 0)
+                    return badInputAt(
+                        name, offset + e,
+                        "COPC hierarchy entry links a page of " + std::to_string(bytes) + " bytes");
+                pages.emplace_back(at, static_cast<std::uint64_t>(bytes));
+            } else if (points > 0) {
+                ++c.nodes;
+                c.nodePoints += static_cast<std::uint64_t>(points);
+                c.maxLevel = std::max(c.maxLevel, static_cast<int>(level));
+            }
+        }
+    }
+    return Ok{};
+}
+
+std::string versionString(const laz::Laszip& z) {
+    return std::to_string(z.versionMajor) + "." + std::to_string(z.versionMinor) + "r" +
+           std::to_string(z.versionRevision);
+}
+
+// The chunk table: u32 version (0), u32 chunk count, then per chunk its point count (variable
+// chunks only) and its byte count, each coded by one integer decompressor with the previous
+// chunk's value as prediction.
+Result<std::vector<Chunk>> readChunkTable(std::ifstream& in, const std::string& name,
+                                          std::uint64_t fileSize, std::uint64_t pointOffset,
+                                          const laz::Laszip& z, const LazLayout& layout) {
+    std::vector<Chunk> chunks;
+    if (layout.count == 0) return chunks;
+    unsigned char b8[8];
+    if (!readAt(in, pointOffset, b8, 8))
+        return badInputAt(name, pointOffset,
+                          "the file ends inside the chunk table offset at the start of the point "
+                          "data");
+    auto tableAt = load<std::int64_t>(b8);
+    const std::uint64_t chunksStart = pointOffset + 8;
+    if (tableAt == -1) {
+        // Written to a stream that could not seek back: the offset is the file's last 8 bytes.
+        if (fileSize < chunksStart + 8 || !readAt(in, fileSize - 8, b8, 8))
+            return badInputAt(name, fileSize, "no chunk table offset at the end of the file");
+        tableAt = load<std::int64_t>(b8);
+    }
+    if (tableAt < static_cast<std::int64_t>(chunksStart) ||
+        static_cast<std::uint64_t>(tableAt) + 8 > fileSize)
+        return badInputAt(name, pointOffset,
+                          "chunk table offset " + std::to_string(tableAt) +
+                              " lies outside the file's point data (" +
+                              std::to_string(chunksStart) + " to " + std::to_string(fileSize) +
+                              "; the file was truncated or its writer was interrupted)");
+    const auto table = static_cast<std::uint64_t>(tableAt);
+    unsigned char head[8];
+    if (!readAt(in, table, head, 8))
+        return badInputAt(name, table, "the file ends inside the chunk table");
+    const auto version = load<std::uint32_t>(head);
+    const auto count = load<std::uint32_t>(head + 4);
+    if (version != 0)
+        return badInputAt(name, table,
+                          "chunk table version " + std::to_string(version) + " is unknown (0 is)");
+    const bool variable = z.chunkSize == laz::kVariableChunkSize;
+    std::uint64_t expected = 0;
+    if (!variable) {
+        expected = (layout.count + z.chunkSize - 1) / z.chunkSize;
+        if (count != expected)
+            return badInputAt(name, table + 4,
+                              "chunk table lists " + std::to_string(count) + " chunks, but " +
+                                  std::to_string(layout.count) + " points in chunks of " +
+                                  std::to_string(z.chunkSize) + " make " +
+                                  std::to_string(expected));
+    } else if (count == 0 || count > layout.count) {
+        return badInputAt(name, table + 4,
+                          "chunk table lists " + std::to_string(count) + " chunks for " +
+                              std::to_string(layout.count) + " points");
+    }
+    // Each entry takes a few bytes at most; read no more than the table can need.
+    const std::uint64_t want = std::min<std::uint64_t>(fileSize - table - 8, 64 + 24ull * count);
+    std::vector<unsigned char> bytes(static_cast<std::size_t>(want));
+    if (!readAt(in, table + 8, bytes.data(), bytes.size()))
+        return Error{ErrorKind::Other, name, "", "read error in the chunk table"};
+    laz::ArithmeticDecoder dec(bytes.data(), bytes.size());
+    laz::IntegerDecompressor ic(32, 2);
+    chunks.resize(count);
+    std::uint32_t lastPoints = 0, lastBytes = 0;
+    std::uint64_t at = chunksStart, total = 0;
+    for (std::uint32_t i = 0; i < count; ++i) {
+        Chunk& c = chunks[i];
+        if (variable) {
+            lastPoints = static_cast<std::uint32_t>(
+                ic.decompress(dec, static_cast<std::int32_t>(lastPoints), 0));
+            c.points = lastPoints;
+        } else {
+            c.points = std::min<std::uint64_t>(z.chunkSize, layout.count - total);
+        }
+        lastBytes =
+            static_cast<std::uint32_t>(ic.decompress(dec, static_cast<std::int32_t>(lastBytes), 1));
+        c.bytes = lastBytes;
+        c.offset = at;
+        at += c.bytes;
+        total += c.points;
+        const std::string which =
+            "chunk table entry " + std::to_string(i) + " of " + std::to_string(count);
+        if (dec.overrun()) return badInputAt(name, table, which + ": the table is cut short");
+        if (c.points == 0 || c.points > kMaxChunkPoints)
+            return badInputAt(name, table,
+                              which + " gives chunk " + std::to_string(i) + " " +
+                                  std::to_string(c.points) + " points (1 to " +
+                                  std::to_string(kMaxChunkPoints) + " are readable)");
+        if (c.bytes < layout.recordLength || at > table)
+            return badInputAt(name, table,
+                              which + " gives chunk " + std::to_string(i) + " " +
+                                  std::to_string(c.bytes) + " bytes at byte " +
+                                  std::to_string(c.offset) +
+                                  ", which does not fit between the point data and the table at "
+                                  "byte " +
+                                  std::to_string(table));
+    }
+    if (total != layout.count)
+        return badInputAt(name, table,
+                          "chunk table counts " + std::to_string(total) + " points, the header " +
+                              std::to_string(layout.count));
+    return chunks;
+}
+
+}  // namespace
+
+Result<std::unique_ptr<PointReader>> openLaz(const std::filesystem::path& file, unsigned threads) {
+    const std::string name = file.string();
+    std::error_code ec;
+    const std::uint64_t fileSize = std::filesystem::file_size(file, ec);
+    if (ec) return Error{ErrorKind::BadInput, name, "", "cannot read file: " + ec.message()};
+    std::ifstream in(file, std::ios::binary);
+    if (!in) return Error{ErrorKind::BadInput, name, "", "cannot open file"};
+
+    std::array<unsigned char, las::kMaxHeaderSize> h{};
+    const std::size_t headBytes =
+        static_cast<std::size_t>(std::min<std::uint64_t>(fileSize, h.size()));
+    if (!readAt(in, 0, h.data(), headBytes))
+        return Error{ErrorKind::Other, name, "", "read error in the LAS header"};
+    if (fileSize < las::kHeaderSize12)
+        return badInputAt(name, fileSize,
+                          "file ends inside the LAS header (" + std::to_string(las::kHeaderSize12) +
+                              " bytes needed, " + std::to_string(fileSize) + " present)");
+    if (std::memcmp(h.data() + las::kSignature, "LASF", 4) != 0)
+        return badInputAt(name, las::kSignature, "not a LAZ file (no LASF signature)");
+    const int major = h[las::kVersionMajor];
+    const int minor = h[las::kVersionMinor];
+    if (major != 1 || minor > 4)
+        return badInputAt(name, las::kVersionMajor,
+                          "LAS version " + std::to_string(major) + "." + std::to_string(minor) +
+                              " is not supported (1.0-1.4 are)");
+    const std::string version = "1." + std::to_string(minor);
+    const std::size_t headerSize = load<std::uint16_t>(h.data() + las::kHeaderSize);
+    if (headerSize < las::minHeaderSize(minor) || headerSize > fileSize)
+        return badInputAt(name, las::kHeaderSize,
+                          "header size " + std::to_string(headerSize) + " does not fit LAS " +
+                              version + " (at least " + std::to_string(las::minHeaderSize(minor)) +
+                              ") and the file (" + std::to_string(fileSize) + " bytes)");
+    const std::uint64_t pointOffset = load<std::uint32_t>(h.data() + las::kOffsetToPoints);
+    if (pointOffset < headerSize || pointOffset > fileSize)
+        return badInputAt(name, las::kOffsetToPoints,
+                          "offset to point data " + std::to_string(pointOffset) +
+                              " lies outside the file after its " + std::to_string(headerSize) +
+                              "-byte header");
+    const std::uint8_t formatByte = h[las::kPointFormat];
+    if ((formatByte & 0xC0) == 0)
+        return badInputAt(name, las::kPointFormat,
+                          "point format byte " + std::to_string(formatByte) +
+                              " lacks the LAZ compression bit (an uncompressed LAS file named "
+                              ".laz?)");
+    const int format = formatByte & 0x3F;
+    if (format > las::kMaxPointFormat)
+        return badInputAt(
+            name, las::kPointFormat,
+            "unknown point data format " + std::to_string(format) + " (0-10 are defined)");
+    const las::PointLayout& fields = las::kLayouts[format];
+    const std::size_t recordLength = load<std::uint16_t>(h.data() + las::kRecordLength);
+    if (recordLength < static_cast<std::size_t>(fields.minRecordLength))
+        return badInputAt(name, las::kRecordLength,
+                          "point record length " + std::to_string(recordLength) +
+                              " is shorter than the " + std::to_string(fields.minRecordLength) +
+                              " bytes of point format " + std::to_string(format));
+
+    static const char* kAxes[] = {"x", "y", "z"};
+    LazLayout layout;
+    for (int a = 0; a < 3; ++a) {
+        const std::size_t at = las::kScale + 8 * static_cast<std::size_t>(a);
+        const double s = load<double>(h.data() + at);
+        if (!las::validScale(s))
+            return badInputAt(name, at,
+                              std::string(kAxes[a]) + " scale " + toString(s) +
+                                  " is not a usable scale (positive, 1e-12 to 1e6)");
+        layout.scale[a] = s;
+        const std::size_t oat = las::kOffset + 8 * static_cast<std::size_t>(a);
+        const double o = load<double>(h.data() + oat);
+        if (!las::validOffset(o))
+            return badInputAt(name, oat,
+                              std::string(kAxes[a]) + " offset " + toString(o) +
+                                  " is not finite or absurdly large (|offset| > 1e15)");
+        layout.offset[a] = o;
+    }
+    const std::uint64_t legacyCount = load<std::uint32_t>(h.data() + las::kLegacyCount);
+    std::uint64_t count = legacyCount;
+    if (minor >= 4) {
+        const auto count64 = load<std::uint64_t>(h.data() + las::kCount64);
+        if (count64 != 0 || legacyCount == 0) count = count64;
+    }
+    layout.fields = fields;
+    layout.recordLength = recordLength;
+    layout.count = count;
+
+    const std::uint32_t vlrCount = load<std::uint32_t>(h.data() + las::kVlrCount);
+    auto vlrs = readVlrs(in, name, headerSize, vlrCount, pointOffset);
+    if (!vlrs) return vlrs.error();
+    if (!vlrs->laszip)
+        return badInputAt(name, headerSize,
+                          "no LASzip VLR (user id \"laszip encoded\", record 22204) among the " +
+                              std::to_string(vlrCount) + " VLRs: not a LAZ file");
+    const laz::Laszip& z = *vlrs->laszip;
+    const std::string unsupported = laz::checkSupported(z, recordLength);
+    if (!unsupported.empty()) return badInputAt(name, vlrs->laszipAt, unsupported);
+    if (z.chunkSize == 0 ||
+        (z.chunkSize != laz::kVariableChunkSize && z.chunkSize > kMaxChunkPoints))
+        return badInputAt(name, vlrs->laszipAt + 12,
+                          "LASzip chunk size " + std::to_string(z.chunkSize) +
+                              " is not readable (1 to " + std::to_string(kMaxChunkPoints) +
+                              " points, or variable)");
+
+    auto chunks = readChunkTable(in, name, fileSize, pointOffset, z, layout);
+    if (!chunks) return chunks.error();
+
+    CloudHeader header;
+    header.format = "LAZ";
+    header.version = version;
+    header.pointFormat = format;
+    header.declaredPoints = count;
+    header.attributes = kIntensity | kReturnNumber | kNumberOfReturns | kClassification;
+    if (fields.gpsTime >= 0) header.attributes |= kGpsTime;
+    if (fields.rgb >= 0) header.attributes |= kRgb;
+    if (fields.nir >= 0) header.attributes |= kNir;
+    double b[6];
+    std::memcpy(b, h.data() + las::kBounds, sizeof b);
+    const bool boundsFinite = std::all_of(b, b + 6, [](double v) { return std::isfinite(v); });
+    if (boundsFinite && b[1] <= b[0] && b[3] <= b[2] && b[5] <= b[4])
+        header.headerBounds = Box3d{{b[1], b[3], b[5]}, {b[0], b[2], b[4]}};
+    const std::uint16_t encoding = load<std::uint16_t>(h.data() + las::kGlobalEncoding);
+    header.crs = (minor >= 4 && (encoding & las::kGlobalEncodingWkt) != 0) || vlrs->crs;
+    if (!header.crs && minor >= 4)
+        header.crs = findCrsInEvlrs(in, name, load<std::uint64_t>(h.data() + las::kEvlrStart),
+                                    load<std::uint32_t>(h.data() + las::kEvlrCount), fileSize);
+
+    LazInfo lazInfo;
+    lazInfo.compressor =
+        z.compressor == laz::kCompressorLayeredChunked ? "layered chunked" : "pointwise chunked";
+    lazInfo.laszipVersion = versionString(z);
+    lazInfo.chunkSize = z.chunkSize == laz::kVariableChunkSize ? 0 : z.chunkSize;
+    lazInfo.chunks = chunks->size();
+    for (const laz::Item& it : z.items)
+        lazInfo.items.push_back(laz::itemName(it.type) + " v" + std::to_string(it.version));
+    header.laz = std::move(lazInfo);
+    if (vlrs->copc) {
+        CopcInfo c = *vlrs->copc;
+        PCVR_TRY(summariseCopc(in, name, fileSize, c));
+        header.copc = c;
+    }
+    in.clear();
+
+    if (threads == 0) threads = std::clamp(std::thread::hardware_concurrency(), 1u, 8u);
+    return std::unique_ptr<PointReader>(std::make_unique<LazReader>(
+        name, std::move(in), std::move(header), layout, z, std::move(*chunks), threads));
+}
+
+}  // namespace pcvr::cloud::detail
