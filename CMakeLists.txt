@@ -47,6 +47,9 @@ add_subdirectory(shaders)
 add_subdirectory(scenes)
 pcvr_library(core glm::glm nlohmann_json::nlohmann_json Threads::Threads)
 pcvr_library(cloud/io pcvr::core)
+# E57's XML section is read through pugixml (libpugixml-dev).
+find_package(pugixml REQUIRED)
+target_link_libraries(pcvr_cloud_io PRIVATE pugixml::pugixml)
 pcvr_library(cloud/scan pcvr::cloud_io)
 pcvr_library(cloud/store pcvr::cloud_io)
 # RAII GL objects, below both hmd/ and render/; programs built from shaders embedded in pcvr_shaders.

@@ -20,6 +20,24 @@ json boxJson(const Box3d& b) {
     return {{"min", {b.min.x, b.min.y, b.min.z}}, {"max", {b.max.x, b.max.y, b.max.z}}};
 }
 
+json poseJson(const Pose& p) {
+    const glm::dquat& q = p.orientation;
+    return {{"rotation", {q.w, q.x, q.y, q.z}},
+            {"translation", {p.position.x, p.position.y, p.position.z}}};
+}
+
+// Scans of a file that holds several (E57): [] for the other formats.
+json scansJson(const std::vector<cloud::ScanHeader>& scans) {
+    json out = json::array();
+    for (const cloud::ScanHeader& s : scans)
+        out.push_back({{"name", s.name},
+                       {"declared_points", s.declaredPoints},
+                       {"coordinates", s.spherical ? "spherical" : "cartesian"},
+                       {"pose", poseJson(s.pose)},
+                       {"fields", s.fields}});
+    return out;
+}
+
 json infoJson(const cloud::CloudInfo& info) {
     const cloud::CloudHeader& h = info.header;
     json j;
@@ -34,12 +52,20 @@ json infoJson(const cloud::CloudInfo& info) {
     j["attributes"] = cloud::attributeNames(h.attributes);
     j["color_depth"] = info.colorDepth;
     j["crs"] = h.crs;
+    j["invalid_points"] = info.invalidPoints;
+    j["scans"] = scansJson(h.scans);
     return j;
 }
 
 std::string vec(const glm::dvec3& v) {
     std::ostringstream s;
     s << std::setprecision(17) << v.x << ", " << v.y << ", " << v.z;
+    return s.str();
+}
+
+std::string vec4(double w, double x, double y, double z) {
+    std::ostringstream s;
+    s << std::setprecision(17) << w << ", " << x << ", " << y << ", " << z;
     return s.str();
 }
 
@@ -67,6 +93,18 @@ void printText(const std::string& file, const cloud::CloudInfo& info) {
     for (const std::string& a : cloud::attributeNames(h.attributes)) std::cout << " " << a;
     std::cout << "\n  colour depth:  " << info.colorDepth << "\n";
     std::cout << "  CRS:           " << (h.crs ? "present" : "none") << "\n";
+    if (info.invalidPoints)
+        std::cout << "  invalid:       " << info.invalidPoints
+                  << " points the file marks invalid, left out\n";
+    if (!h.scans.empty()) std::cout << "  scans:         " << h.scans.size() << "\n";
+    for (std::size_t i = 0; i < h.scans.size(); ++i) {
+        const cloud::ScanHeader& s = h.scans[i];
+        const glm::dquat& q = s.pose.orientation;
+        std::cout << "    " << i << (s.name.empty() ? "" : " " + s.name) << ": " << s.declaredPoints
+                  << " records, " << (s.spherical ? "spherical" : "cartesian")
+                  << ", pose translation " << vec(s.pose.position) << ", rotation (w, x, y, z) "
+                  << vec4(q.w, q.x, q.y, q.z) << "\n";
+    }
 }
 
 // A store is described with the same keys as a point cloud file, plus its tree. Every node is
@@ -118,7 +156,8 @@ void addInfoCommand(CLI::App& app, int& exitCode) {
     auto* cmd = app.add_subcommand("info", "what a point cloud file holds");
     auto file = std::make_shared<std::string>();
     auto asJson = std::make_shared<bool>(false);
-    cmd->add_option("FILE", *file, "point cloud file (LAS, PLY, PTS, PTX, XYZ/CSV)")->required();
+    cmd->add_option("FILE", *file, "point cloud file (LAS, PLY, E57, PTS, PTX, XYZ/CSV)")
+        ->required();
     cmd->add_flag("--json", *asJson, "print a JSON object (a stable interface for scripts)");
     cmd->callback([&exitCode, file, asJson] {
         if (cloud::isStoreFile(*file)) {

@@ -33,8 +33,7 @@ Result<std::unique_ptr<PointReader>> openReader(const std::filesystem::path& fil
 
     const std::string ext = lowerExtension(file);
     if (ext == ".laz") return detail::openLaz(file);
-    if (head.rfind("ASTM-E57", 0) == 0 || ext == ".e57")
-        return badInput(name, "", "E57 is not supported (yet)");
+    if (head.rfind("ASTM-E57", 0) == 0 || ext == ".e57") return detail::openE57(file);
     if (head.rfind("LASF", 0) == 0) return detail::openLas(file);
     if (head.rfind("ply", 0) == 0) return detail::openPly(file);
     if (ext == ".las") return badInputAt(name, 0, "not a LAS file (no LASF signature)");
@@ -72,6 +71,7 @@ Result<CloudInfo> scanCloud(const std::filesystem::path& file) {
         }
         detected = std::max(detected, colorDepthOf(chunk));
     }
+    info.invalidPoints = (*reader)->invalidPoints();
     const bool hasColor = (info.header.attributes & kRgb) != 0;
     info.colorDepth = !hasColor                        ? 0
                       : info.header.declaredColorDepth ? info.header.declaredColorDepth

@@ -35,6 +35,15 @@ struct CopcInfo {
     int maxLevel = -1;                 ///< deepest octree level with points
 };
 
+/** One scan of a file that holds several, each in its own frame (E57 data3D entries). */
+struct ScanHeader {
+    std::string name;                  ///< as the file names it; may be empty
+    std::uint64_t declaredPoints = 0;  ///< records, invalid ones included
+    bool spherical = false;            ///< range/azimuth/elevation rather than x/y/z
+    Pose pose;                         ///< scan -> file coordinates, applied by the reader
+    std::vector<std::string> fields;   ///< the record's fields as the file names them
+};
+
 /** What a file says about itself before any point is read. */
 struct CloudHeader {
     std::string format;    ///< "LAS", "LAZ", "PLY", "PTS", "PTX", "XYZ", "CSV"
@@ -44,9 +53,10 @@ struct CloudHeader {
     std::optional<Box3d> headerBounds;            ///< the box the header states, if it states one
     std::uint32_t attributes = 0;  ///< Attribute bits every point of the file carries
     int declaredColorDepth = 0;    ///< 8 or 16 where the type says so (PLY uchar/ushort); 0: detect
-    bool crs = false;            ///< a coordinate reference system is present (LAS GeoTIFF/WKT VLR)
-    std::optional<LazInfo> laz;  ///< LAZ files only
-    std::optional<CopcInfo> copc;  ///< COPC files (LAZ with a COPC info VLR) only
+    bool crs = false;  ///< a coordinate reference system is present (LAS GeoTIFF/WKT VLR)
+    std::vector<ScanHeader> scans;  ///< E57: every scan in file order; empty for other formats
+    std::optional<LazInfo> laz;     ///< LAZ files only
+    std::optional<CopcInfo> copc;   ///< COPC files (LAZ with a COPC info VLR) only
 };
 
 /** Streams the points of one file in chunks of bounded size, so files larger than RAM can be read.
@@ -59,10 +69,12 @@ class PointReader {
      *  Returns how many were read; 0 means the end of the file. After an error the reader is
      *  unusable. */
     virtual Result<std::size_t> read(PointChunk& out, std::size_t maxPoints) = 0;
+    /** Points read so far that the file marks invalid (E57 invalid states) and read() left out. */
+    virtual std::uint64_t invalidPoints() const { return 0; }
 };
 
 /** Opens a point cloud file, choosing the reader by its first bytes and its extension.
- *  LAZ, E57 and unknown formats give a BadInput error saying they are not supported (yet). */
+ *  Unknown formats give a BadInput error saying they are not supported (yet). */
 Result<std::unique_ptr<PointReader>> openReader(const std::filesystem::path& file);
 
 /** What a full pass over a file finds. */
@@ -71,8 +83,9 @@ struct CloudInfo {
     std::uint64_t points = 0;  ///< points actually read
     Box3d bounds;              ///< from the points (empty if there are none)
     std::uint64_t pointsOutsideHeader =
-        0;               ///< points outside header.headerBounds (0 if none stated)
-    int colorDepth = 0;  ///< 0 (no colour), 8 or 16: declared, else detected
+        0;                            ///< points outside header.headerBounds (0 if none stated)
+    int colorDepth = 0;               ///< 0 (no colour), 8 or 16: declared, else detected
+    std::uint64_t invalidPoints = 0;  ///< left out as invalid by the file's own marks (E57)
 };
 
 /** Reads every point of a file once (in bounded chunks) and reports what it holds. */

@@ -53,13 +53,46 @@ TEST(CliInfo, HeaderBoxThatMissesPointsIsReported) {
     EXPECT_GT(j["points_outside_header"].get<int>(), 0);
 }
 
-TEST(CliInfo, UnsupportedAndMalformedInputExitWithTwo) {
-    const RunResult e57 = runPcvr({"info", sharedData("e57/bunnyDouble.e57").string()});
-    EXPECT_EQ(e57.exitCode, 2);
-    EXPECT_NE(e57.err.find("E57 is not supported (yet)"), std::string::npos) << e57.err;
-    EXPECT_TRUE(e57.out.empty());
+TEST(CliInfo, JsonDescribesAnE57File) {
+    const RunResult r =
+        runPcvr({"info", "--json", sharedData("e57/tinyCartesianFloatRgb.e57").string()});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    const json j = json::parse(r.out);
+    EXPECT_EQ(j["format"], "E57");
+    EXPECT_EQ(j["version"], "1.0");
+    EXPECT_EQ(j["points"], 2090);
+    EXPECT_EQ(j["declared_points"], 2090);
+    EXPECT_EQ(j["invalid_points"], 0);
+    EXPECT_EQ(j["color_depth"], 8);
+    EXPECT_EQ(j["attributes"], json::array({"rgb"}));
+    EXPECT_EQ(j["points_outside_header"], 0);
+    EXPECT_DOUBLE_EQ(j["bounds"]["max"][2].get<double>(), 298.53216552734375);
+    ASSERT_EQ(j["scans"].size(), 1u);
+    EXPECT_EQ(j["scans"][0]["name"], "exp2.fls.subsampled");
+    EXPECT_EQ(j["scans"][0]["declared_points"], 2090);
+    EXPECT_EQ(j["scans"][0]["coordinates"], "cartesian");
+    EXPECT_EQ(j["scans"][0]["pose"]["rotation"], json::array({1.0, 0.0, 0.0, 0.0}));
+    EXPECT_EQ(j["scans"][0]["fields"].size(), 6u);
 
+    const RunResult text = runPcvr({"info", sharedData("e57/bunnyInt32.e57").string()});
+    ASSERT_EQ(text.exitCode, 0) << text.err;
+    EXPECT_NE(text.out.find("format:        E57 1.0"), std::string::npos) << text.out;
+    EXPECT_NE(text.out.find("points:        30571"), std::string::npos) << text.out;
+    EXPECT_NE(text.out.find("0 bunny: 30571 records, cartesian"), std::string::npos) << text.out;
+}
+
+TEST(CliInfo, UnsupportedAndMalformedInputExitWithTwo) {
     const auto dir = scratchDir("cli_bad_input");
+    std::string e57 = readFile(sharedData("e57/bunnyDouble.e57"));
+    e57[5 * 1024 + 7] ^= 0x40;
+    writeFile(dir / "damaged.e57", e57);
+    const RunResult damaged = runPcvr({"info", (dir / "damaged.e57").string()});
+    EXPECT_EQ(damaged.exitCode, 2);
+    EXPECT_NE(damaged.err.find((dir / "damaged.e57").string() + ": page 5: checksum mismatch"),
+              std::string::npos)
+        << damaged.err;
+    EXPECT_TRUE(damaged.out.empty());
+
     const std::string las = readFile(sharedData("las/1.2-with-color.las"));
     writeFile(dir / "truncated.las", las.substr(0, 200));
     const RunResult t = runPcvr({"info", (dir / "truncated.las").string()});

@@ -10,6 +10,7 @@ Result<std::unique_ptr<PointReader>> openLas(const std::filesystem::path& file);
  *  1: on the calling thread). */
 Result<std::unique_ptr<PointReader>> openLaz(const std::filesystem::path& file,
                                              unsigned threads = 0);
+Result<std::unique_ptr<PointReader>> openE57(const std::filesystem::path& file);
 Result<std::unique_ptr<PointReader>> openPly(const std::filesystem::path& file);
 Result<std::unique_ptr<PointReader>> openPts(const std::filesystem::path& file);
 Result<std::unique_ptr<PointReader>> openPtx(const std::filesystem::path& file);
