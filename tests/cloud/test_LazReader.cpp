@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <random>
 #include <tuple>
@@ -40,10 +41,11 @@ std::string original(const char* name) {
 
 /** Point i of a chunk as one comparable tuple of every attribute. */
 auto pointOf(const PointChunk& c, std::size_t i) {
-    return std::make_tuple(
-        c.position[i].x, c.position[i].y, c.position[i].z, c.intensity[i], c.returnNumber[i],
-        c.numberOfReturns[i], c.classification[i], c.has(kGpsTime) ? c.gpsTime[i] : 0.0,
-        c.has(kRgb) ? c.rgb[i] : glm::u16vec3(0), c.has(kNir) ? c.nir[i] : std::uint16_t{0});
+    return std::make_tuple(c.position[i].x, c.position[i].y, c.position[i].z, c.intensity[i],
+                           c.returnNumber[i], c.numberOfReturns[i], c.classification[i],
+                           c.has(kGpsTime) ? c.gpsTime[i] : 0.0, c.has(kRgb) ? c.rgb[i].r : 0,
+                           c.has(kRgb) ? c.rgb[i].g : 0, c.has(kRgb) ? c.rgb[i].b : 0,
+                           c.has(kNir) ? c.nir[i] : 0);
 }
 
 void expectSamePoints(const PointChunk& a, const PointChunk& b) {
@@ -86,6 +88,222 @@ TEST(LazReader, EveryWriterOfTheColourFileGivesItsPoints) {
         const PointChunk laz = test::readOrFail(test::sharedData(f));
         expectSamePoints(las, laz);
     }
+}
+
+TEST(LazReader, CopcHoldsTheColourFilesPointsAsASet) {
+    // The COPC file is LAS 1.4 format 7 (layered codec, variable chunks) with the points of the
+    // 1.2 format 3 file in octree order, under other offsets: positions are compared on the
+    // files' common 0.01 grid, every other attribute exactly.
+    const PointChunk las = test::readOrFail(test::sharedData("las/1.2-with-color.las"));
+    const PointChunk copc = test::readOrFail(test::sharedData("laz/1.2-with-color.copc.laz"));
+    ASSERT_EQ(copc.size(), las.size());
+    ASSERT_EQ(copc.attributes, las.attributes);
+    auto sorted = [](const PointChunk& c) {
+        std::vector<decltype(pointOf(c, 0))> v;
+        for (std::size_t i = 0; i < c.size(); ++i) {
+            auto t = pointOf(c, i);
+            std::get<0>(t) = std::round(std::get<0>(t) * 100);
+            std::get<1>(t) = std::round(std::get<1>(t) * 100);
+            std::get<2>(t) = std::round(std::get<2>(t) * 100);
+            v.push_back(t);
+        }
+        std::sort(v.begin(), v.end());
+        return v;
+    };
+    EXPECT_TRUE(sorted(las) == sorted(copc));
+}
+
+TEST(LazReader, ThreadsAndReadSizesDoNotChangeThePoints) {
+    const PointChunk one = readLaz("laz/autzen_trim.laz", 1, 1000);
+    const PointChunk four = readLaz("laz/autzen_trim.laz", 4, 70000);
+    ASSERT_EQ(one.size(), 110000u);
+    expectSamePoints(one, four);
+    expectSamePoints(readLaz("laz/1.2-with-color.copc.laz", 1, 7),
+                     readLaz("laz/1.2-with-color.copc.laz", 3, 1u << 16));
+}
+
+TEST(LazReader, HeadersSayHowTheFilesAreCompressed) {
+    auto autzen = openReader(test::sharedData("laz/autzen_trim.laz"));
+    ASSERT_TRUE(autzen) << autzen.error().message();
+    const CloudHeader& a = (*autzen)->header();
+    EXPECT_EQ(a.format, "LAZ");
+    EXPECT_EQ(a.version, "1.2");
+    EXPECT_EQ(a.pointFormat, 3);
+    EXPECT_EQ(a.declaredPoints, 110000u);
+    EXPECT_TRUE(a.crs);
+    ASSERT_TRUE(a.laz.has_value());
+    EXPECT_EQ(a.laz->compressor, "pointwise chunked");
+    EXPECT_EQ(a.laz->chunkSize, 50000u);
+    EXPECT_EQ(a.laz->chunks, 3u);
+    EXPECT_EQ(a.laz->items, (std::vector<std::string>{"POINT10 v2", "GPSTIME11 v2", "RGB12 v2"}));
+    EXPECT_FALSE(a.copc.has_value());
+
+    auto copc = openReader(test::sharedData("laz/1.2-with-color.copc.laz"));
+    ASSERT_TRUE(copc) << copc.error().message();
+    const CloudHeader& c = (*copc)->header();
+    EXPECT_EQ(c.version, "1.4");
+    EXPECT_EQ(c.pointFormat, 7);
+    EXPECT_EQ(c.attributes,
+              kIntensity | kReturnNumber | kNumberOfReturns | kClassification | kGpsTime | kRgb);
+    EXPECT_TRUE(c.crs);
+    ASSERT_TRUE(c.laz.has_value());
+    EXPECT_EQ(c.laz->compressor, "layered chunked");
+    EXPECT_EQ(c.laz->chunkSize, 0u);  // variable
+    EXPECT_EQ(c.laz->items, (std::vector<std::string>{"POINT14 v3", "RGB14 v3"}));
+    ASSERT_TRUE(c.copc.has_value());
+    EXPECT_EQ(c.copc->nodePoints, 1065u);
+    EXPECT_EQ(c.copc->nodes, c.laz->chunks);  // one chunk per node with points
+    EXPECT_GE(c.copc->maxLevel, 1);
+    EXPECT_EQ(c.copc->hierarchyPages, 1u);
+    EXPECT_GT(c.copc->halfSize, 0.0);
+    EXPECT_GT(c.copc->spacing, 0.0);
+    ASSERT_TRUE(c.headerBounds.has_value());
+    // The root cube (centre +- half size) holds the data.
+    for (int a = 0; a < 3; ++a) {
+        EXPECT_LE(c.copc->center[a] - c.copc->halfSize, c.headerBounds->min[a] + 1e-6)
+            << "axis " << a;
+        EXPECT_GE(c.copc->center[a] + c.copc->halfSize, c.headerBounds->max[a] - 1e-6)
+            << "axis " << a;
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Malformed copies
+
+/** Writes bytes to a scratch .laz file; the error of opening and reading it whole. */
+Error lazError(const std::string& test, const std::string& bytes) {
+    const auto file = test::scratchDir("LazMalformed_" + test) / "copy.laz";
+    test::writeFile(file, bytes);
+    return test::errorOf(file);
+}
+
+void expectBadInput(const Error& e, const std::string& where, const std::string& what) {
+    EXPECT_EQ(e.kind, ErrorKind::BadInput) << e.message();
+    if (!where.empty()) EXPECT_EQ(e.where, where) << e.message();
+    EXPECT_THAT(e.message(), HasSubstr(what));
+}
+
+std::size_t laszipVlrBody(const std::string& bytes) {
+    const std::size_t userId = bytes.find("laszip encoded");
+    EXPECT_NE(userId, std::string::npos);
+    return userId - 2 + 54;
+}
+
+TEST(LazMalformed, Truncated) {
+    const std::string bytes = original("laz/autzen_trim.laz");
+    const auto pointOffset = peek<std::uint32_t>(bytes, 96);
+    for (std::size_t size : {std::size_t{300000}, std::size_t{pointOffset + 4}}) {
+        SCOPED_TRACE(size);
+        expectBadInput(lazError("Truncated", bytes.substr(0, size)),
+                       "byte " + std::to_string(pointOffset), "chunk table");
+    }
+    expectBadInput(lazError("TruncatedHeader", bytes.substr(0, 100)), "byte 100",
+                   "inside the LAS header");
+}
+
+TEST(LazMalformed, DamagedChunkTable) {
+    const std::string bytes = original("laz/autzen_trim.laz");
+    const auto table =
+        static_cast<std::size_t>(peek<std::int64_t>(bytes, peek<std::uint32_t>(bytes, 96)));
+    std::string version = bytes;
+    patch<std::uint32_t>(version, table, 7);
+    expectBadInput(lazError("TableVersion", version), "byte " + std::to_string(table),
+                   "chunk table version 7");
+    std::string count = bytes;
+    patch<std::uint32_t>(count, table + 4, 5);
+    expectBadInput(lazError("TableCount", count), "byte " + std::to_string(table + 4),
+                   "lists 5 chunks");
+    std::string entries = bytes;
+    for (std::size_t i = table + 8; i < entries.size(); ++i) entries[i] = '\xff';
+    expectBadInput(lazError("TableEntries", entries), "", "chunk");
+}
+
+TEST(LazMalformed, DamagedChunkNamesItsIndex) {
+    // autzen_trim.laz has three chunks of about 200 KB after byte 2152: byte 300000 is in chunk 1.
+    std::string bytes = original("laz/autzen_trim.laz");
+    for (std::size_t i = 300000; i < 300016; ++i) bytes[i] = static_cast<char>(bytes[i] ^ 0x5A);
+    expectBadInput(lazError("Chunk", bytes), "", "chunk 1 of 3 is damaged");
+
+    // The COPC file's first chunk: raw point (36 bytes) after the 8-byte table offset, then the
+    // chunk's own point count.
+    std::string copc = original("laz/1.2-with-color.copc.laz");
+    const auto pointOffset = peek<std::uint32_t>(copc, 96);
+    patch<std::uint32_t>(copc, pointOffset + 8 + 36, 999999);
+    expectBadInput(lazError("CopcChunk", copc), "byte " + std::to_string(pointOffset + 8),
+                   "chunk 0 of ");
+    EXPECT_THAT(lazError("CopcChunk", copc).what, HasSubstr("999999"));
+}
+
+TEST(LazMalformed, BadLaszipVlr) {
+    const std::string bytes = original("laz/simple.laz");
+    const std::size_t body = laszipVlrBody(bytes);
+    std::string items = bytes;
+    patch<std::uint16_t>(items, body + 32, 40);
+    expectBadInput(lazError("VlrItems", items), "byte " + std::to_string(body), "lists 40 items");
+    std::string version = bytes;
+    patch<std::uint16_t>(version, body + 34 + 4, 7);  // first item's version
+    expectBadInput(lazError("ItemVersion", version), "byte " + std::to_string(body),
+                   "POINT10 version 7");
+    std::string compressor = bytes;
+    patch<std::uint16_t>(compressor, body, 9);
+    expectBadInput(lazError("Compressor", compressor), "", "compressor 9 is unknown");
+    std::string noVlr = bytes;
+    noVlr[body - 54 + 2] = 'X';
+    expectBadInput(lazError("NoVlr", noVlr), "", "no LASzip VLR");
+    expectBadInput(lazError("Uncompressed", original("las/1.2-with-color.las")), "byte 104",
+                   "lacks the LAZ compression bit");
+}
+
+TEST(LazMalformed, OldAndUnsupportedCodecsSaySo) {
+    const Error e =
+        test::errorOf(test::sharedData("laz/simple-laszip-compressor-version-1.2r0.laz"));
+    expectBadInput(e, "", "not supported (yet)");
+}
+
+TEST(LazMalformed, DamagedCopcHierarchy) {
+    std::string copc = original("laz/1.2-with-color.copc.laz");
+    const std::size_t info = copc.find("copc") - 2 + 54;
+    patch<std::uint64_t>(copc, info + 40, 1u << 30);  // root hierarchy page offset
+    expectBadInput(lazError("CopcHierarchy", copc), "byte " + std::to_string(1u << 30),
+                   "COPC hierarchy page");
+}
+
+TEST(LazMalformed, RandomCorruptionNeverCrashes) {
+    // Random bytes anywhere (header, VLRs, chunk bytes, chunk table) of a point-wise and a
+    // layered file: each copy reads to the end or fails with BadInput, never crashes.
+    const LogLevel level = logLevel();
+    setLogLevel(LogLevel::Error);
+    std::mt19937 rng(4321);
+    int failed = 0;
+    for (const char* f : {"laz/simple.laz", "laz/1.2-with-color.copc.laz"}) {
+        const std::string bytes = original(f);
+        const auto file = test::scratchDir("LazMalformed_Random") / "fuzz.laz";
+        for (int round = 0; round < 40; ++round) {
+            std::string copy = bytes;
+            std::uniform_int_distribution<std::size_t> where(0, copy.size() - 1);
+            for (int k = 0; k < 1 + round % 4; ++k) copy[where(rng)] = static_cast<char>(rng());
+            if (round % 5 == 0) copy.resize(where(rng));
+            test::writeFile(file, copy);
+            auto reader = openReader(file);
+            if (!reader) {
+                EXPECT_EQ(reader.error().kind, ErrorKind::BadInput) << reader.error().message();
+                ++failed;
+                continue;
+            }
+            PointChunk chunk;
+            for (;;) {
+                auto n = (*reader)->read(chunk, 500);
+                if (!n) {
+                    EXPECT_EQ(n.error().kind, ErrorKind::BadInput) << n.error().message();
+                    ++failed;
+                    break;
+                }
+                if (*n == 0) break;
+            }
+        }
+    }
+    setLogLevel(level);
+    EXPECT_GT(failed, 20);  // most corruptions are noticed
 }
 
 }  // namespace

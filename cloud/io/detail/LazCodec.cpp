@@ -23,6 +23,15 @@ namespace {
 using las::load;
 using las::store;
 
+// LASzip's encoder flushes so that its decoder ends exactly on the last byte of a stream; a
+// decoder that ends elsewhere decoded something else: the stream is damaged. A few bytes of
+// padding are tolerated from other writers.
+constexpr std::size_t kEndSlack = 4;
+std::string unread(std::size_t bytes) {
+    return "decoding ended " + std::to_string(bytes) +
+           " bytes before the end of the compressed data (damaged data)";
+}
+
 std::uint8_t fold(std::int32_t v) {
     return static_cast<std::uint8_t>(v < 0 ? v + 256 : (v > 255 ? v - 256 : v));
 }
@@ -452,6 +461,7 @@ std::string decodePointwise(const Laszip& laszip, std::size_t recordLength,
         for (std::size_t i = 0; i < items.size(); ++i) items[i]->read(dec, rec + offsets[i]);
     }
     if (dec.overrun()) return "compressed data ends before the chunk's last point";
+    if (dec.remaining() > kEndSlack) return unread(dec.remaining());
     return {};
 }
 
@@ -850,6 +860,9 @@ std::string decodeLayered(const Laszip& laszip, std::size_t recordLength, const 
     for (std::size_t i = 0; i < all.size(); ++i)
         if (all[i]->live() && all[i]->dec.overrun())
             return "layer " + std::to_string(i) + " ends before the chunk's last point";
+    for (std::size_t i = 0; i < all.size(); ++i)
+        if (all[i]->live() && all[i]->dec.remaining() > kEndSlack)
+            return "layer " + std::to_string(i) + ": " + unread(all[i]->dec.remaining());
     return {};
 }
 

@@ -127,6 +127,8 @@ class ArithmeticDecoder {
     }
     /** True when decoding needed bytes past the end of the buffer (a damaged or cut stream). */
     bool overrun() const { return mOverrun != 0; }
+    /** Bytes of the buffer not yet read. */
+    std::size_t remaining() const { return static_cast<std::size_t>(mEnd - mAt); }
 
     std::uint32_t decodeBit(BitModel& m) {
         const std::uint32_t x = m.mBit0Prob * (mLength >> kBitLengthShift);

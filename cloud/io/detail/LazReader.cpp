@@ -13,11 +13,13 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <condition_variable>
 #include <cstring>
 #include <deque>
 #include <fstream>
 #include <future>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <system_error>
@@ -81,6 +83,53 @@ Decoded decode(const laz::Laszip& laszip, std::size_t recordLength,
     return d;
 }
 
+/** A few threads that decode chunks for one reader; started once, so that a file of many small
+ *  chunks does not pay a thread start per chunk. */
+class DecodePool {
+  public:
+    explicit DecodePool(unsigned threads) {
+        for (unsigned i = 0; i < threads; ++i) mThreads.emplace_back([this] { work(); });
+    }
+    ~DecodePool() {
+        {
+            std::lock_guard lock(mMutex);
+            mStop = true;
+        }
+        mWake.notify_all();
+        for (std::thread& t : mThreads) t.join();
+    }
+    std::future<Decoded> submit(std::packaged_task<Decoded()> job) {
+        std::future<Decoded> f = job.get_future();
+        {
+            std::lock_guard lock(mMutex);
+            mJobs.push_back(std::move(job));
+        }
+        mWake.notify_one();
+        return f;
+    }
+
+  private:
+    void work() {
+        for (;;) {
+            std::packaged_task<Decoded()> job;
+            {
+                std::unique_lock lock(mMutex);
+                mWake.wait(lock, [this] { return mStop || !mJobs.empty(); });
+                if (mJobs.empty()) return;
+                job = std::move(mJobs.front());
+                mJobs.pop_front();
+            }
+            job();
+        }
+    }
+
+    std::mutex mMutex;
+    std::condition_variable mWake;
+    std::deque<std::packaged_task<Decoded()>> mJobs;
+    bool mStop = false;
+    std::vector<std::thread> mThreads;
+};
+
 class LazReader final : public PointReader {
   public:
     LazReader(std::string name, std::ifstream in, CloudHeader header, LazLayout layout,
@@ -92,10 +141,6 @@ class LazReader final : public PointReader {
           mLaszip(std::move(laszip)),
           mChunks(std::move(chunks)),
           mThreads(threads) {}
-
-    ~LazReader() override {
-        for (auto& f : mPending) f.wait();
-    }
 
     const CloudHeader& header() const override { return mHeader; }
 
@@ -131,13 +176,16 @@ class LazReader final : public PointReader {
                                   "chunk " + std::to_string(mIssued) + " of " +
                                       std::to_string(mChunks.size()) +
                                       ": the file ends inside the chunk (truncated?)");
-            if (mThreads <= 1) {
-                std::promise<Decoded> p;
-                p.set_value(decode(mLaszip, mLayout.recordLength, std::move(bytes), c.points));
-                mPending.push_back(p.get_future());
+            std::packaged_task<Decoded()> job(
+                [this, bytes = std::move(bytes), points = c.points]() mutable {
+                    return decode(mLaszip, mLayout.recordLength, std::move(bytes), points);
+                });
+            if (mThreads <= 1 || mChunks.size() == 1) {
+                mPending.push_back(job.get_future());
+                job();
             } else {
-                mPending.push_back(std::async(std::launch::async, decode, std::cref(mLaszip),
-                                              mLayout.recordLength, std::move(bytes), c.points));
+                if (!mPool) mPool = std::make_unique<DecodePool>(mThreads);
+                mPending.push_back(mPool->submit(std::move(job)));
             }
             ++mIssued;
         }
@@ -212,6 +260,7 @@ class LazReader final : public PointReader {
     std::size_t mRecordsPoints = 0;
     std::size_t mAt = 0;
     std::optional<Error> mError;
+    std::unique_ptr<DecodePool> mPool;  // last: its threads end before the state they read goes
 };
 
 /** What the VLRs (and EVLRs) hold that the reader needs. */
@@ -409,6 +458,12 @@ Result<std::vector<Chunk>> readChunkTable(std::ifstream& in, const std::string& 
                           "chunk table lists " + std::to_string(count) + " chunks for " +
                               std::to_string(layout.count) + " points");
     }
+    // Every chunk starts with one raw record, which bounds the count by the bytes before the table.
+    if (count > (table - chunksStart) / layout.recordLength)
+        return badInputAt(name, table + 4,
+                          "chunk table lists " + std::to_string(count) + " chunks, more than the " +
+                              std::to_string(table - chunksStart) +
+                              " bytes of point data can hold");
     // Each entry takes a few bytes at most; read no more than the table can need.
     const std::uint64_t want = std::min<std::uint64_t>(fileSize - table - 8, 64 + 24ull * count);
     std::vector<unsigned char> bytes(static_cast<std::size_t>(want));
@@ -437,11 +492,13 @@ Result<std::vector<Chunk>> readChunkTable(std::ifstream& in, const std::string& 
         const std::string which =
             "chunk table entry " + std::to_string(i) + " of " + std::to_string(count);
         if (dec.overrun()) return badInputAt(name, table, which + ": the table is cut short");
-        if (c.points == 0 || c.points > kMaxChunkPoints)
+        if (c.points == 0 || c.points > kMaxChunkPoints || total > layout.count)
             return badInputAt(name, table,
                               which + " gives chunk " + std::to_string(i) + " " +
                                   std::to_string(c.points) + " points (1 to " +
-                                  std::to_string(kMaxChunkPoints) + " are readable)");
+                                  std::to_string(kMaxChunkPoints) +
+                                  " are readable, and all chunks together hold the header's " +
+                                  std::to_string(layout.count) + ")");
         if (c.bytes < layout.recordLength || at > table)
             return badInputAt(name, table,
                               which + " gives chunk " + std::to_string(i) + " " +
