@@ -38,6 +38,31 @@ json scansJson(const std::vector<cloud::ScanHeader>& scans) {
     return out;
 }
 
+// How a LAZ file is compressed; null for the other formats.
+json lazJson(const std::optional<cloud::LazInfo>& laz) {
+    if (!laz) return nullptr;
+    return {{"compressor", laz->compressor},
+            {"laszip_version", laz->laszipVersion},
+            {"chunk_size", laz->chunkSize ? json(laz->chunkSize) : json(nullptr)},
+            {"chunks", laz->chunks},
+            {"items", laz->items}};
+}
+
+// A COPC file's info VLR and hierarchy summary; null for files that are not COPC.
+json copcJson(const std::optional<cloud::CopcInfo>& c) {
+    if (!c) return nullptr;
+    const json root = {{"offset", c->rootHierarchyOffset}, {"size", c->rootHierarchySize}};
+    return {{"center", {c->center.x, c->center.y, c->center.z}},
+            {"half_size", c->halfSize},
+            {"spacing", c->spacing},
+            {"root_hierarchy", root},
+            {"gps_time", {c->gpsTimeMin, c->gpsTimeMax}},
+            {"hierarchy_pages", c->hierarchyPages},
+            {"nodes", c->nodes},
+            {"node_points", c->nodePoints},
+            {"max_level", c->maxLevel}};
+}
+
 json infoJson(const cloud::CloudInfo& info) {
     const cloud::CloudHeader& h = info.header;
     json j;
@@ -54,6 +79,8 @@ json infoJson(const cloud::CloudInfo& info) {
     j["crs"] = h.crs;
     j["invalid_points"] = info.invalidPoints;
     j["scans"] = scansJson(h.scans);
+    j["laz"] = lazJson(h.laz);
+    j["copc"] = copcJson(h.copc);
     return j;
 }
 
@@ -104,6 +131,24 @@ void printText(const std::string& file, const cloud::CloudInfo& info) {
                   << " records, " << (s.spherical ? "spherical" : "cartesian")
                   << ", pose translation " << vec(s.pose.position) << ", rotation (w, x, y, z) "
                   << vec4(q.w, q.x, q.y, q.z) << "\n";
+    }
+    if (h.laz) {
+        std::cout << "  LAZ:           " << h.laz->compressor << ", " << h.laz->chunks << " chunks";
+        if (h.laz->chunkSize)
+            std::cout << " of " << h.laz->chunkSize << " points";
+        else
+            std::cout << " of variable size";
+        std::cout << ", LASzip " << h.laz->laszipVersion << ", items";
+        for (const std::string& item : h.laz->items) std::cout << " " << item;
+        std::cout << "\n";
+    }
+    if (h.copc) {
+        const cloud::CopcInfo& c = *h.copc;
+        std::cout << "  COPC:          root cube centre " << vec(c.center) << ", half size "
+                  << c.halfSize << ", spacing " << c.spacing << "\n";
+        std::cout << "  hierarchy:     " << c.hierarchyPages << " pages, " << c.nodes
+                  << " nodes holding " << c.nodePoints << " points, levels 0-" << c.maxLevel
+                  << "\n";
     }
 }
 
