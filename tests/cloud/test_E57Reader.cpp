@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 namespace pcvr::cloud {
@@ -540,6 +541,26 @@ TEST(E57Malformed, BadPackets) {
     e57::rechecksum(lengths);
     expectBadInput(errorOfBytes("StreamLengths", lengths), "byte 80",
                    "packet 0: its bytestreams add up to");
+}
+
+TEST(E57Malformed, NonFiniteValues) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    e57::Scan s = xyzScan("nan", {{0, 0, 0}, {1, nan, 1}});
+    expectBadInput(errorOfBytes("NanCoordinate", e57::writeFile({s})), "scan 0 (nan)",
+                   "record 1 of 2: a coordinate is NaN or infinite");
+    // A scaled integer whose scale overflows double.
+    e57::Scan big = xyzScan("big", {{0, 0, 0}});
+    big.fields[0] = scaled("cartesianX", 0, 1000, 1e308, 0.0, {0.0});
+    std::string bytes = e57::writeFile({big});
+    bytes = patched(bytes, "minimum=\"0\" maximum=\"1000\"", "minimum=\"9\" maximum=\"1000\"");
+    expectBadInput(errorOfBytes("Overflow", bytes), "scan 0 (big)",
+                   "record 0 of 1: a coordinate is NaN or infinite");
+    // NaN intensity is no coordinate: the point stays, its intensity is 0.
+    e57::Scan i = xyzScan("i", {{0, 0, 0}});
+    i.fields.push_back(floats("intensity", {nan}));
+    const PointChunk all = readBytes("NanIntensity", e57::writeFile({i}));
+    ASSERT_EQ(all.size(), 1u);
+    EXPECT_EQ(all.intensity[0], 0);
 }
 
 TEST(E57Malformed, ExtensionWithoutSignature) {

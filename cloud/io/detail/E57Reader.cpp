@@ -58,6 +58,12 @@ constexpr const char* kRoleField[kRoleCount] = {"cartesianX",         "cartesian
                                                 "colorBlue",          "colorInvalidState",
                                                 "returnIndex",        "returnCount"};
 
+/** v rounded into 0..255; NaN gives 0. */
+std::uint8_t toByte(double v) {
+    if (!(v > 0.0)) return 0;
+    return static_cast<std::uint8_t>(v >= 255.0 ? 255.0 : v + 0.5);
+}
+
 template <typename T>
 T load(const unsigned char* p) {
     T v;
@@ -138,7 +144,8 @@ struct Normalizer {
     double maxOut = 0.0;
     std::uint16_t operator()(double v) const {
         const double t = (v - lo) * factor;
-        return static_cast<std::uint16_t>(std::lround(std::clamp(t, 0.0, maxOut)));
+        if (!(t > 0.0)) return 0;  // NaN too
+        return static_cast<std::uint16_t>(t >= maxOut ? maxOut : t + 0.5);
     }
 };
 
@@ -209,7 +216,11 @@ class E57Reader final : public PointReader {
             }
             const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(
                 {have, kBatch, maxPoints - out.size(), scan.records - mDone}));
-            decodeBatch(out, n);
+            Status s = decodeBatch(out, n);
+            if (!s) {
+                mError = s.error();
+                return *mError;
+            }
             mDone += n;
         }
         return out.size();
@@ -331,7 +342,7 @@ class E57Reader final : public PointReader {
         return Ok{};
     }
 
-    void decodeBatch(PointChunk& out, std::size_t n) {
+    Status decodeBatch(PointChunk& out, std::size_t n) {
         const ScanPlan& p = mPlans[mScan];
         const Scan& s = mLayout.scans[mScan];
         for (int r = 0; r < kRoleCount; ++r)
@@ -368,7 +379,13 @@ class E57Reader final : public PointReader {
             } else {
                 local = {mValues[kX][i], mValues[kY][i], mValues[kZ][i]};
             }
-            out.position[w] = p.identity ? local : p.rotation * local + p.translation;
+            const glm::dvec3 world = p.identity ? local : p.rotation * local + p.translation;
+            if (!std::isfinite(world.x) || !std::isfinite(world.y) || !std::isfinite(world.z))
+                return badInput(mFile.name(), p.label,
+                                "record " + std::to_string(mDone + i) + " of " +
+                                    std::to_string(s.records) +
+                                    ": a coordinate is NaN or infinite");
+            out.position[w] = world;
             if (a & kIntensity)
                 out.intensity[w] = intensityInvalid && intensityInvalid[i] != 0.0
                                        ? std::uint16_t{0}
@@ -379,12 +396,8 @@ class E57Reader final : public PointReader {
                         ? glm::u16vec3(0)
                         : glm::u16vec3(p.color[0](mValues[kRed][i]), p.color[1](mValues[kGreen][i]),
                                        p.color[2](mValues[kBlue][i]));
-            if (a & kReturnNumber)
-                out.returnNumber[w] =
-                    static_cast<std::uint8_t>(std::clamp(mValues[kReturnIndex][i] + 1, 0.0, 255.0));
-            if (a & kNumberOfReturns)
-                out.numberOfReturns[w] =
-                    static_cast<std::uint8_t>(std::clamp(mValues[kReturnCount][i], 0.0, 255.0));
+            if (a & kReturnNumber) out.returnNumber[w] = toByte(mValues[kReturnIndex][i] + 1);
+            if (a & kNumberOfReturns) out.numberOfReturns[w] = toByte(mValues[kReturnCount][i]);
             ++w;
         }
         out.position.resize(w);
@@ -392,6 +405,7 @@ class E57Reader final : public PointReader {
         if (a & kRgb) out.rgb.resize(w);
         if (a & kReturnNumber) out.returnNumber.resize(w);
         if (a & kNumberOfReturns) out.numberOfReturns.resize(w);
+        return Ok{};
     }
 
     PagedFile mFile;
