@@ -521,11 +521,16 @@ TEST(E57Malformed, BadOffsets) {
 
 TEST(E57Malformed, BadPackets) {
     const std::string bytes = original(kDouble);
-    // More records than the packets hold.
-    expectBadInput(errorOfBytes("TooFewRecords",
-                                patched(bytes, "recordCount=\"30571\"", "recordCount=\"39571\"")),
-                   "byte 740736",
-                   "scan 0 (bunny): the compressed vector ends after 30571 of 39571 records");
+    // More records than the section can hold, and more than its packets hold.
+    expectBadInput(errorOfBytes("TooManyRecords",
+                                patched(bytes, "recordCount=\"30571\"", "recordCount=\"30600\"")),
+                   "XML line 27",
+                   "scan 0 (bunny): recordCount 30600 needs 193 bits per record, its section of "
+                   "737796 bytes holds at most 30582 records");
+    e57::Scan short3 = xyzScan("short", {{1, 2, 3}, {4, 5, 6}, {7, 8, 9}});
+    short3.records = 4;
+    expectBadInput(errorOfBytes("TooFewRecords", e57::writeFile({short3})), "byte 164",
+                   "scan 0 (short): the compressed vector ends after 3 of 4 records (1 packets)");
     std::string type = bytes;
     type[80] = 7;  // the first packet's type
     e57::rechecksum(type);

@@ -511,6 +511,18 @@ Result<std::unique_ptr<PointReader>> openE57(const std::filesystem::path& file) 
                                       std::to_string(s.sectionOffset) + "-" +
                                       std::to_string(pf.toPhysical(p.sectionEnd - 1)) + ")");
             p.dataStart = *data;
+            // Every record has a value in every bytestream: the section must hold their bits. A
+            // prototype of constants only (0 bits) is held to one record per bit of its section.
+            std::uint64_t bitsPerRecord = 0;
+            for (const Field& f : s.fields) bitsPerRecord += f.bits;
+            const std::uint64_t capacity = length * 8 / std::max<std::uint64_t>(1, bitsPerRecord);
+            if (s.records > capacity)
+                return badInput(name, where,
+                                p.label + ": recordCount " + std::to_string(s.records) + " needs " +
+                                    std::to_string(bitsPerRecord) +
+                                    " bits per record, its section of " + std::to_string(length) +
+                                    " bytes holds at most " + std::to_string(capacity) +
+                                    " records");
 
             if (!s.cartesianBounds || p.spherical) {
                 boundsKnown = false;
