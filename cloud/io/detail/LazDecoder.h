@@ -7,6 +7,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 namespace pcvr::cloud::detail::laz {
@@ -266,19 +267,19 @@ class IntegerDecompressor {
             mCorrRange = 0;
             mCorrMin = INT32_MIN;
         }
-        mBits.assign(contexts, SymbolModel(mCorrBits + 1));
+        // Models are made on first use: a fresh model is what an initialised one would be, and
+        // most contexts and corrector sizes never occur in a chunk (cheap chunk starts).
+        mBits.clear();
+        mBits.resize(contexts);
         mCorrector0.reset();
         mCorrector.clear();
-        mCorrector.reserve(mCorrBits + 1);
-        mCorrector.emplace_back(2);  // unused slot: k = 0 codes through the bit model
-        for (std::uint32_t i = 1; i <= mCorrBits; ++i)
-            mCorrector.emplace_back(i <= mBitsHigh ? (1u << i) : (1u << mBitsHigh));
+        mCorrector.resize(mCorrBits + 1);  // slot 0 unused: k = 0 codes through the bit model
         mK = 0;
     }
 
     std::int32_t decompress(ArithmeticDecoder& dec, std::int32_t pred, std::uint32_t context = 0) {
         std::uint32_t real = static_cast<std::uint32_t>(pred) +
-                             static_cast<std::uint32_t>(readCorrector(dec, mBits[context]));
+                             static_cast<std::uint32_t>(readCorrector(dec, bits(context)));
         // Wrap into the corrector's range (no-op for 32 bits, where the range is 0).
         if (static_cast<std::int32_t>(real) < 0)
             real += mCorrRange;
@@ -295,10 +296,10 @@ class IntegerDecompressor {
         if (mK >= 32) return mCorrMin;
         std::int64_t c;
         if (mK <= mBitsHigh) {
-            c = dec.decodeSymbol(mCorrector[mK]);
+            c = dec.decodeSymbol(corrector(mK));
         } else {
             const std::uint32_t low = mK - mBitsHigh;
-            c = dec.decodeSymbol(mCorrector[mK]);
+            c = dec.decodeSymbol(corrector(mK));
             c = (c << low) | dec.readBits(low);
         }
         // Values 2^(k-1) .. 2^k - 1 stand for themselves + 1; smaller ones for negatives.
@@ -309,9 +310,20 @@ class IntegerDecompressor {
         return static_cast<std::int32_t>(c);
     }
 
-    std::vector<SymbolModel> mBits;
+    SymbolModel& bits(std::uint32_t context) {
+        std::optional<SymbolModel>& m = mBits[context];
+        if (!m) m.emplace(mCorrBits + 1);
+        return *m;
+    }
+    SymbolModel& corrector(std::uint32_t k) {
+        std::optional<SymbolModel>& m = mCorrector[k];
+        if (!m) m.emplace(k <= mBitsHigh ? (1u << k) : (1u << mBitsHigh));
+        return *m;
+    }
+
+    std::vector<std::optional<SymbolModel>> mBits;
     BitModel mCorrector0;
-    std::vector<SymbolModel> mCorrector;
+    std::vector<std::optional<SymbolModel>> mCorrector;
     std::uint32_t mBitsHigh = 8, mCorrBits = 0, mCorrRange = 0, mK = 0;
     std::int32_t mCorrMin = 0;
 };
