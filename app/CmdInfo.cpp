@@ -15,6 +15,12 @@ namespace {
 
 using nlohmann::json;
 
+// Strings from files (PLY versions, ...) may hold bytes that are not UTF-8: they are written
+// with U+FFFD in their place, so the output is always valid JSON.
+std::string dumpJson(const json& j) {
+    return j.dump(2, ' ', false, json::error_handler_t::replace);
+}
+
 json boxJson(const Box3d& b) {
     if (b.empty()) return nullptr;
     return {{"min", {b.min.x, b.min.y, b.min.z}}, {"max", {b.max.x, b.max.y, b.max.z}}};
@@ -212,7 +218,7 @@ void addInfoCommand(CLI::App& app, int& exitCode) {
                 return;
             }
             if (*asJson)
-                std::cout << store->dump(2) << "\n";
+                std::cout << dumpJson(*store) << "\n";
             else
                 printStoreText(*file, *store);
             exitCode = 0;
@@ -224,7 +230,7 @@ void addInfoCommand(CLI::App& app, int& exitCode) {
             return;
         }
         if (*asJson)
-            std::cout << infoJson(*info).dump(2) << "\n";
+            std::cout << dumpJson(infoJson(*info)) << "\n";
         else
             printText(*file, *info);
         exitCode = 0;

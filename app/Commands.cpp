@@ -35,6 +35,10 @@ int run(int argc, char** argv) {
         const int code = app.exit(e);
         // Usage mistakes are bad input (2); --help and --version are success.
         return code == 0 ? 0 : 2;
+    } catch (const std::exception& e) {
+        // A bug, not an expected failure: said as one, with exit code 1 rather than an abort.
+        std::cerr << "pcvr: internal error: " << e.what() << "\n";
+        return 1;
     }
     return exitCode;
 }

@@ -32,11 +32,12 @@ class MotionTrack {
     explicit MotionTrack(V initial) : mInitial(initial) {}
     V at(TimeNs t) const {
         if (mKeys.empty()) return mInitial;
-        // The end first: a change "at once" (two keys at one time) has happened at that time.
-        if (t >= mKeys.back().first) return mKeys.back().second;
-        if (t <= mKeys.front().first) return mKeys.front().second;
+        // The first key after t: every key at t is behind it, so a change "at once" (two keys at
+        // one time) has happened at that time, whatever motions follow it.
         const auto next = std::upper_bound(mKeys.begin(), mKeys.end(), t,
                                            [](TimeNs v, const auto& k) { return v < k.first; });
+        if (next == mKeys.begin()) return mKeys.front().second;
+        if (next == mKeys.end()) return mKeys.back().second;
         const auto& [t1, v1] = *next;
         const auto& [t0, v0] = *(next - 1);
         return blend(v0, v1, static_cast<double>(t - t0) / static_cast<double>(t1 - t0));

@@ -5,8 +5,10 @@
 #include "hmd/Script.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <fstream>
+#include <string_view>
 
 namespace pcvr::hmd {
 namespace {
@@ -139,6 +141,18 @@ Result<Trace> parseTrace(const json& doc, const std::string& file) {
     if (version != Trace::kVersion)
         return top.fail("unknown trace version " + std::to_string(version) + " (this build reads " +
                         std::to_string(Trace::kVersion) + ")");
+    // A key this build does not know (a typo, or one meant for another form) is named, never
+    // dropped: it would otherwise change nothing and say nothing.
+    static constexpr std::array<std::string_view, 9> kKeys = {"format",  "version", "profile",
+                                                              "timing",  "effects", "description",
+                                                              "samples", "script",  "rate_hz"};
+    for (const auto& item : doc.items())
+        if (std::find(kKeys.begin(), kKeys.end(), item.key()) == kKeys.end())
+            return Ctx{file, item.key()}.fail(
+                "unknown key (a trace has format, version, profile, timing, effects, "
+                "description, and samples or script with rate_hz)");
+    if (doc.contains("rate_hz") && !doc.contains("script"))
+        return Ctx{file, "rate_hz"}.fail("used only with a script (samples carry their own times)");
     Trace trace;
     if (doc.contains("profile") && !doc["profile"].is_string())
         return top.fail("profile must be a string");
@@ -179,6 +193,7 @@ Result<Trace> parseTrace(const json& doc, const std::string& file) {
         auto expanded = expandScript(lines, file, rate);
         if (!expanded) return expanded.error();
         expanded->effects = trace.effects;
+        expanded->timing = trace.timing;
         if (expanded->profile.empty()) expanded->profile = trace.profile;
         return expanded;
     }

@@ -104,6 +104,55 @@ TEST(CliInfo, UnsupportedAndMalformedInputExitWithTwo) {
     EXPECT_EQ(runPcvr({"info"}).exitCode, 2);
 }
 
+// Strings from a file reach JSON valid: a PLY format version with a byte that is not UTF-8 (106
+// bytes) aborted `info --json` (the serializer threw, uncaught).
+TEST(CliInfo, JsonIsValidWhateverBytesAFileHolds) {
+    const auto dir = scratchDir("cli_info_utf8");
+    const std::string ply =
+        "ply\nformat ascii 1.\x80\nelement vertex 1\nproperty float x\nproperty float y\n"
+        "property float z\nend_header\n1 2 3\n";
+    ASSERT_EQ(ply.size(), 106u);
+    writeFile(dir / "v.ply", ply);
+    const RunResult r = runPcvr({"info", "--json", (dir / "v.ply").string()});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    const json j = json::parse(r.out, nullptr, false);
+    ASSERT_FALSE(j.is_discarded()) << r.out;
+    EXPECT_EQ(j["version"], "ascii 1.\xEF\xBF\xBD");  // U+FFFD in place of the byte
+    EXPECT_EQ(j["points"], 1);
+}
+
+// Errors that name the file, the place and the reason in words a user can act on.
+TEST(CliInfo, ErrorsSayWhichFileAndWhy) {
+    const auto dir = scratchDir("cli_info_errors");
+    const auto err = [](const std::vector<std::string>& args) {
+        const RunResult r = runPcvr(args);
+        EXPECT_EQ(r.exitCode, 2) << r.err;
+        EXPECT_TRUE(r.out.empty()) << r.out;
+        return r.err;
+    };
+    EXPECT_EQ(err({"info", (dir / "missing.las").string()}),
+              "pcvr: " + (dir / "missing.las").string() + ": no such file\n");
+    EXPECT_EQ(err({"info", dir.string()}),
+              "pcvr: " + dir.string() + ": is a folder, not a point cloud file\n");
+    writeFile(dir / "empty.xyz", "");
+    EXPECT_EQ(err({"info", (dir / "empty.xyz").string()}),
+              "pcvr: " + (dir / "empty.xyz").string() + ": the file is empty (0 bytes)\n");
+    writeFile(dir / "big.ptx",
+              "1\n1\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n1e308 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n"
+              "10 2 3 0.5\n");
+    EXPECT_NE(err({"info", "--json", (dir / "big.ptx").string()})
+                  .find("big.ptx: line 11: coordinate is NaN or infinite after the transform"),
+              std::string::npos);
+    // build names the input, not "input 1", and exits with 2 rather than crashing.
+    writeFile(dir / "far.xyz", "-1e308 -1e308 -1e308\n1e308 1e308 1e308\n");
+    const std::string build =
+        err({"build", (dir / "far.xyz").string(), "-o", (dir / "far.pcvr").string()});
+    EXPECT_NE(build.find("pcvr: " + (dir / "far.xyz").string() + ": coordinate -1e+308 along x"),
+              std::string::npos)
+        << build;
+    EXPECT_FALSE(std::filesystem::exists(dir / "far.pcvr"));
+}
+
 /** A scene with the small coloured Autzen file, standing on its south edge looking north. */
 std::filesystem::path writeScene(const std::filesystem::path& dir) {
     return writeAutzenScene(dir, "scene.json", sharedData("las/1.2-with-color.las"));
@@ -165,9 +214,12 @@ TEST(CliReplay, IsDeterministic) {
                            (dir / out).string(), "--frames", "2"})
                       .exitCode,
                   0);
-    EXPECT_EQ(readFile(dir / "a/poses.csv"), readFile(dir / "b/poses.csv"));
+    // readOutput fails on a missing or empty file: two runs that wrote nothing are no proof.
+    const std::string poses = readOutput(dir / "a/poses.csv");
+    EXPECT_EQ(lines(dir / "a/poses.csv").size(), 3u) << "a header and 2 frames";
+    EXPECT_EQ(poses, readOutput(dir / "b/poses.csv"));
     for (const char* f : {"frames/000001_left.png", "frames/000001_right.png"})
-        EXPECT_EQ(readFile(dir / "a" / f), readFile(dir / "b" / f)) << f;
+        EXPECT_EQ(readOutput(dir / "a" / f), readOutput(dir / "b" / f)) << f;
 }
 
 TEST(CliReplay, BadSceneOrTraceExitsWithTwoAndWritesNothing) {

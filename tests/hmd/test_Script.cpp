@@ -147,6 +147,66 @@ TEST(Script, JsonTracesMayCarryAScript) {
               "t.json: a trace has samples or a script, not both");
 }
 
+// A change without "in T" happens at once: at its own time it shows the new value, whether or not
+// a later command moves the same thing (the later motion used to bring back the old value there).
+TEST(Script, ChangesAtOnceShowTheirValueAtTheirTimeWhateverFollows) {
+    const auto yawAt = [](const Trace& t, TimeNs time) {
+        const glm::dvec3 f = sampleAt(t, time).head.pose.orientation * glm::dvec3(0, 0, -1);
+        return glm::degrees(std::atan2(-f.x, -f.z));
+    };
+    for (const char* later : {"", "look 0 0 in 1 s\n"}) {
+        const Trace t = expand(std::string("hold 1 s\nlook 90 0\nhold 0.5 s\n") + later);
+        EXPECT_NEAR(yawAt(t, kS), 90.0, 1e-9) << later;
+        EXPECT_NEAR(yawAt(t, kS + kS / 4), 90.0, 1e-9) << later;
+    }
+    const Trace turn = expand("hold 1 s\nturn to 90\nhold 0.5 s\nturn to 0 in 1 s\n");
+    EXPECT_NEAR(yawAt(turn, kS), 90.0, 1e-9);
+    EXPECT_NEAR(yawAt(turn, 2 * kS), 45.0, 1e-9);
+    const Trace hand =
+        expand("hold 1 s\nhand right at 0.5 0 0\nhold 0.5 s\nhand right at 0 0 0 in 1 s\n");
+    EXPECT_NEAR(sampleAt(hand, kS).controllers[kRightHand].pose.position.x, 0.5, 1e-12);
+    const Trace point = expand(
+        "hold 1 s\npoint right at 5 1.2 -0.3\nhold 0.5 s\npoint right at 0.2 1.2 -5 in 1 s\n");
+    const glm::dvec3 ray =
+        sampleAt(point, kS).controllers[kRightHand].pose.orientation * glm::dvec3(0, 0, -1);
+    EXPECT_NEAR(ray.x, 1.0, 1e-9);
+    EXPECT_NEAR(ray.z, 0.0, 1e-9);
+}
+
+// "start" places the head on the first sample, which frame 0 shows (it used to show the default
+// start and jump on frame 1).
+TEST(Script, StartPlacesTheFirstSample) {
+    const Trace t = expand("start 1 1.7 2\nwalk forward 1 in 1 s\n");
+    EXPECT_EQ(t.samples[0].head.pose.position, glm::dvec3(1, 1.7, 2));
+    EXPECT_NEAR(t.samples[1].head.pose.position.z, 1.99, 1e-12);
+    EXPECT_EQ(sampleAt(t, 0).head.pose.position, glm::dvec3(1, 1.7, 2));
+}
+
+// Keys a trace does not use are named, never dropped; "timing" is honoured for scripts too.
+TEST(Script, JsonTraceKeysAreHonouredOrRejectedByName) {
+    nlohmann::json doc = {{"format", "pcvr-trace"},
+                          {"version", 1},
+                          {"timing", "samples"},
+                          {"script", {"walk forward 1 in 1 s"}}};
+    auto t = parseTrace(doc, "t.json");
+    ASSERT_TRUE(t.ok()) << t.error().message();
+    EXPECT_EQ(t->timing, TraceTiming::Samples);
+    doc["timing"] = "refresh";
+    EXPECT_EQ(parseTrace(doc, "t.json")->timing, TraceTiming::Refresh);
+    doc["budgett"] = 1;
+    EXPECT_EQ(parseTrace(doc, "t.json").error().message(),
+              "t.json: budgett: unknown key (a trace has format, version, profile, timing, "
+              "effects, description, and samples or script with rate_hz)");
+    doc.erase("budgett");
+    doc.erase("script");
+    doc["samples"] = {
+        {{"t_ns", 0}, {"head", {{"position", {0, 1.7, 0}}, {"orientation", {1, 0, 0, 0}}}}}};
+    ASSERT_TRUE(parseTrace(doc, "t.json").ok());
+    doc["rate_hz"] = 10;
+    EXPECT_EQ(parseTrace(doc, "t.json").error().message(),
+              "t.json: rate_hz: used only with a script (samples carry their own times)");
+}
+
 TEST(Script, PcvrscriptFilesLoadAsTraces) {
     const auto file = test::scratchDir("script_file") / "walk.pcvrscript";
     test::writeFile(file, "# a walk\nprofile rift_cv1\nwalk forward 1 in 1 s  # slowly\n");

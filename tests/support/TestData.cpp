@@ -2,6 +2,8 @@
 
 #include <unistd.h>
 
+#include <gtest/gtest.h>
+
 #include <fstream>
 #include <sstream>
 
@@ -34,6 +36,17 @@ std::string readFile(const std::filesystem::path& file) {
     std::ostringstream s;
     s << in.rdbuf();
     return s.str();
+}
+
+std::string readOutput(const std::filesystem::path& file) {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(file, ec)) {
+        ADD_FAILURE() << file << " was not written";
+        return {};
+    }
+    std::string bytes = readFile(file);
+    if (bytes.empty()) ADD_FAILURE() << file << " is empty";
+    return bytes;
 }
 
 }  // namespace pcvr::test

@@ -15,5 +15,8 @@ std::filesystem::path scratchDir(const std::string& name);
 void writeFile(const std::filesystem::path& file, const std::string& bytes);
 /** The whole file as bytes. */
 std::string readFile(const std::filesystem::path& file);
+/** The whole file as bytes, failing the test when it is missing or empty: for outputs that a test
+ *  compares (two missing files would compare equal). */
+std::string readOutput(const std::filesystem::path& file);
 
 }  // namespace pcvr::test
