@@ -28,7 +28,14 @@ pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
 pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
 pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
-pkg_check_modules(OPENXR IMPORTED_TARGET openxr)
+# OpenXR is required unless turned off on purpose: a missing package must not compile the
+# headset backend (and its tests) out without a word.
+option(PCVR_WITH_OPENXR "Build the OpenXR headset backend (needs libopenxr-dev)" ON)
+if(PCVR_WITH_OPENXR)
+  pkg_check_modules(OPENXR REQUIRED IMPORTED_TARGET openxr)
+else()
+  message(STATUS "pcvr: OpenXR backend off (PCVR_WITH_OPENXR=OFF): --hmd openxr exits with 3")
+endif()
 
 # pcvr_library(DIR DEPS...): one folder, one library pcvr_<DIR with / as _> (alias pcvr::...);
 # public headers at the folder root, internals in detail/. Sources are every .cpp of the folder

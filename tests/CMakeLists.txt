@@ -79,3 +79,15 @@ add_test(NAME Layers.ABreachFailsTheCheck
                  -P ${CMAKE_SOURCE_DIR}/tools/check_layers.cmake)
 set_tests_properties(Layers.SourceTreeKeepsToItsLayers Layers.ABreachFailsTheCheck PROPERTIES LABELS layers)
 set_tests_properties(Layers.ABreachFailsTheCheck PROPERTIES PASS_REGULAR_EXPRESSION "check_layers: 1 includes break the layering")
+
+# A skipped test fails the suite (tools/test.sh runs tools/check_skips.sh on ctest's log): the check
+# fails on a log with one skip and passes it only where the skip is allowed.
+add_test(NAME Tools.ASkipFailsTheSuite
+         COMMAND ${CMAKE_SOURCE_DIR}/tools/check_skips.sh ${CMAKE_CURRENT_SOURCE_DIR}/support/skips/ctest_with_a_skip.log)
+add_test(NAME Tools.AnAllowedSkipPasses
+         COMMAND ${CMAKE_COMMAND} -E env ALLOWED=^OpenXrRuntime\\.
+                 ${CMAKE_SOURCE_DIR}/tools/check_skips.sh ${CMAKE_CURRENT_SOURCE_DIR}/support/skips/ctest_with_a_skip.log)
+set_tests_properties(Tools.ASkipFailsTheSuite Tools.AnAllowedSkipPasses PROPERTIES LABELS tools)
+set_tests_properties(Tools.ASkipFailsTheSuite PROPERTIES
+                     PASS_REGULAR_EXPRESSION "check_skips: 1 tests did not run.*OpenXrRuntime.Session \\(Skipped\\)")
+set_tests_properties(Tools.AnAllowedSkipPasses PROPERTIES PASS_REGULAR_EXPRESSION "check_skips: every test ran")

@@ -65,8 +65,9 @@ class RuntimeEnv {
 class OpenXrRuntime : public ::testing::Test {
   protected:
     void SetUp() override {
+        // As the render fixture: no headless GL 4.5 is a failure, never a silent skip.
         auto ctx = render::GlContext::createHeadless();
-        if (!ctx) GTEST_SKIP() << ctx.error().message();
+        ASSERT_TRUE(ctx.ok()) << ctx.error().message();
         mContext = std::move(*ctx);
     }
     void TearDown() override {
