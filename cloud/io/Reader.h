@@ -15,7 +15,8 @@ namespace pcvr::cloud {
 
 /** How a LAZ file is compressed (its LASzip VLR and chunk table). */
 struct LazInfo {
-    std::string compressor;       ///< "pointwise chunked" (formats 0-5) or "layered chunked" (6-10)
+    std::string compressor;       ///< "pointwise chunked" (formats 0-5), "pointwise" (one stream,
+                                  ///< LASzip 1.x) or "layered chunked" (formats 6-10)
     std::string laszipVersion;    ///< of the writer, "3.4r3"
     std::uint32_t chunkSize = 0;  ///< points per chunk; 0 when chunks vary in size
     std::uint64_t chunks = 0;

@@ -82,8 +82,10 @@ TEST(LazReader, AutzenTrimEqualsItsLasTwinPointForPoint) {
 
 TEST(LazReader, EveryWriterOfTheColourFileGivesItsPoints) {
     const PointChunk las = test::readOrFail(test::sharedData("las/1.2-with-color.las"));
-    for (const char* f :
-         {"laz/simple.laz", "laz/laszip-generated.laz", "laz/liblas-generated.laz"}) {
+    // LASzip 3.4 and 2.0 (point-wise chunked, item version 2) and LASzip 1.2 (one unchunked
+    // stream, item version 1).
+    for (const char* f : {"laz/simple.laz", "laz/laszip-generated.laz", "laz/liblas-generated.laz",
+                          "laz/simple-laszip-compressor-version-1.2r0.laz"}) {
         SCOPED_TRACE(f);
         const PointChunk laz = test::readOrFail(test::sharedData(f));
         expectSamePoints(las, laz);
@@ -137,6 +139,13 @@ TEST(LazReader, HeadersSayHowTheFilesAreCompressed) {
     EXPECT_EQ(a.laz->chunks, 3u);
     EXPECT_EQ(a.laz->items, (std::vector<std::string>{"POINT10 v2", "GPSTIME11 v2", "RGB12 v2"}));
     EXPECT_FALSE(a.copc.has_value());
+
+    auto old = openReader(test::sharedData("laz/simple-laszip-compressor-version-1.2r0.laz"));
+    ASSERT_TRUE(old) << old.error().message();
+    ASSERT_TRUE((*old)->header().laz.has_value());
+    EXPECT_EQ((*old)->header().laz->compressor, "pointwise");
+    EXPECT_EQ((*old)->header().laz->laszipVersion, "1.2r0");
+    EXPECT_EQ((*old)->header().laz->chunks, 1u);
 
     auto copc = openReader(test::sharedData("laz/1.2-with-color.copc.laz"));
     ASSERT_TRUE(copc) << copc.error().message();
@@ -254,10 +263,13 @@ TEST(LazMalformed, BadLaszipVlr) {
                    "lacks the LAZ compression bit");
 }
 
-TEST(LazMalformed, OldAndUnsupportedCodecsSaySo) {
-    const Error e =
-        test::errorOf(test::sharedData("laz/simple-laszip-compressor-version-1.2r0.laz"));
-    expectBadInput(e, "", "not supported (yet)");
+TEST(LazMalformed, UnsupportedItemsSaySo) {
+    // Waveform packets (point formats 4, 5, 9, 10) are not decoded.
+    std::string bytes = original("laz/simple.laz");
+    patch<std::uint16_t>(bytes, laszipVlrBody(bytes) + 34 + 6, 9);  // second item: WAVEPACKET13
+    const Error e = lazError("Wavepacket", bytes);
+    expectBadInput(e, "", "WAVEPACKET13 version 2 at position 1 is not supported");
+    EXPECT_THAT(e.what, HasSubstr("(yet)"));
 }
 
 TEST(LazMalformed, DamagedCopcHierarchy) {
@@ -269,13 +281,14 @@ TEST(LazMalformed, DamagedCopcHierarchy) {
 }
 
 TEST(LazMalformed, RandomCorruptionNeverCrashes) {
-    // Random bytes anywhere (header, VLRs, chunk bytes, chunk table) of a point-wise and a
-    // layered file: each copy reads to the end or fails with BadInput, never crashes.
+    // Random bytes anywhere (header, VLRs, chunk bytes, chunk table) of a point-wise, a layered
+    // and a LASzip 1.x file: each copy reads to the end or fails with BadInput, never crashes.
     const LogLevel level = logLevel();
     setLogLevel(LogLevel::Error);
     std::mt19937 rng(4321);
     int failed = 0;
-    for (const char* f : {"laz/simple.laz", "laz/1.2-with-color.copc.laz"}) {
+    for (const char* f : {"laz/simple.laz", "laz/1.2-with-color.copc.laz",
+                          "laz/simple-laszip-compressor-version-1.2r0.laz"}) {
         const std::string bytes = original(f);
         const auto file = test::scratchDir("LazMalformed_Random") / "fuzz.laz";
         for (int round = 0; round < 40; ++round) {
@@ -303,7 +316,7 @@ TEST(LazMalformed, RandomCorruptionNeverCrashes) {
         }
     }
     setLogLevel(level);
-    EXPECT_GT(failed, 20);  // most corruptions are noticed
+    EXPECT_GT(failed, 30);  // most corruptions are noticed
 }
 
 }  // namespace

@@ -427,6 +427,182 @@ class Byte10v2 final : public PointwiseItem {
     std::vector<SymbolModel> mModels;
 };
 
+// Point-wise items of LASzip 1.x (version 1): simpler contexts, a median of three for x/y, z
+// predicted from the last z, GPS time as a multiple of the last difference.
+
+class Point10v1 final : public PointwiseItem {
+  public:
+    explicit Point10v1(const unsigned char* first)
+        : mChanged(64),
+          mDx(32),
+          mDy(32, 20),
+          mZ(32, 20),
+          mIntensity(16),
+          mScanAngle(8, 2),
+          mPointSource(16) {
+        std::memcpy(mLast.data(), first, 20);
+    }
+
+    void read(ArithmeticDecoder& dec, unsigned char* item) override {
+        unsigned char* l = mLast.data();
+        const std::int32_t dx = mDx.decompress(dec, median3(mXDiff));
+        store(l, static_cast<std::int32_t>(static_cast<std::uint32_t>(load<std::int32_t>(l)) +
+                                           static_cast<std::uint32_t>(dx)));
+        std::uint32_t k = mDx.k();
+        const std::int32_t dy = mDy.decompress(dec, median3(mYDiff), k < 19 ? k : 19);
+        store(l + 4,
+              static_cast<std::int32_t>(static_cast<std::uint32_t>(load<std::int32_t>(l + 4)) +
+                                        static_cast<std::uint32_t>(dy)));
+        k = (k + mDy.k()) / 2;
+        store(l + 8, mZ.decompress(dec, load<std::int32_t>(l + 8), k < 19 ? k : 19));
+        const std::uint32_t changed = dec.decodeSymbol(mChanged);
+        if (changed & 32)
+            store(l + 12, static_cast<std::uint16_t>(
+                              mIntensity.decompress(dec, load<std::uint16_t>(l + 12))));
+        if (changed & 16) l[14] = byteSymbol(dec, mBitByte, l[14]);
+        if (changed & 8) l[15] = byteSymbol(dec, mClass, l[15]);
+        if (changed & 4)
+            l[16] = static_cast<unsigned char>(mScanAngle.decompress(dec, l[16], k < 3));
+        if (changed & 2) l[17] = byteSymbol(dec, mUserData, l[17]);
+        if (changed & 1)
+            store(l + 18, static_cast<std::uint16_t>(
+                              mPointSource.decompress(dec, load<std::uint16_t>(l + 18))));
+        mXDiff[mIncr] = dx;
+        mYDiff[mIncr] = dy;
+        mIncr = (mIncr + 1) % 3;
+        std::memcpy(item, l, 20);
+    }
+
+  private:
+    static std::int32_t median3(const std::array<std::int32_t, 3>& d) {
+        if (d[0] < d[1]) return d[1] < d[2] ? d[1] : (d[0] < d[2] ? d[2] : d[0]);
+        return d[0] < d[2] ? d[0] : (d[1] < d[2] ? d[2] : d[1]);
+    }
+    static unsigned char byteSymbol(ArithmeticDecoder& dec,
+                                    std::array<std::unique_ptr<SymbolModel>, 256>& models,
+                                    unsigned v) {
+        auto& m = models[v];
+        if (!m) m = std::make_unique<SymbolModel>(256);
+        return static_cast<unsigned char>(dec.decodeSymbol(*m));
+    }
+
+    std::array<unsigned char, 20> mLast{};
+    std::array<std::int32_t, 3> mXDiff{}, mYDiff{};
+    int mIncr = 0;
+    SymbolModel mChanged;
+    std::array<std::unique_ptr<SymbolModel>, 256> mBitByte, mClass, mUserData;
+    IntegerDecompressor mDx, mDy, mZ, mIntensity, mScanAngle, mPointSource;
+};
+
+class GpsTime11v1 final : public PointwiseItem {
+  public:
+    explicit GpsTime11v1(const unsigned char* first)
+        : mMulti(kMultiMax), mZeroDiff(3), mIc(32, 6), mTime(load<std::int64_t>(first)) {}
+
+    void read(ArithmeticDecoder& dec, unsigned char* item) override {
+        if (mDiff == 0) {
+            const std::uint32_t multi = dec.decodeSymbol(mZeroDiff);
+            if (multi == 1) {
+                mDiff = mIc.decompress(dec, 0, 0);
+                mTime = add(mTime, mDiff);
+            } else if (multi == 2) {
+                mTime = static_cast<std::int64_t>(readInt64(dec));
+            }
+        } else {
+            const auto multi = static_cast<std::int32_t>(dec.decodeSymbol(mMulti));
+            if (multi < kMultiMax - 2) {
+                std::int32_t diff;
+                if (multi == 1) {
+                    diff = mIc.decompress(dec, mDiff, 1);
+                    mDiff = diff;
+                    mExtreme = 0;
+                } else if (multi == 0) {
+                    diff = mIc.decompress(dec, mDiff / 4, 2);
+                    extreme(diff);
+                } else {
+                    const std::int32_t pred = static_cast<std::int32_t>(
+                        static_cast<std::uint32_t>(multi) * static_cast<std::uint32_t>(mDiff));
+                    diff = mIc.decompress(dec, pred, multi < 10 ? 3 : multi < 50 ? 4 : 5);
+                    if (multi == kMultiMax - 3) extreme(diff);
+                }
+                mTime = add(mTime, diff);
+            } else if (multi < kMultiMax - 1) {
+                mTime = static_cast<std::int64_t>(readInt64(dec));
+            }
+        }
+        store(item, mTime);
+    }
+
+  private:
+    static constexpr std::int32_t kMultiMax = 512;
+    static std::int64_t add(std::int64_t t, std::int32_t d) {
+        return static_cast<std::int64_t>(static_cast<std::uint64_t>(t) +
+                                         static_cast<std::uint64_t>(static_cast<std::int64_t>(d)));
+    }
+    static std::uint64_t readInt64(ArithmeticDecoder& dec) {
+        const std::uint64_t lower = dec.readInt();
+        return (static_cast<std::uint64_t>(dec.readInt()) << 32) | lower;
+    }
+    void extreme(std::int32_t diff) {
+        if (++mExtreme > 3) {
+            mDiff = diff;
+            mExtreme = 0;
+        }
+    }
+
+    SymbolModel mMulti, mZeroDiff;
+    IntegerDecompressor mIc;
+    std::int64_t mTime;
+    std::int32_t mDiff = 0;
+    std::int32_t mExtreme = 0;
+};
+
+class Rgb12v1 final : public PointwiseItem {
+  public:
+    explicit Rgb12v1(const unsigned char* first) : mByteUsed(64), mIc(8, 6) {
+        std::memcpy(mLast.data(), first, 6);
+    }
+    void read(ArithmeticDecoder& dec, unsigned char* item) override {
+        const std::uint32_t sym = dec.decodeSymbol(mByteUsed);
+        for (std::uint32_t c = 0; c < 3; ++c) {
+            const std::uint16_t l = mLast[c];
+            const std::uint32_t lo =
+                (sym & (1u << (2 * c)))
+                    ? static_cast<std::uint32_t>(mIc.decompress(dec, l & 0xFF, 2 * c)) & 0xFF
+                    : (l & 0xFF);
+            const std::uint32_t hi =
+                (sym & (1u << (2 * c + 1)))
+                    ? (static_cast<std::uint32_t>(mIc.decompress(dec, l >> 8, 2 * c + 1)) & 0xFF)
+                          << 8
+                    : (l & 0xFF00);
+            mLast[c] = static_cast<std::uint16_t>(lo | hi);
+        }
+        std::memcpy(item, mLast.data(), 6);
+    }
+
+  private:
+    SymbolModel mByteUsed;
+    IntegerDecompressor mIc;
+    std::array<std::uint16_t, 3> mLast{};
+};
+
+class Byte10v1 final : public PointwiseItem {
+  public:
+    Byte10v1(const unsigned char* first, std::size_t n)
+        : mLast(first, first + n), mIc(8, static_cast<std::uint32_t>(n)) {}
+    void read(ArithmeticDecoder& dec, unsigned char* item) override {
+        for (std::size_t i = 0; i < mLast.size(); ++i) {
+            mLast[i] = static_cast<unsigned char>(
+                mIc.decompress(dec, mLast[i], static_cast<std::uint32_t>(i)));
+            item[i] = mLast[i];
+        }
+    }
+
+  private:
+    std::vector<unsigned char> mLast;
+    IntegerDecompressor mIc;
+};
+
 std::string decodePointwise(const Laszip& laszip, std::size_t recordLength,
                             const unsigned char* data, std::size_t size, std::size_t points,
                             unsigned char* out) {
@@ -438,18 +614,23 @@ std::string decodePointwise(const Laszip& laszip, std::size_t recordLength,
     std::size_t at = 0;
     for (const Item& it : laszip.items) {
         const unsigned char* first = out + at;
+        const bool v1 = it.version == 1;
         switch (it.type) {
             case kItemPoint10:
-                items.push_back(std::make_unique<Point10v2>(first));
+                items.push_back(v1 ? std::unique_ptr<PointwiseItem>(new Point10v1(first))
+                                   : std::make_unique<Point10v2>(first));
                 break;
             case kItemGpsTime11:
-                items.push_back(std::make_unique<GpsTime11v2>(first));
+                items.push_back(v1 ? std::unique_ptr<PointwiseItem>(new GpsTime11v1(first))
+                                   : std::make_unique<GpsTime11v2>(first));
                 break;
             case kItemRgb12:
-                items.push_back(std::make_unique<Rgb12v2>(first));
+                items.push_back(v1 ? std::unique_ptr<PointwiseItem>(new Rgb12v1(first))
+                                   : std::make_unique<Rgb12v2>(first));
                 break;
             default:
-                items.push_back(std::make_unique<Byte10v2>(first, it.size));
+                items.push_back(v1 ? std::unique_ptr<PointwiseItem>(new Byte10v1(first, it.size))
+                                   : std::make_unique<Byte10v2>(first, it.size));
                 break;
         }
         offsets.push_back(at);
@@ -925,12 +1106,9 @@ std::string checkSupported(const Laszip& laszip, std::size_t recordLength) {
         return "LASzip coder " + std::to_string(laszip.coder) +
                " is unknown (0, arithmetic, is defined)";
     const bool layered = laszip.compressor == kCompressorLayeredChunked;
-    if (laszip.compressor != kCompressorPointwiseChunked && !layered) {
-        if (laszip.compressor == kCompressorPointwise)
-            return "LASzip compressor 1 (point-wise without chunks, LASzip 1.x) is not supported "
-                   "(yet)";
+    if (laszip.compressor != kCompressorPointwiseChunked &&
+        laszip.compressor != kCompressorPointwise && !layered)
         return "LASzip compressor " + std::to_string(laszip.compressor) + " is unknown";
-    }
     if (laszip.items.empty()) return "LASzip VLR lists no items";
     std::size_t total = 0;
     for (std::size_t i = 0; i < laszip.items.size(); ++i) {
@@ -939,18 +1117,19 @@ std::string checkSupported(const Laszip& laszip, std::size_t recordLength) {
         total += it.size;
         std::size_t want = 0;
         bool ok = false;
+        const bool pointwiseVersion = it.version == 1 || it.version == 2;
         switch (it.type) {
             case kItemPoint10:
-                want = 20, ok = !layered && i == 0 && it.version == 2;
+                want = 20, ok = !layered && i == 0 && pointwiseVersion;
                 break;
             case kItemGpsTime11:
-                want = 8, ok = !layered && it.version == 2;
+                want = 8, ok = !layered && pointwiseVersion;
                 break;
             case kItemRgb12:
-                want = 6, ok = !layered && it.version == 2;
+                want = 6, ok = !layered && pointwiseVersion;
                 break;
             case kItemByte:
-                ok = !layered && it.version == 2 && it.size > 0;
+                ok = !layered && pointwiseVersion && it.size > 0;
                 break;
             case kItemPoint14:
                 want = 30, ok = layered && i == 0 && it.version == 3;
@@ -967,13 +1146,10 @@ std::string checkSupported(const Laszip& laszip, std::size_t recordLength) {
             default:
                 break;
         }
-        if (!ok) {
-            if (it.version < 2 && !layered)
-                return "LASzip item " + name + " (LASzip 1.x) is not supported (yet)";
+        if (!ok)
             return "LASzip item " + name + (i == 0 ? "" : " at position " + std::to_string(i)) +
                    " is not supported with compressor " + std::to_string(laszip.compressor) +
                    " (yet)";
-        }
         if (want && it.size != want)
             return "LASzip item " + name + " has size " + std::to_string(it.size) + ", not " +
                    std::to_string(want);

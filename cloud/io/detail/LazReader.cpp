@@ -612,15 +612,31 @@ Result<std::unique_ptr<PointReader>> openLaz(const std::filesystem::path& file, 
     const laz::Laszip& z = *vlrs->laszip;
     const std::string unsupported = laz::checkSupported(z, recordLength);
     if (!unsupported.empty()) return badInputAt(name, vlrs->laszipAt, unsupported);
-    if (z.chunkSize == 0 ||
-        (z.chunkSize != laz::kVariableChunkSize && z.chunkSize > kMaxChunkPoints))
+    const bool chunked = z.compressor != laz::kCompressorPointwise;
+    if (chunked && (z.chunkSize == 0 ||
+                    (z.chunkSize != laz::kVariableChunkSize && z.chunkSize > kMaxChunkPoints)))
         return badInputAt(name, vlrs->laszipAt + 12,
                           "LASzip chunk size " + std::to_string(z.chunkSize) +
                               " is not readable (1 to " + std::to_string(kMaxChunkPoints) +
                               " points, or variable)");
 
-    auto chunks = readChunkTable(in, name, fileSize, pointOffset, z, layout);
-    if (!chunks) return chunks.error();
+    Result<std::vector<Chunk>> chunks = std::vector<Chunk>{};
+    if (chunked) {
+        chunks = readChunkTable(in, name, fileSize, pointOffset, z, layout);
+        if (!chunks) return chunks.error();
+    } else if (count > 0) {
+        // LASzip 1.x: one stream of every point from the start of the point data to its end
+        // (the EVLRs of LAS 1.4, else the end of the file), decoded as one chunk.
+        std::uint64_t end = fileSize;
+        const auto evlrStart = load<std::uint64_t>(h.data() + las::kEvlrStart);
+        if (minor >= 4 && evlrStart > pointOffset && evlrStart < fileSize) end = evlrStart;
+        if (count > kMaxChunkPoints)
+            return badInputAt(name, las::kLegacyCount,
+                              std::to_string(count) +
+                                  " points in one unchunked LASzip 1.x stream: more than the " +
+                                  std::to_string(kMaxChunkPoints) + " this reader holds at once");
+        chunks->push_back({pointOffset, end - pointOffset, count});
+    }
 
     CloudHeader header;
     header.format = "LAZ";
@@ -643,10 +659,13 @@ Result<std::unique_ptr<PointReader>> openLaz(const std::filesystem::path& file, 
                                     load<std::uint32_t>(h.data() + las::kEvlrCount), fileSize);
 
     LazInfo lazInfo;
-    lazInfo.compressor =
-        z.compressor == laz::kCompressorLayeredChunked ? "layered chunked" : "pointwise chunked";
+    lazInfo.compressor = z.compressor == laz::kCompressorLayeredChunked ? "layered chunked"
+                         : chunked                                      ? "pointwise chunked"
+                                                                        : "pointwise";
     lazInfo.laszipVersion = versionString(z);
-    lazInfo.chunkSize = z.chunkSize == laz::kVariableChunkSize ? 0 : z.chunkSize;
+    lazInfo.chunkSize = !chunked                                 ? static_cast<std::uint32_t>(count)
+                        : z.chunkSize == laz::kVariableChunkSize ? 0
+                                                                 : z.chunkSize;
     lazInfo.chunks = chunks->size();
     for (const laz::Item& it : z.items)
         lazInfo.items.push_back(laz::itemName(it.type) + " v" + std::to_string(it.version));
