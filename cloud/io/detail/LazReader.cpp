@@ -68,18 +68,23 @@ bool userIdIs(const unsigned char* userId, const char* id) {
     return std::strcmp(buf, id) == 0;
 }
 
-/** Decoded records of one chunk, or why it could not be decoded. */
+/** Decoded records of one chunk, or why it could not be decoded; bytes is the compressed
+ *  buffer, handed back for reuse. */
 struct Decoded {
     std::vector<unsigned char> records;
+    std::vector<unsigned char> bytes;
     std::string error;
 };
 
 Decoded decode(const laz::Laszip& laszip, std::size_t recordLength,
-               std::vector<unsigned char> bytes, std::uint64_t points) {
+               std::vector<unsigned char> bytes, std::vector<unsigned char> records,
+               std::uint64_t points) {
     Decoded d;
+    d.records = std::move(records);
     d.records.resize(static_cast<std::size_t>(points) * recordLength);
     d.error = laz::decodeChunk(laszip, recordLength, bytes.data(), bytes.size(),
                                static_cast<std::size_t>(points), d.records.data());
+    d.bytes = std::move(bytes);
     return d;
 }
 
@@ -170,16 +175,20 @@ class LazReader final : public PointReader {
     std::optional<Error> nextChunk() {
         while (mPending.size() < std::max(1u, mThreads) && mIssued < mChunks.size()) {
             const Chunk& c = mChunks[mIssued];
-            std::vector<unsigned char> bytes(static_cast<std::size_t>(c.bytes));
+            // Buffers of earlier chunks are reused: no page faults and zero fills per chunk.
+            std::vector<unsigned char> bytes = spare(mSpareBytes);
+            bytes.resize(static_cast<std::size_t>(c.bytes));
             if (!readAt(mIn, c.offset, bytes.data(), bytes.size()))
                 return badInputAt(mName, c.offset,
                                   "chunk " + std::to_string(mIssued) + " of " +
                                       std::to_string(mChunks.size()) +
                                       ": the file ends inside the chunk (truncated?)");
-            std::packaged_task<Decoded()> job(
-                [this, bytes = std::move(bytes), points = c.points]() mutable {
-                    return decode(mLaszip, mLayout.recordLength, std::move(bytes), points);
-                });
+            std::packaged_task<Decoded()> job([this, bytes = std::move(bytes),
+                                               records = spare(mSpareRecords),
+                                               points = c.points]() mutable {
+                return decode(mLaszip, mLayout.recordLength, std::move(bytes), std::move(records),
+                              points);
+            });
             if (mThreads <= 1 || mChunks.size() == 1) {
                 mPending.push_back(job.get_future());
                 job();
@@ -196,10 +205,19 @@ class LazReader final : public PointReader {
             return badInputAt(mName, mChunks[index].offset,
                               "chunk " + std::to_string(index) + " of " +
                                   std::to_string(mChunks.size()) + " is damaged: " + d.error);
+        mSpareBytes.push_back(std::move(d.bytes));
+        mSpareRecords.push_back(std::move(mRecords));
         mRecords = std::move(d.records);
         mRecordsPoints = static_cast<std::size_t>(mChunks[index].points);
         mAt = 0;
         return std::nullopt;
+    }
+
+    static std::vector<unsigned char> spare(std::vector<std::vector<unsigned char>>& pool) {
+        if (pool.empty()) return {};
+        std::vector<unsigned char> v = std::move(pool.back());
+        pool.pop_back();
+        return v;
     }
 
     // Records [from, from + n) of the current chunk onto the end of out, with the LAS reader's
@@ -257,6 +275,7 @@ class LazReader final : public PointReader {
     std::size_t mIssued = 0;     // chunks read from the file and handed to a decoder
     std::size_t mNextChunk = 0;  // chunks taken from mPending
     std::vector<unsigned char> mRecords;
+    std::vector<std::vector<unsigned char>> mSpareBytes, mSpareRecords;
     std::size_t mRecordsPoints = 0;
     std::size_t mAt = 0;
     std::optional<Error> mError;
