@@ -35,6 +35,9 @@ using las::toString;
 // A chunk's decoded records are held whole; a chunk table claiming more points per chunk than
 // this is taken as damaged rather than allocated (writers use 50,000; COPC nodes a few 100,000).
 constexpr std::uint64_t kMaxChunkPoints = std::uint64_t{1} << 24;
+// Chunks decoded ahead hold at most this many bytes of records together (beyond the one chunk
+// that is always allowed), so that files of huge chunks do not multiply their memory by threads.
+constexpr std::uint64_t kMaxAheadBytes = std::uint64_t{256} << 20;
 constexpr char kCopcUserId[] = "copc";
 constexpr std::uint16_t kCopcInfoId = 1;
 constexpr std::uint16_t kCopcHierarchyId = 1000;
@@ -175,6 +178,9 @@ class LazReader final : public PointReader {
     std::optional<Error> nextChunk() {
         while (mPending.size() < std::max(1u, mThreads) && mIssued < mChunks.size()) {
             const Chunk& c = mChunks[mIssued];
+            const std::uint64_t recordBytes = c.points * mLayout.recordLength;
+            if (!mPending.empty() && mAheadBytes + recordBytes > kMaxAheadBytes) break;
+            mAheadBytes += recordBytes;
             // Buffers of earlier chunks are reused: no page faults and zero fills per chunk.
             std::vector<unsigned char> bytes = spare(mSpareBytes);
             bytes.resize(static_cast<std::size_t>(c.bytes));
@@ -200,6 +206,7 @@ class LazReader final : public PointReader {
         }
         Decoded d = mPending.front().get();
         mPending.pop_front();
+        mAheadBytes -= mChunks[mNextChunk].points * mLayout.recordLength;
         const std::size_t index = mNextChunk++;
         if (!d.error.empty())
             return badInputAt(mName, mChunks[index].offset,
@@ -272,8 +279,10 @@ class LazReader final : public PointReader {
     std::vector<Chunk> mChunks;
     unsigned mThreads;
     std::deque<std::future<Decoded>> mPending;
-    std::size_t mIssued = 0;     // chunks read from the file and handed to a decoder
-    std::size_t mNextChunk = 0;  // chunks taken from mPending
+    std::size_t mIssued = 0;
+    std::uint64_t mAheadBytes = 0;  // records of the chunks in mPending     // chunks read from the
+                                    // file and handed to a decoder
+    std::size_t mNextChunk = 0;     // chunks taken from mPending
     std::vector<unsigned char> mRecords;
     std::vector<std::vector<unsigned char>> mSpareBytes, mSpareRecords;
     std::size_t mRecordsPoints = 0;
