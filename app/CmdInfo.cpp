@@ -207,7 +207,7 @@ void addInfoCommand(CLI::App& app, int& exitCode) {
     auto* cmd = app.add_subcommand("info", "what a point cloud file holds");
     auto file = std::make_shared<std::string>();
     auto asJson = std::make_shared<bool>(false);
-    cmd->add_option("FILE", *file, "point cloud file (LAS, PLY, E57, PTS, PTX, XYZ/CSV)")
+    cmd->add_option("FILE", *file, "point cloud file (LAS, LAZ, COPC, PLY, E57, PTS, PTX, XYZ/CSV)")
         ->required();
     cmd->add_flag("--json", *asJson, "print a JSON object (a stable interface for scripts)");
     cmd->callback([&exitCode, file, asJson] {
