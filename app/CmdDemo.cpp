@@ -21,7 +21,7 @@ constexpr std::uint64_t kDemoPoints = 300'000;
 constexpr std::uint64_t kDemoSeed = 1;
 const glm::dvec3 kDemoOrigin{500000.0, 5700000.0, 100.0};
 
-int demo(const std::string& outDir) {
+int demo(const std::string& outDir, std::int64_t frames) {
     const std::filesystem::path out = outDir;
     std::error_code ec;
     std::filesystem::create_directories(out, ec);
@@ -72,6 +72,7 @@ int demo(const std::string& outDir) {
     request.profile = scene.hmdProfile;
     request.ipdM = scene.ipdM;
     request.sceneFile = scene.file.string();
+    request.frameLimit = frames;
     auto hmd = hmd::createHmd(request);
     if (!hmd) return reportError(hmd.error());
 
@@ -94,8 +95,11 @@ int demo(const std::string& outDir) {
 void addDemoCommand(CLI::App& app, int& exitCode) {
     auto* cmd = app.add_subcommand("demo", "the default job on bundled data (a generated city)");
     auto out = std::make_shared<std::string>("out/demo");
+    auto frames = std::make_shared<std::int64_t>(0);
     cmd->add_option("--out", *out, "output folder")->capture_default_str();
-    cmd->callback([&exitCode, out] { exitCode = demo(*out); });
+    cmd->add_option("--frames", *frames, "stop after N frames (0: the whole bundled trace)")
+        ->check(CLI::NonNegativeNumber);
+    cmd->callback([&exitCode, out, frames] { exitCode = demo(*out, *frames); });
 }
 
 }  // namespace pcvr::app

@@ -7,7 +7,19 @@
 #include <GLFW/glfw3.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <chrono>
 #include <deque>
+#include <thread>
+
+// Last: Xlib's macros (None, True, Status...) must not reach the headers above.
+#include <X11/Xlib.h>
+#include <X11/keysym.h>
+
+// GLFW's native X11 access, declared here: glfw3native.h with GLFW_EXPOSE_NATIVE_X11 also wants
+// the XRandR headers, which the build does not need otherwise.
+extern "C" Display* glfwGetX11Display(void);
+extern "C" Window glfwGetX11Window(GLFWwindow* window);
 
 namespace pcvr::hmd {
 namespace {
@@ -293,6 +305,79 @@ TEST_F(DesktopWindow, GlfwInputEndsTheSessionWhenTheWindowCloses) {
     glfwSetWindowShouldClose(mWindow, GLFW_TRUE);
     EXPECT_FALSE((*hmd)->waitFrame(f));
     EXPECT_FALSE(DesktopHmd::create(nullptr, vive(), nullptr).ok());
+}
+
+/** Delivers a key press or release to the window as the X server would. */
+void sendKey(GLFWwindow* window, KeySym sym, bool press) {
+    Display* display = glfwGetX11Display();
+    XKeyEvent e{};
+    e.type = press ? KeyPress : KeyRelease;
+    e.display = display;
+    e.window = glfwGetX11Window(window);
+    e.root = DefaultRootWindow(display);
+    e.time = CurrentTime;
+    e.same_screen = True;
+    e.keycode = XKeysymToKeycode(display, sym);
+    XEvent event{};
+    event.xkey = e;
+    XSendEvent(display, e.window, True, press ? KeyPressMask : KeyReleaseMask, &event);
+    XFlush(display);
+}
+
+bool holds(const DeskState& s, const std::string& key) {
+    return std::find(s.keysDown.begin(), s.keysDown.end(), key) != s.keysDown.end();
+}
+
+/** Polls until pred holds (the X server delivers asynchronously), at most 2 s. */
+template <typename Pred>
+DeskState pollUntil(DeskInputSource& input, Pred pred) {
+    DeskState s;
+    for (int i = 0; i < 200; ++i) {
+        s = input.poll();
+        if (pred(s)) break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return s;
+}
+
+// The window's keys as the desk backend polls them: held keys by their GLFW names, released
+// ones gone, ESCAPE ends the session.
+TEST_F(DesktopWindow, GlfwInputPollsTheKeysHeld) {
+    {
+        auto input = glfwInputSource(mWindow);
+        sendKey(mWindow, XK_w, true);
+        sendKey(mWindow, XK_space, true);
+        DeskState s = pollUntil(
+            *input, [](const DeskState& d) { return holds(d, "W") && holds(d, "SPACE"); });
+        EXPECT_TRUE(holds(s, "W") && holds(s, "SPACE"));
+        EXPECT_FALSE(holds(s, "A"));
+        sendKey(mWindow, XK_w, false);
+        s = pollUntil(*input, [](const DeskState& d) { return !holds(d, "W"); });
+        EXPECT_FALSE(holds(s, "W"));
+        EXPECT_TRUE(holds(s, "SPACE"));
+        sendKey(mWindow, XK_space, false);
+        s = pollUntil(*input, [](const DeskState& d) { return d.keysDown.empty(); });
+        EXPECT_TRUE(s.keysDown.empty());
+    }
+    DesktopOptions options;
+    options.frameLimit = 1000;
+    auto hmd = DesktopHmd::create(mWindow, vive(), nullptr, options);
+    ASSERT_TRUE(hmd.ok()) << hmd.error().message();
+    FrameInput f;
+    ASSERT_TRUE((*hmd)->waitFrame(f));
+    ASSERT_TRUE((*hmd)->submit(0, 0).ok());
+    sendKey(mWindow, XK_Escape, true);
+    bool ended = false;
+    for (int i = 0; i < 200 && !ended; ++i) {
+        if (!(*hmd)->waitFrame(f)) {
+            ended = true;
+            break;
+        }
+        ASSERT_TRUE((*hmd)->submit(0, 0).ok());
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    EXPECT_TRUE(ended) << "ESCAPE ends the session";
+    sendKey(mWindow, XK_Escape, false);
 }
 
 }  // namespace
