@@ -20,6 +20,7 @@
 #include <future>
 #include <memory>
 #include <mutex>
+#include <new>
 #include <optional>
 #include <string>
 #include <system_error>
@@ -84,7 +85,13 @@ Decoded decode(const laz::Laszip& laszip, std::size_t recordLength,
                std::uint64_t points) {
     Decoded d;
     d.records = std::move(records);
-    d.records.resize(static_cast<std::size_t>(points) * recordLength);
+    try {
+        d.records.resize(static_cast<std::size_t>(points) * recordLength);
+    } catch (const std::bad_alloc&) {
+        d.error =
+            "no memory to hold its " + std::to_string(points) + " points (a damaged chunk table?)";
+        return d;
+    }
     d.error = laz::decodeChunk(laszip, recordLength, bytes.data(), bytes.size(),
                                static_cast<std::size_t>(points), d.records.data());
     d.bytes = std::move(bytes);
