@@ -5,6 +5,7 @@
 // Everything here works on one in-memory buffer; reading past its end yields zeros and sets
 // overrun(), which the callers turn into a "damaged chunk" error.
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -61,13 +62,12 @@ class SymbolModel {
             while (symbols > (1u << (tableBits + 2))) ++tableBits;
             mTableSize = 1u << tableBits;
             mTableShift = kSymbolLengthShift - tableBits;
-            mTable.assign(mTableSize + 2, 0);
         } else {
             mTableSize = mTableShift = 0;
-            mTable.clear();
         }
-        mDistribution.assign(symbols, 0);
-        mCount.assign(symbols, 1);
+        // One allocation: distribution, counts, then the decoder table (if any).
+        mData.assign(2 * symbols + (mTableSize ? mTableSize + 2 : 0), 0);
+        std::fill(mData.begin() + symbols, mData.begin() + 2 * symbols, 1u);
         mTotalCount = 0;
         mUpdateCycle = symbols;
         update();
@@ -80,25 +80,26 @@ class SymbolModel {
     void update() {
         if ((mTotalCount += mUpdateCycle) > kSymbolMaxCount) {
             mTotalCount = 0;
-            for (std::uint32_t& c : mCount) mTotalCount += (c = (c + 1) >> 1);
+            for (std::uint32_t k = 0; k < mSymbols; ++k)
+                mTotalCount += (count(k) = (count(k) + 1) >> 1);
         }
         const std::uint32_t scale = 0x80000000u / mTotalCount;
         std::uint32_t sum = 0;
         if (mTableSize == 0) {
             for (std::uint32_t k = 0; k < mSymbols; ++k) {
-                mDistribution[k] = (scale * sum) >> (31 - kSymbolLengthShift);
-                sum += mCount[k];
+                dist(k) = (scale * sum) >> (31 - kSymbolLengthShift);
+                sum += count(k);
             }
         } else {
             std::uint32_t s = 0;
             for (std::uint32_t k = 0; k < mSymbols; ++k) {
-                mDistribution[k] = (scale * sum) >> (31 - kSymbolLengthShift);
-                sum += mCount[k];
-                const std::uint32_t w = mDistribution[k] >> mTableShift;
-                while (s < w) mTable[++s] = k - 1;
+                dist(k) = (scale * sum) >> (31 - kSymbolLengthShift);
+                sum += count(k);
+                const std::uint32_t w = dist(k) >> mTableShift;
+                while (s < w) table(++s) = k - 1;
             }
-            mTable[0] = 0;
-            while (s <= mTableSize) mTable[++s] = mSymbols - 1;
+            table(0) = 0;
+            while (s <= mTableSize) table(++s) = mSymbols - 1;
         }
         mUpdateCycle = (5 * mUpdateCycle) >> 2;
         const std::uint32_t maxCycle = (mSymbols + 6) << 3;
@@ -106,7 +107,11 @@ class SymbolModel {
         mSymbolsUntilUpdate = mUpdateCycle;
     }
 
-    std::vector<std::uint32_t> mDistribution, mCount, mTable;
+    std::uint32_t& dist(std::uint32_t k) { return mData[k]; }
+    std::uint32_t& count(std::uint32_t k) { return mData[mSymbols + k]; }
+    std::uint32_t& table(std::uint32_t i) { return mData[2 * mSymbols + i]; }
+
+    std::vector<std::uint32_t> mData;
     std::uint32_t mSymbols = 0, mLastSymbol = 0, mTableSize = 0, mTableShift = 0;
     std::uint32_t mTotalCount = 0, mUpdateCycle = 0, mSymbolsUntilUpdate = 0;
 };
@@ -155,24 +160,24 @@ class ArithmeticDecoder {
             const std::uint32_t dv = mValue / mLength;
             std::uint32_t t = dv >> m.mTableShift;
             if (t > m.mTableSize) t = m.mTableSize;  // only on damaged input
-            sym = m.mTable[t];
-            std::uint32_t n = m.mTable[t + 1] + 1;
+            sym = m.table(t);
+            std::uint32_t n = m.table(t + 1) + 1;
             while (n > sym + 1) {
                 const std::uint32_t k = (sym + n) >> 1;
-                if (m.mDistribution[k] > dv)
+                if (m.dist(k) > dv)
                     n = k;
                 else
                     sym = k;
             }
-            x = m.mDistribution[sym] * mLength;
-            if (sym != m.mLastSymbol) y = m.mDistribution[sym + 1] * mLength;
+            x = m.dist(sym) * mLength;
+            if (sym != m.mLastSymbol) y = m.dist(sym + 1) * mLength;
         } else {
             x = sym = 0;
             mLength >>= kSymbolLengthShift;
             std::uint32_t n = m.mSymbols;
             std::uint32_t k = n >> 1;
             do {
-                const std::uint32_t z = mLength * m.mDistribution[k];
+                const std::uint32_t z = mLength * m.dist(k);
                 if (z > mValue) {
                     n = k;
                     y = z;
@@ -185,7 +190,7 @@ class ArithmeticDecoder {
         mValue -= x;
         mLength = y - x;
         if (mLength < kMinLength) renormalise();
-        ++m.mCount[sym];
+        ++m.count(sym);
         if (--m.mSymbolsUntilUpdate == 0) m.update();
         return sym;
     }
