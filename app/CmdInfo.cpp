@@ -32,6 +32,14 @@ json poseJson(const Pose& p) {
             {"translation", {p.position.x, p.position.y, p.position.z}}};
 }
 
+// Metres per unit from the CRS; a null length for angles (geographic CRSs) or unknown units.
+json unitsJson(const cloud::LinearUnits& u) {
+    const auto metres = [](const std::optional<double>& m) { return m ? json(*m) : json(nullptr); };
+    return {{"horizontal_m", metres(u.horizontalM)}, {"vertical_m", metres(u.verticalM)},
+            {"horizontal", u.horizontalName},        {"vertical", u.verticalName},
+            {"vertical_assumed", u.verticalAssumed}, {"geographic", u.geographic}};
+}
+
 // Scans of a file that holds several (E57): [] for the other formats.
 json scansJson(const std::vector<cloud::ScanHeader>& scans) {
     json out = json::array();
@@ -83,6 +91,8 @@ json infoJson(const cloud::CloudInfo& info) {
     j["attributes"] = cloud::attributeNames(h.attributes);
     j["color_depth"] = info.colorDepth;
     j["crs"] = h.crs;
+    j["crs_name"] = h.crsName.empty() ? json(nullptr) : json(h.crsName);
+    j["units"] = h.units ? unitsJson(*h.units) : json(nullptr);
     j["invalid_points"] = info.invalidPoints;
     j["scans"] = scansJson(h.scans);
     j["laz"] = lazJson(h.laz);
@@ -100,6 +110,19 @@ std::string vec4(double w, double x, double y, double z) {
     std::ostringstream s;
     s << std::setprecision(17) << w << ", " << x << ", " << y << ", " << z;
     return s.str();
+}
+
+std::string unitText(const std::string& name, const std::optional<double>& metres) {
+    std::ostringstream s;
+    s << (name.empty() ? "unknown" : name);
+    if (metres) s << " (" << std::setprecision(17) << *metres << " m)";
+    return s.str();
+}
+
+std::string unitsText(const cloud::LinearUnits& u) {
+    return "horizontal " + unitText(u.horizontalName, u.horizontalM) +
+           (u.geographic ? ", geographic" : "") + "; vertical " +
+           unitText(u.verticalName, u.verticalM) + (u.verticalAssumed ? ", assumed" : "");
 }
 
 void printText(const std::string& file, const cloud::CloudInfo& info) {
@@ -125,7 +148,9 @@ void printText(const std::string& file, const cloud::CloudInfo& info) {
     std::cout << "  attributes:   ";
     for (const std::string& a : cloud::attributeNames(h.attributes)) std::cout << " " << a;
     std::cout << "\n  colour depth:  " << info.colorDepth << "\n";
-    std::cout << "  CRS:           " << (h.crs ? "present" : "none") << "\n";
+    std::cout << "  CRS:           " << (h.crs ? "present" : "none")
+              << (h.crsName.empty() ? "" : " (" + h.crsName + ")") << "\n";
+    if (h.units) std::cout << "  units:         " << unitsText(*h.units) << "\n";
     if (info.invalidPoints)
         std::cout << "  invalid:       " << info.invalidPoints
                   << " points the file marks invalid, left out\n";

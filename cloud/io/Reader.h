@@ -45,6 +45,17 @@ struct ScanHeader {
     std::vector<std::string> fields;   ///< the record's fields as the file names them
 };
 
+/** The linear units of a file's CRS (LAS GeoTIFF keys or WKT): metres per coordinate unit. */
+struct LinearUnits {
+    std::optional<double> horizontalM;  ///< metres per x/y unit; nullopt when angular or unknown
+    std::optional<double> verticalM;    ///< metres per z unit; nullopt when unknown
+    std::string horizontalName;  ///< "metre", "foot", "US survey foot", "degree"; "" if unknown
+    std::string verticalName;
+    bool geographic = false;       ///< x/y are longitude and latitude (angles), not lengths
+    bool verticalAssumed = false;  ///< no vertical unit stated: the horizontal one (or metres for
+                                   ///< a geographic CRS) is assumed
+};
+
 /** What a file says about itself before any point is read. */
 struct CloudHeader {
     std::string format;    ///< "LAS", "LAZ", "PLY", "PTS", "PTX", "XYZ", "CSV"
@@ -55,9 +66,11 @@ struct CloudHeader {
     std::uint32_t attributes = 0;  ///< Attribute bits every point of the file carries
     int declaredColorDepth = 0;    ///< 8 or 16 where the type says so (PLY uchar/ushort); 0: detect
     bool crs = false;  ///< a coordinate reference system is present (LAS GeoTIFF/WKT VLR)
-    std::vector<ScanHeader> scans;  ///< E57: every scan in file order; empty for other formats
-    std::optional<LazInfo> laz;     ///< LAZ files only
-    std::optional<CopcInfo> copc;   ///< COPC files (LAZ with a COPC info VLR) only
+    std::vector<ScanHeader> scans;     ///< E57: every scan in file order; empty for other formats
+    std::string crsName;               ///< the CRS's name where the file gives one (LAS)
+    std::optional<LinearUnits> units;  ///< from the CRS (LAS); nullopt without one
+    std::optional<LazInfo> laz;        ///< LAZ files only
+    std::optional<CopcInfo> copc;      ///< COPC files (LAZ with a COPC info VLR) only
 };
 
 /** Streams the points of one file in chunks of bounded size, so files larger than RAM can be read.

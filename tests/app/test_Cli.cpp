@@ -53,6 +53,38 @@ TEST(CliInfo, HeaderBoxThatMissesPointsIsReported) {
     EXPECT_GT(j["points_outside_header"].get<int>(), 0);
 }
 
+TEST(CliInfo, JsonReportsUnitsAndCrsName) {
+    const RunResult feet = runPcvr({"info", "--json", sharedData("las/autzen_trim.las").string()});
+    ASSERT_EQ(feet.exitCode, 0) << feet.err;
+    const json j = json::parse(feet.out);
+    EXPECT_EQ(j["crs_name"], "NAD_1983_HARN_Lambert_Conformal_Conic");
+    EXPECT_EQ(j["units"]["horizontal_m"], 0.3048);
+    EXPECT_EQ(j["units"]["vertical_m"], 0.3048);
+    EXPECT_EQ(j["units"]["horizontal"], "foot");
+    EXPECT_EQ(j["units"]["vertical_assumed"], true);
+    EXPECT_EQ(j["units"]["geographic"], false);
+
+    const RunResult degrees = runPcvr({"info", "--json", sharedData("las/epsg_4326.las").string()});
+    ASSERT_EQ(degrees.exitCode, 0) << degrees.err;
+    const json g = json::parse(degrees.out);
+    EXPECT_TRUE(g["units"]["horizontal_m"].is_null());
+    EXPECT_EQ(g["units"]["horizontal"], "degree");
+    EXPECT_EQ(g["units"]["geographic"], true);
+
+    const RunResult none =
+        runPcvr({"info", "--json", sharedData("las/1.2-with-color.las").string()});
+    ASSERT_EQ(none.exitCode, 0) << none.err;
+    EXPECT_TRUE(json::parse(none.out)["units"].is_null());
+    EXPECT_TRUE(json::parse(none.out)["crs_name"].is_null());
+
+    const RunResult text = runPcvr({"info", sharedData("las/mvk-thin.las").string()});
+    ASSERT_EQ(text.exitCode, 0) << text.err;
+    EXPECT_NE(text.out.find("units:         horizontal US survey foot (0.30480060960121919 m); "
+                            "vertical US survey foot (0.30480060960121919 m)"),
+              std::string::npos)
+        << text.out;
+}
+
 TEST(CliInfo, JsonDescribesAnE57File) {
     const RunResult r =
         runPcvr({"info", "--json", sharedData("e57/tinyCartesianFloatRgb.e57").string()});

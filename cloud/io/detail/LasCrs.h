@@ -1,0 +1,36 @@
+#pragma once
+// The coordinate reference system of a LAS file, reduced to its name and linear units: from the
+// GeoTIFF keys (GeoKeyDirectory, GeoDoubleParams, GeoAsciiParams records) or from OGC WKT
+// (WKT1, as LAS 1.4 writers store it, and the WKT2 keywords PROJCRS/GEOGCRS/COMPOUNDCRS).
+
+#include "cloud/io/Reader.h"
+
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace pcvr::cloud::detail {
+
+/** What a CRS says about itself that the reader reports. */
+struct CrsSummary {
+    std::string name;  ///< the CRS's own name; may be empty
+    LinearUnits units;
+    std::vector<std::string> warnings;  ///< inconsistencies met (a unit's name against its factor)
+};
+
+/** From the GeoTIFF records' payloads (as little-endian bytes; doubles and ascii may be empty).
+ *  nullopt when the key directory is malformed or holds no key that names a CRS. */
+std::optional<CrsSummary> crsFromGeoTiff(std::span<const unsigned char> keys,
+                                         std::span<const unsigned char> doubles,
+                                         std::string_view ascii);
+
+/** From OGC WKT text; nullopt when it does not parse or names no CRS. */
+std::optional<CrsSummary> crsFromWkt(std::string_view wkt);
+
+/** Metres per unit for a unit name as WKT and GeoTIFF citations write it ("metre", "foot",
+ *  "US survey foot", "foot_us", "ftUS", ...); nullopt for names it does not know. */
+std::optional<double> metresPerUnitNamed(std::string_view name);
+
+}  // namespace pcvr::cloud::detail
