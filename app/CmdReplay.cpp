@@ -42,7 +42,10 @@ int replay(const ReplayArgs& a) {
     logInfo("replayed " + std::to_string(summary->frames) + " frames of " +
             std::to_string(summary->pointsLoaded) + " points; mean CPU " +
             std::to_string(summary->meanCpuMs) + " ms, GPU " + std::to_string(summary->meanGpuMs) +
-            " ms; wrote " + a.out);
+            " ms, " + std::to_string(summary->missedFrames) + " frames over the target; wrote " +
+            a.out);
+    if (summary->machineDependent)
+        logWarn("the budget was dynamic: this replay's frames depend on this machine's speed");
     return 0;
 }
 

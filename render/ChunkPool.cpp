@@ -13,29 +13,48 @@ namespace {
 void pack(const cloud::NodePoints& points, const NodeColoring& coloring, detail::PackedPoint* out) {
     const std::size_t n = points.size();
     for (std::size_t i = 0; i < n; ++i) std::memcpy(out[i].offset, &points.offsets[i], 12);
-    if (coloring.colorDepth == 8 && points.rgba8.size() == n) {
-        detail::packRgb(
-            n, [&](std::size_t i) { return points.rgba8[i]; }, 255, out);
-    } else if (coloring.colorDepth == 16 && points.rgba16.size() == n) {
-        detail::packRgb(
-            n, [&](std::size_t i) { return points.rgba16[i]; }, 65535, out);
-    } else if (points.intensity.size() == n && n > 0) {
-        detail::packIntensity(points.intensity, std::max<std::uint32_t>(1, coloring.intensityMax),
-                              out);
-    } else {
-        detail::packHeight(
-            n,
-            [&](std::size_t i) {
-                return points.origin.z + static_cast<double>(points.offsets[i].z);
-            },
-            coloring.zMinM, coloring.zMaxM, out);
+    const bool rgb8 = coloring.colorDepth == 8 && points.rgba8.size() == n;
+    const bool rgb16 = coloring.colorDepth == 16 && points.rgba16.size() == n;
+    const bool intensity = points.intensity.size() == n && n > 0;
+    const bool cls = points.classification.size() == n && n > 0;
+    switch (detail::colorSource(coloring.color.mode, rgb8 || rgb16, intensity, cls, false)) {
+        case detail::ColorSource::Rgb:
+            if (rgb8)
+                detail::packRgb(
+                    n, [&](std::size_t i) { return points.rgba8[i]; }, 255, out);
+            else
+                detail::packRgb(
+                    n, [&](std::size_t i) { return points.rgba16[i]; }, 65535, out);
+            break;
+        case detail::ColorSource::Intensity:
+            detail::packIntensity(points.intensity,
+                                  std::max<std::uint32_t>(1, coloring.intensityMax), out);
+            break;
+        case detail::ColorSource::Classification:
+            detail::packPalette(points.classification, detail::classColor, out);
+            break;
+        case detail::ColorSource::Constant:
+            for (std::size_t i = 0; i < n; ++i)
+                out[i].rgba = detail::constantColor(coloring.color.constant);
+            break;
+        case detail::ColorSource::Return:
+        case detail::ColorSource::Elevation:
+            detail::packHeight(
+                n,
+                [&](std::size_t i) {
+                    return points.origin.z + static_cast<double>(points.offsets[i].z);
+                },
+                coloring.zMinM, coloring.zMaxM, out);
+            break;
     }
 }
 
 }  // namespace
 
-NodeColoring coloringFor(const cloud::StoreHeader& header, const cloud::NodePoints& root) {
+NodeColoring coloringFor(const cloud::StoreHeader& header, const cloud::NodePoints& root,
+                         const ColorSettings& color) {
     NodeColoring c;
+    c.color = color;
     c.colorDepth = header.colorDepth;
     const bool wide = std::any_of(root.intensity.begin(), root.intensity.end(),
                                   [](std::uint16_t v) { return v > 255; });

@@ -3,6 +3,7 @@
 
 #include "cloud/store/Store.h"
 #include "core/Result.h"
+#include "render/RenderSettings.h"
 #include "render/gl/Gl.h"
 
 #include <cstdint>
@@ -16,6 +17,9 @@ namespace pcvr::render {
 /** How a store's node points become RGBA8, the same for every node of the store so that
  *  neighbouring nodes match. */
 struct NodeColoring {
+    /** Which attribute colours the points (detail::colorSource; stores hold no return numbers,
+     *  so Return falls back to elevation). */
+    ColorSettings color;
     /** 8 or 16: the payload's rgba8 or rgba16 (16-bit colour is reduced to 8 bits, rounded);
      *  anything else, or a node without colour: intensity, else the height ramp. */
     int colorDepth = 0;
@@ -24,10 +28,11 @@ struct NodeColoring {
     double zMaxM = 0.0;                  ///< ... to red at zMaxM (world metres)
 };
 
-/** The coloring of a store: its colour depth, intensity full scale 255 when every intensity of
- *  the root (a sample of the whole cloud) fits 8 bits and 65535 otherwise, the height ramp over
- *  the store's bounds. */
-NodeColoring coloringFor(const cloud::StoreHeader& header, const cloud::NodePoints& root);
+/** The coloring of a store in the given colour settings: its colour depth, intensity full scale 255
+ * when every intensity of the root (a sample of the whole cloud) fits 8 bits and 65535 otherwise,
+ * the height ramp over the store's bounds. */
+NodeColoring coloringFor(const cloud::StoreHeader& header, const cloud::NodePoints& root,
+                         const ColorSettings& color = {});
 
 /** One resident node to draw: a pool chunk, how many of its points, and the world position its
  *  float offsets are relative to. */
@@ -35,6 +40,9 @@ struct DrawNode {
     std::uint32_t chunk = 0;
     std::uint32_t points = 0;
     glm::dvec3 origin{0.0};
+    /** Point spacing for adaptive sizes, metres (StoreClouds: from the node's deepest drawn
+     *  descendant); 0: unknown, drawn at the fixed size. */
+    double spacingM = 0.0;
 };
 
 /** chunkCount chunks of chunkPoints vertices each (16 bytes: float offsets and RGBA8, the

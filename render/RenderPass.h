@@ -4,6 +4,7 @@
 
 #include "core/Math.h"
 #include "render/ChunkPool.h"
+#include "render/RenderSettings.h"
 #include "render/gl/Gl.h"
 
 #include <cstdint>
@@ -11,15 +12,6 @@
 #include <string_view>
 
 namespace pcvr::render {
-
-/** Renderer-wide settings. */
-struct RenderSettings {
-    float pointSizePx = 2.0f;    ///< GL_POINTS size in pixels (> 0)
-    glm::vec3 background{0.0f};  ///< clear colour, linear 0..1
-    /** When true, render() waits for this frame's GPU timer results (replay, benchmarks); when
-     *  false it reports the newest frame whose results have arrived, without stalling. */
-    bool syncGpuTimes = false;
-};
 
 /** One view's off-screen target: RGBA8 colour and 32-bit float depth (reverse-Z). */
 struct ViewTarget {
@@ -32,10 +24,23 @@ struct ViewTarget {
     bool valid() const { return width > 0 && height > 0; }
 };
 
+/** Where a view's points are drawn: a rectangle of a framebuffer. It is the view's own target,
+ *  or (MSAA, single-pass stereo) an intermediate one that the "resolve" pass copies into it. */
+struct DrawTarget {
+    const gl::Framebuffer* framebuffer = nullptr;  ///< null for a skipped view
+    int x = 0;                                     ///< viewport within the framebuffer, pixels
+    int y = 0;
+    int width = 0;
+    int height = 0;
+    bool valid() const { return framebuffer != nullptr; }
+};
+
 /** A cloud on the GPU: pointCount vertices of PackedPoint (float offsets from origin, RGBA8). */
 struct GpuCloud {
     glm::dvec3 origin{0.0};  ///< world position (metres) that offsets are relative to
     std::uint64_t pointCount = 0;
+    /** Mean distance between neighbouring points, metres (the adaptive size of a plain cloud). */
+    double spacingM = 0.0;
     gl::Buffer vertices;
     gl::VertexArray vertexArray;
 };
@@ -43,11 +48,17 @@ struct GpuCloud {
 /** Everything a pass may read or draw into during one frame. */
 struct FrameContext {
     std::span<const View> views;
-    std::span<ViewTarget> targets;  ///< one per view, same order
+    std::span<ViewTarget> targets;     ///< one per view, same order: what the frame ends in
+    std::span<const DrawTarget> draw;  ///< one per view: where points are drawn
+    /** Both views draw into one double-wide framebuffer in one instanced pass (views 0 and 1,
+     *  equal sizes). */
+    bool singlePass = false;
+    /** Hidden-area triangles per view (normalised viewport coordinates), empty spans for none. */
+    std::span<const std::span<const glm::vec2>> hiddenArea;
     std::span<const GpuCloud* const> clouds;
     const RenderSettings& settings;
     std::uint64_t pointsDrawn = 0;  ///< passes that draw points add to it
-    /** Store nodes resident in pool to draw after the clouds, front to back; none without a
+    /** Store nodes resident in pool to draw after the clouds, in the order given; none without a
      *  pool. */
     const ChunkPool* pool = nullptr;
     std::span<const DrawNode> nodes;

@@ -19,22 +19,34 @@ Result<std::unique_ptr<StereoRenderer>> StereoRenderer::create(const RenderSetti
         return Error{
             ErrorKind::MissingRuntime, "OpenGL", "",
             "OpenGL 4.5 core is required (current context: " + std::to_string(version) + ")"};
-    if (!(settings.pointSizePx > 0.0f))
-        return Error{ErrorKind::BadInput, "render settings", "pointSizePx", "must be positive"};
+    if (const std::string wrong = validate(settings); !wrong.empty())
+        return badInput("render settings", "", wrong);
     std::unique_ptr<StereoRenderer> r(new StereoRenderer(settings));
     glGetIntegerv(GL_MAX_TEXTURE_SIZE, &r->mMaxTextureSize);
+    GLint maxSamples = 0;
+    glGetIntegerv(GL_MAX_SAMPLES, &maxSamples);
+    if (settings.msaa > maxSamples)
+        return Error{ErrorKind::MissingRuntime, "OpenGL", "msaa",
+                     std::to_string(settings.msaa) + " samples asked, the driver offers " +
+                         std::to_string(maxSamples)};
     r->mPasses.push_back(std::make_unique<detail::ClearPass>());
-    r->mPasses.push_back(std::make_unique<detail::PointPass>());
+    if (settings.hiddenArea) r->mPasses.push_back(std::make_unique<detail::HiddenAreaPass>());
+    r->mPasses.push_back(std::make_unique<detail::PointPass>(settings));
+    if (settings.msaa > 0 || settings.stereo == StereoMode::SinglePass)
+        r->mPasses.push_back(std::make_unique<detail::ResolvePass>());
     for (const auto& pass : r->mPasses) PCVR_TRY(pass->setup());
     return r;
 }
 
 CloudId StereoRenderer::addCloud(const cloud::PointChunk& points, int colorDepth) {
     const CloudId id{mNextCloud++};
-    const detail::PackedCloud packed = detail::packPoints(points, colorDepth);
+    const detail::PackedCloud packed = detail::packPoints(points, colorDepth, mSettings.color);
     GpuCloud gpu;
     gpu.origin = packed.origin;
     gpu.pointCount = packed.points.size();
+    Box3d bounds;
+    for (const glm::dvec3& p : points.position) bounds.extend(p);
+    gpu.spacingM = pointSpacingM(bounds, gpu.pointCount);
     if (gpu.pointCount > 0) {
         gpu.vertices = gl::Buffer::create(packed.points.size() * sizeof(detail::PackedPoint),
                                           packed.points.data());
@@ -58,6 +70,74 @@ std::optional<glm::dvec3> StereoRenderer::cloudOrigin(CloudId id) const {
     return it->second.origin;
 }
 
+void StereoRenderer::setHiddenArea(int viewIndex, std::vector<glm::vec2> triangles) {
+    if (viewIndex < 0) return;
+    if (mHiddenArea.size() <= static_cast<std::size_t>(viewIndex))
+        mHiddenArea.resize(viewIndex + 1);
+    mHiddenArea[viewIndex] = std::move(triangles);
+}
+
+std::vector<std::string> StereoRenderer::passNames() const {
+    std::vector<std::string> names;
+    for (const auto& pass : mPasses) names.emplace_back(pass->name());
+    return names;
+}
+
+namespace {
+
+/** (Re)allocates target at width x height: single-sample textures, or samples >= 2 multisample
+ *  ones; nothing when it already has that shape. */
+void shapeTarget(ViewTarget& target, int width, int height, int samples) {
+    if (target.width == width && target.height == height) return;
+    target.width = width;
+    target.height = height;
+    if (samples >= 2) {
+        target.color = gl::Texture::create2DMultisample(GL_RGBA8, width, height, samples);
+        target.depth =
+            gl::Texture::create2DMultisample(GL_DEPTH_COMPONENT32F, width, height, samples);
+    } else {
+        target.color = gl::Texture::create2D(GL_RGBA8, width, height);
+        target.depth = gl::Texture::create2D(GL_DEPTH_COMPONENT32F, width, height);
+    }
+    target.framebuffer = gl::Framebuffer::create();
+    target.framebuffer.attach(GL_COLOR_ATTACHMENT0, target.color);
+    target.framebuffer.attach(GL_DEPTH_ATTACHMENT, target.depth);
+    target.framebuffer.drawBuffers({GL_COLOR_ATTACHMENT0});
+    // The formats are required renderable by GL 4.5, so incompleteness is a driver bug.
+    [[maybe_unused]] const Status complete = target.framebuffer.checkComplete("view target");
+    assert(complete.ok());
+}
+
+}  // namespace
+
+void StereoRenderer::prepareDrawTargets(std::span<const View> views) {
+    mDraw.assign(views.size(), DrawTarget{});
+    mSinglePass = mSettings.stereo == StereoMode::SinglePass && views.size() == 2 &&
+                  mTargets[0].valid() && mTargets[1].valid() && views[0].width == views[1].width &&
+                  views[0].height == views[1].height && 2 * views[0].width <= mMaxTextureSize;
+    const int samples = mSettings.msaa;
+    if (mSinglePass) {
+        mIntermediate.resize(1);
+        shapeTarget(mIntermediate[0], 2 * views[0].width, views[0].height, samples);
+        for (std::size_t v = 0; v < 2; ++v)
+            mDraw[v] =
+                DrawTarget{&mIntermediate[0].framebuffer, static_cast<int>(v) * views[0].width, 0,
+                           views[v].width, views[v].height};
+        return;
+    }
+    if (samples >= 2) mIntermediate.resize(views.size());
+    for (std::size_t v = 0; v < views.size(); ++v) {
+        const ViewTarget& target = mTargets[v];
+        if (!target.valid()) continue;
+        const gl::Framebuffer* fb = &target.framebuffer;
+        if (samples >= 2) {
+            shapeTarget(mIntermediate[v], target.width, target.height, samples);
+            fb = &mIntermediate[v].framebuffer;
+        }
+        mDraw[v] = DrawTarget{fb, 0, 0, target.width, target.height};
+    }
+}
+
 void StereoRenderer::prepareTargets(std::span<const View> views) {
     mTargets.resize(views.size());
     for (std::size_t i = 0; i < views.size(); ++i) {
@@ -69,19 +149,9 @@ void StereoRenderer::prepareTargets(std::span<const View> views) {
             target = ViewTarget{};
             continue;
         }
-        if (target.width == view.width && target.height == view.height) continue;
-        target.width = view.width;
-        target.height = view.height;
-        target.color = gl::Texture::create2D(GL_RGBA8, view.width, view.height);
-        target.depth = gl::Texture::create2D(GL_DEPTH_COMPONENT32F, view.width, view.height);
-        target.framebuffer = gl::Framebuffer::create();
-        target.framebuffer.attach(GL_COLOR_ATTACHMENT0, target.color);
-        target.framebuffer.attach(GL_DEPTH_ATTACHMENT, target.depth);
-        target.framebuffer.drawBuffers({GL_COLOR_ATTACHMENT0});
-        // Both formats are required renderable by GL 4.5, so incompleteness is a driver bug.
-        [[maybe_unused]] const Status complete = target.framebuffer.checkComplete("view target");
-        assert(complete.ok());
+        shapeTarget(target, view.width, view.height, 0);
     }
+    prepareDrawTargets(views);
 }
 
 FrameTimes StereoRenderer::render(std::span<const View> views) {
@@ -104,7 +174,10 @@ FrameTimes StereoRenderer::renderFrame(std::span<const View> views, const ChunkP
 
     FrameTimes times;
     times.frame = mTimer.nextFrame();
-    FrameContext frame{views, mTargets, clouds, mSettings};
+    std::vector<std::span<const glm::vec2>> hidden(views.size());
+    for (std::size_t v = 0; v < views.size() && v < mHiddenArea.size(); ++v)
+        hidden[v] = mHiddenArea[v];
+    FrameContext frame{views, mTargets, mDraw, mSinglePass, hidden, clouds, mSettings};
     frame.pool = pool;
     frame.nodes = nodes;
     mTimer.beginFrame();

@@ -8,12 +8,14 @@
 #include "render/GpuTimer.h"
 #include "render/Image.h"
 #include "render/RenderPass.h"
+#include "render/RenderSettings.h"
 
 #include <cstdint>
 #include <map>
 #include <memory>
 #include <optional>
 #include <span>
+#include <string>
 #include <vector>
 
 namespace pcvr::render {
@@ -39,12 +41,18 @@ struct FrameTimes {
 };
 
 /** Draws point clouds for a span of views (two eyes, a mirror, a test camera) into per-view
- *  targets with reverse-Z depth and camera-relative coordinates. All calls need the GL context
- *  that was current at create() to be current; the renderer must be destroyed before it. */
+ *  targets (the G-buffer: RGBA8 colour and reverse-Z float depth, from which a post effect gets
+ *  eye distance = near / depth) with camera-relative coordinates. Passes, in order: "clear",
+ *  "hidden_area" (RenderSettings::hiddenArea), "points" (the render method: hardware GL_POINTS
+ *  with the settings' primitive and size), "resolve" (MSAA or single-pass stereo); only those
+ *  the settings use are created, and each is timed under its name. Single-pass stereo needs
+ *  exactly two views of equal size; other frames are drawn two-pass. All calls need the GL
+ *  context that was current at create() to be current; the renderer must be destroyed before
+ *  it. */
 class StereoRenderer {
   public:
-    /** Builds programs and passes. MissingRuntime error without GL 4.5 core; Error with the
-     *  shader info log if a shader fails. */
+    /** Builds programs and passes. MissingRuntime error without GL 4.5 core; BadInput for
+     *  settings that validate() rejects; Error with the shader info log if a shader fails. */
     static Result<std::unique_ptr<StereoRenderer>> create(const RenderSettings& settings);
     ~StereoRenderer();
     StereoRenderer(const StereoRenderer&) = delete;
@@ -61,6 +69,12 @@ class StereoRenderer {
     /** The world position a cloud's offsets are relative to; nullopt for unknown ids. */
     std::optional<glm::dvec3> cloudOrigin(CloudId id) const;
     std::size_t cloudCount() const { return mClouds.size(); }
+
+    /** The hidden-area mesh of view viewIndex (triangles in normalised viewport coordinates,
+     *  hmd::HiddenAreaMesh::vertices), drawn when RenderSettings::hiddenArea; empty: none. */
+    void setHiddenArea(int viewIndex, std::vector<glm::vec2> triangles);
+    /** The passes this renderer runs, in order (their names head frames.csv's gpu_ms_ columns). */
+    std::vector<std::string> passNames() const;
 
     /** Draws every cloud, every point (GL_POINTS), into one target per view, passes in order.
      *  Views with a non-positive size or larger than GL_MAX_TEXTURE_SIZE are skipped (their
@@ -96,6 +110,7 @@ class StereoRenderer {
   private:
     explicit StereoRenderer(const RenderSettings& settings);
     void prepareTargets(std::span<const View> views);
+    void prepareDrawTargets(std::span<const View> views);
     FrameTimes renderFrame(std::span<const View> views, const ChunkPool* pool,
                            std::span<const DrawNode> nodes);
 
@@ -105,6 +120,11 @@ class StereoRenderer {
     std::map<CloudId, GpuCloud> mClouds;
     std::uint32_t mNextCloud = 1;
     std::vector<ViewTarget> mTargets;
+    /** MSAA per view (two-pass), or one double-wide target for both eyes (single-pass). */
+    std::vector<ViewTarget> mIntermediate;
+    std::vector<DrawTarget> mDraw;
+    bool mSinglePass = false;  ///< the current frame's
+    std::vector<std::vector<glm::vec2>> mHiddenArea;
     GpuTimer mTimer;
 };
 

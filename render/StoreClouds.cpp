@@ -12,6 +12,19 @@ namespace {
 /** Decoded RAM bytes per store point at most: float offsets, RGBA16, intensity, class. */
 constexpr std::uint64_t kDecodedBytesPerPoint = 12 + 8 + 2 + 1;
 
+/** The spacing of the points drawn in node d's box when d and all its ancestors are drawn: each
+ *  ancestor adds its points spread over its own box, so d's box holds d's points plus that
+ *  share of every ancestor's. */
+double drawnSpacingM(std::span<const cloud::StoreNode> table, std::uint32_t d) {
+    const double area = coveredArea(table[d].bounds);
+    double points = 0.0;
+    for (std::int32_t a = static_cast<std::int32_t>(d); a >= 0; a = table[a].parent) {
+        const double own = coveredArea(table[a].bounds);
+        if (own > 0.0) points += table[a].points * std::min(1.0, area / own);
+    }
+    return pointSpacingM(table[d].bounds, points);
+}
+
 }  // namespace
 
 Result<std::unique_ptr<StoreClouds>> StoreClouds::create(
@@ -30,12 +43,13 @@ Result<std::unique_ptr<StoreClouds>> StoreClouds::create(
         // The root samples the whole cloud: it fixes the intensity scale for every node.
         auto root = store->readNode(0);
         if (!root) return root.error();
-        s->mColoring.push_back(coloringFor(store->header(), *root));
+        s->mColoring.push_back(coloringFor(store->header(), *root, settings.color));
+        if (settings.adaptiveSpacing)
+            s->mSelectedIndex.emplace_back(store->nodes().size(), std::int32_t{-1});
     }
-    const std::uint64_t budget = settings.budgetPoints;
-    cloud::SelectorSettings select;
-    select.pointBudget = budget;
-    s->mSelector.setSettings(select);
+    const std::uint64_t budget = std::max(settings.maxBudgetPoints, settings.budgetPoints);
+    s->mSettings.maxBudgetPoints = budget;
+    s->setBudget(settings.budgetPoints);
 
     // A frame takes at most budget / K nodes plus one partial leaf per store; twice that keeps
     // the last frames' nodes on the GPU while the view moves.
@@ -63,6 +77,42 @@ Result<std::unique_ptr<StoreClouds>> StoreClouds::create(
 }
 
 StoreClouds::~StoreClouds() = default;
+
+void StoreClouds::setBudget(std::uint64_t points) {
+    mBudget =
+        std::clamp<std::uint64_t>(points, 1, std::max<std::uint64_t>(1, mSettings.maxBudgetPoints));
+    cloud::SelectorSettings select;
+    select.pointBudget = mBudget;
+    mSelector.setSettings(select);
+}
+
+void StoreClouds::computeSpacing() {
+    // Every selected node's parent is selected and comes earlier in priority order, so walking
+    // the selection backwards meets every node after all of its selected descendants.
+    const std::vector<cloud::SelectedNode>& nodes = mSelection.nodes;
+    const std::size_t n = nodes.size();
+    for (std::size_t i = 0; i < n; ++i)
+        mSelectedIndex[nodes[i].cloud][nodes[i].node] = static_cast<std::int32_t>(i);
+    std::vector<std::uint32_t> deepest(n);
+    for (std::size_t i = 0; i < n; ++i) deepest[i] = static_cast<std::uint32_t>(i);
+    const auto depthOf = [&](std::uint32_t i) {
+        return mTables[nodes[i].cloud][nodes[i].node].depth;
+    };
+    // Deeper wins; among equally deep descendants the most important (earliest) one.
+    const auto deeper = [&](std::uint32_t a, std::uint32_t b) {
+        return depthOf(a) > depthOf(b) || (depthOf(a) == depthOf(b) && a < b);
+    };
+    for (std::size_t i = n; i-- > 0;) {
+        const std::int32_t parent = mTables[nodes[i].cloud][nodes[i].node].parent;
+        if (parent < 0) continue;
+        const std::int32_t j = mSelectedIndex[nodes[i].cloud][static_cast<std::size_t>(parent)];
+        if (j >= 0 && deeper(deepest[i], deepest[j])) deepest[j] = deepest[i];
+    }
+    mSpacing.resize(n);
+    for (std::size_t i = 0; i < n; ++i)
+        mSpacing[i] = drawnSpacingM(mTables[nodes[deepest[i]].cloud], nodes[deepest[i]].node);
+    for (const cloud::SelectedNode& node : nodes) mSelectedIndex[node.cloud][node.node] = -1;
+}
 
 Status StoreClouds::prepare(std::span<const View> views) {
     using Clock = std::chrono::steady_clock;
@@ -98,8 +148,16 @@ Status StoreClouds::prepare(std::span<const View> views) {
         if (mChunks[i]) ++uploads;
     }
     mTimes = StoreFrameTimes{ms(t0, t1), ms(t1, t2), ms(t2, Clock::now()), uploads};
-    for (const std::uint32_t i : mSelection.frontToBack)
-        if (mChunks[i]) mDraw.push_back(mPool->drawNode(*mChunks[i]));
+    if (mSettings.adaptiveSpacing) computeSpacing();
+    const auto draw = [&](std::uint32_t i) {
+        if (!mChunks[i]) return;
+        mDraw.push_back(mPool->drawNode(*mChunks[i]));
+        if (mSettings.adaptiveSpacing) mDraw.back().spacingM = mSpacing[i];
+    };
+    if (mSettings.order == NodeOrder::FrontToBack)
+        for (const std::uint32_t i : mSelection.frontToBack) draw(i);
+    else
+        for (std::uint32_t i = 0; i < mKeys.size(); ++i) draw(i);
     return Ok{};
 }
 

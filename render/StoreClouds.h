@@ -26,8 +26,19 @@ struct StoreCloudsSettings {
      *  left out of the frame. */
     bool synchronous = true;
     std::uint32_t uploadsPerFrame = 32;  ///< asynchronous only: 32 nodes of 16 Ki points, 8 MiB
-    /** GPU pool chunks; 0: twice what a frame may select, within kMaxPoolPoints. */
+    /** GPU pool chunks; 0: twice what a frame may select at maxBudgetPoints, within
+     *  kMaxPoolPoints. */
     std::uint32_t poolChunks = 0;
+    /** The largest budget setBudget() will be given (sizes the pool and RAM cache); 0: the
+     *  initial budgetPoints. */
+    std::uint64_t maxBudgetPoints = 0;
+    NodeOrder order = NodeOrder::FrontToBack;
+    ColorSettings color;  ///< which attribute colours the nodes
+    /** Give each drawn node the point spacing of its deepest drawn descendant D (for adaptive
+     *  point sizes): pointSpacingM over D's box of D's points plus, for each ancestor, its
+     *  points times the share of its box's area that D's box covers. Off, DrawNode::spacingM
+     *  stays 0 and nothing is computed. */
+    bool adaptiveSpacing = false;
 };
 
 /** Where the last prepare() spent its wall time (profiling only; logic never reads it). */
@@ -62,12 +73,18 @@ class StoreClouds {
      *  (BadInput `store: byte N: node I: what` for a damaged store), and that frame uploads
      *  nothing and draws nothing; later frames go on without the node. */
     Status prepare(std::span<const View> views);
+    /** Points the next frames select (a budget controller's output), clamped to 1 ..
+     *  maxBudgetPoints. */
+    void setBudget(std::uint64_t points);
+    std::uint64_t budget() const { return mBudget; }
+
     /** prepare(views), then renderer.render(views, pool(), drawList()). */
     Result<FrameTimes> render(StereoRenderer& renderer, std::span<const View> views);
 
     /** The last frame's selection: nodes in priority order, frontToBack its draw order. */
     const cloud::Selection& selection() const { return mSelection; }
-    /** The last frame's resident selected nodes, front to back (a subset of the selection). */
+    /** The last frame's resident selected nodes in the settings' order (a subset of the
+     *  selection), each with its spacing when adaptiveSpacing. */
     std::span<const DrawNode> drawList() const { return mDraw; }
     const ChunkPool& pool() const { return *mPool; }
     const cloud::Streamer& streamer() const { return *mStreamer; }
@@ -79,6 +96,7 @@ class StoreClouds {
 
   private:
     StoreClouds() = default;
+    void computeSpacing();
 
     StoreCloudsSettings mSettings;
     std::vector<std::unique_ptr<cloud::Store>> mStores;
@@ -91,6 +109,10 @@ class StoreClouds {
     std::vector<cloud::NodeKey> mKeys;                  ///< the selection in priority order
     std::vector<std::optional<std::uint32_t>> mChunks;  ///< pool chunk per selected node
     std::vector<DrawNode> mDraw;
+    std::vector<double> mSpacing;  ///< per selected node (adaptiveSpacing)
+    /** Per store, per node: its index in the selection, -1 when not selected (adaptiveSpacing). */
+    std::vector<std::vector<std::int32_t>> mSelectedIndex;
+    std::uint64_t mBudget = 0;
     StoreFrameTimes mTimes;
 };
 

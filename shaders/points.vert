@@ -1,16 +1,55 @@
 #version 450
-// GL_POINTS of a cloud: float offsets from the cloud origin, one camera-relative MVP per cloud.
+// Points of a cloud or store node: float offsets from the draw's origin, one camera-relative MVP
+// per view. Sizes: fixed pixels, or a world size (attenuated, adaptive) projected at the point's
+// depth. Single pass (uSinglePass): instance 0 is the left eye, 1 the right, side by side in a double-wide
+// target; points near the inner border shrink so that they do not spill into the other eye.
 
 layout(location = 0) in vec3 inOffset;
 layout(location = 1) in vec4 inColor;
 
-layout(location = 0) uniform mat4 uModelViewProjection;
-layout(location = 1) uniform float uPointSizePx;
+layout(location = 0) uniform mat4 uModelViewProjection[2];
+/** World size of this draw's points in metres; <= 0: uSizePx.x pixels. */
+layout(location = 2) uniform float uSizeM;
+/** Fixed size, smallest and largest size, pixels. */
+layout(location = 3) uniform vec3 uSizePx;
+/** Pixels per unit of view-space tangent, vertically: a metre at distance d covers this / d px. */
+layout(location = 4) uniform float uPixelsPerTan[2];
+/** Single pass: half the width of one eye, pixels. */
+layout(location = 7) uniform float uHalfEyeWidthPx;
+/** 1: both eyes in one instanced draw into a double-wide target; 0: one view per draw. */
+layout(location = 8) uniform int uSinglePass;
 
 layout(location = 0) out vec4 vColor;
+/** Distance of the point along the view axis, metres (clip w). */
+layout(location = 1) flat out float vDistanceM;
+/** World radius the sprite covers at that distance, metres. */
+layout(location = 2) flat out float vRadiusM;
+
+out gl_PerVertex {
+    vec4 gl_Position;
+    float gl_PointSize;
+    float gl_ClipDistance[1];
+};
 
 void main() {
-    gl_Position = uModelViewProjection * vec4(inOffset, 1.0);
-    gl_PointSize = uPointSizePx;
+    const int eye = uSinglePass != 0 ? gl_InstanceID : 0;
+    vec4 clip = uModelViewProjection[eye] * vec4(inOffset, 1.0);
+    const float w = max(clip.w, 1e-6);
+    float size = uSizePx.x;
+    if (uSizeM > 0.0) size = clamp(uSizeM * uPixelsPerTan[eye] / w, uSizePx.y, uSizePx.z);
+    if (uSinglePass != 0) {
+        // The inner border is the left eye's right edge and the right eye's left edge; a point
+        // is clipped by its centre only, so its sprite may reach at most that far across.
+        const float inner = eye == 0 ? clip.w - clip.x : clip.w + clip.x;
+        gl_ClipDistance[0] = inner;
+        size = min(size, max(1.0, 2.0 * inner / w * uHalfEyeWidthPx));
+        clip.x = 0.5 * clip.x + (eye == 0 ? -0.5 : 0.5) * clip.w;
+    } else {
+        gl_ClipDistance[0] = 1.0;
+    }
+    gl_Position = clip;
+    gl_PointSize = size;
     vColor = inColor;
+    vDistanceM = w;
+    vRadiusM = 0.5 * size * w / uPixelsPerTan[eye];
 }

@@ -32,7 +32,8 @@ struct ReplayFiles::Files {
 ReplayFiles::ReplayFiles(const ReplayOptions& options) : mOptions(options) {}
 ReplayFiles::~ReplayFiles() = default;
 
-Result<std::unique_ptr<ReplayFiles>> ReplayFiles::create(const ReplayOptions& options) {
+Result<std::unique_ptr<ReplayFiles>> ReplayFiles::create(const ReplayOptions& options,
+                                                         std::vector<std::string> passNames) {
     std::error_code ec;
     const std::filesystem::path framesDir = options.outDir / "frames";
     std::filesystem::create_directories(framesDir, ec);
@@ -44,7 +45,11 @@ Result<std::unique_ptr<ReplayFiles>> ReplayFiles::create(const ReplayOptions& op
     if (!poses) return poses.error();
     std::unique_ptr<ReplayFiles> r(new ReplayFiles(options));
     r->mFiles.reset(new Files{std::move(frames).value(), std::move(poses).value()});
-    r->mFiles->frames.stream() << std::setprecision(17) << "frame,t_ns,cpu_ms,gpu_ms,points\n";
+    r->mPassNames = std::move(passNames);
+    std::ostream& f = r->mFiles->frames.stream();
+    f << std::setprecision(17) << "frame,t_ns,cpu_ms,gpu_ms,points,budget,nodes,target_ms,missed";
+    for (const std::string& pass : r->mPassNames) f << ",gpu_ms_" << pass;
+    f << '\n';
     r->mFiles->poses.stream()
         << std::setprecision(17)
         << "frame,t_ns,head_x,head_y,head_z,head_qw,head_qx,head_qy,head_qz,"
@@ -62,8 +67,18 @@ Status ReplayFiles::add(const hmd::FrameInput& input, const FrameResult& frame,
                 render::writePng(mOptions.outDir / "frames" / frameName(input.frameIndex, eyes[e]),
                                  renderer.readColor(e)));
     }
-    mFiles->frames.stream() << input.frameIndex << ',' << input.displayTimeNs << ',' << frame.cpuMs
-                            << ',' << frame.times.gpuMs << ',' << frame.times.pointsDrawn << '\n';
+    std::ostream& f = mFiles->frames.stream();
+    f << input.frameIndex << ',' << input.displayTimeNs << ',' << frame.cpuMs << ','
+      << frame.times.gpuMs << ',' << frame.times.pointsDrawn << ',' << frame.budget << ','
+      << frame.nodes << ',' << frame.targetMs << ',' << (frame.missed ? 1 : 0);
+    for (const std::string& pass : mPassNames) {
+        // A pass may run more than once in a frame: its column sums them.
+        double ms = 0.0;
+        for (const render::PassTime& t : frame.times.passes)
+            if (t.name == pass) ms += t.gpuMs;
+        f << ',' << ms;
+    }
+    f << '\n';
 
     const Rig& rig = frame.rig;
     const Pose& head = frame.headWorld;
@@ -94,7 +109,7 @@ Result<ReplaySummary> runReplay(const Scene& scene, hmd::Hmd& hmd, const ReplayO
 
     auto session = Session::create(scene, hmd, SessionOptions{});
     if (!session) return session.error();
-    auto files = ReplayFiles::create(options);
+    auto files = ReplayFiles::create(options, (*session)->renderer().passNames());
     if (!files) return files.error();
 
     ReplaySummary summary;
@@ -105,12 +120,14 @@ Result<ReplaySummary> runReplay(const Scene& scene, hmd::Hmd& hmd, const ReplayO
     auto frames = (*session)->run([&](const hmd::FrameInput& input, const FrameResult& frame) {
         cpuSum += frame.cpuMs;
         gpuSum += frame.times.gpuMs;
+        summary.missedFrames += frame.missed ? 1 : 0;
         return (*files)->add(input, frame, renderer);
     });
     if (!frames) return frames.error();
     PCVR_TRY((*files)->commit());
     summary.frames = *frames;
     summary.firstFrameMs = (*session)->firstFrameMs();
+    summary.machineDependent = (*session)->budgetMode() == BudgetMode::Dynamic;
     if (summary.frames > 0) {
         summary.meanCpuMs = cpuSum / static_cast<double>(summary.frames);
         summary.meanGpuMs = gpuSum / static_cast<double>(summary.frames);

@@ -10,6 +10,8 @@
 #include <filesystem>
 #include <memory>
 #include <ostream>
+#include <string>
+#include <vector>
 
 namespace pcvr::session {
 
@@ -28,9 +30,13 @@ struct ReplaySummary {
     double meanGpuMs = 0.0;
     /** Session::firstFrameMs of the replay. */
     double firstFrameMs = 0.0;
+    std::int64_t missedFrames = 0;  ///< frames whose GPU time exceeded the target
+    /** The scene asked for a dynamic budget: frames depend on the machine's speed. */
+    bool machineDependent = false;
 };
 
-/** The files of one replay in DIR: frames.csv (frame, t_ns, cpu_ms, gpu_ms, points), poses.csv
+/** The files of one replay in DIR: frames.csv (frame, t_ns, cpu_ms, gpu_ms, points, budget,
+ *  nodes, target_ms, missed, then gpu_ms_<pass> for each of the renderer's passes), poses.csv
  *  (head, rig and controllers in world coordinates, full double precision) and the images.
  *  CSV files are written as AtomicFile (FILE.partial, renamed by commit()), so an interrupted
  *  replay leaves no CSV that looks complete. */
@@ -38,7 +44,8 @@ class ReplayFiles {
   public:
     /** Creates DIR/frames (when images are written) and the CSV files' temporaries. Other on I/O
      *  failure. */
-    static Result<std::unique_ptr<ReplayFiles>> create(const ReplayOptions& options);
+    static Result<std::unique_ptr<ReplayFiles>> create(const ReplayOptions& options,
+                                                       std::vector<std::string> passNames = {});
     ~ReplayFiles();
     ReplayFiles(const ReplayFiles&) = delete;
     ReplayFiles& operator=(const ReplayFiles&) = delete;
@@ -55,6 +62,7 @@ class ReplayFiles {
     explicit ReplayFiles(const ReplayOptions& options);
 
     ReplayOptions mOptions;
+    std::vector<std::string> mPassNames;
     std::unique_ptr<Files> mFiles;
 };
 

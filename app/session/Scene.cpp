@@ -2,6 +2,9 @@
 
 #include <cmath>
 #include <fstream>
+#include <initializer_list>
+#include <sstream>
+#include <type_traits>
 
 namespace pcvr::session {
 namespace {
@@ -28,6 +31,182 @@ Result<glm::vec<N, double>> numbers(const json& j, const std::string& file,
     return v;
 }
 
+/** BadInput `file: prefix.key: unknown key (known: ...)` for the first key of obj not in known:
+ *  a misspelt key must not silently change nothing. */
+Status knownKeys(const json& obj, const std::string& file, const std::string& prefix,
+                 std::initializer_list<const char*> known) {
+    for (auto it = obj.begin(); it != obj.end(); ++it) {
+        bool found = false;
+        for (const char* k : known) found = found || it.key() == k;
+        if (found) continue;
+        std::string list;
+        for (const char* k : known) list += (list.empty() ? "" : ", ") + std::string(k);
+        return badInput(file, prefix.empty() ? it.key() : prefix + "." + it.key(),
+                        "unknown key (known: " + list + ")");
+    }
+    return Ok{};
+}
+
+/** A JSON integer within lo..hi. */
+Result<std::uint64_t> count(const json& j, const std::string& file, const std::string& key,
+                            std::uint64_t lo, std::uint64_t hi) {
+    if (!j.is_number_integer() || j.get<std::int64_t>() < static_cast<std::int64_t>(lo) ||
+        j.get<std::uint64_t>() > hi)
+        return badInput(
+            file, key,
+            "must be an integer from " + std::to_string(lo) + " to " + std::to_string(hi));
+    return j.get<std::uint64_t>();
+}
+
+/** A finite number within lo..hi. */
+Result<double> within(const json& j, const std::string& file, const std::string& key, double lo,
+                      double hi) {
+    auto x = finiteNumber(j, file, key);
+    if (!x) return x.error();
+    if (*x < lo || *x > hi) {
+        std::ostringstream what;
+        what << "must be within " << lo << ".." << hi;
+        return badInput(file, key, what.str());
+    }
+    return *x;
+}
+
+/** One of the names parse() knows for E, listed in the error. */
+template <typename E>
+Status named(const json& j, const std::string& file, const std::string& key,
+             std::initializer_list<E> all, E& out) {
+    std::string list;
+    for (E e : all) list += (list.empty() ? "" : ", ") + std::string(render::nameOf(e));
+    if (!j.is_string() || !render::parse(j.get<std::string>(), out))
+        return badInput(file, key, "must be one of " + list);
+    return Ok{};
+}
+
+Status parsePointSize(const json& j, const std::string& file, render::PointSize& size) {
+    const std::string key = "render.point_size";
+    if (!j.is_object()) return badInput(file, key, "must be an object with a \"mode\"");
+    PCVR_TRY(knownKeys(j, file, key, {"mode", "px", "size_m", "scale", "min_px", "max_px"}));
+    if (!j.contains("mode")) return badInput(file, key + ".mode", "is required");
+    using render::SizeMode;
+    PCVR_TRY(named(j["mode"], file, key + ".mode",
+                   {SizeMode::Fixed, SizeMode::Attenuated, SizeMode::Adaptive}, size.mode));
+    const auto number = [&](const char* name, double lo, double hi, auto& out) -> Status {
+        if (!j.contains(name)) return Ok{};
+        auto v = within(j[name], file, key + "." + name, lo, hi);
+        if (!v) return v.error();
+        out = static_cast<std::remove_reference_t<decltype(out)>>(*v);
+        return Ok{};
+    };
+    PCVR_TRY(number("px", 1.0, 64.0, size.px));
+    PCVR_TRY(number("size_m", 1e-6, 1e6, size.sizeM));
+    PCVR_TRY(number("scale", 0.01, 100.0, size.scale));
+    PCVR_TRY(number("min_px", 1.0, 64.0, size.minPx));
+    PCVR_TRY(number("max_px", 1.0, 64.0, size.maxPx));
+    if (size.minPx > size.maxPx) return badInput(file, key, "min_px must not exceed max_px");
+    return Ok{};
+}
+
+Status parseRender(const json& r, const std::string& file, Scene& scene) {
+    if (!r.is_object()) return badInput(file, "render", "must be an object");
+    PCVR_TRY(knownKeys(r, file, "render",
+                       {"point_size_px", "point_size", "primitive", "color", "constant_color",
+                        "msaa", "hidden_area", "node_order", "stereo", "background"}));
+    render::RenderSettings& settings = scene.render;
+    if (r.contains("point_size_px") && r.contains("point_size"))
+        return badInput(file, "render.point_size_px",
+                        "give either point_size_px (shorthand for a fixed size) or point_size");
+    if (r.contains("point_size_px")) {
+        auto s = within(r["point_size_px"], file, "render.point_size_px", 1.0, 64.0);
+        if (!s) return s.error();
+        settings.pointSize.mode = render::SizeMode::Fixed;
+        settings.pointSize.px = static_cast<float>(*s);
+    }
+    if (r.contains("point_size"))
+        PCVR_TRY(parsePointSize(r["point_size"], file, settings.pointSize));
+    using render::Primitive;
+    if (r.contains("primitive"))
+        PCVR_TRY(named(r["primitive"], file, "render.primitive",
+                       {Primitive::Square, Primitive::Round, Primitive::Paraboloid},
+                       settings.primitive));
+    using render::ColorMode;
+    if (r.contains("color"))
+        PCVR_TRY(
+            named(r["color"], file, "render.color",
+                  {ColorMode::Auto, ColorMode::Rgb, ColorMode::Intensity, ColorMode::Classification,
+                   ColorMode::Elevation, ColorMode::Return, ColorMode::Constant},
+                  settings.color.mode));
+    if (r.contains("constant_color")) {
+        auto c = numbers<3>(r["constant_color"], file, "render.constant_color");
+        if (!c) return c.error();
+        settings.color.constant = glm::vec3(glm::clamp(*c, 0.0, 1.0));
+    }
+    if (r.contains("msaa")) {
+        const json& m = r["msaa"];
+        const int v = m.is_number_integer() ? m.get<int>() : -1;
+        if (v != 0 && v != 2 && v != 4 && v != 8)
+            return badInput(file, "render.msaa", "must be 0 (off), 2, 4 or 8");
+        settings.msaa = v;
+    }
+    if (r.contains("hidden_area")) {
+        if (!r["hidden_area"].is_boolean())
+            return badInput(file, "render.hidden_area", "must be true or false");
+        settings.hiddenArea = r["hidden_area"].get<bool>();
+    }
+    using render::NodeOrder;
+    if (r.contains("node_order"))
+        PCVR_TRY(named(r["node_order"], file, "render.node_order",
+                       {NodeOrder::FrontToBack, NodeOrder::Unordered}, scene.nodeOrder));
+    using render::StereoMode;
+    if (r.contains("stereo"))
+        PCVR_TRY(named(r["stereo"], file, "render.stereo",
+                       {StereoMode::TwoPass, StereoMode::SinglePass}, settings.stereo));
+    if (r.contains("background")) {
+        auto b = numbers<3>(r["background"], file, "render.background");
+        if (!b) return b.error();
+        settings.background = glm::vec3(glm::clamp(*b, 0.0, 1.0));
+    }
+    return Ok{};
+}
+
+Status parseBudget(const json& b, const std::string& file, Scene& scene) {
+    if (!b.is_object()) return badInput(file, "budget", "must be an object");
+    PCVR_TRY(
+        knownKeys(b, file, "budget", {"points", "mode", "target_ms", "min_points", "max_points"}));
+    const std::uint64_t top = Scene::kMaxBudgetPoints;
+    if (b.contains("points")) {
+        auto n = count(b["points"], file, "budget.points", 1, top);
+        if (!n) return n.error();
+        scene.budgetPoints = *n;
+    }
+    if (b.contains("mode")) {
+        const json& m = b["mode"];
+        if (m == "fixed")
+            scene.budgetMode = BudgetMode::Fixed;
+        else if (m == "dynamic")
+            scene.budgetMode = BudgetMode::Dynamic;
+        else
+            return badInput(file, "budget.mode", "must be \"fixed\" or \"dynamic\"");
+    }
+    if (b.contains("target_ms")) {
+        auto t = within(b["target_ms"], file, "budget.target_ms", 0.1, 10000.0);
+        if (!t) return t.error();
+        scene.budgetTargetMs = *t;
+    }
+    if (b.contains("min_points")) {
+        auto n = count(b["min_points"], file, "budget.min_points", 1, top);
+        if (!n) return n.error();
+        scene.budget.minPoints = *n;
+    }
+    if (b.contains("max_points")) {
+        auto n = count(b["max_points"], file, "budget.max_points", 1, top);
+        if (!n) return n.error();
+        scene.budget.maxPoints = *n;
+    }
+    if (scene.budget.minPoints > scene.budget.maxPoints)
+        return badInput(file, "budget.min_points", "must not exceed budget.max_points");
+    return Ok{};
+}
+
 }  // namespace
 
 Result<Scene> parseScene(const json& doc, const std::string& file,
@@ -38,6 +217,9 @@ Result<Scene> parseScene(const json& doc, const std::string& file,
     if (!doc.contains("version") || !doc["version"].is_number_integer() ||
         doc["version"].get<int>() != Scene::kVersion)
         return badInput(file, "version", "must be " + std::to_string(Scene::kVersion));
+    PCVR_TRY(knownKeys(
+        doc, file, "",
+        {"format", "version", "clouds", "start", "hmd", "render", "locomotion", "budget"}));
     Scene scene;
     scene.file = file;
     if (!doc.contains("clouds") || !doc["clouds"].is_array() || doc["clouds"].empty())
@@ -47,12 +229,14 @@ Result<Scene> parseScene(const json& doc, const std::string& file,
         const std::string key = "clouds[" + std::to_string(i) + "]";
         if (!c.is_object() || !c.contains("path") || !c["path"].is_string())
             return badInput(file, key, "needs a \"path\" string");
+        PCVR_TRY(knownKeys(c, file, key, {"path"}));
         std::filesystem::path p = c["path"].get<std::string>();
         scene.clouds.push_back(p.is_absolute() ? p : (baseDir / p).lexically_normal());
     }
     if (doc.contains("start")) {
         const json& s = doc["start"];
         if (!s.is_object()) return badInput(file, "start", "must be an object");
+        PCVR_TRY(knownKeys(s, file, "start", {"position", "heading_deg", "scale"}));
         if (s.contains("position")) {
             auto p = numbers<3>(s["position"], file, "start.position");
             if (!p) return p.error();
@@ -74,6 +258,7 @@ Result<Scene> parseScene(const json& doc, const std::string& file,
     if (doc.contains("hmd")) {
         const json& h = doc["hmd"];
         if (!h.is_object()) return badInput(file, "hmd", "must be an object");
+        PCVR_TRY(knownKeys(h, file, "hmd", {"profile", "ipd_m", "effects", "resolution_scale"}));
         if (h.contains("profile")) {
             if (!h["profile"].is_string()) return badInput(file, "hmd.profile", "must be a string");
             scene.hmdProfile = h["profile"].get<std::string>();
@@ -86,35 +271,14 @@ Result<Scene> parseScene(const json& doc, const std::string& file,
             scene.ipdM = *ipd;
         }
         if (h.contains("effects")) scene.hmdEffects = h["effects"];
-    }
-    if (doc.contains("render")) {
-        const json& r = doc["render"];
-        if (!r.is_object()) return badInput(file, "render", "must be an object");
-        if (r.contains("point_size_px")) {
-            auto s = finiteNumber(r["point_size_px"], file, "render.point_size_px");
-            if (!s) return s.error();
-            if (*s < 1.0 || *s > 64.0)
-                return badInput(file, "render.point_size_px", "must be within 1..64");
-            scene.pointSizePx = static_cast<float>(*s);
-        }
-        if (r.contains("background")) {
-            auto b = numbers<3>(r["background"], file, "render.background");
-            if (!b) return b.error();
-            scene.background = glm::vec3(glm::clamp(*b, 0.0, 1.0));
+        if (h.contains("resolution_scale")) {
+            auto k = within(h["resolution_scale"], file, "hmd.resolution_scale", 0.05, 2.0);
+            if (!k) return k.error();
+            scene.resolutionScale = *k;
         }
     }
-    if (doc.contains("budget")) {
-        const json& b = doc["budget"];
-        if (!b.is_object()) return badInput(file, "budget", "must be an object");
-        if (b.contains("points")) {
-            const json& n = b["points"];
-            const std::uint64_t top = Scene::kMaxBudgetPoints;
-            if (!n.is_number_integer() || n.get<std::int64_t>() < 1 || n.get<std::uint64_t>() > top)
-                return badInput(file, "budget.points",
-                                "must be an integer from 1 to " + std::to_string(top));
-            scene.budgetPoints = n.get<std::uint64_t>();
-        }
-    }
+    if (doc.contains("render")) PCVR_TRY(parseRender(doc["render"], file, scene));
+    if (doc.contains("budget")) PCVR_TRY(parseBudget(doc["budget"], file, scene));
     if (doc.contains("locomotion")) {
         auto loco = locomotion::parseConfig(doc["locomotion"], file);
         if (!loco) return loco.error();

@@ -4,14 +4,20 @@
 #include "core/Result.h"
 #include "core/Rig.h"
 #include "locomotion/Config.h"
+#include "render/BudgetController.h"
+#include "render/RenderSettings.h"
 
 #include <cstdint>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 namespace pcvr::session {
+
+/** budget.mode: a fixed point budget, or one a controller sets from measured frame times. */
+enum class BudgetMode { Fixed, Dynamic };
 
 struct Scene {
     static constexpr int kVersion = 1;
@@ -26,12 +32,22 @@ struct Scene {
     std::string hmdProfile = "vive";
     double ipdM = 0.064;
     nlohmann::json hmdEffects;  ///< simulated-hardware effects; null when none
-    float pointSizePx = 2.0f;
-    glm::vec3 background{0.0f};
+    /** Eye size as a fraction of the profile's (hmd.resolution_scale, 0.05..2). */
+    double resolutionScale = 1.0;
+    /** Primitive, sizes, colour, MSAA, hidden area, stereo mode, background (render.*); its
+     *  syncGpuTimes is the session's to set. */
+    render::RenderSettings render;
+    render::NodeOrder nodeOrder = render::NodeOrder::FrontToBack;
     locomotion::Config locomotion;  ///< technique and settings; default: real walking
     /** Points drawn per frame from all the scene's stores together (both eyes see the same
-     *  selection); plain files are drawn whole and not counted. */
+     *  selection); plain files are drawn whole and not counted. With a dynamic budget, the
+     *  first frame's. */
     std::uint64_t budgetPoints = 2'000'000;
+    /** budget.mode; unset: dynamic for live sessions, fixed for replays (deterministic). */
+    std::optional<BudgetMode> budgetMode;
+    /** budget.target_ms (unset: the headset's refresh period), min_points, max_points. */
+    std::optional<double> budgetTargetMs;
+    render::BudgetSettings budget;
 };
 
 /** Reads a scene file. Errors say `file: key: what`. */

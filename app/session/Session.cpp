@@ -1,6 +1,11 @@
 #include "app/session/Session.h"
 
 #include "core/Log.h"
+#include "hmd/HiddenArea.h"
+#include "hmd/Profiles.h"
+
+#include <algorithm>
+#include <cmath>
 
 #include <chrono>
 #include <string>
@@ -16,13 +21,64 @@ double msSince(std::chrono::steady_clock::time_point start) {
 }  // namespace
 
 render::RenderSettings renderSettingsFor(const Scene& scene, const SessionOptions& options) {
-    render::RenderSettings settings;
-    settings.pointSizePx = scene.pointSizePx;
-    settings.background = scene.background;
+    render::RenderSettings settings = scene.render;
     // Replays report each frame's own GPU time; they need not hold a frame rate.
     settings.syncGpuTimes = options.replay;
     return settings;
 }
+
+BudgetMode budgetModeFor(const Scene& scene, const SessionOptions& options) {
+    return scene.budgetMode.value_or(options.replay ? BudgetMode::Fixed : BudgetMode::Dynamic);
+}
+
+render::StoreCloudsSettings storeSettingsFor(const Scene& scene, const SessionOptions& options) {
+    render::StoreCloudsSettings s;
+    s.synchronous = options.replay;
+    s.order = scene.nodeOrder;
+    s.color = scene.render.color;
+    s.adaptiveSpacing = scene.render.pointSize.mode == render::SizeMode::Adaptive;
+    if (budgetModeFor(scene, options) == BudgetMode::Dynamic) {
+        s.budgetPoints =
+            std::clamp(scene.budgetPoints, scene.budget.minPoints, scene.budget.maxPoints);
+        s.maxBudgetPoints = scene.budget.maxPoints;
+    } else {
+        s.budgetPoints = scene.budgetPoints;
+        s.maxBudgetPoints = scene.budgetPoints;
+    }
+    return s;
+}
+
+std::array<View, 2> scaledViews(std::array<View, 2> views, double resolutionScale) {
+    if (resolutionScale == 1.0) return views;
+    for (View& v : views) {
+        v.width = std::max(1, static_cast<int>(std::lround(v.width * resolutionScale)));
+        v.height = std::max(1, static_cast<int>(std::lround(v.height * resolutionScale)));
+    }
+    return views;
+}
+
+namespace {
+
+/** Each eye's hidden-area mesh: the headset's, or on a simulated headset without one the
+ *  profile's lens. */
+Status setHiddenAreas(const Scene& scene, hmd::Hmd& hmd, render::StereoRenderer& renderer) {
+    std::optional<hmd::HmdProfile> profile;
+    if (hmd.name().rfind("sim:", 0) == 0) {
+        auto p = hmd::profileByName(scene.hmdProfile);
+        if (!p) return p.error();
+        profile = *p;
+    }
+    for (int e = 0; e < 2; ++e) {
+        const hmd::EyeInfo& eye = hmd.eye(static_cast<hmd::Eye>(e));
+        std::vector<glm::vec2> mesh = eye.hiddenArea.vertices;
+        if (mesh.empty() && profile)
+            mesh = hmd::lensHiddenArea(eye.fov, profile->lensRadius, 64).vertices;
+        renderer.setHiddenArea(e, std::move(mesh));
+    }
+    return Ok{};
+}
+
+}  // namespace
 
 Result<std::unique_ptr<Session>> Session::create(const Scene& scene, hmd::Hmd& hmd,
                                                  const SessionOptions& options) {
@@ -30,11 +86,25 @@ Result<std::unique_ptr<Session>> Session::create(const Scene& scene, hmd::Hmd& h
     auto renderer = render::StereoRenderer::create(renderSettingsFor(scene, options));
     if (!renderer) return renderer.error();
     s->mRenderer = std::move(renderer).value();
+    if (scene.render.hiddenArea) PCVR_TRY(setHiddenAreas(scene, hmd, *s->mRenderer));
+    s->mBudgetMode = budgetModeFor(scene, options);
+    s->mTargetMs = scene.budgetTargetMs.value_or(hmd.refreshHz() > 0.0 ? 1000.0 / hmd.refreshHz()
+                                                                       : 1000.0 / 90.0);
     s->mLoadStart = std::chrono::steady_clock::now();
+    const render::StoreCloudsSettings streaming = storeSettingsFor(scene, options);
     auto clouds = SessionClouds::load(scene, options.locomotion.value_or(scene.locomotion),
-                                      *s->mRenderer, /*synchronous=*/options.replay);
+                                      *s->mRenderer, streaming);
     if (!clouds) return clouds.error();
     s->mClouds = std::move(clouds).value();
+    if (s->mBudgetMode == BudgetMode::Dynamic && s->mClouds.stores) {
+        render::BudgetSettings budget = scene.budget;
+        budget.targetMs = s->mTargetMs;
+        s->mBudget.emplace(budget, streaming.budgetPoints);
+        if (options.replay)
+            logWarn(
+                "budget.mode is dynamic in a replay: the points each frame draws depend on "
+                "this machine's speed, so frames and frames.csv are machine-dependent");
+    }
     s->mRig = startRig(scene, s->mClouds.bounds);
     return s;
 }
@@ -46,10 +116,25 @@ Result<FrameResult> Session::step(const hmd::FrameInput& input) {
     FrameResult r;
     r.frameIndex = input.frameIndex;
     r.displayTimeNs = input.displayTimeNs;
-    r.views = hmd::eyeViews(mHmd, mRig, input.head.pose);
+    r.views = scaledViews(hmd::eyeViews(mHmd, mRig, input.head.pose), mScene.resolutionScale);
+    if (mClouds.stores) r.budget = mClouds.stores->budget();
     auto times = mClouds.render(*mRenderer, r.views);
     if (!times) return times.error();
     r.times = std::move(times).value();
+    r.targetMs = mTargetMs;
+    r.missed = r.times.gpuValid && r.times.gpuMs > mTargetMs;
+    if (mClouds.stores) {
+        std::uint64_t drawn = 0;
+        for (const render::DrawNode& n : mClouds.stores->drawList()) drawn += n.points;
+        r.nodes = static_cast<std::uint32_t>(mClouds.stores->drawList().size());
+        if (mBudget) {
+            // GPU results arrive a few frames late; the controller pairs them with the frame
+            // they measure.
+            mBudget->drew(r.times.frame, drawn);
+            if (r.times.gpuValid) mBudget->measured(r.times.gpuFrame, r.times.gpuMs);
+            mClouds.stores->setBudget(mBudget->budget());
+        }
+    }
     r.rig = mRig;
     r.headWorld = mRig.worldPose(input.head.pose);
     if (mClouds.stores) r.storeTimes = mClouds.stores->lastTimes();

@@ -8,6 +8,7 @@
 #include "core/Result.h"
 #include "core/Rig.h"
 #include "hmd/Hmd.h"
+#include "render/BudgetController.h"
 #include "render/StereoRenderer.h"
 #include "render/StoreClouds.h"
 
@@ -33,6 +34,14 @@ struct SessionOptions {
 /** The render settings a scene asks for: the one place where scene keys become
  *  render::RenderSettings. */
 render::RenderSettings renderSettingsFor(const Scene& scene, const SessionOptions& options);
+/** How the scene's stores stream and draw: its budget, node order, colours, adaptive spacing;
+ *  synchronous for replays. maxBudgetPoints is the dynamic budget's ceiling, or the fixed
+ *  budget. */
+render::StoreCloudsSettings storeSettingsFor(const Scene& scene, const SessionOptions& options);
+/** budget.mode, or its default: fixed for replays, dynamic for live sessions. */
+BudgetMode budgetModeFor(const Scene& scene, const SessionOptions& options);
+/** The eye views of a headset at the scene's hmd.resolution_scale (at least 1 pixel). */
+std::array<View, 2> scaledViews(std::array<View, 2> views, double resolutionScale);
 
 /** What one step did. */
 struct FrameResult {
@@ -44,6 +53,11 @@ struct FrameResult {
     render::FrameTimes times;   ///< the renderer's
     /** Where the stores' part of the frame went; nullopt for a scene without stores. */
     std::optional<render::StoreFrameTimes> storeTimes;
+    std::uint64_t budget = 0;  ///< store points this frame could select (0 without stores)
+    std::uint32_t nodes = 0;   ///< store nodes it drew
+    double targetMs = 0.0;     ///< the frame time the budget aims for
+    /** times.gpuMs (the newest measured frame's GPU time) exceeded targetMs. */
+    bool missed = false;
     /** Wall time from the start of the step to the end of the submit, ms (Session::run sets
      *  it; profiling only). */
     double cpuMs = 0.0;
@@ -80,6 +94,9 @@ class Session {
     /** Wall time from create() starting to open the clouds to the end of the first step's draw,
      *  ms (stores: only the nodes that frame selects are read); 0 before the first step. */
     double firstFrameMs() const { return mFirstFrameMs; }
+    BudgetMode budgetMode() const { return mBudgetMode; }
+    /** The frame time the budget aims for: budget.target_ms, else the headset's refresh period. */
+    double targetMs() const { return mTargetMs; }
 
   private:
     Session(const Scene& scene, hmd::Hmd& hmd) : mScene(scene), mHmd(hmd) {}
@@ -89,6 +106,10 @@ class Session {
     std::unique_ptr<render::StereoRenderer> mRenderer;
     SessionClouds mClouds;
     Rig mRig;
+    BudgetMode mBudgetMode = BudgetMode::Fixed;
+    double mTargetMs = 0.0;
+    /** Set for a dynamic budget over stores. */
+    std::optional<render::BudgetController> mBudget;
     std::int64_t mSteps = 0;
     std::chrono::steady_clock::time_point mLoadStart;  ///< create() began loading the clouds
     double mFirstFrameMs = 0.0;

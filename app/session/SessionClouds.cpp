@@ -39,7 +39,8 @@ Rig startRig(const Scene& scene, const Box3d& bounds) {
 }
 
 Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::Config& loco,
-                                          render::StereoRenderer& renderer, bool synchronous) {
+                                          render::StereoRenderer& renderer,
+                                          const render::StoreCloudsSettings& streaming) {
     const auto loadStart = std::chrono::steady_clock::now();
     const bool snap = loco.settings.snapToSurface;
     SessionClouds s;
@@ -73,9 +74,7 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
     }
 
     if (!stores.empty()) {
-        render::StoreCloudsSettings streaming;
-        streaming.budgetPoints = scene.budgetPoints;
-        streaming.synchronous = synchronous;
+        const bool synchronous = streaming.synchronous;
         auto created = render::StoreClouds::create(std::move(stores), streaming);
         if (!created) return created.error();
         s.stores = std::move(created).value();

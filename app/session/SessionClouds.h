@@ -28,10 +28,11 @@ struct SessionClouds {
 
     /** Needs the renderer's GL context current. loco is the scene's locomotion (with any
      *  command-line override); without its own box, moves are bounded by the clouds' bounds.
-     *  synchronous: true for replays, false for live sessions, which must not wait on disk
-     *  reads (render::StoreCloudsSettings). Read errors are returned. */
+     *  streaming: how the stores stream and draw (synchronous for replays; live sessions must
+     *  not wait on disk reads). Read errors are returned. */
     static Result<SessionClouds> load(const Scene& scene, const locomotion::Config& loco,
-                                      render::StereoRenderer& renderer, bool synchronous);
+                                      render::StereoRenderer& renderer,
+                                      const render::StoreCloudsSettings& streaming);
 
     /** Draws one frame: through the stores when the scene has any (plain files are drawn with
      *  them), else the renderer's resident clouds. Errors are StoreClouds::render's. */

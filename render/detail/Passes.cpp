@@ -4,10 +4,24 @@
 
 #include <algorithm>
 #include <glm/gtc/type_ptr.hpp>
+#include <set>
 
 namespace pcvr::render {
 
 namespace detail {
+namespace {
+
+void setViewport(const DrawTarget& d) {
+    glViewport(d.x, d.y, d.width, d.height);
+}
+
+/** Pixels per unit of view-space tangent, vertically. */
+float pixelsPerTan(const View& view) {
+    const double h = view.fov.up - view.fov.down;
+    return h > 0.0 ? static_cast<float>(view.height / h) : 1.0f;
+}
+
+}  // namespace
 
 void ClearPass::execute(FrameContext& frame) {
     glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
@@ -16,56 +30,152 @@ void ClearPass::execute(FrameContext& frame) {
     glDisable(GL_SCISSOR_TEST);
     const glm::vec4 background(frame.settings.background, 1.0f);
     const float farDepth = 0.0f;
-    for (const ViewTarget& target : frame.targets) {
-        if (!target.valid()) continue;
-        glClearNamedFramebufferfv(target.framebuffer.id(), GL_COLOR, 0, glm::value_ptr(background));
-        glClearNamedFramebufferfv(target.framebuffer.id(), GL_DEPTH, 0, &farDepth);
+    std::set<GLuint> cleared;  // a double-wide target is shared by both views
+    for (const DrawTarget& d : frame.draw) {
+        if (!d.valid() || !cleared.insert(d.framebuffer->id()).second) continue;
+        glClearNamedFramebufferfv(d.framebuffer->id(), GL_COLOR, 0, glm::value_ptr(background));
+        glClearNamedFramebufferfv(d.framebuffer->id(), GL_DEPTH, 0, &farDepth);
     }
 }
 
+Status HiddenAreaPass::setup() {
+    auto program = gl::Program::fromEmbedded(
+        {{GL_VERTEX_SHADER, "hidden_area.vert"}, {GL_FRAGMENT_SHADER, "hidden_area.frag"}});
+    if (!program) return program.error();
+    mProgram = std::move(program).value();
+    mVertexArray = gl::VertexArray::create();
+    return Ok{};
+}
+
+void HiddenAreaPass::execute(FrameContext& frame) {
+    // One buffer for every view's triangles, grown when a mask grows (masks rarely change).
+    std::vector<glm::vec2> vertices;
+    std::vector<std::pair<GLint, GLsizei>> ranges(frame.draw.size(), {0, 0});
+    for (std::size_t v = 0; v < frame.draw.size() && v < frame.hiddenArea.size(); ++v) {
+        const std::span<const glm::vec2> mesh = frame.hiddenArea[v];
+        ranges[v] = {static_cast<GLint>(vertices.size()),
+                     static_cast<GLsizei>(mesh.size() / 3 * 3)};
+        vertices.insert(vertices.end(), mesh.begin(), mesh.begin() + ranges[v].second);
+    }
+    if (vertices.empty()) return;
+    if (vertices.size() > mCapacity) {
+        mCapacity = std::max<std::size_t>(vertices.size(), 2 * mCapacity);
+        mBuffer =
+            gl::Buffer::create(mCapacity * sizeof(glm::vec2), nullptr, GL_DYNAMIC_STORAGE_BIT);
+        mVertexArray.bindBuffer(0, mBuffer, 0, sizeof(glm::vec2));
+        mVertexArray.attribute(0, 0, 2, GL_FLOAT, false, 0);
+    }
+    mBuffer.update(0, vertices.size() * sizeof(glm::vec2), vertices.data());
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_ALWAYS);
+    glDepthMask(GL_TRUE);
+    glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+    glDisable(GL_CULL_FACE);
+    mProgram.use();
+    mVertexArray.bind();
+    for (std::size_t v = 0; v < frame.draw.size(); ++v) {
+        const DrawTarget& d = frame.draw[v];
+        if (!d.valid() || ranges[v].second == 0) continue;
+        d.framebuffer->bind();
+        setViewport(d);
+        glDrawArrays(GL_TRIANGLES, ranges[v].first, ranges[v].second);
+    }
+    glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    glBindVertexArray(0);
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+}
+
 Status PointPass::setup() {
+    gl::ShaderDefines defines;
+    if (mSettings.primitive == Primitive::Round) defines.push_back({"ROUND", "1"});
+    if (mSettings.primitive == Primitive::Paraboloid) defines.push_back({"PARABOLOID", "1"});
     Result<gl::Program> program = gl::Program::fromEmbedded(
-        {{GL_VERTEX_SHADER, "points.vert"}, {GL_FRAGMENT_SHADER, "points.frag"}});
+        {{GL_VERTEX_SHADER, "points.vert"}, {GL_FRAGMENT_SHADER, "points.frag"}}, defines);
     if (!program) return program.error();
     mProgram = std::move(program).value();
     return Ok{};
 }
 
+float PointPass::sizeM(double spacingM) const {
+    switch (mSettings.pointSize.mode) {
+        case SizeMode::Fixed:
+            return 0.0f;
+        case SizeMode::Attenuated:
+            return static_cast<float>(mSettings.pointSize.sizeM);
+        case SizeMode::Adaptive:
+            return spacingM > 0.0 ? static_cast<float>(mSettings.pointSize.scale * spacingM) : 0.0f;
+    }
+    return 0.0f;
+}
+
 void PointPass::execute(FrameContext& frame) {
-    constexpr GLint kMvpLocation = 0;
-    constexpr GLint kPointSizeLocation = 1;
+    constexpr GLint kMvpLocation = 0;  // two: one per instance in single pass
+    constexpr GLint kSizeMLocation = 2;
+    constexpr GLint kSizePxLocation = 3;
+    constexpr GLint kPixelsPerTanLocation = 4;  // two
+    constexpr GLint kNearLocation = 6;
+    constexpr GLint kHalfEyeWidthLocation = 7;
+    constexpr GLint kSinglePassLocation = 8;
+    const GLuint program = mProgram.id();
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_GREATER);
+    glDepthMask(GL_TRUE);
     glEnable(GL_PROGRAM_POINT_SIZE);
     glDisable(GL_BLEND);
     glDisable(GL_CULL_FACE);
     mProgram.use();
-    glProgramUniform1f(mProgram.id(), kPointSizeLocation, frame.settings.pointSizePx);
-    for (std::size_t v = 0; v < frame.views.size(); ++v) {
-        const ViewTarget& target = frame.targets[v];
-        if (!target.valid()) continue;
-        target.framebuffer.bind();
-        glViewport(0, 0, target.width, target.height);
+    const PointSize& size = mSettings.pointSize;
+    glProgramUniform3f(program, kSizePxLocation, size.px, size.minPx, size.maxPx);
+
+    // Two-pass: one loop per view, each with its own matrices. Single-pass: one loop, both eyes
+    // instanced into the double-wide target, both matrices per draw.
+    const std::size_t passes = frame.singlePass ? 1 : frame.views.size();
+    const GLsizei instances = frame.singlePass ? 2 : 1;
+    glProgramUniform1i(program, kSinglePassLocation, frame.singlePass ? 1 : 0);
+    if (frame.singlePass) glEnable(GL_CLIP_DISTANCE0);
+    for (std::size_t pass = 0; pass < passes; ++pass) {
+        const DrawTarget& d = frame.draw[pass];
+        if (!d.valid()) continue;
+        const std::size_t first = pass;
+        const std::size_t count = frame.singlePass ? 2 : 1;
+        d.framebuffer->bind();
+        if (frame.singlePass)
+            glViewport(0, 0, 2 * d.width, d.height);
+        else
+            setViewport(d);
+        float perTan[2] = {pixelsPerTan(frame.views[first]),
+                           pixelsPerTan(frame.views[first + count - 1])};
+        glProgramUniform1fv(program, kPixelsPerTanLocation, 2, perTan);
+        glProgramUniform1f(program, kNearLocation, static_cast<float>(frame.views[first].nearM));
+        glProgramUniform1f(program, kHalfEyeWidthLocation, 0.5f * static_cast<float>(d.width));
+        const auto setOrigin = [&](const glm::dvec3& origin, double spacingM) {
+            // The origin is subtracted from each eye in double, so nodes of a store at 1e7 m
+            // draw as steadily as clouds near the origin.
+            glm::mat4 mvp[2];
+            for (std::size_t e = 0; e < count; ++e)
+                mvp[e] = cameraRelativeMvp(frame.views[first + e], origin);
+            glProgramUniformMatrix4fv(program, kMvpLocation, static_cast<GLsizei>(count), GL_FALSE,
+                                      glm::value_ptr(mvp[0]));
+            glProgramUniform1f(program, kSizeMLocation, sizeM(spacingM));
+        };
         for (const GpuCloud* cloud : frame.clouds) {
             if (cloud->pointCount == 0) continue;
-            const glm::mat4 mvp = cameraRelativeMvp(frame.views[v], cloud->origin);
-            glProgramUniformMatrix4fv(mProgram.id(), kMvpLocation, 1, GL_FALSE,
-                                      glm::value_ptr(mvp));
+            setOrigin(cloud->origin, cloud->spacingM);
             cloud->vertexArray.bind();
             // Huge clouds are drawn in batches by moving the buffer binding, so neither the first
             // index nor the count has to fit a GLint.
-            for (std::uint64_t first = 0; first < cloud->pointCount; first += kMaxPointsPerDraw) {
-                const std::uint64_t count = std::min(kMaxPointsPerDraw, cloud->pointCount - first);
-                if (first > 0)
+            for (std::uint64_t at = 0; at < cloud->pointCount; at += kMaxPointsPerDraw) {
+                const std::uint64_t n = std::min(kMaxPointsPerDraw, cloud->pointCount - at);
+                if (at > 0)
                     glVertexArrayVertexBuffer(cloud->vertexArray.id(), 0, cloud->vertices.id(),
-                                              static_cast<GLintptr>(first * sizeof(PackedPoint)),
+                                              static_cast<GLintptr>(at * sizeof(PackedPoint)),
                                               sizeof(PackedPoint));
-                glDrawArrays(GL_POINTS, 0, static_cast<GLsizei>(count));
+                glDrawArraysInstanced(GL_POINTS, 0, static_cast<GLsizei>(n), instances);
             }
             if (cloud->pointCount > kMaxPointsPerDraw)
                 glVertexArrayVertexBuffer(cloud->vertexArray.id(), 0, cloud->vertices.id(), 0,
                                           sizeof(PackedPoint));
-            frame.pointsDrawn += cloud->pointCount;
+            frame.pointsDrawn += cloud->pointCount * count;
         }
         if (frame.pool && !frame.nodes.empty()) {
             const ChunkPool& pool = *frame.pool;
@@ -74,20 +184,30 @@ void PointPass::execute(FrameContext& frame) {
                 if (node.points == 0 || node.chunk >= pool.chunkCount() ||
                     node.points > pool.chunkPoints())
                     continue;
-                // One uniform per node: its origin is subtracted from the eye in double, so
-                // nodes of a store at 1e7 m draw as steadily as clouds near the origin.
-                const glm::mat4 mvp = cameraRelativeMvp(frame.views[v], node.origin);
-                glProgramUniformMatrix4fv(mProgram.id(), kMvpLocation, 1, GL_FALSE,
-                                          glm::value_ptr(mvp));
+                setOrigin(node.origin, node.spacingM);
                 // create() keeps chunkCount * chunkPoints below 2^31, so the first vertex fits.
-                glDrawArrays(GL_POINTS, static_cast<GLint>(node.chunk * pool.chunkPoints()),
-                             static_cast<GLsizei>(node.points));
-                frame.pointsDrawn += node.points;
+                glDrawArraysInstanced(GL_POINTS,
+                                      static_cast<GLint>(node.chunk * pool.chunkPoints()),
+                                      static_cast<GLsizei>(node.points), instances);
+                frame.pointsDrawn += std::uint64_t{node.points} * count;
             }
         }
     }
+    glDisable(GL_CLIP_DISTANCE0);
     glBindVertexArray(0);
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
+}
+
+void ResolvePass::execute(FrameContext& frame) {
+    for (std::size_t v = 0; v < frame.draw.size(); ++v) {
+        const DrawTarget& d = frame.draw[v];
+        const ViewTarget& t = frame.targets[v];
+        if (!d.valid() || !t.valid() || d.framebuffer == &t.framebuffer) continue;
+        // Depth takes one sample per pixel (GL_NEAREST is the only filter depth allows).
+        glBlitNamedFramebuffer(d.framebuffer->id(), t.framebuffer.id(), d.x, d.y, d.x + d.width,
+                               d.y + d.height, 0, 0, t.width, t.height,
+                               GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT, GL_NEAREST);
+    }
 }
 
 }  // namespace detail

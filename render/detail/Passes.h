@@ -1,11 +1,14 @@
 #pragma once
-// The passes of the first renderer: clear every target, then draw every cloud as GL_POINTS.
+// The passes of the hardware-points renderer, in frame order: "clear", "hidden_area" (when the
+// scene asks for the mask), "points" (GL_POINTS: the render method), "resolve" (when points were
+// drawn into an MSAA or double-wide target). Each is allocated only when the settings use it.
 
 #include "render/RenderPass.h"
 
 namespace pcvr::render::detail {
 
-/** "clear": background colour, depth 0 (reverse-Z: everything drawn is nearer). */
+/** "clear": background colour, depth 0 (reverse-Z: everything drawn is nearer), in every
+ *  framebuffer points are drawn into. */
 class ClearPass final : public RenderPass {
   public:
     std::string_view name() const override { return "clear"; }
@@ -13,9 +16,26 @@ class ClearPass final : public RenderPass {
     void execute(FrameContext& frame) override;
 };
 
-/** "points": every point of every cloud, fixed pixel size, reverse-Z depth test. */
+/** "hidden_area": each view's hidden-area mesh into depth at the nearest value (1), colour
+ *  untouched, so the depth test rejects every point there. */
+class HiddenAreaPass final : public RenderPass {
+  public:
+    std::string_view name() const override { return "hidden_area"; }
+    Status setup() override;
+    void execute(FrameContext& frame) override;
+
+  private:
+    gl::Program mProgram;
+    gl::VertexArray mVertexArray;
+    gl::Buffer mBuffer;
+    std::size_t mCapacity = 0;  ///< vertices mBuffer holds
+};
+
+/** "points": every cloud and store node as GL_POINTS with the settings' primitive and size,
+ *  reverse-Z depth test; two-pass (one loop per view) or single-pass (both eyes instanced). */
 class PointPass final : public RenderPass {
   public:
+    explicit PointPass(const RenderSettings& settings) : mSettings(settings) {}
     std::string_view name() const override { return "points"; }
     Status setup() override;
     void execute(FrameContext& frame) override;
@@ -24,7 +44,20 @@ class PointPass final : public RenderPass {
     static constexpr std::uint64_t kMaxPointsPerDraw = std::uint64_t{1} << 28;
 
   private:
+    /** World size of a draw's points for the size mode (0: fixed pixels). */
+    float sizeM(double spacingM) const;
+
+    RenderSettings mSettings;
     gl::Program mProgram;
+};
+
+/** "resolve": copies each view's draw rectangle into its target (MSAA samples averaged, the
+ *  halves of the double-wide single-pass target split), colour and depth. */
+class ResolvePass final : public RenderPass {
+  public:
+    std::string_view name() const override { return "resolve"; }
+    Status setup() override { return Ok{}; }
+    void execute(FrameContext& frame) override;
 };
 
 }  // namespace pcvr::render::detail

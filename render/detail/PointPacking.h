@@ -2,6 +2,7 @@
 // CPU side of a cloud upload: double world positions to float offsets, attributes to RGBA8.
 
 #include "cloud/io/Points.h"
+#include "render/RenderSettings.h"
 
 #include <array>
 #include <cstddef>
@@ -23,8 +24,25 @@ struct PackedCloud {
     std::vector<PackedPoint> points;
 };
 
-/** See StereoRenderer::addCloud for the colour rules. */
-PackedCloud packPoints(const cloud::PointChunk& points, int colorDepth);
+/** What a cloud's colours come from once its attributes are known. */
+enum class ColorSource { Rgb, Intensity, Classification, Return, Elevation, Constant };
+
+/** The source for mode given which attributes a cloud holds: Auto takes rgb, else intensity,
+ *  else elevation; a mode whose attribute is missing falls back to elevation. */
+ColorSource colorSource(ColorMode mode, bool rgb, bool intensity, bool classification,
+                        bool returns);
+
+/** See StereoRenderer::addCloud for the colour rules; color chooses the source (colorSource). */
+PackedCloud packPoints(const cloud::PointChunk& points, int colorDepth,
+                       const ColorSettings& color = {});
+
+/** The ASPRS class palette (LAS 1.4 table 17: 2 ground brown, 5 high vegetation dark green, 6
+ *  building red, 9 water blue...); classes without a standard meaning get a fixed ramp colour. */
+std::array<std::uint8_t, 4> classColor(std::uint8_t classification);
+/** Return number 1 green, 2 yellow, 3 orange, 4 red, 5 and later purple, 0 (none) grey. */
+std::array<std::uint8_t, 4> returnColor(std::uint8_t returnNumber);
+/** linear 0..1 (clamped, NaN as 0) to opaque RGBA8. */
+std::array<std::uint8_t, 4> constantColor(glm::vec3 rgb);
 
 /** The height ramp colour for t in [0, 1] (clamped): blue, cyan, green, yellow, red. */
 std::array<std::uint8_t, 4> heightRamp(double t);
@@ -51,6 +69,12 @@ void packRgb(std::size_t n, ColorAt colorAt, std::uint32_t maxValue, PackedPoint
 /** out[i].rgba grey intensity[i] / maxValue, opaque; maxValue >= 1. */
 void packIntensity(std::span<const std::uint16_t> intensity, std::uint32_t maxValue,
                    PackedPoint* out);
+
+/** out[i].rgba = palette(values[i]) (classColor or returnColor). */
+template <typename Palette>
+void packPalette(std::span<const std::uint8_t> values, Palette palette, PackedPoint* out) {
+    for (std::size_t i = 0; i < values.size(); ++i) out[i].rgba = palette(values[i]);
+}
 
 /** out[i].rgba the height ramp of zAt(i) (world metres) over [zMinM, zMaxM]; the ramp's middle
  *  for every point when the range is empty. */

@@ -66,6 +66,19 @@ void VertexArray::attribute(GLuint index, GLuint binding, GLint size, GLenum typ
     glVertexArrayAttribBinding(mName.id(), index, binding);
 }
 
+Texture Texture::create2DMultisample(GLenum internalFormat, int width, int height, int samples) {
+    assert(width > 0 && height > 0 && samples >= 2);
+    GLuint id = 0;
+    glCreateTextures(GL_TEXTURE_2D_MULTISAMPLE, 1, &id);
+    glTextureStorage2DMultisample(id, samples, internalFormat, width, height, GL_TRUE);
+    Texture t;
+    t.mName = GlName<detail::deleteTexture>(id);
+    t.mWidth = width;
+    t.mHeight = height;
+    t.mFormat = internalFormat;
+    return t;
+}
+
 Texture Texture::create2D(GLenum internalFormat, int width, int height) {
     assert(width > 0 && height > 0);
     GLuint id = 0;

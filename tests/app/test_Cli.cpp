@@ -205,19 +205,28 @@ TEST(CliReplay, WritesBothEyesFrameTimesAndPoses) {
     // 30 ms at 90 Hz: frames at 0, 11.1 and 22.2 ms.
     const auto frames = lines(dir / "out/frames.csv");
     ASSERT_EQ(frames.size(), 4u);
-    EXPECT_EQ(frames[0], "frame,t_ns,cpu_ms,gpu_ms,points");
+    // The scene draws a plain file: no store budget, no nodes; the default passes.
+    EXPECT_EQ(frames[0],
+              "frame,t_ns,cpu_ms,gpu_ms,points,budget,nodes,target_ms,missed,gpu_ms_clear,"
+              "gpu_ms_points");
     EXPECT_EQ(frames[2].substr(0, 11), "1,11111111,");
-    EXPECT_EQ(frames[1].substr(frames[1].rfind(',') + 1), "2130");  // 1065 points, both eyes
     // GPU time of every frame is positive and bounded by a sane wall time (llvmpipe once gave
     // the machine's uptime for the first elapsed-time query of a context).
     for (std::size_t i = 1; i < frames.size(); ++i) {
         std::vector<std::string> cols;
         std::stringstream row(frames[i]);
         for (std::string c; std::getline(row, c, ',');) cols.push_back(c);
-        ASSERT_EQ(cols.size(), 5u) << frames[i];
+        ASSERT_EQ(cols.size(), 11u) << frames[i];
+        EXPECT_EQ(cols[4], "2130") << frames[i];              // 1065 points, both eyes
+        EXPECT_EQ(cols[5], "0");                              // budget
+        EXPECT_EQ(cols[6], "0");                              // nodes
+        EXPECT_DOUBLE_EQ(std::stod(cols[7]), 1000.0 / 90.0);  // the Vive's refresh period
+        EXPECT_EQ(cols[8], std::stod(cols[3]) > 1000.0 / 90.0 ? "1" : "0");
         const double gpuMs = std::stod(cols[3]);
         EXPECT_GT(gpuMs, 0.0) << frames[i];
         EXPECT_LT(gpuMs, 60'000.0) << frames[i];
+        // The passes' columns add up to the frame's GPU time.
+        EXPECT_NEAR(std::stod(cols[9]) + std::stod(cols[10]), gpuMs, 1e-6 * gpuMs + 1e-9);
     }
     const auto poses = lines(dir / "out/poses.csv");
     ASSERT_EQ(poses.size(), 4u);

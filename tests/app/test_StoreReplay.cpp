@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include <fstream>
+#include <sstream>
 
 namespace pcvr::test {
 namespace {
@@ -31,8 +32,18 @@ std::vector<std::uint64_t> pointsColumn(const std::filesystem::path& csv) {
     std::vector<std::uint64_t> out;
     std::string line;
     std::getline(in, line);
-    EXPECT_EQ(line, "frame,t_ns,cpu_ms,gpu_ms,points");
-    while (std::getline(in, line)) out.push_back(std::stoull(line.substr(line.rfind(',') + 1)));
+    EXPECT_EQ(line.substr(0, 48), "frame,t_ns,cpu_ms,gpu_ms,points,budget,nodes,tar");
+    while (std::getline(in, line)) {
+        std::vector<std::string> cols;
+        std::stringstream row(line);
+        for (std::string c; std::getline(row, c, ',');) cols.push_back(c);
+        EXPECT_GE(cols.size(), 9u) << line;
+        if (cols.size() < 9) continue;
+        out.push_back(std::stoull(cols[4]));
+        // A fixed budget: the scene's, and at most that many points per eye.
+        EXPECT_LE(out.back(), 2 * std::stoull(cols[5])) << line;
+        EXPECT_GT(std::stoull(cols[6]), 0u) << line;
+    }
     return out;
 }
 

@@ -161,7 +161,7 @@ TEST_F(Pool, EvictsLeastRecentlyUsedAndNeverThisFramesChunks) {
 
 TEST_F(Pool, RendererDrawsResidentNodesCameraRelative) {
     RenderSettings settings;
-    settings.pointSizePx = 1.0f;
+    settings.pointSize.px = 1.0f;
     settings.syncGpuTimes = true;
     auto renderer = StereoRenderer::create(settings);
     ASSERT_TRUE(renderer.ok()) << renderer.error().message();

@@ -70,7 +70,7 @@ cloud::PointChunk sphere() {
 TEST_F(Golden, SceneMatchesExpectedImage) {
     RenderSettings settings;
     settings.background = glm::vec3(0.1f, 0.1f, 0.15f);
-    settings.pointSizePx = 2.0f;
+    settings.pointSize.px = 2.0f;
     auto created = StereoRenderer::create(settings);
     ASSERT_TRUE(created.ok()) << created.error().message();
     auto& renderer = *created;

@@ -68,6 +68,57 @@ TEST(PointPacking, HeightRampWithoutColourOrIntensity) {
     EXPECT_EQ(packPoints(flat, 0).points[0].rgba, heightRamp(0.5));
 }
 
+TEST(PointPacking, ColourModesChooseTheirAttribute) {
+    auto c =
+        chunkWith(cloud::kRgb | cloud::kIntensity | cloud::kClassification | cloud::kReturnNumber,
+                  {{0, 0, 0}, {0, 0, 10}});
+    c.rgb = {{255, 0, 0}, {0, 0, 255}};
+    c.intensity = {100, 200};
+    c.classification = {2, 6};
+    c.returnNumber = {1, 3};
+    const auto packed = [&](ColorMode mode) {
+        ColorSettings color;
+        color.mode = mode;
+        color.constant = {0.0f, 0.5f, 1.0f};
+        return packPoints(c, 8, color).points;
+    };
+    EXPECT_EQ(packed(ColorMode::Auto)[0].rgba, (Rgba{255, 0, 0, 255}));
+    EXPECT_EQ(packed(ColorMode::Rgb)[1].rgba, (Rgba{0, 0, 255, 255}));
+    EXPECT_EQ(packed(ColorMode::Intensity)[1].rgba, (Rgba{200, 200, 200, 255}));
+    EXPECT_EQ(packed(ColorMode::Classification)[0].rgba, classColor(2));
+    EXPECT_EQ(packed(ColorMode::Classification)[1].rgba, classColor(6));
+    EXPECT_EQ(packed(ColorMode::Return)[1].rgba, returnColor(3));
+    EXPECT_EQ(packed(ColorMode::Elevation)[0].rgba, heightRamp(0.0));
+    EXPECT_EQ(packed(ColorMode::Elevation)[1].rgba, heightRamp(1.0));
+    EXPECT_EQ(packed(ColorMode::Constant)[0].rgba, (Rgba{0, 128, 255, 255}));
+}
+
+TEST(PointPacking, MissingAttributesFallBackToElevation) {
+    auto c = chunkWith(0, {{0, 0, 0}, {0, 0, 10}});
+    for (const ColorMode mode :
+         {ColorMode::Rgb, ColorMode::Intensity, ColorMode::Classification, ColorMode::Return}) {
+        ColorSettings color;
+        color.mode = mode;
+        EXPECT_EQ(packPoints(c, 8, color).points[1].rgba, heightRamp(1.0)) << nameOf(mode);
+    }
+}
+
+TEST(PointPacking, PalettesAreDistinctAndDefinedForEveryValue) {
+    // The ASPRS classes a survey reads most: ground, vegetation, building, water, noise.
+    const std::vector<std::uint8_t> classes = {1, 2, 3, 4, 5, 6, 7, 9, 17, 18};
+    for (std::size_t i = 0; i < classes.size(); ++i)
+        for (std::size_t j = i + 1; j < classes.size(); ++j)
+            EXPECT_NE(classColor(classes[i]), classColor(classes[j]))
+                << int(classes[i]) << " " << int(classes[j]);
+    EXPECT_EQ(classColor(2), (Rgba{166, 118, 64, 255}));  // ground is brown
+    for (int v = 0; v < 256; ++v) {
+        EXPECT_EQ(classColor(static_cast<std::uint8_t>(v))[3], 255);
+        EXPECT_EQ(returnColor(static_cast<std::uint8_t>(v))[3], 255);
+    }
+    EXPECT_EQ(returnColor(9), returnColor(5));
+    EXPECT_EQ(constantColor({std::nanf(""), -1.0f, 7.0f}), (Rgba{0, 0, 255, 255}));
+}
+
 TEST(PointPacking, EmptyChunk) {
     const PackedCloud packed = packPoints(cloud::PointChunk{}, 8);
     EXPECT_TRUE(packed.points.empty());

@@ -20,7 +20,7 @@ std::array<std::uint8_t, 4> pixel(const Image& image, int x, int y) {
 
 std::unique_ptr<StereoRenderer> makeRenderer(float pointSizePx = 2.0f) {
     RenderSettings settings;
-    settings.pointSizePx = pointSizePx;
+    settings.pointSize.px = pointSizePx;
     settings.syncGpuTimes = true;
     auto r = StereoRenderer::create(settings);
     EXPECT_TRUE(r.ok()) << r.error().message();
@@ -272,7 +272,7 @@ TEST_F(Renderer, AsyncTimesArriveLater) {
 
 TEST_F(Renderer, RejectsNonPositivePointSize) {
     RenderSettings settings;
-    settings.pointSizePx = 0.0f;
+    settings.pointSize.px = 0.0f;
     auto r = StereoRenderer::create(settings);
     ASSERT_FALSE(r.ok());
     EXPECT_EQ(r.error().kind, ErrorKind::BadInput);

@@ -8,7 +8,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
+#include <functional>
+#include <iostream>
 #include <set>
 
 namespace pcvr::render::test {
@@ -278,6 +282,174 @@ TEST_F(StoreCloudsTest, LiveStreamingUploadsAFewNodesPerFrameUntilAllAreDrawn) {
     }
     EXPECT_EQ(drawn, clouds->selection().nodes.size());
     EXPECT_GE(frames, static_cast<int>(drawn / 2) - 1);
+}
+
+TEST_F(StoreCloudsTest, NodeOrderChangesTheDrawOrderNotTheImage) {
+    StoreCloudsSettings settings = syncSettings(60'000);
+    auto frontToBack = create(settings);
+    settings.order = NodeOrder::Unordered;
+    auto unordered = create(settings);
+    ASSERT_TRUE(frontToBack && unordered);
+    const View view = makeView(
+        160, 120, Pose{{636200.0, 848800.0, 600.0}, glm::angleAxis(1.1, glm::dvec3(1, 0, 0))});
+    auto renderer = StereoRenderer::create(RenderSettings{});
+    ASSERT_TRUE(renderer.ok());
+    ASSERT_TRUE(frontToBack->render(**renderer, std::span(&view, 1)).ok());
+    const Image a = (*renderer)->readColor(0);
+    ASSERT_TRUE(unordered->render(**renderer, std::span(&view, 1)).ok());
+    const Image b = (*renderer)->readColor(0);
+    // The same nodes: front to back by distance, unordered in priority order.
+    const cloud::Selection& s = unordered->selection();
+    ASSERT_EQ(unordered->drawList().size(), s.nodes.size());
+    for (std::size_t i = 0; i < s.nodes.size(); ++i)
+        EXPECT_EQ(unordered->drawList()[i].points, s.nodes[i].points);
+    EXPECT_EQ(frontToBack->drawList().size(), s.nodes.size());
+    // Only points at exactly equal depth may resolve differently.
+    const ImageDiff diff = compareImages(a, b, 0);
+    EXPECT_LE(diff.differingFraction, 0.001) << diff.differingPixels << " pixels differ";
+}
+
+/** The deepest selected node in i's subtree (itself included), found by walking up from every
+ *  selected node: independent of StoreClouds' backward pass. */
+std::uint32_t deepestSelected(std::span<const cloud::StoreNode> table, const cloud::Selection& s,
+                              std::uint32_t node) {
+    std::uint32_t best = node;
+    for (const cloud::SelectedNode& n : s.nodes) {
+        for (std::int32_t a = static_cast<std::int32_t>(n.node); a >= 0; a = table[a].parent)
+            if (static_cast<std::uint32_t>(a) == node) {
+                if (table[n.node].depth > table[best].depth) best = n.node;
+                break;
+            }
+    }
+    return best;
+}
+
+TEST_F(StoreCloudsTest, AdaptiveSpacingComesFromTheDeepestDrawnDescendant) {
+    StoreCloudsSettings settings = syncSettings(40'000);
+    settings.adaptiveSpacing = true;
+    settings.order = NodeOrder::Unordered;  // draw list index = selection index
+    auto clouds = create(settings);
+    ASSERT_TRUE(clouds);
+    const View view = overhead();
+    ASSERT_TRUE(clouds->prepare(std::span(&view, 1)).ok());
+    const auto store = cloud::Store::open(autzenStore()).value();
+    const auto table = store->nodes();
+    const cloud::Selection& s = clouds->selection();
+    ASSERT_EQ(clouds->drawList().size(), s.nodes.size());
+    std::set<double> distinct;
+    for (std::size_t i = 0; i < s.nodes.size(); ++i) {
+        const std::uint32_t d = deepestSelected(table, s, s.nodes[i].node);
+        // D's points and each ancestor's share of its own, by area.
+        const auto area = [&](std::uint32_t k) { return coveredArea(table[k].bounds); };
+        double points = 0.0;
+        for (std::int32_t a = static_cast<std::int32_t>(d); a >= 0; a = table[a].parent)
+            points += table[a].points * std::min(1.0, area(d) / area(a));
+        EXPECT_NEAR(clouds->drawList()[i].spacingM, std::sqrt(area(d) / points),
+                    1e-9 * std::sqrt(area(d) / points))
+            << "node " << s.nodes[i].node;
+        EXPECT_GT(clouds->drawList()[i].spacingM, 0.0);
+        distinct.insert(clouds->drawList()[i].spacingM);
+    }
+    // The root is sized by its deepest drawn descendant, not by its own (coarse) level.
+    EXPECT_LT(clouds->drawList()[0].spacingM,
+              pointSpacingM(table[0].bounds, static_cast<double>(table[0].points)));
+    EXPECT_GT(distinct.size(), 1u);
+    // Without adaptive sizes nothing is computed.
+    auto plain = create(syncSettings(40'000));
+    ASSERT_TRUE(plain->prepare(std::span(&view, 1)).ok());
+    for (const DrawNode& n : plain->drawList()) EXPECT_EQ(n.spacingM, 0.0);
+}
+
+/** Pixels covered by more than one drawn point, from the nodes' points and the size each is
+ *  drawn at (the documented rule: a sprite of s px covers the pixels whose centres lie within
+ *  s / 2 of the point on both axes). */
+std::size_t overlappedPixels(const View& view, const cloud::Store& store, const StoreClouds& clouds,
+                             const std::function<double(const DrawNode&, double)>& sizePx) {
+    std::vector<int> count(static_cast<std::size_t>(view.width) * view.height, 0);
+    const cloud::Selection& s = clouds.selection();
+    for (std::size_t i = 0; i < s.nodes.size(); ++i) {
+        const DrawNode& draw = clouds.drawList()[i];
+        const auto node = store.readNode(s.nodes[i].node);
+        EXPECT_TRUE(node.ok());
+        for (std::size_t j = 0; j < node->size(); ++j) {
+            const glm::dvec3 p = node->position(j);
+            const double w = -(view.eyeInWorld.inverse().transformPoint(p)).z;
+            const glm::dvec2 px = projectToPixel(view, p);
+            const double half = 0.5 * sizePx(draw, w);
+            for (int y = static_cast<int>(std::ceil(px.y - half - 0.5));
+                 y <= static_cast<int>(std::floor(px.y + half - 0.5)); ++y)
+                for (int x = static_cast<int>(std::ceil(px.x - half - 0.5));
+                     x <= static_cast<int>(std::floor(px.x + half - 0.5)); ++x)
+                    if (x >= 0 && y >= 0 && x < view.width && y < view.height)
+                        ++count[static_cast<std::size_t>(y) * view.width + x];
+        }
+    }
+    return static_cast<std::size_t>(
+        std::count_if(count.begin(), count.end(), [](int c) { return c > 1; }));
+}
+
+TEST_F(StoreCloudsTest, AdaptiveSizesLeaveFewerHolesThanOnePixelAndOverlapLessThanFive) {
+    // 80 ft above the ground (a foot is 0.75 px there, points about 2.5 ft apart), every pixel
+    // over the scan; the whole scan fits the budget.
+    const View view = makeView(160, 120, Pose{{636590.0, 849216.0, 540.0}, {1, 0, 0, 0}});
+    StoreCloudsSettings settings = syncSettings(200'000);
+    settings.adaptiveSpacing = true;
+    settings.order = NodeOrder::Unordered;
+    auto clouds = create(settings);
+    ASSERT_TRUE(clouds);
+    const auto store = cloud::Store::open(autzenStore()).value();
+    const double perTan = view.height / (view.fov.up - view.fov.down);
+    struct Result {
+        std::size_t holes = 0;
+        std::size_t overlapped = 0;
+    };
+    const auto measure = [&](const RenderSettings& rs) {
+        auto renderer = StereoRenderer::create(rs);
+        EXPECT_TRUE(renderer.ok());
+        EXPECT_TRUE(clouds->render(**renderer, std::span(&view, 1)).ok());
+        const Image image = (*renderer)->readColor(0);
+        Result r;
+        for (int y = 0; y < image.height; ++y)
+            for (int x = 0; x < image.width; ++x)
+                r.holes +=
+                    image.at(x, y, 0) == 0 && image.at(x, y, 1) == 0 && image.at(x, y, 2) == 0;
+        r.overlapped = overlappedPixels(view, *store, *clouds, [&](const DrawNode& n, double w) {
+            const PointSize& p = rs.pointSize;
+            if (p.mode == SizeMode::Fixed) return static_cast<double>(p.px);
+            return std::clamp(p.scale * n.spacingM * perTan / w, double(p.minPx), double(p.maxPx));
+        });
+        return r;
+    };
+    RenderSettings one;
+    one.pointSize.px = 1.0f;
+    RenderSettings five;
+    five.pointSize.px = 5.0f;
+    RenderSettings adaptive;
+    adaptive.pointSize.mode = SizeMode::Adaptive;
+    const Result a = measure(one), b = measure(five), c = measure(adaptive);
+    std::cout << "holes / overlapped pixels of 160 x 120: fixed 1 px " << a.holes << " / "
+              << a.overlapped << ", fixed 5 px " << b.holes << " / " << b.overlapped
+              << ", adaptive " << c.holes << " / " << c.overlapped << "\n";
+    EXPECT_LT(c.holes, a.holes);
+    EXPECT_LT(c.overlapped, b.overlapped);
+}
+
+TEST_F(StoreCloudsTest, SetBudgetChangesTheNextSelectionWithinItsCeiling) {
+    StoreCloudsSettings settings = syncSettings(10'000);
+    settings.maxBudgetPoints = 50'000;
+    auto clouds = create(settings);
+    ASSERT_TRUE(clouds);
+    const View view = overhead();
+    ASSERT_TRUE(clouds->prepare(std::span(&view, 1)).ok());
+    EXPECT_LE(clouds->selection().points, 10'000u);
+    clouds->setBudget(40'000);
+    ASSERT_TRUE(clouds->prepare(std::span(&view, 1)).ok());
+    EXPECT_GT(clouds->selection().points, 10'000u);
+    EXPECT_LE(clouds->selection().points, 40'000u);
+    clouds->setBudget(1'000'000);
+    EXPECT_EQ(clouds->budget(), 50'000u);
+    clouds->setBudget(0);
+    EXPECT_EQ(clouds->budget(), 1u);
 }
 
 }  // namespace

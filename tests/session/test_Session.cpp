@@ -25,7 +25,7 @@ Scene autzenScene(const std::filesystem::path& cloud) {
     scene.clouds = {cloud};
     scene.startGiven = true;
     scene.start.positionWorld = {636600.0, 848900.0, 460.0};
-    scene.pointSizePx = 2.0f;
+    scene.render.pointSize.px = 2.0f;
     return scene;
 }
 
@@ -143,13 +143,15 @@ TEST_F(SessionTest, ASinkErrorEndsTheSessionWithIt) {
 
 TEST_F(SessionTest, RenderSettingsComeFromTheScene) {
     Scene scene;
-    scene.pointSizePx = 5.0f;
-    scene.background = {0.1f, 0.2f, 0.3f};
+    scene.render.pointSize.px = 5.0f;
+    scene.render.background = {0.1f, 0.2f, 0.3f};
+    scene.render.primitive = render::Primitive::Paraboloid;
     SessionOptions live;
     live.replay = false;
     const render::RenderSettings a = renderSettingsFor(scene, SessionOptions{});
     const render::RenderSettings b = renderSettingsFor(scene, live);
-    EXPECT_EQ(a.pointSizePx, 5.0f);
+    EXPECT_EQ(a.pointSize.px, 5.0f);
+    EXPECT_EQ(a.primitive, render::Primitive::Paraboloid);
     EXPECT_EQ(a.background, glm::vec3(0.1f, 0.2f, 0.3f));
     EXPECT_TRUE(a.syncGpuTimes);
     EXPECT_FALSE(b.syncGpuTimes);

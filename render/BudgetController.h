@@ -1,0 +1,64 @@
+#pragma once
+// The dynamic point budget: from measured frame times (which arrive a few frames late) to the
+// number of store points the next frame may draw, so that frames hold a target time.
+
+#include <cstddef>
+#include <cstdint>
+#include <deque>
+#include <string>
+
+namespace pcvr::render {
+
+struct BudgetSettings {
+    double targetMs = 1000.0 / 90.0;  ///< frame time to hold (> 0)
+    std::uint64_t minPoints = 100'000;
+    std::uint64_t maxPoints = 10'000'000;  ///< >= minPoints
+    /** Frames aim at this share of the target, leaving room for noise (0 < headroom <= 1). */
+    double headroom = 0.97;
+    /** Weight of each new measurement in the smoothed cost per point (0 < smoothing <= 1). */
+    double smoothing = 0.3;
+    /** Largest factor the budget grows by per measurement (> 1); it may shrink at once. */
+    double maxGrowth = 1.5;
+};
+
+/** Empty when usable, else which field is wrong and why. */
+std::string validate(const BudgetSettings& settings);
+
+/** Models a frame's time as cost-per-point times its points, smoothed over measurements, and
+ *  sets the budget to what fits headroom * target. With t = a + b * points the budget converges
+ *  to the points where t = headroom * target (monotonically, while a fixed cost a is below
+ *  it); it never leaves [minPoints, maxPoints]. Measurements name the frame they measure, so a
+ *  late GPU result is paired with the points that frame drew. Zero, negative, NaN or missing
+ *  times change nothing. Deterministic: same calls, same budgets. */
+class BudgetController {
+  public:
+    BudgetController(const BudgetSettings& settings, std::uint64_t initialPoints);
+
+    /** The points the next frame may draw. */
+    std::uint64_t budget() const { return mBudget; }
+    /** Frame `frame` drew `points` budgeted points (call before its time arrives). */
+    void drew(std::uint64_t frame, std::uint64_t points);
+    /** Frame `frame` took ms; returns the new budget. Unknown frames (never drawn, or too old)
+     *  and unusable times are ignored. */
+    std::uint64_t measured(std::uint64_t frame, double ms);
+
+    /** Smoothed ms per point; 0 before the first usable measurement. */
+    double costPerPointMs() const { return mCostMs; }
+    bool missed(double ms) const { return ms > mSettings.targetMs; }
+    const BudgetSettings& settings() const { return mSettings; }
+
+    /** Frames whose points are remembered while their times are awaited. */
+    static constexpr std::size_t kHistory = 16;
+
+  private:
+    struct Drawn {
+        std::uint64_t frame = 0;
+        std::uint64_t points = 0;
+    };
+    BudgetSettings mSettings;
+    std::uint64_t mBudget = 0;
+    double mCostMs = 0.0;
+    std::deque<Drawn> mHistory;
+};
+
+}  // namespace pcvr::render

@@ -1,0 +1,122 @@
+#include "render/RenderSettings.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <optional>
+#include <utility>
+
+namespace pcvr::render {
+namespace {
+
+template <typename E, std::size_t N>
+using Names = std::array<std::pair<E, std::string_view>, N>;
+
+constexpr Names<Primitive, 3> kPrimitives{{{Primitive::Square, "square"},
+                                           {Primitive::Round, "round"},
+                                           {Primitive::Paraboloid, "paraboloid"}}};
+constexpr Names<SizeMode, 3> kSizeModes{{{SizeMode::Fixed, "fixed"},
+                                         {SizeMode::Attenuated, "attenuated"},
+                                         {SizeMode::Adaptive, "adaptive"}}};
+constexpr Names<ColorMode, 7> kColorModes{{{ColorMode::Auto, "auto"},
+                                           {ColorMode::Rgb, "rgb"},
+                                           {ColorMode::Intensity, "intensity"},
+                                           {ColorMode::Classification, "classification"},
+                                           {ColorMode::Elevation, "elevation"},
+                                           {ColorMode::Return, "return"},
+                                           {ColorMode::Constant, "constant"}}};
+constexpr Names<StereoMode, 2> kStereoModes{
+    {{StereoMode::TwoPass, "two_pass"}, {StereoMode::SinglePass, "single_pass"}}};
+constexpr Names<NodeOrder, 2> kNodeOrders{
+    {{NodeOrder::FrontToBack, "front_to_back"}, {NodeOrder::Unordered, "unordered"}}};
+
+template <typename E, std::size_t N>
+std::string_view nameIn(const Names<E, N>& names, E value) {
+    for (const auto& [e, name] : names)
+        if (e == value) return name;
+    return "?";
+}
+
+template <typename E, std::size_t N>
+bool parseIn(const Names<E, N>& names, std::string_view name, E& out) {
+    for (const auto& [e, n] : names)
+        if (n == name) {
+            out = e;
+            return true;
+        }
+    return false;
+}
+
+bool positive(double v) {
+    return std::isfinite(v) && v > 0.0;
+}
+
+/** The box's extents, shortest first; nullopt for an empty or non-finite box. */
+std::optional<std::array<double, 3>> sortedExtents(const Box3d& box) {
+    if (box.empty()) return std::nullopt;
+    const glm::dvec3 e = box.max - box.min;
+    if (!std::isfinite(e.x) || !std::isfinite(e.y) || !std::isfinite(e.z)) return std::nullopt;
+    std::array<double, 3> sorted{e.x, e.y, e.z};
+    std::sort(sorted.begin(), sorted.end());
+    return sorted;
+}
+
+}  // namespace
+
+std::string_view nameOf(Primitive p) {
+    return nameIn(kPrimitives, p);
+}
+std::string_view nameOf(SizeMode m) {
+    return nameIn(kSizeModes, m);
+}
+std::string_view nameOf(ColorMode m) {
+    return nameIn(kColorModes, m);
+}
+std::string_view nameOf(StereoMode m) {
+    return nameIn(kStereoModes, m);
+}
+std::string_view nameOf(NodeOrder o) {
+    return nameIn(kNodeOrders, o);
+}
+bool parse(std::string_view name, NodeOrder& out) {
+    return parseIn(kNodeOrders, name, out);
+}
+bool parse(std::string_view name, Primitive& out) {
+    return parseIn(kPrimitives, name, out);
+}
+bool parse(std::string_view name, SizeMode& out) {
+    return parseIn(kSizeModes, name, out);
+}
+bool parse(std::string_view name, ColorMode& out) {
+    return parseIn(kColorModes, name, out);
+}
+bool parse(std::string_view name, StereoMode& out) {
+    return parseIn(kStereoModes, name, out);
+}
+
+double coveredArea(const Box3d& box) {
+    const auto e = sortedExtents(box);
+    if (!e) return 0.0;
+    return (*e)[1] > 0.0 ? (*e)[2] * (*e)[1] : (*e)[2];
+}
+
+double pointSpacingM(const Box3d& box, double points) {
+    const auto e = sortedExtents(box);
+    if (!e || !(points > 0.0)) return 0.0;
+    if ((*e)[1] > 0.0) return std::sqrt((*e)[2] * (*e)[1] / points);
+    return (*e)[2] / points;
+}
+
+std::string validate(const RenderSettings& s) {
+    const PointSize& p = s.pointSize;
+    if (!positive(p.px)) return "pointSize.px: must be positive";
+    if (!positive(p.sizeM)) return "pointSize.sizeM: must be positive";
+    if (!positive(p.scale)) return "pointSize.scale: must be positive";
+    if (!positive(p.minPx) || !positive(p.maxPx) || p.minPx > p.maxPx)
+        return "pointSize.minPx, maxPx: need 0 < minPx <= maxPx";
+    if (s.msaa != 0 && s.msaa != 2 && s.msaa != 4 && s.msaa != 8)
+        return "msaa: must be 0, 2, 4 or 8";
+    return {};
+}
+
+}  // namespace pcvr::render

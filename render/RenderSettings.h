@@ -1,0 +1,109 @@
+#pragma once
+// How a renderer draws: primitive, point size, colour, anti-aliasing and the VR speed-ups. A scene
+// chooses each (docs/scene.md); what it does not turn on is neither allocated nor run.
+
+#include "core/Math.h"
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+namespace pcvr::render {
+
+/** The shape each point covers. */
+enum class Primitive {
+    Square,      ///< the whole GL point sprite
+    Round,       ///< a disc: fragments outside the inscribed circle are discarded
+    Paraboloid,  ///< a disc whose depth bulges toward the eye (writes gl_FragDepth)
+};
+
+/** How big a point is drawn. */
+enum class SizeMode {
+    Fixed,       ///< PointSize::px pixels
+    Attenuated,  ///< PointSize::sizeM world metres, so nearer points are larger
+    Adaptive,    ///< PointSize::scale times the point spacing of the node's deepest drawn
+                 ///< descendant (per node, each frame; plain clouds: their own spacing)
+};
+
+struct PointSize {
+    SizeMode mode = SizeMode::Fixed;
+    float px = 2.0f;      ///< Fixed: pixels (> 0)
+    double sizeM = 0.05;  ///< Attenuated: world metres (> 0)
+    double scale = 1.0;   ///< Adaptive: multiple of the spacing (> 0)
+    /** Attenuated and Adaptive sizes are clamped to [minPx, maxPx] (0 < minPx <= maxPx). */
+    float minPx = 1.0f;
+    float maxPx = 32.0f;
+};
+
+/** Which attribute becomes a point's colour (packed on the CPU when a cloud or node is uploaded).
+ */
+enum class ColorMode {
+    Auto,            ///< rgb when present, else intensity, else elevation
+    Rgb,             ///< the file's colour (elevation where a cloud has none)
+    Intensity,       ///< grey from intensity (elevation where a cloud has none)
+    Classification,  ///< the ASPRS class palette (elevation where a cloud has none)
+    Elevation,       ///< blue to red over the cloud's or store's height range
+    Return,          ///< return number: 1 green ... (elevation where a cloud has none)
+    Constant,        ///< ColorSettings::constant for every point
+};
+
+struct ColorSettings {
+    ColorMode mode = ColorMode::Auto;
+    glm::vec3 constant{1.0f};  ///< Constant: linear RGB 0..1
+};
+
+/** How both eyes are drawn. */
+enum class StereoMode {
+    TwoPass,     ///< one pass over the points per view (the reference)
+    SinglePass,  ///< both eyes in one instanced pass into a double-wide target
+};
+
+/** The order in which a frame draws store nodes. */
+enum class NodeOrder {
+    FrontToBack,  ///< nearest first (reverse painter's): the depth test rejects hidden points early
+    Unordered,    ///< the selection's priority order, ignoring distance
+};
+
+/** Renderer-wide settings. */
+struct RenderSettings {
+    Primitive primitive = Primitive::Square;
+    PointSize pointSize;
+    ColorSettings color;
+    /** Samples per pixel: 0 (off), 2, 4 or 8; resolved into the view targets before any post
+     *  effect. */
+    int msaa = 0;
+    /** Draws each view's hidden-area mesh (StereoRenderer::setHiddenArea) into depth first, so
+     *  that no point lands where the lens never shows. */
+    bool hiddenArea = false;
+    StereoMode stereo = StereoMode::TwoPass;
+    glm::vec3 background{0.0f};  ///< clear colour, linear 0..1
+    /** When true, render() waits for this frame's GPU timer results (replay, benchmarks); when
+     *  false it reports the newest frame whose results have arrived, without stalling. */
+    bool syncGpuTimes = false;
+};
+
+/** The mean distance between neighbouring points when `points` points cover box as a surface:
+ *  sqrt(a * b / points) for the box's two longest extents a, b (a / points for a line of points,
+ *  0 for no points or an empty or non-finite box). Adaptive sizes use it per node. */
+double pointSpacingM(const Box3d& box, double points);
+/** What pointSpacingM divides by points: a * b of the two longest extents (a for a line), 0
+ *  for an empty or non-finite box. */
+double coveredArea(const Box3d& box);
+
+/** Empty when settings are usable, else which field is wrong and why ("pointSize.px: must be
+ *  positive"). */
+std::string validate(const RenderSettings& settings);
+
+// Names as scene files spell them (docs/scene.md); parse* return false for an unknown name.
+std::string_view nameOf(Primitive p);
+std::string_view nameOf(SizeMode m);
+std::string_view nameOf(ColorMode m);
+std::string_view nameOf(StereoMode m);
+std::string_view nameOf(NodeOrder o);
+bool parse(std::string_view name, Primitive& out);
+bool parse(std::string_view name, SizeMode& out);
+bool parse(std::string_view name, ColorMode& out);
+bool parse(std::string_view name, StereoMode& out);
+bool parse(std::string_view name, NodeOrder& out);
+
+}  // namespace pcvr::render

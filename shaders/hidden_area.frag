@@ -1,0 +1,4 @@
+#version 450
+// Depth only: colour writes are masked off while the hidden area is drawn.
+
+void main() {}

@@ -1,0 +1,158 @@
+// The dynamic point budget against a modelled frame cost (deterministic): frame ms = overhead +
+// cost per point * points, measured three frames late as GPU timer results are.
+
+#include "render/BudgetController.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <deque>
+#include <functional>
+#include <limits>
+
+namespace pcvr::render {
+namespace {
+
+constexpr int kFps = 90;
+constexpr int kLatency = 3;  // frames until a GPU result arrives
+
+struct Model {
+    double overheadMs = 1.0;
+    double msPerPoint = 1e-5;
+    double ms(std::uint64_t points) const {
+        return overheadMs + msPerPoint * static_cast<double>(points);
+    }
+};
+
+/** Runs frames [0, frames) and returns each frame's modelled time; model(f) gives frame f's
+ *  machine; measure(f, ms) may replace what the controller is told. */
+std::vector<double> run(BudgetController& c, int frames, const std::function<Model(int)>& model,
+                        const std::function<double(int, double)>& measure = {}) {
+    std::vector<double> times;
+    std::deque<std::pair<int, double>> inFlight;
+    for (int f = 0; f < frames; ++f) {
+        const std::uint64_t points = c.budget();  // the scene always has more to draw
+        c.drew(f, points);
+        const double ms = model(f).ms(points);
+        times.push_back(ms);
+        inFlight.push_back({f, ms});
+        if (static_cast<int>(inFlight.size()) > kLatency) {
+            const auto [frame, t] = inFlight.front();
+            inFlight.pop_front();
+            c.measured(frame, measure ? measure(frame, t) : t);
+        }
+    }
+    return times;
+}
+
+/** Share of frames in [from, to) within 5 % of target and not over it. */
+double heldShare(const std::vector<double>& times, int from, int to, double target) {
+    int held = 0;
+    for (int f = from; f < to; ++f) held += times[f] <= target && times[f] >= 0.95 * target;
+    return static_cast<double>(held) / (to - from);
+}
+
+BudgetSettings settings(double targetMs = 11.1) {
+    BudgetSettings s;
+    s.targetMs = targetMs;
+    s.minPoints = 10'000;
+    s.maxPoints = 100'000'000;
+    return s;
+}
+
+TEST(BudgetController, ConvergesWithinASecondAndHolds) {
+    BudgetController c(settings(), 100'000);
+    const auto times = run(c, 10 * kFps, [](int) { return Model{}; });
+    // Converged: within 5 % of the target before one second of frames has passed.
+    int first = -1;
+    for (int f = 0; f < kFps && first < 0; ++f)
+        if (times[f] <= 11.1 && times[f] >= 0.95 * 11.1) first = f;
+    ASSERT_GE(first, 0) << "not within 5 % after " << kFps << " frames";
+    EXPECT_GE(heldShare(times, kFps, 10 * kFps, 11.1), 0.99);
+    // The budget it settles at is what the model says fits: (0.97 * 11.1 - 1) / 1e-5.
+    EXPECT_NEAR(static_cast<double>(c.budget()), (0.97 * 11.1 - 1.0) / 1e-5, 2000.0);
+}
+
+TEST(BudgetController, DoesNotOscillate) {
+    BudgetController c(settings(), 5'000'000);  // starts far too high
+    const auto times = run(c, 3 * kFps, [](int) { return Model{}; });
+    // After the first correction the budget approaches from one side: no frame beyond the
+    // first second swings more than 1 % around the settled time.
+    const double settled = times.back();
+    for (int f = kFps; f < 3 * kFps; ++f) EXPECT_NEAR(times[f], settled, 0.01 * settled) << f;
+}
+
+TEST(BudgetController, SurvivesCostStepsOfFourTimes) {
+    for (const double factor : {4.0, 0.25}) {
+        BudgetController c(settings(), 100'000);
+        const int step = 2 * kFps;
+        const auto times = run(c, 5 * kFps, [&](int f) {
+            Model m;
+            if (f >= step) m.msPerPoint *= factor;
+            return m;
+        });
+        EXPECT_GE(heldShare(times, step + kFps, 5 * kFps, 11.1), 0.99) << "factor " << factor;
+        // Reacts within a second: some frame of the second after the step is back on target.
+        EXPECT_GT(heldShare(times, step, step + kFps, 11.1), 0.5) << "factor " << factor;
+    }
+}
+
+TEST(BudgetController, IgnoresZeroNanAndMissingTimes) {
+    BudgetController c(settings(), 200'000);
+    c.drew(0, 200'000);
+    EXPECT_EQ(c.measured(0, 0.0), 200'000u);
+    EXPECT_EQ(c.measured(0, std::nan("")), 200'000u);
+    EXPECT_EQ(c.measured(0, -3.0), 200'000u);
+    EXPECT_EQ(c.measured(0, std::numeric_limits<double>::infinity()), 200'000u);
+    EXPECT_EQ(c.measured(7, 5.0), 200'000u);  // a frame never drawn
+    EXPECT_EQ(c.costPerPointMs(), 0.0);
+    // Every other measurement lost: it still converges on the ones that arrive.
+    BudgetController d(settings(), 100'000);
+    const auto times = run(
+        d, 10 * kFps, [](int) { return Model{}; },
+        [](int f, double ms) { return f % 2 ? std::nan("") : ms; });
+    EXPECT_GE(heldShare(times, 2 * kFps, 10 * kFps, 11.1), 0.99);
+}
+
+TEST(BudgetController, AFloorAboveWhatFitsStaysAtTheFloor) {
+    BudgetSettings s = settings();
+    s.minPoints = 5'000'000;  // 51 ms at 1e-5 ms per point
+    BudgetController c(s, 100'000);
+    EXPECT_EQ(c.budget(), 5'000'000u);
+    run(c, kFps, [](int) { return Model{}; });
+    EXPECT_EQ(c.budget(), 5'000'000u);
+    EXPECT_TRUE(c.missed(Model{}.ms(c.budget())));
+}
+
+TEST(BudgetController, NeverExceedsTheCeilingNorGrowsFasterThanAllowed) {
+    BudgetSettings s = settings();
+    s.maxPoints = 300'000;
+    BudgetController c(s, 100'000);
+    c.drew(0, 100'000);
+    // Very cheap frame: the budget may grow by 1.5 at most per measurement...
+    EXPECT_EQ(c.measured(0, 0.001), 150'000u);
+    c.drew(1, 150'000);
+    c.drew(2, 150'000);
+    EXPECT_EQ(c.measured(2, 0.001), 225'000u);
+    // ... and the frame measured before it is no longer known.
+    EXPECT_EQ(c.measured(1, 100.0), 225'000u);
+    c.drew(3, 225'000);
+    EXPECT_EQ(c.measured(3, 0.001), 300'000u);
+}
+
+TEST(BudgetController, SettingsAreValidated) {
+    EXPECT_TRUE(validate(BudgetSettings{}).empty());
+    BudgetSettings s;
+    s.targetMs = 0.0;
+    EXPECT_FALSE(validate(s).empty());
+    s = BudgetSettings{};
+    s.minPoints = 10;
+    s.maxPoints = 5;
+    EXPECT_FALSE(validate(s).empty());
+    s = BudgetSettings{};
+    s.headroom = 1.5;
+    EXPECT_FALSE(validate(s).empty());
+}
+
+}  // namespace
+}  // namespace pcvr::render

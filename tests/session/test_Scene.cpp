@@ -1,0 +1,157 @@
+// Scene files: every render and budget key with its default, and unknown keys rejected by name.
+
+#include "app/session/Scene.h"
+
+#include <gtest/gtest.h>
+
+namespace pcvr::session {
+namespace {
+
+using nlohmann::json;
+
+json base() {
+    return json{{"format", "pcvr-scene"}, {"version", 1}, {"clouds", {{{"path", "a.las"}}}}};
+}
+
+Result<Scene> parse(const json& doc) {
+    return parseScene(doc, "scene.json", "/data");
+}
+
+std::string errorOf(const json& doc) {
+    auto s = parse(doc);
+    return s.ok() ? std::string("(parsed)") : s.error().message();
+}
+
+TEST(Scene, DefaultsWhenRenderAndBudgetAreAbsent) {
+    auto s = parse(base());
+    ASSERT_TRUE(s.ok()) << s.error().message();
+    EXPECT_EQ(s->clouds.front(), std::filesystem::path("/data/a.las"));
+    EXPECT_EQ(s->render.primitive, render::Primitive::Square);
+    EXPECT_EQ(s->render.pointSize.mode, render::SizeMode::Fixed);
+    EXPECT_EQ(s->render.pointSize.px, 2.0f);
+    EXPECT_EQ(s->render.color.mode, render::ColorMode::Auto);
+    EXPECT_EQ(s->render.msaa, 0);
+    EXPECT_FALSE(s->render.hiddenArea);
+    EXPECT_EQ(s->render.stereo, render::StereoMode::TwoPass);
+    EXPECT_EQ(s->nodeOrder, render::NodeOrder::FrontToBack);
+    EXPECT_EQ(s->budgetPoints, 2'000'000u);
+    EXPECT_FALSE(s->budgetMode.has_value());
+    EXPECT_FALSE(s->budgetTargetMs.has_value());
+    EXPECT_EQ(s->resolutionScale, 1.0);
+}
+
+TEST(Scene, EveryRenderKey) {
+    json doc = base();
+    doc["render"] = {
+        {"primitive", "paraboloid"},
+        {"point_size", {{"mode", "adaptive"}, {"scale", 1.5}, {"min_px", 2}, {"max_px", 12}}},
+        {"color", "constant"},
+        {"constant_color", {1.0, 0.5, 2.0}},
+        {"msaa", 4},
+        {"hidden_area", true},
+        {"node_order", "unordered"},
+        {"stereo", "single_pass"},
+        {"background", {0.1, 0.2, 0.3}}};
+    doc["hmd"] = {{"resolution_scale", 0.25}};
+    auto s = parse(doc);
+    ASSERT_TRUE(s.ok()) << s.error().message();
+    EXPECT_EQ(s->render.primitive, render::Primitive::Paraboloid);
+    EXPECT_EQ(s->render.pointSize.mode, render::SizeMode::Adaptive);
+    EXPECT_EQ(s->render.pointSize.scale, 1.5);
+    EXPECT_EQ(s->render.pointSize.minPx, 2.0f);
+    EXPECT_EQ(s->render.pointSize.maxPx, 12.0f);
+    EXPECT_EQ(s->render.color.mode, render::ColorMode::Constant);
+    EXPECT_EQ(s->render.color.constant, glm::vec3(1.0f, 0.5f, 1.0f));  // clamped to 0..1
+    EXPECT_EQ(s->render.msaa, 4);
+    EXPECT_TRUE(s->render.hiddenArea);
+    EXPECT_EQ(s->nodeOrder, render::NodeOrder::Unordered);
+    EXPECT_EQ(s->render.stereo, render::StereoMode::SinglePass);
+    EXPECT_EQ(s->render.background, glm::vec3(0.1f, 0.2f, 0.3f));
+    EXPECT_EQ(s->resolutionScale, 0.25);
+
+    doc["render"] = {{"point_size", {{"mode", "attenuated"}, {"size_m", 0.03}}}};
+    s = parse(doc);
+    ASSERT_TRUE(s.ok()) << s.error().message();
+    EXPECT_EQ(s->render.pointSize.mode, render::SizeMode::Attenuated);
+    EXPECT_DOUBLE_EQ(s->render.pointSize.sizeM, 0.03);
+    // The shorthand of earlier scenes stays.
+    doc["render"] = {{"point_size_px", 5}};
+    s = parse(doc);
+    ASSERT_TRUE(s.ok());
+    EXPECT_EQ(s->render.pointSize.px, 5.0f);
+}
+
+TEST(Scene, EveryBudgetKey) {
+    json doc = base();
+    doc["budget"] = {{"points", 300000},
+                     {"mode", "dynamic"},
+                     {"target_ms", 100},
+                     {"min_points", 1000},
+                     {"max_points", 900000}};
+    auto s = parse(doc);
+    ASSERT_TRUE(s.ok()) << s.error().message();
+    EXPECT_EQ(s->budgetPoints, 300'000u);
+    EXPECT_EQ(s->budgetMode, BudgetMode::Dynamic);
+    EXPECT_EQ(s->budgetTargetMs, 100.0);
+    EXPECT_EQ(s->budget.minPoints, 1000u);
+    EXPECT_EQ(s->budget.maxPoints, 900'000u);
+}
+
+TEST(Scene, BadValuesSayWhichKeyAndWhatIsAllowed) {
+    const auto with = [](const char* block, json value) {
+        json doc = base();
+        doc[block] = std::move(value);
+        return errorOf(doc);
+    };
+    EXPECT_EQ(with("render", {{"primitive", "cube"}}),
+              "scene.json: render.primitive: must be one of square, round, paraboloid");
+    EXPECT_EQ(with("render", {{"color", 3}}),
+              "scene.json: render.color: must be one of auto, rgb, intensity, classification, "
+              "elevation, return, constant");
+    EXPECT_EQ(with("render", {{"msaa", 3}}), "scene.json: render.msaa: must be 0 (off), 2, 4 or 8");
+    EXPECT_EQ(with("render", {{"hidden_area", 1}}),
+              "scene.json: render.hidden_area: must be true or false");
+    EXPECT_EQ(with("render", {{"point_size", {{"px", 2}}}}),
+              "scene.json: render.point_size.mode: is required");
+    EXPECT_EQ(with("render", {{"point_size", {{"mode", "fixed"}, {"min_px", 9}, {"max_px", 3}}}}),
+              "scene.json: render.point_size: min_px must not exceed max_px");
+    EXPECT_EQ(with("render", {{"point_size_px", 2}, {"point_size", {{"mode", "fixed"}}}}),
+              "scene.json: render.point_size_px: give either point_size_px (shorthand for a "
+              "fixed size) or point_size");
+    EXPECT_EQ(with("budget", {{"mode", "auto"}}),
+              "scene.json: budget.mode: must be \"fixed\" or \"dynamic\"");
+    EXPECT_EQ(with("budget", {{"min_points", 10}, {"max_points", 5}}),
+              "scene.json: budget.min_points: must not exceed budget.max_points");
+    EXPECT_EQ(with("hmd", {{"resolution_scale", 0}}),
+              "scene.json: hmd.resolution_scale: must be within 0.05..2");
+}
+
+TEST(Scene, UnknownKeysAreRejectedEverywhere) {
+    json doc = base();
+    doc["budgett"] = {{"points", 5}};
+    EXPECT_EQ(errorOf(doc),
+              "scene.json: budgett: unknown key (known: format, version, clouds, start, hmd, "
+              "render, locomotion, budget)");
+    doc = base();
+    doc["render"] = {{"primitive", "round"}, {"bogus", 1}};
+    EXPECT_EQ(errorOf(doc).rfind("scene.json: render.bogus: unknown key (known: point_size_px,", 0),
+              0u)
+        << errorOf(doc);
+    const std::vector<std::pair<const char*, json>> blocks = {
+        {"start", {{"positon", {0, 0, 0}}}},
+        {"hmd", {{"ipd", 0.06}}},
+        {"budget", {{"point", 5}}},
+        {"render", {{"point_size", {{"mode", "fixed"}, {"pixels", 3}}}}},
+    };
+    for (const auto& [block, value] : blocks) {
+        doc = base();
+        doc[block] = value;
+        EXPECT_NE(errorOf(doc).find("unknown key"), std::string::npos) << block;
+    }
+    doc = base();
+    doc["clouds"] = {{{"path", "a.las"}, {"paht", "b.las"}}};
+    EXPECT_EQ(errorOf(doc), "scene.json: clouds[0].paht: unknown key (known: path)");
+}
+
+}  // namespace
+}  // namespace pcvr::session
