@@ -41,6 +41,7 @@ struct Scan {
     int packets = 1;                    ///< data packets the bytestreams are split over
     bool leadingEmptyAndIndex = false;  ///< an empty and an index packet before the data
     std::string fileOffsetText;         ///< replaces the fileOffset attribute's value if set
+    std::string prototypeXml;           ///< written into the prototype after the fields
 };
 
 /** Bitwise CRC-32C (reflected polynomial 0x82F63B78). */
@@ -184,6 +185,7 @@ inline std::string writeFile(const std::vector<Scan>& scans, const std::string& 
                offset + "\" recordCount=\"" + std::to_string(s.records) +
                "\">\n<prototype type=\"Structure\">\n";
         for (const Field& f : s.fields) xml += fieldXml(f) + "\n";
+        xml += s.prototypeXml;
         xml +=
             "</prototype>\n<codecs type=\"Vector\" allowHeterogeneousChildren=\"1\"/>\n"
             "</points>\n</vectorChild>\n";

@@ -489,6 +489,15 @@ TEST(E57Malformed, BadXml) {
                    "XML line 27", "neither cartesianX/Y/Z nor sphericalRange/Azimuth/Elevation");
 }
 
+TEST(E57Malformed, DeepPrototypesAreRefused) {
+    e57::Scan s = xyzScan("deep", {{0, 0, 0}});
+    for (int i = 0; i < 40; ++i) s.prototypeXml += "<s type=\"Structure\">";
+    for (int i = 0; i < 40; ++i) s.prototypeXml += "</s>";
+    const Error e = errorOfBytes("Deep", e57::writeFile({s}));
+    EXPECT_EQ(e.kind, ErrorKind::BadInput);
+    EXPECT_THAT(e.message(), HasSubstr("the prototype nests deeper than 32 levels"));
+}
+
 TEST(E57Malformed, BadOffsets) {
     const std::string bytes = original(kDouble);
     // fileOffset 96 lands inside the packets: no section header there.

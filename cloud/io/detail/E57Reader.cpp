@@ -27,6 +27,8 @@ constexpr std::size_t kBatch = 4096;
 constexpr std::size_t kSectionHeaderSize = 32;
 constexpr std::size_t kDataPacketHeaderSize = 6;
 constexpr std::uint8_t kCompressedVectorSection = 1;
+// XML sections run to kilobytes (a few megabytes with many scans and images); larger is hostile.
+constexpr std::uint64_t kMaxXmlBytes = std::uint64_t{256} << 20;
 enum PacketType : std::uint8_t { kIndexPacket = 0, kDataPacket = 1, kEmptyPacket = 2 };
 
 /** The prototype fields the reader uses, by role. */
@@ -444,6 +446,11 @@ Result<std::unique_ptr<PointReader>> openE57(const std::filesystem::path& file) 
                           "XML section of " + std::to_string(fh.xmlLength) + " bytes at byte " +
                               std::to_string(fh.xmlOffset) +
                               (fh.xmlLength == 0 ? " is empty" : " runs past the end of the file"));
+    if (fh.xmlLength > kMaxXmlBytes)
+        return badInputAt(name, kXmlLengthAt,
+                          "XML section of " + std::to_string(fh.xmlLength) +
+                              " bytes is larger than the " + std::to_string(kMaxXmlBytes >> 20) +
+                              " MiB this reader takes");
     std::string xml(static_cast<std::size_t>(fh.xmlLength), '\0');
     PCVR_TRY(pf.read(*xmlAt, xml.data(), xml.size()));
     auto parsed = parseXml(name, xml.data(), xml.size());

@@ -207,13 +207,20 @@ Result<Field> parseField(const Context& cx, const pugi::xml_node& node, const st
     return f;
 }
 
+// Prototypes nest a level or two in practice; the bound keeps hostile files off the stack.
+constexpr int kMaxPrototypeDepth = 32;
+
 // Bytestreams follow the prototype's terminals depth first, in document order.
-Status flatten(const Context& cx, const pugi::xml_node& node, std::vector<Field>& out) {
+Status flatten(const Context& cx, const pugi::xml_node& node, std::vector<Field>& out,
+               int depth = 0) {
+    if (depth > kMaxPrototypeDepth)
+        return cx.error(node, "the prototype nests deeper than " +
+                                  std::to_string(kMaxPrototypeDepth) + " levels");
     for (const pugi::xml_node& c : node.children()) {
         if (c.type() != pugi::node_element) continue;
         const std::string type = c.attribute("type").value();
         if (type == "Structure" || type == "Vector") {
-            PCVR_TRY(flatten(cx, c, out));
+            PCVR_TRY(flatten(cx, c, out, depth + 1));
         } else if (type == "Float" || type == "Integer" || type == "ScaledInteger") {
             auto f = parseField(cx, c, type);
             if (!f) return f.error();
