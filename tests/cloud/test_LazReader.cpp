@@ -256,6 +256,13 @@ TEST(LazMalformed, BadLaszipVlr) {
     std::string compressor = bytes;
     patch<std::uint16_t>(compressor, body, 9);
     expectBadInput(lazError("Compressor", compressor), "", "compressor 9 is unknown");
+    // Items of another point format, or one kind twice: GPSTIME11 where RGB12 belongs.
+    std::string mismatch = bytes;
+    patch<std::uint16_t>(mismatch, body + 34 + 12, 7);
+    patch<std::uint16_t>(mismatch, body + 34 + 14, 8);
+    patch<std::uint16_t>(mismatch, 105, 36);
+    expectBadInput(lazError("ItemsOfFormat", mismatch), "byte " + std::to_string(body),
+                   "(POINT10, GPSTIME11, GPSTIME11) are not those of point format 3");
     std::string noVlr = bytes;
     noVlr[body - 54 + 2] = 'X';
     expectBadInput(lazError("NoVlr", noVlr), "", "no LASzip VLR");

@@ -1101,7 +1101,41 @@ std::string parseLaszip(const unsigned char* data, std::size_t size, Laszip& out
     return {};
 }
 
-std::string checkSupported(const Laszip& laszip, std::size_t recordLength) {
+namespace {
+
+/** The items a point format's records are coded with, in order (extra bytes aside). */
+std::vector<std::uint16_t> itemsOf(int pointFormat) {
+    switch (pointFormat) {
+        case 0:
+            return {kItemPoint10};
+        case 1:
+            return {kItemPoint10, kItemGpsTime11};
+        case 2:
+            return {kItemPoint10, kItemRgb12};
+        case 3:
+            return {kItemPoint10, kItemGpsTime11, kItemRgb12};
+        case 4:
+            return {kItemPoint10, kItemGpsTime11, kItemWavePacket13};
+        case 5:
+            return {kItemPoint10, kItemGpsTime11, kItemRgb12, kItemWavePacket13};
+        case 6:
+            return {kItemPoint14};
+        case 7:
+            return {kItemPoint14, kItemRgb14};
+        case 8:
+            return {kItemPoint14, kItemRgbNir14};
+        case 9:
+            return {kItemPoint14, kItemWavePacket14};
+        case 10:
+            return {kItemPoint14, kItemRgbNir14, kItemWavePacket14};
+        default:
+            return {};
+    }
+}
+
+}  // namespace
+
+std::string checkSupported(const Laszip& laszip, int pointFormat, std::size_t recordLength) {
     if (laszip.coder != 0)
         return "LASzip coder " + std::to_string(laszip.coder) +
                " is unknown (0, arithmetic, is defined)";
@@ -1153,6 +1187,22 @@ std::string checkSupported(const Laszip& laszip, std::size_t recordLength) {
         if (want && it.size != want)
             return "LASzip item " + name + " has size " + std::to_string(it.size) + ", not " +
                    std::to_string(want);
+    }
+    // The items must be the format's, then at most one extra-bytes item: the record layout and
+    // the layered decoder (one object per item kind) rely on it.
+    const std::vector<std::uint16_t> expected = itemsOf(pointFormat);
+    const std::uint16_t extra = pointFormat >= 6 ? kItemByte14 : kItemByte;
+    bool matches =
+        laszip.items.size() == expected.size() ||
+        (laszip.items.size() == expected.size() + 1 && laszip.items.back().type == extra);
+    for (std::size_t i = 0; matches && i < expected.size(); ++i)
+        matches = laszip.items[i].type == expected[i];
+    if (!matches) {
+        std::string listed;
+        for (const Item& it : laszip.items)
+            listed += (listed.empty() ? "" : ", ") + itemName(it.type);
+        return "LASzip items (" + listed + ") are not those of point format " +
+               std::to_string(pointFormat);
     }
     if (total != recordLength)
         return "LASzip items cover " + std::to_string(total) + " bytes of the " +

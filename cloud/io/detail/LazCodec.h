@@ -59,8 +59,9 @@ std::string parseLaszip(const unsigned char* data, std::size_t size, Laszip& out
 std::string itemName(std::uint16_t type);
 
 /** An empty string when this decoder reads every item of laszip (types, versions, sizes that sum
- *  to recordLength), else why not. */
-std::string checkSupported(const Laszip& laszip, std::size_t recordLength);
+ *  to recordLength) and the items are those of LAS point format pointFormat (in order, extra
+ *  bytes last), else why not. */
+std::string checkSupported(const Laszip& laszip, int pointFormat, std::size_t recordLength);
 
 /** Decodes one chunk of `points` (>= 1) points from [data, data + size) into points *
  *  recordLength bytes of LAS records at out. Returns an empty string on success, else what is

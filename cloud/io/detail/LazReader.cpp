@@ -645,7 +645,7 @@ Result<std::unique_ptr<PointReader>> openLaz(const std::filesystem::path& file, 
                           "no LASzip VLR (user id \"laszip encoded\", record 22204) among the " +
                               std::to_string(vlrCount) + " VLRs: not a LAZ file");
     const laz::Laszip& z = *vlrs->laszip;
-    const std::string unsupported = laz::checkSupported(z, recordLength);
+    const std::string unsupported = laz::checkSupported(z, format, recordLength);
     if (!unsupported.empty()) return badInputAt(name, vlrs->laszipAt, unsupported);
     const bool chunked = z.compressor != laz::kCompressorPointwise;
     if (chunked && (z.chunkSize == 0 ||
