@@ -188,7 +188,9 @@ Error lazError(const std::string& test, const std::string& bytes) {
 
 void expectBadInput(const Error& e, const std::string& where, const std::string& what) {
     EXPECT_EQ(e.kind, ErrorKind::BadInput) << e.message();
-    if (!where.empty()) EXPECT_EQ(e.where, where) << e.message();
+    if (!where.empty()) {
+        EXPECT_EQ(e.where, where) << e.message();
+    }
     EXPECT_THAT(e.message(), HasSubstr(what));
 }
 
