@@ -72,7 +72,7 @@ pcvr_library(render pcvr::core pcvr::render_gl pcvr::cloud_store pcvr_shaders Pk
              PkgConfig::EGL PkgConfig::GLFW PkgConfig::OIIO)
 pcvr_library(locomotion pcvr::core pcvr::hmd)
 # The session: scene files, the frame step and replays; what app/ hands a command's work to.
-pcvr_library(app/session pcvr::core pcvr::cloud_io pcvr::cloud_store pcvr::hmd pcvr::render
+pcvr_library(app/session pcvr::core pcvr::cloud_io pcvr::cloud_scan pcvr::cloud_store pcvr::hmd pcvr::render
              pcvr::locomotion)
 
 # The pcvr command line: app/*.cpp only parses and wires libraries together.

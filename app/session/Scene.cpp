@@ -1,5 +1,7 @@
 #include "app/session/Scene.h"
 
+#include "app/session/Generated.h"
+
 #include <cmath>
 #include <fstream>
 #include <initializer_list>
@@ -80,6 +82,33 @@ Status named(const json& j, const std::string& file, const std::string& key,
     if (!j.is_string() || !render::parse(j.get<std::string>(), out))
         return badInput(file, key, "must be one of " + list);
     return Ok{};
+}
+
+Result<cloud::ScanOptions> parseGenerate(const json& g, const std::string& file,
+                                         const std::string& key) {
+    if (!g.is_object()) return badInput(file, key, "must be an object");
+    PCVR_TRY(knownKeys(g, file, key, {"kind", "points", "seed", "origin"}));
+    cloud::ScanOptions scan;
+    if (!g.contains("kind") || !g["kind"].is_string())
+        return badInput(file, key + ".kind", "must be aerial, mobile or indoor");
+    auto kind = cloud::parseScanKind(g["kind"].get<std::string>());
+    if (!kind) return badInput(file, key + ".kind", "must be aerial, mobile or indoor");
+    scan.kind = *kind;
+    if (!g.contains("points")) return badInput(file, key + ".points", "is required");
+    auto points = count(g["points"], file, key + ".points", 1, Scene::kMaxBudgetPoints);
+    if (!points) return points.error();
+    scan.points = *points;
+    if (g.contains("seed")) {
+        auto seed = count(g["seed"], file, key + ".seed", 0, ~std::uint64_t{0} >> 1);
+        if (!seed) return seed.error();
+        scan.seed = *seed;
+    }
+    if (g.contains("origin")) {
+        auto o = numbers<3>(g["origin"], file, key + ".origin");
+        if (!o) return o.error();
+        scan.origin = *o;
+    }
+    return scan;
 }
 
 Status parsePointSize(const json& j, const std::string& file, render::PointSize& size) {
@@ -227,8 +256,16 @@ Result<Scene> parseScene(const json& doc, const std::string& file,
     for (std::size_t i = 0; i < doc["clouds"].size(); ++i) {
         const json& c = doc["clouds"][i];
         const std::string key = "clouds[" + std::to_string(i) + "]";
+        if (c.is_object() && c.contains("generate")) {
+            PCVR_TRY(knownKeys(c, file, key, {"generate"}));
+            auto scan = parseGenerate(c["generate"], file, key + ".generate");
+            if (!scan) return scan.error();
+            scene.generated.push_back(*scan);
+            scene.clouds.push_back(generatedStorePath(*scan));
+            continue;
+        }
         if (!c.is_object() || !c.contains("path") || !c["path"].is_string())
-            return badInput(file, key, "needs a \"path\" string");
+            return badInput(file, key, "needs a \"path\" string or a \"generate\" object");
         PCVR_TRY(knownKeys(c, file, key, {"path"}));
         std::filesystem::path p = c["path"].get<std::string>();
         scene.clouds.push_back(p.is_absolute() ? p : (baseDir / p).lexically_normal());
@@ -236,7 +273,14 @@ Result<Scene> parseScene(const json& doc, const std::string& file,
     if (doc.contains("start")) {
         const json& s = doc["start"];
         if (!s.is_object()) return badInput(file, "start", "must be an object");
-        PCVR_TRY(knownKeys(s, file, "start", {"position", "heading_deg", "scale"}));
+        PCVR_TRY(
+            knownKeys(s, file, "start", {"position", "bounds_fraction", "heading_deg", "scale"}));
+        if (s.contains("bounds_fraction")) {
+            auto f = numbers<3>(s["bounds_fraction"], file, "start.bounds_fraction");
+            if (!f) return f.error();
+            scene.startFraction = *f;
+            scene.startGiven = true;
+        }
         if (s.contains("position")) {
             auto p = numbers<3>(s["position"], file, "start.position");
             if (!p) return p.error();

@@ -1,6 +1,7 @@
 #pragma once
 // Scene files (JSON, docs/scene.md): the clouds, the start pose, the headset and how to draw.
 
+#include "cloud/scan/SyntheticScan.h"
 #include "core/Result.h"
 #include "core/Rig.h"
 #include "locomotion/Config.h"
@@ -27,8 +28,14 @@ struct Scene {
     /** Point cloud files or LOD stores (cloud::isStoreFile), resolved against the scene file's
      *  folder. */
     std::vector<std::filesystem::path> clouds;
+    /** Clouds generated on first use (clouds[].generate): their stores are in clouds too, at
+     *  generatedStorePath(); SessionClouds::load makes them when missing. */
+    std::vector<cloud::ScanOptions> generated;
     Rig start;                ///< the rig at the first frame
     bool startGiven = false;  ///< false: start at the clouds' centre, on the ground
+    /** start.bounds_fraction: the start position as fractions of the clouds' bounds (0: min,
+     *  1: max per axis), for scenes whose data is generated; wins over start.position. */
+    std::optional<glm::dvec3> startFraction;
     std::string hmdProfile = "vive";
     double ipdM = 0.064;
     nlohmann::json hmdEffects;  ///< simulated-hardware effects; null when none

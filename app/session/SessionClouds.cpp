@@ -1,5 +1,6 @@
 #include "app/session/SessionClouds.h"
 
+#include "app/session/Generated.h"
 #include "cloud/io/Reader.h"
 #include "cloud/store/Store.h"
 #include "core/Log.h"
@@ -31,7 +32,9 @@ Status addTopLevels(const cloud::Store& store, std::vector<glm::dvec3>& out) {
 
 Rig startRig(const Scene& scene, const Box3d& bounds) {
     Rig rig = scene.start;
-    if (!scene.startGiven && !bounds.empty()) {
+    if (scene.startFraction && !bounds.empty()) {
+        rig.positionWorld = bounds.min + *scene.startFraction * bounds.size();
+    } else if (!scene.startGiven && !bounds.empty()) {
         const glm::dvec3 c = bounds.center();
         rig.positionWorld = glm::dvec3(c.x, c.y, bounds.min.z);
     }
@@ -46,6 +49,7 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
     SessionClouds s;
     std::vector<glm::dvec3> pickPoints;  // only when the scene snaps targets to the surface
     std::vector<std::unique_ptr<cloud::Store>> stores;
+    for (const cloud::ScanOptions& scan : scene.generated) PCVR_TRY(ensureGenerated(scan));
     for (const std::filesystem::path& file : scene.clouds) {
         if (cloud::isStoreFile(file)) {
             auto store = cloud::Store::open(file);

@@ -126,6 +126,31 @@ TEST(Scene, BadValuesSayWhichKeyAndWhatIsAllowed) {
               "scene.json: hmd.resolution_scale: must be within 0.05..2");
 }
 
+TEST(Scene, GeneratedCloudsAndBoundsFractionStarts) {
+    json doc = base();
+    doc["clouds"] = {
+        {{"generate",
+          {{"kind", "mobile"}, {"points", 1000}, {"seed", 7}, {"origin", {1.0, 2.0, 3.0}}}}},
+        {{"path", "b.las"}}};
+    doc["start"] = {{"bounds_fraction", {0.5, 0.25, 1.0}}};
+    auto s = parse(doc);
+    ASSERT_TRUE(s.ok()) << s.error().message();
+    ASSERT_EQ(s->generated.size(), 1u);
+    EXPECT_EQ(s->generated[0].kind, cloud::ScanKind::Mobile);
+    EXPECT_EQ(s->generated[0].points, 1000u);
+    EXPECT_EQ(s->generated[0].seed, 7u);
+    EXPECT_EQ(s->generated[0].origin, glm::dvec3(1.0, 2.0, 3.0));
+    ASSERT_EQ(s->clouds.size(), 2u);
+    EXPECT_EQ(s->clouds[0].filename(), "mobile_1000_s7_1.000_2.000_3.000.pcvr");
+    EXPECT_EQ(s->clouds[1], std::filesystem::path("/data/b.las"));
+    EXPECT_EQ(s->startFraction, glm::dvec3(0.5, 0.25, 1.0));
+    doc["clouds"] = {{{"generate", {{"kind", "forest"}, {"points", 10}}}}};
+    EXPECT_EQ(errorOf(doc),
+              "scene.json: clouds[0].generate.kind: must be aerial, mobile or indoor");
+    doc["clouds"] = {{{"generate", {{"kind", "aerial"}}}}};
+    EXPECT_EQ(errorOf(doc), "scene.json: clouds[0].generate.points: is required");
+}
+
 TEST(Scene, UnknownKeysAreRejectedEverywhere) {
     json doc = base();
     doc["budgett"] = {{"points", 5}};

@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <fstream>
 
 namespace pcvr::session {
@@ -185,6 +186,111 @@ TEST_F(SessionTest, StoreScenesStreamThroughTheStoreAndReportItsTimes) {
     ASSERT_TRUE(results[0].storeTimes);
     EXPECT_GT(results[0].storeTimes->uploads, 0u) << "synchronous: the first frame uploads";
     EXPECT_EQ(results.back().times.pointsDrawn, 2 * s.points) << "the selection, in both eyes";
+}
+
+/** autzen_trim.las as a store of 4096-point nodes, built once per test binary. */
+std::filesystem::path autzenStore() {
+    static const std::filesystem::path store = [] {
+        const auto path = test::scratchDir("session_autzen") / "autzen.pcvr";
+        const std::filesystem::path inputs[1] = {test::sharedData("las/autzen_trim.las")};
+        cloud::BuildOptions build;
+        build.nodePoints = 4096;
+        EXPECT_TRUE(cloud::buildStore(inputs, path, build).ok());
+        return path;
+    }();
+    return store;
+}
+
+std::vector<FrameResult> runAll(Session& session) {
+    std::vector<FrameResult> results;
+    const auto frames = session.run([&](const hmd::FrameInput&, const FrameResult& r) {
+        results.push_back(r);
+        return Status(Ok{});
+    });
+    EXPECT_TRUE(frames.ok()) << frames.error().message();
+    return results;
+}
+
+TEST_F(SessionTest, ADynamicBudgetFollowsTheMeasuredFrameTime) {
+    Scene scene = autzenScene(autzenStore());
+    scene.budgetPoints = 20'000;
+    scene.budgetMode = BudgetMode::Dynamic;
+    // A target far below what llvmpipe can do: the budget falls to its floor...
+    scene.budgetTargetMs = 0.1;
+    scene.budget.minPoints = 5'000;
+    scene.budget.maxPoints = 100'000;
+    auto hmd = simulated(6);
+    auto session = Session::create(scene, *hmd, SessionOptions{});
+    ASSERT_TRUE(session.ok()) << session.error().message();
+    EXPECT_EQ((*session)->budgetMode(), BudgetMode::Dynamic);
+    auto results = runAll(**session);
+    ASSERT_EQ(results.size(), 6u);
+    EXPECT_EQ(results[0].budget, 20'000u);
+    EXPECT_EQ(results.back().budget, 5'000u);
+    EXPECT_TRUE(results.back().missed);
+    EXPECT_DOUBLE_EQ(results.back().targetMs, 0.1);
+    // ... and with one far above, it grows (by at most 1.5 per frame) up to its ceiling.
+    scene.budgetTargetMs = 1e4;
+    hmd = simulated(6);
+    session = Session::create(scene, *hmd, SessionOptions{});
+    ASSERT_TRUE(session.ok());
+    results = runAll(**session);
+    EXPECT_EQ(results[1].budget, 30'000u);
+    EXPECT_EQ(results[2].budget, 45'000u);
+    EXPECT_FALSE(results.back().missed);
+    // A replay's default is fixed, a live session's dynamic.
+    Scene plain = autzenScene(autzenStore());
+    SessionOptions live;
+    live.replay = false;
+    EXPECT_EQ(budgetModeFor(plain, SessionOptions{}), BudgetMode::Fixed);
+    EXPECT_EQ(budgetModeFor(plain, live), BudgetMode::Dynamic);
+}
+
+TEST_F(SessionTest, ResolutionScaleAndTheProfilesHiddenArea) {
+    Scene scene = autzenScene(test::sharedData("las/autzen_trim.las"));
+    scene.resolutionScale = 0.1;
+    scene.render.hiddenArea = true;
+    auto hmd = simulated(1);
+    auto session = Session::create(scene, *hmd, SessionOptions{});
+    ASSERT_TRUE(session.ok()) << session.error().message();
+    const auto results = runAll(**session);
+    ASSERT_EQ(results.size(), 1u);
+    // The Vive's 1080 x 1200 eyes at a tenth of their size.
+    EXPECT_EQ(results[0].views[0].width, 108);
+    EXPECT_EQ(results[0].views[0].height, 120);
+    const render::Image left = (*session)->renderer().readColor(0);
+    EXPECT_EQ(left.width, 108);
+    // No hidden_area effect asked: the profile's lens masks the corners.
+    EXPECT_EQ((*session)->renderer().passNames()[1], "hidden_area");
+    for (const auto [x, y] : {std::pair{0, 0}, {107, 0}, {0, 119}, {107, 119}})
+        for (int c = 0; c < 3; ++c) EXPECT_EQ(left.at(x, y, c), 0) << x << "," << y;
+}
+
+TEST_F(SessionTest, GeneratedCloudsAreMadeOnceInTheCache) {
+    const auto dir = test::scratchDir("session_generated");
+    setenv("XDG_CACHE_HOME", dir.c_str(), 1);
+    auto doc = nlohmann::json::parse(R"({"format": "pcvr-scene", "version": 1,
+        "clouds": [{"generate": {"kind": "indoor", "points": 20000, "seed": 4}}],
+        "start": {"bounds_fraction": [0.25, 0.25, 0.0]}})");
+    auto scene = parseScene(doc, "gen.json", dir);
+    ASSERT_TRUE(scene.ok()) << scene.error().message();
+    ASSERT_EQ(scene->clouds.size(), 1u);
+    EXPECT_EQ(scene->clouds[0].parent_path(), dir / "pcvr" / "generated");
+    auto hmd = simulated(1);
+    auto session = Session::create(*scene, *hmd, SessionOptions{});
+    ASSERT_TRUE(session.ok()) << session.error().message();
+    ASSERT_TRUE(std::filesystem::exists(scene->clouds[0]));
+    EXPECT_EQ((*session)->clouds().pointsLoaded, 20'000u);
+    const auto made = std::filesystem::last_write_time(scene->clouds[0]);
+    // The start is a fraction of the generated bounds.
+    const Box3d b = (*session)->clouds().bounds;
+    EXPECT_NEAR((*session)->rig().positionWorld.x, b.min.x + 0.25 * b.size().x, 1e-9);
+    session->reset();
+    hmd = simulated(1);
+    session = Session::create(*scene, *hmd, SessionOptions{});
+    ASSERT_TRUE(session.ok());
+    EXPECT_EQ(std::filesystem::last_write_time(scene->clouds[0]), made) << "reused, not rebuilt";
+    unsetenv("XDG_CACHE_HOME");
 }
 
 TEST_F(SessionTest, ReplayFilesAppearOnlyWhenCommitted) {
