@@ -55,10 +55,13 @@ TEST(LasCrs, UnitsOfTheSharedFiles) {
         EXPECT_EQ(h.crsName, c.name);
         ASSERT_TRUE(h.units.has_value());
         EXPECT_EQ(h.units->horizontalM.has_value(), c.horizontal.has_value());
-        if (c.horizontal && h.units->horizontalM)
+        if (c.horizontal && h.units->horizontalM) {
             EXPECT_DOUBLE_EQ(*h.units->horizontalM, *c.horizontal);
+        }
         ASSERT_EQ(h.units->verticalM.has_value(), c.vertical.has_value());
-        if (c.vertical) EXPECT_DOUBLE_EQ(*h.units->verticalM, *c.vertical);
+        if (c.vertical) {
+            EXPECT_DOUBLE_EQ(*h.units->verticalM, *c.vertical);
+        }
         EXPECT_EQ(h.units->verticalAssumed, c.assumed);
         EXPECT_EQ(h.units->geographic, c.geographic);
     }

@@ -5,6 +5,8 @@
 
 #include "cloud/io/Reader.h"
 
+#include <cstdint>
+#include <fstream>
 #include <optional>
 #include <span>
 #include <string>
@@ -28,6 +30,14 @@ std::optional<CrsSummary> crsFromGeoTiff(std::span<const unsigned char> keys,
 
 /** From OGC WKT text; nullopt when it does not parse or names no CRS. */
 std::optional<CrsSummary> crsFromWkt(std::string_view wkt);
+
+/** Walks the CRS records of a LAS or LAZ file (LASF_Projection VLRs after the header and, for LAS
+ *  1.4, EVLRs) and sets out.crs, out.crsName and out.units. header holds the file's first bytes
+ *  (the public header block, at least 227 bytes); a broken record chain ends the walk with a
+ *  warning naming the file, as does a CRS that does not parse. */
+void readLasCrs(std::ifstream& in, const std::string& name, std::span<const unsigned char> header,
+                std::uint64_t headerSize, std::uint64_t pointOffset, std::uint64_t fileSize,
+                CloudHeader& out);
 
 /** Metres per unit for a unit name as WKT and GeoTIFF citations write it ("metre", "foot",
  *  "US survey foot", "foot_us", "ftUS", ...); nullopt for names it does not know. */

@@ -172,107 +172,6 @@ bool readAt(std::ifstream& in, std::uint64_t offset, unsigned char* dst, std::si
     return static_cast<std::size_t>(in.gcount()) == size;
 }
 
-constexpr std::uint16_t kGeoDoubleParamsId = 34736;
-constexpr std::uint16_t kGeoAsciiParamsId = 34737;
-// CRS records are short (a WKT string, a few dozen GeoTIFF keys); a longer one is not read.
-constexpr std::uint64_t kMaxCrsRecordBytes = std::uint64_t{1} << 20;
-
-/** The CRS records of a file (LASF_Projection VLRs and EVLRs) as far as they could be read. */
-struct CrsRecords {
-    bool present = false;  // a GeoKeyDirectory or WKT record
-    std::string keys, doubles, ascii, wkt;
-
-    static bool wanted(const unsigned char* userId, std::uint16_t id) {
-        return std::memcmp(userId, las::kProjectionUserId, sizeof las::kProjectionUserId) == 0 &&
-               (id == las::kGeoKeyDirectoryId || id == kGeoDoubleParamsId ||
-                id == kGeoAsciiParamsId || id == las::kWktId);
-    }
-    void keep(std::uint16_t id, std::string body) {
-        present = present || id == las::kGeoKeyDirectoryId || id == las::kWktId;
-        std::string& slot = id == las::kGeoKeyDirectoryId ? keys
-                            : id == kGeoDoubleParamsId    ? doubles
-                            : id == kGeoAsciiParamsId     ? ascii
-                                                          : wkt;
-        if (slot.empty()) slot = std::move(body);  // the first of duplicates counts
-    }
-};
-
-/** Reads size bytes at offset into a string; false on a short read. */
-bool readBody(std::ifstream& in, std::uint64_t offset, std::uint64_t size, std::string& out) {
-    out.resize(static_cast<std::size_t>(size));
-    return readAt(in, offset, reinterpret_cast<unsigned char*>(out.data()), out.size());
-}
-
-// The VLRs and EVLRs are only looked at for CRS records. A malformed record chain does not make
-// the points unreadable, so it ends the walk with a warning instead of failing the file.
-void findCrsInVlrs(std::ifstream& in, const std::string& name, std::uint64_t headerSize,
-                   std::uint32_t vlrCount, std::uint64_t pointOffset, CrsRecords& crs) {
-    std::uint64_t at = headerSize;
-    for (std::uint32_t i = 0; i < vlrCount; ++i) {
-        std::array<unsigned char, las::kVlrHeaderSize> h{};
-        if (at + h.size() > pointOffset || !readAt(in, at, h.data(), h.size())) {
-            logWarn(name + ": byte " + std::to_string(at) + ": VLR " + std::to_string(i) + " of " +
-                    std::to_string(vlrCount) + " runs past the point data; ignoring the rest");
-            break;
-        }
-        const auto id = load<std::uint16_t>(h.data() + las::kVlrRecordId);
-        const std::uint64_t length = load<std::uint16_t>(h.data() + las::kVlrLength);
-        if (CrsRecords::wanted(h.data() + las::kVlrUserId, id) &&
-            at + h.size() + length <= pointOffset) {
-            std::string body;
-            if (readBody(in, at + h.size(), length, body)) crs.keep(id, std::move(body));
-        }
-        at += h.size() + length;
-    }
-}
-
-void findCrsInEvlrs(std::ifstream& in, const std::string& name, std::uint64_t start,
-                    std::uint32_t count, std::uint64_t fileSize, CrsRecords& crs) {
-    std::uint64_t at = start;
-    for (std::uint32_t i = 0; i < count; ++i) {
-        std::array<unsigned char, las::kEvlrHeaderSize> h{};
-        if (at > fileSize || fileSize - at < h.size() || !readAt(in, at, h.data(), h.size())) {
-            logWarn(name + ": byte " + std::to_string(at) + ": EVLR " + std::to_string(i) + " of " +
-                    std::to_string(count) + " runs past the end of the file; ignoring the rest");
-            return;
-        }
-        const auto id = load<std::uint16_t>(h.data() + las::kVlrRecordId);
-        const auto length = load<std::uint64_t>(h.data() + las::kVlrLength);
-        if (CrsRecords::wanted(h.data() + las::kVlrUserId, id) &&
-            length <= fileSize - at - h.size()) {
-            std::string body;
-            if (length > kMaxCrsRecordBytes)
-                logWarn(name + ": byte " + std::to_string(at) + ": CRS record of " +
-                        std::to_string(length) + " bytes is too long to read; ignored");
-            else if (readBody(in, at + h.size(), length, body))
-                crs.keep(id, std::move(body));
-        }
-        if (length > fileSize) break;  // the next check would fail anyway; avoids overflow
-        at += h.size() + length;
-    }
-}
-
-/** The CRS's name and units from the records: WKT where there is one, else the GeoTIFF keys. */
-void describeCrs(const std::string& name, const CrsRecords& r, CloudHeader& header) {
-    std::optional<CrsSummary> crs;
-    if (!r.wkt.empty()) crs = crsFromWkt(r.wkt);
-    const auto bytes = [](const std::string& s) {
-        return std::span<const unsigned char>(reinterpret_cast<const unsigned char*>(s.data()),
-                                              s.size());
-    };
-    if (!crs && !r.keys.empty()) crs = crsFromGeoTiff(bytes(r.keys), bytes(r.doubles), r.ascii);
-    if (!crs) {
-        if (!r.wkt.empty() || !r.keys.empty())
-            logWarn(name + ": the CRS records do not parse; its units are unknown");
-        else if (header.crs)
-            logWarn(name + ": a WKT CRS is flagged but no CRS record is there; units unknown");
-        return;
-    }
-    for (const std::string& w : crs->warnings) logWarn(name + ": " + w);
-    header.crsName = crs->name;
-    header.units = crs->units;
-}
-
 }  // namespace
 
 Result<std::unique_ptr<PointReader>> openLas(const std::filesystem::path& file) {
@@ -411,17 +310,8 @@ Result<std::unique_ptr<PointReader>> openLas(const std::filesystem::path& file) 
     if (boundsFinite && b[1] <= b[0] && b[3] <= b[2] && b[5] <= b[4])
         header.headerBounds = Box3d{{b[1], b[3], b[5]}, {b[0], b[2], b[4]}};
 
-    const std::uint16_t encoding = load<std::uint16_t>(h.data() + las::kGlobalEncoding);
-    const std::uint32_t vlrCount = load<std::uint32_t>(h.data() + las::kVlrCount);
-    CrsRecords crs;
-    findCrsInVlrs(in, name, headerSize, vlrCount, pointOffset, crs);
-    if (minor >= 4) {
-        const auto evlrStart = load<std::uint64_t>(h.data() + las::kEvlrStart);
-        const auto evlrCount = load<std::uint32_t>(h.data() + las::kEvlrCount);
-        if (evlrCount > 0) findCrsInEvlrs(in, name, evlrStart, evlrCount, fileSize, crs);
-    }
-    header.crs = (minor >= 4 && (encoding & las::kGlobalEncodingWkt) != 0) || crs.present;
-    describeCrs(name, crs, header);
+    readLasCrs(in, name, std::span<const unsigned char>(h.data(), headBytes), headerSize,
+               pointOffset, fileSize, header);
     in.clear();
 
     return std::unique_ptr<PointReader>(
