@@ -8,5 +8,6 @@ file(GLOB _benches CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
 foreach(_b IN LISTS _benches)
   get_filename_component(_name ${_b} NAME_WE)
   add_executable(${_name} ${_b})
-  target_link_libraries(${_name} PRIVATE pcvr::core pcvr::cloud_io pcvr::cloud_scan pcvr::cloud_store pcvr::render benchmark::benchmark)
+  target_link_libraries(${_name} PRIVATE pcvr::core pcvr::cloud_io pcvr::cloud_scan pcvr::cloud_store pcvr::render
+                        pcvr::app_session pcvr_scenes benchmark::benchmark)
 endforeach()

@@ -19,16 +19,17 @@ BudgetController::BudgetController(const BudgetSettings& settings, std::uint64_t
     : mSettings(settings),
       mBudget(std::clamp(initialPoints, settings.minPoints, settings.maxPoints)) {}
 
-void BudgetController::drew(std::uint64_t frame, std::uint64_t points) {
-    mHistory.push_back({frame, points});
+void BudgetController::drew(std::uint64_t frame, std::uint64_t points, double cpuMs) {
+    mHistory.push_back({frame, points, std::isfinite(cpuMs) && cpuMs > 0.0 ? cpuMs : 0.0});
     while (mHistory.size() > kHistory) mHistory.pop_front();
 }
 
-std::uint64_t BudgetController::measured(std::uint64_t frame, double ms) {
-    if (!(std::isfinite(ms) && ms > 0.0)) return mBudget;
+std::uint64_t BudgetController::measured(std::uint64_t frame, double gpuMs) {
+    if (!(std::isfinite(gpuMs) && gpuMs > 0.0)) return mBudget;
     const auto it = std::find_if(mHistory.begin(), mHistory.end(),
                                  [&](const Drawn& d) { return d.frame == frame; });
     if (it == mHistory.end() || it->points == 0) return mBudget;
+    const double ms = std::max(gpuMs, it->cpuMs);
     const double cost = ms / static_cast<double>(it->points);
     // Older frames are of no further use once a newer one has been measured.
     mHistory.erase(mHistory.begin(), it + 1);

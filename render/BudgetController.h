@@ -36,11 +36,13 @@ class BudgetController {
 
     /** The points the next frame may draw. */
     std::uint64_t budget() const { return mBudget; }
-    /** Frame `frame` drew `points` budgeted points (call before its time arrives). */
-    void drew(std::uint64_t frame, std::uint64_t points);
-    /** Frame `frame` took ms; returns the new budget. Unknown frames (never drawn, or too old)
-     *  and unusable times are ignored. */
-    std::uint64_t measured(std::uint64_t frame, double ms);
+    /** Frame `frame` drew `points` budgeted points, and its CPU side took cpuMs (call before its
+     *  GPU time arrives; 0 when unknown). */
+    void drew(std::uint64_t frame, std::uint64_t points, double cpuMs = 0.0);
+    /** Frame `frame`'s GPU side took gpuMs; its frame time is the slower of that and its CPU
+     *  time. Returns the new budget. Unknown frames (never drawn, or too old) and unusable GPU
+     *  times are ignored. */
+    std::uint64_t measured(std::uint64_t frame, double gpuMs);
 
     /** Smoothed ms per point; 0 before the first usable measurement. */
     double costPerPointMs() const { return mCostMs; }
@@ -54,6 +56,7 @@ class BudgetController {
     struct Drawn {
         std::uint64_t frame = 0;
         std::uint64_t points = 0;
+        double cpuMs = 0.0;
     };
     BudgetSettings mSettings;
     std::uint64_t mBudget = 0;

@@ -112,6 +112,7 @@ Result<std::unique_ptr<Session>> Session::create(const Scene& scene, hmd::Hmd& h
 Session::~Session() = default;
 
 Result<FrameResult> Session::step(const hmd::FrameInput& input) {
+    const auto stepStart = std::chrono::steady_clock::now();
     mClouds.locomotion->update(input, mRig);
     FrameResult r;
     r.frameIndex = input.frameIndex;
@@ -122,7 +123,8 @@ Result<FrameResult> Session::step(const hmd::FrameInput& input) {
     if (!times) return times.error();
     r.times = std::move(times).value();
     r.targetMs = mTargetMs;
-    r.missed = r.times.gpuValid && r.times.gpuMs > mTargetMs;
+    // Missed: the slower of the GPU side and this step's CPU side was over the target.
+    r.missed = std::max(r.times.gpuValid ? r.times.gpuMs : 0.0, msSince(stepStart)) > mTargetMs;
     if (mClouds.stores) {
         std::uint64_t drawn = 0;
         for (const render::DrawNode& n : mClouds.stores->drawList()) drawn += n.points;
@@ -130,7 +132,8 @@ Result<FrameResult> Session::step(const hmd::FrameInput& input) {
         if (mBudget) {
             // GPU results arrive a few frames late; the controller pairs them with the frame
             // they measure.
-            mBudget->drew(r.times.frame, drawn);
+            // The frame's CPU side: the step so far (in a replay it has waited for the GPU too).
+            mBudget->drew(r.times.frame, drawn, msSince(stepStart));
             if (r.times.gpuValid) mBudget->measured(r.times.gpuFrame, r.times.gpuMs);
             mClouds.stores->setBudget(mBudget->budget());
         }

@@ -56,7 +56,8 @@ struct FrameResult {
     std::uint64_t budget = 0;  ///< store points this frame could select (0 without stores)
     std::uint32_t nodes = 0;   ///< store nodes it drew
     double targetMs = 0.0;     ///< the frame time the budget aims for
-    /** times.gpuMs (the newest measured frame's GPU time) exceeded targetMs. */
+    /** The frame took longer than targetMs: the slower of times.gpuMs (the newest measured
+     *  frame's GPU time) and the step's own wall time. */
     bool missed = false;
     /** Wall time from the start of the step to the end of the submit, ms (Session::run sets
      *  it; profiling only). */

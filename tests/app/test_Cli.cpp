@@ -221,7 +221,11 @@ TEST(CliReplay, WritesBothEyesFrameTimesAndPoses) {
         EXPECT_EQ(cols[5], "0");                              // budget
         EXPECT_EQ(cols[6], "0");                              // nodes
         EXPECT_DOUBLE_EQ(std::stod(cols[7]), 1000.0 / 90.0);  // the Vive's refresh period
-        EXPECT_EQ(cols[8], std::stod(cols[3]) > 1000.0 / 90.0 ? "1" : "0");
+        // Missed: the slower of the GPU time and the step's wall time (within cpu_ms) was over.
+        const double target = 1000.0 / 90.0;
+        if (std::stod(cols[3]) > target) EXPECT_EQ(cols[8], "1") << frames[i];
+        if (std::max(std::stod(cols[2]), std::stod(cols[3])) <= target)
+            EXPECT_EQ(cols[8], "0") << frames[i];
         const double gpuMs = std::stod(cols[3]);
         EXPECT_GT(gpuMs, 0.0) << frames[i];
         EXPECT_LT(gpuMs, 60'000.0) << frames[i];

@@ -140,6 +140,18 @@ TEST(BudgetController, NeverExceedsTheCeilingNorGrowsFasterThanAllowed) {
     EXPECT_EQ(c.measured(3, 0.001), 300'000u);
 }
 
+TEST(BudgetController, TheSlowerOfCpuAndGpuIsTheFrameTime) {
+    BudgetController c(settings(10.0), 100'000);
+    c.drew(0, 100'000, 20.0);  // CPU-bound: 20 ms, though the GPU took 5
+    c.measured(0, 5.0);
+    EXPECT_NEAR(c.costPerPointMs(), 20.0 / 100'000, 1e-12);
+    EXPECT_EQ(c.budget(), static_cast<std::uint64_t>(0.97 * 10.0 / (20.0 / 100'000)));
+    BudgetController d(settings(10.0), 100'000);
+    d.drew(0, 100'000, std::nan(""));  // an unusable CPU time counts as unknown
+    d.measured(0, 5.0);
+    EXPECT_NEAR(d.costPerPointMs(), 5.0 / 100'000, 1e-12);
+}
+
 TEST(BudgetController, SettingsAreValidated) {
     EXPECT_TRUE(validate(BudgetSettings{}).empty());
     BudgetSettings s;

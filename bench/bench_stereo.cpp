@@ -1,0 +1,233 @@
+// The shape of the thesis's Tables 4.1 and 4.2 for the bundled reference scenes: ms per stereo
+// frame at a fixed budget for the default renderer and each speed-up or style turned on alone,
+// as a delta against the default; and the dynamic budget's hold on a target. Not a pass/fail
+// test: figures go into the issue notes. Data is generated on first use ($XDG_CACHE_HOME/pcvr).
+//
+//   bench_stereo [--sizes 540x600,1080x1200] [--frames 4] [--budget 300000]
+//                [--scenes street_close,street_above,indoor_close,demo_city]
+//   bench_stereo --dynamic WIDTH TARGET_MS FRAMES [--scenes street_above]
+//
+// Sizes are per eye; a size's height follows the Vive's aspect (hmd.resolution_scale =
+// WIDTH / 1080). Frame 0 is a warm-up (shader compilation, uploads) and is not counted.
+
+#include "app/session/Scene.h"
+#include "app/session/Session.h"
+#include "core/Log.h"
+#include "hmd/HmdFactory.h"
+#include "hmd/Trace.h"
+#include "render/GlContext.h"
+#include "scenes/Embedded.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <functional>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+using namespace pcvr;
+
+std::vector<std::string> split(const std::string& s, char sep) {
+    std::vector<std::string> out;
+    std::stringstream in(s);
+    for (std::string part; std::getline(in, part, sep);) out.push_back(part);
+    return out;
+}
+
+std::string cpuName() {
+    std::ifstream in("/proc/cpuinfo");
+    for (std::string line; std::getline(in, line);)
+        if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
+    return "unknown CPU";
+}
+
+Result<session::Scene> bundledScene(const std::string& name) {
+    const char* text = scenes::find(name + ".json");
+    if (!text) return badInput(name, "", "no bundled scene of that name");
+    return session::parseScene(nlohmann::json::parse(text), name + ".json", ".");
+}
+
+/** Runs frames of scene on a simulated Vive; each frame's result to sink. */
+Status run(const session::Scene& scene, std::int64_t frames, bool replay,
+           const std::function<void(const session::FrameResult&)>& sink) {
+    const std::string traceName = scene.file.string().find("above") != std::string::npos ||
+                                          scene.file.string().find("city") != std::string::npos
+                                      ? "traces/bench_look_down.json"
+                                      : "traces/bench_look.json";
+    auto trace = hmd::parseTrace(nlohmann::json::parse(scenes::find(traceName)), traceName);
+    if (!trace) return trace.error();
+    hmd::HmdRequest request;
+    request.spec = hmd::HmdSpec{hmd::HmdKind::Simulated, traceName};
+    request.trace = std::move(*trace);
+    request.profile = scene.hmdProfile;
+    request.frameLimit = frames;
+    auto hmd = hmd::createHmd(request);
+    if (!hmd) return hmd.error();
+    session::SessionOptions options;
+    options.replay = replay;
+    auto s = session::Session::create(scene, **hmd, options);
+    if (!s) return s.error();
+    auto ran = (*s)->run([&](const hmd::FrameInput&, const session::FrameResult& r) {
+        sink(r);
+        return Status(Ok{});
+    });
+    if (!ran) return ran.error();
+    return Ok{};
+}
+
+struct Variant {
+    std::string name;
+    std::function<void(session::Scene&)> apply;
+};
+
+int tables(const std::vector<std::string>& sceneNames, const std::vector<std::string>& sizes,
+           std::int64_t frames, std::uint64_t budget) {
+    const std::vector<Variant> variants = {
+        {"default", [](session::Scene&) {}},
+        {"hidden-area mesh", [](session::Scene& s) { s.render.hiddenArea = true; }},
+        {"front to back", [](session::Scene& s) { s.nodeOrder = render::NodeOrder::FrontToBack; }},
+        {"single-pass stereo",
+         [](session::Scene& s) { s.render.stereo = render::StereoMode::SinglePass; }},
+        {"adaptive sizes",
+         [](session::Scene& s) { s.render.pointSize.mode = render::SizeMode::Adaptive; }},
+        {"round splats", [](session::Scene& s) { s.render.primitive = render::Primitive::Round; }},
+        {"paraboloids",
+         [](session::Scene& s) { s.render.primitive = render::Primitive::Paraboloid; }},
+        {"MSAA x4", [](session::Scene& s) { s.render.msaa = 4; }},
+    };
+    // Frame ms is the wall time of a replayed frame (it waits for the GPU): on llvmpipe the GPU
+    // timer queries see only part of the deferred rasterisation, so the wall time is the figure;
+    // on a GPU both agree.
+    std::cout << "| scene | eye size | variant | frame ms | delta | GPU timer ms | points |\n"
+              << "|---|---|---|---|---|---|---|\n";
+    for (const std::string& name : sceneNames) {
+        auto base = bundledScene(name);
+        if (!base) {
+            std::cerr << base.error().message() << "\n";
+            return 2;
+        }
+        // The thesis's default: no speed-up on, nodes in priority order.
+        base->nodeOrder = render::NodeOrder::Unordered;
+        base->budgetPoints = budget;
+        for (const std::string& size : sizes) {
+            const int width = std::stoi(split(size, 'x')[0]);
+            double defaultMs = 0.0;
+            for (const Variant& v : variants) {
+                session::Scene scene = *base;
+                scene.resolutionScale = width / 1080.0;
+                v.apply(scene);
+                double gpu = 0.0, cpu = 0.0;
+                std::uint64_t points = 0;
+                int counted = 0;
+                const Status s = run(scene, frames, true, [&](const session::FrameResult& r) {
+                    if (r.frameIndex == 0) return;
+                    gpu += r.times.gpuMs;
+                    cpu += r.cpuMs;
+                    points = r.times.pointsDrawn;
+                    ++counted;
+                });
+                if (!s) {
+                    std::cerr << s.error().message() << "\n";
+                    return 1;
+                }
+                gpu /= std::max(1, counted);
+                cpu /= std::max(1, counted);
+                if (v.name == "default") defaultMs = cpu;
+                char row[256];
+                std::snprintf(row, sizeof row, "| %s | %s | %s | %.1f | %+.1f%% | %.1f | %llu |\n",
+                              name.c_str(), size.c_str(), v.name.c_str(), cpu,
+                              defaultMs > 0 ? 100.0 * (cpu - defaultMs) / defaultMs : 0.0, gpu,
+                              static_cast<unsigned long long>(points));
+                std::cout << row << std::flush;
+            }
+        }
+    }
+    return 0;
+}
+
+int dynamic(const std::string& name, int width, double targetMs, std::int64_t frames) {
+    auto scene = bundledScene(name);
+    if (!scene) {
+        std::cerr << scene.error().message() << "\n";
+        return 2;
+    }
+    scene->resolutionScale = width / 1080.0;
+    scene->budgetMode = session::BudgetMode::Dynamic;
+    scene->budgetTargetMs = targetMs;
+    scene->budget.minPoints = 10'000;
+    scene->budget.maxPoints = 5'000'000;
+    std::vector<double> ms;
+    std::vector<std::uint64_t> budgets;
+    const Status s = run(*scene, frames, true, [&](const session::FrameResult& r) {
+        ms.push_back(std::max(r.times.gpuMs, r.cpuMs));
+        budgets.push_back(r.budget);
+    });
+    if (!s) {
+        std::cerr << s.error().message() << "\n";
+        return 1;
+    }
+    const std::size_t first = std::min<std::size_t>(90, ms.size());  // the first second at 90 Hz
+    std::size_t met = 0;
+    for (std::size_t i = first; i < ms.size(); ++i) met += ms[i] <= targetMs;
+    std::vector<std::uint64_t> last(budgets.begin() + first, budgets.end());
+    std::sort(last.begin(), last.end());
+    std::printf(
+        "dynamic budget, %s, eyes %dx%d, target %.1f ms: %zu frames after the first "
+        "second, %.1f%% met the target; budget settled at %llu points (median), first "
+        "frame %llu\n",
+        name.c_str(), width, static_cast<int>(width * 1200 / 1080), targetMs, ms.size() - first,
+        ms.size() > first ? 100.0 * met / (ms.size() - first) : 0.0,
+        last.empty() ? 0ull : static_cast<unsigned long long>(last[last.size() / 2]),
+        budgets.empty() ? 0ull : static_cast<unsigned long long>(budgets[0]));
+    return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    std::vector<std::string> sceneNames = {"street_close", "street_above", "indoor_close",
+                                           "demo_city"};
+    std::vector<std::string> sizes = {"540x600", "1080x1200"};
+    std::int64_t frames = 4;
+    std::uint64_t budget = 300'000;
+    bool dyn = false;
+    int dynWidth = 320;
+    double dynTarget = 11.1;
+    std::int64_t dynFrames = 270;
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        const auto next = [&] { return i + 1 < argc ? std::string(argv[++i]) : std::string(); };
+        if (a == "--sizes")
+            sizes = split(next(), ',');
+        else if (a == "--scenes")
+            sceneNames = split(next(), ',');
+        else if (a == "--frames")
+            frames = std::stoll(next());
+        else if (a == "--budget")
+            budget = std::stoull(next());
+        else if (a == "--dynamic") {
+            dyn = true;
+            dynWidth = std::stoi(next());
+            dynTarget = std::stod(next());
+            dynFrames = std::stoll(next());
+        } else {
+            std::cerr << "usage: see the comment at the top of bench/bench_stereo.cpp\n";
+            return 2;
+        }
+    }
+    setLogLevel(LogLevel::Warn);
+    auto context = render::GlContext::createHeadless();
+    if (!context) {
+        std::cerr << context.error().message() << "\n";
+        return 3;
+    }
+    std::cout << "GL_RENDERER: " << (*context)->rendererName() << "; CPU: " << cpuName() << "\n";
+    if (dyn)
+        return dynamic(sceneNames.size() == 4 ? "street_above" : sceneNames[0], dynWidth, dynTarget,
+                       dynFrames);
+    return tables(sceneNames, sizes, frames, budget);
+}
