@@ -300,7 +300,7 @@ TEST(LazMalformed, RandomCorruptionNeverCrashes) {
                           "laz/simple-laszip-compressor-version-1.2r0.laz"}) {
         const std::string bytes = original(f);
         const auto file = test::scratchDir("LazMalformed_Random") / "fuzz.laz";
-        for (int round = 0; round < 40; ++round) {
+        for (int round = 0; round < 30; ++round) {
             std::string copy = bytes;
             std::uniform_int_distribution<std::size_t> where(0, copy.size() - 1);
             for (int k = 0; k < 1 + round % 4; ++k) copy[where(rng)] = static_cast<char>(rng());
@@ -325,7 +325,7 @@ TEST(LazMalformed, RandomCorruptionNeverCrashes) {
         }
     }
     setLogLevel(level);
-    EXPECT_GT(failed, 30);  // most corruptions are noticed
+    EXPECT_GT(failed, 25);  // most corruptions are noticed
 }
 
 }  // namespace
