@@ -124,6 +124,22 @@ TEST(LazReader, ThreadsAndReadSizesDoNotChangeThePoints) {
                      readLaz("laz/1.2-with-color.copc.laz", 3, 1u << 16));
 }
 
+TEST(LazReader, CrsNameAndUnitsAreTheLasTwins) {
+    // Both Autzen files are in international feet; the LAZ header reports what the LAS one does.
+    auto las = openReader(test::sharedData("las/autzen_trim.las"));
+    auto laz = openReader(test::sharedData("laz/autzen_trim.laz"));
+    ASSERT_TRUE(las && laz);
+    const CloudHeader& a = (*las)->header();
+    const CloudHeader& b = (*laz)->header();
+    EXPECT_EQ(b.crs, a.crs);
+    EXPECT_EQ(b.crsName, a.crsName);
+    ASSERT_TRUE(a.units && b.units);
+    EXPECT_EQ(b.units->horizontalM, a.units->horizontalM);
+    EXPECT_EQ(b.units->verticalM, a.units->verticalM);
+    EXPECT_EQ(b.units->horizontalName, a.units->horizontalName);
+    EXPECT_DOUBLE_EQ(*b.units->horizontalM, 0.3048);
+}
+
 TEST(LazReader, HeadersSayHowTheFilesAreCompressed) {
     auto autzen = openReader(test::sharedData("laz/autzen_trim.laz"));
     ASSERT_TRUE(autzen) << autzen.error().message();

@@ -4,6 +4,7 @@
 // its points. Chunks are read in file order and decoded ahead on worker threads, then turned into
 // PointChunks with the same attribute rules as uncompressed LAS.
 
+#include "cloud/io/detail/LasCrs.h"
 #include "cloud/io/detail/LasFormat.h"
 #include "cloud/io/detail/LazCodec.h"
 #include "cloud/io/detail/LazDecoder.h"
@@ -22,6 +23,7 @@
 #include <mutex>
 #include <new>
 #include <optional>
+#include <span>
 #include <string>
 #include <system_error>
 #include <thread>
@@ -302,16 +304,9 @@ class LazReader final : public PointReader {
 struct Vlrs {
     std::optional<laz::Laszip> laszip;
     std::uint64_t laszipAt = 0;
-    bool crs = false;
     std::optional<CopcInfo> copc;
     std::uint64_t copcAt = 0;
 };
-
-bool isProjection(const unsigned char* h) {
-    const auto id = load<std::uint16_t>(h + las::kVlrRecordId);
-    return userIdIs(h + las::kVlrUserId, las::kProjectionUserId) &&
-           (id == las::kGeoKeyDirectoryId || id == las::kWktId);
-}
 
 Result<Vlrs> readVlrs(std::ifstream& in, const std::string& name, std::uint64_t headerSize,
                       std::uint32_t vlrCount, std::uint64_t pointOffset) {
@@ -333,7 +328,6 @@ Result<Vlrs> readVlrs(std::ifstream& in, const std::string& name, std::uint64_t 
         const auto id = load<std::uint16_t>(h.data() + las::kVlrRecordId);
         const std::size_t length = load<std::uint16_t>(h.data() + las::kVlrLength);
         const std::uint64_t body = at + h.size();
-        v.crs = v.crs || isProjection(h.data());
         const bool laszip =
             userIdIs(h.data() + las::kVlrUserId, laz::kLaszipUserId) && id == laz::kLaszipRecordId;
         const bool copc = userIdIs(h.data() + las::kVlrUserId, kCopcUserId) && id == kCopcInfoId;
@@ -372,25 +366,6 @@ Result<Vlrs> readVlrs(std::ifstream& in, const std::string& name, std::uint64_t 
         at = body + length;
     }
     return v;
-}
-
-// The EVLRs only matter for a CRS (WKT); a broken chain is warned about, as the LAS reader does.
-bool findCrsInEvlrs(std::ifstream& in, const std::string& name, std::uint64_t start,
-                    std::uint32_t count, std::uint64_t fileSize) {
-    std::uint64_t at = start;
-    for (std::uint32_t i = 0; i < count; ++i) {
-        std::array<unsigned char, las::kEvlrHeaderSize> h{};
-        if (at > fileSize || fileSize - at < h.size() || !readAt(in, at, h.data(), h.size())) {
-            logWarn(name + ": byte " + std::to_string(at) + ": EVLR " + std::to_string(i) + " of " +
-                    std::to_string(count) + " runs past the end of the file; ignoring the rest");
-            return false;
-        }
-        if (isProjection(h.data())) return true;
-        const auto length = load<std::uint64_t>(h.data() + las::kVlrLength);
-        if (length > fileSize) break;
-        at += h.size() + length;
-    }
-    return false;
 }
 
 // Walks the COPC hierarchy from its root page: entries (level, x, y, z, offset, bytes, points)
@@ -687,11 +662,9 @@ Result<std::unique_ptr<PointReader>> openLaz(const std::filesystem::path& file, 
     const bool boundsFinite = std::all_of(b, b + 6, [](double v) { return std::isfinite(v); });
     if (boundsFinite && b[1] <= b[0] && b[3] <= b[2] && b[5] <= b[4])
         header.headerBounds = Box3d{{b[1], b[3], b[5]}, {b[0], b[2], b[4]}};
-    const std::uint16_t encoding = load<std::uint16_t>(h.data() + las::kGlobalEncoding);
-    header.crs = (minor >= 4 && (encoding & las::kGlobalEncodingWkt) != 0) || vlrs->crs;
-    if (!header.crs && minor >= 4)
-        header.crs = findCrsInEvlrs(in, name, load<std::uint64_t>(h.data() + las::kEvlrStart),
-                                    load<std::uint32_t>(h.data() + las::kEvlrCount), fileSize);
+    // The CRS, its name and linear units, read as the LAS reader reads them.
+    readLasCrs(in, name, std::span<const unsigned char>(h.data(), headBytes), headerSize,
+               pointOffset, fileSize, header);
 
     LazInfo lazInfo;
     lazInfo.compressor = z.compressor == laz::kCompressorLayeredChunked ? "layered chunked"
