@@ -1,11 +1,13 @@
 #!/usr/bin/env python3
-"""Hostile-input loop (local, not CI): mutated copies of every point cloud file in ../shared/data
-through `pcvr info --json` (and every 8th through `pcvr build`). Counts accepted files, clean
-rejections (exit 2 with `pcvr: FILE...` on stderr and nothing on stdout), other exits, crashes
-(signals, exit 134/139) and hangs; prints one summary line and each failure. Exits 1 on any crash,
-hang, exit code other than 0/2, invalid JSON, or unnamed rejection.
+"""Hostile-input loop (local, not CI): mutated copies of every point cloud file in ../shared/data.
+Every copy goes through tools/mutate_harness (in process, a forked child per file: what `pcvr info`
+reads, and for every 8th a store built and read back); every 10th also through the real command
+line, `pcvr info --json` (valid JSON on exit 0; exit 2 with `pcvr: FILE...` and nothing on stdout).
+Counts accepted files, clean rejections, other errors, crashes (signals) and hangs; prints one
+summary line and each failure; exits 1 on any failure. Failing files are kept in WORK-failures.
 
-    tools/mutate_check.py --pcvr build/pcvr [--per-file 100] [--seed 1] [--jobs 2] [--work /tmp/pcvr-mutate]
+    tools/mutate_check.py --pcvr build/pcvr --harness build/mutate_harness [--per-file 150]
+                          [--seed 1] [--jobs 2] [--work /tmp/pcvr-mutate]
 """
 import argparse
 import concurrent.futures
@@ -72,9 +74,10 @@ def run(cmd, timeout):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--pcvr", required=True)
+    ap.add_argument("--harness", required=True)
     ap.add_argument("--data", default=os.path.join(os.path.dirname(__file__), "..", "..",
                                                    "shared", "data"))
-    ap.add_argument("--per-file", type=int, default=100)
+    ap.add_argument("--per-file", type=int, default=150)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--work", default="/tmp/pcvr-mutate")
     ap.add_argument("--timeout", type=float, default=20.0)
@@ -91,76 +94,87 @@ def main():
     os.makedirs(args.work)
     rng = random.Random(args.seed)
     counts = {"files": 0, "accepted": 0, "rejected": 0, "other": 0, "crash": 0, "hang": 0,
-              "builds": 0}
+              "builds": 0, "cli": 0}
     failures = []
     kept = args.work.rstrip("/") + "-failures"
     shutil.rmtree(kept, ignore_errors=True)
     t0 = time.monotonic()
-    jobs = []
+    names = []
     for src in sources:
         data = open(src, "rb").read()
         ext = os.path.splitext(src)[1]
         for k in range(args.per_file):
+            # ".build." in the name asks the harness to build a store from the copy too.
             name = os.path.join(args.work, f"{os.path.basename(src)}.{k}{ext}")
-            jobs.append((name, mutate(data, rng), k))
+            if k % 8 == 0:
+                name = os.path.join(args.work, f"{os.path.basename(src)}.{k}.build{ext}")
+            with open(name, "wb") as out:
+                out.write(mutate(data, rng))
+            names.append(name)
+    counts["files"] = len(names)
 
-    def check(job):
-        name, data, k = job
-        local = {key: 0 for key in counts}
-        bad = []
-        with open(name, "wb") as out:
-            out.write(data)
-        local["files"] += 1
-        cmds = [[args.pcvr, "info", "--json", name]]
-        if k % 8 == 0:
-            cmds.append([args.pcvr, "--quiet", "build", name, "-o", name + ".pcvr",
-                         "--max-memory", "64M"])
-        for cmd in cmds:
-            info = cmd[1] == "info"
-            if not info:
-                local["builds"] += 1
-            code, out, err, _ = run(cmd, args.timeout)
-            if code is None:
-                local["hang"] += 1
-                bad.append(f"hang: {cmd}")
-            elif code < 0 or code in (134, 136, 139):
-                local["crash"] += 1
-                bad.append(f"crash {code}: {cmd} {err[-300:]!r}")
-            elif code == 0:
-                if info:
-                    local["accepted"] += 1
-                    try:
-                        json.loads(out.decode("utf-8"))
-                    except (UnicodeDecodeError, ValueError) as e:
-                        bad.append(f"invalid JSON: {cmd} {e}")
-            elif code == 2:
-                if info:
-                    local["rejected"] += 1
-                if not err.startswith(b"pcvr: ") or out.strip():
-                    bad.append(f"unnamed rejection: {cmd} {err[:300]!r}")
-                if not info and os.path.exists(name + ".pcvr"):
-                    bad.append(f"partial store left: {cmd}")
+    # The library, in process: every file.
+    chunks = [names[i :: args.jobs] for i in range(args.jobs)]
+    procs = [subprocess.Popen([args.harness], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE) for _ in chunks]
+    outs = [p.communicate("\n".join(c).encode() + b"\n") for p, c in zip(procs, chunks)]
+    for out, _ in outs:
+        for line in out.decode().splitlines():
+            status, name = line.split(" ", 1)
+            if ".build." in os.path.basename(name):
+                counts["builds"] += 1
+            if status == "ok":
+                counts["accepted"] += 1
+            elif status == "rejected":
+                counts["rejected"] += 1
+            elif status == "signal-14":
+                counts["hang"] += 1
+                failures.append(f"hang: {name}")
+            elif status.startswith("signal-"):
+                counts["crash"] += 1
+                failures.append(f"crash ({status}): {name}")
             else:
-                local["other"] += 1
-                bad.append(f"exit {code}: {cmd} {err[-300:]!r}")
-        if bad:
+                counts["other"] += 1
+                failures.append(f"{status}: {name}")
+
+    # The command line: every 10th file.
+    def check(name):
+        bad = []
+        code, out, err, _ = run([args.pcvr, "info", "--json", name], args.timeout)
+        if code is None:
+            bad.append(f"pcvr info hang: {name}")
+        elif code < 0 or code in (134, 136, 139):
+            bad.append(f"pcvr info crash {code}: {name} {err[-300:]!r}")
+        elif code == 0:
+            try:
+                json.loads(out.decode("utf-8"))
+            except (UnicodeDecodeError, ValueError) as e:
+                bad.append(f"pcvr info invalid JSON: {name} {e}")
+        elif code == 2:
+            # Warnings may come first; the error, last, names the file.
+            last = err.rstrip(b"\n").split(b"\n")[-1]
+            if not last.startswith(b"pcvr: " + name.encode()) or out.strip():
+                bad.append(f"pcvr info unnamed rejection: {name} {err[:300]!r}")
+        else:
+            bad.append(f"pcvr info exit {code}: {name} {err[-300:]!r}")
+        return name, bad
+
+    sample = names[::10]
+    counts["cli"] = len(sample)
+    with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
+        for name, bad in pool.map(check, sample):
+            failures.extend(bad)
+    for f in failures:
+        name = f.split(": ", 1)[1].split(" ")[0]
+        if os.path.exists(name):
             os.makedirs(kept, exist_ok=True)
             shutil.copy(name, kept)
-        for leftover in (name, name + ".pcvr"):
-            if os.path.exists(leftover):
-                os.remove(leftover)
-        return local, bad
-
-    with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
-        for local, bad in pool.map(check, jobs):
-            for key in counts:
-                counts[key] += local[key]
-            failures.extend(bad)
     elapsed = time.monotonic() - t0
     print(f"mutate_check: {counts['files']} mutated files from {len(sources)} sources, "
           f"{counts['accepted']} accepted, {counts['rejected']} clean rejections, "
           f"{counts['other']} other exits, {counts['crash']} crashes, {counts['hang']} hangs; "
-          f"{counts['builds']} builds; {elapsed:.0f} s")
+          f"{counts['builds']} of them built into stores; {counts['cli']} also through pcvr info "
+          f"--json; {elapsed:.0f} s")
     for f in failures[:50]:
         print("  " + f)
     if failures:
