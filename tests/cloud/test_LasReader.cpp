@@ -478,13 +478,23 @@ TEST(LasMalformed, UnknownPointFormat) {
 }
 
 TEST(LasMalformed, LazFlag) {
+    // The compression flag hands the file to the LAZ reader, which finds no LASzip VLR.
     for (std::uint8_t flag : {std::uint8_t{0x80}, std::uint8_t{0x40}}) {
         std::string bytes = original("las/autzen_trim_7.las");
         patch<std::uint8_t>(bytes, 104, static_cast<std::uint8_t>(7 | flag));
         const Error e = openError("Laz", bytes);
-        expectBadInputAt(e, 104, "LAZ");
-        EXPECT_THAT(e.what, HasSubstr("not supported (yet)"));
+        expectBadInputAt(e, 375, "no LASzip VLR");
+        EXPECT_THAT(e.what, HasSubstr("not a LAZ file"));
     }
+}
+
+TEST(LasReader, LazNamedLasIsReadAsLaz) {
+    const auto file = test::scratchDir("LasReader_LazNamedLas") / "autzen_trim.las";
+    test::writeFile(file, original("laz/autzen_trim.laz"));
+    auto info = scanCloud(file);
+    ASSERT_TRUE(info) << info.error().message();
+    EXPECT_EQ(info->header.format, "LAZ");
+    EXPECT_EQ(info->points, 110000u);
 }
 
 TEST(LasMalformed, SignatureAndVersion) {

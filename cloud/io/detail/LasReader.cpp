@@ -226,10 +226,8 @@ Result<std::unique_ptr<PointReader>> openLas(const std::filesystem::path& file) 
                               " bytes)");
 
     const std::uint8_t formatByte = h[las::kPointFormat];
-    if (formatByte & 0xC0)
-        return badInputAt(name, las::kPointFormat,
-                          "LAZ (compressed point format " + std::to_string(formatByte) +
-                              ") is not supported (yet)");
+    // Bits 7 and 6 flag LASzip compression: a LAZ file, whatever its name says.
+    if (formatByte & 0xC0) return openLaz(file);
     if (formatByte > las::kMaxPointFormat)
         return badInputAt(
             name, las::kPointFormat,
