@@ -116,6 +116,17 @@ int tables(const std::vector<std::string>& sceneNames, const std::vector<std::st
         for (const std::string& size : sizes) {
             const int width = std::stoi(split(size, 'x')[0]);
             double defaultMs = 0.0;
+            // A warm-up run first: llvmpipe compiles shader variants on first use, and the
+            // first run of a process also pays for the data's page cache.
+            {
+                session::Scene warm = *base;
+                warm.resolutionScale = width / 1080.0;
+                const Status s = run(warm, 2, true, [](const session::FrameResult&) {});
+                if (!s) {
+                    std::cerr << s.error().message() << "\n";
+                    return 1;
+                }
+            }
             for (const Variant& v : variants) {
                 session::Scene scene = *base;
                 scene.resolutionScale = width / 1080.0;
