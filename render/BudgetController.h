@@ -19,6 +19,9 @@ struct BudgetSettings {
     double smoothing = 0.3;
     /** Largest factor the budget grows by per measurement (> 1); it may shrink at once. */
     double maxGrowth = 1.5;
+    /** Frames aim this many standard deviations of the measured frame time's noise (the error
+     *  of each frame's prediction) below headroom * target, down to half the target (>= 0). */
+    double noiseMargin = 3.0;
 };
 
 /** Empty when usable, else which field is wrong and why. */
@@ -27,7 +30,8 @@ std::string validate(const BudgetSettings& settings);
 /** Models a frame's time as cost-per-point times its points, smoothed over measurements, and
  *  sets the budget to what fits headroom * target. With t = a + b * points the budget converges
  *  to the points where t = headroom * target (monotonically, while a fixed cost a is below
- *  it); it never leaves [minPoints, maxPoints]. Measurements name the frame they measure, so a
+ *  it), less a margin for the noise the measurements show; it never leaves
+ *  [minPoints, maxPoints]. Measurements name the frame they measure, so a
  *  late GPU result is paired with the points that frame drew. Zero, negative, NaN or missing
  *  times change nothing. Deterministic: same calls, same budgets. */
 class BudgetController {
@@ -46,6 +50,8 @@ class BudgetController {
 
     /** Smoothed ms per point; 0 before the first usable measurement. */
     double costPerPointMs() const { return mCostMs; }
+    /** Standard deviation of the measured frame times around their prediction, ms. */
+    double noiseMs() const;
     bool missed(double ms) const { return ms > mSettings.targetMs; }
     const BudgetSettings& settings() const { return mSettings; }
 
@@ -61,6 +67,7 @@ class BudgetController {
     BudgetSettings mSettings;
     std::uint64_t mBudget = 0;
     double mCostMs = 0.0;
+    double mNoiseVar = 0.0;  ///< smoothed squared prediction error, ms^2
     std::deque<Drawn> mHistory;
 };
 

@@ -92,9 +92,56 @@ TEST(BudgetController, SurvivesCostStepsOfFourTimes) {
             return m;
         });
         EXPECT_GE(heldShare(times, step + kFps, 5 * kFps, 11.1), 0.99) << "factor " << factor;
-        // Reacts within a second: some frame of the second after the step is back on target.
-        EXPECT_GT(heldShare(times, step, step + kFps, 11.1), 0.5) << "factor " << factor;
+        // Reacts within a second: most frames of the second after the step are within the
+        // target again (a dearer machine misses only the frames measured before it reacted).
+        int within = 0;
+        for (int f = step; f < step + kFps; ++f) within += times[f] <= 11.1;
+        EXPECT_GT(within, kFps * 3 / 4) << "factor " << factor;
     }
+}
+
+TEST(BudgetController, NoisyFramesAimLowerAndStillHoldTheTarget) {
+    // Each frame's time off its model by up to +-15 % (deterministic pseudo-noise).
+    const auto noisy = [](int f, double ms) {
+        const double u = std::fmod(std::sin(f * 12.9898) * 43758.5453, 1.0);  // -1..1
+        return ms * (1.0 + 0.15 * u);
+    };
+    BudgetController c(settings(), 100'000);
+    std::vector<double> times;
+    std::deque<std::pair<int, double>> inFlight;
+    for (int f = 0; f < 10 * kFps; ++f) {
+        c.drew(f, c.budget());
+        const double ms = noisy(f, Model{}.ms(c.budget()));
+        times.push_back(ms);
+        inFlight.push_back({f, ms});
+        if (static_cast<int>(inFlight.size()) > kLatency) {
+            c.measured(inFlight.front().first, inFlight.front().second);
+            inFlight.pop_front();
+        }
+    }
+    int within = 0;
+    for (int f = kFps; f < 10 * kFps; ++f) within += times[f] <= 11.1;
+    EXPECT_GE(within, static_cast<int>(0.99 * 9 * kFps));
+    EXPECT_GT(c.noiseMs(), 0.1);
+    // Without the margin the same noise misses often.
+    BudgetSettings bare = settings();
+    bare.noiseMargin = 0.0;
+    BudgetController d(bare, 100'000);
+    times.clear();
+    inFlight.clear();
+    for (int f = 0; f < 10 * kFps; ++f) {
+        d.drew(f, d.budget());
+        const double ms = noisy(f, Model{}.ms(d.budget()));
+        times.push_back(ms);
+        inFlight.push_back({f, ms});
+        if (static_cast<int>(inFlight.size()) > kLatency) {
+            d.measured(inFlight.front().first, inFlight.front().second);
+            inFlight.pop_front();
+        }
+    }
+    within = 0;
+    for (int f = kFps; f < 10 * kFps; ++f) within += times[f] <= 11.1;
+    EXPECT_LT(within, static_cast<int>(0.9 * 9 * kFps));
 }
 
 TEST(BudgetController, IgnoresZeroNanAndMissingTimes) {
