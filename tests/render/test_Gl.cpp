@@ -118,7 +118,9 @@ TEST_F(GlObjects, QueryCountsSamples) {
     program->use();
     const glm::mat4 identity(1.0f);
     glProgramUniformMatrix4fv(program->id(), 0, 1, GL_FALSE, &identity[0][0]);
-    glProgramUniform1f(program->id(), 1, 2.0f);
+    // points.vert: location 3 is the fixed, smallest and largest size in pixels; uSizeM
+    // (location 2) stays 0, so points are the fixed 2 px.
+    glProgramUniform3f(program->id(), 3, 2.0f, 1.0f, 32.0f);
     glEnable(GL_PROGRAM_POINT_SIZE);
     Query query = Query::create(GL_SAMPLES_PASSED);
     glBeginQuery(GL_SAMPLES_PASSED, query.id());
