@@ -167,7 +167,9 @@ TEST_F(StoreCloudsTest, PoolEvictsOnlyNodesTheFrameDoesNotDraw) {
         std::uint64_t points = 0;
         for (const DrawNode& d : clouds->drawList()) points += d.points;
         EXPECT_EQ(points, s.points) << "frame " << frame;
-        if (frame >= 2) EXPECT_GT(clouds->pool().evictions(), evictionsBefore) << frame;
+        if (frame >= 2) {
+            EXPECT_GT(clouds->pool().evictions(), evictionsBefore) << frame;
+        }
         evictionsBefore = clouds->pool().evictions();
     }
 }
