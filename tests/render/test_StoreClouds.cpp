@@ -80,7 +80,8 @@ TEST_F(StoreCloudsTest, SelectionBecomesAFrontToBackDrawListOfResidentNodes) {
     EXPECT_TRUE(s.budgetReached);
     // Priority order: the root first, each parent before its children.
     EXPECT_EQ(s.nodes[0].node, 0u);
-    const auto table = cloud::Store::open(autzenStore()).value()->nodes();
+    const auto opened = cloud::Store::open(autzenStore()).value();  // outlives its node table
+    const auto table = opened->nodes();
     std::set<std::uint32_t> seen;
     for (const cloud::SelectedNode& n : s.nodes) {
         if (n.node != 0) EXPECT_TRUE(seen.count(table[n.node].parent)) << "node " << n.node;
