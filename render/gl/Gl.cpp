@@ -71,6 +71,10 @@ Texture Texture::create2DMultisample(GLenum internalFormat, int width, int heigh
     GLuint id = 0;
     glCreateTextures(GL_TEXTURE_2D_MULTISAMPLE, 1, &id);
     glTextureStorage2DMultisample(id, samples, internalFormat, width, height, GL_TRUE);
+    return adopt(id, internalFormat, width, height);
+}
+
+Texture Texture::adopt(GLuint id, GLenum internalFormat, int width, int height) {
     Texture t;
     t.mName = GlName<detail::deleteTexture>(id);
     t.mWidth = width;
@@ -88,12 +92,7 @@ Texture Texture::create2D(GLenum internalFormat, int width, int height) {
     glTextureParameteri(id, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
     glTextureParameteri(id, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
     glTextureParameteri(id, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-    Texture t;
-    t.mName = GlName<detail::deleteTexture>(id);
-    t.mWidth = width;
-    t.mHeight = height;
-    t.mFormat = internalFormat;
-    return t;
+    return adopt(id, internalFormat, width, height);
 }
 
 Framebuffer Framebuffer::create() {

@@ -116,6 +116,8 @@ class Texture {
     }
 
   private:
+    static Texture adopt(GLuint id, GLenum internalFormat, int width, int height);
+
     GlName<detail::deleteTexture> mName;
     int mWidth = 0;
     int mHeight = 0;

@@ -102,46 +102,26 @@ TEST(BudgetController, SurvivesCostStepsOfFourTimes) {
 
 TEST(BudgetController, NoisyFramesAimLowerAndStillHoldTheTarget) {
     // Each frame's time off its model by up to +-15 % (deterministic pseudo-noise).
-    const auto noisy = [](int f, double ms) {
+    const auto noisy = [](int f) {
         const double u = std::fmod(std::sin(f * 12.9898) * 43758.5453, 1.0);  // -1..1
-        return ms * (1.0 + 0.15 * u);
+        Model m;
+        m.overheadMs *= 1.0 + 0.15 * u;
+        m.msPerPoint *= 1.0 + 0.15 * u;
+        return m;
+    };
+    const auto within = [](const std::vector<double>& times) {
+        int n = 0;
+        for (int f = kFps; f < 10 * kFps; ++f) n += times[f] <= 11.1;
+        return n;
     };
     BudgetController c(settings(), 100'000);
-    std::vector<double> times;
-    std::deque<std::pair<int, double>> inFlight;
-    for (int f = 0; f < 10 * kFps; ++f) {
-        c.drew(f, c.budget());
-        const double ms = noisy(f, Model{}.ms(c.budget()));
-        times.push_back(ms);
-        inFlight.push_back({f, ms});
-        if (static_cast<int>(inFlight.size()) > kLatency) {
-            c.measured(inFlight.front().first, inFlight.front().second);
-            inFlight.pop_front();
-        }
-    }
-    int within = 0;
-    for (int f = kFps; f < 10 * kFps; ++f) within += times[f] <= 11.1;
-    EXPECT_GE(within, static_cast<int>(0.99 * 9 * kFps));
+    EXPECT_GE(within(run(c, 10 * kFps, noisy)), static_cast<int>(0.99 * 9 * kFps));
     EXPECT_GT(c.noiseMs(), 0.1);
     // Without the margin the same noise misses often.
     BudgetSettings bare = settings();
     bare.noiseMargin = 0.0;
     BudgetController d(bare, 100'000);
-    times.clear();
-    inFlight.clear();
-    for (int f = 0; f < 10 * kFps; ++f) {
-        d.drew(f, d.budget());
-        const double ms = noisy(f, Model{}.ms(d.budget()));
-        times.push_back(ms);
-        inFlight.push_back({f, ms});
-        if (static_cast<int>(inFlight.size()) > kLatency) {
-            d.measured(inFlight.front().first, inFlight.front().second);
-            inFlight.pop_front();
-        }
-    }
-    within = 0;
-    for (int f = kFps; f < 10 * kFps; ++f) within += times[f] <= 11.1;
-    EXPECT_LT(within, static_cast<int>(0.9 * 9 * kFps));
+    EXPECT_LT(within(run(d, 10 * kFps, noisy)), static_cast<int>(0.9 * 9 * kFps));
 }
 
 TEST(BudgetController, IgnoresZeroNanAndMissingTimes) {
