@@ -119,7 +119,10 @@ void viewOnTheTestRuntime(const std::string& name, const std::string& binding,
     ASSERT_EQ(last.size(), 2u);
     for (int e = 0; e < 2; ++e) {
         EXPECT_EQ(last[e]["rect"], nlohmann::json({0, 0, 320, 240}));
-        EXPECT_GT(last[e]["differing_fraction"].get<double>(), 0.05) << last[e].dump();
+        // About 10 % and 8 % of the pixels on an idle machine; the head the runtime serves moves
+        // with wall time, so a slow run (ASan, two sessions at once) looks partly past the
+        // scan: points must be there, not a fixed share of them.
+        EXPECT_GT(last[e]["differing_fraction"].get<double>(), 0.02) << last[e].dump();
     }
     EXPECT_NE(last[0]["mean_rgb"], last[1]["mean_rgb"]);
 
