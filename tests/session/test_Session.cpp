@@ -262,7 +262,7 @@ TEST_F(SessionTest, ResolutionScaleAndTheProfilesHiddenArea) {
     EXPECT_EQ(left.width, 108);
     // No hidden_area effect asked: the profile's lens masks the corners.
     EXPECT_EQ((*session)->renderer().passNames()[1], "hidden_area");
-    for (const auto [x, y] : {std::pair{0, 0}, {107, 0}, {0, 119}, {107, 119}})
+    for (const auto& [x, y] : {std::pair{0, 0}, {107, 0}, {0, 119}, {107, 119}})
         for (int c = 0; c < 3; ++c) EXPECT_EQ(left.at(x, y, c), 0) << x << "," << y;
 }
 
