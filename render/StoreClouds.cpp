@@ -93,7 +93,8 @@ void StoreClouds::computeSpacing() {
     const std::size_t n = nodes.size();
     for (std::size_t i = 0; i < n; ++i)
         mSelectedIndex[nodes[i].cloud][nodes[i].node] = static_cast<std::int32_t>(i);
-    std::vector<std::uint32_t> deepest(n);
+    std::vector<std::uint32_t>& deepest = mDeepest;
+    deepest.resize(n);
     for (std::size_t i = 0; i < n; ++i) deepest[i] = static_cast<std::uint32_t>(i);
     const auto depthOf = [&](std::uint32_t i) {
         return mTables[nodes[i].cloud][nodes[i].node].depth;

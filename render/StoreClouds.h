@@ -109,7 +109,8 @@ class StoreClouds {
     std::vector<cloud::NodeKey> mKeys;                  ///< the selection in priority order
     std::vector<std::optional<std::uint32_t>> mChunks;  ///< pool chunk per selected node
     std::vector<DrawNode> mDraw;
-    std::vector<double> mSpacing;  ///< per selected node (adaptiveSpacing)
+    std::vector<double> mSpacing;         ///< per selected node (adaptiveSpacing)
+    std::vector<std::uint32_t> mDeepest;  ///< per selected node: its deepest selected descendant
     /** Per store, per node: its index in the selection, -1 when not selected (adaptiveSpacing). */
     std::vector<std::vector<std::int32_t>> mSelectedIndex;
     std::uint64_t mBudget = 0;
