@@ -71,9 +71,11 @@ endif()
 pcvr_library(render pcvr::core pcvr::render_gl pcvr::cloud_store pcvr_shaders PkgConfig::EPOXY
              PkgConfig::EGL PkgConfig::GLFW PkgConfig::OIIO)
 pcvr_library(locomotion pcvr::core pcvr::hmd)
+# The tools (measure, tape, gesture transform): pure logic; picks through interaction/Picker.h.
+pcvr_library(interaction pcvr::core pcvr::hmd)
 # The session: scene files, the frame step and replays; what app/ hands a command's work to.
 pcvr_library(app/session pcvr::core pcvr::cloud_io pcvr::cloud_scan pcvr::cloud_store pcvr::hmd pcvr::render
-             pcvr::locomotion)
+             pcvr::locomotion pcvr::interaction)
 
 # The pcvr command line: app/*.cpp only parses and wires libraries together.
 file(GLOB _app_src CONFIGURE_DEPENDS app/*.cpp)

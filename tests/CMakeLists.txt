@@ -56,6 +56,7 @@ pcvr_test(hmd pcvr::hmd pcvr::render)
 pcvr_uses_test_runtime(test_hmd)
 pcvr_test(render pcvr::render pcvr::cloud_io pcvr::cloud_store)
 pcvr_test(locomotion pcvr::locomotion)
+pcvr_test(interaction pcvr::interaction)
 pcvr_test(session pcvr::app_session pcvr::cloud_scan)
 
 # End-to-end tests run the built pcvr binary (tests never link app/).

@@ -21,8 +21,9 @@ set(_layers
   "hmd:core,render/gl"
   "render:core,render/gl,cloud/io,cloud/store,shaders"
   "locomotion:core,hmd"
-  "app/session:core,render/gl,cloud/io,cloud/scan,cloud/store,hmd,render,locomotion,scenes"
-  "app:core,render/gl,cloud/io,cloud/scan,cloud/store,hmd,render,locomotion,app/session,scenes")
+  "interaction:core,hmd"
+  "app/session:core,render/gl,cloud/io,cloud/scan,cloud/store,hmd,render,locomotion,interaction,scenes"
+  "app:core,render/gl,cloud/io,cloud/scan,cloud/store,hmd,render,locomotion,interaction,app/session,scenes")
 
 set(_libs "")
 foreach(_entry IN LISTS _layers)

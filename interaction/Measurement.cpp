@@ -1,0 +1,138 @@
+#include "interaction/Measurement.h"
+
+#include "core/AtomicFile.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace pcvr::interaction {
+
+std::string_view measureKindName(MeasureKind k) {
+    switch (k) {
+        case MeasureKind::Distance:
+            return "distance";
+        case MeasureKind::Area:
+            return "area";
+        case MeasureKind::Tape:
+            return "tape";
+    }
+    return "distance";
+}
+
+Measurement measureDistance(std::span<const glm::dvec3> points) {
+    assert(points.size() <= 2);
+    Measurement m;
+    m.kind = MeasureKind::Distance;
+    m.points.assign(points.begin(), points.end());
+    if (points.size() == 2) m.lengthM = glm::length(points[1] - points[0]);
+    return m;
+}
+
+Measurement measureTape(const glm::dvec3& from, const glm::dvec3& to) {
+    Measurement m;
+    m.kind = MeasureKind::Tape;
+    m.points = {from, to};
+    m.lengthM = glm::length(to - from);
+    return m;
+}
+
+namespace {
+
+std::vector<double> closedEdges(std::span<const glm::dvec3> pts) {
+    std::vector<double> edges;
+    if (pts.size() == 2) edges.push_back(glm::length(pts[1] - pts[0]));
+    if (pts.size() >= 3)
+        for (std::size_t i = 0; i < pts.size(); ++i)
+            edges.push_back(glm::length(pts[(i + 1) % pts.size()] - pts[i]));
+    return edges;
+}
+
+}  // namespace
+
+Measurement measureArea(std::span<const glm::dvec3> points, Triangulation method) {
+    Measurement m;
+    m.kind = MeasureKind::Area;
+    m.triangulation = method;
+    m.points.assign(points.begin(), points.end());
+    Box3d box;
+    for (const glm::dvec3& p : points) box.extend(p);
+    const glm::dvec3 size = box.size();
+    const double sameM = 1e-9 * std::max({size.x, size.y, size.z});
+    std::vector<glm::dvec3> distinct;
+    for (const glm::dvec3& p : points) {
+        const bool seen = std::any_of(distinct.begin(), distinct.end(), [&](const glm::dvec3& q) {
+            return glm::length(p - q) <= sameM;
+        });
+        if (!seen) distinct.push_back(p);
+    }
+    if (distinct.size() < 3) {
+        m.polygon = distinct;
+        m.edgesM = closedEdges(distinct);
+        m.message = "an area needs three distinct points";
+        return m;
+    }
+    m.plane = fitPlane(distinct);
+    if (!m.plane) {
+        m.polygon = distinct;
+        m.edgesM = closedEdges(distinct);
+        m.message = "the points lie on one line";
+        return m;
+    }
+    std::vector<glm::dvec2> flat;
+    for (const glm::dvec3& p : distinct) {
+        flat.push_back(m.plane->project(p));
+        m.polygon.push_back(m.plane->unproject(flat.back()));
+    }
+    // Edges from plane coordinates: differences of small numbers, exact at any georeference.
+    for (std::size_t i = 0; i < flat.size(); ++i)
+        m.edgesM.push_back(glm::length(flat[(i + 1) % flat.size()] - flat[i]));
+    if (selfIntersecting(flat)) {
+        m.message = "the polygon crosses itself";
+        return m;
+    }
+    m.triangles = triangulate(flat, method);
+    m.areaM2 = trianglesArea(flat, m.triangles);
+    if (m.triangles.empty()) m.message = "the points enclose no area";
+    return m;
+}
+
+nlohmann::json measurementsJson(std::span<const Measurement> measurements) {
+    nlohmann::json list = nlohmann::json::array();
+    for (const Measurement& m : measurements) {
+        nlohmann::json j;
+        j["kind"] = measureKindName(m.kind);
+        nlohmann::json pts = nlohmann::json::array();
+        for (const glm::dvec3& p : m.points) pts.push_back({p.x, p.y, p.z});
+        j["points"] = std::move(pts);
+        if (m.kind == MeasureKind::Area) {
+            j["area_m2"] = m.areaM2;
+            j["edges_m"] = m.edgesM;
+            j["triangulation"] = triangulationName(m.triangulation);
+            if (!m.message.empty()) j["message"] = m.message;
+        } else {
+            j["length_m"] = m.lengthM;
+        }
+        list.push_back(std::move(j));
+    }
+    return {{"format", "pcvr-measurements"}, {"version", 1}, {"measurements", std::move(list)}};
+}
+
+Status writeMeasurements(const std::filesystem::path& file,
+                         std::span<const Measurement> measurements) {
+    auto out = AtomicFile::create(file);
+    if (!out) return out.error();
+    PCVR_TRY(out->write(measurementsJson(measurements).dump(2) + "\n"));
+    return out->commit();
+}
+
+double tapeMarkSpacingM(double lengthM) {
+    if (!(lengthM > 0.0) || !std::isfinite(lengthM)) return 0.0;
+    double power = std::pow(10.0, std::floor(std::log10(lengthM / 20.0)));
+    for (;;) {
+        for (double f : {1.0, 2.0, 5.0})
+            if (lengthM / (f * power) <= 20.0 + 1e-9) return f * power;
+        power *= 10.0;
+    }
+}
+
+}  // namespace pcvr::interaction
