@@ -7,6 +7,7 @@
 #include "render/RenderSettings.h"
 #include "render/gl/Gl.h"
 
+#include <cstddef>
 #include <cstdint>
 #include <span>
 #include <string_view>
@@ -50,6 +51,9 @@ struct FrameContext {
     std::span<const View> views;
     std::span<ViewTarget> targets;     ///< one per view, same order: what the frame ends in
     std::span<const DrawTarget> draw;  ///< one per view: where points are drawn
+    /** One per view shaped like its target when the settings list post effects (empty without):
+     *  what an effect writes before the two swap. */
+    std::span<ViewTarget> scratch;
     /** Both views draw into one double-wide framebuffer in one instanced pass (views 0 and 1,
      *  equal sizes). */
     bool singlePass = false;
@@ -74,6 +78,8 @@ class RenderPass {
     /** Allocates what the pass needs (programs, buffers); Error when that fails. */
     virtual Status setup() = 0;
     virtual void execute(FrameContext& frame) = 0;
+    /** Bytes of GPU textures the pass holds itself (intermediate targets); 0 for most. */
+    virtual std::size_t targetBytes() const { return 0; }
 };
 
 /** The camera-relative model-view-projection of a cloud with the given origin as seen by view:

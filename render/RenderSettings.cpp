@@ -116,6 +116,7 @@ std::string validate(const RenderSettings& s) {
         return "pointSize.minPx, maxPx: need 0 < minPx <= maxPx";
     if (s.msaa != 0 && s.msaa != 2 && s.msaa != 4 && s.msaa != 8)
         return "msaa: must be 0, 2, 4 or 8";
+    if (std::string wrong = validate(s.effects); !wrong.empty()) return "effects: " + wrong;
     return {};
 }
 

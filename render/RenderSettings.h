@@ -3,10 +3,12 @@
 // chooses each (docs/scene.md); what it does not turn on is neither allocated nor run.
 
 #include "core/Math.h"
+#include "render/PostEffects.h"
 
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace pcvr::render {
 
@@ -77,6 +79,9 @@ struct RenderSettings {
     bool hiddenArea = false;
     StereoMode stereo = StereoMode::TwoPass;
     glm::vec3 background{0.0f};  ///< clear colour, linear 0..1
+    /** Post effects in the order they run, after the points (and any resolve); none: no post
+     *  pass, no post target. */
+    std::vector<EffectSettings> effects;
     /** When true, render() waits for this frame's GPU timer results (replay, benchmarks); when
      *  false it reports the newest frame whose results have arrived, without stalling. */
     bool syncGpuTimes = false;

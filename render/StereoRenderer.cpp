@@ -2,6 +2,7 @@
 
 #include "render/detail/Passes.h"
 #include "render/detail/PointPacking.h"
+#include "render/detail/PostPasses.h"
 
 #include <algorithm>
 #include <cassert>
@@ -35,7 +36,41 @@ Result<std::unique_ptr<StereoRenderer>> StereoRenderer::create(const RenderSetti
     if (settings.msaa > 0 || settings.stereo == StereoMode::SinglePass)
         r->mPasses.push_back(std::make_unique<detail::ResolvePass>());
     for (const auto& pass : r->mPasses) PCVR_TRY(pass->setup());
+    r->mPointPasses = r->mPasses.size();
+    r->mSettings.effects.clear();
+    PCVR_TRY(r->setEffects(settings.effects));
     return r;
+}
+
+Status StereoRenderer::setEffects(std::vector<EffectSettings> effects) {
+    if (const std::string wrong = validate(effects); !wrong.empty())
+        return badInput("render settings", "effects", wrong);
+    std::vector<std::unique_ptr<RenderPass>> passes;
+    for (const EffectSettings& effect : effects) {
+        std::unique_ptr<RenderPass> pass = detail::makeEffectPass(effect);
+        PCVR_TRY(pass->setup());
+        passes.push_back(std::move(pass));
+    }
+    mPasses.resize(mPointPasses);
+    for (auto& pass : passes) mPasses.push_back(std::move(pass));
+    mSettings.effects = std::move(effects);
+    if (mSettings.effects.empty()) mScratch.clear();
+    return Ok{};
+}
+
+std::size_t StereoRenderer::targetBytes() const {
+    const auto bytesOf = [](const std::vector<ViewTarget>& targets, int samples) {
+        std::size_t bytes = 0;
+        for (const ViewTarget& t : targets)
+            if (t.valid())  // RGBA8 and 32-bit float depth
+                bytes += std::size_t{8} * static_cast<std::size_t>(t.width) * t.height *
+                         static_cast<std::size_t>(std::max(1, samples));
+        return bytes;
+    };
+    std::size_t bytes =
+        bytesOf(mTargets, 1) + bytesOf(mIntermediate, mSettings.msaa) + bytesOf(mScratch, 1);
+    for (const auto& pass : mPasses) bytes += pass->targetBytes();
+    return bytes;
 }
 
 CloudId StereoRenderer::addCloud(const cloud::PointChunk& points, int colorDepth) {
@@ -151,6 +186,15 @@ void StereoRenderer::prepareTargets(std::span<const View> views) {
         }
         shapeTarget(target, view.width, view.height, 0);
     }
+    if (!mSettings.effects.empty()) {
+        mScratch.resize(views.size());
+        for (std::size_t i = 0; i < views.size(); ++i) {
+            if (mTargets[i].valid())
+                shapeTarget(mScratch[i], mTargets[i].width, mTargets[i].height, 0);
+            else
+                mScratch[i] = ViewTarget{};
+        }
+    }
     prepareDrawTargets(views);
 }
 
@@ -177,7 +221,7 @@ FrameTimes StereoRenderer::renderFrame(std::span<const View> views, const ChunkP
     std::vector<std::span<const glm::vec2>> hidden(views.size());
     for (std::size_t v = 0; v < views.size() && v < mHiddenArea.size(); ++v)
         hidden[v] = mHiddenArea[v];
-    FrameContext frame{views, mTargets, mDraw, mSinglePass, hidden, clouds, mSettings};
+    FrameContext frame{views, mTargets, mDraw, mScratch, mSinglePass, hidden, clouds, mSettings};
     frame.pool = pool;
     frame.nodes = nodes;
     mTimer.beginFrame();

@@ -44,9 +44,10 @@ struct FrameTimes {
  *  targets (the G-buffer: RGBA8 colour and reverse-Z float depth, from which a post effect gets
  *  eye distance = near / depth) with camera-relative coordinates. Passes, in order: "clear",
  *  "hidden_area" (RenderSettings::hiddenArea), "points" (the render method: hardware GL_POINTS
- *  with the settings' primitive and size), "resolve" (MSAA or single-pass stereo); only those
- *  the settings use are created, and each is timed under its name. Single-pass stereo needs
- *  exactly two views of equal size; other frames are drawn two-pass. All calls need the GL
+ *  with the settings' primitive and size), "resolve" (MSAA or single-pass stereo), then the post
+ *  effects in the settings' order under their names ("fill", "edl", "ssao", "blur", "edges");
+ *  only those the settings use are created, and each is timed under its name. Single-pass stereo
+ * needs exactly two views of equal size; other frames are drawn two-pass. All calls need the GL
  *  context that was current at create() to be current; the renderer must be destroyed before
  *  it. */
 class StereoRenderer {
@@ -75,6 +76,14 @@ class StereoRenderer {
     void setHiddenArea(int viewIndex, std::vector<glm::vec2> triangles);
     /** The passes this renderer runs, in order (their names head frames.csv's gpu_ms_ columns). */
     std::vector<std::string> passNames() const;
+    /** Replaces the post effects (RenderSettings::effects) from the next render() on: the old
+     *  effects' passes and targets are freed, the new ones built; no effects, no post pass and
+     *  no post target. BadInput for effects validate() rejects (the old ones are kept), Error
+     *  when a shader fails. */
+    Status setEffects(std::vector<EffectSettings> effects);
+    /** Bytes of GPU textures the renderer holds for its targets: the views', MSAA or
+     *  single-pass intermediates, the effects' scratch targets and the passes' own. */
+    std::size_t targetBytes() const;
 
     /** Draws every cloud, every point (GL_POINTS), into one target per view, passes in order.
      *  Views with a non-positive size or larger than GL_MAX_TEXTURE_SIZE are skipped (their
@@ -97,8 +106,8 @@ class StereoRenderer {
      *  the view axis (1 at the near plane), 0 where nothing was drawn. Empty like readColor. */
     std::vector<float> readDepth(int viewIndex) const;
     /** GL name of view viewIndex's RGBA8 colour texture of the last render() (Hmd::submit, a
-     *  mirror blit); 0 for a skipped view or an index out of range. Owned by the
-     *  renderer, valid until the next render() that changes the view's size. */
+     *  mirror blit); 0 for a skipped view or an index out of range. Owned by the renderer,
+     *  valid until the next render() (post effects swap a view's target and scratch). */
     unsigned colorTexture(int viewIndex) const;
     /** Like colorTexture, for the GL_DEPTH_COMPONENT32F reverse-Z depth texture. */
     unsigned depthTexture(int viewIndex) const;
@@ -117,13 +126,15 @@ class StereoRenderer {
     RenderSettings mSettings;
     GLint mMaxTextureSize = 0;
     std::vector<std::unique_ptr<RenderPass>> mPasses;
+    std::size_t mPointPasses = 0;  ///< mPasses before the first post effect
     std::map<CloudId, GpuCloud> mClouds;
     std::uint32_t mNextCloud = 1;
     std::vector<ViewTarget> mTargets;
     /** MSAA per view (two-pass), or one double-wide target for both eyes (single-pass). */
     std::vector<ViewTarget> mIntermediate;
     std::vector<DrawTarget> mDraw;
-    bool mSinglePass = false;  ///< the current frame's
+    std::vector<ViewTarget> mScratch;  ///< per view, only while there are effects
+    bool mSinglePass = false;          ///< the current frame's
     std::vector<std::vector<glm::vec2>> mHiddenArea;
     GpuTimer mTimer;
 };

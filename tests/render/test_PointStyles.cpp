@@ -1,16 +1,15 @@
 // Primitives, point sizes, MSAA, the hidden-area mask and single-pass stereo on a real scan
 // (las/autzen_trim.las, 110,000 points, drawn whole), plus the properties each must keep.
 //
-// Golden images: tests/expected_images/style_<name>.png, compared with a channel tolerance of 8
-// and at most 0.5 % differing pixels (point rasterisation differs slightly between drivers at
-// pixel-centre ties; llvmpipe matches its own goldens exactly). To refresh them after an intended
-// change: PCVR_UPDATE_GOLDEN=1 build/tests/test_render --gtest_filter='PointStyles.Golden*',
-// then look at the new PNGs before committing them. On failure the rendered and diff images are
-// written to <build>/test-scratch/golden_styles.<pid>/.
+// Golden images: tests/expected_images/style_<name>.png (tests/render/GoldenImage.h: channel
+// tolerance 8, at most 0.5 % differing pixels). To refresh them after an intended change:
+// PCVR_UPDATE_GOLDEN=1 build/tests/test_render --gtest_filter='PointStyles.Golden*', then look at
+// the new PNGs before committing them.
 
 #include "cloud/io/Reader.h"
 #include "render/StereoRenderer.h"
 #include "tests/render/GlTest.h"
+#include "tests/render/GoldenImage.h"
 #include "tests/support/TestData.h"
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -66,25 +65,8 @@ std::size_t litPixels(const Image& image) {
     return lit;
 }
 
-void expectMatchesGolden(const Image& actual, const std::string& name) {
-    const auto golden = pcvr::test::sourcePath("tests/expected_images/style_" + name + ".png");
-    const char* update = std::getenv("PCVR_UPDATE_GOLDEN");
-    if (update && std::string(update) == "1") {
-        ASSERT_TRUE(writePng(golden, actual).ok());
-        return;
-    }
-    auto expected = readImage(golden);
-    ASSERT_TRUE(expected.ok()) << expected.error().message()
-                               << " (regenerate with PCVR_UPDATE_GOLDEN=1)";
-    const ImageDiff diff = compareImages(actual, *expected, 8);
-    const auto maxPixels = static_cast<std::size_t>(0.005 * actual.width * actual.height);
-    if (!diff.within(maxPixels)) {
-        const auto dir = pcvr::test::scratchDir("golden_styles");
-        ASSERT_TRUE(writePng(dir / (name + ".actual.png"), actual).ok());
-        if (diff.sameShape) ASSERT_TRUE(writePng(dir / (name + ".diff.png"), diff.diffImage).ok());
-        ADD_FAILURE() << name << ": " << diff.differingPixels << " pixels differ (max " << maxPixels
-                      << "); see " << dir;
-    }
+void expectStyleGolden(const Image& actual, const std::string& name) {
+    render::test::expectMatchesGolden(actual, "style_" + name + ".png", "golden_styles");
     // Not trivially empty: a quarter of the image shows points.
     EXPECT_GT(litPixels(actual), static_cast<std::size_t>(actual.width * actual.height / 4));
 }
@@ -117,7 +99,7 @@ TEST_F(PointStyles, GoldenPrimitivesAndSizeModes) {
         auto r = renderer(settings);
         ASSERT_TRUE(r);
         r->render(std::span(&view, 1));
-        expectMatchesGolden(r->readColor(0), c.name);
+        expectStyleGolden(r->readColor(0), c.name);
     }
 }
 
