@@ -95,6 +95,13 @@ CloudId StereoRenderer::addCloud(const cloud::PointChunk& points, int colorDepth
     return id;
 }
 
+std::vector<const GpuCloud*> StereoRenderer::gpuClouds() const {
+    std::vector<const GpuCloud*> clouds;
+    clouds.reserve(mClouds.size());
+    for (const auto& [id, cloud] : mClouds) clouds.push_back(&cloud);
+    return clouds;
+}
+
 void StereoRenderer::removeCloud(CloudId id) {
     mClouds.erase(id);
 }

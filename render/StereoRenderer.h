@@ -70,6 +70,9 @@ class StereoRenderer {
     /** The world position a cloud's offsets are relative to; nullopt for unknown ids. */
     std::optional<glm::dvec3> cloudOrigin(CloudId id) const;
     std::size_t cloudCount() const { return mClouds.size(); }
+    /** The clouds on the GPU in id order, for draws outside render() (the pick pass); valid
+     *  until the next addCloud() or removeCloud(). */
+    std::vector<const GpuCloud*> gpuClouds() const;
 
     /** The hidden-area mesh of view viewIndex (triangles in normalised viewport coordinates,
      *  hmd::HiddenAreaMesh::vertices), drawn when RenderSettings::hiddenArea; empty: none. */
