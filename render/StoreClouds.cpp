@@ -83,6 +83,7 @@ void StoreClouds::setBudget(std::uint64_t points) {
         std::clamp<std::uint64_t>(points, 1, std::max<std::uint64_t>(1, mSettings.maxBudgetPoints));
     cloud::SelectorSettings select;
     select.pointBudget = mBudget;
+    select.pointsPerPixel = mSettings.pointsPerPixel;
     mSelector.setSettings(select);
 }
 

@@ -39,6 +39,10 @@ struct StoreCloudsSettings {
      *  points times the share of its box's area that D's box covers. Off, DrawNode::spacingM
      *  stays 0 and nothing is computed. */
     bool adaptiveSpacing = false;
+    /** The selector's detail test (cloud::SelectorSettings::pointsPerPixel): 1 refines to about
+     *  a point per pixel; a reference rendering asks for far more, so that it draws every point
+     *  the budget allows. */
+    double pointsPerPixel = 1.0;
 };
 
 /** Where the last prepare() spent its wall time (profiling only; logic never reads it). */

@@ -33,7 +33,8 @@ ReplayFiles::ReplayFiles(const ReplayOptions& options) : mOptions(options) {}
 ReplayFiles::~ReplayFiles() = default;
 
 Result<std::unique_ptr<ReplayFiles>> ReplayFiles::create(const ReplayOptions& options,
-                                                         std::vector<std::string> passNames) {
+                                                         std::vector<std::string> passNames,
+                                                         bool accuracy) {
     std::error_code ec;
     const std::filesystem::path framesDir = options.outDir / "frames";
     std::filesystem::create_directories(framesDir, ec);
@@ -46,9 +47,11 @@ Result<std::unique_ptr<ReplayFiles>> ReplayFiles::create(const ReplayOptions& op
     std::unique_ptr<ReplayFiles> r(new ReplayFiles(options));
     r->mFiles.reset(new Files{std::move(frames).value(), std::move(poses).value()});
     r->mPassNames = std::move(passNames);
+    r->mAccuracy = accuracy;
     std::ostream& f = r->mFiles->frames.stream();
     f << std::setprecision(17) << "frame,t_ns,cpu_ms,gpu_ms,points,budget,nodes,target_ms,missed";
     for (const std::string& pass : r->mPassNames) f << ",gpu_ms_" << pass;
+    if (accuracy) f << ",holes,psnr_db,ssim";
     f << '\n';
     r->mFiles->poses.stream()
         << std::setprecision(17)
@@ -77,6 +80,11 @@ Status ReplayFiles::add(const hmd::FrameInput& input, const FrameResult& frame,
         for (const render::PassTime& t : frame.times.passes)
             if (t.name == pass) ms += t.gpuMs;
         f << ',' << ms;
+    }
+    if (mAccuracy) {
+        // Identical images have an infinite PSNR: written "inf".
+        const render::Accuracy a = frame.accuracy.value_or(render::Accuracy{});
+        f << ',' << a.holes << ',' << a.psnrDb << ',' << a.ssim;
     }
     f << '\n';
 
@@ -109,7 +117,8 @@ Result<ReplaySummary> runReplay(const Scene& scene, hmd::Hmd& hmd, const ReplayO
 
     auto session = Session::create(scene, hmd, SessionOptions{});
     if (!session) return session.error();
-    auto files = ReplayFiles::create(options, (*session)->renderer().passNames());
+    auto files =
+        ReplayFiles::create(options, (*session)->renderer().passNames(), scene.accuracy);
     if (!files) return files.error();
 
     ReplaySummary summary;
@@ -125,6 +134,8 @@ Result<ReplaySummary> runReplay(const Scene& scene, hmd::Hmd& hmd, const ReplayO
     });
     if (!frames) return frames.error();
     PCVR_TRY((*files)->commit());
+    PCVR_TRY(interaction::writeMeasurements(options.outDir / "measurements.json",
+                                            (*session)->tools().measurements()));
     summary.frames = *frames;
     summary.firstFrameMs = (*session)->firstFrameMs();
     summary.machineDependent = (*session)->budgetMode() == BudgetMode::Dynamic;

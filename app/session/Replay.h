@@ -36,7 +36,8 @@ struct ReplaySummary {
 };
 
 /** The files of one replay in DIR: frames.csv (frame, t_ns, cpu_ms, gpu_ms, points, budget,
- *  nodes, target_ms, missed, then gpu_ms_<pass> for each of the renderer's passes), poses.csv
+ *  nodes, target_ms, missed, then gpu_ms_<pass> for each of the renderer's passes, then with
+ *  accuracy holes, psnr_db and ssim of the left eye: FrameResult::accuracy), poses.csv
  *  (head, rig and controllers in world coordinates, full double precision) and the images.
  *  CSV files are written as AtomicFile (FILE.partial, renamed by commit()), so an interrupted
  *  replay leaves no CSV that looks complete. */
@@ -45,7 +46,8 @@ class ReplayFiles {
     /** Creates DIR/frames (when images are written) and the CSV files' temporaries. Other on I/O
      *  failure. */
     static Result<std::unique_ptr<ReplayFiles>> create(const ReplayOptions& options,
-                                                       std::vector<std::string> passNames = {});
+                                                       std::vector<std::string> passNames = {},
+                                                       bool accuracy = false);
     ~ReplayFiles();
     ReplayFiles(const ReplayFiles&) = delete;
     ReplayFiles& operator=(const ReplayFiles&) = delete;
@@ -63,6 +65,7 @@ class ReplayFiles {
 
     ReplayOptions mOptions;
     std::vector<std::string> mPassNames;
+    bool mAccuracy = false;
     std::unique_ptr<Files> mFiles;
 };
 

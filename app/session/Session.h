@@ -2,12 +2,15 @@
 // One session, one frame step: headset input -> rig -> views -> selection and streaming -> draw.
 // Replay, view, demo and profile all drive it through Session::run.
 
+#include "app/session/ReferenceView.h"
 #include "app/session/Scene.h"
 #include "app/session/SessionClouds.h"
+#include "app/session/SessionPick.h"
 #include "core/Math.h"
 #include "core/Result.h"
 #include "core/Rig.h"
 #include "hmd/Hmd.h"
+#include "interaction/Tools.h"
 #include "render/BudgetController.h"
 #include "render/StereoRenderer.h"
 #include "render/StoreClouds.h"
@@ -62,6 +65,9 @@ struct FrameResult {
     /** Wall time from the start of the step to the end of the submit, ms (Session::run sets
      *  it; profiling only). */
     double cpuMs = 0.0;
+    /** The left eye against its reference rendering (render.accuracy in a replay), measured
+     *  after the frame's own times were taken; nullopt otherwise. */
+    std::optional<render::Accuracy> accuracy;
 };
 
 /** A scene open on a headset: its clouds, renderer, locomotion and rig. Needs the GL context
@@ -87,11 +93,20 @@ class Session {
      *  Returns the frames run; the first error of a step, a submit or the sink ends it. */
     Result<std::int64_t> run(const FrameSink& sink = {});
 
+    /** Replaces the post effects from the next step on (a menu, desk keys or a trace toggling
+     *  them): the renderer rebuilds its chain. BadInput for a list render::validate rejects,
+     *  which changes nothing. */
+    Status setEffects(std::vector<render::EffectSettings> effects);
+
     const Scene& scene() const { return mScene; }
     hmd::Hmd& hmd() { return mHmd; }
     render::StereoRenderer& renderer() { return *mRenderer; }
     const SessionClouds& clouds() const { return mClouds; }
     const Rig& rig() const { return mRig; }
+    /** The tools (interaction.*), stepped after locomotion each frame; their measurements. */
+    const interaction::Tools& tools() const { return *mTools; }
+    /** Wall time of the frame's last pick, ms (0 before any). */
+    double pickMs() const { return mPicker ? mPicker->lastMs() : 0.0; }
     /** Wall time from create() starting to open the clouds to the end of the first step's draw,
      *  ms (stores: only the nodes that frame selects are read); 0 before the first step. */
     double firstFrameMs() const { return mFirstFrameMs; }
@@ -106,6 +121,10 @@ class Session {
     hmd::Hmd& mHmd;
     std::unique_ptr<render::StereoRenderer> mRenderer;
     SessionClouds mClouds;
+    /** render.accuracy in a replay; created after mRenderer and destroyed before it. */
+    std::unique_ptr<ReferenceView> mReference;
+    std::unique_ptr<SessionPicker> mPicker;  ///< over mRenderer and mClouds
+    std::unique_ptr<interaction::Tools> mTools;
     Rig mRig;
     BudgetMode mBudgetMode = BudgetMode::Fixed;
     double mTargetMs = 0.0;

@@ -1,0 +1,54 @@
+#pragma once
+// The reference rendering of render.accuracy: the left eye drawn again from every point of the
+// full-resolution clouds, with splats large enough to close the surface, and the frame measured
+// against it (holes, PSNR, SSIM: render/ImageMetrics.h).
+
+#include "app/session/Scene.h"
+#include "app/session/SessionClouds.h"
+#include "core/Math.h"
+#include "core/Result.h"
+#include "render/ImageMetrics.h"
+#include "render/StereoRenderer.h"
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+namespace pcvr::session {
+
+/** What the reference draws: round splats of kSplatScale times the point spacing (adaptive:
+ *  per node for stores), at least 1 and at most 64 pixels, the scene's colours, background and
+ *  hidden-area mask, no MSAA and no effects. */
+render::RenderSettings referenceSettings(const render::RenderSettings& scene);
+
+/** A second renderer over the scene's clouds: plain files whole, stores refined to their leaves
+ *  within kMaxPoints. Needs the session's GL context current; destroy it before that context. */
+class ReferenceView {
+  public:
+    static constexpr double kSplatScale = 2.0;
+    /** Store points one reference frame may draw (a store larger than this is drawn to the
+     *  detail that fits, with a warning). */
+    static constexpr std::uint64_t kMaxPoints = 40'000'000;
+
+    /** Loads the scene's clouds a second time for the reference; leftHiddenArea is the left
+     *  eye's mask (empty: none). Errors are the clouds' and the renderer's. */
+    static Result<std::unique_ptr<ReferenceView>> create(const Scene& scene,
+                                                         std::vector<glm::vec2> leftHiddenArea);
+    ~ReferenceView();
+    ReferenceView(const ReferenceView&) = delete;
+    ReferenceView& operator=(const ReferenceView&) = delete;
+
+    /** Draws the reference of view and measures eye viewIndex of frame (drawn from the same
+     *  view) against it. Errors are the stores' (a damaged node). */
+    Result<render::Accuracy> measure(const View& view, const render::StereoRenderer& frame,
+                                     int viewIndex = 0);
+    const render::StereoRenderer& renderer() const { return *mRenderer; }
+
+  private:
+    ReferenceView() = default;
+
+    std::unique_ptr<render::StereoRenderer> mRenderer;
+    SessionClouds mClouds;
+};
+
+}  // namespace pcvr::session
