@@ -1,0 +1,52 @@
+// The scene's "interaction" block.
+
+#include "interaction/Config.h"
+
+#include <gtest/gtest.h>
+
+namespace pcvr::interaction {
+namespace {
+
+TEST(InteractionConfig, ParsesEveryKeyAndDefaultsTheHandToTheOtherOne) {
+    auto c = parseConfig(nlohmann::json::parse(R"({"tool": "tape", "measure_mode": "area",
+        "triangulation": "bowyer_watson"})"),
+                         "s.json");
+    ASSERT_TRUE(c.ok()) << c.error().message();
+    EXPECT_EQ(c->tool, Tool::Tape);
+    EXPECT_EQ(c->measureMode, MeasureMode::Area);
+    EXPECT_EQ(c->triangulation, Triangulation::BowyerWatson);
+    EXPECT_FALSE(c->hand);
+    EXPECT_EQ(toolSettings(*c, hmd::kRightHand).hand, hmd::kLeftHand);
+    EXPECT_EQ(toolSettings(*c, hmd::kLeftHand).hand, hmd::kRightHand);
+    auto r = parseConfig(nlohmann::json::parse(R"({"hand": "right"})"), "s.json");
+    ASSERT_TRUE(r.ok());
+    EXPECT_EQ(toolSettings(*r, hmd::kRightHand).hand, hmd::kRightHand);
+    // Defaults.
+    auto d = parseConfig(nlohmann::json::object(), "s.json");
+    ASSERT_TRUE(d.ok());
+    EXPECT_EQ(d->tool, Tool::Measure);
+    EXPECT_EQ(d->measureMode, MeasureMode::Distance);
+    EXPECT_EQ(d->triangulation, Triangulation::AdvancingFront);
+}
+
+TEST(InteractionConfig, BadValuesNameTheirKey) {
+    const std::pair<const char*, const char*> cases[] = {
+        {R"({"tool": "ruler"})",
+         "s.json: interaction.tool: must be one of none, measure, tape, transform"},
+        {R"({"measure_mode": 3})", "s.json: interaction.measure_mode: must be a string"},
+        {R"({"triangulation": "ear"})",
+         "s.json: interaction.triangulation: must be bowyer_watson or advancing_front"},
+        {R"({"hand": "both"})", "s.json: interaction.hand: must be left or right"},
+        {R"({"tol": "tape"})",
+         "s.json: interaction.tol: unknown key (known: tool, measure_mode, triangulation, hand)"},
+        {R"([1])", "s.json: interaction: must be an object"},
+    };
+    for (const auto& [doc, message] : cases) {
+        auto c = parseConfig(nlohmann::json::parse(doc), "s.json");
+        ASSERT_FALSE(c.ok()) << doc;
+        EXPECT_EQ(c.error().message(), message);
+    }
+}
+
+}  // namespace
+}  // namespace pcvr::interaction

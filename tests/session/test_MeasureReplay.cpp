@@ -1,0 +1,71 @@
+// The bundled measurement session (scenes/traces/measure_session.json in scenes/measure_room.json)
+// replayed headlessly: the same measurements.json every time, with the values its description
+// states.
+
+#include "app/session/Replay.h"
+#include "app/session/Scene.h"
+#include "hmd/Profiles.h"
+#include "hmd/SimulatedHmd.h"
+#include "hmd/Trace.h"
+#include "tests/support/TestData.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <sstream>
+
+namespace pcvr::session {
+namespace {
+
+std::string replayMeasurements(const std::string& name) {
+    auto scene = loadScene(pcvr::test::sourcePath("scenes/measure_room.json"));
+    EXPECT_TRUE(scene.ok()) << (scene.ok() ? "" : scene.error().message());
+    if (!scene.ok()) return {};
+    auto trace = hmd::loadTrace(pcvr::test::sourcePath("scenes/traces/measure_session.json"));
+    EXPECT_TRUE(trace.ok()) << (trace.ok() ? "" : trace.error().message());
+    if (!trace.ok()) return {};
+    auto profile = hmd::profileByName(scene->hmdProfile);
+    EXPECT_TRUE(profile.ok());
+    hmd::SimulatedHmd hmd(*profile, *trace);
+    ReplayOptions options;
+    options.outDir = pcvr::test::scratchDir(name);
+    options.writeImages = false;
+    auto summary = runReplay(*scene, hmd, options);
+    EXPECT_TRUE(summary.ok()) << (summary.ok() ? "" : summary.error().message());
+    std::ifstream in(options.outDir / "measurements.json");
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+}
+
+TEST(MeasureReplay, TheBundledSessionMeasuresWhatItsDescriptionSays) {
+    const std::string first = replayMeasurements("measure_replay_a");
+    const std::string second = replayMeasurements("measure_replay_b");
+    ASSERT_FALSE(first.empty());
+    EXPECT_EQ(first, second);  // byte for byte
+
+    const nlohmann::json doc = nlohmann::json::parse(first);
+    const auto& ms = doc["measurements"];
+    ASSERT_EQ(ms.size(), 3u) << first;
+    // Distance: floor spots (-1, 0, -1.5) and (1, 0, -1.5) in tracking space, 2 m apart.
+    EXPECT_EQ(ms[0]["kind"], "distance");
+    EXPECT_NEAR(ms[0]["length_m"].get<double>(), 2.0, 1e-3);
+    ASSERT_EQ(ms[0]["points"].size(), 2u);
+    EXPECT_NEAR(ms[0]["points"][0][0].get<double>(), 5e6 - 1.0, 1e-3);
+    EXPECT_NEAR(ms[0]["points"][0][1].get<double>(), 5e6 + 1.5, 1e-3);
+    EXPECT_NEAR(ms[0]["points"][0][2].get<double>(), 100.0, 1e-3);
+    // Area: a 1 m square on the wall (y = 5e6 + 4), a vertical plane.
+    EXPECT_EQ(ms[1]["kind"], "area");
+    EXPECT_NEAR(ms[1]["area_m2"].get<double>(), 1.0, 1e-3);
+    ASSERT_EQ(ms[1]["edges_m"].size(), 4u);
+    for (const auto& e : ms[1]["edges_m"]) EXPECT_NEAR(e.get<double>(), 1.0, 1e-3);
+    EXPECT_EQ(ms[1]["points"].size(), 4u);  // the sky pick missed, the deleted distance is gone
+    for (const auto& p : ms[1]["points"]) EXPECT_NEAR(p[1].get<double>(), 5e6 + 4.0, 1e-3);
+    // Tape: hands 0.6 m apart.
+    EXPECT_EQ(ms[2]["kind"], "tape");
+    EXPECT_NEAR(ms[2]["length_m"].get<double>(), 0.6, 1e-6);
+}
+
+}  // namespace
+}  // namespace pcvr::session
