@@ -246,9 +246,9 @@ Result<Scene> parseScene(const json& doc, const std::string& file,
     if (!doc.contains("version") || !doc["version"].is_number_integer() ||
         doc["version"].get<int>() != Scene::kVersion)
         return badInput(file, "version", "must be " + std::to_string(Scene::kVersion));
-    PCVR_TRY(knownKeys(
-        doc, file, "",
-        {"format", "version", "clouds", "start", "hmd", "render", "locomotion", "budget"}));
+    PCVR_TRY(knownKeys(doc, file, "",
+                       {"format", "version", "clouds", "start", "hmd", "render", "locomotion",
+                        "budget", "interaction"}));
     Scene scene;
     scene.file = file;
     if (!doc.contains("clouds") || !doc["clouds"].is_array() || doc["clouds"].empty())
@@ -327,6 +327,11 @@ Result<Scene> parseScene(const json& doc, const std::string& file,
         auto loco = locomotion::parseConfig(doc["locomotion"], file);
         if (!loco) return loco.error();
         scene.locomotion = *loco;
+    }
+    if (doc.contains("interaction")) {
+        auto tools = interaction::parseConfig(doc["interaction"], file);
+        if (!tools) return tools.error();
+        scene.interaction = *tools;
     }
     return scene;
 }

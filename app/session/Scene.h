@@ -4,6 +4,7 @@
 #include "cloud/scan/SyntheticScan.h"
 #include "core/Result.h"
 #include "core/Rig.h"
+#include "interaction/Config.h"
 #include "locomotion/Config.h"
 #include "render/BudgetController.h"
 #include "render/RenderSettings.h"
@@ -45,7 +46,8 @@ struct Scene {
      *  syncGpuTimes is the session's to set. */
     render::RenderSettings render;
     render::NodeOrder nodeOrder = render::NodeOrder::FrontToBack;
-    locomotion::Config locomotion;  ///< technique and settings; default: real walking
+    locomotion::Config locomotion;    ///< technique and settings; default: real walking
+    interaction::Config interaction;  ///< the tools (interaction.*): default measure, distance
     /** Points drawn per frame from all the scene's stores together (both eyes see the same
      *  selection); plain files are drawn whole and not counted. With a dynamic budget, the
      *  first frame's. */

@@ -96,6 +96,9 @@ Result<std::unique_ptr<Session>> Session::create(const Scene& scene, hmd::Hmd& h
                                       *s->mRenderer, streaming);
     if (!clouds) return clouds.error();
     s->mClouds = std::move(clouds).value();
+    s->mPicker = std::make_unique<SessionPicker>(*s->mRenderer, s->mClouds);
+    s->mTools = std::make_unique<interaction::Tools>(interaction::toolSettings(
+        scene.interaction, options.locomotion.value_or(scene.locomotion).settings.rayHand));
     if (s->mBudgetMode == BudgetMode::Dynamic && s->mClouds.stores) {
         render::BudgetSettings budget = scene.budget;
         budget.targetMs = s->mTargetMs;
@@ -114,6 +117,7 @@ Session::~Session() = default;
 Result<FrameResult> Session::step(const hmd::FrameInput& input) {
     const auto stepStart = std::chrono::steady_clock::now();
     mClouds.locomotion->update(input, mRig);
+    mTools->update(input, mRig, mPicker.get());
     FrameResult r;
     r.frameIndex = input.frameIndex;
     r.displayTimeNs = input.displayTimeNs;
