@@ -18,7 +18,22 @@ render::RenderSettings referenceSettings(const render::RenderSettings& scene) {
     s.background = scene.background;
     s.hiddenArea = scene.hiddenArea;
     s.syncGpuTimes = true;
+    s.effects = referenceEffects(scene.effects);
     return s;
+}
+
+std::vector<render::EffectSettings> referenceEffects(
+    const std::vector<render::EffectSettings>& effects) {
+    std::vector<render::EffectSettings> shading;
+    for (const render::EffectSettings& e : effects)
+        if (e.kind == render::EffectKind::Edl || e.kind == render::EffectKind::Ssao ||
+            e.kind == render::EffectKind::Edges)
+            shading.push_back(e);
+    return shading;
+}
+
+Status ReferenceView::setEffects(const std::vector<render::EffectSettings>& effects) {
+    return mRenderer->setEffects(referenceEffects(effects));
 }
 
 ReferenceView::~ReferenceView() = default;

@@ -18,8 +18,13 @@ namespace pcvr::session {
 
 /** What the reference draws: round splats of kSplatScale times the point spacing (adaptive:
  *  per node for stores), at least 1 and at most 64 pixels, the scene's colours, background and
- *  hidden-area mask, no MSAA and no effects. */
+ *  hidden-area mask, no MSAA, and of the scene's effects those that shade (edl, ssao, edges):
+ *  the figures then say how far the frame is from the ideal image of the same look, while the
+ *  effects that repair (fill, blur) are measured by how much closer they bring it. */
 render::RenderSettings referenceSettings(const render::RenderSettings& scene);
+/** The effects of list that the reference applies too: edl, ssao and edges, in order. */
+std::vector<render::EffectSettings> referenceEffects(
+    const std::vector<render::EffectSettings>& effects);
 
 /** A second renderer over the scene's clouds: plain files whole, stores refined to their leaves
  *  within kMaxPoints. Needs the session's GL context current; destroy it before that context. */
@@ -42,6 +47,8 @@ class ReferenceView {
      *  view) against it. Errors are the stores' (a damaged node). */
     Result<render::Accuracy> measure(const View& view, const render::StereoRenderer& frame,
                                      int viewIndex = 0);
+    /** Follows the frame's effects (Session::setEffects): referenceEffects(effects). */
+    Status setEffects(const std::vector<render::EffectSettings>& effects);
     const render::StereoRenderer& renderer() const { return *mRenderer; }
 
   private:

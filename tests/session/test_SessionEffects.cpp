@@ -204,12 +204,16 @@ std::vector<double> column(const std::string& csv, const std::string& name) {
     return values;
 }
 
-// The reference scores perfectly against itself; 1-pixel points leave holes that filling
-// closes most of, and both show in frames.csv.
+// The reference scores perfectly against itself (shading effects are applied to both); 1-pixel
+// points leave holes that filling closes most of, and both show in frames.csv.
 TEST_F(SessionEffects, AccuracyAgainstTheReferenceRendering) {
     Scene same = autzenScene();
     same.accuracy = true;
+    render::EffectSettings edl;
+    edl.kind = EffectKind::Edl;
+    same.render.effects = {edl};
     same.render = referenceSettings(same.render);
+    EXPECT_EQ(same.render.effects.size(), 1u);
     const auto [sameResults, sameCsv] = replay(same, 2, "accuracy_same");
     ASSERT_EQ(sameResults.size(), 2u);
     for (const FrameResult& r : sameResults) {
