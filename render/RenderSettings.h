@@ -66,8 +66,31 @@ enum class NodeOrder {
     Unordered,    ///< the selection's priority order, ignoring distance
 };
 
+/** How positions reach the GPU. */
+enum class Coordinates {
+    CameraRelative,  ///< pcvr's: (origin - eye) formed in double, only the small result cast
+    /** What a naive renderer does, for measuring what the above buys (profiling): every point's
+     *  world position and the world-to-clip matrix in float (GL_POINTS only). */
+    WorldFloat,
+};
+
+/** How the points of a frame are drawn (docs/scene.md, render.method). */
+enum class RenderMethod {
+    Points,   ///< the hardware point pipeline: GL_POINTS with the depth test
+    Compute,  ///< the compute rasterizer: atomic depth per pixel, then a resolve (no MSAA)
+    Auto,     ///< StereoRenderer::create picks one for the device (resolveMethod) and logs it
+};
+
+/** What the compute rasterizer writes where several points meet. */
+enum class ComputeQuality {
+    Basic,  ///< the nearest point's colour
+    High,   ///< the mean colour of the points within 1% of the nearest one's distance
+};
+
 /** Renderer-wide settings. */
 struct RenderSettings {
+    RenderMethod method = RenderMethod::Points;
+    ComputeQuality computeQuality = ComputeQuality::Basic;  ///< Compute only
     Primitive primitive = Primitive::Square;
     PointSize pointSize;
     ColorSettings color;
@@ -82,6 +105,10 @@ struct RenderSettings {
     /** Post effects in the order they run, after the points (and any resolve); none: no post
      *  pass, no post target. */
     std::vector<EffectSettings> effects;
+    Coordinates coordinates = Coordinates::CameraRelative;
+    /** Added to every drawn position and every eye, metres: the same view of a scene moved far
+     *  from the origin (profiling numerical accuracy at 1e7 m). */
+    glm::dvec3 worldShift{0.0};
     /** When true, render() waits for this frame's GPU timer results (replay, benchmarks); when
      *  false it reports the newest frame whose results have arrived, without stalling. */
     bool syncGpuTimes = false;
@@ -105,10 +132,14 @@ std::string_view nameOf(SizeMode m);
 std::string_view nameOf(ColorMode m);
 std::string_view nameOf(StereoMode m);
 std::string_view nameOf(NodeOrder o);
+std::string_view nameOf(RenderMethod m);
+std::string_view nameOf(ComputeQuality q);
 bool parse(std::string_view name, Primitive& out);
 bool parse(std::string_view name, SizeMode& out);
 bool parse(std::string_view name, ColorMode& out);
 bool parse(std::string_view name, StereoMode& out);
 bool parse(std::string_view name, NodeOrder& out);
+bool parse(std::string_view name, RenderMethod& out);
+bool parse(std::string_view name, ComputeQuality& out);
 
 }  // namespace pcvr::render

@@ -18,6 +18,12 @@ layout(location = 4) uniform float uPixelsPerTan[2];
 layout(location = 7) uniform float uHalfEyeWidthPx;
 /** 1: both eyes in one instanced draw into a double-wide target; 0: one view per draw. */
 layout(location = 8) uniform int uSinglePass;
+#ifdef WORLD_FLOAT
+/** The naive pipeline that RenderSettings::Coordinates::WorldFloat measures: the draw's origin
+ *  and the world-to-clip matrices in float, each point's world position formed in float. */
+layout(location = 9) uniform vec3 uOriginWorld;
+layout(location = 10) uniform mat4 uWorldToClip[2];
+#endif
 
 layout(location = 0) out vec4 vColor;
 /** Distance of the point along the view axis, metres (clip w). */
@@ -33,7 +39,12 @@ out gl_PerVertex {
 
 void main() {
     const int eye = uSinglePass != 0 ? gl_InstanceID : 0;
+#ifdef WORLD_FLOAT
+    const vec3 world = uOriginWorld + inOffset;
+    vec4 clip = uWorldToClip[eye] * vec4(world, 1.0);
+#else
     vec4 clip = uModelViewProjection[eye] * vec4(inOffset, 1.0);
+#endif
     const float w = max(clip.w, 1e-6);
     float size = uSizePx.x;
     if (uSizeM > 0.0) size = clamp(uSizeM * uPixelsPerTan[eye] / w, uSizePx.y, uSizePx.z);

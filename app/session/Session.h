@@ -68,6 +68,8 @@ struct FrameResult {
     /** The left eye against its reference rendering (render.accuracy in a replay), measured
      *  after the frame's own times were taken; nullopt otherwise. */
     std::optional<render::Accuracy> accuracy;
+    /** Wall time the reference rendering and the comparison took, ms; not part of cpuMs. */
+    double accuracyMs = 0.0;
 };
 
 /** A scene open on a headset: its clouds, renderer, locomotion and rig. Needs the GL context

@@ -15,6 +15,15 @@ void setViewport(const DrawTarget& d) {
     glViewport(d.x, d.y, d.width, d.height);
 }
 
+/** The world-to-clip matrix as a float pipeline has it: view (with the eye's world position
+ *  in its translation) and projection each in float, multiplied in float. */
+glm::mat4 worldToClipFloat(const View& view) {
+    const glm::dquat toEye = glm::normalize(glm::conjugate(view.eyeInWorld.orientation));
+    glm::dmat4 worldToEye = glm::mat4_cast(toEye);
+    worldToEye[3] = glm::dvec4(toEye * -view.eyeInWorld.position, 1.0);
+    return glm::mat4(reverseZProjection(view.fov, view.nearM)) * glm::mat4(worldToEye);
+}
+
 /** Pixels per unit of view-space tangent, vertically. */
 float pixelsPerTan(const View& view) {
     const double h = view.fov.up - view.fov.down;
@@ -89,6 +98,7 @@ Status PointPass::setup() {
     gl::ShaderDefines defines;
     if (mSettings.primitive == Primitive::Round) defines.push_back({"ROUND", "1"});
     if (mSettings.primitive == Primitive::Paraboloid) defines.push_back({"PARABOLOID", "1"});
+    if (mSettings.coordinates == Coordinates::WorldFloat) defines.push_back({"WORLD_FLOAT", "1"});
     Result<gl::Program> program = gl::Program::fromEmbedded(
         {{GL_VERTEX_SHADER, "points.vert"}, {GL_FRAGMENT_SHADER, "points.frag"}}, defines);
     if (!program) return program.error();
@@ -116,6 +126,10 @@ void PointPass::execute(FrameContext& frame) {
     constexpr GLint kNearLocation = 6;
     constexpr GLint kHalfEyeWidthLocation = 7;
     constexpr GLint kSinglePassLocation = 8;
+    constexpr GLint kOriginWorldLocation = 9;
+    constexpr GLint kWorldToClipLocation = 10;  // two
+    const bool worldFloat = mSettings.coordinates == Coordinates::WorldFloat;
+    const glm::dvec3 shift = mSettings.worldShift;
     const GLuint program = mProgram.id();
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_GREATER);
@@ -148,14 +162,31 @@ void PointPass::execute(FrameContext& frame) {
         glProgramUniform1fv(program, kPixelsPerTanLocation, 2, perTan);
         glProgramUniform1f(program, kNearLocation, static_cast<float>(frame.views[first].nearM));
         glProgramUniform1f(program, kHalfEyeWidthLocation, 0.5f * static_cast<float>(d.width));
-        const auto setOrigin = [&](const glm::dvec3& origin, double spacingM) {
-            // The origin is subtracted from each eye in double, so nodes of a store at 1e7 m
-            // draw as steadily as clouds near the origin.
-            glm::mat4 mvp[2];
-            for (std::size_t e = 0; e < count; ++e)
-                mvp[e] = cameraRelativeMvp(frame.views[first + e], origin);
-            glProgramUniformMatrix4fv(program, kMvpLocation, static_cast<GLsizei>(count), GL_FALSE,
-                                      glm::value_ptr(mvp[0]));
+        View shifted[2];
+        for (std::size_t e = 0; e < count; ++e) {
+            shifted[e] = frame.views[first + e];
+            shifted[e].eyeInWorld.position += shift;
+        }
+        if (worldFloat) {
+            glm::mat4 worldToClip[2];
+            for (std::size_t e = 0; e < count; ++e) worldToClip[e] = worldToClipFloat(shifted[e]);
+            glProgramUniformMatrix4fv(program, kWorldToClipLocation, static_cast<GLsizei>(count),
+                                      GL_FALSE, glm::value_ptr(worldToClip[0]));
+        }
+        const auto setOrigin = [&](const glm::dvec3& unshifted, double spacingM) {
+            const glm::dvec3 origin = unshifted + shift;
+            if (worldFloat) {
+                glProgramUniform3f(program, kOriginWorldLocation, static_cast<float>(origin.x),
+                                   static_cast<float>(origin.y), static_cast<float>(origin.z));
+            } else {
+                // The origin is subtracted from each eye in double, so nodes of a store at 1e7 m
+                // draw as steadily as clouds near the origin.
+                glm::mat4 mvp[2];
+                for (std::size_t e = 0; e < count; ++e)
+                    mvp[e] = cameraRelativeMvp(shifted[e], origin);
+                glProgramUniformMatrix4fv(program, kMvpLocation, static_cast<GLsizei>(count),
+                                          GL_FALSE, glm::value_ptr(mvp[0]));
+            }
             glProgramUniform1f(program, kSizeMLocation, sizeM(spacingM));
         };
         for (const GpuCloud* cloud : frame.clouds) {
