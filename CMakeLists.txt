@@ -28,6 +28,8 @@ pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
 pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
 pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
+# Overlay labels: glyphs rasterised as signed distance fields (libfreetype-dev).
+pkg_check_modules(FREETYPE REQUIRED IMPORTED_TARGET freetype2)
 # OpenXR is required unless turned off on purpose: a missing package must not compile the
 # headset backend (and its tests) out without a word.
 option(PCVR_WITH_OPENXR "Build the OpenXR headset backend (needs libopenxr-dev)" ON)
@@ -69,7 +71,7 @@ if(OPENXR_FOUND)
   target_compile_definitions(pcvr_hmd PUBLIC PCVR_HAVE_OPENXR=1)
 endif()
 pcvr_library(render pcvr::core pcvr::render_gl pcvr::cloud_store pcvr_shaders PkgConfig::EPOXY
-             PkgConfig::EGL PkgConfig::GLFW PkgConfig::OIIO)
+             PkgConfig::EGL PkgConfig::GLFW PkgConfig::OIIO PkgConfig::FREETYPE)
 pcvr_library(locomotion pcvr::core pcvr::hmd)
 # The tools (measure, tape, gesture transform): pure logic; picks through interaction/Picker.h.
 pcvr_library(interaction pcvr::core pcvr::hmd)

@@ -1,0 +1,230 @@
+#include "render/Overlay.h"
+
+#include "core/Log.h"
+#include "render/detail/SdfFont.h"
+
+#include <glm/gtc/type_ptr.hpp>
+
+#include <optional>
+
+namespace pcvr::render {
+
+namespace {
+
+struct Vertex {
+    glm::vec3 position;  ///< eye-relative, in the eye's frame
+    glm::vec4 color;
+    glm::vec2 uv;
+};
+
+constexpr GLint kProjectionLocation = 0;
+constexpr GLint kModeLocation = 1;
+constexpr GLint kVignetteLocation = 2;
+
+}  // namespace
+
+struct OverlayRenderer::Impl {
+    gl::Program program;
+    gl::VertexArray vertexArray;
+    gl::Buffer buffer;
+    std::size_t capacity = 0;  ///< vertices buffer holds
+    gl::Framebuffer framebuffer;
+    std::optional<detail::SdfFont> font;
+    gl::Texture atlas;
+    bool fontFailed = false;
+    GpuTimer timer;
+    std::vector<PassTime> times;
+
+    void upload(const std::vector<Vertex>& vertices) {
+        if (vertices.size() > capacity) {
+            capacity = std::max<std::size_t>(vertices.size(), 2 * capacity);
+            buffer = gl::Buffer::create(capacity * sizeof(Vertex), nullptr, GL_DYNAMIC_STORAGE_BIT);
+            vertexArray.bindBuffer(0, buffer, 0, sizeof(Vertex));
+            vertexArray.attribute(0, 0, 3, GL_FLOAT, false, offsetof(Vertex, position));
+            vertexArray.attribute(1, 0, 4, GL_FLOAT, false, offsetof(Vertex, color));
+            vertexArray.attribute(2, 0, 2, GL_FLOAT, false, offsetof(Vertex, uv));
+        }
+        if (!vertices.empty()) buffer.update(0, vertices.size() * sizeof(Vertex), vertices.data());
+    }
+
+    bool loadFont() {
+        if (font) return true;
+        if (fontFailed) return false;
+        auto f = detail::loadSdfFont(detail::defaultFontPath());
+        if (!f) {
+            logWarn("labels are not drawn: " + f.error().message());
+            fontFailed = true;
+            return false;
+        }
+        font = std::move(f).value();
+        atlas = gl::Texture::create2D(GL_R8, font->width, font->height);
+        glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+        glTextureSubImage2D(atlas.id(), 0, 0, 0, font->width, font->height, GL_RED,
+                            GL_UNSIGNED_BYTE, font->atlas.data());
+        glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+        glTextureParameteri(atlas.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+        glTextureParameteri(atlas.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        return true;
+    }
+};
+
+OverlayRenderer::OverlayRenderer() : mImpl(std::make_unique<Impl>()) {}
+OverlayRenderer::~OverlayRenderer() = default;
+
+Result<std::unique_ptr<OverlayRenderer>> OverlayRenderer::create() {
+    std::unique_ptr<OverlayRenderer> r(new OverlayRenderer());
+    auto program = gl::Program::fromEmbedded(
+        {{GL_VERTEX_SHADER, "overlay.vert"}, {GL_FRAGMENT_SHADER, "overlay.frag"}});
+    if (!program) return program.error();
+    r->mImpl->program = std::move(program).value();
+    r->mImpl->vertexArray = gl::VertexArray::create();
+    r->mImpl->framebuffer = gl::Framebuffer::create();
+    return r;
+}
+
+bool OverlayRenderer::hasFont() const {
+    return mImpl->font.has_value();
+}
+
+std::vector<PassTime> OverlayRenderer::lastTimes() const {
+    return mImpl->times;
+}
+
+void OverlayRenderer::draw(std::span<const View> views, const StereoRenderer& renderer,
+                           const OverlayScene& scene) {
+    Impl& m = *mImpl;
+    const bool labels = !scene.labels.empty() && m.loadFont();
+    const bool geometry = !scene.lines.empty() || !scene.triangles.empty();
+    const bool vignette = scene.vignette > 0.0;
+    if (!labels && !geometry && !vignette) return;
+
+    // Per view: the geometry relative to the eye, in the eye's frame (formed in double), then
+    // the labels' glyph quads facing that eye, then the vignette's triangle.
+    struct Ranges {
+        GLint geometryFirst = 0, geometryCount = 0, labelFirst = 0, labelCount = 0,
+              vignetteFirst = 0;
+    };
+    std::vector<Vertex> vertices;
+    std::vector<Ranges> ranges(views.size());
+    for (std::size_t v = 0; v < views.size(); ++v) {
+        const View& view = views[v];
+        const glm::dvec3 eye = view.eyeInWorld.position;
+        const glm::dquat toEye = glm::conjugate(view.eyeInWorld.orientation);
+        const auto local = [&](const glm::dvec3& p) { return glm::vec3(toEye * (p - eye)); };
+        const auto push = [&](const glm::dvec3& p, const glm::vec4& c, glm::vec2 uv = {}) {
+            vertices.push_back({local(p), c, uv});
+        };
+        Ranges& r = ranges[v];
+        r.geometryFirst = static_cast<GLint>(vertices.size());
+        for (const OverlayScene::Triangle& t : scene.triangles)
+            for (const glm::dvec3& p : t.p) push(p, t.color);
+        for (const OverlayScene::Line& l : scene.lines) {
+            const glm::dvec3 mid = (l.a + l.b) * 0.5;
+            const glm::dvec3 side = glm::cross(l.b - l.a, mid - eye);
+            const double len = glm::length(side);
+            if (!(len > 0.0)) continue;
+            const glm::dvec3 s = side / len * (0.5 * scene.lineWidthPerM * glm::length(mid - eye));
+            push(l.a - s, l.color);
+            push(l.b - s, l.color);
+            push(l.b + s, l.color);
+            push(l.a - s, l.color);
+            push(l.b + s, l.color);
+            push(l.a + s, l.color);
+        }
+        r.geometryCount = static_cast<GLint>(vertices.size()) - r.geometryFirst;
+        r.labelFirst = static_cast<GLint>(vertices.size());
+        if (labels) {
+            const detail::SdfFont& f = *m.font;
+            const glm::dvec3 right = view.eyeInWorld.orientation * glm::dvec3(1, 0, 0);
+            const glm::dvec3 up = view.eyeInWorld.orientation * glm::dvec3(0, 1, 0);
+            const glm::vec2 texel(1.0f / f.width, 1.0f / f.height);
+            for (const OverlayScene::Label& l : scene.labels) {
+                const double s = l.heightM / f.pixelSize;  // metres per font pixel
+                glm::dvec3 pen = l.anchor - right * (0.5 * f.advance(l.text) * s);
+                for (char c : l.text) {
+                    const detail::SdfFont::Glyph& g = f.glyph(c);
+                    if (g.size.x > 0) {
+                        const glm::dvec3 tl =
+                            pen + right * (g.bearing.x * s) + up * (g.bearing.y * s);
+                        const glm::dvec3 w = right * (g.size.x * s);
+                        const glm::dvec3 h = -up * (g.size.y * s);
+                        const glm::vec2 uv0 = glm::vec2(g.atlasPos) * texel;
+                        const glm::vec2 uv1 = glm::vec2(g.atlasPos + g.size) * texel;
+                        push(tl, l.color, uv0);
+                        push(tl + h, l.color, {uv0.x, uv1.y});
+                        push(tl + h + w, l.color, uv1);
+                        push(tl, l.color, uv0);
+                        push(tl + h + w, l.color, uv1);
+                        push(tl + w, l.color, {uv1.x, uv0.y});
+                    }
+                    pen += right * (g.advance * s);
+                }
+            }
+        }
+        r.labelCount = static_cast<GLint>(vertices.size()) - r.labelFirst;
+        r.vignetteFirst = static_cast<GLint>(vertices.size());
+        for (const glm::vec2 p : {glm::vec2(-1, -1), glm::vec2(3, -1), glm::vec2(-1, 3)})
+            vertices.push_back({glm::vec3(p, 0.0f), glm::vec4(0.0f), p});
+    }
+    m.upload(vertices);
+
+    const GLuint program = m.program.id();
+    m.timer.beginFrame();
+    m.program.use();
+    m.vertexArray.bind();
+    glEnable(GL_BLEND);
+    glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+    glDepthMask(GL_FALSE);
+    glDisable(GL_CULL_FACE);
+    glProgramUniform1f(program, kVignetteLocation, static_cast<float>(scene.vignette));
+    const auto eachView = [&](const char* pass, auto&& body) {
+        m.timer.begin(pass);
+        glPushDebugGroup(GL_DEBUG_SOURCE_APPLICATION, 0, -1, pass);
+        for (std::size_t v = 0; v < views.size(); ++v) {
+            const GLuint color = renderer.colorTexture(static_cast<int>(v));
+            const GLuint depth = renderer.depthTexture(static_cast<int>(v));
+            if (color == 0 || depth == 0) continue;
+            m.framebuffer.attach(GL_COLOR_ATTACHMENT0, color);
+            m.framebuffer.attach(GL_DEPTH_ATTACHMENT, depth);
+            m.framebuffer.bind();
+            glViewport(0, 0, views[v].width, views[v].height);
+            const glm::mat4 projection = reverseZProjection(views[v].fov, views[v].nearM);
+            glProgramUniformMatrix4fv(program, kProjectionLocation, 1, GL_FALSE,
+                                      glm::value_ptr(projection));
+            body(ranges[v]);
+        }
+        glPopDebugGroup();
+        m.timer.end();
+    };
+    if (geometry) {
+        glEnable(GL_DEPTH_TEST);
+        glDepthFunc(GL_GREATER);  // reverse-Z: nearer than the points
+        glProgramUniform1i(program, kModeLocation, 0);
+        eachView("overlay", [](const Ranges& r) {
+            glDrawArrays(GL_TRIANGLES, r.geometryFirst, r.geometryCount);
+        });
+    }
+    glDisable(GL_DEPTH_TEST);
+    if (labels) {
+        glProgramUniform1i(program, kModeLocation, 1);
+        glBindTextureUnit(0, m.atlas.id());
+        eachView("labels",
+                 [](const Ranges& r) { glDrawArrays(GL_TRIANGLES, r.labelFirst, r.labelCount); });
+    }
+    if (vignette) {
+        glProgramUniform1i(program, kModeLocation, 2);
+        eachView("vignette",
+                 [](const Ranges& r) { glDrawArrays(GL_TRIANGLES, r.vignetteFirst, 3); });
+    }
+    glDisable(GL_BLEND);
+    glDepthMask(GL_TRUE);
+    glBindVertexArray(0);
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    m.framebuffer.attach(GL_COLOR_ATTACHMENT0, 0u);
+    m.framebuffer.attach(GL_DEPTH_ATTACHMENT, 0u);
+    m.timer.endFrame();
+    const auto& timed = renderer.settings().syncGpuTimes ? m.timer.waitAll() : m.timer.latest();
+    m.times = timed ? timed->passes : std::vector<PassTime>{};
+}
+
+}  // namespace pcvr::render

@@ -1,0 +1,81 @@
+#pragma once
+// Overlays drawn over each eye's finished image: controller rays, the teleport cross, tapes,
+// measurement polylines and polygons, signed-distance-field labels and the comfort vignette.
+// Fed each frame by the session from the tools' and locomotion's state, never by a headset.
+
+#include "core/Math.h"
+#include "core/Result.h"
+#include "render/GpuTimer.h"
+#include "render/StereoRenderer.h"
+
+#include <array>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace pcvr::render {
+
+/** What one frame overlays, in world coordinates (double: positions of 1e7 keep their
+ *  millimetres); colours linear RGBA, alpha blended. */
+struct OverlayScene {
+    /** A line drawn as a strip facing each eye, lineWidthPerM wide per metre from the eye. */
+    struct Line {
+        glm::dvec3 a{0.0};
+        glm::dvec3 b{0.0};
+        glm::vec4 color{1.0f};
+    };
+    struct Triangle {
+        std::array<glm::dvec3, 3> p{};
+        glm::vec4 color{1.0f, 1.0f, 1.0f, 0.35f};
+    };
+    /** Text centred above anchor, parallel to each eye's image plane, heightM tall (the font's
+     *  em), drawn over everything. Printable ASCII; other characters draw as spaces. */
+    struct Label {
+        glm::dvec3 anchor{0.0};
+        std::string text;
+        double heightM = 0.05;
+        glm::vec4 color{1.0f};
+    };
+    std::vector<Line> lines;
+    std::vector<Triangle> triangles;
+    std::vector<Label> labels;
+    double lineWidthPerM = 0.003;
+    /** Comfort vignette strength 0..1 (Locomotion::vignette()); 0: none. */
+    double vignette = 0.0;
+
+    bool empty() const {
+        return lines.empty() && triangles.empty() && labels.empty() && !(vignette > 0.0);
+    }
+};
+
+/** Draws OverlayScenes into a StereoRenderer's view targets after its render(). Passes:
+ *  "overlay" (lines and triangles, depth-tested against the points so the points hide what is
+ *  behind them), "labels" and "vignette", each run only when the scene has something for it, in
+ *  a debug group and timed under its name. The label font is loaded at the first label. Needs
+ *  the GL context current that was current at create(); must be destroyed before it. */
+class OverlayRenderer {
+  public:
+    /** Error with the info log when a shader fails. */
+    static Result<std::unique_ptr<OverlayRenderer>> create();
+    ~OverlayRenderer();
+    OverlayRenderer(const OverlayRenderer&) = delete;
+    OverlayRenderer& operator=(const OverlayRenderer&) = delete;
+
+    /** Draws scene into the targets of renderer's last render() for views (the same views).
+     *  Labels are left out (logged once) when the font cannot be loaded. */
+    void draw(std::span<const View> views, const StereoRenderer& renderer,
+              const OverlayScene& scene);
+    /** GPU times of the passes drawn: the last draw()'s when the renderer's settings ask for
+     *  synchronous times, else the newest measured. */
+    std::vector<PassTime> lastTimes() const;
+    /** Whether the label font is loaded. */
+    bool hasFont() const;
+
+  private:
+    struct Impl;
+    OverlayRenderer();
+    std::unique_ptr<Impl> mImpl;
+};
+
+}  // namespace pcvr::render
