@@ -1,5 +1,5 @@
-// pcvr replay SCENE --trace TRACE --out DIR: a headless replay of a trace through a simulated
-// headset.
+// pcvr replay SCENE|FILE... --trace TRACE --out DIR: a headless replay of a trace through a
+// simulated headset.
 
 #include "app/Commands.h"
 #include "app/session/Replay.h"
@@ -13,7 +13,10 @@ namespace pcvr::app {
 namespace {
 
 struct ReplayArgs {
-    std::string scene;
+    std::vector<std::string> inputs;
+    std::string store;
+    std::uint64_t storeAbove = 0;
+    bool storeAboveGiven = false;
     std::string trace;
     std::string out;
     std::int64_t frames = 0;
@@ -22,14 +25,15 @@ struct ReplayArgs {
 };
 
 int replay(const ReplayArgs& a) {
-    auto scene = session::loadScene(a.scene);
+    auto scene = session::openInputs(
+        a.inputs, a.store, a.storeAboveGiven ? std::optional(a.storeAbove) : std::nullopt);
     if (!scene) return reportError(scene.error());
     hmd::HmdRequest request;
     request.spec = hmd::HmdSpec{hmd::HmdKind::Simulated, a.trace};
     request.profile = scene->hmdProfile;
     request.ipdM = scene->ipdM;
     request.sceneEffects = scene->hmdEffects;
-    request.sceneFile = a.scene;
+    request.sceneFile = scene->file.string();
     request.frameLimit = a.frames;
     auto hmd = hmd::createHmd(request);
     if (!hmd) return reportError(hmd.error());
@@ -55,9 +59,13 @@ void addReplayCommand(CLI::App& app, int& exitCode) {
     auto* cmd =
         app.add_subcommand("replay", "headless replay of a trace: frames, frame times, poses");
     auto a = std::make_shared<ReplayArgs>();
-    cmd->add_option("SCENE", a->scene, "scene file (JSON)")->required();
+    cmd->add_option("SCENE", a->inputs,
+                    "a scene file (JSON), or point cloud files and LOD stores to replay with "
+                    "defaults")
+        ->required();
     cmd->add_option("--trace", a->trace, "controller trace (JSON)")->required();
     cmd->add_option("--out", a->out, "output folder")->required();
+    addStoreOptions(*cmd, a->store, a->storeAbove, a->storeAboveGiven);
     cmd->add_option("--frames", a->frames, "stop after N frames")->check(CLI::NonNegativeNumber);
     cmd->add_flag("--no-images", a->noImages, "write CSV files only");
     cmd->add_option("--image-every", a->imageEvery, "write the images of every Nth frame")

@@ -1,5 +1,5 @@
-// pcvr view SCENE [--hmd desktop|openxr|sim:TRACE] [--frames N] [--record FILE]: a live session
-// on a window, a headset, or a simulated headset (headless).
+// pcvr view SCENE|FILE... [--hmd desktop|openxr|sim:TRACE] [--frames N] [--record FILE]: a live
+// session on a window, a headset, or a simulated headset (headless).
 
 #include "app/Commands.h"
 #include "app/session/Scene.h"
@@ -16,7 +16,10 @@ namespace pcvr::app {
 namespace {
 
 struct ViewArgs {
-    std::string scene;
+    std::vector<std::string> inputs;
+    std::string store;
+    std::uint64_t storeAbove = 0;
+    bool storeAboveGiven = false;
     std::string hmd = "desktop";
     std::int64_t frames = 0;
     std::string record;
@@ -26,8 +29,10 @@ struct ViewArgs {
 };
 
 Result<int> view(const ViewArgs& a) {
-    auto scene = session::loadScene(a.scene);
+    auto scene = session::openInputs(
+        a.inputs, a.store, a.storeAboveGiven ? std::optional(a.storeAbove) : std::nullopt);
     if (!scene) return scene.error();
+    const std::string sceneName = scene->file.string();
     auto spec = hmd::parseHmdSpec(a.hmd);
     if (!spec) return spec.error();
     locomotion::Config loco = scene->locomotion;
@@ -38,13 +43,15 @@ Result<int> view(const ViewArgs& a) {
                             "unknown technique '" + a.locomotion +
                                 "' (gamepad, walking, flying, teleport, dash)");
         loco.technique = *t;
+        if (scene->locomotionBySize != session::Scene::BySize::Off)
+            scene->locomotionBySize = session::Scene::BySize::Speeds;
     }
 
     // Without a runtime there is no point in opening a window, and the message should say so.
     if (spec->kind == hmd::HmdKind::OpenXr) PCVR_TRY(hmd::probeOpenXrRuntime());
     // A window when the headset shows one (its context is the renderer's), else headless.
     auto context = hmd::needsWindow(*spec) ? render::GlContext::createWindow(
-                                                 a.windowWidth, a.windowHeight, "pcvr " + a.scene)
+                                                 a.windowWidth, a.windowHeight, "pcvr " + sceneName)
                                            : render::GlContext::createHeadless();
     if (!context) return context.error();
     logInfo("GL renderer: " + (*context)->rendererName());
@@ -54,7 +61,7 @@ Result<int> view(const ViewArgs& a) {
     request.profile = scene->hmdProfile;
     request.ipdM = scene->ipdM;
     request.sceneEffects = scene->hmdEffects;
-    request.sceneFile = a.scene;
+    request.sceneFile = sceneName;
     request.frameLimit = a.frames;
     request.window = (*context)->window();
     auto headset = hmd::createHmd(request);
@@ -101,7 +108,11 @@ void addViewCommand(CLI::App& app, int& exitCode) {
     auto* cmd = app.add_subcommand(
         "view", "live session: a desk window, an OpenXR headset, or a simulated headset");
     auto a = std::make_shared<ViewArgs>();
-    cmd->add_option("SCENE", a->scene, "scene file (JSON)")->required();
+    cmd->add_option("SCENE", a->inputs,
+                    "a scene file (JSON), or point cloud files and LOD stores to view with "
+                    "defaults")
+        ->required();
+    addStoreOptions(*cmd, a->store, a->storeAbove, a->storeAboveGiven);
     cmd->add_option("--hmd", a->hmd,
                     "desktop (window, keyboard, mouse, gamepad), openxr, or sim:TRACE")
         ->capture_default_str();

@@ -11,6 +11,21 @@ int reportError(const Error& error) {
     return error.exitCode();
 }
 
+void addStoreOptions(CLI::App& cmd, std::string& storeDir, std::uint64_t& storeAbove,
+                     bool& storeAboveGiven) {
+    cmd.add_option("--store", storeDir,
+                   "folder for the LOD stores of files too large to draw whole (default: "
+                   "$XDG_CACHE_HOME/pcvr/stores); built once, reused while the file is unchanged");
+    cmd.add_option_function<std::uint64_t>(
+           "--store-above",
+           [&storeAbove, &storeAboveGiven](const std::uint64_t& n) {
+               storeAbove = n;
+               storeAboveGiven = true;
+           },
+           "files of more points than this are built into a LOD store (default 4000000)")
+        ->check(CLI::NonNegativeNumber);
+}
+
 int run(int argc, char** argv) {
     CLI::App app{"pcvr: immersive VR viewer for massive point clouds"};
     app.require_subcommand(1);

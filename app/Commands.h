@@ -5,7 +5,9 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cstdint>
 #include <functional>
+#include <string>
 
 namespace pcvr::app {
 
@@ -14,6 +16,11 @@ int run(int argc, char** argv);
 
 /** Prints the error as "pcvr: file: where: what" on stderr and returns its exit code. */
 int reportError(const Error& error);
+
+/** --store DIR and --store-above POINTS, for the commands that open point cloud files (view,
+ *  replay): where stores of large files go, and from what size a file is built into one. */
+void addStoreOptions(CLI::App& cmd, std::string& storeDir, std::uint64_t& storeAbove,
+                     bool& storeAboveGiven);
 
 /** Each command adds a CLI11 subcommand whose callback stores its exit code in exitCode. */
 void addInfoCommand(CLI::App& app, int& exitCode);

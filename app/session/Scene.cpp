@@ -135,12 +135,104 @@ Status parsePointSize(const json& j, const std::string& file, render::PointSize&
     return Ok{};
 }
 
+/** One entry of render.effects: a name ("edl") or an object with "name" and the effect's
+ *  parameters; the ranges are render::validate()'s. */
+Result<render::EffectSettings> parseEffect(const json& j, const std::string& file,
+                                           const std::string& key) {
+    using render::EffectKind;
+    render::EffectSettings e;
+    const json name = j.is_object() && j.contains("name") ? j["name"] : j;
+    PCVR_TRY(named(
+        name, file, key + ".name",
+        {EffectKind::Fill, EffectKind::Edl, EffectKind::Ssao, EffectKind::Blur, EffectKind::Edges},
+        e.kind));
+    if (!j.is_object()) return e;
+    const auto number = [&](const char* param, double lo, double hi, auto& out) -> Status {
+        if (!j.contains(param)) return Ok{};
+        using T = std::remove_reference_t<decltype(out)>;
+        if constexpr (std::is_integral_v<T>) {
+            auto n = count(j[param], file, key + "." + param, static_cast<std::uint64_t>(lo),
+                           static_cast<std::uint64_t>(hi));
+            if (!n) return n.error();
+            out = static_cast<T>(*n);
+        } else {
+            auto v = within(j[param], file, key + "." + param, lo, hi);
+            if (!v) return v.error();
+            out = static_cast<T>(*v);
+        }
+        return Ok{};
+    };
+    switch (e.kind) {
+        case EffectKind::Fill:
+            PCVR_TRY(
+                knownKeys(j, file, key, {"name", "radius_px", "depth_threshold", "min_neighbors"}));
+            PCVR_TRY(number("radius_px", 1, 8, e.fill.radiusPx));
+            PCVR_TRY(number("depth_threshold", 1e-6, 0.999, e.fill.depthThreshold));
+            PCVR_TRY(number("min_neighbors", 1, 16, e.fill.minNeighbors));
+            break;
+        case EffectKind::Edl:
+            PCVR_TRY(knownKeys(j, file, key, {"name", "strength", "radius_px", "neighbors"}));
+            PCVR_TRY(number("strength", 0.0, 100.0, e.edl.strength));
+            PCVR_TRY(number("radius_px", 0.1, 16.0, e.edl.radiusPx));
+            PCVR_TRY(number("neighbors", 4, 8, e.edl.neighbors));
+            break;
+        case EffectKind::Ssao:
+            PCVR_TRY(
+                knownKeys(j, file, key, {"name", "samples", "radius_m", "strength", "blur_px"}));
+            PCVR_TRY(number("samples", 1, 64, e.ssao.samples));
+            PCVR_TRY(number("radius_m", 1e-6, 1e6, e.ssao.radiusM));
+            PCVR_TRY(number("strength", 0.0, 1.0, e.ssao.strength));
+            PCVR_TRY(number("blur_px", 0, 8, e.ssao.blurPx));
+            break;
+        case EffectKind::Blur:
+            PCVR_TRY(knownKeys(j, file, key, {"name", "radius_px", "depth_sigma"}));
+            PCVR_TRY(number("radius_px", 1, 8, e.blur.radiusPx));
+            PCVR_TRY(number("depth_sigma", 1e-6, 1e3, e.blur.depthSigma));
+            break;
+        case EffectKind::Edges:
+            PCVR_TRY(
+                knownKeys(j, file, key, {"name", "threshold", "strength", "width_px", "color"}));
+            PCVR_TRY(number("threshold", 1e-6, 1e3, e.edges.threshold));
+            PCVR_TRY(number("strength", 0.0, 1.0, e.edges.strength));
+            PCVR_TRY(number("width_px", 1, 4, e.edges.widthPx));
+            if (j.contains("color")) {
+                auto c = numbers<3>(j["color"], file, key + ".color");
+                if (!c) return c.error();
+                e.edges.color = glm::vec3(glm::clamp(*c, 0.0, 1.0));
+            }
+            break;
+    }
+    if (const std::string wrong = render::validate(e); !wrong.empty())
+        return badInput(file, key, wrong);
+    return e;
+}
+
+Status parseEffects(const json& j, const std::string& file, render::RenderSettings& settings) {
+    if (!j.is_array()) return badInput(file, "render.effects", "must be an array");
+    settings.effects.clear();
+    for (std::size_t i = 0; i < j.size(); ++i) {
+        auto e = parseEffect(j[i], file, "render.effects[" + std::to_string(i) + "]");
+        if (!e) return e.error();
+        settings.effects.push_back(*e);
+    }
+    if (const std::string wrong = render::validate(settings.effects); !wrong.empty())
+        return badInput(file, "render.effects", wrong);
+    return Ok{};
+}
+
 Status parseRender(const json& r, const std::string& file, Scene& scene) {
     if (!r.is_object()) return badInput(file, "render", "must be an object");
-    PCVR_TRY(knownKeys(r, file, "render",
-                       {"point_size_px", "point_size", "primitive", "color", "constant_color",
-                        "msaa", "hidden_area", "node_order", "stereo", "background"}));
+    PCVR_TRY(
+        knownKeys(r, file, "render",
+                  {"point_size_px", "point_size", "primitive", "color", "constant_color", "msaa",
+                   "hidden_area", "node_order", "stereo", "background", "effects", "accuracy"}));
     render::RenderSettings& settings = scene.render;
+    if (r.contains("effects")) PCVR_TRY(parseEffects(r["effects"], file, settings));
+    if (r.contains("accuracy")) {
+        if (!r["accuracy"].is_boolean())
+            return badInput(file, "render.accuracy", "must be true or false");
+        scene.accuracy = r["accuracy"].get<bool>();
+    }
     if (r.contains("point_size_px") && r.contains("point_size"))
         return badInput(file, "render.point_size_px",
                         "give either point_size_px (shorthand for a fixed size) or point_size");
@@ -238,6 +330,48 @@ Status parseBudget(const json& b, const std::string& file, Scene& scene) {
 
 }  // namespace
 
+Result<UnitsOverride> parseUnits(const json& j, const std::string& file, const std::string& key) {
+    UnitsOverride u;
+    if (j.is_number()) {
+        auto m = within(j, file, key, 1e-9, 1e9);
+        if (!m) return m.error();
+        u.unitToMetre = *m;
+        std::ostringstream name;
+        name << *m << " m";
+        u.name = name.str();
+        return u;
+    }
+    const std::string what =
+        "must be metres per unit (a number) or one of metre, m, foot, ft, us_survey_foot, us_ft, "
+        "degree";
+    if (!j.is_string()) return badInput(file, key, what);
+    const std::string n = j.get<std::string>();
+    if (n == "metre" || n == "m") {
+        u.name = "metre";
+    } else if (n == "foot" || n == "ft") {
+        u.unitToMetre = 0.3048;
+        u.name = "foot";
+    } else if (n == "us_survey_foot" || n == "us_ft") {
+        u.unitToMetre = 1200.0 / 3937.0;
+        u.name = "US survey foot";
+    } else if (n == "degree") {
+        u.geographic = true;
+        u.name = "degree";
+    } else {
+        return badInput(file, key, what);
+    }
+    return u;
+}
+
+Scene sceneForClouds(std::vector<std::filesystem::path> clouds) {
+    Scene scene;
+    scene.file = clouds.empty() ? std::filesystem::path() : clouds.front();
+    scene.cloudUnits.resize(clouds.size());
+    scene.clouds = std::move(clouds);
+    scene.locomotionBySize = Scene::BySize::TechniqueAndSpeeds;
+    return scene;
+}
+
 Result<Scene> parseScene(const json& doc, const std::string& file,
                          const std::filesystem::path& baseDir) {
     if (!doc.is_object()) return badInput(file, "", "a scene must be a JSON object");
@@ -262,13 +396,20 @@ Result<Scene> parseScene(const json& doc, const std::string& file,
             if (!scan) return scan.error();
             scene.generated.push_back(*scan);
             scene.clouds.push_back(generatedStorePath(*scan));
+            scene.cloudUnits.emplace_back();
             continue;
         }
         if (!c.is_object() || !c.contains("path") || !c["path"].is_string())
             return badInput(file, key, "needs a \"path\" string or a \"generate\" object");
-        PCVR_TRY(knownKeys(c, file, key, {"path"}));
+        PCVR_TRY(knownKeys(c, file, key, {"path", "units"}));
         std::filesystem::path p = c["path"].get<std::string>();
         scene.clouds.push_back(p.is_absolute() ? p : (baseDir / p).lexically_normal());
+        scene.cloudUnits.emplace_back();
+        if (c.contains("units")) {
+            auto units = parseUnits(c["units"], file, key + ".units");
+            if (!units) return units.error();
+            scene.cloudUnits.back() = *units;
+        }
     }
     if (doc.contains("start")) {
         const json& s = doc["start"];
@@ -342,6 +483,33 @@ Result<Scene> loadScene(const std::filesystem::path& file) {
     json doc = json::parse(in, nullptr, false);
     if (doc.is_discarded()) return badInput(file.string(), "", "not valid JSON");
     return parseScene(doc, file.string(), file.parent_path());
+}
+
+Result<Scene> openInputs(const std::vector<std::string>& inputs,
+                         const std::filesystem::path& storeDir,
+                         std::optional<std::uint64_t> storeAbovePoints) {
+    if (inputs.empty()) return badInput("", "", "name a scene file or point cloud files");
+    std::vector<std::filesystem::path> clouds;
+    for (const std::string& in : inputs) {
+        const std::filesystem::path p = in;
+        std::error_code ec;
+        if (!std::filesystem::exists(p, ec)) return badInput(in, "", "no such file");
+        if (p.extension() == ".json") {
+            if (inputs.size() != 1)
+                return badInput(in, "",
+                                "a scene file is opened alone (name its clouds in the scene)");
+            auto scene = loadScene(p);
+            if (!scene) return scene.error();
+            if (!storeDir.empty()) scene->storeDir = storeDir;
+            if (storeAbovePoints) scene->storeAbovePoints = *storeAbovePoints;
+            return scene;
+        }
+        clouds.push_back(p);
+    }
+    Scene scene = sceneForClouds(std::move(clouds));
+    scene.storeDir = storeDir;
+    if (storeAbovePoints) scene.storeAbovePoints = *storeAbovePoints;
+    return scene;
 }
 
 }  // namespace pcvr::session

@@ -1,6 +1,7 @@
 #pragma once
 // Scene files (JSON, docs/scene.md): the clouds, the start pose, the headset and how to draw.
 
+#include "app/session/CloudUnits.h"
 #include "cloud/scan/SyntheticScan.h"
 #include "core/Result.h"
 #include "core/Rig.h"
@@ -32,8 +33,17 @@ struct Scene {
     /** Clouds generated on first use (clouds[].generate): their stores are in clouds too, at
      *  generatedStorePath(); SessionClouds::load makes them when missing. */
     std::vector<cloud::ScanOptions> generated;
-    Rig start;                ///< the rig at the first frame
-    bool startGiven = false;  ///< false: start at the clouds' centre, on the ground
+    /** clouds[].units, one entry per cloud (nullopt: the file's CRS says, else metres). */
+    std::vector<std::optional<UnitsOverride>> cloudUnits;
+    /** A plain file estimated to hold more points than this is built into a LOD store (once,
+     *  cached; FileStores.h) rather than drawn whole. */
+    std::uint64_t storeAbovePoints = 4'000'000;
+    /** Where those stores go; empty: cacheDir()/stores. */
+    std::filesystem::path storeDir;
+    Rig start;  ///< the rig at the first frame
+    /** false: stand above and outside the clouds' bounds, south of them, looking north across
+     *  them (startRig). */
+    bool startGiven = false;
     /** start.bounds_fraction: the start position as fractions of the clouds' bounds (0: min,
      *  1: max per axis), for scenes whose data is generated; wins over start.position. */
     std::optional<glm::dvec3> startFraction;
@@ -45,9 +55,16 @@ struct Scene {
     /** Primitive, sizes, colour, MSAA, hidden area, stereo mode, background (render.*); its
      *  syncGpuTimes is the session's to set. */
     render::RenderSettings render;
+    /** render.accuracy: replays render a reference view beside each frame and report holes,
+     *  PSNR and SSIM of the left eye against it (session::ReferenceView). */
+    bool accuracy = false;
     render::NodeOrder nodeOrder = render::NodeOrder::FrontToBack;
     locomotion::Config locomotion;    ///< technique and settings; default: real walking
     interaction::Config interaction;  ///< the tools (interaction.*): default measure, distance
+    /** Files opened without a scene: the session sets the speeds (and the technique, unless the
+     *  command line named one) for the clouds' size (locomotionForSize). */
+    enum class BySize { Off, Speeds, TechniqueAndSpeeds };
+    BySize locomotionBySize = BySize::Off;
     /** Points drawn per frame from all the scene's stores together (both eyes see the same
      *  selection); plain files are drawn whole and not counted. With a dynamic budget, the
      *  first frame's. */
@@ -58,6 +75,21 @@ struct Scene {
     std::optional<double> budgetTargetMs;
     render::BudgetSettings budget;
 };
+
+/** A scene with defaults for point cloud files or stores opened without a scene file: the start
+ *  above them, the locomotion by their size, 2 px points. */
+Scene sceneForClouds(std::vector<std::filesystem::path> clouds);
+/** clouds[].units: a name ("metre", "m", "foot", "ft", "us_survey_foot", "us_ft", "degree") or
+ *  metres per unit (a positive number). */
+Result<UnitsOverride> parseUnits(const nlohmann::json& j, const std::string& file,
+                                 const std::string& key);
+
+/** What `pcvr view` and `pcvr replay` open: one scene file (.json), or point cloud files and
+ *  stores (sceneForClouds), a missing one BadInput `file: no such file`. storeDir and
+ *  storeAbovePoints (when given) go into the scene. */
+Result<Scene> openInputs(const std::vector<std::string>& inputs,
+                         const std::filesystem::path& storeDir = {},
+                         std::optional<std::uint64_t> storeAbovePoints = std::nullopt);
 
 /** Reads a scene file. Errors say `file: key: what`. */
 Result<Scene> loadScene(const std::filesystem::path& file);

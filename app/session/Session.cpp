@@ -108,7 +108,7 @@ Result<std::unique_ptr<Session>> Session::create(const Scene& scene, hmd::Hmd& h
                 "budget.mode is dynamic in a replay: the points each frame draws depend on "
                 "this machine's speed, so frames and frames.csv are machine-dependent");
     }
-    s->mRig = startRig(scene, s->mClouds.bounds);
+    s->mRig = startRig(scene, s->mClouds.bounds, s->mClouds.unitToMetre);
     return s;
 }
 

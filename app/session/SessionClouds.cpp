@@ -1,16 +1,24 @@
 #include "app/session/SessionClouds.h"
 
+#include "app/session/FileStores.h"
 #include "app/session/Generated.h"
 #include "cloud/io/Reader.h"
 #include "cloud/store/Store.h"
 #include "core/Log.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <optional>
 #include <string>
 #include <vector>
 
 namespace pcvr::session {
 namespace {
+
+/** Tracking metres from the floor to the eyes of someone standing, for the default start. */
+constexpr double kStartEyeHeightM = 1.7;
 
 /** Points of a store's top levels given to the surface pick (the whole store would not fit). */
 constexpr std::uint64_t kStorePickPoints = 1'000'000;
@@ -30,16 +38,67 @@ Status addTopLevels(const cloud::Store& store, std::vector<glm::dvec3>& out) {
 
 }  // namespace
 
-Rig startRig(const Scene& scene, const Box3d& bounds) {
+Rig startRig(const Scene& scene, const Box3d& bounds, double unitToMetre) {
     Rig rig = scene.start;
+    rig.scale = scene.start.scale / unitToMetre;
     if (scene.startFraction && !bounds.empty()) {
         rig.positionWorld = bounds.min + *scene.startFraction * bounds.size();
     } else if (!scene.startGiven && !bounds.empty()) {
+        // As the demo stands: the whole cloud ahead and below, seen across rather than from
+        // inside (where a city scan is a scatter of nearby points).
+        // The eyes go there (at least half a metre back, beyond the near plane, for small
+        // objects); the floor is a standing eye height below them.
         const glm::dvec3 c = bounds.center();
-        rig.positionWorld = glm::dvec3(c.x, c.y, bounds.min.z);
+        const double width = std::max(bounds.size().x, bounds.size().y);
+        const double back = std::max(0.2 * width, 0.5 / unitToMetre);
+        const glm::dvec3 eye(c.x, bounds.min.y - back, bounds.max.z + 0.1 * width);
+        rig.positionWorld = eye - glm::dvec3(0.0, 0.0, kStartEyeHeightM * rig.scale);
+        rig.headingDeg = 0.0;
     }
     return rig;
 }
+
+locomotion::Config locomotionForSize(const Box3d& bounds, double unitToMetre) {
+    locomotion::Config c;
+    const double widthM = std::max(bounds.size().x, bounds.size().y) * unitToMetre;
+    if (widthM <= 30.0) {
+        c.technique = locomotion::Technique::PointTeleport;
+        return c;
+    }
+    c.technique = locomotion::Technique::JoystickFlying;
+    locomotion::Settings& s = c.settings;
+    s.flySpeedMps = std::clamp(widthM / 15.0, s.flySpeedMps, 2000.0);
+    s.flyPadSpeedMps = s.flySpeedMps / 2.0;
+    s.walkSpeedMps = std::clamp(widthM / 30.0, s.walkSpeedMps, 1000.0);
+    s.verticalSpeedMps = std::clamp(widthM / 40.0, s.verticalSpeedMps, 750.0);
+    s.dashSpeedMps = std::clamp(widthM / 10.0, s.dashSpeedMps, 3000.0);
+    s.maxTargetDistanceM = std::clamp(widthM, s.maxTargetDistanceM, 20000.0);
+    s.targetDistanceRateMps = std::clamp(widthM / 15.0, s.targetDistanceRateMps, 2000.0);
+    return c;
+}
+
+namespace {
+
+/** Points a file holds as its header declares, else a guess from its size (a text line of a
+ *  point is rarely under 16 bytes, so the guess is high rather than low). */
+std::uint64_t estimatedPoints(const cloud::CloudHeader& header, const std::filesystem::path& file) {
+    if (header.declaredPoints) return *header.declaredPoints;
+    std::error_code ec;
+    const auto bytes = std::filesystem::file_size(file, ec);
+    return ec ? 0 : bytes / 16;
+}
+
+std::string metres(double m) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.3g", m);
+    return text;
+}
+
+std::optional<UnitsOverride> overrideOf(const Scene& scene, std::size_t i) {
+    return i < scene.cloudUnits.size() ? scene.cloudUnits[i] : std::nullopt;
+}
+
+}  // namespace
 
 Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::Config& loco,
                                           render::StereoRenderer& renderer,
@@ -50,18 +109,57 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
     std::vector<glm::dvec3> pickPoints;  // only when the scene snaps targets to the surface
     std::vector<std::unique_ptr<cloud::Store>> stores;
     for (const cloud::ScanOptions& scan : scene.generated) PCVR_TRY(ensureGenerated(scan));
-    for (const std::filesystem::path& file : scene.clouds) {
+    const auto addStore = [&](const std::filesystem::path& file) -> Status {
+        auto store = cloud::Store::open(file);
+        if (!store) return store.error();
+        if (snap) PCVR_TRY(addTopLevels(**store, pickPoints));
+        s.bounds.extend((*store)->header().bounds);
+        s.pointsLoaded += (*store)->header().points;
+        stores.push_back(std::move(store).value());
+        return Ok{};
+    };
+    for (std::size_t i = 0; i < scene.clouds.size(); ++i) {
+        const std::filesystem::path& file = scene.clouds[i];
         if (cloud::isStoreFile(file)) {
-            auto store = cloud::Store::open(file);
-            if (!store) return store.error();
-            if (snap) PCVR_TRY(addTopLevels(**store, pickPoints));
-            s.bounds.extend((*store)->header().bounds);
-            s.pointsLoaded += (*store)->header().points;
-            stores.push_back(std::move(store).value());
+            // A store keeps no units: the scene's, else metres.
+            s.units.push_back(
+                resolveUnits(cloud::CloudHeader{}, overrideOf(scene, i), Box3d{}, file.string()));
+            PCVR_TRY(addStore(file));
             continue;
         }
-        auto info = cloud::scanCloud(file);
-        if (!info) return info.error();
+        cloud::CloudHeader header;
+        {
+            auto reader = cloud::openReader(file);
+            if (!reader) return reader.error();
+            header = (*reader)->header();
+        }
+        const std::optional<UnitsOverride> override = overrideOf(scene, i);
+        const bool geographic =
+            override ? override->geographic : header.units && header.units->geographic;
+        // A geographic cloud's local frame is about its centre: the header's box, else a pass.
+        Box3d centreBounds = header.headerBounds.value_or(Box3d{});
+        std::optional<cloud::CloudInfo> info;
+        if (geographic && centreBounds.empty()) {
+            auto scanned = cloud::scanCloud(file);
+            if (!scanned) return scanned.error();
+            info = std::move(scanned).value();
+            centreBounds = info->bounds;
+        }
+        s.units.push_back(resolveUnits(header, override, centreBounds, file.string()));
+        const std::optional<LocalFrame>& frame = s.units.back().localFrame;
+
+        if (estimatedPoints(header, file) > scene.storeAbovePoints) {
+            auto store = fileStorePath(file, scene.storeDir, frame);
+            if (!store) return store.error();
+            PCVR_TRY(ensureFileStore(file, *store, frame));
+            PCVR_TRY(addStore(*store));
+            continue;
+        }
+        if (!info) {
+            auto scanned = cloud::scanCloud(file);
+            if (!scanned) return scanned.error();
+            info = std::move(scanned).value();
+        }
         if (info->points > kMaxPlainPoints)
             return badInput(file.string(), "",
                             std::to_string(info->points) + " points are more than a plain file " +
@@ -70,12 +168,24 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
                                 " -o STORE` and name the store in the scene");
         auto points = cloud::readAll(file, kMaxPlainPoints);
         if (!points) return points.error();
+        Box3d bounds = info->bounds;
+        if (frame) {
+            for (glm::dvec3& p : points->position) p = frame->toLocal(p);
+            bounds = frame->toLocal(bounds);
+        }
         if (snap)
             pickPoints.insert(pickPoints.end(), points->position.begin(), points->position.end());
         renderer.addCloud(*points, info->colorDepth);
-        s.bounds.extend(info->bounds);
+        s.bounds.extend(bounds);
         s.pointsLoaded += points->size();
     }
+    if (!s.units.empty()) s.unitToMetre = s.units.front().unitToMetre;
+    for (std::size_t i = 1; i < s.units.size(); ++i)
+        if (s.units[i].unitToMetre != s.unitToMetre ||
+            s.units[i].localFrame.has_value() != s.units.front().localFrame.has_value())
+            logWarn(scene.clouds[i].string() + ": its units (" + s.units[i].name +
+                    ") are not those of " + scene.clouds.front().string() + " (" +
+                    s.units.front().name + "); the scene is viewed in the latter's");
 
     if (!stores.empty()) {
         const bool synchronous = streaming.synchronous;
@@ -90,12 +200,23 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
                 " ms");
     }
 
+    locomotion::Config config = loco;
+    if (scene.locomotionBySize != Scene::BySize::Off) {
+        const locomotion::Config sized = locomotionForSize(s.bounds, s.unitToMetre);
+        config.settings = sized.settings;
+        if (scene.locomotionBySize == Scene::BySize::TechniqueAndSpeeds)
+            config.technique = sized.technique;
+        logInfo(std::string("locomotion: ") +
+                std::string(locomotion::techniqueName(config.technique)) + " (for data " +
+                metres(std::max(s.bounds.size().x, s.bounds.size().y) * s.unitToMetre) +
+                " m across; --locomotion chooses another)");
+    }
     // Teleports and dashes stay inside the clouds unless the scene gives its own box.
-    locomotion::Settings settings = loco.settings;
-    if (!loco.boundsGiven) settings.bounds = s.bounds;
-    s.locomotion = std::make_unique<locomotion::Locomotion>(settings, loco.technique);
+    locomotion::Settings settings = config.settings;
+    if (!config.boundsGiven) settings.bounds = s.bounds;
+    s.locomotion = std::make_unique<locomotion::Locomotion>(settings, config.technique);
     if (snap) {
-        s.pick = std::make_unique<locomotion::PointSetPick>(pickPoints, loco.pickRadiusM);
+        s.pick = std::make_unique<locomotion::PointSetPick>(pickPoints, config.pickRadiusM);
         s.locomotion->setSurfacePick(s.pick.get());
     }
     return s;

@@ -2,6 +2,7 @@
 // A scene's clouds loaded for a session: plain files on the renderer, stores through StoreClouds,
 // and the locomotion bounded by them.
 
+#include "app/session/CloudUnits.h"
 #include "app/session/Scene.h"
 #include "core/Math.h"
 #include "core/Result.h"
@@ -15,6 +16,7 @@
 #include <cstdint>
 #include <memory>
 #include <span>
+#include <vector>
 
 namespace pcvr::session {
 
@@ -39,7 +41,15 @@ struct SessionClouds {
     Result<render::FrameTimes> render(render::StereoRenderer& renderer,
                                       std::span<const View> views);
 
-    Box3d bounds;                                 ///< of all the scene's clouds, world metres
+    Box3d bounds;  ///< of all the scene's clouds, world units
+    /** Per cloud, in Scene::clouds order: its file's units (CRS or clouds[].units) and, for
+     *  geographic coordinates, the local frame its points were moved into. */
+    std::vector<CloudUnits> units;
+    /** Metres per world unit: the first cloud's horizontal unit (1 in a local frame). The
+     *  rig's scale is start.scale / unitToMetre, so one tracking metre is one metre of the
+     *  data; a length measured in world units times unitToMetre is metres, and is itself in
+     *  the file's unit (units[i].name) unless the cloud has a local frame. */
+    double unitToMetre = 1.0;
     std::uint64_t pointsLoaded = 0;               ///< plain files' points plus the stores' sizes
     std::unique_ptr<render::StoreClouds> stores;  ///< null when the scene names no store
     /** The surface pick when the scene snaps targets to the surface (a store gives its top
@@ -48,8 +58,15 @@ struct SessionClouds {
     std::unique_ptr<locomotion::Locomotion> locomotion;  ///< never null after load()
 };
 
-/** The rig at the first frame: the scene's start, or (without one) the centre of the clouds'
- *  bounds at the height of their lowest point. */
-Rig startRig(const Scene& scene, const Box3d& cloudBounds);
+/** The rig at the first frame: the scene's start, or (without one) the eyes above and outside
+ *  the clouds' bounds: south of them by a fifth of their width (at least half a metre), a tenth
+ *  of it above their top, looking north across them. Its scale is start.scale / unitToMetre
+ *  (world units per tracking metre). */
+Rig startRig(const Scene& scene, const Box3d& cloudBounds, double unitToMetre = 1.0);
+
+/** Locomotion for clouds of this size (world units times unitToMetre): teleport within a room
+ *  (at most 30 m across), else flying; speeds rise with the size, so crossing takes about 15 s
+ *  of full trigger (at least the defaults). */
+locomotion::Config locomotionForSize(const Box3d& cloudBounds, double unitToMetre);
 
 }  // namespace pcvr::session

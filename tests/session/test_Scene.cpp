@@ -175,7 +175,7 @@ TEST(Scene, UnknownKeysAreRejectedEverywhere) {
     }
     doc = base();
     doc["clouds"] = {{{"path", "a.las"}, {"paht", "b.las"}}};
-    EXPECT_EQ(errorOf(doc), "scene.json: clouds[0].paht: unknown key (known: path)");
+    EXPECT_EQ(errorOf(doc), "scene.json: clouds[0].paht: unknown key (known: path, units)");
 }
 
 }  // namespace

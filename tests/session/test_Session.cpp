@@ -90,10 +90,12 @@ TEST_F(SessionTest, StepMovesTheRigFormsBothEyesAndDraws) {
         EXPECT_FALSE(r.storeTimes);
         EXPECT_GT(r.cpuMs, 0.0);
     }
-    // The head walked 2 m north (the rig faces north: heading 0 looks along +Y).
+    // The head walked 2 m north (the rig faces north: heading 0 looks along +Y): 2 m of the
+    // data, whose unit is the international foot, so the rig scales a tracking metre to 1/0.3048.
+    EXPECT_DOUBLE_EQ(results.front().rig.scale, 1.0 / 0.3048);
     const glm::dvec3 walked =
         results.back().headWorld.position - results.front().headWorld.position;
-    EXPECT_NEAR(walked.y, 2.0, 1e-9);
+    EXPECT_NEAR(walked.y, 2.0 / 0.3048, 1e-9);
     EXPECT_NEAR(walked.x, 0.0, 1e-9);
     expectNoGlErrors();
 }

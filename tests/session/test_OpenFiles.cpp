@@ -1,0 +1,316 @@
+// Point cloud files opened without a scene: units from the file's CRS (or the scene's override),
+// geographic coordinates in a local metric frame, the default start and locomotion, and the
+// cached stores of files too large to draw whole. On the shared scans.
+
+#include "app/session/CloudUnits.h"
+#include "app/session/FileStores.h"
+#include "app/session/Scene.h"
+#include "app/session/Session.h"
+
+#include "cloud/io/Reader.h"
+#include "cloud/store/Store.h"
+#include "hmd/HmdFactory.h"
+#include "hmd/Script.h"
+#include "tests/render/GlTest.h"
+#include "tests/support/TestData.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <numbers>
+
+namespace pcvr::session {
+namespace {
+
+constexpr double kUsFootM = 1200.0 / 3937.0;
+
+cloud::CloudHeader headerOf(const std::string& relative) {
+    auto reader = cloud::openReader(test::sharedData(relative));
+    EXPECT_TRUE(reader.ok()) << reader.error().message();
+    return reader ? (*reader)->header() : cloud::CloudHeader{};
+}
+
+CloudUnits unitsOf(const std::string& relative,
+                   const std::optional<UnitsOverride>& override = std::nullopt) {
+    const cloud::CloudHeader h = headerOf(relative);
+    return resolveUnits(h, override, h.headerBounds.value_or(Box3d{}), relative);
+}
+
+TEST(CloudUnits, FeetScansAreScaledByTheirCrsUnit) {
+    for (const char* f : {"las/autzen_trim.las", "laz/autzen_trim.laz", "las/autzen_trim_7.las"}) {
+        const CloudUnits u = unitsOf(f);
+        EXPECT_EQ(u.unitToMetre, 0.3048) << f;
+        EXPECT_EQ(u.verticalUnitToMetre, 0.3048) << f;
+        EXPECT_EQ(u.name, "foot") << f;
+        EXPECT_EQ(u.source, "crs") << f;
+        EXPECT_FALSE(u.localFrame) << f;
+    }
+    for (const char* f : {"las/test1_4.las", "las/mvk-thin.las"}) {
+        const CloudUnits u = unitsOf(f);
+        EXPECT_NEAR(u.unitToMetre, kUsFootM, 1e-12) << f;
+        EXPECT_NEAR(u.verticalUnitToMetre, kUsFootM, 1e-12) << f;
+        EXPECT_EQ(u.name, "US survey foot") << f;
+    }
+    // No CRS: metres, assumed.
+    const CloudUnits plain = unitsOf("las/1.2-with-color.las");
+    EXPECT_EQ(plain.unitToMetre, 1.0);
+    EXPECT_EQ(plain.source, "assumed");
+}
+
+TEST(CloudUnits, ASceneOverridesTheFile) {
+    auto parsed = parseScene(
+        nlohmann::json::parse(
+            R"({"format": "pcvr-scene", "version": 1, "clouds": [{"path": "a.las", "units": "m"},
+                {"path": "b.las", "units": 0.5}, {"path": "c.las", "units": "us_ft"},
+                {"path": "d.las"}]})"),
+        "scene.json", "/data");
+    ASSERT_TRUE(parsed.ok()) << parsed.error().message();
+    ASSERT_EQ(parsed->cloudUnits.size(), 4u);
+    ASSERT_TRUE(parsed->cloudUnits[0] && parsed->cloudUnits[1] && parsed->cloudUnits[2]);
+    EXPECT_FALSE(parsed->cloudUnits[3]);
+    EXPECT_EQ(parsed->cloudUnits[1]->unitToMetre, 0.5);
+    EXPECT_NEAR(parsed->cloudUnits[2]->unitToMetre, kUsFootM, 1e-15);
+
+    const CloudUnits metres = unitsOf("las/autzen_trim.las", parsed->cloudUnits[0]);
+    EXPECT_EQ(metres.unitToMetre, 1.0);
+    EXPECT_EQ(metres.source, "scene");
+    EXPECT_EQ(unitsOf("las/autzen_trim.las", parsed->cloudUnits[1]).unitToMetre, 0.5);
+
+    auto bad = parseScene(nlohmann::json::parse(R"({"format": "pcvr-scene", "version": 1,
+                              "clouds": [{"path": "a.las", "units": "furlong"}]})"),
+                          "scene.json", "/data");
+    ASSERT_FALSE(bad.ok());
+    EXPECT_EQ(
+        bad.error().message().rfind("scene.json: clouds[0].units: must be metres per unit", 0), 0u)
+        << bad.error().message();
+    bad = parseScene(nlohmann::json::parse(R"({"format": "pcvr-scene", "version": 1,
+                         "clouds": [{"path": "a.las", "units": -1}]})"),
+                     "scene.json", "/data");
+    EXPECT_FALSE(bad.ok());
+}
+
+TEST(CloudUnits, TheLocalFrameHasTheEllipsoidsDegreeLengths) {
+    // WGS 84 at 45 degrees: the meridian radius of curvature is 6,367,381.8 m and the prime
+    // vertical's 6,388,838.3 m, so a degree of latitude there is 111,131.8 m and one of
+    // longitude 78,846.8 m (the degree from 44.5 to 45.5 N, 111,132.9 m, differs by the
+    // curvature's change across it).
+    const LocalFrame f = LocalFrame::about({7.0, 45.0}, 1.0);
+    EXPECT_NEAR(f.metresPerDegLat, 6367381.8 * std::numbers::pi / 180.0, 0.01);
+    EXPECT_NEAR(f.metresPerDegLon, 6388838.3 * std::sqrt(0.5) * std::numbers::pi / 180.0, 0.01);
+    EXPECT_NEAR(f.metresPerDegLat, 111131.8, 0.1);
+    const glm::dvec3 p = f.toLocal({7.001, 45.002, 12.0});
+    EXPECT_NEAR(p.x, 0.001 * f.metresPerDegLon, 1e-9);
+    EXPECT_NEAR(p.y, 0.002 * f.metresPerDegLat, 1e-9);
+    EXPECT_EQ(p.z, 12.0);
+    EXPECT_EQ(f.toLocal(glm::dvec3(7.0, 45.0, 0.0)), glm::dvec3(0.0));
+}
+
+TEST(CloudUnits, GeographicCoordinatesAreViewedInALocalMetricFrame) {
+    const cloud::CloudHeader h = headerOf("las/epsg_4326.las");
+    ASSERT_TRUE(h.headerBounds);
+    const CloudUnits u = resolveUnits(h, std::nullopt, *h.headerBounds, "epsg_4326.las");
+    ASSERT_TRUE(u.localFrame);
+    EXPECT_EQ(u.unitToMetre, 1.0);
+    EXPECT_EQ(u.name, "degree");
+    EXPECT_EQ(u.localFrame->originDeg, glm::dvec2(h.headerBounds->center()));
+    // The file spans about 0.0229 by 0.0106 degrees at 31 N: about 2.2 by 1.2 km, not 0.02 m.
+    const Box3d local = u.localFrame->toLocal(*h.headerBounds);
+    EXPECT_NEAR(local.size().x, h.headerBounds->size().x * 95490.0, 50.0);
+    EXPECT_GT(local.size().x, 2000.0);
+    EXPECT_LT(local.size().x, 2400.0);
+    EXPECT_GT(local.size().y, 1000.0);
+    EXPECT_LT(local.size().y, 1300.0);
+    EXPECT_NEAR(local.center().x, 0.0, 1e-6);
+    EXPECT_NEAR(local.center().y, 0.0, 1e-6);
+
+    // A CRS that says degrees over projected coordinates is not believed.
+    const cloud::CloudHeader feet = headerOf("las/autzen_trim.las");
+    cloud::CloudHeader lying = feet;
+    lying.units->geographic = true;
+    lying.units->horizontalM.reset();
+    EXPECT_FALSE(resolveUnits(lying, std::nullopt, *feet.headerBounds, "lying").localFrame);
+}
+
+TEST(OpenInputs, SceneFilesCloudFilesAndMistakes) {
+    const auto dir = test::scratchDir("open_inputs");
+    const std::string las = test::sharedData("las/autzen_trim.las").string();
+    const std::string e57 = test::sharedData("e57/bunnyInt32.e57").string();
+    auto files = openInputs({las, e57}, dir / "stores", 123);
+    ASSERT_TRUE(files.ok()) << files.error().message();
+    ASSERT_EQ(files->clouds.size(), 2u);
+    EXPECT_EQ(files->cloudUnits.size(), 2u);
+    EXPECT_EQ(files->locomotionBySize, Scene::BySize::TechniqueAndSpeeds);
+    EXPECT_FALSE(files->startGiven);
+    EXPECT_EQ(files->storeAbovePoints, 123u);
+    EXPECT_EQ(files->storeDir, dir / "stores");
+
+    test::writeFile(dir / "scene.json",
+                    R"({"format": "pcvr-scene", "version": 1, "clouds": [{"path": ")" + las +
+                        R"("}], "start": {"position": [1, 2, 3]}})");
+    auto scene = openInputs({(dir / "scene.json").string()});
+    ASSERT_TRUE(scene.ok()) << scene.error().message();
+    EXPECT_TRUE(scene->startGiven);
+    EXPECT_EQ(scene->locomotionBySize, Scene::BySize::Off);
+
+    auto missing = openInputs({(dir / "nope.las").string()});
+    ASSERT_FALSE(missing.ok());
+    EXPECT_EQ(missing.error().message(), (dir / "nope.las").string() + ": no such file");
+    EXPECT_EQ(missing.error().kind, ErrorKind::BadInput);
+    auto mixed = openInputs({(dir / "scene.json").string(), las});
+    ASSERT_FALSE(mixed.ok());
+    EXPECT_NE(mixed.error().message().find("a scene file is opened alone"), std::string::npos);
+}
+
+TEST(DefaultStart, TheEyesAreAboveAndOutsideTheBoundsLookingAcross) {
+    Box3d b;
+    b.extend(glm::dvec3(1000.0, 2000.0, 100.0));
+    b.extend(glm::dvec3(1400.0, 2200.0, 150.0));
+    Scene scene;  // no start
+    for (const double unit : {1.0, 0.3048}) {
+        const Rig rig = startRig(scene, b, unit);
+        EXPECT_DOUBLE_EQ(rig.scale, 1.0 / unit);
+        EXPECT_EQ(rig.headingDeg, 0.0);
+        const glm::dvec3 eye = rig.worldPoint({0.0, 1.7, 0.0});
+        EXPECT_DOUBLE_EQ(eye.x, 1200.0);
+        EXPECT_DOUBLE_EQ(eye.y, 2000.0 - 0.2 * 400.0) << "south of the bounds";
+        EXPECT_DOUBLE_EQ(eye.z, 150.0 + 0.1 * 400.0) << "above their top";
+    }
+    // A small object: half a metre back at least, beyond the near plane.
+    Box3d bunny;
+    bunny.extend(glm::dvec3(0.0));
+    bunny.extend(glm::dvec3(0.15, 0.15, 0.12));
+    EXPECT_DOUBLE_EQ(startRig(scene, bunny).worldPoint({0.0, 1.7, 0.0}).y, -0.5);
+    // A scene's own start wins; its scale is in metres of the data.
+    scene.startGiven = true;
+    scene.start.positionWorld = {1.0, 2.0, 3.0};
+    scene.start.scale = 2.0;
+    const Rig given = startRig(scene, b, 0.3048);
+    EXPECT_EQ(given.positionWorld, glm::dvec3(1.0, 2.0, 3.0));
+    EXPECT_DOUBLE_EQ(given.scale, 2.0 / 0.3048);
+}
+
+TEST(DefaultLocomotion, FollowsTheDataSize) {
+    Box3d room;
+    room.extend(glm::dvec3(0.0));
+    room.extend(glm::dvec3(8.0, 6.0, 3.0));
+    EXPECT_EQ(locomotionForSize(room, 1.0).technique, locomotion::Technique::PointTeleport);
+    // 8 m of feet is still a room; 300 ft wide is not.
+    EXPECT_EQ(locomotionForSize(room, 0.3048).technique, locomotion::Technique::PointTeleport);
+    Box3d city;
+    city.extend(glm::dvec3(0.0));
+    city.extend(glm::dvec3(3000.0, 1500.0, 80.0));
+    const locomotion::Config c = locomotionForSize(city, 1.0);
+    EXPECT_EQ(c.technique, locomotion::Technique::JoystickFlying);
+    EXPECT_DOUBLE_EQ(c.settings.flySpeedMps, 200.0) << "3 km in 15 s";
+    EXPECT_DOUBLE_EQ(locomotionForSize(city, 0.3048).settings.flySpeedMps, 3000.0 * 0.3048 / 15.0);
+    EXPECT_TRUE(locomotion::validateSettings(c.settings, "test").ok());
+    EXPECT_EQ(locomotionForSize(Box3d{}, 1.0).technique, locomotion::Technique::PointTeleport);
+}
+
+TEST(FileStores, NamedByPathSizeAndTimeBuiltOnceAndReused) {
+    const auto dir = test::scratchDir("file_stores");
+    const auto las = dir / "scan.las";
+    std::filesystem::copy_file(test::sharedData("las/1.2-with-color.las"), las);
+    auto path = fileStorePath(las, dir / "stores", std::nullopt);
+    ASSERT_TRUE(path.ok()) << path.error().message();
+    EXPECT_EQ(path->parent_path(), dir / "stores");
+    EXPECT_EQ(path->filename().string().rfind("scan-", 0), 0u);
+    auto again = fileStorePath(las, dir / "stores", std::nullopt);
+    EXPECT_EQ(*again, *path);
+    auto framed = fileStorePath(las, dir / "stores", LocalFrame::about({1.0, 2.0}, 1.0));
+    EXPECT_NE(*framed, *path) << "the local frame is part of the key";
+
+    // An interrupted build's leftover is not a store.
+    std::filesystem::create_directories(dir / "stores");
+    test::writeFile(path->string() + ".partial", "PCVRSTOR half a store");
+    ASSERT_TRUE(ensureFileStore(las, *path, std::nullopt).ok());
+    ASSERT_TRUE(cloud::isStoreFile(*path));
+    EXPECT_FALSE(std::filesystem::exists(path->string() + ".partial"));
+    auto store = cloud::Store::open(*path);
+    ASSERT_TRUE(store.ok()) << store.error().message();
+    EXPECT_EQ((*store)->header().points, 1065u);
+    const auto built = std::filesystem::last_write_time(*path);
+    ASSERT_TRUE(ensureFileStore(las, *path, std::nullopt).ok());
+    EXPECT_EQ(std::filesystem::last_write_time(*path), built) << "reused, not rebuilt";
+
+    // An edited file gets a new store.
+    std::filesystem::last_write_time(
+        las, std::filesystem::last_write_time(las) + std::chrono::seconds(5));
+    EXPECT_NE(*fileStorePath(las, dir / "stores", std::nullopt), *path);
+    // A bad file: its reader's error, and no store.
+    const auto bad = dir / "bad.las";
+    test::writeFile(bad, "LASF and nothing else");
+    auto badPath = fileStorePath(bad, dir / "stores", std::nullopt);
+    auto failed = ensureFileStore(bad, *badPath, std::nullopt);
+    ASSERT_FALSE(failed.ok());
+    EXPECT_EQ(failed.error().kind, ErrorKind::BadInput);
+    EXPECT_FALSE(std::filesystem::exists(*badPath));
+}
+
+/** A simulated Vive standing still for a few frames. */
+std::unique_ptr<hmd::Hmd> standing() {
+    auto trace = hmd::parseScriptText("start 0 1.7 0\nhold 0.03 s\n", "test.pcvrscript", 90.0);
+    EXPECT_TRUE(trace.ok()) << trace.error().message();
+    hmd::HmdRequest request;
+    request.spec = hmd::HmdSpec{hmd::HmdKind::Simulated, "test.pcvrscript"};
+    request.trace = std::move(*trace);
+    auto created = hmd::createHmd(request);
+    EXPECT_TRUE(created.ok()) << created.error().message();
+    return created ? std::move(created).value() : nullptr;
+}
+
+class OpenFilesSession : public render::test::GlTest {};
+
+TEST_F(OpenFilesSession, AFeetScanIsScaledAndALargeOneGoesThroughACachedStore) {
+    const auto dir = test::scratchDir("open_files_session");
+    Scene scene = sceneForClouds({test::sharedData("las/autzen_trim.las")});
+    scene.storeAbovePoints = 100'000;  // autzen_trim holds 110,000
+    scene.storeDir = dir;
+    scene.resolutionScale = 0.1;
+    auto hmd = standing();
+    ASSERT_TRUE(hmd);
+    auto session = Session::create(scene, *hmd, SessionOptions{});
+    ASSERT_TRUE(session.ok()) << session.error().message();
+    const SessionClouds& clouds = (*session)->clouds();
+    ASSERT_TRUE(clouds.stores) << "built into a store";
+    ASSERT_EQ(clouds.units.size(), 1u);
+    EXPECT_EQ(clouds.unitToMetre, 0.3048);
+    EXPECT_EQ(clouds.units[0].name, "foot");
+    EXPECT_DOUBLE_EQ((*session)->rig().scale, 1.0 / 0.3048);
+    EXPECT_EQ(clouds.locomotion->technique(), locomotion::Technique::JoystickFlying);
+    auto store = fileStorePath(scene.clouds[0], dir, std::nullopt);
+    EXPECT_TRUE(cloud::isStoreFile(*store));
+    hmd::FrameInput input;
+    ASSERT_TRUE(hmd->waitFrame(input));
+    auto frame = (*session)->step(input);
+    ASSERT_TRUE(frame.ok()) << frame.error().message();
+    EXPECT_GT(frame->times.pointsDrawn, 0u);
+    expectNoGlErrors();
+}
+
+TEST_F(OpenFilesSession, AGeographicScanIsViewedInMetres) {
+    Scene scene = sceneForClouds({test::sharedData("las/epsg_4326.las")});
+    scene.resolutionScale = 0.1;
+    auto hmd = standing();
+    ASSERT_TRUE(hmd);
+    auto session = Session::create(scene, *hmd, SessionOptions{});
+    ASSERT_TRUE(session.ok()) << session.error().message();
+    const SessionClouds& clouds = (*session)->clouds();
+    EXPECT_FALSE(clouds.stores);
+    ASSERT_EQ(clouds.units.size(), 1u);
+    EXPECT_TRUE(clouds.units[0].localFrame);
+    EXPECT_EQ(clouds.unitToMetre, 1.0);
+    EXPECT_GT(clouds.bounds.size().x, 2000.0);
+    EXPECT_LT(clouds.bounds.size().x, 2400.0);
+    EXPECT_NEAR(clouds.bounds.center().x, 0.0, 200.0);
+    EXPECT_EQ((*session)->rig().scale, 1.0);
+    hmd::FrameInput input;
+    ASSERT_TRUE(hmd->waitFrame(input));
+    auto frame = (*session)->step(input);
+    ASSERT_TRUE(frame.ok()) << frame.error().message();
+    expectNoGlErrors();
+}
+
+}  // namespace
+}  // namespace pcvr::session
