@@ -29,6 +29,11 @@ constexpr Names<StereoMode, 2> kStereoModes{
     {{StereoMode::TwoPass, "two_pass"}, {StereoMode::SinglePass, "single_pass"}}};
 constexpr Names<NodeOrder, 2> kNodeOrders{
     {{NodeOrder::FrontToBack, "front_to_back"}, {NodeOrder::Unordered, "unordered"}}};
+constexpr Names<RenderMethod, 3> kMethods{{{RenderMethod::Points, "points"},
+                                           {RenderMethod::Compute, "compute"},
+                                           {RenderMethod::Auto, "auto"}}};
+constexpr Names<ComputeQuality, 2> kQualities{
+    {{ComputeQuality::Basic, "basic"}, {ComputeQuality::High, "high"}}};
 
 template <typename E, std::size_t N>
 std::string_view nameIn(const Names<E, N>& names, E value) {
@@ -81,6 +86,18 @@ std::string_view nameOf(NodeOrder o) {
 bool parse(std::string_view name, NodeOrder& out) {
     return parseIn(kNodeOrders, name, out);
 }
+std::string_view nameOf(RenderMethod m) {
+    return nameIn(kMethods, m);
+}
+std::string_view nameOf(ComputeQuality q) {
+    return nameIn(kQualities, q);
+}
+bool parse(std::string_view name, RenderMethod& out) {
+    return parseIn(kMethods, name, out);
+}
+bool parse(std::string_view name, ComputeQuality& out) {
+    return parseIn(kQualities, name, out);
+}
 bool parse(std::string_view name, Primitive& out) {
     return parseIn(kPrimitives, name, out);
 }
@@ -116,6 +133,8 @@ std::string validate(const RenderSettings& s) {
         return "pointSize.minPx, maxPx: need 0 < minPx <= maxPx";
     if (s.msaa != 0 && s.msaa != 2 && s.msaa != 4 && s.msaa != 8)
         return "msaa: must be 0, 2, 4 or 8";
+    if (s.method == RenderMethod::Compute && s.msaa != 0)
+        return "msaa: the compute method draws without MSAA (compute quality high blends instead)";
     if (std::string wrong = validate(s.effects); !wrong.empty()) return "effects: " + wrong;
     return {};
 }

@@ -1,5 +1,7 @@
 #include "render/StereoRenderer.h"
 
+#include "core/Log.h"
+#include "render/detail/ComputePointPass.h"
 #include "render/detail/Passes.h"
 #include "render/detail/PointPacking.h"
 #include "render/detail/PostPasses.h"
@@ -23,6 +25,13 @@ Result<std::unique_ptr<StereoRenderer>> StereoRenderer::create(const RenderSetti
     if (const std::string wrong = validate(settings); !wrong.empty())
         return badInput("render settings", "", wrong);
     std::unique_ptr<StereoRenderer> r(new StereoRenderer(settings));
+    if (settings.method == RenderMethod::Auto) {
+        const char* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+        r->mSettings.method = resolveMethod(settings);
+        logInfo("render.method auto: " + std::string(nameOf(r->mSettings.method)) + " on " +
+                (renderer ? renderer : "an unnamed driver"));
+    }
+    const bool compute = r->mSettings.method == RenderMethod::Compute;
     glGetIntegerv(GL_MAX_TEXTURE_SIZE, &r->mMaxTextureSize);
     GLint maxSamples = 0;
     glGetIntegerv(GL_MAX_SAMPLES, &maxSamples);
@@ -32,14 +41,22 @@ Result<std::unique_ptr<StereoRenderer>> StereoRenderer::create(const RenderSetti
                          std::to_string(maxSamples)};
     r->mPasses.push_back(std::make_unique<detail::ClearPass>());
     if (settings.hiddenArea) r->mPasses.push_back(std::make_unique<detail::HiddenAreaPass>());
-    r->mPasses.push_back(std::make_unique<detail::PointPass>(settings));
-    if (settings.msaa > 0 || settings.stereo == StereoMode::SinglePass)
+    if (compute)
+        r->mPasses.push_back(std::make_unique<detail::ComputePointPass>(r->mSettings));
+    else
+        r->mPasses.push_back(std::make_unique<detail::PointPass>(settings));
+    if (!compute && (settings.msaa > 0 || settings.stereo == StereoMode::SinglePass))
         r->mPasses.push_back(std::make_unique<detail::ResolvePass>());
     for (const auto& pass : r->mPasses) PCVR_TRY(pass->setup());
     r->mPointPasses = r->mPasses.size();
     r->mSettings.effects.clear();
     PCVR_TRY(r->setEffects(settings.effects));
     return r;
+}
+
+RenderMethod StereoRenderer::resolveMethod(const RenderSettings& settings) {
+    if (settings.method != RenderMethod::Auto) return settings.method;
+    return settings.msaa > 0 ? RenderMethod::Points : RenderMethod::Compute;
 }
 
 Status StereoRenderer::setEffects(std::vector<EffectSettings> effects) {
@@ -154,7 +171,9 @@ void shapeTarget(ViewTarget& target, int width, int height, int samples) {
 
 void StereoRenderer::prepareDrawTargets(std::span<const View> views) {
     mDraw.assign(views.size(), DrawTarget{});
-    mSinglePass = mSettings.stereo == StereoMode::SinglePass && views.size() == 2 &&
+    // The compute method draws every view in one dispatch into the views' own targets.
+    mSinglePass = mSettings.method != RenderMethod::Compute &&
+                  mSettings.stereo == StereoMode::SinglePass && views.size() == 2 &&
                   mTargets[0].valid() && mTargets[1].valid() && views[0].width == views[1].width &&
                   views[0].height == views[1].height && 2 * views[0].width <= mMaxTextureSize;
     const int samples = mSettings.msaa;

@@ -44,7 +44,9 @@ struct FrameTimes {
  *  targets (the G-buffer: RGBA8 colour and reverse-Z float depth, from which a post effect gets
  *  eye distance = near / depth) with camera-relative coordinates. Passes, in order: "clear",
  *  "hidden_area" (RenderSettings::hiddenArea), "points" (the render method: hardware GL_POINTS
- *  with the settings' primitive and size), "resolve" (MSAA or single-pass stereo), then the post
+ *  with the settings' primitive and size, or the compute rasterizer, which draws every view in
+ *  one dispatch into its own target and so never needs "resolve"), "resolve" (MSAA or
+ *  single-pass stereo), then the post
  *  effects in the settings' order under their names ("fill", "edl", "ssao", "blur", "edges");
  *  only those the settings use are created, and each is timed under its name. Single-pass stereo
  * needs exactly two views of equal size; other frames are drawn two-pass. All calls need the GL
@@ -55,6 +57,11 @@ class StereoRenderer {
     /** Builds programs and passes. MissingRuntime error without GL 4.5 core; BadInput for
      *  settings that validate() rejects; Error with the shader info log if a shader fails. */
     static Result<std::unique_ptr<StereoRenderer>> create(const RenderSettings& settings);
+    /** The method RenderMethod::Auto stands for with these settings, on any driver: Points where
+     *  the settings ask for MSAA (the compute method has none), else Compute (measured faster on
+     *  llvmpipe by bench/bench_compute.cpp, and on GPUs by Schuetz et al. 2021). Any other method
+     *  is returned as it is. */
+    static RenderMethod resolveMethod(const RenderSettings& settings);
     ~StereoRenderer();
     StereoRenderer(const StereoRenderer&) = delete;
     StereoRenderer& operator=(const StereoRenderer&) = delete;

@@ -222,10 +222,10 @@ Status parseEffects(const json& j, const std::string& file, render::RenderSettin
 
 Status parseRender(const json& r, const std::string& file, Scene& scene) {
     if (!r.is_object()) return badInput(file, "render", "must be an object");
-    PCVR_TRY(
-        knownKeys(r, file, "render",
-                  {"point_size_px", "point_size", "primitive", "color", "constant_color", "msaa",
-                   "hidden_area", "node_order", "stereo", "background", "effects", "accuracy"}));
+    PCVR_TRY(knownKeys(r, file, "render",
+                       {"point_size_px", "point_size", "primitive", "color", "constant_color",
+                        "msaa", "hidden_area", "node_order", "stereo", "background", "method",
+                        "compute_quality", "effects", "accuracy"}));
     render::RenderSettings& settings = scene.render;
     if (r.contains("effects")) PCVR_TRY(parseEffects(r["effects"], file, settings));
     if (r.contains("accuracy")) {
@@ -281,6 +281,19 @@ Status parseRender(const json& r, const std::string& file, Scene& scene) {
     if (r.contains("stereo"))
         PCVR_TRY(named(r["stereo"], file, "render.stereo",
                        {StereoMode::TwoPass, StereoMode::SinglePass}, settings.stereo));
+    using render::RenderMethod;
+    if (r.contains("method"))
+        PCVR_TRY(named(r["method"], file, "render.method",
+                       {RenderMethod::Points, RenderMethod::Compute, RenderMethod::Auto},
+                       settings.method));
+    using render::ComputeQuality;
+    if (r.contains("compute_quality"))
+        PCVR_TRY(named(r["compute_quality"], file, "render.compute_quality",
+                       {ComputeQuality::Basic, ComputeQuality::High}, settings.computeQuality));
+    if (settings.method == RenderMethod::Compute && settings.msaa != 0)
+        return badInput(file, "render.msaa",
+                        "the compute method draws without MSAA (compute_quality high blends "
+                        "instead); use msaa 0 or method points");
     if (r.contains("background")) {
         auto b = numbers<3>(r["background"], file, "render.background");
         if (!b) return b.error();

@@ -1,0 +1,121 @@
+#version 450
+// The compute rasterizer's scatter (ComputePointPass): each invocation takes points of one batch
+// and projects each into every view of the dispatch, covering a footprint of pixels (1 px, or the
+// settings' square, round or paraboloid size). uPass picks what a covered pixel gets:
+//   0 depth:      atomicMax of the reverse-Z depth bits (nearer is larger; positive floats order
+//                 like their bits), after a plain read so most hidden points skip the atomic;
+//   1 colour:     only a point whose depth equals the pixel's winner: atomicMax of its RGBA8, so
+//                 equal depths resolve to the same colour in every run, and a point that lost the
+//                 depth test never colours a pixel;
+//   2 accumulate: points within BLEND_EPSILON (relative distance) of the winner add their colour
+//                 and a count (high-quality splatting, after Schuetz et al. 2021).
+// Every pass runs this one program, so the projection of a point is bit-identical in all of them.
+// A pixel whose depth the init pass set to MASKED (hidden-area mesh) is never written.
+// Defines: MAX_VIEWS (views per dispatch), ROUND, PARABOLOID, BLEND_EPSILON.
+
+layout(local_size_x = 128) in;
+
+const uint MASKED = 0xFFFFFFFFu;
+
+struct Point {
+    float x, y, z;
+    uint rgba;
+};
+layout(std430, binding = 0) readonly buffer Points { Point points[]; };
+
+/** Points [first, first + count) of the bound point range, drawn with draws[draw]. */
+struct Batch {
+    uint draw;
+    uint first;
+    uint count;
+    uint pad;
+};
+layout(std430, binding = 1) readonly buffer Batches { Batch batches[]; };
+
+/** A cloud or node: camera-relative MVP per view, world size of its points (<= 0: fixed px). */
+struct Draw {
+    mat4 mvp[MAX_VIEWS];
+    vec4 sizeM;  // x only
+};
+layout(std430, binding = 2) readonly buffer Draws { Draw draws[]; };
+
+/** Per view, width * height pixels from the view's base, rows bottom to top. */
+layout(std430, binding = 3) coherent buffer Depth { uint depth[]; };
+/** Basic: one RGBA8 per pixel (0: no point). High: r, g, b sums and the count per pixel. */
+layout(std430, binding = 4) coherent buffer Color { uint color[]; };
+
+layout(location = 0) uniform uint uBatchBase;
+layout(location = 1) uniform int uPass;
+layout(location = 2) uniform int uViewCount;
+/** Fixed size, smallest and largest size, pixels. */
+layout(location = 3) uniform vec3 uSizePx;
+/** Per view: width, height, first pixel in the buffers. */
+layout(location = 8) uniform uvec3 uView[MAX_VIEWS];
+/** Per view: pixels per unit of view-space tangent, vertically. */
+layout(location = 16) uniform float uPixelsPerTan[MAX_VIEWS];
+/** Per view: near plane distance, metres. */
+layout(location = 24) uniform float uNearM[MAX_VIEWS];
+
+void cover(uint pixel, float d, uint rgba) {
+    const uint bits = floatBitsToUint(d);
+    if (uPass == 0) {
+        if (depth[pixel] < bits) atomicMax(depth[pixel], bits);
+    } else if (uPass == 1) {
+        if (depth[pixel] == bits) atomicMax(color[pixel], rgba);
+    } else {
+        const uint nearest = depth[pixel];
+        // Reverse-Z: within epsilon of the nearest distance means depth >= nearest / (1 + eps).
+        if (nearest == MASKED || d * (1.0 + BLEND_EPSILON) < uintBitsToFloat(nearest)) return;
+        const uvec4 c = (uvec4(rgba) >> uvec4(0, 8, 16, 24)) & 0xFFu;
+        atomicAdd(color[4 * pixel + 0], c.r);
+        atomicAdd(color[4 * pixel + 1], c.g);
+        atomicAdd(color[4 * pixel + 2], c.b);
+        atomicAdd(color[4 * pixel + 3], 1u);
+    }
+}
+
+void splat(const Point p, const uint drawIndex) {
+    for (int v = 0; v < uViewCount; ++v) {
+        const vec4 clip = draws[drawIndex].mvp[v] * vec4(p.x, p.y, p.z, 1.0);
+        // GL clips a point by its centre: inside -w <= x, y <= w and 0 <= z <= w.
+        if (!(clip.w > 0.0) || abs(clip.x) > clip.w || abs(clip.y) > clip.w || clip.z > clip.w ||
+            clip.z < 0.0)
+            continue;
+        const uvec3 view = uView[v];
+        const vec2 halfSize = 0.5 * vec2(view.xy);
+        const vec2 window = clip.xy / clip.w * halfSize + halfSize;
+        const float d = clip.z * (1.0 / clip.w);
+        float size = uSizePx.x;
+        const float sizeM = draws[drawIndex].sizeM.x;
+        if (sizeM > 0.0)
+            size = clamp(sizeM * uPixelsPerTan[v] / clip.w, uSizePx.y, uSizePx.z);
+        // The pixels whose centres lie in the size x size square around the point (one pixel,
+        // the one holding the centre, at 1 px), clipped to the view.
+        const ivec2 lo = max(ivec2(floor(window - 0.5 * size + 0.5)), ivec2(0));
+        const ivec2 hi = min(ivec2(floor(window + 0.5 * size - 0.5)), ivec2(view.xy) - 1);
+#ifdef PARABOLOID
+        const float radiusM = 0.5 * size * clip.w / uPixelsPerTan[v];
+#endif
+        for (int y = lo.y; y <= hi.y; ++y) {
+            for (int x = lo.x; x <= hi.x; ++x) {
+#if defined(ROUND) || defined(PARABOLOID)
+                const vec2 c = (vec2(x, y) + 0.5 - window) / (0.5 * size);
+                const float r2 = dot(c, c);
+                if (r2 > 1.0) continue;  // as GL_POINTS' gl_PointCoord test, at any size
+#endif
+#ifdef PARABOLOID
+                const float pd = uNearM[v] / max(clip.w - (1.0 - r2) * radiusM, uNearM[v]);
+#else
+                const float pd = d;
+#endif
+                cover(view.z + uint(y) * view.x + uint(x), pd, p.rgba);
+            }
+        }
+    }
+}
+
+void main() {
+    const Batch batch = batches[uBatchBase + gl_WorkGroupID.x];
+    for (uint i = gl_LocalInvocationID.x; i < batch.count; i += gl_WorkGroupSize.x)
+        splat(points[batch.first + i], batch.draw);
+}
