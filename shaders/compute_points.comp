@@ -1,7 +1,8 @@
 #version 450
-// The compute rasterizer's scatter (ComputePointPass): each invocation takes points of one batch
-// and projects each into every view of the dispatch, covering a footprint of pixels (1 px, or the
-// settings' square, round or paraboloid size). uPass picks what a covered pixel gets:
+// The compute rasterizer's scatter (ComputePointPass), one dispatch per draw: each invocation
+// takes points of the draw and projects each into every view of the dispatch, covering a
+// footprint of pixels (1 px, or the settings' square, round or paraboloid size). uPass picks what
+// a covered pixel gets:
 //   0 depth:      atomicMax of the reverse-Z depth bits (nearer is larger; positive floats order
 //                 like their bits), after a plain read so most hidden points skip the atomic;
 //   1 colour:     only a point whose depth equals the pixel's winner: atomicMax of its RGBA8, so
@@ -11,50 +12,38 @@
 //                 and a count (high-quality splatting, after Schuetz et al. 2021).
 // Every pass runs this one program, so the projection of a point is bit-identical in all of them.
 // A pixel whose depth the init pass set to MASKED (hidden-area mesh) is never written.
-// Defines: MAX_VIEWS (views per dispatch), ROUND, PARABOLOID, BLEND_EPSILON.
+// Defines: MAX_VIEWS (views per dispatch), POINTS_PER_GROUP, ROUND, PARABOLOID, BLEND_EPSILON.
 
 layout(local_size_x = 128) in;
 
 const uint MASKED = 0xFFFFFFFFu;
 
-struct Point {
-    float x, y, z;
-    uint rgba;
-};
-layout(std430, binding = 0) readonly buffer Points { Point points[]; };
-
-/** Points [first, first + count) of the bound point range, drawn with draws[draw]. */
-struct Batch {
-    uint draw;
-    uint first;
-    uint count;
-    uint pad;
-};
-layout(std430, binding = 1) readonly buffer Batches { Batch batches[]; };
-
-/** A cloud or node: camera-relative MVP per view, world size of its points (<= 0: fixed px). */
-struct Draw {
-    mat4 mvp[MAX_VIEWS];
-    vec4 sizeM;  // x only
-};
-layout(std430, binding = 2) readonly buffer Draws { Draw draws[]; };
+/** x, y, z (float bits: metres from the draw's origin) and RGBA8, as PackedPoint. */
+layout(std430, binding = 0) readonly buffer Points { uvec4 points[]; };
 
 /** Per view, width * height pixels from the view's base, rows bottom to top. */
-layout(std430, binding = 3) coherent buffer Depth { uint depth[]; };
+layout(std430, binding = 3) buffer Depth { uint depth[]; };
 /** Basic: one RGBA8 per pixel (0: no point). High: r, g, b sums and the count per pixel. */
-layout(std430, binding = 4) coherent buffer Color { uint color[]; };
+layout(std430, binding = 4) buffer Color { uint color[]; };
 
-layout(location = 0) uniform uint uBatchBase;
+/** The draw (a cloud or a store node): points [uFirst, uFirst + uCount) of the bound range. */
+layout(location = 0) uniform uint uFirst;
 layout(location = 1) uniform int uPass;
 layout(location = 2) uniform int uViewCount;
 /** Fixed size, smallest and largest size, pixels. */
 layout(location = 3) uniform vec3 uSizePx;
+layout(location = 4) uniform uint uCount;
+/** World size of the draw's points, metres; <= 0: uSizePx.x pixels. */
+layout(location = 5) uniform float uSizeM;
 /** Per view: width, height, first pixel in the buffers. */
 layout(location = 8) uniform uvec3 uView[MAX_VIEWS];
 /** Per view: pixels per unit of view-space tangent, vertically. */
 layout(location = 16) uniform float uPixelsPerTan[MAX_VIEWS];
 /** Per view: near plane distance, metres. */
 layout(location = 24) uniform float uNearM[MAX_VIEWS];
+/** Per view: the draw's camera-relative model-view-projection (uniforms, not a table: on
+ *  llvmpipe a uniform is one scalar load, a storage-buffer read a gather per invocation). */
+layout(location = 32) uniform mat4 uMvp[MAX_VIEWS];
 
 void cover(uint pixel, float d, uint rgba) {
     const uint bits = floatBitsToUint(d);
@@ -74,9 +63,10 @@ void cover(uint pixel, float d, uint rgba) {
     }
 }
 
-void splat(const Point p, const uint drawIndex) {
+void splat(const uvec4 p) {
+    const vec4 position = vec4(uintBitsToFloat(p.xyz), 1.0);
     for (int v = 0; v < uViewCount; ++v) {
-        const vec4 clip = draws[drawIndex].mvp[v] * vec4(p.x, p.y, p.z, 1.0);
+        const vec4 clip = uMvp[v] * position;
         // GL clips a point by its centre: inside -w <= x, y <= w and 0 <= z <= w.
         if (!(clip.w > 0.0) || abs(clip.x) > clip.w || abs(clip.y) > clip.w || clip.z > clip.w ||
             clip.z < 0.0)
@@ -86,9 +76,7 @@ void splat(const Point p, const uint drawIndex) {
         const vec2 window = clip.xy / clip.w * halfSize + halfSize;
         const float d = clip.z * (1.0 / clip.w);
         float size = uSizePx.x;
-        const float sizeM = draws[drawIndex].sizeM.x;
-        if (sizeM > 0.0)
-            size = clamp(sizeM * uPixelsPerTan[v] / clip.w, uSizePx.y, uSizePx.z);
+        if (uSizeM > 0.0) size = clamp(uSizeM * uPixelsPerTan[v] / clip.w, uSizePx.y, uSizePx.z);
         // The pixels whose centres lie in the size x size square around the point (one pixel,
         // the one holding the centre, at 1 px), clipped to the view.
         const ivec2 lo = max(ivec2(floor(window - 0.5 * size + 0.5)), ivec2(0));
@@ -108,14 +96,16 @@ void splat(const Point p, const uint drawIndex) {
 #else
                 const float pd = d;
 #endif
-                cover(view.z + uint(y) * view.x + uint(x), pd, p.rgba);
+                cover(view.z + uint(y) * view.x + uint(x), pd, p.w);
             }
         }
     }
 }
 
 void main() {
-    const Batch batch = batches[uBatchBase + gl_WorkGroupID.x];
-    for (uint i = gl_LocalInvocationID.x; i < batch.count; i += gl_WorkGroupSize.x)
-        splat(points[batch.first + i], batch.draw);
+    // A workgroup takes POINTS_PER_GROUP consecutive points of the draw.
+    const uint first = gl_WorkGroupID.x * POINTS_PER_GROUP;
+    const uint end = min(first + POINTS_PER_GROUP, uCount);
+    for (uint i = first + gl_LocalInvocationID.x; i < end; i += gl_WorkGroupSize.x)
+        splat(points[uFirst + i]);
 }

@@ -12,19 +12,20 @@ namespace pcvr::render::detail {
 namespace {
 
 constexpr GLuint kPointsBinding = 0;
-constexpr GLuint kBatchesBinding = 1;
-constexpr GLuint kDrawsBinding = 2;
 constexpr GLuint kDepthBinding = 3;
 constexpr GLuint kColorBinding = 4;
 
 // compute_points.comp's uniforms.
-constexpr GLint kBatchBaseLocation = 0;
+constexpr GLint kFirstLocation = 0;
 constexpr GLint kPassLocation = 1;
 constexpr GLint kViewCountLocation = 2;
 constexpr GLint kSizePxLocation = 3;
+constexpr GLint kCountLocation = 4;
+constexpr GLint kSizeMLocation = 5;
 constexpr GLint kViewLocation = 8;
 constexpr GLint kPixelsPerTanLocation = 16;
 constexpr GLint kNearLocation = 24;
+constexpr GLint kMvpLocation = 32;
 // compute_init.comp's and compute_resolve.frag's.
 constexpr GLint kInitViewLocation = 0;
 constexpr GLint kInitColorWordsLocation = 1;
@@ -33,13 +34,6 @@ constexpr GLint kResolveViewLocation = 0;
 constexpr int kDepthPass = 0;
 constexpr int kColorPass = 1;
 constexpr int kAccumulatePass = 2;
-
-/** One draw as the scatter shader reads it (std430). */
-struct DrawEntry {
-    float mvp[ComputePointPass::kMaxViews][16];
-    float sizeM[4];
-};
-static_assert(sizeof(DrawEntry) == 16 * 4 * ComputePointPass::kMaxViews + 16);
 
 float pixelsPerTan(const View& view) {
     const double h = view.fov.up - view.fov.down;
@@ -50,6 +44,7 @@ float pixelsPerTan(const View& view) {
 
 Status ComputePointPass::setup() {
     gl::ShaderDefines defines{{"MAX_VIEWS", std::to_string(kMaxViews)},
+                              {"POINTS_PER_GROUP", std::to_string(kGroupPoints) + "u"},
                               {"BLEND_EPSILON", std::to_string(kBlendEpsilon)}};
     if (mSettings.primitive == Primitive::Round) defines.push_back({"ROUND", "1"});
     if (mSettings.primitive == Primitive::Paraboloid) defines.push_back({"PARABOLOID", "1"});
@@ -75,9 +70,9 @@ Status ComputePointPass::setup() {
     glGetIntegeri_v(GL_MAX_COMPUTE_WORK_GROUP_COUNT, 0, &mMaxGroups);
     mAlignPoints =
         std::max<std::uint64_t>(1, static_cast<std::uint64_t>(align) / sizeof(PackedPoint));
-    // A binding starts up to mAlignPoints - 1 points before its first batch.
+    // A binding starts up to mAlignPoints - 1 points before its draw's first point.
     mMaxRangePoints = static_cast<std::uint64_t>(maxBlock) / sizeof(PackedPoint);
-    if (mMaxRangePoints < kBatchPoints + mAlignPoints || mMaxGroups < 1)
+    if (mMaxRangePoints < kGroupPoints + mAlignPoints || mMaxGroups < 1)
         return Error{ErrorKind::MissingRuntime, "OpenGL", "compute",
                      "shader storage blocks of " + std::to_string(maxBlock) +
                          " bytes are too small for the compute rasterizer"};
@@ -96,49 +91,34 @@ float ComputePointPass::sizeM(double spacingM) const {
     return 0.0f;
 }
 
-void ComputePointPass::upload(gl::Buffer& buffer, const void* data, std::size_t bytes) {
-    if (bytes == 0) return;
-    if (buffer.size() < bytes)
-        buffer =
-            gl::Buffer::create(std::max(bytes, 2 * buffer.size()), nullptr, GL_DYNAMIC_STORAGE_BIT);
-    buffer.update(0, bytes, data);
-}
-
-void ComputePointPass::addPoints(GLuint buffer, std::uint64_t bufferPoints, std::uint64_t first,
-                                 std::uint64_t count, std::uint32_t draw) {
-    for (std::uint64_t at = first; at < first + count; at += kBatchPoints) {
-        const std::uint32_t n =
-            static_cast<std::uint32_t>(std::min<std::uint64_t>(kBatchPoints, first + count - at));
-        Window* w = mWindows.empty() ? nullptr : &mWindows.back();
-        // A new binding when the buffer changes or the batch would end past what one binding
-        // may hold (clouds larger than GL_MAX_SHADER_STORAGE_BLOCK_SIZE).
-        if (!w || w->buffer != buffer || at < w->firstPoint ||
-            at + n - w->firstPoint > mMaxRangePoints) {
-            Window next;
-            next.buffer = buffer;
-            next.firstPoint = at / mAlignPoints * mAlignPoints;
-            next.points = std::min(mMaxRangePoints, bufferPoints - next.firstPoint);
-            next.firstBatch = static_cast<std::uint32_t>(mBatches.size());
-            mWindows.push_back(next);
-            w = &mWindows.back();
-        }
-        mBatches.push_back(Batch{draw, static_cast<std::uint32_t>(at - w->firstPoint), n, 0});
-        ++w->batches;
-    }
-}
-
 void ComputePointPass::scatter(int pass) {
-    glProgramUniform1i(mScatter.id(), kPassLocation, pass);
-    for (const Window& w : mWindows) {
-        glBindBufferRange(GL_SHADER_STORAGE_BUFFER, kPointsBinding, w.buffer,
-                          static_cast<GLintptr>(w.firstPoint * sizeof(PackedPoint)),
-                          static_cast<GLsizeiptr>(w.points * sizeof(PackedPoint)));
-        for (std::uint32_t done = 0; done < w.batches;) {
-            const std::uint32_t groups =
-                std::min<std::uint32_t>(w.batches - done, static_cast<std::uint32_t>(mMaxGroups));
-            glProgramUniform1ui(mScatter.id(), kBatchBaseLocation, w.firstBatch + done);
-            glDispatchCompute(groups, 1, 1);
-            done += groups;
+    const GLuint program = mScatter.id();
+    glProgramUniform1i(program, kPassLocation, pass);
+    GLuint bound = 0;
+    std::uint64_t rangeFirst = 0, rangePoints = 0;
+    for (const DrawCall& call : mCalls) {
+        glProgramUniformMatrix4fv(program, kMvpLocation, kMaxViews, GL_FALSE, call.mvp[0]);
+        glProgramUniform1f(program, kSizeMLocation, call.sizeM);
+        // Each draw is cut into dispatches of at most mMaxGroups groups, each in a bound range
+        // of the buffer no longer than one storage block may be (clouds above 128 MiB on
+        // llvmpipe).
+        for (std::uint64_t at = call.first; at < call.first + call.count;) {
+            if (bound != call.buffer || at < rangeFirst ||
+                at + kGroupPoints > rangeFirst + rangePoints) {
+                bound = call.buffer;
+                rangeFirst = at / mAlignPoints * mAlignPoints;
+                rangePoints = std::min(mMaxRangePoints, call.bufferPoints - rangeFirst);
+                glBindBufferRange(GL_SHADER_STORAGE_BUFFER, kPointsBinding, call.buffer,
+                                  static_cast<GLintptr>(rangeFirst * sizeof(PackedPoint)),
+                                  static_cast<GLsizeiptr>(rangePoints * sizeof(PackedPoint)));
+            }
+            const std::uint64_t end = std::min({call.first + call.count, rangeFirst + rangePoints,
+                                                at + std::uint64_t{kGroupPoints} * mMaxGroups});
+            const std::uint64_t n = end - at;
+            glProgramUniform1ui(program, kFirstLocation, static_cast<GLuint>(at - rangeFirst));
+            glProgramUniform1ui(program, kCountLocation, static_cast<GLuint>(n));
+            glDispatchCompute(static_cast<GLuint>((n + kGroupPoints - 1) / kGroupPoints), 1, 1);
+            at = end;
         }
     }
 }
@@ -171,22 +151,30 @@ void ComputePointPass::execute(FrameContext& frame) {
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, kDepthBinding, mDepth.id());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, kColorBinding, mColor.id());
 
-    // Each pixel starts at the depth the earlier passes left (background, hidden-area mask).
-    mInit.use();
-    glProgramUniform1ui(mInit.id(), kInitColorWordsLocation, static_cast<GLuint>(colorWords));
-    for (std::size_t i = 0; i < views.size(); ++i) {
-        const ViewTarget& t = frame.targets[views[i]];
-        glBindTextureUnit(0, t.depth.id());
-        glProgramUniform3ui(mInit.id(), kInitViewLocation, t.width, t.height, base[i]);
-        glDispatchCompute((t.width + 15) / 16, (t.height + 7) / 8, 1);
+    // Each pixel starts at the depth the earlier passes left: 0 after "clear", or the
+    // hidden-area mask, which the init shader reads from the depth texture.
+    if (mSettings.hiddenArea) {
+        mInit.use();
+        glProgramUniform1ui(mInit.id(), kInitColorWordsLocation, static_cast<GLuint>(colorWords));
+        for (std::size_t i = 0; i < views.size(); ++i) {
+            const ViewTarget& t = frame.targets[views[i]];
+            glBindTextureUnit(0, t.depth.id());
+            glProgramUniform3ui(mInit.id(), kInitViewLocation, t.width, t.height, base[i]);
+            glDispatchCompute((t.width + 15) / 16, (t.height + 7) / 8, 1);
+        }
+        glBindTextureUnit(0, 0);
+    } else {
+        const GLuint zero = 0;
+        glClearNamedBufferSubData(mDepth.id(), GL_R32UI, 0, depthBytes, GL_RED_INTEGER,
+                                  GL_UNSIGNED_INT, &zero);
+        glClearNamedBufferSubData(mColor.id(), GL_R32UI, 0, depthBytes * colorWords, GL_RED_INTEGER,
+                                  GL_UNSIGNED_INT, &zero);
     }
-    glBindTextureUnit(0, 0);
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
 
     mScatter.use();
     const PointSize& size = mSettings.pointSize;
     glProgramUniform3f(mScatter.id(), kSizePxLocation, size.px, size.minPx, size.maxPx);
-    std::vector<DrawEntry> draws;
     for (std::size_t group = 0; group < views.size(); group += kMaxViews) {
         const std::size_t count = std::min<std::size_t>(kMaxViews, views.size() - group);
         GLuint viewInfo[kMaxViews * 3] = {};
@@ -205,26 +193,31 @@ void ComputePointPass::execute(FrameContext& frame) {
         glProgramUniform1fv(mScatter.id(), kPixelsPerTanLocation, kMaxViews, perTan);
         glProgramUniform1fv(mScatter.id(), kNearLocation, kMaxViews, nearM);
 
-        draws.clear();
-        mBatches.clear();
-        mWindows.clear();
-        const auto addDraw = [&](const glm::dvec3& origin, double spacingM) {
-            DrawEntry entry{};
+        mCalls.clear();
+        const auto addCall = [&](const gl::Buffer& buffer, std::uint64_t bufferPoints,
+                                 std::uint64_t first, std::uint64_t n, const glm::dvec3& origin,
+                                 double spacingM) {
+            DrawCall call;
+            call.buffer = buffer.id();
+            call.bufferPoints = bufferPoints;
+            call.first = first;
+            call.count = static_cast<std::uint32_t>(n);
+            call.sizeM = sizeM(spacingM);
             // The origin is subtracted from each eye in double (cameraRelativeMvp), so points
             // at 1e7 m project as steadily as points near the origin.
             for (std::size_t e = 0; e < count; ++e) {
                 const glm::mat4 mvp = cameraRelativeMvp(frame.views[views[group + e]], origin);
-                std::memcpy(entry.mvp[e], glm::value_ptr(mvp), sizeof entry.mvp[e]);
+                std::memcpy(call.mvp[e], glm::value_ptr(mvp), sizeof call.mvp[e]);
             }
-            entry.sizeM[0] = sizeM(spacingM);
-            draws.push_back(entry);
-            return static_cast<std::uint32_t>(draws.size() - 1);
+            mCalls.push_back(call);
+            frame.pointsDrawn += n * count;
         };
         for (const GpuCloud* cloud : frame.clouds) {
-            if (cloud->pointCount == 0) continue;
-            addPoints(cloud->vertices.id(), cloud->pointCount, 0, cloud->pointCount,
-                      addDraw(cloud->origin, cloud->spacingM));
-            frame.pointsDrawn += cloud->pointCount * count;
+            // A cloud's draws stay below 2^32 points each (the shader's point index).
+            constexpr std::uint64_t kMaxCall = std::uint64_t{1} << 31;
+            for (std::uint64_t at = 0; at < cloud->pointCount; at += kMaxCall)
+                addCall(cloud->vertices, cloud->pointCount, at,
+                        std::min(kMaxCall, cloud->pointCount - at), cloud->origin, cloud->spacingM);
         }
         if (frame.pool) {
             const ChunkPool& pool = *frame.pool;
@@ -233,17 +226,11 @@ void ComputePointPass::execute(FrameContext& frame) {
                 if (node.points == 0 || node.chunk >= pool.chunkCount() ||
                     node.points > pool.chunkPoints())
                     continue;
-                addPoints(pool.buffer().id(), poolPoints,
-                          std::uint64_t{node.chunk} * pool.chunkPoints(), node.points,
-                          addDraw(node.origin, node.spacingM));
-                frame.pointsDrawn += std::uint64_t{node.points} * count;
+                addCall(pool.buffer(), poolPoints, std::uint64_t{node.chunk} * pool.chunkPoints(),
+                        node.points, node.origin, node.spacingM);
             }
         }
-        if (mBatches.empty()) continue;
-        upload(mBatchBuffer, mBatches.data(), mBatches.size() * sizeof(Batch));
-        upload(mDrawBuffer, draws.data(), draws.size() * sizeof(DrawEntry));
-        glBindBufferBase(GL_SHADER_STORAGE_BUFFER, kBatchesBinding, mBatchBuffer.id());
-        glBindBufferBase(GL_SHADER_STORAGE_BUFFER, kDrawsBinding, mDrawBuffer.id());
+        if (mCalls.empty()) continue;
         scatter(kDepthPass);
         // The colour pass reads every view's final depth: all of this group's points, and
         // nothing of a later group (whose views are other pixels).
