@@ -225,7 +225,7 @@ Status parseRender(const json& r, const std::string& file, Scene& scene) {
     PCVR_TRY(knownKeys(r, file, "render",
                        {"point_size_px", "point_size", "primitive", "color", "constant_color",
                         "msaa", "hidden_area", "node_order", "stereo", "background", "method",
-                        "compute_quality", "method", "compute_quality", "effects", "accuracy"}));
+                        "compute_quality", "effects", "accuracy"}));
     render::RenderSettings& settings = scene.render;
     if (r.contains("effects")) PCVR_TRY(parseEffects(r["effects"], file, settings));
     if (r.contains("accuracy")) {
