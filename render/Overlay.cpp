@@ -20,6 +20,7 @@ struct Vertex {
 constexpr GLint kProjectionLocation = 0;
 constexpr GLint kModeLocation = 1;
 constexpr GLint kVignetteLocation = 2;
+constexpr double kTowardEye = 0.99;
 
 }  // namespace
 
@@ -110,7 +111,11 @@ void OverlayRenderer::draw(std::span<const View> views, const StereoRenderer& re
         const View& view = views[v];
         const glm::dvec3 eye = view.eyeInWorld.position;
         const glm::dquat toEye = glm::conjugate(view.eyeInWorld.orientation);
-        const auto local = [&](const glm::dvec3& p) { return glm::vec3(toEye * (p - eye)); };
+        // Drawn 1 % nearer the eye than they are, which projects them onto the same pixels but
+        // in front of the points they lie on (a polygon picked on a wall is on its points).
+        const auto local = [&](const glm::dvec3& p) {
+            return glm::vec3(toEye * (p - eye) * kTowardEye);
+        };
         const auto push = [&](const glm::dvec3& p, const glm::vec4& c, glm::vec2 uv = {}) {
             vertices.push_back({local(p), c, uv});
         };

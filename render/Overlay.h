@@ -51,9 +51,10 @@ struct OverlayScene {
 
 /** Draws OverlayScenes into a StereoRenderer's view targets after its render(). Passes:
  *  "overlay" (lines and triangles, depth-tested against the points so the points hide what is
- *  behind them), "labels" and "vignette", each run only when the scene has something for it, in
- *  a debug group and timed under its name. The label font is loaded at the first label. Needs
- *  the GL context current that was current at create(); must be destroyed before it. */
+ *  behind them; drawn 1 % of their distance nearer the eye, so what lies on the points shows),
+ * "labels" and "vignette", each run only when the scene has something for it, in a debug group and
+ * timed under its name. The label font is loaded at the first label. Needs the GL context current
+ * that was current at create(); must be destroyed before it. */
 class OverlayRenderer {
   public:
     /** Error with the info log when a shader fails. */

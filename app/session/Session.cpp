@@ -1,5 +1,6 @@
 #include "app/session/Session.h"
 
+#include "app/session/SessionOverlay.h"
 #include "core/Log.h"
 #include "hmd/HiddenArea.h"
 #include "hmd/Profiles.h"
@@ -144,6 +145,19 @@ Result<FrameResult> Session::step(const hmd::FrameInput& input) {
     }
     r.rig = mRig;
     r.headWorld = mRig.worldPose(input.head.pose);
+    // Overlays on the finished eyes (after the accuracy reference, which compares the points
+    // alone); their passes are timed apart from the renderer's.
+    const render::OverlayScene overlay =
+        overlayFor(*mTools, *mClouds.locomotion, mRig, r.headWorld);
+    if (!overlay.empty()) {
+        if (!mOverlay) {
+            auto o = render::OverlayRenderer::create();
+            if (!o) return o.error();
+            mOverlay = std::move(o).value();
+        }
+        mOverlay->draw(r.views, *mRenderer, overlay);
+        r.overlayTimes = mOverlay->lastTimes();
+    }
     if (mClouds.stores) r.storeTimes = mClouds.stores->lastTimes();
     if (mSteps++ == 0) {
         mFirstFrameMs = msSince(mLoadStart);

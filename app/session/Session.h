@@ -12,6 +12,7 @@
 #include "hmd/Hmd.h"
 #include "interaction/Tools.h"
 #include "render/BudgetController.h"
+#include "render/Overlay.h"
 #include "render/StereoRenderer.h"
 #include "render/StoreClouds.h"
 
@@ -54,6 +55,8 @@ struct FrameResult {
     Pose headWorld;             ///< world <- head
     std::array<View, 2> views;  ///< the eyes drawn
     render::FrameTimes times;   ///< the renderer's
+    /** The overlay's passes ("overlay", "labels", "vignette"), those that ran this frame. */
+    std::vector<render::PassTime> overlayTimes;
     /** Where the stores' part of the frame went; nullopt for a scene without stores. */
     std::optional<render::StoreFrameTimes> storeTimes;
     std::uint64_t budget = 0;  ///< store points this frame could select (0 without stores)
@@ -109,6 +112,8 @@ class Session {
     const interaction::Tools& tools() const { return *mTools; }
     /** Wall time of the frame's last pick, ms (0 before any). */
     double pickMs() const { return mPicker ? mPicker->lastMs() : 0.0; }
+    /** Whether a frame had something to overlay yet (only then is the overlay renderer made). */
+    bool overlayAllocated() const { return mOverlay != nullptr; }
     /** Wall time from create() starting to open the clouds to the end of the first step's draw,
      *  ms (stores: only the nodes that frame selects are read); 0 before the first step. */
     double firstFrameMs() const { return mFirstFrameMs; }
@@ -127,6 +132,7 @@ class Session {
     std::unique_ptr<ReferenceView> mReference;
     std::unique_ptr<SessionPicker> mPicker;  ///< over mRenderer and mClouds
     std::unique_ptr<interaction::Tools> mTools;
+    std::unique_ptr<render::OverlayRenderer> mOverlay;  ///< made at the first overlay
     Rig mRig;
     BudgetMode mBudgetMode = BudgetMode::Fixed;
     double mTargetMs = 0.0;
