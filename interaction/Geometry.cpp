@@ -239,9 +239,10 @@ std::vector<Triangle> bowyerWatson(std::span<const glm::dvec2> q) {
         // The cavity's boundary: edges of exactly one bad triangle (a shared one appears once in
         // each direction).
         for (const auto& [a, b] : edges) {
-            const bool shared = std::any_of(edges.begin(), edges.end(), [&](const auto& e) {
-                return e.first == b && e.second == a;
-            });
+            // a and b by value: clang before 16 cannot capture structured bindings.
+            const bool shared = std::any_of(
+                edges.begin(), edges.end(),
+                [a = a, b = b](const auto& e) { return e.first == b && e.second == a; });
             if (shared) continue;
             // A cavity that rounding made not star-shaped would fold a triangle over.
             if (orient(pts[a], pts[b], p) > 0.0) keep.push_back({a, b, i});

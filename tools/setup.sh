@@ -8,7 +8,6 @@ packages=(
   libopenimageio-dev nlohmann-json3-dev libcli11-dev libpugixml-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   libopenxr-dev xvfb xauth
-  libfreetype-dev fonts-dejavu-core
   clang libclang-rt-14-dev
   libfreetype-dev fonts-dejavu-core
   gnuplot-nox
