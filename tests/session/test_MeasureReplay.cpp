@@ -1,12 +1,15 @@
 // The bundled measurement session (scenes/traces/measure_session.json in scenes/measure_room.json)
 // replayed headlessly: the same measurements.json every time, with the values its description
-// states.
+// states; and the overlays the session draws from the tools.
 
 #include "app/session/Replay.h"
 #include "app/session/Scene.h"
+#include "app/session/Session.h"
+#include "app/session/SessionOverlay.h"
 #include "hmd/Profiles.h"
 #include "hmd/SimulatedHmd.h"
 #include "hmd/Trace.h"
+#include "render/GlContext.h"
 #include "tests/support/TestData.h"
 
 #include <gtest/gtest.h>
@@ -65,6 +68,74 @@ TEST(MeasureReplay, TheBundledSessionMeasuresWhatItsDescriptionSays) {
     // Tape: hands 0.6 m apart.
     EXPECT_EQ(ms[2]["kind"], "tape");
     EXPECT_NEAR(ms[2]["length_m"].get<double>(), 0.6, 1e-6);
+}
+
+}  // namespace
+}  // namespace pcvr::session
+
+namespace pcvr::session {
+namespace {
+
+TEST(SessionOverlay, TheTapeShowsItsMarkingsAndLength) {
+    interaction::ToolSettings s;
+    s.tool = interaction::Tool::Tape;
+    interaction::Tools tools(s);
+    locomotion::Locomotion loco;
+    Rig rig;
+    rig.positionWorld = {5e6, 5e6, 100.0};
+    hmd::FrameInput in;
+    in.head = {Pose{{0, 1.7, 0}}, true};
+    in.controllers[0] = {Pose{{-0.3, 1.2, -0.4}}, true};
+    in.controllers[1] = {Pose{{0.3, 1.2, -0.4}}, true};
+    in.buttons[0].grip = in.buttons[1].grip = true;
+    tools.update(in, rig, nullptr);
+    loco.update(in, rig);
+    const render::OverlayScene o = overlayFor(tools, loco, rig, rig.worldPose(in.head.pose));
+    ASSERT_EQ(o.labels.size(), 1u);
+    EXPECT_EQ(o.labels[0].text, "0.600 m");
+    // The tape and a tick every 0.05 m (12 intervals): 1 + 13 lines.
+    EXPECT_EQ(o.lines.size(), 14u);
+    EXPECT_EQ(lengthLabel(12.3456), "12.346 m");
+    EXPECT_EQ(areaLabel(1.0), "1.000 m2");
+}
+
+TEST(SessionOverlay, NothingToShowIsAnEmptyScene) {
+    interaction::ToolSettings s;
+    s.tool = interaction::Tool::None;
+    interaction::Tools tools(s);
+    locomotion::Locomotion loco;
+    Rig rig;
+    hmd::FrameInput in;
+    in.head = {Pose{{0, 1.7, 0}}, true};
+    tools.update(in, rig, nullptr);
+    loco.update(in, rig);
+    EXPECT_TRUE(overlayFor(tools, loco, rig, rig.worldPose(in.head.pose)).empty());
+}
+
+/** Runs scene on trace in a session of its own; whether the overlay renderer was made. */
+bool overlayMade(Scene scene, const std::string& trace) {
+    auto context = render::GlContext::createHeadless();
+    EXPECT_TRUE(context.ok());
+    if (!context.ok()) return false;
+    auto t = hmd::loadTrace(pcvr::test::sourcePath("scenes/traces/" + trace));
+    EXPECT_TRUE(t.ok());
+    auto profile = hmd::profileByName(scene.hmdProfile);
+    hmd::SimulatedHmd hmd(*profile, *t, 30);
+    auto session = Session::create(scene, hmd, SessionOptions{});
+    EXPECT_TRUE(session.ok()) << (session.ok() ? "" : session.error().message());
+    if (!session.ok()) return false;
+    EXPECT_TRUE((*session)->run().ok());
+    return (*session)->overlayAllocated();
+}
+
+TEST(SessionOverlay, MadeOnlyWhenAFrameHasSomethingToShow) {
+    auto scene = loadScene(pcvr::test::sourcePath("scenes/measure_room.json"));
+    ASSERT_TRUE(scene.ok());
+    // The measurement session: the tool hand's ray from the first frame.
+    EXPECT_TRUE(overlayMade(*scene, "measure_session.json"));
+    // No tool, standing still: nothing to overlay, nothing allocated.
+    scene->interaction.tool = interaction::Tool::None;
+    EXPECT_FALSE(overlayMade(*scene, "measure_session.json"));
 }
 
 }  // namespace
