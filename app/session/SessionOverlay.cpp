@@ -85,7 +85,7 @@ struct Builder {
             glm::dvec3 across = glm::cross(dir, glm::dvec3(0, 0, 1));
             if (glm::length(across) < 1e-6) across = glm::dvec3(1, 0, 0);
             across = glm::normalize(across) * (0.15 * spacing);
-            const auto ticks = static_cast<int>(std::floor(m.lengthM / spacing + 1e-9));
+            const auto ticks = static_cast<int>(std::floor(m.lengthM / spacing + 1e-6));
             for (int i = 0; i <= ticks; ++i) {
                 const glm::dvec3 p = a + dir * (i * spacing);
                 line(p - across, p + across, kTapeColor);
