@@ -1,8 +1,9 @@
 #version 450
 // The compute rasterizer's scatter (ComputePointPass), one dispatch per draw: each invocation
 // takes points of the draw and projects each into every view of the dispatch, covering a
-// footprint of pixels (1 px, or the settings' square, round or paraboloid size). uPass picks what
-// a covered pixel gets:
+// footprint of pixels (1 px, or the settings' square, round or paraboloid size). PASS picks what
+// a covered pixel gets (one program each: llvmpipe runs both sides of a branch under a mask, so a
+// run-time choice would pay for every pass's atomics):
 //   0 depth:      atomicMax of the reverse-Z depth bits (nearer is larger; positive floats order
 //                 like their bits), after a plain read so most hidden points skip the atomic;
 //   1 colour:     only a point whose depth equals the pixel's winner: atomicMax of its RGBA8, so
@@ -10,9 +11,11 @@
 //                 depth test never colours a pixel;
 //   2 accumulate: points within BLEND_EPSILON (relative distance) of the winner add their colour
 //                 and a count (high-quality splatting, after Schuetz et al. 2021).
-// Every pass runs this one program, so the projection of a point is bit-identical in all of them.
+// The projection is `precise` (no contraction or reassociation), so it is bit-identical in every
+// pass's program.
 // A pixel whose depth the init pass set to MASKED (hidden-area mesh) is never written.
-// Defines: MAX_VIEWS (views per dispatch), POINTS_PER_GROUP, ROUND, PARABOLOID, BLEND_EPSILON.
+// Defines: PASS, MAX_VIEWS (views per dispatch), POINTS_PER_GROUP, BLEND_EPSILON, and one of FIXED_PX
+// (square points of that many pixels), ROUND, PARABOLOID or none (squares of any size).
 
 layout(local_size_x = 128) in;
 
@@ -28,7 +31,6 @@ layout(std430, binding = 4) buffer Color { uint color[]; };
 
 /** The draw (a cloud or a store node): points [uFirst, uFirst + uCount) of the bound range. */
 layout(location = 0) uniform uint uFirst;
-layout(location = 1) uniform int uPass;
 layout(location = 2) uniform int uViewCount;
 /** Fixed size, smallest and largest size, pixels. */
 layout(location = 3) uniform vec3 uSizePx;
@@ -47,65 +49,85 @@ layout(location = 32) uniform mat4 uMvp[MAX_VIEWS];
 
 void cover(uint pixel, float d, uint rgba) {
     const uint bits = floatBitsToUint(d);
-    if (uPass == 0) {
-        if (depth[pixel] < bits) atomicMax(depth[pixel], bits);
-    } else if (uPass == 1) {
-        if (depth[pixel] == bits) atomicMax(color[pixel], rgba);
-    } else {
-        const uint nearest = depth[pixel];
-        // Reverse-Z: within epsilon of the nearest distance means depth >= nearest / (1 + eps).
-        if (nearest == MASKED || d * (1.0 + BLEND_EPSILON) < uintBitsToFloat(nearest)) return;
-        const uvec4 c = (uvec4(rgba) >> uvec4(0, 8, 16, 24)) & 0xFFu;
-        atomicAdd(color[4 * pixel + 0], c.r);
-        atomicAdd(color[4 * pixel + 1], c.g);
-        atomicAdd(color[4 * pixel + 2], c.b);
-        atomicAdd(color[4 * pixel + 3], 1u);
-    }
+#if PASS == 0
+    if (depth[pixel] < bits) atomicMax(depth[pixel], bits);
+#elif PASS == 1
+    if (depth[pixel] == bits) atomicMax(color[pixel], rgba);
+#else
+    const uint nearest = depth[pixel];
+    // Reverse-Z: within epsilon of the nearest distance means depth >= nearest / (1 + eps).
+    if (nearest == MASKED || d * (1.0 + BLEND_EPSILON) < uintBitsToFloat(nearest)) return;
+    const uvec4 c = (uvec4(rgba) >> uvec4(0, 8, 16, 24)) & 0xFFu;
+    atomicAdd(color[4 * pixel + 0], c.r);
+    atomicAdd(color[4 * pixel + 1], c.g);
+    atomicAdd(color[4 * pixel + 2], c.b);
+    atomicAdd(color[4 * pixel + 3], 1u);
+#endif
 }
 
-void splat(const uvec4 p) {
-    const vec4 position = vec4(uintBitsToFloat(p.xyz), 1.0);
-    for (int v = 0; v < uViewCount; ++v) {
-        const vec4 clip = uMvp[v] * position;
-        // GL clips a point by its centre: inside -w <= x, y <= w and 0 <= z <= w.
-        if (!(clip.w > 0.0) || abs(clip.x) > clip.w || abs(clip.y) > clip.w || clip.z > clip.w ||
-            clip.z < 0.0)
-            continue;
-        const uvec3 view = uView[v];
-        const vec2 halfSize = 0.5 * vec2(view.xy);
-        const vec2 window = clip.xy / clip.w * halfSize + halfSize;
-        const float d = clip.z * (1.0 / clip.w);
-        float size = uSizePx.x;
-        if (uSizeM > 0.0) size = clamp(uSizeM * uPixelsPerTan[v] / clip.w, uSizePx.y, uSizePx.z);
-        // The pixels whose centres lie in the size x size square around the point (one pixel,
-        // the one holding the centre, at 1 px), clipped to the view.
-        const ivec2 lo = max(ivec2(floor(window - 0.5 * size + 0.5)), ivec2(0));
-        const ivec2 hi = min(ivec2(floor(window + 0.5 * size - 0.5)), ivec2(view.xy) - 1);
-#ifdef PARABOLOID
-        const float radiusM = 0.5 * size * clip.w / uPixelsPerTan[v];
-#endif
-        for (int y = lo.y; y <= hi.y; ++y) {
-            for (int x = lo.x; x <= hi.x; ++x) {
-#if defined(ROUND) || defined(PARABOLOID)
-                const vec2 c = (vec2(x, y) + 0.5 - window) / (0.5 * size);
-                const float r2 = dot(c, c);
-                if (r2 > 1.0) continue;  // as GL_POINTS' gl_PointCoord test, at any size
-#endif
-#ifdef PARABOLOID
-                const float pd = uNearM[v] / max(clip.w - (1.0 - r2) * radiusM, uNearM[v]);
-#else
-                const float pd = d;
-#endif
-                cover(view.z + uint(y) * view.x + uint(x), pd, p.w);
-            }
+/** p into view v; v is a constant at every call, so the view's uniforms are plain loads. */
+void splat(const vec4 position, const uint rgba, const int v) {
+    precise const vec4 clip = uMvp[v] * position;
+    // GL clips a point by its centre: inside -w <= x, y <= w and 0 <= z <= w.
+    if (!(clip.w > 0.0) || abs(clip.x) > clip.w || abs(clip.y) > clip.w || clip.z > clip.w ||
+        clip.z < 0.0)
+        return;
+    const uvec3 view = uView[v];
+    const vec2 halfSize = 0.5 * vec2(view.xy);
+    precise const vec2 window = clip.xy / clip.w * halfSize + halfSize;
+    precise const float d = clip.z * (1.0 / clip.w);
+#ifdef FIXED_PX
+    // A fixed square of FIXED_PX pixels: constant trip counts the compiler unrolls (the
+    // general footprint below costs about three times as much per point on llvmpipe).
+    const ivec2 lo = ivec2(floor(window - 0.5 * float(FIXED_PX) + 0.5));
+    for (int dy = 0; dy < FIXED_PX; ++dy) {
+        const int y = lo.y + dy;
+        if (y < 0 || y >= int(view.y)) continue;
+        for (int dx = 0; dx < FIXED_PX; ++dx) {
+            const int x = lo.x + dx;
+            if (x < 0 || x >= int(view.x)) continue;
+            cover(view.z + uint(y) * view.x + uint(x), d, rgba);
         }
     }
+#else
+    precise float size = uSizePx.x;
+    if (uSizeM > 0.0) size = clamp(uSizeM * uPixelsPerTan[v] / clip.w, uSizePx.y, uSizePx.z);
+    // The pixels whose centres lie in the size x size square around the point (one pixel,
+    // the one holding the centre, at 1 px), clipped to the view.
+    const ivec2 lo = max(ivec2(floor(window - 0.5 * size + 0.5)), ivec2(0));
+    const ivec2 hi = min(ivec2(floor(window + 0.5 * size - 0.5)), ivec2(view.xy) - 1);
+#ifdef PARABOLOID
+    precise const float radiusM = 0.5 * size * clip.w / uPixelsPerTan[v];
+#endif
+    for (int y = lo.y; y <= hi.y; ++y) {
+        for (int x = lo.x; x <= hi.x; ++x) {
+#if defined(ROUND) || defined(PARABOLOID)
+            precise const vec2 c = (vec2(x, y) + 0.5 - window) / (0.5 * size);
+            precise const float r2 = dot(c, c);
+            if (r2 > 1.0) continue;  // as GL_POINTS' gl_PointCoord test, at any size
+#endif
+#ifdef PARABOLOID
+            precise const float pd = uNearM[v] / max(clip.w - (1.0 - r2) * radiusM, uNearM[v]);
+#else
+            const float pd = d;
+#endif
+            cover(view.z + uint(y) * view.x + uint(x), pd, rgba);
+        }
+    }
+#endif
 }
 
 void main() {
     // A workgroup takes POINTS_PER_GROUP consecutive points of the draw.
     const uint first = gl_WorkGroupID.x * POINTS_PER_GROUP;
     const uint end = min(first + POINTS_PER_GROUP, uCount);
-    for (uint i = first + gl_LocalInvocationID.x; i < end; i += gl_WorkGroupSize.x)
-        splat(points[uFirst + i]);
+    for (uint i = first + gl_LocalInvocationID.x; i < end; i += gl_WorkGroupSize.x) {
+        const uvec4 p = points[uFirst + i];
+        const vec4 position = vec4(uintBitsToFloat(p.xyz), 1.0);
+        // Unrolled over the views (MAX_VIEWS is 4) rather than a loop that indexes uniforms.
+        splat(position, p.w, 0);
+        if (uViewCount > 1) splat(position, p.w, 1);
+        if (uViewCount > 2) splat(position, p.w, 2);
+        if (uViewCount > 3) splat(position, p.w, 3);
+    }
 }

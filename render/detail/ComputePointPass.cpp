@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cassert>
+#include <cmath>
 #include <cstring>
 #include <glm/gtc/type_ptr.hpp>
 #include <string>
@@ -17,7 +18,6 @@ constexpr GLuint kColorBinding = 4;
 
 // compute_points.comp's uniforms.
 constexpr GLint kFirstLocation = 0;
-constexpr GLint kPassLocation = 1;
 constexpr GLint kViewCountLocation = 2;
 constexpr GLint kSizePxLocation = 3;
 constexpr GLint kCountLocation = 4;
@@ -31,6 +31,7 @@ constexpr GLint kInitViewLocation = 0;
 constexpr GLint kInitColorWordsLocation = 1;
 constexpr GLint kResolveViewLocation = 0;
 
+// compute_points.comp's PASS.
 constexpr int kDepthPass = 0;
 constexpr int kColorPass = 1;
 constexpr int kAccumulatePass = 2;
@@ -46,17 +47,26 @@ Status ComputePointPass::setup() {
     gl::ShaderDefines defines{{"MAX_VIEWS", std::to_string(kMaxViews)},
                               {"POINTS_PER_GROUP", std::to_string(kGroupPoints) + "u"},
                               {"BLEND_EPSILON", std::to_string(kBlendEpsilon)}};
+    const PointSize& size = mSettings.pointSize;
+    if (mSettings.primitive == Primitive::Square && size.mode == SizeMode::Fixed &&
+        size.px == std::floor(size.px) && size.px <= 8.0f)
+        defines.push_back({"FIXED_PX", std::to_string(static_cast<int>(size.px))});
     if (mSettings.primitive == Primitive::Round) defines.push_back({"ROUND", "1"});
     if (mSettings.primitive == Primitive::Paraboloid) defines.push_back({"PARABOLOID", "1"});
-    auto scatter = gl::Program::fromEmbedded({{GL_COMPUTE_SHADER, "compute_points.comp"}}, defines);
-    if (!scatter) return scatter.error();
-    mScatter = std::move(scatter).value();
+    const bool high = mSettings.computeQuality == ComputeQuality::High;
+    for (const int pass : {kDepthPass, high ? kAccumulatePass : kColorPass}) {
+        gl::ShaderDefines passDefines = defines;
+        passDefines.push_back({"PASS", std::to_string(pass)});
+        auto program =
+            gl::Program::fromEmbedded({{GL_COMPUTE_SHADER, "compute_points.comp"}}, passDefines);
+        if (!program) return program.error();
+        (pass == kDepthPass ? mDepthPass : mColorPass) = std::move(program).value();
+    }
     auto init = gl::Program::fromEmbedded({{GL_COMPUTE_SHADER, "compute_init.comp"}});
     if (!init) return init.error();
     mInit = std::move(init).value();
     gl::ShaderDefines resolveDefines;
-    if (mSettings.computeQuality == ComputeQuality::High)
-        resolveDefines.push_back({"HIGH_QUALITY", "1"});
+    if (high) resolveDefines.push_back({"HIGH_QUALITY", "1"});
     auto resolve = gl::Program::fromEmbedded(
         {{GL_VERTEX_SHADER, "fullscreen.vert"}, {GL_FRAGMENT_SHADER, "compute_resolve.frag"}},
         resolveDefines);
@@ -91,9 +101,9 @@ float ComputePointPass::sizeM(double spacingM) const {
     return 0.0f;
 }
 
-void ComputePointPass::scatter(int pass) {
-    const GLuint program = mScatter.id();
-    glProgramUniform1i(program, kPassLocation, pass);
+void ComputePointPass::scatter(const gl::Program& scatterProgram) {
+    scatterProgram.use();
+    const GLuint program = scatterProgram.id();
     GLuint bound = 0;
     std::uint64_t rangeFirst = 0, rangePoints = 0;
     for (const DrawCall& call : mCalls) {
@@ -172,9 +182,10 @@ void ComputePointPass::execute(FrameContext& frame) {
     }
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
 
-    mScatter.use();
     const PointSize& size = mSettings.pointSize;
-    glProgramUniform3f(mScatter.id(), kSizePxLocation, size.px, size.minPx, size.maxPx);
+    const GLuint programs[2] = {mDepthPass.id(), mColorPass.id()};
+    for (const GLuint program : programs)
+        glProgramUniform3f(program, kSizePxLocation, size.px, size.minPx, size.maxPx);
     for (std::size_t group = 0; group < views.size(); group += kMaxViews) {
         const std::size_t count = std::min<std::size_t>(kMaxViews, views.size() - group);
         GLuint viewInfo[kMaxViews * 3] = {};
@@ -188,10 +199,12 @@ void ComputePointPass::execute(FrameContext& frame) {
             perTan[e] = pixelsPerTan(frame.views[v]);
             nearM[e] = static_cast<float>(frame.views[v].nearM);
         }
-        glProgramUniform1i(mScatter.id(), kViewCountLocation, static_cast<GLint>(count));
-        glProgramUniform3uiv(mScatter.id(), kViewLocation, kMaxViews, viewInfo);
-        glProgramUniform1fv(mScatter.id(), kPixelsPerTanLocation, kMaxViews, perTan);
-        glProgramUniform1fv(mScatter.id(), kNearLocation, kMaxViews, nearM);
+        for (const GLuint program : programs) {
+            glProgramUniform1i(program, kViewCountLocation, static_cast<GLint>(count));
+            glProgramUniform3uiv(program, kViewLocation, kMaxViews, viewInfo);
+            glProgramUniform1fv(program, kPixelsPerTanLocation, kMaxViews, perTan);
+            glProgramUniform1fv(program, kNearLocation, kMaxViews, nearM);
+        }
 
         mCalls.clear();
         const auto addCall = [&](const gl::Buffer& buffer, std::uint64_t bufferPoints,
@@ -231,11 +244,11 @@ void ComputePointPass::execute(FrameContext& frame) {
             }
         }
         if (mCalls.empty()) continue;
-        scatter(kDepthPass);
+        scatter(mDepthPass);
         // The colour pass reads every view's final depth: all of this group's points, and
         // nothing of a later group (whose views are other pixels).
         glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
-        scatter(high ? kAccumulatePass : kColorPass);
+        scatter(mColorPass);
         glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
     }
 

@@ -40,12 +40,13 @@ class ComputePointPass final : public RenderPass {
         float sizeM = 0.0f;
         float mvp[kMaxViews][16] = {};
     };
-    /** Runs one scatter pass (depth, colour or accumulate) over every draw call. */
-    void scatter(int pass);
+    /** Runs one scatter program (depth, colour or accumulate) over every draw call. */
+    void scatter(const gl::Program& program);
     float sizeM(double spacingM) const;
 
     RenderSettings mSettings;
-    gl::Program mScatter;
+    gl::Program mDepthPass;  ///< the scatter's first pass: nearest depth per pixel
+    gl::Program mColorPass;  ///< its second: the winner's colour, or the blend (high quality)
     gl::Program mInit;
     gl::Program mResolve;
     gl::VertexArray mEmpty;  ///< the resolve's fullscreen triangle has no attributes
