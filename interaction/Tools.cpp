@@ -1,5 +1,7 @@
 #include "interaction/Tools.h"
 
+#include <algorithm>
+
 namespace pcvr::interaction {
 
 std::string_view toolName(Tool t) {
@@ -108,7 +110,18 @@ void Tools::update(const hmd::FrameInput& in, Rig& rig, Picker* picker) {
     const hmd::ControllerState& b = in.buttons[hand];
     const hmd::ControllerState& prev = mPrev[hand];
     // Switches first, so a press acts in the tool it switched to from the next frame on.
-    if (b.menu && !prev.menu) {
+    // Desk keys (DesktopInput), the same switches as the tool hand's buttons.
+    const auto keyPressed = [&](std::string_view k) {
+        const auto held = [&](const std::vector<std::string>& keys) {
+            return std::find(keys.begin(), keys.end(), k) != keys.end();
+        };
+        return held(in.desktop.keysDown) && !held(mPrevKeys);
+    };
+    const bool nextTool = (b.menu && !prev.menu) || keyPressed("F2");
+    const bool nextMode = (b.a && !prev.a) || keyPressed("F3");
+    const bool nextTriangulation = (b.b && !prev.b) || keyPressed("F4");
+    mPrevKeys = in.desktop.keysDown;
+    if (nextTool) {
         switch (mSettings.tool) {
             case Tool::Measure:
                 setTool(Tool::Tape);
@@ -124,10 +137,10 @@ void Tools::update(const hmd::FrameInput& in, Rig& rig, Picker* picker) {
                 break;
         }
     }
-    if (b.a && !prev.a)
+    if (nextMode)
         setMeasureMode(mSettings.measureMode == MeasureMode::Distance ? MeasureMode::Area
                                                                       : MeasureMode::Distance);
-    if (b.b && !prev.b)
+    if (nextTriangulation)
         setTriangulation(mSettings.triangulation == Triangulation::BowyerWatson
                              ? Triangulation::AdvancingFront
                              : Triangulation::BowyerWatson);

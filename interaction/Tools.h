@@ -14,6 +14,7 @@
 
 #include <array>
 #include <optional>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -47,7 +48,8 @@ struct ToolSettings {
 /** Holds the active tool, the measurements and the gesture between frames. Not thread-safe.
  *
  *  Buttons (of ToolSettings::hand unless named): menu cycles the tool (measure, tape,
- *  transform, none), a toggles the measure mode, b the triangulation.
+ *  transform, none), a toggles the measure mode, b the triangulation; on the desk the keys F2,
+ *  F3 and F4 do the same.
  *  - Measure: a trigger press picks along the hand's ray; distance mode makes a segment of
  *    every two picks, area mode adds each pick to the polygon and triangulates it anew. The left
  *    grip ends the measurement under way (kept when it measures something: two points, or an
@@ -117,6 +119,7 @@ class Tools {
     int mMisses = 0;
     bool mTriggerDown = false;
     std::array<hmd::ControllerState, 2> mPrev{};
+    std::vector<std::string> mPrevKeys;  ///< desk keys held the previous frame
 };
 
 }  // namespace pcvr::interaction

@@ -174,6 +174,25 @@ TEST(Tools, ButtonsSwitchToolModeAndTriangulation) {
     EXPECT_EQ(d.tools.settings().tool, Tool::Measure);
 }
 
+TEST(Tools, DeskKeysSwitchLikeTheButtons) {
+    Driver d;
+    const auto key = [&](const char* name) {
+        d.in.desktop.keysDown = {name};
+        d.step();
+        d.step();  // held: one switch only
+        d.in.desktop.keysDown.clear();
+        d.step();
+    };
+    key("F3");
+    EXPECT_EQ(d.tools.settings().measureMode, MeasureMode::Area);
+    key("F4");
+    EXPECT_EQ(d.tools.settings().triangulation, Triangulation::BowyerWatson);
+    key("F2");
+    EXPECT_EQ(d.tools.settings().tool, Tool::Tape);
+    key("W");  // locomotion's, not the tools'
+    EXPECT_EQ(d.tools.settings().tool, Tool::Tape);
+}
+
 TEST(Tools, MeasurementsDoNotDependOnTheRigsScale) {
     // The same world points picked by a tiny person, an ordinary one and a giant.
     const glm::dvec3 pts[4] = {{3, 4, 0}, {9, 4, 0}, {9, 11, 0}, {3, 11, 0}};
