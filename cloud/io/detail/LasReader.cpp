@@ -5,6 +5,7 @@
 #include "cloud/io/detail/FileCheck.h"
 #include "cloud/io/detail/LasCrs.h"
 #include "cloud/io/detail/LasFormat.h"
+#include "cloud/io/detail/LasHeader.h"
 #include "cloud/io/detail/Readers.h"
 #include "core/Log.h"
 
@@ -164,14 +165,6 @@ class LasReader final : public PointReader {
     std::optional<Error> mError;
 };
 
-/** Reads size bytes at offset; false on a short read. */
-bool readAt(std::ifstream& in, std::uint64_t offset, unsigned char* dst, std::size_t size) {
-    in.clear();
-    in.seekg(static_cast<std::streamoff>(offset));
-    in.read(reinterpret_cast<char*>(dst), static_cast<std::streamsize>(size));
-    return static_cast<std::size_t>(in.gcount()) == size;
-}
-
 }  // namespace
 
 Result<std::unique_ptr<PointReader>> openLas(const std::filesystem::path& file) {
@@ -182,134 +175,42 @@ Result<std::unique_ptr<PointReader>> openLas(const std::filesystem::path& file) 
     std::ifstream in(file, std::ios::binary);
     if (!in) return openError(name);
 
-    std::array<unsigned char, las::kMaxHeaderSize> h{};
-    const std::size_t headBytes =
-        static_cast<std::size_t>(std::min<std::uint64_t>(fileSize, h.size()));
-    if (!readAt(in, 0, h.data(), headBytes))
-        return Error{ErrorKind::Other, name, "", "read error in the LAS header"};
-    if (fileSize < las::kHeaderSize12)
-        return badInputAt(name, fileSize,
-                          "file ends inside the LAS header (" + std::to_string(las::kHeaderSize12) +
-                              " bytes needed, " + std::to_string(fileSize) + " present)");
-    if (std::memcmp(h.data() + las::kSignature, "LASF", 4) != 0)
-        return badInputAt(name, las::kSignature, "not a LAS file (no LASF signature)");
-
-    const int major = h[las::kVersionMajor];
-    const int minor = h[las::kVersionMinor];
-    if (major != 1 || minor > 4)
-        return badInputAt(name, las::kVersionMajor,
-                          "LAS version " + std::to_string(major) + "." + std::to_string(minor) +
-                              " is not supported (1.0-1.4 are)");
-    const std::string version = "1." + std::to_string(minor);
-
-    const std::size_t headerSize = load<std::uint16_t>(h.data() + las::kHeaderSize);
-    if (headerSize < las::minHeaderSize(minor))
-        return badInputAt(name, las::kHeaderSize,
-                          "header size " + std::to_string(headerSize) + " is smaller than the " +
-                              std::to_string(las::minHeaderSize(minor)) + " bytes of LAS " +
-                              version);
-    if (headerSize > fileSize)
-        return badInputAt(name, fileSize,
-                          "file ends inside the LAS header (" + std::to_string(headerSize) +
-                              " bytes declared at byte " + std::to_string(las::kHeaderSize) + ", " +
-                              std::to_string(fileSize) + " present)");
-
-    const std::uint64_t pointOffset = load<std::uint32_t>(h.data() + las::kOffsetToPoints);
-    if (pointOffset < headerSize)
-        return badInputAt(name, las::kOffsetToPoints,
-                          "offset to point data " + std::to_string(pointOffset) +
-                              " lies inside the " + std::to_string(headerSize) + "-byte header");
-    if (pointOffset > fileSize)
-        return badInputAt(name, las::kOffsetToPoints,
-                          "offset to point data " + std::to_string(pointOffset) +
-                              " lies beyond the end of the file (" + std::to_string(fileSize) +
-                              " bytes)");
-
-    const std::uint8_t formatByte = h[las::kPointFormat];
-    // Bits 7 and 6 flag LASzip compression: a LAZ file, whatever its name says.
-    if (formatByte & 0xC0) return openLaz(file);
-    if (formatByte > las::kMaxPointFormat)
-        return badInputAt(
-            name, las::kPointFormat,
-            "unknown point data format " + std::to_string(formatByte) + " (0-10 are defined)");
-    const las::PointLayout& fields = las::kLayouts[formatByte];
-
-    const std::size_t recordLength = load<std::uint16_t>(h.data() + las::kRecordLength);
-    if (recordLength < static_cast<std::size_t>(fields.minRecordLength))
-        return badInputAt(name, las::kRecordLength,
-                          "point record length " + std::to_string(recordLength) +
-                              " is shorter than the " + std::to_string(fields.minRecordLength) +
-                              " bytes of point format " + std::to_string(formatByte));
-
-    static const char* kAxes[] = {"x", "y", "z"};
+    auto parsed = las::readHeader(in, name, fileSize, "LAS");
+    if (!parsed) return parsed.error();
+    const las::Header& h = *parsed;
+    // A LASzip-compressed file is read as LAZ, whatever its name says.
+    if (h.compressed) return openLaz(file);
+    const las::PointLayout& fields = las::kLayouts[h.format];
+    const std::uint64_t capacity = (fileSize - h.pointOffset) / h.recordLength;
+    if (h.count > capacity)
+        return badInputAt(name, h.countAt,
+                          "header declares " + std::to_string(h.count) + " points of " +
+                              std::to_string(h.recordLength) +
+                              " bytes, but the file holds at most " + std::to_string(capacity) +
+                              " after byte " + std::to_string(h.pointOffset));
     LasLayout layout;
-    for (int a = 0; a < 3; ++a) {
-        const std::size_t at = las::kScale + 8 * static_cast<std::size_t>(a);
-        const double s = load<double>(h.data() + at);
-        if (!las::validScale(s))
-            return badInputAt(name, at,
-                              std::string(kAxes[a]) + " scale " + toString(s) +
-                                  " is not a usable scale (positive, 1e-12 to 1e6)");
-        layout.scale[a] = s;
-    }
-    for (int a = 0; a < 3; ++a) {
-        const std::size_t at = las::kOffset + 8 * static_cast<std::size_t>(a);
-        const double o = load<double>(h.data() + at);
-        // A valid offset keeps every coordinate finite, so records need no per-point check.
-        if (!las::validOffset(o))
-            return badInputAt(name, at,
-                              std::string(kAxes[a]) + " offset " + toString(o) +
-                                  " is not finite or absurdly large (|offset| > 1e15)");
-        layout.offset[a] = o;
-    }
-
-    // LAS 1.4 keeps the count in 64 bits; its legacy 32-bit field may be zero or stale. Writers of
-    // early 1.4 files filled only the legacy field, so a zero 64-bit count falls back to it.
-    const std::uint64_t legacyCount = load<std::uint32_t>(h.data() + las::kLegacyCount);
-    std::uint64_t count = legacyCount;
-    std::size_t countAt = las::kLegacyCount;
-    if (minor >= 4) {
-        const auto count64 = load<std::uint64_t>(h.data() + las::kCount64);
-        if (count64 != 0 || legacyCount == 0) {
-            count = count64;
-            countAt = las::kCount64;
-        }
-        if (count64 != 0 && legacyCount != 0 && legacyCount != count64)
-            logWarn(name + ": legacy point count " + std::to_string(legacyCount) +
-                    " disagrees with the 64-bit count " + std::to_string(count64) +
-                    "; using the 64-bit count");
-    }
-    const std::uint64_t capacity = (fileSize - pointOffset) / recordLength;
-    if (count > capacity)
-        return badInputAt(name, countAt,
-                          "header declares " + std::to_string(count) + " points of " +
-                              std::to_string(recordLength) + " bytes, but the file holds at most " +
-                              std::to_string(capacity) + " after byte " +
-                              std::to_string(pointOffset));
+    layout.scale = h.scale;
+    layout.offset = h.offset;
     layout.fields = fields;
-    layout.recordLength = recordLength;
-    layout.pointOffset = pointOffset;
-    layout.count = count;
+    layout.recordLength = h.recordLength;
+    layout.pointOffset = h.pointOffset;
+    layout.count = h.count;
 
     CloudHeader header;
     header.format = "LAS";
-    header.version = version;
-    header.pointFormat = formatByte;
-    header.declaredPoints = count;
+    header.version = h.version;
+    header.pointFormat = h.format;
+    header.declaredPoints = h.count;
     header.attributes = kIntensity | kReturnNumber | kNumberOfReturns | kClassification;
     if (fields.gpsTime >= 0) header.attributes |= kGpsTime;
     if (fields.rgb >= 0) header.attributes |= kRgb;
     if (fields.nir >= 0) header.attributes |= kNir;
     header.declaredColorDepth = 0;
 
-    double b[6];
-    std::memcpy(b, h.data() + las::kBounds, sizeof b);
-    const bool boundsFinite = std::all_of(b, b + 6, [](double v) { return std::isfinite(v); });
-    if (boundsFinite && b[1] <= b[0] && b[3] <= b[2] && b[5] <= b[4])
-        header.headerBounds = Box3d{{b[1], b[3], b[5]}, {b[0], b[2], b[4]}};
+    header.headerBounds = h.bounds;
 
-    readLasCrs(in, name, std::span<const unsigned char>(h.data(), headBytes), headerSize,
-               pointOffset, fileSize, header);
+    readLasCrs(in, name, std::span<const unsigned char>(h.bytes.data(), h.headBytes), h.headerSize,
+               h.pointOffset, fileSize, header);
     in.clear();
 
     return std::unique_ptr<PointReader>(

@@ -1,11 +1,12 @@
-// LAZ (LASzip-compressed LAS 1.0-1.4) and COPC reader. The LAS header is validated as the LAS
-// reader does; the LASzip VLR names the codec and the chunk size; the chunk table (found through
-// the 8 bytes at the start of the point data) gives each chunk's bytes and, for variable chunks,
-// its points. Chunks are read in file order and decoded ahead on worker threads, then turned into
-// PointChunks with the same attribute rules as uncompressed LAS.
+// LAZ (LASzip-compressed LAS 1.0-1.4) and COPC reader. The LAS header is validated by the LAS
+// reader's own parser (LasHeader.h); the LASzip VLR names the codec and the chunk size; the chunk
+// table (found through the 8 bytes at the start of the point data) gives each chunk's bytes and,
+// for variable chunks, its points. Chunks are read in file order and decoded ahead on worker
+// threads, then turned into PointChunks with the same attribute rules as uncompressed LAS.
 
 #include "cloud/io/detail/LasCrs.h"
 #include "cloud/io/detail/LasFormat.h"
+#include "cloud/io/detail/LasHeader.h"
 #include "cloud/io/detail/LazCodec.h"
 #include "cloud/io/detail/LazDecoder.h"
 #include "cloud/io/detail/Readers.h"
@@ -535,84 +536,32 @@ Result<std::unique_ptr<PointReader>> openLaz(const std::filesystem::path& file, 
     std::ifstream in(file, std::ios::binary);
     if (!in) return Error{ErrorKind::BadInput, name, "", "cannot open file"};
 
-    std::array<unsigned char, las::kMaxHeaderSize> h{};
-    const std::size_t headBytes =
-        static_cast<std::size_t>(std::min<std::uint64_t>(fileSize, h.size()));
-    if (!readAt(in, 0, h.data(), headBytes))
-        return Error{ErrorKind::Other, name, "", "read error in the LAS header"};
-    if (fileSize < las::kHeaderSize12)
-        return badInputAt(name, fileSize,
-                          "file ends inside the LAS header (" + std::to_string(las::kHeaderSize12) +
-                              " bytes needed, " + std::to_string(fileSize) + " present)");
-    if (std::memcmp(h.data() + las::kSignature, "LASF", 4) != 0)
-        return badInputAt(name, las::kSignature, "not a LAZ file (no LASF signature)");
-    const int major = h[las::kVersionMajor];
-    const int minor = h[las::kVersionMinor];
-    if (major != 1 || minor > 4)
-        return badInputAt(name, las::kVersionMajor,
-                          "LAS version " + std::to_string(major) + "." + std::to_string(minor) +
-                              " is not supported (1.0-1.4 are)");
-    const std::string version = "1." + std::to_string(minor);
-    const std::size_t headerSize = load<std::uint16_t>(h.data() + las::kHeaderSize);
-    if (headerSize < las::minHeaderSize(minor) || headerSize > fileSize)
-        return badInputAt(name, las::kHeaderSize,
-                          "header size " + std::to_string(headerSize) + " does not fit LAS " +
-                              version + " (at least " + std::to_string(las::minHeaderSize(minor)) +
-                              ") and the file (" + std::to_string(fileSize) + " bytes)");
-    const std::uint64_t pointOffset = load<std::uint32_t>(h.data() + las::kOffsetToPoints);
-    if (pointOffset < headerSize || pointOffset > fileSize)
-        return badInputAt(name, las::kOffsetToPoints,
-                          "offset to point data " + std::to_string(pointOffset) +
-                              " lies outside the file after its " + std::to_string(headerSize) +
-                              "-byte header");
-    const std::uint8_t formatByte = h[las::kPointFormat];
-    if ((formatByte & 0xC0) == 0)
+    auto parsed = las::readHeader(in, name, fileSize, "LAZ");
+    if (!parsed) return parsed.error();
+    const las::Header& hd = *parsed;
+    const auto& h = hd.bytes;
+    const std::size_t headBytes = hd.headBytes;
+    const int minor = hd.minor;
+    const std::string& version = hd.version;
+    const std::size_t headerSize = hd.headerSize;
+    const std::uint64_t pointOffset = hd.pointOffset;
+    if (!hd.compressed)
         return badInputAt(name, las::kPointFormat,
-                          "point format byte " + std::to_string(formatByte) +
+                          "point format byte " + std::to_string(hd.formatByte) +
                               " lacks the LAZ compression bit (an uncompressed LAS file named "
                               ".laz?)");
-    const int format = formatByte & 0x3F;
-    if (format > las::kMaxPointFormat)
-        return badInputAt(
-            name, las::kPointFormat,
-            "unknown point data format " + std::to_string(format) + " (0-10 are defined)");
+    const int format = hd.format;
     const las::PointLayout& fields = las::kLayouts[format];
-    const std::size_t recordLength = load<std::uint16_t>(h.data() + las::kRecordLength);
-    if (recordLength < static_cast<std::size_t>(fields.minRecordLength))
-        return badInputAt(name, las::kRecordLength,
-                          "point record length " + std::to_string(recordLength) +
-                              " is shorter than the " + std::to_string(fields.minRecordLength) +
-                              " bytes of point format " + std::to_string(format));
-
-    static const char* kAxes[] = {"x", "y", "z"};
+    const std::size_t recordLength = hd.recordLength;
+    const std::uint64_t count = hd.count;
     LazLayout layout;
-    for (int a = 0; a < 3; ++a) {
-        const std::size_t at = las::kScale + 8 * static_cast<std::size_t>(a);
-        const double s = load<double>(h.data() + at);
-        if (!las::validScale(s))
-            return badInputAt(name, at,
-                              std::string(kAxes[a]) + " scale " + toString(s) +
-                                  " is not a usable scale (positive, 1e-12 to 1e6)");
-        layout.scale[a] = s;
-        const std::size_t oat = las::kOffset + 8 * static_cast<std::size_t>(a);
-        const double o = load<double>(h.data() + oat);
-        if (!las::validOffset(o))
-            return badInputAt(name, oat,
-                              std::string(kAxes[a]) + " offset " + toString(o) +
-                                  " is not finite or absurdly large (|offset| > 1e15)");
-        layout.offset[a] = o;
-    }
-    const std::uint64_t legacyCount = load<std::uint32_t>(h.data() + las::kLegacyCount);
-    std::uint64_t count = legacyCount;
-    if (minor >= 4) {
-        const auto count64 = load<std::uint64_t>(h.data() + las::kCount64);
-        if (count64 != 0 || legacyCount == 0) count = count64;
-    }
+    layout.scale = hd.scale;
+    layout.offset = hd.offset;
     layout.fields = fields;
     layout.recordLength = recordLength;
     layout.count = count;
 
-    const std::uint32_t vlrCount = load<std::uint32_t>(h.data() + las::kVlrCount);
+    const std::uint32_t vlrCount = hd.vlrCount;
     auto vlrs = readVlrs(in, name, headerSize, vlrCount, pointOffset);
     if (!vlrs) return vlrs.error();
     if (!vlrs->laszip)
@@ -657,11 +606,7 @@ Result<std::unique_ptr<PointReader>> openLaz(const std::filesystem::path& file, 
     if (fields.gpsTime >= 0) header.attributes |= kGpsTime;
     if (fields.rgb >= 0) header.attributes |= kRgb;
     if (fields.nir >= 0) header.attributes |= kNir;
-    double b[6];
-    std::memcpy(b, h.data() + las::kBounds, sizeof b);
-    const bool boundsFinite = std::all_of(b, b + 6, [](double v) { return std::isfinite(v); });
-    if (boundsFinite && b[1] <= b[0] && b[3] <= b[2] && b[5] <= b[4])
-        header.headerBounds = Box3d{{b[1], b[3], b[5]}, {b[0], b[2], b[4]}};
+    header.headerBounds = hd.bounds;
     // The CRS, its name and linear units, read as the LAS reader reads them.
     readLasCrs(in, name, std::span<const unsigned char>(h.data(), headBytes), headerSize,
                pointOffset, fileSize, header);
