@@ -117,6 +117,18 @@ Session::~Session() = default;
 
 Result<FrameResult> Session::step(const hmd::FrameInput& input) {
     const auto stepStart = std::chrono::steady_clock::now();
+    // Desk key F5: the next locomotion technique (the tools read F2 to F4 themselves).
+    const auto held = [](const std::vector<std::string>& keys, std::string_view k) {
+        return std::find(keys.begin(), keys.end(), k) != keys.end();
+    };
+    if (held(input.desktop.keysDown, "F5") && !held(mPrevKeys, "F5")) {
+        const std::vector<locomotion::Technique> all = locomotion::allTechniques();
+        auto next = std::find(all.begin(), all.end(), mClouds.locomotion->technique());
+        next = next == all.end() || next + 1 == all.end() ? all.begin() : next + 1;
+        mClouds.locomotion->setTechnique(*next);
+        logInfo("locomotion: " + std::string(locomotion::techniqueName(*next)));
+    }
+    mPrevKeys = input.desktop.keysDown;
     mClouds.locomotion->update(input, mRig);
     mTools->update(input, mRig, mPicker.get());
     FrameResult r;

@@ -133,6 +133,7 @@ class Session {
     std::unique_ptr<SessionPicker> mPicker;  ///< over mRenderer and mClouds
     std::unique_ptr<interaction::Tools> mTools;
     std::unique_ptr<render::OverlayRenderer> mOverlay;  ///< made at the first overlay
+    std::vector<std::string> mPrevKeys;                 ///< desk keys held the previous frame
     Rig mRig;
     BudgetMode mBudgetMode = BudgetMode::Fixed;
     double mTargetMs = 0.0;

@@ -7,6 +7,7 @@
 #include "app/session/Session.h"
 #include "app/session/SessionOverlay.h"
 #include "hmd/Profiles.h"
+#include "hmd/Script.h"
 #include "hmd/SimulatedHmd.h"
 #include "hmd/Trace.h"
 #include "render/GlContext.h"
@@ -136,6 +137,30 @@ TEST(SessionOverlay, MadeOnlyWhenAFrameHasSomethingToShow) {
     // No tool, standing still: nothing to overlay, nothing allocated.
     scene->interaction.tool = interaction::Tool::None;
     EXPECT_FALSE(overlayMade(*scene, "measure_session.json"));
+}
+
+}  // namespace
+}  // namespace pcvr::session
+
+namespace pcvr::session {
+namespace {
+
+TEST(SessionMenu, DeskKeyF5CyclesTheLocomotionTechnique) {
+    auto scene = loadScene(pcvr::test::sourcePath("scenes/measure_room.json"));
+    ASSERT_TRUE(scene.ok());
+    auto context = render::GlContext::createHeadless();
+    ASSERT_TRUE(context.ok());
+    // Walking (the scene's), F5 twice: flying, then teleport; F5 held counts once.
+    auto trace = hmd::parseScriptText(
+        "key F5 for 0.2 s\nhold 0.1 s\nkey F5 for 0.1 s\nhold 0.1 s\n", "menu.pcvrscript", 90.0);
+    ASSERT_TRUE(trace.ok()) << trace.error().message();
+    auto profile = hmd::profileByName(scene->hmdProfile);
+    hmd::SimulatedHmd hmd(*profile, *trace);
+    auto session = Session::create(*scene, hmd, SessionOptions{});
+    ASSERT_TRUE(session.ok()) << session.error().message();
+    ASSERT_EQ((*session)->clouds().locomotion->technique(), locomotion::Technique::RealWalking);
+    ASSERT_TRUE((*session)->run().ok());
+    EXPECT_EQ((*session)->clouds().locomotion->technique(), locomotion::Technique::PointTeleport);
 }
 
 }  // namespace
