@@ -178,5 +178,31 @@ TEST(Scene, UnknownKeysAreRejectedEverywhere) {
     EXPECT_EQ(errorOf(doc), "scene.json: clouds[0].paht: unknown key (known: path, units)");
 }
 
+TEST(Scene, RenderMethodAndComputeQuality) {
+    json doc = base();
+    auto s = parse(doc);
+    ASSERT_TRUE(s.ok()) << s.error().message();
+    EXPECT_EQ(s->render.method, render::RenderMethod::Points);
+    EXPECT_EQ(s->render.computeQuality, render::ComputeQuality::Basic);
+    doc["render"] = {{"method", "compute"}, {"compute_quality", "high"}};
+    s = parse(doc);
+    ASSERT_TRUE(s.ok()) << s.error().message();
+    EXPECT_EQ(s->render.method, render::RenderMethod::Compute);
+    EXPECT_EQ(s->render.computeQuality, render::ComputeQuality::High);
+    // auto with MSAA parses: the renderer takes GL_POINTS for it.
+    doc["render"] = {{"method", "auto"}, {"msaa", 4}};
+    s = parse(doc);
+    ASSERT_TRUE(s.ok()) << s.error().message();
+    EXPECT_EQ(s->render.method, render::RenderMethod::Auto);
+    doc["render"] = {{"method", "gl_points"}};
+    EXPECT_EQ(errorOf(doc), "scene.json: render.method: must be one of points, compute, auto");
+    doc["render"] = {{"compute_quality", "best"}};
+    EXPECT_EQ(errorOf(doc), "scene.json: render.compute_quality: must be one of basic, high");
+    doc["render"] = {{"method", "compute"}, {"msaa", 4}};
+    EXPECT_EQ(errorOf(doc),
+              "scene.json: render.msaa: the compute method draws without MSAA (compute_quality "
+              "high blends instead); use msaa 0 or method points");
+}
+
 }  // namespace
 }  // namespace pcvr::session
