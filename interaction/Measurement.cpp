@@ -96,7 +96,7 @@ Measurement measureArea(std::span<const glm::dvec3> points, Triangulation method
     return m;
 }
 
-nlohmann::json measurementsJson(std::span<const Measurement> measurements) {
+nlohmann::json measurementsJson(std::span<const Measurement> measurements, double metresPerUnit) {
     nlohmann::json list = nlohmann::json::array();
     for (const Measurement& m : measurements) {
         nlohmann::json j;
@@ -105,12 +105,14 @@ nlohmann::json measurementsJson(std::span<const Measurement> measurements) {
         for (const glm::dvec3& p : m.points) pts.push_back({p.x, p.y, p.z});
         j["points"] = std::move(pts);
         if (m.kind == MeasureKind::Area) {
-            j["area_m2"] = m.areaM2;
-            j["edges_m"] = m.edgesM;
+            j["area_m2"] = m.areaM2 * metresPerUnit * metresPerUnit;
+            std::vector<double> edges;
+            for (double e : m.edgesM) edges.push_back(e * metresPerUnit);
+            j["edges_m"] = edges;
             j["triangulation"] = triangulationName(m.triangulation);
             if (!m.message.empty()) j["message"] = m.message;
         } else {
-            j["length_m"] = m.lengthM;
+            j["length_m"] = m.lengthM * metresPerUnit;
         }
         list.push_back(std::move(j));
     }
@@ -118,10 +120,10 @@ nlohmann::json measurementsJson(std::span<const Measurement> measurements) {
 }
 
 Status writeMeasurements(const std::filesystem::path& file,
-                         std::span<const Measurement> measurements) {
+                         std::span<const Measurement> measurements, double metresPerUnit) {
     auto out = AtomicFile::create(file);
     if (!out) return out.error();
-    PCVR_TRY(out->write(measurementsJson(measurements).dump(2) + "\n"));
+    PCVR_TRY(out->write(measurementsJson(measurements, metresPerUnit).dump(2) + "\n"));
     return out->commit();
 }
 

@@ -22,7 +22,8 @@ enum class MeasureKind { Distance, Area, Tape };
 /** "distance", "area", "tape". */
 std::string_view measureKindName(MeasureKind k);
 
-/** One measurement. World coordinates are the clouds' own (docs/scene.md), lengths world metres. */
+/** One measurement. World coordinates are the clouds' own (docs/scene.md); lengths and areas
+ *  are in world units (metres for data in metres; measurementsJson converts). */
 struct Measurement {
     MeasureKind kind = MeasureKind::Distance;
     std::vector<glm::dvec3> points;  ///< as picked (distance: 1 or 2, tape: 2, area: any)
@@ -55,11 +56,14 @@ Measurement measureArea(std::span<const glm::dvec3> points, Triangulation method
 
 /** The measurements as JSON: {"format": "pcvr-measurements", "version": 1, "measurements":
  *  [{"kind", "points": [[x, y, z]...], "length_m" | "area_m2" and "edges_m" (and "message",
- *  "triangulation" for areas)}]}; doubles in full (round-trip) precision. */
-nlohmann::json measurementsJson(std::span<const Measurement> measurements);
+ *  "triangulation" for areas)}]}; doubles in full (round-trip) precision. Points are as
+ *  measured (world units: the clouds' own coordinates); lengths and areas are converted to
+ *  metres with metresPerUnit (a scan in feet: 0.3048). */
+nlohmann::json measurementsJson(std::span<const Measurement> measurements,
+                                double metresPerUnit = 1.0);
 /** Writes measurementsJson atomically to file. */
 Status writeMeasurements(const std::filesystem::path& file,
-                         std::span<const Measurement> measurements);
+                         std::span<const Measurement> measurements, double metresPerUnit = 1.0);
 
 /** The spacing of a tape's markings for a length: 1, 2 or 5 times a power of ten, the smallest
  *  that leaves at most 20 intervals (world metres; 0 for a zero length). */

@@ -135,7 +135,8 @@ Result<ReplaySummary> runReplay(const Scene& scene, hmd::Hmd& hmd, const ReplayO
     if (!frames) return frames.error();
     PCVR_TRY((*files)->commit());
     PCVR_TRY(interaction::writeMeasurements(options.outDir / "measurements.json",
-                                            (*session)->tools().measurements()));
+                                            (*session)->tools().measurements(),
+                                            (*session)->clouds().unitToMetre));
     summary.frames = *frames;
     summary.firstFrameMs = (*session)->firstFrameMs();
     summary.machineDependent = (*session)->budgetMode() == BudgetMode::Dynamic;

@@ -160,7 +160,7 @@ Result<FrameResult> Session::step(const hmd::FrameInput& input) {
     // Overlays on the finished eyes (after the accuracy reference, which compares the points
     // alone); their passes are timed apart from the renderer's.
     const render::OverlayScene overlay =
-        overlayFor(*mTools, *mClouds.locomotion, mRig, r.headWorld);
+        overlayFor(*mTools, *mClouds.locomotion, mRig, r.headWorld, mClouds.unitToMetre);
     if (!overlay.empty()) {
         if (!mOverlay) {
             auto o = render::OverlayRenderer::create();

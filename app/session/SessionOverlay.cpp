@@ -31,6 +31,7 @@ const glm::vec4 kLabelColor(1.0f, 1.0f, 1.0f, 1.0f);
 struct Builder {
     render::OverlayScene scene;
     glm::dvec3 head;
+    double metresPerUnit = 1.0;
 
     double near(const glm::dvec3& p) const { return std::max(glm::length(p - head), 1e-3); }
     void line(const glm::dvec3& a, const glm::dvec3& b, const glm::vec4& c) {
@@ -62,8 +63,9 @@ struct Builder {
                 glm::dvec3 centre(0.0);
                 for (const glm::dvec3& p : poly) centre += p - poly[0];
                 centre = poly[0] + centre / static_cast<double>(poly.size());
-                label(centre, m.message.empty() ? areaLabel(m.areaM2)
-                                                : areaLabel(m.areaM2) + " (" + m.message + ")");
+                const double area = m.areaM2 * metresPerUnit * metresPerUnit;
+                label(centre, m.message.empty() ? areaLabel(area)
+                                                : areaLabel(area) + " (" + m.message + ")");
             }
             return;
         }
@@ -71,7 +73,7 @@ struct Builder {
         for (const glm::dvec3& p : m.points) mark(p, c);
         if (m.points.size() == 2) {
             line(m.points[0], m.points[1], c);
-            label((m.points[0] + m.points[1]) * 0.5, lengthLabel(m.lengthM));
+            label((m.points[0] + m.points[1]) * 0.5, lengthLabel(m.lengthM * metresPerUnit));
         }
     }
     /** The tape: the line, a tick at every marking across it, its length above the middle. */
@@ -91,7 +93,7 @@ struct Builder {
                 line(p - across, p + across, kTapeColor);
             }
         }
-        label((a + b) * 0.5, lengthLabel(m.lengthM));
+        label((a + b) * 0.5, lengthLabel(m.lengthM * metresPerUnit));
     }
 };
 
@@ -99,9 +101,10 @@ struct Builder {
 
 render::OverlayScene overlayFor(const interaction::Tools& tools,
                                 const locomotion::Locomotion& locomotion, const Rig& rig,
-                                const Pose& headWorld) {
+                                const Pose& headWorld, double metresPerUnit) {
     Builder b;
     b.head = headWorld.position;
+    b.metresPerUnit = metresPerUnit;
     if (const auto& ray = tools.ray()) {
         b.line(ray->origin, ray->origin + ray->direction * (2.0 * rig.scale), kRayColor);
     }

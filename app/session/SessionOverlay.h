@@ -12,11 +12,12 @@
 namespace pcvr::session {
 
 /** The overlay for one frame. headWorld places the labels: each is 3 % of its distance from
- *  the head tall, so it reads alike near and far. Empty when there is nothing to show (no
- *  tracked tool ray, no target, no vignette, no measurement). */
+ *  the head tall, so it reads alike near and far; they show metres (world units times
+ *  metresPerUnit). Empty when there is nothing to show (no tracked tool ray, no target, no
+ *  vignette, no measurement). */
 render::OverlayScene overlayFor(const interaction::Tools& tools,
                                 const locomotion::Locomotion& locomotion, const Rig& rig,
-                                const Pose& headWorld);
+                                const Pose& headWorld, double metresPerUnit = 1.0);
 
 /** A length as a label: "2.000 m" (metres to the millimetre). */
 std::string lengthLabel(double metres);

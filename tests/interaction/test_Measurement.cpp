@@ -162,6 +162,14 @@ TEST(Measure, JsonKeepsEveryBitOfTheCoordinates) {
     EXPECT_EQ(ms[1]["triangulation"], "bowyer_watson");
     EXPECT_FALSE(ms[1].contains("length_m"));
     EXPECT_EQ(ms[2]["kind"], "tape");
+    // A scan in feet: lengths and areas in metres, points as they are.
+    const nlohmann::json feet = measurementsJson(list, 0.3048);
+    EXPECT_DOUBLE_EQ(feet["measurements"][0]["length_m"].get<double>(), list[0].lengthM * 0.3048);
+    EXPECT_DOUBLE_EQ(feet["measurements"][1]["area_m2"].get<double>(),
+                     list[1].areaM2 * 0.3048 * 0.3048);
+    EXPECT_DOUBLE_EQ(feet["measurements"][1]["edges_m"][0].get<double>(),
+                     list[1].edgesM[0] * 0.3048);
+    EXPECT_EQ(feet["measurements"][0]["points"][0][0].get<double>(), p.x);
 }
 
 }  // namespace
