@@ -57,10 +57,11 @@ class StereoRenderer {
     /** Builds programs and passes. MissingRuntime error without GL 4.5 core; BadInput for
      *  settings that validate() rejects; Error with the shader info log if a shader fails. */
     static Result<std::unique_ptr<StereoRenderer>> create(const RenderSettings& settings);
-    /** The method RenderMethod::Auto stands for with these settings, on any driver: Points where
-     *  the settings ask for MSAA (the compute method has none), else Compute (measured faster on
-     *  llvmpipe by bench/bench_compute.cpp, and on GPUs by Schuetz et al. 2021). Any other method
-     *  is returned as it is. */
+    /** The method RenderMethod::Auto stands for with these settings, on any driver (a fixed rule,
+     *  so that replays stay deterministic): Points where the settings ask for MSAA (the compute
+     *  method has none), else Compute (on llvmpipe about 2x GL_POINTS on the street reference
+     *  scenes, bench/bench_compute.cpp, though slower on indoor_close). Any other method is
+     *  returned as it is. */
     static RenderMethod resolveMethod(const RenderSettings& settings);
     ~StereoRenderer();
     StereoRenderer(const StereoRenderer&) = delete;

@@ -226,7 +226,7 @@ void ComputePointPass::execute(FrameContext& frame) {
             frame.pointsDrawn += n * count;
         };
         for (const GpuCloud* cloud : frame.clouds) {
-            // A cloud's draws stay below 2^32 points each (the shader's point index).
+            // Each call's count fits the shader's 32-bit uCount.
             constexpr std::uint64_t kMaxCall = std::uint64_t{1} << 31;
             for (std::uint64_t at = 0; at < cloud->pointCount; at += kMaxCall)
                 addCall(cloud->vertices, cloud->pointCount, at,
