@@ -88,7 +88,9 @@ pcvr_library(locomotion pcvr::core pcvr::hmd)
 pcvr_library(interaction pcvr::core pcvr::hmd)
 # The session: scene files, the frame step and replays; what app/ hands a command's work to.
 pcvr_library(app/session pcvr::core pcvr::cloud_io pcvr::cloud_scan pcvr::cloud_store pcvr::hmd pcvr::render
-             pcvr::locomotion pcvr::interaction)
+             pcvr::locomotion pcvr::interaction pcvr_scenes)
+# The profile report states the version it was made by.
+target_compile_definitions(pcvr_app_session PRIVATE PCVR_VERSION="${PROJECT_VERSION}")
 
 # The pcvr command line: app/*.cpp only parses and wires libraries together.
 file(GLOB _app_src CONFIGURE_DEPENDS app/*.cpp)

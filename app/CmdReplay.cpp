@@ -22,12 +22,14 @@ struct ReplayArgs {
     std::int64_t frames = 0;
     bool noImages = false;
     int imageEvery = 1;
+    bool profile = false;
 };
 
 int replay(const ReplayArgs& a) {
     auto scene = session::openInputs(
         a.inputs, a.store, a.storeAboveGiven ? std::optional(a.storeAbove) : std::nullopt);
     if (!scene) return reportError(scene.error());
+    if (a.profile) scene->accuracy = true;
     hmd::HmdRequest request;
     request.spec = hmd::HmdSpec{hmd::HmdKind::Simulated, a.trace};
     request.profile = scene->hmdProfile;
@@ -50,6 +52,12 @@ int replay(const ReplayArgs& a) {
             a.out);
     if (summary->machineDependent)
         logWarn("the budget was dynamic: this replay's frames depend on this machine's speed");
+    if (a.profile)
+        logInfo("profile: frame ms median " + std::to_string(summary->medianCpuMs) + ", 95th " +
+                std::to_string(summary->p95CpuMs) + "; against the reference: holes " +
+                std::to_string(100.0 * summary->medianHoles) + " %, PSNR " +
+                std::to_string(summary->medianPsnrDb) + " dB, SSIM " +
+                std::to_string(summary->medianSsim) + " (medians; per frame in frames.csv)");
     return 0;
 }
 
@@ -68,6 +76,9 @@ void addReplayCommand(CLI::App& app, int& exitCode) {
     addStoreOptions(*cmd, a->store, a->storeAbove, a->storeAboveGiven);
     cmd->add_option("--frames", a->frames, "stop after N frames")->check(CLI::NonNegativeNumber);
     cmd->add_flag("--no-images", a->noImages, "write CSV files only");
+    cmd->add_flag("--profile", a->profile,
+                  "the profile's per-frame figures: render.accuracy on (frames.csv gains holes, "
+                  "psnr_db, ssim) and a median / 95th percentile summary");
     cmd->add_option("--image-every", a->imageEvery, "write the images of every Nth frame")
         ->check(CLI::PositiveNumber);
     cmd->callback([&exitCode, a] { exitCode = replay(*a); });

@@ -6,6 +6,13 @@
 //   bench_stereo [--sizes 540x600,1080x1200] [--frames 4] [--budget 300000]
 //                [--scenes street_close,street_above,indoor_close,demo_city]
 //   bench_stereo --dynamic WIDTH TARGET_MS FRAMES [--scenes street_above]
+//   bench_stereo --effects [--sizes ...] [--frames 4] [--budget 300000]
+//                [--scenes street_close,...,../shared/data/las/autzen_trim.las]
+//
+// --effects: each post effect alone and the whole chain, against none: frame ms, the effect's
+// own GPU timer ms, and (from a second run with render.accuracy) holes, PSNR and SSIM of the
+// left eye against the reference rendering. A scene that is a path (a point cloud file or a
+// scene .json) is opened as `pcvr view` would.
 //
 // Sizes are per eye; a size's height follows the Vive's aspect (hmd.resolution_scale =
 // WIDTH / 1080). Frame 0 is a warm-up (shader compilation, uploads) and is not counted.
@@ -20,6 +27,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <iostream>
@@ -46,6 +54,7 @@ std::string cpuName() {
 }
 
 Result<session::Scene> bundledScene(const std::string& name) {
+    if (name.find('/') != std::string::npos) return session::openInputs({name});
     const char* text = scenes::find(name + ".json");
     if (!text) return badInput(name, "", "no bundled scene of that name");
     return session::parseScene(nlohmann::json::parse(text), name + ".json", ".");
@@ -160,6 +169,92 @@ int tables(const std::vector<std::string>& sceneNames, const std::vector<std::st
     return 0;
 }
 
+render::EffectSettings effect(render::EffectKind kind) {
+    render::EffectSettings e;
+    e.kind = kind;
+    return e;
+}
+
+/** Each effect alone, then all five, against none: cost and what it buys. */
+int effects(const std::vector<std::string>& sceneNames, const std::vector<std::string>& sizes,
+            std::int64_t frames, std::uint64_t budget) {
+    using render::EffectKind;
+    const std::vector<std::pair<std::string, std::vector<render::EffectSettings>>> variants = {
+        {"none", {}},
+        {"fill", {effect(EffectKind::Fill)}},
+        {"edl", {effect(EffectKind::Edl)}},
+        {"ssao", {effect(EffectKind::Ssao)}},
+        {"blur", {effect(EffectKind::Blur)}},
+        {"edges", {effect(EffectKind::Edges)}},
+        {"fill+ssao+edl+blur+edges",
+         {effect(EffectKind::Fill), effect(EffectKind::Ssao), effect(EffectKind::Edl),
+          effect(EffectKind::Blur), effect(EffectKind::Edges)}},
+    };
+    std::cout << "| scene | eye size | effects | frame ms | delta ms | effect GPU ms | holes | "
+                 "PSNR dB | SSIM |\n"
+              << "|---|---|---|---|---|---|---|---|---|\n";
+    for (const std::string& name : sceneNames) {
+        auto base = bundledScene(name);
+        if (!base) {
+            std::cerr << base.error().message() << "\n";
+            return 2;
+        }
+        base->budgetPoints = budget;
+        const std::string label = std::filesystem::path(name).stem().string();
+        for (const std::string& size : sizes) {
+            const int width = std::stoi(split(size, 'x')[0]);
+            base->resolutionScale = width / 1080.0;
+            (void)run(*base, 2, true, [](const session::FrameResult&) {});  // warm-up
+            double noneMs = 0.0;
+            for (const auto& [vname, fx] : variants) {
+                session::Scene scene = *base;
+                scene.render.effects = fx;
+                double cpu = 0.0, effectGpu = 0.0;
+                int counted = 0;
+                Status st = run(scene, frames, true, [&](const session::FrameResult& r) {
+                    if (r.frameIndex == 0) return;
+                    cpu += r.cpuMs;
+                    for (const render::PassTime& p : r.times.passes)
+                        for (const render::EffectSettings& e : fx)
+                            if (p.name == render::nameOf(e.kind)) effectGpu += p.gpuMs;
+                    ++counted;
+                });
+                if (!st) {
+                    std::cerr << st.error().message() << "\n";
+                    return 1;
+                }
+                cpu /= std::max(1, counted);
+                effectGpu /= std::max(1, counted);
+                if (vname == "none") noneMs = cpu;
+                // Accuracy from its own run: the reference rendering is not the frame's cost.
+                scene.accuracy = true;
+                double holes = 0.0, psnr = 0.0, ssim = 0.0;
+                int measured = 0;
+                st = run(scene, 2, true, [&](const session::FrameResult& r) {
+                    if (r.frameIndex == 0 || !r.accuracy) return;
+                    holes += r.accuracy->holes;
+                    psnr += r.accuracy->psnrDb;
+                    ssim += r.accuracy->ssim;
+                    ++measured;
+                });
+                if (!st) {
+                    std::cerr << st.error().message() << "\n";
+                    return 1;
+                }
+                measured = std::max(1, measured);
+                char row[320];
+                std::snprintf(row, sizeof row,
+                              "| %s | %s | %s | %.1f | %+.1f | %.2f | %.2f%% | %.2f | %.4f |\n",
+                              label.c_str(), size.c_str(), vname.c_str(), cpu, cpu - noneMs,
+                              effectGpu, 100.0 * holes / measured, psnr / measured,
+                              ssim / measured);
+                std::cout << row << std::flush;
+            }
+        }
+    }
+    return 0;
+}
+
 int dynamic(const std::string& name, int width, double targetMs, std::int64_t frames) {
     auto scene = bundledScene(name);
     if (!scene) {
@@ -206,6 +301,7 @@ int main(int argc, char** argv) {
     std::int64_t frames = 4;
     std::uint64_t budget = 300'000;
     bool dyn = false;
+    bool fx = false;
     int dynWidth = 320;
     double dynTarget = 11.1;
     std::int64_t dynFrames = 270;
@@ -220,6 +316,8 @@ int main(int argc, char** argv) {
             frames = std::stoll(next());
         else if (a == "--budget")
             budget = std::stoull(next());
+        else if (a == "--effects")
+            fx = true;
         else if (a == "--dynamic") {
             dyn = true;
             dynWidth = std::stoi(next());
@@ -240,5 +338,6 @@ int main(int argc, char** argv) {
     if (dyn)
         return dynamic(sceneNames.size() == 4 ? "street_above" : sceneNames[0], dynWidth, dynTarget,
                        dynFrames);
+    if (fx) return effects(sceneNames, sizes, frames, budget);
     return tables(sceneNames, sizes, frames, budget);
 }

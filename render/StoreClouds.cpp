@@ -34,9 +34,12 @@ Result<std::unique_ptr<StoreClouds>> StoreClouds::create(
     s->mSettings = settings;
     s->mStores = std::move(stores);
     std::uint32_t minK = ~0u, maxK = 1;
+    std::uint64_t totalPoints = 0, totalNodes = 0;
     std::vector<const cloud::Store*> raw;
     for (const auto& store : s->mStores) {
         raw.push_back(store.get());
+        totalPoints += store->header().points;
+        totalNodes += store->nodes().size();
         s->mTables.push_back(store->nodes());
         minK = std::min(minK, std::max(1u, store->header().nodePoints));
         maxK = std::max(maxK, store->header().nodePoints);
@@ -52,11 +55,12 @@ Result<std::unique_ptr<StoreClouds>> StoreClouds::create(
     s->setBudget(settings.budgetPoints);
 
     // A frame takes at most budget / K nodes plus one partial leaf per store; twice that keeps
-    // the last frames' nodes on the GPU while the view moves.
+    // the last frames' nodes on the GPU while the view moves. No pool need hold more nodes than
+    // the stores have (a budget above their size: a reference rendering).
     std::uint64_t chunks = settings.poolChunks;
     if (chunks == 0) {
         const std::uint64_t frameNodes = budget / minK + s->mStores.size();
-        chunks = 2 * frameNodes + 16;
+        chunks = std::min(2 * frameNodes + 16, totalNodes + 16);
         if (chunks * maxK > kMaxPoolPoints) {
             chunks = std::max<std::uint64_t>(1, kMaxPoolPoints / maxK);
             logWarn("stores of " + std::to_string(minK) + " to " + std::to_string(maxK) +
@@ -71,7 +75,8 @@ Result<std::unique_ptr<StoreClouds>> StoreClouds::create(
     cloud::StreamerSettings stream;
     stream.synchronous = settings.synchronous;
     stream.cacheBytes = std::max<std::uint64_t>(
-        std::uint64_t{64} << 20, 3 * (budget + s->mStores.size() * maxK) * kDecodedBytesPerPoint);
+        std::uint64_t{64} << 20,
+        3 * (std::min(budget, totalPoints) + s->mStores.size() * maxK) * kDecodedBytesPerPoint);
     s->mStreamer = std::make_unique<cloud::Streamer>(std::move(raw), stream);
     return s;
 }

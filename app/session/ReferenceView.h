@@ -11,7 +11,9 @@
 #include "render/StereoRenderer.h"
 
 #include <cstdint>
+#include <map>
 #include <memory>
+#include <string>
 #include <vector>
 
 namespace pcvr::session {
@@ -26,6 +28,24 @@ render::RenderSettings referenceSettings(const render::RenderSettings& scene);
 std::vector<render::EffectSettings> referenceEffects(
     const std::vector<render::EffectSettings>& effects);
 
+/** Reference renderings by view, for sessions that replay the same scene and trace (a profile's
+ *  techniques see the same views, so each view's reference is drawn once). Keyed by everything
+ *  the reference image depends on: the view, the shading effects, the colours, background and
+ *  mask. Not thread-safe. */
+class ReferenceCache {
+  public:
+    struct Entry {
+        render::Image color;
+        std::vector<float> depth;
+    };
+    const Entry* find(const std::string& key) const;
+    void put(const std::string& key, Entry entry);
+    std::size_t size() const { return mEntries.size(); }
+
+  private:
+    std::map<std::string, Entry> mEntries;
+};
+
 /** A second renderer over the scene's clouds: plain files whole, stores refined to their leaves
  *  within kMaxPoints. Needs the session's GL context current; destroy it before that context. */
 class ReferenceView {
@@ -34,11 +54,14 @@ class ReferenceView {
     /** Store points one reference frame may draw (a store larger than this is drawn to the
      *  detail that fits, with a warning). */
     static constexpr std::uint64_t kMaxPoints = 40'000'000;
+    /** The stores' detail test for the reference: refine while the budget lasts. */
+    static constexpr double kPointsPerPixel = 1e12;
 
     /** Loads the scene's clouds a second time for the reference; leftHiddenArea is the left
      *  eye's mask (empty: none). Errors are the clouds' and the renderer's. */
-    static Result<std::unique_ptr<ReferenceView>> create(const Scene& scene,
-                                                         std::vector<glm::vec2> leftHiddenArea);
+    static Result<std::unique_ptr<ReferenceView>> create(
+        const Scene& scene, std::vector<glm::vec2> leftHiddenArea,
+        std::shared_ptr<ReferenceCache> cache = nullptr);
     ~ReferenceView();
     ReferenceView(const ReferenceView&) = delete;
     ReferenceView& operator=(const ReferenceView&) = delete;
@@ -54,8 +77,14 @@ class ReferenceView {
   private:
     ReferenceView() = default;
 
+    /** What the reference of view looks like, as a cache key. */
+    std::string keyOf(const View& view) const;
+
     std::unique_ptr<render::StereoRenderer> mRenderer;
     SessionClouds mClouds;
+    std::shared_ptr<ReferenceCache> mCache;  ///< may be null
+    bool mLoaded = false;                    ///< mClouds loaded (on the first miss)
+    Scene mScene;
 };
 
 }  // namespace pcvr::session

@@ -1,5 +1,7 @@
 #include "app/session/Replay.h"
 
+#include "app/session/Profile.h"
+
 #include "core/AtomicFile.h"
 #include "core/Log.h"
 #include "render/GlContext.h"
@@ -125,10 +127,17 @@ Result<ReplaySummary> runReplay(const Scene& scene, hmd::Hmd& hmd, const ReplayO
     summary.pointsLoaded = (*session)->clouds().pointsLoaded;
     double cpuSum = 0.0;
     double gpuSum = 0.0;
+    std::vector<double> cpu, holes, psnr, ssim;
     render::StereoRenderer& renderer = (*session)->renderer();
     auto frames = (*session)->run([&](const hmd::FrameInput& input, const FrameResult& frame) {
         cpuSum += frame.cpuMs;
         gpuSum += frame.times.gpuMs;
+        cpu.push_back(frame.cpuMs);
+        if (frame.accuracy) {
+            holes.push_back(frame.accuracy->holes);
+            psnr.push_back(frame.accuracy->psnrDb);
+            ssim.push_back(frame.accuracy->ssim);
+        }
         summary.missedFrames += frame.missed ? 1 : 0;
         return (*files)->add(input, frame, renderer);
     });
@@ -140,6 +149,12 @@ Result<ReplaySummary> runReplay(const Scene& scene, hmd::Hmd& hmd, const ReplayO
     summary.frames = *frames;
     summary.firstFrameMs = (*session)->firstFrameMs();
     summary.machineDependent = (*session)->budgetMode() == BudgetMode::Dynamic;
+    const Spread cpuSpread = spreadOf(cpu);
+    summary.medianCpuMs = cpuSpread.median;
+    summary.p95CpuMs = cpuSpread.p95;
+    summary.medianHoles = spreadOf(holes).median;
+    summary.medianPsnrDb = spreadOf(psnr).median;
+    summary.medianSsim = spreadOf(ssim).median;
     if (summary.frames > 0) {
         summary.meanCpuMs = cpuSum / static_cast<double>(summary.frames);
         summary.meanGpuMs = gpuSum / static_cast<double>(summary.frames);

@@ -33,6 +33,13 @@ struct ReplaySummary {
     std::int64_t missedFrames = 0;  ///< frames whose GPU time exceeded the target
     /** The scene asked for a dynamic budget: frames depend on the machine's speed. */
     bool machineDependent = false;
+    /** Median and 95th percentile of the frames' wall times, ms. */
+    double medianCpuMs = 0.0;
+    double p95CpuMs = 0.0;
+    /** With render.accuracy: medians of the frames' figures against the reference. */
+    double medianHoles = 0.0;
+    double medianPsnrDb = 0.0;
+    double medianSsim = 0.0;
 };
 
 /** The files of one replay in DIR: frames.csv (frame, t_ns, cpu_ms, gpu_ms, points, budget,

@@ -305,7 +305,13 @@ Status parseRender(const json& r, const std::string& file, Scene& scene) {
 Status parseBudget(const json& b, const std::string& file, Scene& scene) {
     if (!b.is_object()) return badInput(file, "budget", "must be an object");
     PCVR_TRY(
-        knownKeys(b, file, "budget", {"points", "mode", "target_ms", "min_points", "max_points"}));
+        knownKeys(b, file, "budget",
+                  {"points", "mode", "target_ms", "min_points", "max_points", "points_per_pixel"}));
+    if (b.contains("points_per_pixel")) {
+        auto d = within(b["points_per_pixel"], file, "budget.points_per_pixel", 1e-3, 1e12);
+        if (!d) return d.error();
+        scene.pointsPerPixel = *d;
+    }
     const std::uint64_t top = Scene::kMaxBudgetPoints;
     if (b.contains("points")) {
         auto n = count(b["points"], file, "budget.points", 1, top);
@@ -388,7 +394,8 @@ Scene sceneForClouds(std::vector<std::filesystem::path> clouds) {
 Result<Scene> parseScene(const json& doc, const std::string& file,
                          const std::filesystem::path& baseDir) {
     if (!doc.is_object()) return badInput(file, "", "a scene must be a JSON object");
-    if (doc.value("format", "") != "pcvr-scene")
+    // Compared as JSON: value() would throw on a format that is not a string.
+    if (!doc.contains("format") || doc["format"] != "pcvr-scene")
         return badInput(file, "format", "must be \"pcvr-scene\"");
     if (!doc.contains("version") || !doc["version"].is_number_integer() ||
         doc["version"].get<int>() != Scene::kVersion)

@@ -69,6 +69,9 @@ struct Scene {
      *  selection); plain files are drawn whole and not counted. With a dynamic budget, the
      *  first frame's. */
     std::uint64_t budgetPoints = 2'000'000;
+    /** budget.points_per_pixel: how far stores refine (cloud::SelectorSettings::pointsPerPixel);
+     *  1 stops at about a point per pixel, larger values draw more detail. */
+    double pointsPerPixel = 1.0;
     /** budget.mode; unset: dynamic for live sessions, fixed for replays (deterministic). */
     std::optional<BudgetMode> budgetMode;
     /** budget.target_ms (unset: the headset's refresh period), min_points, max_points. */

@@ -38,6 +38,7 @@ render::StoreCloudsSettings storeSettingsFor(const Scene& scene, const SessionOp
     s.order = scene.nodeOrder;
     s.color = scene.render.color;
     s.adaptiveSpacing = scene.render.pointSize.mode == render::SizeMode::Adaptive;
+    s.pointsPerPixel = scene.pointsPerPixel;
     if (budgetModeFor(scene, options) == BudgetMode::Dynamic) {
         s.budgetPoints =
             std::clamp(scene.budgetPoints, scene.budget.minPoints, scene.budget.maxPoints);
@@ -62,21 +63,21 @@ namespace {
 
 /** Each eye's hidden-area mesh: the headset's, or on a simulated headset without one the
  *  profile's lens. */
-Status setHiddenAreas(const Scene& scene, hmd::Hmd& hmd, render::StereoRenderer& renderer) {
+Result<std::array<std::vector<glm::vec2>, 2>> hiddenAreas(const Scene& scene, hmd::Hmd& hmd) {
     std::optional<hmd::HmdProfile> profile;
     if (hmd.name().rfind("sim:", 0) == 0) {
         auto p = hmd::profileByName(scene.hmdProfile);
         if (!p) return p.error();
         profile = *p;
     }
+    std::array<std::vector<glm::vec2>, 2> meshes;
     for (int e = 0; e < 2; ++e) {
         const hmd::EyeInfo& eye = hmd.eye(static_cast<hmd::Eye>(e));
-        std::vector<glm::vec2> mesh = eye.hiddenArea.vertices;
-        if (mesh.empty() && profile)
-            mesh = hmd::lensHiddenArea(eye.fov, profile->lensRadius, 64).vertices;
-        renderer.setHiddenArea(e, std::move(mesh));
+        meshes[e] = eye.hiddenArea.vertices;
+        if (meshes[e].empty() && profile)
+            meshes[e] = hmd::lensHiddenArea(eye.fov, profile->lensRadius, 64).vertices;
     }
-    return Ok{};
+    return meshes;
 }
 
 }  // namespace
@@ -87,7 +88,13 @@ Result<std::unique_ptr<Session>> Session::create(const Scene& scene, hmd::Hmd& h
     auto renderer = render::StereoRenderer::create(renderSettingsFor(scene, options));
     if (!renderer) return renderer.error();
     s->mRenderer = std::move(renderer).value();
-    if (scene.render.hiddenArea) PCVR_TRY(setHiddenAreas(scene, hmd, *s->mRenderer));
+    std::array<std::vector<glm::vec2>, 2> masks;
+    if (scene.render.hiddenArea) {
+        auto m = hiddenAreas(scene, hmd);
+        if (!m) return m.error();
+        masks = std::move(m).value();
+        for (int e = 0; e < 2; ++e) s->mRenderer->setHiddenArea(e, masks[e]);
+    }
     s->mBudgetMode = budgetModeFor(scene, options);
     s->mTargetMs = scene.budgetTargetMs.value_or(hmd.refreshHz() > 0.0 ? 1000.0 / hmd.refreshHz()
                                                                        : 1000.0 / 90.0);
@@ -110,6 +117,13 @@ Result<std::unique_ptr<Session>> Session::create(const Scene& scene, hmd::Hmd& h
                 "this machine's speed, so frames and frames.csv are machine-dependent");
     }
     s->mRig = startRig(scene, s->mClouds.bounds, s->mClouds.unitToMetre);
+    if (scene.accuracy && options.replay) {
+        auto reference = ReferenceView::create(scene, masks[0], options.referenceCache);
+        if (!reference) return reference.error();
+        s->mReference = std::move(reference).value();
+    } else if (scene.accuracy) {
+        logWarn("render.accuracy is measured in replays only; this live session ignores it");
+    }
     return s;
 }
 
@@ -155,6 +169,14 @@ Result<FrameResult> Session::step(const hmd::FrameInput& input) {
             mClouds.stores->setBudget(mBudget->budget());
         }
     }
+    if (mReference) {
+        // After the frame's own timing: the reference is what accuracy costs, not the frame.
+        const auto measureStart = std::chrono::steady_clock::now();
+        auto accuracy = mReference->measure(r.views[0], *mRenderer, 0);
+        if (!accuracy) return accuracy.error();
+        r.accuracy = *accuracy;
+        r.accuracyMs = msSince(measureStart);
+    }
     r.rig = mRig;
     r.headWorld = mRig.worldPose(input.head.pose);
     // Overlays on the finished eyes (after the accuracy reference, which compares the points
@@ -188,6 +210,13 @@ Result<FrameResult> Session::step(const hmd::FrameInput& input) {
     return r;
 }
 
+Status Session::setEffects(std::vector<render::EffectSettings> effects) {
+    PCVR_TRY(mRenderer->setEffects(effects));
+    if (mReference) PCVR_TRY(mReference->setEffects(effects));
+    mScene.render.effects = mRenderer->settings().effects;
+    return Ok{};
+}
+
 Result<std::int64_t> Session::run(const FrameSink& sink) {
     hmd::FrameInput input;
     std::int64_t frames = 0;
@@ -196,7 +225,7 @@ Result<std::int64_t> Session::run(const FrameSink& sink) {
         auto frame = step(input);
         if (!frame) return frame.error();
         PCVR_TRY(mHmd.submit(mRenderer->colorTexture(0), mRenderer->colorTexture(1)));
-        frame->cpuMs = msSince(start);
+        frame->cpuMs = msSince(start) - frame->accuracyMs;
         if (sink) PCVR_TRY(sink(input, *frame));
         ++frames;
     }

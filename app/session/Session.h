@@ -33,6 +33,9 @@ struct SessionOptions {
     bool replay = true;
     /** The locomotion to use instead of the scene's (a command-line override). */
     std::optional<locomotion::Config> locomotion;
+    /** render.accuracy: reference renderings shared with other sessions of the same scene and
+     *  trace (a profile's techniques); null: this session draws its own. */
+    std::shared_ptr<ReferenceCache> referenceCache;
 };
 
 /** The render settings a scene asks for: the one place where scene keys become
