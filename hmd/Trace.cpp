@@ -49,6 +49,8 @@ Result<glm::vec<N, double>> vector(const Ctx& c, const json& obj, const char* ke
 Result<TrackedPose> pose(const Ctx& c, const json& obj) {
     if (!obj.is_object()) return c.fail("pose must be an object");
     TrackedPose out;
+    if (obj.contains("valid") && !obj["valid"].is_boolean())
+        return c.fail("valid must be true or false");
     out.valid = obj.value("valid", true);
     auto p = vector<3>(c, obj, "position");
     if (!p) return p.error();
@@ -81,13 +83,19 @@ Status controller(const Ctx& c, const json& obj, TrackedPose& poseOut, Controlle
         if (!a) return a.error();
         st.axis = glm::vec2(glm::clamp(*a, -1.0, 1.0));
     }
-    const auto flag = [&](const char* key, bool& dst) { dst = obj.value(key, false); };
-    flag("grip", st.grip);
-    flag("axis_touched", st.axisTouched);
-    flag("axis_clicked", st.axisClicked);
-    flag("menu", st.menu);
-    flag("a", st.a);
-    flag("b", st.b);
+    const auto flag = [&](const char* key, bool& dst) -> Status {
+        dst = false;
+        if (!obj.contains(key)) return Ok{};
+        if (!obj[key].is_boolean()) return c.fail(std::string(key) + " must be true or false");
+        dst = obj[key].get<bool>();
+        return Ok{};
+    };
+    PCVR_TRY(flag("grip", st.grip));
+    PCVR_TRY(flag("axis_touched", st.axisTouched));
+    PCVR_TRY(flag("axis_clicked", st.axisClicked));
+    PCVR_TRY(flag("menu", st.menu));
+    PCVR_TRY(flag("a", st.a));
+    PCVR_TRY(flag("b", st.b));
     return Ok{};
 }
 
@@ -134,7 +142,9 @@ json poseJson(const TrackedPose& p) {
 Result<Trace> parseTrace(const json& doc, const std::string& file) {
     Ctx top{file, ""};
     if (!doc.is_object()) return top.fail("a trace must be a JSON object");
-    if (doc.value("format", "") != "pcvr-trace") return top.fail("format must be \"pcvr-trace\"");
+    // Compared as JSON: value() would throw on a format that is not a string.
+    if (!doc.contains("format") || doc["format"] != "pcvr-trace")
+        return top.fail("format must be \"pcvr-trace\"");
     if (!doc.contains("version") || !doc["version"].is_number_integer())
         return top.fail("missing integer version");
     const int version = doc["version"].get<int>();
