@@ -82,6 +82,33 @@ Result<std::array<std::vector<glm::vec2>, 2>> hiddenAreas(const Scene& scene, hm
 
 }  // namespace
 
+std::vector<render::EffectSettings> toggled(const std::vector<render::EffectSettings>& effects,
+                                            render::EffectKind kind) {
+    std::vector<render::EffectSettings> out;
+    for (const render::EffectSettings& e : effects)
+        if (e.kind != kind) out.push_back(e);
+    if (out.size() != effects.size()) return out;
+    // Switched on with its defaults, before the first listed effect that comes later in
+    // kEffectOrder (repair, then shading, then outlines), so the chain stays in a sensible order.
+    const auto rank = [](render::EffectKind k) {
+        return std::find(kEffectOrder.begin(), kEffectOrder.end(), k) - kEffectOrder.begin();
+    };
+    render::EffectSettings added;
+    added.kind = kind;
+    auto at = std::find_if(out.begin(), out.end(), [&](const render::EffectSettings& e) {
+        return rank(e.kind) > rank(kind);
+    });
+    out.insert(at, added);
+    return out;
+}
+
+std::string effectList(const std::vector<render::EffectSettings>& effects) {
+    std::string list;
+    for (const render::EffectSettings& e : effects)
+        list += (list.empty() ? "" : ", ") + std::string(render::nameOf(e.kind));
+    return list.empty() ? "none" : list;
+}
+
 Result<std::unique_ptr<Session>> Session::create(const Scene& scene, hmd::Hmd& hmd,
                                                  const SessionOptions& options) {
     std::unique_ptr<Session> s(new Session(scene, hmd));
@@ -142,6 +169,13 @@ Result<FrameResult> Session::step(const hmd::FrameInput& input) {
         mClouds.locomotion->setTechnique(*next);
         logInfo("locomotion: " + std::string(locomotion::techniqueName(*next)));
     }
+    // Desk keys F7 to F11 (a scripted trace presses them too) switch fill, edl, ssao, blur and
+    // edges on and off; the chain is rebuilt.
+    for (const auto& [key, kind] : kEffectKeys)
+        if (held(input.desktop.keysDown, key) && !held(mPrevKeys, key)) {
+            PCVR_TRY(setEffects(toggled(mScene.render.effects, kind)));
+            logInfo(std::string("effects: ") + effectList(mScene.render.effects));
+        }
     mPrevKeys = input.desktop.keysDown;
     mClouds.locomotion->update(input, mRig);
     mTools->update(input, mRig, mPicker.get());

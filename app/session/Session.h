@@ -22,6 +22,9 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace pcvr::session {
 
@@ -49,6 +52,24 @@ render::StoreCloudsSettings storeSettingsFor(const Scene& scene, const SessionOp
 BudgetMode budgetModeFor(const Scene& scene, const SessionOptions& options);
 /** The eye views of a headset at the scene's hmd.resolution_scale (at least 1 pixel). */
 std::array<View, 2> scaledViews(std::array<View, 2> views, double resolutionScale);
+
+/** The desk keys that switch post effects on and off (Session::step). */
+inline constexpr std::array<std::pair<const char*, render::EffectKind>, 5> kEffectKeys{{
+    {"F7", render::EffectKind::Fill},
+    {"F8", render::EffectKind::Edl},
+    {"F9", render::EffectKind::Ssao},
+    {"F10", render::EffectKind::Blur},
+    {"F11", render::EffectKind::Edges},
+}};
+/** The order a switched-on effect takes among the others. */
+inline constexpr std::array<render::EffectKind, 5> kEffectOrder{
+    render::EffectKind::Fill, render::EffectKind::Ssao, render::EffectKind::Edl,
+    render::EffectKind::Blur, render::EffectKind::Edges};
+/** effects without kind if listed, else with kind (its defaults) inserted by kEffectOrder. */
+std::vector<render::EffectSettings> toggled(const std::vector<render::EffectSettings>& effects,
+                                            render::EffectKind kind);
+/** "fill, edl", or "none". */
+std::string effectList(const std::vector<render::EffectSettings>& effects);
 
 /** What one step did. */
 struct FrameResult {

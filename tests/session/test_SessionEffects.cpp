@@ -185,6 +185,46 @@ TEST_F(SessionEffects, EffectsToggleAtRunTime) {
     EXPECT_TRUE((*session)->scene().render.effects.empty());
 }
 
+TEST(SessionEffectsToggle, SwitchedOnEffectsKeepTheirOrder) {
+    std::vector<render::EffectSettings> fx;
+    fx = toggled(fx, EffectKind::Edges);
+    fx = toggled(fx, EffectKind::Fill);
+    fx = toggled(fx, EffectKind::Edl);
+    ASSERT_EQ(effectList(fx), "fill, edl, edges");
+    fx = toggled(fx, EffectKind::Fill);
+    EXPECT_EQ(effectList(fx), "edl, edges");
+    EXPECT_EQ(effectList(toggled(toggled(fx, EffectKind::Edl), EffectKind::Edges)), "none");
+}
+
+// Desk keys F7 (fill) and F9 (ssao), pressed in a scripted trace as a user would at the desk,
+// switch effects on and, pressed again, off: the frames' pass rows follow.
+TEST_F(SessionEffects, DeskKeysSwitchEffectsFromATrace) {
+    auto trace = hmd::parseScriptText(
+        "hold 0.03 s\nkey F7 for 0.03 s\nkey F9 for 0.03 s\nhold 0.03 s\nkey F7 for 0.03 s\n"
+        "hold 0.03 s\n",
+        "keys.pcvrscript", 90.0);
+    ASSERT_TRUE(trace.ok()) << trace.error().message();
+    hmd::HmdRequest request;
+    request.spec = hmd::HmdSpec{hmd::HmdKind::Simulated, "keys.pcvrscript"};
+    request.trace = std::move(*trace);
+    auto hmd = hmd::createHmd(request);
+    ASSERT_TRUE(hmd.ok()) << hmd.error().message();
+    auto session = Session::create(autzenScene(), **hmd, SessionOptions{});
+    ASSERT_TRUE(session.ok()) << session.error().message();
+    std::vector<std::string> seen;
+    ASSERT_TRUE((*session)
+                    ->run([&](const hmd::FrameInput&, const FrameResult& r) {
+                        std::string names;
+                        for (const render::PassTime& p : r.times.passes)
+                            if (p.name != "clear" && p.name != "points" && p.name != "overlay")
+                                names += (names.empty() ? "" : "+") + p.name;
+                        if (seen.empty() || seen.back() != names) seen.push_back(names);
+                        return Status(Ok{});
+                    })
+                    .ok());
+    EXPECT_EQ(seen, (std::vector<std::string>{"", "fill", "fill+ssao", "ssao"}));
+}
+
 /** Column `name` of every data row of csv. */
 std::vector<double> column(const std::string& csv, const std::string& name) {
     std::istringstream in(csv);
