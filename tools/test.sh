@@ -15,3 +15,10 @@ ctest --preset "$preset" -j "$(nproc)" | tee "$log"
 allowed=""
 [ -n "${PCVR_UPDATE_GOLDEN:-}" ] && allowed='^Golden\.'
 ALLOWED="$allowed" tools/check_skips.sh "$log"
+# The quick profile of the bundled reference scenes (docs/profile.md): every technique and effect
+# measured end to end, about two minutes; Release only (ASan would only slow it down).
+if [ "$preset" = release ]; then
+  XDG_CACHE_HOME="${XDG_CACHE_HOME:-$PWD/$build/cache}" "$build/pcvr" profile --quick \
+    --out "$build/profile-quick"
+  test -s "$build/profile-quick/report.md"
+fi

@@ -254,6 +254,14 @@ Result<ProfileResult> runProfile(const std::vector<ProfileScene>& scenes,
         const auto cache = std::make_shared<ReferenceCache>();
         bool hasStores = false;
         Box3d bounds;
+        {
+            // A run before the measured ones: the scene's data into the page cache, the
+            // driver's shaders compiled, its references drawn, so the first technique measured
+            // pays no more than the others.
+            say(s.name + ": warm-up");
+            std::vector<ProfileFrame> ignored;
+            PCVR_TRY(replayFrames(s, base, o, cache, ignored));
+        }
         for (const Technique& t : techniques) {
             say(s.name + ": " + t.name);
             Scene scene = base;
