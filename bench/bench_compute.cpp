@@ -13,8 +13,10 @@
 // per second count a point once per eye it is projected into (FrameTimes::pointsDrawn) over the
 // wall time of the frame (a replayed frame waits for the GPU).
 
+#include "app/session/Profile.h"
 #include "app/session/Scene.h"
 #include "app/session/Session.h"
+#include "bench/BenchScenes.h"
 #include "core/Log.h"
 #include "hmd/HmdFactory.h"
 #include "hmd/Trace.h"
@@ -40,53 +42,8 @@
 namespace {
 
 using namespace pcvr;
-
-std::vector<std::string> split(const std::string& s, char sep) {
-    std::vector<std::string> out;
-    std::stringstream in(s);
-    for (std::string part; std::getline(in, part, sep);) out.push_back(part);
-    return out;
-}
-
-std::string cpuName() {
-    std::ifstream in("/proc/cpuinfo");
-    for (std::string line; std::getline(in, line);)
-        if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
-    return "unknown CPU";
-}
-
-Result<session::Scene> bundledScene(const std::string& name) {
-    const char* text = scenes::find(name + ".json");
-    if (!text) return badInput(name, "", "no bundled scene of that name");
-    return session::parseScene(nlohmann::json::parse(text), name + ".json", ".");
-}
-
-/** Runs frames of scene as a replay on a simulated Vive; each frame's result to sink. */
-Status run(const session::Scene& scene, std::int64_t frames,
-           const std::function<void(const session::FrameResult&)>& sink) {
-    const std::string traceName = scene.file.string().find("above") != std::string::npos
-                                      ? "traces/bench_look_down.json"
-                                      : "traces/bench_look.json";
-    auto trace = hmd::parseTrace(nlohmann::json::parse(scenes::find(traceName)), traceName);
-    if (!trace) return trace.error();
-    hmd::HmdRequest request;
-    request.spec = hmd::HmdSpec{hmd::HmdKind::Simulated, traceName};
-    request.trace = std::move(*trace);
-    request.profile = scene.hmdProfile;
-    request.frameLimit = frames;
-    auto hmd = hmd::createHmd(request);
-    if (!hmd) return hmd.error();
-    session::SessionOptions options;
-    options.replay = true;
-    auto s = session::Session::create(scene, **hmd, options);
-    if (!s) return s.error();
-    auto ran = (*s)->run([&](const hmd::FrameInput&, const session::FrameResult& r) {
-        sink(r);
-        return Status(Ok{});
-    });
-    if (!ran) return ran.error();
-    return Ok{};
-}
+using bench::bundledScene;
+using bench::split;
 
 struct Method {
     std::string name;
@@ -190,14 +147,15 @@ int tables(const std::vector<std::string>& sceneNames, const std::vector<std::st
                     double ms = 0.0, passMs = 0.0;
                     std::uint64_t points = 0;
                     int counted = 0;
-                    const Status s = run(scene, frames, [&](const session::FrameResult& r) {
-                        if (r.frameIndex == 0) return;
-                        ms += r.cpuMs;
-                        for (const render::PassTime& p : r.times.passes)
-                            if (p.name == "points") passMs += p.gpuMs;
-                        points += r.times.pointsDrawn;
-                        ++counted;
-                    });
+                    const Status s =
+                        bench::runScene(scene, frames, true, [&](const session::FrameResult& r) {
+                            if (r.frameIndex == 0) return;
+                            ms += r.cpuMs;
+                            for (const render::PassTime& p : r.times.passes)
+                                if (p.name == "points") passMs += p.gpuMs;
+                            points += r.times.pointsDrawn;
+                            ++counted;
+                        });
                     if (!s) {
                         std::cerr << s.error().message() << "\n";
                         return 1;
@@ -258,8 +216,9 @@ int main(int argc, char** argv) {
         std::cerr << context.error().message() << "\n";
         return 3;
     }
-    std::cout << "GL_RENDERER: " << (*context)->rendererName() << "; CPU: " << cpuName() << ", "
-              << std::thread::hardware_concurrency() << " threads\n";
+    std::cout << "GL_RENDERER: " << (*context)->rendererName()
+              << "; CPU: " << session::cpuModelName() << ", " << std::thread::hardware_concurrency()
+              << " threads\n";
     const int width = std::stoi(split(sizes[0], 'x')[0]);
     const double cpuLimit = cpuPoints > 0 ? cpuScatter(cpuPoints, width, width * 1200 / 1080) : 0;
     if (cpuLimit > 0)

@@ -17,8 +17,10 @@
 // Sizes are per eye; a size's height follows the Vive's aspect (hmd.resolution_scale =
 // WIDTH / 1080). Frame 0 is a warm-up (shader compilation, uploads) and is not counted.
 
+#include "app/session/Profile.h"
 #include "app/session/Scene.h"
 #include "app/session/Session.h"
+#include "bench/BenchScenes.h"
 #include "core/Log.h"
 #include "hmd/HmdFactory.h"
 #include "hmd/Trace.h"
@@ -38,55 +40,8 @@
 namespace {
 
 using namespace pcvr;
-
-std::vector<std::string> split(const std::string& s, char sep) {
-    std::vector<std::string> out;
-    std::stringstream in(s);
-    for (std::string part; std::getline(in, part, sep);) out.push_back(part);
-    return out;
-}
-
-std::string cpuName() {
-    std::ifstream in("/proc/cpuinfo");
-    for (std::string line; std::getline(in, line);)
-        if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
-    return "unknown CPU";
-}
-
-Result<session::Scene> bundledScene(const std::string& name) {
-    if (name.find('/') != std::string::npos) return session::openInputs({name});
-    const char* text = scenes::find(name + ".json");
-    if (!text) return badInput(name, "", "no bundled scene of that name");
-    return session::parseScene(nlohmann::json::parse(text), name + ".json", ".");
-}
-
-/** Runs frames of scene on a simulated Vive; each frame's result to sink. */
-Status run(const session::Scene& scene, std::int64_t frames, bool replay,
-           const std::function<void(const session::FrameResult&)>& sink) {
-    const std::string traceName = scene.file.string().find("above") != std::string::npos ||
-                                          scene.file.string().find("city") != std::string::npos
-                                      ? "traces/bench_look_down.json"
-                                      : "traces/bench_look.json";
-    auto trace = hmd::parseTrace(nlohmann::json::parse(scenes::find(traceName)), traceName);
-    if (!trace) return trace.error();
-    hmd::HmdRequest request;
-    request.spec = hmd::HmdSpec{hmd::HmdKind::Simulated, traceName};
-    request.trace = std::move(*trace);
-    request.profile = scene.hmdProfile;
-    request.frameLimit = frames;
-    auto hmd = hmd::createHmd(request);
-    if (!hmd) return hmd.error();
-    session::SessionOptions options;
-    options.replay = replay;
-    auto s = session::Session::create(scene, **hmd, options);
-    if (!s) return s.error();
-    auto ran = (*s)->run([&](const hmd::FrameInput&, const session::FrameResult& r) {
-        sink(r);
-        return Status(Ok{});
-    });
-    if (!ran) return ran.error();
-    return Ok{};
-}
+using bench::bundledScene;
+using bench::split;
 
 struct Variant {
     std::string name;
@@ -130,7 +85,7 @@ int tables(const std::vector<std::string>& sceneNames, const std::vector<std::st
             {
                 session::Scene warm = *base;
                 warm.resolutionScale = width / 1080.0;
-                const Status s = run(warm, 2, true, [](const session::FrameResult&) {});
+                const Status s = bench::runScene(warm, 2, true, [](const session::FrameResult&) {});
                 if (!s) {
                     std::cerr << s.error().message() << "\n";
                     return 1;
@@ -143,13 +98,14 @@ int tables(const std::vector<std::string>& sceneNames, const std::vector<std::st
                 double gpu = 0.0, cpu = 0.0;
                 std::uint64_t points = 0;
                 int counted = 0;
-                const Status s = run(scene, frames, true, [&](const session::FrameResult& r) {
-                    if (r.frameIndex == 0) return;
-                    gpu += r.times.gpuMs;
-                    cpu += r.cpuMs;
-                    points = r.times.pointsDrawn;
-                    ++counted;
-                });
+                const Status s =
+                    bench::runScene(scene, frames, true, [&](const session::FrameResult& r) {
+                        if (r.frameIndex == 0) return;
+                        gpu += r.times.gpuMs;
+                        cpu += r.cpuMs;
+                        points = r.times.pointsDrawn;
+                        ++counted;
+                    });
                 if (!s) {
                     std::cerr << s.error().message() << "\n";
                     return 1;
@@ -204,21 +160,22 @@ int effects(const std::vector<std::string>& sceneNames, const std::vector<std::s
         for (const std::string& size : sizes) {
             const int width = std::stoi(split(size, 'x')[0]);
             base->resolutionScale = width / 1080.0;
-            (void)run(*base, 2, true, [](const session::FrameResult&) {});  // warm-up
+            (void)bench::runScene(*base, 2, true, [](const session::FrameResult&) {});  // warm-up
             double noneMs = 0.0;
             for (const auto& [vname, fx] : variants) {
                 session::Scene scene = *base;
                 scene.render.effects = fx;
                 double cpu = 0.0, effectGpu = 0.0;
                 int counted = 0;
-                Status st = run(scene, frames, true, [&](const session::FrameResult& r) {
-                    if (r.frameIndex == 0) return;
-                    cpu += r.cpuMs;
-                    for (const render::PassTime& p : r.times.passes)
-                        for (const render::EffectSettings& e : fx)
-                            if (p.name == render::nameOf(e.kind)) effectGpu += p.gpuMs;
-                    ++counted;
-                });
+                Status st =
+                    bench::runScene(scene, frames, true, [&](const session::FrameResult& r) {
+                        if (r.frameIndex == 0) return;
+                        cpu += r.cpuMs;
+                        for (const render::PassTime& p : r.times.passes)
+                            for (const render::EffectSettings& e : fx)
+                                if (p.name == render::nameOf(e.kind)) effectGpu += p.gpuMs;
+                        ++counted;
+                    });
                 if (!st) {
                     std::cerr << st.error().message() << "\n";
                     return 1;
@@ -230,7 +187,7 @@ int effects(const std::vector<std::string>& sceneNames, const std::vector<std::s
                 scene.accuracy = true;
                 double holes = 0.0, psnr = 0.0, ssim = 0.0;
                 int measured = 0;
-                st = run(scene, 2, true, [&](const session::FrameResult& r) {
+                st = bench::runScene(scene, 2, true, [&](const session::FrameResult& r) {
                     if (r.frameIndex == 0 || !r.accuracy) return;
                     holes += r.accuracy->holes;
                     psnr += r.accuracy->psnrDb;
@@ -268,7 +225,7 @@ int dynamic(const std::string& name, int width, double targetMs, std::int64_t fr
     scene->budget.maxPoints = 5'000'000;
     std::vector<double> ms;
     std::vector<std::uint64_t> budgets;
-    const Status s = run(*scene, frames, true, [&](const session::FrameResult& r) {
+    const Status s = bench::runScene(*scene, frames, true, [&](const session::FrameResult& r) {
         ms.push_back(std::max(r.times.gpuMs, r.cpuMs));
         budgets.push_back(r.budget);
     });
@@ -334,7 +291,8 @@ int main(int argc, char** argv) {
         std::cerr << context.error().message() << "\n";
         return 3;
     }
-    std::cout << "GL_RENDERER: " << (*context)->rendererName() << "; CPU: " << cpuName() << "\n";
+    std::cout << "GL_RENDERER: " << (*context)->rendererName()
+              << "; CPU: " << session::cpuModelName() << "\n";
     if (dyn)
         return dynamic(sceneNames.size() == 4 ? "street_above" : sceneNames[0], dynWidth, dynTarget,
                        dynFrames);

@@ -27,13 +27,6 @@ render::EffectSettings effect(render::EffectKind kind) {
     return e;
 }
 
-std::string cpuModel() {
-    std::ifstream in("/proc/cpuinfo");
-    for (std::string line; std::getline(in, line);)
-        if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
-    return "unknown CPU";
-}
-
 /** The resolved options: the mode's defaults where a field is 0. */
 ProfileOptions resolved(ProfileOptions o) {
     if (o.frames <= 0) o.frames = o.quick ? 4 : 30;
@@ -172,6 +165,13 @@ Status precisionRows(const ProfileScene& s, const Scene& base, const ProfileOpti
 
 }  // namespace
 
+std::string cpuModelName() {
+    std::ifstream in("/proc/cpuinfo");
+    for (std::string line; std::getline(in, line);)
+        if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
+    return "unknown CPU";
+}
+
 Spread spreadOf(std::vector<double> values) {
     if (values.empty()) return {};
     std::sort(values.begin(), values.end());
@@ -240,7 +240,7 @@ Result<ProfileResult> runProfile(const std::vector<ProfileScene>& scenes,
     ProfileResult result;
     result.options = o;
     result.machine.glRenderer = (*context)->rendererName();
-    result.machine.cpu = cpuModel();
+    result.machine.cpu = cpuModelName();
     result.machine.cores = std::thread::hardware_concurrency();
     result.machine.version = PCVR_VERSION;
     const auto say = [&](const std::string& what) {

@@ -110,6 +110,9 @@ struct PrecisionRow {
     double psnrDb = 0.0;
 };
 
+/** The CPU's model name (/proc/cpuinfo), "unknown CPU" where there is none. */
+std::string cpuModelName();
+
 /** Where it ran. */
 struct MachineInfo {
     std::string glRenderer;
@@ -137,7 +140,7 @@ Result<ProfileResult> runProfile(const std::vector<ProfileScene>& scenes,
 /** DIR/report.md (the machine, then tables laid out like the thesis's Tables 4.1 and 4.2:
  *  scenes as columns, techniques as rows, deltas against the default), DIR/results.csv,
  *  DIR/passes.csv, DIR/frames.csv, DIR/budgets.csv, DIR/precision.csv, DIR/results.json and
- *  the plots (DIR/plots/*.png, made by gnuplot: frame time over the trace with target and
+ *  the plots (DIR/plots/NAME_SCENE.png, made by gnuplot: frame time over the trace with target and
  *  budget, accuracy against cost with the Pareto front, error against budget). Files are written
  *  atomically; MissingRuntime when gnuplot is missing (the text files are written first). */
 Status writeProfileReport(const ProfileResult& result, const std::filesystem::path& dir);

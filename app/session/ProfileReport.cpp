@@ -152,8 +152,8 @@ std::string reportText(const ProfileResult& r) {
         m << "| " << t << " |";
         for (const std::string& s : r.scenes) {
             const ProfileRow* row = find(r, s, t);
-            m << (row ? " " + fixed(row->points, 0) + " points, " + fixed(row->nodes, 0) +
-                            " nodes |"
+            m << (row ? std::string(" ") + fixed(row->points, 0) + " points, " +
+                            fixed(row->nodes, 0) + " nodes |"
                       : std::string(" not run |"));
         }
         m << '\n';
@@ -174,8 +174,10 @@ std::string reportText(const ProfileResult& r) {
             if (row && !row->passMs.contains(p)) row = nullptr;
             for (const ProfileRow& other : r.rows)
                 if (!row && other.scene == s && other.passMs.contains(p)) row = &other;
-            m << (row ? " " + fixed(row->passMs.at(p).median, 2) +
-                            (row->technique == "default" ? "" : " (" + row->technique + ")") + " |"
+            m << (row ? std::string(" ") + fixed(row->passMs.at(p).median, 2) +
+                            (row->technique == "default" ? std::string()
+                                                         : " (" + row->technique + ")") +
+                            " |"
                       : std::string(" - |"));
         }
         m << '\n';
@@ -347,7 +349,12 @@ Status writePlots(const ProfileResult& r, const std::filesystem::path& plots,
     std::ostringstream gp;
     gp << "set terminal pngcairo noenhanced size 900,540 font 'sans,10'\nset grid\n"
        << "set key outside right\n";
-    const auto quoted = [](const std::filesystem::path& p) { return "'" + p.string() + "'"; };
+    const auto quoted = [](const std::filesystem::path& p) {
+        std::string q = "'";
+        q += p.string();
+        q += '\'';
+        return q;
+    };
     for (const std::string& s : r.scenes) {
         const std::string f = fileName(s);
         const ProfileRow* base = find(r, s, "default");

@@ -75,11 +75,12 @@ void EffectPass::execute(FrameContext& frame) {
 
 namespace {
 
-/** Two one-dimensional passes of one program: rows into scratch, then columns back. */
-class SeparablePass : public EffectPass {
+/** An effect of one program: one full-screen pass from target into scratch, or (separable) two
+ *  one-dimensional passes, rows into scratch and columns back into target. */
+class OneProgramPass : public EffectPass {
   public:
-    SeparablePass(const EffectSettings& settings, const char* fragment)
-        : EffectPass(settings), mFragment(fragment) {}
+    OneProgramPass(const EffectSettings& settings, const char* fragment, bool separable)
+        : EffectPass(settings), mFragment(fragment), mSeparable(separable) {}
     Status setup() override {
         auto p = program(mFragment);
         if (!p) return p.error();
@@ -92,6 +93,10 @@ class SeparablePass : public EffectPass {
   protected:
     virtual void setUniforms(GLuint program) const = 0;
     bool run(std::size_t, const View& view, ViewTarget& target, ViewTarget& scratch) override {
+        if (!mSeparable) {
+            draw(mProgram, view, target, scratch.framebuffer, target.width, target.height);
+            return true;
+        }
         constexpr GLint kStep = 1;
         glProgramUniform2i(mProgram.id(), kStep, 1, 0);
         draw(mProgram, view, target, scratch.framebuffer, target.width, target.height);
@@ -102,12 +107,13 @@ class SeparablePass : public EffectPass {
 
   private:
     const char* mFragment;
+    bool mSeparable;
     gl::Program mProgram;
 };
 
-class FillPass final : public SeparablePass {
+class FillPass final : public OneProgramPass {
   public:
-    explicit FillPass(const EffectSettings& s) : SeparablePass(s, "fill.frag") {}
+    explicit FillPass(const EffectSettings& s) : OneProgramPass(s, "fill.frag", true) {}
 
   protected:
     void setUniforms(GLuint p) const override {
@@ -118,9 +124,9 @@ class FillPass final : public SeparablePass {
     }
 };
 
-class BlurPass final : public SeparablePass {
+class BlurPass final : public OneProgramPass {
   public:
-    explicit BlurPass(const EffectSettings& s) : SeparablePass(s, "blur.frag") {}
+    explicit BlurPass(const EffectSettings& s) : OneProgramPass(s, "blur.frag", true) {}
 
   protected:
     void setUniforms(GLuint p) const override {
@@ -129,35 +135,9 @@ class BlurPass final : public SeparablePass {
     }
 };
 
-/** One full-screen pass from target into scratch. */
-class SinglePass : public EffectPass {
+class EdlPass final : public OneProgramPass {
   public:
-    SinglePass(const EffectSettings& settings, const char* fragment)
-        : EffectPass(settings), mFragment(fragment) {}
-    Status setup() override {
-        auto p = program(mFragment);
-        if (!p) return p.error();
-        mProgram = std::move(p).value();
-        mEmpty = gl::VertexArray::create();
-        setUniforms(mProgram.id());
-        return Ok{};
-    }
-
-  protected:
-    virtual void setUniforms(GLuint program) const = 0;
-    bool run(std::size_t, const View& view, ViewTarget& target, ViewTarget& scratch) override {
-        draw(mProgram, view, target, scratch.framebuffer, target.width, target.height);
-        return true;
-    }
-
-  private:
-    const char* mFragment;
-    gl::Program mProgram;
-};
-
-class EdlPass final : public SinglePass {
-  public:
-    explicit EdlPass(const EffectSettings& s) : SinglePass(s, "edl.frag") {}
+    explicit EdlPass(const EffectSettings& s) : OneProgramPass(s, "edl.frag", false) {}
 
   protected:
     void setUniforms(GLuint p) const override {
@@ -168,9 +148,9 @@ class EdlPass final : public SinglePass {
     }
 };
 
-class EdgesPass final : public SinglePass {
+class EdgesPass final : public OneProgramPass {
   public:
-    explicit EdgesPass(const EffectSettings& s) : SinglePass(s, "edges.frag") {}
+    explicit EdgesPass(const EffectSettings& s) : OneProgramPass(s, "edges.frag", false) {}
 
   protected:
     void setUniforms(GLuint p) const override {

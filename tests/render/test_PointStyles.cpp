@@ -8,6 +8,7 @@
 
 #include "cloud/io/Reader.h"
 #include "render/StereoRenderer.h"
+#include "tests/render/Autzen.h"
 #include "tests/render/GlTest.h"
 #include "tests/render/GoldenImage.h"
 #include "tests/support/TestData.h"
@@ -20,27 +21,9 @@
 namespace pcvr::render::test {
 namespace {
 
-const cloud::PointChunk& autzen() {
-    static const cloud::PointChunk points = [] {
-        auto read = cloud::readAll(pcvr::test::sharedData("las/autzen_trim.las"), 1u << 20);
-        EXPECT_TRUE(read.ok()) << read.error().message();
-        return read ? std::move(read).value() : cloud::PointChunk{};
-    }();
-    return points;
-}
-
 /** Straight down from `height` above the scan's middle (units of the file: US feet). */
 View overhead(int width, int height, double z, const FovTangents& fov = {}) {
     return makeView(width, height, Pose{{636590.0, 849216.0, z}, {1, 0, 0, 0}}, fov);
-}
-
-/** An oblique look across the scan from its south-west, 250 ft up. */
-View oblique(int width, int height) {
-    const glm::dvec3 eye{636200.0, 848700.0, 650.0};
-    const glm::dmat4 lookAt =
-        glm::lookAt(eye, glm::dvec3(636700.0, 849300.0, 420.0), glm::dvec3(0, 0, 1));
-    return makeView(width, height, Pose{eye, glm::quat_cast(glm::inverse(glm::dmat3(lookAt)))},
-                    FovTangents{-0.7, 0.7, 0.5, -0.5});
 }
 
 class PointStyles : public GlTest {
@@ -91,7 +74,7 @@ TEST_F(PointStyles, GoldenPrimitivesAndSizeModes) {
         {"round_attenuated", Primitive::Round, attenuated},
         {"square_adaptive", Primitive::Square, adaptive},
     };
-    const View view = oblique(160, 120);
+    const View view = autzenOblique(160, 120);
     for (const Case& c : cases) {
         RenderSettings settings;
         settings.primitive = c.primitive;
@@ -193,7 +176,7 @@ TEST_F(PointStyles, HiddenAreaMaskKeepsEveryCoveredPixelEmpty) {
 }
 
 TEST_F(PointStyles, SinglePassAgreesWithTwoPass) {
-    const View centre = oblique(120, 96);
+    const View centre = autzenOblique(120, 96);
     std::array<View, 2> eyes = {centre, centre};
     eyes[0].eyeInWorld.position -= centre.eyeInWorld.orientation * glm::dvec3(0.1, 0, 0);
     eyes[1].eyeInWorld.position += centre.eyeInWorld.orientation * glm::dvec3(0.1, 0, 0);

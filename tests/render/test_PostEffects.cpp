@@ -9,6 +9,7 @@
 
 #include "cloud/io/Reader.h"
 #include "render/StereoRenderer.h"
+#include "tests/render/Autzen.h"
 #include "tests/render/GlTest.h"
 #include "tests/render/GoldenImage.h"
 #include "tests/support/TestData.h"
@@ -316,26 +317,8 @@ TEST_F(PostEffects, ChainRunsInListedOrder) {
     EXPECT_GT(compareImages(a.color, b.color, 2).differingPixels, 20u);
 }
 
-const cloud::PointChunk& autzen() {
-    static const cloud::PointChunk points = [] {
-        auto read = cloud::readAll(pcvr::test::sharedData("las/autzen_trim.las"), 1u << 20);
-        EXPECT_TRUE(read.ok()) << read.error().message();
-        return read ? std::move(read).value() : cloud::PointChunk{};
-    }();
-    return points;
-}
-
-/** The oblique look across autzen of test_PointStyles (units: US feet). */
-View oblique(int width, int height) {
-    const glm::dvec3 eye{636200.0, 848700.0, 650.0};
-    const glm::dmat4 lookAt =
-        glm::lookAt(eye, glm::dvec3(636700.0, 849300.0, 420.0), glm::dvec3(0, 0, 1));
-    return makeView(width, height, Pose{eye, glm::quat_cast(glm::inverse(glm::dmat3(lookAt)))},
-                    FovTangents{-0.7, 0.7, 0.5, -0.5});
-}
-
 TEST_F(PostEffects, GoldenEachEffectAndAChainOnARealScan) {
-    const View view = oblique(160, 120);
+    const View view = autzenOblique(160, 120);
     EffectSettings ssao = effect(EffectKind::Ssao);
     ssao.ssao.radiusM = 15.0;  // feet: a few point spacings of this scan
     // At 160 x 120 a pixel spans several feet of ground, so neighbouring depths differ more

@@ -92,7 +92,7 @@ TEST(Profile, QuickReportOfARealScanAndAStore) {
         EXPECT_GT(row.ssim, 0.0) << row.scene << " / " << row.technique;
         EXPECT_TRUE(row.passMs.contains("points")) << row.scene << " / " << row.technique;
     }
-    for (const std::string& scene : {"autzen", "aerial"}) {
+    for (const std::string scene : {"autzen", "aerial"}) {
         const ProfileRow& ref = rowOf(*result, scene, "reference rendering");
         EXPECT_EQ(ref.psnrDb, INFINITY) << scene;
         EXPECT_EQ(ref.ssim, 1.0) << scene;
@@ -112,9 +112,11 @@ TEST(Profile, QuickReportOfARealScanAndAStore) {
     // Precision: camera-relative is exact at 1e7 m, the float pipeline is not.
     ASSERT_EQ(result->precision.size(), 8u);
     for (const PrecisionRow& p : result->precision) {
-        if (p.coordinates == "camera-relative") EXPECT_EQ(p.differing, 0.0) << p.scene;
-        if (p.coordinates == "world float" && p.shiftM > 0.0)
+        if (p.coordinates == "camera-relative") {
+            EXPECT_EQ(p.differing, 0.0) << p.scene;
+        } else if (p.shiftM > 0.0) {
             EXPECT_GT(p.differing, 0.0) << p.scene;
+        }
     }
 
     const auto out = dir / "report";
