@@ -19,6 +19,7 @@ struct ProfileArgs {
     bool quick = false;
     std::string trace;
     std::int64_t frames = 0;
+    std::int64_t warmup = 0;
     double scale = 0.0;
 };
 
@@ -53,6 +54,7 @@ int profile(const ProfileArgs& a) {
     options.quick = a.quick;
     options.trace = a.trace;
     options.frames = a.frames;
+    options.warmup = a.warmup;
     options.resolutionScale = a.scale;
     // Each run's sessions log their first frame; the profile's own progress is what matters.
     const LogLevel level = logLevel();
@@ -83,6 +85,9 @@ void addProfileCommand(CLI::App& app, int& exitCode) {
     cmd->add_option("--trace", a->trace,
                     "a trace or script for every scene (default: a bundled look-around)");
     cmd->add_option("--frames", a->frames, "frames per run, warm-up included")
+        ->check(CLI::PositiveNumber);
+    cmd->add_option("--warmup", a->warmup,
+                    "frames of each run not counted (default: the mode's, at most a quarter)")
         ->check(CLI::PositiveNumber);
     cmd->add_option("--scale", a->scale, "eye size as a fraction of the headset's")
         ->check(CLI::Range(0.05, 2.0));

@@ -30,7 +30,10 @@ render::EffectSettings effect(render::EffectKind kind) {
 /** The resolved options: the mode's defaults where a field is 0. */
 ProfileOptions resolved(ProfileOptions o) {
     if (o.frames <= 0) o.frames = o.quick ? 4 : 30;
-    if (o.warmup <= 0) o.warmup = o.quick ? 1 : 5;
+    if (o.warmup <= 0) {
+        // The mode's, but never more than a quarter of a short run's frames (at least one).
+        o.warmup = std::min<std::int64_t>(o.quick ? 1 : 5, std::max<std::int64_t>(1, o.frames / 4));
+    }
     if (o.warmup >= o.frames) o.warmup = o.frames - 1;
     if (o.resolutionScale <= 0.0) o.resolutionScale = o.quick ? 0.1 : 0.5;
     if (o.maxBudgetPoints == 0 && o.quick) o.maxBudgetPoints = 300'000;

@@ -16,7 +16,8 @@
 
 namespace pcvr::session {
 
-/** How a profile runs. Zeros take the mode's defaults (quick: 4 frames of which 1 warms up,
+/** How a profile runs. Zeros take the mode's defaults (warm-up frames at most a quarter of the
+ *  frames, at least one; quick: 4 frames of which 1 warms up,
  *  eyes at 0.1 of the headset's, budgets capped at 300,000 points; full: 30 and 5, at 0.5, the
  *  scenes' own budgets). */
 struct ProfileOptions {
