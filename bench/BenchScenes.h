@@ -2,15 +2,21 @@
 // What the whole-program benchmarks share: the bundled reference scenes (or a path, opened as
 // `pcvr view` would) replayed on a simulated Vive along a bundled look-around.
 
+#include "app/session/Profile.h"
 #include "app/session/Scene.h"
 #include "app/session/Session.h"
+#include "core/Log.h"
 #include "hmd/HmdFactory.h"
 #include "hmd/Trace.h"
+#include "render/GlContext.h"
 #include "scenes/Embedded.h"
 
 #include <functional>
+#include <iostream>
+#include <memory>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace pcvr::bench {
@@ -58,6 +64,21 @@ inline Status runScene(const session::Scene& scene, std::int64_t frames, bool re
     });
     if (!ran) return ran.error();
     return Ok{};
+}
+
+/** The headless GL context a benchmark draws in, with its renderer and the CPU named on
+ *  stdout; null (the reason on stderr) when there is none. Quiets the sessions' info log. */
+inline std::unique_ptr<render::GlContext> benchContext() {
+    setLogLevel(LogLevel::Warn);
+    auto context = render::GlContext::createHeadless();
+    if (!context) {
+        std::cerr << context.error().message() << "\n";
+        return nullptr;
+    }
+    std::cout << "GL_RENDERER: " << (*context)->rendererName()
+              << "; CPU: " << session::cpuModelName() << ", " << std::thread::hardware_concurrency()
+              << " threads\n";
+    return std::move(context).value();
 }
 
 }  // namespace pcvr::bench

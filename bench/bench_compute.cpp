@@ -210,15 +210,8 @@ int main(int argc, char** argv) {
             return 2;
         }
     }
-    setLogLevel(LogLevel::Warn);
-    auto context = render::GlContext::createHeadless();
-    if (!context) {
-        std::cerr << context.error().message() << "\n";
-        return 3;
-    }
-    std::cout << "GL_RENDERER: " << (*context)->rendererName()
-              << "; CPU: " << session::cpuModelName() << ", " << std::thread::hardware_concurrency()
-              << " threads\n";
+    auto context = bench::benchContext();
+    if (!context) return 3;
     const int width = std::stoi(split(sizes[0], 'x')[0]);
     const double cpuLimit = cpuPoints > 0 ? cpuScatter(cpuPoints, width, width * 1200 / 1080) : 0;
     if (cpuLimit > 0)

@@ -285,14 +285,8 @@ int main(int argc, char** argv) {
             return 2;
         }
     }
-    setLogLevel(LogLevel::Warn);
-    auto context = render::GlContext::createHeadless();
-    if (!context) {
-        std::cerr << context.error().message() << "\n";
-        return 3;
-    }
-    std::cout << "GL_RENDERER: " << (*context)->rendererName()
-              << "; CPU: " << session::cpuModelName() << "\n";
+    auto context = bench::benchContext();
+    if (!context) return 3;
     if (dyn)
         return dynamic(sceneNames.size() == 4 ? "street_above" : sceneNames[0], dynWidth, dynTarget,
                        dynFrames);
