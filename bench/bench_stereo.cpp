@@ -125,26 +125,21 @@ int tables(const std::vector<std::string>& sceneNames, const std::vector<std::st
     return 0;
 }
 
-render::EffectSettings effect(render::EffectKind kind) {
-    render::EffectSettings e;
-    e.kind = kind;
-    return e;
-}
-
 /** Each effect alone, then all five, against none: cost and what it buys. */
 int effects(const std::vector<std::string>& sceneNames, const std::vector<std::string>& sizes,
             std::int64_t frames, std::uint64_t budget) {
     using render::EffectKind;
     const std::vector<std::pair<std::string, std::vector<render::EffectSettings>>> variants = {
         {"none", {}},
-        {"fill", {effect(EffectKind::Fill)}},
-        {"edl", {effect(EffectKind::Edl)}},
-        {"ssao", {effect(EffectKind::Ssao)}},
-        {"blur", {effect(EffectKind::Blur)}},
-        {"edges", {effect(EffectKind::Edges)}},
+        {"fill", {render::effectOf(EffectKind::Fill)}},
+        {"edl", {render::effectOf(EffectKind::Edl)}},
+        {"ssao", {render::effectOf(EffectKind::Ssao)}},
+        {"blur", {render::effectOf(EffectKind::Blur)}},
+        {"edges", {render::effectOf(EffectKind::Edges)}},
         {"fill+ssao+edl+blur+edges",
-         {effect(EffectKind::Fill), effect(EffectKind::Ssao), effect(EffectKind::Edl),
-          effect(EffectKind::Blur), effect(EffectKind::Edges)}},
+         {render::effectOf(EffectKind::Fill), render::effectOf(EffectKind::Ssao),
+          render::effectOf(EffectKind::Edl), render::effectOf(EffectKind::Blur),
+          render::effectOf(EffectKind::Edges)}},
     };
     std::cout << "| scene | eye size | effects | frame ms | delta ms | effect GPU ms | holes | "
                  "PSNR dB | SSIM |\n"

@@ -25,6 +25,12 @@ bool inRange(double v, double lo, double hi) {
 
 }  // namespace
 
+EffectSettings effectOf(EffectKind kind) {
+    EffectSettings e;
+    e.kind = kind;
+    return e;
+}
+
 std::string_view nameOf(EffectKind kind) {
     for (const auto& [k, name] : kNames)
         if (k == kind) return name;

@@ -84,6 +84,9 @@ struct EffectSettings {
     EdgesEffect edges;
 };
 
+/** An effect of kind with its parameters' defaults. */
+EffectSettings effectOf(EffectKind kind);
+
 std::string_view nameOf(EffectKind kind);
 /** False for an unknown name. */
 bool parse(std::string_view name, EffectKind& out);

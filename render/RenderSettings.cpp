@@ -124,6 +124,18 @@ double pointSpacingM(const Box3d& box, double points) {
     return (*e)[2] / points;
 }
 
+float worldPointSizeM(const PointSize& size, double spacingM) {
+    switch (size.mode) {
+        case SizeMode::Fixed:
+            return 0.0f;
+        case SizeMode::Attenuated:
+            return static_cast<float>(size.sizeM);
+        case SizeMode::Adaptive:
+            return spacingM > 0.0 ? static_cast<float>(size.scale * spacingM) : 0.0f;
+    }
+    return 0.0f;
+}
+
 std::string validate(const RenderSettings& s) {
     const PointSize& p = s.pointSize;
     if (!positive(p.px)) return "pointSize.px: must be positive";

@@ -118,6 +118,10 @@ struct RenderSettings {
  *  sqrt(a * b / points) for the box's two longest extents a, b (a / points for a line of points,
  *  0 for no points or an empty or non-finite box). Adaptive sizes use it per node. */
 double pointSpacingM(const Box3d& box, double points);
+/** The world size of a draw's points under size, metres: sizeM (attenuated), scale times
+ *  spacingM (adaptive, the draw's point spacing), 0 for fixed pixel sizes and for an adaptive
+ *  draw without a spacing. */
+float worldPointSizeM(const PointSize& size, double spacingM);
 /** What pointSpacingM divides by points: a * b of the two longest extents (a for a line), 0
  *  for an empty or non-finite box. */
 double coveredArea(const Box3d& box);

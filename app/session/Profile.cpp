@@ -21,12 +21,6 @@
 namespace pcvr::session {
 namespace {
 
-render::EffectSettings effect(render::EffectKind kind) {
-    render::EffectSettings e;
-    e.kind = kind;
-    return e;
-}
-
 /** The resolved options: the mode's defaults where a field is 0. */
 ProfileOptions resolved(ProfileOptions o) {
     if (o.frames <= 0) o.frames = o.quick ? 4 : 30;
@@ -217,14 +211,15 @@ std::vector<Technique> profileTechniques() {
         {"adaptive sizes", "size", [](Scene& s) { s.render.pointSize.mode = SizeMode::Adaptive; }},
         {"MSAA x4", "anti-aliasing", [](Scene& s) { s.render.msaa = 4; }},
         {"no effects", "effect", fx({})},
-        {"fill", "effect", fx({effect(EffectKind::Fill)})},
-        {"edl", "effect", fx({effect(EffectKind::Edl)})},
-        {"ssao", "effect", fx({effect(EffectKind::Ssao)})},
-        {"blur", "effect", fx({effect(EffectKind::Blur)})},
-        {"edges", "effect", fx({effect(EffectKind::Edges)})},
+        {"fill", "effect", fx({render::effectOf(EffectKind::Fill)})},
+        {"edl", "effect", fx({render::effectOf(EffectKind::Edl)})},
+        {"ssao", "effect", fx({render::effectOf(EffectKind::Ssao)})},
+        {"blur", "effect", fx({render::effectOf(EffectKind::Blur)})},
+        {"edges", "effect", fx({render::effectOf(EffectKind::Edges)})},
         {"all effects", "effect",
-         fx({effect(EffectKind::Fill), effect(EffectKind::Ssao), effect(EffectKind::Edl),
-             effect(EffectKind::Blur), effect(EffectKind::Edges)})},
+         fx({render::effectOf(EffectKind::Fill), render::effectOf(EffectKind::Ssao),
+             render::effectOf(EffectKind::Edl), render::effectOf(EffectKind::Blur),
+             render::effectOf(EffectKind::Edges)})},
         {"reference rendering", "reference",
          [](Scene& s) {
              s.render = referenceSettings(s.render);

@@ -73,6 +73,25 @@ Result<double> within(const json& j, const std::string& file, const std::string&
     return *x;
 }
 
+/** j[name] into out when j has it: a number within lo..hi (for an integral out, an integer);
+ *  errors name key.name. */
+template <typename T>
+Status optionalNumber(const json& j, const std::string& file, const std::string& key,
+                      const char* name, double lo, double hi, T& out) {
+    if (!j.contains(name)) return Ok{};
+    if constexpr (std::is_integral_v<T>) {
+        auto n = count(j[name], file, key + "." + name, static_cast<std::uint64_t>(lo),
+                       static_cast<std::uint64_t>(hi));
+        if (!n) return n.error();
+        out = static_cast<T>(*n);
+    } else {
+        auto v = within(j[name], file, key + "." + name, lo, hi);
+        if (!v) return v.error();
+        out = static_cast<T>(*v);
+    }
+    return Ok{};
+}
+
 /** One of the names parse() knows for E, listed in the error. */
 template <typename E>
 Status named(const json& j, const std::string& file, const std::string& key,
@@ -119,18 +138,11 @@ Status parsePointSize(const json& j, const std::string& file, render::PointSize&
     using render::SizeMode;
     PCVR_TRY(named(j["mode"], file, key + ".mode",
                    {SizeMode::Fixed, SizeMode::Attenuated, SizeMode::Adaptive}, size.mode));
-    const auto number = [&](const char* name, double lo, double hi, auto& out) -> Status {
-        if (!j.contains(name)) return Ok{};
-        auto v = within(j[name], file, key + "." + name, lo, hi);
-        if (!v) return v.error();
-        out = static_cast<std::remove_reference_t<decltype(out)>>(*v);
-        return Ok{};
-    };
-    PCVR_TRY(number("px", 1.0, 64.0, size.px));
-    PCVR_TRY(number("size_m", 1e-6, 1e6, size.sizeM));
-    PCVR_TRY(number("scale", 0.01, 100.0, size.scale));
-    PCVR_TRY(number("min_px", 1.0, 64.0, size.minPx));
-    PCVR_TRY(number("max_px", 1.0, 64.0, size.maxPx));
+    PCVR_TRY(optionalNumber(j, file, key, "px", 1.0, 64.0, size.px));
+    PCVR_TRY(optionalNumber(j, file, key, "size_m", 1e-6, 1e6, size.sizeM));
+    PCVR_TRY(optionalNumber(j, file, key, "scale", 0.01, 100.0, size.scale));
+    PCVR_TRY(optionalNumber(j, file, key, "min_px", 1.0, 64.0, size.minPx));
+    PCVR_TRY(optionalNumber(j, file, key, "max_px", 1.0, 64.0, size.maxPx));
     if (size.minPx > size.maxPx) return badInput(file, key, "min_px must not exceed max_px");
     return Ok{};
 }
@@ -147,54 +159,40 @@ Result<render::EffectSettings> parseEffect(const json& j, const std::string& fil
         {EffectKind::Fill, EffectKind::Edl, EffectKind::Ssao, EffectKind::Blur, EffectKind::Edges},
         e.kind));
     if (!j.is_object()) return e;
-    const auto number = [&](const char* param, double lo, double hi, auto& out) -> Status {
-        if (!j.contains(param)) return Ok{};
-        using T = std::remove_reference_t<decltype(out)>;
-        if constexpr (std::is_integral_v<T>) {
-            auto n = count(j[param], file, key + "." + param, static_cast<std::uint64_t>(lo),
-                           static_cast<std::uint64_t>(hi));
-            if (!n) return n.error();
-            out = static_cast<T>(*n);
-        } else {
-            auto v = within(j[param], file, key + "." + param, lo, hi);
-            if (!v) return v.error();
-            out = static_cast<T>(*v);
-        }
-        return Ok{};
-    };
     switch (e.kind) {
         case EffectKind::Fill:
             PCVR_TRY(
                 knownKeys(j, file, key, {"name", "radius_px", "depth_threshold", "min_neighbors"}));
-            PCVR_TRY(number("radius_px", 1, 8, e.fill.radiusPx));
-            PCVR_TRY(number("depth_threshold", 1e-6, 0.999, e.fill.depthThreshold));
-            PCVR_TRY(number("min_neighbors", 1, 16, e.fill.minNeighbors));
+            PCVR_TRY(optionalNumber(j, file, key, "radius_px", 1, 8, e.fill.radiusPx));
+            PCVR_TRY(optionalNumber(j, file, key, "depth_threshold", 1e-6, 0.999,
+                                    e.fill.depthThreshold));
+            PCVR_TRY(optionalNumber(j, file, key, "min_neighbors", 1, 16, e.fill.minNeighbors));
             break;
         case EffectKind::Edl:
             PCVR_TRY(knownKeys(j, file, key, {"name", "strength", "radius_px", "neighbors"}));
-            PCVR_TRY(number("strength", 0.0, 100.0, e.edl.strength));
-            PCVR_TRY(number("radius_px", 0.1, 16.0, e.edl.radiusPx));
-            PCVR_TRY(number("neighbors", 4, 8, e.edl.neighbors));
+            PCVR_TRY(optionalNumber(j, file, key, "strength", 0.0, 100.0, e.edl.strength));
+            PCVR_TRY(optionalNumber(j, file, key, "radius_px", 0.1, 16.0, e.edl.radiusPx));
+            PCVR_TRY(optionalNumber(j, file, key, "neighbors", 4, 8, e.edl.neighbors));
             break;
         case EffectKind::Ssao:
             PCVR_TRY(
                 knownKeys(j, file, key, {"name", "samples", "radius_m", "strength", "blur_px"}));
-            PCVR_TRY(number("samples", 1, 64, e.ssao.samples));
-            PCVR_TRY(number("radius_m", 1e-6, 1e6, e.ssao.radiusM));
-            PCVR_TRY(number("strength", 0.0, 1.0, e.ssao.strength));
-            PCVR_TRY(number("blur_px", 0, 8, e.ssao.blurPx));
+            PCVR_TRY(optionalNumber(j, file, key, "samples", 1, 64, e.ssao.samples));
+            PCVR_TRY(optionalNumber(j, file, key, "radius_m", 1e-6, 1e6, e.ssao.radiusM));
+            PCVR_TRY(optionalNumber(j, file, key, "strength", 0.0, 1.0, e.ssao.strength));
+            PCVR_TRY(optionalNumber(j, file, key, "blur_px", 0, 8, e.ssao.blurPx));
             break;
         case EffectKind::Blur:
             PCVR_TRY(knownKeys(j, file, key, {"name", "radius_px", "depth_sigma"}));
-            PCVR_TRY(number("radius_px", 1, 8, e.blur.radiusPx));
-            PCVR_TRY(number("depth_sigma", 1e-6, 1e3, e.blur.depthSigma));
+            PCVR_TRY(optionalNumber(j, file, key, "radius_px", 1, 8, e.blur.radiusPx));
+            PCVR_TRY(optionalNumber(j, file, key, "depth_sigma", 1e-6, 1e3, e.blur.depthSigma));
             break;
         case EffectKind::Edges:
             PCVR_TRY(
                 knownKeys(j, file, key, {"name", "threshold", "strength", "width_px", "color"}));
-            PCVR_TRY(number("threshold", 1e-6, 1e3, e.edges.threshold));
-            PCVR_TRY(number("strength", 0.0, 1.0, e.edges.strength));
-            PCVR_TRY(number("width_px", 1, 4, e.edges.widthPx));
+            PCVR_TRY(optionalNumber(j, file, key, "threshold", 1e-6, 1e3, e.edges.threshold));
+            PCVR_TRY(optionalNumber(j, file, key, "strength", 0.0, 1.0, e.edges.strength));
+            PCVR_TRY(optionalNumber(j, file, key, "width_px", 1, 4, e.edges.widthPx));
             if (j.contains("color")) {
                 auto c = numbers<3>(j["color"], file, key + ".color");
                 if (!c) return c.error();

@@ -93,8 +93,7 @@ std::vector<render::EffectSettings> toggled(const std::vector<render::EffectSett
     const auto rank = [](render::EffectKind k) {
         return std::find(kEffectOrder.begin(), kEffectOrder.end(), k) - kEffectOrder.begin();
     };
-    render::EffectSettings added;
-    added.kind = kind;
+    const render::EffectSettings added = render::effectOf(kind);
     auto at = std::find_if(out.begin(), out.end(), [&](const render::EffectSettings& e) {
         return rank(e.kind) > rank(kind);
     });

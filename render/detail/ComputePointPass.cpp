@@ -89,18 +89,6 @@ Status ComputePointPass::setup() {
     return Ok{};
 }
 
-float ComputePointPass::sizeM(double spacingM) const {
-    switch (mSettings.pointSize.mode) {
-        case SizeMode::Fixed:
-            return 0.0f;
-        case SizeMode::Attenuated:
-            return static_cast<float>(mSettings.pointSize.sizeM);
-        case SizeMode::Adaptive:
-            return spacingM > 0.0 ? static_cast<float>(mSettings.pointSize.scale * spacingM) : 0.0f;
-    }
-    return 0.0f;
-}
-
 void ComputePointPass::scatter(const gl::Program& scatterProgram) {
     scatterProgram.use();
     const GLuint program = scatterProgram.id();
@@ -215,7 +203,7 @@ void ComputePointPass::execute(FrameContext& frame) {
             call.bufferPoints = bufferPoints;
             call.first = first;
             call.count = static_cast<std::uint32_t>(n);
-            call.sizeM = sizeM(spacingM);
+            call.sizeM = worldPointSizeM(mSettings.pointSize, spacingM);
             // The origin is subtracted from each eye in double (cameraRelativeMvp), so points
             // at 1e7 m project as steadily as points near the origin.
             for (std::size_t e = 0; e < count; ++e) {

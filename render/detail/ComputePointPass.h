@@ -42,7 +42,6 @@ class ComputePointPass final : public RenderPass {
     };
     /** Runs one scatter program (depth, colour or accumulate) over every draw call. */
     void scatter(const gl::Program& program);
-    float sizeM(double spacingM) const;
 
     RenderSettings mSettings;
     gl::Program mDepthPass;  ///< the scatter's first pass: nearest depth per pixel

@@ -106,18 +106,6 @@ Status PointPass::setup() {
     return Ok{};
 }
 
-float PointPass::sizeM(double spacingM) const {
-    switch (mSettings.pointSize.mode) {
-        case SizeMode::Fixed:
-            return 0.0f;
-        case SizeMode::Attenuated:
-            return static_cast<float>(mSettings.pointSize.sizeM);
-        case SizeMode::Adaptive:
-            return spacingM > 0.0 ? static_cast<float>(mSettings.pointSize.scale * spacingM) : 0.0f;
-    }
-    return 0.0f;
-}
-
 void PointPass::execute(FrameContext& frame) {
     constexpr GLint kMvpLocation = 0;  // two: one per instance in single pass
     constexpr GLint kSizeMLocation = 2;
@@ -187,7 +175,8 @@ void PointPass::execute(FrameContext& frame) {
                 glProgramUniformMatrix4fv(program, kMvpLocation, static_cast<GLsizei>(count),
                                           GL_FALSE, glm::value_ptr(mvp[0]));
             }
-            glProgramUniform1f(program, kSizeMLocation, sizeM(spacingM));
+            glProgramUniform1f(program, kSizeMLocation,
+                               worldPointSizeM(mSettings.pointSize, spacingM));
         };
         for (const GpuCloud* cloud : frame.clouds) {
             if (cloud->pointCount == 0) continue;

@@ -44,9 +44,6 @@ class PointPass final : public RenderPass {
     static constexpr std::uint64_t kMaxPointsPerDraw = std::uint64_t{1} << 28;
 
   private:
-    /** World size of a draw's points for the size mode (0: fixed pixels). */
-    float sizeM(double spacingM) const;
-
     RenderSettings mSettings;
     gl::Program mProgram;
 };

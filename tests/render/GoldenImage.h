@@ -32,7 +32,9 @@ inline void expectMatchesGolden(const Image& actual, const std::string& file,
     if (!diff.within(maxPixels)) {
         const auto dir = pcvr::test::scratchDir(scratch);
         ASSERT_TRUE(writePng(dir / (file + ".actual.png"), actual).ok());
-        if (diff.sameShape) ASSERT_TRUE(writePng(dir / (file + ".diff.png"), diff.diffImage).ok());
+        if (diff.sameShape) {
+            ASSERT_TRUE(writePng(dir / (file + ".diff.png"), diff.diffImage).ok());
+        }
         ADD_FAILURE() << file << ": " << diff.differingPixels << " pixels differ (max " << maxPixels
                       << "); see " << dir;
     }

@@ -65,7 +65,9 @@ TEST_F(PointPickTest, FindsALevelPlaneFromOneAndFiveHundredMetres) {
             EXPECT_LT(std::abs(hit->z - kCentre.z), kSpacingM) << distance;
             EXPECT_LT(glm::length(*hit - target), kSpacingM) << distance;
             // Straight down every splat is at the plane's depth: only float depth is left.
-            if (from.x == target.x) EXPECT_LT(glm::length(*hit - target), 1e-3) << distance;
+            if (from.x == target.x) {
+                EXPECT_LT(glm::length(*hit - target), 1e-3) << distance;
+            }
         }
     }
     EXPECT_GT(pick->lastMs(), 0.0);
