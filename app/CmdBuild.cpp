@@ -1,8 +1,10 @@
 // pcvr build INPUT... -o STORE [--node-points K] [--max-memory 1G] [--threads N] [--temp-dir DIR]
-// [--quiet]: a LOD store (balanced multi-resolution kd-tree) from point cloud files, out of core.
+// [--subset I/N] [--quiet]: a LOD store (balanced multi-resolution kd-tree) from point cloud files,
+// out of core. `pcvr merge TILE... -o STORE` joins the tiles of --subset builds.
 
 #include "app/Commands.h"
 #include "cloud/store/StoreBuilder.h"
+#include "cloud/store/StoreMerge.h"
 #include "core/Log.h"
 #include "core/Units.h"
 
@@ -25,6 +27,7 @@ struct BuildArgs {
     std::string maxMemory;
     unsigned threads = 0;
     std::string tempDir;
+    std::string subset;
     bool quiet = false;
 };
 
@@ -34,35 +37,56 @@ std::string millions(std::uint64_t n) {
     return text;
 }
 
-/** A one-line bar on stderr, redrawn at most ten times a second (wall-clock time is fine here:
- *  it only paces the display). */
+/** Progress on stderr: on a terminal a one-line bar redrawn at most ten times a second,
+ *  elsewhere (a log file, a batch job) a line per tenth of each phase. Each phase with a known
+ *  total says how long it has left at its rate so far (wall-clock time is fine here: it only
+ *  paces and estimates the display). */
 class ProgressBar {
   public:
+    explicit ProgressBar(bool terminal) : mTerminal(terminal) {}
     void update(const cloud::BuildProgress& p) {
         const auto now = std::chrono::steady_clock::now();
         const bool phaseChanged = p.phase != mPhase;
-        if (!phaseChanged && now - mLast < std::chrono::milliseconds(100) &&
-            !(p.total && p.done == p.total))
-            return;
+        if (phaseChanged) {
+            mPhase = std::string(p.phase);
+            mPhaseStart = now;
+            mTenth = -1;
+        }
+        const double f =
+            p.total ? std::min(1.0, static_cast<double>(p.done) / static_cast<double>(p.total))
+                    : 0.0;
+        if (mTerminal) {
+            if (!phaseChanged && now - mLast < std::chrono::milliseconds(100) &&
+                !(p.total && p.done == p.total))
+                return;
+        } else {
+            const int tenth = static_cast<int>(f * 10.0);
+            if (!p.total || tenth == mTenth) return;
+            mTenth = tenth;
+        }
         mLast = now;
-        mPhase = std::string(p.phase);
         constexpr int kWidth = 30;
-        std::string line = "\r" + mPhase + " ";
+        std::string line = (mTerminal ? "\r" : "") + mPhase + " ";
         if (p.total) {
-            const double f =
-                std::min(1.0, static_cast<double>(p.done) / static_cast<double>(p.total));
             const int filled = static_cast<int>(f * kWidth);
             line += "[" + std::string(filled, '#') + std::string(kWidth - filled, '-') + "] ";
             char pct[16];
             std::snprintf(pct, sizeof(pct), "%3d%% ", static_cast<int>(f * 100.0));
             line += pct + millions(p.done) + " / " + millions(p.total) + " points";
+            const double spent = std::chrono::duration<double>(now - mPhaseStart).count();
+            if (p.done > 0 && p.done < p.total && spent > 1.0)
+                line += ", " + duration(spent * (1.0 - f) / f) + " left";
         } else {
             line += millions(p.done) + " points";
         }
-        line += "\033[K";
+        if (mTerminal) {
+            line += "\033[K";
+        } else {
+            line += "\n";
+        }
         std::fputs(line.c_str(), stderr);
         std::fflush(stderr);
-        mDrawn = true;
+        mDrawn = mTerminal;
     }
     void finish() {
         if (mDrawn) std::fputs("\r\033[K", stderr);
@@ -70,8 +94,21 @@ class ProgressBar {
     }
 
   private:
+    static std::string duration(double seconds) {
+        char text[32];
+        if (seconds < 90.0)
+            std::snprintf(text, sizeof(text), "%.0f s", seconds);
+        else if (seconds < 5400.0)
+            std::snprintf(text, sizeof(text), "%.0f min", seconds / 60.0);
+        else
+            std::snprintf(text, sizeof(text), "%.1f h", seconds / 3600.0);
+        return text;
+    }
+
+    bool mTerminal;
     std::string mPhase;
-    std::chrono::steady_clock::time_point mLast{};
+    std::chrono::steady_clock::time_point mLast{}, mPhaseStart{};
+    int mTenth = -1;
     bool mDrawn = false;
 };
 
@@ -85,10 +122,15 @@ int runBuild(const BuildArgs& args) {
         if (!bytes) return reportError(bytes.error());
         options.maxMemoryBytes = *bytes;
     }
+    if (!args.subset.empty()) {
+        auto subset = cloud::parseSubset(args.subset, "--subset");
+        if (!subset) return reportError(subset.error());
+        options.subset = *subset;
+    }
     const std::vector<std::filesystem::path> inputs(args.inputs.begin(), args.inputs.end());
 
-    ProgressBar bar;
-    const bool showBar = !args.quiet && ::isatty(STDERR_FILENO) && logLevel() <= LogLevel::Info;
+    ProgressBar bar(::isatty(STDERR_FILENO) != 0);
+    const bool showBar = !args.quiet && logLevel() <= LogLevel::Info;
     cloud::BuildProgressFn progress;
     if (showBar) progress = [&bar](const cloud::BuildProgress& p) { bar.update(p); };
 
@@ -100,14 +142,18 @@ int runBuild(const BuildArgs& args) {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::ostringstream s;
     s.precision(3);
-    s << "build: wrote " << args.out << ": " << stats->points << " points in " << stats->nodes
-      << " nodes of " << args.nodePoints << ", depth " << stats->depth << ", "
-      << static_cast<double>(stats->fileBytes) / (1024.0 * 1024.0) << " MiB, " << seconds << " s ("
-      << static_cast<double>(stats->points) / seconds / 1e6 << " M points/s"
+    s << "build: wrote " << args.out << ": " << stats->points << " points";
+    if (options.subset)
+        s << " (tile " << options.subset->index << " of " << options.subset->count << ", of "
+          << stats->inputPoints << " input points)";
+    s << " in " << stats->nodes << " nodes of " << args.nodePoints << ", depth " << stats->depth
+      << ", " << static_cast<double>(stats->fileBytes) / (1024.0 * 1024.0) << " MiB, " << seconds
+      << " s (" << static_cast<double>(stats->points) / seconds / 1e6 << " M points/s"
       << (stats->outOfCore
               ? ", out of core, " + std::to_string(stats->diskLevels) + " levels on disk"
               : std::string(", in memory"))
-      << ")";
+      << "), peak RSS " << static_cast<double>(stats->peakResidentBytes) / 1048576.0
+      << " MiB of the " << static_cast<double>(stats->memoryBudget) / 1048576.0 << " MiB bound";
     logInfo(s.str());
     return 0;
 }
@@ -128,8 +174,41 @@ void addBuildCommand(CLI::App& app, int& exitCode) {
     cmd->add_option("--threads", args->threads, "worker threads (default: all cores)");
     cmd->add_option("--temp-dir", args->tempDir,
                     "folder for temporary partitions (default: the output's folder)");
+    cmd->add_option("--subset", args->subset,
+                    "build only tile I of N (0-based) of the inputs, for pcvr merge");
     cmd->add_flag("--quiet", args->quiet, "no progress bar, log lines only");
     cmd->callback([&exitCode, args] { exitCode = runBuild(*args); });
+}
+
+void addMergeCommand(CLI::App& app, int& exitCode) {
+    struct MergeArgs {
+        std::vector<std::string> tiles;
+        std::string out;
+    };
+    auto args = std::make_shared<MergeArgs>();
+    auto* cmd = app.add_subcommand("merge", "join the tile stores of pcvr build --subset I/N");
+    cmd->add_option("TILE", args->tiles, "every tile store of one subset build")->required();
+    cmd->add_option("-o,--output", args->out, "the merged store to write")->required();
+    cmd->callback([&exitCode, args] {
+        const std::vector<std::filesystem::path> tiles(args->tiles.begin(), args->tiles.end());
+        const auto start = std::chrono::steady_clock::now();
+        auto stats = cloud::mergeStores(tiles, args->out);
+        if (!stats) {
+            exitCode = reportError(stats.error());
+            return;
+        }
+        const double seconds =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        std::ostringstream s;
+        s.precision(3);
+        s << "merge: wrote " << args->out << ": " << stats->points << " points from "
+          << stats->tiles << " tiles (" << stats->emptyTiles << " empty) in " << stats->nodes
+          << " nodes (" << stats->upperNodes << " above the tiles), depth " << stats->depth << ", "
+          << static_cast<double>(stats->fileBytes) / (1024.0 * 1024.0) << " MiB, " << seconds
+          << " s";
+        logInfo(s.str());
+        exitCode = 0;
+    });
 }
 
 }  // namespace pcvr::app

@@ -208,6 +208,16 @@ Result<nlohmann::json> storeJson(const std::string& file) {
     j["nodes"] = h.nodeCount;
     j["node_points"] = h.nodePoints;
     j["depth"] = h.depth;
+    // Subset builds (tiles) and stores merged from them (docs/store.md).
+    const bool tiled = h.subset.count > 0 || h.merged;
+    j["tile"] =
+        h.subset.count ? json{{"index", h.subset.index}, {"count", h.subset.count}} : json(nullptr);
+    j["merged_tiles"] = h.merged ? json(h.mergedTiles) : json(nullptr);
+    j["tiling"] = tiled ? json{{"grid", {h.tiling.gridX, h.tiling.gridY}},
+                               {"min", {h.tiling.minX, h.tiling.minY}},
+                               {"max", {h.tiling.maxX, h.tiling.maxY}},
+                               {"input_points", h.inputPoints}}
+                        : json(nullptr);
     return j;
 }
 
@@ -224,6 +234,11 @@ void printStoreText(const std::string& file, const json& j) {
     std::cout << "  CRS:           " << (j["crs"].get<bool>() ? "present" : "none") << "\n";
     std::cout << "  nodes:         " << j["nodes"] << " of " << j["node_points"]
               << " points, depth " << j["depth"] << "\n";
+    if (!j["tile"].is_null())
+        std::cout << "  tile:          " << j["tile"]["index"] << " of " << j["tile"]["count"]
+                  << " (of " << j["tiling"]["input_points"] << " input points)\n";
+    if (!j["merged_tiles"].is_null())
+        std::cout << "  merged from:   " << j["merged_tiles"] << " tiles\n";
 }
 
 }  // namespace

@@ -40,6 +40,7 @@ int run(int argc, char** argv) {
     addGenCommand(app, exitCode);
     addViewCommand(app, exitCode);
     addBuildCommand(app, exitCode);
+    addMergeCommand(app, exitCode);
     addProfileCommand(app, exitCode);
     app.parse_complete_callback([&] {
         if (quiet) setLogLevel(LogLevel::Error);

@@ -29,6 +29,7 @@ void addDemoCommand(CLI::App& app, int& exitCode);
 void addGenCommand(CLI::App& app, int& exitCode);
 void addViewCommand(CLI::App& app, int& exitCode);
 void addBuildCommand(CLI::App& app, int& exitCode);
+void addMergeCommand(CLI::App& app, int& exitCode);
 void addProfileCommand(CLI::App& app, int& exitCode);
 
 }  // namespace pcvr::app

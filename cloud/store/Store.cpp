@@ -135,9 +135,30 @@ Result<std::unique_ptr<Store>> Store::open(const std::filesystem::path& file) {
     if (h.nodePoints < kMinNodePoints || h.nodePoints > kMaxNodePoints)
         return badInputAt(name, kHeaderNodePointsAt,
                           "node size " + std::to_string(h.nodePoints) + " out of range");
-    if (h.points == 0) return badInputAt(name, kHeaderPointsAt, "store holds no point");
+    const std::uint32_t flags = getLe<std::uint32_t>(&hb[kHeaderFlagsAt]);
+    if (flags & ~kKnownFlags)
+        return badInputAt(name, kHeaderFlagsAt, "unknown flags " + hex32(flags));
+    const bool tile = (flags & kFlagTile) != 0;
+    if (tile && h.merged)
+        return badInputAt(name, kHeaderFlagsAt, "a store cannot be both a tile and merged");
+    if (tile || h.merged) {
+        const Tiling& t = h.tiling;
+        const std::uint64_t cells = std::uint64_t{t.gridX} * t.gridY;
+        if (t.gridX == 0 || t.gridY == 0 || cells > kMaxTiles ||
+            (tile && (h.subset.count != cells || h.subset.index >= h.subset.count)) ||
+            (h.merged && (h.mergedTiles == 0 || h.mergedTiles > cells)))
+            return badInputAt(name, kHeaderSubsetAt, "invalid subset or tiling");
+        if (!std::isfinite(t.minX) || !std::isfinite(t.minY) || !std::isfinite(t.maxX) ||
+            !std::isfinite(t.maxY) || t.minX > t.maxX || t.minY > t.maxY)
+            return badInputAt(name, kHeaderTilingAt, "invalid tiling bounds");
+        if (h.inputPoints < h.points)
+            return badInputAt(name, kHeaderInputPointsAt,
+                              "the inputs' " + std::to_string(h.inputPoints) +
+                                  " points are fewer than the store's");
+    }
     const std::uint64_t expectedNodes = (h.points + h.nodePoints - 1) / h.nodePoints;
-    if (h.nodeCount != expectedNodes)
+    if (h.points == 0 && !tile) return badInputAt(name, kHeaderPointsAt, "store holds no point");
+    if (h.merged ? h.nodeCount < expectedNodes : h.nodeCount != expectedNodes)
         return badInputAt(name, kHeaderNodeCountAt,
                           std::to_string(h.nodeCount) + " nodes inconsistent with " +
                               std::to_string(h.points) + " points of " +
@@ -149,7 +170,9 @@ Result<std::unique_ptr<Store>> Store::open(const std::filesystem::path& file) {
         return badInputAt(
             name, kHeaderColorDepthAt,
             "colour depth " + std::to_string(h.colorDepth) + " inconsistent with the attributes");
-    if (!finiteBox(h.bounds)) return badInputAt(name, kHeaderBoundsAt, "invalid bounds");
+    if (h.points == 0 ? h.bounds.min != glm::dvec3(0.0) || h.bounds.max != glm::dvec3(0.0)
+                      : !finiteBox(h.bounds))
+        return badInputAt(name, kHeaderBoundsAt, "invalid bounds");
     const std::uint64_t tableBytes = std::uint64_t{h.nodeCount} * kStoreNodeRecordSize;
     if (f.tableOffset != kStoreHeaderSize || f.payloadOffset != f.tableOffset + tableBytes)
         return badInputAt(name, kHeaderTableOffsetAt, "inconsistent table or payload offset");
@@ -179,10 +202,12 @@ Result<std::unique_ptr<Store>> Store::open(const std::filesystem::path& file) {
         StoreNode& n = nodes[i];
         n = decodeNode(&table[at - f.tableOffset]);
         const std::string node = "node " + std::to_string(i) + ": ";
-        if (n.points == 0 || n.points > h.nodePoints)
+        // Merged stores: the nodes above the tiles and the tiles' roots gave points upwards,
+        // and an inner node above tiles of one point each may hold none.
+        if ((n.points == 0 && !(h.merged && n.childCount > 0)) || n.points > h.nodePoints)
             return badInputAt(name, at + kNodePointsAt,
                               node + "point count " + std::to_string(n.points) + " out of range");
-        if (n.points != h.nodePoints && ++partial > 1)
+        if (!h.merged && n.points != h.nodePoints && ++partial > 1)
             return badInputAt(name, at + kNodePointsAt, node + "a second partial node");
         sum += n.points;
         if (n.childCount > 2 || (n.childCount == 0) != (n.firstChild < 0) ||
@@ -220,7 +245,7 @@ Result<std::unique_ptr<Store>> Store::open(const std::filesystem::path& file) {
     // range; counting children then shows the links form one tree (no node listed twice).
     std::uint64_t listed = 0;
     for (const StoreNode& n : nodes) listed += n.childCount;
-    if (listed != h.nodeCount - 1u)
+    if (h.nodeCount > 0 && listed != h.nodeCount - 1u)
         return badInputAt(name, f.tableOffset, "node links do not form a tree");
     if (sum != h.points)
         return badInputAt(name, kHeaderPointsAt,

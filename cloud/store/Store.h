@@ -4,6 +4,7 @@
 // stratified subsample of their region, so any cut through the tree is a level of detail.
 
 #include "cloud/io/Points.h"
+#include "cloud/store/Tiling.h"
 #include "core/Math.h"
 #include "core/Result.h"
 
@@ -37,6 +38,17 @@ struct StoreHeader {
     bool crs = false;              ///< an input carried a coordinate reference system
     Box3d bounds;                  ///< exact bounds of every point, world metres
     std::uint64_t fileSize = 0;    ///< bytes of the complete file
+    /** A subset build's tile (`pcvr build --subset I/N`); count 0 for every other store. A tile
+     *  may hold no point (then it has no node and all-zero bounds). */
+    Subset subset{0, 0};
+    /** Tiles and merged stores: the tiling of the inputs' horizontal bounds. */
+    Tiling tiling;
+    /** Tiles and merged stores: the points of all the inputs, in every tile together. */
+    std::uint64_t inputPoints = 0;
+    /** Joined from tiles by `pcvr merge`: nodes hold 0..K points and the node count is free;
+     *  mergedTiles counts the tiles joined. */
+    bool merged = false;
+    std::uint32_t mergedTiles = 0;
 };
 
 /** One node of the tree. Nodes are in breadth-first order: a node's children are consecutive and

@@ -10,6 +10,7 @@
 
 #include <fcntl.h>
 #include <sys/mman.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -20,6 +21,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <mutex>
 #include <sstream>
 #include <thread>
@@ -30,6 +32,27 @@ namespace {
 using namespace detail;
 
 constexpr std::uint32_t kSlabs = 64;  // partitions per on-disk split
+// What the readers hold besides the builder's buffers: a chunk of points and the builder's copy
+// of it (about 3 MiB each), the LAS/LAZ readers' byte buffers and decoding threads.
+constexpr std::uint64_t kReaderAllowance = 24u << 20;
+// The node table in memory: the tree's shape, the nodes as decoded and as encoded.
+constexpr std::uint64_t kTableBytesPerNode = 400;
+
+std::string mebibytes(std::uint64_t bytes) {
+    std::ostringstream s;
+    s.setf(std::ios::fixed);
+    s.precision(1);
+    s << static_cast<double>(bytes) / 1048576.0 << " MiB";
+    return s.str();
+}
+
+/** The resident set of this process now (0 where /proc cannot say). */
+std::uint64_t residentBytes() {
+    std::ifstream statm("/proc/self/statm");
+    std::uint64_t size = 0, resident = 0;
+    if (!(statm >> size >> resident)) return 0;
+    return resident * static_cast<std::uint64_t>(::sysconf(_SC_PAGE_SIZE));
+}
 
 Error ioError(const std::filesystem::path& file, const std::string& what) {
     return Error{ErrorKind::Other, file.string(), "", what + ": " + std::strerror(errno)};
@@ -208,7 +231,10 @@ class Builder {
 
   private:
     using BlockFn = std::function<Status(std::span<BuildPoint>)>;
-    Status setUpMemory();
+    Status setUpMemory(std::uint64_t expectedPoints);
+    Status setUpTiling();
+    /** The chunk's points in this build's tile (null: every point, no subset). */
+    const std::vector<std::uint32_t>* tilePoints(const PointChunk& chunk);
     Status ensureTempDir();
     Status readInputs(std::uint64_t expectedPoints);
     Status checkExtent() const;
@@ -225,13 +251,16 @@ class Builder {
         const TempFile& file, int axis, std::uint64_t rank);
     Result<std::uint64_t> load(const std::vector<TempFile>& files);
     std::filesystem::path tempName();
+    void setTileFields(StoreHeader& h) const;
+    Result<BuildStats> writeEmptyTile();
 
     const BuildOptions& mOptions;
     std::filesystem::path mStore;
     Progress mProgress;
 
-    std::uint64_t mBudget = 0;
-    std::size_t mCapacity = 0;  // points in the in-memory buffer
+    std::uint64_t mBudget = 0;    // the builder's own buffers
+    std::uint64_t mOverhead = 0;  // what the rest of the process takes of the bound
+    std::size_t mCapacity = 0;    // points in the in-memory buffer
     std::size_t mSlabBufferRecords = 0;
     std::size_t mGridCells = 0;
     unsigned mThreads = 1;
@@ -247,7 +276,10 @@ class Builder {
     TempDirGuard mTempGuard;
     std::uint64_t mTempCounter = 0;
 
-    std::uint64_t mPoints = 0;
+    std::uint64_t mPoints = 0;       // points of this build (its tile's, for a subset)
+    std::uint64_t mInputPoints = 0;  // points of the inputs
+    std::optional<Tiling> mTiling;   // subset builds
+    std::vector<std::uint32_t> mKeep;
     Box3d mBounds;
     std::uint32_t mAttributes = kStoreAttributes;
     int mColorDepth = 0;
@@ -264,11 +296,20 @@ std::filesystem::path Builder::tempName() {
     return mTempDir / ("part-" + std::to_string(mTempCounter++) + ".bin");
 }
 
-Status Builder::setUpMemory() {
+Status Builder::setUpMemory(std::uint64_t expectedPoints) {
     const std::uint32_t k = mOptions.nodePoints;
     mThreads =
         mOptions.threads ? mOptions.threads : std::max(1u, std::thread::hardware_concurrency());
-    mBudget = mOptions.maxMemoryBytes ? mOptions.maxMemoryBytes : defaultBuildMemory();
+    const std::uint64_t bound =
+        mOptions.maxMemoryBytes ? mOptions.maxMemoryBytes : defaultBuildMemory();
+    if (!mOptions.maxMemoryBytes)
+        logInfo("build: memory bound " + mebibytes(bound) +
+                " (a quarter of the physical memory; --max-memory to choose)");
+    // The bound is on the whole process: what it holds already (the program, its libraries,
+    // whatever ran before), the readers' buffers and the node table come off the top.
+    const std::uint64_t nodes = expectedPoints / k + 1;
+    mOverhead = residentBytes() + kReaderAllowance + nodes * kTableBytesPerNode;
+    mBudget = bound > mOverhead ? bound - mOverhead : 0;
     // The budget is shared out: up to 1/16 (at most 16 MiB) for the priority grid, up to 1/16
     // (at most 20 MiB) for the write buffers of an on-disk split, the K-sized sample buffers and
     // per-thread payload buffers, and the rest for the points held in memory at once.
@@ -282,9 +323,11 @@ Status Builder::setUpMemory() {
     const std::uint64_t floorPoints = std::uint64_t{4} * k;
     if (mBudget < fixed + floorPoints * sizeof(BuildPoint)) {
         const std::uint64_t raised = fixed + floorPoints * sizeof(BuildPoint);
-        logWarn("build: --max-memory " + std::to_string(mBudget) +
-                " bytes is below the floor for " + std::to_string(k) + " points per node; using " +
-                std::to_string(raised));
+        logWarn("build: a memory bound of " + mebibytes(bound) + " leaves " + mebibytes(mBudget) +
+                " after the " + mebibytes(mOverhead) +
+                " the process holds and its readers need, below the floor for " +
+                std::to_string(k) + " points per node; using " + mebibytes(raised) +
+                " (the bound will not hold)");
         mBudget = raised;
     }
     mCapacity = static_cast<std::size_t>((mBudget - fixed) / sizeof(BuildPoint));
@@ -310,18 +353,21 @@ Status Builder::ensureTempDir() {
     return Ok{};
 }
 
-/** Converts a reader's chunk to build records; seq numbers the points across all inputs. */
+/** Converts a reader's chunk to build records; seq numbers the points across all inputs (so a
+ *  point's priority hash is the same in a subset build as in a build of everything). keep: the
+ *  indices of the chunk's points to convert, all of them when null. */
 Status convert(const PointChunk& chunk, const std::string& input, std::uint64_t seq,
-               BuildPoint* out) {
+               BuildPoint* out, const std::vector<std::uint32_t>* keep = nullptr) {
     const bool rgb = chunk.has(kRgb), inten = chunk.has(kIntensity),
                cls = chunk.has(kClassification);
-    const std::size_t n = chunk.size();
-    for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t m = keep ? keep->size() : chunk.size();
+    for (std::size_t j = 0; j < m; ++j) {
+        const std::size_t i = keep ? (*keep)[j] : j;
         const glm::dvec3& pos = chunk.position[i];
         if (!std::isfinite(pos.x) || !std::isfinite(pos.y) || !std::isfinite(pos.z))
             return badInput(input, "point " + std::to_string(seq + i),
                             "coordinate is NaN or infinite");
-        BuildPoint& p = out[i];
+        BuildPoint& p = out[j];
         p.pos[0] = pos.x;
         p.pos[1] = pos.y;
         p.pos[2] = pos.z;
@@ -336,6 +382,63 @@ Status convert(const PointChunk& chunk, const std::string& input, std::uint64_t 
         p.meta = (hash50(seq + i) << 8) | (cls ? chunk.classification[i] : 0u);
     }
     return Ok{};
+}
+
+Status Builder::setUpTiling() {
+    if (!mOptions.subset) return Ok{};
+    const Subset subset = *mOptions.subset;
+    if (subset.count < 1 || subset.count > kMaxTiles || subset.index >= subset.count)
+        return badInput(mStore.string(), "",
+                        "subset " + std::to_string(subset.index) + "/" +
+                            std::to_string(subset.count) + " out of range");
+    // Every job must derive the same tiling: from the headers' boxes when every input states
+    // one (points outside them go to the edge tiles), else from one pass over every point.
+    Box3d box;
+    bool stated = true;
+    for (std::size_t input = 0; input < mInputCount && stated; ++input) {
+        auto opened = (*mOpen)(input);
+        if (!opened) return opened.error();
+        const std::optional<Box3d>& b = (*opened)->header().headerBounds;
+        if (!b || b->empty() || !std::isfinite(b->min.x) || !std::isfinite(b->min.y) ||
+            !std::isfinite(b->max.x) || !std::isfinite(b->max.y))
+            stated = false;
+        else
+            box.extend(*b);
+    }
+    if (!stated) {
+        box = Box3d{};
+        PointChunk chunk;
+        for (std::size_t input = 0; input < mInputCount; ++input) {
+            auto opened = (*mOpen)(input);
+            if (!opened) return opened.error();
+            for (;;) {
+                auto got = (*opened)->read(chunk, kDefaultChunkPoints);
+                if (!got) return got.error();
+                if (*got == 0) break;
+                for (const glm::dvec3& p : chunk.position)
+                    if (std::isfinite(p.x) && std::isfinite(p.y)) box.extend(p);
+            }
+        }
+    }
+    mTiling = makeTiling(subset.count, box);
+    std::ostringstream s;
+    s.precision(12);
+    s << "build: tile " << subset.index << " of " << subset.count << " (a " << mTiling->gridX
+      << " x " << mTiling->gridY << " grid over x " << mTiling->minX << " to " << mTiling->maxX
+      << ", y " << mTiling->minY << " to " << mTiling->maxY << ", from the inputs' "
+      << (stated ? "headers" : "points") << ")";
+    logInfo(s.str());
+    return Ok{};
+}
+
+const std::vector<std::uint32_t>* Builder::tilePoints(const PointChunk& chunk) {
+    if (!mTiling) return nullptr;
+    const std::uint32_t tile = mOptions.subset->index;
+    mKeep.clear();
+    for (std::size_t i = 0; i < chunk.size(); ++i)
+        if (mTiling->tileOf(chunk.position[i].x, chunk.position[i].y) == tile)
+            mKeep.push_back(static_cast<std::uint32_t>(i));
+    return &mKeep;
 }
 
 Status Builder::readInputs(std::uint64_t expectedPoints) {
@@ -353,24 +456,33 @@ Status Builder::readInputs(std::uint64_t expectedPoints) {
             if (!got) return got.error();
             const std::size_t n = *got;
             if (n == 0) break;
+            // Colour depth and bad coordinates from every point, so that all tiles of a subset
+            // build agree on the one and fail on the other.
             if (chunk.has(kRgb) && !h.declaredColorDepth)
                 detected = std::max(detected, colorDepthOf(chunk));
-            if (!mOverflow && mBuffered + n > mCapacity) mOverflow = true;
-            if (!mOverflow) {
-                PCVR_TRY(convert(chunk, inputName(input), mPoints, mBuffer.get() + mBuffered));
-                mBuffered += n;
-            } else {
-                // Out of core the inputs are read again later; this pass only needs the bounds.
-                for (std::size_t i = 0; i < n; ++i) {
-                    const glm::dvec3& pos = chunk.position[i];
-                    if (!std::isfinite(pos.x) || !std::isfinite(pos.y) || !std::isfinite(pos.z))
-                        return badInput(inputName(input), "point " + std::to_string(mPoints + i),
-                                        "coordinate is NaN or infinite");
-                }
+            for (std::size_t i = 0; i < n; ++i) {
+                const glm::dvec3& pos = chunk.position[i];
+                if (!std::isfinite(pos.x) || !std::isfinite(pos.y) || !std::isfinite(pos.z))
+                    return badInput(inputName(input), "point " + std::to_string(mInputPoints + i),
+                                    "coordinate is NaN or infinite");
             }
-            for (const glm::dvec3& pos : chunk.position) mBounds.extend(pos);
-            mPoints += n;
-            mProgress.report("reading", mPoints, std::max(expectedPoints, mPoints));
+            const std::vector<std::uint32_t>* keep = tilePoints(chunk);
+            const std::size_t kept = keep ? keep->size() : n;
+            if (!mOverflow && mBuffered + kept > mCapacity) mOverflow = true;
+            // Out of core the inputs are read again later; this pass only needs the bounds.
+            if (!mOverflow) {
+                PCVR_TRY(convert(chunk, inputName(input), mInputPoints, mBuffer.get() + mBuffered,
+                                 keep));
+                mBuffered += kept;
+            }
+            if (keep) {
+                for (std::uint32_t i : *keep) mBounds.extend(chunk.position[i]);
+            } else {
+                for (const glm::dvec3& pos : chunk.position) mBounds.extend(pos);
+            }
+            mPoints += kept;
+            mInputPoints += n;
+            mProgress.report("reading", mInputPoints, std::max(expectedPoints, mInputPoints));
         }
         if (h.attributes & kRgb)
             mColorDepth = std::max(mColorDepth, h.declaredColorDepth ? h.declaredColorDepth
@@ -409,7 +521,7 @@ Status Builder::checkExtent() const {
 Status Builder::streamInputs(bool computeKeys, const BlockFn& fn) {
     PointChunk chunk;
     std::vector<BuildPoint> block(kDefaultChunkPoints);
-    std::uint64_t seq = 0;
+    std::uint64_t seq = 0, kept = 0;
     for (std::size_t input = 0; input < mInputCount; ++input) {
         auto opened = (*mOpen)(input);
         if (!opened) return opened.error();
@@ -419,18 +531,21 @@ Status Builder::streamInputs(bool computeKeys, const BlockFn& fn) {
             if (!got) return got.error();
             const std::size_t n = *got;
             if (n == 0) break;
-            if (seq + n > mPoints) break;
-            PCVR_TRY(convert(chunk, inputName(input), seq, block.data()));
+            if (seq + n > mInputPoints) break;
+            const std::vector<std::uint32_t>* keep = tilePoints(chunk);
+            const std::size_t m = keep ? keep->size() : n;
+            PCVR_TRY(convert(chunk, inputName(input), seq, block.data(), keep));
             if (computeKeys)
-                for (std::size_t i = 0; i < n; ++i)
+                for (std::size_t i = 0; i < m; ++i)
                     setLevel(block[i], mGrid->level(block[i].pos, hashOf(block[i])));
-            PCVR_TRY(fn(std::span<BuildPoint>(block.data(), n)));
+            if (m > 0) PCVR_TRY(fn(std::span<BuildPoint>(block.data(), m)));
             seq += n;
+            kept += m;
         }
     }
-    if (seq != mPoints)
+    if (seq != mInputPoints || kept != mPoints)
         return Error{ErrorKind::Other, mStore.string(), "",
-                     "the inputs changed during the build (" + std::to_string(mPoints) +
+                     "the inputs changed during the build (" + std::to_string(mInputPoints) +
                          " points, then " + std::to_string(seq) + ")"};
     return Ok{};
 }
@@ -643,12 +758,14 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
                         "points per node " + std::to_string(k) + " out of range (" +
                             std::to_string(kMinNodePoints) + " to " +
                             std::to_string(kMaxNodePoints) + ")");
-    PCVR_TRY(setUpMemory());
-    PCVR_TRY(readInputs(expectedPoints));
     if (inputCount == 0) return badInput(mStore.string(), "", "no input files");
-    if (mPoints == 0) return badInput(mStore.string(), "", "the inputs hold no point");
-    PCVR_TRY(checkExtent());
+    PCVR_TRY(setUpMemory(expectedPoints));
+    PCVR_TRY(setUpTiling());
+    PCVR_TRY(readInputs(expectedPoints));
+    if (mInputPoints == 0) return badInput(mStore.string(), "", "the inputs hold no point");
     if (!(mAttributes & kRgb)) mColorDepth = 0;
+    if (mPoints == 0) return writeEmptyTile();
+    PCVR_TRY(checkExtent());
     const bool outOfCore = mOverflow;
     logInfo("build: " + std::to_string(mPoints) + " points, " +
             (outOfCore ? std::string("more than the ") + std::to_string(mCapacity) +
@@ -728,6 +845,7 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
     h.crs = mCrs;
     h.bounds = mBounds;
     h.fileSize = mSink->fileSize();
+    setTileFields(h);
     fields.tableOffset = kStoreHeaderSize;
     fields.payloadOffset = payloadOffset;
     fields.tableChecksum = crc32c(table.data(), table.size());
@@ -743,10 +861,54 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
     stats.colorDepth = mColorDepth;
     stats.attributes = mAttributes;
     stats.fileBytes = h.fileSize;
-    stats.memoryBudget = mBudget;
+    stats.memoryBudget = mBudget + mOverhead;
     stats.inMemoryCapacity = mCapacity;
+    stats.peakResidentBytes = peakResidentBytes();
     stats.outOfCore = outOfCore;
     stats.diskLevels = mDiskLevels;
+    stats.inputPoints = mInputPoints;
+    stats.tiling = mTiling;
+    return stats;
+}
+
+void Builder::setTileFields(StoreHeader& h) const {
+    if (!mTiling) return;
+    h.subset = *mOptions.subset;
+    h.tiling = *mTiling;
+    h.inputPoints = mInputPoints;
+}
+
+// A tile that no point falls into is still a complete job: a store without nodes that says so,
+// which `pcvr merge` accepts and skips.
+Result<BuildStats> Builder::writeEmptyTile() {
+    logInfo("build: tile " + std::to_string(mOptions.subset->index) +
+            " holds no point of the inputs; writing an empty tile");
+    auto created = AtomicFile::create(mStore);
+    if (!created) return created.error();
+    HeaderFields fields;
+    StoreHeader& h = fields.header;
+    h.nodePoints = mOptions.nodePoints;
+    h.attributes = mAttributes;
+    h.colorDepth = mColorDepth;
+    h.crs = mCrs;
+    h.bounds.min = h.bounds.max = glm::dvec3(0.0);
+    h.fileSize = kStoreHeaderSize;
+    setTileFields(h);
+    fields.tableOffset = kStoreHeaderSize;
+    fields.payloadOffset = kStoreHeaderSize;
+    fields.tableChecksum = crc32c(nullptr, 0);
+    const auto header = encodeHeader(fields);
+    PCVR_TRY(created->writeAt(header.data(), header.size(), 0));
+    PCVR_TRY(created->commit());
+    BuildStats stats;
+    stats.attributes = mAttributes;
+    stats.colorDepth = mColorDepth;
+    stats.fileBytes = kStoreHeaderSize;
+    stats.memoryBudget = mBudget + mOverhead;
+    stats.inMemoryCapacity = mCapacity;
+    stats.peakResidentBytes = peakResidentBytes();
+    stats.inputPoints = mInputPoints;
+    stats.tiling = mTiling;
     return stats;
 }
 
@@ -775,6 +937,12 @@ Result<BuildStats> buildStore(std::span<const std::filesystem::path> inputs,
     for (const std::filesystem::path& file : inputs) names.push_back(file.string());
     builder.setInputNames(std::move(names));
     return builder.run(inputs.size(), open, expected);
+}
+
+std::uint64_t peakResidentBytes() {
+    struct rusage usage {};
+    if (::getrusage(RUSAGE_SELF, &usage) != 0) return 0;
+    return static_cast<std::uint64_t>(usage.ru_maxrss) * 1024u;
 }
 
 std::uint64_t defaultBuildMemory() {

@@ -3,6 +3,7 @@
 // a bound however large the inputs are.
 
 #include "cloud/io/Reader.h"
+#include "cloud/store/Tiling.h"
 #include "core/Result.h"
 
 #include <cstdint>
@@ -20,12 +21,18 @@ namespace pcvr::cloud {
 /** How a store is built. */
 struct BuildOptions {
     std::uint32_t nodePoints = 16384;  ///< K, points per node: 64 to 16,777,216
-    /** Bound on the builder's own memory in bytes (readers and the C++ runtime come on top);
-     *  0: a quarter of the physical memory. Inputs larger than this go through temporary files.
-     *  Raised to a floor of a few K-sized buffers when smaller (logged). */
+    /** Bound on the whole process's peak resident memory in bytes: what the process holds
+     *  when the build starts, the readers and the node table are taken off it, the builder's
+     *  buffers get the rest. 0: a quarter of the physical memory (logged). Inputs larger than
+     *  this go through temporary files. Raised to a floor of a few K-sized buffers when smaller
+     *  (logged: the bound then does not hold). */
     std::uint64_t maxMemoryBytes = 0;
     unsigned threads = 0;           ///< worker threads, 0: hardware concurrency; output is the same
     std::filesystem::path tempDir;  ///< temporary files; empty: the output's folder
+    /** Build only tile I of N of the inputs (docs/store.md, "Subset builds and merging"): the
+     *  tiling comes from the inputs' horizontal bounds (their headers' where every input states
+     *  them, else one extra pass over the points), so every job derives the same one. */
+    std::optional<Subset> subset;
 };
 
 /** Widest span of the points along any axis, in metres, that a build accepts: nodes store float
@@ -52,10 +59,13 @@ struct BuildStats {
     int colorDepth = 0;
     std::uint32_t attributes = 0;
     std::uint64_t fileBytes = 0;
-    std::uint64_t memoryBudget = 0;      ///< the bound in effect (after defaults and floors)
-    std::uint64_t inMemoryCapacity = 0;  ///< points the builder holds in memory at once
-    bool outOfCore = false;              ///< temporary partition files were used
-    std::uint32_t diskLevels = 0;        ///< tree levels split on disk (0: all in memory)
+    std::uint64_t memoryBudget = 0;       ///< the bound in effect (after defaults and floors)
+    std::uint64_t peakResidentBytes = 0;  ///< the process's peak RSS when the build ended
+    std::uint64_t inMemoryCapacity = 0;   ///< points the builder holds in memory at once
+    bool outOfCore = false;               ///< temporary partition files were used
+    std::uint32_t diskLevels = 0;         ///< tree levels split on disk (0: all in memory)
+    std::uint64_t inputPoints = 0;        ///< points read from the inputs (all tiles')
+    std::optional<Tiling> tiling;         ///< subset builds: the tiling used
 };
 
 /** Opens input `index` (0-based) of a build. Inputs larger than memory are opened up to three
@@ -80,5 +90,8 @@ Result<BuildStats> buildStore(std::span<const std::filesystem::path> inputs,
 
 /** A quarter of the physical memory, the default of BuildOptions::maxMemoryBytes. */
 std::uint64_t defaultBuildMemory();
+
+/** The peak resident set of this process so far, in bytes (getrusage; 0 if unknown). */
+std::uint64_t peakResidentBytes();
 
 }  // namespace pcvr::cloud

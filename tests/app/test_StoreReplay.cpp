@@ -138,5 +138,69 @@ TEST(StoreReplay, DamagedNodeIsBadInputNotACrash) {
     EXPECT_NE(r.err.find("node 0"), std::string::npos) << r.err;
 }
 
+// docs/store.md, "Subset builds and merging": four `build --subset I/4` jobs and `merge` give a
+// store with every point that draws the image of one build, when the budget takes every point.
+TEST(StoreReplay, MergedSubsetsDrawLikeOneBuild) {
+    const auto dir = scratchDir("store_replay_merged");
+    const auto las = sharedData("las/1.2-with-color.las").string();
+    std::vector<std::string> merge = {"merge"};
+    for (int i = 0; i < 4; ++i) {
+        const auto tile = (dir / ("tile" + std::to_string(i) + ".pcvr")).string();
+        const RunResult r = runPcvr({"build", las, "-o", tile, "--node-points", "64", "--subset",
+                                     std::to_string(i) + "/4", "--quiet"});
+        ASSERT_EQ(r.exitCode, 0) << r.err;
+        EXPECT_NE(r.err.find("tile " + std::to_string(i) + " of 4"), std::string::npos) << r.err;
+        merge.push_back(tile);
+    }
+    const auto merged = dir / "merged.pcvr";
+    merge.insert(merge.end(), {"-o", merged.string()});
+    RunResult r = runPcvr(merge);
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_NE(r.err.find("1065 points from 4 tiles"), std::string::npos) << r.err;
+    r = runPcvr({"info", merged.string(), "--json"});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    const json info = json::parse(r.out);
+    EXPECT_EQ(info["points"], 1065);
+    EXPECT_EQ(info["merged_tiles"], 4);
+    EXPECT_EQ(info["tiling"]["input_points"], 1065);
+    // A bad subset and a missing tile are bad input that names what is wrong.
+    r = runPcvr({"build", las, "-o", (dir / "x.pcvr").string(), "--subset", "4/4"});
+    EXPECT_EQ(r.exitCode, 2);
+    EXPECT_NE(r.err.find("--subset"), std::string::npos) << r.err;
+    r = runPcvr({"merge", merge[1], merge[2], "-o", (dir / "x.pcvr").string()});
+    EXPECT_EQ(r.exitCode, 2);
+    EXPECT_NE(r.err.find("2 of the 4 tiles missing"), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "x.pcvr"));
+
+    const auto single = buildStore(dir);
+    const auto trace = writeShortTrace(dir);
+    const json budget = {{"points", 100000}};
+    ASSERT_EQ(
+        replay(writeAutzenScene(dir, "one.json", single, budget), trace, dir / "one").exitCode, 0);
+    ASSERT_EQ(
+        replay(writeAutzenScene(dir, "merged.json", merged, budget), trace, dir / "m").exitCode, 0);
+    for (const char* eye : {"left", "right"}) {
+        const std::string name = std::string("frames/000002_") + eye + ".png";
+        auto a = render::readImage(dir / "one" / name);
+        auto b = render::readImage(dir / "m" / name);
+        ASSERT_TRUE(a.ok() && b.ok());
+        ASSERT_EQ(a->pixels.size(), b->pixels.size());
+        // Points of equal depth may win in another order; nothing else differs.
+        std::size_t differ = 0, lit = 0;
+        for (int y = 0; y < a->height; ++y)
+            for (int x = 0; x < a->width; ++x) {
+                bool same = true, on = false;
+                for (int c = 0; c < 3; ++c) {
+                    same = same && a->at(x, y, c) == b->at(x, y, c);
+                    on = on || a->at(x, y, c) > 0;
+                }
+                differ += !same;
+                lit += on;
+            }
+        EXPECT_GT(lit, 500u) << eye;
+        EXPECT_LE(differ, lit / 100) << eye << ": " << differ << " of " << lit << " pixels differ";
+    }
+}
+
 }  // namespace
 }  // namespace pcvr::test

@@ -79,8 +79,9 @@ inline Result<std::vector<BuiltPoint>> readAllNodes(const cloud::Store& store) {
     return out;
 }
 
-/** Node sizes (all K but one), links, depths, boxes: a child's box inside its parent's, every
- *  point inside its node's box (within float precision), siblings separated by a plane. */
+/** Node sizes (all K but one, unless merged), links, depths, boxes: a child's box inside its
+ * parent's, every point inside its node's box (within float precision), siblings separated by a
+ * plane. */
 inline void expectTreeInvariants(const cloud::Store& store) {
     const cloud::StoreHeader& h = store.header();
     const auto nodes = store.nodes();
@@ -97,7 +98,8 @@ inline void expectTreeInvariants(const cloud::Store& store) {
     for (std::uint32_t i = 0; i < nodes.size(); ++i) {
         const cloud::StoreNode& n = nodes[i];
         total += n.points;
-        if (n.points != h.nodePoints) {
+        // Merged stores: the tiles' roots and the nodes above them hold fewer points.
+        if (n.points != h.nodePoints && !h.merged) {
             ++partial;
             EXPECT_EQ(n.childCount, 0u) << "node " << i;
         }

@@ -116,6 +116,11 @@ struct AxisBinner {
 /** The axis of the box's longest edge (x on ties). */
 int longestAxis(const Box3d& box);
 
+/** Encodes points as a node payload (docs/store.md): float offsets from origin, then the
+ *  attributes' arrays. */
+void encodePayload(std::span<const BuildPoint> points, const glm::dvec3& origin,
+                   std::uint32_t attributes, int colorDepth, std::vector<unsigned char>& buffer);
+
 /** Writes node payloads at their precomputed offsets into the store's temporary file and keeps
  *  their table entries. emit() is thread-safe for distinct nodes. */
 class NodeSink {

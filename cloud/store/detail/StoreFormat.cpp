@@ -15,7 +15,9 @@ std::array<unsigned char, kStoreHeaderSize> encodeHeader(const HeaderFields& f) 
     putLe<std::uint64_t>(&b[kHeaderPointsAt], h.points);
     putLe<std::uint32_t>(&b[kHeaderAttributesAt], h.attributes);
     putLe<std::uint32_t>(&b[kHeaderColorDepthAt], static_cast<std::uint32_t>(h.colorDepth));
-    putLe<std::uint32_t>(&b[kHeaderFlagsAt], h.crs ? kFlagCrs : 0u);
+    putLe<std::uint32_t>(&b[kHeaderFlagsAt], (h.crs ? kFlagCrs : 0u) |
+                                                 (h.subset.count ? kFlagTile : 0u) |
+                                                 (h.merged ? kFlagMerged : 0u));
     for (int a = 0; a < 3; ++a) {
         putLe<double>(&b[kHeaderBoundsAt + 8 * a], h.bounds.min[a]);
         putLe<double>(&b[kHeaderBoundsAt + 24 + 8 * a], h.bounds.max[a]);
@@ -24,6 +26,18 @@ std::array<unsigned char, kStoreHeaderSize> encodeHeader(const HeaderFields& f) 
     putLe<std::uint64_t>(&b[kHeaderPayloadOffsetAt], f.payloadOffset);
     putLe<std::uint64_t>(&b[kHeaderFileSizeAt], h.fileSize);
     putLe<std::uint32_t>(&b[kHeaderTableChecksumAt], f.tableChecksum);
+    if (h.subset.count || h.merged) {
+        putLe<std::uint32_t>(&b[kHeaderSubsetAt], h.subset.index);
+        putLe<std::uint32_t>(&b[kHeaderSubsetAt + 4], h.subset.count);
+        putLe<std::uint32_t>(&b[kHeaderGridAt], h.tiling.gridX);
+        putLe<std::uint32_t>(&b[kHeaderGridAt + 4], h.tiling.gridY);
+        putLe<double>(&b[kHeaderTilingAt], h.tiling.minX);
+        putLe<double>(&b[kHeaderTilingAt + 8], h.tiling.minY);
+        putLe<double>(&b[kHeaderTilingAt + 16], h.tiling.maxX);
+        putLe<double>(&b[kHeaderTilingAt + 24], h.tiling.maxY);
+        putLe<std::uint64_t>(&b[kHeaderInputPointsAt], h.inputPoints);
+        putLe<std::uint32_t>(&b[kHeaderMergedTilesAt], h.mergedTiles);
+    }
     putLe<std::uint32_t>(&b[kHeaderChecksumAt], crc32c(b.data(), kHeaderChecksumAt));
     return b;
 }
@@ -38,7 +52,22 @@ HeaderFields decodeHeader(std::span<const unsigned char, kStoreHeaderSize> b) {
     h.points = getLe<std::uint64_t>(&b[kHeaderPointsAt]);
     h.attributes = getLe<std::uint32_t>(&b[kHeaderAttributesAt]);
     h.colorDepth = static_cast<int>(getLe<std::uint32_t>(&b[kHeaderColorDepthAt]));
-    h.crs = (getLe<std::uint32_t>(&b[kHeaderFlagsAt]) & kFlagCrs) != 0;
+    const std::uint32_t flags = getLe<std::uint32_t>(&b[kHeaderFlagsAt]);
+    h.crs = (flags & kFlagCrs) != 0;
+    h.merged = (flags & kFlagMerged) != 0;
+    if (flags & (kFlagTile | kFlagMerged)) {
+        h.subset.index = getLe<std::uint32_t>(&b[kHeaderSubsetAt]);
+        h.subset.count = getLe<std::uint32_t>(&b[kHeaderSubsetAt + 4]);
+        h.tiling.gridX = getLe<std::uint32_t>(&b[kHeaderGridAt]);
+        h.tiling.gridY = getLe<std::uint32_t>(&b[kHeaderGridAt + 4]);
+        h.tiling.minX = getLe<double>(&b[kHeaderTilingAt]);
+        h.tiling.minY = getLe<double>(&b[kHeaderTilingAt + 8]);
+        h.tiling.maxX = getLe<double>(&b[kHeaderTilingAt + 16]);
+        h.tiling.maxY = getLe<double>(&b[kHeaderTilingAt + 24]);
+        h.inputPoints = getLe<std::uint64_t>(&b[kHeaderInputPointsAt]);
+        h.mergedTiles = getLe<std::uint32_t>(&b[kHeaderMergedTilesAt]);
+    }
+    if (!(flags & kFlagTile)) h.subset = Subset{0, 0};
     for (int a = 0; a < 3; ++a) {
         h.bounds.min[a] = getLe<double>(&b[kHeaderBoundsAt + 8 * a]);
         h.bounds.max[a] = getLe<double>(&b[kHeaderBoundsAt + 24 + 8 * a]);

@@ -35,6 +35,12 @@ inline constexpr std::size_t kHeaderTableOffsetAt = 104;
 inline constexpr std::size_t kHeaderPayloadOffsetAt = 112;
 inline constexpr std::size_t kHeaderFileSizeAt = 120;
 inline constexpr std::size_t kHeaderTableChecksumAt = 128;
+// Bytes 132..163: the units (issue 15). Bytes 164..223: subset tiles and merged stores.
+inline constexpr std::size_t kHeaderSubsetAt = 164;       // u32 I, u32 N
+inline constexpr std::size_t kHeaderGridAt = 172;         // u32 columns, u32 rows
+inline constexpr std::size_t kHeaderTilingAt = 180;       // f64 min x, min y, max x, max y
+inline constexpr std::size_t kHeaderInputPointsAt = 212;  // u64
+inline constexpr std::size_t kHeaderMergedTilesAt = 220;  // u32
 inline constexpr std::size_t kHeaderChecksumAt = 252;
 /** Byte offsets of fields within a node record. */
 inline constexpr std::size_t kNodeOriginAt = 48;
@@ -48,6 +54,9 @@ inline constexpr std::size_t kNodeOffsetAt = 96;
 inline constexpr std::size_t kNodeByteSizeAt = 104;
 
 inline constexpr std::uint32_t kFlagCrs = 1u;
+inline constexpr std::uint32_t kFlagTile = 2u;    ///< a subset build's tile
+inline constexpr std::uint32_t kFlagMerged = 4u;  ///< joined from tiles by pcvr merge
+inline constexpr std::uint32_t kKnownFlags = kFlagCrs | kFlagTile | kFlagMerged;
 /** K must lie in this range (a node's payload then stays far below 4 GiB). */
 inline constexpr std::uint32_t kMinNodePoints = 64;
 inline constexpr std::uint32_t kMaxNodePoints = 1u << 24;

@@ -166,19 +166,10 @@ NodeSink::NodeSink(int fd, std::string fileName, const std::vector<ShapeNode>& s
     mFileSize = offset;
 }
 
-void NodeSink::emit(std::uint32_t index, std::span<const BuildPoint> pts,
-                    const Box3d& subtreeBounds) {
-    assert(pts.size() == mShape[index].points);
-    StoreNode& node = mNodes[index];
-    Box3d own;
-    for (const BuildPoint& p : pts) own.extend(glm::dvec3(p.pos[0], p.pos[1], p.pos[2]));
-    const glm::dvec3 origin = own.center();
-    node.bounds = subtreeBounds;
-    node.origin = origin;
-
-    thread_local std::vector<unsigned char> buffer;
+void encodePayload(std::span<const BuildPoint> pts, const glm::dvec3& origin,
+                   std::uint32_t attributes, int colorDepth, std::vector<unsigned char>& buffer) {
     const std::size_t n = pts.size();
-    buffer.resize(n * mBytesPerPoint);
+    buffer.resize(n * storeBytesPerPoint(attributes, colorDepth));
     unsigned char* out = buffer.data();
     auto* xyz = reinterpret_cast<float*>(out);
     for (std::size_t i = 0; i < n; ++i) {
@@ -187,8 +178,8 @@ void NodeSink::emit(std::uint32_t index, std::span<const BuildPoint> pts,
         xyz[3 * i + 2] = static_cast<float>(pts[i].pos[2] - origin.z);
     }
     out += n * 12;
-    if (mAttributes & kRgb) {
-        if (mColorDepth == 16) {
+    if (attributes & kRgb) {
+        if (colorDepth == 16) {
             auto* c = reinterpret_cast<std::uint16_t*>(out);
             for (std::size_t i = 0; i < n; ++i) {
                 c[4 * i + 0] = pts[i].rgb[0];
@@ -207,15 +198,29 @@ void NodeSink::emit(std::uint32_t index, std::span<const BuildPoint> pts,
             out += n * 4;
         }
     }
-    if (mAttributes & kIntensity) {
+    if (attributes & kIntensity) {
         auto* v = reinterpret_cast<std::uint16_t*>(out);
         for (std::size_t i = 0; i < n; ++i) v[i] = pts[i].intensity;
         out += n * 2;
     }
-    if (mAttributes & kClassification) {
+    if (attributes & kClassification) {
         for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<unsigned char>(pts[i].meta & 0xFF);
         out += n;
     }
+}
+
+void NodeSink::emit(std::uint32_t index, std::span<const BuildPoint> pts,
+                    const Box3d& subtreeBounds) {
+    assert(pts.size() == mShape[index].points);
+    StoreNode& node = mNodes[index];
+    Box3d own;
+    for (const BuildPoint& p : pts) own.extend(glm::dvec3(p.pos[0], p.pos[1], p.pos[2]));
+    const glm::dvec3 origin = own.center();
+    node.bounds = subtreeBounds;
+    node.origin = origin;
+
+    thread_local std::vector<unsigned char> buffer;
+    encodePayload(pts, origin, mAttributes, mColorDepth, buffer);
     node.checksum = crc32c(buffer.data(), buffer.size());
 
     std::size_t done = 0;
@@ -232,7 +237,7 @@ void NodeSink::emit(std::uint32_t index, std::span<const BuildPoint> pts,
         }
         done += static_cast<std::size_t>(w);
     }
-    const std::uint64_t total = mEmitted.fetch_add(n) + n;
+    const std::uint64_t total = mEmitted.fetch_add(pts.size()) + pts.size();
     if (onEmitted) onEmitted(total);
 }
 
