@@ -82,7 +82,17 @@ if(OPENXR_FOUND)
   target_compile_definitions(pcvr_hmd PUBLIC PCVR_HAVE_OPENXR=1)
 endif()
 pcvr_library(render pcvr::core pcvr::render_gl pcvr::cloud_store pcvr_shaders PkgConfig::EPOXY
-             PkgConfig::EGL PkgConfig::GLFW PkgConfig::OIIO PkgConfig::FREETYPE)
+             PkgConfig::EGL PkgConfig::GLFW PkgConfig::FREETYPE ${CMAKE_DL_LIBS})
+# OpenImageIO as a module that render/Image.cpp loads on the first image read or written: its
+# 260 libraries would cost every process about 0.6 s of CPU at start (render/oiio/ImageOiio.cpp).
+add_library(pcvr_image_oiio MODULE render/oiio/ImageOiio.cpp)
+target_link_libraries(pcvr_image_oiio PRIVATE PkgConfig::OIIO)
+set_target_properties(pcvr_image_oiio PROPERTIES CXX_VISIBILITY_PRESET hidden
+                                                 LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+add_dependencies(pcvr_render pcvr_image_oiio)
+target_compile_definitions(pcvr_render PRIVATE
+  PCVR_IMAGE_MODULE_NAME="$<TARGET_FILE_NAME:pcvr_image_oiio>"
+  PCVR_IMAGE_MODULE_PATH="$<TARGET_FILE:pcvr_image_oiio>")
 pcvr_library(locomotion pcvr::core pcvr::hmd)
 # The tools (measure, tape, gesture transform): pure logic; picks through interaction/Picker.h.
 pcvr_library(interaction pcvr::core pcvr::hmd)

@@ -2,10 +2,15 @@
 
 #include "core/AtomicFile.h"
 
-#include <OpenImageIO/imageio.h>
+#include <dlfcn.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cstdlib>
+#include <filesystem>
+#include <mutex>
+#include <string>
+#include <vector>
 
 namespace pcvr::render {
 
@@ -13,52 +18,100 @@ namespace {
 Error ioError(const std::filesystem::path& path, std::string what) {
     return Error{ErrorKind::Other, path.string(), "", std::move(what)};
 }
+
+// OpenImageIO lives in a module (render/oiio/ImageOiio.cpp) loaded on the first image read or
+// written, so that a process that never touches an image never loads its 260 libraries.
+struct ImageModule {
+    int (*writePng)(const char*, int, int, int, const unsigned char*, char*, std::size_t) = nullptr;
+    int (*open)(const char*, void**, int*, int*, int*, char*, std::size_t) = nullptr;
+    int (*readPixels)(void*, int, unsigned char*, char*, std::size_t) = nullptr;
+    void (*close)(void*) = nullptr;
+    std::string error;  // why it could not be loaded
+};
+
+const ImageModule& imageModule() {
+    static ImageModule module;
+    static std::once_flag once;
+    std::call_once(once, [] {
+        // Beside the program or one folder up (test binaries live in tests/), else where the
+        // build put it.
+        std::vector<std::string> candidates;
+        char exe[4096];
+        const ssize_t n = ::readlink("/proc/self/exe", exe, sizeof(exe) - 1);
+        if (n > 0) {
+            const std::filesystem::path dir =
+                std::filesystem::path(std::string(exe, n)).parent_path();
+            candidates.push_back((dir / PCVR_IMAGE_MODULE_NAME).string());
+            candidates.push_back((dir.parent_path() / PCVR_IMAGE_MODULE_NAME).string());
+        }
+        candidates.push_back(PCVR_IMAGE_MODULE_PATH);
+        void* lib = nullptr;
+        for (const std::string& c : candidates) {
+            if (!std::filesystem::exists(c)) continue;
+            lib = ::dlopen(c.c_str(), RTLD_NOW | RTLD_LOCAL);
+            if (lib) break;
+            const char* why = ::dlerror();
+            module.error += c + ": " + (why ? why : "cannot load") + "; ";
+        }
+        if (!lib) {
+            module.error = "cannot load the image module " + std::string(PCVR_IMAGE_MODULE_NAME) +
+                           " (" + (module.error.empty() ? "not found" : module.error) + ")";
+            return;
+        }
+        module.writePng =
+            reinterpret_cast<decltype(module.writePng)>(::dlsym(lib, "pcvr_oiio_write_png"));
+        module.open = reinterpret_cast<decltype(module.open)>(::dlsym(lib, "pcvr_oiio_open"));
+        module.readPixels =
+            reinterpret_cast<decltype(module.readPixels)>(::dlsym(lib, "pcvr_oiio_read_pixels"));
+        module.close = reinterpret_cast<decltype(module.close)>(::dlsym(lib, "pcvr_oiio_close"));
+        if (!module.writePng || !module.open || !module.readPixels || !module.close)
+            module.error = "the image module lacks its functions";
+    });
+    return module;
+}
 }  // namespace
 
 Status writePng(const std::filesystem::path& path, const Image& image) {
     if (!image.valid()) return ioError(path, "not a valid image (size or channel count)");
+    const ImageModule& m = imageModule();
+    if (!m.error.empty()) return ioError(path, m.error);
     auto file = AtomicFile::create(path);
     if (!file) return file.error();
-    std::unique_ptr<OIIO::ImageOutput> out = OIIO::ImageOutput::create("png");
-    if (!out) return ioError(path, "no PNG writer: " + OIIO::geterror());
-    OIIO::ImageSpec spec(image.width, image.height, image.channels, OIIO::TypeDesc::UINT8);
-    // The pixels are straight (unassociated) alpha, as PNG stores them: no premultiply round trip.
-    spec.attribute("oiio:UnassociatedAlpha", 1);
     // OpenImageIO writes the file itself, under the partial name; the format is PNG whatever
     // that name's extension says.
-    if (!out->open(file->partialPath().string(), spec)) {
-        std::string why = out->geterror();
-        return ioError(path, "cannot create: " + (why.empty() ? "open failed" : why));
-    }
-    const bool written = out->write_image(OIIO::TypeDesc::UINT8, image.pixels.data());
-    std::string why = out->geterror();
-    const bool closed = out->close();
-    if (!written || !closed) return ioError(path, "write failed: " + why);
+    char why[1024] = {};
+    if (!m.writePng(file->partialPath().c_str(), image.width, image.height, image.channels,
+                    image.pixels.data(), why, sizeof(why)))
+        return ioError(path, why);
     return file->commit();
 }
 
 Result<Image> readImage(const std::filesystem::path& path) {
-    // Ask for alpha as stored; by default OpenImageIO premultiplies it on read.
-    OIIO::ImageSpec config;
-    config.attribute("oiio:UnassociatedAlpha", 1);
-    std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open(path.string(), &config);
-    if (!in) return badInput(path.string(), "", "cannot read image: " + OIIO::geterror());
-    const OIIO::ImageSpec& spec = in->spec();
-    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
+    const ImageModule& m = imageModule();
+    if (!m.error.empty()) return ioError(path, m.error);
+    char why[1024] = {};
+    void* handle = nullptr;
+    int width = 0, height = 0, channels = 0;
+    if (!m.open(path.c_str(), &handle, &width, &height, &channels, why, sizeof(why)))
+        return badInput(path.string(), "", why);
+    if (width <= 0 || height <= 0 || channels <= 0) {
+        m.close(handle);
         return badInput(path.string(), "header", "empty image");
-    const std::size_t pixels = static_cast<std::size_t>(spec.width) * spec.height;
-    if (pixels > kMaxImagePixels)
+    }
+    const std::size_t pixels = static_cast<std::size_t>(width) * height;
+    if (pixels > kMaxImagePixels) {
+        m.close(handle);
         return badInput(path.string(), "header",
-                        "image of " + std::to_string(spec.width) + "x" +
-                            std::to_string(spec.height) + " pixels is too large");
+                        "image of " + std::to_string(width) + "x" + std::to_string(height) +
+                            " pixels is too large");
+    }
     Image image;
-    image.width = spec.width;
-    image.height = spec.height;
-    image.channels = std::min(spec.nchannels, 4);
+    image.width = width;
+    image.height = height;
+    image.channels = std::min(channels, 4);
     image.pixels.resize(pixels * image.channels);
-    if (!in->read_image(0, 0, 0, image.channels, OIIO::TypeDesc::UINT8, image.pixels.data()))
-        return badInput(path.string(), "", "cannot decode image: " + in->geterror());
-    in->close();
+    if (!m.readPixels(handle, image.channels, image.pixels.data(), why, sizeof(why)))
+        return badInput(path.string(), "", why);
     return image;
 }
 

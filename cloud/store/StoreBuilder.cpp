@@ -18,6 +18,7 @@
 #include <atomic>
 #include <cassert>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -73,16 +74,44 @@ class PointBuffer {
         return true;
     }
     void release() {
+        join();
         if (mData) ::munmap(mData, mBytes);
         mData = nullptr;
     }
     ~PointBuffer() { release(); }
     BuildPoint* get() const { return mData; }
     BuildPoint& operator[](std::size_t i) const { return mData[i]; }
+    /** Faults in the pages of the first `points` records from another thread, so that the
+     *  kernel's zeroing of fresh pages (a third of an in-memory build's time) runs beside the
+     *  read pass instead of inside it. MADV_POPULATE_WRITE never changes what a page holds, so it
+     *  may run ahead of the writer; kernels without it (before 5.14) fault on first write as
+     *  before. */
+    void populateAhead(std::size_t points) {
+        join();
+        const std::size_t bytes =
+            std::min(points, mBytes / sizeof(BuildPoint)) * sizeof(BuildPoint);
+        if (bytes < (std::size_t{64} << 20)) return;
+        mPopulate = std::thread([this, bytes] {
+#ifdef MADV_POPULATE_WRITE
+            constexpr std::size_t kStep = std::size_t{32} << 20;
+            auto* base = reinterpret_cast<unsigned char*>(mData);
+            for (std::size_t at = 0; at < bytes && !mStop.load(); at += kStep)
+                if (::madvise(base + at, std::min(kStep, bytes - at), MADV_POPULATE_WRITE) != 0)
+                    break;
+#endif
+        });
+    }
+    void join() {
+        mStop = true;
+        if (mPopulate.joinable()) mPopulate.join();
+        mStop = false;
+    }
 
   private:
     BuildPoint* mData = nullptr;
     std::size_t mBytes = 0;
+    std::thread mPopulate;
+    std::atomic<bool> mStop{false};
 };
 
 /** A temporary file of BuildPoint records and what is known about them. */
@@ -193,6 +222,27 @@ Status forEachBlock(const TempFile& file, std::span<BuildPoint> buffer, Fn&& fn)
     std::filesystem::remove(file.path, ec);
     return status;
 }
+
+/** How long each phase of a build took, for the log (wall-clock time only reported). */
+class PhaseTimes {
+  public:
+    /** Ends the phase `name` now; phases run back to back from `start`. */
+    void add(const char* name, std::chrono::steady_clock::time_point start) {
+        const double at =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        std::ostringstream s;
+        s.setf(std::ios::fixed);
+        s.precision(2);
+        s << (mText.empty() ? "" : ", ") << name << " " << at - mLast << " s";
+        mText += s.str();
+        mLast = at;
+    }
+    const std::string& text() const { return mText; }
+
+  private:
+    std::string mText;
+    double mLast = 0.0;
+};
 
 /** Removes a folder and everything in it when it goes out of scope. */
 struct TempDirGuard {
@@ -443,6 +493,8 @@ const std::vector<std::uint32_t>* Builder::tilePoints(const PointChunk& chunk) {
 
 Status Builder::readInputs(std::uint64_t expectedPoints) {
     PointChunk chunk;
+    // The inputs' declared points (all of them: a tile's share is not known before reading).
+    if (!mTiling) mBuffer.populateAhead(static_cast<std::size_t>(expectedPoints));
     for (std::size_t input = 0; input < mInputCount; ++input) {
         auto opened = (*mOpen)(input);
         if (!opened) return opened.error();
@@ -761,7 +813,12 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
     if (inputCount == 0) return badInput(mStore.string(), "", "no input files");
     PCVR_TRY(setUpMemory(expectedPoints));
     PCVR_TRY(setUpTiling());
-    PCVR_TRY(readInputs(expectedPoints));
+    const auto started = std::chrono::steady_clock::now();
+    PhaseTimes times;
+    const Status read = readInputs(expectedPoints);
+    mBuffer.join();
+    PCVR_TRY(read);
+    times.add("read", started);
     if (mInputPoints == 0) return badInput(mStore.string(), "", "the inputs hold no point");
     if (!(mAttributes & kRgb)) mColorDepth = 0;
     if (mPoints == 0) return writeEmptyTile();
@@ -774,6 +831,7 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
 
     // Priority levels need every point's cell first: one pass over memory, or over the inputs
     // (read again: cheaper than writing every point to disk and reading it back).
+    times.add("check", started);
     mGrid = std::make_unique<PriorityGrid>(mBounds, mGridCells);
     if (outOfCore) {
         PCVR_TRY(streamInputs(false, [&](std::span<BuildPoint> pts) -> Status {
@@ -784,6 +842,7 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
         for (std::size_t i = 0; i < mBuffered; ++i) mGrid->add(mBuffer[i].pos, hashOf(mBuffer[i]));
     }
 
+    times.add("priority grid", started);
     mShape = computeShape(mPoints, k);
     const std::uint64_t payloadOffset = kStoreHeaderSize + mShape.size() * kStoreNodeRecordSize;
 
@@ -824,6 +883,7 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
         PCVR_TRY(mSink->status());
     }
     mBuffer.release();
+    times.add(outOfCore ? "partition and build" : "build", started);
 
     // Table and header last: until the rename, no file under the store's name exists, and the
     // partial file lacks its magic until every payload is in place.
@@ -853,6 +913,8 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
     PCVR_TRY(out.writeAt(table.data(), table.size(), kStoreHeaderSize));
     PCVR_TRY(out.writeAt(header.data(), header.size(), 0));
     PCVR_TRY(out.commit());
+    times.add("table and sync", started);
+    logDebug("build: times: " + times.text());
 
     BuildStats stats;
     stats.points = mPoints;
