@@ -152,8 +152,12 @@ int runBuild(const BuildArgs& args) {
       << (stats->outOfCore
               ? ", out of core, " + std::to_string(stats->diskLevels) + " levels on disk"
               : std::string(", in memory"))
-      << "), peak RSS " << static_cast<double>(stats->peakResidentBytes) / 1048576.0
-      << " MiB of the " << static_cast<double>(stats->memoryBudget) / 1048576.0 << " MiB bound";
+      << ")";
+    char peak[96];
+    std::snprintf(peak, sizeof(peak), ", peak RSS %.1f MiB of the %.1f MiB bound",
+                  static_cast<double>(stats->peakResidentBytes) / 1048576.0,
+                  static_cast<double>(stats->memoryBudget) / 1048576.0);
+    s << peak;
     logInfo(s.str());
     return 0;
 }
