@@ -2,9 +2,11 @@
 // of --subset I/N builds, and stores merged from them: every input point once, the store
 // invariants, the upper tree's sampling, and tile sets that cannot be merged.
 
+#include "cloud/store/Selector.h"
 #include "cloud/store/Store.h"
 #include "cloud/store/StoreBuilder.h"
 #include "cloud/store/StoreMerge.h"
+#include "cloud/store/Streamer.h"
 #include "cloud/store/Tiling.h"
 #include "tests/cloud/test_StoreSupport.h"
 #include "tests/support/TestData.h"
@@ -333,6 +335,62 @@ TEST(StoreMerge, DamagedMergedStoresAreDetectedLikeOthers) {
     auto t = Store::open(dir / "m.pcvr");
     ASSERT_FALSE(t.ok());
     EXPECT_NE(t.error().message().find("node table checksum mismatch"), std::string::npos);
+}
+
+// A merged store selects and streams like any other (the render tests draw one too:
+// StoreCloudsTest/Merged).
+TEST(StoreMerge, MergedStoresSelectAndStream) {
+    const auto dir = test::scratchDir("StoreMerge.Select");
+    const PointChunk input = idCloud(40'000, {5e5, 5.7e6, 100}, {200, 200, 10}, 11);
+    BuildOptions options;
+    options.nodePoints = 512;
+    const auto tiles = buildTiles({input}, std::nullopt, dir, 4, options);
+    ASSERT_TRUE(mergeStores(tiles, dir / "m.pcvr").ok());
+    auto store = Store::open(dir / "m.pcvr");
+    ASSERT_TRUE(store.ok()) << store.error().message();
+    const auto nodes = (*store)->nodes();
+
+    // From high above, looking down with a budget above the store: every node, parents first.
+    View view;
+    view.eyeInWorld.position = {5e5 + 100, 5.7e6 + 100, 2000};
+    view.eyeInWorld.orientation =
+        glm::quatLookAtRH(glm::dvec3(0, 0, -1), glm::dvec3(0.0, 1.0, 0.0));
+    view.width = view.height = 4000;
+    SelectorSettings settings;
+    settings.pointBudget = 1'000'000;
+    settings.pointsPerPixel = 1e9;  // refine everywhere
+    Selector selector(settings);
+    const std::span<const StoreNode> clouds[1] = {nodes};
+    Selection s;
+    selector.select(clouds, std::span(&view, 1), s);
+    EXPECT_EQ(s.nodes.size(), nodes.size());
+    EXPECT_EQ(s.points, 40'000u);
+    std::vector<char> seen(nodes.size(), 0);
+    for (const SelectedNode& n : s.nodes) {
+        if (n.node != 0) EXPECT_TRUE(seen[nodes[n.node].parent]) << "node " << n.node;
+        seen[n.node] = 1;
+    }
+    // A budget of a few nodes takes the upper tree first.
+    settings.pointBudget = 2000;
+    Selector small(settings);
+    small.select(clouds, std::span(&view, 1), s);
+    ASSERT_FALSE(s.nodes.empty());
+    EXPECT_EQ(s.nodes[0].node, 0u);
+    EXPECT_LE(s.points, 2000u);
+
+    StreamerSettings stream;
+    stream.synchronous = true;
+    stream.cacheBytes = std::uint64_t{256} << 20;
+    Streamer streamer({store->get()}, stream);
+    std::vector<NodeKey> all;
+    for (std::uint32_t i = 0; i < nodes.size(); ++i) all.push_back({0, i});
+    streamer.request(all);
+    for (const NodeKey& k : all) {
+        auto p = streamer.find(k);
+        ASSERT_TRUE(p) << "node " << k.node;
+        EXPECT_EQ(p->size(), nodes[k.node].points);
+    }
+    EXPECT_TRUE(streamer.takeErrors().empty());
 }
 
 }  // namespace

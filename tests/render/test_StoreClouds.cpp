@@ -3,6 +3,7 @@
 #include "render/StoreClouds.h"
 
 #include "cloud/store/StoreBuilder.h"
+#include "cloud/store/StoreMerge.h"
 #include "tests/render/GlTest.h"
 #include "tests/support/TestData.h"
 
@@ -20,7 +21,7 @@ namespace {
 
 /** autzen_trim.las (110,000 points) built into a store of 4096-point nodes (27 nodes), once per
  *  test binary. */
-const std::filesystem::path& autzenStore() {
+const std::filesystem::path& oneBuildAutzenStore() {
     static const std::filesystem::path store = [] {
         const auto path = pcvr::test::scratchDir("store_clouds") / "autzen.pcvr";
         const std::filesystem::path inputs[1] = {pcvr::test::sharedData("las/autzen_trim.las")};
@@ -29,6 +30,28 @@ const std::filesystem::path& autzenStore() {
         auto built = cloud::buildStore(inputs, path, options);
         EXPECT_TRUE(built.ok()) << built.error().message();
         return path;
+    }();
+    return store;
+}
+
+/** The same scan as four `build --subset I/4` tiles merged (docs/store.md): every test here runs
+ *  on both, since a merged store must select, stream and draw like any other. */
+const std::filesystem::path& mergedAutzenStore() {
+    static const std::filesystem::path store = [] {
+        const auto dir = pcvr::test::scratchDir("store_clouds_merged");
+        const std::filesystem::path inputs[1] = {pcvr::test::sharedData("las/autzen_trim.las")};
+        std::vector<std::filesystem::path> tiles;
+        for (std::uint32_t i = 0; i < 4; ++i) {
+            cloud::BuildOptions options;
+            options.nodePoints = 4096;
+            options.subset = cloud::Subset{i, 4};
+            tiles.push_back(dir / ("tile" + std::to_string(i) + ".pcvr"));
+            auto built = cloud::buildStore(inputs, tiles.back(), options);
+            EXPECT_TRUE(built.ok()) << built.error().message();
+        }
+        auto merged = cloud::mergeStores(tiles, dir / "autzen.pcvr");
+        EXPECT_TRUE(merged.ok()) << merged.error().message();
+        return dir / "autzen.pcvr";
     }();
     return store;
 }
@@ -58,17 +81,24 @@ StoreCloudsSettings syncSettings(std::uint64_t budget) {
     return s;
 }
 
-class StoreCloudsTest : public GlTest {
+class StoreCloudsTest : public GlTest, public ::testing::WithParamInterface<bool> {
   protected:
+    /** The store of this run: one build, or merged from tiles. */
+    const std::filesystem::path& autzenStore() const {
+        return GetParam() ? mergedAutzenStore() : oneBuildAutzenStore();
+    }
+    std::unique_ptr<StoreClouds> create(const StoreCloudsSettings& settings) {
+        return create(settings, autzenStore());
+    }
     std::unique_ptr<StoreClouds> create(const StoreCloudsSettings& settings,
-                                        const std::filesystem::path& file = autzenStore()) {
+                                        const std::filesystem::path& file) {
         auto created = StoreClouds::create(openStores(file), settings);
         EXPECT_TRUE(created.ok()) << created.error().message();
         return created ? std::move(created).value() : nullptr;
     }
 };
 
-TEST_F(StoreCloudsTest, SelectionBecomesAFrontToBackDrawListOfResidentNodes) {
+TEST_P(StoreCloudsTest, SelectionBecomesAFrontToBackDrawListOfResidentNodes) {
     auto clouds = create(syncSettings(60'000));
     ASSERT_TRUE(clouds);
     const View view = overhead();
@@ -128,7 +158,7 @@ TEST_F(StoreCloudsTest, SelectionBecomesAFrontToBackDrawListOfResidentNodes) {
     expectNoGlErrors();
 }
 
-TEST_F(StoreCloudsTest, EmptySelectionDrawsNothing) {
+TEST_P(StoreCloudsTest, EmptySelectionDrawsNothing) {
     auto clouds = create(syncSettings(60'000));
     ASSERT_TRUE(clouds);
     auto renderer = StereoRenderer::create(RenderSettings{});
@@ -147,7 +177,7 @@ TEST_F(StoreCloudsTest, EmptySelectionDrawsNothing) {
     EXPECT_TRUE(clouds->drawList().empty());
 }
 
-TEST_F(StoreCloudsTest, PoolEvictsOnlyNodesTheFrameDoesNotDraw) {
+TEST_P(StoreCloudsTest, PoolEvictsOnlyNodesTheFrameDoesNotDraw) {
     // Two views that see different halves of the scan, alternately, with a pool that holds one
     // frame's nodes and a few more: each frame evicts the other's nodes, never its own.
     StoreCloudsSettings settings = syncSettings(30'000);
@@ -175,7 +205,7 @@ TEST_F(StoreCloudsTest, PoolEvictsOnlyNodesTheFrameDoesNotDraw) {
     }
 }
 
-TEST_F(StoreCloudsTest, UploadsNeverEvictANodeTheFrameDraws) {
+TEST_P(StoreCloudsTest, UploadsNeverEvictANodeTheFrameDraws) {
     // Frame 1 sees the west half, frame 2 both halves (a superset: no budget limit). The pool
     // holds frame 1's nodes and one more, so frame 2's new nodes can only take the free chunk:
     // evicting one of frame 1's nodes, all of which frame 2 draws too, would be wrong.
@@ -210,7 +240,7 @@ TEST_F(StoreCloudsTest, UploadsNeverEvictANodeTheFrameDraws) {
     for (const auto& origin : frameOne) EXPECT_TRUE(frameTwo.count(origin));
 }
 
-TEST_F(StoreCloudsTest, PoolSmallerThanAFrameKeepsTheMostImportantNodes) {
+TEST_P(StoreCloudsTest, PoolSmallerThanAFrameKeepsTheMostImportantNodes) {
     StoreCloudsSettings settings = syncSettings(60'000);
     settings.poolChunks = 4;
     auto clouds = create(settings);
@@ -231,7 +261,7 @@ TEST_F(StoreCloudsTest, PoolSmallerThanAFrameKeepsTheMostImportantNodes) {
     }
 }
 
-TEST_F(StoreCloudsTest, DamagedNodeIsReportedOnceAndLeftOut) {
+TEST_P(StoreCloudsTest, DamagedNodeIsReportedOnceAndLeftOut) {
     const auto file = pcvr::test::scratchDir("store_clouds_damaged") / "autzen.pcvr";
     std::filesystem::copy_file(autzenStore(), file,
                                std::filesystem::copy_options::overwrite_existing);
@@ -266,7 +296,7 @@ TEST_F(StoreCloudsTest, DamagedNodeIsReportedOnceAndLeftOut) {
     EXPECT_EQ(clouds->streamer().stats().failures, 1u);
 }
 
-TEST_F(StoreCloudsTest, LiveStreamingUploadsAFewNodesPerFrameUntilAllAreDrawn) {
+TEST_P(StoreCloudsTest, LiveStreamingUploadsAFewNodesPerFrameUntilAllAreDrawn) {
     StoreCloudsSettings settings = syncSettings(60'000);
     settings.synchronous = false;
     settings.uploadsPerFrame = 2;
@@ -287,7 +317,7 @@ TEST_F(StoreCloudsTest, LiveStreamingUploadsAFewNodesPerFrameUntilAllAreDrawn) {
     EXPECT_GE(frames, static_cast<int>(drawn / 2) - 1);
 }
 
-TEST_F(StoreCloudsTest, NodeOrderChangesTheDrawOrderNotTheImage) {
+TEST_P(StoreCloudsTest, NodeOrderChangesTheDrawOrderNotTheImage) {
     StoreCloudsSettings settings = syncSettings(60'000);
     auto frontToBack = create(settings);
     settings.order = NodeOrder::Unordered;
@@ -327,7 +357,7 @@ std::uint32_t deepestSelected(std::span<const cloud::StoreNode> table, const clo
     return best;
 }
 
-TEST_F(StoreCloudsTest, AdaptiveSpacingComesFromTheDeepestDrawnDescendant) {
+TEST_P(StoreCloudsTest, AdaptiveSpacingComesFromTheDeepestDrawnDescendant) {
     StoreCloudsSettings settings = syncSettings(40'000);
     settings.adaptiveSpacing = true;
     settings.order = NodeOrder::Unordered;  // draw list index = selection index
@@ -391,7 +421,7 @@ std::size_t overlappedPixels(const View& view, const cloud::Store& store, const 
         std::count_if(count.begin(), count.end(), [](int c) { return c > 1; }));
 }
 
-TEST_F(StoreCloudsTest, AdaptiveSizesLeaveFewerHolesThanOnePixelAndOverlapLessThanFive) {
+TEST_P(StoreCloudsTest, AdaptiveSizesLeaveFewerHolesThanOnePixelAndOverlapLessThanFive) {
     // 80 ft above the ground (a foot is 0.75 px there, points about 2.5 ft apart), every pixel
     // over the scan; the whole scan fits the budget.
     const View view = makeView(160, 120, Pose{{636590.0, 849216.0, 540.0}, {1, 0, 0, 0}});
@@ -437,7 +467,7 @@ TEST_F(StoreCloudsTest, AdaptiveSizesLeaveFewerHolesThanOnePixelAndOverlapLessTh
     EXPECT_LT(c.overlapped, b.overlapped);
 }
 
-TEST_F(StoreCloudsTest, SetBudgetChangesTheNextSelectionWithinItsCeiling) {
+TEST_P(StoreCloudsTest, SetBudgetChangesTheNextSelectionWithinItsCeiling) {
     StoreCloudsSettings settings = syncSettings(10'000);
     settings.maxBudgetPoints = 50'000;
     auto clouds = create(settings);
@@ -454,6 +484,11 @@ TEST_F(StoreCloudsTest, SetBudgetChangesTheNextSelectionWithinItsCeiling) {
     clouds->setBudget(0);
     EXPECT_EQ(clouds->budget(), 1u);
 }
+
+INSTANTIATE_TEST_SUITE_P(OneBuildAndMerged, StoreCloudsTest, ::testing::Bool(),
+                         [](const ::testing::TestParamInfo<bool>& info) {
+                             return info.param ? "Merged" : "OneBuild";
+                         });
 
 }  // namespace
 }  // namespace pcvr::render::test
