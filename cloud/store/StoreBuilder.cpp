@@ -20,6 +20,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -222,6 +223,77 @@ Status forEachBlock(const TempFile& file, std::span<BuildPoint> buffer, Fn&& fn)
     std::filesystem::remove(file.path, ec);
     return status;
 }
+
+/** Reads a reader's next chunk on another thread while the caller works on the one before, so
+ *  that parsing (LAS decoding, LAZ and E57 decompression) and the builder's conversion share the
+ *  cores. Chunks come in the reader's order. */
+class ReadAhead {
+  public:
+    explicit ReadAhead(PointReader& reader) : mReader(reader), mThread([this] { loop(); }) {}
+    ~ReadAhead() {
+        {
+            std::lock_guard lock(mMutex);
+            mStop = true;
+        }
+        mChanged.notify_all();
+        mThread.join();
+    }
+    ReadAhead(const ReadAhead&) = delete;
+    ReadAhead& operator=(const ReadAhead&) = delete;
+
+    /** The next chunk (size 0 at the end) or the reader's error; the chunk stays valid until
+     *  the next call. */
+    Result<const PointChunk*> next() {
+        std::unique_lock lock(mMutex);
+        if (mTaken >= 0) {
+            mSlots[mTaken].filled = false;  // the caller is done with it: the reader may refill
+            mTaken = -1;
+            mChanged.notify_all();
+        }
+        Slot& slot = mSlots[mNext];
+        mChanged.wait(lock, [&] { return slot.filled; });
+        if (!slot.status.ok()) return slot.status.error();
+        mTaken = mNext;
+        mNext ^= 1;
+        return &slot.chunk;
+    }
+
+  private:
+    struct Slot {
+        PointChunk chunk;
+        Status status = Ok{};
+        bool filled = false;
+    };
+    void loop() {
+        for (int at = 0;; at ^= 1) {
+            Slot& slot = mSlots[at];
+            {
+                std::unique_lock lock(mMutex);
+                mChanged.wait(lock, [&] { return mStop || !slot.filled; });
+                if (mStop) return;
+            }
+            auto got = mReader.read(slot.chunk, kDefaultChunkPoints);
+            std::unique_lock lock(mMutex);
+            slot.status = got ? Status(Ok{}) : Status(got.error());
+            if (!got) slot.chunk.position.clear();
+            slot.filled = true;
+            mChanged.notify_all();
+            // After the end or an error there is nothing more to read.
+            if (!got || *got == 0) {
+                mChanged.wait(lock, [&] { return mStop; });
+                return;
+            }
+        }
+    }
+
+    PointReader& mReader;
+    Slot mSlots[2];
+    int mNext = 0, mTaken = -1;
+    bool mStop = false;
+    std::mutex mMutex;
+    std::condition_variable mChanged;
+    std::thread mThread;
+};
 
 /** How long each phase of a build took, for the log (wall-clock time only reported). */
 class PhaseTimes {
@@ -492,7 +564,6 @@ const std::vector<std::uint32_t>* Builder::tilePoints(const PointChunk& chunk) {
 }
 
 Status Builder::readInputs(std::uint64_t expectedPoints) {
-    PointChunk chunk;
     // The inputs' declared points (all of them: a tile's share is not known before reading).
     if (!mTiling) mBuffer.populateAhead(static_cast<std::size_t>(expectedPoints));
     for (std::size_t input = 0; input < mInputCount; ++input) {
@@ -503,10 +574,12 @@ Status Builder::readInputs(std::uint64_t expectedPoints) {
         mAttributes &= h.attributes;
         mCrs = mCrs || h.crs;
         int detected = 0;
+        ReadAhead ahead(*reader);
         for (;;) {
-            auto got = reader->read(chunk, kDefaultChunkPoints);
-            if (!got) return got.error();
-            const std::size_t n = *got;
+            auto next = ahead.next();
+            if (!next) return next.error();
+            const PointChunk& chunk = **next;
+            const std::size_t n = chunk.size();
             if (n == 0) break;
             // Colour depth and bad coordinates from every point, so that all tiles of a subset
             // build agree on the one and fail on the other.
@@ -571,17 +644,18 @@ Status Builder::checkExtent() const {
 }
 
 Status Builder::streamInputs(bool computeKeys, const BlockFn& fn) {
-    PointChunk chunk;
     std::vector<BuildPoint> block(kDefaultChunkPoints);
     std::uint64_t seq = 0, kept = 0;
     for (std::size_t input = 0; input < mInputCount; ++input) {
         auto opened = (*mOpen)(input);
         if (!opened) return opened.error();
         std::unique_ptr<PointReader> reader = std::move(*opened);
+        ReadAhead ahead(*reader);
         for (;;) {
-            auto got = reader->read(chunk, kDefaultChunkPoints);
-            if (!got) return got.error();
-            const std::size_t n = *got;
+            auto next = ahead.next();
+            if (!next) return next.error();
+            const PointChunk& chunk = **next;
+            const std::size_t n = chunk.size();
             if (n == 0) break;
             if (seq + n > mInputPoints) break;
             const std::vector<std::uint32_t>* keep = tilePoints(chunk);

@@ -367,7 +367,9 @@ TEST(StoreMerge, MergedStoresSelectAndStream) {
     EXPECT_EQ(s.points, 40'000u);
     std::vector<char> seen(nodes.size(), 0);
     for (const SelectedNode& n : s.nodes) {
-        if (n.node != 0) EXPECT_TRUE(seen[nodes[n.node].parent]) << "node " << n.node;
+        if (n.node != 0) {
+            EXPECT_TRUE(seen[nodes[n.node].parent]) << "node " << n.node;
+        }
         seen[n.node] = 1;
     }
     // A budget of a few nodes takes the upper tree first.

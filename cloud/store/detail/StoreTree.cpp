@@ -4,6 +4,7 @@
 #include "cloud/store/detail/StoreBuild.h"
 #include "cloud/store/detail/StoreFormat.h"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -237,6 +238,10 @@ void NodeSink::emit(std::uint32_t index, std::span<const BuildPoint> pts,
         }
         done += static_cast<std::size_t>(w);
     }
+    // Start writing the payload back now: the one fsync at the end then has little left to
+    // wait for, and the disk works while the tree is built. (Only a hint: errors surface there.)
+    ::sync_file_range(mFd, static_cast<off_t>(node.offset), static_cast<off_t>(buffer.size()),
+                      SYNC_FILE_RANGE_WRITE);
     const std::uint64_t total = mEmitted.fetch_add(pts.size()) + pts.size();
     if (onEmitted) onEmitted(total);
 }
