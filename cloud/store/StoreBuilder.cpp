@@ -374,6 +374,16 @@ class Builder {
     Result<std::uint64_t> load(const std::vector<TempFile>& files);
     std::filesystem::path tempName();
     void setTileFields(StoreHeader& h) const;
+    /** fn(begin, end) over [0, n) split into a part per thread (one part below 1 M points). */
+    template <typename Fn>
+    void forEachPart(std::size_t n, Fn&& fn) const {
+        const unsigned parts = n >= (std::size_t{1} << 20) ? mThreads : 1u;
+        std::vector<std::thread> workers;
+        for (unsigned t = 1; t < parts; ++t)
+            workers.emplace_back([&, t] { fn(n * t / parts, n * (t + 1) / parts); });
+        fn(0, n / parts);
+        for (std::thread& w : workers) w.join();
+    }
     Result<BuildStats> writeEmptyTile();
 
     const BuildOptions& mOptions;
@@ -913,7 +923,9 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
             return Ok{};
         }));
     } else {
-        for (std::size_t i = 0; i < mBuffered; ++i) mGrid->add(mBuffer[i].pos, hashOf(mBuffer[i]));
+        forEachPart(mBuffered, [&](std::size_t b, std::size_t e) {
+            for (std::size_t i = b; i < e; ++i) mGrid->add(mBuffer[i].pos, hashOf(mBuffer[i]));
+        });
     }
 
     times.add("priority grid", started);
@@ -941,17 +953,10 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
         const std::span<BuildPoint> all(mBuffer.get(), mBuffered);
         KeyHistogram keys(kKeyBuckets, 0);
         // Levels are independent per point: split the pass over the threads.
-        const unsigned parts = all.size() >= (1u << 20) ? mThreads : 1u;
-        std::vector<std::thread> workers;
-        for (unsigned t = 1; t < parts; ++t)
-            workers.emplace_back([&, t] {
-                const std::size_t b = all.size() * t / parts, e = all.size() * (t + 1) / parts;
-                for (std::size_t i = b; i < e; ++i)
-                    setLevel(all[i], mGrid->level(all[i].pos, hashOf(all[i])));
-            });
-        for (std::size_t i = 0, e = all.size() / parts; i < e; ++i)
-            setLevel(all[i], mGrid->level(all[i].pos, hashOf(all[i])));
-        for (std::thread& w : workers) w.join();
+        forEachPart(all.size(), [&](std::size_t b, std::size_t e) {
+            for (std::size_t i = b; i < e; ++i)
+                setLevel(all[i], mGrid->level(all[i].pos, hashOf(all[i])));
+        });
         for (const BuildPoint& p : all) ++keys[keyBucket(p)];
         buildInMemory(all, mBounds, keys, 0, mShape, *mSink, mThreads);
         PCVR_TRY(mSink->status());

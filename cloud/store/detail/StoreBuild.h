@@ -80,7 +80,7 @@ class PriorityGrid {
   public:
     /** Uses as many levels as fit in maxCells 4-byte cells (at least level 0). */
     PriorityGrid(const Box3d& bounds, std::size_t maxCells);
-    /** Records a point; not thread-safe. */
+    /** Records a point; thread-safe (level() is not, until every add() is done). */
     void add(const double* pos, std::uint64_t hash);
     /** The point's level: 0..levels()-1, or levels() when it is no cell's minimum. Thread-safe
      *  once every add() is done. */

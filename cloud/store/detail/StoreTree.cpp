@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cassert>
 #include <cerrno>
 #include <cmath>
@@ -108,8 +109,14 @@ void PriorityGrid::add(const double* pos, std::uint64_t hash) {
         const std::uint32_t* d = mDims[l];
         const std::size_t i = mOffset[l] + (c[0] >> s) +
                               std::size_t{d[0]} * ((c[1] >> s) + std::size_t{d[1]} * (c[2] >> s));
-        if (h >= mMinHash[i]) break;
-        mMinHash[i] = h;
+        // A lock-free minimum: threads may add at once. Stopping where another thread holds a
+        // smaller hash is right even before it has written the coarser levels: it will, and
+        // this point is then no minimum there either.
+        std::atomic_ref<std::uint32_t> cell(mMinHash[i]);
+        std::uint32_t seen = cell.load(std::memory_order_relaxed);
+        while (h < seen && !cell.compare_exchange_weak(seen, h, std::memory_order_relaxed)) {
+        }
+        if (h >= seen) break;
     }
 }
 
