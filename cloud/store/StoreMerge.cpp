@@ -369,8 +369,11 @@ Status Merger::copyTileNodes() {
             if (crc32c(mBuffer.data(), mBuffer.size()) != from.checksum)
                 return badInputAt(tile.path.string(), from.offset,
                                   "node " + std::to_string(j) + ": checksum mismatch");
-            PCVR_TRY(
-                mOut->writeAt(mBuffer.data(), mBuffer.size(), mNodes[mTileIndex[t][j]].offset));
+            const std::uint64_t to = mNodes[mTileIndex[t][j]].offset;
+            PCVR_TRY(mOut->writeAt(mBuffer.data(), mBuffer.size(), to));
+            // Written back now, so that the one fsync at the end has little left to wait for.
+            ::sync_file_range(mOut->fd(), static_cast<off_t>(to),
+                              static_cast<off_t>(mBuffer.size()), SYNC_FILE_RANGE_WRITE);
         }
     }
     return Ok{};
