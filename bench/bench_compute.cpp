@@ -7,6 +7,7 @@
 //
 //   bench_compute [--sizes 1080x1200] [--frames 4] [--budgets 300000,3000000]
 //                 [--scenes street_close,street_above,indoor_close] [--cpu-points 3000000]
+//   bench_compute --ceiling POINTS [--orders random,morton] [--sizes 1080x1200] [--frames 3]
 //
 // Sizes are per eye; a size's height follows the Vive's aspect (hmd.resolution_scale =
 // WIDTH / 1080). Frame 0 is a warm-up (shader compilation, uploads) and is not counted. Points
@@ -22,7 +23,11 @@
 #include "hmd/Trace.h"
 #include "render/GlContext.h"
 #include "render/RenderPass.h"
+#include "render/StereoRenderer.h"
+#include "render/gl/Gl.h"
 #include "scenes/Embedded.h"
+
+#include <glm/gtc/type_ptr.hpp>
 
 #include <algorithm>
 #include <array>
@@ -122,6 +127,242 @@ double cpuScatter(std::size_t n, int width, int height) {
     return best;
 }
 
+/** n points in view's frustum between 2 and 20 m (as the compute tests' scatteredCloud). With
+ *  morton, sorted along a 3D Morton curve (what a store's nodes come close to). */
+cloud::PointChunk ceilingCloud(const View& view, std::size_t n, bool morton) {
+    std::uint32_t state = 12345;
+    const auto next = [&state] {
+        state = state * 1664525u + 1013904223u;
+        return (state >> 8) / double(1u << 24);
+    };
+    std::vector<glm::dvec3> pos(n);
+    std::vector<glm::u16vec3> rgb(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        const double d = 2.0 + 18.0 * next();
+        const double tx = (2.0 * next() - 1.0) * view.fov.right;
+        const double ty = (2.0 * next() - 1.0) * view.fov.up;
+        pos[i] = {tx * d, ty * d, -d};
+        rgb[i] = {static_cast<std::uint16_t>(next() * 255),
+                  static_cast<std::uint16_t>(next() * 255),
+                  static_cast<std::uint16_t>(next() * 255)};
+    }
+    std::vector<std::size_t> order(n);
+    for (std::size_t i = 0; i < n; ++i) order[i] = i;
+    if (morton) {
+        const auto spread = [](std::uint64_t v) {
+            v &= 0x1FFFFF;
+            v = (v | v << 32) & 0x1F00000000FFFFull;
+            v = (v | v << 16) & 0x1F0000FF0000FFull;
+            v = (v | v << 8) & 0x100F00F00F00F00Full;
+            v = (v | v << 4) & 0x10C30C30C30C30C3ull;
+            v = (v | v << 2) & 0x1249249249249249ull;
+            return v;
+        };
+        std::vector<std::uint64_t> code(n);
+        for (std::size_t i = 0; i < n; ++i) {
+            const glm::dvec3 u = (pos[i] + glm::dvec3(20, 20, 20)) / 40.0 * double(1 << 21);
+            code[i] = spread(std::uint64_t(u.x)) | spread(std::uint64_t(u.y)) << 1 |
+                      spread(std::uint64_t(u.z)) << 2;
+        }
+        std::sort(order.begin(), order.end(),
+                  [&](std::size_t a, std::size_t b) { return code[a] < code[b]; });
+    }
+    cloud::PointChunk chunk;
+    chunk.reset(cloud::kRgb);
+    for (const std::size_t i : order) {
+        chunk.position.push_back(pos[i]);
+        chunk.rgb.push_back(rgb[i]);
+    }
+    return chunk;
+}
+
+double seconds(const std::function<void()>& f, int reps) {
+    double best = 1e30;
+    for (int r = 0; r < reps; ++r) {
+        glFinish();
+        const auto start = std::chrono::steady_clock::now();
+        f();
+        glFinish();
+        best = std::min(
+            best, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    }
+    return best;
+}
+
+/** --ceiling: on the same n points in one (or two) 1080x1200 views, the whole GL_POINTS and
+ *  compute paths through StereoRenderer against the simplest scatters (shaders/bench_scatter.comp):
+ *  what bounds the compute path on this device, and what each bandwidth idea buys alone. */
+int ceiling(std::size_t n, int width, int reps, const std::vector<bool>& orders) {
+    const int height = width * 1200 / 1080;
+    std::printf(
+        "| order | what | views | ms | M point-views/s | bytes read per point |\n"
+        "|---|---|---|---|---|---|\n");
+    for (const bool morton : orders) {
+        const char* order = morton ? "morton" : "random";
+        View left;
+        left.width = width;
+        left.height = height;
+        View right = left;
+        right.eyeInWorld.position.x = 0.064;
+        const std::array<View, 2> views = {left, right};
+        const cloud::PointChunk cloud = ceilingCloud(left, n, morton);
+        const auto row = [&](const std::string& what, int v, double s, double bytes) {
+            std::printf("| %s | %s | %d | %.1f | %.1f | %.0f |\n", order, what.c_str(), v, 1e3 * s,
+                        v * n / s / 1e6, bytes);
+            std::fflush(stdout);
+        };
+        for (const render::RenderMethod method :
+             {render::RenderMethod::Points, render::RenderMethod::Compute}) {
+            render::RenderSettings settings;
+            settings.method = method;
+            settings.pointSize.px = 1.0f;
+            auto r = render::StereoRenderer::create(settings);
+            if (!r) {
+                std::cerr << r.error().message() << "\n";
+                return 1;
+            }
+            auto empty = render::StereoRenderer::create(settings);
+            cloud::PointChunk one;
+            one.reset(cloud::kRgb);
+            one.position.push_back(cloud.position[0]);
+            one.rgb.push_back(cloud.rgb[0]);
+            (*empty)->addCloud(one, 8);
+            (*r)->addCloud(cloud, 8);
+            const std::string name = method == render::RenderMethod::Points
+                                         ? "StereoRenderer GL_POINTS"
+                                         : "StereoRenderer compute basic";
+            for (const int v : {1, 2}) {
+                const std::span<const View> span(views.data(), static_cast<std::size_t>(v));
+                (*r)->render(span);
+                (*empty)->render(span);
+                const double fixed = seconds([&] { (*empty)->render(span); }, reps);
+                const double s = seconds([&] { (*r)->render(span); }, reps);
+                std::printf("| %s | %s, one point (fixed cost) | %d | %.1f | | |\n", order,
+                            name.c_str(), v, 1e3 * fixed);
+                row(name, v, s, 16);
+            }
+        }
+
+        // The same points for the raw scatters: 16-byte points and 4-byte 10-10-10 words in
+        // batches of the workgroup's size, each with its box.
+        const glm::dvec3 origin(0.0);
+        struct Packed {
+            float offset[3];
+            std::uint8_t rgba[4];
+        };
+        std::vector<Packed> packed(n);
+        for (std::size_t i = 0; i < n; ++i) {
+            const glm::vec3 p(cloud.position[i] - origin);
+            packed[i] = {{p.x, p.y, p.z}, {0, 0, 0, 255}};
+        }
+        const gl::Buffer points16 = gl::Buffer::create(n * 16, packed.data());
+        const glm::mat4 mvp[2] = {render::cameraRelativeMvp(left, origin),
+                                  render::cameraRelativeMvp(right, origin)};
+        View behind = left;
+        behind.eyeInWorld.orientation = glm::angleAxis(glm::pi<double>(), glm::dvec3(0, 1, 0));
+        const glm::mat4 away[2] = {render::cameraRelativeMvp(behind, origin),
+                                   render::cameraRelativeMvp(right, origin)};
+        gl::Buffer depth = gl::Buffer::create(2ull * width * height * 4, nullptr);
+        gl::Buffer sink = gl::Buffer::create(n * 4, nullptr);
+        for (const int wg : {64, 128, 256}) {
+            const std::size_t batches = (n + wg - 1) / wg;
+            std::vector<glm::vec4> boxes(2 * batches);
+            std::vector<std::uint32_t> words(n);
+            for (std::size_t b = 0; b < batches; ++b) {
+                glm::vec3 lo(1e30f), hi(-1e30f);
+                const std::size_t end = std::min(n, (b + 1) * wg);
+                for (std::size_t i = b * wg; i < end; ++i) {
+                    const glm::vec3 p(packed[i].offset[0], packed[i].offset[1],
+                                      packed[i].offset[2]);
+                    lo = glm::min(lo, p);
+                    hi = glm::max(hi, p);
+                }
+                const glm::vec3 step = glm::max(hi - lo, glm::vec3(1e-6f)) / 1023.0f;
+                boxes[2 * b] = glm::vec4(lo, -1.0f);
+                boxes[2 * b + 1] = glm::vec4(step, 0.0f);
+                for (std::size_t i = b * wg; i < end; ++i) {
+                    const glm::vec3 p(packed[i].offset[0], packed[i].offset[1],
+                                      packed[i].offset[2]);
+                    const glm::uvec3 q = glm::min(glm::uvec3(glm::round((p - lo) / step)), 1023u);
+                    words[i] = q.x | q.y << 10 | q.z << 20;
+                }
+            }
+            const gl::Buffer points4 = gl::Buffer::create(n * 4, words.data());
+            const gl::Buffer boxBuffer = gl::Buffer::create(boxes.size() * 16, boxes.data());
+            struct Variant {
+                const char* name;
+                int layout, write, cull, views;
+                bool away = false;  ///< view 0 turned away from every point
+                int ppi = 1;        ///< points per invocation
+            };
+            std::vector<Variant> variants;
+            if (wg == 128) {
+                variants = {
+                    {"16 B, no write", 0, 0, 0, 1},
+                    {"16 B, plain store", 0, 1, 0, 1},
+                    {"16 B, atomicMax", 0, 2, 0, 1},
+                    {"16 B, read + atomicMax", 0, 3, 0, 1},
+                    {"16 B, read + atomicMax", 0, 3, 0, 2},
+                    {"4 B, no write", 1, 0, 0, 1},
+                    {"4 B, read + atomicMax", 1, 3, 0, 1},
+                    {"4 B, read + atomicMax", 1, 3, 0, 2},
+                    {"4 B, read + atomicMax, batch cull", 1, 3, 1, 2},
+                    {"4 B, read + atomicMax, turned away", 1, 3, 0, 1, true},
+                    {"4 B, read + atomicMax, batch cull, turned away", 1, 3, 1, 1, true},
+                    {"16 B, read + atomicMax, batch flag set", 0, 3, 2, 1, true},
+                    {"16 B, read + atomicMax, 8 points per invocation", 0, 3, 0, 1, false, 8}};
+            } else {
+                variants = {{"16 B, read + atomicMax", 0, 3, 0, 1},
+                            {"4 B, read + atomicMax", 1, 3, 0, 1}};
+            }
+            for (const Variant& v : variants) {
+                auto program =
+                    gl::Program::fromEmbedded({{GL_COMPUTE_SHADER, "bench_scatter.comp"}},
+                                              {{"WG", std::to_string(wg)},
+                                               {"VIEWS", std::to_string(v.views)},
+                                               {"LAYOUT", std::to_string(v.layout)},
+                                               {"WRITE", std::to_string(v.write)},
+                                               {"CULL", std::to_string(v.cull)},
+                                               {"PPI", std::to_string(v.ppi)}});
+                if (!program) {
+                    std::cerr << program.error().message() << "\n";
+                    return 1;
+                }
+                program->use();
+                const GLuint id = program->id();
+                glProgramUniform1ui(id, 0, static_cast<GLuint>(n));
+                glProgramUniform2ui(id, 1, width, height);
+                glProgramUniformMatrix4fv(id, 2, 2, GL_FALSE,
+                                          glm::value_ptr(v.away ? away[0] : mvp[0]));
+                glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0,
+                                 v.layout == 0 ? points16.id() : points4.id());
+                glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, boxBuffer.id());
+                glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, depth.id());
+                glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 5, sink.id());
+                const auto run = [&] {
+                    const GLuint zero = 0;
+                    glClearNamedBufferData(depth.id(), GL_R32UI, GL_RED_INTEGER, GL_UNSIGNED_INT,
+                                           &zero);
+                    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+                    glDispatchCompute(static_cast<GLuint>((batches + v.ppi - 1) / v.ppi), 1, 1);
+                };
+                run();
+                const double clear = seconds(
+                    [&] {
+                        const GLuint zero = 0;
+                        glClearNamedBufferData(depth.id(), GL_R32UI, GL_RED_INTEGER,
+                                               GL_UNSIGNED_INT, &zero);
+                    },
+                    reps);
+                const double s = std::max(1e-6, seconds(run, reps) - clear);
+                row(std::string(v.name) + ", wg " + std::to_string(wg), v.views, s,
+                    v.layout == 0 ? 16.0 : 4.0 + 32.0 / wg);
+            }
+        }
+    }
+    return 0;
+}
+
 int tables(const std::vector<std::string>& sceneNames, const std::vector<std::string>& sizes,
            const std::vector<std::uint64_t>& budgets, std::int64_t frames, double cpuLimit) {
     std::cout << "| scene | eye size | budget | method | frame ms | points pass GPU ms | "
@@ -191,6 +432,8 @@ int main(int argc, char** argv) {
     std::vector<std::uint64_t> budgets = {300'000, 3'000'000};
     std::int64_t frames = 4;
     std::size_t cpuPoints = 3'000'000;
+    std::size_t ceilingPoints = 0;
+    std::vector<bool> orders = {false, true};
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         const auto next = [&] { return i + 1 < argc ? std::string(argv[++i]) : std::string(); };
@@ -203,6 +446,11 @@ int main(int argc, char** argv) {
         } else if (a == "--budgets") {
             budgets.clear();
             for (const std::string& b : split(next(), ',')) budgets.push_back(std::stoull(b));
+        } else if (a == "--orders") {
+            orders.clear();
+            for (const std::string& o : split(next(), ',')) orders.push_back(o == "morton");
+        } else if (a == "--ceiling") {
+            ceilingPoints = std::stoull(next());
         } else if (a == "--cpu-points") {
             cpuPoints = std::stoull(next());
         } else {
@@ -213,6 +461,7 @@ int main(int argc, char** argv) {
     auto context = bench::benchContext();
     if (!context) return 3;
     const int width = std::stoi(split(sizes[0], 'x')[0]);
+    if (ceilingPoints > 0) return ceiling(ceilingPoints, width, static_cast<int>(frames), orders);
     const double cpuLimit = cpuPoints > 0 ? cpuScatter(cpuPoints, width, width * 1200 / 1080) : 0;
     if (cpuLimit > 0)
         std::printf("plain CPU scatter, %zu points into two %dx%d eyes: %.1f M eye-points/s\n",

@@ -13,8 +13,14 @@
 //                 and a count (high-quality splatting, after Schuetz et al. 2021).
 // The projection is `precise` (no contraction or reassociation), so it is bit-identical in every
 // pass's program.
+// A workgroup's points are one batch. The depth pass marks a batch in Batches when one of its
+// points was not behind a pixel's depth by more than BLEND_EPSILON when it read it (the final
+// depth is never less, so no other point can win or blend); the second pass skips unmarked
+// batches (on llvmpipe a skipped batch costs about a third of a drawn one).
 // A pixel whose depth the init pass set to MASKED (hidden-area mesh) is never written.
-// Defines: PASS, MAX_VIEWS (views per dispatch), POINTS_PER_GROUP, BLEND_EPSILON, and one of FIXED_PX
+// Defines: PASS, VIEWS (views of this dispatch, 1 to MAX_VIEWS: one program per count, since
+// llvmpipe would run a view skipped by a uniform branch under an empty mask, atomics included),
+// MAX_VIEWS, POINTS_PER_GROUP, BLEND_EPSILON, and one of FIXED_PX
 // (square points of that many pixels), ROUND, PARABOLOID or none (squares of any size).
 
 layout(local_size_x = 128) in;
@@ -29,14 +35,18 @@ layout(std430, binding = 3) buffer Depth { uint depth[]; };
 /** Basic: one RGBA8 per pixel (0: no point). High: r, g, b sums and the count per pixel. */
 layout(std430, binding = 4) buffer Color { uint color[]; };
 
+/** One word per batch of the frame's dispatches: 1 when the second pass must draw it. */
+layout(std430, binding = 5) buffer Batches { uint batches[]; };
+
 /** The draw (a cloud or a store node): points [uFirst, uFirst + uCount) of the bound range. */
 layout(location = 0) uniform uint uFirst;
-layout(location = 2) uniform int uViewCount;
 /** Fixed size, smallest and largest size, pixels. */
 layout(location = 3) uniform vec3 uSizePx;
 layout(location = 4) uniform uint uCount;
 /** World size of the draw's points, metres; <= 0: uSizePx.x pixels. */
 layout(location = 5) uniform float uSizeM;
+/** The dispatch's first batch in Batches. */
+layout(location = 6) uniform uint uBatch;
 /** Per view: width, height, first pixel in the buffers. */
 layout(location = 8) uniform uvec3 uView[MAX_VIEWS];
 /** Per view: pixels per unit of view-space tangent, vertically. */
@@ -47,10 +57,18 @@ layout(location = 24) uniform float uNearM[MAX_VIEWS];
  *  llvmpipe a uniform is one scalar load, a storage-buffer read a gather per invocation). */
 layout(location = 32) uniform mat4 uMvp[MAX_VIEWS];
 
+#if PASS == 0
+bool gCandidate = false;  // a point of this invocation may win or blend
+#endif
+
 void cover(uint pixel, float d, uint rgba) {
     const uint bits = floatBitsToUint(d);
 #if PASS == 0
-    if (depth[pixel] < bits) atomicMax(depth[pixel], bits);
+    const uint current = depth[pixel];
+    if (current < bits) atomicMax(depth[pixel], bits);
+    // The same test as the second pass's, against a depth that can only grow.
+    if (current != MASKED && d * (1.0 + BLEND_EPSILON) >= uintBitsToFloat(current))
+        gCandidate = true;
 #elif PASS == 1
     if (depth[pixel] == bits) atomicMax(color[pixel], rgba);
 #else
@@ -118,16 +136,28 @@ void splat(const vec4 position, const uint rgba, const int v) {
 }
 
 void main() {
+#if PASS != 0
+    if (batches[uBatch + gl_WorkGroupID.x] == 0u) return;
+#endif
     // A workgroup takes POINTS_PER_GROUP consecutive points of the draw.
     const uint first = gl_WorkGroupID.x * POINTS_PER_GROUP;
     const uint end = min(first + POINTS_PER_GROUP, uCount);
     for (uint i = first + gl_LocalInvocationID.x; i < end; i += gl_WorkGroupSize.x) {
         const uvec4 p = points[uFirst + i];
         const vec4 position = vec4(uintBitsToFloat(p.xyz), 1.0);
-        // Unrolled over the views (MAX_VIEWS is 4) rather than a loop that indexes uniforms.
+        // Unrolled over the views rather than a loop that indexes uniforms.
         splat(position, p.w, 0);
-        if (uViewCount > 1) splat(position, p.w, 1);
-        if (uViewCount > 2) splat(position, p.w, 2);
-        if (uViewCount > 3) splat(position, p.w, 3);
+#if VIEWS > 1
+        splat(position, p.w, 1);
+#endif
+#if VIEWS > 2
+        splat(position, p.w, 2);
+#endif
+#if VIEWS > 3
+        splat(position, p.w, 3);
+#endif
     }
+#if PASS == 0
+    if (gCandidate) batches[uBatch + gl_WorkGroupID.x] = 1u;
+#endif
 }

@@ -15,13 +15,14 @@ namespace {
 constexpr GLuint kPointsBinding = 0;
 constexpr GLuint kDepthBinding = 3;
 constexpr GLuint kColorBinding = 4;
+constexpr GLuint kBatchesBinding = 5;
 
 // compute_points.comp's uniforms.
 constexpr GLint kFirstLocation = 0;
-constexpr GLint kViewCountLocation = 2;
 constexpr GLint kSizePxLocation = 3;
 constexpr GLint kCountLocation = 4;
 constexpr GLint kSizeMLocation = 5;
+constexpr GLint kBatchLocation = 6;
 constexpr GLint kViewLocation = 8;
 constexpr GLint kPixelsPerTanLocation = 16;
 constexpr GLint kNearLocation = 24;
@@ -44,23 +45,26 @@ float pixelsPerTan(const View& view) {
 }  // namespace
 
 Status ComputePointPass::setup() {
+    const bool high = mSettings.computeQuality == ComputeQuality::High;
     gl::ShaderDefines defines{{"MAX_VIEWS", std::to_string(kMaxViews)},
                               {"POINTS_PER_GROUP", std::to_string(kGroupPoints) + "u"},
-                              {"BLEND_EPSILON", std::to_string(kBlendEpsilon)}};
+                              {"BLEND_EPSILON", high ? std::to_string(kBlendEpsilon) : "0.0"}};
     const PointSize& size = mSettings.pointSize;
     if (mSettings.primitive == Primitive::Square && size.mode == SizeMode::Fixed &&
         size.px == std::floor(size.px) && size.px <= 8.0f)
         defines.push_back({"FIXED_PX", std::to_string(static_cast<int>(size.px))});
     if (mSettings.primitive == Primitive::Round) defines.push_back({"ROUND", "1"});
     if (mSettings.primitive == Primitive::Paraboloid) defines.push_back({"PARABOLOID", "1"});
-    const bool high = mSettings.computeQuality == ComputeQuality::High;
-    for (const int pass : {kDepthPass, high ? kAccumulatePass : kColorPass}) {
-        gl::ShaderDefines passDefines = defines;
-        passDefines.push_back({"PASS", std::to_string(pass)});
-        auto program =
-            gl::Program::fromEmbedded({{GL_COMPUTE_SHADER, "compute_points.comp"}}, passDefines);
-        if (!program) return program.error();
-        (pass == kDepthPass ? mDepthPass : mColorPass) = std::move(program).value();
+    for (int views = 1; views <= kMaxViews; ++views) {
+        for (const int pass : {kDepthPass, high ? kAccumulatePass : kColorPass}) {
+            gl::ShaderDefines passDefines = defines;
+            passDefines.push_back({"PASS", std::to_string(pass)});
+            passDefines.push_back({"VIEWS", std::to_string(views)});
+            auto program = gl::Program::fromEmbedded({{GL_COMPUTE_SHADER, "compute_points.comp"}},
+                                                     passDefines);
+            if (!program) return program.error();
+            (pass == kDepthPass ? mDepthPass : mColorPass)[views - 1] = std::move(program).value();
+        }
     }
     auto init = gl::Program::fromEmbedded({{GL_COMPUTE_SHADER, "compute_init.comp"}});
     if (!init) return init.error();
@@ -89,14 +93,13 @@ Status ComputePointPass::setup() {
     return Ok{};
 }
 
-void ComputePointPass::scatter(const gl::Program& scatterProgram) {
-    scatterProgram.use();
-    const GLuint program = scatterProgram.id();
+void ComputePointPass::plan() {
+    mDispatches.clear();
+    std::uint32_t batch = 0;
     GLuint bound = 0;
     std::uint64_t rangeFirst = 0, rangePoints = 0;
-    for (const DrawCall& call : mCalls) {
-        glProgramUniformMatrix4fv(program, kMvpLocation, kMaxViews, GL_FALSE, call.mvp[0]);
-        glProgramUniform1f(program, kSizeMLocation, call.sizeM);
+    for (std::uint32_t c = 0; c < mCalls.size(); ++c) {
+        const DrawCall& call = mCalls[c];
         // Each draw is cut into dispatches of at most mMaxGroups groups, each in a bound range
         // of the buffer no longer than one storage block may be (clouds above 128 MiB on
         // llvmpipe).
@@ -106,18 +109,45 @@ void ComputePointPass::scatter(const gl::Program& scatterProgram) {
                 bound = call.buffer;
                 rangeFirst = at / mAlignPoints * mAlignPoints;
                 rangePoints = std::min(mMaxRangePoints, call.bufferPoints - rangeFirst);
-                glBindBufferRange(GL_SHADER_STORAGE_BUFFER, kPointsBinding, call.buffer,
-                                  static_cast<GLintptr>(rangeFirst * sizeof(PackedPoint)),
-                                  static_cast<GLsizeiptr>(rangePoints * sizeof(PackedPoint)));
             }
             const std::uint64_t end = std::min({call.first + call.count, rangeFirst + rangePoints,
                                                 at + std::uint64_t{kGroupPoints} * mMaxGroups});
-            const std::uint64_t n = end - at;
-            glProgramUniform1ui(program, kFirstLocation, static_cast<GLuint>(at - rangeFirst));
-            glProgramUniform1ui(program, kCountLocation, static_cast<GLuint>(n));
-            glDispatchCompute(static_cast<GLuint>((n + kGroupPoints - 1) / kGroupPoints), 1, 1);
+            const auto n = static_cast<std::uint32_t>(end - at);
+            const std::uint32_t groups = (n + kGroupPoints - 1) / kGroupPoints;
+            mDispatches.push_back({c, rangeFirst, rangePoints,
+                                   static_cast<std::uint32_t>(at - rangeFirst), n, batch, groups});
+            batch += groups;
             at = end;
         }
+    }
+    mBatchCount = batch;
+}
+
+void ComputePointPass::scatter(const gl::Program& scatterProgram) {
+    scatterProgram.use();
+    const GLuint program = scatterProgram.id();
+    GLuint bound = 0;
+    std::uint64_t boundFirst = 0, boundPoints = 0;
+    std::uint32_t callIndex = ~0u;
+    for (const Dispatch& d : mDispatches) {
+        const DrawCall& call = mCalls[d.call];
+        if (d.call != callIndex) {
+            callIndex = d.call;
+            glProgramUniformMatrix4fv(program, kMvpLocation, kMaxViews, GL_FALSE, call.mvp[0]);
+            glProgramUniform1f(program, kSizeMLocation, call.sizeM);
+        }
+        if (bound != call.buffer || boundFirst != d.rangeFirst || boundPoints != d.rangePoints) {
+            bound = call.buffer;
+            boundFirst = d.rangeFirst;
+            boundPoints = d.rangePoints;
+            glBindBufferRange(GL_SHADER_STORAGE_BUFFER, kPointsBinding, call.buffer,
+                              static_cast<GLintptr>(d.rangeFirst * sizeof(PackedPoint)),
+                              static_cast<GLsizeiptr>(d.rangePoints * sizeof(PackedPoint)));
+        }
+        glProgramUniform1ui(program, kFirstLocation, d.first);
+        glProgramUniform1ui(program, kCountLocation, d.count);
+        glProgramUniform1ui(program, kBatchLocation, d.batch);
+        glDispatchCompute(d.groups, 1, 1);
     }
 }
 
@@ -171,11 +201,11 @@ void ComputePointPass::execute(FrameContext& frame) {
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
 
     const PointSize& size = mSettings.pointSize;
-    const GLuint programs[2] = {mDepthPass.id(), mColorPass.id()};
-    for (const GLuint program : programs)
-        glProgramUniform3f(program, kSizePxLocation, size.px, size.minPx, size.maxPx);
     for (std::size_t group = 0; group < views.size(); group += kMaxViews) {
         const std::size_t count = std::min<std::size_t>(kMaxViews, views.size() - group);
+        const gl::Program& depthPass = mDepthPass[count - 1];
+        const gl::Program& colorPass = mColorPass[count - 1];
+        const GLuint programs[2] = {depthPass.id(), colorPass.id()};
         GLuint viewInfo[kMaxViews * 3] = {};
         float perTan[kMaxViews] = {};
         float nearM[kMaxViews] = {};
@@ -188,7 +218,7 @@ void ComputePointPass::execute(FrameContext& frame) {
             nearM[e] = static_cast<float>(frame.views[v].nearM);
         }
         for (const GLuint program : programs) {
-            glProgramUniform1i(program, kViewCountLocation, static_cast<GLint>(count));
+            glProgramUniform3f(program, kSizePxLocation, size.px, size.minPx, size.maxPx);
             glProgramUniform3uiv(program, kViewLocation, kMaxViews, viewInfo);
             glProgramUniform1fv(program, kPixelsPerTanLocation, kMaxViews, perTan);
             glProgramUniform1fv(program, kNearLocation, kMaxViews, nearM);
@@ -232,11 +262,22 @@ void ComputePointPass::execute(FrameContext& frame) {
             }
         }
         if (mCalls.empty()) continue;
-        scatter(mDepthPass);
+        plan();
+        const std::size_t batchBytes = std::size_t{mBatchCount} * sizeof(std::uint32_t);
+        if (mBatchBytes < batchBytes) {
+            mBatches = gl::Buffer::create(batchBytes, nullptr);
+            mBatchBytes = batchBytes;
+        }
+        const GLuint zero = 0;
+        glClearNamedBufferSubData(mBatches.id(), GL_R32UI, 0, batchBytes, GL_RED_INTEGER,
+                                  GL_UNSIGNED_INT, &zero);
+        glBindBufferBase(GL_SHADER_STORAGE_BUFFER, kBatchesBinding, mBatches.id());
+        glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+        scatter(depthPass);
         // The colour pass reads every view's final depth: all of this group's points, and
         // nothing of a later group (whose views are other pixels).
         glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
-        scatter(mColorPass);
+        scatter(colorPass);
         glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
     }
 

@@ -21,12 +21,13 @@ class ComputePointPass final : public RenderPass {
      *  view's draw rectangle to be its whole target (no MSAA, no double-wide target). */
     void execute(FrameContext& frame) override;
     /** The per-pixel depth and colour storage buffers, bytes. */
-    std::size_t targetBytes() const override { return mDepthBytes + mColorBytes; }
+    std::size_t targetBytes() const override { return mDepthBytes + mColorBytes + mBatchBytes; }
 
     /** Views projected by one dispatch; more views take more dispatches. */
     static constexpr int kMaxViews = 4;
-    /** Points one workgroup draws (128 invocations, 8 points each). */
-    static constexpr std::uint32_t kGroupPoints = 1024;
+    /** Points one workgroup draws, one per invocation: a batch (the second pass skips
+     *  batches of which no point can win). */
+    static constexpr std::uint32_t kGroupPoints = 128;
     /** High quality: points within this relative distance of a pixel's nearest are blended. */
     static constexpr float kBlendEpsilon = 0.01f;
 
@@ -40,20 +41,39 @@ class ComputePointPass final : public RenderPass {
         float sizeM = 0.0f;
         float mvp[kMaxViews][16] = {};
     };
-    /** Runs one scatter program (depth, colour or accumulate) over every draw call. */
+    /** One dispatch: points [first, first + count) of call's buffer range [rangeFirst,
+     *  rangeFirst + rangePoints), as groups batches from batch on. */
+    struct Dispatch {
+        std::uint32_t call = 0;
+        std::uint64_t rangeFirst = 0;
+        std::uint64_t rangePoints = 0;
+        std::uint32_t first = 0;
+        std::uint32_t count = 0;
+        std::uint32_t batch = 0;
+        std::uint32_t groups = 0;
+    };
+    /** mDispatches and mBatchCount for mCalls. */
+    void plan();
+    /** Runs one scatter program (depth, colour or accumulate) over every dispatch. */
     void scatter(const gl::Program& program);
 
     RenderSettings mSettings;
-    gl::Program mDepthPass;  ///< the scatter's first pass: nearest depth per pixel
-    gl::Program mColorPass;  ///< its second: the winner's colour, or the blend (high quality)
+    /** Per view count (1 to kMaxViews), the scatter's first pass (nearest depth per pixel) and
+     *  its second (the winner's colour, or the blend in high quality). */
+    gl::Program mDepthPass[kMaxViews];
+    gl::Program mColorPass[kMaxViews];
     gl::Program mInit;
     gl::Program mResolve;
     gl::VertexArray mEmpty;  ///< the resolve's fullscreen triangle has no attributes
     gl::Buffer mDepth;
     gl::Buffer mColor;
+    gl::Buffer mBatches;  ///< one word per batch: the second pass draws it
     std::size_t mDepthBytes = 0;
     std::size_t mColorBytes = 0;
+    std::size_t mBatchBytes = 0;
     std::vector<DrawCall> mCalls;
+    std::vector<Dispatch> mDispatches;
+    std::uint32_t mBatchCount = 0;
     std::uint64_t mMaxRangePoints = 0;  ///< points one storage-buffer binding may hold
     std::uint64_t mAlignPoints = 1;     ///< binding offsets are multiples of this, points
     GLint mMaxGroups = 65535;
