@@ -7,6 +7,8 @@
 //
 //   bench_compute [--sizes 1080x1200] [--frames 4] [--budgets 300000,3000000]
 //                 [--scenes street_close,street_above,indoor_close] [--cpu-points 3000000]
+//                 [--methods points,basic,high] [--store-caches LABEL=XDG_CACHE_HOME,...]
+//   bench_compute --dynamic TARGET_MS,... [--frames 24] [--scenes ...] [--methods ...]
 //   bench_compute --ceiling POINTS [--orders random,morton] [--sizes 1080x1200] [--frames 3]
 //
 // Sizes are per eye; a size's height follows the Vive's aspect (hmd.resolution_scale =
@@ -35,6 +37,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <functional>
@@ -363,61 +366,130 @@ int ceiling(std::size_t n, int width, int reps, const std::vector<bool>& orders)
     return 0;
 }
 
+/** A store cache to draw the scenes' generated clouds from: a label for the rows and the
+ *  XDG_CACHE_HOME it is under (empty: the environment's). */
+struct StoreCache {
+    std::string label;
+    std::string dir;
+};
+
 int tables(const std::vector<std::string>& sceneNames, const std::vector<std::string>& sizes,
-           const std::vector<std::uint64_t>& budgets, std::int64_t frames, double cpuLimit) {
+           const std::vector<std::uint64_t>& budgets, std::int64_t frames, double cpuLimit,
+           const std::vector<StoreCache>& caches, const std::vector<Method>& methods) {
     std::cout << "| scene | eye size | budget | method | frame ms | points pass GPU ms | "
                  "eye-points | M points/s | x GL_POINTS | of CPU scatter |\n"
               << "|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const std::string& name : sceneNames) {
+        for (const std::string& size : sizes) {
+            const int width = std::stoi(split(size, 'x')[0]);
+            for (const std::uint64_t budget : budgets) {
+                for (const StoreCache& cache : caches) {
+                    // A scene names its generated stores in the cache when it is parsed.
+                    if (!cache.dir.empty()) setenv("XDG_CACHE_HOME", cache.dir.c_str(), 1);
+                    auto base = bundledScene(name);
+                    if (!base) {
+                        std::cerr << base.error().message() << "\n";
+                        return 2;
+                    }
+                    double pointsRate = 0.0;
+                    for (const Method& m : methods) {
+                        session::Scene scene = *base;
+                        scene.resolutionScale = width / 1080.0;
+                        scene.budgetPoints = budget;
+                        scene.render.method = m.method;
+                        scene.render.computeQuality = m.quality;
+                        scene.render.msaa = 0;
+                        double ms = 0.0, passMs = 0.0;
+                        std::uint64_t points = 0;
+                        int counted = 0;
+                        const Status s = bench::runScene(
+                            scene, frames, true, [&](const session::FrameResult& r) {
+                                if (r.frameIndex == 0) return;
+                                ms += r.cpuMs;
+                                for (const render::PassTime& p : r.times.passes)
+                                    if (p.name == "points") passMs += p.gpuMs;
+                                points += r.times.pointsDrawn;
+                                ++counted;
+                            });
+                        if (!s) {
+                            std::cerr << s.error().message() << "\n";
+                            return 1;
+                        }
+                        counted = std::max(1, counted);
+                        ms /= counted;
+                        passMs /= counted;
+                        const double perFrame = static_cast<double>(points) / counted;
+                        const double rate = ms > 0.0 ? perFrame / (ms / 1000.0) : 0.0;
+                        if (m.method == render::RenderMethod::Points) pointsRate = rate;
+                        char row[320];
+                        std::snprintf(
+                            row, sizeof row,
+                            "| %s | %s | %llu | %s | %.1f | %.1f | %.0f | %.1f | %.1fx | "
+                            "%.0f%% |\n",
+                            name.c_str(), size.c_str(), static_cast<unsigned long long>(budget),
+                            (m.name + (cache.label.empty() ? "" : ", " + cache.label)).c_str(), ms,
+                            passMs, perFrame, rate / 1e6,
+                            pointsRate > 0.0 ? rate / pointsRate : 0.0,
+                            cpuLimit > 0.0 ? 100.0 * rate / cpuLimit : 0.0);
+                        std::cout << row << std::flush;
+                    }
+                }
+            }
+        }
+    }
+    return 0;
+}
+
+/** --dynamic: each scene live-budgeted (budget.mode dynamic, synchronous streaming) at each
+ *  target (0: the scene's own, the headset's refresh period) with each method: the budget the
+ *  controller settles on and the points it holds, averaged over the last quarter of the frames. */
+int dynamicBudgets(const std::vector<std::string>& sceneNames, const std::vector<double>& targets,
+                   std::int64_t frames, const std::vector<Method>& methods) {
+    std::cout << "| scene | target ms | method | settled budget | eye-points | frame ms | "
+                 "missed | x GL_POINTS points |\n"
+              << "|---|---|---|---|---|---|---|---|\n";
     for (const std::string& name : sceneNames) {
         auto base = bundledScene(name);
         if (!base) {
             std::cerr << base.error().message() << "\n";
             return 2;
         }
-        for (const std::string& size : sizes) {
-            const int width = std::stoi(split(size, 'x')[0]);
-            for (const std::uint64_t budget : budgets) {
-                double pointsRate = 0.0;
-                for (const Method& m : kMethods) {
-                    session::Scene scene = *base;
-                    scene.resolutionScale = width / 1080.0;
-                    scene.budgetPoints = budget;
-                    scene.render.method = m.method;
-                    scene.render.computeQuality = m.quality;
-                    scene.render.msaa = 0;
-                    double ms = 0.0, passMs = 0.0;
-                    std::uint64_t points = 0;
-                    int counted = 0;
-                    const Status s =
-                        bench::runScene(scene, frames, true, [&](const session::FrameResult& r) {
-                            if (r.frameIndex == 0) return;
-                            ms += r.cpuMs;
-                            for (const render::PassTime& p : r.times.passes)
-                                if (p.name == "points") passMs += p.gpuMs;
-                            points += r.times.pointsDrawn;
-                            ++counted;
-                        });
-                    if (!s) {
-                        std::cerr << s.error().message() << "\n";
-                        return 1;
-                    }
-                    counted = std::max(1, counted);
-                    ms /= counted;
-                    passMs /= counted;
-                    const double perFrame = static_cast<double>(points) / counted;
-                    const double rate = ms > 0.0 ? perFrame / (ms / 1000.0) : 0.0;
-                    if (m.method == render::RenderMethod::Points) pointsRate = rate;
-                    char row[320];
-                    std::snprintf(row, sizeof row,
-                                  "| %s | %s | %llu | %s | %.1f | %.1f | %.0f | %.1f | %.1fx | "
-                                  "%.0f%% |\n",
-                                  name.c_str(), size.c_str(),
-                                  static_cast<unsigned long long>(budget), m.name.c_str(), ms,
-                                  passMs, perFrame, rate / 1e6,
-                                  pointsRate > 0.0 ? rate / pointsRate : 0.0,
-                                  cpuLimit > 0.0 ? 100.0 * rate / cpuLimit : 0.0);
-                    std::cout << row << std::flush;
+        for (const double target : targets) {
+            double pointsHeld = 0.0;
+            for (const Method& m : methods) {
+                session::Scene scene = *base;
+                scene.budgetMode = session::BudgetMode::Dynamic;
+                if (target > 0.0) scene.budgetTargetMs = target;
+                scene.budget.minPoints = 1'000;
+                scene.render.method = m.method;
+                scene.render.computeQuality = m.quality;
+                scene.render.msaa = 0;
+                const std::int64_t from = frames - std::max<std::int64_t>(1, frames / 4);
+                double budget = 0.0, points = 0.0, ms = 0.0, targetMs = 0.0;
+                int counted = 0, missed = 0;
+                const Status s =
+                    bench::runScene(scene, frames, true, [&](const session::FrameResult& r) {
+                        targetMs = r.targetMs;
+                        if (r.frameIndex < from) return;
+                        budget += static_cast<double>(r.budget);
+                        points += static_cast<double>(r.times.pointsDrawn);
+                        ms += r.cpuMs;
+                        missed += r.missed;
+                        ++counted;
+                    });
+                if (!s) {
+                    std::cerr << s.error().message() << "\n";
+                    return 1;
                 }
+                counted = std::max(1, counted);
+                points /= counted;
+                if (m.method == render::RenderMethod::Points) pointsHeld = points;
+                char row[320];
+                std::snprintf(
+                    row, sizeof row, "| %s | %.1f | %s | %.0f | %.0f | %.1f | %d/%d | %.1fx |\n",
+                    name.c_str(), targetMs, m.name.c_str(), budget / counted, points, ms / counted,
+                    missed, counted, pointsHeld > 0.0 ? points / pointsHeld : 0.0);
+                std::cout << row << std::flush;
             }
         }
     }
@@ -434,6 +506,9 @@ int main(int argc, char** argv) {
     std::size_t cpuPoints = 3'000'000;
     std::size_t ceilingPoints = 0;
     std::vector<bool> orders = {false, true};
+    std::vector<StoreCache> caches = {{}};
+    std::vector<Method> methods = kMethods;
+    std::vector<double> targets;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         const auto next = [&] { return i + 1 < argc ? std::string(argv[++i]) : std::string(); };
@@ -446,6 +521,22 @@ int main(int argc, char** argv) {
         } else if (a == "--budgets") {
             budgets.clear();
             for (const std::string& b : split(next(), ',')) budgets.push_back(std::stoull(b));
+        } else if (a == "--store-caches") {
+            caches.clear();
+            for (const std::string& c : split(next(), ',')) {
+                const auto eq = c.find('=');
+                caches.push_back(
+                    {c.substr(0, eq), eq == std::string::npos ? "" : c.substr(eq + 1)});
+            }
+        } else if (a == "--methods") {
+            methods.clear();
+            for (const std::string& name : split(next(), ','))
+                for (const Method& m : kMethods)
+                    if (m.name == name || m.name == "compute " + name ||
+                        (name == "points" && m.method == render::RenderMethod::Points))
+                        methods.push_back(m);
+        } else if (a == "--dynamic") {
+            for (const std::string& t : split(next(), ',')) targets.push_back(std::stod(t));
         } else if (a == "--orders") {
             orders.clear();
             for (const std::string& o : split(next(), ',')) orders.push_back(o == "morton");
@@ -461,10 +552,11 @@ int main(int argc, char** argv) {
     auto context = bench::benchContext();
     if (!context) return 3;
     const int width = std::stoi(split(sizes[0], 'x')[0]);
+    if (!targets.empty()) return dynamicBudgets(sceneNames, targets, frames, methods);
     if (ceilingPoints > 0) return ceiling(ceilingPoints, width, static_cast<int>(frames), orders);
     const double cpuLimit = cpuPoints > 0 ? cpuScatter(cpuPoints, width, width * 1200 / 1080) : 0;
     if (cpuLimit > 0)
         std::printf("plain CPU scatter, %zu points into two %dx%d eyes: %.1f M eye-points/s\n",
                     cpuPoints, width, width * 1200 / 1080, cpuLimit / 1e6);
-    return tables(sceneNames, sizes, budgets, frames, cpuLimit);
+    return tables(sceneNames, sizes, budgets, frames, cpuLimit, caches, methods);
 }

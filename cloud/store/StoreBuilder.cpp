@@ -939,6 +939,7 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
     AtomicFile& out = *created;
     mSink = std::make_unique<NodeSink>(out.fd(), out.partialPath().string(), mShape, mAttributes,
                                        mColorDepth, payloadOffset);
+    mSink->order = mOptions.order;
     // Nodes are emitted from several threads: claim each report step with one atomic exchange.
     std::atomic<std::uint64_t> lastReport{0};
     mSink->onEmitted = [&](std::uint64_t done) {

@@ -18,6 +18,13 @@
 
 namespace pcvr::cloud {
 
+/** The order of each node's points in its payload (cloud/store/detail/PointOrder.h). */
+enum class PointOrder : std::uint8_t {
+    Build,           ///< as the builder happens to leave them
+    Morton,          ///< along a 3D Morton curve over the node's points
+    ShuffledMorton,  ///< Morton, then shuffled in batches of 128 points
+};
+
 /** How a store is built. */
 struct BuildOptions {
     std::uint32_t nodePoints = 16384;  ///< K, points per node: 64 to 16,777,216
@@ -33,6 +40,7 @@ struct BuildOptions {
      *  tiling comes from the inputs' horizontal bounds (their headers' where every input states
      *  them, else one extra pass over the points), so every job derives the same one. */
     std::optional<Subset> subset;
+    PointOrder order = PointOrder::ShuffledMorton;
 };
 
 /** Widest span of the points along any axis, in metres, that a build accepts: nodes store float

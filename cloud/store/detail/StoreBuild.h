@@ -136,6 +136,8 @@ class NodeSink {
     std::uint64_t emitted() const { return mEmitted.load(); }
     /** Called after each node with the points emitted so far (from the emitting thread). */
     std::function<void(std::uint64_t)> onEmitted;
+    /** The order of each node's points in its payload. */
+    PointOrder order = PointOrder::ShuffledMorton;
 
   private:
     int mFd;

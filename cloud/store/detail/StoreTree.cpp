@@ -1,6 +1,7 @@
 // The in-memory half of the store builder: tree shape, priority levels, node encoding and the
 // histogram-split kd-tree over a buffer of points.
 
+#include "cloud/store/detail/PointOrder.h"
 #include "cloud/store/detail/StoreBuild.h"
 #include "cloud/store/detail/StoreFormat.h"
 
@@ -220,6 +221,8 @@ void encodePayload(std::span<const BuildPoint> pts, const glm::dvec3& origin,
 void NodeSink::emit(std::uint32_t index, std::span<const BuildPoint> pts,
                     const Box3d& subtreeBounds) {
     assert(pts.size() == mShape[index].points);
+    thread_local std::vector<BuildPoint> ordered;
+    pts = orderPoints(pts, order, index, ordered);
     StoreNode& node = mNodes[index];
     Box3d own;
     for (const BuildPoint& p : pts) own.extend(glm::dvec3(p.pos[0], p.pos[1], p.pos[2]));
