@@ -112,6 +112,11 @@ struct RenderSettings {
     /** When true, render() waits for this frame's GPU timer results (replay, benchmarks); when
      *  false it reports the newest frame whose results have arrived, without stalling. */
     bool syncGpuTimes = false;
+    /** method Auto only: time both methods on the first frames and keep the faster
+     *  (StereoRenderer::kAutoTrialFrames). For live sessions; replays leave it false and take
+     *  StereoRenderer::resolveMethod's fixed rule, so that they stay deterministic. Two-pass
+     *  stereo without MSAA only; otherwise the rule. */
+    bool measureAuto = false;
 };
 
 /** The mean distance between neighbouring points when `points` points cover box as a surface:

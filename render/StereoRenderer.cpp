@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <cassert>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 
 namespace pcvr::render {
 
@@ -25,11 +27,18 @@ Result<std::unique_ptr<StereoRenderer>> StereoRenderer::create(const RenderSetti
     if (const std::string wrong = validate(settings); !wrong.empty())
         return badInput("render settings", "", wrong);
     std::unique_ptr<StereoRenderer> r(new StereoRenderer(settings));
+    const bool measure = settings.method == RenderMethod::Auto && settings.measureAuto &&
+                         settings.msaa == 0 && settings.stereo == StereoMode::TwoPass;
     if (settings.method == RenderMethod::Auto) {
-        const char* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+        const char* name = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+        const std::string driver = name ? name : "an unnamed driver";
         r->mSettings.method = resolveMethod(settings);
-        logInfo("render.method auto: " + std::string(nameOf(r->mSettings.method)) + " on " +
-                (renderer ? renderer : "an unnamed driver"));
+        if (measure)
+            logInfo("render.method auto: timing compute and points on the first frames on " +
+                    driver);
+        else
+            logInfo("render.method auto: " + std::string(nameOf(r->mSettings.method)) + " on " +
+                    driver);
     }
     const bool compute = r->mSettings.method == RenderMethod::Compute;
     glGetIntegerv(GL_MAX_TEXTURE_SIZE, &r->mMaxTextureSize);
@@ -45,6 +54,17 @@ Result<std::unique_ptr<StereoRenderer>> StereoRenderer::create(const RenderSetti
         r->mPasses.push_back(std::make_unique<detail::ComputePointPass>(r->mSettings));
     else
         r->mPasses.push_back(std::make_unique<detail::PointPass>(settings));
+    if (measure) {
+        r->mTrial = std::make_unique<AutoTrial>();
+        r->mTrial->slot = r->mPasses.size() - 1;
+        RenderSettings other = r->mSettings;
+        other.method = compute ? RenderMethod::Points : RenderMethod::Compute;
+        if (compute)
+            r->mTrial->other = std::make_unique<detail::PointPass>(other);
+        else
+            r->mTrial->other = std::make_unique<detail::ComputePointPass>(other);
+        PCVR_TRY(r->mTrial->other->setup());
+    }
     if (!compute && (settings.msaa > 0 || settings.stereo == StereoMode::SinglePass))
         r->mPasses.push_back(std::make_unique<detail::ResolvePass>());
     for (const auto& pass : r->mPasses) PCVR_TRY(pass->setup());
@@ -251,11 +271,24 @@ FrameTimes StereoRenderer::renderFrame(std::span<const View> views, const ChunkP
     frame.pool = pool;
     frame.nodes = nodes;
     mTimer.beginFrame();
-    for (const auto& pass : mPasses) {
-        PassScope scope(&mTimer, pass->name());
-        pass->execute(frame);
+    double trialMs = 0.0;
+    for (std::size_t i = 0; i < mPasses.size(); ++i) {
+        const bool timed = mTrial && i == mTrial->slot;
+        if (timed) glFinish();
+        const auto passStart = std::chrono::steady_clock::now();
+        {
+            PassScope scope(&mTimer, mPasses[i]->name());
+            mPasses[i]->execute(frame);
+        }
+        if (timed) {
+            glFinish();
+            trialMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() -
+                                                                passStart)
+                          .count();
+        }
     }
     mTimer.endFrame();
+    if (mTrial) advanceTrial(trialMs, frame.pointsDrawn);
     glFlush();
     times.pointsDrawn = frame.pointsDrawn;
     times.cpuMs =
@@ -270,6 +303,50 @@ FrameTimes StereoRenderer::renderFrame(std::span<const View> views, const ChunkP
         times.passes = gpu->passes;
     }
     return times;
+}
+
+void StereoRenderer::advanceTrial(double pointsMs, std::uint64_t points) {
+    AutoTrial& t = *mTrial;
+    const int method = mSettings.method == RenderMethod::Compute ? 1 : 0;
+    // Both methods are compared on frames of about the same points: while streaming fills the
+    // pool or the budget moves, the samples start over.
+    if (points > 0 && t.frame >= 2) {
+        const double ref = static_cast<double>(t.points);
+        if (t.points == 0 || std::abs(static_cast<double>(points) - ref) > 0.25 * ref) {
+            t.points = points;
+            t.ms[0].clear();
+            t.ms[1].clear();
+        }
+        t.ms[method].push_back(pointsMs);
+    }
+    ++t.frame;
+    const auto swap = [&] {
+        std::swap(mPasses[t.slot], t.other);
+        mSettings.method = mSettings.method == RenderMethod::Compute ? RenderMethod::Points
+                                                                     : RenderMethod::Compute;
+    };
+    const bool measured = t.ms[0].size() >= kAutoTrialFrames && t.ms[1].size() >= kAutoTrialFrames;
+    if (!measured && t.frame < kAutoTrialMaxFrames) {
+        swap();
+        return;
+    }
+    const auto median = [](std::vector<double> v) {
+        if (v.empty()) return 0.0;
+        std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+        return v[v.size() / 2];
+    };
+    const double pointsPassMs = median(t.ms[0]), computeMs = median(t.ms[1]);
+    RenderMethod faster = computeMs <= pointsPassMs ? RenderMethod::Compute : RenderMethod::Points;
+    if (t.ms[0].empty() || t.ms[1].empty()) faster = resolveMethod(mSettings);
+    if (faster != mSettings.method) swap();
+    char line[200];
+    std::snprintf(line, sizeof line,
+                  "render.method auto: %s (points pass, median of %zu and %zu frames of about %llu "
+                  "points: compute %.1f ms, points %.1f ms)",
+                  std::string(nameOf(faster)).c_str(), t.ms[1].size(), t.ms[0].size(),
+                  static_cast<unsigned long long>(t.points), computeMs, pointsPassMs);
+    logInfo(line);
+    mTrial.reset();
 }
 
 std::optional<TimedFrame> StereoRenderer::waitGpuTimes() {

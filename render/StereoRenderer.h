@@ -58,11 +58,18 @@ class StereoRenderer {
      *  settings that validate() rejects; Error with the shader info log if a shader fails. */
     static Result<std::unique_ptr<StereoRenderer>> create(const RenderSettings& settings);
     /** The method RenderMethod::Auto stands for with these settings, on any driver (a fixed rule,
-     *  so that replays stay deterministic): Points where the settings ask for MSAA (the compute
-     *  method has none), else Compute (on llvmpipe about 2x GL_POINTS on the street reference
-     *  scenes, bench/bench_compute.cpp, though slower on indoor_close). Any other method is
-     *  returned as it is. */
+     *  so that replays stay deterministic; live sessions measure, RenderSettings::measureAuto):
+     *  Points where the settings ask for MSAA (the compute method has none), else Compute (on
+     *  llvmpipe 2 to 3.6x GL_POINTS at a 3M budget, bench/bench_compute.cpp, about equal at
+     *  300k). Any other method is returned as it is. */
     static RenderMethod resolveMethod(const RenderSettings& settings);
+    /** With RenderSettings::measureAuto, frames each method's points pass is timed on (wall
+     *  time between glFinish calls), alternating, after one untimed frame of each (shader code
+     *  is compiled at first use), all drawing within 25% of the same points (else the samples
+     *  start over); the smaller median wins, and settings().method says which. After
+     *  kAutoTrialMaxFrames the samples there are decide (none of a method: the rule). */
+    static constexpr int kAutoTrialFrames = 3;
+    static constexpr int kAutoTrialMaxFrames = 40;
     ~StereoRenderer();
     StereoRenderer(const StereoRenderer&) = delete;
     StereoRenderer& operator=(const StereoRenderer&) = delete;
@@ -133,6 +140,18 @@ class StereoRenderer {
     void prepareDrawTargets(std::span<const View> views);
     FrameTimes renderFrame(std::span<const View> views, const ChunkPool* pool,
                            std::span<const DrawNode> nodes);
+    /** The measured auto trial after a frame whose points pass took pointsMs for points. */
+    void advanceTrial(double pointsMs, std::uint64_t points);
+
+    /** render.method auto while it is measured: the method not drawing this frame, where its
+     *  pass goes in mPasses, and the ms each method took (index 1: compute). */
+    struct AutoTrial {
+        std::unique_ptr<RenderPass> other;
+        std::size_t slot = 0;
+        int frame = 0;
+        std::uint64_t points = 0;  ///< the samples' frames drew about this many
+        std::vector<double> ms[2];
+    };
 
     RenderSettings mSettings;
     GLint mMaxTextureSize = 0;
@@ -148,6 +167,7 @@ class StereoRenderer {
     bool mSinglePass = false;          ///< the current frame's
     std::vector<std::vector<glm::vec2>> mHiddenArea;
     GpuTimer mTimer;
+    std::unique_ptr<AutoTrial> mTrial;  ///< null unless auto is being measured
 };
 
 }  // namespace pcvr::render

@@ -25,6 +25,8 @@ render::RenderSettings renderSettingsFor(const Scene& scene, const SessionOption
     render::RenderSettings settings = scene.render;
     // Replays report each frame's own GPU time; they need not hold a frame rate.
     settings.syncGpuTimes = options.replay;
+    // render.method auto: live sessions time both methods; replays keep the fixed rule.
+    settings.measureAuto = !options.replay;
     return settings;
 }
 

@@ -426,5 +426,48 @@ TEST_F(ComputeRaster, SettingsNameAndCheckTheMethod) {
     EXPECT_EQ(r->settings().method, RenderMethod::Compute);
 }
 
+// Measured auto (live sessions): the first frames alternate between the two methods, every one
+// drawing the image GL_POINTS draws, until one is chosen and kept; where the scene asks for MSAA
+// the rule stands (GL_POINTS) and nothing is timed. Which method wins is the machine's business,
+// so the test does not say.
+TEST_F(ComputeRaster, MeasuredAutoTimesBothMethodsThenKeepsOne) {
+    const View view = makeView(96, 72);
+    const std::vector<cloud::PointChunk> clouds = {scatteredCloud(view, 3000, 5)};
+    const auto points = draw(settingsFor(RenderMethod::Points), clouds, std::span(&view, 1));
+    ASSERT_EQ(points.size(), 1u);
+    const int lit = litPixels(points[0]);
+    RenderSettings s = settingsFor(RenderMethod::Auto);
+    s.measureAuto = true;
+    auto r = makeRenderer(s);
+    ASSERT_TRUE(r);
+    r->addCloud(clouds[0], 8);
+    int used[2] = {0, 0};
+    for (int f = 0; f < 2 + 2 * StereoRenderer::kAutoTrialFrames; ++f) {
+        const RenderMethod m = r->settings().method;
+        ASSERT_NE(m, RenderMethod::Auto);
+        ++used[m == RenderMethod::Compute];
+        r->render(std::span(&view, 1));
+        EXPECT_LE(differingPixels(points[0], {r->readColor(0), r->readDepth(0)}), lit / 100)
+            << "frame " << f;
+    }
+    EXPECT_EQ(used[0], 1 + StereoRenderer::kAutoTrialFrames);
+    EXPECT_EQ(used[1], 1 + StereoRenderer::kAutoTrialFrames);
+    const RenderMethod chosen = r->settings().method;
+    for (int f = 0; f < 3; ++f) {
+        r->render(std::span(&view, 1));
+        EXPECT_EQ(r->settings().method, chosen);
+        EXPECT_LE(differingPixels(points[0], {r->readColor(0), r->readDepth(0)}), lit / 100);
+    }
+
+    s.msaa = 4;
+    auto withMsaa = makeRenderer(s);
+    ASSERT_TRUE(withMsaa);
+    withMsaa->addCloud(clouds[0], 8);
+    for (int f = 0; f < 4; ++f) {
+        withMsaa->render(std::span(&view, 1));
+        EXPECT_EQ(withMsaa->settings().method, RenderMethod::Points);
+    }
+}
+
 }  // namespace
 }  // namespace pcvr::render::test
