@@ -1,5 +1,6 @@
-// pcvr view SCENE|FILE... [--hmd desktop|openxr|sim:TRACE] [--frames N] [--record FILE]: a live
-// session on a window, a headset, or a simulated headset (headless).
+// pcvr view SCENE|FILE... [--hmd desktop|openxr|sim:TRACE] [--frames N] [--record FILE]
+// [--out DIR]: a live session on a window, a headset, or a simulated headset (headless);
+// measurements saved to DIR/measurements.json on request and at the end.
 
 #include "app/Commands.h"
 #include "app/session/Scene.h"
@@ -11,6 +12,7 @@
 #include "render/GlContext.h"
 
 #include <chrono>
+#include <filesystem>
 
 namespace pcvr::app {
 namespace {
@@ -23,6 +25,7 @@ struct ViewArgs {
     std::string hmd = "desktop";
     std::int64_t frames = 0;
     std::string record;
+    std::string out;
     std::string locomotion;
     int windowWidth = 1280;
     int windowHeight = 720;
@@ -74,6 +77,12 @@ Result<int> view(const ViewArgs& a) {
     session::SessionOptions options;
     options.replay = false;
     options.locomotion = loco;
+    if (!a.out.empty()) {
+        std::error_code ec;
+        std::filesystem::create_directories(a.out, ec);
+        if (ec) return Error{ErrorKind::Other, a.out, "", "cannot create: " + ec.message()};
+        options.measurementsFile = std::filesystem::path(a.out) / "measurements.json";
+    }
     auto live = session::Session::create(*scene, hmd, options);
     if (!live) return live.error();
 
@@ -91,6 +100,16 @@ Result<int> view(const ViewArgs& a) {
         return kept ? Status(Ok{}) : Status(kept.error());
     });
     if (!frames) return frames.error();
+    // The session's measurements are kept where --out names; without it, say what was lost.
+    const std::size_t measured = (*live)->tools().measurements().size();
+    if (measured > 0 && !options.measurementsFile.empty()) {
+        PCVR_TRY((*live)->saveMeasurements(options.measurementsFile));
+        logInfo("saved " + std::to_string(measured) + " measurements to " +
+                options.measurementsFile.string());
+    } else if (measured > 0) {
+        logWarn(std::to_string(measured) +
+                " measurements were not saved: pcvr view --out DIR saves them");
+    }
     if (recorder) {
         PCVR_TRY(recorder->finish());
         logInfo("recorded " + std::to_string(recorder->sampleCount()) + " frames to " + a.record);
@@ -119,6 +138,9 @@ void addViewCommand(CLI::App& app, int& exitCode) {
     cmd->add_option("--frames", a->frames, "end cleanly after N frames")
         ->check(CLI::NonNegativeNumber);
     cmd->add_option("--record", a->record, "record the session to a trace (JSON)");
+    cmd->add_option("--out", a->out,
+                    "save measurements to DIR/measurements.json (key F12 or the menu, and at "
+                    "the end)");
     cmd->add_option("--locomotion", a->locomotion,
                     "override the scene's technique: gamepad, walking, flying, teleport, dash");
     cmd->add_option("--width", a->windowWidth, "window width, pixels")->check(CLI::Range(64, 8192));

@@ -96,13 +96,17 @@ Measurement measureArea(std::span<const glm::dvec3> points, Triangulation method
     return m;
 }
 
-nlohmann::json measurementsJson(std::span<const Measurement> measurements, double metresPerUnit) {
+nlohmann::json measurementsJson(std::span<const Measurement> measurements, double metresPerUnit,
+                                const PointMap& toCloud) {
     nlohmann::json list = nlohmann::json::array();
     for (const Measurement& m : measurements) {
         nlohmann::json j;
         j["kind"] = measureKindName(m.kind);
         nlohmann::json pts = nlohmann::json::array();
-        for (const glm::dvec3& p : m.points) pts.push_back({p.x, p.y, p.z});
+        for (const glm::dvec3& world : m.points) {
+            const glm::dvec3 p = toCloud ? toCloud(world) : world;
+            pts.push_back({p.x, p.y, p.z});
+        }
         j["points"] = std::move(pts);
         if (m.kind == MeasureKind::Area) {
             j["area_m2"] = m.areaM2 * metresPerUnit * metresPerUnit;
@@ -120,10 +124,11 @@ nlohmann::json measurementsJson(std::span<const Measurement> measurements, doubl
 }
 
 Status writeMeasurements(const std::filesystem::path& file,
-                         std::span<const Measurement> measurements, double metresPerUnit) {
+                         std::span<const Measurement> measurements, double metresPerUnit,
+                         const PointMap& toCloud) {
     auto out = AtomicFile::create(file);
     if (!out) return out.error();
-    PCVR_TRY(out->write(measurementsJson(measurements, metresPerUnit).dump(2) + "\n"));
+    PCVR_TRY(out->write(measurementsJson(measurements, metresPerUnit, toCloud).dump(2) + "\n"));
     return out->commit();
 }
 

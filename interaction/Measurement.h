@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <span>
 #include <string>
@@ -54,16 +55,21 @@ Measurement measureTape(const glm::dvec3& from, const glm::dvec3& to);
  *  Edges are those of the projected polygon (of the distinct points where no plane fits). */
 Measurement measureArea(std::span<const glm::dvec3> points, Triangulation method);
 
+/** World point to the clouds' own coordinates (a local metric frame back to degrees). */
+using PointMap = std::function<glm::dvec3(const glm::dvec3&)>;
+
 /** The measurements as JSON: {"format": "pcvr-measurements", "version": 1, "measurements":
  *  [{"kind", "points": [[x, y, z]...], "length_m" | "area_m2" and "edges_m" (and "message",
  *  "triangulation" for areas)}]}; doubles in full (round-trip) precision. Points are as
- *  measured (world units: the clouds' own coordinates); lengths and areas are converted to
- *  metres with metresPerUnit (a scan in feet: 0.3048). */
+ *  measured (world units: the clouds' own coordinates), through toCloud where set (a geographic
+ *  cloud viewed in a local frame: its degrees); lengths and areas are those measured, converted
+ *  to metres with metresPerUnit (a scan in feet: 0.3048). */
 nlohmann::json measurementsJson(std::span<const Measurement> measurements,
-                                double metresPerUnit = 1.0);
+                                double metresPerUnit = 1.0, const PointMap& toCloud = {});
 /** Writes measurementsJson atomically to file. */
 Status writeMeasurements(const std::filesystem::path& file,
-                         std::span<const Measurement> measurements, double metresPerUnit = 1.0);
+                         std::span<const Measurement> measurements, double metresPerUnit = 1.0,
+                         const PointMap& toCloud = {});
 
 /** The spacing of a tape's markings for a length: 1, 2 or 5 times a power of ten, the smallest
  *  that leaves at most 20 intervals (world metres; 0 for a zero length). */

@@ -97,13 +97,16 @@ void OverlayRenderer::draw(std::span<const View> views, const StereoRenderer& re
     const bool labels = !scene.labels.empty() && m.loadFont();
     const bool geometry = !scene.lines.empty() || !scene.triangles.empty();
     const bool vignette = scene.vignette > 0.0;
-    if (!labels && !geometry && !vignette) return;
+    const bool panel = scene.panel.has_value();
+    const bool panelText = panel && m.loadFont();
+    if (!labels && !geometry && !vignette && !panel) return;
 
     // Per view: the geometry relative to the eye, in the eye's frame (formed in double), then
     // the labels' glyph quads facing that eye, then the vignette's triangle.
     struct Ranges {
         GLint geometryFirst = 0, geometryCount = 0, labelFirst = 0, labelCount = 0,
-              vignetteFirst = 0;
+              vignetteFirst = 0, panelFirst = 0, panelCount = 0, panelTextFirst = 0,
+              panelTextCount = 0;
     };
     std::vector<Vertex> vertices;
     std::vector<Ranges> ranges(views.size());
@@ -137,39 +140,74 @@ void OverlayRenderer::draw(std::span<const View> views, const StereoRenderer& re
             push(l.a + s, l.color);
         }
         r.geometryCount = static_cast<GLint>(vertices.size()) - r.geometryFirst;
+        // Glyph quads of text from the pen (on the baseline), heightM tall, along right and up.
+        const auto text = [&](glm::dvec3 pen, const glm::dvec3& right, const glm::dvec3& up,
+                              double heightM, const std::string& chars, const glm::vec4& color) {
+            const detail::SdfFont& f = *m.font;
+            const glm::vec2 texel(1.0f / f.width, 1.0f / f.height);
+            const double s = heightM / f.pixelSize;  // metres per font pixel
+            for (char c : chars) {
+                const detail::SdfFont::Glyph& g = f.glyph(c);
+                if (g.size.x > 0) {
+                    const glm::dvec3 tl = pen + right * (g.bearing.x * s) + up * (g.bearing.y * s);
+                    const glm::dvec3 w = right * (g.size.x * s);
+                    const glm::dvec3 h = -up * (g.size.y * s);
+                    const glm::vec2 uv0 = glm::vec2(g.atlasPos) * texel;
+                    const glm::vec2 uv1 = glm::vec2(g.atlasPos + g.size) * texel;
+                    push(tl, color, uv0);
+                    push(tl + h, color, {uv0.x, uv1.y});
+                    push(tl + h + w, color, uv1);
+                    push(tl, color, uv0);
+                    push(tl + h + w, color, uv1);
+                    push(tl + w, color, {uv1.x, uv0.y});
+                }
+                pen += right * (g.advance * s);
+            }
+        };
         r.labelFirst = static_cast<GLint>(vertices.size());
         if (labels) {
-            const detail::SdfFont& f = *m.font;
             const glm::dvec3 right = view.eyeInWorld.orientation * glm::dvec3(1, 0, 0);
             const glm::dvec3 up = view.eyeInWorld.orientation * glm::dvec3(0, 1, 0);
-            const glm::vec2 texel(1.0f / f.width, 1.0f / f.height);
             for (const OverlayScene::Label& l : scene.labels) {
-                const double s = l.heightM / f.pixelSize;  // metres per font pixel
-                glm::dvec3 pen = l.anchor - right * (0.5 * f.advance(l.text) * s);
-                for (char c : l.text) {
-                    const detail::SdfFont::Glyph& g = f.glyph(c);
-                    if (g.size.x > 0) {
-                        const glm::dvec3 tl =
-                            pen + right * (g.bearing.x * s) + up * (g.bearing.y * s);
-                        const glm::dvec3 w = right * (g.size.x * s);
-                        const glm::dvec3 h = -up * (g.size.y * s);
-                        const glm::vec2 uv0 = glm::vec2(g.atlasPos) * texel;
-                        const glm::vec2 uv1 = glm::vec2(g.atlasPos + g.size) * texel;
-                        push(tl, l.color, uv0);
-                        push(tl + h, l.color, {uv0.x, uv1.y});
-                        push(tl + h + w, l.color, uv1);
-                        push(tl, l.color, uv0);
-                        push(tl + h + w, l.color, uv1);
-                        push(tl + w, l.color, {uv1.x, uv0.y});
-                    }
-                    pen += right * (g.advance * s);
-                }
+                const double s = l.heightM / m.font->pixelSize;
+                text(l.anchor - right * (0.5 * m.font->advance(l.text) * s), right, up, l.heightM,
+                     l.text, l.color);
             }
         }
         r.labelCount = static_cast<GLint>(vertices.size()) - r.labelFirst;
         r.vignetteFirst = static_cast<GLint>(vertices.size());
         for (const glm::vec2 p : {glm::vec2(-1, -1), glm::vec2(3, -1), glm::vec2(-1, 3)})
             vertices.push_back({glm::vec3(p, 0.0f), glm::vec4(0.0f), p});
+        // The panel in its own plane (not facing each eye), so both eyes see one quad: its
+        // background, the highlighted row's bar, then the rows' text.
+        r.panelFirst = static_cast<GLint>(vertices.size());
+        if (panel) {
+            const OverlayScene::Panel& p = *scene.panel;
+            const auto quad = [&](const glm::dvec3& tl, double w, double h, const glm::vec4& c) {
+                const glm::dvec3 x = p.right * w;
+                const glm::dvec3 y = p.down * h;
+                for (const glm::dvec3& q : {tl, tl + y, tl + x + y, tl, tl + x + y, tl + x})
+                    push(q, c);
+            };
+            const double rowsM = p.rowHeightM * static_cast<double>(p.rows.size());
+            const double padM = 0.25 * p.rowHeightM;
+            quad(p.topLeft, p.widthM, rowsM + 2.0 * padM, p.background);
+            if (p.highlighted >= 0 && p.highlighted < static_cast<int>(p.rows.size()))
+                quad(p.topLeft + p.down * (padM + p.highlighted * p.rowHeightM), p.widthM,
+                     p.rowHeightM, p.highlight);
+            r.panelCount = static_cast<GLint>(vertices.size()) - r.panelFirst;
+            r.panelTextFirst = static_cast<GLint>(vertices.size());
+            if (panelText) {
+                const glm::dvec3 up = -p.down;
+                for (std::size_t i = 0; i < p.rows.size(); ++i) {
+                    // The baseline a fifth of the row above its bottom; text 70 % of the row.
+                    const glm::dvec3 pen = p.topLeft + p.right * (2.0 * padM) +
+                                           p.down * (padM + (i + 0.8) * p.rowHeightM);
+                    text(pen, p.right, up, 0.7 * p.rowHeightM, p.rows[i], p.text);
+                }
+            }
+            r.panelTextCount = static_cast<GLint>(vertices.size()) - r.panelTextFirst;
+        }
     }
     m.upload(vertices);
 
@@ -220,6 +258,16 @@ void OverlayRenderer::draw(std::span<const View> views, const StereoRenderer& re
         glProgramUniform1i(program, kModeLocation, 2);
         eachView("vignette",
                  [](const Ranges& r) { glDrawArrays(GL_TRIANGLES, r.vignetteFirst, 3); });
+    }
+    if (panel) {
+        eachView("menu", [&](const Ranges& r) {
+            glProgramUniform1i(program, kModeLocation, 0);
+            glDrawArrays(GL_TRIANGLES, r.panelFirst, r.panelCount);
+            if (r.panelTextCount == 0) return;
+            glProgramUniform1i(program, kModeLocation, 1);
+            glBindTextureUnit(0, m.atlas.id());
+            glDrawArrays(GL_TRIANGLES, r.panelTextFirst, r.panelTextCount);
+        });
     }
     glDisable(GL_BLEND);
     glDepthMask(GL_TRUE);

@@ -10,6 +10,7 @@
 
 #include <array>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -37,24 +38,40 @@ struct OverlayScene {
         double heightM = 0.05;
         glm::vec4 color{1.0f};
     };
+    /** A menu panel: rows of text in a plane (the same quad for both eyes, so it reads in
+     *  stereo), top row first, one highlighted; drawn over everything. */
+    struct Panel {
+        glm::dvec3 topLeft{0.0};
+        glm::dvec3 right{1.0, 0.0, 0.0};  ///< unit, along the rows
+        glm::dvec3 down{0.0, 0.0, -1.0};  ///< unit, from row to row
+        double widthM = 0.2;
+        double rowHeightM = 0.02;  ///< text is 70 % of it tall
+        std::vector<std::string> rows;
+        int highlighted = -1;  ///< -1: none
+        glm::vec4 background{0.05f, 0.05f, 0.08f, 0.85f};
+        glm::vec4 highlight{0.15f, 0.4f, 0.85f, 0.95f};
+        glm::vec4 text{1.0f};
+    };
     std::vector<Line> lines;
     std::vector<Triangle> triangles;
     std::vector<Label> labels;
+    std::optional<Panel> panel;  ///< the open menu
     double lineWidthPerM = 0.003;
     /** Comfort vignette strength 0..1 (Locomotion::vignette()); 0: none. */
     double vignette = 0.0;
 
     bool empty() const {
-        return lines.empty() && triangles.empty() && labels.empty() && !(vignette > 0.0);
+        return lines.empty() && triangles.empty() && labels.empty() && !panel && !(vignette > 0.0);
     }
 };
 
 /** Draws OverlayScenes into a StereoRenderer's view targets after its render(). Passes:
  *  "overlay" (lines and triangles, depth-tested against the points so the points hide what is
  *  behind them; drawn 1 % of their distance nearer the eye, so what lies on the points shows),
- * "labels" and "vignette", each run only when the scene has something for it, in a debug group and
- * timed under its name. The label font is loaded at the first label. Needs the GL context current
- * that was current at create(); must be destroyed before it. */
+ * "labels", "vignette" and "menu" (the panel, over everything), each run only when the scene has
+ * something for it, in a debug group and timed under its name. The font is loaded
+ * at the first label or panel. Needs the GL context current that was current at create(); must
+ * be destroyed before it. */
 class OverlayRenderer {
   public:
     /** Error with the info log when a shader fails. */
@@ -64,7 +81,7 @@ class OverlayRenderer {
     OverlayRenderer& operator=(const OverlayRenderer&) = delete;
 
     /** Draws scene into the targets of renderer's last render() for views (the same views).
-     *  Labels are left out (logged once) when the font cannot be loaded. */
+     *  Labels and the panel's text are left out (logged once) when the font cannot be loaded. */
     void draw(std::span<const View> views, const StereoRenderer& renderer,
               const OverlayScene& scene);
     /** GPU times of the passes drawn: the last draw()'s when the renderer's settings ask for

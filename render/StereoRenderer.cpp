@@ -95,6 +95,24 @@ Status StereoRenderer::setEffects(std::vector<EffectSettings> effects) {
     return Ok{};
 }
 
+Status StereoRenderer::setPrimitive(Primitive primitive) {
+    if (primitive == mSettings.primitive) return Ok{};
+    RenderSettings settings = mSettings;
+    settings.primitive = primitive;
+    std::unique_ptr<RenderPass> pass;
+    if (settings.method == RenderMethod::Compute)
+        pass = std::make_unique<detail::ComputePointPass>(settings);
+    else
+        pass = std::make_unique<detail::PointPass>(settings);
+    PCVR_TRY(pass->setup());
+    const auto points = std::find_if(mPasses.begin(), mPasses.begin() + mPointPasses,
+                                     [](const auto& p) { return p->name() == "points"; });
+    assert(points != mPasses.begin() + mPointPasses);
+    *points = std::move(pass);
+    mSettings.primitive = primitive;
+    return Ok{};
+}
+
 std::size_t StereoRenderer::targetBytes() const {
     const auto bytesOf = [](const std::vector<ViewTarget>& targets, int samples) {
         std::size_t bytes = 0;

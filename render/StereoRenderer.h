@@ -99,6 +99,10 @@ class StereoRenderer {
      *  no post target. BadInput for effects validate() rejects (the old ones are kept), Error
      *  when a shader fails. */
     Status setEffects(std::vector<EffectSettings> effects);
+    /** Replaces the point primitive (RenderSettings::primitive) from the next render() on: the
+     *  "points" pass is rebuilt with it (either render method), nothing else changes. Error
+     *  when its shader fails (the old primitive is kept). */
+    Status setPrimitive(Primitive primitive);
     /** Bytes of GPU textures the renderer holds for its targets: the views', MSAA or
      *  single-pass intermediates, the effects' scratch targets and the passes' own. */
     std::size_t targetBytes() const;

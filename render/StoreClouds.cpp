@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <string>
 
 namespace pcvr::render {
@@ -166,6 +167,110 @@ Status StoreClouds::prepare(std::span<const View> views) {
     else
         for (std::uint32_t i = 0; i < mKeys.size(); ++i) draw(i);
     return Ok{};
+}
+
+namespace {
+
+/** The ray's parameter where it enters box grown by margin, if it meets it within
+ *  [0, maxT] (slabs). */
+std::optional<double> entry(const Ray& ray, const Box3d& box, double margin, double maxT) {
+    double lo = 0.0, hi = maxT;
+    for (int a = 0; a < 3; ++a) {
+        const double o = ray.origin[a], d = ray.direction[a];
+        const double bmin = box.min[a] - margin, bmax = box.max[a] + margin;
+        if (std::abs(d) < 1e-300) {
+            if (o < bmin || o > bmax) return std::nullopt;
+            continue;
+        }
+        double t0 = (bmin - o) / d, t1 = (bmax - o) / d;
+        if (t0 > t1) std::swap(t0, t1);
+        lo = std::max(lo, t0);
+        hi = std::min(hi, t1);
+        if (lo > hi) return std::nullopt;
+    }
+    return lo;
+}
+
+}  // namespace
+
+Result<std::vector<PickPoint>> StoreClouds::pickPoints(const PickQuery& query) const {
+    const Ray ray{query.rayWorld.origin, glm::normalize(query.rayWorld.direction)};
+    // The window is a square of half-width radius about the axis: within radius * sqrt(2).
+    const double reach = query.radiusM * std::sqrt(2.0);
+    struct Met {
+        double t;
+        std::uint32_t store, node;
+    };
+    std::vector<Met> met;
+    // Per store, per node: its spacing when met (0: not met), so that a point finds the
+    // deepest met node around it.
+    std::vector<std::vector<double>> spacing(mTables.size());
+    for (std::uint32_t s = 0; s < mTables.size(); ++s) {
+        const std::span<const cloud::StoreNode> table = mTables[s];
+        spacing[s].assign(table.size(), 0.0);
+        if (table.empty()) continue;
+        std::vector<std::uint32_t> stack{0};
+        while (!stack.empty()) {
+            const std::uint32_t n = stack.back();
+            stack.pop_back();
+            const cloud::StoreNode& node = table[n];
+            const double own = drawnSpacingM(table, n);
+            const auto t = entry(ray, node.bounds, reach + 0.75 * own, query.maxDistanceM);
+            if (!t) continue;
+            spacing[s][n] = std::max(own, 1e-12);
+            met.push_back({*t, s, n});
+            for (std::uint32_t c = 0; c < node.childCount; ++c)
+                stack.push_back(static_cast<std::uint32_t>(node.firstChild) + c);
+        }
+    }
+    std::sort(met.begin(), met.end(), [](const Met& a, const Met& b) {
+        return a.t < b.t ||
+               (a.t == b.t && (a.store < b.store || (a.store == b.store && a.node < b.node)));
+    });
+    if (met.size() > kMaxPickNodes) {
+        logWarn("a pick meets " + std::to_string(met.size()) + " store nodes; the nearest " +
+                std::to_string(kMaxPickNodes) + " answer it");
+        met.resize(kMaxPickNodes);
+    }
+
+    std::vector<PickPoint> out;
+    for (const Met& m : met) {
+        const std::span<const cloud::StoreNode> table = mTables[m.store];
+        std::shared_ptr<const cloud::NodePoints> points = mStreamer->find({m.store, m.node});
+        if (!points) {
+            auto read = mStores[m.store]->readNode(m.node);
+            if (!read) return read.error();
+            points = std::make_shared<const cloud::NodePoints>(std::move(read).value());
+        }
+        // A node's own spacing bounds its descendants' (deeper is denser), so it filters
+        // first; survivors take the spacing of the deepest met node whose box holds them.
+        const double widest = spacing[m.store][m.node];
+        for (std::size_t i = 0; i < points->size(); ++i) {
+            const glm::dvec3 p = points->position(i);
+            const glm::dvec3 rel = p - ray.origin;
+            const double along = glm::dot(rel, ray.direction);
+            if (along < -0.75 * widest || along > query.maxDistanceM + 0.75 * widest) continue;
+            const double side = glm::length(rel - ray.direction * along);
+            if (side > reach + 0.75 * widest) continue;
+            std::uint32_t at = m.node;
+            for (bool deeper = true; deeper;) {
+                deeper = false;
+                const cloud::StoreNode& node = table[at];
+                for (std::uint32_t c = 0; c < node.childCount; ++c) {
+                    const auto child = static_cast<std::uint32_t>(node.firstChild) + c;
+                    if (spacing[m.store][child] > 0.0 && table[child].bounds.contains(p)) {
+                        at = child;
+                        deeper = true;
+                        break;
+                    }
+                }
+            }
+            const double s = spacing[m.store][at];
+            if (side > reach + 0.75 * s) continue;
+            out.push_back({p, s});
+        }
+    }
+    return out;
 }
 
 Result<FrameTimes> StoreClouds::render(StereoRenderer& renderer, std::span<const View> views) {

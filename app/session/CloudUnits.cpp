@@ -70,6 +70,11 @@ glm::dvec3 LocalFrame::toLocal(const glm::dvec3& p) const {
             p.z * verticalM};
 }
 
+glm::dvec3 LocalFrame::toGeographic(const glm::dvec3& p) const {
+    return {originDeg.x + p.x / metresPerDegLon, originDeg.y + p.y / metresPerDegLat,
+            p.z / verticalM};
+}
+
 Box3d LocalFrame::toLocal(const Box3d& b) const {
     if (b.empty()) return b;
     Box3d out;

@@ -32,6 +32,8 @@ struct LocalFrame {
     static LocalFrame about(glm::dvec2 originDeg, double verticalM);
     /** (longitude, latitude in degrees, z) to metres east, north of the origin and z metres. */
     glm::dvec3 toLocal(const glm::dvec3& lonLatZ) const;
+    /** The inverse of toLocal: metres east, north and up back to longitude, latitude and z. */
+    glm::dvec3 toGeographic(const glm::dvec3& local) const;
     /** The box of a box's points in the frame (exact: the mapping is affine per axis). */
     Box3d toLocal(const Box3d& lonLatZ) const;
 };

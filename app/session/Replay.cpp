@@ -7,8 +7,10 @@
 #include "render/GlContext.h"
 #include "render/Image.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <iomanip>
+#include <sstream>
 #include <string>
 
 namespace pcvr::session {
@@ -50,11 +52,6 @@ Result<std::unique_ptr<ReplayFiles>> ReplayFiles::create(const ReplayOptions& op
     r->mFiles.reset(new Files{std::move(frames).value(), std::move(poses).value()});
     r->mPassNames = std::move(passNames);
     r->mAccuracy = accuracy;
-    std::ostream& f = r->mFiles->frames.stream();
-    f << std::setprecision(17) << "frame,t_ns,cpu_ms,gpu_ms,points,budget,nodes,target_ms,missed";
-    for (const std::string& pass : r->mPassNames) f << ",gpu_ms_" << pass;
-    if (accuracy) f << ",holes,psnr_db,ssim";
-    f << '\n';
     r->mFiles->poses.stream()
         << std::setprecision(17)
         << "frame,t_ns,head_x,head_y,head_z,head_qw,head_qx,head_qy,head_qz,"
@@ -72,23 +69,28 @@ Status ReplayFiles::add(const hmd::FrameInput& input, const FrameResult& frame,
                 render::writePng(mOptions.outDir / "frames" / frameName(input.frameIndex, eyes[e]),
                                  renderer.readColor(e)));
     }
-    std::ostream& f = mFiles->frames.stream();
-    f << input.frameIndex << ',' << input.displayTimeNs << ',' << frame.cpuMs << ','
-      << frame.times.gpuMs << ',' << frame.times.pointsDrawn << ',' << frame.budget << ','
-      << frame.nodes << ',' << frame.targetMs << ',' << (frame.missed ? 1 : 0);
-    for (const std::string& pass : mPassNames) {
-        // A pass may run more than once in a frame: its column sums them.
-        double ms = 0.0;
-        for (const render::PassTime& t : frame.times.passes)
-            if (t.name == pass) ms += t.gpuMs;
-        f << ',' << ms;
-    }
+    // Rows wait for commit(): the header names every pass that ran in some frame (effects and
+    // overlays switched on at run time included), known only at the end.
+    FrameRow row;
+    std::ostringstream f;
+    f << std::setprecision(17) << input.frameIndex << ',' << input.displayTimeNs << ','
+      << frame.cpuMs << ',' << frame.times.gpuMs << ',' << frame.times.pointsDrawn << ','
+      << frame.budget << ',' << frame.nodes << ',' << frame.targetMs << ','
+      << (frame.missed ? 1 : 0);
+    row.fixed = f.str();
+    row.passes = frame.times.passes;
+    row.passes.insert(row.passes.end(), frame.overlayTimes.begin(), frame.overlayTimes.end());
+    for (const render::PassTime& t : row.passes)
+        if (std::find(mPassNames.begin(), mPassNames.end(), t.name) == mPassNames.end())
+            mPassNames.push_back(t.name);
     if (mAccuracy) {
         // Identical images have an infinite PSNR: written "inf".
         const render::Accuracy a = frame.accuracy.value_or(render::Accuracy{});
-        f << ',' << a.holes << ',' << a.psnrDb << ',' << a.ssim;
+        std::ostringstream acc;
+        acc << std::setprecision(17) << ',' << a.holes << ',' << a.psnrDb << ',' << a.ssim;
+        row.accuracy = acc.str();
     }
-    f << '\n';
+    mRows.push_back(std::move(row));
 
     const Rig& rig = frame.rig;
     const Pose& head = frame.headWorld;
@@ -108,6 +110,23 @@ Status ReplayFiles::add(const hmd::FrameInput& input, const FrameResult& frame,
 }
 
 Status ReplayFiles::commit() {
+    std::ostream& f = mFiles->frames.stream();
+    f << std::setprecision(17) << "frame,t_ns,cpu_ms,gpu_ms,points,budget,nodes,target_ms,missed";
+    for (const std::string& pass : mPassNames) f << ",gpu_ms_" << pass;
+    if (mAccuracy) f << ",holes,psnr_db,ssim";
+    f << '\n';
+    for (const FrameRow& row : mRows) {
+        f << row.fixed;
+        for (const std::string& pass : mPassNames) {
+            // A pass may run more than once in a frame: its column sums them (0: did not run).
+            double ms = 0.0;
+            for (const render::PassTime& t : row.passes)
+                if (t.name == pass) ms += t.gpuMs;
+            f << ',' << ms;
+        }
+        f << row.accuracy << '\n';
+    }
+    mRows.clear();
     PCVR_TRY(mFiles->frames.commit());
     return mFiles->poses.commit();
 }
@@ -119,8 +138,7 @@ Result<ReplaySummary> runReplay(const Scene& scene, hmd::Hmd& hmd, const ReplayO
 
     auto session = Session::create(scene, hmd, SessionOptions{});
     if (!session) return session.error();
-    auto files =
-        ReplayFiles::create(options, (*session)->renderer().passNames(), scene.accuracy);
+    auto files = ReplayFiles::create(options, (*session)->renderer().passNames(), scene.accuracy);
     if (!files) return files.error();
 
     ReplaySummary summary;
@@ -143,9 +161,7 @@ Result<ReplaySummary> runReplay(const Scene& scene, hmd::Hmd& hmd, const ReplayO
     });
     if (!frames) return frames.error();
     PCVR_TRY((*files)->commit());
-    PCVR_TRY(interaction::writeMeasurements(options.outDir / "measurements.json",
-                                            (*session)->tools().measurements(),
-                                            (*session)->clouds().unitToMetre));
+    PCVR_TRY((*session)->saveMeasurements(options.outDir / "measurements.json"));
     summary.frames = *frames;
     summary.firstFrameMs = (*session)->firstFrameMs();
     summary.machineDependent = (*session)->budgetMode() == BudgetMode::Dynamic;

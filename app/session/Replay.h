@@ -42,9 +42,12 @@ struct ReplaySummary {
     double medianSsim = 0.0;
 };
 
-/** The files of one replay in DIR: frames.csv (frame, t_ns, cpu_ms, gpu_ms, points, budget,
- *  nodes, target_ms, missed, then gpu_ms_<pass> for each of the renderer's passes, then with
- *  accuracy holes, psnr_db and ssim of the left eye: FrameResult::accuracy), poses.csv
+/** The files of one replay in DIR: frames.csv (frame, t_ns, cpu_ms, gpu_ms (the renderer's
+ *  passes), points, budget, nodes, target_ms, missed, then gpu_ms_<pass> for each of the
+ *  renderer's passes and each further pass that ran in some frame, in the order first seen:
+ *  effects switched on at run time, the overlay's "overlay", "labels", "vignette", "menu"; 0 in a
+ *  frame it did not run; then with accuracy holes, psnr_db and ssim of the left eye:
+ *  FrameResult::accuracy; written at commit()), poses.csv
  *  (head, rig and controllers in world coordinates, full double precision) and the images.
  *  CSV files are written as AtomicFile (FILE.partial, renamed by commit()), so an interrupted
  *  replay leaves no CSV that looks complete. */
@@ -70,8 +73,16 @@ class ReplayFiles {
     struct Files;
     explicit ReplayFiles(const ReplayOptions& options);
 
+    /** One frame of frames.csv before the header is known. */
+    struct FrameRow {
+        std::string fixed;  ///< frame ... missed
+        std::vector<render::PassTime> passes;
+        std::string accuracy;  ///< ",holes,psnr_db,ssim" or empty
+    };
+
     ReplayOptions mOptions;
     std::vector<std::string> mPassNames;
+    std::vector<FrameRow> mRows;
     bool mAccuracy = false;
     std::unique_ptr<Files> mFiles;
 };

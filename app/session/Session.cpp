@@ -135,6 +135,10 @@ Result<std::unique_ptr<Session>> Session::create(const Scene& scene, hmd::Hmd& h
     s->mPicker = std::make_unique<SessionPicker>(*s->mRenderer, s->mClouds);
     s->mTools = std::make_unique<interaction::Tools>(interaction::toolSettings(
         scene.interaction, options.locomotion.value_or(scene.locomotion).settings.rayHand));
+    interaction::MenuSettings menu;
+    menu.hand = 1 - s->mTools->settings().hand;
+    s->mMenu = std::make_unique<interaction::Menu>(menu);
+    s->mMeasurementsFile = options.measurementsFile;
     if (s->mBudgetMode == BudgetMode::Dynamic && s->mClouds.stores) {
         render::BudgetSettings budget = scene.budget;
         budget.targetMs = s->mTargetMs;
@@ -157,9 +161,128 @@ Result<std::unique_ptr<Session>> Session::create(const Scene& scene, hmd::Hmd& h
 
 Session::~Session() = default;
 
-Result<FrameResult> Session::step(const hmd::FrameInput& input) {
+namespace {
+
+// The menu's rows, top to bottom; the post effects follow, one row each (kEffectKeys' order).
+enum MenuRowId : int {
+    kToolRow,
+    kModeRow,
+    kTriangulationRow,
+    kLocomotionRow,
+    kPointsRow,
+    kEffectRow,
+    kSaveRow = kEffectRow + static_cast<int>(kEffectKeys.size()),
+};
+
+const std::array<interaction::Tool, 4> kMenuTools{
+    interaction::Tool::Measure, interaction::Tool::Tape, interaction::Tool::Transform,
+    interaction::Tool::None};
+const std::array<interaction::Triangulation, 2> kMenuTriangulations{
+    interaction::Triangulation::AdvancingFront, interaction::Triangulation::BowyerWatson};
+const std::array<render::Primitive, 3> kMenuPrimitives{
+    render::Primitive::Square, render::Primitive::Round, render::Primitive::Paraboloid};
+
+template <typename T, std::size_t N, typename Name>
+interaction::MenuRow rowOf(std::string label, const std::array<T, N>& all, T current, Name name) {
+    interaction::MenuRow row{std::move(label), {}, 0};
+    for (std::size_t i = 0; i < N; ++i) {
+        row.values.emplace_back(name(all[i]));
+        if (all[i] == current) row.current = static_cast<int>(i);
+    }
+    return row;
+}
+
+bool listed(const std::vector<render::EffectSettings>& effects, render::EffectKind kind) {
+    return std::any_of(effects.begin(), effects.end(),
+                       [&](const render::EffectSettings& e) { return e.kind == kind; });
+}
+
+}  // namespace
+
+std::vector<interaction::MenuRow> Session::menuRows() const {
+    const interaction::ToolSettings& t = mTools->settings();
+    std::vector<interaction::MenuRow> rows;
+    rows.push_back(rowOf("tool", kMenuTools, t.tool, interaction::toolName));
+    rows.push_back(rowOf(
+        "measure", std::array{interaction::MeasureMode::Distance, interaction::MeasureMode::Area},
+        t.measureMode, interaction::measureModeName));
+    rows.push_back(rowOf("triangulation", kMenuTriangulations, t.triangulation,
+                         interaction::triangulationName));
+    interaction::MenuRow loco{"locomotion", {}, 0};
+    const std::vector<locomotion::Technique> all = locomotion::allTechniques();
+    for (std::size_t i = 0; i < all.size(); ++i) {
+        loco.values.emplace_back(locomotion::techniqueName(all[i]));
+        if (all[i] == mClouds.locomotion->technique()) loco.current = static_cast<int>(i);
+    }
+    rows.push_back(std::move(loco));
+    rows.push_back(rowOf("points", kMenuPrimitives, mRenderer->settings().primitive,
+                         [](render::Primitive p) { return render::nameOf(p); }));
+    for (const auto& [key, kind] : kEffectKeys)
+        rows.push_back({std::string(render::nameOf(kind)),
+                        {"off", "on"},
+                        listed(mScene.render.effects, kind) ? 1 : 0});
+    const std::size_t n = mTools->measurements().size();
+    rows.push_back({"save measurements",
+                    {mMeasurementsFile.empty()
+                         ? std::string("needs --out DIR")
+                         : std::to_string(n) + " to " + mMeasurementsFile.filename().string()},
+                    0});
+    return rows;
+}
+
+Status Session::saveOnRequest() {
+    if (mMeasurementsFile.empty()) {
+        logWarn("measurements are saved where --out DIR names (pcvr view --out DIR)");
+        return Ok{};
+    }
+    PCVR_TRY(saveMeasurements(mMeasurementsFile));
+    logInfo("saved " + std::to_string(mTools->measurements().size()) + " measurements to " +
+            mMeasurementsFile.string());
+    return Ok{};
+}
+
+Status Session::applyMenu(const interaction::MenuChoice& choice) {
+    const auto v = static_cast<std::size_t>(choice.value);
+    switch (choice.row) {
+        case kToolRow:
+            mTools->setTool(kMenuTools.at(v));
+            break;
+        case kModeRow:
+            mTools->setMeasureMode(v == 0 ? interaction::MeasureMode::Distance
+                                          : interaction::MeasureMode::Area);
+            break;
+        case kTriangulationRow:
+            mTools->setTriangulation(kMenuTriangulations.at(v));
+            break;
+        case kLocomotionRow:
+            mClouds.locomotion->setTechnique(locomotion::allTechniques().at(v));
+            break;
+        case kPointsRow:
+            PCVR_TRY(setPrimitive(kMenuPrimitives.at(v)));
+            break;
+        case kSaveRow:
+            return saveOnRequest();
+        default: {
+            const render::EffectKind kind = kEffectKeys.at(choice.row - kEffectRow).second;
+            if (listed(mScene.render.effects, kind) != (v == 1))
+                PCVR_TRY(setEffects(toggled(mScene.render.effects, kind)));
+            break;
+        }
+    }
+    const interaction::MenuRow row = menuRows().at(static_cast<std::size_t>(choice.row));
+    logInfo("menu: " + row.label + " " + row.values.at(static_cast<std::size_t>(row.current)));
+    return Ok{};
+}
+
+Result<FrameResult> Session::step(const hmd::FrameInput& frameInput) {
     const auto stepStart = std::chrono::steady_clock::now();
-    // Desk key F5: the next locomotion technique (the tools read F2 to F4 themselves).
+    // The menu first: while it is open its hand's buttons are its own, not locomotion's or
+    // the tools'.
+    mMenu->setRows(menuRows());
+    if (const auto choice = mMenu->update(frameInput)) PCVR_TRY(applyMenu(*choice));
+    const hmd::FrameInput input = mMenu->withoutMenuInput(frameInput);
+    // Desk keys F5 and F6: the next locomotion technique and point primitive (the tools read F2
+    // to F4 themselves).
     const auto held = [](const std::vector<std::string>& keys, std::string_view k) {
         return std::find(keys.begin(), keys.end(), k) != keys.end();
     };
@@ -169,6 +292,14 @@ Result<FrameResult> Session::step(const hmd::FrameInput& input) {
         next = next == all.end() || next + 1 == all.end() ? all.begin() : next + 1;
         mClouds.locomotion->setTechnique(*next);
         logInfo("locomotion: " + std::string(locomotion::techniqueName(*next)));
+    }
+    if (held(input.desktop.keysDown, "F12") && !held(mPrevKeys, "F12")) PCVR_TRY(saveOnRequest());
+    if (held(input.desktop.keysDown, "F6") && !held(mPrevKeys, "F6")) {
+        const auto at = std::find(kMenuPrimitives.begin(), kMenuPrimitives.end(),
+                                  mRenderer->settings().primitive);
+        const std::size_t i = static_cast<std::size_t>(at - kMenuPrimitives.begin());
+        PCVR_TRY(setPrimitive(kMenuPrimitives[(i + 1) % kMenuPrimitives.size()]));
+        logInfo("points: " + std::string(render::nameOf(mRenderer->settings().primitive)));
     }
     // Desk keys F7 to F11 (a scripted trace presses them too) switch fill, edl, ssao, blur and
     // edges on and off; the chain is rebuilt.
@@ -216,8 +347,9 @@ Result<FrameResult> Session::step(const hmd::FrameInput& input) {
     r.headWorld = mRig.worldPose(input.head.pose);
     // Overlays on the finished eyes (after the accuracy reference, which compares the points
     // alone); their passes are timed apart from the renderer's.
-    const render::OverlayScene overlay =
+    render::OverlayScene overlay =
         overlayFor(*mTools, *mClouds.locomotion, mRig, r.headWorld, mClouds.unitToMetre);
+    overlay.panel = menuPanel(*mMenu, input, mRig);
     if (!overlay.empty()) {
         if (!mOverlay) {
             auto o = render::OverlayRenderer::create();
@@ -250,6 +382,24 @@ Status Session::setEffects(std::vector<render::EffectSettings> effects) {
     if (mReference) PCVR_TRY(mReference->setEffects(effects));
     mScene.render.effects = mRenderer->settings().effects;
     return Ok{};
+}
+
+Status Session::setPrimitive(render::Primitive primitive) {
+    PCVR_TRY(mRenderer->setPrimitive(primitive));
+    mScene.render.primitive = primitive;
+    return Ok{};
+}
+
+Status Session::saveMeasurements(const std::filesystem::path& file) const {
+    // A geographic cloud's points were moved into a local metric frame: written back in its
+    // degrees (the first cloud's frame, the one the scene is viewed in).
+    interaction::PointMap toCloud;
+    if (!mClouds.units.empty() && mClouds.units.front().localFrame) {
+        const LocalFrame frame = *mClouds.units.front().localFrame;
+        toCloud = [frame](const glm::dvec3& p) { return frame.toGeographic(p); };
+    }
+    return interaction::writeMeasurements(file, mTools->measurements(), mClouds.unitToMetre,
+                                          toCloud);
 }
 
 Result<std::int64_t> Session::run(const FrameSink& sink) {

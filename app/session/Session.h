@@ -10,6 +10,7 @@
 #include "core/Result.h"
 #include "core/Rig.h"
 #include "hmd/Hmd.h"
+#include "interaction/Menu.h"
 #include "interaction/Tools.h"
 #include "render/BudgetController.h"
 #include "render/Overlay.h"
@@ -19,6 +20,7 @@
 #include <array>
 #include <chrono>
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -39,6 +41,10 @@ struct SessionOptions {
     /** render.accuracy: reference renderings shared with other sessions of the same scene and
      *  trace (a profile's techniques); null: this session draws its own. */
     std::shared_ptr<ReferenceCache> referenceCache;
+    /** Where the measurements are saved on request (desk key F12, the menu's "save" row):
+     *  DIR/measurements.json of `pcvr view --out DIR`; empty: a request only says how to ask
+     *  for it. */
+    std::filesystem::path measurementsFile;
 };
 
 /** The render settings a scene asks for: the one place where scene keys become
@@ -126,6 +132,9 @@ class Session {
      *  them): the renderer rebuilds its chain. BadInput for a list render::validate rejects,
      *  which changes nothing. */
     Status setEffects(std::vector<render::EffectSettings> effects);
+    /** Replaces the point primitive from the next step on (the menu, desk key F6). Errors are
+     *  the renderer's (nothing changes). */
+    Status setPrimitive(render::Primitive primitive);
 
     const Scene& scene() const { return mScene; }
     hmd::Hmd& hmd() { return mHmd; }
@@ -134,6 +143,13 @@ class Session {
     const Rig& rig() const { return mRig; }
     /** The tools (interaction.*), stepped after locomotion each frame; their measurements. */
     const interaction::Tools& tools() const { return *mTools; }
+    /** The menu on the hand without the tool (docs/interaction.md): its rows are what the
+     *  session runs. */
+    const interaction::Menu& menu() const { return *mMenu; }
+    /** Writes the measurements so far to file (measurements.json, docs/interaction.md): points
+     *  in the clouds' own coordinates (degrees for a geographic cloud viewed in a local frame),
+     *  lengths and areas in metres. */
+    Status saveMeasurements(const std::filesystem::path& file) const;
     /** Wall time of the frame's last pick, ms (0 before any). */
     double pickMs() const { return mPicker ? mPicker->lastMs() : 0.0; }
     /** Whether a frame had something to overlay yet (only then is the overlay renderer made). */
@@ -147,6 +163,11 @@ class Session {
 
   private:
     Session(const Scene& scene, hmd::Hmd& hmd) : mScene(scene), mHmd(hmd) {}
+    /** The menu's rows as the session runs now. */
+    std::vector<interaction::MenuRow> menuRows() const;
+    Status applyMenu(const interaction::MenuChoice& choice);
+    /** Saves to mMeasurementsFile on a request (F12, the menu), logging where. */
+    Status saveOnRequest();
 
     Scene mScene;
     hmd::Hmd& mHmd;
@@ -156,8 +177,10 @@ class Session {
     std::unique_ptr<ReferenceView> mReference;
     std::unique_ptr<SessionPicker> mPicker;  ///< over mRenderer and mClouds
     std::unique_ptr<interaction::Tools> mTools;
+    std::unique_ptr<interaction::Menu> mMenu;
     std::unique_ptr<render::OverlayRenderer> mOverlay;  ///< made at the first overlay
     std::vector<std::string> mPrevKeys;                 ///< desk keys held the previous frame
+    std::filesystem::path mMeasurementsFile;            ///< SessionOptions::measurementsFile
     Rig mRig;
     BudgetMode mBudgetMode = BudgetMode::Fixed;
     double mTargetMs = 0.0;

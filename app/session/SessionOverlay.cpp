@@ -99,6 +99,35 @@ struct Builder {
 
 }  // namespace
 
+std::optional<render::OverlayScene::Panel> menuPanel(const interaction::Menu& menu,
+                                                     const hmd::FrameInput& input, const Rig& rig) {
+    if (!menu.isOpen()) return std::nullopt;
+    constexpr double kWidthM = 0.2;
+    constexpr double kRowM = 0.018;
+    const Pose head = input.head.pose;
+    const hmd::TrackedPose& hand = input.controllers[menu.settings().hand];
+    // Tracking space: y up. The panel's bottom centre.
+    const glm::dvec3 anchor = hand.valid ? hand.pose.position + glm::dvec3(0.0, 0.11, 0.0)
+                                         : head.position + head.forward() * 0.5;
+    const Pose headWorld = rig.worldPose(head);
+    render::OverlayScene::Panel p;
+    p.right = glm::normalize(headWorld.orientation * glm::dvec3(1, 0, 0));
+    p.down = glm::normalize(headWorld.orientation * glm::dvec3(0, -1, 0));
+    p.widthM = kWidthM * rig.scale;
+    p.rowHeightM = kRowM * rig.scale;
+    for (const interaction::MenuRow& row : menu.rows()) {
+        const std::string value =
+            row.current >= 0 && row.current < static_cast<int>(row.values.size())
+                ? row.values[static_cast<std::size_t>(row.current)]
+                : std::string("?");
+        p.rows.push_back(row.label + ": " + value);
+    }
+    p.highlighted = menu.highlighted();
+    const double heightM = p.rowHeightM * (static_cast<double>(p.rows.size()) + 0.5);
+    p.topLeft = rig.worldPoint(anchor) - p.right * (0.5 * p.widthM) - p.down * heightM;
+    return p;
+}
+
 render::OverlayScene overlayFor(const interaction::Tools& tools,
                                 const locomotion::Locomotion& locomotion, const Rig& rig,
                                 const Pose& headWorld, double metresPerUnit) {

@@ -17,9 +17,13 @@ std::optional<glm::dvec3> SessionPicker::pick(const interaction::PickRequest& re
     }
     const render::PickQuery query{request.rayWorld, request.radiusM, request.maxDistanceM};
     const std::vector<const render::GpuCloud*> clouds = mRenderer.gpuClouds();
-    if (mClouds.stores)
-        return mPass->pick(query, clouds, &mClouds.stores->pool(), mClouds.stores->drawList());
-    return mPass->pick(query, clouds);
+    if (!mClouds.stores) return mPass->pick(query, clouds);
+    auto points = mClouds.stores->pickPoints(query);
+    if (!points) {
+        logWarn("the pick misses: " + points.error().message());
+        return std::nullopt;
+    }
+    return mPass->pick(query, clouds, *points);
 }
 
 }  // namespace pcvr::session

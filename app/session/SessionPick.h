@@ -10,9 +10,9 @@
 
 namespace pcvr::session {
 
-/** interaction::Picker over render::PointPick: the renderer's plain clouds and the stores' nodes
- *  drawn by the latest frame (tools step before the frame draws, so a pick sees the previous
- *  frame's nodes). The pick pass is made at the first pick, so sessions that never pick
+/** interaction::Picker over render::PointPick: the renderer's plain clouds and the stores'
+ *  points along the ray (StoreClouds::pickPoints: every level of every node the window meets,
+ *  drawn or not). The pick pass is made at the first pick, so sessions that never pick
  *  allocate nothing. Needs the renderer's GL context current; must not outlive renderer or
  *  clouds. Locomotion's teleport and dash snap keep SessionClouds::pick (points of the data). */
 class SessionPicker final : public interaction::Picker {

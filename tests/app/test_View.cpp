@@ -54,6 +54,27 @@ TEST(CliView, RecordingASessionReplaysToTheSamePoses) {
     EXPECT_EQ(std::count(poses.begin(), poses.end(), '\n'), 61);
 }
 
+TEST(CliView, SavesTheMeasurementsToOutAtTheEnd) {
+    // The bundled measurement session viewed on a simulated headset: what its replay writes,
+    // there at the end; without --out nothing is written and the end says so.
+    const auto dir = scratchDir("cli_view_measure");
+    std::filesystem::remove_all(dir / "out");
+    const std::string scene = sourcePath("scenes/measure_room.json").string();
+    const std::string trace = sourcePath("scenes/traces/measure_session.json").string();
+    RunResult r =
+        runPcvr({"view", scene, "--hmd", "sim:" + trace, "--out", (dir / "out").string()});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_NE(r.err.find("saved 3 measurements"), std::string::npos) << r.err;
+    r = runPcvr({"replay", scene, "--trace", trace, "--out", (dir / "replay").string()});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    const std::string viewed = readFile(dir / "out/measurements.json");
+    EXPECT_NE(viewed.find("\"tape\""), std::string::npos);
+    EXPECT_EQ(viewed, readFile(dir / "replay/measurements.json"));
+    r = runPcvr({"view", scene, "--hmd", "sim:" + trace});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_NE(r.err.find("3 measurements were not saved"), std::string::npos) << r.err;
+}
+
 TEST(CliView, StreamsALodStoreWithoutBlocking) {
     const auto dir = scratchDir("cli_view_store");
     const auto store = dir / "autzen.pcvr";

@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
+
 namespace pcvr::render {
 namespace {
 
@@ -117,6 +119,61 @@ TEST_F(OverlayTest, VignetteDarkensTheRimOnly) {
     EXPECT_EQ(img.at(64, 64, 0), 255);
     EXPECT_LT(img.at(2, 2, 0), 40);
     EXPECT_EQ(passes(), std::vector<std::string>{"vignette"});
+}
+
+TEST_F(OverlayTest, TheMenuPanelReadsInBothEyes) {
+    // Two eyes 64 mm apart; a panel 0.5 m ahead of them, facing them, over everything (a wall
+    // of points nearer than it does not hide it).
+    std::vector<glm::dvec3> wall;
+    for (int i = 0; i < 100; ++i)
+        for (int j = 0; j < 100; ++j)
+            wall.push_back(kEye + glm::dvec3(-0.2 + i * 0.004, -0.2 + j * 0.004, -0.3));
+    renderer->addCloud(test::solidCloud(wall, {0, 255, 0}), 8);
+    const std::array<View, 2> eyes{test::makeView(128, 128, Pose{kEye - glm::dvec3(0.032, 0, 0)}),
+                                   test::makeView(128, 128, Pose{kEye + glm::dvec3(0.032, 0, 0)})};
+    OverlayScene scene;
+    OverlayScene::Panel panel;
+    panel.topLeft = kEye + glm::dvec3(-0.3, 0.17, -0.5);
+    panel.right = {1, 0, 0};
+    panel.down = {0, -1, 0};
+    panel.widthM = 0.6;
+    panel.rowHeightM = 0.08;
+    panel.rows = {"tool: measure", "measure: distance", "points: round", "edl: off"};
+    panel.highlighted = 1;
+    scene.panel = panel;
+    renderer->render(eyes);
+    overlay->draw(eyes, *renderer, scene);
+    ASSERT_TRUE(overlay->hasFont());
+    EXPECT_EQ(passes(), std::vector<std::string>{"menu"});
+    std::array<int, 2> barLeft{};
+    for (int e = 0; e < 2; ++e) {
+        const Image img = renderer->readColor(e);
+        // The highlighted row's bar: its middle, blue; the panel elsewhere dark, not green.
+        const glm::dvec2 bar =
+            test::projectToPixel(eyes[e], panel.topLeft + glm::dvec3(0.3, -0.14, 0));
+        const int bx = static_cast<int>(bar.x), by = static_cast<int>(bar.y);
+        EXPECT_GT(img.at(bx, by, 2), 150) << "eye " << e;
+        const glm::dvec2 dark =
+            test::projectToPixel(eyes[e], panel.topLeft + glm::dvec3(0.58, -0.30, 0));
+        EXPECT_LT(img.at(static_cast<int>(dark.x), static_cast<int>(dark.y), 1), 80) << e;
+        // White glyphs in the first row, not a white box: some lit, most not.
+        int lit = 0, total = 0;
+        const glm::dvec2 a = test::projectToPixel(eyes[e], panel.topLeft + glm::dvec3(0, -0.02, 0));
+        const glm::dvec2 b =
+            test::projectToPixel(eyes[e], panel.topLeft + glm::dvec3(0.6, -0.10, 0));
+        for (int y = static_cast<int>(a.y); y <= static_cast<int>(b.y); ++y)
+            for (int x = static_cast<int>(a.x); x <= static_cast<int>(b.x); ++x, ++total)
+                lit += img.at(x, y, 0) > 160 && img.at(x, y, 1) > 160 && img.at(x, y, 2) > 160;
+        EXPECT_GT(lit, total / 30) << "eye " << e;
+        EXPECT_LT(lit, total / 2) << "eye " << e;
+        // The bar's left end, found along its row.
+        int x = 0;
+        while (x < 127 && img.at(x, by, 2) < 100) ++x;
+        barLeft[e] = x;
+    }
+    // One quad seen from two eyes: the left eye sees it further right, by the disparity of
+    // 64 mm at 0.5 m (64 px per unit of tangent here: 8.2 px).
+    EXPECT_NEAR(barLeft[0] - barLeft[1], 0.064 / 0.5 * 64.0, 1.5);
 }
 
 TEST_F(OverlayTest, AnEmptySceneRunsNoPass) {

@@ -254,6 +254,41 @@ TEST_F(PointStyles, MsaaResolvesBlendedEdgesIntoTheViewTarget) {
     EXPECT_GT(drawn, 0u);
 }
 
+TEST_F(PointStyles, PrimitiveSwitchesAtRunTime) {
+    // Switched on a renderer that has drawn: the image is the one a renderer made with the new
+    // primitive draws, bit for bit, for both render methods; the passes stay as they were.
+    const View view = overhead(128, 96, 2000.0);
+    for (const RenderMethod method : {RenderMethod::Points, RenderMethod::Compute}) {
+        RenderSettings settings;
+        settings.method = method;
+        settings.pointSize.px = 7.0f;
+        settings.effects = {effectOf(EffectKind::Edl)};
+        auto switched = renderer(settings);
+        ASSERT_TRUE(switched);
+        const std::vector<std::string> passes = switched->passNames();
+        switched->render(std::span(&view, 1));
+        const Image squares = switched->readColor(0);
+        for (const Primitive p : {Primitive::Round, Primitive::Paraboloid, Primitive::Square}) {
+            ASSERT_TRUE(switched->setPrimitive(p).ok());
+            EXPECT_EQ(switched->settings().primitive, p);
+            EXPECT_EQ(switched->passNames(), passes);
+            switched->render(std::span(&view, 1));
+            settings.primitive = p;
+            auto fresh = renderer(settings);
+            ASSERT_TRUE(fresh);
+            fresh->render(std::span(&view, 1));
+            const Image a = switched->readColor(0);
+            EXPECT_TRUE(a.pixels == fresh->readColor(0).pixels)
+                << nameOf(method) << " " << nameOf(p);
+            // Round and paraboloid splats leave the squares' corners dark.
+            if (p == Primitive::Round) {
+                EXPECT_LT(litPixels(a), litPixels(squares));
+            }
+        }
+        EXPECT_TRUE(switched->readColor(0).pixels == squares.pixels);
+    }
+}
+
 TEST_F(PointStyles, OnlyThePassesTheSettingsUseExist) {
     EXPECT_EQ(StereoRenderer::create(RenderSettings{}).value()->passNames(),
               (std::vector<std::string>{"clear", "points"}));

@@ -4,6 +4,7 @@
 
 #include "cloud/store/StoreBuilder.h"
 #include "cloud/store/StoreMerge.h"
+#include "tests/render/Autzen.h"
 #include "tests/render/GlTest.h"
 #include "tests/support/TestData.h"
 
@@ -486,6 +487,127 @@ TEST_P(StoreCloudsTest, SetBudgetChangesTheNextSelectionWithinItsCeiling) {
 }
 
 INSTANTIATE_TEST_SUITE_P(OneBuildAndMerged, StoreCloudsTest, ::testing::Bool(),
+                         [](const ::testing::TestParamInfo<bool>& info) {
+                             return info.param ? "Merged" : "OneBuild";
+                         });
+
+}  // namespace
+}  // namespace pcvr::render::test
+
+namespace pcvr::render::test {
+namespace {
+
+/** A pick straight down onto autzen's store at (x, y) from `above` over the file's point
+ *  there, with the window's half-width radius (feet, the scan's unit). */
+struct StorePick {
+    std::optional<glm::dvec3> hit;
+    std::vector<PickPoint> points;
+};
+
+class StorePickTest : public StoreCloudsTest {
+  protected:
+    StorePick pick(const glm::dvec3& from, const glm::dvec3& direction, double radius,
+                   double maxDistance = 2000.0) {
+        if (!clouds) clouds = create(syncSettings(60'000));
+        if (!pass) pass = PointPick::create().value();
+        const PickQuery query{Ray{from, direction}, radius, maxDistance};
+        auto points = clouds->pickPoints(query);
+        EXPECT_TRUE(points.ok()) << points.error().message();
+        StorePick out;
+        if (!points) return out;
+        out.points = *points;
+        out.hit = pass->pick(query, {}, out.points);
+        return out;
+    }
+    void TearDown() override {
+        pass.reset();
+        clouds.reset();
+        StoreCloudsTest::TearDown();
+    }
+    std::unique_ptr<StoreClouds> clouds;
+    std::unique_ptr<PointPick> pass;
+};
+
+/** The hit is a point of the file's own depth, and no point of the file that surely covers
+ *  the ray's centre (within the smallest splat's radius less a pixel) is nearer: what a pick
+ *  of every point at full detail gives, whether or not a frame drew its node. */
+void expectOnTheSurface(const StorePick& p, const glm::dvec3& from, double radius) {
+    ASSERT_TRUE(p.hit);
+    ASSERT_FALSE(p.points.empty());
+    double smallest = p.points.front().spacingM, largest = 0.0;
+    for (const PickPoint& q : p.points) {
+        smallest = std::min(smallest, q.spacingM);
+        largest = std::max(largest, q.spacingM);
+    }
+    const double pixel = 2.0 * radius / 63.0;
+    // A splat's radius: 0.75 times its spacing, unless the driver's largest point clamps it.
+    GLfloat sizeRange[2] = {1.0f, 1.0f};
+    glGetFloatv(GL_POINT_SIZE_RANGE, sizeRange);
+    const double covering = std::min(0.75 * smallest, 0.5 * sizeRange[1] * pixel) - pixel;
+    const double hitAlong = from.z - p.hit->z;
+    bool matched = false;
+    const cloud::PointChunk& file = autzen();
+    for (const glm::dvec3& q : file.position) {
+        const double side = glm::length(glm::dvec2(q.x - from.x, q.y - from.y));
+        const double along = from.z - q.z;
+        if (side < covering) {
+            double inPick = -1.0;
+            for (const PickPoint& pp : p.points)
+                if (glm::length(pp.position - q) < 1e-3) inPick = pp.spacingM;
+            EXPECT_GE(along, hitAlong - 1e-3)
+                << "a covering point nearer than the hit: " << side << " from the axis, spacing "
+                << inPick << " (smallest " << smallest << ", covering " << covering << ")";
+        }
+        if (side <= radius * std::sqrt(2.0) + 0.75 * largest && std::abs(along - hitAlong) < 1e-3)
+            matched = true;
+    }
+    EXPECT_TRUE(matched) << "no point of the file at the hit's depth near the ray";
+}
+
+TEST_P(StorePickTest, PicksTheSurfaceOfARealStoreFromOneMetreAndFiveHundredWithoutAFrame) {
+    // No frame has been drawn: nothing is resident, the pick reads what it needs. Straight down
+    // at three spots of the scan, from 1 m (3.28 ft) and 500 m (1640 ft) above the file's
+    // nearest point there; windows of 1 ft (splats of their full size) and of the tool's 1 cm.
+    const cloud::PointChunk& file = autzen();
+    for (const glm::dvec2 spot : {glm::dvec2(636590.0, 849216.0), glm::dvec2(636300.0, 849000.0),
+                                  glm::dvec2(636900.0, 849400.0)}) {
+        glm::dvec3 nearest = file.position.front();
+        for (const glm::dvec3& q : file.position)
+            if (glm::length(glm::dvec2(q) - spot) < glm::length(glm::dvec2(nearest) - spot))
+                nearest = q;
+        for (const double radius : {1.0, 0.01 / 0.3048}) {
+            std::optional<glm::dvec3> first;
+            for (const double above : {3.28, 1640.0}) {
+                const glm::dvec3 from = nearest + glm::dvec3(0, 0, above);
+                const StorePick p = pick(from, {0, 0, -1}, radius);
+                SCOPED_TRACE(testing::Message() << "spot " << spot.x << "," << spot.y << " radius "
+                                                << radius << " above " << above);
+                expectOnTheSurface(p, from, radius);
+                if (!p.hit) continue;
+                // The same point near and far: the precision does not depend on the distance.
+                if (first)
+                    EXPECT_NEAR(glm::length(*p.hit - *first), 0.0, 2e-3);
+                else
+                    first = p.hit;
+                // The file's point straight below is under the window: the hit is at most its
+                // height above it (nothing behind the surface is taken).
+                EXPECT_GE(p.hit->z, nearest.z - 1e-3);
+            }
+        }
+    }
+    EXPECT_EQ(clouds->pool().residentCount(), 0u);  // the pick uploaded nothing into the pool
+}
+
+TEST_P(StorePickTest, NothingHitIsNothing) {
+    // Up into the sky, beside the scan, and down from too far away for maxDistance.
+    const glm::dvec3 middle{636590.0, 849216.0, 600.0};
+    EXPECT_FALSE(pick(middle, {0, 0, 1}, 1.0).hit);
+    EXPECT_TRUE(pick(middle, {0, 0, 1}, 1.0).points.empty());
+    EXPECT_FALSE(pick({630000.0, 849216.0, 600.0}, {0, 0, -1}, 1.0).hit);
+    EXPECT_FALSE(pick(middle + glm::dvec3(0, 0, 5000.0), {0, 0, -1}, 1.0, 1000.0).hit);
+}
+
+INSTANTIATE_TEST_SUITE_P(OneBuildAndMerged, StorePickTest, ::testing::Bool(),
                          [](const ::testing::TestParamInfo<bool>& info) {
                              return info.param ? "Merged" : "OneBuild";
                          });

@@ -2,6 +2,7 @@
 // replayed headlessly: the same measurements.json every time, with the values its description
 // states; and the overlays the session draws from the tools.
 
+#include "app/session/CloudUnits.h"
 #include "app/session/Replay.h"
 #include "app/session/Scene.h"
 #include "app/session/Session.h"
@@ -16,7 +17,12 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <sstream>
 
 namespace pcvr::session {
@@ -161,6 +167,216 @@ TEST(SessionMenu, DeskKeyF5CyclesTheLocomotionTechnique) {
     ASSERT_EQ((*session)->clouds().locomotion->technique(), locomotion::Technique::RealWalking);
     ASSERT_TRUE((*session)->run().ok());
     EXPECT_EQ((*session)->clouds().locomotion->technique(), locomotion::Technique::PointTeleport);
+}
+
+}  // namespace
+}  // namespace pcvr::session
+
+namespace pcvr::session {
+namespace {
+
+/** Each frame's result and frames.csv of scene replayed on a script, and the session after. */
+struct MenuRun {
+    std::vector<FrameResult> frames;
+    std::string csv;
+    std::vector<Rig> rigs;
+    locomotion::Technique technique{};
+    render::Primitive primitive{};
+    std::vector<render::EffectSettings> effects;
+};
+
+MenuRun runMenuScript(const Scene& scene, const std::string& script, const std::string& name,
+                      const std::filesystem::path& measurementsFile = {}) {
+    MenuRun out;
+    auto context = render::GlContext::createHeadless();
+    EXPECT_TRUE(context.ok());
+    if (!context.ok()) return out;
+    auto trace = hmd::parseScriptText(script, name + ".pcvrscript", 90.0);
+    EXPECT_TRUE(trace.ok()) << trace.error().message();
+    if (!trace.ok()) return out;
+    auto profile = hmd::profileByName(scene.hmdProfile);
+    hmd::SimulatedHmd hmd(*profile, *trace);
+    SessionOptions sessionOptions;
+    sessionOptions.measurementsFile = measurementsFile;
+    auto session = Session::create(scene, hmd, sessionOptions);
+    EXPECT_TRUE(session.ok()) << (session.ok() ? "" : session.error().message());
+    if (!session.ok()) return out;
+    ReplayOptions options;
+    options.outDir = pcvr::test::scratchDir(name);
+    options.writeImages = false;
+    auto files = ReplayFiles::create(options, (*session)->renderer().passNames());
+    EXPECT_TRUE(files.ok());
+    EXPECT_TRUE((*session)
+                    ->run([&](const hmd::FrameInput& in, const FrameResult& r) {
+                        out.frames.push_back(r);
+                        out.rigs.push_back((*session)->rig());
+                        return (*files)->add(in, r, (*session)->renderer());
+                    })
+                    .ok());
+    EXPECT_TRUE((*files)->commit().ok());
+    out.csv = pcvr::test::readFile(options.outDir / "frames.csv");
+    out.technique = (*session)->clouds().locomotion->technique();
+    out.primitive = (*session)->renderer().settings().primitive;
+    out.effects = (*session)->scene().render.effects;
+    return out;
+}
+
+bool ran(const FrameResult& r, const std::string& pass) {
+    return std::any_of(r.overlayTimes.begin(), r.overlayTimes.end(),
+                       [&](const render::PassTime& t) { return t.name == pass; });
+}
+
+/** The values of frames.csv's column `name`, one per frame. */
+std::vector<double> column(const std::string& csv, const std::string& name) {
+    std::istringstream in(csv);
+    std::string line;
+    std::getline(in, line);
+    std::vector<std::string> header;
+    for (std::istringstream h(line); std::getline(h, line, ',');) header.push_back(line);
+    const auto at = std::find(header.begin(), header.end(), name);
+    if (at == header.end()) return {};
+    const auto index = static_cast<std::size_t>(at - header.begin());
+    std::vector<double> values;
+    while (std::getline(in, line)) {
+        std::istringstream row(line);
+        std::string cell;
+        for (std::size_t i = 0; i <= index && std::getline(row, cell, ','); ++i) {
+        }
+        values.push_back(std::stod(cell));
+    }
+    return values;
+}
+
+TEST(SessionMenu, ThePanelSwitchesLocomotionPointsAndEffectsFromTheOtherHand) {
+    auto scene = loadScene(pcvr::test::sourcePath("scenes/measure_room.json"));
+    ASSERT_TRUE(scene.ok());
+    // The tool is the left hand's (locomotion casts with the right), so the menu is the right
+    // hand's. Rows: tool, measure, triangulation, locomotion, points, fill, edl, ...
+    const std::string down = "touch right axis 0 -0.9 for 0.1 s\nhold 0.1 s\n";
+    const std::string script = "press right menu for 0.1 s\nhold 0.1 s\n" + down + down + down +
+                               "press right trigger 1 for 0.1 s\nhold 0.1 s\n" +         // flying
+                               down + "press right trigger 1 for 0.1 s\nhold 0.1 s\n" +  // points
+                               down + down + "touch right axis 0.9 0 for 0.1 s\nhold 0.1 s\n" +
+                               "press right menu for 0.1 s\nhold 0.3 s\n";
+    const MenuRun run = runMenuScript(*scene, script, "session_menu");
+    ASSERT_FALSE(run.frames.empty());
+    // Walking -> flying; round (the scene's) -> paraboloid; edl switched on.
+    EXPECT_EQ(run.technique, locomotion::Technique::JoystickFlying);
+    EXPECT_EQ(run.primitive, render::Primitive::Paraboloid);
+    ASSERT_EQ(run.effects.size(), 1u);
+    EXPECT_EQ(run.effects[0].kind, render::EffectKind::Edl);
+    // The second trigger pull happened while flying: the menu kept it from flying the rig.
+    for (const Rig& rig : run.rigs) {
+        EXPECT_EQ(rig.positionWorld, run.rigs.front().positionWorld);
+        EXPECT_EQ(rig.headingDeg, run.rigs.front().headingDeg);
+    }
+    // The panel's pass ran while the menu was open only: from the first frame (the press) to
+    // the close, not after.
+    EXPECT_TRUE(ran(run.frames[1], "menu"));
+    EXPECT_TRUE(ran(run.frames[run.frames.size() / 2], "menu"));
+    EXPECT_FALSE(ran(run.frames.back(), "menu"));
+    // frames.csv: a column for the menu, the tool's ray ("overlay") and the effect switched on
+    // at run time, each with the GPU time of the frames it ran in and 0 in the others.
+    const std::vector<double> menu = column(run.csv, "gpu_ms_menu");
+    const std::vector<double> edl = column(run.csv, "gpu_ms_edl");
+    ASSERT_EQ(menu.size(), run.frames.size()) << run.csv.substr(0, 300);
+    ASSERT_EQ(edl.size(), run.frames.size());
+    EXPECT_EQ(column(run.csv, "gpu_ms_overlay").size(), run.frames.size());
+    EXPECT_GT(menu[1], 0.0);
+    EXPECT_EQ(menu.back(), 0.0);
+    EXPECT_EQ(edl.front(), 0.0);
+    EXPECT_GT(edl.back(), 0.0);
+}
+
+TEST(SessionMenu, DeskKeysSwitchThePrimitiveAndSaveTheMeasurements) {
+    auto scene = loadScene(pcvr::test::sourcePath("scenes/measure_room.json"));
+    ASSERT_TRUE(scene.ok());
+    // F6 twice: round -> paraboloid -> square. Then a distance on the floor (2 m), F12 saves it;
+    // a second distance is measured after the save.
+    const std::filesystem::path file =
+        pcvr::test::scratchDir("session_menu_save") / "measurements.json";
+    std::filesystem::remove(file);
+    const std::string script =
+        "key F6 for 0.1 s\nhold 0.1 s\nkey F6 for 0.1 s\nhold 0.1 s\n"
+        "point left at -1 0 -1.5 in 0.2 s\npress left trigger 1 for 0.1 s\nhold 0.1 s\n"
+        "point left at 1 0 -1.5 in 0.2 s\npress left trigger 1 for 0.1 s\nhold 0.1 s\n"
+        "key F12 for 0.1 s\nhold 0.1 s\n"
+        "point left at 0 0 -2 in 0.2 s\npress left trigger 1 for 0.1 s\nhold 0.1 s\n"
+        "point left at 0 0 -3 in 0.2 s\npress left trigger 1 for 0.1 s\nhold 0.1 s\n";
+    const MenuRun run = runMenuScript(*scene, script, "session_menu_keys", file);
+    EXPECT_EQ(run.primitive, render::Primitive::Square);
+    ASSERT_TRUE(std::filesystem::exists(file));
+    const nlohmann::json saved = nlohmann::json::parse(pcvr::test::readFile(file));
+    ASSERT_EQ(saved["measurements"].size(), 1u);
+    EXPECT_NEAR(saved["measurements"][0]["length_m"].get<double>(), 2.0, 1e-3);
+}
+
+}  // namespace
+}  // namespace pcvr::session
+
+namespace pcvr::session {
+namespace {
+
+TEST(MeasureReplay, AGeographicCloudMeasuresInMetresAndWritesItsDegrees) {
+    // las/epsg_4326.las: longitude and latitude (degrees), z metres; viewed in a local frame
+    // about its header box's centre. From 100 m above that centre (the ground is at 39..78 m)
+    // the tool hand picks straight down and 45 degrees aside.
+    const nlohmann::json doc = {
+        {"format", "pcvr-scene"},
+        {"version", 1},
+        {"clouds", {{{"path", pcvr::test::sharedData("las/epsg_4326.las").string()}}}},
+        {"start", {{"position", {0.0, 0.0, 100.0}}, {"heading_deg", 0.0}, {"scale", 1.0}}},
+        {"hmd", {{"profile", "vive"}, {"resolution_scale", 0.05}}},
+        {"interaction", {{"tool", "measure"}, {"measure_mode", "distance"}}}};
+    auto scene = parseScene(doc, "geo.json", "/");
+    ASSERT_TRUE(scene.ok()) << scene.error().message();
+    auto trace = hmd::parseScriptText(
+        "point left at -0.2 -100 -0.3 in 0.1 s\npress left trigger 1 for 0.1 s\nhold 0.1 s\n"
+        "point left at -100.2 -100 -0.3 in 0.1 s\npress left trigger 1 for 0.1 s\nhold 0.1 s\n",
+        "geo.pcvrscript", 90.0);
+    ASSERT_TRUE(trace.ok()) << trace.error().message();
+    auto profile = hmd::profileByName("vive");
+    hmd::SimulatedHmd hmd(*profile, *trace);
+    ReplayOptions options;
+    options.outDir = pcvr::test::scratchDir("measure_geographic");
+    options.writeImages = false;
+    auto summary = runReplay(*scene, hmd, options);
+    ASSERT_TRUE(summary.ok()) << summary.error().message();
+    const nlohmann::json out =
+        nlohmann::json::parse(pcvr::test::readFile(options.outDir / "measurements.json"));
+    const auto& ms = out["measurements"];
+    ASSERT_EQ(ms.size(), 1u) << out.dump();
+    ASSERT_EQ(ms[0]["points"].size(), 2u);
+    // The file's header box, degrees and metres.
+    const Box3d file{{-94.6834654, 31.0367341, 39.0810002}, {-94.6606311, 31.0473291, 78.1190002}};
+    std::array<glm::dvec3, 2> deg;
+    for (int i = 0; i < 2; ++i) {
+        const auto& p = ms[0]["points"][i];
+        deg[i] = {p[0].get<double>(), p[1].get<double>(), p[2].get<double>()};
+        EXPECT_GE(deg[i].x, file.min.x);
+        EXPECT_LE(deg[i].x, file.max.x);
+        EXPECT_GE(deg[i].y, file.min.y);
+        EXPECT_LE(deg[i].y, file.max.y);
+        EXPECT_GE(deg[i].z, file.min.z - 1.0);
+        EXPECT_LE(deg[i].z, file.max.z + 1.0);
+    }
+    // The length is metres: the local frame's distance between the degrees written (to 1e-9
+    // relative: the points round-trip), and a sphere's great circle agrees within 0.5 %.
+    const LocalFrame frame =
+        LocalFrame::about({0.5 * (file.min.x + file.max.x), 0.5 * (file.min.y + file.max.y)}, 1.0);
+    const double length = ms[0]["length_m"].get<double>();
+    EXPECT_NEAR(length, glm::length(frame.toLocal(deg[1]) - frame.toLocal(deg[0])), 1e-9 * length);
+    // 45 degrees aside, the ground 23..62 m below the hand.
+    EXPECT_GT(length, 15.0);
+    EXPECT_LT(length, 150.0);
+    const double rad = std::numbers::pi / 180.0;
+    const double dLat = (deg[1].y - deg[0].y) * rad, dLon = (deg[1].x - deg[0].x) * rad;
+    const double h = std::sin(dLat / 2) * std::sin(dLat / 2) +
+                     std::cos(deg[0].y * rad) * std::cos(deg[1].y * rad) * std::sin(dLon / 2) *
+                         std::sin(dLon / 2);
+    const double ground = 2.0 * 6371008.8 * std::asin(std::sqrt(h));
+    const double sphere = std::hypot(ground, deg[1].z - deg[0].z);
+    EXPECT_NEAR(length, sphere, 0.005 * sphere);
 }
 
 }  // namespace

@@ -149,14 +149,21 @@ TEST_F(SessionEffects, FramesCsvNamesOnlyTheEffectsThatRan) {
     edl.kind = EffectKind::Edl;
     scene.render.effects = {fill, edl};
     const auto [results, csv] = replay(scene, 2, "effects_columns");
+    // The renderer's passes, then the overlay's that ran: the measure tool's ray.
     EXPECT_EQ(header(csv),
               "frame,t_ns,cpu_ms,gpu_ms,points,budget,nodes,target_ms,missed,gpu_ms_clear,"
-              "gpu_ms_points,gpu_ms_fill,gpu_ms_edl");
+              "gpu_ms_points,gpu_ms_fill,gpu_ms_edl,gpu_ms_overlay");
     ASSERT_EQ(results.size(), 2u);
     for (const FrameResult& r : results) EXPECT_FALSE(r.accuracy.has_value());
 
     const auto [plainResults, plainCsv] = replay(autzenScene(), 1, "effects_none");
     EXPECT_EQ(header(plainCsv),
+              "frame,t_ns,cpu_ms,gpu_ms,points,budget,nodes,target_ms,missed,gpu_ms_clear,"
+              "gpu_ms_points,gpu_ms_overlay");
+    // Without a tool nothing is overlaid: no overlay column.
+    Scene bare = autzenScene();
+    bare.interaction.tool = interaction::Tool::None;
+    EXPECT_EQ(header(replay(bare, 1, "effects_bare").second),
               "frame,t_ns,cpu_ms,gpu_ms,points,budget,nodes,target_ms,missed,gpu_ms_clear,"
               "gpu_ms_points");
 }
