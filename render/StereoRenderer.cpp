@@ -99,16 +99,32 @@ Status StereoRenderer::setPrimitive(Primitive primitive) {
     if (primitive == mSettings.primitive) return Ok{};
     RenderSettings settings = mSettings;
     settings.primitive = primitive;
-    std::unique_ptr<RenderPass> pass;
-    if (settings.method == RenderMethod::Compute)
-        pass = std::make_unique<detail::ComputePointPass>(settings);
-    else
-        pass = std::make_unique<detail::PointPass>(settings);
-    PCVR_TRY(pass->setup());
+    const auto make = [&](RenderMethod method) -> Result<std::unique_ptr<RenderPass>> {
+        RenderSettings s = settings;
+        s.method = method;
+        std::unique_ptr<RenderPass> pass;
+        if (method == RenderMethod::Compute)
+            pass = std::make_unique<detail::ComputePointPass>(s);
+        else
+            pass = std::make_unique<detail::PointPass>(s);
+        PCVR_TRY(pass->setup());
+        return pass;
+    };
+    auto pass = make(settings.method);
+    if (!pass) return pass.error();
+    // While render.method auto is measured, the method waiting for its frames changes too.
+    std::unique_ptr<RenderPass> other;
+    if (mTrial) {
+        auto made = make(settings.method == RenderMethod::Compute ? RenderMethod::Points
+                                                                  : RenderMethod::Compute);
+        if (!made) return made.error();
+        other = std::move(made).value();
+    }
     const auto points = std::find_if(mPasses.begin(), mPasses.begin() + mPointPasses,
                                      [](const auto& p) { return p->name() == "points"; });
     assert(points != mPasses.begin() + mPointPasses);
-    *points = std::move(pass);
+    *points = std::move(pass).value();
+    if (mTrial) mTrial->other = std::move(other);
     mSettings.primitive = primitive;
     return Ok{};
 }

@@ -17,6 +17,8 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <map>
+#include <set>
 
 namespace pcvr::render::test {
 namespace {
@@ -287,6 +289,35 @@ TEST_F(PointStyles, PrimitiveSwitchesAtRunTime) {
         }
         EXPECT_TRUE(switched->readColor(0).pixels == squares.pixels);
     }
+    // While a live session's render.method auto is still timing both methods, frame by frame:
+    // each frame looks like a fresh renderer of the method it drew with.
+    RenderSettings settings;
+    settings.pointSize.px = 7.0f;
+    settings.primitive = Primitive::Round;
+    std::map<RenderMethod, Image> expected;
+    for (const RenderMethod method : {RenderMethod::Points, RenderMethod::Compute}) {
+        settings.method = method;
+        auto fresh = renderer(settings);
+        ASSERT_TRUE(fresh);
+        fresh->render(std::span(&view, 1));
+        expected[method] = fresh->readColor(0);
+    }
+    settings.method = RenderMethod::Auto;
+    settings.measureAuto = true;
+    settings.primitive = Primitive::Square;
+    auto trial = renderer(settings);
+    ASSERT_TRUE(trial);
+    trial->render(std::span(&view, 1));
+    ASSERT_TRUE(trial->setPrimitive(Primitive::Round).ok());
+    std::set<RenderMethod> seen;
+    for (int frame = 0; frame < 6; ++frame) {
+        const RenderMethod method = trial->settings().method;
+        seen.insert(method);
+        trial->render(std::span(&view, 1));
+        EXPECT_TRUE(trial->readColor(0).pixels == expected[method].pixels)
+            << "frame " << frame << " " << nameOf(method);
+    }
+    EXPECT_EQ(seen.size(), 2u);  // both methods drew
 }
 
 TEST_F(PointStyles, OnlyThePassesTheSettingsUseExist) {
