@@ -4,6 +4,7 @@
 #include "cloud/store/StoreMerge.h"
 
 #include "cloud/store/Store.h"
+#include "cloud/store/detail/PointOrder.h"
 #include "cloud/store/detail/StoreBuild.h"
 #include "cloud/store/detail/StoreFormat.h"
 #include "core/AtomicFile.h"
@@ -139,6 +140,7 @@ class Merger {
     std::uint32_t mAttributes = 0;
     int mColorDepth = 0;
     std::vector<unsigned char> mBuffer;
+    std::vector<BuildPoint> mOrdered;
 };
 
 Status Merger::openTiles(std::span<const std::filesystem::path> paths) {
@@ -326,7 +328,10 @@ Status Merger::writeNode(std::uint32_t index, std::span<const BuildPoint> pts) {
     Box3d own;
     for (const BuildPoint& p : pts) own.extend(glm::dvec3(p.pos[0], p.pos[1], p.pos[2]));
     node.origin = own.empty() ? node.bounds.center() : own.center();
-    encodePayload(pts, node.origin, mAttributes, mColorDepth, mBuffer);
+    // The payload order of the builder's nodes (docs/store.md, point order within a node).
+    const std::span<const BuildPoint> ordered =
+        orderPoints(pts, PointOrder::ShuffledMorton, index, mOrdered);
+    encodePayload(ordered, node.origin, mAttributes, mColorDepth, mBuffer);
     node.checksum = crc32c(mBuffer.data(), mBuffer.size());
     if (mBuffer.size() != node.byteSize)
         return Error{ErrorKind::Other, mStore.string(), "", "internal: payload size mismatch"};
