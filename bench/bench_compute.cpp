@@ -15,6 +15,11 @@
 // WIDTH / 1080). Frame 0 is a warm-up (shader compilation, uploads) and is not counted. Points
 // per second count a point once per eye it is projected into (FrameTimes::pointsDrawn) over the
 // wall time of the frame (a replayed frame waits for the GPU).
+// --store-caches draws each scene from the stores under each cache (stores built in another
+// point order, say), side by side; --dynamic lets the budget controller hold each target (0: the
+// scene's) and reports the points each method holds; --ceiling times GL_POINTS and compute
+// through StereoRenderer against the simplest scatters of the same random or Morton-sorted points
+// (one or two views, 1 px; shaders/bench_scatter.comp).
 
 #include "app/session/Profile.h"
 #include "app/session/Scene.h"

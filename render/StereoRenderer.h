@@ -60,7 +60,7 @@ class StereoRenderer {
     /** The method RenderMethod::Auto stands for with these settings, on any driver (a fixed rule,
      *  so that replays stay deterministic; live sessions measure, RenderSettings::measureAuto):
      *  Points where the settings ask for MSAA (the compute method has none), else Compute (on
-     *  llvmpipe 2 to 3.6x GL_POINTS at a 3M budget, bench/bench_compute.cpp, about equal at
+     *  llvmpipe 0.9 to 2.3x GL_POINTS at a 3M budget, bench/bench_compute.cpp, 0.5 to 1.4x at
      *  300k). Any other method is returned as it is. */
     static RenderMethod resolveMethod(const RenderSettings& settings);
     /** With RenderSettings::measureAuto, frames each method's points pass is timed on (wall
