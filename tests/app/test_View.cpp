@@ -55,24 +55,25 @@ TEST(CliView, RecordingASessionReplaysToTheSamePoses) {
 }
 
 TEST(CliView, SavesTheMeasurementsToOutAtTheEnd) {
-    // The bundled measurement session viewed on a simulated headset: what its replay writes,
-    // there at the end; without --out nothing is written and the end says so.
+    // A 2 m distance on the bundled room's floor viewed on a simulated headset: saved at the
+    // end into --out (made); without --out nothing is written and the end says so. (Replays
+    // write the same file: MeasureReplay in test_session.)
     const auto dir = scratchDir("cli_view_measure");
-    std::filesystem::remove_all(dir / "out");
     const std::string scene = sourcePath("scenes/measure_room.json").string();
-    const std::string trace = sourcePath("scenes/traces/measure_session.json").string();
-    RunResult r =
-        runPcvr({"view", scene, "--hmd", "sim:" + trace, "--out", (dir / "out").string()});
+    const auto trace = dir / "distance.pcvrscript";
+    writeFile(trace,
+              "point left at -1 0 -1.5 in 0.1 s\npress left trigger 1 for 0.1 s\nhold 0.1 s\n"
+              "point left at 1 0 -1.5 in 0.1 s\npress left trigger 1 for 0.1 s\nhold 0.1 s\n");
+    RunResult r = runPcvr(
+        {"view", scene, "--hmd", "sim:" + trace.string(), "--out", (dir / "out/new").string()});
     ASSERT_EQ(r.exitCode, 0) << r.err;
-    EXPECT_NE(r.err.find("saved 3 measurements"), std::string::npos) << r.err;
-    r = runPcvr({"replay", scene, "--trace", trace, "--out", (dir / "replay").string()});
+    EXPECT_NE(r.err.find("saved 1 measurements"), std::string::npos) << r.err;
+    const std::string viewed = readFile(dir / "out/new/measurements.json");
+    EXPECT_NE(viewed.find("\"length_m\": 2.0000000"), std::string::npos) << viewed;
+    EXPECT_NE(viewed.find("\"kind\": \"distance\""), std::string::npos) << viewed;
+    r = runPcvr({"view", scene, "--hmd", "sim:" + trace.string()});
     ASSERT_EQ(r.exitCode, 0) << r.err;
-    const std::string viewed = readFile(dir / "out/measurements.json");
-    EXPECT_NE(viewed.find("\"tape\""), std::string::npos);
-    EXPECT_EQ(viewed, readFile(dir / "replay/measurements.json"));
-    r = runPcvr({"view", scene, "--hmd", "sim:" + trace});
-    ASSERT_EQ(r.exitCode, 0) << r.err;
-    EXPECT_NE(r.err.find("3 measurements were not saved"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("1 measurements were not saved"), std::string::npos) << r.err;
 }
 
 TEST(CliView, StreamsALodStoreWithoutBlocking) {
