@@ -1,20 +1,25 @@
-// E57 decode speed in points per second, on one core (the reader is single-threaded): the shared
-// files (../shared/data/e57) and a generated terrestrial-style scan of 1 M records (ScaledInteger
-// x/y/z at 0.1 mm, 11-bit intensity, 8-bit colour, an invalid state; about 60 KB packets), beside
-// the LAS reader on autzen_trim.las. Files are read from the page cache after the first pass.
+// E57 decode speed in points per second, on one thread and on every core (at most 8; record runs
+// decoded on the reader's own threads): the shared files (../shared/data/e57) and a generated
+// terrestrial-style scan of 1 M records (ScaledInteger x/y/z at 0.1 mm, 11-bit intensity, 8-bit
+// colour, an invalid state; about 60 KB packets), beside the LAS reader on autzen_trim.las. Rates
+// are per second of wall time (the all-core runs spend CPU on several threads). Files are read from
+// the page cache after the first pass. bench_laz has the LAZ figures in the same form.
 //
 //   cmake --build build --target bench_e57 && build/bench/bench_e57
 
 #include "cloud/io/Reader.h"
+#include "cloud/io/detail/Readers.h"
 #include "tests/cloud/E57TestFile.h"
 
 #include <benchmark/benchmark.h>
 
 #include <unistd.h>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <thread>
 
 using namespace pcvr;
 using namespace pcvr::cloud;
@@ -75,10 +80,11 @@ std::filesystem::path generated() {
     return file;
 }
 
-void readFile(benchmark::State& state, const std::filesystem::path& file) {
+/** Reads file whole per iteration; threads 0 means openReader (the LAS reader). */
+void readFile(benchmark::State& state, const std::filesystem::path& file, unsigned threads) {
     std::uint64_t points = 0;
     for (auto _ : state) {
-        auto reader = openReader(file);
+        auto reader = threads ? detail::openE57(file, threads) : openReader(file);
         if (!reader) {
             state.SkipWithError(reader.error().message().c_str());
             return;
@@ -99,29 +105,45 @@ void readFile(benchmark::State& state, const std::filesystem::path& file) {
         benchmark::Counter(static_cast<double>(points), benchmark::Counter::kIsRate);
 }
 
-void e57Generated(benchmark::State& state) {
-    readFile(state, generated());
+unsigned cores() {
+    return std::clamp(std::thread::hardware_concurrency(), 1u, 8u);
 }
-void e57BunnyDouble(benchmark::State& state) {
-    readFile(state, kData / "e57/bunnyDouble.e57");
+
+void e57Generated1(benchmark::State& state) {
+    readFile(state, generated(), 1);
 }
-void e57BunnyInt32(benchmark::State& state) {
-    readFile(state, kData / "e57/bunnyInt32.e57");
+void e57GeneratedAll(benchmark::State& state) {
+    readFile(state, generated(), cores());
 }
-void e57FloatRgb(benchmark::State& state) {
-    readFile(state, kData / "e57/tinyCartesianFloatRgb.e57");
+void e57BunnyDouble1(benchmark::State& state) {
+    readFile(state, kData / "e57/bunnyDouble.e57", 1);
+}
+void e57BunnyDoubleAll(benchmark::State& state) {
+    readFile(state, kData / "e57/bunnyDouble.e57", cores());
+}
+void e57BunnyInt32_1(benchmark::State& state) {
+    readFile(state, kData / "e57/bunnyInt32.e57", 1);
+}
+void e57BunnyInt32All(benchmark::State& state) {
+    readFile(state, kData / "e57/bunnyInt32.e57", cores());
+}
+void e57FloatRgb1(benchmark::State& state) {
+    readFile(state, kData / "e57/tinyCartesianFloatRgb.e57", 1);
 }
 void lasAutzen(benchmark::State& state) {
-    readFile(state, kData / "las/autzen_trim.las");
+    readFile(state, kData / "las/autzen_trim.las", 0);
 }
 
 }  // namespace
 
-BENCHMARK(e57Generated)->Unit(benchmark::kMillisecond);
-BENCHMARK(e57BunnyDouble)->Unit(benchmark::kMillisecond);
-BENCHMARK(e57BunnyInt32)->Unit(benchmark::kMillisecond);
-BENCHMARK(e57FloatRgb)->Unit(benchmark::kMillisecond);
-BENCHMARK(lasAutzen)->Unit(benchmark::kMillisecond);
+BENCHMARK(e57Generated1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(e57GeneratedAll)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(e57BunnyDouble1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(e57BunnyDoubleAll)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(e57BunnyInt32_1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(e57BunnyInt32All)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(e57FloatRgb1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(lasAutzen)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 int main(int argc, char** argv) {
     benchmark::Initialize(&argc, argv);

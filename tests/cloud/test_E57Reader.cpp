@@ -4,6 +4,7 @@
 // widths, packets split anywhere) and on damaged copies of both.
 
 #include "cloud/io/Reader.h"
+#include "cloud/io/detail/Readers.h"
 #include "tests/cloud/E57TestFile.h"
 #include "tests/cloud/ReadSupport.h"
 #include "tests/support/TestData.h"
@@ -581,6 +582,152 @@ TEST(E57Malformed, ExtensionWithoutSignature) {
     const auto file = test::scratchDir("E57_NoSignature") / "text.e57";
     test::writeFile(file, std::string(2048, 'x'));
     expectBadInput(test::errorOf(file), "byte 0", "not an E57 file (no ASTM-E57 signature)");
+}
+
+// Several threads: a file of three scans, the first of 100,000 records over 40 packets (several
+// decode jobs, odd bit widths, invalid states, colour and intensity), a spherical one with a pose
+// and a tiny one, read on 1, 2, 3 and 8 threads in reads of different sizes.
+std::string threadedFile(double nanAt = -1) {
+    const std::size_t n = 100000;
+    std::vector<double> x, y, z, state, intensity, red, green, blue;
+    for (std::size_t i = 0; i < n; ++i) {
+        const auto k = static_cast<double>(i);
+        x.push_back(std::fmod(k * 7919.0, 2000001.0) * 0.001 - 1000.0);
+        y.push_back(std::fmod(k * 104729.0, 2000001.0) * 0.001 - 1000.0);
+        z.push_back(i == static_cast<std::size_t>(nanAt) ? std::numeric_limits<double>::quiet_NaN()
+                                                         : std::fmod(k * 31.0, 2000001.0) * 0.001);
+        state.push_back(i % 13 == 0 ? 2.0 : i % 17 == 0 ? 1.0 : 0.0);
+        intensity.push_back(static_cast<double>(i % 2000));
+        red.push_back(static_cast<double>(i % 256));
+        green.push_back(static_cast<double>(i / 3 % 256));
+        blue.push_back(static_cast<double>(i / 7 % 256));
+    }
+    e57::Scan a;
+    a.name = "big";
+    a.records = n;
+    a.packets = 40;
+    a.fields = {
+        scaled("cartesianX", -1000000, 1000001, 0.001, 0.0, x),
+        scaled("cartesianY", -1000000, 1000001, 0.001, 0.0, y),
+        nanAt >= 0 ? floats("cartesianZ", z) : scaled("cartesianZ", 0, 2000001, 0.001, 0.0, z),
+        integers("cartesianInvalidState", 0, 2, state),
+        integers("intensity", 0, 1999, intensity),
+        integers("colorRed", 0, 255, red),
+        integers("colorGreen", 0, 255, green),
+        integers("colorBlue", 0, 255, blue)};
+    e57::Scan b;
+    b.name = "sphere";
+    b.records = 40000;
+    b.packets = 30;
+    std::vector<double> range, azimuth, elevation;
+    for (std::size_t i = 0; i < b.records; ++i) {
+        range.push_back(1.0 + static_cast<double>(i % 100));
+        azimuth.push_back(static_cast<double>(i) * 0.001);
+        elevation.push_back(static_cast<double>(i % 300) * 0.005 - 0.75);
+    }
+    b.fields = {floats("sphericalRange", range), floats("sphericalAzimuth", azimuth, true),
+                floats("sphericalElevation", elevation)};
+    auto constant = [](double v, std::size_t count) { return std::vector<double>(count, v); };
+    b.fields.push_back(integers("intensity", 0, 7, constant(3, b.records)));
+    b.fields.push_back(integers("colorRed", 0, 255, constant(9, b.records)));
+    b.fields.push_back(integers("colorGreen", 0, 255, constant(8, b.records)));
+    b.fields.push_back(integers("colorBlue", 0, 255, constant(7, b.records)));
+    b.extraXml =
+        "<pose type=\"Structure\"><rotation type=\"Structure\">"
+        "<w type=\"Float\">0.8</w><x type=\"Float\">0.6</x><y type=\"Float\"/>"
+        "<z type=\"Float\"/></rotation>"
+        "<translation type=\"Structure\"><x type=\"Float\">500000.5</x>"
+        "<y type=\"Float\">4000000.25</y><z type=\"Float\">100</z></translation></pose>";
+    e57::Scan c = xyzScan("tiny", {{1, 2, 3}, {4, 5, 6}});
+    c.fields.push_back(integers("intensity", 0, 1, {0, 1}));
+    c.fields.push_back(integers("colorRed", 0, 255, {1, 2}));
+    c.fields.push_back(integers("colorGreen", 0, 255, {3, 4}));
+    c.fields.push_back(integers("colorBlue", 0, 255, {5, 6}));
+    return e57::writeFile({a, b, c});
+}
+
+struct ThreadedRead {
+    PointChunk points;
+    std::uint64_t invalid = 0;
+    std::string error;  // empty when the file read to its end
+};
+
+ThreadedRead readThreaded(const std::filesystem::path& file, unsigned threads, std::size_t step) {
+    ThreadedRead r;
+    auto reader = detail::openE57(file, threads);
+    if (!reader) {
+        r.error = reader.error().message();
+        return r;
+    }
+    PointChunk chunk;
+    bool first = true;
+    for (;;) {
+        auto n = (*reader)->read(chunk, step);
+        if (!n) {
+            r.error = n.error().message();
+            break;
+        }
+        if (*n == 0) break;
+        EXPECT_LE(*n, step);
+        if (first) r.points.reset(chunk.attributes);
+        first = false;
+        r.points.append(chunk);
+    }
+    r.invalid = (*reader)->invalidPoints();
+    return r;
+}
+
+void expectSamePoints(const ThreadedRead& a, const ThreadedRead& b, const std::string& what) {
+    EXPECT_EQ(a.error, b.error) << what;
+    EXPECT_EQ(a.invalid, b.invalid) << what;
+    ASSERT_EQ(a.points.size(), b.points.size()) << what;
+    EXPECT_TRUE(a.points.position == b.points.position) << what;
+    EXPECT_TRUE(a.points.intensity == b.points.intensity) << what;
+    EXPECT_TRUE(a.points.rgb == b.points.rgb) << what;
+}
+
+TEST(E57Threads, OneAndSeveralThreadsGiveTheSamePoints) {
+    const auto file = writeScratch("Threads", threadedFile());
+    const ThreadedRead one = readThreaded(file, 1, kDefaultChunkPoints);
+    ASSERT_EQ(one.error, "");
+    // 100,000 records less every 13th (state 2) and every 17th not 13th (state 1).
+    std::uint64_t invalid = 0;
+    for (std::size_t i = 0; i < 100000; ++i) invalid += (i % 13 == 0 || i % 17 == 0) ? 1 : 0;
+    EXPECT_EQ(one.invalid, invalid);
+    ASSERT_EQ(one.points.size(), 100000 - invalid + 40000 + 2);
+    // Record 0 has state 2; record 1 is the first point.
+    EXPECT_LT(glm::length(one.points.position[0] - glm::dvec3(-992.081, -895.271, 0.031)), 1e-9);
+    EXPECT_EQ(one.points.position.back(), glm::dvec3(4, 5, 6));
+    EXPECT_EQ(one.points.rgb.back(), glm::u16vec3(2, 4, 6));
+    for (unsigned threads : {2u, 3u, 8u})
+        for (std::size_t step : {std::size_t{777}, std::size_t{40000}, kDefaultChunkPoints})
+            expectSamePoints(
+                one, readThreaded(file, threads, step),
+                std::to_string(threads) + " threads, reads of " + std::to_string(step));
+    for (const char* shared : {kDouble, kInt32, kFloatRgb})
+        expectSamePoints(readThreaded(test::sharedData(shared), 1, 5000),
+                         readThreaded(test::sharedData(shared), 4, 5000), shared);
+}
+
+TEST(E57Threads, DamageLaterInTheFileComesAfterThePointsBeforeIt) {
+    // A NaN in the third decode job, and a file cut inside the second scan's packets: every
+    // thread count hands out the same points before the same error.
+    const auto nanFile = writeScratch("ThreadsNan", threadedFile(70000));
+    const ThreadedRead one = readThreaded(nanFile, 1, 1000);
+    EXPECT_THAT(one.error, HasSubstr("scan 0 (big): record 70000 of 100000: a coordinate is NaN"));
+    EXPECT_GE(one.points.size(), 50000u);
+    for (unsigned threads : {2u, 8u})
+        expectSamePoints(one, readThreaded(nanFile, threads, 1000), std::to_string(threads));
+
+    std::string cut = threadedFile();
+    // A few records more than the packets hold, but no more than the section's bits allow.
+    cut = patched(cut, "recordCount=\"40000\"", "recordCount=\"40005\"");
+    const auto cutFile = writeScratch("ThreadsCut", cut);
+    const ThreadedRead cutOne = readThreaded(cutFile, 1, 1000);
+    EXPECT_THAT(cutOne.error, HasSubstr("scan 1 (sphere): the compressed vector ends after "
+                                        "40000 of 40005 records (30 packets)"));
+    for (unsigned threads : {2u, 8u})
+        expectSamePoints(cutOne, readThreaded(cutFile, threads, 1000), std::to_string(threads));
 }
 
 }  // namespace

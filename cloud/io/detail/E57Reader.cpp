@@ -1,8 +1,10 @@
 // E57 reader (ASTM E2807): the XML section says what each scan (data3D entry) holds; its points lie
 // in a compressed vector section as data packets, each carrying one bytestream per prototype field
 // with the values bit-packed, least significant bit first. Only the bytestreams of fields the
-// reader uses are kept; each scan's points are streamed batch by batch, its pose applied in double.
+// reader uses are kept; each scan's records are cut into runs decoded on a few threads (the pose
+// applied in double) and handed out in file order.
 
+#include "cloud/io/detail/DecodePool.h"
 #include "cloud/io/detail/E57Pages.h"
 #include "cloud/io/detail/E57Xml.h"
 #include "cloud/io/detail/Readers.h"
@@ -11,10 +13,13 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <deque>
+#include <future>
 #include <limits>
 #include <memory>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace pcvr::cloud::detail {
@@ -83,7 +88,7 @@ class BitStream {
     }
 
     void append(const unsigned char* p, std::size_t n) {
-        // Bytes already consumed go first, so the buffer holds about one packet's worth.
+        // Bytes already consumed go first, so the buffer holds about one job's worth.
         const std::size_t consumed = static_cast<std::size_t>(mBit / 8);
         if (consumed > 0) {
             std::memmove(mBytes.data(), mBytes.data() + consumed, mSize - consumed);
@@ -94,6 +99,23 @@ class BitStream {
         std::memcpy(mBytes.data() + mSize, p, n);
         mSize += n;
         std::memset(mBytes.data() + mSize, 0, kPad);
+    }
+
+    /** The next n (<= available) values of bits bits each as a stream of their own, which a
+     *  decoding thread can consume while this one is fed further. */
+    BitStream take(unsigned bits, std::uint64_t n) {
+        BitStream part;
+        if (bits == 0) return part;
+        const std::uint64_t end = mBit + std::uint64_t{bits} * n;
+        const auto first = static_cast<std::size_t>(mBit / 8);
+        const auto last = static_cast<std::size_t>((end + 7) / 8);
+        part.mBytes.resize(last - first + kPad);
+        std::memcpy(part.mBytes.data(), mBytes.data() + first, last - first);
+        std::memset(part.mBytes.data() + (last - first), 0, kPad);
+        part.mSize = last - first;
+        part.mBit = mBit % 8;
+        mBit = end;
+        return part;
     }
 
     /** Decodes n (<= available) values of field f into out, as the numbers they stand for. */
@@ -184,14 +206,159 @@ std::string scanLabel(std::size_t i, const Scan& s) {
     return "scan " + std::to_string(i) + (s.name.empty() ? "" : " (" + s.name + ")");
 }
 
+/** Whether the reader decodes role for scan p, given the file's attributes. */
+bool used(const ScanPlan& p, std::uint32_t attributes, int role) {
+    if (p.role[role] < 0) return false;
+    switch (role) {
+        case kX:
+        case kY:
+        case kZ:
+        case kCartesianInvalid:
+            return !p.spherical;
+        case kRange:
+        case kAzimuth:
+        case kElevation:
+        case kSphericalInvalid:
+            return p.spherical;
+        case kIntensityValue:
+        case kIntensityInvalid:
+            return (attributes & kIntensity) != 0;
+        case kRed:
+        case kGreen:
+        case kBlue:
+        case kColorInvalid:
+            return (attributes & kRgb) != 0;
+        case kReturnIndex:
+            return (attributes & kReturnNumber) != 0;
+        case kReturnCount:
+            return (attributes & kNumberOfReturns) != 0;
+    }
+    return false;
+}
+
+/** Records [first, first + records) of one scan: each used field's bits, in a stream of its own
+ *  (indexed by field; fields the reader does not use stay empty). */
+struct Job {
+    std::size_t scan = 0;
+    std::uint64_t first = 0;
+    std::uint64_t records = 0;
+    std::vector<BitStream> streams;
+};
+
+/** A job's points (invalid ones left out and counted), or why they could not be had. */
+struct Decoded {
+    PointChunk points;
+    std::uint64_t invalid = 0;
+    std::optional<Error> error;
+};
+
+/** Decodes a job batch by batch; depends only on the job, so any thread gives the same points. */
+Decoded decodeJob(const std::string& file, const ScanPlan& p, const Scan& s,
+                  std::uint32_t attributes, Job job) {
+    Decoded d;
+    PointChunk& out = d.points;
+    out.reset(attributes);
+    const std::uint32_t a = attributes;
+    std::array<std::vector<double>, kRoleCount> values;
+    for (int r = 0; r < kRoleCount; ++r)
+        if (used(p, a, r)) values[r].resize(kBatch);
+    const int invalidRole = p.spherical ? kSphericalInvalid : kCartesianInvalid;
+    const double* invalid = used(p, a, invalidRole) ? values[invalidRole].data() : nullptr;
+    const double* intensityInvalid =
+        used(p, a, kIntensityInvalid) ? values[kIntensityInvalid].data() : nullptr;
+    const double* colorInvalid = used(p, a, kColorInvalid) ? values[kColorInvalid].data() : nullptr;
+
+    for (std::uint64_t done = 0; done < job.records;) {
+        const auto n =
+            static_cast<std::size_t>(std::min<std::uint64_t>(kBatch, job.records - done));
+        for (int r = 0; r < kRoleCount; ++r)
+            if (used(p, a, r))
+                job.streams[p.role[r]].decode(s.fields[p.role[r]], n, values[r].data());
+
+        const std::size_t base = out.size();
+        out.position.resize(base + n);
+        if (a & kIntensity) out.intensity.resize(base + n);
+        if (a & kRgb) out.rgb.resize(base + n);
+        if (a & kReturnNumber) out.returnNumber.resize(base + n);
+        if (a & kNumberOfReturns) out.numberOfReturns.resize(base + n);
+        std::size_t w = base;
+        for (std::size_t i = 0; i < n; ++i) {
+            // Both 1 (a direction without a length) and 2 (nothing) leave no point to draw.
+            if (invalid && invalid[i] != 0.0) {
+                ++d.invalid;
+                continue;
+            }
+            glm::dvec3 local;
+            if (p.spherical) {
+                const double r = values[kRange][i];
+                const double az = values[kAzimuth][i];
+                const double el = values[kElevation][i];
+                local = {r * std::cos(el) * std::cos(az), r * std::cos(el) * std::sin(az),
+                         r * std::sin(el)};
+            } else {
+                local = {values[kX][i], values[kY][i], values[kZ][i]};
+            }
+            const glm::dvec3 world = p.identity ? local : p.rotation * local + p.translation;
+            if (!std::isfinite(world.x) || !std::isfinite(world.y) || !std::isfinite(world.z)) {
+                d.error =
+                    badInput(file, p.label,
+                             "record " + std::to_string(job.first + done + i) + " of " +
+                                 std::to_string(s.records) + ": a coordinate is NaN or infinite");
+                return d;
+            }
+            out.position[w] = world;
+            if (a & kIntensity)
+                out.intensity[w] = intensityInvalid && intensityInvalid[i] != 0.0
+                                       ? std::uint16_t{0}
+                                       : p.intensity(values[kIntensityValue][i]);
+            if (a & kRgb)
+                out.rgb[w] =
+                    colorInvalid && colorInvalid[i] != 0.0
+                        ? glm::u16vec3(0)
+                        : glm::u16vec3(p.color[0](values[kRed][i]), p.color[1](values[kGreen][i]),
+                                       p.color[2](values[kBlue][i]));
+            if (a & kReturnNumber) out.returnNumber[w] = toByte(values[kReturnIndex][i] + 1);
+            if (a & kNumberOfReturns) out.numberOfReturns[w] = toByte(values[kReturnCount][i]);
+            ++w;
+        }
+        out.position.resize(w);
+        if (a & kIntensity) out.intensity.resize(w);
+        if (a & kRgb) out.rgb.resize(w);
+        if (a & kReturnNumber) out.returnNumber.resize(w);
+        if (a & kNumberOfReturns) out.numberOfReturns.resize(w);
+        done += n;
+    }
+    return d;
+}
+
+/** Appends points [from, from + n) of src to out; both have the same attributes. */
+void appendRange(PointChunk& out, const PointChunk& src, std::size_t from, std::size_t n) {
+    auto copy = [&](auto& dst, const auto& v) {
+        if (!v.empty()) dst.insert(dst.end(), v.begin() + from, v.begin() + from + n);
+    };
+    copy(out.position, src.position);
+    copy(out.intensity, src.intensity);
+    copy(out.returnNumber, src.returnNumber);
+    copy(out.numberOfReturns, src.numberOfReturns);
+    copy(out.classification, src.classification);
+    copy(out.gpsTime, src.gpsTime);
+    copy(out.rgb, src.rgb);
+    copy(out.nir, src.nir);
+    copy(out.normal, src.normal);
+}
+
+// The calling thread reads the packets (page checks, bytestream bookkeeping) and cuts each scan's
+// records into jobs of kJobRecords; the jobs' bit unpacking, poses and normalisation run on a
+// pool of mThreads (1: on the calling thread), and their points are handed out in file order.
 class E57Reader final : public PointReader {
   public:
-    E57Reader(PagedFile file, Layout layout, std::vector<ScanPlan> plans, CloudHeader header)
+    E57Reader(PagedFile file, Layout layout, std::vector<ScanPlan> plans, CloudHeader header,
+              unsigned threads)
         : mFile(std::move(file)),
           mLayout(std::move(layout)),
           mPlans(std::move(plans)),
-          mHeader(std::move(header)) {
-        for (auto& v : mValues) v.resize(kBatch);
+          mHeader(std::move(header)),
+          mThreads(threads) {
         startScan(0);
     }
 
@@ -201,34 +368,93 @@ class E57Reader final : public PointReader {
     Result<std::size_t> read(PointChunk& out, std::size_t maxPoints) override {
         if (mError) return *mError;
         out.reset(mHeader.attributes);
-        while (out.size() < maxPoints && mScan < mPlans.size()) {
-            const Scan& scan = mLayout.scans[mScan];
-            if (mDone == scan.records) {
-                startScan(mScan + 1);
-                continue;
-            }
-            const std::uint64_t have = availableRecords();
-            if (have == 0) {
-                Status s = readPacket();
-                if (!s) {
-                    mError = s.error();
+        while (out.size() < maxPoints) {
+            if (mAt == mCurrent.size()) {
+                if (mPending.empty() && mFedAll) break;
+                if (auto e = nextJob()) {
+                    mError = *e;
                     return *mError;
                 }
                 continue;
             }
-            const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(
-                {have, kBatch, maxPoints - out.size(), scan.records - mDone}));
-            Status s = decodeBatch(out, n);
-            if (!s) {
-                mError = s.error();
-                return *mError;
-            }
-            mDone += n;
+            const std::size_t n = std::min(maxPoints - out.size(), mCurrent.size() - mAt);
+            appendRange(out, mCurrent, mAt, n);
+            mAt += n;
         }
         return out.size();
     }
 
   private:
+    // Records per job: large enough that a job's hand-over costs little against its decoding,
+    // small enough that a scan of a few 100,000 points still spreads over the cores.
+    static constexpr std::uint64_t kJobRecords = 32768;
+
+    // Cuts jobs until mThreads (twice that with a pool, so threads never wait for the feeder)
+    // are in flight, then takes the oldest's points.
+    std::optional<Error> nextJob() {
+        const std::size_t ahead = mThreads <= 1 ? 1 : 2 * std::size_t{mThreads};
+        while (mPending.size() < ahead && !mFedAll) {
+            Result<std::optional<Job>> job = cutJob();
+            if (!job) {
+                // Points before the damage are handed out first, as on one thread.
+                std::promise<Decoded> failed;
+                Decoded d;
+                d.error = job.error();
+                failed.set_value(std::move(d));
+                mPending.push_back(failed.get_future());
+                mFedAll = true;
+                break;
+            }
+            if (!*job) {
+                mFedAll = true;
+                break;
+            }
+            const std::size_t scan = (*job)->scan;
+            std::packaged_task<Decoded()> task([this, scan, j = std::move(**job)]() mutable {
+                return decodeJob(mFile.name(), mPlans[scan], mLayout.scans[scan],
+                                 mHeader.attributes, std::move(j));
+            });
+            if (mThreads <= 1) {
+                mPending.push_back(task.get_future());
+                task();
+            } else {
+                if (!mPool) mPool = std::make_unique<DecodePool<Decoded>>(mThreads);
+                mPending.push_back(mPool->submit(std::move(task)));
+            }
+        }
+        if (mPending.empty()) return std::nullopt;
+        Decoded d = mPending.front().get();
+        mPending.pop_front();
+        if (d.error) return *d.error;
+        mInvalid += d.invalid;
+        mCurrent = std::move(d.points);
+        mAt = 0;
+        return std::nullopt;
+    }
+
+    // The next job of the file, reading packets until its records are buffered; none at the end.
+    Result<std::optional<Job>> cutJob() {
+        while (mScan < mPlans.size()) {
+            const Scan& s = mLayout.scans[mScan];
+            if (mDone == s.records) {
+                startScan(mScan + 1);
+                continue;
+            }
+            const std::uint64_t want = std::min(kJobRecords, s.records - mDone);
+            while (availableRecords() < want) PCVR_TRY(readPacket());
+            Job job;
+            job.scan = mScan;
+            job.first = mDone;
+            job.records = want;
+            job.streams.resize(s.fields.size());
+            for (std::size_t f = 0; f < s.fields.size(); ++f)
+                if (mWanted[f]) job.streams[f] = mStreams[f].take(s.fields[f].bits, want);
+            mDone += want;
+            return std::optional<Job>(std::move(job));
+        }
+        return std::optional<Job>();
+    }
+
     void startScan(std::size_t i) {
         mScan = i;
         mDone = 0;
@@ -238,38 +464,8 @@ class E57Reader final : public PointReader {
         mStreams.assign(fields, BitStream{});
         mWanted.assign(fields, false);
         for (int r = 0; r < kRoleCount; ++r)
-            if (used(mPlans[i], r)) mWanted[mPlans[i].role[r]] = true;
+            if (used(mPlans[i], mHeader.attributes, r)) mWanted[mPlans[i].role[r]] = true;
         mNext = mPlans[i].dataStart;
-    }
-
-    bool used(const ScanPlan& p, int role) const {
-        if (p.role[role] < 0) return false;
-        const std::uint32_t a = mHeader.attributes;
-        switch (role) {
-            case kX:
-            case kY:
-            case kZ:
-            case kCartesianInvalid:
-                return !p.spherical;
-            case kRange:
-            case kAzimuth:
-            case kElevation:
-            case kSphericalInvalid:
-                return p.spherical;
-            case kIntensityValue:
-            case kIntensityInvalid:
-                return (a & kIntensity) != 0;
-            case kRed:
-            case kGreen:
-            case kBlue:
-            case kColorInvalid:
-                return (a & kRgb) != 0;
-            case kReturnIndex:
-                return (a & kReturnNumber) != 0;
-            case kReturnCount:
-                return (a & kNumberOfReturns) != 0;
-        }
-        return false;
     }
 
     std::uint64_t availableRecords() const {
@@ -277,7 +473,7 @@ class E57Reader final : public PointReader {
         const Scan& s = mLayout.scans[mScan];
         std::uint64_t have = std::numeric_limits<std::uint64_t>::max();
         for (int r = 0; r < kRoleCount; ++r) {
-            if (!used(p, r)) continue;
+            if (!used(p, mHeader.attributes, r)) continue;
             const int f = p.role[r];
             have = std::min(have, mStreams[f].available(s.fields[f].bits));
         }
@@ -295,11 +491,13 @@ class E57Reader final : public PointReader {
     Status readPacket() {
         const ScanPlan& p = mPlans[mScan];
         const Scan& s = mLayout.scans[mScan];
-        if (mNext + 4 > p.sectionEnd)
+        if (mNext + 4 > p.sectionEnd) {
+            const std::uint64_t buffered = mDone + std::min(availableRecords(), s.records - mDone);
             return badInputAt(mFile.name(), mFile.toPhysical(mNext),
                               p.label + ": the compressed vector ends after " +
-                                  std::to_string(mDone) + " of " + std::to_string(s.records) +
+                                  std::to_string(buffered) + " of " + std::to_string(s.records) +
                                   " records (" + std::to_string(mPackets) + " packets)");
+        }
         unsigned char head[4];
         PCVR_TRY(mFile.read(mNext, head, sizeof head));
         const std::uint8_t type = head[0];
@@ -344,91 +542,32 @@ class E57Reader final : public PointReader {
         return Ok{};
     }
 
-    Status decodeBatch(PointChunk& out, std::size_t n) {
-        const ScanPlan& p = mPlans[mScan];
-        const Scan& s = mLayout.scans[mScan];
-        for (int r = 0; r < kRoleCount; ++r)
-            if (used(p, r)) mStreams[p.role[r]].decode(s.fields[p.role[r]], n, mValues[r].data());
-
-        const std::size_t base = out.size();
-        const std::uint32_t a = mHeader.attributes;
-        out.position.resize(base + n);
-        if (a & kIntensity) out.intensity.resize(base + n);
-        if (a & kRgb) out.rgb.resize(base + n);
-        if (a & kReturnNumber) out.returnNumber.resize(base + n);
-        if (a & kNumberOfReturns) out.numberOfReturns.resize(base + n);
-
-        const int invalidRole = p.spherical ? kSphericalInvalid : kCartesianInvalid;
-        const double* invalid = used(p, invalidRole) ? mValues[invalidRole].data() : nullptr;
-        const double* intensityInvalid =
-            used(p, kIntensityInvalid) ? mValues[kIntensityInvalid].data() : nullptr;
-        const double* colorInvalid =
-            used(p, kColorInvalid) ? mValues[kColorInvalid].data() : nullptr;
-        std::size_t w = base;
-        for (std::size_t i = 0; i < n; ++i) {
-            // Both 1 (a direction without a length) and 2 (nothing) leave no point to draw.
-            if (invalid && invalid[i] != 0.0) {
-                ++mInvalid;
-                continue;
-            }
-            glm::dvec3 local;
-            if (p.spherical) {
-                const double r = mValues[kRange][i];
-                const double az = mValues[kAzimuth][i];
-                const double el = mValues[kElevation][i];
-                local = {r * std::cos(el) * std::cos(az), r * std::cos(el) * std::sin(az),
-                         r * std::sin(el)};
-            } else {
-                local = {mValues[kX][i], mValues[kY][i], mValues[kZ][i]};
-            }
-            const glm::dvec3 world = p.identity ? local : p.rotation * local + p.translation;
-            if (!std::isfinite(world.x) || !std::isfinite(world.y) || !std::isfinite(world.z))
-                return badInput(mFile.name(), p.label,
-                                "record " + std::to_string(mDone + i) + " of " +
-                                    std::to_string(s.records) +
-                                    ": a coordinate is NaN or infinite");
-            out.position[w] = world;
-            if (a & kIntensity)
-                out.intensity[w] = intensityInvalid && intensityInvalid[i] != 0.0
-                                       ? std::uint16_t{0}
-                                       : p.intensity(mValues[kIntensityValue][i]);
-            if (a & kRgb)
-                out.rgb[w] =
-                    colorInvalid && colorInvalid[i] != 0.0
-                        ? glm::u16vec3(0)
-                        : glm::u16vec3(p.color[0](mValues[kRed][i]), p.color[1](mValues[kGreen][i]),
-                                       p.color[2](mValues[kBlue][i]));
-            if (a & kReturnNumber) out.returnNumber[w] = toByte(mValues[kReturnIndex][i] + 1);
-            if (a & kNumberOfReturns) out.numberOfReturns[w] = toByte(mValues[kReturnCount][i]);
-            ++w;
-        }
-        out.position.resize(w);
-        if (a & kIntensity) out.intensity.resize(w);
-        if (a & kRgb) out.rgb.resize(w);
-        if (a & kReturnNumber) out.returnNumber.resize(w);
-        if (a & kNumberOfReturns) out.numberOfReturns.resize(w);
-        return Ok{};
-    }
-
     PagedFile mFile;
     Layout mLayout;
     std::vector<ScanPlan> mPlans;
     CloudHeader mHeader;
-    std::array<std::vector<double>, kRoleCount> mValues;
+    unsigned mThreads;
+    // The feeder: the scan being cut into jobs and its bytestreams.
     std::vector<BitStream> mStreams;
     std::vector<bool> mWanted;
     std::vector<unsigned char> mPacket;
     std::size_t mScan = 0;
-    std::uint64_t mDone = 0;     // records of the current scan decoded
+    std::uint64_t mDone = 0;     // records of the current scan cut into jobs
     std::uint64_t mNext = 0;     // logical offset of the current scan's next packet
     std::uint64_t mPackets = 0;  // packets of the current scan read
+    bool mFedAll = false;        // every job cut (or the feeder failed)
+    // The jobs in flight, oldest first, and the points of the one being handed out.
+    std::deque<std::future<Decoded>> mPending;
+    PointChunk mCurrent;
+    std::size_t mAt = 0;
     std::uint64_t mInvalid = 0;
     std::optional<Error> mError;
+    std::unique_ptr<DecodePool<Decoded>> mPool;  // last: its threads end before what they read
 };
 
 }  // namespace
 
-Result<std::unique_ptr<PointReader>> openE57(const std::filesystem::path& file) {
+Result<std::unique_ptr<PointReader>> openE57(const std::filesystem::path& file, unsigned threads) {
     auto opened = PagedFile::open(file);
     if (!opened) return opened.error();
     PagedFile& pf = *opened;
@@ -598,7 +737,8 @@ Result<std::unique_ptr<PointReader>> openE57(const std::filesystem::path& file) 
         header.scans.push_back(std::move(sh));
     }
     return std::unique_ptr<PointReader>(std::make_unique<E57Reader>(
-        std::move(pf), std::move(layout), std::move(plans), std::move(header)));
+        std::move(pf), std::move(layout), std::move(plans), std::move(header),
+        threads == 0 ? std::clamp(std::thread::hardware_concurrency(), 1u, 8u) : threads));
 }
 
 }  // namespace pcvr::cloud::detail

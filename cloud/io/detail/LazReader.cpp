@@ -4,6 +4,7 @@
 // for variable chunks, its points. Chunks are read in file order and decoded ahead on worker
 // threads, then turned into PointChunks with the same attribute rules as uncompressed LAS.
 
+#include "cloud/io/detail/DecodePool.h"
 #include "cloud/io/detail/LasCrs.h"
 #include "cloud/io/detail/LasFormat.h"
 #include "cloud/io/detail/LasHeader.h"
@@ -15,13 +16,11 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <condition_variable>
 #include <cstring>
 #include <deque>
 #include <fstream>
 #include <future>
 #include <memory>
-#include <mutex>
 #include <new>
 #include <optional>
 #include <span>
@@ -101,53 +100,6 @@ Decoded decode(const laz::Laszip& laszip, std::size_t recordLength,
     return d;
 }
 
-/** A few threads that decode chunks for one reader; started once, so that a file of many small
- *  chunks does not pay a thread start per chunk. */
-class DecodePool {
-  public:
-    explicit DecodePool(unsigned threads) {
-        for (unsigned i = 0; i < threads; ++i) mThreads.emplace_back([this] { work(); });
-    }
-    ~DecodePool() {
-        {
-            std::lock_guard lock(mMutex);
-            mStop = true;
-        }
-        mWake.notify_all();
-        for (std::thread& t : mThreads) t.join();
-    }
-    std::future<Decoded> submit(std::packaged_task<Decoded()> job) {
-        std::future<Decoded> f = job.get_future();
-        {
-            std::lock_guard lock(mMutex);
-            mJobs.push_back(std::move(job));
-        }
-        mWake.notify_one();
-        return f;
-    }
-
-  private:
-    void work() {
-        for (;;) {
-            std::packaged_task<Decoded()> job;
-            {
-                std::unique_lock lock(mMutex);
-                mWake.wait(lock, [this] { return mStop || !mJobs.empty(); });
-                if (mJobs.empty()) return;
-                job = std::move(mJobs.front());
-                mJobs.pop_front();
-            }
-            job();
-        }
-    }
-
-    std::mutex mMutex;
-    std::condition_variable mWake;
-    std::deque<std::packaged_task<Decoded()>> mJobs;
-    bool mStop = false;
-    std::vector<std::thread> mThreads;
-};
-
 class LazReader final : public PointReader {
   public:
     LazReader(std::string name, std::ifstream in, CloudHeader header, LazLayout layout,
@@ -209,7 +161,7 @@ class LazReader final : public PointReader {
                 mPending.push_back(job.get_future());
                 job();
             } else {
-                if (!mPool) mPool = std::make_unique<DecodePool>(mThreads);
+                if (!mPool) mPool = std::make_unique<DecodePool<Decoded>>(mThreads);
                 mPending.push_back(mPool->submit(std::move(job)));
             }
             ++mIssued;
@@ -298,7 +250,8 @@ class LazReader final : public PointReader {
     std::size_t mRecordsPoints = 0;
     std::size_t mAt = 0;
     std::optional<Error> mError;
-    std::unique_ptr<DecodePool> mPool;  // last: its threads end before the state they read goes
+    std::unique_ptr<DecodePool<Decoded>>
+        mPool;  // last: its threads end before the state they read goes
 };
 
 /** What the VLRs (and EVLRs) hold that the reader needs. */

@@ -10,7 +10,10 @@ Result<std::unique_ptr<PointReader>> openLas(const std::filesystem::path& file);
  *  1: on the calling thread). */
 Result<std::unique_ptr<PointReader>> openLaz(const std::filesystem::path& file,
                                              unsigned threads = 0);
-Result<std::unique_ptr<PointReader>> openE57(const std::filesystem::path& file);
+/** E57; each scan's records are decoded in runs on up to `threads` threads (0: one per core, up
+ *  to 8; 1: on the calling thread); the points and their order do not depend on the count. */
+Result<std::unique_ptr<PointReader>> openE57(const std::filesystem::path& file,
+                                             unsigned threads = 0);
 Result<std::unique_ptr<PointReader>> openPly(const std::filesystem::path& file);
 Result<std::unique_ptr<PointReader>> openPts(const std::filesystem::path& file);
 Result<std::unique_ptr<PointReader>> openPtx(const std::filesystem::path& file);
