@@ -205,6 +205,7 @@ Result<nlohmann::json> storeJson(const std::string& file) {
     j["attributes"] = cloud::attributeNames(h.attributes);
     j["color_depth"] = h.colorDepth;
     j["crs"] = h.crs;
+    j["units"] = h.units ? unitsJson(*h.units) : json(nullptr);
     j["nodes"] = h.nodeCount;
     j["node_points"] = h.nodePoints;
     j["depth"] = h.depth;
@@ -232,6 +233,20 @@ void printStoreText(const std::string& file, const json& j) {
     for (const auto& a : j["attributes"]) std::cout << " " << a.get<std::string>();
     std::cout << "\n  colour depth:  " << j["color_depth"] << "\n";
     std::cout << "  CRS:           " << (j["crs"].get<bool>() ? "present" : "none") << "\n";
+    if (!j["units"].is_null()) {
+        const json& u = j["units"];
+        const auto metres = [](const json& m) {
+            return m.is_null() ? std::optional<double>() : std::optional<double>(m.get<double>());
+        };
+        cloud::LinearUnits lu;
+        lu.horizontalM = metres(u["horizontal_m"]);
+        lu.verticalM = metres(u["vertical_m"]);
+        lu.horizontalName = u["horizontal"].get<std::string>();
+        lu.verticalName = u["vertical"].get<std::string>();
+        lu.geographic = u["geographic"].get<bool>();
+        lu.verticalAssumed = u["vertical_assumed"].get<bool>();
+        std::cout << "  units:         " << unitsText(lu) << "\n";
+    }
     std::cout << "  nodes:         " << j["nodes"] << " of " << j["node_points"]
               << " points, depth " << j["depth"] << "\n";
     if (!j["tile"].is_null())

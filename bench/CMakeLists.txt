@@ -10,4 +10,5 @@ foreach(_b IN LISTS _benches)
   add_executable(${_name} ${_b})
   target_link_libraries(${_name} PRIVATE pcvr::core pcvr::cloud_io pcvr::cloud_scan pcvr::cloud_store pcvr::render
                         pcvr::app_session pcvr_scenes benchmark::benchmark)
+  target_compile_definitions(${_name} PRIVATE PCVR_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data")
 endforeach()

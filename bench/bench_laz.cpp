@@ -23,8 +23,9 @@ using namespace pcvr::cloud;
 
 namespace {
 
-const std::filesystem::path kData =
-    std::filesystem::path(__FILE__).parent_path() / "../../shared/data";
+// ../shared/data beside the source tree, as the tests find it (an absolute path, so the benchmark
+// runs from any folder).
+const std::filesystem::path kData = PCVR_SHARED_DATA;
 
 /** Reads file whole per iteration; threads 0 means the LAS reader (openReader). */
 void readFile(benchmark::State& state, const std::filesystem::path& file, unsigned threads) {

@@ -42,6 +42,7 @@ class PointSetPick final : public SurfacePick {
     std::optional<glm::dvec3> pick(const Ray& rayWorld) override;
 
     std::size_t size() const { return mPoints.size(); }
+    double radiusM() const { return mRadiusM; }
 
   private:
     struct Block {

@@ -33,6 +33,11 @@ class LocalFrameReader final : public cloud::PointReader {
     LocalFrameReader(std::unique_ptr<cloud::PointReader> reader, const LocalFrame& frame)
         : mReader(std::move(reader)), mFrame(frame), mHeader(mReader->header()) {
         if (mHeader.headerBounds) mHeader.headerBounds = mFrame.toLocal(*mHeader.headerBounds);
+        // Its points are metres now, and so is a store built from it.
+        cloud::LinearUnits metres;
+        metres.horizontalM = metres.verticalM = 1.0;
+        metres.horizontalName = metres.verticalName = "metre";
+        mHeader.units = metres;
     }
     const cloud::CloudHeader& header() const override { return mHeader; }
     Result<std::size_t> read(cloud::PointChunk& out, std::size_t maxPoints) override {
@@ -46,6 +51,34 @@ class LocalFrameReader final : public cloud::PointReader {
   private:
     std::unique_ptr<cloud::PointReader> mReader;
     LocalFrame mFrame;
+    cloud::CloudHeader mHeader;
+};
+
+class ZScaledReader final : public cloud::PointReader {
+  public:
+    ZScaledReader(std::unique_ptr<cloud::PointReader> reader, double zScale)
+        : mReader(std::move(reader)), mZScale(zScale), mHeader(mReader->header()) {
+        if (mHeader.headerBounds) {
+            mHeader.headerBounds->min.z *= zScale;
+            mHeader.headerBounds->max.z *= zScale;
+        }
+        if (mHeader.units && mHeader.units->horizontalM) {
+            mHeader.units->verticalM = mHeader.units->horizontalM;
+            mHeader.units->verticalName = mHeader.units->horizontalName;
+        }
+    }
+    const cloud::CloudHeader& header() const override { return mHeader; }
+    Result<std::size_t> read(cloud::PointChunk& out, std::size_t maxPoints) override {
+        auto n = mReader->read(out, maxPoints);
+        if (!n) return n;
+        for (glm::dvec3& p : out.position) p.z *= mZScale;
+        return n;
+    }
+    std::uint64_t invalidPoints() const override { return mReader->invalidPoints(); }
+
+  private:
+    std::unique_ptr<cloud::PointReader> mReader;
+    double mZScale;
     cloud::CloudHeader mHeader;
 };
 
@@ -125,12 +158,21 @@ CloudUnits resolveUnits(const cloud::CloudHeader& header,
                 " m by " + number(local.size().y) + " m)");
         return u;
     }
-    if (std::abs(u.unitToMetre - u.verticalUnitToMetre) > 1e-4 * u.unitToMetre)
-        logWarn(file + ": horizontal units (" + number(u.unitToMetre) + " m) and vertical units (" +
-                number(u.verticalUnitToMetre) +
-                " m) differ; the view is scaled by the horizontal one, heights look " +
-                number(u.verticalUnitToMetre / u.unitToMetre) + " times as large");
+    // A rig scales all axes alike, so z goes into the horizontal unit instead (heights would
+    // otherwise look vertical/horizontal times as large, 3.28 for metres over feet).
+    if (std::abs(u.unitToMetre - u.verticalUnitToMetre) > 1e-4 * u.unitToMetre) {
+        u.zScale = u.verticalUnitToMetre / u.unitToMetre;
+        logInfo(file + ": horizontal units (" + number(u.unitToMetre) + " m) and vertical units (" +
+                number(u.verticalUnitToMetre) + " m) differ; z is scaled by " + number(u.zScale) +
+                " into the horizontal unit");
+        u.verticalUnitToMetre = u.unitToMetre;
+    }
     return u;
+}
+
+std::unique_ptr<cloud::PointReader> withZScaled(std::unique_ptr<cloud::PointReader> reader,
+                                                double zScale) {
+    return std::make_unique<ZScaledReader>(std::move(reader), zScale);
 }
 
 std::unique_ptr<cloud::PointReader> inLocalFrame(std::unique_ptr<cloud::PointReader> reader,

@@ -52,14 +52,24 @@ struct CloudUnits {
     /** Set for geographic coordinates: the frame the points were moved into (world units are
      *  then metres). */
     std::optional<LocalFrame> localFrame;
+    /** Set where the CRS's vertical unit differs from its horizontal one: the file's z times
+     *  this is z in the horizontal unit (file vertical / horizontal metres). Plain files and the
+     *  stores built of them are read so; verticalUnitToMetre is then unitToMetre. */
+    double zScale = 1.0;
 };
 
 /** The units of a cloud with this header and the scene's override; warnings (geographic
- *  coordinates, horizontal and vertical units that differ) are logged naming file. Geographic
+ *  coordinates) and the z scale of a vertical unit that differs from the horizontal one are
+ *  logged naming file. Geographic
  *  clouds get a local frame about the centre of centreBounds (longitude, latitude). */
 CloudUnits resolveUnits(const cloud::CloudHeader& header,
                         const std::optional<UnitsOverride>& override, const Box3d& centreBounds,
                         const std::string& file);
+
+/** A reader whose z comes out times zScale (positions and the header's bounds), its header's
+ *  vertical unit then the horizontal one. */
+std::unique_ptr<cloud::PointReader> withZScaled(std::unique_ptr<cloud::PointReader> reader,
+                                                double zScale);
 
 /** A reader whose points come out in a local frame (positions and the header's bounds). */
 std::unique_ptr<cloud::PointReader> inLocalFrame(std::unique_ptr<cloud::PointReader> reader,

@@ -71,30 +71,60 @@ class Progress {
 
 Result<std::filesystem::path> fileStorePath(const std::filesystem::path& file,
                                             const std::filesystem::path& storeDir,
-                                            const std::optional<LocalFrame>& frame) {
+                                            const std::optional<LocalFrame>& frame, double zScale) {
     std::error_code ec;
     const std::filesystem::path absolute = std::filesystem::absolute(file, ec).lexically_normal();
     const auto size = ec ? 0 : std::filesystem::file_size(absolute, ec);
     const auto mtime =
         ec ? std::filesystem::file_time_type{} : std::filesystem::last_write_time(absolute, ec);
     if (ec) return Error{ErrorKind::Other, file.string(), "", "cannot stat: " + ec.message()};
-    std::string key = absolute.string() + '\n' + std::to_string(size) + '\n' +
-                      std::to_string(mtime.time_since_epoch().count()) + '\n' +
-                      std::to_string(cloud::kStoreVersion);
+    // PATH names the file, VERSION what was built of it: a new version replaces the old store.
+    std::string version = std::to_string(size) + '\n' +
+                          std::to_string(mtime.time_since_epoch().count()) + '\n' +
+                          std::to_string(cloud::kStoreVersion);
     if (frame) {
         char f[128];
         std::snprintf(f, sizeof f, "\nlocal %.17g %.17g %.17g", frame->originDeg.x,
                       frame->originDeg.y, frame->verticalM);
-        key += f;
+        version += f;
     }
-    char hash[17];
-    std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(fnv1a(key)));
+    if (zScale != 1.0) {
+        char z[64];
+        std::snprintf(z, sizeof z, "\nz %.17g", zScale);
+        version += z;
+    }
+    char hash[34];
+    std::snprintf(hash, sizeof hash, "%016llx-%016llx",
+                  static_cast<unsigned long long>(fnv1a(absolute.string())),
+                  static_cast<unsigned long long>(fnv1a(version)));
     const std::filesystem::path dir = storeDir.empty() ? cacheDir() / "stores" : storeDir;
     return dir / (file.stem().string() + "-" + hash + ".pcvr");
 }
 
+namespace {
+
+/** Removes the other stores of store's file (the same STEM-PATH, another VERSION) beside it. */
+void pruneOlderStores(const std::filesystem::path& store) {
+    const std::string name = store.filename().string();
+    const std::string prefix =
+        name.substr(0, name.size() - std::string("0123456789abcdef.pcvr").size());
+    std::error_code ec;
+    for (const auto& entry : std::filesystem::directory_iterator(store.parent_path(), ec)) {
+        const std::string other = entry.path().filename().string();
+        if (other == name || other.size() != name.size() || other.rfind(prefix, 0) != 0 ||
+            entry.path().extension() != ".pcvr")
+            continue;
+        std::error_code removed;
+        if (std::filesystem::remove(entry.path(), removed))
+            logInfo("removed the store of an earlier version of the file: " +
+                    entry.path().string());
+    }
+}
+
+}  // namespace
+
 Status ensureFileStore(const std::filesystem::path& file, const std::filesystem::path& store,
-                       const std::optional<LocalFrame>& frame) {
+                       const std::optional<LocalFrame>& frame, double zScale) {
     if (std::filesystem::exists(store)) {
         logInfo("using the store of " + file.string() + " built earlier: " + store.string());
         return Ok{};
@@ -108,8 +138,10 @@ Status ensureFileStore(const std::filesystem::path& file, const std::filesystem:
             store.string() + " (later runs reuse it)");
     const auto open = [&](std::size_t) -> Result<std::unique_ptr<cloud::PointReader>> {
         auto reader = cloud::openReader(file);
-        if (!reader || !frame) return reader;
-        return inLocalFrame(std::move(reader).value(), *frame);
+        if (!reader) return reader;
+        if (frame) return inLocalFrame(std::move(reader).value(), *frame);
+        if (zScale != 1.0) return withZScaled(std::move(reader).value(), zScale);
+        return reader;
     };
     Progress progress(file.filename().string());
     const auto start = std::chrono::steady_clock::now();
@@ -118,6 +150,7 @@ Status ensureFileStore(const std::filesystem::path& file, const std::filesystem:
                           [&progress](const cloud::BuildProgress& p) { progress.update(p); });
     progress.finish();
     if (!built) return built.error();
+    pruneOlderStores(store);
     logInfo("built " + store.string() + ": " + std::to_string(built->points) + " points in " +
             std::to_string(built->nodes) + " nodes, " +
             std::to_string(

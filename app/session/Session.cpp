@@ -6,6 +6,7 @@
 #include "hmd/Profiles.h"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 
 #include <chrono>
@@ -28,6 +29,18 @@ render::RenderSettings renderSettingsFor(const Scene& scene, const SessionOption
     // render.method auto: live sessions time both methods; replays keep the fixed rule.
     settings.measureAuto = !options.replay;
     return settings;
+}
+
+std::vector<render::EffectSettings> effectsInWorldUnits(std::vector<render::EffectSettings> effects,
+                                                        double unitToMetre) {
+    for (render::EffectSettings& e : effects) e.ssao.radiusM /= unitToMetre;
+    return effects;
+}
+
+Scene renderInWorldUnits(Scene scene, double unitToMetre) {
+    scene.render.pointSize.sizeM /= unitToMetre;
+    scene.render.effects = effectsInWorldUnits(std::move(scene.render.effects), unitToMetre);
+    return scene;
 }
 
 BudgetMode budgetModeFor(const Scene& scene, const SessionOptions& options) {
@@ -113,7 +126,11 @@ std::string effectList(const std::vector<render::EffectSettings>& effects) {
 Result<std::unique_ptr<Session>> Session::create(const Scene& scene, hmd::Hmd& hmd,
                                                  const SessionOptions& options) {
     std::unique_ptr<Session> s(new Session(scene, hmd));
-    auto renderer = render::StereoRenderer::create(renderSettingsFor(scene, options));
+    // Lengths the scene gives in metres are metres of the data: the renderers take world units.
+    auto unitToMetre = sceneUnitToMetre(scene);
+    if (!unitToMetre) return unitToMetre.error();
+    const Scene world = renderInWorldUnits(scene, *unitToMetre);
+    auto renderer = render::StereoRenderer::create(renderSettingsFor(world, options));
     if (!renderer) return renderer.error();
     s->mRenderer = std::move(renderer).value();
     std::array<std::vector<glm::vec2>, 2> masks;
@@ -132,6 +149,7 @@ Result<std::unique_ptr<Session>> Session::create(const Scene& scene, hmd::Hmd& h
                                       *s->mRenderer, streaming);
     if (!clouds) return clouds.error();
     s->mClouds = std::move(clouds).value();
+    assert(s->mClouds.unitToMetre == *unitToMetre);
     s->mPicker = std::make_unique<SessionPicker>(*s->mRenderer, s->mClouds);
     s->mTools = std::make_unique<interaction::Tools>(interaction::toolSettings(
         scene.interaction, options.locomotion.value_or(scene.locomotion).settings.rayHand));
@@ -150,7 +168,7 @@ Result<std::unique_ptr<Session>> Session::create(const Scene& scene, hmd::Hmd& h
     }
     s->mRig = startRig(scene, s->mClouds.bounds, s->mClouds.unitToMetre);
     if (scene.accuracy && options.replay) {
-        auto reference = ReferenceView::create(scene, masks[0], options.referenceCache);
+        auto reference = ReferenceView::create(world, masks[0], options.referenceCache);
         if (!reference) return reference.error();
         s->mReference = std::move(reference).value();
     } else if (scene.accuracy) {
@@ -378,9 +396,11 @@ Result<FrameResult> Session::step(const hmd::FrameInput& frameInput) {
 }
 
 Status Session::setEffects(std::vector<render::EffectSettings> effects) {
-    PCVR_TRY(mRenderer->setEffects(effects));
-    if (mReference) PCVR_TRY(mReference->setEffects(effects));
-    mScene.render.effects = mRenderer->settings().effects;
+    const std::vector<render::EffectSettings> world =
+        effectsInWorldUnits(effects, mClouds.unitToMetre);
+    PCVR_TRY(mRenderer->setEffects(world));
+    if (mReference) PCVR_TRY(mReference->setEffects(world));
+    mScene.render.effects = std::move(effects);  // as the scene gives them: metres of the data
     return Ok{};
 }
 

@@ -50,6 +50,14 @@ struct SessionOptions {
 /** The render settings a scene asks for: the one place where scene keys become
  *  render::RenderSettings. */
 render::RenderSettings renderSettingsFor(const Scene& scene, const SessionOptions& options);
+/** Effects whose lengths are metres of the data (ssao radius_m) with those lengths in world
+ *  units: divided by unitToMetre (metres per world unit), as the renderer measures in world units.
+ */
+std::vector<render::EffectSettings> effectsInWorldUnits(std::vector<render::EffectSettings> effects,
+                                                        double unitToMetre);
+/** The scene with its render lengths in metres of the data (render.point_size.size_m and the
+ *  effects' radius_m) turned into world units; a session creates its renderers from this. */
+Scene renderInWorldUnits(Scene scene, double unitToMetre);
 /** How the scene's stores stream and draw: its budget, node order, colours, adaptive spacing;
  *  synchronous for replays. maxBudgetPoints is the dynamic budget's ceiling, or the fixed
  *  budget. */

@@ -100,6 +100,26 @@ std::optional<UnitsOverride> overrideOf(const Scene& scene, std::size_t i) {
 
 }  // namespace
 
+Result<double> sceneUnitToMetre(const Scene& scene) {
+    if (scene.clouds.empty()) return 1.0;
+    if (const std::optional<UnitsOverride> o = overrideOf(scene, 0))
+        return o->geographic ? 1.0 : o->unitToMetre;
+    const std::filesystem::path& file = scene.clouds.front();
+    std::optional<cloud::LinearUnits> units;
+    if (cloud::isStoreFile(file)) {
+        auto store = cloud::Store::open(file);
+        if (!store) return store.error();
+        units = (*store)->header().units;
+    } else if (std::filesystem::exists(file)) {
+        auto reader = cloud::openReader(file);
+        if (!reader) return reader.error();
+        units = (*reader)->header().units;
+    }
+    // Geographic clouds are viewed in a local frame of metres (or, implausible, as metres).
+    if (!units || units->geographic || !units->horizontalM) return 1.0;
+    return *units->horizontalM;
+}
+
 Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::Config& loco,
                                           render::StereoRenderer& renderer,
                                           const render::StoreCloudsSettings& streaming) {
@@ -121,10 +141,26 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
     for (std::size_t i = 0; i < scene.clouds.size(); ++i) {
         const std::filesystem::path& file = scene.clouds[i];
         if (cloud::isStoreFile(file)) {
-            // A store keeps no units: the scene's, else metres.
-            s.units.push_back(
-                resolveUnits(cloud::CloudHeader{}, overrideOf(scene, i), Box3d{}, file.string()));
             PCVR_TRY(addStore(file));
+            // A store keeps its inputs' units (docs/store.md); clouds[].units overrides them.
+            cloud::CloudHeader header;
+            header.units = stores.back()->header().units;
+            if (header.units && header.units->geographic && !overrideOf(scene, i)) {
+                logWarn(file.string() + ": the store holds longitude and latitude (degrees), " +
+                        "viewed as metres; open the point cloud file itself to view it in a " +
+                        "local metric frame");
+                header.units.reset();
+            }
+            s.units.push_back(resolveUnits(header, overrideOf(scene, i), Box3d{}, file.string()));
+            CloudUnits& u = s.units.back();
+            if (u.zScale != 1.0) {
+                // A store holds the file's z as it was; only a rebuilt one could change it.
+                logWarn(file.string() + ": this store's heights are in its vertical unit, so " +
+                        "they look " + metres(u.zScale) + " times as large; open the point " +
+                        "cloud file itself to have z scaled into the horizontal unit");
+                u.verticalUnitToMetre = u.unitToMetre * u.zScale;
+                u.zScale = 1.0;
+            }
             continue;
         }
         cloud::CloudHeader header;
@@ -147,11 +183,12 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
         }
         s.units.push_back(resolveUnits(header, override, centreBounds, file.string()));
         const std::optional<LocalFrame>& frame = s.units.back().localFrame;
+        const double zScale = s.units.back().zScale;
 
         if (estimatedPoints(header, file) > scene.storeAbovePoints) {
-            auto store = fileStorePath(file, scene.storeDir, frame);
+            auto store = fileStorePath(file, scene.storeDir, frame, zScale);
             if (!store) return store.error();
-            PCVR_TRY(ensureFileStore(file, *store, frame));
+            PCVR_TRY(ensureFileStore(file, *store, frame, zScale));
             PCVR_TRY(addStore(*store));
             continue;
         }
@@ -172,6 +209,10 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
         if (frame) {
             for (glm::dvec3& p : points->position) p = frame->toLocal(p);
             bounds = frame->toLocal(bounds);
+        } else if (zScale != 1.0) {
+            for (glm::dvec3& p : points->position) p.z *= zScale;
+            bounds.min.z *= zScale;
+            bounds.max.z *= zScale;
         }
         if (snap)
             pickPoints.insert(pickPoints.end(), points->position.begin(), points->position.end());
@@ -216,7 +257,9 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
     if (!config.boundsGiven) settings.bounds = s.bounds;
     s.locomotion = std::make_unique<locomotion::Locomotion>(settings, config.technique);
     if (snap) {
-        s.pick = std::make_unique<locomotion::PointSetPick>(pickPoints, config.pickRadiusM);
+        // pick_radius_m is metres of the data; the pick measures in world units.
+        s.pick = std::make_unique<locomotion::PointSetPick>(pickPoints,
+                                                            config.pickRadiusM / s.unitToMetre);
         s.locomotion->setSurfacePick(s.pick.get());
     }
     return s;

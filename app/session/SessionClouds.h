@@ -58,6 +58,12 @@ struct SessionClouds {
     std::unique_ptr<locomotion::Locomotion> locomotion;  ///< never null after load()
 };
 
+/** Metres per world unit of the scene, as SessionClouds::load will find it (SessionClouds::
+ *  unitToMetre): the first cloud's clouds[].units, else its file's or store's CRS units, else 1
+ *  (also for geographic clouds, viewed in metres, and for generated scans not made yet). Errors
+ *  are those of opening the first cloud's header. */
+Result<double> sceneUnitToMetre(const Scene& scene);
+
 /** The rig at the first frame: the scene's start, or (without one) the eyes above and outside
  *  the clouds' bounds: south of them by a fifth of their width (at least half a metre), a tenth
  *  of it above their top, looking north across them. Its scale is start.scale / unitToMetre

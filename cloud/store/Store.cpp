@@ -173,6 +173,13 @@ Result<std::unique_ptr<Store>> Store::open(const std::filesystem::path& file) {
     if (h.points == 0 ? h.bounds.min != glm::dvec3(0.0) || h.bounds.max != glm::dvec3(0.0)
                       : !finiteBox(h.bounds))
         return badInputAt(name, kHeaderBoundsAt, "invalid bounds");
+    if ((getLe<std::uint32_t>(&hb[kHeaderUnitsFlagsAt]) & ~kUnitsFlags) != 0)
+        return badInputAt(name, kHeaderUnitsFlagsAt, "unknown units flags");
+    for (std::size_t at : {kHeaderUnitsAt, kHeaderUnitsAt + 8}) {
+        const auto metres = getLe<double>(&hb[at]);
+        if (!std::isfinite(metres) || metres < 0.0)
+            return badInputAt(name, at, "invalid units (" + std::to_string(metres) + " m)");
+    }
     const std::uint64_t tableBytes = std::uint64_t{h.nodeCount} * kStoreNodeRecordSize;
     if (f.tableOffset != kStoreHeaderSize || f.payloadOffset != f.tableOffset + tableBytes)
         return badInputAt(name, kHeaderTableOffsetAt, "inconsistent table or payload offset");

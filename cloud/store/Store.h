@@ -5,6 +5,7 @@
 
 #include "cloud/io/Points.h"
 #include "cloud/store/Tiling.h"
+#include "cloud/io/Reader.h"
 #include "core/Math.h"
 #include "core/Result.h"
 
@@ -13,6 +14,7 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -36,7 +38,7 @@ struct StoreHeader {
     std::uint32_t attributes = 0;  ///< Attribute bits stored (a subset of kStoreAttributes)
     int colorDepth = 0;            ///< 0 (no colour), 8 (RGBA8 payloads) or 16 (RGBA16 payloads)
     bool crs = false;              ///< an input carried a coordinate reference system
-    Box3d bounds;                  ///< exact bounds of every point, world metres
+    Box3d bounds;                  ///< exact bounds of every point, world units
     std::uint64_t fileSize = 0;    ///< bytes of the complete file
     /** A subset build's tile (`pcvr build --subset I/N`); count 0 for every other store. A tile
      *  may hold no point (then it has no node and all-zero bounds). */
@@ -49,6 +51,9 @@ struct StoreHeader {
      *  mergedTiles counts the tiles joined. */
     bool merged = false;
     std::uint32_t mergedTiles = 0;
+    /** The inputs' linear units (their CRS; names follow from the factors); nullopt when unknown:
+     *  an input without them, inputs that disagree, or a store written before units were kept. */
+    std::optional<LinearUnits> units;
 };
 
 /** One node of the tree. Nodes are in breadth-first order: a node's children are consecutive and

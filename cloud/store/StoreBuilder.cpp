@@ -416,6 +416,7 @@ class Builder {
     std::uint32_t mAttributes = kStoreAttributes;
     int mColorDepth = 0;
     bool mCrs = false;
+    std::vector<std::optional<LinearUnits>> mInputUnits;  // per input, for the header
 
     std::unique_ptr<PriorityGrid> mGrid;
     std::vector<ShapeNode> mShape;
@@ -583,6 +584,7 @@ Status Builder::readInputs(std::uint64_t expectedPoints) {
         const CloudHeader& h = reader->header();
         mAttributes &= h.attributes;
         mCrs = mCrs || h.crs;
+        mInputUnits.push_back(h.units);
         int detected = 0;
         ReadAhead ahead(*reader);
         for (;;) {
@@ -983,6 +985,7 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
     h.attributes = mAttributes;
     h.colorDepth = mColorDepth;
     h.crs = mCrs;
+    h.units = commonUnits(mInputUnits);
     h.bounds = mBounds;
     h.fileSize = mSink->fileSize();
     setTileFields(h);
@@ -1033,6 +1036,7 @@ Result<BuildStats> Builder::writeEmptyTile() {
     h.attributes = mAttributes;
     h.colorDepth = mColorDepth;
     h.crs = mCrs;
+    h.units = commonUnits(mInputUnits);
     h.bounds.min = h.bounds.max = glm::dvec3(0.0);
     h.fileSize = kStoreHeaderSize;
     setTileFields(h);

@@ -419,6 +419,7 @@ Result<MergeStats> Merger::run(std::span<const std::filesystem::path> paths) {
     h.colorDepth = mColorDepth;
     h.tiling = t;
     h.inputPoints = mFirst.inputPoints;
+    h.units = mFirst.units;  // the tiles of one build share their inputs' units
     h.merged = true;
     h.mergedTiles = mFirst.subset.count;
     h.fileSize = mNodes.back().offset + mNodes.back().byteSize;

@@ -85,6 +85,36 @@ TEST(CliInfo, JsonReportsUnitsAndCrsName) {
         << text.out;
 }
 
+TEST(CliInfo, AStoreReportsTheUnitsItWasBuiltWith) {
+    const auto dir = scratchDir("cli_store_units");
+    const auto feet = dir / "feet.pcvr";
+    const RunResult built =
+        runPcvr({"build", sharedData("las/autzen_trim.las").string(), "-o", feet.string()});
+    ASSERT_EQ(built.exitCode, 0) << built.err;
+    const RunResult info = runPcvr({"info", "--json", feet.string()});
+    ASSERT_EQ(info.exitCode, 0) << info.err;
+    const json j = json::parse(info.out);
+    EXPECT_EQ(j["format"], "pcvr-store");
+    EXPECT_EQ(j["units"]["horizontal_m"], 0.3048);
+    EXPECT_EQ(j["units"]["vertical_m"], 0.3048);
+    EXPECT_EQ(j["units"]["horizontal"], "foot");
+    EXPECT_EQ(j["units"]["vertical_assumed"], true);
+    const RunResult text = runPcvr({"info", feet.string()});
+    ASSERT_EQ(text.exitCode, 0) << text.err;
+    EXPECT_NE(text.out.find("units:         horizontal foot (0.30480000000000002 m); vertical "
+                            "foot (0.30480000000000002 m), assumed"),
+              std::string::npos)
+        << text.out;
+
+    const auto none = dir / "none.pcvr";
+    ASSERT_EQ(runPcvr({"build", sharedData("las/1.2-with-color.las").string(), "-o", none.string()})
+                  .exitCode,
+              0);
+    const RunResult unknown = runPcvr({"info", "--json", none.string()});
+    ASSERT_EQ(unknown.exitCode, 0) << unknown.err;
+    EXPECT_TRUE(json::parse(unknown.out)["units"].is_null());
+}
+
 TEST(CliInfo, JsonDescribesAnE57File) {
     const RunResult r =
         runPcvr({"info", "--json", sharedData("e57/tinyCartesianFloatRgb.e57").string()});

@@ -359,6 +359,85 @@ TEST(StoreDamaged, NonFiniteOrStrayOriginsAndPositionsBehindValidChecksums) {
     }
 }
 
+// Units: the inputs' CRS units go into header bytes 132..163; stores without them (no CRS, inputs
+// that disagree, stores from before units were kept) say nothing and still open.
+TEST(StoreUnits, TheInputsUnitsAreKept) {
+    const auto dir = test::scratchDir("StoreUnits.Kept");
+    BuildOptions options;
+    options.nodePoints = 8192;
+    const std::vector<std::filesystem::path> feet = {sharedData("las/autzen_trim.las")};
+    ASSERT_TRUE(buildStore(feet, dir / "feet.pcvr", options).ok());
+    auto store = Store::open(dir / "feet.pcvr");
+    ASSERT_TRUE(store.ok()) << store.error().message();
+    const std::optional<LinearUnits>& u = (*store)->header().units;
+    ASSERT_TRUE(u.has_value());
+    EXPECT_EQ(u->horizontalM, 0.3048);
+    EXPECT_EQ(u->verticalM, 0.3048);
+    EXPECT_EQ(u->horizontalName, "foot");
+    EXPECT_TRUE(u->verticalAssumed);
+    EXPECT_FALSE(u->geographic);
+
+    const std::vector<std::filesystem::path> survey = {sharedData("las/test1_4.las")};
+    ASSERT_TRUE(buildStore(survey, dir / "survey.pcvr", options).ok());
+    store = Store::open(dir / "survey.pcvr");
+    ASSERT_TRUE(store.ok());
+    ASSERT_TRUE((*store)->header().units.has_value());
+    EXPECT_EQ((*store)->header().units->horizontalM, 1200.0 / 3937.0);
+    EXPECT_EQ((*store)->header().units->verticalName, "US survey foot");
+    EXPECT_FALSE((*store)->header().units->verticalAssumed);
+
+    const std::vector<std::filesystem::path> geographic = {sharedData("las/epsg_4326.las")};
+    ASSERT_TRUE(buildStore(geographic, dir / "degrees.pcvr", options).ok());
+    store = Store::open(dir / "degrees.pcvr");
+    ASSERT_TRUE(store.ok());
+    ASSERT_TRUE((*store)->header().units.has_value());
+    EXPECT_TRUE((*store)->header().units->geographic);
+    EXPECT_FALSE((*store)->header().units->horizontalM.has_value());
+    EXPECT_EQ((*store)->header().units->horizontalName, "degree");
+
+    const std::vector<std::filesystem::path> none = {sharedData("las/1.2-with-color.las")};
+    ASSERT_TRUE(buildStore(none, dir / "none.pcvr", options).ok());
+    store = Store::open(dir / "none.pcvr");
+    ASSERT_TRUE(store.ok());
+    EXPECT_FALSE((*store)->header().units.has_value());
+    const std::vector<std::filesystem::path> mixed = {sharedData("las/autzen_trim.las"),
+                                                      sharedData("las/test1_4.las")};
+    ASSERT_TRUE(buildStore(mixed, dir / "mixed.pcvr", options).ok());
+    store = Store::open(dir / "mixed.pcvr");
+    ASSERT_TRUE(store.ok());
+    EXPECT_FALSE((*store)->header().units.has_value());
+}
+
+TEST(StoreUnits, OldStoresOpenAndDamagedUnitsAreRefused) {
+    using namespace detail;
+    const auto dir = test::scratchDir("StoreUnits.Damaged");
+    const std::string bytes = makeStore(dir);  // autzen: feet
+    std::string old = bytes;
+    std::fill(old.begin() + 132, old.begin() + 164, '\0');  // as written before units were kept
+    reseal(old);
+    test::writeFile(dir / "old.pcvr", old);
+    auto store = Store::open(dir / "old.pcvr");
+    ASSERT_TRUE(store.ok()) << store.error().message();
+    EXPECT_FALSE((*store)->header().units.has_value());
+
+    std::string nan = bytes;
+    putLe<double>(reinterpret_cast<unsigned char*>(nan.data()) + kHeaderUnitsAt + 8, std::nan(""));
+    reseal(nan);
+    test::writeFile(dir / "nan.pcvr", nan);
+    EXPECT_THAT(openError(dir / "nan.pcvr").message(), HasSubstr("byte 140: invalid units"));
+    std::string negative = bytes;
+    putLe<double>(reinterpret_cast<unsigned char*>(negative.data()) + kHeaderUnitsAt, -0.3048);
+    reseal(negative);
+    test::writeFile(dir / "negative.pcvr", negative);
+    EXPECT_THAT(openError(dir / "negative.pcvr").message(), HasSubstr("byte 132: invalid units"));
+    std::string flags = bytes;
+    putLe<std::uint32_t>(reinterpret_cast<unsigned char*>(flags.data()) + kHeaderUnitsFlagsAt, 9);
+    reseal(flags);
+    test::writeFile(dir / "flags.pcvr", flags);
+    EXPECT_THAT(openError(dir / "flags.pcvr").message(),
+                HasSubstr("byte 148: unknown units flags"));
+}
+
 TEST(StoreDamaged, ReadNodeOutOfRange) {
     const auto dir = test::scratchDir("StoreDamaged.Range");
     makeStore(dir);

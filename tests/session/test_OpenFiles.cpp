@@ -9,12 +9,14 @@
 
 #include "cloud/io/Reader.h"
 #include "cloud/store/Store.h"
+#include "cloud/store/StoreBuilder.h"
 #include "hmd/HmdFactory.h"
 #include "hmd/Script.h"
 #include "tests/render/GlTest.h"
 #include "tests/support/TestData.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <chrono>
 #include <cmath>
@@ -130,6 +132,48 @@ TEST(CloudUnits, GeographicCoordinatesAreViewedInALocalMetricFrame) {
     lying.units->geographic = true;
     lying.units->horizontalM.reset();
     EXPECT_FALSE(resolveUnits(lying, std::nullopt, *feet.headerBounds, "lying").localFrame);
+}
+
+/** test1_4.las (US survey feet) with its vertical unit made the metre, in a scratch folder. */
+std::filesystem::path metreHeights(const std::string& test) {
+    std::string bytes = test::readFile(test::sharedData("las/test1_4.las"));
+    const std::string from = "UNIT[\"US survey foot\",1.0]";
+    const std::string to = "UNIT[\"metre\",1.0000000000]";
+    EXPECT_EQ(from.size(), to.size());
+    std::size_t n = 0;
+    for (std::size_t at = bytes.find(from); at != std::string::npos; at = bytes.find(from, at))
+        bytes.replace(at, from.size(), to), ++n;
+    EXPECT_GE(n, 1u);
+    const auto file = test::scratchDir(test) / "heights_in_metres.las";
+    test::writeFile(file, bytes);
+    return file;
+}
+
+// Horizontal US survey feet, heights in metres: z is scaled into feet (1 / 0.3048006...), so a
+// rig that scales every axis alike shows true heights.
+TEST(CloudUnits, AVerticalUnitOtherThanTheHorizontalOneScalesZ) {
+    const auto file = metreHeights("vertical_units");
+    auto reader = cloud::openReader(file);
+    ASSERT_TRUE(reader.ok()) << reader.error().message();
+    const cloud::CloudHeader h = (*reader)->header();
+    ASSERT_TRUE(h.units && h.units->verticalM);
+    ASSERT_EQ(*h.units->verticalM, 1.0);
+    const CloudUnits u = resolveUnits(h, std::nullopt, *h.headerBounds, file.string());
+    EXPECT_NEAR(u.unitToMetre, kUsFootM, 1e-15);
+    EXPECT_NEAR(u.zScale, 1.0 / kUsFootM, 1e-12);
+    EXPECT_EQ(u.verticalUnitToMetre, u.unitToMetre) << "world z is in the horizontal unit";
+    EXPECT_EQ(unitsOf("las/test1_4.las").zScale, 1.0);
+    EXPECT_EQ(unitsOf("las/autzen_trim.las").zScale, 1.0) << "vertical assumed alike";
+
+    auto scaled = withZScaled(std::move(reader).value(), u.zScale);
+    EXPECT_NEAR(scaled->header().headerBounds->max.z, h.headerBounds->max.z / kUsFootM, 1e-9);
+    EXPECT_EQ(scaled->header().units->verticalM, scaled->header().units->horizontalM);
+    cloud::PointChunk chunk;
+    ASSERT_TRUE(scaled->read(chunk, 10).ok());
+    const cloud::PointChunk raw = cloud::readAll(file, 1u << 24).value();
+    ASSERT_FALSE(chunk.position.empty());
+    EXPECT_EQ(chunk.position[0].x, raw.position[0].x);
+    EXPECT_NEAR(chunk.position[0].z, raw.position[0].z / kUsFootM, 1e-9);
 }
 
 TEST(OpenInputs, SceneFilesCloudFilesAndMistakes) {
@@ -248,6 +292,44 @@ TEST(FileStores, NamedByPathSizeAndTimeBuiltOnceAndReused) {
     EXPECT_FALSE(std::filesystem::exists(*badPath));
 }
 
+TEST(FileStores, AnEditedFilesOldStoreGoesWhenTheNewOneIsBuilt) {
+    const auto dir = test::scratchDir("file_stores_prune");
+    const auto stores = dir / "stores";
+    const auto las = dir / "scan.las";
+    const auto other = dir / "sub" / "scan.las";  // the same name in another folder
+    std::filesystem::create_directories(other.parent_path());
+    std::filesystem::copy_file(test::sharedData("las/1.2-with-color.las"), las);
+    std::filesystem::copy_file(test::sharedData("las/1.2-with-color.las"), other);
+    const auto first = fileStorePath(las, stores, std::nullopt).value();
+    const auto neighbour = fileStorePath(other, stores, std::nullopt).value();
+    ASSERT_NE(first, neighbour);
+    ASSERT_TRUE(ensureFileStore(las, first, std::nullopt).ok());
+    ASSERT_TRUE(ensureFileStore(other, neighbour, std::nullopt).ok());
+    const auto unrelated = stores / "notes.txt";
+    test::writeFile(unrelated, "kept");
+
+    // The file changes (its modification time here): its new store replaces the old one only.
+    std::filesystem::last_write_time(
+        las, std::filesystem::last_write_time(las) + std::chrono::seconds(5));
+    const auto second = fileStorePath(las, stores, std::nullopt).value();
+    ASSERT_NE(second, first);
+    EXPECT_TRUE(std::filesystem::exists(first)) << "kept until the new one is built";
+    ASSERT_TRUE(ensureFileStore(las, second, std::nullopt).ok());
+    EXPECT_TRUE(cloud::isStoreFile(second));
+    EXPECT_FALSE(std::filesystem::exists(first));
+    EXPECT_TRUE(std::filesystem::exists(neighbour)) << "another file of the same name";
+    EXPECT_TRUE(std::filesystem::exists(unrelated));
+    // Reusing a store removes nothing; a size change is a new version too.
+    ASSERT_TRUE(ensureFileStore(other, neighbour, std::nullopt).ok());
+    EXPECT_TRUE(std::filesystem::exists(second));
+    std::filesystem::resize_file(other, std::filesystem::file_size(other) + 1);
+    const auto grown = fileStorePath(other, stores, std::nullopt).value();
+    ASSERT_NE(grown, neighbour);
+    ASSERT_TRUE(ensureFileStore(other, grown, std::nullopt).ok());
+    EXPECT_FALSE(std::filesystem::exists(neighbour));
+    EXPECT_TRUE(std::filesystem::exists(second));
+}
+
 /** A simulated Vive standing still for a few frames. */
 std::unique_ptr<hmd::Hmd> standing() {
     auto trace = hmd::parseScriptText("start 0 1.7 0\nhold 0.03 s\n", "test.pcvrscript", 90.0);
@@ -287,6 +369,113 @@ TEST_F(OpenFilesSession, AFeetScanIsScaledAndALargeOneGoesThroughACachedStore) {
     ASSERT_TRUE(frame.ok()) << frame.error().message();
     EXPECT_GT(frame->times.pointsDrawn, 0u);
     expectNoGlErrors();
+}
+
+TEST_F(OpenFilesSession, AStoreNamedInASceneKeepsItsUnits) {
+    const auto dir = test::scratchDir("open_files_store_units");
+    const std::vector<std::filesystem::path> feet = {test::sharedData("las/autzen_trim.las")};
+    ASSERT_TRUE(cloud::buildStore(feet, dir / "feet.pcvr", cloud::BuildOptions{}).ok());
+    Scene scene = sceneForClouds({dir / "feet.pcvr"});
+    scene.resolutionScale = 0.1;
+    auto hmd = standing();
+    ASSERT_TRUE(hmd);
+    auto session = Session::create(scene, *hmd, SessionOptions{});
+    ASSERT_TRUE(session.ok()) << session.error().message();
+    ASSERT_EQ((*session)->clouds().units.size(), 1u);
+    EXPECT_EQ((*session)->clouds().unitToMetre, 0.3048);
+    EXPECT_EQ((*session)->clouds().units[0].name, "foot");
+    EXPECT_EQ((*session)->clouds().units[0].source, "crs");
+    EXPECT_DOUBLE_EQ((*session)->rig().scale, 1.0 / 0.3048);
+
+    // clouds[].units still overrides the store's.
+    scene.cloudUnits = {UnitsOverride{1.0, false, "metre"}};
+    auto hmd2 = standing();
+    ASSERT_TRUE(hmd2);
+    auto overridden = Session::create(scene, *hmd2, SessionOptions{});
+    ASSERT_TRUE(overridden.ok()) << overridden.error().message();
+    EXPECT_EQ((*overridden)->clouds().unitToMetre, 1.0);
+    EXPECT_EQ((*overridden)->clouds().units[0].source, "scene");
+}
+
+// Scene lengths in metres are metres of the data: for a scan in feet they reach the pick and the
+// renderer divided by 0.3048; locomotion.bounds are coordinates (as start.position) and stay.
+TEST_F(OpenFilesSession, SceneMetresAreMetresOfTheDataInAFeetScan) {
+    const auto dir = test::scratchDir("open_files_scene_metres");
+    for (const char* data : {"las/autzen_trim.las", "las/1.2-with-color.las"}) {
+        const bool feet = std::string(data) == "las/autzen_trim.las";
+        const double unit = feet ? 0.3048 : 1.0;  // 1.2-with-color has no CRS: metres
+        const nlohmann::json doc = {
+            {"format", "pcvr-scene"},
+            {"version", 1},
+            {"clouds", {{{"path", test::sharedData(data).string()}}}},
+            {"hmd", {{"resolution_scale", 0.1}}},
+            {"render",
+             {{"point_size", {{"mode", "attenuated"}, {"size_m", 0.05}}},
+              {"effects", {{{"name", "ssao"}, {"radius_m", 0.5}}}}}},
+            {"locomotion",
+             {{"technique", "teleport"},
+              {"snap_to_surface", true},
+              {"pick_radius_m", 0.1},
+              {"bounds", {{636100.0, 849000.0, 0.0}, {637000.0, 849400.0, 600.0}}}}}};
+        auto scene = parseScene(doc, (dir / "scene.json").string(), dir);
+        ASSERT_TRUE(scene.ok()) << scene.error().message();
+        auto hmd = standing();
+        ASSERT_TRUE(hmd);
+        auto session = Session::create(*scene, *hmd, SessionOptions{});
+        ASSERT_TRUE(session.ok()) << session.error().message();
+        Session& s = **session;
+        EXPECT_EQ(s.clouds().unitToMetre, unit) << data;
+        EXPECT_DOUBLE_EQ(s.renderer().settings().pointSize.sizeM, 0.05 / unit) << data;
+        ASSERT_EQ(s.renderer().settings().effects.size(), 1u);
+        EXPECT_DOUBLE_EQ(s.renderer().settings().effects[0].ssao.radiusM, 0.5 / unit) << data;
+        ASSERT_TRUE(s.clouds().pick);
+        EXPECT_DOUBLE_EQ(s.clouds().pick->radiusM(), 0.1 / unit) << data;
+        EXPECT_EQ(s.clouds().locomotion->settings().bounds.min,
+                  glm::dvec3(636100.0, 849000.0, 0.0));
+        // Effects set while the session runs are metres of the data too; the scene keeps metres.
+        std::vector<render::EffectSettings> effects = s.scene().render.effects;
+        effects[0].ssao.radiusM = 2.0;
+        ASSERT_TRUE(s.setEffects(effects).ok());
+        EXPECT_DOUBLE_EQ(s.renderer().settings().effects[0].ssao.radiusM, 2.0 / unit) << data;
+        EXPECT_DOUBLE_EQ(s.scene().render.effects[0].ssao.radiusM, 2.0) << data;
+        hmd::FrameInput input;
+        ASSERT_TRUE(hmd->waitFrame(input));
+        ASSERT_TRUE(s.step(input).ok());
+    }
+    expectNoGlErrors();
+}
+
+TEST_F(OpenFilesSession, HeightsInAnotherUnitAreScaledInFilesAndTheirStores) {
+    const auto file = metreHeights("vertical_units_session");
+    const Box3d raw = cloud::scanCloud(file).value().bounds;
+    const double zScale = 1.0 / kUsFootM;
+    for (const bool throughStore : {false, true}) {
+        Scene scene = sceneForClouds({file});
+        scene.resolutionScale = 0.1;
+        scene.storeDir = file.parent_path() / "stores";
+        if (throughStore) scene.storeAbovePoints = 1;
+        auto hmd = standing();
+        ASSERT_TRUE(hmd);
+        auto session = Session::create(scene, *hmd, SessionOptions{});
+        ASSERT_TRUE(session.ok()) << session.error().message();
+        const SessionClouds& clouds = (*session)->clouds();
+        EXPECT_EQ(static_cast<bool>(clouds.stores), throughStore);
+        EXPECT_NEAR(clouds.bounds.min.z, raw.min.z * zScale, 1e-6) << throughStore;
+        EXPECT_NEAR(clouds.bounds.max.z, raw.max.z * zScale, 1e-6) << throughStore;
+        EXPECT_EQ(clouds.bounds.min.x, raw.min.x) << throughStore;
+    }
+    // A store built of the file keeps its z: the session says so and keeps the vertical unit.
+    const std::vector<std::filesystem::path> inputs = {file};
+    const auto store = file.parent_path() / "direct.pcvr";
+    ASSERT_TRUE(cloud::buildStore(inputs, store, cloud::BuildOptions{}).ok());
+    Scene scene = sceneForClouds({store});
+    scene.resolutionScale = 0.1;
+    auto hmd = standing();
+    auto session = Session::create(scene, *hmd, SessionOptions{});
+    ASSERT_TRUE(session.ok()) << session.error().message();
+    EXPECT_EQ((*session)->clouds().units[0].zScale, 1.0);
+    EXPECT_EQ((*session)->clouds().units[0].verticalUnitToMetre, 1.0);
+    EXPECT_NEAR((*session)->clouds().bounds.max.z, raw.max.z, 1e-6);
 }
 
 TEST_F(OpenFilesSession, AGeographicScanIsViewedInMetres) {

@@ -47,6 +47,16 @@ const UnitCode* findCode(std::span<const UnitCode> table, int code) {
     return nullptr;
 }
 
+}  // namespace
+
+std::string linearUnitName(double metres) {
+    for (const UnitCode& u : kLinearCodes)
+        if (std::abs(u.metres - metres) <= 1e-9 * u.metres) return u.name;
+    return "";
+}
+
+namespace {
+
 /** Lower case, '_' as space, spaces collapsed and trimmed. */
 std::string normalized(std::string_view s) {
     std::string out;

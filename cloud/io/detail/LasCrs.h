@@ -28,6 +28,10 @@ std::optional<CrsSummary> crsFromGeoTiff(std::span<const unsigned char> keys,
                                          std::span<const unsigned char> doubles,
                                          std::string_view ascii);
 
+/** The name of a known linear unit of this many metres ("metre", "foot", "US survey foot", ...);
+ *  empty when none matches to 1e-9. */
+std::string linearUnitName(double metres);
+
 /** From OGC WKT text; nullopt when it does not parse or names no CRS. */
 std::optional<CrsSummary> crsFromWkt(std::string_view wkt);
 

@@ -1,5 +1,11 @@
 #include "cloud/store/detail/StoreFormat.h"
 
+#include "cloud/io/detail/LasCrs.h"
+#include "core/Log.h"
+
+#include <cmath>
+#include <string>
+
 namespace pcvr::cloud::detail {
 
 std::array<unsigned char, kStoreHeaderSize> encodeHeader(const HeaderFields& f) {
@@ -37,6 +43,13 @@ std::array<unsigned char, kStoreHeaderSize> encodeHeader(const HeaderFields& f) 
         putLe<double>(&b[kHeaderTilingAt + 24], h.tiling.maxY);
         putLe<std::uint64_t>(&b[kHeaderInputPointsAt], h.inputPoints);
         putLe<std::uint32_t>(&b[kHeaderMergedTilesAt], h.mergedTiles);
+    }
+    if (h.units) {
+        putLe<double>(&b[kHeaderUnitsAt], h.units->horizontalM.value_or(0.0));
+        putLe<double>(&b[kHeaderUnitsAt + 8], h.units->verticalM.value_or(0.0));
+        putLe<std::uint32_t>(&b[kHeaderUnitsFlagsAt],
+                             kUnitsKnown | (h.units->geographic ? kUnitsGeographic : 0u) |
+                                 (h.units->verticalAssumed ? kUnitsVerticalAssumed : 0u));
     }
     putLe<std::uint32_t>(&b[kHeaderChecksumAt], crc32c(b.data(), kHeaderChecksumAt));
     return b;
@@ -76,7 +89,38 @@ HeaderFields decodeHeader(std::span<const unsigned char, kStoreHeaderSize> b) {
     f.payloadOffset = getLe<std::uint64_t>(&b[kHeaderPayloadOffsetAt]);
     h.fileSize = getLe<std::uint64_t>(&b[kHeaderFileSizeAt]);
     f.tableChecksum = getLe<std::uint32_t>(&b[kHeaderTableChecksumAt]);
+    const auto unitsFlags = getLe<std::uint32_t>(&b[kHeaderUnitsFlagsAt]);
+    if (unitsFlags & kUnitsKnown) {
+        LinearUnits u;
+        const auto horizontal = getLe<double>(&b[kHeaderUnitsAt]);
+        const auto vertical = getLe<double>(&b[kHeaderUnitsAt + 8]);
+        if (horizontal > 0.0) u.horizontalM = horizontal;
+        if (vertical > 0.0) u.verticalM = vertical;
+        u.geographic = (unitsFlags & kUnitsGeographic) != 0;
+        u.verticalAssumed = (unitsFlags & kUnitsVerticalAssumed) != 0;
+        u.horizontalName = u.geographic    ? "degree"
+                           : u.horizontalM ? linearUnitName(*u.horizontalM)
+                                           : "";
+        u.verticalName = u.verticalM ? linearUnitName(*u.verticalM) : "";
+        h.units = u;
+    }
     return f;
+}
+
+std::optional<LinearUnits> commonUnits(std::span<const std::optional<LinearUnits>> inputs) {
+    if (inputs.empty() || !inputs.front()) return std::nullopt;
+    const LinearUnits& first = *inputs.front();
+    for (std::size_t i = 1; i < inputs.size(); ++i) {
+        if (!inputs[i]) return std::nullopt;
+        const LinearUnits& u = *inputs[i];
+        if (u.horizontalM != first.horizontalM || u.verticalM != first.verticalM ||
+            u.geographic != first.geographic) {
+            logWarn("input " + std::to_string(i + 1) +
+                    " of the store has other linear units than the first; the store keeps none");
+            return std::nullopt;
+        }
+    }
+    return first;
 }
 
 void encodeNode(const StoreNode& n, unsigned char* r) {

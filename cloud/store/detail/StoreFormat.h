@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <optional>
 #include <span>
 #include <type_traits>
 
@@ -41,6 +42,10 @@ inline constexpr std::size_t kHeaderGridAt = 172;         // u32 columns, u32 ro
 inline constexpr std::size_t kHeaderTilingAt = 180;       // f64 min x, min y, max x, max y
 inline constexpr std::size_t kHeaderInputPointsAt = 212;  // u64
 inline constexpr std::size_t kHeaderMergedTilesAt = 220;  // u32
+/** Units, 32 bytes (docs/store.md): f64 metres per x/y unit, f64 per z unit (0: unknown), u32
+ *  flags (kUnits*), 12 bytes of zeros. All zero: units unknown, as in stores before them. */
+inline constexpr std::size_t kHeaderUnitsAt = 132;
+inline constexpr std::size_t kHeaderUnitsFlagsAt = 148;
 inline constexpr std::size_t kHeaderChecksumAt = 252;
 /** Byte offsets of fields within a node record. */
 inline constexpr std::size_t kNodeOriginAt = 48;
@@ -57,6 +62,10 @@ inline constexpr std::uint32_t kFlagCrs = 1u;
 inline constexpr std::uint32_t kFlagTile = 2u;    ///< a subset build's tile
 inline constexpr std::uint32_t kFlagMerged = 4u;  ///< joined from tiles by pcvr merge
 inline constexpr std::uint32_t kKnownFlags = kFlagCrs | kFlagTile | kFlagMerged;
+inline constexpr std::uint32_t kUnitsKnown = 1u;       ///< the units fields are set
+inline constexpr std::uint32_t kUnitsGeographic = 2u;  ///< x/y are degrees
+inline constexpr std::uint32_t kUnitsVerticalAssumed = 4u;
+inline constexpr std::uint32_t kUnitsFlags = kUnitsKnown | kUnitsGeographic | kUnitsVerticalAssumed;
 /** K must lie in this range (a node's payload then stays far below 4 GiB). */
 inline constexpr std::uint32_t kMinNodePoints = 64;
 inline constexpr std::uint32_t kMaxNodePoints = 1u << 24;
@@ -88,6 +97,10 @@ struct HeaderFields {
 std::array<unsigned char, kStoreHeaderSize> encodeHeader(const HeaderFields& fields);
 /** Decodes without validating; the caller checks magic, version and checksum first. */
 HeaderFields decodeHeader(std::span<const unsigned char, kStoreHeaderSize> bytes);
+
+/** The units of a store of these inputs' units (in input order): theirs when all agree, else
+ *  nullopt (logged when two inputs with units disagree). */
+std::optional<LinearUnits> commonUnits(std::span<const std::optional<LinearUnits>> inputs);
 
 void encodeNode(const StoreNode& node, unsigned char* record);
 StoreNode decodeNode(const unsigned char* record);
