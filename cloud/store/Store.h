@@ -4,8 +4,8 @@
 // stratified subsample of their region, so any cut through the tree is a level of detail.
 
 #include "cloud/io/Points.h"
-#include "cloud/store/Tiling.h"
 #include "cloud/io/Reader.h"
+#include "cloud/store/Tiling.h"
 #include "core/Math.h"
 #include "core/Result.h"
 

@@ -3,6 +3,7 @@
 
 #include "tests/app/RunPcvr.h"
 #include "tests/support/TestData.h"
+#include "tests/support/XServer.h"
 
 #include <gtest/gtest.h>
 
@@ -101,6 +102,31 @@ TEST(CliOpenFiles, SeveralFilesAndAGeographicOne) {
                  sharedData("ply/bun_zipper.ply").string(), "--trace",
                  writeShortTrace(dir).string(), "--out", (dir / "out2").string(), "--no-images"});
     ASSERT_EQ(two.exitCode, 0) << two.err;
+}
+
+// The desk window backend on files: a plain file in feet and a file built into a store and
+// streamed live, each in a small window (Xvfb when there is no display).
+TEST(CliOpenFiles, TheDeskWindowShowsFiles) {
+    std::string why;
+    ASSERT_TRUE(ensureXDisplay(why)) << why;
+    const auto dir = scratchDir("cli_open_desk");
+    const RunResult plain =
+        runPcvr({"view", sharedData("las/autzen_trim.las").string(), "--hmd", "desktop", "--frames",
+                 "3", "--width", "160", "--height", "100"});
+    ASSERT_EQ(plain.exitCode, 0) << plain.err;
+    EXPECT_NE(plain.err.find("headset: desktop"), std::string::npos) << plain.err;
+    EXPECT_NE(plain.err.find("locomotion: flying (for data 359 m across"), std::string::npos)
+        << plain.err;
+    EXPECT_NE(plain.err.find("showed 3 frames"), std::string::npos) << plain.err;
+
+    const RunResult stored =
+        runPcvr({"view", sharedData("e57/bunnyDouble.e57").string(), "--hmd", "desktop", "--frames",
+                 "3", "--width", "160", "--height", "100", "--store", (dir / "stores").string(),
+                 "--store-above", "1000"});
+    ASSERT_EQ(stored.exitCode, 0) << stored.err;
+    EXPECT_NE(stored.err.find("stores open (streaming)"), std::string::npos) << stored.err;
+    EXPECT_NE(stored.err.find("locomotion: teleport"), std::string::npos) << stored.err;
+    EXPECT_EQ(filesIn(dir / "stores"), 1u);
 }
 
 TEST(CliOpenFiles, BadInputNamesTheFileAndWritesNothing) {

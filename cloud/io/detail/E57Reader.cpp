@@ -359,6 +359,10 @@ class E57Reader final : public PointReader {
           mPlans(std::move(plans)),
           mHeader(std::move(header)),
           mThreads(threads) {
+        // A file of one job's records gains nothing from a pool (small files, fuzzing).
+        std::uint64_t records = 0;
+        for (const Scan& scan : mLayout.scans) records += scan.records;
+        if (records <= kJobRecords) mThreads = 1;
         startScan(0);
     }
 
