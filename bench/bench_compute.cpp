@@ -25,6 +25,7 @@
 #include "app/session/Scene.h"
 #include "app/session/Session.h"
 #include "bench/BenchScenes.h"
+#include "cloud/store/detail/PointOrder.h"
 #include "core/Log.h"
 #include "hmd/HmdFactory.h"
 #include "hmd/Trace.h"
@@ -157,20 +158,11 @@ cloud::PointChunk ceilingCloud(const View& view, std::size_t n, bool morton) {
     std::vector<std::size_t> order(n);
     for (std::size_t i = 0; i < n; ++i) order[i] = i;
     if (morton) {
-        const auto spread = [](std::uint64_t v) {
-            v &= 0x1FFFFF;
-            v = (v | v << 32) & 0x1F00000000FFFFull;
-            v = (v | v << 16) & 0x1F0000FF0000FFull;
-            v = (v | v << 8) & 0x100F00F00F00F00Full;
-            v = (v | v << 4) & 0x10C30C30C30C30C3ull;
-            v = (v | v << 2) & 0x1249249249249249ull;
-            return v;
-        };
         std::vector<std::uint64_t> code(n);
         for (std::size_t i = 0; i < n; ++i) {
             const glm::dvec3 u = (pos[i] + glm::dvec3(20, 20, 20)) / 40.0 * double(1 << 21);
-            code[i] = spread(std::uint64_t(u.x)) | spread(std::uint64_t(u.y)) << 1 |
-                      spread(std::uint64_t(u.z)) << 2;
+            code[i] = cloud::detail::mortonCode(std::uint32_t(u.x), std::uint32_t(u.y),
+                                                std::uint32_t(u.z));
         }
         std::sort(order.begin(), order.end(),
                   [&](std::size_t a, std::size_t b) { return code[a] < code[b]; });

@@ -47,16 +47,6 @@ struct TileFile {
     }
 };
 
-std::uint64_t spread3(std::uint64_t v) {  // 21 bits to every third bit
-    v &= 0x1FFFFF;
-    v = (v | v << 32) & 0x1F00000000FFFFull;
-    v = (v | v << 16) & 0x1F0000FF0000FFull;
-    v = (v | v << 8) & 0x100F00F00F00F00Full;
-    v = (v | v << 4) & 0x10C30C30C30C30C3ull;
-    v = (v | v << 2) & 0x1249249249249249ull;
-    return v;
-}
-
 /** Moves every second point along a Morton curve through the points' box (floor(n / 2) of
  *  them) from pts to up: both halves keep the spatial spread of the whole. */
 void takeHalf(std::vector<BuildPoint>& pts, std::vector<BuildPoint>& up) {
@@ -65,13 +55,12 @@ void takeHalf(std::vector<BuildPoint>& pts, std::vector<BuildPoint>& up) {
     const glm::dvec3 size = glm::max(box.size(), glm::dvec3(1e-300));
     std::vector<std::pair<std::uint64_t, std::uint32_t>> order(pts.size());
     for (std::size_t i = 0; i < pts.size(); ++i) {
-        std::uint64_t code = 0;
+        std::uint32_t cell[3];
         for (int a = 0; a < 3; ++a) {
             const double f = (pts[i].pos[a] - box.min[a]) / size[a];
-            const auto q = static_cast<std::uint64_t>(std::clamp(f, 0.0, 1.0) * 2097151.0);
-            code |= spread3(q) << a;
+            cell[a] = static_cast<std::uint32_t>(std::clamp(f, 0.0, 1.0) * 2097151.0);
         }
-        order[i] = {code, static_cast<std::uint32_t>(i)};
+        order[i] = {mortonCode(cell[0], cell[1], cell[2]), static_cast<std::uint32_t>(i)};
     }
     std::sort(order.begin(), order.end());
     std::vector<BuildPoint> keep;

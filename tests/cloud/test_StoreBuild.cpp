@@ -27,23 +27,6 @@ double tolerance(double offset) {
     return std::abs(offset) * std::ldexp(1.0, -24) + 1e-9;
 }
 
-// Inputs with a unique id per point (intensity + 65536 * classification), so stored points
-// can be matched to input points one to one.
-PointChunk uniformCloud(std::size_t n, const glm::dvec3& origin, const glm::dvec3& size,
-                        std::uint32_t seed) {
-    std::mt19937_64 rng(seed);
-    std::uniform_real_distribution<double> u(0.0, 1.0);
-    PointChunk c;
-    c.reset(kIntensity | kClassification | kRgb);
-    for (std::size_t i = 0; i < n; ++i) {
-        c.position.push_back(origin + glm::dvec3(u(rng), u(rng), u(rng)) * size);
-        c.intensity.push_back(static_cast<std::uint16_t>(i & 0xFFFF));
-        c.classification.push_back(static_cast<std::uint8_t>(i >> 16));
-        c.rgb.push_back(glm::u16vec3(i % 251, (i / 7) % 253, (i / 13) % 255));
-    }
-    return c;
-}
-
 std::uint64_t idOf(std::uint16_t intensity, std::uint8_t cls) {
     return intensity + (std::uint64_t{cls} << 16);
 }
@@ -116,7 +99,7 @@ TEST(StoreShape, BalancedDepth) {
 TEST(StoreBuild, UniformCloudRoundTrip) {
     const auto dir = test::scratchDir("StoreBuild.Uniform");
     const PointChunk input =
-        uniformCloud(200'000, glm::dvec3(1000.0, -200.0, 30.0), glm::dvec3(800.0, 500.0, 40.0), 7);
+        test::idCloud(200'000, glm::dvec3(1000.0, -200.0, 30.0), glm::dvec3(800.0, 500.0, 40.0), 7);
     BuildOptions options;
     options.nodePoints = 1024;
     auto stats = test::buildFromChunks({input}, dir / "u.pcvr", options);
@@ -141,7 +124,7 @@ TEST(StoreBuild, UniformCloudRoundTrip) {
 TEST(StoreBuild, RootIsSpatiallyRepresentative) {
     const auto dir = test::scratchDir("StoreBuild.Root");
     const glm::dvec3 size(1000.0, 400.0, 60.0);
-    const PointChunk input = uniformCloud(300'000, glm::dvec3(0.0), size, 11);
+    const PointChunk input = test::idCloud(300'000, glm::dvec3(0.0), size, 11);
     BuildOptions options;
     options.nodePoints = 2048;
     ASSERT_TRUE(test::buildFromChunks({input}, dir / "r.pcvr", options).ok());
@@ -167,9 +150,9 @@ TEST(StoreBuild, RootThinsDenseClusters) {
     // 90% of the points in a 1 m cube, 10% spread over 1 km: a random root would put about 90%
     // of its points into the cube; the stratified sample covers the whole extent instead.
     const auto dir = test::scratchDir("StoreBuild.Cluster");
-    PointChunk input = uniformCloud(270'000, glm::dvec3(500.0, 500.0, 10.0), glm::dvec3(1.0), 3);
+    PointChunk input = test::idCloud(270'000, glm::dvec3(500.0, 500.0, 10.0), glm::dvec3(1.0), 3);
     const PointChunk spread =
-        uniformCloud(30'000, glm::dvec3(0.0), glm::dvec3(1000.0, 1000.0, 20.0), 4);
+        test::idCloud(30'000, glm::dvec3(0.0), glm::dvec3(1000.0, 1000.0, 20.0), 4);
     input.append(spread);
     BuildOptions options;
     options.nodePoints = 2048;
@@ -189,7 +172,7 @@ TEST(StoreBuild, RootThinsDenseClusters) {
 TEST(StoreBuild, LargeCoordinatesKeepSubMillimetrePrecision) {
     const auto dir = test::scratchDir("StoreBuild.Large");
     const PointChunk input =
-        uniformCloud(50'000, glm::dvec3(1.0e7, -2.0e7, 1.0e5), glm::dvec3(300.0, 200.0, 20.0), 5);
+        test::idCloud(50'000, glm::dvec3(1.0e7, -2.0e7, 1.0e5), glm::dvec3(300.0, 200.0, 20.0), 5);
     BuildOptions options;
     options.nodePoints = 512;
     ASSERT_TRUE(test::buildFromChunks({input}, dir / "l.pcvr", options).ok());
@@ -203,7 +186,7 @@ TEST(StoreBuild, LargeCoordinatesKeepSubMillimetrePrecision) {
 TEST(StoreBuild, DeterministicAcrossRunsAndThreadCounts) {
     const auto dir = test::scratchDir("StoreBuild.Determinism");
     const PointChunk input =
-        uniformCloud(400'000, glm::dvec3(0.0), glm::dvec3(100.0, 100.0, 10.0), 9);
+        test::idCloud(400'000, glm::dvec3(0.0), glm::dvec3(100.0, 100.0, 10.0), 9);
     BuildOptions options;
     options.nodePoints = 1024;
     options.threads = 2;
@@ -220,7 +203,7 @@ TEST(StoreBuild, DeterministicAcrossRunsAndThreadCounts) {
 TEST(StoreBuild, OutOfCoreGivesTheSamePoints) {
     const auto dir = test::scratchDir("StoreBuild.OutOfCore");
     const PointChunk input =
-        uniformCloud(300'000, glm::dvec3(-50.0, 20.0, 0.0), glm::dvec3(600.0, 300.0, 30.0), 13);
+        test::idCloud(300'000, glm::dvec3(-50.0, 20.0, 0.0), glm::dvec3(600.0, 300.0, 30.0), 13);
     BuildOptions options;
     options.nodePoints = 1024;
     options.maxMemoryBytes = 1;  // raised to the floor: a few node buffers
@@ -247,7 +230,7 @@ TEST(StoreBuild, OutOfCoreWithIdenticalPoints) {
     // Every point at one position: no split plane separates them, so partitions larger than
     // memory are split by count; each node still gets exactly K points.
     const auto dir = test::scratchDir("StoreBuild.Identical");
-    PointChunk input = uniformCloud(60'000, glm::dvec3(0.0), glm::dvec3(1.0), 1);
+    PointChunk input = test::idCloud(60'000, glm::dvec3(0.0), glm::dvec3(1.0), 1);
     for (glm::dvec3& p : input.position) p = glm::dvec3(12.5, -3.25, 7.0);
     BuildOptions options;
     options.nodePoints = 256;
@@ -266,7 +249,7 @@ TEST(StoreBuild, OutOfCoreWithIdenticalPoints) {
 
 TEST(StoreBuild, SixteenBitColour) {
     const auto dir = test::scratchDir("StoreBuild.Colour16");
-    PointChunk input = uniformCloud(5'000, glm::dvec3(0.0), glm::dvec3(10.0), 2);
+    PointChunk input = test::idCloud(5'000, glm::dvec3(0.0), glm::dvec3(10.0), 2);
     for (std::size_t i = 0; i < input.size(); ++i)
         input.rgb[i] = glm::u16vec3(i * 13 % 65536, 65535 - i, 300 + i);
     BuildOptions options;
@@ -289,8 +272,8 @@ TEST(StoreBuild, SixteenBitColour) {
 
 TEST(StoreBuild, SeveralInputsKeepCommonAttributes) {
     const auto dir = test::scratchDir("StoreBuild.Several");
-    PointChunk a = uniformCloud(3'000, glm::dvec3(0.0), glm::dvec3(10.0), 21);
-    PointChunk b = uniformCloud(2'000, glm::dvec3(10.0, 0.0, 0.0), glm::dvec3(10.0), 22);
+    PointChunk a = test::idCloud(3'000, glm::dvec3(0.0), glm::dvec3(10.0), 21);
+    PointChunk b = test::idCloud(2'000, glm::dvec3(10.0, 0.0, 0.0), glm::dvec3(10.0), 22);
     b.attributes &= ~kRgb;
     b.rgb.clear();
     BuildOptions options;
@@ -319,7 +302,7 @@ TEST(StoreBuild, RejectsEmptyInputAndBadOptions) {
     EXPECT_THAT(none.error().message(), ::testing::HasSubstr("no point"));
     BuildOptions tiny;
     tiny.nodePoints = 8;
-    auto bad = test::buildFromChunks({uniformCloud(100, glm::dvec3(0.0), glm::dvec3(1.0), 1)},
+    auto bad = test::buildFromChunks({test::idCloud(100, glm::dvec3(0.0), glm::dvec3(1.0), 1)},
                                      dir / "t.pcvr", tiny);
     ASSERT_FALSE(bad.ok());
     EXPECT_EQ(bad.error().kind, ErrorKind::BadInput);

@@ -21,21 +21,8 @@
 namespace pcvr::cloud {
 namespace {
 
-// Points with a unique id (intensity + 65536 * classification) to match stored to input points.
-PointChunk idCloud(std::size_t n, const glm::dvec3& origin, const glm::dvec3& size,
-                   std::uint32_t seed) {
-    std::mt19937_64 rng(seed);
-    std::uniform_real_distribution<double> u(0.0, 1.0);
-    PointChunk c;
-    c.reset(kIntensity | kClassification | kRgb);
-    for (std::size_t i = 0; i < n; ++i) {
-        c.position.push_back(origin + glm::dvec3(u(rng), u(rng), u(rng)) * size);
-        c.intensity.push_back(static_cast<std::uint16_t>(i & 0xFFFF));
-        c.classification.push_back(static_cast<std::uint8_t>(i >> 16));
-        c.rgb.push_back(glm::u16vec3(i % 251, (i / 7) % 253, (i / 13) % 255));
-    }
-    return c;
-}
+using test::flipByte;
+using test::idCloud;
 
 /** A reader over points in memory whose header states a box (or none). */
 class BoxedReader : public test::ChunkReader {
@@ -290,13 +277,7 @@ TEST(StoreMerge, TileSetsThatCannotBeMergedSayWhyAndWriteNothing) {
     ASSERT_GT((*tile)->nodes().size(), 2u);
     const std::uint64_t at = (*tile)->nodes()[2].offset + 5;
     tile->reset();
-    {
-        std::fstream f(tiles[1], std::ios::in | std::ios::out | std::ios::binary);
-        f.seekg(static_cast<std::streamoff>(at));
-        const char c = static_cast<char>(f.get() ^ 0x40);
-        f.seekp(static_cast<std::streamoff>(at));
-        f.put(c);
-    }
+    flipByte(tiles[1], at, 0x40);
     auto r = mergeStores(tiles, out);
     ASSERT_FALSE(r.ok());
     EXPECT_NE(r.error().message().find(tiles[1].string()), std::string::npos);
@@ -318,11 +299,7 @@ TEST(StoreMerge, DamagedMergedStoresAreDetectedLikeOthers) {
     const std::uint64_t table = 256 + 112 * 5 + 72;  // node 5's point count
     merged->reset();
     const auto flip = [](const std::filesystem::path& file, std::uint64_t at) {
-        std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
-        f.seekg(static_cast<std::streamoff>(at));
-        const char c = static_cast<char>(f.get() ^ 0x10);
-        f.seekp(static_cast<std::streamoff>(at));
-        f.put(c);
+        flipByte(file, at, 0x10);
     };
     std::filesystem::copy_file(dir / "m.pcvr", dir / "p.pcvr");
     flip(dir / "p.pcvr", payload);

@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <fstream>
+#include <random>
 #include <vector>
 
 namespace pcvr::test {
@@ -34,6 +36,32 @@ class ChunkReader : public cloud::PointReader {
     cloud::PointChunk mPoints;
     std::size_t mAt = 0;
 };
+
+/** n random points in the box origin + [0, size), with RGB and a unique id per point in
+ *  intensity + 65536 * classification, so that stored points can be matched to input points. */
+inline cloud::PointChunk idCloud(std::size_t n, const glm::dvec3& origin, const glm::dvec3& size,
+                                 std::uint32_t seed) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    cloud::PointChunk c;
+    c.reset(cloud::kIntensity | cloud::kClassification | cloud::kRgb);
+    for (std::size_t i = 0; i < n; ++i) {
+        c.position.push_back(origin + glm::dvec3(u(rng), u(rng), u(rng)) * size);
+        c.intensity.push_back(static_cast<std::uint16_t>(i & 0xFFFF));
+        c.classification.push_back(static_cast<std::uint8_t>(i >> 16));
+        c.rgb.push_back(glm::u16vec3(i % 251, (i / 7) % 253, (i / 13) % 255));
+    }
+    return c;
+}
+
+/** Flips bits of the byte at `at` of a file in place (damage behind the format's back). */
+inline void flipByte(const std::filesystem::path& file, std::uint64_t at, unsigned char mask) {
+    std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekg(static_cast<std::streamoff>(at));
+    const char c = static_cast<char>(f.get() ^ mask);
+    f.seekp(static_cast<std::streamoff>(at));
+    f.put(c);
+}
 
 /** Builds a store from chunks, one input per chunk. */
 inline Result<cloud::BuildStats> buildFromChunks(const std::vector<cloud::PointChunk>& chunks,
