@@ -60,6 +60,19 @@ std::vector<std::filesystem::path> buildTiles(const std::vector<PointChunk>& inp
     return tiles;
 }
 
+/** input as 4 tiles of K points per node merged into dir/m.pcvr, opened. */
+std::unique_ptr<Store> mergedOfFour(const PointChunk& input, const std::filesystem::path& dir,
+                                    std::uint32_t k) {
+    BuildOptions options;
+    options.nodePoints = k;
+    const auto tiles = buildTiles({input}, std::nullopt, dir, 4, options);
+    auto merged = mergeStores(tiles, dir / "m.pcvr");
+    EXPECT_TRUE(merged.ok()) << merged.error().message();
+    auto store = Store::open(dir / "m.pcvr");
+    EXPECT_TRUE(store.ok()) << store.error().message();
+    return store ? std::move(store).value() : nullptr;
+}
+
 void expectEveryPointOnce(const PointChunk& input, const Store& store) {
     auto stored = test::readAllNodes(store);
     ASSERT_TRUE(stored.ok()) << stored.error().message();
@@ -288,16 +301,12 @@ TEST(StoreMerge, TileSetsThatCannotBeMergedSayWhyAndWriteNothing) {
 
 TEST(StoreMerge, DamagedMergedStoresAreDetectedLikeOthers) {
     const auto dir = test::scratchDir("StoreMerge.Damaged");
-    const PointChunk input = idCloud(20'000, {0, 0, 0}, {100, 100, 5}, 8);
-    BuildOptions options;
-    options.nodePoints = 256;
-    const auto tiles = buildTiles({input}, std::nullopt, dir, 4, options);
-    ASSERT_TRUE(mergeStores(tiles, dir / "m.pcvr").ok());
-    auto merged = Store::open(dir / "m.pcvr");
-    ASSERT_TRUE(merged.ok());
-    const std::uint64_t payload = (*merged)->nodes()[7].offset + 3;
+    std::unique_ptr<Store> merged =
+        mergedOfFour(idCloud(20'000, {0, 0, 0}, {100, 100, 5}, 8), dir, 256);
+    ASSERT_TRUE(merged);
+    const std::uint64_t payload = merged->nodes()[7].offset + 3;
     const std::uint64_t table = 256 + 112 * 5 + 72;  // node 5's point count
-    merged->reset();
+    merged.reset();
     const auto flip = [](const std::filesystem::path& file, std::uint64_t at) {
         flipByte(file, at, 0x10);
     };
@@ -318,14 +327,10 @@ TEST(StoreMerge, DamagedMergedStoresAreDetectedLikeOthers) {
 // StoreCloudsTest/Merged).
 TEST(StoreMerge, MergedStoresSelectAndStream) {
     const auto dir = test::scratchDir("StoreMerge.Select");
-    const PointChunk input = idCloud(40'000, {5e5, 5.7e6, 100}, {200, 200, 10}, 11);
-    BuildOptions options;
-    options.nodePoints = 512;
-    const auto tiles = buildTiles({input}, std::nullopt, dir, 4, options);
-    ASSERT_TRUE(mergeStores(tiles, dir / "m.pcvr").ok());
-    auto store = Store::open(dir / "m.pcvr");
-    ASSERT_TRUE(store.ok()) << store.error().message();
-    const auto nodes = (*store)->nodes();
+    std::unique_ptr<Store> store =
+        mergedOfFour(idCloud(40'000, {5e5, 5.7e6, 100}, {200, 200, 10}, 11), dir, 512);
+    ASSERT_TRUE(store);
+    const auto nodes = store->nodes();
 
     // From high above, looking down with a budget above the store: every node, parents first.
     View view;
@@ -360,7 +365,7 @@ TEST(StoreMerge, MergedStoresSelectAndStream) {
     StreamerSettings stream;
     stream.synchronous = true;
     stream.cacheBytes = std::uint64_t{256} << 20;
-    Streamer streamer({store->get()}, stream);
+    Streamer streamer({store.get()}, stream);
     std::vector<NodeKey> all;
     for (std::uint32_t i = 0; i < nodes.size(); ++i) all.push_back({0, i});
     streamer.request(all);
