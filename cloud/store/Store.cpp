@@ -289,6 +289,7 @@ Result<NodePoints> Store::readNode(std::uint32_t index) const {
     NodePoints out;
     out.origin = n.origin;
     const std::size_t count = n.points;
+    if (count == 0) return out;  // a merged store's empty inner node: no arrays to copy
     const unsigned char* p = bytes.data();
     out.offsets.resize(count);
     std::memcpy(out.offsets.data(), p, count * sizeof(glm::vec3));

@@ -41,12 +41,13 @@ TEST(CliBuild, PeakMemoryStaysInsideMaxMemory) {
                      "--node-points", "4096", "--quiet"});
         ASSERT_EQ(r.exitCode, 0) << r.err;
         const Peak p = peakOf(r);
-        EXPECT_NEAR(p.boundMiB, std::stod(bound), 0.1) << bound;
         // 1.5 M points are 57 MiB as build records: out of core below that.
         EXPECT_EQ(p.outOfCore, std::string(bound) != "256M") << r.err;
         EXPECT_GT(p.peakMiB, 1.0) << bound;
 #if !defined(__SANITIZE_ADDRESS__)
-        // Under AddressSanitizer the shadow memory and quarantine come on top of any bound.
+        // Under AddressSanitizer the process holds more at start than these bounds (they are
+        // raised to the floor) and the shadow memory comes on top of any bound.
+        EXPECT_NEAR(p.boundMiB, std::stod(bound), 0.1) << bound;
         EXPECT_LE(p.peakMiB, 1.05 * p.boundMiB) << bound << ": " << r.err;
 #endif
     }
