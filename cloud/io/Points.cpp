@@ -34,8 +34,10 @@ void copyOne(V& dst, const V& src, std::size_t i) {
     if (!src.empty()) dst.push_back(src[i]);
 }
 template <typename V>
-void copyAll(V& dst, const V& src) {
-    dst.insert(dst.end(), src.begin(), src.end());
+void copyRange(V& dst, const V& src, std::size_t from, std::size_t count) {
+    if (src.empty()) return;
+    const auto begin = src.begin() + static_cast<std::ptrdiff_t>(from);
+    dst.insert(dst.end(), begin, begin + static_cast<std::ptrdiff_t>(count));
 }
 }  // namespace
 
@@ -52,17 +54,17 @@ void PointChunk::appendFrom(const PointChunk& o, std::size_t i) {
     copyOne(normal, o.normal, i);
 }
 
-void PointChunk::append(const PointChunk& o) {
+void PointChunk::appendRange(const PointChunk& o, std::size_t from, std::size_t count) {
     assert(o.attributes == attributes);
-    copyAll(position, o.position);
-    copyAll(intensity, o.intensity);
-    copyAll(returnNumber, o.returnNumber);
-    copyAll(numberOfReturns, o.numberOfReturns);
-    copyAll(classification, o.classification);
-    copyAll(gpsTime, o.gpsTime);
-    copyAll(rgb, o.rgb);
-    copyAll(nir, o.nir);
-    copyAll(normal, o.normal);
+    copyRange(position, o.position, from, count);
+    copyRange(intensity, o.intensity, from, count);
+    copyRange(returnNumber, o.returnNumber, from, count);
+    copyRange(numberOfReturns, o.numberOfReturns, from, count);
+    copyRange(classification, o.classification, from, count);
+    copyRange(gpsTime, o.gpsTime, from, count);
+    copyRange(rgb, o.rgb, from, count);
+    copyRange(nir, o.nir, from, count);
+    copyRange(normal, o.normal, from, count);
 }
 
 int colorDepthOf(const PointChunk& chunk) {

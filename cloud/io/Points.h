@@ -47,7 +47,10 @@ struct PointChunk {
     /** Appends point i of other; other's attributes must equal this chunk's. */
     void appendFrom(const PointChunk& other, std::size_t i);
     /** Appends every point of other; other's attributes must equal this chunk's. */
-    void append(const PointChunk& other);
+    void append(const PointChunk& other) { appendRange(other, 0, other.size()); }
+    /** Appends points from .. from + count - 1 of other; other's attributes must equal this
+     *  chunk's. */
+    void appendRange(const PointChunk& other, std::size_t from, std::size_t count);
 };
 
 /** 8 when every colour value fits 0..255 (8-bit values stored in 16-bit fields), 16 otherwise,

@@ -331,22 +331,6 @@ Decoded decodeJob(const std::string& file, const ScanPlan& p, const Scan& s,
     return d;
 }
 
-/** Appends points [from, from + n) of src to out; both have the same attributes. */
-void appendRange(PointChunk& out, const PointChunk& src, std::size_t from, std::size_t n) {
-    auto copy = [&](auto& dst, const auto& v) {
-        if (!v.empty()) dst.insert(dst.end(), v.begin() + from, v.begin() + from + n);
-    };
-    copy(out.position, src.position);
-    copy(out.intensity, src.intensity);
-    copy(out.returnNumber, src.returnNumber);
-    copy(out.numberOfReturns, src.numberOfReturns);
-    copy(out.classification, src.classification);
-    copy(out.gpsTime, src.gpsTime);
-    copy(out.rgb, src.rgb);
-    copy(out.nir, src.nir);
-    copy(out.normal, src.normal);
-}
-
 // The calling thread reads the packets (page checks, bytestream bookkeeping) and cuts each scan's
 // records into jobs of kJobRecords; the jobs' bit unpacking, poses and normalisation run on a
 // pool of mThreads (1: on the calling thread), and their points are handed out in file order.
@@ -382,7 +366,7 @@ class E57Reader final : public PointReader {
                 continue;
             }
             const std::size_t n = std::min(maxPoints - out.size(), mCurrent.size() - mAt);
-            appendRange(out, mCurrent, mAt, n);
+            out.appendRange(mCurrent, mAt, n);
             mAt += n;
         }
         return out.size();

@@ -75,18 +75,9 @@ double pilotPointsPerPulse(const detail::ScanSource& source, std::uint64_t seed)
 
 void appendShifted(PointChunk& out, const PointChunk& in, std::size_t from, std::size_t count,
                    const glm::dvec3& origin) {
-    for (std::size_t i = from; i < from + count; ++i)
-        out.position.push_back(in.position[i] + origin);
-    auto copy = [&](auto& dst, const auto& src) {
-        dst.insert(dst.end(), src.begin() + static_cast<std::ptrdiff_t>(from),
-                   src.begin() + static_cast<std::ptrdiff_t>(from + count));
-    };
-    copy(out.intensity, in.intensity);
-    copy(out.returnNumber, in.returnNumber);
-    copy(out.numberOfReturns, in.numberOfReturns);
-    copy(out.classification, in.classification);
-    copy(out.gpsTime, in.gpsTime);
-    copy(out.rgb, in.rgb);
+    const std::size_t at = out.size();
+    out.appendRange(in, from, count);
+    for (std::size_t i = at; i < out.size(); ++i) out.position[i] += origin;
 }
 
 }  // namespace
