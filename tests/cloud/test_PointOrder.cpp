@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 
 namespace pcvr::cloud::detail {
@@ -79,6 +80,33 @@ TEST(PointOrder, DegenerateNodesStillGetAnOrder) {
     EXPECT_TRUE(std::is_sorted(keys.begin(), keys.end()));
     EXPECT_EQ(orderPoints(std::span(pts).first(1), PointOrder::ShuffledMorton, 1, out).size(), 1u);
     EXPECT_TRUE(orderPoints({}, PointOrder::ShuffledMorton, 1, out).empty());
+}
+
+// The radix sort against a plain comparison sort of (cell code, key), over points many of
+// which share a cell: points on a coarse lattice and exact duplicates.
+TEST(PointOrder, MortonSortsByCellThenKey) {
+    std::vector<BuildPoint> pts = randomPoints(20000, 5);
+    for (std::size_t i = 0; i < pts.size(); i += 3)
+        for (double& c : pts[i].pos) c = std::floor(c * 4.0) / 4.0;
+    for (std::size_t i = 1; i < 400; ++i) std::copy(pts[0].pos, pts[0].pos + 3, pts[i].pos);
+    Box3d box;
+    for (const BuildPoint& p : pts) box.extend(glm::dvec3(p.pos[0], p.pos[1], p.pos[2]));
+    const double cells = double(1u << kOrderCellBits);
+    auto code = [&](const BuildPoint& p) {
+        std::uint32_t c[3];
+        for (int a = 0; a < 3; ++a)
+            c[a] = static_cast<std::uint32_t>(
+                std::clamp((p.pos[a] - box.min[a]) * ((cells - 1.0) / (box.max[a] - box.min[a])),
+                           0.0, cells - 1.0));
+        return mortonCode(c[0], c[1], c[2]);
+    };
+    std::vector<BuildPoint> expected = pts;
+    std::sort(expected.begin(), expected.end(), [&](const BuildPoint& a, const BuildPoint& b) {
+        const std::uint64_t ca = code(a), cb = code(b);
+        return ca != cb ? ca < cb : a.meta < b.meta;
+    });
+    std::vector<BuildPoint> out;
+    EXPECT_EQ(keysOf(orderPoints(pts, PointOrder::Morton, 1, out)), keysOf(expected));
 }
 
 TEST(PointOrder, ShuffledMortonMovesWholeBatches) {

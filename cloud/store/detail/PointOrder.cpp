@@ -1,7 +1,11 @@
 #include "cloud/store/detail/PointOrder.h"
 
+#include "cloud/store/detail/StoreFormat.h"
+
 #include <algorithm>
+#include <cassert>
 #include <numeric>
+#include <utility>
 
 namespace pcvr::cloud::detail {
 namespace {
@@ -35,30 +39,54 @@ std::span<const BuildPoint> orderPoints(std::span<const BuildPoint> points, Poin
                                         std::uint64_t seed, std::vector<BuildPoint>& out) {
     if (order == PointOrder::Build) return points;
     const std::size_t n = points.size();
+    assert(n <= kMaxNodePoints);
     Box3d box;
     for (const BuildPoint& p : points) box.extend(glm::dvec3(p.pos[0], p.pos[1], p.pos[2]));
-    constexpr double kCells = double(1u << 21);
+    constexpr double kCells = double(1u << kOrderCellBits);
     const glm::dvec3 size = box.empty() ? glm::dvec3(0.0) : box.max - box.min;
     glm::dvec3 scale(0.0);
     for (int a = 0; a < 3; ++a)
         if (size[a] > 0.0) scale[a] = (kCells - 1.0) / size[a];
-    struct Keyed {
-        std::uint64_t code;
-        std::uint64_t meta;  // unique (the priority key): a total order
-        std::uint32_t index;
-    };
-    std::vector<Keyed> keyed(n);
+
+    // Each entry: the point's Morton code above its index. An LSD radix sort on the code's
+    // digits keeps equal codes in index order; those runs (points sharing a cell) are then put
+    // in key order, so the result does not depend on the input's order.
+    constexpr int kIndexBits = 24;
+    static_assert(kMaxNodePoints <= std::uint64_t{1} << kIndexBits);
+    constexpr int kDigitBits = kOrderCellBits;
+    constexpr std::size_t kDigits = std::size_t{1} << kDigitBits;
+    thread_local std::vector<std::uint64_t> entries, scratch;
+    entries.resize(n);
+    scratch.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
         std::uint32_t cell[3];
         for (int a = 0; a < 3; ++a)
             cell[a] = static_cast<std::uint32_t>(
                 std::clamp((points[i].pos[a] - box.min[a]) * scale[a], 0.0, kCells - 1.0));
-        keyed[i] = {mortonCode(cell[0], cell[1], cell[2]), points[i].meta,
-                    static_cast<std::uint32_t>(i)};
+        entries[i] = mortonCode(cell[0], cell[1], cell[2]) << kIndexBits | i;
     }
-    std::sort(keyed.begin(), keyed.end(), [](const Keyed& a, const Keyed& b) {
-        return a.code != b.code ? a.code < b.code : a.meta < b.meta;
-    });
+    std::size_t count[kDigits];
+    for (int pass = 0; pass < 3; ++pass) {
+        const int shift = kIndexBits + pass * kDigitBits;
+        std::fill(count, count + kDigits, std::size_t{0});
+        for (const std::uint64_t e : entries) ++count[(e >> shift) & (kDigits - 1)];
+        std::size_t at = 0;
+        for (std::size_t& c : count) at += std::exchange(c, at);
+        for (const std::uint64_t e : entries) scratch[count[(e >> shift) & (kDigits - 1)]++] = e;
+        entries.swap(scratch);
+    }
+    constexpr std::uint64_t kIndexMask = (std::uint64_t{1} << kIndexBits) - 1;
+    for (std::size_t b = 0; b < n;) {
+        std::size_t e = b + 1;
+        while (e < n && (entries[e] >> kIndexBits) == (entries[b] >> kIndexBits)) ++e;
+        if (e - b > 1)
+            std::sort(entries.begin() + static_cast<std::ptrdiff_t>(b),
+                      entries.begin() + static_cast<std::ptrdiff_t>(e),
+                      [&](std::uint64_t x, std::uint64_t y) {
+                          return points[x & kIndexMask].meta < points[y & kIndexMask].meta;
+                      });
+        b = e;
+    }
 
     // The batches in the order they are written: as sorted, or the full ones shuffled.
     const std::size_t batches = n / kOrderBatchPoints;
@@ -73,9 +101,9 @@ std::span<const BuildPoint> orderPoints(std::span<const BuildPoint> points, Poin
     std::size_t at = 0;
     for (const std::size_t b : batchOrder)
         for (std::size_t i = b * kOrderBatchPoints; i < (b + 1) * kOrderBatchPoints; ++i)
-            out[at++] = points[keyed[i].index];
+            out[at++] = points[entries[i] & kIndexMask];
     for (std::size_t i = batches * kOrderBatchPoints; i < n; ++i)
-        out[at++] = points[keyed[i].index];
+        out[at++] = points[entries[i] & kIndexMask];
     return out;
 }
 
