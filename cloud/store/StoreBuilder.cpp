@@ -9,6 +9,7 @@
 #include "core/Log.h"
 
 #include <fcntl.h>
+#include <malloc.h>
 #include <sys/mman.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
@@ -34,6 +35,10 @@ namespace {
 using namespace detail;
 
 constexpr std::uint32_t kSlabs = 64;  // partitions per on-disk split
+// A node split by reading its partition files again: the histogram's bins along the split axis
+// and the block its files are read through.
+constexpr std::uint32_t kRereadBins = 1u << 16;
+constexpr std::size_t kRereadBlockPoints = std::size_t{1} << 16;
 // What the readers hold besides the builder's buffers: a chunk of points and the builder's copy
 // of it (about 3 MiB each), the LAS/LAZ readers' byte buffers and decoding threads.
 constexpr std::uint64_t kReaderAllowance = 24u << 20;
@@ -193,9 +198,11 @@ class RecordWriter {
     int mFd = -1;
 };
 
-/** Calls fn(span) for each block of a temporary file's records, then removes the file. */
+/** Calls fn(span) for each block of a temporary file's records; with `remove`, then removes the
+ *  file. */
 template <typename Fn>
-Status forEachBlock(const TempFile& file, std::span<BuildPoint> buffer, Fn&& fn) {
+Status forEachBlock(const TempFile& file, std::span<BuildPoint> buffer, Fn&& fn,
+                    bool remove = true) {
     const int fd = ::open(file.path.c_str(), O_RDONLY | O_CLOEXEC);
     if (fd < 0) return ioError(file.path, "cannot open temporary file");
     std::uint64_t left = file.count;
@@ -219,8 +226,10 @@ Status forEachBlock(const TempFile& file, std::span<BuildPoint> buffer, Fn&& fn)
         left -= want;
     }
     ::close(fd);
-    std::error_code ec;
-    std::filesystem::remove(file.path, ec);
+    if (remove) {
+        std::error_code ec;
+        std::filesystem::remove(file.path, ec);
+    }
     return status;
 }
 
@@ -355,6 +364,8 @@ class Builder {
     using BlockFn = std::function<Status(std::span<BuildPoint>)>;
     Status setUpMemory(std::uint64_t expectedPoints);
     Status setUpTiling();
+    /** The union of the boxes the inputs' headers state; none unless every input states one. */
+    Result<std::optional<Box3d>> statedBounds() const;
     /** The chunk's points in this build's tile (null: every point, no subset). */
     const std::vector<std::uint32_t>* tilePoints(const PointChunk& chunk);
     Status ensureTempDir();
@@ -366,6 +377,8 @@ class Builder {
     }
     Status streamInputs(bool computeKeys, const BlockFn& fn);
     Status processDisk(std::vector<TempFile> files, std::uint32_t index);
+    Result<bool> splitByRereading(const std::vector<TempFile>& files, std::uint32_t index,
+                                  const Box3d& bounds);
     Status processRoot();
     Status partition(std::uint32_t index, const Box3d& bounds,
                      const std::function<Status(const BlockFn&)>& stream);
@@ -390,9 +403,10 @@ class Builder {
     std::filesystem::path mStore;
     Progress mProgress;
 
-    std::uint64_t mBudget = 0;    // the builder's own buffers
-    std::uint64_t mOverhead = 0;  // what the rest of the process takes of the bound
-    std::size_t mCapacity = 0;    // points in the in-memory buffer
+    std::uint64_t mBudget = 0;      // the builder's own buffers
+    std::uint64_t mOverhead = 0;    // what the rest of the process takes of the bound
+    std::size_t mCapacity = 0;      // points in memory beside the priority grid and slab buffers
+    std::size_t mLoadCapacity = 0;  // points in memory once those are gone (after the root)
     std::size_t mSlabBufferRecords = 0;
     std::size_t mGridCells = 0;
     unsigned mThreads = 1;
@@ -422,6 +436,8 @@ class Builder {
     std::vector<ShapeNode> mShape;
     std::unique_ptr<NodeSink> mSink;
     std::uint32_t mDiskLevels = 0;
+    std::uint32_t mRereadSplits = 0;
+    std::uint32_t mInputPasses = 0;
     std::uint64_t mPartitioned = 0;
 };
 
@@ -450,9 +466,13 @@ Status Builder::setUpMemory(std::uint64_t expectedPoints) {
         static_cast<std::size_t>(std::clamp<std::uint64_t>(mBudget / 16 / 4, 4096, 1u << 22));
     mSlabBufferRecords = static_cast<std::size_t>(
         std::clamp<std::uint64_t>(mBudget / 16 / kSlabs / sizeof(BuildPoint), 256, 8192));
-    const std::uint64_t fixed = mGridCells * 4 + kSlabs * mSlabBufferRecords * sizeof(BuildPoint) +
-                                std::uint64_t{3} * k * sizeof(BuildPoint) +
-                                std::uint64_t{mThreads} * k * 32 + (8u << 20);
+    // What every in-memory build needs beside its points: the sample buffers, per-thread node
+    // order and payload buffers, a split's histogram and read block.
+    const std::uint64_t perBuild = std::uint64_t{3} * k * sizeof(BuildPoint) +
+                                   std::uint64_t{mThreads} * k * 32 + (8u << 20) +
+                                   kRereadBlockPoints * sizeof(BuildPoint) + kRereadBins * 8;
+    const std::uint64_t fixed =
+        mGridCells * 4 + kSlabs * mSlabBufferRecords * sizeof(BuildPoint) + perBuild;
     const std::uint64_t floorPoints = std::uint64_t{4} * k;
     if (mBudget < fixed + floorPoints * sizeof(BuildPoint)) {
         const std::uint64_t raised = fixed + floorPoints * sizeof(BuildPoint);
@@ -464,9 +484,26 @@ Status Builder::setUpMemory(std::uint64_t expectedPoints) {
         mBudget = raised;
     }
     mCapacity = static_cast<std::size_t>((mBudget - fixed) / sizeof(BuildPoint));
-    if (!mBuffer.allocate(mCapacity))
+    // Out of core, the grid is needed only until the root is partitioned, and slab buffers only
+    // while a partition runs: the subtrees built in memory after that get their share too.
+    mLoadCapacity = static_cast<std::size_t>((mBudget - perBuild) / sizeof(BuildPoint));
+    if (!mBuffer.allocate(mLoadCapacity))
         return Error{ErrorKind::Other, mStore.string(), "", "out of memory"};
     return Ok{};
+}
+
+/** Whether a priority grid over the box the headers state serves the points as well as one over
+ *  their own box: the points lie inside it (give or take 1 % of its size; the grid clamps them)
+ *  and fill at least half of it along every axis, so its cells are not much coarser. */
+bool gridBoxFits(const Box3d& stated, const Box3d& points) {
+    for (int a = 0; a < 3; ++a) {
+        const double extent = stated.max[a] - stated.min[a];
+        const double slack = 0.01 * extent;
+        if (points.min[a] < stated.min[a] - slack || points.max[a] > stated.max[a] + slack)
+            return false;
+        if (points.max[a] - points.min[a] < 0.5 * extent) return false;
+    }
+    return true;
 }
 
 Status Builder::ensureTempDir() {
@@ -526,20 +563,11 @@ Status Builder::setUpTiling() {
                             std::to_string(subset.count) + " out of range");
     // Every job must derive the same tiling: from the headers' boxes when every input states
     // one (points outside them go to the edge tiles), else from one pass over every point.
-    Box3d box;
-    bool stated = true;
-    for (std::size_t input = 0; input < mInputCount && stated; ++input) {
-        auto opened = (*mOpen)(input);
-        if (!opened) return opened.error();
-        const std::optional<Box3d>& b = (*opened)->header().headerBounds;
-        if (!b || b->empty() || !std::isfinite(b->min.x) || !std::isfinite(b->min.y) ||
-            !std::isfinite(b->max.x) || !std::isfinite(b->max.y))
-            stated = false;
-        else
-            box.extend(*b);
-    }
+    auto headers = statedBounds();
+    if (!headers) return headers.error();
+    const bool stated = headers->has_value();
+    Box3d box = stated ? **headers : Box3d{};
     if (!stated) {
-        box = Box3d{};
         PointChunk chunk;
         for (std::size_t input = 0; input < mInputCount; ++input) {
             auto opened = (*mOpen)(input);
@@ -564,6 +592,21 @@ Status Builder::setUpTiling() {
     return Ok{};
 }
 
+Result<std::optional<Box3d>> Builder::statedBounds() const {
+    Box3d box;
+    for (std::size_t input = 0; input < mInputCount; ++input) {
+        auto opened = (*mOpen)(input);
+        if (!opened) return opened.error();
+        const std::optional<Box3d>& b = (*opened)->header().headerBounds;
+        if (!b || b->empty() || !std::isfinite(b->min.x) || !std::isfinite(b->min.y) ||
+            !std::isfinite(b->min.z) || !std::isfinite(b->max.x) || !std::isfinite(b->max.y) ||
+            !std::isfinite(b->max.z))
+            return std::optional<Box3d>{};
+        box.extend(*b);
+    }
+    return std::optional<Box3d>(box);
+}
+
 const std::vector<std::uint32_t>* Builder::tilePoints(const PointChunk& chunk) {
     if (!mTiling) return nullptr;
     const std::uint32_t tile = mOptions.subset->index;
@@ -576,7 +619,9 @@ const std::vector<std::uint32_t>* Builder::tilePoints(const PointChunk& chunk) {
 
 Status Builder::readInputs(std::uint64_t expectedPoints) {
     // The inputs' declared points (all of them: a tile's share is not known before reading).
-    if (!mTiling) mBuffer.populateAhead(static_cast<std::size_t>(expectedPoints));
+    if (!mTiling)
+        mBuffer.populateAhead(
+            static_cast<std::size_t>(std::min<std::uint64_t>(expectedPoints, mCapacity)));
     for (std::size_t input = 0; input < mInputCount; ++input) {
         auto opened = (*mOpen)(input);
         if (!opened) return opened.error();
@@ -606,11 +651,15 @@ Status Builder::readInputs(std::uint64_t expectedPoints) {
             const std::vector<std::uint32_t>* keep = tilePoints(chunk);
             const std::size_t kept = keep ? keep->size() : n;
             if (!mOverflow && mBuffered + kept > mCapacity) mOverflow = true;
-            // Out of core the inputs are read again later; this pass only needs the bounds.
+            // Out of core the inputs are read again later; this pass only needs the bounds, and
+            // the priority grid where it is known beforehand.
             if (!mOverflow) {
                 PCVR_TRY(convert(chunk, inputName(input), mInputPoints, mBuffer.get() + mBuffered,
                                  keep));
                 mBuffered += kept;
+            } else if (mGrid) {
+                for (std::size_t i = 0; i < n; ++i)
+                    mGrid->add(&chunk.position[i].x, hash50(mInputPoints + i));
             }
             if (keep) {
                 for (std::uint32_t i : *keep) mBounds.extend(chunk.position[i]);
@@ -691,7 +740,7 @@ Status Builder::streamInputs(bool computeKeys, const BlockFn& fn) {
 Result<std::uint64_t> Builder::load(const std::vector<TempFile>& files) {
     std::uint64_t at = 0;
     for (const TempFile& f : files) {
-        assert(at + f.count <= mCapacity);
+        assert(at + f.count <= mLoadCapacity);
         const std::span<BuildPoint> dest(mBuffer.get() + at, static_cast<std::size_t>(f.count));
         std::size_t filled = 0;
         PCVR_TRY(forEachBlock(f, dest, [&](std::span<BuildPoint> block) -> Status {
@@ -713,7 +762,7 @@ Result<std::pair<std::vector<TempFile>, std::vector<TempFile>>> Builder::splitAt
     const auto byAxis = [axis](const BuildPoint& a, const BuildPoint& b) {
         return a.pos[axis] < b.pos[axis];
     };
-    if (file.count <= mCapacity) {
+    if (file.count <= mLoadCapacity) {
         auto n = load({file});
         if (!n) return n.error();
         BuildPoint* p = mBuffer.get();
@@ -785,7 +834,7 @@ Status Builder::processDisk(std::vector<TempFile> files, std::uint32_t index) {
         count += f.count;
     }
     assert(count == mShape[index].subtree);
-    if (count <= mCapacity) {
+    if (count <= mLoadCapacity) {
         auto n = load(files);
         if (!n) return n.error();
         KeyHistogram keys(kKeyBuckets, 0);
@@ -794,6 +843,19 @@ Status Builder::processDisk(std::vector<TempFile> files, std::uint32_t index) {
                       keys, index, mShape, *mSink, mThreads);
         return mSink->status();
     }
+    // Up to twice what fits: each child is read out of the files in turn, and nothing is
+    // written back to disk.
+    if (count <= 2 * std::uint64_t{mLoadCapacity} + mShape[index].points) {
+        auto done = splitByRereading(files, index, bounds);
+        if (!done) return done.error();
+        if (*done) {
+            for (const TempFile& f : files) {
+                std::error_code ec;
+                std::filesystem::remove(f.path, ec);
+            }
+            return Ok{};
+        }
+    }
     const std::span<BuildPoint> block(mBuffer.get(), std::min<std::size_t>(mCapacity, 1u << 16));
     return partition(index, bounds, [&](const BlockFn& fn) -> Status {
         for (const TempFile& f : files) PCVR_TRY(forEachBlock(f, block, fn));
@@ -801,9 +863,127 @@ Status Builder::processDisk(std::vector<TempFile> files, std::uint32_t index) {
     });
 }
 
+Result<bool> Builder::splitByRereading(const std::vector<TempFile>& files, std::uint32_t index,
+                                       const Box3d& bounds) {
+    const ShapeNode& s = mShape[index];
+    const std::size_t k = s.points;
+    std::vector<BuildPoint> block(kRereadBlockPoints);
+    const auto each = [&](const std::function<void(const BuildPoint&)>& fn) -> Status {
+        for (const TempFile& f : files)
+            PCVR_TRY(forEachBlock(
+                f, block,
+                [&](std::span<BuildPoint> pts) -> Status {
+                    for (const BuildPoint& p : pts) fn(p);
+                    return Ok{};
+                },
+                false));
+        return Ok{};
+    };
+
+    // First read: the node's sample (its k smallest keys) and a histogram of the rest along
+    // the split axis.
+    const int axis = longestAxis(bounds);
+    const AxisBinner binner(bounds, axis, kRereadBins);
+    std::vector<std::uint64_t> hist(kRereadBins, 0);
+    std::vector<BuildPoint> sample;
+    sample.reserve(2 * k);
+    std::uint64_t threshold = ~std::uint64_t{0};
+    const auto trim = [&] {
+        std::nth_element(sample.begin(), sample.begin() + static_cast<std::ptrdiff_t>(k),
+                         sample.end(), keyLess);
+        sample.resize(k);
+        threshold = 0;
+        for (const BuildPoint& p : sample) threshold = std::max(threshold, p.meta);
+    };
+    PCVR_TRY(each([&](const BuildPoint& p) {
+        ++hist[binner(p)];
+        if (p.meta < threshold) {
+            sample.push_back(p);
+            if (sample.size() == 2 * k) trim();
+        }
+    }));
+    if (sample.size() > k) trim();
+    assert(sample.size() == k);
+    for (const BuildPoint& p : sample) --hist[binner(p)];
+    // Keys are unique: the sample is exactly the points whose key is at most the largest
+    // sampled.
+    const std::uint64_t sampleMax = threshold;
+
+    // The children: bins below the boundary bin go left, above it right, and the boundary bin
+    // is split by (coordinate, key), a total order, so both reads agree on every point.
+    const auto first = static_cast<std::uint32_t>(s.firstChild);
+    const std::uint64_t rest = mShape[index].subtree - k;
+    const std::uint64_t leftCount = s.childCount == 2 ? mShape[first].subtree : rest;
+    std::uint32_t sb = 0;
+    std::uint64_t below = 0;
+    if (s.childCount == 2) {
+        while (below + hist[sb] < leftCount) below += hist[sb++];
+    } else {
+        sb = kRereadBins;  // one child: every point goes "left"
+        below = rest;
+    }
+    const std::uint64_t boundary = sb < kRereadBins ? hist[sb] : 0;
+    // Each child with the whole boundary bin must fit (not so for heavily clustered data).
+    if (below + boundary > mLoadCapacity || rest - below > mLoadCapacity) return false;
+
+    mSink->emit(index, sample, bounds);
+    PCVR_TRY(mSink->status());
+    std::vector<BuildPoint>().swap(sample);
+    ++mRereadSplits;
+
+    const auto before = [axis](const BuildPoint& a, const BuildPoint& b) {
+        return a.pos[axis] != b.pos[axis] ? a.pos[axis] < b.pos[axis] : a.meta < b.meta;
+    };
+    BuildPoint* buf = mBuffer.get();
+    std::optional<BuildPoint> pivot;  // the first boundary point that goes right
+    // Reads one child into the buffer and builds it.
+    const auto buildChild = [&](bool left) -> Status {
+        std::size_t n = 0, edge = left ? static_cast<std::size_t>(below) : 0;
+        PCVR_TRY(each([&](const BuildPoint& p) {
+            if (p.meta <= sampleMax) return;
+            const std::uint32_t b = binner(p);
+            if (b == sb) {
+                if (left)
+                    buf[edge++] = p;
+                else if (pivot && !before(p, *pivot))
+                    buf[n++] = p;
+            } else if ((b < sb) == left) {
+                buf[n++] = p;
+            }
+        }));
+        if (left && boundary > 0) {
+            assert(edge == below + boundary);
+            const std::size_t take = static_cast<std::size_t>(leftCount - below);
+            std::nth_element(buf + below, buf + take + below, buf + edge, before);
+            if (take < boundary) pivot = buf[below + take];
+            n = static_cast<std::size_t>(leftCount);
+        }
+        const std::size_t expected = static_cast<std::size_t>(left ? leftCount : rest - leftCount);
+        if (n != expected)
+            return Error{ErrorKind::Other, files.front().path.string(), "",
+                         "temporary files changed during the build"};
+        Box3d childBounds;
+        KeyHistogram keys(kKeyBuckets, 0);
+        for (std::size_t i = 0; i < n; ++i) {
+            extend(childBounds, buf[i]);
+            ++keys[keyBucket(buf[i])];
+        }
+        buildInMemory(std::span<BuildPoint>(buf, n), childBounds, keys, left ? first : first + 1,
+                      mShape, *mSink, mThreads);
+        return mSink->status();
+    };
+    PCVR_TRY(buildChild(true));
+    if (s.childCount == 2) PCVR_TRY(buildChild(false));
+    return true;
+}
+
 Status Builder::processRoot() {
-    return partition(0, mBounds,
-                     [&](const BlockFn& fn) -> Status { return streamInputs(true, fn); });
+    return partition(0, mBounds, [&](const BlockFn& fn) -> Status {
+        const Status streamed = streamInputs(true, fn);
+        // Every point's key is known now: the grid's memory goes to the subtrees.
+        mGrid.reset();
+        return streamed;
+    });
 }
 
 Status Builder::partition(std::uint32_t index, const Box3d& bounds,
@@ -863,6 +1043,9 @@ Status Builder::partition(std::uint32_t index, const Box3d& bounds,
         parts.push_back(*f);
     }
     slabs.clear();
+    // Hand the slab buffers (and the grid, after the root) back to the system: the subtrees
+    // built in memory count on that memory.
+    ::malloc_trim(0);
     const auto first = static_cast<std::uint32_t>(s.firstChild);
     if (s.childCount == 1) return processDisk(std::move(parts), first);
 
@@ -901,6 +1084,19 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
     PCVR_TRY(setUpTiling());
     const auto started = std::chrono::steady_clock::now();
     PhaseTimes times;
+    // When the headers say the points cannot fit and state their box, the first pass also
+    // fills the priority grid over that box, which saves a pass over the inputs.
+    std::optional<Box3d> gridBox;
+    if (!mTiling && expectedPoints > mCapacity) {
+        auto stated = statedBounds();
+        if (!stated) return stated.error();
+        gridBox = *stated;
+    }
+    if (gridBox) {
+        mOverflow = true;
+        mGrid = std::make_unique<PriorityGrid>(*gridBox, mGridCells);
+    }
+    mInputPasses = 1;
     const Status read = readInputs(expectedPoints);
     mBuffer.join();
     PCVR_TRY(read);
@@ -918,17 +1114,27 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
     // Priority levels need every point's cell first: one pass over memory, or over the inputs
     // (read again: cheaper than writing every point to disk and reading it back).
     times.add("check", started);
-    mGrid = std::make_unique<PriorityGrid>(mBounds, mGridCells);
-    if (outOfCore) {
-        PCVR_TRY(streamInputs(false, [&](std::span<BuildPoint> pts) -> Status {
-            for (const BuildPoint& p : pts) mGrid->add(p.pos, hashOf(p));
-            return Ok{};
-        }));
-    } else {
-        forEachPart(mBuffered, [&](std::size_t b, std::size_t e) {
-            for (std::size_t i = b; i < e; ++i) mGrid->add(mBuffer[i].pos, hashOf(mBuffer[i]));
-        });
+    if (mGrid && !gridBoxFits(*gridBox, mBounds)) {
+        logInfo(
+            "build: the points' box differs from the one the headers state; filling the "
+            "priority grid again over the points' box");
+        mGrid.reset();
     }
+    if (!mGrid) {
+        mGrid = std::make_unique<PriorityGrid>(mBounds, mGridCells);
+        if (outOfCore) {
+            ++mInputPasses;
+            PCVR_TRY(streamInputs(false, [&](std::span<BuildPoint> pts) -> Status {
+                for (const BuildPoint& p : pts) mGrid->add(p.pos, hashOf(p));
+                return Ok{};
+            }));
+        } else {
+            forEachPart(mBuffered, [&](std::size_t b, std::size_t e) {
+                for (std::size_t i = b; i < e; ++i) mGrid->add(mBuffer[i].pos, hashOf(mBuffer[i]));
+            });
+        }
+    }
+    if (outOfCore) ++mInputPasses;  // the root partition's
 
     times.add("priority grid", started);
     mShape = computeShape(mPoints, k);
@@ -1011,6 +1217,8 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
     stats.peakResidentBytes = peakResidentBytes();
     stats.outOfCore = outOfCore;
     stats.diskLevels = mDiskLevels;
+    stats.rereadSplits = mRereadSplits;
+    stats.inputPasses = mInputPasses;
     stats.inputPoints = mInputPoints;
     stats.tiling = mTiling;
     return stats;

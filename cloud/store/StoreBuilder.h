@@ -72,8 +72,13 @@ struct BuildStats {
     std::uint64_t inMemoryCapacity = 0;   ///< points the builder holds in memory at once
     bool outOfCore = false;               ///< temporary partition files were used
     std::uint32_t diskLevels = 0;         ///< tree levels split on disk (0: all in memory)
-    std::uint64_t inputPoints = 0;        ///< points read from the inputs (all tiles')
-    std::optional<Tiling> tiling;         ///< subset builds: the tiling used
+    /// nodes split by reading their partition files again instead of writing new ones
+    std::uint32_t rereadSplits = 0;
+    std::uint64_t inputPoints = 0;  ///< points read from the inputs (all tiles')
+    /// times the inputs were read: 1 in memory, 2 out of core when the headers state the box
+    /// and point count, else 3
+    std::uint32_t inputPasses = 0;
+    std::optional<Tiling> tiling;  ///< subset builds: the tiling used
 };
 
 /** Opens input `index` (0-based) of a build. Inputs larger than memory are opened up to three

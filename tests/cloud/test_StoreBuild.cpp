@@ -2,6 +2,8 @@
 // precision), node sizes, hierarchy invariants, spatial representativeness of the root,
 // determinism, and the out-of-core path forced with a tiny memory budget.
 
+#include "cloud/io/LasWriter.h"
+#include "cloud/io/Reader.h"
 #include "cloud/store/Store.h"
 #include "cloud/store/StoreBuilder.h"
 #include "cloud/store/detail/StoreBuild.h"
@@ -13,6 +15,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <random>
 
 namespace pcvr::cloud {
@@ -226,6 +229,69 @@ TEST(StoreBuild, OutOfCoreGivesTheSamePoints) {
     EXPECT_THAT(left, ::testing::ElementsAre("o.pcvr"));
 }
 
+// From a file whose header states its box and count, an out-of-core build reads the input
+// twice (the priority grid is filled during the first pass, over the header's box), and splits
+// the nodes that fit in memory twice over by reading their partitions again, without writing
+// them. A header whose box is far larger than the points' costs the third pass again.
+TEST(StoreBuild, OutOfCoreFromAFileReadsItTwice) {
+    const auto dir = test::scratchDir("StoreBuild.OutOfCoreFile");
+    const PointChunk cloud =
+        test::idCloud(150'000, glm::dvec3(-50.0, 20.0, 0.0), glm::dvec3(600.0, 300.0, 30.0), 7);
+    const std::filesystem::path las = dir / "in.las";
+    {
+        auto writer = LasWriter::create(las, LasWriteOptions{});
+        ASSERT_TRUE(writer.ok());
+        ASSERT_TRUE((*writer)->write(cloud).ok());
+        ASSERT_TRUE((*writer)->close().ok());
+    }
+    // The header's max x, 10 km too far (LAS header byte 179).
+    const std::filesystem::path wide = dir / "wide.las";
+    std::filesystem::copy_file(las, wide);
+    {
+        std::fstream f(wide, std::ios::in | std::ios::out | std::ios::binary);
+        double maxX = 0.0;
+        f.seekg(179);
+        f.read(reinterpret_cast<char*>(&maxX), 8);
+        maxX += 10'000.0;
+        f.seekp(179);
+        f.write(reinterpret_cast<const char*>(&maxX), 8);
+    }
+    // What the builder sees: the file's points as read.
+    PointChunk input;
+    {
+        auto reader = openReader(las);
+        ASSERT_TRUE(reader.ok());
+        PointChunk chunk;
+        for (;;) {
+            auto got = (*reader)->read(chunk, 1 << 16);
+            ASSERT_TRUE(got.ok());
+            if (*got == 0) break;
+            input.append(chunk);
+        }
+    }
+    BuildOptions options;
+    options.nodePoints = 1024;
+    options.maxMemoryBytes = 1;  // raised to the floor
+    options.tempDir = dir / "temp";
+    for (const auto& [file, passes] : {std::pair{las, 2u}, std::pair{wide, 3u}}) {
+        SCOPED_TRACE(file.filename().string());
+        const auto store = dir / (file.stem().string() + ".pcvr");
+        auto stats = buildStore(std::span(&file, 1), store, options);
+        ASSERT_TRUE(stats.ok()) << stats.error().message();
+        EXPECT_TRUE(stats->outOfCore);
+        EXPECT_EQ(stats->inputPasses, passes);
+        EXPECT_GT(stats->rereadSplits, 0u);
+        auto opened = Store::open(store);
+        ASSERT_TRUE(opened.ok()) << opened.error().message();
+        auto points = test::readAllNodes(**opened);
+        ASSERT_TRUE(points.ok());
+        expectSamePointsById(input, *points);
+        test::expectTreeInvariants(**opened);
+    }
+    // Nothing is left of the partitions.
+    EXPECT_TRUE(std::filesystem::is_empty(dir / "temp"));
+}
+
 TEST(StoreBuild, OutOfCoreWithIdenticalPoints) {
     // Every point at one position: no split plane separates them, so partitions larger than
     // memory are split by count; each node still gets exactly K points.
@@ -239,6 +305,9 @@ TEST(StoreBuild, OutOfCoreWithIdenticalPoints) {
     auto stats = test::buildFromChunks({input}, dir / "i.pcvr", options);
     ASSERT_TRUE(stats.ok()) << stats.error().message();
     EXPECT_TRUE(stats->outOfCore);
+    // No node of these can be split by reading its partitions again (one boundary bin holds
+    // them all): every split is written to disk.
+    EXPECT_EQ(stats->rereadSplits, 0u);
     auto store = Store::open(dir / "i.pcvr");
     ASSERT_TRUE(store.ok());
     auto points = test::readAllNodes(**store);
