@@ -377,8 +377,16 @@ class Builder {
     }
     Status streamInputs(bool computeKeys, const BlockFn& fn);
     Status processDisk(std::vector<TempFile> files, std::uint32_t index);
-    Result<bool> splitByRereading(const std::vector<TempFile>& files, std::uint32_t index,
-                                  const Box3d& bounds);
+    using Stream = std::function<Status(const BlockFn&)>;
+    Result<bool> splitByRereading(std::uint32_t index, const Box3d& bounds, std::size_t capacity,
+                                  const Stream& stream);
+    /** The work a build of node `index`'s subtree will do, in points read or emitted, by the
+     *  rules processRoot and processDisk follow (for the progress total); without `reread`, as
+     *  if the node were partitioned on disk. */
+    std::uint64_t plannedWork(std::uint32_t index, bool reread = true) const;
+    /** Counts points read by a partition or a split, and reports the build's progress. */
+    void addReadWork(std::uint64_t points);
+    void reportWork();
     Status processRoot();
     Status partition(std::uint32_t index, const Box3d& bounds,
                      const std::function<Status(const BlockFn&)>& stream);
@@ -438,7 +446,9 @@ class Builder {
     std::uint32_t mDiskLevels = 0;
     std::uint32_t mRereadSplits = 0;
     std::uint32_t mInputPasses = 0;
-    std::uint64_t mPartitioned = 0;
+    std::atomic<std::uint64_t> mReadWork{0};
+    std::atomic<std::uint64_t> mLastReport{0};
+    std::atomic<std::uint64_t> mPlannedWork{0};
 };
 
 std::filesystem::path Builder::tempName() {
@@ -568,6 +578,7 @@ Status Builder::setUpTiling() {
     const bool stated = headers->has_value();
     Box3d box = stated ? **headers : Box3d{};
     if (!stated) {
+        ++mInputPasses;
         PointChunk chunk;
         for (std::size_t input = 0; input < mInputCount; ++input) {
             auto opened = (*mOpen)(input);
@@ -705,6 +716,7 @@ Status Builder::checkExtent() const {
 }
 
 Status Builder::streamInputs(bool computeKeys, const BlockFn& fn) {
+    ++mInputPasses;
     std::vector<BuildPoint> block(kDefaultChunkPoints);
     std::uint64_t seq = 0, kept = 0;
     for (std::size_t input = 0; input < mInputCount; ++input) {
@@ -846,7 +858,12 @@ Status Builder::processDisk(std::vector<TempFile> files, std::uint32_t index) {
     // Up to twice what fits: each child is read out of the files in turn, and nothing is
     // written back to disk.
     if (count <= 2 * std::uint64_t{mLoadCapacity} + mShape[index].points) {
-        auto done = splitByRereading(files, index, bounds);
+        std::vector<BuildPoint> block(kRereadBlockPoints);
+        auto done =
+            splitByRereading(index, bounds, mLoadCapacity, [&](const BlockFn& fn) -> Status {
+                for (const TempFile& f : files) PCVR_TRY(forEachBlock(f, block, fn, false));
+                return Ok{};
+            });
         if (!done) return done.error();
         if (*done) {
             for (const TempFile& f : files) {
@@ -863,21 +880,16 @@ Status Builder::processDisk(std::vector<TempFile> files, std::uint32_t index) {
     });
 }
 
-Result<bool> Builder::splitByRereading(const std::vector<TempFile>& files, std::uint32_t index,
-                                       const Box3d& bounds) {
+Result<bool> Builder::splitByRereading(std::uint32_t index, const Box3d& bounds,
+                                       std::size_t capacity, const Stream& stream) {
     const ShapeNode& s = mShape[index];
     const std::size_t k = s.points;
-    std::vector<BuildPoint> block(kRereadBlockPoints);
     const auto each = [&](const std::function<void(const BuildPoint&)>& fn) -> Status {
-        for (const TempFile& f : files)
-            PCVR_TRY(forEachBlock(
-                f, block,
-                [&](std::span<BuildPoint> pts) -> Status {
-                    for (const BuildPoint& p : pts) fn(p);
-                    return Ok{};
-                },
-                false));
-        return Ok{};
+        return stream([&](std::span<BuildPoint> pts) -> Status {
+            for (const BuildPoint& p : pts) fn(p);
+            addReadWork(pts.size());
+            return Ok{};
+        });
     };
 
     // First read: the node's sample (its k smallest keys) and a histogram of the rest along
@@ -924,7 +936,12 @@ Result<bool> Builder::splitByRereading(const std::vector<TempFile>& files, std::
     }
     const std::uint64_t boundary = sb < kRereadBins ? hist[sb] : 0;
     // Each child with the whole boundary bin must fit (not so for heavily clustered data).
-    if (below + boundary > mLoadCapacity || rest - below > mLoadCapacity) return false;
+    if (below + boundary > capacity || rest - below > capacity) {
+        // The node is partitioned on disk instead, after this read (unsigned arithmetic: the
+        // sum is exact even where the difference is negative).
+        mPlannedWork += mShape[index].subtree + plannedWork(index, false) - plannedWork(index);
+        return false;
+    }
 
     mSink->emit(index, sample, bounds);
     PCVR_TRY(mSink->status());
@@ -960,8 +977,8 @@ Result<bool> Builder::splitByRereading(const std::vector<TempFile>& files, std::
         }
         const std::size_t expected = static_cast<std::size_t>(left ? leftCount : rest - leftCount);
         if (n != expected)
-            return Error{ErrorKind::Other, files.front().path.string(), "",
-                         "temporary files changed during the build"};
+            return Error{ErrorKind::Other, mStore.string(), "",
+                         "the points changed between two reads during the build"};
         Box3d childBounds;
         KeyHistogram keys(kKeyBuckets, 0);
         for (std::size_t i = 0; i < n; ++i) {
@@ -977,7 +994,43 @@ Result<bool> Builder::splitByRereading(const std::vector<TempFile>& files, std::
     return true;
 }
 
+std::uint64_t Builder::plannedWork(std::uint32_t index, bool reread) const {
+    const ShapeNode& s = mShape[index];
+    const std::uint64_t count = s.subtree;
+    if (index != 0 && count <= mLoadCapacity) return count;
+    const std::uint64_t capacity = index == 0 ? mCapacity : mLoadCapacity;
+    if (reread && count <= 2 * capacity + s.points)
+        return (s.childCount == 2 ? 3 : 2) * count + count;
+    std::uint64_t work = count + s.points;
+    for (std::uint32_t c = 0; c < s.childCount; ++c)
+        work += plannedWork(static_cast<std::uint32_t>(s.firstChild) + c);
+    return work;
+}
+
+void Builder::addReadWork(std::uint64_t points) {
+    mReadWork.fetch_add(points);
+    reportWork();
+}
+
+void Builder::reportWork() {
+    // Points come from several threads: claim each report step with one atomic exchange.
+    const std::uint64_t done = mReadWork.load() + mSink->emitted();
+    const std::uint64_t total = mPlannedWork.load();
+    const std::uint64_t step = done >> 20;
+    if (step == mLastReport.exchange(step) && done != total) return;
+    mProgress.report("building", done, total);
+}
+
 Status Builder::processRoot() {
+    // Up to twice what fits: each child is read out of the inputs in turn, and nothing goes to
+    // temporary files at all.
+    if (mPoints <= 2 * std::uint64_t{mCapacity} + mShape[0].points) {
+        auto done = splitByRereading(0, mBounds, mCapacity, [&](const BlockFn& fn) -> Status {
+            return streamInputs(true, fn);
+        });
+        if (!done) return done.error();
+        if (*done) return Ok{};
+    }
     return partition(0, mBounds, [&](const BlockFn& fn) -> Status {
         const Status streamed = streamInputs(true, fn);
         // Every point's key is known now: the grid's memory goes to the subtrees.
@@ -1024,8 +1077,7 @@ Status Builder::partition(std::uint32_t index, const Box3d& bounds,
                 PCVR_TRY(toSlab(p));
             }
         }
-        mPartitioned += pts.size();
-        mProgress.report("partitioning", mPartitioned, 0);
+        addReadWork(pts.size());
         return Ok{};
     }));
     if (sample.size() > k) PCVR_TRY(trim());
@@ -1096,7 +1148,7 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
         mOverflow = true;
         mGrid = std::make_unique<PriorityGrid>(*gridBox, mGridCells);
     }
-    mInputPasses = 1;
+    ++mInputPasses;
     const Status read = readInputs(expectedPoints);
     mBuffer.join();
     PCVR_TRY(read);
@@ -1123,7 +1175,6 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
     if (!mGrid) {
         mGrid = std::make_unique<PriorityGrid>(mBounds, mGridCells);
         if (outOfCore) {
-            ++mInputPasses;
             PCVR_TRY(streamInputs(false, [&](std::span<BuildPoint> pts) -> Status {
                 for (const BuildPoint& p : pts) mGrid->add(p.pos, hashOf(p));
                 return Ok{};
@@ -1134,7 +1185,6 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
             });
         }
     }
-    if (outOfCore) ++mInputPasses;  // the root partition's
 
     times.add("priority grid", started);
     mShape = computeShape(mPoints, k);
@@ -1148,13 +1198,9 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
     mSink = std::make_unique<NodeSink>(out.fd(), out.partialPath().string(), mShape, mAttributes,
                                        mColorDepth, payloadOffset);
     mSink->order = mOptions.order;
-    // Nodes are emitted from several threads: claim each report step with one atomic exchange.
-    std::atomic<std::uint64_t> lastReport{0};
-    mSink->onEmitted = [&](std::uint64_t done) {
-        const std::uint64_t step = done >> 20;
-        if (step == lastReport.exchange(step) && done != mPoints) return;
-        mProgress.report("building", done, mPoints);
-    };
+    // One phase from here on: points read by partitions and splits, and points emitted.
+    mPlannedWork = outOfCore ? plannedWork(0) : mPoints;
+    mSink->onEmitted = [&](std::uint64_t) { reportWork(); };
 
     if (outOfCore) {
         PCVR_TRY(processRoot());

@@ -70,19 +70,20 @@ struct BuildStats {
     std::uint64_t memoryBudget = 0;       ///< the bound in effect (after defaults and floors)
     std::uint64_t peakResidentBytes = 0;  ///< the process's peak RSS when the build ended
     std::uint64_t inMemoryCapacity = 0;   ///< points the builder holds in memory at once
-    bool outOfCore = false;               ///< temporary partition files were used
+    bool outOfCore = false;               ///< the points did not all fit in memory at once
     std::uint32_t diskLevels = 0;         ///< tree levels split on disk (0: all in memory)
     /// nodes split by reading their partition files again instead of writing new ones
     std::uint32_t rereadSplits = 0;
     std::uint64_t inputPoints = 0;  ///< points read from the inputs (all tiles')
-    /// times the inputs were read: 1 in memory, 2 out of core when the headers state the box
-    /// and point count, else 3
+    /// times the inputs were read: 1 in memory; out of core 2 when the headers state the box
+    /// and point count (else 3), or 2 more where the root is split by reading them again
     std::uint32_t inputPasses = 0;
     std::optional<Tiling> tiling;  ///< subset builds: the tiling used
 };
 
-/** Opens input `index` (0-based) of a build. Inputs larger than memory are opened up to three
- *  times (bounds, priority grid, root partition) and must give the same points each time. */
+/** Opens input `index` (0-based) of a build. Inputs larger than memory are opened up to five
+ *  times (bounds, priority grid, root partition or the three reads of a root split) and must
+ *  give the same points each time. */
 using InputOpener = std::function<Result<std::unique_ptr<PointReader>>(std::size_t index)>;
 
 /** Builds a store at `store` from every point of the inputs 0..inputCount-1, which must share

@@ -292,6 +292,90 @@ TEST(StoreBuild, OutOfCoreFromAFileReadsItTwice) {
     EXPECT_TRUE(std::filesystem::is_empty(dir / "temp"));
 }
 
+// Up to twice what fits in memory, even the root is split by reading the inputs again: each
+// child is read out of them in turn and built in memory, and no temporary file is written.
+TEST(StoreBuild, OutOfCoreRootSplitByReadingTheInputsAgain) {
+    const auto dir = test::scratchDir("StoreBuild.RootSplit");
+    const PointChunk input =
+        test::idCloud(7'000, glm::dvec3(3.0, -2.0, 1.0), glm::dvec3(40.0, 25.0, 5.0), 17);
+    BuildOptions options;
+    options.nodePoints = 1024;
+    options.maxMemoryBytes = 1;  // the floor: 4 K points in memory
+    options.tempDir = dir / "temp";
+    auto stats = test::buildFromChunks({input}, dir / "r.pcvr", options);
+    ASSERT_TRUE(stats.ok()) << stats.error().message();
+    EXPECT_TRUE(stats->outOfCore);
+    EXPECT_EQ(stats->inMemoryCapacity, 4096u);
+    EXPECT_EQ(stats->rereadSplits, 1u);
+    EXPECT_EQ(stats->diskLevels, 0u);
+    // Bounds, priority grid, then the split's three reads.
+    EXPECT_EQ(stats->inputPasses, 5u);
+    EXPECT_FALSE(std::filesystem::exists(dir / "temp"));
+    auto store = Store::open(dir / "r.pcvr");
+    ASSERT_TRUE(store.ok()) << store.error().message();
+    auto points = test::readAllNodes(**store);
+    ASSERT_TRUE(points.ok());
+    expectSamePointsById(input, *points);
+    test::expectTreeInvariants(**store);
+}
+
+// After the read pass a build reports one phase, "building", whose total is known from the
+// start (points read by partitions and splits, and points stored) and which ends at it, in
+// memory and out of core alike, so that the time left can be estimated throughout. Points that
+// no split plane separates make the splits fall back to disk, and the total follows.
+TEST(StoreBuild, ProgressIsOnePhaseThatEndsAtItsTotal) {
+    const auto dir = test::scratchDir("StoreBuild.Progress");
+    const PointChunk spread =
+        test::idCloud(60'000, glm::dvec3(0.0), glm::dvec3(200.0, 100.0, 10.0), 4);
+    PointChunk same = spread;
+    for (glm::dvec3& p : same.position) p = glm::dvec3(1.5, 2.5, 3.5);
+    struct Case {
+        const char* name;
+        const PointChunk& input;
+        std::uint64_t memory;
+    };
+    for (const Case& c : {Case{"in memory", spread, 0}, Case{"out of core", spread, 1},
+                          Case{"one position, out of core", same, 1}}) {
+        SCOPED_TRACE(c.name);
+        const PointChunk& input = c.input;
+        const std::uint64_t memory = c.memory;
+        BuildOptions options;
+        options.nodePoints = 1024;
+        options.maxMemoryBytes = memory;
+        options.tempDir = dir;
+        std::vector<BuildProgress> reports;
+        std::vector<std::string> phases;
+        auto stats =
+            test::buildFromChunks({input}, dir / "p.pcvr", options, [&](const BuildProgress& p) {
+                reports.push_back(p);
+                phases.emplace_back(p.phase);
+            });
+        ASSERT_TRUE(stats.ok()) << stats.error().message();
+        EXPECT_EQ(stats->outOfCore, memory != 0);
+        std::uint64_t last = 0, total = 0;
+        for (std::size_t i = 0; i < reports.size(); ++i) {
+            if (phases[i] != "building") {
+                EXPECT_EQ(phases[i], "reading");
+                EXPECT_EQ(total, 0u) << "reading after building";
+                continue;
+            }
+            if (total == 0) total = reports[i].total;
+            EXPECT_EQ(reports[i].total, total);
+            EXPECT_GE(reports[i].done, last);
+            EXPECT_LE(reports[i].done, total);
+            last = reports[i].done;
+        }
+        ASSERT_FALSE(reports.empty());
+        EXPECT_EQ(phases.back(), "building");
+        EXPECT_EQ(last, total);
+        // Out of core the total counts the partitions' reads besides the points stored.
+        if (memory)
+            EXPECT_GT(total, 2 * input.size());
+        else
+            EXPECT_EQ(total, input.size());
+    }
+}
+
 TEST(StoreBuild, OutOfCoreWithIdenticalPoints) {
     // Every point at one position: no split plane separates them, so partitions larger than
     // memory are split by count; each node still gets exactly K points.

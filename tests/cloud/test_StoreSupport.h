@@ -66,12 +66,13 @@ inline void flipByte(const std::filesystem::path& file, std::uint64_t at, unsign
 /** Builds a store from chunks, one input per chunk. */
 inline Result<cloud::BuildStats> buildFromChunks(const std::vector<cloud::PointChunk>& chunks,
                                                  const std::filesystem::path& store,
-                                                 const cloud::BuildOptions& options) {
+                                                 const cloud::BuildOptions& options,
+                                                 const cloud::BuildProgressFn& progress = {}) {
     const cloud::InputOpener open =
         [&](std::size_t i) -> Result<std::unique_ptr<cloud::PointReader>> {
         return std::unique_ptr<cloud::PointReader>(std::make_unique<ChunkReader>(chunks[i]));
     };
-    return cloud::buildStore(chunks.size(), open, store, options);
+    return cloud::buildStore(chunks.size(), open, store, options, progress);
 }
 
 /** One stored point, decoded, with the offset it was stored as. */
