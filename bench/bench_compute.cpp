@@ -14,7 +14,9 @@
 // Sizes are per eye; a size's height follows the Vive's aspect (hmd.resolution_scale =
 // WIDTH / 1080). Frame 0 is a warm-up (shader compilation, uploads) and is not counted. Points
 // per second count a point once per eye it is projected into (FrameTimes::pointsDrawn) over the
-// wall time of the frame (a replayed frame waits for the GPU).
+// wall time of the frame (a replayed frame waits for the GPU). For the compute methods the table
+// breaks the points pass down by its timed parts (FrameTimes::parts: init, depth, colour or
+// blend, resolve) and gives the share of batches the second pass skipped (FrameTimes::batches).
 // --store-caches draws each scene from the stores under each cache (stores built in another
 // point order, say), side by side; --dynamic lets the budget controller hold each target (0: the
 // scene's) and reports the points each method holds; --ceiling times GL_POINTS and compute
@@ -374,8 +376,9 @@ int tables(const std::vector<std::string>& sceneNames, const std::vector<std::st
            const std::vector<std::uint64_t>& budgets, std::int64_t frames, double cpuLimit,
            const std::vector<StoreCache>& caches, const std::vector<Method>& methods) {
     std::cout << "| scene | eye size | budget | method | frame ms | points pass GPU ms | "
-                 "eye-points | M points/s | x GL_POINTS | of CPU scatter |\n"
-              << "|---|---|---|---|---|---|---|---|---|---|\n";
+                 "of which GPU ms | batches skipped | eye-points | M points/s | x GL_POINTS | "
+                 "of CPU scatter |\n"
+              << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const std::string& name : sceneNames) {
         for (const std::string& size : sizes) {
             const int width = std::stoi(split(size, 'x')[0]);
@@ -397,7 +400,8 @@ int tables(const std::vector<std::string>& sceneNames, const std::vector<std::st
                         scene.render.computeQuality = m.quality;
                         scene.render.msaa = 0;
                         double ms = 0.0, passMs = 0.0;
-                        std::uint64_t points = 0;
+                        std::uint64_t points = 0, batches = 0, batchesDrawn = 0;
+                        std::vector<render::PassTime> parts;  // summed over the frames
                         int counted = 0;
                         const Status s = bench::runScene(
                             scene, frames, true, [&](const session::FrameResult& r) {
@@ -405,7 +409,19 @@ int tables(const std::vector<std::string>& sceneNames, const std::vector<std::st
                                 ms += r.cpuMs;
                                 for (const render::PassTime& p : r.times.passes)
                                     if (p.name == "points") passMs += p.gpuMs;
+                                for (const render::PassTime& p : r.times.parts) {
+                                    auto at = std::find_if(parts.begin(), parts.end(),
+                                                           [&](const render::PassTime& q) {
+                                                               return q.name == p.name;
+                                                           });
+                                    if (at == parts.end())
+                                        parts.push_back(p);
+                                    else
+                                        at->gpuMs += p.gpuMs;
+                                }
                                 points += r.times.pointsDrawn;
+                                batches += r.times.batches;
+                                batchesDrawn += r.times.batchesDrawn;
                                 ++counted;
                             });
                         if (!s) {
@@ -418,14 +434,28 @@ int tables(const std::vector<std::string>& sceneNames, const std::vector<std::st
                         const double perFrame = static_cast<double>(points) / counted;
                         const double rate = ms > 0.0 ? perFrame / (ms / 1000.0) : 0.0;
                         if (m.method == render::RenderMethod::Points) pointsRate = rate;
-                        char row[320];
+                        // The points pass's parts ("points.depth" as "depth 10.2"), per frame.
+                        std::string partText;
+                        for (const render::PassTime& p : parts) {
+                            char part[64];
+                            std::snprintf(
+                                part, sizeof part, "%s%s %.1f", partText.empty() ? "" : ", ",
+                                p.name.substr(p.name.find('.') + 1).c_str(), p.gpuMs / counted);
+                            partText += part;
+                        }
+                        char skipped[32] = "";
+                        if (batches > 0)
+                            std::snprintf(skipped, sizeof skipped, "%.0f%%",
+                                          100.0 * static_cast<double>(batches - batchesDrawn) /
+                                              static_cast<double>(batches));
+                        char row[480];
                         std::snprintf(
                             row, sizeof row,
-                            "| %s | %s | %llu | %s | %.1f | %.1f | %.0f | %.1f | %.1fx | "
+                            "| %s | %s | %llu | %s | %.1f | %.1f | %s | %s | %.0f | %.1f | %.1fx | "
                             "%.0f%% |\n",
                             name.c_str(), size.c_str(), static_cast<unsigned long long>(budget),
                             (m.name + (cache.label.empty() ? "" : ", " + cache.label)).c_str(), ms,
-                            passMs, perFrame, rate / 1e6,
+                            passMs, partText.c_str(), skipped, perFrame, rate / 1e6,
                             pointsRate > 0.0 ? rate / pointsRate : 0.0,
                             cpuLimit > 0.0 ? 100.0 * rate / cpuLimit : 0.0);
                         std::cout << row << std::flush;

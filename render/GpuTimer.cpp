@@ -35,8 +35,8 @@ void GpuTimer::collect(Slot& slot) {
         const Entry& e = slot.entries[i];
         const std::uint64_t t0 = e.start.result();
         const std::uint64_t t1 = e.stop.result();
-        frame.passes.push_back(
-            PassTime{e.name, t1 > t0 ? static_cast<double>(t1 - t0) * 1e-6 : 0.0});
+        (e.part ? frame.parts : frame.passes)
+            .push_back(PassTime{e.name, t1 > t0 ? static_cast<double>(t1 - t0) * 1e-6 : 0.0});
     }
     slot.pending = false;
     if (!mLatest || mLatest->frame < frame.frame) mLatest = std::move(frame);
@@ -64,24 +64,47 @@ void GpuTimer::beginFrame() {
     mCurrent = &slot;
 }
 
+GpuTimer::Entry& GpuTimer::nextEntry() {
+    Slot& slot = *mCurrent;
+    if (slot.used == slot.entries.size())
+        slot.entries.push_back(Entry{std::string(), gl::Query::create(GL_TIMESTAMP),
+                                     gl::Query::create(GL_TIMESTAMP), false});
+    return slot.entries[slot.used];
+}
+
 void GpuTimer::begin(std::string_view name) {
     assert(mCurrent && "begin() outside a frame");
     assert(!mInPass && "passes do not nest");
-    Slot& slot = *mCurrent;
-    if (slot.used == slot.entries.size())
-        slot.entries.push_back(
-            Entry{std::string(), gl::Query::create(GL_TIMESTAMP), gl::Query::create(GL_TIMESTAMP)});
-    Entry& e = slot.entries[slot.used];
+    // A part entry may be open below a pass's: the pass's entry is the one after the parts.
+    Entry& e = nextEntry();
     e.name.assign(name);
+    e.part = false;
     glQueryCounter(e.start.id(), GL_TIMESTAMP);
+    mPassEntry = mCurrent->used++;
     mInPass = true;
 }
 
 void GpuTimer::end() {
-    assert(mInPass);
+    assert(mInPass && !mInPart);
+    glQueryCounter(mCurrent->entries[mPassEntry].stop.id(), GL_TIMESTAMP);
+    mInPass = false;
+}
+
+void GpuTimer::beginPart(std::string_view name) {
+    assert(mInPass && "a part belongs to an open pass");
+    assert(!mInPart && "parts do not nest");
+    Entry& e = nextEntry();
+    e.name.assign(name);
+    e.part = true;
+    glQueryCounter(e.start.id(), GL_TIMESTAMP);
+    mInPart = true;
+}
+
+void GpuTimer::endPart() {
+    assert(mInPart);
     glQueryCounter(mCurrent->entries[mCurrent->used].stop.id(), GL_TIMESTAMP);
     ++mCurrent->used;
-    mInPass = false;
+    mInPart = false;
 }
 
 void GpuTimer::endFrame() {

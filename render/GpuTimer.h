@@ -23,6 +23,8 @@ struct PassTime {
 struct TimedFrame {
     std::uint64_t frame = 0;  ///< the index beginFrame() gave it, counted from 0
     std::vector<PassTime> passes;
+    /** Parts of passes (beginPart), in the order they ran; not counted in totalMs(). */
+    std::vector<PassTime> parts;
     double totalMs() const;
     /** Sum of passes called name (a pass may run more than once in a frame); 0 when absent. */
     double ms(std::string_view name) const;
@@ -42,6 +44,10 @@ class GpuTimer {
     void beginFrame();
     void begin(std::string_view name);
     void end();
+    /** A part of the pass now open, timed under name in TimedFrame::parts: how a pass breaks
+     *  its time down. Parts do not nest. */
+    void beginPart(std::string_view name);
+    void endPart();
     void endFrame();
 
     /** The newest frame whose results have all arrived, if any. */
@@ -58,6 +64,7 @@ class GpuTimer {
         std::string name;
         gl::Query start;
         gl::Query stop;
+        bool part = false;
     };
     struct Slot {
         std::uint64_t frame = 0;
@@ -71,8 +78,13 @@ class GpuTimer {
 
     std::vector<Slot> mSlots;
     std::uint64_t mNextFrame = 0;
+    /** The next entry of the current slot, made when the slot has none left. */
+    Entry& nextEntry();
+
     Slot* mCurrent = nullptr;
     bool mInPass = false;
+    bool mInPart = false;
+    std::size_t mPassEntry = 0;  ///< the open pass's entry in the current slot
     std::optional<TimedFrame> mLatest;
 };
 
@@ -88,6 +100,22 @@ class PassScope {
   private:
     GpuTimer* mTimer;
     bool mGroup;
+};
+
+/** A part of the open pass (GpuTimer::beginPart) for its lifetime; nothing when timer is null. */
+class PartScope {
+  public:
+    PartScope(GpuTimer* timer, std::string_view name) : mTimer(timer) {
+        if (mTimer) mTimer->beginPart(name);
+    }
+    ~PartScope() {
+        if (mTimer) mTimer->endPart();
+    }
+    PartScope(const PartScope&) = delete;
+    PartScope& operator=(const PartScope&) = delete;
+
+  private:
+    GpuTimer* mTimer;
 };
 
 }  // namespace pcvr::render

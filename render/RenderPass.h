@@ -4,6 +4,7 @@
 
 #include "core/Math.h"
 #include "render/ChunkPool.h"
+#include "render/GpuTimer.h"
 #include "render/RenderSettings.h"
 #include "render/gl/Gl.h"
 
@@ -62,10 +63,16 @@ struct FrameContext {
     std::span<const GpuCloud* const> clouds;
     const RenderSettings& settings;
     std::uint64_t pointsDrawn = 0;  ///< passes that draw points add to it
+    /** The compute rasterizer's batches (of ComputePointPass::kGroupPoints points) and those its
+     *  second pass drew, the rest skipped; counted when RenderSettings::syncGpuTimes. */
+    std::uint64_t batches = 0;
+    std::uint64_t batchesDrawn = 0;
     /** Store nodes resident in pool to draw after the clouds, in the order given; none without a
      *  pool. */
     const ChunkPool* pool = nullptr;
     std::span<const DrawNode> nodes;
+    /** Times parts of a pass (PartScope) while it executes; null: untimed. */
+    GpuTimer* timer = nullptr;
 };
 
 /** A named step of a frame. setup() runs once, before the first execute(), with the context

@@ -117,6 +117,12 @@ struct RenderSettings {
      *  StereoRenderer::resolveMethod's fixed rule, so that they stay deterministic. Two-pass
      *  stereo without MSAA only; otherwise the rule. */
     bool measureAuto = false;
+    /** Compute only: the most bytes of a point buffer one dispatch binds, and the most
+     *  workgroups one dispatch runs (0: the driver's GL_MAX_SHADER_STORAGE_BLOCK_SIZE and
+     *  GL_MAX_COMPUTE_WORK_GROUP_COUNT, which a larger value does not raise); longer draws are
+     *  split into several dispatches. Tests lower them to split small clouds. */
+    std::uint64_t computeMaxBlockBytes = 0;
+    std::uint32_t computeMaxGroups = 0;
 };
 
 /** The mean distance between neighbouring points when `points` points cover box as a surface:

@@ -304,6 +304,7 @@ FrameTimes StereoRenderer::renderFrame(std::span<const View> views, const ChunkP
     FrameContext frame{views, mTargets, mDraw, mScratch, mSinglePass, hidden, clouds, mSettings};
     frame.pool = pool;
     frame.nodes = nodes;
+    frame.timer = &mTimer;
     mTimer.beginFrame();
     double trialMs = 0.0;
     for (std::size_t i = 0; i < mPasses.size(); ++i) {
@@ -325,6 +326,8 @@ FrameTimes StereoRenderer::renderFrame(std::span<const View> views, const ChunkP
     if (mTrial) advanceTrial(trialMs, frame.pointsDrawn);
     glFlush();
     times.pointsDrawn = frame.pointsDrawn;
+    times.batches = frame.batches;
+    times.batchesDrawn = frame.batchesDrawn;
     times.cpuMs =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 
@@ -335,6 +338,7 @@ FrameTimes StereoRenderer::renderFrame(std::span<const View> views, const ChunkP
         times.gpuFrame = gpu->frame;
         times.gpuMs = gpu->totalMs();
         times.passes = gpu->passes;
+        times.parts = gpu->parts;
     }
     return times;
 }

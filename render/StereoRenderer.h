@@ -32,12 +32,19 @@ struct FrameTimes {
     std::uint64_t frame = 0;        ///< index of this frame, from 0
     double cpuMs = 0.0;             ///< wall time spent recording and submitting this frame
     std::uint64_t pointsDrawn = 0;  ///< points submitted over all views
+    /** Compute method with RenderSettings::syncGpuTimes: batches of points drawn by the depth
+     *  pass, and those the colour (or blend) pass drew rather than skipped. */
+    std::uint64_t batches = 0;
+    std::uint64_t batchesDrawn = 0;
     /** GPU results of frame gpuFrame: this frame when RenderSettings::syncGpuTimes, else the
      *  newest earlier frame whose results have arrived; gpuValid is false until there is one. */
     bool gpuValid = false;
     std::uint64_t gpuFrame = 0;
     double gpuMs = 0.0;            ///< sum of the timed passes
     std::vector<PassTime> passes;  ///< per named pass ("clear", "points")
+    /** Parts of passes, not in gpuMs: the compute rasterizer's "points.init", "points.depth",
+     *  "points.colour" and "points.resolve". */
+    std::vector<PassTime> parts;
 };
 
 /** Draws point clouds for a span of views (two eyes, a mirror, a test camera) into per-view

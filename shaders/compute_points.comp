@@ -6,9 +6,13 @@
 // run-time choice would pay for every pass's atomics):
 //   0 depth:      atomicMax of the reverse-Z depth bits (nearer is larger; positive floats order
 //                 like their bits), after a plain read so most hidden points skip the atomic;
-//   1 colour:     only a point whose depth equals the pixel's winner: atomicMax of its RGBA8, so
-//                 equal depths resolve to the same colour in every run, and a point that lost the
-//                 depth test never colours a pixel;
+//   1 colour:     only a point whose depth equals the pixel's winner writes its RGBA8 straight
+//                 into the view's colour target (an R32UI view of it): the first by a swap with
+//                 the background word uBackground, which the target holds until a point wins,
+//                 later ones by atomicMax, so equal depths resolve to the same colour (the largest
+//                 word) in every run, and a point that lost the depth test never colours a pixel.
+//                 A point of exactly the background's word is written with alpha 254, or a later
+//                 equal-depth point would take it for an empty pixel;
 //   2 accumulate: points within BLEND_EPSILON (relative distance) of the winner add their colour
 //                 and a count (high-quality splatting, after Schuetz et al. 2021).
 // The projection is `precise` (no contraction or reassociation), so it is bit-identical in every
@@ -17,26 +21,48 @@
 // points was not behind a pixel's depth by more than BLEND_EPSILON when it read it (the final
 // depth is never less, so no other point can win or blend); the second pass skips unmarked
 // batches (on llvmpipe a skipped batch costs about a third of a drawn one).
-// A pixel whose depth the init pass set to MASKED (hidden-area mesh) is never written.
+// A pixel whose depth is MASKED (1.0, which the hidden-area mesh wrote: HIDDEN_AREA) is never
+// written: no point's depth exceeds it, and the second pass leaves a depth of MASKED alone.
 // Defines: PASS, VIEWS (views of this dispatch, 1 to MAX_VIEWS: one program per count, since
 // llvmpipe would run a view skipped by a uniform branch under an empty mask, atomics included),
-// MAX_VIEWS, POINTS_PER_GROUP, BLEND_EPSILON, and one of FIXED_PX
+// MAX_VIEWS, POINTS_PER_GROUP, BLEND_EPSILON, HIDDEN_AREA, and one of FIXED_PX
 // (square points of that many pixels), ROUND, PARABOLOID or none (squares of any size).
 
 layout(local_size_x = 128) in;
 
-const uint MASKED = 0xFFFFFFFFu;
+const uint MASKED = 0x3F800000u;  // 1.0
+
+/** Whether a pixel's depth word is the hidden-area mask's (without a mask, 1.0 is a point on the
+ *  near plane). */
+bool masked(const uint word) {
+#ifdef HIDDEN_AREA
+    return word == MASKED;
+#else
+    return false;
+#endif
+}
 
 /** x, y, z (float bits: metres from the draw's origin) and RGBA8, as PackedPoint. */
 layout(std430, binding = 0) readonly buffer Points { uvec4 points[]; };
 
 /** Per view, width * height pixels from the view's base, rows bottom to top. */
 layout(std430, binding = 3) buffer Depth { uint depth[]; };
-/** Basic: one RGBA8 per pixel (0: no point). High: r, g, b sums and the count per pixel. */
+#if PASS == 1
+/** Per view, its colour target's texels as RGBA8 words. */
+layout(binding = 0, r32ui) uniform coherent uimage2D uColor[MAX_VIEWS];
+/** The background's RGBA8 word: what the colour targets hold where no point won. */
+layout(location = 1) uniform uint uBackground;
+#elif PASS == 2
+/** r, g, b sums and the count per pixel. */
 layout(std430, binding = 4) buffer Color { uint color[]; };
+#endif
 
 /** One word per batch of the frame's dispatches: 1 when the second pass must draw it. */
 layout(std430, binding = 5) buffer Batches { uint batches[]; };
+#if PASS != 0
+/** Batches the second pass drew (RenderSettings::syncGpuTimes reads it back). */
+layout(std430, binding = 6) buffer Counters { uint drawnBatches; };
+#endif
 
 /** The draw (a cloud or a store node): points [uFirst, uFirst + uCount) of the bound range. */
 layout(location = 0) uniform uint uFirst;
@@ -61,20 +87,24 @@ layout(location = 32) uniform mat4 uMvp[MAX_VIEWS];
 bool gCandidate = false;  // a point of this invocation may win or blend
 #endif
 
-void cover(uint pixel, float d, uint rgba) {
+/** Pixel xy of view v, at pixel in Depth. */
+void cover(const uint pixel, const ivec2 xy, const int v, const float d, const uint rgba) {
     const uint bits = floatBitsToUint(d);
 #if PASS == 0
     const uint current = depth[pixel];
     if (current < bits) atomicMax(depth[pixel], bits);
     // The same test as the second pass's, against a depth that can only grow.
-    if (current != MASKED && d * (1.0 + BLEND_EPSILON) >= uintBitsToFloat(current))
+    if (!masked(current) && d * (1.0 + BLEND_EPSILON) >= uintBitsToFloat(current))
         gCandidate = true;
 #elif PASS == 1
-    if (depth[pixel] == bits) atomicMax(color[pixel], rgba);
+    if (depth[pixel] != bits || masked(bits)) return;
+    const uint word = rgba == uBackground ? rgba - 0x01000000u : rgba;
+    if (imageAtomicCompSwap(uColor[v], xy, uBackground, word) != uBackground)
+        imageAtomicMax(uColor[v], xy, word);
 #else
     const uint nearest = depth[pixel];
     // Reverse-Z: within epsilon of the nearest distance means depth >= nearest / (1 + eps).
-    if (nearest == MASKED || d * (1.0 + BLEND_EPSILON) < uintBitsToFloat(nearest)) return;
+    if (masked(nearest) || d * (1.0 + BLEND_EPSILON) < uintBitsToFloat(nearest)) return;
     const uvec4 c = (uvec4(rgba) >> uvec4(0, 8, 16, 24)) & 0xFFu;
     atomicAdd(color[4 * pixel + 0], c.r);
     atomicAdd(color[4 * pixel + 1], c.g);
@@ -104,7 +134,7 @@ void splat(const vec4 position, const uint rgba, const int v) {
         for (int dx = 0; dx < FIXED_PX; ++dx) {
             const int x = lo.x + dx;
             if (x < 0 || x >= int(view.x)) continue;
-            cover(view.z + uint(y) * view.x + uint(x), d, rgba);
+            cover(view.z + uint(y) * view.x + uint(x), ivec2(x, y), v, d, rgba);
         }
     }
 #else
@@ -129,7 +159,7 @@ void splat(const vec4 position, const uint rgba, const int v) {
 #else
             const float pd = d;
 #endif
-            cover(view.z + uint(y) * view.x + uint(x), pd, rgba);
+            cover(view.z + uint(y) * view.x + uint(x), ivec2(x, y), v, pd, rgba);
         }
     }
 #endif
@@ -138,6 +168,7 @@ void splat(const vec4 position, const uint rgba, const int v) {
 void main() {
 #if PASS != 0
     if (batches[uBatch + gl_WorkGroupID.x] == 0u) return;
+    if (gl_LocalInvocationID.x == 0u) atomicAdd(drawnBatches, 1u);
 #endif
     // A workgroup takes POINTS_PER_GROUP consecutive points of the draw.
     const uint first = gl_WorkGroupID.x * POINTS_PER_GROUP;

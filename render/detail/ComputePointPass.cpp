@@ -3,6 +3,7 @@
 #include "render/detail/PointPacking.h"
 
 #include <algorithm>
+#include <array>
 #include <cassert>
 #include <cmath>
 #include <cstring>
@@ -16,6 +17,7 @@ constexpr GLuint kPointsBinding = 0;
 constexpr GLuint kDepthBinding = 3;
 constexpr GLuint kColorBinding = 4;
 constexpr GLuint kBatchesBinding = 5;
+constexpr GLuint kCountersBinding = 6;
 
 // compute_points.comp's uniforms.
 constexpr GLint kFirstLocation = 0;
@@ -27,9 +29,9 @@ constexpr GLint kViewLocation = 8;
 constexpr GLint kPixelsPerTanLocation = 16;
 constexpr GLint kNearLocation = 24;
 constexpr GLint kMvpLocation = 32;
-// compute_init.comp's and compute_resolve.frag's.
-constexpr GLint kInitViewLocation = 0;
-constexpr GLint kInitColorWordsLocation = 1;
+constexpr GLint kBackgroundLocation = 1;
+constexpr GLuint kColorImageUnit = 0;  // the colour pass's first, one per view
+// compute_resolve.comp's.
 constexpr GLint kResolveViewLocation = 0;
 
 // compute_points.comp's PASS.
@@ -49,6 +51,7 @@ Status ComputePointPass::setup() {
     gl::ShaderDefines defines{{"MAX_VIEWS", std::to_string(kMaxViews)},
                               {"POINTS_PER_GROUP", std::to_string(kGroupPoints) + "u"},
                               {"BLEND_EPSILON", high ? std::to_string(kBlendEpsilon) : "0.0"}};
+    if (mSettings.hiddenArea) defines.push_back({"HIDDEN_AREA", "1"});
     const PointSize& size = mSettings.pointSize;
     if (mSettings.primitive == Primitive::Square && size.mode == SizeMode::Fixed &&
         size.px == std::floor(size.px) && size.px <= 8.0f)
@@ -66,29 +69,31 @@ Status ComputePointPass::setup() {
             (pass == kDepthPass ? mDepthPass : mColorPass)[views - 1] = std::move(program).value();
         }
     }
-    auto init = gl::Program::fromEmbedded({{GL_COMPUTE_SHADER, "compute_init.comp"}});
-    if (!init) return init.error();
-    mInit = std::move(init).value();
-    gl::ShaderDefines resolveDefines;
-    if (high) resolveDefines.push_back({"HIGH_QUALITY", "1"});
-    auto resolve = gl::Program::fromEmbedded(
-        {{GL_VERTEX_SHADER, "fullscreen.vert"}, {GL_FRAGMENT_SHADER, "compute_resolve.frag"}},
-        resolveDefines);
-    if (!resolve) return resolve.error();
-    mResolve = std::move(resolve).value();
-    mEmpty = gl::VertexArray::create();
+    if (high) {
+        auto resolve = gl::Program::fromEmbedded({{GL_COMPUTE_SHADER, "compute_resolve.comp"}});
+        if (!resolve) return resolve.error();
+        mResolve = std::move(resolve).value();
+    }
+
+    mCounters = gl::Buffer::create(sizeof(std::uint32_t), nullptr);
 
     GLint maxBlock = 0, align = 1;
     glGetIntegerv(GL_MAX_SHADER_STORAGE_BLOCK_SIZE, &maxBlock);
     glGetIntegerv(GL_SHADER_STORAGE_BUFFER_OFFSET_ALIGNMENT, &align);
     glGetIntegeri_v(GL_MAX_COMPUTE_WORK_GROUP_COUNT, 0, &mMaxGroups);
+    if (mSettings.computeMaxGroups > 0)
+        mMaxGroups = std::min<GLint>(mMaxGroups, static_cast<GLint>(std::min<std::uint32_t>(
+                                                     mSettings.computeMaxGroups, 1u << 30)));
     mAlignPoints =
         std::max<std::uint64_t>(1, static_cast<std::uint64_t>(align) / sizeof(PackedPoint));
     // A binding starts up to mAlignPoints - 1 points before its draw's first point.
-    mMaxRangePoints = static_cast<std::uint64_t>(maxBlock) / sizeof(PackedPoint);
+    std::uint64_t blockBytes = static_cast<std::uint64_t>(maxBlock);
+    if (mSettings.computeMaxBlockBytes > 0)
+        blockBytes = std::min(blockBytes, mSettings.computeMaxBlockBytes);
+    mMaxRangePoints = blockBytes / sizeof(PackedPoint);
     if (mMaxRangePoints < kGroupPoints + mAlignPoints || mMaxGroups < 1)
         return Error{ErrorKind::MissingRuntime, "OpenGL", "compute",
-                     "shader storage blocks of " + std::to_string(maxBlock) +
+                     "shader storage blocks of " + std::to_string(blockBytes) +
                          " bytes are too small for the compute rasterizer"};
     return Ok{};
 }
@@ -153,9 +158,8 @@ void ComputePointPass::scatter(const gl::Program& scatterProgram) {
 
 void ComputePointPass::execute(FrameContext& frame) {
     const bool high = mSettings.computeQuality == ComputeQuality::High;
-    const std::size_t colorWords = high ? 4 : 1;
 
-    // The views this pass draws, each with its pixels at an offset of the shared buffers.
+    // The views this pass draws, each with its pixels at an offset of the depth buffer.
     std::vector<std::size_t> views;
     std::vector<std::uint32_t> base;
     std::uint64_t pixels = 0;
@@ -166,39 +170,68 @@ void ComputePointPass::execute(FrameContext& frame) {
         base.push_back(static_cast<std::uint32_t>(pixels));
         pixels += static_cast<std::uint64_t>(frame.targets[v].width) * frame.targets[v].height;
     }
-    if (views.empty()) return;
+    // Nothing to draw: the targets already hold what the earlier passes wrote, which is what
+    // the resolve would write back (an empty frame costs no pass over the pixels).
+    const auto drawsPoints = [&] {
+        for (const GpuCloud* cloud : frame.clouds)
+            if (cloud->pointCount > 0) return true;
+        if (frame.pool)
+            for (const DrawNode& node : frame.nodes)
+                if (node.points > 0 && node.chunk < frame.pool->chunkCount() &&
+                    node.points <= frame.pool->chunkPoints())
+                    return true;
+        return false;
+    };
+    if (views.empty() || !drawsPoints()) return;
     const std::size_t depthBytes = pixels * sizeof(std::uint32_t);
     if (mDepthBytes < depthBytes) {
         mDepth = gl::Buffer::create(depthBytes, nullptr);
         mDepthBytes = depthBytes;
     }
-    if (mColorBytes < depthBytes * colorWords) {
-        mColor = gl::Buffer::create(depthBytes * colorWords, nullptr);
-        mColorBytes = depthBytes * colorWords;
-    }
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, kDepthBinding, mDepth.id());
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, kColorBinding, mColor.id());
-
-    // Each pixel starts at the depth the earlier passes left: 0 after "clear", or the
-    // hidden-area mask, which the init shader reads from the depth texture.
-    if (mSettings.hiddenArea) {
-        mInit.use();
-        glProgramUniform1ui(mInit.id(), kInitColorWordsLocation, static_cast<GLuint>(colorWords));
-        for (std::size_t i = 0; i < views.size(); ++i) {
-            const ViewTarget& t = frame.targets[views[i]];
-            glBindTextureUnit(0, t.depth.id());
-            glProgramUniform3ui(mInit.id(), kInitViewLocation, t.width, t.height, base[i]);
-            glDispatchCompute((t.width + 15) / 16, (t.height + 7) / 8, 1);
+    const GLuint zero = 0;
+    {
+        const PartScope part(frame.timer, "points.init");
+        glBindBufferBase(GL_SHADER_STORAGE_BUFFER, kDepthBinding, mDepth.id());
+        if (high) {
+            const std::size_t colorBytes = depthBytes * 4;  // r, g, b sums and a count
+            if (mColorBytes < colorBytes) {
+                mColor = gl::Buffer::create(colorBytes, nullptr);
+                mColorBytes = colorBytes;
+            }
+            glClearNamedBufferSubData(mColor.id(), GL_R32UI, 0, colorBytes, GL_RED_INTEGER,
+                                      GL_UNSIGNED_INT, &zero);
+            glBindBufferBase(GL_SHADER_STORAGE_BUFFER, kColorBinding, mColor.id());
+        } else {
+            // The colour pass writes into each target through an R32UI view of its texels, made
+            // each frame (a texture name is reused once its texture is gone, so a kept view could
+            // outlive the target it was made for).
+            mColorViews.clear();
+            for (const std::size_t v : views)
+                mColorViews.push_back(gl::Texture::createView(frame.targets[v].color, GL_R32UI));
         }
-        glBindTextureUnit(0, 0);
-    } else {
-        const GLuint zero = 0;
-        glClearNamedBufferSubData(mDepth.id(), GL_R32UI, 0, depthBytes, GL_RED_INTEGER,
-                                  GL_UNSIGNED_INT, &zero);
-        glClearNamedBufferSubData(mColor.id(), GL_R32UI, 0, depthBytes * colorWords, GL_RED_INTEGER,
-                                  GL_UNSIGNED_INT, &zero);
+
+        // Each pixel starts at the depth the earlier passes left: 0 after "clear" (the buffer is
+        // cleared), or also the hidden-area mask's 1.0 (MASKED), copied from the depth texture.
+        // Only copies and clears, no shader: on llvmpipe a pass of any shader over every pixel
+        // costs several ms per eye.
+        if (mSettings.hiddenArea) {
+            glBindBuffer(GL_PIXEL_PACK_BUFFER, mDepth.id());
+            glPixelStorei(GL_PACK_ALIGNMENT, 4);
+            glPixelStorei(GL_PACK_ROW_LENGTH, 0);
+            for (std::size_t i = 0; i < views.size(); ++i) {
+                const ViewTarget& t = frame.targets[views[i]];
+                const std::size_t bytes = std::size_t{4} * t.width * t.height;
+                glGetTextureImage(t.depth.id(), 0, GL_DEPTH_COMPONENT, GL_FLOAT,
+                                  static_cast<GLsizei>(bytes),
+                                  reinterpret_cast<void*>(std::uintptr_t{base[i]} * 4));
+            }
+            glBindBuffer(GL_PIXEL_PACK_BUFFER, 0);
+        } else {
+            glClearNamedBufferSubData(mDepth.id(), GL_R32UI, 0, depthBytes, GL_RED_INTEGER,
+                                      GL_UNSIGNED_INT, &zero);
+        }
+        glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
     }
-    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
 
     const PointSize& size = mSettings.pointSize;
     for (std::size_t group = 0; group < views.size(); group += kMaxViews) {
@@ -222,6 +255,16 @@ void ComputePointPass::execute(FrameContext& frame) {
             glProgramUniform3uiv(program, kViewLocation, kMaxViews, viewInfo);
             glProgramUniform1fv(program, kPixelsPerTanLocation, kMaxViews, perTan);
             glProgramUniform1fv(program, kNearLocation, kMaxViews, nearM);
+        }
+        if (!high) {
+            const std::array<std::uint8_t, 4> b = constantColor(mSettings.background);
+            std::uint32_t word = 0;
+            std::memcpy(&word, b.data(), sizeof word);  // RGBA8 texels read as R32UI words
+            glProgramUniform1ui(colorPass.id(), kBackgroundLocation, word);
+            for (std::size_t e = 0; e < count; ++e)
+                glBindImageTexture(kColorImageUnit + static_cast<GLuint>(e),
+                                   mColorViews[group + e].id(), 0, GL_FALSE, 0, GL_READ_WRITE,
+                                   GL_R32UI);
         }
 
         mCalls.clear();
@@ -268,39 +311,61 @@ void ComputePointPass::execute(FrameContext& frame) {
             mBatches = gl::Buffer::create(batchBytes, nullptr);
             mBatchBytes = batchBytes;
         }
-        const GLuint zero = 0;
         glClearNamedBufferSubData(mBatches.id(), GL_R32UI, 0, batchBytes, GL_RED_INTEGER,
                                   GL_UNSIGNED_INT, &zero);
+        glClearNamedBufferData(mCounters.id(), GL_R32UI, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+        glBindBufferBase(GL_SHADER_STORAGE_BUFFER, kCountersBinding, mCounters.id());
         glBindBufferBase(GL_SHADER_STORAGE_BUFFER, kBatchesBinding, mBatches.id());
         glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
-        scatter(depthPass);
+        {
+            const PartScope part(frame.timer, "points.depth");
+            scatter(depthPass);
+        }
         // The colour pass reads every view's final depth: all of this group's points, and
         // nothing of a later group (whose views are other pixels).
         glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
-        scatter(colorPass);
+        {
+            const PartScope part(frame.timer, high ? "points.blend" : "points.colour");
+            scatter(colorPass);
+        }
         glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+        frame.batches += mBatchCount;
+        if (mSettings.syncGpuTimes) {
+            // Replays wait for every frame's results anyway; a live frame never stalls here.
+            glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
+            std::uint32_t drawn = 0;
+            glGetNamedBufferSubData(mCounters.id(), 0, sizeof drawn, &drawn);
+            frame.batchesDrawn += drawn;
+        }
     }
 
-    // Winners into each view's own target, depth test passing always: the storage buffers
-    // already hold the nearest point against what the target held.
-    glEnable(GL_DEPTH_TEST);
-    glDepthFunc(GL_ALWAYS);
-    glDepthMask(GL_TRUE);
-    glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-    glDisable(GL_BLEND);
-    glDisable(GL_CULL_FACE);
-    mResolve.use();
-    mEmpty.bind();
+    const PartScope part(frame.timer, "points.resolve");
+    if (high) {
+        // The blends' means into each view's colour target.
+        mResolve.use();
+        for (std::size_t i = 0; i < views.size(); ++i) {
+            const ViewTarget& t = frame.targets[views[i]];
+            glBindImageTexture(0, t.color.id(), 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA8);
+            glProgramUniform3ui(mResolve.id(), kResolveViewLocation, t.width, t.height, base[i]);
+            glDispatchCompute((t.width + 63) / 64, t.height, 1);
+        }
+    }
+    for (GLuint unit = 0; unit < kMaxViews; ++unit)
+        glBindImageTexture(unit, 0, 0, GL_FALSE, 0, GL_READ_ONLY, GL_R32UI);
+
+    // The depth words are each view's final depth texels (0: background, a point's reverse-Z
+    // depth, the mask's 1.0): copied into its depth texture as they are.
+    glMemoryBarrier(GL_PIXEL_BUFFER_BARRIER_BIT | GL_TEXTURE_FETCH_BARRIER_BIT |
+                    GL_FRAMEBUFFER_BARRIER_BIT | GL_TEXTURE_UPDATE_BARRIER_BIT);
+    glBindBuffer(GL_PIXEL_UNPACK_BUFFER, mDepth.id());
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+    glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
     for (std::size_t i = 0; i < views.size(); ++i) {
         const ViewTarget& t = frame.targets[views[i]];
-        t.framebuffer.bind();
-        glViewport(0, 0, t.width, t.height);
-        glProgramUniform3ui(mResolve.id(), kResolveViewLocation, t.width, t.height, base[i]);
-        glDrawArrays(GL_TRIANGLES, 0, 3);
+        glTextureSubImage2D(t.depth.id(), 0, 0, 0, t.width, t.height, GL_DEPTH_COMPONENT, GL_FLOAT,
+                            reinterpret_cast<const void*>(std::uintptr_t{base[i]} * 4));
     }
-    glDepthFunc(GL_GREATER);
-    glBindVertexArray(0);
-    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
 }
 
 }  // namespace pcvr::render::detail

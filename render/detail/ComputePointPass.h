@@ -1,8 +1,12 @@
 #pragma once
 // "points" as the compute rasterizer (RenderMethod::Compute): every view of the frame in one
-// dispatch per cloud or node, atomic depth into per-view storage buffers, then a resolve that
-// writes colour and reverse-Z depth into each view's own target, so that the post effects and
-// the hidden-area mask see what GL_POINTS would have left there (and no "resolve" pass is needed).
+// dispatch per cloud or node, atomic depth into a storage buffer of every view's pixels, then
+// the winners' colours written into each view's own colour target (high quality: blended into
+// a buffer, then resolved into it) and the depth words copied into its depth texture, so that
+// the post effects and the hidden-area mask see what GL_POINTS would have left there (and no
+// "resolve" pass is needed). Its parts are timed as "points.init" (the depth buffer cleared, or
+// copied from the depth texture under a hidden-area mask), "points.depth", "points.colour" or
+// "points.blend", and "points.resolve" (high quality's means, the depth copy).
 
 #include "render/RenderPass.h"
 
@@ -20,7 +24,7 @@ class ComputePointPass final : public RenderPass {
     /** Draws frame.clouds, then frame.nodes from frame.pool, into frame.targets; needs every valid
      *  view's draw rectangle to be its whole target (no MSAA, no double-wide target). */
     void execute(FrameContext& frame) override;
-    /** The per-pixel depth and colour storage buffers, bytes. */
+    /** The per-pixel depth (and high quality's colour) storage buffers, bytes. */
     std::size_t targetBytes() const override { return mDepthBytes + mColorBytes + mBatchBytes; }
 
     /** Views projected by one dispatch; more views take more dispatches. */
@@ -62,12 +66,13 @@ class ComputePointPass final : public RenderPass {
      *  its second (the winner's colour, or the blend in high quality). */
     gl::Program mDepthPass[kMaxViews];
     gl::Program mColorPass[kMaxViews];
-    gl::Program mInit;
-    gl::Program mResolve;
-    gl::VertexArray mEmpty;  ///< the resolve's fullscreen triangle has no attributes
+    gl::Program mResolve;  ///< high quality only
+    /** Basic: each drawn view's colour texels as R32UI, for the colour pass's image atomics. */
+    std::vector<gl::Texture> mColorViews;
     gl::Buffer mDepth;
-    gl::Buffer mColor;
-    gl::Buffer mBatches;  ///< one word per batch: the second pass draws it
+    gl::Buffer mColor;     ///< high quality only
+    gl::Buffer mBatches;   ///< one word per batch: the second pass draws it
+    gl::Buffer mCounters;  ///< batches the second pass drew
     std::size_t mDepthBytes = 0;
     std::size_t mColorBytes = 0;
     std::size_t mBatchBytes = 0;

@@ -3,6 +3,7 @@
 #include "render/detail/PointPacking.h"
 
 #include <algorithm>
+#include <array>
 #include <glm/gtc/type_ptr.hpp>
 #include <set>
 
@@ -37,7 +38,10 @@ void ClearPass::execute(FrameContext& frame) {
     glDepthMask(GL_TRUE);
     glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
     glDisable(GL_SCISSOR_TEST);
-    const glm::vec4 background(frame.settings.background, 1.0f);
+    // The background's RGBA8 bytes, rounded here rather than by the driver, so that every driver
+    // clears to the word the compute rasterizer takes for "no point" (constantColor).
+    const std::array<std::uint8_t, 4> bytes = constantColor(frame.settings.background);
+    const glm::vec4 background = glm::vec4(bytes[0], bytes[1], bytes[2], bytes[3]) / 255.0f;
     const float farDepth = 0.0f;
     std::set<GLuint> cleared;  // a double-wide target is shared by both views
     for (const DrawTarget& d : frame.draw) {

@@ -109,6 +109,29 @@ TEST_F(ComputeRaster, MatchesGlPointsAtOnePixel) {
     const int lit = litPixels(points[0]);
     EXPECT_GT(lit, 3000);
     EXPECT_LE(differingPixels(points[0], compute[0]), lit / 100);
+    // The basic colour pass writes into the target over the background, which it must know to
+    // the bit: on a coloured background too (and in high quality, whose resolve writes only the
+    // pixels points blended into), every pixel no point won keeps the background.
+    for (const ComputeQuality quality : {ComputeQuality::Basic, ComputeQuality::High}) {
+        RenderSettings onGrey = settingsFor(RenderMethod::Points);
+        onGrey.background = glm::vec3(0.3f, 0.5f, 0.7f);
+        const auto a = draw(onGrey, clouds, std::span(&view, 1));
+        onGrey.method = RenderMethod::Compute;
+        onGrey.computeQuality = quality;
+        const auto b = draw(onGrey, clouds, std::span(&view, 1));
+        ASSERT_EQ(b.size(), 1u);
+        int background = 0;
+        for (int y = 0; y < 120; ++y)
+            for (int x = 0; x < 160; ++x) {
+                if (b[0].depth[y * 160 + x] != 0.0f) continue;
+                ++background;
+                ASSERT_EQ(rgbaAt(b[0].color, x, y),
+                          (std::array<std::uint8_t, 4>{77, 128, 179, 255}))
+                    << nameOf(quality) << " " << x << "," << y;
+            }
+        EXPECT_GT(background, 160 * 120 - lit - lit / 100);
+        if (quality == ComputeQuality::Basic) EXPECT_LE(differingPixels(a[0], b[0]), lit / 100);
+    }
 
     // Where exactly one point lands in a pixel (away from its edges), depth is bit-exact.
     std::vector<int> hits(160 * 120, 0);
@@ -194,6 +217,68 @@ TEST_F(ComputeRaster, EqualDepthsResolveToTheSameColourEveryRun) {
     // green decides: (10, 200, 30) > (200, 10, 30).
     EXPECT_EQ(rgbaAt(ab[0].color, 20, 20), (std::array<std::uint8_t, 4>{10, 200, 30, 255}));
     EXPECT_EQ(differingPixels(ab[0], ba[0]), 0);
+
+    // The colour pass takes a pixel that still holds the background's word for one no point has
+    // won: a point of exactly the background's colour is written with alpha 254, so that a point
+    // at its depth with a smaller word neither replaces it in one order nor loses in the other.
+    RenderSettings onColour = settings;
+    onColour.background = glm::vec3(200, 10, 30) / 255.0f;  // b's colour
+    cloud::PointChunk c = solidCloud({at}, {5, 5, 5});      // a smaller word than b's
+    const auto bc = draw(onColour, {b, c}, std::span(&view, 1));
+    const auto cb = draw(onColour, {c, b}, std::span(&view, 1));
+    const auto bAlone = draw(onColour, {b}, std::span(&view, 1));
+    ASSERT_EQ(bc.size(), 1u);
+    ASSERT_EQ(cb.size(), 1u);
+    ASSERT_EQ(bAlone.size(), 1u);
+    EXPECT_EQ(rgbaAt(bc[0].color, 20, 20), (std::array<std::uint8_t, 4>{5, 5, 5, 255}));
+    EXPECT_EQ(differingPixels(bc[0], cb[0]), 0);
+    EXPECT_EQ(rgbaAt(bAlone[0].color, 20, 20), (std::array<std::uint8_t, 4>{200, 10, 30, 254}));
+    EXPECT_EQ(bAlone[0].depth[20 * 64 + 20], bc[0].depth[20 * 64 + 20]);
+    EXPECT_GT(bAlone[0].depth[20 * 64 + 20], 0.0f);
+}
+
+// The colour pass skips the batches of which no point could win: a far cloud drawn after a
+// near wall that hides it costs its batches in the depth pass only. Counts are read back in
+// replays (syncGpuTimes); the pass's parts are timed apart. On llvmpipe one dispatch finishes
+// before the next begins, so every far point reads the wall's depth.
+TEST_F(ComputeRaster, TheColourPassSkipsBatchesHiddenBehindNearerPoints) {
+    const View view = makeView(64, 48);
+    std::vector<glm::dvec3> wall;
+    for (int y = 0; y < 48; ++y)
+        for (int x = 0; x < 64; ++x) wall.push_back(unprojectPixel(view, {x + 0.5, y + 0.5}, 3.0));
+    cloud::PointChunk hidden = scatteredCloud(view, 1280, 17);  // 2 to 20 m
+    for (glm::dvec3& p : hidden.position)
+        p = view.eyeInWorld.position + 8.0 * (p - view.eyeInWorld.position);
+    for (const ComputeQuality quality : {ComputeQuality::Basic, ComputeQuality::High}) {
+        RenderSettings settings = settingsFor(RenderMethod::Compute);
+        settings.computeQuality = quality;
+        auto r = makeRenderer(settings);
+        ASSERT_TRUE(r);
+        r->addCloud(solidCloud(wall, {90, 90, 90}), 8);
+        r->addCloud(hidden, 8);
+        const FrameTimes t = r->render(std::span(&view, 1));
+        constexpr std::uint64_t kWall = 64 * 48 / 128, kHidden = 1280 / 128;
+        EXPECT_EQ(t.batches, kWall + kHidden) << nameOf(quality);
+        EXPECT_EQ(t.batchesDrawn, kWall) << nameOf(quality);
+        const Image color = r->readColor(0);
+        for (int y = 0; y < 48; ++y)
+            for (int x = 0; x < 64; ++x)
+                ASSERT_EQ(rgbaAt(color, x, y), (std::array<std::uint8_t, 4>{90, 90, 90, 255}));
+        std::vector<std::string> parts;
+        double partsMs = 0.0;
+        for (const PassTime& p : t.parts) {
+            parts.push_back(p.name);
+            partsMs += p.gpuMs;
+        }
+        const std::string second =
+            quality == ComputeQuality::High ? "points.blend" : "points.colour";
+        EXPECT_EQ(parts, (std::vector<std::string>{"points.init", "points.depth", second,
+                                                   "points.resolve"}));
+        double pointsMs = 0.0;
+        for (const PassTime& p : t.passes)
+            if (p.name == "points") pointsMs += p.gpuMs;
+        EXPECT_LE(partsMs, pointsMs);
+    }
 }
 
 // Both eyes projected in one dispatch give what each eye alone gives, bit for bit.
@@ -396,6 +481,63 @@ TEST_F(ComputeRaster, StoreNodesDrawFromThePool) {
         const int lit = litPixels(a);
         EXPECT_GT(lit, 3000) << nameOf(mode);
         EXPECT_LE(differingPixels(a, b), lit / 50) << nameOf(mode);
+    }
+}
+
+// Draws longer than one storage block may bind (GL_MAX_SHADER_STORAGE_BLOCK_SIZE, 128 MiB on
+// llvmpipe) or than one dispatch may run are split into several dispatches over ranges of the
+// buffer. With either limit lowered, a cloud and pool nodes are split into many, and the image is
+// the unsplit image to the bit (basic: the largest winning word; high: integer sums).
+TEST_F(ComputeRaster, DrawsAboveTheStorageBlockLimitAreSplitIntoRanges) {
+    const View view = makeView(96, 80);
+    const cloud::PointChunk plain = scatteredCloud(view, 5000, 41);
+    auto created = ChunkPool::create(4096, 3);
+    ASSERT_TRUE(created.ok()) << created.error().message();
+    ChunkPool& pool = **created;
+    pool.beginFrame();
+    NodeColoring coloring;
+    coloring.colorDepth = 8;
+    std::vector<DrawNode> nodes;
+    for (std::uint32_t k = 0; k < 3; ++k) {
+        const cloud::PointChunk c = scatteredCloud(view, 4000, 50 + k);
+        cloud::NodePoints node;
+        for (std::size_t i = 0; i < c.size(); ++i) {
+            node.offsets.push_back(glm::vec3(c.position[i]));
+            node.rgba8.push_back(glm::u8vec4(glm::u8vec3(c.rgb[i]), 255));
+        }
+        const auto chunk = pool.upload({1, k}, node, coloring);
+        ASSERT_TRUE(chunk);
+        nodes.push_back(pool.drawNode(*chunk));
+    }
+    const auto drawn = [&](const RenderSettings& settings, std::uint64_t& batches) {
+        auto r = makeRenderer(settings);
+        if (!r) return Frame{};
+        r->addCloud(plain, 8);
+        const FrameTimes t = r->render(std::span(&view, 1), pool, nodes);
+        EXPECT_EQ(t.pointsDrawn, 17000u);
+        batches = t.batches;
+        return Frame{r->readColor(0), r->readDepth(0)};
+    };
+    for (const ComputeQuality quality : {ComputeQuality::Basic, ComputeQuality::High}) {
+        RenderSettings whole = settingsFor(RenderMethod::Compute, 2.0f);
+        whole.computeQuality = quality;
+        RenderSettings ranges = whole;
+        ranges.computeMaxBlockBytes = 300 * 16;  // bindings of 300 points
+        RenderSettings dispatches = whole;
+        dispatches.computeMaxGroups = 1;  // dispatches of one batch
+        std::uint64_t batches[3] = {};
+        const Frame a = drawn(whole, batches[0]);
+        const Frame b = drawn(ranges, batches[1]);
+        const Frame c = drawn(dispatches, batches[2]);
+        EXPECT_GT(litPixels(a), 4000) << nameOf(quality);
+        EXPECT_EQ(differingPixels(a, b), 0) << nameOf(quality);
+        EXPECT_EQ(differingPixels(a, c), 0) << nameOf(quality);
+        // Unsplit: ceil(5000 / 128) + 3 ceil(4000 / 128) batches. In ranges of 300 points, each
+        // full range holds batches of 128, 128 and 44: the cloud 16 of them and a last of 200
+        // (2 batches), each node 13 and a last of 100 (1).
+        EXPECT_EQ(batches[0], 40u + 3 * 32u);
+        EXPECT_EQ(batches[1], 16u * 3 + 2 + 3 * (13u * 3 + 1));
+        EXPECT_EQ(batches[2], batches[0]);
     }
 }
 

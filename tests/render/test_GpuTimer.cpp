@@ -55,6 +55,46 @@ TEST_F(GpuTimerTest, NamesPassesAndDeliversEveryFrame) {
     EXPECT_EQ(timer.nextFrame(), 7u);
 }
 
+// Parts break a pass down: they come apart from the passes, each inside its pass's time, and
+// the frame's total counts the passes alone.
+TEST_F(GpuTimerTest, PartsLieInsideTheirPassAndStayOutOfTheTotal) {
+    gl::Texture color = gl::Texture::create2D(GL_RGBA8, 256, 256);
+    gl::Framebuffer fb = gl::Framebuffer::create();
+    fb.attach(GL_COLOR_ATTACHMENT0, color);
+    GpuTimer timer(2);
+    for (int frame = 0; frame < 3; ++frame) {
+        timer.beginFrame();
+        {
+            PassScope scope(&timer, "pass");
+            {
+                PartScope part(&timer, "pass.a");
+                clearSome(fb, 20);
+            }
+            clearSome(fb, 5);
+            {
+                PartScope part(&timer, "pass.b");
+                clearSome(fb, 20);
+            }
+        }
+        {
+            PassScope scope(&timer, "other");
+            PartScope none(nullptr, "other.none");  // no timer: nothing recorded
+            clearSome(fb, 1);
+        }
+        timer.endFrame();
+    }
+    const auto& last = timer.waitAll();
+    ASSERT_TRUE(last.has_value());
+    ASSERT_EQ(last->passes.size(), 2u);
+    EXPECT_EQ(last->passes[0].name, "pass");
+    EXPECT_EQ(last->passes[1].name, "other");
+    ASSERT_EQ(last->parts.size(), 2u);
+    EXPECT_EQ(last->parts[0].name, "pass.a");
+    EXPECT_EQ(last->parts[1].name, "pass.b");
+    EXPECT_LE(last->parts[0].gpuMs + last->parts[1].gpuMs, last->passes[0].gpuMs);
+    EXPECT_DOUBLE_EQ(last->totalMs(), last->passes[0].gpuMs + last->passes[1].gpuMs);
+}
+
 TEST_F(GpuTimerTest, ScopeWithoutTimerStillBalancesDebugGroups) {
     {
         PassScope outer(nullptr, "outer");
