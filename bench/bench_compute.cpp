@@ -16,7 +16,8 @@
 // per second count a point once per eye it is projected into (FrameTimes::pointsDrawn) over the
 // wall time of the frame (a replayed frame waits for the GPU). For the compute methods the table
 // breaks the points pass down by its timed parts (FrameTimes::parts: init, depth, colour or
-// blend, resolve) and gives the share of batches the second pass skipped (FrameTimes::batches).
+// blend, resolve), gives the share of batches the second pass skipped (FrameTimes::batches) and
+// the point bytes read per eye-point that follow (GL_POINTS: a 16-byte vertex per eye).
 // --store-caches draws each scene from the stores under each cache (stores built in another
 // point order, say), side by side; --dynamic lets the budget controller hold each target (0: the
 // scene's) and reports the points each method holds; --ceiling times GL_POINTS and compute
@@ -375,10 +376,11 @@ struct StoreCache {
 int tables(const std::vector<std::string>& sceneNames, const std::vector<std::string>& sizes,
            const std::vector<std::uint64_t>& budgets, std::int64_t frames, double cpuLimit,
            const std::vector<StoreCache>& caches, const std::vector<Method>& methods) {
-    std::cout << "| scene | eye size | budget | method | frame ms | points pass GPU ms | "
-                 "of which GPU ms | batches skipped | eye-points | M points/s | x GL_POINTS | "
-                 "of CPU scatter |\n"
-              << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    std::cout
+        << "| scene | eye size | budget | method | frame ms | points pass GPU ms | "
+           "of which GPU ms | batches skipped | point bytes read per eye-point | eye-points | "
+           "M points/s | x GL_POINTS | of CPU scatter |\n"
+        << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const std::string& name : sceneNames) {
         for (const std::string& size : sizes) {
             const int width = std::stoi(split(size, 'x')[0]);
@@ -448,14 +450,23 @@ int tables(const std::vector<std::string>& sceneNames, const std::vector<std::st
                             std::snprintf(skipped, sizeof skipped, "%.0f%%",
                                           100.0 * static_cast<double>(batches - batchesDrawn) /
                                               static_cast<double>(batches));
+                        // GL_POINTS fetches a 16-byte vertex per eye; compute reads it once for
+                        // both eyes in the depth pass, and again in the batches the second pass
+                        // draws (128 points each, the last of a draw fewer: an upper bound).
+                        const double bytes = m.method == render::RenderMethod::Points
+                                                 ? 16.0
+                                                 : 16.0 *
+                                                       (static_cast<double>(points) / 2.0 +
+                                                        128.0 * static_cast<double>(batchesDrawn)) /
+                                                       std::max(1.0, static_cast<double>(points));
                         char row[480];
                         std::snprintf(
                             row, sizeof row,
-                            "| %s | %s | %llu | %s | %.1f | %.1f | %s | %s | %.0f | %.1f | %.1fx | "
-                            "%.0f%% |\n",
+                            "| %s | %s | %llu | %s | %.1f | %.1f | %s | %s | %.1f | %.0f | %.1f | "
+                            "%.1fx | %.0f%% |\n",
                             name.c_str(), size.c_str(), static_cast<unsigned long long>(budget),
                             (m.name + (cache.label.empty() ? "" : ", " + cache.label)).c_str(), ms,
-                            passMs, partText.c_str(), skipped, perFrame, rate / 1e6,
+                            passMs, partText.c_str(), skipped, bytes, perFrame, rate / 1e6,
                             pointsRate > 0.0 ? rate / pointsRate : 0.0,
                             cpuLimit > 0.0 ? 100.0 * rate / cpuLimit : 0.0);
                         std::cout << row << std::flush;
