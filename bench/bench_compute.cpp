@@ -8,7 +8,9 @@
 //   bench_compute [--sizes 1080x1200] [--frames 4] [--budgets 300000,3000000]
 //                 [--scenes street_close,street_above,indoor_close] [--cpu-points 3000000]
 //                 [--methods points,basic,high] [--store-caches LABEL=XDG_CACHE_HOME,...]
+//                 [--hidden-area]
 //   bench_compute --dynamic TARGET_MS,... [--frames 24] [--scenes ...] [--methods ...]
+//                 [--hidden-area]
 //   bench_compute --ceiling POINTS [--orders random,morton] [--sizes 1080x1200] [--frames 3]
 //
 // Sizes are per eye; a size's height follows the Vive's aspect (hmd.resolution_scale =
@@ -18,6 +20,7 @@
 // breaks the points pass down by its timed parts (FrameTimes::parts: init, depth, colour or
 // blend, resolve), gives the share of batches the second pass skipped (FrameTimes::batches) and
 // the point bytes read per eye-point that follow (GL_POINTS: a 16-byte vertex per eye).
+// --hidden-area draws every scene with the headset's hidden-area mask (render.hidden_area);
 // --store-caches draws each scene from the stores under each cache (stores built in another
 // point order, say), side by side; --dynamic lets the budget controller hold each target (0: the
 // scene's) and reports the points each method holds; --ceiling times GL_POINTS and compute
@@ -375,7 +378,8 @@ struct StoreCache {
 
 int tables(const std::vector<std::string>& sceneNames, const std::vector<std::string>& sizes,
            const std::vector<std::uint64_t>& budgets, std::int64_t frames, double cpuLimit,
-           const std::vector<StoreCache>& caches, const std::vector<Method>& methods) {
+           const std::vector<StoreCache>& caches, const std::vector<Method>& methods,
+           bool hiddenArea) {
     std::cout
         << "| scene | eye size | budget | method | frame ms | points pass GPU ms | "
            "of which GPU ms | batches skipped | point bytes read per eye-point | eye-points | "
@@ -401,6 +405,7 @@ int tables(const std::vector<std::string>& sceneNames, const std::vector<std::st
                         scene.render.method = m.method;
                         scene.render.computeQuality = m.quality;
                         scene.render.msaa = 0;
+                        if (hiddenArea) scene.render.hiddenArea = true;
                         double ms = 0.0, passMs = 0.0;
                         std::uint64_t points = 0, batches = 0, batchesDrawn = 0;
                         std::vector<render::PassTime> parts;  // summed over the frames
@@ -482,7 +487,7 @@ int tables(const std::vector<std::string>& sceneNames, const std::vector<std::st
  *  target (0: the scene's own, the headset's refresh period) with each method: the budget the
  *  controller settles on and the points it holds, averaged over the last quarter of the frames. */
 int dynamicBudgets(const std::vector<std::string>& sceneNames, const std::vector<double>& targets,
-                   std::int64_t frames, const std::vector<Method>& methods) {
+                   std::int64_t frames, const std::vector<Method>& methods, bool hiddenArea) {
     std::cout << "| scene | target ms | method | settled budget | eye-points | frame ms | "
                  "missed | x GL_POINTS points |\n"
               << "|---|---|---|---|---|---|---|---|\n";
@@ -502,6 +507,7 @@ int dynamicBudgets(const std::vector<std::string>& sceneNames, const std::vector
                 scene.render.method = m.method;
                 scene.render.computeQuality = m.quality;
                 scene.render.msaa = 0;
+                if (hiddenArea) scene.render.hiddenArea = true;
                 const std::int64_t from = frames - std::max<std::int64_t>(1, frames / 4);
                 double budget = 0.0, points = 0.0, ms = 0.0, targetMs = 0.0;
                 int counted = 0, missed = 0;
@@ -547,6 +553,7 @@ int main(int argc, char** argv) {
     std::vector<StoreCache> caches = {{}};
     std::vector<Method> methods = kMethods;
     std::vector<double> targets;
+    bool hiddenArea = false;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         const auto next = [&] { return i + 1 < argc ? std::string(argv[++i]) : std::string(); };
@@ -578,6 +585,8 @@ int main(int argc, char** argv) {
         } else if (a == "--orders") {
             orders.clear();
             for (const std::string& o : split(next(), ',')) orders.push_back(o == "morton");
+        } else if (a == "--hidden-area") {
+            hiddenArea = true;
         } else if (a == "--ceiling") {
             ceilingPoints = std::stoull(next());
         } else if (a == "--cpu-points") {
@@ -590,11 +599,11 @@ int main(int argc, char** argv) {
     auto context = bench::benchContext();
     if (!context) return 3;
     const int width = std::stoi(split(sizes[0], 'x')[0]);
-    if (!targets.empty()) return dynamicBudgets(sceneNames, targets, frames, methods);
+    if (!targets.empty()) return dynamicBudgets(sceneNames, targets, frames, methods, hiddenArea);
     if (ceilingPoints > 0) return ceiling(ceilingPoints, width, static_cast<int>(frames), orders);
     const double cpuLimit = cpuPoints > 0 ? cpuScatter(cpuPoints, width, width * 1200 / 1080) : 0;
     if (cpuLimit > 0)
         std::printf("plain CPU scatter, %zu points into two %dx%d eyes: %.1f M eye-points/s\n",
                     cpuPoints, width, width * 1200 / 1080, cpuLimit / 1e6);
-    return tables(sceneNames, sizes, budgets, frames, cpuLimit, caches, methods);
+    return tables(sceneNames, sizes, budgets, frames, cpuLimit, caches, methods, hiddenArea);
 }
