@@ -67,8 +67,8 @@ class StereoRenderer {
     /** The method RenderMethod::Auto stands for with these settings, on any driver (a fixed rule,
      *  so that replays stay deterministic; live sessions measure, RenderSettings::measureAuto):
      *  Points where the settings ask for MSAA (the compute method has none), else Compute (on
-     *  llvmpipe 0.9 to 2.3x GL_POINTS at a 3M budget, bench/bench_compute.cpp, 0.5 to 1.4x at
-     *  300k). Any other method is returned as it is. */
+     *  llvmpipe 1.0 to 1.8x GL_POINTS at 300k and 3M budgets, bench/bench_compute.cpp). Any
+     *  other method is returned as it is. */
     static RenderMethod resolveMethod(const RenderSettings& settings);
     /** With RenderSettings::measureAuto, frames each method's points pass is timed on (wall
      *  time between glFinish calls), alternating, after one untimed frame of each (shader code
