@@ -17,10 +17,11 @@
 //                 and a count (high-quality splatting, after Schuetz et al. 2021).
 // The projection is `precise` (no contraction or reassociation), so it is bit-identical in every
 // pass's program.
-// A workgroup's points are one batch. The depth pass marks a batch in Batches when one of its
-// points was not behind a pixel's depth by more than BLEND_EPSILON when it read it (the final
-// depth is never less, so no other point can win or blend); the second pass skips unmarked
-// batches (on llvmpipe a skipped batch costs about a third of a drawn one).
+// A workgroup's points are one batch. The depth pass lists a batch (once: its flag in Batches)
+// in List, counted in its dispatch's Args, when one of its points was not behind a pixel's depth
+// by more than BLEND_EPSILON when it read it (the final depth is never less, so no other point
+// can win or blend); the second pass is dispatched indirectly over the listed batches alone (on
+// llvmpipe a workgroup that finds its batch unmarked and returns costs a third of a drawn one).
 // A pixel whose depth is MASKED (1.0, which the hidden-area mesh wrote: HIDDEN_AREA) is never
 // written: no point's depth exceeds it, and the second pass leaves a depth of MASKED alone.
 // Defines: PASS, VIEWS (views of this dispatch, 1 to MAX_VIEWS: one program per count, since
@@ -57,12 +58,13 @@ layout(location = 1) uniform uint uBackground;
 layout(std430, binding = 4) buffer Color { uint color[]; };
 #endif
 
-/** One word per batch of the frame's dispatches: 1 when the second pass must draw it. */
+/** One word per batch of the frame's dispatches: 1 once the depth pass listed it. */
 layout(std430, binding = 5) buffer Batches { uint batches[]; };
-#if PASS != 0
-/** Batches the second pass drew (RenderSettings::syncGpuTimes reads it back). */
-layout(std430, binding = 6) buffer Counters { uint drawnBatches; };
-#endif
+/** Per dispatch of the frame, the second pass's indirect workgroup counts: x (listed batches), 1,
+ *  1. */
+layout(std430, binding = 6) buffer Args { uint args[]; };
+/** From each dispatch's first batch on, the batches of it that the second pass draws. */
+layout(std430, binding = 7) buffer List { uint list[]; };
 
 /** The draw (a cloud or a store node): points [uFirst, uFirst + uCount) of the bound range. */
 layout(location = 0) uniform uint uFirst;
@@ -71,8 +73,10 @@ layout(location = 3) uniform vec3 uSizePx;
 layout(location = 4) uniform uint uCount;
 /** World size of the draw's points, metres; <= 0: uSizePx.x pixels. */
 layout(location = 5) uniform float uSizeM;
-/** The dispatch's first batch in Batches. */
+/** The dispatch's first batch in Batches and List. */
 layout(location = 6) uniform uint uBatch;
+/** The dispatch's index in Args. */
+layout(location = 7) uniform uint uDispatch;
 /** Per view: width, height, first pixel in the buffers. */
 layout(location = 8) uniform uvec3 uView[MAX_VIEWS];
 /** Per view: pixels per unit of view-space tangent, vertically. */
@@ -166,12 +170,13 @@ void splat(const vec4 position, const uint rgba, const int v) {
 }
 
 void main() {
-#if PASS != 0
-    if (batches[uBatch + gl_WorkGroupID.x] == 0u) return;
-    if (gl_LocalInvocationID.x == 0u) atomicAdd(drawnBatches, 1u);
+#if PASS == 0
+    const uint batch = gl_WorkGroupID.x;
+#else
+    const uint batch = list[uBatch + gl_WorkGroupID.x];
 #endif
     // A workgroup takes POINTS_PER_GROUP consecutive points of the draw.
-    const uint first = gl_WorkGroupID.x * POINTS_PER_GROUP;
+    const uint first = batch * POINTS_PER_GROUP;
     const uint end = min(first + POINTS_PER_GROUP, uCount);
     for (uint i = first + gl_LocalInvocationID.x; i < end; i += gl_WorkGroupSize.x) {
         const uvec4 p = points[uFirst + i];
@@ -189,6 +194,7 @@ void main() {
 #endif
     }
 #if PASS == 0
-    if (gCandidate) batches[uBatch + gl_WorkGroupID.x] = 1u;
+    if (gCandidate && atomicExchange(batches[uBatch + batch], 1u) == 0u)
+        list[uBatch + atomicAdd(args[3u * uDispatch], 1u)] = batch;
 #endif
 }

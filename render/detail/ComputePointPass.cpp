@@ -17,7 +17,8 @@ constexpr GLuint kPointsBinding = 0;
 constexpr GLuint kDepthBinding = 3;
 constexpr GLuint kColorBinding = 4;
 constexpr GLuint kBatchesBinding = 5;
-constexpr GLuint kCountersBinding = 6;
+constexpr GLuint kArgsBinding = 6;
+constexpr GLuint kListBinding = 7;
 
 // compute_points.comp's uniforms.
 constexpr GLint kFirstLocation = 0;
@@ -25,6 +26,7 @@ constexpr GLint kSizePxLocation = 3;
 constexpr GLint kCountLocation = 4;
 constexpr GLint kSizeMLocation = 5;
 constexpr GLint kBatchLocation = 6;
+constexpr GLint kDispatchLocation = 7;
 constexpr GLint kViewLocation = 8;
 constexpr GLint kPixelsPerTanLocation = 16;
 constexpr GLint kNearLocation = 24;
@@ -74,8 +76,6 @@ Status ComputePointPass::setup() {
         if (!resolve) return resolve.error();
         mResolve = std::move(resolve).value();
     }
-
-    mCounters = gl::Buffer::create(sizeof(std::uint32_t), nullptr);
 
     GLint maxBlock = 0, align = 1;
     glGetIntegerv(GL_MAX_SHADER_STORAGE_BLOCK_SIZE, &maxBlock);
@@ -128,13 +128,15 @@ void ComputePointPass::plan() {
     mBatchCount = batch;
 }
 
-void ComputePointPass::scatter(const gl::Program& scatterProgram) {
+void ComputePointPass::scatter(const gl::Program& scatterProgram, bool listed) {
     scatterProgram.use();
     const GLuint program = scatterProgram.id();
     GLuint bound = 0;
     std::uint64_t boundFirst = 0, boundPoints = 0;
     std::uint32_t callIndex = ~0u;
-    for (const Dispatch& d : mDispatches) {
+    if (listed) glBindBuffer(GL_DISPATCH_INDIRECT_BUFFER, mArgs.id());
+    for (std::size_t i = 0; i < mDispatches.size(); ++i) {
+        const Dispatch& d = mDispatches[i];
         const DrawCall& call = mCalls[d.call];
         if (d.call != callIndex) {
             callIndex = d.call;
@@ -152,8 +154,14 @@ void ComputePointPass::scatter(const gl::Program& scatterProgram) {
         glProgramUniform1ui(program, kFirstLocation, d.first);
         glProgramUniform1ui(program, kCountLocation, d.count);
         glProgramUniform1ui(program, kBatchLocation, d.batch);
-        glDispatchCompute(d.groups, 1, 1);
+        if (listed) {
+            glDispatchComputeIndirect(static_cast<GLintptr>(i * 3 * sizeof(std::uint32_t)));
+        } else {
+            glProgramUniform1ui(program, kDispatchLocation, static_cast<GLuint>(i));
+            glDispatchCompute(d.groups, 1, 1);
+        }
     }
+    if (listed) glBindBuffer(GL_DISPATCH_INDIRECT_BUFFER, 0);
 }
 
 void ComputePointPass::execute(FrameContext& frame) {
@@ -311,31 +319,47 @@ void ComputePointPass::execute(FrameContext& frame) {
             mBatches = gl::Buffer::create(batchBytes, nullptr);
             mBatchBytes = batchBytes;
         }
+        if (mListBytes < batchBytes) {
+            mList = gl::Buffer::create(batchBytes, nullptr);
+            mListBytes = batchBytes;
+        }
+        // Each dispatch's second pass starts at no batch (x), one row of one (y, z).
+        mArgWords.assign(3 * mDispatches.size(), 1u);
+        for (std::size_t i = 0; i < mDispatches.size(); ++i) mArgWords[3 * i] = 0u;
+        const std::size_t argBytes = mArgWords.size() * sizeof(std::uint32_t);
+        if (mArgBytes < argBytes) {
+            mArgBytes = std::max(argBytes, 2 * mArgBytes);
+            mArgs = gl::Buffer::create(mArgBytes, nullptr, GL_DYNAMIC_STORAGE_BIT);
+        }
+        mArgs.update(0, argBytes, mArgWords.data());
         glClearNamedBufferSubData(mBatches.id(), GL_R32UI, 0, batchBytes, GL_RED_INTEGER,
                                   GL_UNSIGNED_INT, &zero);
-        glClearNamedBufferData(mCounters.id(), GL_R32UI, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
-        glBindBufferBase(GL_SHADER_STORAGE_BUFFER, kCountersBinding, mCounters.id());
         glBindBufferBase(GL_SHADER_STORAGE_BUFFER, kBatchesBinding, mBatches.id());
+        glBindBufferRange(GL_SHADER_STORAGE_BUFFER, kArgsBinding, mArgs.id(), 0,
+                          static_cast<GLsizeiptr>(argBytes));
+        glBindBufferBase(GL_SHADER_STORAGE_BUFFER, kListBinding, mList.id());
         glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
         {
             const PartScope part(frame.timer, "points.depth");
-            scatter(depthPass);
+            scatter(depthPass, false);
         }
         // The colour pass reads every view's final depth: all of this group's points, and
-        // nothing of a later group (whose views are other pixels).
-        glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+        // nothing of a later group (whose views are other pixels); its workgroup counts are
+        // what the depth pass listed.
+        glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_COMMAND_BARRIER_BIT);
         {
             const PartScope part(frame.timer, high ? "points.blend" : "points.colour");
-            scatter(colorPass);
+            scatter(colorPass, true);
         }
         glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
         frame.batches += mBatchCount;
         if (mSettings.syncGpuTimes) {
             // Replays wait for every frame's results anyway; a live frame never stalls here.
             glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
-            std::uint32_t drawn = 0;
-            glGetNamedBufferSubData(mCounters.id(), 0, sizeof drawn, &drawn);
-            frame.batchesDrawn += drawn;
+            glGetNamedBufferSubData(mArgs.id(), 0, static_cast<GLsizeiptr>(argBytes),
+                                    mArgWords.data());
+            for (std::size_t i = 0; i < mDispatches.size(); ++i)
+                frame.batchesDrawn += mArgWords[3 * i];
         }
     }
 

@@ -25,7 +25,9 @@ class ComputePointPass final : public RenderPass {
      *  view's draw rectangle to be its whole target (no MSAA, no double-wide target). */
     void execute(FrameContext& frame) override;
     /** The per-pixel depth (and high quality's colour) storage buffers, bytes. */
-    std::size_t targetBytes() const override { return mDepthBytes + mColorBytes + mBatchBytes; }
+    std::size_t targetBytes() const override {
+        return mDepthBytes + mColorBytes + mBatchBytes + mListBytes + mArgBytes;
+    }
 
     /** Views projected by one dispatch; more views take more dispatches. */
     static constexpr int kMaxViews = 4;
@@ -58,8 +60,9 @@ class ComputePointPass final : public RenderPass {
     };
     /** mDispatches and mBatchCount for mCalls. */
     void plan();
-    /** Runs one scatter program (depth, colour or accumulate) over every dispatch. */
-    void scatter(const gl::Program& program);
+    /** Runs one scatter program over every dispatch: the depth pass over all its batches, the
+     *  second (colour or accumulate; listed) over those the depth pass listed. */
+    void scatter(const gl::Program& program, bool listed);
 
     RenderSettings mSettings;
     /** Per view count (1 to kMaxViews), the scatter's first pass (nearest depth per pixel) and
@@ -70,9 +73,13 @@ class ComputePointPass final : public RenderPass {
     /** Basic: each drawn view's colour texels as R32UI, for the colour pass's image atomics. */
     std::vector<gl::Texture> mColorViews;
     gl::Buffer mDepth;
-    gl::Buffer mColor;     ///< high quality only
-    gl::Buffer mBatches;   ///< one word per batch: the second pass draws it
-    gl::Buffer mCounters;  ///< batches the second pass drew
+    gl::Buffer mColor;    ///< high quality only
+    gl::Buffer mBatches;  ///< one word per batch: the depth pass listed it
+    gl::Buffer mList;     ///< per dispatch from its first batch: the batches listed
+    gl::Buffer mArgs;     ///< per dispatch: the second pass's workgroup counts (x, 1, 1)
+    std::vector<std::uint32_t> mArgWords;
+    std::size_t mListBytes = 0;
+    std::size_t mArgBytes = 0;
     std::size_t mDepthBytes = 0;
     std::size_t mColorBytes = 0;
     std::size_t mBatchBytes = 0;
