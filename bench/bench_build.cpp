@@ -163,6 +163,8 @@ ChildRun buildInChild(const Args& args, const std::filesystem::path& las,
         return std::to_string(stats->fileBytes) + " " +
                (stats->outOfCore ? "out-of-core," : "in-memory,") +
                std::to_string(stats->diskLevels) + "-disk-levels," +
+               std::to_string(stats->rereadSplits) + "-reread-splits," +
+               std::to_string(stats->inputPasses) + "-input-passes," +
                std::to_string(stats->inMemoryCapacity) + "-in-memory";
     });
 }

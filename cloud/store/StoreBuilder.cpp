@@ -630,7 +630,8 @@ const std::vector<std::uint32_t>* Builder::tilePoints(const PointChunk& chunk) {
 
 Status Builder::readInputs(std::uint64_t expectedPoints) {
     // The inputs' declared points (all of them: a tile's share is not known before reading).
-    if (!mTiling)
+    // (Not when the build is known to run out of core: this pass then keeps no point.)
+    if (!mTiling && !mOverflow)
         mBuffer.populateAhead(
             static_cast<std::size_t>(std::min<std::uint64_t>(expectedPoints, mCapacity)));
     for (std::size_t input = 0; input < mInputCount; ++input) {
