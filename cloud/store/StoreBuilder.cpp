@@ -233,6 +233,102 @@ Status forEachBlock(const TempFile& file, std::span<BuildPoint> buffer, Fn&& fn,
     return status;
 }
 
+/** Calls fn(span) for each block of the files' records in order, while another thread reads the
+ *  next block (the kernel's copy out of the page cache then runs beside fn); with `remove`, each
+ *  file is removed once read. */
+template <typename Fn>
+Status forEachBlockAhead(const std::vector<TempFile>& files, std::size_t blockPoints, bool remove,
+                         Fn&& fn) {
+    struct Slot {
+        std::vector<BuildPoint> points;
+        std::size_t count = 0;
+        bool full = false;
+    };
+    Slot slots[2];
+    for (Slot& slot : slots) slot.points.resize(blockPoints);
+    std::mutex mutex;
+    std::condition_variable changed;
+    bool stop = false, done = false;
+    Status readStatus = Ok{};
+    std::thread reader([&] {
+        int at = 0;
+        const auto finish = [&](Status status) {
+            std::lock_guard lock(mutex);
+            readStatus = std::move(status);
+            done = true;
+            changed.notify_all();
+        };
+        for (const TempFile& file : files) {
+            const int fd = ::open(file.path.c_str(), O_RDONLY | O_CLOEXEC);
+            if (fd < 0) return finish(ioError(file.path, "cannot open temporary file"));
+            std::uint64_t left = file.count;
+            while (left > 0) {
+                Slot& slot = slots[at];
+                {
+                    std::unique_lock lock(mutex);
+                    changed.wait(lock, [&] { return stop || !slot.full; });
+                    if (stop) {
+                        ::close(fd);
+                        return finish(Ok{});
+                    }
+                }
+                const auto want =
+                    static_cast<std::size_t>(std::min<std::uint64_t>(left, blockPoints));
+                auto* p = reinterpret_cast<unsigned char*>(slot.points.data());
+                const std::size_t bytes = want * sizeof(BuildPoint);
+                std::size_t got = 0;
+                while (got < bytes) {
+                    const ssize_t r = ::read(fd, p + got, bytes - got);
+                    if (r < 0 && errno == EINTR) continue;
+                    if (r <= 0) break;
+                    got += static_cast<std::size_t>(r);
+                }
+                if (got != bytes) {
+                    ::close(fd);
+                    return finish(ioError(file.path, "temporary file is short"));
+                }
+                {
+                    std::lock_guard lock(mutex);
+                    slot.count = want;
+                    slot.full = true;
+                    changed.notify_all();
+                }
+                at ^= 1;
+                left -= want;
+            }
+            ::close(fd);
+            if (remove) {
+                std::error_code ec;
+                std::filesystem::remove(file.path, ec);
+            }
+        }
+        finish(Ok{});
+    });
+    // Blocks come in the order they were read: slots alternate on both sides.
+    Status status = Ok{};
+    for (int at = 0;; at ^= 1) {
+        Slot& slot = slots[at];
+        {
+            std::unique_lock lock(mutex);
+            changed.wait(lock, [&] { return slot.full || done; });
+            if (!slot.full) break;
+        }
+        status = fn(std::span<BuildPoint>(slot.points.data(), slot.count));
+        std::lock_guard lock(mutex);
+        slot.full = false;
+        changed.notify_all();
+        if (!status.ok()) break;
+    }
+    {
+        std::lock_guard lock(mutex);
+        stop = true;
+        changed.notify_all();
+    }
+    reader.join();
+    if (!status.ok()) return status;
+    return readStatus;
+}
+
 /** Reads a reader's next chunk on another thread while the caller works on the one before, so
  *  that parsing (LAS decoding, LAZ and E57 decompression) and the builder's conversion share the
  *  cores. Chunks come in the reader's order. */
@@ -480,7 +576,7 @@ Status Builder::setUpMemory(std::uint64_t expectedPoints) {
     // order and payload buffers, a split's histogram and read block.
     const std::uint64_t perBuild = std::uint64_t{3} * k * sizeof(BuildPoint) +
                                    std::uint64_t{mThreads} * k * 32 + (8u << 20) +
-                                   kRereadBlockPoints * sizeof(BuildPoint) + kRereadBins * 8;
+                                   2 * kRereadBlockPoints * sizeof(BuildPoint) + kRereadBins * 8;
     const std::uint64_t fixed =
         mGridCells * 4 + kSlabs * mSlabBufferRecords * sizeof(BuildPoint) + perBuild;
     const std::uint64_t floorPoints = std::uint64_t{4} * k;
@@ -859,11 +955,9 @@ Status Builder::processDisk(std::vector<TempFile> files, std::uint32_t index) {
     // Up to twice what fits: each child is read out of the files in turn, and nothing is
     // written back to disk.
     if (count <= 2 * std::uint64_t{mLoadCapacity} + mShape[index].points) {
-        std::vector<BuildPoint> block(kRereadBlockPoints);
         auto done =
             splitByRereading(index, bounds, mLoadCapacity, [&](const BlockFn& fn) -> Status {
-                for (const TempFile& f : files) PCVR_TRY(forEachBlock(f, block, fn, false));
-                return Ok{};
+                return forEachBlockAhead(files, kRereadBlockPoints, false, fn);
             });
         if (!done) return done.error();
         if (*done) {
@@ -874,10 +968,8 @@ Status Builder::processDisk(std::vector<TempFile> files, std::uint32_t index) {
             return Ok{};
         }
     }
-    const std::span<BuildPoint> block(mBuffer.get(), std::min<std::size_t>(mCapacity, 1u << 16));
     return partition(index, bounds, [&](const BlockFn& fn) -> Status {
-        for (const TempFile& f : files) PCVR_TRY(forEachBlock(f, block, fn));
-        return Ok{};
+        return forEachBlockAhead(files, kRereadBlockPoints, true, fn);
     });
 }
 
