@@ -38,7 +38,7 @@ constexpr std::uint32_t kSlabs = 64;  // partitions per on-disk split
 // A node split by reading its partition files again: the histogram's bins along the split axis
 // and the block its files are read through.
 constexpr std::uint32_t kRereadBins = 1u << 16;
-constexpr std::size_t kRereadBlockPoints = std::size_t{1} << 16;
+constexpr std::size_t kRereadBlockPoints = std::size_t{1} << 14;
 // What the readers hold besides the builder's buffers: a chunk of points and the builder's copy
 // of it (about 3 MiB each), the LAS/LAZ readers' byte buffers and decoding threads.
 constexpr std::uint64_t kReaderAllowance = 24u << 20;
