@@ -6,11 +6,12 @@
 // run-time choice would pay for every pass's atomics):
 //   0 depth:      atomicMax of the reverse-Z depth bits (nearer is larger; positive floats order
 //                 like their bits), after a plain read so most hidden points skip the atomic;
-//   1 colour:     only a point whose depth equals the pixel's winner writes its RGBA8 straight
-//                 into the view's colour target (an R32UI view of it): the first by a swap with
-//                 the background word uBackground, which the target holds until a point wins,
-//                 later ones by atomicMax, so equal depths resolve to the same colour (the largest
-//                 word) in every run, and a point that lost the depth test never colours a pixel.
+//   1 colour:     only a point whose depth equals the pixel's winner writes its RGBA8 word into
+//                 Color, which is then copied into the view's colour texture as it is: the
+//                 first by a swap with the background's word uBackground, which Color holds
+//                 until a point wins, later ones by atomicMax, so equal depths resolve to the
+//                 same colour (the largest word) in every run, and a point that lost the depth
+//                 test never colours a pixel.
 //                 A point of exactly the background's word is written with alpha 254, or a later
 //                 equal-depth point would take it for an empty pixel;
 //   2 accumulate: points within BLEND_EPSILON (relative distance) of the winner add their colour
@@ -49,9 +50,9 @@ layout(std430, binding = 0) readonly buffer Points { uvec4 points[]; };
 /** Per view, width * height pixels from the view's base, rows bottom to top. */
 layout(std430, binding = 3) buffer Depth { uint depth[]; };
 #if PASS == 1
-/** Per view, its colour target's texels as RGBA8 words. */
-layout(binding = 0, r32ui) uniform coherent uimage2D uColor[MAX_VIEWS];
-/** The background's RGBA8 word: what the colour targets hold where no point won. */
+/** Per pixel, its RGBA8 word (uBackground until a point wins). */
+layout(std430, binding = 4) buffer Color { uint color[]; };
+/** The background's RGBA8 word: what Color holds where no point won. */
 layout(location = 1) uniform uint uBackground;
 #elif PASS == 2
 /** r, g, b sums and the count per pixel. */
@@ -91,8 +92,7 @@ layout(location = 32) uniform mat4 uMvp[MAX_VIEWS];
 bool gCandidate = false;  // a point of this invocation may win or blend
 #endif
 
-/** Pixel xy of view v, at pixel in Depth. */
-void cover(const uint pixel, const ivec2 xy, const int v, const float d, const uint rgba) {
+void cover(const uint pixel, const float d, const uint rgba) {
     const uint bits = floatBitsToUint(d);
 #if PASS == 0
     const uint current = depth[pixel];
@@ -103,8 +103,8 @@ void cover(const uint pixel, const ivec2 xy, const int v, const float d, const u
 #elif PASS == 1
     if (depth[pixel] != bits || masked(bits)) return;
     const uint word = rgba == uBackground ? rgba - 0x01000000u : rgba;
-    if (imageAtomicCompSwap(uColor[v], xy, uBackground, word) != uBackground)
-        imageAtomicMax(uColor[v], xy, word);
+    if (atomicCompSwap(color[pixel], uBackground, word) != uBackground)
+        atomicMax(color[pixel], word);
 #else
     const uint nearest = depth[pixel];
     // Reverse-Z: within epsilon of the nearest distance means depth >= nearest / (1 + eps).
@@ -138,7 +138,7 @@ void splat(const vec4 position, const uint rgba, const int v) {
         for (int dx = 0; dx < FIXED_PX; ++dx) {
             const int x = lo.x + dx;
             if (x < 0 || x >= int(view.x)) continue;
-            cover(view.z + uint(y) * view.x + uint(x), ivec2(x, y), v, d, rgba);
+            cover(view.z + uint(y) * view.x + uint(x), d, rgba);
         }
     }
 #else
@@ -163,7 +163,7 @@ void splat(const vec4 position, const uint rgba, const int v) {
 #else
             const float pd = d;
 #endif
-            cover(view.z + uint(y) * view.x + uint(x), ivec2(x, y), v, pd, rgba);
+            cover(view.z + uint(y) * view.x + uint(x), pd, rgba);
         }
     }
 #endif

@@ -32,7 +32,6 @@ constexpr GLint kPixelsPerTanLocation = 16;
 constexpr GLint kNearLocation = 24;
 constexpr GLint kMvpLocation = 32;
 constexpr GLint kBackgroundLocation = 1;
-constexpr GLuint kColorImageUnit = 0;  // the colour pass's first, one per view
 // compute_resolve.comp's.
 constexpr GLint kResolveViewLocation = 0;
 
@@ -200,22 +199,20 @@ void ComputePointPass::execute(FrameContext& frame) {
     {
         const PartScope part(frame.timer, "points.init");
         glBindBufferBase(GL_SHADER_STORAGE_BUFFER, kDepthBinding, mDepth.id());
-        if (high) {
-            const std::size_t colorBytes = depthBytes * 4;  // r, g, b sums and a count
+        {
+            // Basic: each pixel's RGBA8 word, from the background's on. High: r, g, b sums and
+            // a count, from zero.
+            const std::size_t colorBytes = depthBytes * (high ? 4 : 1);
             if (mColorBytes < colorBytes) {
                 mColor = gl::Buffer::create(colorBytes, nullptr);
                 mColorBytes = colorBytes;
             }
+            const std::array<std::uint8_t, 4> b = constantColor(mSettings.background);
+            std::uint32_t word = 0;
+            std::memcpy(&word, b.data(), sizeof word);
             glClearNamedBufferSubData(mColor.id(), GL_R32UI, 0, colorBytes, GL_RED_INTEGER,
-                                      GL_UNSIGNED_INT, &zero);
+                                      GL_UNSIGNED_INT, high ? &zero : &word);
             glBindBufferBase(GL_SHADER_STORAGE_BUFFER, kColorBinding, mColor.id());
-        } else {
-            // The colour pass writes into each target through an R32UI view of its texels, made
-            // each frame (a texture name is reused once its texture is gone, so a kept view could
-            // outlive the target it was made for).
-            mColorViews.clear();
-            for (const std::size_t v : views)
-                mColorViews.push_back(gl::Texture::createView(frame.targets[v].color, GL_R32UI));
         }
 
         // Each pixel starts at the depth the earlier passes left: 0 after "clear" (the buffer is
@@ -269,10 +266,6 @@ void ComputePointPass::execute(FrameContext& frame) {
             std::uint32_t word = 0;
             std::memcpy(&word, b.data(), sizeof word);  // RGBA8 texels read as R32UI words
             glProgramUniform1ui(colorPass.id(), kBackgroundLocation, word);
-            for (std::size_t e = 0; e < count; ++e)
-                glBindImageTexture(kColorImageUnit + static_cast<GLuint>(e),
-                                   mColorViews[group + e].id(), 0, GL_FALSE, 0, GL_READ_WRITE,
-                                   GL_R32UI);
         }
 
         mCalls.clear();
@@ -373,12 +366,14 @@ void ComputePointPass::execute(FrameContext& frame) {
             glProgramUniform3ui(mResolve.id(), kResolveViewLocation, t.width, t.height, base[i]);
             glDispatchCompute((t.width + 63) / 64, t.height, 1);
         }
+        glBindImageTexture(0, 0, 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA8);
     }
-    for (GLuint unit = 0; unit < kMaxViews; ++unit)
-        glBindImageTexture(unit, 0, 0, GL_FALSE, 0, GL_READ_ONLY, GL_R32UI);
 
     // The depth words are each view's final depth texels (0: background, a point's reverse-Z
-    // depth, the mask's 1.0): copied into its depth texture as they are.
+    // depth, the mask's 1.0), and in basic the colour words its final RGBA8 texels: copied into
+    // its textures as they are (on llvmpipe a copy, where a shader over the pixels cost several
+    // ms per eye, and the colour pass's atomics on a storage buffer cost 10-15 % less than image
+    // atomics on the texture itself).
     glMemoryBarrier(GL_PIXEL_BUFFER_BARRIER_BIT | GL_TEXTURE_FETCH_BARRIER_BIT |
                     GL_FRAMEBUFFER_BARRIER_BIT | GL_TEXTURE_UPDATE_BARRIER_BIT);
     glBindBuffer(GL_PIXEL_UNPACK_BUFFER, mDepth.id());
@@ -388,6 +383,14 @@ void ComputePointPass::execute(FrameContext& frame) {
         const ViewTarget& t = frame.targets[views[i]];
         glTextureSubImage2D(t.depth.id(), 0, 0, 0, t.width, t.height, GL_DEPTH_COMPONENT, GL_FLOAT,
                             reinterpret_cast<const void*>(std::uintptr_t{base[i]} * 4));
+    }
+    if (!high) {
+        glBindBuffer(GL_PIXEL_UNPACK_BUFFER, mColor.id());  // RGBA8 texels as R32UI words
+        for (std::size_t i = 0; i < views.size(); ++i) {
+            const ViewTarget& t = frame.targets[views[i]];
+            glTextureSubImage2D(t.color.id(), 0, 0, 0, t.width, t.height, GL_RGBA, GL_UNSIGNED_BYTE,
+                                reinterpret_cast<const void*>(std::uintptr_t{base[i]} * 4));
+        }
     }
     glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
 }

@@ -1,12 +1,13 @@
 #pragma once
 // "points" as the compute rasterizer (RenderMethod::Compute): every view of the frame in one
 // dispatch per cloud or node, atomic depth into a storage buffer of every view's pixels, then
-// the winners' colours written into each view's own colour target (high quality: blended into
-// a buffer, then resolved into it) and the depth words copied into its depth texture, so that
-// the post effects and the hidden-area mask see what GL_POINTS would have left there (and no
-// "resolve" pass is needed). Its parts are timed as "points.init" (the depth buffer cleared, or
-// copied from the depth texture under a hidden-area mask), "points.depth", "points.colour" or
-// "points.blend", and "points.resolve" (high quality's means, the depth copy).
+// the winners' colours as RGBA8 words into a second buffer (high quality: blended there, then
+// resolved into each view's colour texture), and both buffers' words copied into each view's
+// own textures as they are, so that the post effects and the hidden-area mask see what
+// GL_POINTS would have left there (and no "resolve" pass is needed). Its parts are timed as
+// "points.init" (the buffers cleared, or the depth copied from the depth texture under a
+// hidden-area mask), "points.depth", "points.colour" or "points.blend", and "points.resolve"
+// (high quality's means, the copies).
 
 #include "render/RenderPass.h"
 
@@ -24,7 +25,7 @@ class ComputePointPass final : public RenderPass {
     /** Draws frame.clouds, then frame.nodes from frame.pool, into frame.targets; needs every valid
      *  view's draw rectangle to be its whole target (no MSAA, no double-wide target). */
     void execute(FrameContext& frame) override;
-    /** The per-pixel depth (and high quality's colour) storage buffers, bytes. */
+    /** The per-pixel depth and colour storage buffers, bytes. */
     std::size_t targetBytes() const override {
         return mDepthBytes + mColorBytes + mBatchBytes + mListBytes + mArgBytes;
     }
@@ -70,10 +71,8 @@ class ComputePointPass final : public RenderPass {
     gl::Program mDepthPass[kMaxViews];
     gl::Program mColorPass[kMaxViews];
     gl::Program mResolve;  ///< high quality only
-    /** Basic: each drawn view's colour texels as R32UI, for the colour pass's image atomics. */
-    std::vector<gl::Texture> mColorViews;
     gl::Buffer mDepth;
-    gl::Buffer mColor;    ///< high quality only
+    gl::Buffer mColor;    ///< basic: RGBA8 words; high quality: r, g, b sums and counts
     gl::Buffer mBatches;  ///< one word per batch: the depth pass listed it
     gl::Buffer mList;     ///< per dispatch from its first batch: the batches listed
     gl::Buffer mArgs;     ///< per dispatch: the second pass's workgroup counts (x, 1, 1)

@@ -95,14 +95,6 @@ Texture Texture::create2D(GLenum internalFormat, int width, int height) {
     return adopt(id, internalFormat, width, height);
 }
 
-Texture Texture::createView(const Texture& source, GLenum internalFormat) {
-    assert(source);
-    GLuint id = 0;
-    glGenTextures(1, &id);  // a view needs a name that was never bound
-    glTextureView(id, GL_TEXTURE_2D, source.id(), internalFormat, 0, 1, 0, 1);
-    return adopt(id, internalFormat, source.width(), source.height());
-}
-
 Framebuffer Framebuffer::create() {
     GLuint id = 0;
     glCreateFramebuffers(1, &id);

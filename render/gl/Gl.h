@@ -103,9 +103,6 @@ class Texture {
     /** A GL_TEXTURE_2D_MULTISAMPLE of samples (>= 2) per pixel, fixed sample locations; a
      *  framebuffer target to draw into and blit (resolve) from. */
     static Texture create2DMultisample(GLenum internalFormat, int width, int height, int samples);
-    /** A view of source's texels as internalFormat, of the same size per texel (GL_R32UI of a
-     *  GL_RGBA8 texture, for image atomics); source made with create2D and outliving the view. */
-    static Texture createView(const Texture& source, GLenum internalFormat);
 
     GLuint id() const { return mName.id(); }
     int width() const { return mWidth; }

@@ -109,9 +109,10 @@ TEST_F(ComputeRaster, MatchesGlPointsAtOnePixel) {
     const int lit = litPixels(points[0]);
     EXPECT_GT(lit, 3000);
     EXPECT_LE(differingPixels(points[0], compute[0]), lit / 100);
-    // The basic colour pass writes into the target over the background, which it must know to
-    // the bit: on a coloured background too (and in high quality, whose resolve writes only the
-    // pixels points blended into), every pixel no point won keeps the background.
+    // The basic colour pass starts every pixel at the background's word, which it must know to
+    // the bit, and its words replace the whole target: on a coloured background too (and in high
+    // quality, whose resolve writes only the pixels points blended into), every pixel no point won
+    // keeps the background.
     for (const ComputeQuality quality : {ComputeQuality::Basic, ComputeQuality::High}) {
         RenderSettings onGrey = settingsFor(RenderMethod::Points);
         onGrey.background = glm::vec3(0.3f, 0.5f, 0.7f);
@@ -130,7 +131,9 @@ TEST_F(ComputeRaster, MatchesGlPointsAtOnePixel) {
                     << nameOf(quality) << " " << x << "," << y;
             }
         EXPECT_GT(background, 160 * 120 - lit - lit / 100);
-        if (quality == ComputeQuality::Basic) EXPECT_LE(differingPixels(a[0], b[0]), lit / 100);
+        if (quality == ComputeQuality::Basic) {
+            EXPECT_LE(differingPixels(a[0], b[0]), lit / 100);
+        }
     }
 
     // Where exactly one point lands in a pixel (away from its edges), depth is bit-exact.
