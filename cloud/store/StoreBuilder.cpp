@@ -198,11 +198,23 @@ class RecordWriter {
     int mFd = -1;
 };
 
-/** Calls fn(span) for each block of a temporary file's records; with `remove`, then removes the
- *  file. */
+/** Reads `count` records from fd into out; false when the file ends first or cannot be read. */
+bool readRecords(int fd, BuildPoint* out, std::size_t count) {
+    auto* p = reinterpret_cast<unsigned char*>(out);
+    const std::size_t bytes = count * sizeof(BuildPoint);
+    std::size_t got = 0;
+    while (got < bytes) {
+        const ssize_t r = ::read(fd, p + got, bytes - got);
+        if (r < 0 && errno == EINTR) continue;
+        if (r <= 0) return false;
+        got += static_cast<std::size_t>(r);
+    }
+    return true;
+}
+
+/** Calls fn(span) for each block of a temporary file's records, then removes the file. */
 template <typename Fn>
-Status forEachBlock(const TempFile& file, std::span<BuildPoint> buffer, Fn&& fn,
-                    bool remove = true) {
+Status forEachBlock(const TempFile& file, std::span<BuildPoint> buffer, Fn&& fn) {
     const int fd = ::open(file.path.c_str(), O_RDONLY | O_CLOEXEC);
     if (fd < 0) return ioError(file.path, "cannot open temporary file");
     std::uint64_t left = file.count;
@@ -210,15 +222,7 @@ Status forEachBlock(const TempFile& file, std::span<BuildPoint> buffer, Fn&& fn,
     while (left > 0 && status.ok()) {
         const std::size_t want =
             static_cast<std::size_t>(std::min<std::uint64_t>(left, buffer.size()));
-        auto* p = reinterpret_cast<unsigned char*>(buffer.data());
-        std::size_t bytes = want * sizeof(BuildPoint), got = 0;
-        while (got < bytes) {
-            const ssize_t r = ::read(fd, p + got, bytes - got);
-            if (r < 0 && errno == EINTR) continue;
-            if (r <= 0) break;
-            got += static_cast<std::size_t>(r);
-        }
-        if (got != bytes) {
+        if (!readRecords(fd, buffer.data(), want)) {
             status = ioError(file.path, "temporary file is short");
             break;
         }
@@ -226,10 +230,8 @@ Status forEachBlock(const TempFile& file, std::span<BuildPoint> buffer, Fn&& fn,
         left -= want;
     }
     ::close(fd);
-    if (remove) {
-        std::error_code ec;
-        std::filesystem::remove(file.path, ec);
-    }
+    std::error_code ec;
+    std::filesystem::remove(file.path, ec);
     return status;
 }
 
@@ -274,16 +276,7 @@ Status forEachBlockAhead(const std::vector<TempFile>& files, std::size_t blockPo
                 }
                 const auto want =
                     static_cast<std::size_t>(std::min<std::uint64_t>(left, blockPoints));
-                auto* p = reinterpret_cast<unsigned char*>(slot.points.data());
-                const std::size_t bytes = want * sizeof(BuildPoint);
-                std::size_t got = 0;
-                while (got < bytes) {
-                    const ssize_t r = ::read(fd, p + got, bytes - got);
-                    if (r < 0 && errno == EINTR) continue;
-                    if (r <= 0) break;
-                    got += static_cast<std::size_t>(r);
-                }
-                if (got != bytes) {
+                if (!readRecords(fd, slot.points.data(), want)) {
                     ::close(fd);
                     return finish(ioError(file.path, "temporary file is short"));
                 }

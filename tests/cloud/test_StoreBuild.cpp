@@ -56,6 +56,17 @@ void expectSamePointsById(const PointChunk& input, const std::vector<BuiltPoint>
     EXPECT_LE(worst, 1e-4);
 }
 
+/** The store at `path` opens, holds exactly the input's points (expectSamePointsById) and keeps
+ *  the tree's invariants. */
+void expectStoreHolds(const std::filesystem::path& path, const PointChunk& input) {
+    auto store = Store::open(path);
+    ASSERT_TRUE(store.ok()) << store.error().message();
+    auto points = test::readAllNodes(**store);
+    ASSERT_TRUE(points.ok());
+    expectSamePointsById(input, *points);
+    test::expectTreeInvariants(**store);
+}
+
 TEST(StoreShape, AllNodesFullButTheRightmostLeaf) {
     for (std::uint64_t n :
          {1ull, 1000ull, 1024ull, 1025ull, 2048ull, 3000ull, 100000ull, 1234567ull}) {
@@ -216,12 +227,7 @@ TEST(StoreBuild, OutOfCoreGivesTheSamePoints) {
     EXPECT_TRUE(stats->outOfCore);
     EXPECT_GE(stats->diskLevels, 2u);
     EXPECT_LT(stats->inMemoryCapacity, 100'000u);
-    auto store = Store::open(dir / "o.pcvr");
-    ASSERT_TRUE(store.ok()) << store.error().message();
-    auto points = test::readAllNodes(**store);
-    ASSERT_TRUE(points.ok());
-    expectSamePointsById(input, *points);
-    test::expectTreeInvariants(**store);
+    expectStoreHolds(dir / "o.pcvr", input);
     // Only the store is left behind: partitions and the temporary store are gone.
     std::vector<std::string> left;
     for (const auto& e : std::filesystem::directory_iterator(dir))
@@ -281,12 +287,7 @@ TEST(StoreBuild, OutOfCoreFromAFileReadsItTwice) {
         EXPECT_TRUE(stats->outOfCore);
         EXPECT_EQ(stats->inputPasses, passes);
         EXPECT_GT(stats->rereadSplits, 0u);
-        auto opened = Store::open(store);
-        ASSERT_TRUE(opened.ok()) << opened.error().message();
-        auto points = test::readAllNodes(**opened);
-        ASSERT_TRUE(points.ok());
-        expectSamePointsById(input, *points);
-        test::expectTreeInvariants(**opened);
+        expectStoreHolds(store, input);
     }
     // Nothing is left of the partitions.
     EXPECT_TRUE(std::filesystem::is_empty(dir / "temp"));
@@ -311,12 +312,7 @@ TEST(StoreBuild, OutOfCoreRootSplitByReadingTheInputsAgain) {
     // Bounds, priority grid, then the split's three reads.
     EXPECT_EQ(stats->inputPasses, 5u);
     EXPECT_FALSE(std::filesystem::exists(dir / "temp"));
-    auto store = Store::open(dir / "r.pcvr");
-    ASSERT_TRUE(store.ok()) << store.error().message();
-    auto points = test::readAllNodes(**store);
-    ASSERT_TRUE(points.ok());
-    expectSamePointsById(input, *points);
-    test::expectTreeInvariants(**store);
+    expectStoreHolds(dir / "r.pcvr", input);
 }
 
 // After the read pass a build reports one phase, "building", whose total is known from the
@@ -392,12 +388,7 @@ TEST(StoreBuild, OutOfCoreWithIdenticalPoints) {
     // No node of these can be split by reading its partitions again (one boundary bin holds
     // them all): every split is written to disk.
     EXPECT_EQ(stats->rereadSplits, 0u);
-    auto store = Store::open(dir / "i.pcvr");
-    ASSERT_TRUE(store.ok());
-    auto points = test::readAllNodes(**store);
-    ASSERT_TRUE(points.ok());
-    expectSamePointsById(input, *points);
-    test::expectTreeInvariants(**store);
+    expectStoreHolds(dir / "i.pcvr", input);
 }
 
 TEST(StoreBuild, SixteenBitColour) {
