@@ -1041,30 +1041,41 @@ Result<bool> Builder::splitByRereading(std::uint32_t index, const Box3d& bounds,
     std::optional<BuildPoint> pivot;  // the first boundary point that goes right
     // Reads one child into the buffer and builds it.
     const auto buildChild = [&](bool left) -> Status {
-        std::size_t n = 0, edge = left ? static_cast<std::size_t>(below) : 0;
+        // Where each kind of point goes, and how many of them the first read counted: the
+        // reads must agree (inputs read again may have changed: never write past them).
+        const auto low = static_cast<std::size_t>(left ? below : rest - leftCount);
+        const auto edgeEnd = static_cast<std::size_t>(left ? below + boundary : 0);
+        std::size_t n = 0, edge = low;
+        bool changed = false;
         PCVR_TRY(each([&](const BuildPoint& p) {
             if (p.meta <= sampleMax) return;
             const std::uint32_t b = binner(p);
             if (b == sb) {
-                if (left)
-                    buf[edge++] = p;
-                else if (pivot && !before(p, *pivot))
-                    buf[n++] = p;
-            } else if ((b < sb) == left) {
-                buf[n++] = p;
+                if (left) {
+                    if (edge < edgeEnd)
+                        buf[edge++] = p;
+                    else
+                        changed = true;
+                    return;
+                }
+                if (!pivot || before(p, *pivot)) return;
+            } else if ((b < sb) != left) {
+                return;
             }
+            if (n < low)
+                buf[n++] = p;
+            else
+                changed = true;
         }));
+        if (changed || n != low || edge != (left ? edgeEnd : low))
+            return Error{ErrorKind::Other, mStore.string(), "",
+                         "the points changed between two reads during the build"};
         if (left && boundary > 0) {
-            assert(edge == below + boundary);
             const std::size_t take = static_cast<std::size_t>(leftCount - below);
             std::nth_element(buf + below, buf + take + below, buf + edge, before);
             if (take < boundary) pivot = buf[below + take];
             n = static_cast<std::size_t>(leftCount);
         }
-        const std::size_t expected = static_cast<std::size_t>(left ? leftCount : rest - leftCount);
-        if (n != expected)
-            return Error{ErrorKind::Other, mStore.string(), "",
-                         "the points changed between two reads during the build"};
         Box3d childBounds;
         KeyHistogram keys(kKeyBuckets, 0);
         for (std::size_t i = 0; i < n; ++i) {

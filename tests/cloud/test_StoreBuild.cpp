@@ -315,6 +315,32 @@ TEST(StoreBuild, OutOfCoreRootSplitByReadingTheInputsAgain) {
     expectStoreHolds(dir / "r.pcvr", input);
 }
 
+// Inputs are read several times out of core; one that changes between the split's reads fails
+// the build (never a store from two different sets of points, never a write past the buffer).
+TEST(StoreBuild, InputsThatChangeBetweenReadsFailTheBuild) {
+    const auto dir = test::scratchDir("StoreBuild.Changed");
+    const PointChunk input =
+        test::idCloud(7'000, glm::dvec3(3.0, -2.0, 1.0), glm::dvec3(40.0, 25.0, 5.0), 17);
+    // From the fourth open on (bounds, grid and the split's first read are done), every point
+    // of the lower x half moves to the upper end: the left child's read comes up short.
+    PointChunk moved = input;
+    for (glm::dvec3& p : moved.position)
+        if (p.x < 23.0) p.x = 42.9;
+    int opens = 0;
+    const InputOpener open = [&](std::size_t) -> Result<std::unique_ptr<PointReader>> {
+        return std::unique_ptr<PointReader>(
+            std::make_unique<test::ChunkReader>(++opens <= 3 ? input : moved));
+    };
+    BuildOptions options;
+    options.nodePoints = 1024;
+    options.maxMemoryBytes = 1;
+    options.tempDir = dir / "temp";
+    auto stats = buildStore(1, open, dir / "c.pcvr", options);
+    ASSERT_FALSE(stats.ok());
+    EXPECT_THAT(stats.error().message(), ::testing::HasSubstr("changed between two reads"));
+    EXPECT_FALSE(std::filesystem::exists(dir / "c.pcvr"));
+}
+
 // After the read pass a build reports one phase, "building", whose total is known from the
 // start (points read by partitions and splits, and points stored) and which ends at it, in
 // memory and out of core alike, so that the time left can be estimated throughout. Points that
