@@ -11,6 +11,7 @@
 #include <array>
 #include <cstdint>
 #include <cstring>
+#include <vector>
 
 namespace pcvr::render::test {
 namespace {
@@ -72,6 +73,29 @@ cloud::PointChunk scatteredCloud(const View& view, int n, std::uint32_t seed,
                              static_cast<std::uint16_t>(40 + rng.next() * 215)});
     }
     return chunk;
+}
+
+/** Uploads `count` scattered clouds of n points (seeds seed, seed + 1, ...) into the pool as store
+ *  nodes, node k with its offsets from origin(k); their draw nodes. */
+template <typename Origin>
+std::vector<DrawNode> uploadNodes(ChunkPool& pool, const View& view, std::uint32_t count, int n,
+                                  std::uint32_t seed, Origin&& origin) {
+    NodeColoring coloring;
+    coloring.colorDepth = 8;
+    std::vector<DrawNode> nodes;
+    for (std::uint32_t k = 0; k < count; ++k) {
+        const cloud::PointChunk c = scatteredCloud(view, n, seed + k);
+        cloud::NodePoints node;
+        node.origin = origin(k);
+        for (std::size_t i = 0; i < c.size(); ++i) {
+            node.offsets.push_back(glm::vec3(c.position[i]));
+            node.rgba8.push_back(glm::u8vec4(glm::u8vec3(c.rgb[i]), 255));
+        }
+        const auto chunk = pool.upload({1, k}, node, coloring);
+        EXPECT_TRUE(chunk);
+        if (chunk) nodes.push_back(pool.drawNode(*chunk));
+    }
+    return nodes;
 }
 
 std::array<std::uint8_t, 4> rgbaAt(const Image& image, int x, int y) {
@@ -448,24 +472,11 @@ TEST_F(ComputeRaster, StoreNodesDrawFromThePool) {
     ASSERT_TRUE(created.ok()) << created.error().message();
     ChunkPool& pool = **created;
     pool.beginFrame();
-    NodeColoring coloring;
-    coloring.colorDepth = 8;
-    std::vector<DrawNode> nodes;
-    for (std::uint32_t k = 0; k < 3; ++k) {
-        const cloud::PointChunk c = scatteredCloud(view, 3000, 30 + k);
-        cloud::NodePoints node;
-        // Far from the world origin, as stores are; node k 5k m farther from the eye.
-        node.origin = glm::dvec3(1e7, 2e6, -5.0 * k);
-        for (std::size_t i = 0; i < c.size(); ++i) {
-            node.offsets.push_back(glm::vec3(c.position[i]));
-            node.rgba8.push_back(glm::u8vec4(glm::u8vec3(c.rgb[i]), 255));
-        }
-        const auto chunk = pool.upload({1, k}, node, coloring);
-        ASSERT_TRUE(chunk);
-        DrawNode d = pool.drawNode(*chunk);
-        d.spacingM = 0.02 * (k + 1);
-        nodes.push_back(d);
-    }
+    // Far from the world origin, as stores are; node k 5k m farther from the eye.
+    std::vector<DrawNode> nodes = uploadNodes(
+        pool, view, 3, 3000, 30, [](std::uint32_t k) { return glm::dvec3(1e7, 2e6, -5.0 * k); });
+    ASSERT_EQ(nodes.size(), 3u);
+    for (std::size_t k = 0; k < nodes.size(); ++k) nodes[k].spacingM = 0.02 * (k + 1);
     View eye = view;
     eye.eyeInWorld.position = glm::dvec3(1e7, 2e6, 0.0);
     for (const SizeMode mode : {SizeMode::Fixed, SizeMode::Adaptive}) {
@@ -498,20 +509,9 @@ TEST_F(ComputeRaster, DrawsAboveTheStorageBlockLimitAreSplitIntoRanges) {
     ASSERT_TRUE(created.ok()) << created.error().message();
     ChunkPool& pool = **created;
     pool.beginFrame();
-    NodeColoring coloring;
-    coloring.colorDepth = 8;
-    std::vector<DrawNode> nodes;
-    for (std::uint32_t k = 0; k < 3; ++k) {
-        const cloud::PointChunk c = scatteredCloud(view, 4000, 50 + k);
-        cloud::NodePoints node;
-        for (std::size_t i = 0; i < c.size(); ++i) {
-            node.offsets.push_back(glm::vec3(c.position[i]));
-            node.rgba8.push_back(glm::u8vec4(glm::u8vec3(c.rgb[i]), 255));
-        }
-        const auto chunk = pool.upload({1, k}, node, coloring);
-        ASSERT_TRUE(chunk);
-        nodes.push_back(pool.drawNode(*chunk));
-    }
+    const std::vector<DrawNode> nodes =
+        uploadNodes(pool, view, 3, 4000, 50, [](std::uint32_t) { return glm::dvec3(0.0); });
+    ASSERT_EQ(nodes.size(), 3u);
     const auto drawn = [&](const RenderSettings& settings, std::uint64_t& batches) {
         auto r = makeRenderer(settings);
         if (!r) return Frame{};
