@@ -1029,6 +1029,10 @@ Result<bool> Builder::splitByRereading(std::uint32_t index, const Box3d& bounds,
         return false;
     }
 
+    if (index == 0)
+        logInfo(
+            "build: at most twice what fits in memory: each half is read out of the inputs "
+            "in turn, without temporary files");
     mSink->emit(index, sample, bounds);
     PCVR_TRY(mSink->status());
     std::vector<BuildPoint>().swap(sample);
