@@ -235,6 +235,49 @@ Status forEachBlock(const TempFile& file, std::span<BuildPoint> buffer, Fn&& fn)
     return status;
 }
 
+/** The k points with the smallest keys of a stream, kept in a buffer of 2k that is trimmed back
+ *  to k whenever it fills: offer() each point, then finish(). A point not kept, or dropped at
+ *  a trim, is handed to `rest`. */
+class SmallestKeys {
+  public:
+    explicit SmallestKeys(std::size_t k) : mK(k) { mKept.reserve(2 * k); }
+    template <typename Rest>
+    Status offer(const BuildPoint& p, Rest&& rest) {
+        if (p.meta >= mThreshold) return rest(p);
+        mKept.push_back(p);
+        if (mKept.size() == 2 * mK) return trim(rest);
+        return Ok{};
+    }
+    template <typename Rest>
+    Status finish(Rest&& rest) {
+        return trim(rest);
+    }
+    /** The kept points (after finish: the k smallest keys, or all if fewer came). */
+    std::span<const BuildPoint> kept() const { return mKept; }
+    /** The largest kept key (after finish): keys are unique, so a point is kept exactly when
+     *  its key is at most this. */
+    std::uint64_t largest() const { return mThreshold; }
+    void release() { std::vector<BuildPoint>().swap(mKept); }
+
+  private:
+    template <typename Rest>
+    Status trim(Rest&& rest) {
+        if (mKept.size() > mK) {
+            std::nth_element(mKept.begin(), mKept.begin() + static_cast<std::ptrdiff_t>(mK),
+                             mKept.end(), keyLess);
+            for (std::size_t i = mK; i < mKept.size(); ++i) PCVR_TRY(rest(mKept[i]));
+            mKept.resize(mK);
+        }
+        mThreshold = 0;
+        for (const BuildPoint& p : mKept) mThreshold = std::max(mThreshold, p.meta);
+        return Ok{};
+    }
+
+    std::size_t mK;
+    std::vector<BuildPoint> mKept;
+    std::uint64_t mThreshold = ~std::uint64_t{0};
+};
+
 /** Calls fn(span) for each block of the files' records in order, while another thread reads the
  *  next block (the kernel's copy out of the page cache then runs beside fn); with `remove`, each
  *  file is removed once read. */
@@ -983,29 +1026,16 @@ Result<bool> Builder::splitByRereading(std::uint32_t index, const Box3d& bounds,
     const int axis = longestAxis(bounds);
     const AxisBinner binner(bounds, axis, kRereadBins);
     std::vector<std::uint64_t> hist(kRereadBins, 0);
-    std::vector<BuildPoint> sample;
-    sample.reserve(2 * k);
-    std::uint64_t threshold = ~std::uint64_t{0};
-    const auto trim = [&] {
-        std::nth_element(sample.begin(), sample.begin() + static_cast<std::ptrdiff_t>(k),
-                         sample.end(), keyLess);
-        sample.resize(k);
-        threshold = 0;
-        for (const BuildPoint& p : sample) threshold = std::max(threshold, p.meta);
-    };
+    SmallestKeys sample(k);
+    const auto drop = [](const BuildPoint&) -> Status { return Ok{}; };
     PCVR_TRY(each([&](const BuildPoint& p) {
         ++hist[binner(p)];
-        if (p.meta < threshold) {
-            sample.push_back(p);
-            if (sample.size() == 2 * k) trim();
-        }
+        (void)sample.offer(p, drop);
     }));
-    if (sample.size() > k) trim();
-    assert(sample.size() == k);
-    for (const BuildPoint& p : sample) --hist[binner(p)];
-    // Keys are unique: the sample is exactly the points whose key is at most the largest
-    // sampled.
-    const std::uint64_t sampleMax = threshold;
+    (void)sample.finish(drop);
+    assert(sample.kept().size() == k);
+    for (const BuildPoint& p : sample.kept()) --hist[binner(p)];
+    const std::uint64_t sampleMax = sample.largest();
 
     // The children: bins below the boundary bin go left, above it right, and the boundary bin
     // is split by (coordinate, key), a total order, so both reads agree on every point.
@@ -1033,9 +1063,9 @@ Result<bool> Builder::splitByRereading(std::uint32_t index, const Box3d& bounds,
         logInfo(
             "build: at most twice what fits in memory: each half is read out of the inputs "
             "in turn, without temporary files");
-    mSink->emit(index, sample, bounds);
+    mSink->emit(index, sample.kept(), bounds);
     PCVR_TRY(mSink->status());
-    std::vector<BuildPoint>().swap(sample);
+    sample.release();
     ++mRereadSplits;
 
     const auto before = [axis](const BuildPoint& a, const BuildPoint& b) {
@@ -1152,40 +1182,22 @@ Status Builder::partition(std::uint32_t index, const Box3d& bounds,
     const int axis = longestAxis(bounds);
     const AxisBinner binner(bounds, axis, kSlabs);
     std::vector<std::unique_ptr<RecordWriter>> slabs(kSlabs);
-    std::vector<BuildPoint> sample;
-    sample.reserve(2 * k);
-    std::uint64_t threshold = ~std::uint64_t{0};
+    SmallestKeys sample(k);
     const auto toSlab = [&](const BuildPoint& p) -> Status {
         auto& w = slabs[binner(p)];
         if (!w) w = std::make_unique<RecordWriter>(tempName(), mSlabBufferRecords);
         return w->append(p);
     };
-    const auto trim = [&]() -> Status {
-        std::nth_element(sample.begin(), sample.begin() + static_cast<std::ptrdiff_t>(k),
-                         sample.end(), keyLess);
-        for (std::size_t i = k; i < sample.size(); ++i) PCVR_TRY(toSlab(sample[i]));
-        sample.resize(k);
-        threshold = 0;
-        for (const BuildPoint& p : sample) threshold = std::max(threshold, p.meta);
-        return Ok{};
-    };
     PCVR_TRY(stream([&](std::span<BuildPoint> pts) -> Status {
-        for (const BuildPoint& p : pts) {
-            if (p.meta < threshold) {
-                sample.push_back(p);
-                if (sample.size() == 2 * k) PCVR_TRY(trim());
-            } else {
-                PCVR_TRY(toSlab(p));
-            }
-        }
+        for (const BuildPoint& p : pts) PCVR_TRY(sample.offer(p, toSlab));
         addReadWork(pts.size());
         return Ok{};
     }));
-    if (sample.size() > k) PCVR_TRY(trim());
-    assert(sample.size() == k);
-    mSink->emit(index, sample, bounds);
+    PCVR_TRY(sample.finish(toSlab));
+    assert(sample.kept().size() == k);
+    mSink->emit(index, sample.kept(), bounds);
     PCVR_TRY(mSink->status());
-    std::vector<BuildPoint>().swap(sample);
+    sample.release();
 
     std::vector<TempFile> parts;
     for (auto& w : slabs) {
