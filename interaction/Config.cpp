@@ -35,6 +35,12 @@ Result<Config> parseConfig(const nlohmann::json& block, const std::string& file)
                 return badInput(file, "interaction.triangulation",
                                 "must be bowyer_watson or advancing_front");
             c.triangulation = *t;
+        } else if (key == "pick") {
+            auto n = name(key);
+            if (!n) return n.error();
+            auto m = pickModeFromName(*n);
+            if (!m) return badInput(file, "interaction.pick", "must be point or surface");
+            c.pick = *m;
         } else if (key == "hand") {
             auto n = name(key);
             if (!n) return n.error();
@@ -43,7 +49,7 @@ Result<Config> parseConfig(const nlohmann::json& block, const std::string& file)
             c.hand = *n == "left" ? hmd::kLeftHand : hmd::kRightHand;
         } else {
             return badInput(file, "interaction." + key,
-                            "unknown key (known: tool, measure_mode, triangulation, hand)");
+                            "unknown key (known: tool, measure_mode, triangulation, pick, hand)");
         }
     }
     return c;
@@ -54,6 +60,7 @@ ToolSettings toolSettings(const Config& config, int locomotionRayHand) {
     s.tool = config.tool;
     s.measureMode = config.measureMode;
     s.triangulation = config.triangulation;
+    s.pickMode = config.pick;
     s.hand = config.hand.value_or(locomotionRayHand == hmd::kLeftHand ? hmd::kRightHand
                                                                       : hmd::kLeftHand);
     return s;

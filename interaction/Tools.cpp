@@ -34,6 +34,16 @@ std::optional<MeasureMode> measureModeFromName(std::string_view name) {
     return std::nullopt;
 }
 
+std::string_view pickModeName(PickMode mode) {
+    return mode == PickMode::Point ? "point" : "surface";
+}
+
+std::optional<PickMode> pickModeFromName(std::string_view name) {
+    if (name == "point") return PickMode::Point;
+    if (name == "surface") return PickMode::Surface;
+    return std::nullopt;
+}
+
 Tools::Tools(ToolSettings settings) : mSettings(settings) {}
 
 namespace {
@@ -180,7 +190,7 @@ void Tools::updateMeasure(const hmd::FrameInput& in, const Rig& rig, Picker* pic
     if (pressed && mRay) {
         ++mPicks;
         PickRequest request{*mRay, mSettings.pickRadiusM * rig.scale,
-                            mSettings.maxPickDistanceM * rig.scale};
+                            mSettings.maxPickDistanceM * rig.scale, mSettings.pickMode};
         mLastPick = picker ? picker->pick(request) : std::nullopt;
         if (mLastPick) {
             addPoint(*mLastPick);

@@ -40,6 +40,8 @@ struct ToolSettings {
      *  in the world, so a giant picks as an ordinary person does). */
     double pickRadiusM = 0.01;
     double maxPickDistanceM = 1000.0;  ///< tracking metres along the ray, times the scale
+    /** What the measure tool's picks answer with: a scan point, or the splat surface. */
+    PickMode pickMode = PickMode::Point;
     double triggerPressLevel = 0.5;    ///< pull that counts as a press (rising edge)
     double triggerReleaseLevel = 0.3;  ///< pull below which the trigger counts as released
     GestureLimits gesture;

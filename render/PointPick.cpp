@@ -1,13 +1,16 @@
 #include "render/PointPick.h"
 
+#include "core/Log.h"
 #include "render/detail/PointPacking.h"
 
 #include <glm/gtc/quaternion.hpp>
 #include <glm/gtc/type_ptr.hpp>
 
 #include <algorithm>
+#include <cassert>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 namespace pcvr::render {
@@ -15,7 +18,114 @@ namespace pcvr::render {
 namespace {
 /** Points per draw call (GLsizei range, with margin), as the point pass draws them. */
 constexpr std::uint64_t kMaxPointsPerDraw = std::uint64_t{1} << 28;
+/** The hit buffer's header: the count and the nearest depth's bits, padded to a uvec2 pair. */
+constexpr std::size_t kHitsHeaderBytes = 16;
+
+/** The ray's frame: unit x and y across it, so that (x, y, -depth) is a right-handed view
+ *  looking down the ray, as the pick pass's look-at. */
+struct RayFrame {
+    glm::dvec3 origin;
+    glm::dvec3 dir;
+    glm::dquat toRay;  ///< world directions into the frame (the ray along -z)
+};
+
+RayFrame rayFrame(const Ray& ray) {
+    const glm::dvec3 dir = glm::normalize(ray.direction);
+    const glm::dvec3 up = std::abs(dir.z) < 0.99 ? glm::dvec3(0, 0, 1) : glm::dvec3(0, 1, 0);
+    return {ray.origin, dir, glm::conjugate(glm::quatLookAtRH(dir, up))};
+}
+
+bool lexicographicLess(const glm::dvec3& a, const glm::dvec3& b) {
+    if (a.x != b.x) return a.x < b.x;
+    if (a.y != b.y) return a.y < b.y;
+    return a.z < b.z;
+}
+
 }  // namespace
+
+std::optional<PickPoint> nearestScanPoint(const PickQuery& query,
+                                          std::span<const PickPoint> candidates) {
+    const RayFrame frame = rayFrame(query.rayWorld);
+    // Each candidate in the ray's frame: depth t along the ray, (x, y) across it, a = |(x, y)|.
+    struct Seen {
+        double t, x, y, a, spacing;
+        std::size_t index;
+    };
+    std::vector<Seen> seen;
+    for (std::size_t i = 0; i < candidates.size(); ++i) {
+        const PickPoint& c = candidates[i];
+        // Formed relative to the ray's origin in double: both may be 1e7 from the world's origin.
+        const glm::dvec3 local = frame.toRay * (c.position - frame.origin);
+        const double t = -local.z;
+        const double a = std::hypot(local.x, local.y);
+        if (!(t > 0.0) || t > query.maxDistanceM) continue;
+        if (!(a <= std::max(query.radiusM, c.spacingM))) continue;
+        seen.push_back({t, local.x, local.y, a, c.spacingM, i});
+    }
+    if (seen.empty()) return std::nullopt;
+    const auto before = [&](const Seen& p, const Seen& q) {
+        if (p.t != q.t) return p.t < q.t;
+        return lexicographicLess(candidates[p.index].position, candidates[q.index].position);
+    };
+    std::sort(seen.begin(), seen.end(), before);
+
+    // The front surface: the points chained to the nearest one by gaps along the ray of at
+    // most kSurfaceGapSpacings spacings; a larger gap is the next surface, hidden behind it.
+    std::size_t front = 1;
+    while (front < seen.size() &&
+           seen[front].t - seen[front - 1].t <=
+               kSurfaceGapSpacings * std::max(seen[front].spacing, seen[front - 1].spacing))
+        ++front;
+    const std::span<const Seen> surface(seen.data(), front);
+
+    // Where the axis meets it: the least-squares plane t = c + gx x + gy y at (0, 0), from
+    // sums about the means (conditioning at any distance).
+    const Seen* nearestAxis = &surface.front();
+    for (const Seen& p : surface)
+        if (p.a < nearestAxis->a) nearestAxis = &p;
+    double tHit = nearestAxis->t;
+    if (surface.size() >= 3) {
+        double mx = 0.0, my = 0.0, mt = 0.0;
+        for (const Seen& p : surface) {
+            mx += p.x;
+            my += p.y;
+            mt += p.t;
+        }
+        const double n = static_cast<double>(surface.size());
+        mx /= n;
+        my /= n;
+        mt /= n;
+        double sxx = 0.0, sxy = 0.0, syy = 0.0, sxt = 0.0, syt = 0.0;
+        for (const Seen& p : surface) {
+            const double dx = p.x - mx, dy = p.y - my, dt = p.t - mt;
+            sxx += dx * dx;
+            sxy += dx * dy;
+            syy += dy * dy;
+            sxt += dx * dt;
+            syt += dy * dt;
+        }
+        const double det = sxx * syy - sxy * sxy;
+        // Points (nearly) on one line across the axis leave the plane's tilt undetermined.
+        if (det > 1e-9 * (sxx + syy) * (sxx + syy) && det > 0.0) {
+            const double gx = (sxt * syy - syt * sxy) / det;
+            const double gy = (syt * sxx - sxt * sxy) / det;
+            tHit = std::clamp(mt - gx * mx - gy * my, surface.front().t, surface.back().t);
+        }
+    }
+
+    // The band about that depth, then the nearest to the axis (ties: the order along the ray).
+    const Seen* best = nullptr;
+    for (const Seen& p : surface) {
+        if (!(std::abs(p.t - tHit) <= kBandSpacings * p.spacing)) continue;
+        if (!best || p.a < best->a) best = &p;
+    }
+    if (!best) {
+        const auto toHit = [&](const Seen& p) { return std::hypot(p.a, p.t - tHit); };
+        for (const Seen& p : surface)
+            if (!best || toHit(p) < toHit(*best)) best = &p;
+    }
+    return candidates[best->index];
+}
 
 Result<std::unique_ptr<PointPick>> PointPick::create(int sizePx) {
     assert(sizePx >= 3 && sizePx % 2 == 1);
@@ -37,14 +147,147 @@ Result<std::unique_ptr<PointPick>> PointPick::create(int sizePx) {
 
 PointPick::~PointPick() = default;
 
+bool PointPick::listPoints(const PickQuery& query, std::span<const GpuCloud* const> clouds,
+                           std::span<const std::span<const glm::dvec3>> positions,
+                           std::vector<glm::uvec2>& out) {
+    if (mIndexFailed) return false;
+    if (!mIndexProgram) {
+        auto program = gl::Program::fromEmbedded(
+            {{GL_VERTEX_SHADER, "pick_index.vert"}, {GL_FRAGMENT_SHADER, "pick_index.frag"}});
+        if (!program) {
+            logWarn("the point pick's index pass failed, picks answer with the surface: " +
+                    program.error().message());
+            mIndexFailed = true;
+            return false;
+        }
+        mIndexProgram = std::move(program).value();
+        mHits = gl::Buffer::create(kHitsHeaderBytes + std::size_t{kIndexCapacity} * 8, nullptr,
+                                   GL_DYNAMIC_STORAGE_BIT);
+    }
+    const RayFrame frame = rayFrame(query.rayWorld);
+    // The window of nearestScanPoint, a box about the ray: as wide as the query's radius or the
+    // sparsest cloud's spacing, widened by the float error of the test (the offsets from the
+    // ray's origin are at most the cloud's reach and the depth long).
+    double halfWidth = query.radiusM;
+    for (std::size_t c = 0; c < clouds.size(); ++c)
+        if (clouds[c]->pointCount > 0 && !positions[c].empty())
+            halfWidth = std::max(halfWidth, clouds[c]->spacingM);
+    const GLuint program = mIndexProgram.id();
+    constexpr GLint kToRayLocation = 0;
+    constexpr GLint kHalfWidthLocation = 1;
+    constexpr GLint kDepthLocation = 2;
+    constexpr GLint kRangeLocation = 3;
+    glPushDebugGroup(GL_DEBUG_SOURCE_APPLICATION, 0, -1, "pick.index");
+    glEnable(GL_RASTERIZER_DISCARD);
+    mFramebuffer.bind();  // a draw needs a complete framebuffer, though nothing reaches it
+    mIndexProgram.use();
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, mHits.id());
+    double nearM = 0.0;
+    double farM = query.maxDistanceM;
+    std::uint32_t count = 0;
+    // A window with more points than the buffer holds is narrowed to the depths nearest the
+    // ray's origin (the front surface is there) until it fits.
+    for (int attempt = 0;; ++attempt) {
+        const std::uint32_t header[4] = {0u, 0x7F800000u, 0u, 0u};  // count 0, nearest +inf
+        mHits.update(0, sizeof header, header);
+        for (std::size_t c = 0; c < clouds.size(); ++c) {
+            const GpuCloud& cloud = *clouds[c];
+            if (cloud.pointCount == 0 || positions[c].empty()) continue;
+            assert(positions[c].size() == cloud.pointCount);
+            const glm::dvec3 offset = frame.toRay * (cloud.origin - frame.origin);
+            glm::dmat4 toRay = glm::mat4_cast(frame.toRay);
+            toRay[3] = glm::dvec4(offset, 1.0);
+            const glm::mat4 m(toRay);
+            const double errorM = 1e-6 * (glm::length(offset) + farM + halfWidth) + 1e-9;
+            glProgramUniformMatrix4fv(program, kToRayLocation, 1, GL_FALSE, glm::value_ptr(m));
+            glProgramUniform1f(program, kHalfWidthLocation, static_cast<float>(halfWidth + errorM));
+            glProgramUniform2f(program, kDepthLocation, static_cast<float>(nearM - errorM),
+                               static_cast<float>(farM + errorM));
+            cloud.vertexArray.bind();
+            for (std::uint64_t at = 0; at < cloud.pointCount; at += kMaxPointsPerDraw) {
+                const std::uint64_t n = std::min(kMaxPointsPerDraw, cloud.pointCount - at);
+                glVertexArrayVertexBuffer(cloud.vertexArray.id(), 0, cloud.vertices.id(),
+                                          static_cast<GLintptr>(at * sizeof(detail::PackedPoint)),
+                                          sizeof(detail::PackedPoint));
+                glProgramUniform3ui(program, kRangeLocation, static_cast<GLuint>(c),
+                                    static_cast<GLuint>(at), kIndexCapacity);
+                glDrawArrays(GL_POINTS, 0, static_cast<GLsizei>(n));
+            }
+            glVertexArrayVertexBuffer(cloud.vertexArray.id(), 0, cloud.vertices.id(), 0,
+                                      sizeof(detail::PackedPoint));
+        }
+        glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
+        std::uint32_t result[2] = {0u, 0u};
+        glGetNamedBufferSubData(mHits.id(), 0, sizeof result, result);
+        count = result[0];
+        if (count <= kIndexCapacity) break;
+        float nearest = 0.0f;
+        std::memcpy(&nearest, &result[1], sizeof nearest);
+        const double next = std::max(0.0, static_cast<double>(nearest)) + (farM - nearM) / 16.0;
+        if (attempt >= 32 || !(next < farM)) {
+            logWarn("a pick's window holds more than " + std::to_string(kIndexCapacity) +
+                    " points at its nearest depths; some do not answer");
+            count = kIndexCapacity;
+            break;
+        }
+        nearM = std::max(0.0, static_cast<double>(nearest));
+        farM = next;
+    }
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, 0);
+    glBindVertexArray(0);
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    glUseProgram(0);
+    glDisable(GL_RASTERIZER_DISCARD);
+    glPopDebugGroup();
+    const std::size_t first = out.size();
+    out.resize(first + count);
+    if (count > 0)
+        glGetNamedBufferSubData(mHits.id(), kHitsHeaderBytes,
+                                static_cast<GLsizeiptr>(std::size_t{count} * sizeof(glm::uvec2)),
+                                out.data() + first);
+    return true;
+}
+
+std::optional<PickPoint> PointPick::pickPoint(
+    const PickQuery& query, std::span<const GpuCloud* const> clouds,
+    std::span<const std::span<const glm::dvec3>> positions, std::span<const PickPoint> points) {
+    assert(positions.size() == clouds.size());
+    const auto start = std::chrono::steady_clock::now();
+    std::vector<PickPoint> candidates(points.begin(), points.end());
+    std::vector<glm::uvec2> listed;
+    const bool anyPlain = std::any_of(clouds.begin(), clouds.end(),
+                                      [](const GpuCloud* c) { return c->pointCount > 0; });
+    if (anyPlain && !listPoints(query, clouds, positions, listed)) {
+        // Without the index pass (a driver without vertex-stage storage buffers) the surface
+        // answers instead.
+        const std::optional<glm::dvec3> surface = pick(query, clouds, points);
+        if (!surface) return std::nullopt;
+        return PickPoint{*surface, 0.0};
+    }
+    if (anyPlain) {
+        // Listed in no order (atomics): sorted, so that equal candidates come in one order.
+        std::sort(listed.begin(), listed.end(), [](const glm::uvec2& a, const glm::uvec2& b) {
+            return a.x < b.x || (a.x == b.x && a.y < b.y);
+        });
+        for (const glm::uvec2& hit : listed) {
+            if (hit.x >= clouds.size() || hit.y >= positions[hit.x].size()) continue;
+            candidates.push_back({positions[hit.x][hit.y], clouds[hit.x]->spacingM});
+        }
+    }
+    std::optional<PickPoint> chosen = nearestScanPoint(query, candidates);
+    mLastMs =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    return chosen;
+}
+
 std::optional<glm::dvec3> PointPick::pick(const PickQuery& query,
                                           std::span<const GpuCloud* const> clouds,
                                           std::span<const PickPoint> points) {
     const auto start = std::chrono::steady_clock::now();
-    const glm::dvec3 eye = query.rayWorld.origin;
-    const glm::dvec3 dir = glm::normalize(query.rayWorld.direction);
-    const glm::dvec3 up = std::abs(dir.z) < 0.99 ? glm::dvec3(0, 0, 1) : glm::dvec3(0, 1, 0);
-    const glm::dquat toEye = glm::conjugate(glm::quatLookAtRH(dir, up));
+    const RayFrame frame = rayFrame(query.rayWorld);
+    const glm::dvec3 eye = frame.origin;
+    const glm::dvec3 dir = frame.dir;
+    const glm::dquat toEye = frame.toRay;
     GLfloat sizeRange[2] = {1.0f, 1.0f};
     glGetFloatv(GL_POINT_SIZE_RANGE, sizeRange);
     // The window is drawn wider than the query's radius by the largest splat's radius, since

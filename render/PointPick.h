@@ -1,6 +1,8 @@
 #pragma once
-// Picking along a controller's ray: a small orthographic, depth-only render of the points looking
-// down the ray. Where the ray's centre meets a point the depth gives the targeted point, at a
+// Picking along a controller's ray. Two answers: a scan point (pickPoint: an index pass lists the
+// points in a window around the ray, and nearestScanPoint chooses one of them, reported at its
+// exact coordinates) or the splat surface (pick: a small orthographic, depth-only render of the
+// points looking down the ray, the depth at the window's centre on the ray's axis). Both have a
 // precision that does not depend on the distance (the window is the same width near and far).
 
 #include "core/Math.h"
@@ -11,6 +13,7 @@
 #include <memory>
 #include <optional>
 #include <span>
+#include <vector>
 
 namespace pcvr::render {
 
@@ -28,6 +31,32 @@ struct PickPoint {
     glm::dvec3 position{0.0};
     double spacingM = 0.0;
 };
+
+/** The scan point a pick chooses among candidates (all points, exact coordinates, each with
+ *  the spacing of the points around it): the real point nearest the ray in the window, nearest
+ *  along the ray first, then nearest to the ray's axis (docs/interaction.md, "Picks"):
+ *  - the window: points at most maxDistanceM along the ray, in front of its origin, and within
+ *    max(radiusM, their spacing) of its axis (a window narrower than the points' spacing still
+ *    meets their surface);
+ *  - the front surface: from the point nearest along the ray, every next one (in order along
+ *    the ray) that lies within kSurfaceGapSpacings of their spacings beyond the last one taken;
+ *  - the depth where the axis meets it: the plane t = c + g . (x, y) fitted by least squares to
+ *    the front surface's depths t over their offsets (x, y) across the axis, at (0, 0), kept
+ *    within the front surface's depths (fewer than three points or points on one line: the
+ *    depth of the point nearest the axis), so an oblique surface is met where the axis meets
+ *    it, not at its nearest edge in the window;
+ *  - the answer: among the points of the front surface within kBandSpacings of their spacing
+ *    of that depth (the tolerance band: a surface has many points at nearly the same depth),
+ *    the one nearest to the axis; where the band is empty, the front surface's point nearest
+ *    to where the axis meets it. Ties go to the point nearer along the ray, then to the
+ *    smaller x, y, z: every run answers alike.
+ *  nullopt when the window holds no point. Pure: no GL. */
+std::optional<PickPoint> nearestScanPoint(const PickQuery& query,
+                                          std::span<const PickPoint> candidates);
+/** Consecutive depths (along the ray) of one surface differ by at most this many spacings. */
+inline constexpr double kSurfaceGapSpacings = 2.0;
+/** Half-width of the tolerance band about the surface's depth, in spacings. */
+inline constexpr double kBandSpacings = 0.5;
 
 /** The pick pass ("pick"). Points are drawn as round splats of 1.5 times their spacing (a
  *  plain cloud's, a pick point's), at least one pixel, so a surface has no holes the ray slips
@@ -53,7 +82,24 @@ class PointPick {
     std::optional<glm::dvec3> pick(const PickQuery& query, std::span<const GpuCloud* const> clouds,
                                    std::span<const PickPoint> points = {});
 
-    /** Wall time of the last pick, draw and read-back, ms. */
+    /** The scan point nearest the ray (nearestScanPoint) among the plain clouds' points in the
+     *  window and the given points (a store's, StoreClouds::pickPoints), at its exact
+     *  coordinates: positions[i] holds clouds[i]'s points as loaded (world, double), index for
+     *  index with its GPU points (an empty span leaves the cloud out). The plain clouds' points
+     *  in the window are listed by a draw of their points ("pick.index", rasterisation off)
+     *  into an index buffer (at most
+     *  kIndexCapacity; a fuller window is narrowed to the depths nearest the ray's origin until
+     *  it fits), read back and looked up in positions; nothing is rasterised. Where the index
+     *  program cannot be built (a driver without storage buffers in the vertex stage; logged
+     *  once) the surface point answers, with spacing 0. */
+    std::optional<PickPoint> pickPoint(const PickQuery& query,
+                                       std::span<const GpuCloud* const> clouds,
+                                       std::span<const std::span<const glm::dvec3>> positions,
+                                       std::span<const PickPoint> points = {});
+    /** Indices the index pass holds at once. */
+    static constexpr std::uint32_t kIndexCapacity = 1u << 20;
+
+    /** Wall time of the last pick (either kind), draw and read-back, ms. */
     double lastMs() const { return mLastMs; }
     int sizePx() const { return mSizePx; }
 
@@ -61,7 +107,16 @@ class PointPick {
     PointPick() = default;
 
     int mSizePx = 0;
+    /** The plain clouds' points in the window, (cloud, index) in no order; false when the
+     *  index program failed (logged once). */
+    bool listPoints(const PickQuery& query, std::span<const GpuCloud* const> clouds,
+                    std::span<const std::span<const glm::dvec3>> positions,
+                    std::vector<glm::uvec2>& out);
+
     gl::Program mProgram;
+    gl::Program mIndexProgram;  ///< made at the first pickPoint() with plain clouds
+    gl::Buffer mHits;           ///< header (count, nearest depth bits), then kIndexCapacity uvec2
+    bool mIndexFailed = false;
     gl::Texture mDepth;
     gl::Framebuffer mFramebuffer;
     gl::Buffer mPoints;  ///< pick points' float offsets from the ray's origin

@@ -196,14 +196,18 @@ std::optional<double> entry(const Ray& ray, const Box3d& box, double margin, dou
 Result<std::vector<PickPoint>> StoreClouds::pickPoints(const PickQuery& query) const {
     const Ray ray{query.rayWorld.origin, glm::normalize(query.rayWorld.direction)};
     // The window is a square of half-width radius about the axis: within radius * sqrt(2).
+    // Points up to one spacing beyond it answer too: the surface pass's splats reach 0.75 of a
+    // spacing into it, and the scan-point pick's window is at least a spacing wide
+    // (nearestScanPoint).
     const double reach = query.radiusM * std::sqrt(2.0);
+    constexpr double kMargin = 1.0;
     struct Met {
         double t;
         std::uint32_t store, node;
     };
     std::vector<Met> met;
-    // Per store, per node: its spacing when met (0: not met), so that a point finds the
-    // deepest met node around it.
+    // Per store, per node: its drawn spacing once computed (0: not yet), for the nodes met
+    // and, as points need them, the deeper nodes around those points.
     std::vector<std::vector<double>> spacing(mTables.size());
     for (std::uint32_t s = 0; s < mTables.size(); ++s) {
         const std::span<const cloud::StoreNode> table = mTables[s];
@@ -215,7 +219,7 @@ Result<std::vector<PickPoint>> StoreClouds::pickPoints(const PickQuery& query) c
             stack.pop_back();
             const cloud::StoreNode& node = table[n];
             const double own = drawnSpacingM(table, n);
-            const auto t = entry(ray, node.bounds, reach + 0.75 * own, query.maxDistanceM);
+            const auto t = entry(ray, node.bounds, reach + kMargin * own, query.maxDistanceM);
             if (!t) continue;
             spacing[s][n] = std::max(own, 1e-12);
             met.push_back({*t, s, n});
@@ -243,31 +247,35 @@ Result<std::vector<PickPoint>> StoreClouds::pickPoints(const PickQuery& query) c
             points = std::make_shared<const cloud::NodePoints>(std::move(read).value());
         }
         // A node's own spacing bounds its descendants' (deeper is denser), so it filters
-        // first; survivors take the spacing of the deepest met node whose box holds them.
+        // first; survivors take the spacing of the deepest node whose box holds them, met or
+        // not (a point beside the window in a coarse node is as dense as its deepest node
+        // says, and so too far from the axis to answer).
         const double widest = spacing[m.store][m.node];
         for (std::size_t i = 0; i < points->size(); ++i) {
             const glm::dvec3 p = points->position(i);
             const glm::dvec3 rel = p - ray.origin;
             const double along = glm::dot(rel, ray.direction);
-            if (along < -0.75 * widest || along > query.maxDistanceM + 0.75 * widest) continue;
+            if (along < -kMargin * widest || along > query.maxDistanceM + kMargin * widest)
+                continue;
             const double side = glm::length(rel - ray.direction * along);
-            if (side > reach + 0.75 * widest) continue;
+            if (side > reach + kMargin * widest) continue;
             std::uint32_t at = m.node;
             for (bool deeper = true; deeper;) {
                 deeper = false;
                 const cloud::StoreNode& node = table[at];
                 for (std::uint32_t c = 0; c < node.childCount; ++c) {
                     const auto child = static_cast<std::uint32_t>(node.firstChild) + c;
-                    if (spacing[m.store][child] > 0.0 && table[child].bounds.contains(p)) {
+                    if (table[child].bounds.contains(p)) {
                         at = child;
                         deeper = true;
                         break;
                     }
                 }
             }
-            const double s = spacing[m.store][at];
-            if (side > reach + 0.75 * s) continue;
-            out.push_back({p, s});
+            double& sp = spacing[m.store][at];
+            if (!(sp > 0.0)) sp = std::max(drawnSpacingM(table, at), 1e-12);
+            if (side > reach + kMargin * sp) continue;
+            out.push_back({p, sp});
         }
     }
     return out;

@@ -83,12 +83,13 @@ class StoreClouds {
     void setBudget(std::uint64_t points);
     std::uint64_t budget() const { return mBudget; }
 
-    /** The stores' points that may answer a pick (PointPick::pick): those within the query's
-     *  window and a splat of it, from every node, at any depth, whose box the window meets
-     *  within maxDistanceM (at most kMaxPickNodes, those the ray enters first), whether or
-     *  not a frame drew it. Each has the spacing of the deepest such node around it (the
+    /** The stores' points that may answer a pick (PointPick::pick, PointPick::pickPoint):
+     *  those within the query's window and one spacing of it, from every node, at any depth, whose
+     * box the window meets within maxDistanceM (at most kMaxPickNodes, those the ray enters first),
+     * whether or not a frame drew it. Each has the spacing of the deepest node around it (the
      *  spacing of the points there when every level is drawn), so nodes drawn with fixed
-     *  pixel sizes pick like any other. Nodes the streamer does not hold are read at once
+     *  pixel sizes pick like any other. Positions are exactly as stored (node origin + float
+     *  offset, formed in double). Nodes the streamer does not hold are read at once
      *  (the pick waits for them); a read error is returned. */
     Result<std::vector<PickPoint>> pickPoints(const PickQuery& query) const;
     /** Nodes pickPoints reads at most. */

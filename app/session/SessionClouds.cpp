@@ -219,6 +219,7 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
         renderer.addCloud(*points, info->colorDepth);
         s.bounds.extend(bounds);
         s.pointsLoaded += points->size();
+        s.plainPositions.push_back(std::move(points->position));
     }
     if (!s.units.empty()) s.unitToMetre = s.units.front().unitToMetre;
     for (std::size_t i = 1; i < s.units.size(); ++i)

@@ -50,7 +50,11 @@ struct SessionClouds {
      *  data; a length measured in world units times unitToMetre is metres, and is itself in
      *  the file's unit (units[i].name) unless the cloud has a local frame. */
     double unitToMetre = 1.0;
-    std::uint64_t pointsLoaded = 0;               ///< plain files' points plus the stores' sizes
+    std::uint64_t pointsLoaded = 0;  ///< plain files' points plus the stores' sizes
+    /** Per plain file, in the renderer's cloud order: its points as loaded (world units, in a
+     *  local frame for geographic data), index for index with the renderer's: the exact
+     *  coordinates a point pick reports (24 bytes a point). */
+    std::vector<std::vector<glm::dvec3>> plainPositions;
     std::unique_ptr<render::StoreClouds> stores;  ///< null when the scene names no store
     /** The surface pick when the scene snaps targets to the surface (a store gives its top
      *  levels), else null; declared before locomotion, which points at it. */

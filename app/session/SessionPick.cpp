@@ -2,6 +2,10 @@
 
 #include "core/Log.h"
 
+#include <cassert>
+#include <span>
+#include <vector>
+
 namespace pcvr::session {
 
 std::optional<glm::dvec3> SessionPicker::pick(const interaction::PickRequest& request) {
@@ -17,13 +21,24 @@ std::optional<glm::dvec3> SessionPicker::pick(const interaction::PickRequest& re
     }
     const render::PickQuery query{request.rayWorld, request.radiusM, request.maxDistanceM};
     const std::vector<const render::GpuCloud*> clouds = mRenderer.gpuClouds();
-    if (!mClouds.stores) return mPass->pick(query, clouds);
-    auto points = mClouds.stores->pickPoints(query);
-    if (!points) {
-        logWarn("the pick misses: " + points.error().message());
-        return std::nullopt;
+    std::vector<render::PickPoint> points;
+    if (mClouds.stores) {
+        auto found = mClouds.stores->pickPoints(query);
+        if (!found) {
+            logWarn("the pick misses: " + found.error().message());
+            return std::nullopt;
+        }
+        points = std::move(found).value();
     }
-    return mPass->pick(query, clouds, *points);
+    if (request.mode == interaction::PickMode::Surface) return mPass->pick(query, clouds, points);
+    // The renderer holds the plain files in the order they were loaded, one cloud each.
+    assert(clouds.size() == mClouds.plainPositions.size());
+    std::vector<std::span<const glm::dvec3>> positions(clouds.size());
+    for (std::size_t i = 0; i < clouds.size() && i < mClouds.plainPositions.size(); ++i)
+        positions[i] = mClouds.plainPositions[i];
+    const std::optional<render::PickPoint> hit = mPass->pickPoint(query, clouds, positions, points);
+    if (!hit) return std::nullopt;
+    return hit->position;
 }
 
 }  // namespace pcvr::session

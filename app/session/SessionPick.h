@@ -12,9 +12,11 @@ namespace pcvr::session {
 
 /** interaction::Picker over render::PointPick: the renderer's plain clouds and the stores'
  *  points along the ray (StoreClouds::pickPoints: every level of every node the window meets,
- *  drawn or not). The pick pass is made at the first pick, so sessions that never pick
- *  allocate nothing. Needs the renderer's GL context current; must not outlive renderer or
- *  clouds. Locomotion's teleport and dash snap keep SessionClouds::pick (points of the data). */
+ *  drawn or not). Scan-point picks report plain points at the coordinates they were loaded with
+ *  (SessionClouds::plainPositions) and store points as stored. The pick pass is made at the first
+ * pick, so sessions that never pick allocate nothing. Needs the renderer's GL context current; must
+ * not outlive renderer or clouds. Locomotion's teleport and dash snap keep SessionClouds::pick
+ * (points of the data). */
 class SessionPicker final : public interaction::Picker {
   public:
     SessionPicker(render::StereoRenderer& renderer, const SessionClouds& clouds)

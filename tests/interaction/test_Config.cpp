@@ -9,12 +9,14 @@ namespace {
 
 TEST(InteractionConfig, ParsesEveryKeyAndDefaultsTheHandToTheOtherOne) {
     auto c = parseConfig(nlohmann::json::parse(R"({"tool": "tape", "measure_mode": "area",
-        "triangulation": "bowyer_watson"})"),
+        "triangulation": "bowyer_watson", "pick": "surface"})"),
                          "s.json");
     ASSERT_TRUE(c.ok()) << c.error().message();
     EXPECT_EQ(c->tool, Tool::Tape);
     EXPECT_EQ(c->measureMode, MeasureMode::Area);
     EXPECT_EQ(c->triangulation, Triangulation::BowyerWatson);
+    EXPECT_EQ(c->pick, PickMode::Surface);
+    EXPECT_EQ(toolSettings(*c, hmd::kRightHand).pickMode, PickMode::Surface);
     EXPECT_FALSE(c->hand);
     EXPECT_EQ(toolSettings(*c, hmd::kRightHand).hand, hmd::kLeftHand);
     EXPECT_EQ(toolSettings(*c, hmd::kLeftHand).hand, hmd::kRightHand);
@@ -27,6 +29,7 @@ TEST(InteractionConfig, ParsesEveryKeyAndDefaultsTheHandToTheOtherOne) {
     EXPECT_EQ(d->tool, Tool::Measure);
     EXPECT_EQ(d->measureMode, MeasureMode::Distance);
     EXPECT_EQ(d->triangulation, Triangulation::AdvancingFront);
+    EXPECT_EQ(d->pick, PickMode::Point);
 }
 
 TEST(InteractionConfig, BadValuesNameTheirKey) {
@@ -37,8 +40,10 @@ TEST(InteractionConfig, BadValuesNameTheirKey) {
         {R"({"triangulation": "ear"})",
          "s.json: interaction.triangulation: must be bowyer_watson or advancing_front"},
         {R"({"hand": "both"})", "s.json: interaction.hand: must be left or right"},
+        {R"({"pick": "splat"})", "s.json: interaction.pick: must be point or surface"},
         {R"({"tol": "tape"})",
-         "s.json: interaction.tol: unknown key (known: tool, measure_mode, triangulation, hand)"},
+         "s.json: interaction.tol: unknown key (known: tool, measure_mode, "
+         "triangulation, pick, hand)"},
         {R"([1])", "s.json: interaction: must be an object"},
     };
     for (const auto& [doc, message] : cases) {

@@ -7,6 +7,8 @@
 #include "app/session/Scene.h"
 #include "app/session/Session.h"
 #include "app/session/SessionOverlay.h"
+#include "cloud/io/LasWriter.h"
+#include "cloud/io/Reader.h"
 #include "hmd/Profiles.h"
 #include "hmd/Script.h"
 #include "hmd/SimulatedHmd.h"
@@ -22,11 +24,26 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <numbers>
 #include <sstream>
 
 namespace pcvr::session {
 namespace {
+
+/** measurements.json of scene replayed on trace (no images) into scratch folder `name`. */
+std::string replayedMeasurements(const Scene& scene, const hmd::Trace& trace,
+                                 const std::string& name) {
+    auto profile = hmd::profileByName(scene.hmdProfile);
+    EXPECT_TRUE(profile.ok());
+    hmd::SimulatedHmd hmd(*profile, trace);
+    ReplayOptions options;
+    options.outDir = pcvr::test::scratchDir(name);
+    options.writeImages = false;
+    auto summary = runReplay(scene, hmd, options);
+    EXPECT_TRUE(summary.ok()) << (summary.ok() ? "" : summary.error().message());
+    return pcvr::test::readFile(options.outDir / "measurements.json");
+}
 
 std::string replayMeasurements(const std::string& name) {
     auto scene = loadScene(pcvr::test::sourcePath("scenes/measure_room.json"));
@@ -35,18 +52,7 @@ std::string replayMeasurements(const std::string& name) {
     auto trace = hmd::loadTrace(pcvr::test::sourcePath("scenes/traces/measure_session.json"));
     EXPECT_TRUE(trace.ok()) << (trace.ok() ? "" : trace.error().message());
     if (!trace.ok()) return {};
-    auto profile = hmd::profileByName(scene->hmdProfile);
-    EXPECT_TRUE(profile.ok());
-    hmd::SimulatedHmd hmd(*profile, *trace);
-    ReplayOptions options;
-    options.outDir = pcvr::test::scratchDir(name);
-    options.writeImages = false;
-    auto summary = runReplay(*scene, hmd, options);
-    EXPECT_TRUE(summary.ok()) << (summary.ok() ? "" : summary.error().message());
-    std::ifstream in(options.outDir / "measurements.json");
-    std::stringstream text;
-    text << in.rdbuf();
-    return text.str();
+    return replayedMeasurements(*scene, *trace, name);
 }
 
 TEST(MeasureReplay, TheBundledSessionMeasuresWhatItsDescriptionSays) {
@@ -377,6 +383,118 @@ TEST(MeasureReplay, AGeographicCloudMeasuresInMetresAndWritesItsDegrees) {
     const double ground = 2.0 * 6371008.8 * std::asin(std::sqrt(h));
     const double sphere = std::hypot(ground, deg[1].z - deg[0].z);
     EXPECT_NEAR(length, sphere, 0.005 * sphere);
+}
+
+}  // namespace
+}  // namespace pcvr::session
+
+namespace pcvr::session {
+namespace {
+
+/** The held-out check of issue 24: a 12 x 12 m plane of points on a 4 cm grid at
+ *  (5e6, 5e6, 100), as a LAS file of 0.1 mm steps. */
+const std::filesystem::path& heldOutPlane() {
+    static const std::filesystem::path file = [] {
+        const auto path = pcvr::test::scratchDir("held_out_plane") / "plane.las";
+        const glm::dvec3 centre(5e6, 5e6, 100.0);
+        cloud::PointChunk chunk;
+        chunk.reset(0);
+        for (int i = -150; i <= 150; ++i)
+            for (int j = -150; j <= 150; ++j)
+                chunk.position.push_back(centre + glm::dvec3(i * 0.04, j * 0.04, 0.0));
+        cloud::LasWriteOptions o;
+        o.scale = glm::dvec3(1e-4);
+        o.offset = centre;
+        auto writer = cloud::LasWriter::create(path, o);
+        EXPECT_TRUE(writer.ok());
+        EXPECT_TRUE((*writer)->write(chunk).ok());
+        EXPECT_TRUE((*writer)->close().ok());
+        return path;
+    }();
+    return file;
+}
+
+/** The check replayed: a standing user (eyes 1.7 m, the left hand's ray) picks the floor 2 m and
+ *  5 m ahead (a distance of 3 m, grazing the plane at about 31 and 13 degrees), then the
+ *  corners of a 2 x 3 m rectangle as an area. The measurements written, and the plane's points
+ *  as the file holds them. */
+nlohmann::json replayHeldOut(const std::string& name, const std::string& pick,
+                             std::uint64_t storeAbovePoints) {
+    const nlohmann::json doc = {
+        {"format", "pcvr-scene"},
+        {"version", 1},
+        {"clouds", {{{"path", heldOutPlane().string()}}}},
+        {"start", {{"position", {5e6, 5e6, 100.0}}, {"heading_deg", 0.0}, {"scale", 1.0}}},
+        {"hmd", {{"profile", "vive"}, {"resolution_scale", 0.05}}},
+        {"interaction", {{"tool", "measure"}, {"measure_mode", "distance"}, {"pick", pick}}},
+        {"budget", {{"points", 100000}, {"mode", "fixed"}}}};
+    auto scene = parseScene(doc, name + ".json", "/");
+    EXPECT_TRUE(scene.ok()) << scene.error().message();
+    if (!scene) return {};
+    scene->storeAbovePoints = storeAbovePoints;
+    scene->storeDir = pcvr::test::scratchDir(name) / "stores";
+    std::string script;
+    const auto pickAt = [&](const char* at) {
+        script += std::string("point left at ") + at + " in 0.1 s\npress left trigger 1 for " +
+                  "0.1 s\nhold 0.1 s\n";
+    };
+    pickAt("0 0 -2");
+    pickAt("0 0 -5");
+    script += "key F3 for 0.1 s\nhold 0.1 s\n";
+    for (const char* corner : {"-1 0 -2", "1 0 -2", "1 0 -5", "-1 0 -5"}) pickAt(corner);
+    auto trace = hmd::parseScriptText(script, name + ".pcvrscript", 90.0);
+    EXPECT_TRUE(trace.ok()) << trace.error().message();
+    if (!trace) return {};
+    return nlohmann::json::parse(replayedMeasurements(*scene, *trace, name));
+}
+
+glm::dvec3 pointOf(const nlohmann::json& p) {
+    return {p[0].get<double>(), p[1].get<double>(), p[2].get<double>()};
+}
+
+TEST(MeasureReplay, TheHeldOutPlaneMeasuresToItsScanPoints) {
+    auto file = cloud::readAll(heldOutPlane(), 1'000'000);
+    ASSERT_TRUE(file.ok()) << file.error().message();
+    const std::vector<glm::dvec3>& plane = file->position;
+    const auto isPlanePoint = [&](const glm::dvec3& p) {
+        return std::find(plane.begin(), plane.end(), p) != plane.end();
+    };
+    // A plain file (drawn whole) and the same file as a store (built on first use).
+    for (const std::uint64_t storeAbove : {std::uint64_t{4'000'000}, std::uint64_t{1'000}}) {
+        const bool store = storeAbove < plane.size();
+        const nlohmann::json out =
+            replayHeldOut(store ? "held_out_store" : "held_out_plain", "point", storeAbove);
+        const auto& ms = out["measurements"];
+        ASSERT_EQ(ms.size(), 2u) << out.dump();
+        EXPECT_EQ(ms[0]["kind"], "distance");
+        EXPECT_EQ(ms[1]["kind"], "area");
+        // Aimed at grid points, the picks are those points: the true 3 m and 6 m2, to the
+        // file's 0.1 mm steps (plain) or the store's float offsets.
+        const double tolerance = store ? 1e-5 : 1e-9;
+        EXPECT_NEAR(ms[0]["length_m"].get<double>(), 3.0, tolerance) << store;
+        EXPECT_NEAR(ms[1]["area_m2"].get<double>(), 6.0, 6.0 * tolerance) << store;
+        for (const auto& m : ms)
+            for (const auto& p : m["points"]) {
+                const glm::dvec3 q = pointOf(p);
+                EXPECT_NEAR(q.z, 100.0, 1e-5) << store;  // on the plane, not above it
+                // A plain file's picks are its points exactly, as the file gives them.
+                if (!store) EXPECT_TRUE(isPlanePoint(q)) << p.dump();
+            }
+    }
+}
+
+TEST(MeasureReplay, TheSurfacePickStaysAvailableAndStandsOffTheData) {
+    // interaction.pick surface: the splat surface's point on the ray, as before (above the
+    // plane on oblique rays, so the distance reads short).
+    const nlohmann::json out = replayHeldOut("held_out_surface", "surface", 4'000'000);
+    const auto& ms = out["measurements"];
+    ASSERT_EQ(ms.size(), 2u) << out.dump();
+    const double length = ms[0]["length_m"].get<double>();
+    EXPECT_LT(length, 3.0 - 0.01);
+    EXPECT_GT(length, 2.5);
+    EXPECT_GT(pointOf(ms[0]["points"][1]).z, 100.0 + 0.001);
+    std::cout << "surface picks: " << length << " m for 3 m, " << ms[1]["area_m2"].get<double>()
+              << " m2 for 6 m2\n";
 }
 
 }  // namespace
