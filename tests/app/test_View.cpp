@@ -9,6 +9,7 @@
 #include "tests/support/XServer.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <cstdlib>
 
@@ -69,8 +70,11 @@ TEST(CliView, SavesTheMeasurementsToOutAtTheEnd) {
     ASSERT_EQ(r.exitCode, 0) << r.err;
     EXPECT_NE(r.err.find("saved 1 measurements"), std::string::npos) << r.err;
     const std::string viewed = readFile(dir / "out/new/measurements.json");
-    EXPECT_NE(viewed.find("\"length_m\": 2.0000000"), std::string::npos) << viewed;
-    EXPECT_NE(viewed.find("\"kind\": \"distance\""), std::string::npos) << viewed;
+    // The picks are the room's scan points on the floor, 2 m apart.
+    const nlohmann::json saved = nlohmann::json::parse(viewed);
+    ASSERT_EQ(saved["measurements"].size(), 1u) << viewed;
+    EXPECT_EQ(saved["measurements"][0]["kind"], "distance") << viewed;
+    EXPECT_NEAR(saved["measurements"][0]["length_m"].get<double>(), 2.0, 1e-9) << viewed;
     r = runPcvr({"view", scene, "--hmd", "sim:" + trace.string()});
     ASSERT_EQ(r.exitCode, 0) << r.err;
     EXPECT_NE(r.err.find("1 measurements were not saved"), std::string::npos) << r.err;
