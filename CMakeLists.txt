@@ -66,7 +66,10 @@ endfunction()
 add_subdirectory(shaders)
 add_subdirectory(scenes)
 pcvr_library(core glm::glm nlohmann_json::nlohmann_json Threads::Threads)
-pcvr_library(cloud/io pcvr::core)
+# Coordinate reference systems through PROJ (libproj-dev): names, units, local metric frames.
+find_package(PROJ 9 REQUIRED CONFIG)
+pcvr_library(geo pcvr::core PROJ::proj)
+pcvr_library(cloud/io pcvr::core pcvr::geo)
 # E57's XML section is read through pugixml (libpugixml-dev).
 find_package(pugixml REQUIRED)
 target_link_libraries(pcvr_cloud_io PRIVATE pugixml::pugixml)
@@ -97,7 +100,7 @@ pcvr_library(locomotion pcvr::core pcvr::hmd)
 # The tools (measure, tape, gesture transform): pure logic; picks through interaction/Picker.h.
 pcvr_library(interaction pcvr::core pcvr::hmd)
 # The session: scene files, the frame step and replays; what app/ hands a command's work to.
-pcvr_library(app/session pcvr::core pcvr::cloud_io pcvr::cloud_scan pcvr::cloud_store pcvr::hmd pcvr::render
+pcvr_library(app/session pcvr::core pcvr::geo pcvr::cloud_io pcvr::cloud_scan pcvr::cloud_store pcvr::hmd pcvr::render
              pcvr::locomotion pcvr::interaction pcvr_scenes)
 # The profile report states the version it was made by.
 target_compile_definitions(pcvr_app_session PRIVATE PCVR_VERSION="${PROJECT_VERSION}")

@@ -51,6 +51,7 @@ function(pcvr_uses_test_runtime target)
 endfunction()
 
 pcvr_test(core pcvr::core)
+pcvr_test(geo pcvr::geo)
 pcvr_test(cloud pcvr::cloud_io pcvr::cloud_scan pcvr::cloud_store)
 pcvr_test(hmd pcvr::hmd pcvr::render)
 pcvr_uses_test_runtime(test_hmd)

@@ -14,7 +14,8 @@ endif()
 # library;libraries it may include besides itself (";"-lists inside one string, "," between).
 set(_layers
   "core:"
-  "cloud/io:core"
+  "geo:core"
+  "cloud/io:core,geo"
   "cloud/scan:core,cloud/io"
   "cloud/store:core,cloud/io"
   "render/gl:core,shaders"
@@ -22,8 +23,8 @@ set(_layers
   "render:core,render/gl,cloud/io,cloud/store,shaders"
   "locomotion:core,hmd"
   "interaction:core,hmd"
-  "app/session:core,render/gl,cloud/io,cloud/scan,cloud/store,hmd,render,locomotion,interaction,scenes"
-  "app:core,render/gl,cloud/io,cloud/scan,cloud/store,hmd,render,locomotion,interaction,app/session,scenes")
+  "app/session:core,geo,render/gl,cloud/io,cloud/scan,cloud/store,hmd,render,locomotion,interaction,scenes"
+  "app:core,geo,render/gl,cloud/io,cloud/scan,cloud/store,hmd,render,locomotion,interaction,app/session,scenes")
 
 set(_libs "")
 foreach(_entry IN LISTS _layers)
