@@ -2,6 +2,8 @@
 
 #include <cstdio>
 #include <mutex>
+#include <set>
+#include <string>
 
 namespace pcvr {
 namespace {
@@ -22,6 +24,17 @@ void logMessage(LogLevel level, std::string_view message) {
     std::lock_guard lock(gMutex);
     std::fprintf(stderr, "pcvr: %s: %.*s\n", kNames[static_cast<int>(level)],
                  static_cast<int>(message.size()), message.data());
+}
+
+void logOnce(LogLevel level, std::string_view message) {
+    static std::mutex mutex;
+    static std::set<std::string, std::less<>> said;
+    {
+        std::lock_guard lock(mutex);
+        if (said.find(message) != said.end()) return;
+        said.emplace(message);
+    }
+    logMessage(level, message);
 }
 
 }  // namespace pcvr

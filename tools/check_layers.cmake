@@ -17,7 +17,7 @@ set(_layers
   "geo:core"
   "cloud/io:core,geo"
   "cloud/scan:core,cloud/io"
-  "cloud/store:core,cloud/io"
+  "cloud/store:core,geo,cloud/io"
   "render/gl:core,shaders"
   "hmd:core,render/gl"
   "render:core,render/gl,cloud/io,cloud/store,shaders"

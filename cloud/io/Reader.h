@@ -3,6 +3,7 @@
 
 #include "cloud/io/Points.h"
 #include "core/Result.h"
+#include "geo/Crs.h"
 
 #include <cstdint>
 #include <filesystem>
@@ -45,16 +46,21 @@ struct ScanHeader {
     std::vector<std::string> fields;   ///< the record's fields as the file names them
 };
 
-/** The linear units of a file's CRS (LAS GeoTIFF keys or WKT): metres per coordinate unit. */
+/** The linear units of a file's CRS (LAS GeoTIFF keys or WKT, E57 coordinateMetadata), as
+ *  PROJ names them: metres per coordinate unit. */
 struct LinearUnits {
     std::optional<double> horizontalM;  ///< metres per x/y unit; nullopt when angular or unknown
     std::optional<double> verticalM;    ///< metres per z unit; nullopt when unknown
     std::string horizontalName;  ///< "metre", "foot", "US survey foot", "degree"; "" if unknown
     std::string verticalName;
     bool geographic = false;       ///< x/y are longitude and latitude (angles), not lengths
+    bool geocentric = false;       ///< x/y/z are Earth-centred (ECEF) lengths: z is not up
     bool verticalAssumed = false;  ///< no vertical unit stated: the horizontal one (or metres for
                                    ///< a geographic CRS) is assumed
 };
+
+/** The units of a CRS as a reader reports them. */
+LinearUnits linearUnitsOf(const geo::Crs& crs);
 
 /** What a file says about itself before any point is read. */
 struct CloudHeader {
@@ -67,10 +73,13 @@ struct CloudHeader {
     int declaredColorDepth = 0;    ///< 8 or 16 where the type says so (PLY uchar/ushort); 0: detect
     bool crs = false;  ///< a coordinate reference system is present (LAS GeoTIFF/WKT VLR)
     std::vector<ScanHeader> scans;     ///< E57: every scan in file order; empty for other formats
-    std::string crsName;               ///< the CRS's name where the file gives one (LAS)
-    std::optional<LinearUnits> units;  ///< from the CRS (LAS); nullopt without one
-    std::optional<LazInfo> laz;        ///< LAZ files only
-    std::optional<CopcInfo> copc;      ///< COPC files (LAZ with a COPC info VLR) only
+    std::string crsName;               ///< the CRS's name where the file gives one (LAS, E57)
+    std::optional<LinearUnits> units;  ///< from the CRS (LAS, E57); nullopt without one
+    /** The CRS as PROJ read it (kind, EPSG code, units, ellipsoid: what a local frame is built
+     *  from); nullopt without one or when it does not parse. */
+    std::optional<geo::Crs> crsInfo;
+    std::optional<LazInfo> laz;    ///< LAZ files only
+    std::optional<CopcInfo> copc;  ///< COPC files (LAZ with a COPC info VLR) only
 };
 
 /** Streams the points of one file in chunks of bounded size, so files larger than RAM can be read.

@@ -426,6 +426,46 @@ TEST(E57Reader, CoordinateMetadataCountsAsCrs) {
     auto reader = openReader(writeScratch("Crs", bytes));
     ASSERT_TRUE(reader) << reader.error().message();
     EXPECT_TRUE((*reader)->header().crs);
+    // Read through PROJ: its name, EPSG code and metres.
+    const CloudHeader& h = (*reader)->header();
+    EXPECT_EQ(h.crsName, "ETRS89 / UTM zone 32N");
+    ASSERT_TRUE(h.crsInfo);
+    EXPECT_EQ(h.crsInfo->epsg, 25832);
+    ASSERT_TRUE(h.units);
+    EXPECT_EQ(h.units->horizontalM, 1.0);
+}
+
+TEST(E57Reader, CoordinateMetadataOfEveryForm) {
+    // A geocentric CRS as WKT1: ECEF metres, to be viewed in a local frame.
+    auto geocentric = openReader(writeScratch(
+        "CrsGeoccs",
+        e57::writeFile({xyzScan("a", {{4.2e6, 5.0e5, 4.8e6}})},
+                       "<coordinateMetadata type=\"String\"><![CDATA[GEOCCS[\"WGS 84\","
+                       "DATUM[\"WGS_1984\",SPHEROID[\"WGS 84\",6378137,298.257223563]],"
+                       "PRIMEM[\"Greenwich\",0],UNIT[\"metre\",1]]]]></coordinateMetadata>")));
+    ASSERT_TRUE(geocentric) << geocentric.error().message();
+    ASSERT_TRUE((*geocentric)->header().units);
+    EXPECT_TRUE((*geocentric)->header().units->geocentric);
+    // A CRS in feet: E57 coordinates are metres by the standard, so metres they stay (warned).
+    testing::internal::CaptureStderr();
+    auto feet = openReader(writeScratch(
+        "CrsFeet",
+        e57::writeFile({xyzScan("a", {{0, 0, 0}})},
+                       "<coordinateMetadata type=\"String\">EPSG:2992</coordinateMetadata>")));
+    ASSERT_TRUE(feet);
+    EXPECT_EQ((*feet)->header().units->horizontalM, 1.0);
+    EXPECT_EQ((*feet)->header().crsInfo->horizontal.name, "foot");
+    EXPECT_THAT(testing::internal::GetCapturedStderr(), HasSubstr("are Cartesian metres"));
+    // Text PROJ cannot read: one warning, the file still opens, no units claimed.
+    testing::internal::CaptureStderr();
+    auto bad = openReader(writeScratch(
+        "CrsBad",
+        e57::writeFile({xyzScan("a", {{0, 0, 0}})},
+                       "<coordinateMetadata type=\"String\">local grid 7</coordinateMetadata>")));
+    ASSERT_TRUE(bad) << bad.error().message();
+    EXPECT_TRUE((*bad)->header().crs);
+    EXPECT_FALSE((*bad)->header().units);
+    EXPECT_THAT(testing::internal::GetCapturedStderr(), HasSubstr("coordinateMetadata: "));
 }
 
 // --- malformed files: `file: where: what`, BadInput, a damaged page named by its index ----------

@@ -382,7 +382,9 @@ TEST(StoreUnits, TheInputsUnitsAreKept) {
     store = Store::open(dir / "survey.pcvr");
     ASSERT_TRUE(store.ok());
     ASSERT_TRUE((*store)->header().units.has_value());
-    EXPECT_EQ((*store)->header().units->horizontalM, 1200.0 / 3937.0);
+    // PROJ's US survey foot (its database's 0.30480060960121902) is within an ulp or two of
+    // 1200/3937.
+    EXPECT_NEAR(*(*store)->header().units->horizontalM, 1200.0 / 3937.0, 1e-15);
     EXPECT_EQ((*store)->header().units->verticalName, "US survey foot");
     EXPECT_FALSE((*store)->header().units->verticalAssumed);
 
@@ -431,7 +433,8 @@ TEST(StoreUnits, OldStoresOpenAndDamagedUnitsAreRefused) {
     test::writeFile(dir / "negative.pcvr", negative);
     EXPECT_THAT(openError(dir / "negative.pcvr").message(), HasSubstr("byte 132: invalid units"));
     std::string flags = bytes;
-    putLe<std::uint32_t>(reinterpret_cast<unsigned char*>(flags.data()) + kHeaderUnitsFlagsAt, 9);
+    // Bits 0-3 are known (bit 3 geocentric); bit 4 is not.
+    putLe<std::uint32_t>(reinterpret_cast<unsigned char*>(flags.data()) + kHeaderUnitsFlagsAt, 17);
     reseal(flags);
     test::writeFile(dir / "flags.pcvr", flags);
     EXPECT_THAT(openError(dir / "flags.pcvr").message(),

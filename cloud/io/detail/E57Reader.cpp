@@ -7,7 +7,9 @@
 #include "cloud/io/detail/DecodePool.h"
 #include "cloud/io/detail/E57Pages.h"
 #include "cloud/io/detail/E57Xml.h"
+#include "cloud/io/detail/LasCrs.h"
 #include "cloud/io/detail/Readers.h"
+#include "core/Log.h"
 
 #include <algorithm>
 #include <array>
@@ -555,6 +557,33 @@ class E57Reader final : public PointReader {
 
 }  // namespace
 
+namespace {
+
+/** The CRS of an E57 file's coordinateMetadata, which ASTM E2807 leaves free: WKT, PROJJSON or an
+ *  "EPSG:n" code, all through PROJ. E57 coordinates are Cartesian metres whatever the CRS says
+ *  (the standard fixes them), so only a geocentric CRS changes how they are viewed. */
+void describeE57Crs(const std::string& name, const std::string& metadata, CloudHeader& header) {
+    auto crs = geo::parseCrs(metadata);
+    if (!crs) {
+        logWarnOnce(name + ": coordinateMetadata: " + crs.error().what +
+                    "; the coordinates are taken as metres (E57's unit)");
+        return;
+    }
+    describeFileCrs(name, *crs, header);
+    if (crs->geographic() || crs->horizontal.toSi != 1.0 || crs->vertical.toSi != 1.0) {
+        logWarnOnce(name + ": coordinateMetadata names " + crs->name + " (" +
+                    geo::kindName(crs->kind) + ", " + crs->horizontal.name + "), but E57 " +
+                    "coordinates are Cartesian metres; they are taken as metres");
+        LinearUnits metres;
+        metres.horizontalM = metres.verticalM = 1.0;
+        metres.horizontalName = metres.verticalName = "metre";
+        metres.geocentric = crs->geocentric();
+        header.units = metres;
+    }
+}
+
+}  // namespace
+
 Result<std::unique_ptr<PointReader>> openE57(const std::filesystem::path& file, unsigned threads) {
     auto opened = PagedFile::open(file);
     if (!opened) return opened.error();
@@ -688,6 +717,7 @@ Result<std::unique_ptr<PointReader>> openE57(const std::filesystem::path& file, 
     header.version = std::to_string(fh.versionMajor) + "." + std::to_string(fh.versionMinor);
     header.attributes = attributes.value_or(0);
     header.crs = !layout.coordinateMetadata.empty();
+    if (header.crs) describeE57Crs(name, layout.coordinateMetadata, header);
     std::uint64_t declared = 0;
     for (const Scan& s : layout.scans) declared += s.records;
     header.declaredPoints = declared;

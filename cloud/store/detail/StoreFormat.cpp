@@ -1,7 +1,7 @@
 #include "cloud/store/detail/StoreFormat.h"
 
-#include "cloud/io/detail/LasCrs.h"
 #include "core/Log.h"
+#include "geo/Crs.h"
 
 #include <cmath>
 #include <string>
@@ -49,7 +49,8 @@ std::array<unsigned char, kStoreHeaderSize> encodeHeader(const HeaderFields& f) 
         putLe<double>(&b[kHeaderUnitsAt + 8], h.units->verticalM.value_or(0.0));
         putLe<std::uint32_t>(&b[kHeaderUnitsFlagsAt],
                              kUnitsKnown | (h.units->geographic ? kUnitsGeographic : 0u) |
-                                 (h.units->verticalAssumed ? kUnitsVerticalAssumed : 0u));
+                                 (h.units->verticalAssumed ? kUnitsVerticalAssumed : 0u) |
+                                 (h.units->geocentric ? kUnitsGeocentric : 0u));
     }
     putLe<std::uint32_t>(&b[kHeaderChecksumAt], crc32c(b.data(), kHeaderChecksumAt));
     return b;
@@ -98,10 +99,11 @@ HeaderFields decodeHeader(std::span<const unsigned char, kStoreHeaderSize> b) {
         if (vertical > 0.0) u.verticalM = vertical;
         u.geographic = (unitsFlags & kUnitsGeographic) != 0;
         u.verticalAssumed = (unitsFlags & kUnitsVerticalAssumed) != 0;
+        u.geocentric = (unitsFlags & kUnitsGeocentric) != 0;
         u.horizontalName = u.geographic    ? "degree"
-                           : u.horizontalM ? linearUnitName(*u.horizontalM)
+                           : u.horizontalM ? geo::linearUnitName(*u.horizontalM)
                                            : "";
-        u.verticalName = u.verticalM ? linearUnitName(*u.verticalM) : "";
+        u.verticalName = u.verticalM ? geo::linearUnitName(*u.verticalM) : "";
         h.units = u;
     }
     return f;
@@ -114,7 +116,7 @@ std::optional<LinearUnits> commonUnits(std::span<const std::optional<LinearUnits
         if (!inputs[i]) return std::nullopt;
         const LinearUnits& u = *inputs[i];
         if (u.horizontalM != first.horizontalM || u.verticalM != first.verticalM ||
-            u.geographic != first.geographic) {
+            u.geographic != first.geographic || u.geocentric != first.geocentric) {
             logWarn("input " + std::to_string(i + 1) +
                     " of the store has other linear units than the first; the store keeps none");
             return std::nullopt;

@@ -65,7 +65,11 @@ inline constexpr std::uint32_t kKnownFlags = kFlagCrs | kFlagTile | kFlagMerged;
 inline constexpr std::uint32_t kUnitsKnown = 1u;       ///< the units fields are set
 inline constexpr std::uint32_t kUnitsGeographic = 2u;  ///< x/y are degrees
 inline constexpr std::uint32_t kUnitsVerticalAssumed = 4u;
-inline constexpr std::uint32_t kUnitsFlags = kUnitsKnown | kUnitsGeographic | kUnitsVerticalAssumed;
+/** x/y/z are Earth-centred (ECEF). Stores without it read as before; a pcvr older than the bit
+ *  refuses a store with it ("unknown units flags") instead of showing ECEF as if Z were up. */
+inline constexpr std::uint32_t kUnitsGeocentric = 8u;
+inline constexpr std::uint32_t kUnitsFlags =
+    kUnitsKnown | kUnitsGeographic | kUnitsVerticalAssumed | kUnitsGeocentric;
 /** K must lie in this range (a node's payload then stays far below 4 GiB). */
 inline constexpr std::uint32_t kMinNodePoints = 64;
 inline constexpr std::uint32_t kMaxNodePoints = 1u << 24;
