@@ -3,6 +3,7 @@
 #include "app/Commands.h"
 #include "cloud/io/Reader.h"
 #include "cloud/store/Store.h"
+#include "geo/Crs.h"
 
 #include <nlohmann/json.hpp>
 
@@ -35,9 +36,36 @@ json poseJson(const Pose& p) {
 // Metres per unit from the CRS; a null length for angles (geographic CRSs) or unknown units.
 json unitsJson(const cloud::LinearUnits& u) {
     const auto metres = [](const std::optional<double>& m) { return m ? json(*m) : json(nullptr); };
-    return {{"horizontal_m", metres(u.horizontalM)}, {"vertical_m", metres(u.verticalM)},
-            {"horizontal", u.horizontalName},        {"vertical", u.verticalName},
-            {"vertical_assumed", u.verticalAssumed}, {"geographic", u.geographic}};
+    return {{"horizontal_m", metres(u.horizontalM)},
+            {"vertical_m", metres(u.verticalM)},
+            {"horizontal", u.horizontalName},
+            {"vertical", u.verticalName},
+            {"vertical_assumed", u.verticalAssumed},
+            {"geographic", u.geographic},
+            {"geocentric", u.geocentric}};
+}
+
+// The CRS as PROJ read it; null without one (or one PROJ could not read: "crs" is then true).
+json crsInfoJson(const std::optional<geo::Crs>& crs) {
+    if (!crs) return nullptr;
+    const auto unit = [](const geo::Unit& u) {
+        return json{{"name", u.name.empty() ? json(nullptr) : json(u.name)},
+                    {"to_si", u.toSi > 0.0 ? json(u.toSi) : json(nullptr)}};
+    };
+    const auto code = [](const std::optional<int>& c) { return c ? json(*c) : json(nullptr); };
+    return {{"name", crs->name},
+            {"epsg", code(crs->epsg)},
+            {"kind", geo::kindName(crs->kind)},
+            {"compound", crs->compound},
+            {"vertical_name", crs->verticalName.empty() ? json(nullptr) : json(crs->verticalName)},
+            {"vertical_epsg", code(crs->verticalEpsg)},
+            {"horizontal_unit", unit(crs->horizontal)},
+            {"vertical_unit", unit(crs->vertical)},
+            {"vertical_assumed", crs->verticalAssumed},
+            {"ellipsoid", crs->ellipsoid
+                              ? json{{"semi_major_m", crs->ellipsoid->semiMajorM},
+                                     {"inverse_flattening", crs->ellipsoid->inverseFlattening}}
+                              : json(nullptr)}};
 }
 
 // Scans of a file that holds several (E57): [] for the other formats.
@@ -92,6 +120,7 @@ json infoJson(const cloud::CloudInfo& info) {
     j["color_depth"] = info.colorDepth;
     j["crs"] = h.crs;
     j["crs_name"] = h.crsName.empty() ? json(nullptr) : json(h.crsName);
+    j["crs_info"] = crsInfoJson(h.crsInfo);
     j["units"] = h.units ? unitsJson(*h.units) : json(nullptr);
     j["invalid_points"] = info.invalidPoints;
     j["scans"] = scansJson(h.scans);
@@ -121,8 +150,9 @@ std::string unitText(const std::string& name, const std::optional<double>& metre
 
 std::string unitsText(const cloud::LinearUnits& u) {
     return "horizontal " + unitText(u.horizontalName, u.horizontalM) +
-           (u.geographic ? ", geographic" : "") + "; vertical " +
-           unitText(u.verticalName, u.verticalM) + (u.verticalAssumed ? ", assumed" : "");
+           (u.geographic ? ", geographic" : "") + (u.geocentric ? ", geocentric" : "") +
+           "; vertical " + unitText(u.verticalName, u.verticalM) +
+           (u.verticalAssumed ? ", assumed" : "");
 }
 
 void printText(const std::string& file, const cloud::CloudInfo& info) {
@@ -150,6 +180,15 @@ void printText(const std::string& file, const cloud::CloudInfo& info) {
     std::cout << "\n  colour depth:  " << info.colorDepth << "\n";
     std::cout << "  CRS:           " << (h.crs ? "present" : "none")
               << (h.crsName.empty() ? "" : " (" + h.crsName + ")") << "\n";
+    if (h.crsInfo) {
+        const geo::Crs& c = *h.crsInfo;
+        std::cout << "  CRS kind:      " << geo::kindName(c.kind)
+                  << (c.compound ? ", compound" : "");
+        if (c.epsg) std::cout << ", EPSG:" << *c.epsg;
+        if (c.verticalEpsg) std::cout << " + EPSG:" << *c.verticalEpsg;
+        if (!c.verticalName.empty()) std::cout << ", heights " << c.verticalName;
+        std::cout << "\n";
+    }
     if (h.units) std::cout << "  units:         " << unitsText(*h.units) << "\n";
     if (info.invalidPoints)
         std::cout << "  invalid:       " << info.invalidPoints
@@ -205,6 +244,7 @@ Result<nlohmann::json> storeJson(const std::string& file) {
     j["attributes"] = cloud::attributeNames(h.attributes);
     j["color_depth"] = h.colorDepth;
     j["crs"] = h.crs;
+    j["crs_info"] = nullptr;  // a store keeps its inputs' units, not their CRS
     j["units"] = h.units ? unitsJson(*h.units) : json(nullptr);
     j["nodes"] = h.nodeCount;
     j["node_points"] = h.nodePoints;
@@ -244,6 +284,7 @@ void printStoreText(const std::string& file, const json& j) {
         lu.horizontalName = u["horizontal"].get<std::string>();
         lu.verticalName = u["vertical"].get<std::string>();
         lu.geographic = u["geographic"].get<bool>();
+        lu.geocentric = u["geocentric"].get<bool>();
         lu.verticalAssumed = u["vertical_assumed"].get<bool>();
         std::cout << "  units:         " << unitsText(lu) << "\n";
     }

@@ -4,21 +4,24 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
+#include <span>
 #include <sstream>
 
 namespace pcvr::session {
 namespace {
-
-// WGS 84.
-constexpr double kSemiMajorM = 6378137.0;
-constexpr double kFlattening = 1.0 / 298.257223563;
 
 /** Longitude and latitude that could be degrees (a CRS that says degrees over projected
  *  coordinates is lying, and the frame would be nonsense). */
 bool plausibleDegrees(const Box3d& b) {
     return !b.empty() && b.min.x >= -540.0 && b.max.x <= 540.0 && b.min.y >= -90.0 &&
            b.max.y <= 90.0;
+}
+
+/** Earth-centred coordinates near the Earth's surface: from the deepest mine (6.35e6 m from the
+ *  centre at the poles, less the polar flattening) to low orbit. */
+bool plausibleGeocentric(const Box3d& b, double metresPerUnit) {
+    const double r = glm::length(b.center()) * metresPerUnit;
+    return !b.empty() && r > 6.3e6 && r < 6.4e6 + 1e6;
 }
 
 std::string number(double v) {
@@ -30,8 +33,12 @@ std::string number(double v) {
 
 class LocalFrameReader final : public cloud::PointReader {
   public:
-    LocalFrameReader(std::unique_ptr<cloud::PointReader> reader, const LocalFrame& frame)
-        : mReader(std::move(reader)), mFrame(frame), mHeader(mReader->header()) {
+    LocalFrameReader(std::unique_ptr<cloud::PointReader> reader, const geo::LocalFrame& frame,
+                     std::string file)
+        : mReader(std::move(reader)),
+          mFrame(frame),
+          mFile(std::move(file)),
+          mHeader(mReader->header()) {
         if (mHeader.headerBounds) mHeader.headerBounds = mFrame.toLocal(*mHeader.headerBounds);
         // Its points are metres now, and so is a store built from it.
         cloud::LinearUnits metres;
@@ -43,15 +50,28 @@ class LocalFrameReader final : public cloud::PointReader {
     Result<std::size_t> read(cloud::PointChunk& out, std::size_t maxPoints) override {
         auto n = mReader->read(out, maxPoints);
         if (!n) return n;
-        for (glm::dvec3& p : out.position) p = mFrame.toLocal(p);
+        if (const std::size_t failed = mFrame.toLocal(std::span<glm::dvec3>(out.position)))
+            return badInput(mFile, "point " + std::to_string(mRead + firstFailed(out)),
+                            std::to_string(failed) + " points of this chunk have no place in " +
+                                "the local frame (PROJ cannot transform them: a latitude " +
+                                "beyond 90 degrees?)");
+        mRead += *n;
         return n;
     }
     std::uint64_t invalidPoints() const override { return mReader->invalidPoints(); }
 
   private:
+    static std::size_t firstFailed(const cloud::PointChunk& c) {
+        for (std::size_t i = 0; i < c.position.size(); ++i)
+            if (!std::isfinite(c.position[i].x)) return i;
+        return 0;
+    }
+
     std::unique_ptr<cloud::PointReader> mReader;
-    LocalFrame mFrame;
+    geo::LocalFrame mFrame;
+    std::string mFile;
     cloud::CloudHeader mHeader;
+    std::uint64_t mRead = 0;
 };
 
 class ZScaledReader final : public cloud::PointReader {
@@ -82,45 +102,27 @@ class ZScaledReader final : public cloud::PointReader {
     cloud::CloudHeader mHeader;
 };
 
+/** The CRS a local frame is built of: the file's, the scene's degrees (WGS 84), or WGS 84 where
+ *  only the units are known (a store's header). */
+std::optional<geo::Crs> frameCrs(const cloud::CloudHeader& header, bool geocentric,
+                                 double verticalM) {
+    if (header.crsInfo && (header.crsInfo->geographic() || header.crsInfo->geocentric()))
+        return header.crsInfo;
+    auto wgs84 = geo::crsFromEpsg(geocentric ? 4978 : 4326);
+    if (!wgs84) return std::nullopt;
+    geo::Crs crs = *wgs84;
+    if (!geocentric) crs.vertical = geo::Unit{"", verticalM};
+    return crs;
+}
+
 }  // namespace
-
-LocalFrame LocalFrame::about(glm::dvec2 originDeg, double verticalM) {
-    LocalFrame f;
-    f.originDeg = originDeg;
-    f.verticalM = verticalM;
-    const double lat = std::clamp(originDeg.y, -89.9, 89.9) * std::numbers::pi / 180.0;
-    const double e2 = kFlattening * (2.0 - kFlattening);
-    const double w = 1.0 - e2 * std::sin(lat) * std::sin(lat);
-    const double meridianM = kSemiMajorM * (1.0 - e2) / (w * std::sqrt(w));
-    const double primeVerticalM = kSemiMajorM / std::sqrt(w);
-    f.metresPerDegLat = meridianM * std::numbers::pi / 180.0;
-    f.metresPerDegLon = primeVerticalM * std::cos(lat) * std::numbers::pi / 180.0;
-    return f;
-}
-
-glm::dvec3 LocalFrame::toLocal(const glm::dvec3& p) const {
-    return {(p.x - originDeg.x) * metresPerDegLon, (p.y - originDeg.y) * metresPerDegLat,
-            p.z * verticalM};
-}
-
-glm::dvec3 LocalFrame::toGeographic(const glm::dvec3& p) const {
-    return {originDeg.x + p.x / metresPerDegLon, originDeg.y + p.y / metresPerDegLat,
-            p.z / verticalM};
-}
-
-Box3d LocalFrame::toLocal(const Box3d& b) const {
-    if (b.empty()) return b;
-    Box3d out;
-    out.extend(toLocal(b.min));
-    out.extend(toLocal(b.max));
-    return out;
-}
 
 CloudUnits resolveUnits(const cloud::CloudHeader& header,
                         const std::optional<UnitsOverride>& override, const Box3d& centreBounds,
                         const std::string& file) {
     CloudUnits u;
     bool geographic = false;
+    bool geocentric = false;
     double verticalM = 1.0;
     if (override) {
         u.source = "scene";
@@ -130,6 +132,7 @@ CloudUnits resolveUnits(const cloud::CloudHeader& header,
     } else if (header.units) {
         const cloud::LinearUnits& lu = *header.units;
         geographic = lu.geographic;
+        geocentric = lu.geocentric;
         if (lu.horizontalM) {
             u.source = "crs";
             u.unitToMetre = *lu.horizontalM;
@@ -141,30 +144,48 @@ CloudUnits resolveUnits(const cloud::CloudHeader& header,
         }
         verticalM = lu.verticalM.value_or(1.0);
     }
-    if (geographic) {
-        if (!plausibleDegrees(centreBounds)) {
-            logWarn(file + ": the CRS says longitude and latitude, but the coordinates are not " +
-                    "degrees; viewed as metres");
-            u = CloudUnits{};
-            return u;
+    if (geographic || geocentric) {
+        const bool plausible = geographic ? plausibleDegrees(centreBounds)
+                                          : plausibleGeocentric(centreBounds, u.unitToMetre);
+        if (!plausible) {
+            logWarnOnce(file + (geographic
+                                    ? ": the CRS says longitude and latitude, but the "
+                                      "coordinates are not degrees; viewed as metres"
+                                    : ": the CRS says geocentric (ECEF), but the coordinates are "
+                                      "not near the Earth's surface; viewed as they are"));
+            return geocentric ? u : CloudUnits{};
         }
-        const glm::dvec3 c = centreBounds.center();
-        u.localFrame = LocalFrame::about({c.x, c.y}, verticalM);
+        const std::optional<geo::Crs> crs = frameCrs(header, geocentric, verticalM);
+        auto frame = crs ? geo::LocalFrame::about(*crs, centreBounds.center())
+                         : Result<geo::LocalFrame>(badInput("", "", "PROJ has no WGS 84"));
+        if (!frame) {
+            logWarnOnce(file + ": no local frame (" + frame.error().what + "); viewed as metres");
+            return geocentric ? u : CloudUnits{};
+        }
+        const Box3d local = frame->toLocal(centreBounds);
+        const glm::dvec2 o = frame->originDeg();
+        const std::string angle = u.name == "degree" ? "degrees" : u.name;
+        logWarnOnce(file +
+                    (geographic ? ": geographic coordinates (longitude and latitude in " + angle +
+                                      ") are not a length unit"
+                                : std::string(": geocentric coordinates (ECEF) have no "
+                                              "up")) +
+                    "; viewed in a local metric frame (east, north, up) about longitude " +
+                    number(o.x) + ", latitude " + number(o.y) + " (" + number(local.size().x) +
+                    " m by " + number(local.size().y) + " m)");
+        u.localFrame = std::move(frame).value();
         u.unitToMetre = u.verticalUnitToMetre = 1.0;
-        const Box3d local = u.localFrame->toLocal(centreBounds);
-        logWarn(file + ": geographic coordinates (longitude and latitude in degrees) are not a " +
-                "length unit; viewed in a local metric frame (east, north, up) about longitude " +
-                number(c.x) + ", latitude " + number(c.y) + " (" + number(local.size().x) +
-                " m by " + number(local.size().y) + " m)");
+        u.zScale = 1.0;
         return u;
     }
     // A rig scales all axes alike, so z goes into the horizontal unit instead (heights would
     // otherwise look vertical/horizontal times as large, 3.28 for metres over feet).
     if (std::abs(u.unitToMetre - u.verticalUnitToMetre) > 1e-4 * u.unitToMetre) {
         u.zScale = u.verticalUnitToMetre / u.unitToMetre;
-        logInfo(file + ": horizontal units (" + number(u.unitToMetre) + " m) and vertical units (" +
-                number(u.verticalUnitToMetre) + " m) differ; z is scaled by " + number(u.zScale) +
-                " into the horizontal unit");
+        logOnce(LogLevel::Info, file + ": horizontal units (" + number(u.unitToMetre) +
+                                    " m) and vertical units (" + number(u.verticalUnitToMetre) +
+                                    " m) differ; z is scaled by " + number(u.zScale) +
+                                    " into the horizontal unit");
         u.verticalUnitToMetre = u.unitToMetre;
     }
     return u;
@@ -176,8 +197,9 @@ std::unique_ptr<cloud::PointReader> withZScaled(std::unique_ptr<cloud::PointRead
 }
 
 std::unique_ptr<cloud::PointReader> inLocalFrame(std::unique_ptr<cloud::PointReader> reader,
-                                                 const LocalFrame& frame) {
-    return std::make_unique<LocalFrameReader>(std::move(reader), frame);
+                                                 const geo::LocalFrame& frame,
+                                                 const std::string& file) {
+    return std::make_unique<LocalFrameReader>(std::move(reader), frame, file);
 }
 
 }  // namespace pcvr::session

@@ -71,7 +71,8 @@ class Progress {
 
 Result<std::filesystem::path> fileStorePath(const std::filesystem::path& file,
                                             const std::filesystem::path& storeDir,
-                                            const std::optional<LocalFrame>& frame, double zScale) {
+                                            const std::optional<geo::LocalFrame>& frame,
+                                            double zScale) {
     std::error_code ec;
     const std::filesystem::path absolute = std::filesystem::absolute(file, ec).lexically_normal();
     const auto size = ec ? 0 : std::filesystem::file_size(absolute, ec);
@@ -82,12 +83,7 @@ Result<std::filesystem::path> fileStorePath(const std::filesystem::path& file,
     std::string version = std::to_string(size) + '\n' +
                           std::to_string(mtime.time_since_epoch().count()) + '\n' +
                           std::to_string(cloud::kStoreVersion);
-    if (frame) {
-        char f[128];
-        std::snprintf(f, sizeof f, "\nlocal %.17g %.17g %.17g", frame->originDeg.x,
-                      frame->originDeg.y, frame->verticalM);
-        version += f;
-    }
+    if (frame) version += "\nlocal " + frame->key();
     if (zScale != 1.0) {
         char z[64];
         std::snprintf(z, sizeof z, "\nz %.17g", zScale);
@@ -124,7 +120,7 @@ void pruneOlderStores(const std::filesystem::path& store) {
 }  // namespace
 
 Status ensureFileStore(const std::filesystem::path& file, const std::filesystem::path& store,
-                       const std::optional<LocalFrame>& frame, double zScale) {
+                       const std::optional<geo::LocalFrame>& frame, double zScale) {
     if (std::filesystem::exists(store)) {
         logInfo("using the store of " + file.string() + " built earlier: " + store.string());
         return Ok{};
@@ -139,7 +135,7 @@ Status ensureFileStore(const std::filesystem::path& file, const std::filesystem:
     const auto open = [&](std::size_t) -> Result<std::unique_ptr<cloud::PointReader>> {
         auto reader = cloud::openReader(file);
         if (!reader) return reader;
-        if (frame) return inLocalFrame(std::move(reader).value(), *frame);
+        if (frame) return inLocalFrame(std::move(reader).value(), *frame, file.string());
         if (zScale != 1.0) return withZScaled(std::move(reader).value(), zScale);
         return reader;
     };

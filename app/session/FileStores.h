@@ -17,7 +17,7 @@ namespace pcvr::session {
  *  file cannot be stat'ed. */
 Result<std::filesystem::path> fileStorePath(const std::filesystem::path& file,
                                             const std::filesystem::path& storeDir,
-                                            const std::optional<LocalFrame>& frame,
+                                            const std::optional<geo::LocalFrame>& frame,
                                             double zScale = 1.0);
 
 /** Makes store from file (its points moved into frame when given, else z times zScale) if store
@@ -27,6 +27,6 @@ Result<std::filesystem::path> fileStorePath(const std::filesystem::path& file,
  *  versions: same STEM-PATH) are removed. Errors are the reader's and the builder's; Other when
  *  DIR cannot be made. */
 Status ensureFileStore(const std::filesystem::path& file, const std::filesystem::path& store,
-                       const std::optional<LocalFrame>& frame, double zScale = 1.0);
+                       const std::optional<geo::LocalFrame>& frame, double zScale = 1.0);
 
 }  // namespace pcvr::session

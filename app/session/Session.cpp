@@ -411,12 +411,13 @@ Status Session::setPrimitive(render::Primitive primitive) {
 }
 
 Status Session::saveMeasurements(const std::filesystem::path& file) const {
-    // A geographic cloud's points were moved into a local metric frame: written back in its
-    // degrees (the first cloud's frame, the one the scene is viewed in).
+    // A geographic or geocentric cloud's points were moved into a local metric frame: written
+    // back in its CRS (degrees, or ECEF), through the first cloud's frame, the one the scene is
+    // viewed in.
     interaction::PointMap toCloud;
     if (!mClouds.units.empty() && mClouds.units.front().localFrame) {
-        const LocalFrame frame = *mClouds.units.front().localFrame;
-        toCloud = [frame](const glm::dvec3& p) { return frame.toGeographic(p); };
+        auto frame = std::make_shared<const geo::LocalFrame>(*mClouds.units.front().localFrame);
+        toCloud = [frame](const glm::dvec3& p) { return frame->toCrs(p); };
     }
     return interaction::writeMeasurements(file, mTools->measurements(), mClouds.unitToMetre,
                                           toCloud);

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -115,8 +116,9 @@ Result<double> sceneUnitToMetre(const Scene& scene) {
         if (!reader) return reader.error();
         units = (*reader)->header().units;
     }
-    // Geographic clouds are viewed in a local frame of metres (or, implausible, as metres).
-    if (!units || units->geographic || !units->horizontalM) return 1.0;
+    // Geographic and geocentric clouds are viewed in a local frame of metres (or, implausible,
+    // as metres).
+    if (!units || units->geographic || units->geocentric || !units->horizontalM) return 1.0;
     return *units->horizontalM;
 }
 
@@ -146,18 +148,25 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
             cloud::CloudHeader header;
             header.units = stores.back()->header().units;
             if (header.units && header.units->geographic && !overrideOf(scene, i)) {
-                logWarn(file.string() + ": the store holds longitude and latitude (degrees), " +
-                        "viewed as metres; open the point cloud file itself to view it in a " +
-                        "local metric frame");
+                logWarnOnce(file.string() + ": the store holds longitude and latitude " +
+                            "(degrees), viewed as metres; open the point cloud file itself to " +
+                            "view it in a local metric frame");
                 header.units.reset();
+            } else if (header.units && header.units->geocentric && !overrideOf(scene, i)) {
+                // A store's points cannot be moved after the build; its metres are viewed as
+                // they are (Z is not up).
+                logWarnOnce(file.string() + ": the store holds geocentric coordinates (ECEF), " +
+                            "viewed as they are, Z not up; open the point cloud file itself " +
+                            "to view it in a local metric frame");
+                header.units->geocentric = false;
             }
             s.units.push_back(resolveUnits(header, overrideOf(scene, i), Box3d{}, file.string()));
             CloudUnits& u = s.units.back();
             if (u.zScale != 1.0) {
                 // A store holds the file's z as it was; only a rebuilt one could change it.
-                logWarn(file.string() + ": this store's heights are in its vertical unit, so " +
-                        "they look " + metres(u.zScale) + " times as large; open the point " +
-                        "cloud file itself to have z scaled into the horizontal unit");
+                logWarnOnce(file.string() + ": this store's heights are in its vertical unit, " +
+                            "so they look " + metres(u.zScale) + " times as large; open the " +
+                            "point cloud file itself to have z scaled into the horizontal unit");
                 u.verticalUnitToMetre = u.unitToMetre * u.zScale;
                 u.zScale = 1.0;
             }
@@ -170,19 +179,21 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
             header = (*reader)->header();
         }
         const std::optional<UnitsOverride> override = overrideOf(scene, i);
-        const bool geographic =
-            override ? override->geographic : header.units && header.units->geographic;
-        // A geographic cloud's local frame is about its centre: the header's box, else a pass.
+        const bool framed =
+            override ? override->geographic
+                     : header.units && (header.units->geographic || header.units->geocentric);
+        // A geographic or geocentric cloud's local frame is about its centre: the header's box,
+        // else a pass.
         Box3d centreBounds = header.headerBounds.value_or(Box3d{});
         std::optional<cloud::CloudInfo> info;
-        if (geographic && centreBounds.empty()) {
+        if (framed && centreBounds.empty()) {
             auto scanned = cloud::scanCloud(file);
             if (!scanned) return scanned.error();
             info = std::move(scanned).value();
             centreBounds = info->bounds;
         }
         s.units.push_back(resolveUnits(header, override, centreBounds, file.string()));
-        const std::optional<LocalFrame>& frame = s.units.back().localFrame;
+        const std::optional<geo::LocalFrame>& frame = s.units.back().localFrame;
         const double zScale = s.units.back().zScale;
 
         if (estimatedPoints(header, file) > scene.storeAbovePoints) {
@@ -207,8 +218,12 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
         if (!points) return points.error();
         Box3d bounds = info->bounds;
         if (frame) {
-            for (glm::dvec3& p : points->position) p = frame->toLocal(p);
-            bounds = frame->toLocal(bounds);
+            if (const std::size_t failed = frame->toLocal(std::span<glm::dvec3>(points->position)))
+                return badInput(file.string(), "",
+                                std::to_string(failed) + " points have no place in the local " +
+                                    "frame (PROJ cannot transform them)");
+            bounds = Box3d{};
+            for (const glm::dvec3& p : points->position) bounds.extend(p);
         } else if (zScale != 1.0) {
             for (glm::dvec3& p : points->position) p.z *= zScale;
             bounds.min.z *= zScale;

@@ -71,16 +71,33 @@ TEST(CliInfo, JsonReportsUnitsAndCrsName) {
     EXPECT_EQ(g["units"]["horizontal"], "degree");
     EXPECT_EQ(g["units"]["geographic"], true);
 
+    // The CRS as PROJ names it: the COPC file's compound CRS, EPSG codes and units.
+    const RunResult copc =
+        runPcvr({"info", "--json", sharedData("laz/1.2-with-color.copc.laz").string()});
+    ASSERT_EQ(copc.exitCode, 0) << copc.err;
+    const json c = json::parse(copc.out)["crs_info"];
+    EXPECT_EQ(c["name"], "NAD83 / Oregon LCC (m) + NAVD88 height (ftUS)");
+    EXPECT_EQ(c["kind"], "projected");
+    EXPECT_EQ(c["compound"], true);
+    EXPECT_EQ(c["epsg"], 2991);
+    EXPECT_EQ(c["vertical_epsg"], 6360);
+    EXPECT_EQ(c["horizontal_unit"]["name"], "metre");
+    EXPECT_EQ(c["vertical_unit"]["name"], "US survey foot");
+    EXPECT_EQ(g["crs_info"]["kind"], "geographic");
+    EXPECT_EQ(g["crs_info"]["epsg"], 4326);
+
     const RunResult none =
         runPcvr({"info", "--json", sharedData("las/1.2-with-color.las").string()});
     ASSERT_EQ(none.exitCode, 0) << none.err;
     EXPECT_TRUE(json::parse(none.out)["units"].is_null());
     EXPECT_TRUE(json::parse(none.out)["crs_name"].is_null());
+    EXPECT_TRUE(json::parse(none.out)["crs_info"].is_null());
 
     const RunResult text = runPcvr({"info", sharedData("las/mvk-thin.las").string()});
     ASSERT_EQ(text.exitCode, 0) << text.err;
-    EXPECT_NE(text.out.find("units:         horizontal US survey foot (0.30480060960121919 m); "
-                            "vertical US survey foot (0.30480060960121919 m)"),
+    // PROJ's US survey foot: 1200/3937 as its database gives it (an ulp from 1200.0 / 3937.0).
+    EXPECT_NE(text.out.find("units:         horizontal US survey foot (0.30480060960121924 m); "
+                            "vertical US survey foot (0.30480060960121924 m)"),
               std::string::npos)
         << text.out;
 }

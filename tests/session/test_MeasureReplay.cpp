@@ -368,8 +368,11 @@ TEST(MeasureReplay, AGeographicCloudMeasuresInMetresAndWritesItsDegrees) {
     }
     // The length is metres: the local frame's distance between the degrees written (to 1e-9
     // relative: the points round-trip), and a sphere's great circle agrees within 0.5 %.
-    const LocalFrame frame =
-        LocalFrame::about({0.5 * (file.min.x + file.max.x), 0.5 * (file.min.y + file.max.y)}, 1.0);
+    auto wgs84 = geo::crsFromEpsg(4326);
+    ASSERT_TRUE(wgs84);
+    auto local = geo::LocalFrame::about(*wgs84, file.center());
+    ASSERT_TRUE(local) << local.error().message();
+    const geo::LocalFrame& frame = *local;
     const double length = ms[0]["length_m"].get<double>();
     EXPECT_NEAR(length, glm::length(frame.toLocal(deg[1]) - frame.toLocal(deg[0])), 1e-9 * length);
     // 45 degrees aside, the ground 23..62 m below the hand.

@@ -4,20 +4,25 @@
 
 #include "app/session/CloudUnits.h"
 #include "app/session/FileStores.h"
+#include "app/session/Replay.h"
 #include "app/session/Scene.h"
 #include "app/session/Session.h"
 
+#include "cloud/io/LasWriter.h"
 #include "cloud/io/Reader.h"
 #include "cloud/store/Store.h"
 #include "cloud/store/StoreBuilder.h"
 #include "hmd/HmdFactory.h"
+#include "hmd/Profiles.h"
 #include "hmd/Script.h"
+#include "hmd/SimulatedHmd.h"
 #include "tests/render/GlTest.h"
 #include "tests/support/TestData.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <numbers>
@@ -92,22 +97,6 @@ TEST(CloudUnits, ASceneOverridesTheFile) {
     EXPECT_FALSE(bad.ok());
 }
 
-TEST(CloudUnits, TheLocalFrameHasTheEllipsoidsDegreeLengths) {
-    // WGS 84 at 45 degrees: the meridian radius of curvature is 6,367,381.8 m and the prime
-    // vertical's 6,388,838.3 m, so a degree of latitude there is 111,131.8 m and one of
-    // longitude 78,846.8 m (the degree from 44.5 to 45.5 N, 111,132.9 m, differs by the
-    // curvature's change across it).
-    const LocalFrame f = LocalFrame::about({7.0, 45.0}, 1.0);
-    EXPECT_NEAR(f.metresPerDegLat, 6367381.8 * std::numbers::pi / 180.0, 0.01);
-    EXPECT_NEAR(f.metresPerDegLon, 6388838.3 * std::sqrt(0.5) * std::numbers::pi / 180.0, 0.01);
-    EXPECT_NEAR(f.metresPerDegLat, 111131.8, 0.1);
-    const glm::dvec3 p = f.toLocal({7.001, 45.002, 12.0});
-    EXPECT_NEAR(p.x, 0.001 * f.metresPerDegLon, 1e-9);
-    EXPECT_NEAR(p.y, 0.002 * f.metresPerDegLat, 1e-9);
-    EXPECT_EQ(p.z, 12.0);
-    EXPECT_EQ(f.toLocal(glm::dvec3(7.0, 45.0, 0.0)), glm::dvec3(0.0));
-}
-
 TEST(CloudUnits, GeographicCoordinatesAreViewedInALocalMetricFrame) {
     const cloud::CloudHeader h = headerOf("las/epsg_4326.las");
     ASSERT_TRUE(h.headerBounds);
@@ -115,7 +104,8 @@ TEST(CloudUnits, GeographicCoordinatesAreViewedInALocalMetricFrame) {
     ASSERT_TRUE(u.localFrame);
     EXPECT_EQ(u.unitToMetre, 1.0);
     EXPECT_EQ(u.name, "degree");
-    EXPECT_EQ(u.localFrame->originDeg, glm::dvec2(h.headerBounds->center()));
+    EXPECT_NEAR(u.localFrame->originDeg().x, h.headerBounds->center().x, 1e-12);
+    EXPECT_NEAR(u.localFrame->originDeg().y, h.headerBounds->center().y, 1e-12);
     // The file spans about 0.0229 by 0.0106 degrees at 31 N: about 2.2 by 1.2 km, not 0.02 m.
     const Box3d local = u.localFrame->toLocal(*h.headerBounds);
     EXPECT_NEAR(local.size().x, h.headerBounds->size().x * 95490.0, 50.0);
@@ -123,8 +113,10 @@ TEST(CloudUnits, GeographicCoordinatesAreViewedInALocalMetricFrame) {
     EXPECT_LT(local.size().x, 2400.0);
     EXPECT_GT(local.size().y, 1000.0);
     EXPECT_LT(local.size().y, 1300.0);
+    // About the centre: east symmetric; north within the parallels' curvature in the frame
+    // (dlon^2 sin(lat) cos(lat) N / 2: 6 cm here).
     EXPECT_NEAR(local.center().x, 0.0, 1e-6);
-    EXPECT_NEAR(local.center().y, 0.0, 1e-6);
+    EXPECT_NEAR(local.center().y, 0.0, 0.1);
 
     // A CRS that says degrees over projected coordinates is not believed.
     const cloud::CloudHeader feet = headerOf("las/autzen_trim.las");
@@ -262,7 +254,9 @@ TEST(FileStores, NamedByPathSizeAndTimeBuiltOnceAndReused) {
     EXPECT_EQ(path->filename().string().rfind("scan-", 0), 0u);
     auto again = fileStorePath(las, dir / "stores", std::nullopt);
     EXPECT_EQ(*again, *path);
-    auto framed = fileStorePath(las, dir / "stores", LocalFrame::about({1.0, 2.0}, 1.0));
+    auto frame = geo::LocalFrame::about(*geo::crsFromEpsg(4326), {1.0, 2.0, 0.0});
+    ASSERT_TRUE(frame);
+    auto framed = fileStorePath(las, dir / "stores", *frame);
     EXPECT_NE(*framed, *path) << "the local frame is part of the key";
 
     // An interrupted build's leftover is not a store.
@@ -499,6 +493,183 @@ TEST_F(OpenFilesSession, AGeographicScanIsViewedInMetres) {
     auto frame = (*session)->step(input);
     ASSERT_TRUE(frame.ok()) << frame.error().message();
     expectNoGlErrors();
+}
+
+}  // namespace
+}  // namespace pcvr::session
+
+namespace pcvr::session {
+namespace {
+
+// WGS 84 geodetic to ECEF, written out here (not through PROJ) to make a geocentric scan of.
+glm::dvec3 ecefOf(const glm::dvec3& lonLatH) {
+    const double a = 6378137.0, f = 1.0 / 298.257223563, e2 = f * (2.0 - f);
+    const double lon = lonLatH.x * std::numbers::pi / 180.0;
+    const double lat = lonLatH.y * std::numbers::pi / 180.0;
+    const double n = a / std::sqrt(1.0 - e2 * std::sin(lat) * std::sin(lat));
+    return {(n + lonLatH.z) * std::cos(lat) * std::cos(lon),
+            (n + lonLatH.z) * std::cos(lat) * std::sin(lon),
+            (n * (1.0 - e2) + lonLatH.z) * std::sin(lat)};
+}
+
+const char* kGeoccs =
+    "GEOCCS[\"WGS 84\",DATUM[\"WGS_1984\",SPHEROID[\"WGS 84\",6378137,298.257223563]],"
+    "PRIMEM[\"Greenwich\",0],UNIT[\"metre\",1]]";
+
+/** Points written as LAS 1.4 (millimetre steps) with this WKT, in a scratch folder. */
+std::filesystem::path writeLas(const std::string& test, const cloud::PointChunk& points,
+                               const std::string& wkt) {
+    const auto file = test::scratchDir(test) / "scan.las";
+    cloud::LasWriteOptions o;
+    o.pointFormat = 6;
+    o.offset = glm::round(points.position.front());
+    o.wktCrs = true;
+    o.crsWkt = wkt;
+    auto w = cloud::LasWriter::create(file, o);
+    EXPECT_TRUE(w) << w.error().message();
+    EXPECT_TRUE((*w)->write(points));
+    EXPECT_TRUE((*w)->close());
+    return file;
+}
+
+/** epsg_4326.las moved into ECEF metres, with a GEOCCS WKT (as aerial scans ship). */
+std::filesystem::path geocentricScan(const std::string& test) {
+    const cloud::PointChunk degrees =
+        cloud::readAll(test::sharedData("las/epsg_4326.las"), 10000).value();
+    cloud::PointChunk points;
+    points.reset(0);
+    for (const glm::dvec3& p : degrees.position) points.position.push_back(ecefOf(p));
+    return writeLas(test, points, kGeoccs);
+}
+
+TEST(CloudUnits, GeocentricCoordinatesRoundTripThroughTheLocalFrame) {
+    const auto file = geocentricScan("geocentric_units");
+    auto reader = cloud::openReader(file);
+    ASSERT_TRUE(reader) << reader.error().message();
+    const cloud::CloudHeader h = (*reader)->header();
+    ASSERT_TRUE(h.units && h.units->geocentric);
+    const CloudUnits u = resolveUnits(h, std::nullopt, *h.headerBounds, file.string());
+    ASSERT_TRUE(u.localFrame);
+    EXPECT_EQ(u.unitToMetre, 1.0);
+    EXPECT_EQ(u.source, "crs");
+    const cloud::PointChunk points = cloud::readAll(file, 10000).value();
+    Box3d local;
+    for (const glm::dvec3& p : points.position) {
+        const glm::dvec3 l = u.localFrame->toLocal(p);
+        local.extend(l);
+        ASSERT_LT(glm::distance(u.localFrame->toCrs(l), p), 1e-6) << "the file's coordinates";
+    }
+    // Z up: the heights (39..78 m) and the Earth's curvature over 2 km, not ECEF's tilted box.
+    EXPECT_GT(local.size().x, 2000.0);
+    EXPECT_LT(local.size().z, 50.0);
+    EXPECT_GT(local.min.z, 38.0);
+}
+
+TEST_F(OpenFilesSession, AGeocentricScanIsViewedWithZUpAndMeasuresBackInEcef) {
+    const auto file = geocentricScan("geocentric_session");
+    {
+        Scene scene = sceneForClouds({file});
+        scene.resolutionScale = 0.1;
+        auto hmd = standing();
+        auto session = Session::create(scene, *hmd, SessionOptions{});
+        ASSERT_TRUE(session.ok()) << session.error().message();
+        const SessionClouds& clouds = (*session)->clouds();
+        ASSERT_TRUE(clouds.units[0].localFrame);
+        EXPECT_LT(clouds.bounds.size().z, 50.0);
+        EXPECT_GT(clouds.bounds.size().x, 2000.0);
+    }
+    // From 100 m above the frame's origin, picks straight down and 45 degrees aside (as the
+    // geographic replay of test_MeasureReplay does).
+    const nlohmann::json doc = {
+        {"format", "pcvr-scene"},
+        {"version", 1},
+        {"clouds", {{{"path", file.string()}}}},
+        {"start", {{"position", {0.0, 0.0, 100.0}}, {"heading_deg", 0.0}, {"scale", 1.0}}},
+        {"hmd", {{"profile", "vive"}, {"resolution_scale", 0.05}}},
+        {"interaction", {{"tool", "measure"}, {"measure_mode", "distance"}}}};
+    auto scene = parseScene(doc, "ecef.json", "/");
+    ASSERT_TRUE(scene.ok()) << scene.error().message();
+    auto trace = hmd::parseScriptText(
+        "point left at -0.2 -100 -0.3 in 0.1 s\npress left trigger 1 for 0.1 s\nhold 0.1 s\n"
+        "point left at -100.2 -100 -0.3 in 0.1 s\npress left trigger 1 for 0.1 s\nhold 0.1 s\n",
+        "ecef.pcvrscript", 90.0);
+    ASSERT_TRUE(trace.ok()) << trace.error().message();
+    hmd::SimulatedHmd hmd(*hmd::profileByName("vive"), *trace);
+    ReplayOptions options;
+    options.outDir = test::scratchDir("geocentric_measure");
+    options.writeImages = false;
+    auto summary = runReplay(*scene, hmd, options);
+    ASSERT_TRUE(summary.ok()) << summary.error().message();
+    const nlohmann::json out =
+        nlohmann::json::parse(test::readFile(options.outDir / "measurements.json"));
+    ASSERT_EQ(out["measurements"].size(), 1u) << out.dump();
+    const auto& m = out["measurements"][0];
+    ASSERT_EQ(m["points"].size(), 2u);
+    std::array<glm::dvec3, 2> ecef;
+    for (int i = 0; i < 2; ++i)
+        ecef[i] = {m["points"][i][0].get<double>(), m["points"][i][1].get<double>(),
+                   m["points"][i][2].get<double>()};
+    // Written in the file's ECEF metres: on the Earth's surface, and a rigid motion away from
+    // the frame the length was measured in, so the ECEF distance is the length.
+    for (const glm::dvec3& p : ecef) {
+        EXPECT_GT(glm::length(p), 6.37e6);
+        EXPECT_LT(glm::length(p), 6.38e6);
+    }
+    const double length = m["length_m"].get<double>();
+    EXPECT_GT(length, 15.0);
+    EXPECT_NEAR(glm::distance(ecef[0], ecef[1]), length, 1e-6);
+    // Back through the session's frame they are the points picked, 23..62 m below the start.
+    const cloud::CloudHeader h = (*cloud::openReader(file))->header();
+    const CloudUnits u = resolveUnits(h, std::nullopt, *h.headerBounds, file.string());
+    for (const glm::dvec3& p : ecef) {
+        const glm::dvec3 l = u.localFrame->toLocal(p);
+        EXPECT_GT(l.z, 35.0);
+        EXPECT_LT(l.z, 80.0);
+        EXPECT_LT(glm::distance(u.localFrame->toCrs(l), p), 1e-6);
+    }
+}
+
+TEST_F(OpenFilesSession, ACompoundCrsWithFootHeightsScalesZOfFilesAndStores) {
+    // UTM metres over heights in international feet: the points' z times 0.3048 is what the
+    // session shows, read plainly and through a cached store, and the file's warning (a foot
+    // written with the factor 1) is said once though the session opens the file several times.
+    cloud::PointChunk points;
+    points.reset(0);
+    for (int i = 0; i < 200; ++i)
+        points.position.push_back({500000.0 + i, 5000000.0 + 0.5 * i, 100.0 + 3.0 * i});
+    const auto file = writeLas(
+        "compound_feet", points,
+        "COMPD_CS[\"WGS 84 / UTM 32N + height (ft)\",PROJCS[\"WGS 84 / UTM zone 32N\","
+        "GEOGCS[\"WGS 84\",DATUM[\"WGS_1984\",SPHEROID[\"WGS 84\",6378137,298.257223563]],"
+        "PRIMEM[\"Greenwich\",0],UNIT[\"degree\",0.0174532925199433]],"
+        "PROJECTION[\"Transverse_Mercator\"],PARAMETER[\"latitude_of_origin\",0],"
+        "PARAMETER[\"central_meridian\",9],PARAMETER[\"scale_factor\",0.9996],"
+        "PARAMETER[\"false_easting\",500000],PARAMETER[\"false_northing\",0],UNIT[\"metre\",1]],"
+        "VERT_CS[\"height (ft)\",VERT_DATUM[\"x\",2005],UNIT[\"foot\",1]]]");
+    for (const bool throughStore : {false, true}) {
+        Scene scene = sceneForClouds({file});
+        scene.resolutionScale = 0.1;
+        scene.storeDir = file.parent_path() / "stores";
+        if (throughStore) scene.storeAbovePoints = 1;
+        auto hmd = standing();
+        testing::internal::CaptureStderr();
+        auto session = Session::create(scene, *hmd, SessionOptions{});
+        const std::string err = testing::internal::GetCapturedStderr();
+        ASSERT_TRUE(session.ok()) << session.error().message();
+        const SessionClouds& clouds = (*session)->clouds();
+        EXPECT_EQ(static_cast<bool>(clouds.stores), throughStore);
+        EXPECT_EQ(clouds.unitToMetre, 1.0);
+        EXPECT_NEAR(clouds.units[0].zScale, 0.3048, 1e-15);
+        EXPECT_NEAR(clouds.bounds.min.z, 100.0 * 0.3048, 1e-3) << throughStore;
+        EXPECT_NEAR(clouds.bounds.max.z, (100.0 + 3.0 * 199) * 0.3048, 1e-3) << throughStore;
+        EXPECT_NEAR(clouds.bounds.min.x, 500000.0, 1e-3);
+        if (!throughStore) {
+            const std::string warning = "\"foot\" has the factor 1";
+            const std::size_t first = err.find(warning);
+            ASSERT_NE(first, std::string::npos) << err;
+            EXPECT_EQ(err.find(warning, first + 1), std::string::npos) << err;
+        }
+    }
 }
 
 }  // namespace
