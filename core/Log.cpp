@@ -1,4 +1,5 @@
 #include "core/Log.h"
+#include "core/LogOnce.h"
 
 #include <cstdio>
 #include <mutex>

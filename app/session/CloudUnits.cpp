@@ -1,6 +1,6 @@
 #include "app/session/CloudUnits.h"
 
-#include "core/Log.h"
+#include "core/LogOnce.h"
 
 #include <algorithm>
 #include <cmath>

@@ -4,7 +4,7 @@
 #include "app/session/Generated.h"
 #include "cloud/io/Reader.h"
 #include "cloud/store/Store.h"
-#include "core/Log.h"
+#include "core/LogOnce.h"
 
 #include <algorithm>
 #include <chrono>

@@ -9,7 +9,7 @@
 #include "cloud/io/detail/E57Xml.h"
 #include "cloud/io/detail/LasCrs.h"
 #include "cloud/io/detail/Readers.h"
-#include "core/Log.h"
+#include "core/LogOnce.h"
 
 #include <algorithm>
 #include <array>

@@ -1,7 +1,7 @@
 #include "cloud/io/detail/LasCrs.h"
 
 #include "cloud/io/detail/LasFormat.h"
-#include "core/Log.h"
+#include "core/LogOnce.h"
 #include "geo/GeoKeys.h"
 
 #include <array>
