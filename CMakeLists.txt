@@ -67,8 +67,15 @@ add_subdirectory(shaders)
 add_subdirectory(scenes)
 pcvr_library(core glm::glm nlohmann_json::nlohmann_json Threads::Threads)
 # Coordinate reference systems through PROJ (libproj-dev): names, units, local metric frames.
+# libproj is opened on first use (geo/detail/Proj.cpp), not linked: its 35 libraries would cost
+# every process about 16 ms and 9 MB at start.
 find_package(PROJ 9 REQUIRED CONFIG)
-pcvr_library(geo pcvr::core PROJ::proj)
+pcvr_library(geo pcvr::core ${CMAKE_DL_LIBS})
+target_include_directories(pcvr_geo PRIVATE
+  $<TARGET_PROPERTY:PROJ::proj,INTERFACE_INCLUDE_DIRECTORIES>)
+target_compile_definitions(pcvr_geo PRIVATE
+  PCVR_PROJ_SONAME="$<TARGET_SONAME_FILE_NAME:PROJ::proj>"
+  PCVR_PROJ_PATH="$<TARGET_FILE:PROJ::proj>")
 pcvr_library(cloud/io pcvr::core pcvr::geo)
 # E57's XML section is read through pugixml (libpugixml-dev).
 find_package(pugixml REQUIRED)

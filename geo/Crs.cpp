@@ -54,13 +54,13 @@ const std::vector<Unit>& databaseUnits(const char* category) {
     static std::unordered_map<std::string, std::vector<Unit>> units;
     std::lock_guard lock(mutex);
     auto [it, added] = units.try_emplace(category);
-    if (added) {
+    if (added && detail::threadContext()) {
         int count = 0;
-        PROJ_UNIT_INFO** list =
-            proj_get_units_from_database(detail::threadContext(), "EPSG", category, false, &count);
+        PROJ_UNIT_INFO** list = detail::proj().proj_get_units_from_database(
+            detail::threadContext(), "EPSG", category, false, &count);
         for (int i = 0; list && i < count; ++i)
             it->second.push_back({list[i]->name, list[i]->conv_factor});
-        proj_unit_list_destroy(list);
+        detail::proj().proj_unit_list_destroy(list);
     }
     return it->second;
 }
@@ -85,24 +85,24 @@ Unit checkedUnit(Unit u, const char* category, std::vector<std::string>& warning
 
 /** The unit of a CRS's coordinate system axis, or an empty unit. */
 Unit axisUnit(PJ_CONTEXT* ctx, PJ* crs, int axis) {
-    PjPtr cs(proj_crs_get_coordinate_system(ctx, crs));
-    if (!cs || axis >= proj_cs_get_axis_count(ctx, cs.get())) return {};
+    PjPtr cs(detail::proj().proj_crs_get_coordinate_system(ctx, crs));
+    if (!cs || axis >= detail::proj().proj_cs_get_axis_count(ctx, cs.get())) return {};
     const char* name = nullptr;
     double factor = 0.0;
-    if (!proj_cs_get_axis_info(ctx, cs.get(), axis, nullptr, nullptr, nullptr, &factor, &name,
-                               nullptr, nullptr))
+    if (!detail::proj().proj_cs_get_axis_info(ctx, cs.get(), axis, nullptr, nullptr, nullptr,
+                                              &factor, &name, nullptr, nullptr))
         return {};
     return {name ? name : "", factor > 0.0 && std::isfinite(factor) ? factor : 0.0};
 }
 
 int axisCount(PJ_CONTEXT* ctx, PJ* crs) {
-    PjPtr cs(proj_crs_get_coordinate_system(ctx, crs));
-    return cs ? proj_cs_get_axis_count(ctx, cs.get()) : 0;
+    PjPtr cs(detail::proj().proj_crs_get_coordinate_system(ctx, crs));
+    return cs ? detail::proj().proj_cs_get_axis_count(ctx, cs.get()) : 0;
 }
 
 std::optional<int> epsgOf(PJ* obj) {
-    const char* auth = proj_get_id_auth_name(obj, 0);
-    const char* code = proj_get_id_code(obj, 0);
+    const char* auth = detail::proj().proj_get_id_auth_name(obj, 0);
+    const char* code = detail::proj().proj_get_id_code(obj, 0);
     if (!auth || !code || std::strcmp(auth, "EPSG") != 0) return std::nullopt;
     char* end = nullptr;
     const long v = std::strtol(code, &end, 10);
@@ -113,13 +113,13 @@ std::optional<int> epsgOf(PJ* obj) {
 /** A BoundCRS (WKT1 with TOWGS84) is its source CRS here: the datum shift does not change
  *  what the coordinates are. */
 PjPtr unbound(PJ_CONTEXT* ctx, PjPtr crs) {
-    if (crs && proj_get_type(crs.get()) == PJ_TYPE_BOUND_CRS)
-        return PjPtr(proj_get_source_crs(ctx, crs.get()));
+    if (crs && detail::proj().proj_get_type(crs.get()) == PJ_TYPE_BOUND_CRS)
+        return PjPtr(detail::proj().proj_get_source_crs(ctx, crs.get()));
     return crs;
 }
 
 std::optional<CrsKind> kindOf(PJ_CONTEXT* ctx, PJ* crs) {
-    switch (proj_get_type(crs)) {
+    switch (detail::proj().proj_get_type(crs)) {
         case PJ_TYPE_PROJECTED_CRS:
             return CrsKind::Projected;
         case PJ_TYPE_GEOGRAPHIC_2D_CRS:
@@ -129,8 +129,8 @@ std::optional<CrsKind> kindOf(PJ_CONTEXT* ctx, PJ* crs) {
         case PJ_TYPE_GEOCENTRIC_CRS:
             return CrsKind::Geocentric;
         case PJ_TYPE_GEODETIC_CRS: {
-            PjPtr cs(proj_crs_get_coordinate_system(ctx, crs));
-            if (cs && proj_cs_get_type(ctx, cs.get()) == PJ_CS_TYPE_CARTESIAN)
+            PjPtr cs(detail::proj().proj_crs_get_coordinate_system(ctx, crs));
+            if (cs && detail::proj().proj_cs_get_type(ctx, cs.get()) == PJ_CS_TYPE_CARTESIAN)
                 return CrsKind::Geocentric;
             return CrsKind::Geographic;
         }
@@ -145,20 +145,21 @@ std::optional<CrsKind> kindOf(PJ_CONTEXT* ctx, PJ* crs) {
 
 Result<Crs> describe(PJ_CONTEXT* ctx, PjPtr object) {
     PjPtr crs = unbound(ctx, std::move(object));
-    if (!crs || !proj_is_crs(crs.get())) return notACrs("the definition is no CRS");
+    if (!crs || !detail::proj().proj_is_crs(crs.get())) return notACrs("the definition is no CRS");
     Crs out;
-    out.name = proj_get_name(crs.get()) ? proj_get_name(crs.get()) : "";
+    out.name =
+        detail::proj().proj_get_name(crs.get()) ? detail::proj().proj_get_name(crs.get()) : "";
     out.epsg = epsgOf(crs.get());
 
     PjPtr horizontal, vertical;
-    if (proj_get_type(crs.get()) == PJ_TYPE_COMPOUND_CRS) {
+    if (detail::proj().proj_get_type(crs.get()) == PJ_TYPE_COMPOUND_CRS) {
         out.compound = true;
-        horizontal = unbound(ctx, PjPtr(proj_crs_get_sub_crs(ctx, crs.get(), 0)));
-        vertical = unbound(ctx, PjPtr(proj_crs_get_sub_crs(ctx, crs.get(), 1)));
+        horizontal = unbound(ctx, PjPtr(detail::proj().proj_crs_get_sub_crs(ctx, crs.get(), 0)));
+        vertical = unbound(ctx, PjPtr(detail::proj().proj_crs_get_sub_crs(ctx, crs.get(), 1)));
         if (!horizontal) return notACrs("a compound CRS without its horizontal part");
         if (!out.epsg) out.epsg = epsgOf(horizontal.get());
     } else {
-        horizontal = PjPtr(proj_clone(ctx, crs.get()));
+        horizontal = PjPtr(detail::proj().proj_clone(ctx, crs.get()));
     }
     const std::optional<CrsKind> kind = kindOf(ctx, horizontal.get());
     if (!kind)
@@ -167,7 +168,9 @@ Result<Crs> describe(PJ_CONTEXT* ctx, PjPtr object) {
             "geocentric, vertical nor engineering)");
     out.kind = *kind;
     if (vertical) {
-        out.verticalName = proj_get_name(vertical.get()) ? proj_get_name(vertical.get()) : "";
+        out.verticalName = detail::proj().proj_get_name(vertical.get())
+                               ? detail::proj().proj_get_name(vertical.get())
+                               : "";
         out.verticalEpsg = epsgOf(vertical.get());
         if (kindOf(ctx, vertical.get()) != CrsKind::Vertical)
             return notACrs("a compound CRS whose second part is not vertical");
@@ -190,19 +193,22 @@ Result<Crs> describe(PJ_CONTEXT* ctx, PjPtr object) {
         }
     }
 
-    if (PjPtr ellipsoid{proj_get_ellipsoid(ctx, horizontal.get())}) {
+    if (PjPtr ellipsoid{detail::proj().proj_get_ellipsoid(ctx, horizontal.get())}) {
         double a = 0.0, b = 0.0, rf = 0.0;
         int computed = 0;
-        if (proj_ellipsoid_get_parameters(ctx, ellipsoid.get(), &a, &b, &computed, &rf) && a > 0.0)
+        if (detail::proj().proj_ellipsoid_get_parameters(ctx, ellipsoid.get(), &a, &b, &computed,
+                                                         &rf) &&
+            a > 0.0)
             out.ellipsoid = Ellipsoid{a, std::isfinite(rf) && rf > 0.0 ? rf : 0.0};
     }
-    if (PjPtr pm{proj_get_prime_meridian(ctx, horizontal.get())}) {
+    if (PjPtr pm{detail::proj().proj_get_prime_meridian(ctx, horizontal.get())}) {
         double longitude = 0.0, factor = 0.0;
-        if (proj_prime_meridian_get_parameters(ctx, pm.get(), &longitude, &factor, nullptr) &&
+        if (detail::proj().proj_prime_meridian_get_parameters(ctx, pm.get(), &longitude, &factor,
+                                                              nullptr) &&
             factor > 0.0)
             out.primeMeridianDeg = longitude * factor * 180.0 / 3.14159265358979323846;
     }
-    proj_errno_reset(horizontal.get());
+    detail::proj().proj_errno_reset(horizontal.get());
     return out;
 }
 
@@ -291,16 +297,18 @@ bool looksLikeWkt(std::string_view s) {
 
 Result<Crs> parseUncached(std::string_view text) {
     PJ_CONTEXT* ctx = detail::threadContext();
+    if (!ctx) return notACrs(detail::proj().error);
     if (looksLikeWkt(text)) {
         const std::string wkt = withNestedVerticalLifted(text);
         const char* options[] = {"STRICT=NO", nullptr};
         PROJ_STRING_LIST warnings = nullptr, errors = nullptr;
-        PjPtr pj(proj_create_from_wkt(ctx, wkt.c_str(), options, &warnings, &errors));
+        PjPtr pj(
+            detail::proj().proj_create_from_wkt(ctx, wkt.c_str(), options, &warnings, &errors));
         std::vector<std::string> notes;
         for (PROJ_STRING_LIST w = warnings; w && *w; ++w) notes.push_back(*w);
         std::string firstError = errors && *errors ? *errors : "";
-        proj_string_list_destroy(warnings);
-        proj_string_list_destroy(errors);
+        detail::proj().proj_string_list_destroy(warnings);
+        detail::proj().proj_string_list_destroy(errors);
         if (!pj)
             return notACrs("the WKT does not parse (PROJ: " +
                            (firstError.empty() ? detail::lastError(ctx) : firstError) + ")");
@@ -311,7 +319,7 @@ Result<Crs> parseUncached(std::string_view text) {
         return crs;
     }
     const std::string s(text);
-    PjPtr pj(proj_create(ctx, s.c_str()));
+    PjPtr pj(detail::proj().proj_create(ctx, s.c_str()));
     if (!pj)
         return notACrs("PROJ cannot read the CRS \"" + s.substr(0, 80) + "\" (" +
                        detail::lastError(ctx) + ")");
@@ -351,8 +359,9 @@ std::optional<Unit> unitOfEpsg(int code, const char* category) {
     const char* type = nullptr;
     double factor = 0.0;
     const std::string text = std::to_string(code);
-    if (!proj_uom_get_info_from_database(detail::threadContext(), "EPSG", text.c_str(), &name,
-                                         &factor, &type) ||
+    if (!detail::threadContext() ||
+        !detail::proj().proj_uom_get_info_from_database(detail::threadContext(), "EPSG",
+                                                        text.c_str(), &name, &factor, &type) ||
         !type || std::strcmp(type, category) != 0 || !(factor > 0.0))
         return std::nullopt;
     return Unit{name ? name : "", factor};

@@ -30,7 +30,8 @@ struct LocalFrame::State {
         s->originDeg = like.originDeg;
         s->pipeline = like.pipeline;
         s->ctx = detail::newContext();
-        s->pj.reset(proj_create(s->ctx.get(), s->pipeline.c_str()));
+        if (!s->ctx) return badInput("", "", detail::proj().error);
+        s->pj.reset(detail::proj().proj_create(s->ctx.get(), s->pipeline.c_str()));
         if (!s->pj)
             return badInput(
                 "", "",
@@ -106,12 +107,15 @@ Result<LocalFrame> LocalFrame::about(const Crs& crs, const glm::dvec3& centre) {
     glm::dvec2 originRad(c.x, c.y);
     if (crs.geocentric()) {
         auto ctx = detail::newContext();
-        detail::PjPtr cart(proj_create(ctx.get(), ("+proj=cart" + ellipsoid).c_str()));
+        if (!ctx) return badInput("", "", detail::proj().error);
+        detail::PjPtr cart(
+            detail::proj().proj_create(ctx.get(), ("+proj=cart" + ellipsoid).c_str()));
         if (!cart)
             return badInput("", "",
                             "PROJ cannot build the geocentric conversion (" +
                                 detail::lastError(ctx.get()) + ")");
-        const PJ_COORD g = proj_trans(cart.get(), PJ_INV, proj_coord(c.x, c.y, c.z, 0.0));
+        const PJ_COORD g = detail::proj().proj_trans(cart.get(), PJ_INV,
+                                                     detail::proj().proj_coord(c.x, c.y, c.z, 0.0));
         if (!finite(g)) return badInput("", "", "the data's centre has no geodetic position");
         originRad = {g.lpz.lam, g.lpz.phi};
     }
@@ -130,7 +134,8 @@ Result<LocalFrame> LocalFrame::about(const Crs& crs, const glm::dvec3& centre) {
 
 glm::dvec3 LocalFrame::toLocal(const glm::dvec3& p) const {
     const glm::dvec3 si = mState->toSi(p);
-    const PJ_COORD r = proj_trans(mState->pj.get(), PJ_FWD, proj_coord(si.x, si.y, si.z, 0.0));
+    const PJ_COORD r = detail::proj().proj_trans(mState->pj.get(), PJ_FWD,
+                                                 detail::proj().proj_coord(si.x, si.y, si.z, 0.0));
     return finite(r) ? glm::dvec3(r.xyz.x, r.xyz.y, r.xyz.z) : glm::dvec3(kInf);
 }
 
@@ -138,8 +143,9 @@ std::size_t LocalFrame::toLocal(std::span<glm::dvec3> points) const {
     if (points.empty()) return 0;
     for (glm::dvec3& p : points) p = mState->toSi(p);
     constexpr std::size_t kStride = sizeof(glm::dvec3);
-    proj_trans_generic(mState->pj.get(), PJ_FWD, &points[0].x, kStride, points.size(), &points[0].y,
-                       kStride, points.size(), &points[0].z, kStride, points.size(), nullptr, 0, 0);
+    detail::proj().proj_trans_generic(mState->pj.get(), PJ_FWD, &points[0].x, kStride,
+                                      points.size(), &points[0].y, kStride, points.size(),
+                                      &points[0].z, kStride, points.size(), nullptr, 0, 0);
     std::size_t failed = 0;
     for (glm::dvec3& p : points) {
         if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && p.x != HUGE_VAL)
@@ -151,8 +157,8 @@ std::size_t LocalFrame::toLocal(std::span<glm::dvec3> points) const {
 }
 
 glm::dvec3 LocalFrame::toCrs(const glm::dvec3& local) const {
-    const PJ_COORD r =
-        proj_trans(mState->pj.get(), PJ_INV, proj_coord(local.x, local.y, local.z, 0.0));
+    const PJ_COORD r = detail::proj().proj_trans(
+        mState->pj.get(), PJ_INV, detail::proj().proj_coord(local.x, local.y, local.z, 0.0));
     if (!finite(r)) return glm::dvec3(kInf);
     return mState->fromSi({r.xyz.x, r.xyz.y, r.xyz.z});
 }
