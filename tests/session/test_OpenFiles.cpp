@@ -618,6 +618,15 @@ TEST_F(OpenFilesSession, AGeocentricScanIsViewedWithZUpAndMeasuresBackInEcef) {
     const double length = m["length_m"].get<double>();
     EXPECT_GT(length, 15.0);
     EXPECT_NEAR(glm::distance(ecef[0], ecef[1]), length, 1e-6);
+    // Picks are scan points (interaction.pick point): each written point is a point of the file,
+    // at the file's own coordinates to 1e-6 m after the round trip through the frame.
+    const cloud::PointChunk filePoints = cloud::readAll(file, 10000).value();
+    for (const glm::dvec3& p : ecef) {
+        double nearest = 1e30;
+        for (const glm::dvec3& q : filePoints.position)
+            nearest = std::min(nearest, glm::distance(p, q));
+        EXPECT_LT(nearest, 1e-6);
+    }
     // Back through the session's frame they are the points picked, 23..62 m below the start.
     const cloud::CloudHeader h = (*cloud::openReader(file))->header();
     const CloudUnits u = resolveUnits(h, std::nullopt, *h.headerBounds, file.string());
