@@ -42,7 +42,8 @@ json unitsJson(const cloud::LinearUnits& u) {
             {"vertical", u.verticalName},
             {"vertical_assumed", u.verticalAssumed},
             {"geographic", u.geographic},
-            {"geocentric", u.geocentric}};
+            {"geocentric", u.geocentric},
+            {"z_scaled", u.zScaled}};
 }
 
 // The CRS as PROJ read it; null without one (or one PROJ could not read: "crs" is then true).
@@ -148,11 +149,19 @@ std::string unitText(const std::string& name, const std::optional<double>& metre
     return s.str();
 }
 
+// A store built with z moved into the horizontal unit says by how much.
+std::string zScaledText(double zScaled) {
+    if (zScaled == 1.0) return "";
+    std::ostringstream s;
+    s << "; z scaled by " << std::setprecision(17) << zScaled << " from its CRS's vertical unit";
+    return s.str();
+}
+
 std::string unitsText(const cloud::LinearUnits& u) {
     return "horizontal " + unitText(u.horizontalName, u.horizontalM) +
            (u.geographic ? ", geographic" : "") + (u.geocentric ? ", geocentric" : "") +
            "; vertical " + unitText(u.verticalName, u.verticalM) +
-           (u.verticalAssumed ? ", assumed" : "");
+           (u.verticalAssumed ? ", assumed" : "") + zScaledText(u.zScaled);
 }
 
 void printText(const std::string& file, const cloud::CloudInfo& info) {
@@ -285,6 +294,7 @@ void printStoreText(const std::string& file, const json& j) {
         lu.verticalName = u["vertical"].get<std::string>();
         lu.geographic = u["geographic"].get<bool>();
         lu.geocentric = u["geocentric"].get<bool>();
+        lu.zScaled = u["z_scaled"].get<double>();
         lu.verticalAssumed = u["vertical_assumed"].get<bool>();
         std::cout << "  units:         " << unitsText(lu) << "\n";
     }

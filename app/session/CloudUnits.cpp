@@ -31,77 +31,6 @@ std::string number(double v) {
     return s.str();
 }
 
-class LocalFrameReader final : public cloud::PointReader {
-  public:
-    LocalFrameReader(std::unique_ptr<cloud::PointReader> reader, const geo::LocalFrame& frame,
-                     std::string file)
-        : mReader(std::move(reader)),
-          mFrame(frame),
-          mFile(std::move(file)),
-          mHeader(mReader->header()) {
-        if (mHeader.headerBounds) mHeader.headerBounds = mFrame.toLocal(*mHeader.headerBounds);
-        // Its points are metres now, and so is a store built from it.
-        cloud::LinearUnits metres;
-        metres.horizontalM = metres.verticalM = 1.0;
-        metres.horizontalName = metres.verticalName = "metre";
-        mHeader.units = metres;
-    }
-    const cloud::CloudHeader& header() const override { return mHeader; }
-    Result<std::size_t> read(cloud::PointChunk& out, std::size_t maxPoints) override {
-        auto n = mReader->read(out, maxPoints);
-        if (!n) return n;
-        if (const std::size_t failed = mFrame.toLocal(std::span<glm::dvec3>(out.position)))
-            return badInput(mFile, "point " + std::to_string(mRead + firstFailed(out)),
-                            std::to_string(failed) + " points of this chunk have no place in " +
-                                "the local frame (PROJ cannot transform them: a latitude " +
-                                "beyond 90 degrees?)");
-        mRead += *n;
-        return n;
-    }
-    std::uint64_t invalidPoints() const override { return mReader->invalidPoints(); }
-
-  private:
-    static std::size_t firstFailed(const cloud::PointChunk& c) {
-        for (std::size_t i = 0; i < c.position.size(); ++i)
-            if (!std::isfinite(c.position[i].x)) return i;
-        return 0;
-    }
-
-    std::unique_ptr<cloud::PointReader> mReader;
-    geo::LocalFrame mFrame;
-    std::string mFile;
-    cloud::CloudHeader mHeader;
-    std::uint64_t mRead = 0;
-};
-
-class ZScaledReader final : public cloud::PointReader {
-  public:
-    ZScaledReader(std::unique_ptr<cloud::PointReader> reader, double zScale)
-        : mReader(std::move(reader)), mZScale(zScale), mHeader(mReader->header()) {
-        if (mHeader.headerBounds) {
-            mHeader.headerBounds->min.z *= zScale;
-            mHeader.headerBounds->max.z *= zScale;
-        }
-        if (mHeader.units && mHeader.units->horizontalM) {
-            mHeader.units->verticalM = mHeader.units->horizontalM;
-            mHeader.units->verticalName = mHeader.units->horizontalName;
-        }
-    }
-    const cloud::CloudHeader& header() const override { return mHeader; }
-    Result<std::size_t> read(cloud::PointChunk& out, std::size_t maxPoints) override {
-        auto n = mReader->read(out, maxPoints);
-        if (!n) return n;
-        for (glm::dvec3& p : out.position) p.z *= mZScale;
-        return n;
-    }
-    std::uint64_t invalidPoints() const override { return mReader->invalidPoints(); }
-
-  private:
-    std::unique_ptr<cloud::PointReader> mReader;
-    double mZScale;
-    cloud::CloudHeader mHeader;
-};
-
 /** The CRS a local frame is built of: the file's, the scene's degrees (WGS 84), or WGS 84 where
  *  only the units are known (a store's header). */
 std::optional<geo::Crs> frameCrs(const cloud::CloudHeader& header, bool geocentric,
@@ -180,8 +109,9 @@ CloudUnits resolveUnits(const cloud::CloudHeader& header,
     }
     // A rig scales all axes alike, so z goes into the horizontal unit instead (heights would
     // otherwise look vertical/horizontal times as large, 3.28 for metres over feet).
-    if (std::abs(u.unitToMetre - u.verticalUnitToMetre) > 1e-4 * u.unitToMetre) {
-        u.zScale = u.verticalUnitToMetre / u.unitToMetre;
+    if (const double zScale = cloud::zScaleFor(u.unitToMetre, u.verticalUnitToMetre);
+        zScale != 1.0) {
+        u.zScale = zScale;
         logOnce(LogLevel::Info, file + ": horizontal units (" + number(u.unitToMetre) +
                                     " m) and vertical units (" + number(u.verticalUnitToMetre) +
                                     " m) differ; z is scaled by " + number(u.zScale) +
@@ -189,17 +119,6 @@ CloudUnits resolveUnits(const cloud::CloudHeader& header,
         u.verticalUnitToMetre = u.unitToMetre;
     }
     return u;
-}
-
-std::unique_ptr<cloud::PointReader> withZScaled(std::unique_ptr<cloud::PointReader> reader,
-                                                double zScale) {
-    return std::make_unique<ZScaledReader>(std::move(reader), zScale);
-}
-
-std::unique_ptr<cloud::PointReader> inLocalFrame(std::unique_ptr<cloud::PointReader> reader,
-                                                 const geo::LocalFrame& frame,
-                                                 const std::string& file) {
-    return std::make_unique<LocalFrameReader>(std::move(reader), frame, file);
 }
 
 }  // namespace pcvr::session

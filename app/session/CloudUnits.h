@@ -4,6 +4,7 @@
 // session views them in (geo/LocalFrame.h: east-north-up metres through PROJ).
 
 #include "cloud/io/Reader.h"
+#include "cloud/io/Transformed.h"
 #include "core/Math.h"
 #include "geo/LocalFrame.h"
 
@@ -35,8 +36,9 @@ struct CloudUnits {
      *  (world units are then metres); its toCrs writes measurements back in the file's CRS. */
     std::optional<geo::LocalFrame> localFrame;
     /** Set where the CRS's vertical unit differs from its horizontal one: the file's z times
-     *  this is z in the horizontal unit (file vertical / horizontal metres). Plain files and the
-     *  stores built of them are read so; verticalUnitToMetre is then unitToMetre. */
+     *  this is z in the horizontal unit (file vertical / horizontal metres), world z. Plain files
+     *  are read so, stores are built so (docs/store.md); verticalUnitToMetre is then
+     *  unitToMetre. Measurements go back to the CRS's z by dividing by it. */
     double zScale = 1.0;
 };
 
@@ -48,17 +50,5 @@ struct CloudUnits {
 CloudUnits resolveUnits(const cloud::CloudHeader& header,
                         const std::optional<UnitsOverride>& override, const Box3d& centreBounds,
                         const std::string& file);
-
-/** A reader whose z comes out times zScale (positions and the header's bounds), its header's
- *  vertical unit then the horizontal one. */
-std::unique_ptr<cloud::PointReader> withZScaled(std::unique_ptr<cloud::PointReader> reader,
-                                                double zScale);
-
-/** A reader whose points come out in a local frame (positions and the header's bounds, its
- *  units then metres); a point PROJ cannot transform fails the read (BadInput naming the
- *  file). The reader keeps its own copy of the frame. */
-std::unique_ptr<cloud::PointReader> inLocalFrame(std::unique_ptr<cloud::PointReader> reader,
-                                                 const geo::LocalFrame& frame,
-                                                 const std::string& file);
 
 }  // namespace pcvr::session

@@ -135,8 +135,8 @@ Status ensureFileStore(const std::filesystem::path& file, const std::filesystem:
     const auto open = [&](std::size_t) -> Result<std::unique_ptr<cloud::PointReader>> {
         auto reader = cloud::openReader(file);
         if (!reader) return reader;
-        if (frame) return inLocalFrame(std::move(reader).value(), *frame, file.string());
-        if (zScale != 1.0) return withZScaled(std::move(reader).value(), zScale);
+        if (frame) return cloud::inLocalFrame(std::move(reader).value(), *frame, file.string());
+        if (zScale != 1.0) return cloud::withZScaled(std::move(reader).value(), zScale);
         return reader;
     };
     Progress progress(file.filename().string());

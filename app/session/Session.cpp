@@ -414,10 +414,14 @@ Status Session::saveMeasurements(const std::filesystem::path& file) const {
     // A geographic or geocentric cloud's points were moved into a local metric frame: written
     // back in its CRS (degrees, or ECEF), through the first cloud's frame, the one the scene is
     // viewed in.
+    // Heights moved into the horizontal unit go back into the CRS's vertical one.
     interaction::PointMap toCloud;
     if (!mClouds.units.empty() && mClouds.units.front().localFrame) {
         auto frame = std::make_shared<const geo::LocalFrame>(*mClouds.units.front().localFrame);
         toCloud = [frame](const glm::dvec3& p) { return frame->toCrs(p); };
+    } else if (!mClouds.units.empty() && mClouds.units.front().zScale != 1.0) {
+        const double zScale = mClouds.units.front().zScale;
+        toCloud = [zScale](const glm::dvec3& p) { return glm::dvec3(p.x, p.y, p.z / zScale); };
     }
     return interaction::writeMeasurements(file, mTools->measurements(), mClouds.unitToMetre,
                                           toCloud);

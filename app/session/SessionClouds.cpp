@@ -162,11 +162,16 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
             }
             s.units.push_back(resolveUnits(header, overrideOf(scene, i), Box3d{}, file.string()));
             CloudUnits& u = s.units.back();
-            if (u.zScale != 1.0) {
+            if (u.zScale == 1.0 && header.units && !overrideOf(scene, i)) {
+                // Built with z in the horizontal unit (cloud::openInHorizontalUnits): the
+                // store's z is already the CRS's times this, and goes back by it.
+                u.zScale = header.units->zScaled;
+            } else if (u.zScale != 1.0) {
                 // A store holds the file's z as it was; only a rebuilt one could change it.
+                // A store built before z was scaled at build time: only a rebuild changes it.
                 logWarnOnce(file.string() + ": this store's heights are in its vertical unit, " +
-                            "so they look " + metres(u.zScale) + " times as large; open the " +
-                            "point cloud file itself to have z scaled into the horizontal unit");
+                            "so they look " + metres(u.zScale) + " times as large; rebuild it " +
+                            "with pcvr build to have z scaled into the horizontal unit");
                 u.verticalUnitToMetre = u.unitToMetre * u.zScale;
                 u.zScale = 1.0;
             }

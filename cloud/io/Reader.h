@@ -57,6 +57,9 @@ struct LinearUnits {
     bool geocentric = false;       ///< x/y/z are Earth-centred (ECEF) lengths: z is not up
     bool verticalAssumed = false;  ///< no vertical unit stated: the horizontal one (or metres for
                                    ///< a geographic CRS) is assumed
+    /** z was multiplied by this as it was read, into the horizontal unit (cloud/io/Transformed.h):
+     *  the CRS's own z is z / zScaled. 1 for files as they are. */
+    double zScaled = 1.0;
 };
 
 /** The units of a CRS as a reader reports them. */

@@ -180,6 +180,8 @@ Result<std::unique_ptr<Store>> Store::open(const std::filesystem::path& file) {
         if (!std::isfinite(metres) || metres < 0.0)
             return badInputAt(name, at, "invalid units (" + std::to_string(metres) + " m)");
     }
+    if (const auto z = getLe<double>(&hb[kHeaderZScaledAt]); !std::isfinite(z) || z < 0.0)
+        return badInputAt(name, kHeaderZScaledAt, "invalid z scale (" + std::to_string(z) + ")");
     const std::uint64_t tableBytes = std::uint64_t{h.nodeCount} * kStoreNodeRecordSize;
     if (f.tableOffset != kStoreHeaderSize || f.payloadOffset != f.tableOffset + tableBytes)
         return badInputAt(name, kHeaderTableOffsetAt, "inconsistent table or payload offset");

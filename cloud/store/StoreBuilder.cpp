@@ -3,6 +3,7 @@
 
 #include "cloud/store/StoreBuilder.h"
 
+#include "cloud/io/Transformed.h"
 #include "cloud/store/detail/StoreBuild.h"
 #include "cloud/store/detail/StoreFormat.h"
 #include "core/AtomicFile.h"
@@ -1444,7 +1445,7 @@ Result<BuildStats> buildStore(std::span<const std::filesystem::path> inputs,
         if (!reader) return reader.error();
         expected += (*reader)->header().declaredPoints.value_or(0);
     }
-    const InputOpener open = [&](std::size_t i) { return openReader(inputs[i]); };
+    const InputOpener open = [&](std::size_t i) { return openInHorizontalUnits(inputs[i]); };
     Builder builder(options, store, progress);
     std::vector<std::string> names;
     for (const std::filesystem::path& file : inputs) names.push_back(file.string());

@@ -97,7 +97,9 @@ Result<BuildStats> buildStore(std::size_t inputCount, const InputOpener& open,
                               const std::filesystem::path& store, const BuildOptions& options,
                               const BuildProgressFn& progress = {});
 
-/** buildStore over files opened with openReader, one after the other. */
+/** buildStore over files opened as pcvr views them (cloud::openInHorizontalUnits: z in the
+ *  horizontal unit where a CRS gives heights in another; the store's units keep the factor),
+ *  one after the other. */
 Result<BuildStats> buildStore(std::span<const std::filesystem::path> inputs,
                               const std::filesystem::path& store, const BuildOptions& options,
                               const BuildProgressFn& progress = {});

@@ -1,6 +1,7 @@
 // Stores built from the real files of ../shared/data and from generated scans, and damaged
 // stores (made at test time in a scratch folder) that must be reported, never read as garbage.
 
+#include "cloud/io/LasWriter.h"
 #include "cloud/io/Reader.h"
 #include "cloud/scan/SyntheticScan.h"
 #include "cloud/store/Store.h"
@@ -439,6 +440,46 @@ TEST(StoreUnits, OldStoresOpenAndDamagedUnitsAreRefused) {
     test::writeFile(dir / "flags.pcvr", flags);
     EXPECT_THAT(openError(dir / "flags.pcvr").message(),
                 HasSubstr("byte 148: unknown units flags"));
+    std::string zScale = bytes;
+    putLe<double>(reinterpret_cast<unsigned char*>(zScale.data()) + kHeaderZScaledAt, -2.0);
+    reseal(zScale);
+    test::writeFile(dir / "zscale.pcvr", zScale);
+    EXPECT_THAT(openError(dir / "zscale.pcvr").message(), HasSubstr("byte 152: invalid z scale"));
+}
+
+TEST(StoreUnits, HeightsInAnotherUnitAreBuiltIntoTheHorizontalOne) {
+    // A compound CRS: UTM metres over heights in international feet. The store holds z in
+    // metres, says so, and keeps the factor (0.3048) for measurements to go back by.
+    const auto dir = test::scratchDir("StoreUnits.ZScaled");
+    const auto las = dir / "feet.las";
+    LasWriteOptions o;
+    o.pointFormat = 6;
+    o.offset = {500000.0, 5000000.0, 0.0};
+    o.wktCrs = true;
+    o.crsWkt =
+        "COMPD_CS[\"UTM 32N + height (ft)\",PROJCS[\"WGS 84 / UTM zone 32N\",GEOGCS[\"WGS 84\","
+        "DATUM[\"WGS_1984\",SPHEROID[\"WGS 84\",6378137,298.257223563]],PRIMEM[\"Greenwich\",0],"
+        "UNIT[\"degree\",0.0174532925199433]],PROJECTION[\"Transverse_Mercator\"],"
+        "PARAMETER[\"central_meridian\",9],PARAMETER[\"scale_factor\",0.9996],"
+        "PARAMETER[\"false_easting\",500000],UNIT[\"metre\",1]],"
+        "VERT_CS[\"height (ft)\",VERT_DATUM[\"x\",2005],UNIT[\"foot\",0.3048]]]";
+    PointChunk points;
+    points.reset(0);
+    for (int i = 0; i < 100; ++i) points.position.push_back({500000.0 + i, 5000000.0, 10.0 * i});
+    auto w = LasWriter::create(las, o);
+    ASSERT_TRUE(w);
+    ASSERT_TRUE((*w)->write(points));
+    ASSERT_TRUE((*w)->close());
+    const std::vector<std::filesystem::path> inputs = {las};
+    ASSERT_TRUE(buildStore(inputs, dir / "s.pcvr", BuildOptions{}).ok());
+    auto store = Store::open(dir / "s.pcvr");
+    ASSERT_TRUE(store.ok()) << store.error().message();
+    const LinearUnits& u = *(*store)->header().units;
+    EXPECT_DOUBLE_EQ(u.zScaled, 0.3048);
+    EXPECT_EQ(u.verticalM, 1.0);
+    EXPECT_EQ(u.horizontalM, 1.0);
+    EXPECT_NEAR((*store)->header().bounds.max.z, 990.0 * 0.3048, 1e-3);
+    EXPECT_NEAR((*store)->header().bounds.min.x, 500000.0, 1e-3);
 }
 
 TEST(StoreDamaged, ReadNodeOutOfRange) {

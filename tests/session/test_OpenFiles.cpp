@@ -157,9 +157,10 @@ TEST(CloudUnits, AVerticalUnitOtherThanTheHorizontalOneScalesZ) {
     EXPECT_EQ(unitsOf("las/test1_4.las").zScale, 1.0);
     EXPECT_EQ(unitsOf("las/autzen_trim.las").zScale, 1.0) << "vertical assumed alike";
 
-    auto scaled = withZScaled(std::move(reader).value(), u.zScale);
+    auto scaled = cloud::withZScaled(std::move(reader).value(), u.zScale);
     EXPECT_NEAR(scaled->header().headerBounds->max.z, h.headerBounds->max.z / kUsFootM, 1e-9);
     EXPECT_EQ(scaled->header().units->verticalM, scaled->header().units->horizontalM);
+    EXPECT_NEAR(scaled->header().units->zScaled, u.zScale, 1e-15) << "the store keeps it";
     cloud::PointChunk chunk;
     ASSERT_TRUE(scaled->read(chunk, 10).ok());
     const cloud::PointChunk raw = cloud::readAll(file, 1u << 24).value();
@@ -458,18 +459,36 @@ TEST_F(OpenFilesSession, HeightsInAnotherUnitAreScaledInFilesAndTheirStores) {
         EXPECT_NEAR(clouds.bounds.max.z, raw.max.z * zScale, 1e-6) << throughStore;
         EXPECT_EQ(clouds.bounds.min.x, raw.min.x) << throughStore;
     }
-    // A store built of the file keeps its z: the session says so and keeps the vertical unit.
+    // A store built of the file (pcvr build) has z scaled the same way and keeps the factor in
+    // its header, so its heights look right and measurements go back into the file's metres.
     const std::vector<std::filesystem::path> inputs = {file};
     const auto store = file.parent_path() / "direct.pcvr";
     ASSERT_TRUE(cloud::buildStore(inputs, store, cloud::BuildOptions{}).ok());
+    auto opened = cloud::Store::open(store);
+    ASSERT_TRUE(opened);
+    EXPECT_NEAR((*opened)->header().units->zScaled, zScale, 1e-12);
+    EXPECT_EQ((*opened)->header().units->verticalM, (*opened)->header().units->horizontalM);
     Scene scene = sceneForClouds({store});
     scene.resolutionScale = 0.1;
     auto hmd = standing();
     auto session = Session::create(scene, *hmd, SessionOptions{});
     ASSERT_TRUE(session.ok()) << session.error().message();
-    EXPECT_EQ((*session)->clouds().units[0].zScale, 1.0);
-    EXPECT_EQ((*session)->clouds().units[0].verticalUnitToMetre, 1.0);
-    EXPECT_NEAR((*session)->clouds().bounds.max.z, raw.max.z, 1e-6);
+    EXPECT_NEAR((*session)->clouds().units[0].zScale, zScale, 1e-12);
+    EXPECT_NEAR((*session)->clouds().units[0].verticalUnitToMetre, kUsFootM, 1e-15);
+    EXPECT_NEAR((*session)->clouds().bounds.max.z, raw.max.z * zScale, 1e-6);
+    // A store of the file's z as it is (as pcvr build wrote them before it scaled z; built here
+    // from plain readers) is viewed as before: heights in the vertical unit, warned about.
+    const auto rawStore = file.parent_path() / "raw.pcvr";
+    const cloud::InputOpener plain = [&](std::size_t) { return cloud::openReader(file); };
+    ASSERT_TRUE(cloud::buildStore(1, plain, rawStore, cloud::BuildOptions{}).ok());
+    Scene rawScene = sceneForClouds({rawStore});
+    rawScene.resolutionScale = 0.1;
+    auto rawHmd = standing();
+    auto rawSession = Session::create(rawScene, *rawHmd, SessionOptions{});
+    ASSERT_TRUE(rawSession.ok()) << rawSession.error().message();
+    EXPECT_EQ((*rawSession)->clouds().units[0].zScale, 1.0);
+    EXPECT_EQ((*rawSession)->clouds().units[0].verticalUnitToMetre, 1.0);
+    EXPECT_NEAR((*rawSession)->clouds().bounds.max.z, raw.max.z, 1e-6);
 }
 
 TEST_F(OpenFilesSession, AGeographicScanIsViewedInMetres) {
@@ -636,6 +655,63 @@ TEST_F(OpenFilesSession, AGeocentricScanIsViewedWithZUpAndMeasuresBackInEcef) {
         EXPECT_LT(l.z, 80.0);
         EXPECT_LT(glm::distance(u.localFrame->toCrs(l), p), 1e-6);
     }
+}
+
+TEST_F(OpenFilesSession, MeasurementsGoBackIntoTheVerticalUnit) {
+    // A ground 200 m square (2 m grid) at 100..104 international feet under UTM metres: the
+    // session views z in metres; the points a measurement writes are the file's, z in feet.
+    cloud::PointChunk points;
+    points.reset(0);
+    for (int i = 0; i <= 100; ++i)
+        for (int j = 0; j <= 100; ++j)
+            points.position.push_back(
+                {500000.0 + 2.0 * i, 5000000.0 + 2.0 * j, 100.0 + 0.04 * ((i * 7 + j * 3) % 100)});
+    const auto file = writeLas(
+        "measure_feet", points,
+        "COMPD_CS[\"UTM 32N + height (ft)\",PROJCS[\"WGS 84 / UTM zone 32N\",GEOGCS[\"WGS 84\","
+        "DATUM[\"WGS_1984\",SPHEROID[\"WGS 84\",6378137,298.257223563]],PRIMEM[\"Greenwich\",0],"
+        "UNIT[\"degree\",0.0174532925199433]],PROJECTION[\"Transverse_Mercator\"],"
+        "PARAMETER[\"central_meridian\",9],PARAMETER[\"scale_factor\",0.9996],"
+        "PARAMETER[\"false_easting\",500000],UNIT[\"metre\",1]],"
+        "VERT_CS[\"height (ft)\",VERT_DATUM[\"x\",2005],UNIT[\"foot\",0.3048]]]");
+    const nlohmann::json doc = {
+        {"format", "pcvr-scene"},
+        {"version", 1},
+        {"clouds", {{{"path", file.string()}}}},
+        {"start",
+         {{"position", {500100.0, 5000100.0, 100.0}}, {"heading_deg", 0.0}, {"scale", 1.0}}},
+        {"hmd", {{"profile", "vive"}, {"resolution_scale", 0.05}}},
+        {"interaction", {{"tool", "measure"}, {"measure_mode", "distance"}}}};
+    auto scene = parseScene(doc, "feet.json", "/");
+    ASSERT_TRUE(scene.ok()) << scene.error().message();
+    auto trace = hmd::parseScriptText(
+        "point left at -0.2 -100 -0.3 in 0.1 s\npress left trigger 1 for 0.1 s\nhold 0.1 s\n"
+        "point left at -50.2 -100 -0.3 in 0.1 s\npress left trigger 1 for 0.1 s\nhold 0.1 s\n",
+        "feet.pcvrscript", 90.0);
+    ASSERT_TRUE(trace.ok()) << trace.error().message();
+    hmd::SimulatedHmd hmd(*hmd::profileByName("vive"), *trace);
+    ReplayOptions options;
+    options.outDir = test::scratchDir("measure_feet_out");
+    options.writeImages = false;
+    auto summary = runReplay(*scene, hmd, options);
+    ASSERT_TRUE(summary.ok()) << summary.error().message();
+    const nlohmann::json out =
+        nlohmann::json::parse(test::readFile(options.outDir / "measurements.json"));
+    ASSERT_EQ(out["measurements"].size(), 1u) << out.dump();
+    const auto& m = out["measurements"][0];
+    const cloud::PointChunk stored = cloud::readAll(file, 20000).value();
+    std::array<glm::dvec3, 2> written;
+    for (int i = 0; i < 2; ++i) {
+        written[i] = {m["points"][i][0].get<double>(), m["points"][i][1].get<double>(),
+                      m["points"][i][2].get<double>()};
+        double nearest = 1e30;
+        for (const glm::dvec3& q : stored.position)
+            nearest = std::min(nearest, glm::distance(written[i], q));
+        EXPECT_LT(nearest, 1e-6) << "a file point, z in feet: " << m.dump();
+    }
+    // The length is the metres between them: z differences count 0.3048 m per foot.
+    const glm::dvec3 d = written[1] - written[0];
+    EXPECT_NEAR(m["length_m"].get<double>(), glm::length(glm::dvec3(d.x, d.y, d.z * 0.3048)), 1e-6);
 }
 
 TEST_F(OpenFilesSession, ACompoundCrsWithFootHeightsScalesZOfFilesAndStores) {

@@ -51,6 +51,7 @@ std::array<unsigned char, kStoreHeaderSize> encodeHeader(const HeaderFields& f) 
                              kUnitsKnown | (h.units->geographic ? kUnitsGeographic : 0u) |
                                  (h.units->verticalAssumed ? kUnitsVerticalAssumed : 0u) |
                                  (h.units->geocentric ? kUnitsGeocentric : 0u));
+        if (h.units->zScaled != 1.0) putLe<double>(&b[kHeaderZScaledAt], h.units->zScaled);
     }
     putLe<std::uint32_t>(&b[kHeaderChecksumAt], crc32c(b.data(), kHeaderChecksumAt));
     return b;
@@ -100,6 +101,7 @@ HeaderFields decodeHeader(std::span<const unsigned char, kStoreHeaderSize> b) {
         u.geographic = (unitsFlags & kUnitsGeographic) != 0;
         u.verticalAssumed = (unitsFlags & kUnitsVerticalAssumed) != 0;
         u.geocentric = (unitsFlags & kUnitsGeocentric) != 0;
+        if (const auto z = getLe<double>(&b[kHeaderZScaledAt]); z > 0.0) u.zScaled = z;
         u.horizontalName = u.geographic    ? "degree"
                            : u.horizontalM ? geo::linearUnitName(*u.horizontalM)
                                            : "";
@@ -116,7 +118,8 @@ std::optional<LinearUnits> commonUnits(std::span<const std::optional<LinearUnits
         if (!inputs[i]) return std::nullopt;
         const LinearUnits& u = *inputs[i];
         if (u.horizontalM != first.horizontalM || u.verticalM != first.verticalM ||
-            u.geographic != first.geographic || u.geocentric != first.geocentric) {
+            u.geographic != first.geographic || u.geocentric != first.geocentric ||
+            u.zScaled != first.zScaled) {
             logWarn("input " + std::to_string(i + 1) +
                     " of the store has other linear units than the first; the store keeps none");
             return std::nullopt;

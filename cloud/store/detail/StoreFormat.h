@@ -43,9 +43,11 @@ inline constexpr std::size_t kHeaderTilingAt = 180;       // f64 min x, min y, m
 inline constexpr std::size_t kHeaderInputPointsAt = 212;  // u64
 inline constexpr std::size_t kHeaderMergedTilesAt = 220;  // u32
 /** Units, 32 bytes (docs/store.md): f64 metres per x/y unit, f64 per z unit (0: unknown), u32
- *  flags (kUnits*), 12 bytes of zeros. All zero: units unknown, as in stores before them. */
+ *  flags (kUnits*), f64 the factor z was scaled by into the horizontal unit (0: none, as in
+ *  stores before it), 4 bytes of zeros. All zero: units unknown, as in stores before them. */
 inline constexpr std::size_t kHeaderUnitsAt = 132;
 inline constexpr std::size_t kHeaderUnitsFlagsAt = 148;
+inline constexpr std::size_t kHeaderZScaledAt = 152;
 inline constexpr std::size_t kHeaderChecksumAt = 252;
 /** Byte offsets of fields within a node record. */
 inline constexpr std::size_t kNodeOriginAt = 48;
