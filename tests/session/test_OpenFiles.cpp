@@ -561,6 +561,51 @@ std::filesystem::path geocentricScan(const std::string& test) {
     return writeLas(test, points, kGeoccs);
 }
 
+/** The one measurement of a replay from start (world coordinates) with the distance tool:
+ *  a pick straight down, then one asideM to the side (tracking space), as measurements.json
+ *  writes it; an empty object (and a test failure) otherwise. */
+nlohmann::json measureTwoPicks(const std::filesystem::path& file, const glm::dvec3& start,
+                               double asideM, const std::string& name) {
+    const nlohmann::json doc = {
+        {"format", "pcvr-scene"},
+        {"version", 1},
+        {"clouds", {{{"path", file.string()}}}},
+        {"start",
+         {{"position", {start.x, start.y, start.z}}, {"heading_deg", 0.0}, {"scale", 1.0}}},
+        {"hmd", {{"profile", "vive"}, {"resolution_scale", 0.05}}},
+        {"interaction", {{"tool", "measure"}, {"measure_mode", "distance"}}}};
+    auto scene = parseScene(doc, name + ".json", "/");
+    EXPECT_TRUE(scene.ok()) << scene.error().message();
+    auto trace = hmd::parseScriptText(
+        "point left at -0.2 -100 -0.3 in 0.1 s\npress left trigger 1 for 0.1 s\nhold 0.1 s\n"
+        "point left at " +
+            std::to_string(-0.2 - asideM) +
+            " -100 -0.3 in 0.1 s\npress left trigger 1 for 0.1 s\nhold 0.1 s\n",
+        name + ".pcvrscript", 90.0);
+    EXPECT_TRUE(trace.ok()) << trace.error().message();
+    if (!scene || !trace) return nlohmann::json::object();
+    hmd::SimulatedHmd hmd(*hmd::profileByName("vive"), *trace);
+    ReplayOptions options;
+    options.outDir = test::scratchDir(name);
+    options.writeImages = false;
+    auto summary = runReplay(*scene, hmd, options);
+    EXPECT_TRUE(summary.ok()) << summary.error().message();
+    if (!summary) return nlohmann::json::object();
+    nlohmann::json out =
+        nlohmann::json::parse(test::readFile(options.outDir / "measurements.json"));
+    EXPECT_EQ(out["measurements"].size(), 1u) << out.dump();
+    return out["measurements"].empty() ? nlohmann::json::object() : out["measurements"][0];
+}
+
+/** A measurement's two points as written. */
+std::array<glm::dvec3, 2> pointsOf(const nlohmann::json& m) {
+    std::array<glm::dvec3, 2> p;
+    for (int i = 0; i < 2; ++i)
+        p[i] = {m["points"][i][0].get<double>(), m["points"][i][1].get<double>(),
+                m["points"][i][2].get<double>()};
+    return p;
+}
+
 TEST(CloudUnits, GeocentricCoordinatesRoundTripThroughTheLocalFrame) {
     const auto file = geocentricScan("geocentric_units");
     auto reader = cloud::openReader(file);
@@ -599,35 +644,9 @@ TEST_F(OpenFilesSession, AGeocentricScanIsViewedWithZUpAndMeasuresBackInEcef) {
     }
     // From 100 m above the frame's origin, picks straight down and 45 degrees aside (as the
     // geographic replay of test_MeasureReplay does).
-    const nlohmann::json doc = {
-        {"format", "pcvr-scene"},
-        {"version", 1},
-        {"clouds", {{{"path", file.string()}}}},
-        {"start", {{"position", {0.0, 0.0, 100.0}}, {"heading_deg", 0.0}, {"scale", 1.0}}},
-        {"hmd", {{"profile", "vive"}, {"resolution_scale", 0.05}}},
-        {"interaction", {{"tool", "measure"}, {"measure_mode", "distance"}}}};
-    auto scene = parseScene(doc, "ecef.json", "/");
-    ASSERT_TRUE(scene.ok()) << scene.error().message();
-    auto trace = hmd::parseScriptText(
-        "point left at -0.2 -100 -0.3 in 0.1 s\npress left trigger 1 for 0.1 s\nhold 0.1 s\n"
-        "point left at -100.2 -100 -0.3 in 0.1 s\npress left trigger 1 for 0.1 s\nhold 0.1 s\n",
-        "ecef.pcvrscript", 90.0);
-    ASSERT_TRUE(trace.ok()) << trace.error().message();
-    hmd::SimulatedHmd hmd(*hmd::profileByName("vive"), *trace);
-    ReplayOptions options;
-    options.outDir = test::scratchDir("geocentric_measure");
-    options.writeImages = false;
-    auto summary = runReplay(*scene, hmd, options);
-    ASSERT_TRUE(summary.ok()) << summary.error().message();
-    const nlohmann::json out =
-        nlohmann::json::parse(test::readFile(options.outDir / "measurements.json"));
-    ASSERT_EQ(out["measurements"].size(), 1u) << out.dump();
-    const auto& m = out["measurements"][0];
-    ASSERT_EQ(m["points"].size(), 2u);
-    std::array<glm::dvec3, 2> ecef;
-    for (int i = 0; i < 2; ++i)
-        ecef[i] = {m["points"][i][0].get<double>(), m["points"][i][1].get<double>(),
-                   m["points"][i][2].get<double>()};
+    nlohmann::json m = measureTwoPicks(file, {0.0, 0.0, 100.0}, 100.0, "geocentric_measure");
+    ASSERT_EQ(m["points"].size(), 2u) << m.dump();
+    const std::array<glm::dvec3, 2> ecef = pointsOf(m);
     // Written in the file's ECEF metres: on the Earth's surface, and a rigid motion away from
     // the frame the length was measured in, so the ECEF distance is the length.
     for (const glm::dvec3& p : ecef) {
@@ -674,36 +693,12 @@ TEST_F(OpenFilesSession, MeasurementsGoBackIntoTheVerticalUnit) {
         "PARAMETER[\"central_meridian\",9],PARAMETER[\"scale_factor\",0.9996],"
         "PARAMETER[\"false_easting\",500000],UNIT[\"metre\",1]],"
         "VERT_CS[\"height (ft)\",VERT_DATUM[\"x\",2005],UNIT[\"foot\",0.3048]]]");
-    const nlohmann::json doc = {
-        {"format", "pcvr-scene"},
-        {"version", 1},
-        {"clouds", {{{"path", file.string()}}}},
-        {"start",
-         {{"position", {500100.0, 5000100.0, 100.0}}, {"heading_deg", 0.0}, {"scale", 1.0}}},
-        {"hmd", {{"profile", "vive"}, {"resolution_scale", 0.05}}},
-        {"interaction", {{"tool", "measure"}, {"measure_mode", "distance"}}}};
-    auto scene = parseScene(doc, "feet.json", "/");
-    ASSERT_TRUE(scene.ok()) << scene.error().message();
-    auto trace = hmd::parseScriptText(
-        "point left at -0.2 -100 -0.3 in 0.1 s\npress left trigger 1 for 0.1 s\nhold 0.1 s\n"
-        "point left at -50.2 -100 -0.3 in 0.1 s\npress left trigger 1 for 0.1 s\nhold 0.1 s\n",
-        "feet.pcvrscript", 90.0);
-    ASSERT_TRUE(trace.ok()) << trace.error().message();
-    hmd::SimulatedHmd hmd(*hmd::profileByName("vive"), *trace);
-    ReplayOptions options;
-    options.outDir = test::scratchDir("measure_feet_out");
-    options.writeImages = false;
-    auto summary = runReplay(*scene, hmd, options);
-    ASSERT_TRUE(summary.ok()) << summary.error().message();
-    const nlohmann::json out =
-        nlohmann::json::parse(test::readFile(options.outDir / "measurements.json"));
-    ASSERT_EQ(out["measurements"].size(), 1u) << out.dump();
-    const auto& m = out["measurements"][0];
+    nlohmann::json m =
+        measureTwoPicks(file, {500100.0, 5000100.0, 100.0}, 50.0, "measure_feet_out");
+    ASSERT_EQ(m["points"].size(), 2u) << m.dump();
     const cloud::PointChunk stored = cloud::readAll(file, 20000).value();
-    std::array<glm::dvec3, 2> written;
+    const std::array<glm::dvec3, 2> written = pointsOf(m);
     for (int i = 0; i < 2; ++i) {
-        written[i] = {m["points"][i][0].get<double>(), m["points"][i][1].get<double>(),
-                      m["points"][i][2].get<double>()};
         double nearest = 1e30;
         for (const glm::dvec3& q : stored.position)
             nearest = std::min(nearest, glm::distance(written[i], q));
