@@ -1,6 +1,6 @@
-// pcvr view SCENE|FILE... [--hmd desktop|openxr|sim:TRACE] [--frames N] [--record FILE]
-// [--out DIR]: a live session on a window, a headset, or a simulated headset (headless);
-// measurements saved to DIR/measurements.json on request and at the end.
+// pcvr view SCENE|FILE... [--hmd desktop|openxr|sim:TRACE] [--mirror mono|stereo] [--frames N]
+// [--record FILE] [--out DIR]: a live session on a window, a headset, or a simulated headset
+// (headless); measurements saved to DIR/measurements.json on request and at the end.
 
 #include "app/Commands.h"
 #include "app/session/Scene.h"
@@ -23,6 +23,7 @@ struct ViewArgs {
     std::uint64_t storeAbove = 0;
     bool storeAboveGiven = false;
     std::string hmd = "desktop";
+    std::string mirror = "mono";
     std::int64_t frames = 0;
     std::string record;
     std::string out;
@@ -38,6 +39,8 @@ Result<int> view(const ViewArgs& a) {
     const std::string sceneName = scene->file.string();
     auto spec = hmd::parseHmdSpec(a.hmd);
     if (!spec) return spec.error();
+    if (a.mirror != "mono" && a.mirror != "stereo")
+        return badInput("", "--mirror", "'" + a.mirror + "' is not mono or stereo");
     locomotion::Config loco = scene->locomotion;
     if (!a.locomotion.empty()) {
         const auto t = locomotion::techniqueFromName(a.locomotion);
@@ -67,6 +70,7 @@ Result<int> view(const ViewArgs& a) {
     request.sceneFile = sceneName;
     request.frameLimit = a.frames;
     request.window = (*context)->window();
+    request.deskMirror = a.mirror == "stereo" ? hmd::DeskMirror::Stereo : hmd::DeskMirror::Mono;
     auto headset = hmd::createHmd(request);
     if (!headset) return headset.error();
     hmd::Hmd& hmd = **headset;
@@ -134,6 +138,10 @@ void addViewCommand(CLI::App& app, int& exitCode) {
     addStoreOptions(*cmd, a->store, a->storeAbove, a->storeAboveGiven);
     cmd->add_option("--hmd", a->hmd,
                     "desktop (window, keyboard, mouse, gamepad), openxr, or sim:TRACE")
+        ->capture_default_str();
+    cmd->add_option("--mirror", a->mirror,
+                    "desktop: mono (one view over the whole window) or stereo (both eyes side "
+                    "by side, F1 the left alone)")
         ->capture_default_str();
     cmd->add_option("--frames", a->frames, "end cleanly after N frames")
         ->check(CLI::NonNegativeNumber);

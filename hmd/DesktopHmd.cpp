@@ -135,11 +135,15 @@ std::unique_ptr<DeskInputSource> glfwInputSource(GLFWwindow* window) {
 DeskEmulator::DeskEmulator(std::array<EyeInfo, 2> eyes, DeskSettings settings)
     : mEyes(std::move(eyes)), mSettings(settings), mSpreadM(settings.handSpreadM) {}
 
+int DeskEmulator::shownEyes() const {
+    return mSingleEye || mEyes[1].width <= 0 || mEyes[1].height <= 0 ? 1 : 2;
+}
+
 std::optional<glm::dvec3> DeskEmulator::rayThrough(const DeskState& s,
                                                    const glm::dquat& head) const {
     if (s.windowPx.x <= 0 || s.windowPx.y <= 0) return std::nullopt;
     // The same letterboxed rectangles submit() draws the eyes into; cursor y runs downwards.
-    const int shown = mSingleEye ? 1 : 2;
+    const int shown = shownEyes();
     const glm::dvec2 px(s.windowPx);
     const glm::dvec2 cursor{s.cursorPx.x, px.y - s.cursorPx.y};
     for (int eye = 0; eye < shown; ++eye) {
@@ -163,7 +167,7 @@ FrameInput DeskEmulator::step(const DeskState& s) {
         return has(s.keysDown, key) && !(mHaveLast && has(last.keysDown, key));
     };
 
-    if (pressedNow("F1")) mSingleEye = !mSingleEye;
+    if (pressedNow("F1") && mEyes[1].width > 0) mSingleEye = !mSingleEye;
     if (s.mouseButtons[1] && mHaveLast && last.mouseButtons[1]) {
         const glm::dvec2 d = s.cursorPx - last.cursorPx;
         mYawDeg -= d.x * mSettings.lookDegPerPx;
@@ -188,16 +192,21 @@ FrameInput DeskEmulator::step(const DeskState& s) {
     if (!s.mouseButtons[1])
         if (auto dir = rayThrough(s, head)) mAim[active] = detail::lookAlong(*dir);
     for (int h = 0; h < 2; ++h) {
+        // Spread hands go ahead and down as well as apart, so a tape between them is in view.
         const double side = (h == kLeftHand ? -0.5 : 0.5) * mSpreadM;
         in.controllers[h].valid = true;
         in.controllers[h].pose =
-            Pose{in.head.pose.transformPoint(glm::dvec3(side, 0.0, 0.0)), mAim[h]};
+            Pose{in.head.pose.transformPoint(glm::dvec3(side, -0.25 * mSpreadM, -0.5 * mSpreadM)),
+                 mAim[h]};
     }
 
     const auto& pad = s.gamepadButtons;
     ControllerState& b = in.buttons[active];
-    b.trigger =
-        (s.mouseButtons[0] || has(s.keysDown, "SPACE") || has(pad, "RIGHT_BUMPER")) ? 1.0f : 0.0f;
+    // R touches the trigger without pulling it (shows the tool's ray; kTouchedTrigger is
+    // below every press level).
+    b.trigger = (s.mouseButtons[0] || has(s.keysDown, "SPACE") || has(pad, "RIGHT_BUMPER")) ? 1.0f
+                : has(s.keysDown, "R") ? kTouchedTrigger
+                                       : 0.0f;
     b.grip = s.mouseButtons[2] || has(s.keysDown, "E") || has(pad, "LEFT_BUMPER");
     in.buttons[other].grip = has(s.keysDown, "Q");
     b.menu = has(s.keysDown, "TAB");
@@ -241,6 +250,22 @@ DesktopHmd::~DesktopHmd() {
     if (glfwGetCurrentContext() != mWindow) mMirror.forget();
 }
 
+EyeInfo monoEye(const std::array<EyeInfo, 2>& profileEyes, glm::ivec2 windowPx, double scale) {
+    EyeInfo e;
+    // Centred (a desk view looks where the head looks), as tall as the profile's eyes.
+    const double up = 0.5 * (profileEyes[0].fov.up + profileEyes[1].fov.up);
+    const double down = 0.5 * (profileEyes[0].fov.down + profileEyes[1].fov.down);
+    const double aspect = windowPx.y > 0 ? static_cast<double>(windowPx.x) / windowPx.y : 1.0;
+    const double halfUp = 0.5 * (up - down);
+    const double half = halfUp * aspect;
+    e.fov = FovTangents{-half, half, halfUp, -halfUp};
+    e.eyeInHead.position =
+        0.5 * (profileEyes[0].eyeInHead.position + profileEyes[1].eyeInHead.position);
+    e.width = std::max(16, static_cast<int>(std::lround(windowPx.x * scale)));
+    e.height = std::max(16, static_cast<int>(std::lround(windowPx.y * scale)));
+    return e;
+}
+
 Result<std::unique_ptr<DesktopHmd>> DesktopHmd::create(GLFWwindow* window,
                                                        const HmdProfile& profile,
                                                        std::unique_ptr<DeskInputSource> input,
@@ -250,9 +275,16 @@ Result<std::unique_ptr<DesktopHmd>> DesktopHmd::create(GLFWwindow* window,
     if (!(options.eyeScale >= 0.1 && options.eyeScale <= 2.0))
         return badInput("", "desktop", "eye scale must be within 0.1..2");
     std::array<EyeInfo, 2> eyes = profile.eyes;
-    for (EyeInfo& e : eyes) {
-        e.width = std::max(16, static_cast<int>(std::lround(e.width * options.eyeScale)));
-        e.height = std::max(16, static_cast<int>(std::lround(e.height * options.eyeScale)));
+    if (options.mirror == DeskMirror::Mono) {
+        glm::ivec2 px(0);
+        glfwGetFramebufferSize(window, &px.x, &px.y);
+        eyes[0] = monoEye(profile.eyes, glm::max(px, glm::ivec2(1)), 2.0 * options.eyeScale);
+        eyes[1] = EyeInfo{eyes[0].fov, eyes[0].eyeInHead, 0, 0, {}};
+    } else {
+        for (EyeInfo& e : eyes) {
+            e.width = std::max(16, static_cast<int>(std::lround(e.width * options.eyeScale)));
+            e.height = std::max(16, static_cast<int>(std::lround(e.height * options.eyeScale)));
+        }
     }
     double hz = 60.0;
     if (GLFWmonitor* monitor = glfwGetPrimaryMonitor())
@@ -280,7 +312,7 @@ Status DesktopHmd::submit(unsigned leftTexture, unsigned rightTexture) {
     if (glfwGetCurrentContext() != mWindow)
         return Error{ErrorKind::Other, "", "desktop", "the window's context is not current"};
     const unsigned textures[2] = {leftTexture, rightTexture};
-    if (!mMirror.show(mWindow, textures, mEmulator.singleEye() ? 1 : 2))
+    if (!mMirror.show(mWindow, textures, mEmulator.shownEyes()))
         return Ok{};  // minimised: nothing to show
     ++mShown;
     return Ok{};

@@ -55,6 +55,7 @@ Result<std::unique_ptr<Hmd>> createHmd(const HmdRequest& r) {
         case HmdKind::Desktop: {
             DesktopOptions options;
             options.frameLimit = r.frameLimit;
+            options.mirror = r.deskMirror;
             auto desk = DesktopHmd::create(r.window, *profile, nullptr, options);
             if (!desk) return desk.error();
             return std::unique_ptr<Hmd>(std::move(*desk));

@@ -42,6 +42,7 @@ struct HmdRequest {
     std::string sceneFile;         ///< for errors in sceneEffects
     std::int64_t frameLimit = 0;   ///< > 0: the session ends after that many frames
     GLFWwindow* window = nullptr;  ///< needed when needsWindow(spec); not owned
+    DeskMirror deskMirror = DeskMirror::Mono;  ///< desktop: what the window shows
 };
 
 /** The headset asked for. A simulated headset loads its trace and applies the effects of the

@@ -41,6 +41,10 @@ Result<Config> parseConfig(const nlohmann::json& block, const std::string& file)
             auto m = pickModeFromName(*n);
             if (!m) return badInput(file, "interaction.pick", "must be point or surface");
             c.pick = *m;
+        } else if (key == "controller_models") {
+            if (!value.is_boolean())
+                return badInput(file, "interaction.controller_models", "must be true or false");
+            c.controllerModels = value.get<bool>();
         } else if (key == "hand") {
             auto n = name(key);
             if (!n) return n.error();
@@ -49,7 +53,8 @@ Result<Config> parseConfig(const nlohmann::json& block, const std::string& file)
             c.hand = *n == "left" ? hmd::kLeftHand : hmd::kRightHand;
         } else {
             return badInput(file, "interaction." + key,
-                            "unknown key (known: tool, measure_mode, triangulation, pick, hand)");
+                            "unknown key (known: tool, measure_mode, triangulation, pick, "
+                            "controller_models, hand)");
         }
     }
     return c;

@@ -19,13 +19,16 @@ struct Config {
     Triangulation triangulation = Triangulation::AdvancingFront;
     /** What the measure tool's picks answer with (interaction.pick). */
     PickMode pick = PickMode::Point;
+    /** Whether the session draws a model of each tracked controller
+     *  (interaction.controller_models). */
+    bool controllerModels = true;
     /** The tool's hand; nullopt: the hand locomotion does not cast its ray with. */
     std::optional<int> hand;
 };
 
 /** Parses a scene's "interaction" object: tool (none, measure, tape, transform), measure_mode
  *  (distance, area), triangulation (bowyer_watson, advancing_front), pick (point, surface),
- *  hand (left, right).
+ *  controller_models (true, false), hand (left, right).
  *  Unknown keys are rejected. Errors say `file: interaction.<key>: what`. */
 Result<Config> parseConfig(const nlohmann::json& block, const std::string& file);
 

@@ -1,6 +1,7 @@
 #include "interaction/Tools.h"
 
 #include <algorithm>
+#include <cmath>
 
 namespace pcvr::interaction {
 
@@ -156,6 +157,7 @@ void Tools::update(const hmd::FrameInput& in, Rig& rig, Picker* picker) {
                              : Triangulation::BowyerWatson);
 
     bool pressed = false;
+    mTriggerValue = std::isfinite(b.trigger) ? b.trigger : 0.0f;
     if (!mTriggerDown && b.trigger >= mSettings.triggerPressLevel) {
         mTriggerDown = true;
         pressed = true;

@@ -86,9 +86,11 @@ class Tools {
     std::vector<Measurement> measurements() const;
     /** The tape spanned this frame. */
     const std::optional<Measurement>& tape() const { return mTape; }
-    /** The tool hand's ray this frame (world), for the overlay; nullopt when not tracked or no
-     *  tool picks. */
+    /** The tool hand's ray this frame (world); nullopt when not tracked or no tool picks. */
     const std::optional<Ray>& ray() const { return mRay; }
+    /** Whether the tool is in use this frame: it picks and the tool hand's trigger reads above
+     *  0 (touched or pulled; the desk's R touches it). The overlay draws the ray only then. */
+    bool aiming() const { return mRay.has_value() && mTriggerValue > 0.0f; }
     /** Where the last pick hit (world); nullopt before any or when it missed. */
     const std::optional<glm::dvec3>& lastPick() const { return mLastPick; }
     int picks() const { return mPicks; }
@@ -120,6 +122,7 @@ class Tools {
     int mPicks = 0;
     int mMisses = 0;
     bool mTriggerDown = false;
+    float mTriggerValue = 0.0f;  ///< the tool hand's trigger this frame
     std::array<hmd::ControllerState, 2> mPrev{};
     std::vector<std::string> mPrevKeys;  ///< desk keys held the previous frame
 };

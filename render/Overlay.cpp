@@ -21,6 +21,8 @@ constexpr GLint kProjectionLocation = 0;
 constexpr GLint kModeLocation = 1;
 constexpr GLint kVignetteLocation = 2;
 constexpr double kTowardEye = 0.99;
+/** Lines are drawn at least this many pixels wide. */
+constexpr double kMinLinePx = 1.5;
 
 }  // namespace
 
@@ -96,16 +98,17 @@ void OverlayRenderer::draw(std::span<const View> views, const StereoRenderer& re
     Impl& m = *mImpl;
     const bool labels = !scene.labels.empty() && m.loadFont();
     const bool geometry = !scene.lines.empty() || !scene.triangles.empty();
+    const bool solids = !scene.solids.empty();
     const bool vignette = scene.vignette > 0.0;
     const bool panel = scene.panel.has_value();
     const bool panelText = panel && m.loadFont();
-    if (!labels && !geometry && !vignette && !panel) return;
+    if (!labels && !geometry && !solids && !vignette && !panel) return;
 
     // Per view: the geometry relative to the eye, in the eye's frame (formed in double), then
     // the labels' glyph quads facing that eye, then the vignette's triangle.
     struct Ranges {
-        GLint geometryFirst = 0, geometryCount = 0, labelFirst = 0, labelCount = 0,
-              vignetteFirst = 0, panelFirst = 0, panelCount = 0, panelTextFirst = 0,
+        GLint solidFirst = 0, solidCount = 0, geometryFirst = 0, geometryCount = 0, labelFirst = 0,
+              labelCount = 0, vignetteFirst = 0, panelFirst = 0, panelCount = 0, panelTextFirst = 0,
               panelTextCount = 0;
     };
     std::vector<Vertex> vertices;
@@ -123,21 +126,36 @@ void OverlayRenderer::draw(std::span<const View> views, const StereoRenderer& re
             vertices.push_back({local(p), c, uv});
         };
         Ranges& r = ranges[v];
+        // The solids where they are (their depth is the points'): not moved toward the eye.
+        r.solidFirst = static_cast<GLint>(vertices.size());
+        for (const OverlayScene::Triangle& t : scene.solids)
+            for (const glm::dvec3& p : t.p)
+                vertices.push_back({glm::vec3(toEye * (p - eye)), t.color, {}});
+        r.solidCount = static_cast<GLint>(vertices.size()) - r.solidFirst;
         r.geometryFirst = static_cast<GLint>(vertices.size());
         for (const OverlayScene::Triangle& t : scene.triangles)
             for (const glm::dvec3& p : t.p) push(p, t.color);
+        // At least kMinLinePx wide, so that a thin line never falls between pixel centres.
+        const double perM =
+            std::max(scene.lineWidthPerM,
+                     kMinLinePx * (view.fov.right - view.fov.left) / std::max(1, view.width));
         for (const OverlayScene::Line& l : scene.lines) {
-            const glm::dvec3 mid = (l.a + l.b) * 0.5;
-            const glm::dvec3 side = glm::cross(l.b - l.a, mid - eye);
-            const double len = glm::length(side);
-            if (!(len > 0.0)) continue;
-            const glm::dvec3 s = side / len * (0.5 * scene.lineWidthPerM * glm::length(mid - eye));
-            push(l.a - s, l.color);
-            push(l.b - s, l.color);
-            push(l.b + s, l.color);
-            push(l.a - s, l.color);
-            push(l.b + s, l.color);
-            push(l.a + s, l.color);
+            // Across the line and the sight line at each end, as wide as that end is far.
+            const auto across = [&](const glm::dvec3& p) {
+                const glm::dvec3 side = glm::cross(l.b - l.a, p - eye);
+                const double len = glm::length(side);
+                return len > 0.0 ? side / len * (0.5 * perM * glm::length(p - eye))
+                                 : glm::dvec3(0.0);
+            };
+            const glm::dvec3 sa = across(l.a);
+            const glm::dvec3 sb = across(l.b);
+            if (sa == glm::dvec3(0.0) && sb == glm::dvec3(0.0)) continue;
+            push(l.a - sa, l.color);
+            push(l.b - sb, l.color);
+            push(l.b + sb, l.color);
+            push(l.a - sa, l.color);
+            push(l.b + sb, l.color);
+            push(l.a + sa, l.color);
         }
         r.geometryCount = static_cast<GLint>(vertices.size()) - r.geometryFirst;
         // Glyph quads of text from the pen (on the baseline), heightM tall, along right and up.
@@ -239,6 +257,17 @@ void OverlayRenderer::draw(std::span<const View> views, const StereoRenderer& re
         glPopDebugGroup();
         m.timer.end();
     };
+    if (solids) {
+        glDisable(GL_BLEND);
+        glDepthMask(GL_TRUE);
+        glEnable(GL_DEPTH_TEST);
+        glDepthFunc(GL_GREATER);  // reverse-Z: in front of the points and of itself
+        glProgramUniform1i(program, kModeLocation, 0);
+        eachView("controllers",
+                 [](const Ranges& r) { glDrawArrays(GL_TRIANGLES, r.solidFirst, r.solidCount); });
+        glEnable(GL_BLEND);
+        glDepthMask(GL_FALSE);
+    }
     if (geometry) {
         glEnable(GL_DEPTH_TEST);
         glDepthFunc(GL_GREATER);  // reverse-Z: nearer than the points

@@ -1,6 +1,7 @@
 #pragma once
-// Overlays drawn over each eye's finished image: controller rays, the teleport cross, tapes,
-// measurement polylines and polygons, signed-distance-field labels and the comfort vignette.
+// Overlays drawn over each eye's finished image: controller models, controller rays, the
+// teleport cross, tapes, measurement polylines and polygons, signed-distance-field labels and the
+// comfort vignette.
 // Fed each frame by the session from the tools' and locomotion's state, never by a headset.
 
 #include "core/Math.h"
@@ -20,7 +21,9 @@ namespace pcvr::render {
 /** What one frame overlays, in world coordinates (double: positions of 1e7 keep their
  *  millimetres); colours linear RGBA, alpha blended. */
 struct OverlayScene {
-    /** A line drawn as a strip facing each eye, lineWidthPerM wide per metre from the eye. */
+    /** A line drawn as a strip facing each eye, lineWidthPerM wide per metre from the eye at
+     *  each end, and at least 1.5 pixels (so it keeps its width in pixels along its length, a
+     *  thin line in perspective; seen end-on it is not drawn). */
     struct Line {
         glm::dvec3 a{0.0};
         glm::dvec3 b{0.0};
@@ -54,6 +57,9 @@ struct OverlayScene {
     };
     std::vector<Line> lines;
     std::vector<Triangle> triangles;
+    /** Opaque triangles in the points' depth (tested and written, not moved toward the eye):
+     *  the controller models. Their alpha is ignored. */
+    std::vector<Triangle> solids;
     std::vector<Label> labels;
     std::optional<Panel> panel;  ///< the open menu
     double lineWidthPerM = 0.003;
@@ -61,12 +67,14 @@ struct OverlayScene {
     double vignette = 0.0;
 
     bool empty() const {
-        return lines.empty() && triangles.empty() && labels.empty() && !panel && !(vignette > 0.0);
+        return lines.empty() && triangles.empty() && solids.empty() && labels.empty() && !panel &&
+               !(vignette > 0.0);
     }
 };
 
 /** Draws OverlayScenes into a StereoRenderer's view targets after its render(). Passes:
- *  "overlay" (lines and triangles, depth-tested against the points so the points hide what is
+ *  "controllers" (the solids, opaque, in the points' depth, writing it), "overlay" (lines and
+ *  triangles, depth-tested against the points so the points hide what is
  *  behind them; drawn 1 % of their distance nearer the eye, so what lies on the points shows),
  * "labels", "vignette" and "menu" (the panel, over everything), each run only when the scene has
  * something for it, in a debug group and timed under its name. The font is loaded

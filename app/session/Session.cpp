@@ -68,6 +68,7 @@ render::StoreCloudsSettings storeSettingsFor(const Scene& scene, const SessionOp
 std::array<View, 2> scaledViews(std::array<View, 2> views, double resolutionScale) {
     if (resolutionScale == 1.0) return views;
     for (View& v : views) {
+        if (v.width <= 0 || v.height <= 0) continue;  // an eye of no size (a mono mirror)
         v.width = std::max(1, static_cast<int>(std::lround(v.width * resolutionScale)));
         v.height = std::max(1, static_cast<int>(std::lround(v.height * resolutionScale)));
     }
@@ -366,7 +367,8 @@ Result<FrameResult> Session::step(const hmd::FrameInput& frameInput) {
     // Overlays on the finished eyes (after the accuracy reference, which compares the points
     // alone); their passes are timed apart from the renderer's.
     render::OverlayScene overlay =
-        overlayFor(*mTools, *mClouds.locomotion, mRig, r.headWorld, mClouds.unitToMetre);
+        overlayFor(*mTools, *mClouds.locomotion, mRig, input, mClouds.unitToMetre,
+                   mScene.interaction.controllerModels);
     overlay.panel = menuPanel(*mMenu, input, mRig);
     if (!overlay.empty()) {
         if (!mOverlay) {

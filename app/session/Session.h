@@ -64,7 +64,8 @@ Scene renderInWorldUnits(Scene scene, double unitToMetre);
 render::StoreCloudsSettings storeSettingsFor(const Scene& scene, const SessionOptions& options);
 /** budget.mode, or its default: fixed for replays, dynamic for live sessions. */
 BudgetMode budgetModeFor(const Scene& scene, const SessionOptions& options);
-/** The eye views of a headset at the scene's hmd.resolution_scale (at least 1 pixel). */
+/** The eye views of a headset at the scene's hmd.resolution_scale (at least 1 pixel; an eye of
+ *  no size, a desk's mono mirror's second, keeps none). */
 std::array<View, 2> scaledViews(std::array<View, 2> views, double resolutionScale);
 
 /** The desk keys that switch post effects on and off (Session::step). */

@@ -206,6 +206,15 @@ TEST(CliView, LocomotionOptionAndWindowSize) {
     const RunResult window = runPcvr({"view", scene.string(), "--hmd", "desktop", "--frames", "2",
                                       "--width", "320", "--height", "200"});
     EXPECT_EQ(window.exitCode, 0) << window.err;
+    const RunResult stereo =
+        runPcvr({"view", scene.string(), "--hmd", "desktop", "--mirror", "stereo", "--frames", "2",
+                 "--width", "320", "--height", "200"});
+    EXPECT_EQ(stereo.exitCode, 0) << stereo.err;
+    const RunResult badMirror =
+        runPcvr({"view", scene.string(), "--hmd", sim, "--frames", "3", "--mirror", "both"});
+    EXPECT_EQ(badMirror.exitCode, 2);
+    EXPECT_NE(badMirror.err.find("--mirror: 'both' is not mono or stereo"), std::string::npos)
+        << badMirror.err;
 }
 
 }  // namespace

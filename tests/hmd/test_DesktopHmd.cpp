@@ -81,6 +81,43 @@ TEST(DeskEmulator, CursorAimsTheRayThroughItsPixel) {
     EXPECT_NEAR(glm::dot(f.controllers[kRightHand].pose.forward(), rightBefore), 1.0, 1e-12);
 }
 
+TEST(DeskEmulator, TheMonoViewAimsThroughTheWholeWindow) {
+    // The mono mirror's eye for a 1280 x 720 window: the profile's vertical field of view, the
+    // window's aspect, at the eyes' centre.
+    const HmdProfile p = vive();
+    const EyeInfo mono = monoEye(p.eyes, {1280, 720}, 1.0);
+    EXPECT_EQ(mono.width, 1280);
+    EXPECT_EQ(mono.height, 720);
+    const double tall = 0.5 * (p.eyes[0].fov.up + p.eyes[1].fov.up) -
+                        0.5 * (p.eyes[0].fov.down + p.eyes[1].fov.down);
+    EXPECT_NEAR(mono.fov.up, 0.5 * tall, 1e-12);
+    EXPECT_NEAR(mono.fov.down, -0.5 * tall, 1e-12);
+    EXPECT_NEAR((mono.fov.right - mono.fov.left) / (mono.fov.up - mono.fov.down), 1280.0 / 720.0,
+                1e-12);
+    EXPECT_NEAR(glm::length(mono.eyeInHead.position), 0.0, 1e-12);
+    EXPECT_EQ(monoEye(p.eyes, {1280, 720}, 0.5).width, 640);
+    DeskEmulator emu({mono, EyeInfo{mono.fov, mono.eyeInHead, 0, 0, {}}});
+    EXPECT_EQ(emu.shownEyes(), 1);
+    DeskState s = state(0);
+    s.cursorPx = {640, 360};
+    FrameInput f = emu.step(s);
+    EXPECT_NEAR(glm::dot(f.controllers[kRightHand].pose.forward(), glm::dvec3(0, 0, -1)), 1.0,
+                1e-9);
+    // The top left corner of the window is the view's.
+    s.timeNs = 10;
+    s.cursorPx = {0, 0};
+    s.keysDown = {"F1", "R"};
+    f = emu.step(s);
+    EXPECT_NEAR(glm::dot(f.controllers[kRightHand].pose.forward(),
+                         glm::normalize(glm::dvec3(mono.fov.left, mono.fov.up, -1))),
+                1.0, 1e-9);
+    EXPECT_EQ(emu.shownEyes(), 1);  // F1 has no second eye to leave out
+    // R touches the trigger: below every press level, above 0.
+    EXPECT_EQ(f.buttons[kRightHand].trigger, kTouchedTrigger);
+    EXPECT_GT(kTouchedTrigger, 0.0f);
+    EXPECT_LT(kTouchedTrigger, 0.3f);
+}
+
 TEST(DeskEmulator, RightDragLooksAround) {
     DeskEmulator emu(vive().eyes, DeskSettings{1.6, 0.1, 0.0, 0.5});
     DeskState s = state(0);
@@ -137,6 +174,12 @@ TEST(DeskEmulator, KeysAndGamepadDriveTheControllers) {
     f = emu.step(s);
     EXPECT_NEAR(glm::distance(f.controllers[0].pose.position, f.controllers[1].pose.position), 0.5,
                 1e-9);
+    // Spread hands are ahead of and below the eyes too, so a tape between them is in view.
+    const glm::dvec3 inHead =
+        f.head.pose.inverse().transformPoint(f.controllers[kRightHand].pose.position);
+    EXPECT_NEAR(inHead.x, 0.25, 1e-9);
+    EXPECT_NEAR(inHead.y, -0.125, 1e-9);
+    EXPECT_NEAR(inHead.z, -0.25, 1e-9);
     EXPECT_TRUE(emu.singleEye());
     s.keysDown = {};
     s.timeNs = 2'100'000'000;
@@ -202,6 +245,14 @@ class DesktopWindow : public ::testing::Test {
         glClearTexImage(t, 0, GL_RGBA, GL_FLOAT, rgba);
         return t;
     }
+    /** RGB of the window's mirror at (x, y) (rows bottom to top) of the 256 x 128 window. */
+    static glm::ivec3 mirrorPixel(const DesktopHmd& hmd, int x, int y) {
+        std::vector<unsigned char> img(256 * 128 * 4);
+        glGetTextureImage(hmd.mirrorTexture(), 0, GL_RGBA, GL_UNSIGNED_BYTE,
+                          static_cast<GLsizei>(img.size()), img.data());
+        const unsigned char* p = &img[(static_cast<std::size_t>(y) * 256 + x) * 4];
+        return glm::ivec3(p[0], p[1], p[2]);
+    }
     GLFWwindow* mWindow = nullptr;
 };
 
@@ -209,7 +260,9 @@ TEST_F(DesktopWindow, ShowsBothEyesSideBySideAndEndsWhenClosed) {
     std::deque<DeskState> states;
     for (int i = 0; i < 3; ++i) states.push_back(state(i * 16'000'000));
     states[2].keysDown = {"F1"};
-    auto hmd = DesktopHmd::create(mWindow, vive(), std::make_unique<ScriptedDesk>(states));
+    DesktopOptions options;
+    options.mirror = DeskMirror::Stereo;
+    auto hmd = DesktopHmd::create(mWindow, vive(), std::make_unique<ScriptedDesk>(states), options);
     ASSERT_TRUE(hmd.ok()) << hmd.error().message();
     EXPECT_EQ((*hmd)->eye(Eye::Left).width, 540);
     const float red[4] = {1, 0, 0, 1};
@@ -221,13 +274,7 @@ TEST_F(DesktopWindow, ShowsBothEyesSideBySideAndEndsWhenClosed) {
     ASSERT_TRUE((*hmd)->waitFrame(f));
     ASSERT_TRUE((*hmd)->submit(left, right).ok());
     // The frame just shown: left half red, right half green, letterboxed in black.
-    const auto pixel = [&](int x, int y) {
-        std::vector<unsigned char> img(256 * 128 * 4);
-        glGetTextureImage((*hmd)->mirrorTexture(), 0, GL_RGBA, GL_UNSIGNED_BYTE,
-                          static_cast<GLsizei>(img.size()), img.data());
-        const unsigned char* p = &img[(static_cast<std::size_t>(y) * 256 + x) * 4];
-        return glm::ivec3(p[0], p[1], p[2]);
-    };
+    const auto pixel = [&](int x, int y) { return mirrorPixel(**hmd, x, y); };
     ASSERT_NE((*hmd)->mirrorTexture(), 0u);
     EXPECT_EQ(pixel(64, 64), glm::ivec3(255, 0, 0));
     EXPECT_EQ(pixel(192, 64), glm::ivec3(0, 255, 0));
@@ -242,6 +289,28 @@ TEST_F(DesktopWindow, ShowsBothEyesSideBySideAndEndsWhenClosed) {
     EXPECT_FALSE((*hmd)->waitFrame(f));  // the scripted window closes
     EXPECT_EQ((*hmd)->framesShown(), 3);
     EXPECT_EQ(glGetError(), static_cast<GLenum>(GL_NO_ERROR));
+    GLuint textures[2] = {left, right};
+    glDeleteTextures(2, textures);
+}
+
+TEST_F(DesktopWindow, TheMonoMirrorShowsOneViewOverTheWholeWindow) {
+    std::deque<DeskState> states{state(0)};
+    states[0].windowPx = {256, 128};
+    auto hmd = DesktopHmd::create(mWindow, vive(), std::make_unique<ScriptedDesk>(states));
+    ASSERT_TRUE(hmd.ok()) << hmd.error().message();
+    // The window's size (eye scale 0.5 twice over), its aspect; no second eye.
+    EXPECT_EQ((*hmd)->eye(Eye::Left).width, 256);
+    EXPECT_EQ((*hmd)->eye(Eye::Left).height, 128);
+    EXPECT_EQ((*hmd)->eye(Eye::Right).width, 0);
+    const float red[4] = {1, 0, 0, 1};
+    const float green[4] = {0, 1, 0, 1};
+    const unsigned left = solidTexture(256, 128, red);
+    const unsigned right = solidTexture(256, 128, green);
+    FrameInput f;
+    ASSERT_TRUE((*hmd)->waitFrame(f));
+    ASSERT_TRUE((*hmd)->submit(left, right).ok());
+    for (const glm::ivec2 p : {glm::ivec2(1, 1), glm::ivec2(128, 64), glm::ivec2(254, 126)})
+        EXPECT_EQ(mirrorPixel(**hmd, p.x, p.y), glm::ivec3(255, 0, 0)) << p.x << " " << p.y;
     GLuint textures[2] = {left, right};
     glDeleteTextures(2, textures);
 }

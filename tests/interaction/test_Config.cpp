@@ -9,13 +9,14 @@ namespace {
 
 TEST(InteractionConfig, ParsesEveryKeyAndDefaultsTheHandToTheOtherOne) {
     auto c = parseConfig(nlohmann::json::parse(R"({"tool": "tape", "measure_mode": "area",
-        "triangulation": "bowyer_watson", "pick": "surface"})"),
+        "triangulation": "bowyer_watson", "pick": "surface", "controller_models": false})"),
                          "s.json");
     ASSERT_TRUE(c.ok()) << c.error().message();
     EXPECT_EQ(c->tool, Tool::Tape);
     EXPECT_EQ(c->measureMode, MeasureMode::Area);
     EXPECT_EQ(c->triangulation, Triangulation::BowyerWatson);
     EXPECT_EQ(c->pick, PickMode::Surface);
+    EXPECT_FALSE(c->controllerModels);
     EXPECT_EQ(toolSettings(*c, hmd::kRightHand).pickMode, PickMode::Surface);
     EXPECT_FALSE(c->hand);
     EXPECT_EQ(toolSettings(*c, hmd::kRightHand).hand, hmd::kLeftHand);
@@ -30,6 +31,7 @@ TEST(InteractionConfig, ParsesEveryKeyAndDefaultsTheHandToTheOtherOne) {
     EXPECT_EQ(d->measureMode, MeasureMode::Distance);
     EXPECT_EQ(d->triangulation, Triangulation::AdvancingFront);
     EXPECT_EQ(d->pick, PickMode::Point);
+    EXPECT_TRUE(d->controllerModels);
 }
 
 TEST(InteractionConfig, BadValuesNameTheirKey) {
@@ -41,9 +43,11 @@ TEST(InteractionConfig, BadValuesNameTheirKey) {
          "s.json: interaction.triangulation: must be bowyer_watson or advancing_front"},
         {R"({"hand": "both"})", "s.json: interaction.hand: must be left or right"},
         {R"({"pick": "splat"})", "s.json: interaction.pick: must be point or surface"},
+        {R"({"controller_models": 1})",
+         "s.json: interaction.controller_models: must be true or false"},
         {R"({"tol": "tape"})",
          "s.json: interaction.tol: unknown key (known: tool, measure_mode, "
-         "triangulation, pick, hand)"},
+         "triangulation, pick, controller_models, hand)"},
         {R"([1])", "s.json: interaction: must be an object"},
     };
     for (const auto& [doc, message] : cases) {

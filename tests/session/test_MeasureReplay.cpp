@@ -7,13 +7,13 @@
 #include "app/session/Scene.h"
 #include "app/session/Session.h"
 #include "app/session/SessionOverlay.h"
-#include "cloud/io/LasWriter.h"
 #include "cloud/io/Reader.h"
 #include "hmd/Profiles.h"
 #include "hmd/Script.h"
 #include "hmd/SimulatedHmd.h"
 #include "hmd/Trace.h"
 #include "render/GlContext.h"
+#include "tests/session/PlaneFile.h"
 #include "tests/support/TestData.h"
 
 #include <gtest/gtest.h>
@@ -103,11 +103,14 @@ TEST(SessionOverlay, TheTapeShowsItsMarkingsAndLength) {
     in.buttons[0].grip = in.buttons[1].grip = true;
     tools.update(in, rig, nullptr);
     loco.update(in, rig);
-    const render::OverlayScene o = overlayFor(tools, loco, rig, rig.worldPose(in.head.pose));
+    const render::OverlayScene o = overlayFor(tools, loco, rig, in);
     ASSERT_EQ(o.labels.size(), 1u);
     EXPECT_EQ(o.labels[0].text, "0.600 m");
-    // The tape and a tick every 0.05 m (12 intervals): 1 + 13 lines.
-    EXPECT_EQ(o.lines.size(), 14u);
+    // The band (two triangles) ruled with a mark every 0.05 m (12 intervals) and a half mark
+    // between: 25 marks of two triangles; both controllers' models (three boxes each).
+    EXPECT_EQ(o.triangles.size(), 2u + 2u * 25u);
+    EXPECT_TRUE(o.lines.empty());
+    EXPECT_EQ(o.solids.size(), 2u * 3u * 12u);
     EXPECT_EQ(lengthLabel(12.3456), "12.346 m");
     EXPECT_EQ(areaLabel(1.0), "1.000 m2");
 }
@@ -122,7 +125,7 @@ TEST(SessionOverlay, NothingToShowIsAnEmptyScene) {
     in.head = {Pose{{0, 1.7, 0}}, true};
     tools.update(in, rig, nullptr);
     loco.update(in, rig);
-    EXPECT_TRUE(overlayFor(tools, loco, rig, rig.worldPose(in.head.pose)).empty());
+    EXPECT_TRUE(overlayFor(tools, loco, rig, in).empty());
 }
 
 /** Runs scene on trace in a session of its own; whether the overlay renderer was made. */
@@ -146,8 +149,9 @@ TEST(SessionOverlay, MadeOnlyWhenAFrameHasSomethingToShow) {
     ASSERT_TRUE(scene.ok());
     // The measurement session: the tool hand's ray from the first frame.
     EXPECT_TRUE(overlayMade(*scene, "measure_session.json"));
-    // No tool, standing still: nothing to overlay, nothing allocated.
+    // No tool, no controller models, standing still: nothing to overlay, nothing allocated.
     scene->interaction.tool = interaction::Tool::None;
+    scene->interaction.controllerModels = false;
     EXPECT_FALSE(overlayMade(*scene, "measure_session.json"));
 }
 
@@ -287,7 +291,7 @@ TEST(SessionMenu, ThePanelSwitchesLocomotionPointsAndEffectsFromTheOtherHand) {
     const std::vector<double> edl = column(run.csv, "gpu_ms_edl");
     ASSERT_EQ(menu.size(), run.frames.size()) << run.csv.substr(0, 300);
     ASSERT_EQ(edl.size(), run.frames.size());
-    EXPECT_EQ(column(run.csv, "gpu_ms_overlay").size(), run.frames.size());
+    EXPECT_EQ(column(run.csv, "gpu_ms_controllers").size(), run.frames.size());
     EXPECT_GT(menu[1], 0.0);
     EXPECT_EQ(menu.back(), 0.0);
     EXPECT_EQ(edl.front(), 0.0);
@@ -397,23 +401,9 @@ namespace {
 /** The held-out check of issue 24: a 12 x 12 m plane of points on a 4 cm grid at
  *  (5e6, 5e6, 100), as a LAS file of 0.1 mm steps. */
 const std::filesystem::path& heldOutPlane() {
-    static const std::filesystem::path file = [] {
-        const auto path = pcvr::test::scratchDir("held_out_plane") / "plane.las";
-        const glm::dvec3 centre(5e6, 5e6, 100.0);
-        cloud::PointChunk chunk;
-        chunk.reset(0);
-        for (int i = -150; i <= 150; ++i)
-            for (int j = -150; j <= 150; ++j)
-                chunk.position.push_back(centre + glm::dvec3(i * 0.04, j * 0.04, 0.0));
-        cloud::LasWriteOptions o;
-        o.scale = glm::dvec3(1e-4);
-        o.offset = centre;
-        auto writer = cloud::LasWriter::create(path, o);
-        EXPECT_TRUE(writer.ok());
-        EXPECT_TRUE((*writer)->write(chunk).ok());
-        EXPECT_TRUE((*writer)->close().ok());
-        return path;
-    }();
+    static const std::filesystem::path file =
+        test::writePlaneLas(pcvr::test::scratchDir("held_out_plane") / "plane.las",
+                            glm::dvec3(5e6, 5e6, 100.0), 150, 0.04);
     return file;
 }
 

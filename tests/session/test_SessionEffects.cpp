@@ -149,20 +149,22 @@ TEST_F(SessionEffects, FramesCsvNamesOnlyTheEffectsThatRan) {
     edl.kind = EffectKind::Edl;
     scene.render.effects = {fill, edl};
     const auto [results, csv] = replay(scene, 2, "effects_columns");
-    // The renderer's passes, then the overlay's that ran: the measure tool's ray.
+    // The renderer's passes, then the overlay's that ran: the controllers' models (the tool's
+    // ray shows only while its trigger is touched, which this trace never does).
     EXPECT_EQ(header(csv),
               "frame,t_ns,cpu_ms,gpu_ms,points,budget,nodes,target_ms,missed,gpu_ms_clear,"
-              "gpu_ms_points,gpu_ms_fill,gpu_ms_edl,gpu_ms_overlay");
+              "gpu_ms_points,gpu_ms_fill,gpu_ms_edl,gpu_ms_controllers");
     ASSERT_EQ(results.size(), 2u);
     for (const FrameResult& r : results) EXPECT_FALSE(r.accuracy.has_value());
 
     const auto [plainResults, plainCsv] = replay(autzenScene(), 1, "effects_none");
     EXPECT_EQ(header(plainCsv),
               "frame,t_ns,cpu_ms,gpu_ms,points,budget,nodes,target_ms,missed,gpu_ms_clear,"
-              "gpu_ms_points,gpu_ms_overlay");
-    // Without a tool nothing is overlaid: no overlay column.
+              "gpu_ms_points,gpu_ms_controllers");
+    // Without a tool and without controller models nothing is overlaid: no overlay column.
     Scene bare = autzenScene();
     bare.interaction.tool = interaction::Tool::None;
+    bare.interaction.controllerModels = false;
     EXPECT_EQ(header(replay(bare, 1, "effects_bare").second),
               "frame,t_ns,cpu_ms,gpu_ms,points,budget,nodes,target_ms,missed,gpu_ms_clear,"
               "gpu_ms_points");
