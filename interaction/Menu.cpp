@@ -26,7 +26,7 @@ int wrap(int i, int n) {
 
 }  // namespace
 
-std::optional<MenuChoice> Menu::update(const hmd::FrameInput& in) {
+std::optional<MenuChoice> Menu::update(const hmd::FrameInput& in, std::optional<int> pointedRow) {
     const hmd::ControllerState& b = in.buttons[mSettings.hand];
     const auto held = [&](const std::vector<std::string>& keys, const char* k) {
         return std::find(keys.begin(), keys.end(), k) != keys.end();
@@ -41,16 +41,20 @@ std::optional<MenuChoice> Menu::update(const hmd::FrameInput& in) {
     mPrevMenu = b.menu;
     mPrevKeys = in.desktop.keysDown;
 
-    // Edges of the trigger and the axis, tracked while closed too, so that a trigger held
+    // Edges of the triggers and the axis, tracked while closed too, so that a trigger held
     // when the menu opens does not choose at once.
-    const double trigger = std::isfinite(b.trigger) ? b.trigger : 0.0;
-    bool pulled = false;
-    if (!mTriggerDown && trigger >= mSettings.pushLevel) {
-        mTriggerDown = true;
-        pulled = true;
-    } else if (mTriggerDown && trigger < mSettings.releaseLevel) {
-        mTriggerDown = false;
-    }
+    const auto edge = [&](float value, bool& down) {
+        const double v = std::isfinite(value) ? value : 0.0;
+        if (!down && v >= mSettings.pushLevel) {
+            down = true;
+            return true;
+        }
+        if (down && v < mSettings.releaseLevel) down = false;
+        return false;
+    };
+    const bool pulled = edge(b.trigger, mTriggerDown);
+    const bool clicked = edge(in.buttons[mSettings.pointerHand].trigger, mPointerDown);
+    if (!mPointerDown) mClickHeld = false;
     const int x = axisState(mAxisX, b.axis.x, mSettings.pushLevel, mSettings.releaseLevel);
     const int y = axisState(mAxisY, b.axis.y, mSettings.pushLevel, mSettings.releaseLevel);
     const int pushedX = x != mAxisX ? x : 0;
@@ -58,12 +62,22 @@ std::optional<MenuChoice> Menu::update(const hmd::FrameInput& in) {
     mAxisX = x;
     mAxisY = y;
 
+    mPointed = false;
     if (toggle) {
         mOpen = !mOpen;
         return std::nullopt;
     }
     if (!mOpen || mRows.empty()) return std::nullopt;
     const int rows = static_cast<int>(mRows.size());
+    if (pointedRow && *pointedRow >= 0 && *pointedRow < rows) {
+        mPointed = true;
+        mHighlighted = *pointedRow;
+        const MenuRow& row = mRows[mHighlighted];
+        if (clicked) mClickHeld = true;
+        if (clicked && !row.values.empty())
+            return MenuChoice{mHighlighted,
+                              wrap(row.current + 1, static_cast<int>(row.values.size()))};
+    }
     if (pushedY > 0 || up) mHighlighted = wrap(mHighlighted - 1, rows);
     if (pushedY < 0 || down) mHighlighted = wrap(mHighlighted + 1, rows);
     const int step = (pulled || pushedX > 0 || enter) ? 1 : pushedX < 0 ? -1 : 0;
@@ -81,6 +95,7 @@ hmd::FrameInput Menu::withoutMenuInput(const hmd::FrameInput& in) const {
     const bool grip = b.grip;
     b = hmd::ControllerState{};
     b.grip = grip;
+    if (mPointed || mClickHeld) out.buttons[mSettings.pointerHand].trigger = 0.0f;
     return out;
 }
 

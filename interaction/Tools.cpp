@@ -120,18 +120,11 @@ void Tools::update(const hmd::FrameInput& in, Rig& rig, Picker* picker) {
     const int hand = mSettings.hand;
     const hmd::ControllerState& b = in.buttons[hand];
     const hmd::ControllerState& prev = mPrev[hand];
-    // Switches first, so a press acts in the tool it switched to from the next frame on.
-    // Desk keys (DesktopInput), the same switches as the tool hand's buttons.
-    const auto keyPressed = [&](std::string_view k) {
-        const auto held = [&](const std::vector<std::string>& keys) {
-            return std::find(keys.begin(), keys.end(), k) != keys.end();
-        };
-        return held(in.desktop.keysDown) && !held(mPrevKeys);
-    };
-    const bool nextTool = (b.menu && !prev.menu) || keyPressed("F2");
-    const bool nextMode = (b.a && !prev.a) || keyPressed("F3");
-    const bool nextTriangulation = (b.b && !prev.b) || keyPressed("F4");
-    mPrevKeys = in.desktop.keysDown;
+    // Switches first, so a press acts in the tool it switched to from the next frame on (the
+    // desk keys for the same switches are the session's commands).
+    const bool nextTool = b.menu && !prev.menu;
+    const bool nextMode = b.a && !prev.a;
+    const bool nextTriangulation = b.b && !prev.b;
     if (nextTool) {
         switch (mSettings.tool) {
             case Tool::Measure:

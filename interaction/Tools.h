@@ -50,8 +50,8 @@ struct ToolSettings {
 /** Holds the active tool, the measurements and the gesture between frames. Not thread-safe.
  *
  *  Buttons (of ToolSettings::hand unless named): menu cycles the tool (measure, tape,
- *  transform, none), a toggles the measure mode, b the triangulation; on the desk the keys F2,
- *  F3 and F4 do the same.
+ *  transform, none), a toggles the measure mode, b the triangulation (the desk keys F2, F3 and
+ *  F4 are the session's commands for the same switches).
  *  - Measure: a trigger press picks along the hand's ray; distance mode makes a segment of
  *    every two picks, area mode adds each pick to the polygon and triangulates it anew. The left
  *    grip ends the measurement under way (kept when it measures something: two points, or an
@@ -124,7 +124,6 @@ class Tools {
     bool mTriggerDown = false;
     float mTriggerValue = 0.0f;  ///< the tool hand's trigger this frame
     std::array<hmd::ControllerState, 2> mPrev{};
-    std::vector<std::string> mPrevKeys;  ///< desk keys held the previous frame
 };
 
 }  // namespace pcvr::interaction

@@ -99,6 +99,18 @@ Status StereoRenderer::setPrimitive(Primitive primitive) {
     if (primitive == mSettings.primitive) return Ok{};
     RenderSettings settings = mSettings;
     settings.primitive = primitive;
+    return rebuildPoints(settings);
+}
+
+Status StereoRenderer::setPointSize(const PointSize& size) {
+    RenderSettings settings = mSettings;
+    settings.pointSize = size;
+    if (const std::string wrong = validate(settings); !wrong.empty())
+        return badInput("", "render.point_size", wrong);
+    return rebuildPoints(settings);
+}
+
+Status StereoRenderer::rebuildPoints(const RenderSettings& settings) {
     const auto make = [&](RenderMethod method) -> Result<std::unique_ptr<RenderPass>> {
         RenderSettings s = settings;
         s.method = method;
@@ -125,7 +137,8 @@ Status StereoRenderer::setPrimitive(Primitive primitive) {
     assert(points != mPasses.begin() + mPointPasses);
     *points = std::move(pass).value();
     if (mTrial) mTrial->other = std::move(other);
-    mSettings.primitive = primitive;
+    mSettings.primitive = settings.primitive;
+    mSettings.pointSize = settings.pointSize;
     return Ok{};
 }
 

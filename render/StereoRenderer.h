@@ -110,6 +110,10 @@ class StereoRenderer {
      *  "points" pass is rebuilt with it (either render method), nothing else changes. Error
      *  when its shader fails (the old primitive is kept). */
     Status setPrimitive(Primitive primitive);
+    /** Replaces the point size (RenderSettings::pointSize: mode and sizes) from the next
+     *  render() on, rebuilding "points" as setPrimitive does. BadInput for a size validate()
+     *  rejects, Error when its shader fails (the old size is kept either way). */
+    Status setPointSize(const PointSize& size);
     /** Bytes of GPU textures the renderer holds for its targets: the views', MSAA or
      *  single-pass intermediates, the effects' scratch targets and the passes' own. */
     std::size_t targetBytes() const;
@@ -146,6 +150,10 @@ class StereoRenderer {
     const RenderSettings& settings() const { return mSettings; }
 
   private:
+    /** Builds the "points" pass (and the auto trial's other method) for settings' primitive and
+     *  point size, then takes them into mSettings; on an error nothing changes. */
+    Status rebuildPoints(const RenderSettings& settings);
+
     explicit StereoRenderer(const RenderSettings& settings);
     void prepareTargets(std::span<const View> views);
     void prepareDrawTargets(std::span<const View> views);

@@ -93,6 +93,16 @@ void StoreClouds::setBudget(std::uint64_t points) {
     mSelector.setSettings(select);
 }
 
+void StoreClouds::setAdaptiveSpacing(bool adaptive) {
+    mSettings.adaptiveSpacing = adaptive;
+    // computeSpacing's per-node index, made at create() only for adaptive settings.
+    if (adaptive && mSelectedIndex.size() != mTables.size()) {
+        mSelectedIndex.clear();
+        for (const std::span<const cloud::StoreNode> table : mTables)
+            mSelectedIndex.emplace_back(table.size(), std::int32_t{-1});
+    }
+}
+
 void StoreClouds::computeSpacing() {
     // Every selected node's parent is selected and comes earlier in priority order, so walking
     // the selection backwards meets every node after all of its selected descendants.

@@ -82,6 +82,9 @@ class StoreClouds {
      *  maxBudgetPoints. */
     void setBudget(std::uint64_t points);
     std::uint64_t budget() const { return mBudget; }
+    /** StoreCloudsSettings::adaptiveSpacing from the next prepare() on (a size mode switched at
+     *  run time). */
+    void setAdaptiveSpacing(bool adaptive);
 
     /** The stores' points that may answer a pick (PointPick::pick, PointPick::pickPoint):
      *  those within the query's window and one spacing of it, from every node, at any depth, whose

@@ -156,6 +156,7 @@ Result<std::unique_ptr<Session>> Session::create(const Scene& scene, hmd::Hmd& h
         scene.interaction, options.locomotion.value_or(scene.locomotion).settings.rayHand));
     interaction::MenuSettings menu;
     menu.hand = 1 - s->mTools->settings().hand;
+    menu.pointerHand = s->mTools->settings().hand;
     s->mMenu = std::make_unique<interaction::Menu>(menu);
     s->mMeasurementsFile = options.measurementsFile;
     if (s->mBudgetMode == BudgetMode::Dynamic && s->mClouds.stores) {
@@ -182,24 +183,35 @@ Session::~Session() = default;
 
 namespace {
 
-// The menu's rows, top to bottom; the post effects follow, one row each (kEffectKeys' order).
-enum MenuRowId : int {
-    kToolRow,
-    kModeRow,
-    kTriangulationRow,
-    kLocomotionRow,
-    kPointsRow,
-    kEffectRow,
-    kSaveRow = kEffectRow + static_cast<int>(kEffectKeys.size()),
-};
-
 const std::array<interaction::Tool, 4> kMenuTools{
     interaction::Tool::Measure, interaction::Tool::Tape, interaction::Tool::Transform,
     interaction::Tool::None};
+const std::array<interaction::MeasureMode, 2> kMenuModes{interaction::MeasureMode::Distance,
+                                                         interaction::MeasureMode::Area};
 const std::array<interaction::Triangulation, 2> kMenuTriangulations{
     interaction::Triangulation::AdvancingFront, interaction::Triangulation::BowyerWatson};
 const std::array<render::Primitive, 3> kMenuPrimitives{
     render::Primitive::Square, render::Primitive::Round, render::Primitive::Paraboloid};
+const std::array<render::SizeMode, 3> kMenuSizes{
+    render::SizeMode::Fixed, render::SizeMode::Attenuated, render::SizeMode::Adaptive};
+
+/** The post effect an effect command switches; nullopt for the others. */
+std::optional<render::EffectKind> effectOf(Command c) {
+    switch (c) {
+        case Command::Fill:
+            return render::EffectKind::Fill;
+        case Command::Edl:
+            return render::EffectKind::Edl;
+        case Command::Ssao:
+            return render::EffectKind::Ssao;
+        case Command::Blur:
+            return render::EffectKind::Blur;
+        case Command::Edges:
+            return render::EffectKind::Edges;
+        default:
+            return std::nullopt;
+    }
+}
 
 template <typename T, std::size_t N, typename Name>
 interaction::MenuRow rowOf(std::string label, const std::array<T, N>& all, T current, Name name) {
@@ -218,115 +230,130 @@ bool listed(const std::vector<render::EffectSettings>& effects, render::EffectKi
 
 }  // namespace
 
-std::vector<interaction::MenuRow> Session::menuRows() const {
+interaction::MenuRow Session::commandState(Command c) const {
     const interaction::ToolSettings& t = mTools->settings();
-    std::vector<interaction::MenuRow> rows;
-    rows.push_back(rowOf("tool", kMenuTools, t.tool, interaction::toolName));
-    rows.push_back(rowOf(
-        "measure", std::array{interaction::MeasureMode::Distance, interaction::MeasureMode::Area},
-        t.measureMode, interaction::measureModeName));
-    rows.push_back(rowOf("triangulation", kMenuTriangulations, t.triangulation,
-                         interaction::triangulationName));
-    interaction::MenuRow loco{"locomotion", {}, 0};
-    const std::vector<locomotion::Technique> all = locomotion::allTechniques();
-    for (std::size_t i = 0; i < all.size(); ++i) {
-        loco.values.emplace_back(locomotion::techniqueName(all[i]));
-        if (all[i] == mClouds.locomotion->technique()) loco.current = static_cast<int>(i);
-    }
-    rows.push_back(std::move(loco));
-    rows.push_back(rowOf("points", kMenuPrimitives, mRenderer->settings().primitive,
-                         [](render::Primitive p) { return render::nameOf(p); }));
-    for (const auto& [key, kind] : kEffectKeys)
-        rows.push_back({std::string(render::nameOf(kind)),
-                        {"off", "on"},
-                        listed(mScene.render.effects, kind) ? 1 : 0});
-    const std::size_t n = mTools->measurements().size();
-    rows.push_back({"save measurements",
+    const std::string label = commandInfo(c).name;
+    switch (c) {
+        case Command::Tool:
+            return rowOf(label, kMenuTools, t.tool, interaction::toolName);
+        case Command::MeasureMode:
+            return rowOf(label, kMenuModes, t.measureMode, interaction::measureModeName);
+        case Command::Triangulation:
+            return rowOf(label, kMenuTriangulations, t.triangulation,
+                         interaction::triangulationName);
+        case Command::Locomotion: {
+            interaction::MenuRow row{label, {}, 0};
+            const std::vector<locomotion::Technique> all = locomotion::allTechniques();
+            for (std::size_t i = 0; i < all.size(); ++i) {
+                row.values.emplace_back(locomotion::techniqueName(all[i]));
+                if (all[i] == mClouds.locomotion->technique()) row.current = static_cast<int>(i);
+            }
+            return row;
+        }
+        case Command::Points:
+            return rowOf(label, kMenuPrimitives, mRenderer->settings().primitive,
+                         [](render::Primitive p) { return render::nameOf(p); });
+        case Command::Size:
+            return rowOf(label, kMenuSizes, mRenderer->settings().pointSize.mode,
+                         [](render::SizeMode m) { return render::nameOf(m); });
+        case Command::Save: {
+            const std::size_t n = mTools->measurements().size();
+            return {label,
                     {mMeasurementsFile.empty()
                          ? std::string("needs --out DIR")
                          : std::to_string(n) + " to " + mMeasurementsFile.filename().string()},
-                    0});
-    return rows;
-}
-
-Status Session::saveOnRequest() {
-    if (mMeasurementsFile.empty()) {
-        logWarn("measurements are saved where --out DIR names (pcvr view --out DIR)");
-        return Ok{};
+                    0};
+        }
+        default:
+            return {label, {"off", "on"}, listed(mScene.render.effects, *effectOf(c)) ? 1 : 0};
     }
-    PCVR_TRY(saveMeasurements(mMeasurementsFile));
-    logInfo("saved " + std::to_string(mTools->measurements().size()) + " measurements to " +
-            mMeasurementsFile.string());
-    return Ok{};
 }
 
-Status Session::applyMenu(const interaction::MenuChoice& choice) {
-    const auto v = static_cast<std::size_t>(choice.value);
-    switch (choice.row) {
-        case kToolRow:
+Status Session::setCommand(Command c, int value) {
+    const interaction::MenuRow before = commandState(c);
+    const int n = static_cast<int>(before.values.size());
+    const auto v = static_cast<std::size_t>(((value % n) + n) % n);
+    switch (c) {
+        case Command::Tool:
             mTools->setTool(kMenuTools.at(v));
             break;
-        case kModeRow:
-            mTools->setMeasureMode(v == 0 ? interaction::MeasureMode::Distance
-                                          : interaction::MeasureMode::Area);
+        case Command::MeasureMode:
+            mTools->setMeasureMode(kMenuModes.at(v));
             break;
-        case kTriangulationRow:
+        case Command::Triangulation:
             mTools->setTriangulation(kMenuTriangulations.at(v));
             break;
-        case kLocomotionRow:
+        case Command::Locomotion:
             mClouds.locomotion->setTechnique(locomotion::allTechniques().at(v));
             break;
-        case kPointsRow:
+        case Command::Points:
             PCVR_TRY(setPrimitive(kMenuPrimitives.at(v)));
             break;
-        case kSaveRow:
+        case Command::Size:
+            PCVR_TRY(setSizeMode(kMenuSizes.at(v)));
+            break;
+        case Command::Save:
             return saveOnRequest();
         default: {
-            const render::EffectKind kind = kEffectKeys.at(choice.row - kEffectRow).second;
+            const render::EffectKind kind = *effectOf(c);
             if (listed(mScene.render.effects, kind) != (v == 1))
                 PCVR_TRY(setEffects(toggled(mScene.render.effects, kind)));
             break;
         }
     }
-    const interaction::MenuRow row = menuRows().at(static_cast<std::size_t>(choice.row));
-    logInfo("menu: " + row.label + " " + row.values.at(static_cast<std::size_t>(row.current)));
+    const interaction::MenuRow row = commandState(c);
+    logInfo(row.label + ": " + row.values.at(static_cast<std::size_t>(row.current)));
+    return Ok{};
+}
+
+Status Session::saveOnRequest() {
+    // Said in the view too, for kNoticeNs of display time from this frame's.
+    const auto notice = [&](std::string text) {
+        mNotice = Notice{std::move(text), mNowNs + kNoticeNs};
+    };
+    if (mMeasurementsFile.empty()) {
+        logWarn("measurements are saved where --out DIR names (pcvr view --out DIR)");
+        notice("not saved: pcvr view --out DIR saves measurements");
+        return Ok{};
+    }
+    PCVR_TRY(saveMeasurements(mMeasurementsFile));
+    const std::size_t n = mTools->measurements().size();
+    logInfo("saved " + std::to_string(n) + " measurements to " + mMeasurementsFile.string());
+    notice("saved " + std::to_string(n) + " measurements to " +
+           mMeasurementsFile.filename().string());
     return Ok{};
 }
 
 Result<FrameResult> Session::step(const hmd::FrameInput& frameInput) {
     const auto stepStart = std::chrono::steady_clock::now();
+    mNowNs = frameInput.displayTimeNs;
+    if (mNotice && mNowNs >= mNotice->untilNs) mNotice.reset();
     // The menu first: while it is open its hand's buttons are its own, not locomotion's or
-    // the tools'.
-    mMenu->setRows(menuRows());
-    if (const auto choice = mMenu->update(frameInput)) PCVR_TRY(applyMenu(*choice));
+    // the tools'. Its rows are the command table as the session runs now.
+    std::vector<interaction::MenuRow> rows;
+    for (const CommandInfo& c : kCommands) rows.push_back(commandState(c.id));
+    mMenu->setRows(std::move(rows));
+    // The tool hand's ray on the open panel points at a row; its trigger clicks it.
+    std::optional<PanelPoint> pointed;
+    if (mMenu->isOpen()) {
+        const hmd::TrackedPose& pointer = frameInput.controllers[mTools->settings().hand];
+        const auto panel = menuPanel(*mMenu, frameInput, mRig);
+        if (panel && pointer.valid) {
+            const Pose w = mRig.worldPose(pointer.pose);
+            pointed = pointAtPanel(*panel, Ray{w.position, glm::normalize(w.forward())});
+        }
+    }
+    if (const auto choice =
+            mMenu->update(frameInput, pointed ? std::optional(pointed->row) : std::nullopt))
+        PCVR_TRY(setCommand(kCommands.at(static_cast<std::size_t>(choice->row)).id, choice->value));
     const hmd::FrameInput input = mMenu->withoutMenuInput(frameInput);
-    // Desk keys F5 and F6: the next locomotion technique and point primitive (the tools read F2
-    // to F4 themselves).
+    // Desk keys (a scripted trace holds them too): each command's sets its next value.
     const auto held = [](const std::vector<std::string>& keys, std::string_view k) {
         return std::find(keys.begin(), keys.end(), k) != keys.end();
     };
-    if (held(input.desktop.keysDown, "F5") && !held(mPrevKeys, "F5")) {
-        const std::vector<locomotion::Technique> all = locomotion::allTechniques();
-        auto next = std::find(all.begin(), all.end(), mClouds.locomotion->technique());
-        next = next == all.end() || next + 1 == all.end() ? all.begin() : next + 1;
-        mClouds.locomotion->setTechnique(*next);
-        logInfo("locomotion: " + std::string(locomotion::techniqueName(*next)));
-    }
-    if (held(input.desktop.keysDown, "F12") && !held(mPrevKeys, "F12")) PCVR_TRY(saveOnRequest());
-    if (held(input.desktop.keysDown, "F6") && !held(mPrevKeys, "F6")) {
-        const auto at = std::find(kMenuPrimitives.begin(), kMenuPrimitives.end(),
-                                  mRenderer->settings().primitive);
-        const std::size_t i = static_cast<std::size_t>(at - kMenuPrimitives.begin());
-        PCVR_TRY(setPrimitive(kMenuPrimitives[(i + 1) % kMenuPrimitives.size()]));
-        logInfo("points: " + std::string(render::nameOf(mRenderer->settings().primitive)));
-    }
-    // Desk keys F7 to F11 (a scripted trace presses them too) switch fill, edl, ssao, blur and
-    // edges on and off; the chain is rebuilt.
-    for (const auto& [key, kind] : kEffectKeys)
-        if (held(input.desktop.keysDown, key) && !held(mPrevKeys, key)) {
-            PCVR_TRY(setEffects(toggled(mScene.render.effects, kind)));
-            logInfo(std::string("effects: ") + effectList(mScene.render.effects));
-        }
+    for (const CommandInfo& c : kCommands)
+        if (held(input.desktop.keysDown, c.key) && !held(mPrevKeys, c.key))
+            PCVR_TRY(setCommand(c.id, commandState(c.id).current + 1));
     mPrevKeys = input.desktop.keysDown;
     mClouds.locomotion->update(input, mRig);
     mTools->update(input, mRig, mPicker.get());
@@ -368,8 +395,10 @@ Result<FrameResult> Session::step(const hmd::FrameInput& frameInput) {
     // alone); their passes are timed apart from the renderer's.
     render::OverlayScene overlay =
         overlayFor(*mTools, *mClouds.locomotion, mRig, input, mClouds.unitToMetre,
-                   mScene.interaction.controllerModels);
+                   mScene.interaction.controllerModels,
+                   pointed ? std::optional(pointed->hitWorld) : std::nullopt);
     overlay.panel = menuPanel(*mMenu, input, mRig);
+    if (mNotice) overlay.labels.push_back(noticeLabel(mNotice->text, input, mRig));
     if (!overlay.empty()) {
         if (!mOverlay) {
             auto o = render::OverlayRenderer::create();
@@ -409,6 +438,17 @@ Status Session::setEffects(std::vector<render::EffectSettings> effects) {
 Status Session::setPrimitive(render::Primitive primitive) {
     PCVR_TRY(mRenderer->setPrimitive(primitive));
     mScene.render.primitive = primitive;
+    return Ok{};
+}
+
+Status Session::setSizeMode(render::SizeMode mode) {
+    render::PointSize size = mScene.render.pointSize;  // metres of the data
+    size.mode = mode;
+    render::PointSize world = size;
+    world.sizeM /= mClouds.unitToMetre;
+    PCVR_TRY(mRenderer->setPointSize(world));
+    if (mClouds.stores) mClouds.stores->setAdaptiveSpacing(mode == render::SizeMode::Adaptive);
+    mScene.render.pointSize = size;
     return Ok{};
 }
 

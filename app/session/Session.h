@@ -68,14 +68,48 @@ BudgetMode budgetModeFor(const Scene& scene, const SessionOptions& options);
  *  no size, a desk's mono mirror's second, keeps none). */
 std::array<View, 2> scaledViews(std::array<View, 2> views, double resolutionScale);
 
-/** The desk keys that switch post effects on and off (Session::step). */
-inline constexpr std::array<std::pair<const char*, render::EffectKind>, 5> kEffectKeys{{
-    {"F7", render::EffectKind::Fill},
-    {"F8", render::EffectKind::Edl},
-    {"F9", render::EffectKind::Ssao},
-    {"F10", render::EffectKind::Blur},
-    {"F11", render::EffectKind::Edges},
+/** The session's run-time settings: each is one row of the menu (in this order) and one desk
+ *  key, so a trace reaches it through either (its `key` lines, or the menu's buttons); a desk key
+ *  sets the command's next value (docs/interaction.md, "Commands"). */
+enum class Command {
+    Tool,           ///< measure, tape, transform, none
+    MeasureMode,    ///< distance, area
+    Triangulation,  ///< advancing_front, bowyer_watson
+    Locomotion,     ///< the techniques, locomotion::allTechniques() order
+    Points,         ///< the primitive: square, round, paraboloid
+    Size,           ///< the size mode: fixed, attenuated, adaptive
+    Fill,           ///< the post effects, each off or on
+    Edl,
+    Ssao,
+    Blur,
+    Edges,
+    Save,  ///< save the measurements (--out DIR)
+};
+struct CommandInfo {
+    Command id;
+    const char* name;  ///< the menu row's label
+    const char* key;   ///< the desk key (GLFW's name) that sets the next value
+};
+inline constexpr std::array<CommandInfo, 12> kCommands{{
+    {Command::Tool, "tool", "F2"},
+    {Command::MeasureMode, "measure", "F3"},
+    {Command::Triangulation, "triangulation", "F4"},
+    {Command::Locomotion, "locomotion", "F5"},
+    {Command::Points, "points", "F6"},
+    {Command::Size, "size", "P"},
+    {Command::Fill, "fill", "F7"},
+    {Command::Edl, "edl", "F8"},
+    {Command::Ssao, "ssao", "F9"},
+    {Command::Blur, "blur", "F10"},
+    {Command::Edges, "edges", "F11"},
+    {Command::Save, "save measurements", "F12"},
 }};
+/** kCommands' entry of c. */
+constexpr const CommandInfo& commandInfo(Command c) {
+    return kCommands[static_cast<std::size_t>(c)];
+}
+static_assert(commandInfo(Command::Save).id == Command::Save, "kCommands is in Command order");
+
 /** The order a switched-on effect takes among the others. */
 inline constexpr std::array<render::EffectKind, 5> kEffectOrder{
     render::EffectKind::Fill, render::EffectKind::Ssao, render::EffectKind::Edl,
@@ -144,6 +178,16 @@ class Session {
     /** Replaces the point primitive from the next step on (the menu, desk key F6). Errors are
      *  the renderer's (nothing changes). */
     Status setPrimitive(render::Primitive primitive);
+    /** Replaces the point size mode from the next step on (the menu, desk key P), with the
+     *  scene's sizes (render.point_size); stores compute their adaptive spacing only in
+     *  adaptive. Errors are the renderer's (nothing changes). */
+    Status setSizeMode(render::SizeMode mode);
+    /** A command's values and the current one, as the session runs now (its menu row). */
+    interaction::MenuRow commandState(Command c) const;
+    /** Sets command c to its value `value` (taken modulo its values: current + 1 is the next)
+     *  and logs it; what a menu row, a desk key and a trace do. Errors are setPrimitive's,
+     *  setSizeMode's, setEffects' and the save's (nothing changes). */
+    Status setCommand(Command c, int value);
 
     const Scene& scene() const { return mScene; }
     hmd::Hmd& hmd() { return mHmd; }
@@ -159,6 +203,14 @@ class Session {
      *  in the clouds' own coordinates (degrees for a geographic cloud viewed in a local frame),
      *  lengths and areas in metres. */
     Status saveMeasurements(const std::filesystem::path& file) const;
+    /** What the view says for a while (a save, or why nothing was saved), and until when. */
+    struct Notice {
+        std::string text;
+        TimeNs untilNs = 0;  ///< display time it goes at
+    };
+    /** The notice shown this frame, if any: kNoticeNs of display time from the request. */
+    const std::optional<Notice>& notice() const { return mNotice; }
+    static constexpr TimeNs kNoticeNs = 3'000'000'000;
     /** Wall time of the frame's last pick, ms (0 before any). */
     double pickMs() const { return mPicker ? mPicker->lastMs() : 0.0; }
     /** Whether a frame had something to overlay yet (only then is the overlay renderer made). */
@@ -172,10 +224,8 @@ class Session {
 
   private:
     Session(const Scene& scene, hmd::Hmd& hmd) : mScene(scene), mHmd(hmd) {}
-    /** The menu's rows as the session runs now. */
-    std::vector<interaction::MenuRow> menuRows() const;
-    Status applyMenu(const interaction::MenuChoice& choice);
-    /** Saves to mMeasurementsFile on a request (F12, the menu), logging where. */
+    /** Saves to mMeasurementsFile on a request (F12, the menu), logging where and showing it
+     *  (notice()). */
     Status saveOnRequest();
 
     Scene mScene;
@@ -190,6 +240,8 @@ class Session {
     std::unique_ptr<render::OverlayRenderer> mOverlay;  ///< made at the first overlay
     std::vector<std::string> mPrevKeys;                 ///< desk keys held the previous frame
     std::filesystem::path mMeasurementsFile;            ///< SessionOptions::measurementsFile
+    std::optional<Notice> mNotice;
+    TimeNs mNowNs = 0;  ///< the display time of the frame being stepped
     Rig mRig;
     BudgetMode mBudgetMode = BudgetMode::Fixed;
     double mTargetMs = 0.0;

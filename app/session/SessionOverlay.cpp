@@ -32,6 +32,7 @@ const glm::vec4 kAreaFill(1.0f, 0.3f, 0.9f, 0.3f);
 const glm::vec4 kTapeColor(1.0f, 0.82f, 0.1f, 0.95f);
 const glm::vec4 kTapeMarkColor(0.02f, 0.02f, 0.02f, 1.0f);
 const glm::vec4 kLabelColor(1.0f, 1.0f, 1.0f, 1.0f);
+const glm::vec4 kNoticeColor(0.5f, 1.0f, 0.55f, 1.0f);
 const glm::vec4 kBodyColor(0.16f, 0.16f, 0.18f, 1.0f);
 const glm::vec4 kTipColor(0.95f, 0.95f, 0.95f, 1.0f);
 /** Each hand's accent (the model's head): left blue, right orange. */
@@ -166,10 +167,13 @@ std::optional<render::OverlayScene::Panel> menuPanel(const interaction::Menu& me
     constexpr double kWidthM = 0.2;
     constexpr double kRowM = 0.018;
     const Pose head = input.head.pose;
-    const hmd::TrackedPose& hand = input.controllers[menu.settings().hand];
-    // Tracking space: y up. The panel's bottom centre.
-    const glm::dvec3 anchor = hand.valid ? hand.pose.position + glm::dvec3(0.0, 0.11, 0.0)
-                                         : head.position + head.forward() * 0.5;
+    const int menuHand = menu.settings().hand;
+    const hmd::TrackedPose& hand = input.controllers[menuHand];
+    // Tracking space: y up. The panel's bottom centre; a stand-in hand (at the eyes) holds it
+    // where an untracked one would, ahead of the head.
+    const glm::dvec3 anchor = hand.valid && !standIn(input, menuHand)
+                                  ? hand.pose.position + glm::dvec3(0.0, 0.11, 0.0)
+                                  : head.position + head.forward() * 0.5;
     const Pose headWorld = rig.worldPose(head);
     render::OverlayScene::Panel p;
     p.right = glm::normalize(headWorld.orientation * glm::dvec3(1, 0, 0));
@@ -208,10 +212,33 @@ std::optional<Pose> drawnHand(const hmd::FrameInput& input, int hand) {
     return Pose{at, glm::quatLookAtRH(glm::normalize(aim), up)};
 }
 
+render::OverlayScene::Label noticeLabel(const std::string& text, const hmd::FrameInput& input,
+                                        const Rig& rig) {
+    const glm::dvec3 at = input.head.pose.transformPoint(glm::dvec3(0.0, -0.1, -0.6));
+    return {rig.worldPoint(at), text, 0.025 * rig.scale, kNoticeColor};
+}
+
+std::optional<PanelPoint> pointAtPanel(const render::OverlayScene::Panel& panel,
+                                       const Ray& rayWorld) {
+    const glm::dvec3 normal = glm::cross(panel.right, panel.down);
+    const double facing = glm::dot(rayWorld.direction, normal);
+    if (!(std::abs(facing) > 1e-9)) return std::nullopt;
+    const double t = glm::dot(panel.topLeft - rayWorld.origin, normal) / facing;
+    if (!(t > 0.0)) return std::nullopt;
+    const glm::dvec3 hit = rayWorld.origin + rayWorld.direction * t;
+    // The rows start a quarter row below the panel's top edge (render::OverlayRenderer).
+    const double u = glm::dot(hit - panel.topLeft, panel.right);
+    const double v = glm::dot(hit - panel.topLeft, panel.down) - 0.25 * panel.rowHeightM;
+    if (!(u >= 0.0 && u <= panel.widthM && v >= 0.0)) return std::nullopt;
+    const auto row = static_cast<int>(std::floor(v / panel.rowHeightM));
+    if (row >= static_cast<int>(panel.rows.size())) return std::nullopt;
+    return PanelPoint{row, hit};
+}
+
 render::OverlayScene overlayFor(const interaction::Tools& tools,
                                 const locomotion::Locomotion& locomotion, const Rig& rig,
                                 const hmd::FrameInput& input, double metresPerUnit,
-                                bool controllerModels) {
+                                bool controllerModels, std::optional<glm::dvec3> menuPoint) {
     Builder b;
     b.head = rig.worldPose(input.head.pose).position;
     b.metresPerUnit = metresPerUnit;
@@ -242,6 +269,14 @@ render::OverlayScene overlayFor(const interaction::Tools& tools,
                    kRayColor);
             casting[tools.settings().hand] = true;
         }
+    if (menuPoint) {
+        // The pointer on the menu: from the tool hand as drawn to the row it meets.
+        const int h = tools.settings().hand;
+        if (hands[h]) {
+            b.line(hands[h]->position, *menuPoint, kRayColor);
+            casting[h] = true;
+        }
+    }
     if (const auto& target = locomotion.target()) {
         const glm::vec4 c = target->clamped ? kClampedColor : kTargetColor;
         const double s = 0.25 * rig.scale;

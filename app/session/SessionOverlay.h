@@ -39,20 +39,39 @@ std::optional<Pose> drawnHand(const hmd::FrameInput& input, int hand);
  *    where the ray starts; a stand-in's only while a ray is drawn from it;
  *  - the tool's ray only while the tool is in use (Tools::aiming), kStandInAimM long, from the
  *    hand as drawn (so the desk's ray runs from the stand-in below the view to the cursor);
+ *  - menuPoint (the open menu's row the tool hand's ray meets, pointAtPanel): a ray from the
+ *    tool hand as drawn to it;
  *  - the teleport and dash cross and its ray, the vignette, measurements, the tape's band.
  *  Empty when there is nothing to show (no tracked controller, no target, no vignette, no
  *  measurement). */
 render::OverlayScene overlayFor(const interaction::Tools& tools,
                                 const locomotion::Locomotion& locomotion, const Rig& rig,
                                 const hmd::FrameInput& input, double metresPerUnit = 1.0,
-                                bool controllerModels = true);
+                                bool controllerModels = true,
+                                std::optional<glm::dvec3> menuPoint = std::nullopt);
 
 /** The open menu as a panel on its hand: 11 cm above the hand's controller (in front of the
- *  head, 0.5 m ahead, while the controller is not tracked), 0.2 m wide and 0.018 m a row, both
- *  in tracking metres (times the rig's scale in the world, so it stays hand-sized), parallel to
- *  the head's image plane; rows read "label: value". nullopt while the menu is closed. */
+ *  head, 0.5 m ahead, while the controller is not tracked or is a stand-in), 0.2 m wide and 0.018 m
+ * a row, both in tracking metres (times the rig's scale in the world, so it stays hand-sized),
+ * parallel to the head's image plane; rows read "label: value". nullopt while the menu is closed.
+ */
 std::optional<render::OverlayScene::Panel> menuPanel(const interaction::Menu& menu,
                                                      const hmd::FrameInput& input, const Rig& rig);
+
+/** A notice (a save said in the view): a light green label 2.5 cm tall (tracking metres times
+ *  the rig's scale), 0.6 m ahead of the head and 10 cm below its eyes, so it follows the view. */
+render::OverlayScene::Label noticeLabel(const std::string& text, const hmd::FrameInput& input,
+                                        const Rig& rig);
+
+/** Where a ray meets a menu panel: the row and the world point. */
+struct PanelPoint {
+    int row = 0;
+    glm::dvec3 hitWorld{0.0};
+};
+/** The row of panel that rayWorld (unit direction) meets in front of its origin, nullopt where
+ *  it misses the rows (beside, above, below them, or parallel to the panel). */
+std::optional<PanelPoint> pointAtPanel(const render::OverlayScene::Panel& panel,
+                                       const Ray& rayWorld);
 
 /** A length as a label: "2.000 m" (metres to the millimetre). */
 std::string lengthLabel(double metres);

@@ -184,3 +184,50 @@ TEST(Menu, RowsReplacedKeepTheHighlightInRange) {
 
 }  // namespace
 }  // namespace pcvr::interaction
+
+namespace pcvr::interaction {
+namespace {
+
+TEST(Menu, ThePointersRayHighlightsARowAndItsTriggerClicksIt) {
+    Menu menu;  // the right hand holds it, the left (the tool's) points
+    menu.setRows(rows());
+    hmd::ControllerState open;
+    open.menu = true;
+    menu.update(frame(open));
+    ASSERT_TRUE(menu.isOpen());
+    // The ray on row 1 (points): highlighted; the left trigger chooses its next value.
+    hmd::FrameInput in = frame();
+    EXPECT_FALSE(menu.update(in, 1));
+    EXPECT_EQ(menu.highlighted(), 1);
+    EXPECT_TRUE(menu.pointed());
+    in.buttons[hmd::kLeftHand].trigger = 1.0f;
+    const auto choice = menu.update(in, 1);
+    ASSERT_TRUE(choice);
+    EXPECT_EQ(*choice, (MenuChoice{1, 0}));  // paraboloid -> square (wraps)
+    // Held: once; and the tools do not see the click.
+    EXPECT_FALSE(menu.update(in, 1));
+    EXPECT_EQ(menu.withoutMenuInput(in).buttons[hmd::kLeftHand].trigger, 0.0f);
+    // Moved off the panel with the trigger still held: still not the tools' until released.
+    EXPECT_FALSE(menu.update(in, std::nullopt));
+    EXPECT_FALSE(menu.pointed());
+    EXPECT_EQ(menu.withoutMenuInput(in).buttons[hmd::kLeftHand].trigger, 0.0f);
+    in.buttons[hmd::kLeftHand].trigger = 0.0f;
+    menu.update(in, std::nullopt);
+    in.buttons[hmd::kLeftHand].trigger = 1.0f;
+    EXPECT_FALSE(menu.update(in, std::nullopt));  // off the panel: a pull is the tools'
+    EXPECT_EQ(menu.withoutMenuInput(in).buttons[hmd::kLeftHand].trigger, 1.0f);
+    // A row out of range points at nothing.
+    in.buttons[hmd::kLeftHand].trigger = 0.0f;
+    menu.update(in, 7);
+    EXPECT_FALSE(menu.pointed());
+    // Closed, the ray points at nothing.
+    menu.update(frame(open));
+    menu.update(frame());
+    EXPECT_FALSE(menu.isOpen());
+    in.buttons[hmd::kLeftHand].trigger = 1.0f;
+    EXPECT_FALSE(menu.update(in, 0));
+    EXPECT_FALSE(menu.pointed());
+}
+
+}  // namespace
+}  // namespace pcvr::interaction

@@ -174,23 +174,19 @@ TEST(Tools, ButtonsSwitchToolModeAndTriangulation) {
     EXPECT_EQ(d.tools.settings().tool, Tool::Measure);
 }
 
-TEST(Tools, DeskKeysSwitchLikeTheButtons) {
+TEST(Tools, ReadNoDeskKeys) {
+    // F2 to F4 are the session's commands (its table also gives them menu rows); the tools
+    // themselves switch only from the tool hand's buttons.
     Driver d;
-    const auto key = [&](const char* name) {
+    for (const char* name : {"F2", "F3", "F4"}) {
         d.in.desktop.keysDown = {name};
         d.step();
-        d.step();  // held: one switch only
         d.in.desktop.keysDown.clear();
         d.step();
-    };
-    key("F3");
-    EXPECT_EQ(d.tools.settings().measureMode, MeasureMode::Area);
-    key("F4");
-    EXPECT_EQ(d.tools.settings().triangulation, Triangulation::BowyerWatson);
-    key("F2");
-    EXPECT_EQ(d.tools.settings().tool, Tool::Tape);
-    key("W");  // locomotion's, not the tools'
-    EXPECT_EQ(d.tools.settings().tool, Tool::Tape);
+    }
+    EXPECT_EQ(d.tools.settings().tool, Tool::Measure);
+    EXPECT_EQ(d.tools.settings().measureMode, MeasureMode::Distance);
+    EXPECT_EQ(d.tools.settings().triangulation, Triangulation::AdvancingFront);
 }
 
 TEST(Tools, MeasurementsDoNotDependOnTheRigsScale) {

@@ -320,6 +320,49 @@ TEST_F(PointStyles, PrimitiveSwitchesAtRunTime) {
     EXPECT_EQ(seen.size(), 2u);  // both methods drew
 }
 
+TEST_F(PointStyles, SizeModeSwitchesAtRunTime) {
+    // As the primitive: switched on a renderer that has drawn, the image is a fresh renderer's
+    // with the new size, bit for bit, for both methods; a size validate() rejects changes
+    // nothing.
+    const View view = overhead(128, 96, 2000.0);
+    for (const RenderMethod method : {RenderMethod::Points, RenderMethod::Compute}) {
+        RenderSettings settings;
+        settings.method = method;
+        settings.pointSize.px = 2.0f;
+        settings.pointSize.sizeM = 200.0;  // attenuated: wider than the 2 px at this distance
+        auto switched = renderer(settings);
+        ASSERT_TRUE(switched);
+        const std::vector<std::string> passes = switched->passNames();
+        switched->render(std::span(&view, 1));
+        const Image fixed = switched->readColor(0);
+        for (const SizeMode m : {SizeMode::Attenuated, SizeMode::Adaptive, SizeMode::Fixed}) {
+            PointSize size = settings.pointSize;
+            size.mode = m;
+            ASSERT_TRUE(switched->setPointSize(size).ok());
+            EXPECT_EQ(switched->settings().pointSize.mode, m);
+            EXPECT_EQ(switched->passNames(), passes);
+            switched->render(std::span(&view, 1));
+            RenderSettings fresh = settings;
+            fresh.pointSize = size;
+            auto made = renderer(fresh);
+            ASSERT_TRUE(made);
+            made->render(std::span(&view, 1));
+            const Image a = switched->readColor(0);
+            EXPECT_TRUE(a.pixels == made->readColor(0).pixels)
+                << nameOf(method) << " " << nameOf(m);
+            if (m == SizeMode::Attenuated) EXPECT_GT(litPixels(a), litPixels(fixed));
+        }
+        PointSize bad = settings.pointSize;
+        bad.px = -1.0f;
+        const Status refused = switched->setPointSize(bad);
+        ASSERT_FALSE(refused.ok());
+        EXPECT_EQ(refused.error().kind, ErrorKind::BadInput);
+        EXPECT_EQ(switched->settings().pointSize.px, 2.0f);
+        switched->render(std::span(&view, 1));
+        EXPECT_TRUE(switched->readColor(0).pixels == fixed.pixels);
+    }
+}
+
 TEST_F(PointStyles, OnlyThePassesTheSettingsUseExist) {
     EXPECT_EQ(StereoRenderer::create(RenderSettings{}).value()->passNames(),
               (std::vector<std::string>{"clear", "points"}));

@@ -13,6 +13,7 @@
 #include "hmd/SimulatedHmd.h"
 #include "hmd/Trace.h"
 #include "render/GlContext.h"
+#include "tests/render/GlTest.h"
 #include "tests/session/PlaneFile.h"
 #include "tests/support/TestData.h"
 
@@ -22,6 +23,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -188,6 +190,10 @@ namespace {
 /** Each frame's result and frames.csv of scene replayed on a script, and the session after. */
 struct MenuRun {
     std::vector<FrameResult> frames;
+    std::vector<hmd::FrameInput> inputs;
+    std::vector<render::Primitive> primitives;  ///< the renderer's, each frame
+    std::vector<render::Image> lefts;           ///< each frame's left eye
+    std::vector<interaction::Measurement> measurements;
     std::string csv;
     std::vector<Rig> rigs;
     locomotion::Technique technique{};
@@ -219,6 +225,9 @@ MenuRun runMenuScript(const Scene& scene, const std::string& script, const std::
     EXPECT_TRUE((*session)
                     ->run([&](const hmd::FrameInput& in, const FrameResult& r) {
                         out.frames.push_back(r);
+                        out.inputs.push_back(in);
+                        out.primitives.push_back((*session)->renderer().settings().primitive);
+                        out.lefts.push_back((*session)->renderer().readColor(0));
                         out.rigs.push_back((*session)->rig());
                         return (*files)->add(in, r, (*session)->renderer());
                     })
@@ -228,6 +237,7 @@ MenuRun runMenuScript(const Scene& scene, const std::string& script, const std::
     out.technique = (*session)->clouds().locomotion->technique();
     out.primitive = (*session)->renderer().settings().primitive;
     out.effects = (*session)->scene().render.effects;
+    out.measurements = (*session)->tools().measurements();
     return out;
 }
 
@@ -261,12 +271,13 @@ TEST(SessionMenu, ThePanelSwitchesLocomotionPointsAndEffectsFromTheOtherHand) {
     auto scene = loadScene(pcvr::test::sourcePath("scenes/measure_room.json"));
     ASSERT_TRUE(scene.ok());
     // The tool is the left hand's (locomotion casts with the right), so the menu is the right
-    // hand's. Rows: tool, measure, triangulation, locomotion, points, fill, edl, ...
+    // hand's. Rows: tool, measure, triangulation, locomotion, points, size, fill, edl, ...
     const std::string down = "touch right axis 0 -0.9 for 0.1 s\nhold 0.1 s\n";
     const std::string script = "press right menu for 0.1 s\nhold 0.1 s\n" + down + down + down +
                                "press right trigger 1 for 0.1 s\nhold 0.1 s\n" +         // flying
                                down + "press right trigger 1 for 0.1 s\nhold 0.1 s\n" +  // points
-                               down + down + "touch right axis 0.9 0 for 0.1 s\nhold 0.1 s\n" +
+                               down + down + down +
+                               "touch right axis 0.9 0 for 0.1 s\nhold 0.1 s\n" +
                                "press right menu for 0.1 s\nhold 0.3 s\n";
     const MenuRun run = runMenuScript(*scene, script, "session_menu");
     ASSERT_FALSE(run.frames.empty());
@@ -296,6 +307,172 @@ TEST(SessionMenu, ThePanelSwitchesLocomotionPointsAndEffectsFromTheOtherHand) {
     EXPECT_EQ(menu.back(), 0.0);
     EXPECT_EQ(edl.front(), 0.0);
     EXPECT_GT(edl.back(), 0.0);
+}
+
+/** The open menu's panel for a frame: the session's rows (kCommands), the right hand's. */
+render::OverlayScene::Panel panelAt(const hmd::FrameInput& in, const Rig& rig) {
+    interaction::Menu menu;
+    menu.setRows(std::vector<interaction::MenuRow>(kCommands.size(), {"row", {"value"}, 0}));
+    hmd::FrameInput open;
+    open.buttons[hmd::kRightHand].menu = true;
+    menu.update(open);
+    return *menuPanel(menu, in, rig);
+}
+
+/** The middle of row `row` of panel, in tracking space (a script points there). */
+glm::dvec3 rowInTracking(const render::OverlayScene::Panel& p, int row, const Rig& rig) {
+    const glm::dvec3 world =
+        p.topLeft + p.right * (0.5 * p.widthM) + p.down * (p.rowHeightM * (0.25 + row + 0.5));
+    return rig.worldFromTracking().inverse().transformPoint(world);
+}
+
+std::string pointAt(const glm::dvec3& t) {
+    char text[160];
+    std::snprintf(text, sizeof text, "point left at %.6f %.6f %.6f in 0.1 s\nhold 0.05 s\n", t.x,
+                  t.y, t.z);
+    return text;
+}
+
+TEST(SessionMenu, TheToolRayClicksRowsAndTheToolsMeasureWithThem) {
+    auto scene = loadScene(pcvr::test::sourcePath("scenes/measure_room.json"));
+    ASSERT_TRUE(scene.ok());
+    scene->render.primitive = render::Primitive::Square;
+    // Where the panel floats: over the right hand held ahead (0.5 m; the left hand points from
+    // 0.3 m), the head at 1.7 m looking ahead; the rig as the session starts it.
+    hmd::FrameInput pose;
+    pose.head = {Pose{{0.0, 1.7, 0.0}}, true};
+    pose.controllers[hmd::kRightHand] = {Pose{{0.15, 1.35, -0.5}}, true};
+    const Rig rig = startRig(*scene, Box3d{}, 1.0);
+    const render::OverlayScene::Panel panel = panelAt(pose, rig);
+    const auto row = [](Command c) { return static_cast<int>(c); };
+    const std::string click = "press left trigger 1 for 0.1 s\nhold 0.1 s\n";
+    const std::string script =
+        "hand right at 0.15 -0.35 -0.5\nhold 0.1 s\npress right menu for 0.1 s\nhold 0.1 s\n" +
+        pointAt(rowInTracking(panel, row(Command::MeasureMode), rig)) + click +  // area
+        pointAt(rowInTracking(panel, row(Command::Points), rig)) + click +       // round
+        "press right menu for 0.1 s\nhold 0.1 s\n" +
+        "point left at -1 0 -1.5 in 0.1 s\nhold 0.05 s\n" + click +
+        "point left at 1 0 -1.5 in 0.1 s\nhold 0.05 s\n" + click +
+        "point left at 1 0 -3 in 0.1 s\nhold 0.05 s\n" + click;
+    const MenuRun run = runMenuScript(*scene, script, "session_menu_pointer");
+    ASSERT_FALSE(run.frames.empty());
+    // The measurement is an area, on the room's floor points, and the primitive went from
+    // square to round while the menu was open.
+    ASSERT_EQ(run.measurements.size(), 1u);
+    EXPECT_EQ(run.measurements[0].kind, interaction::MeasureKind::Area);
+    EXPECT_EQ(run.measurements[0].points.size(), 3u);
+    EXPECT_NEAR(run.measurements[0].areaM2, 1.5, 1e-9);
+    EXPECT_EQ(run.primitives.front(), render::Primitive::Square);
+    EXPECT_EQ(run.primitives.back(), render::Primitive::Round);
+    // No pick while the menu was clicked: one area of three points, nothing else.
+    // The panel's pixels: where its middle lands, the open menu's frame differs from the
+    // first frame's, and the panel covers most of the box its corners project to.
+    const std::size_t openFrame = 20;
+    ASSERT_GT(run.frames.size(), openFrame);
+    ASSERT_TRUE(std::any_of(run.frames[openFrame].overlayTimes.begin(),
+                            run.frames[openFrame].overlayTimes.end(),
+                            [](const render::PassTime& t) { return t.name == "menu"; }));
+    const View& view = run.frames[openFrame].views[0];
+    const glm::dvec3 far = panel.topLeft + panel.right * panel.widthM +
+                           panel.down * (panel.rowHeightM * (kCommands.size() + 0.5));
+    const glm::dvec2 a = render::test::projectToPixel(view, panel.topLeft);
+    const glm::dvec2 b = render::test::projectToPixel(view, far);
+    int inside = 0, differ = 0;
+    const render::Image& before = run.lefts.front();
+    const render::Image& open = run.lefts[openFrame];
+    for (int y = static_cast<int>(std::min(a.y, b.y)) + 1; y < static_cast<int>(std::max(a.y, b.y));
+         ++y)
+        for (int x = static_cast<int>(std::min(a.x, b.x)) + 1;
+             x < static_cast<int>(std::max(a.x, b.x)); ++x) {
+            if (x < 0 || y < 0 || x >= open.width || y >= open.height) continue;
+            ++inside;
+            for (int c = 0; c < 3; ++c)
+                if (std::abs(open.at(x, y, c) - before.at(x, y, c)) > 8) {
+                    ++differ;
+                    break;
+                }
+        }
+    ASSERT_GT(inside, 30);
+    EXPECT_GT(differ, inside * 8 / 10);
+}
+
+TEST(SessionMenu, DeskKeyPSwitchesTheSizeModeAndStoresSpaceAdaptively) {
+    // The room as a store (built on first use): P twice, fixed -> attenuated -> adaptive; the
+    // store's nodes carry their spacing from then on. F2 and F4 together, the tools' switches
+    // (their commands, no longer read by the tools): tape, Bowyer-Watson.
+    auto scene = loadScene(pcvr::test::sourcePath("scenes/measure_room.json"));
+    ASSERT_TRUE(scene.ok());
+    scene->storeAbovePoints = 1000;
+    scene->storeDir = pcvr::test::scratchDir("session_size_mode") / "stores";
+    auto context = render::GlContext::createHeadless();
+    ASSERT_TRUE(context.ok());
+    auto trace = hmd::parseScriptText(
+        "hold 0.05 s\nkey P for 0.1 s\nhold 0.1 s\nkey P for 0.1 s\n"
+        "hold 0.1 s\nkey F2 F4 for 0.1 s\nhold 0.1 s\n",
+        "size.pcvrscript", 90.0);
+    ASSERT_TRUE(trace.ok()) << trace.error().message();
+    hmd::SimulatedHmd hmd(*hmd::profileByName(scene->hmdProfile), *trace);
+    auto session = Session::create(*scene, hmd, SessionOptions{});
+    ASSERT_TRUE(session.ok()) << session.error().message();
+    ASSERT_TRUE((*session)->clouds().stores);
+    std::vector<render::SizeMode> modes;
+    std::vector<double> spacing;
+    ASSERT_TRUE((*session)
+                    ->run([&](const hmd::FrameInput&, const FrameResult&) {
+                        modes.push_back((*session)->renderer().settings().pointSize.mode);
+                        double most = 0.0;
+                        for (const render::DrawNode& n : (*session)->clouds().stores->drawList())
+                            most = std::max(most, n.spacingM);
+                        spacing.push_back(most);
+                        return Status(Ok{});
+                    })
+                    .ok());
+    ASSERT_FALSE(modes.empty());
+    EXPECT_EQ(modes.front(), render::SizeMode::Fixed);
+    EXPECT_NE(std::find(modes.begin(), modes.end(), render::SizeMode::Attenuated), modes.end());
+    EXPECT_EQ(modes.back(), render::SizeMode::Adaptive);
+    EXPECT_EQ((*session)->commandState(Command::Size).current, 2);
+    EXPECT_EQ(spacing.front(), 0.0);
+    EXPECT_GT(spacing.back(), 0.0);
+    EXPECT_EQ((*session)->tools().settings().tool, interaction::Tool::Tape);
+    EXPECT_EQ((*session)->tools().settings().triangulation,
+              interaction::Triangulation::BowyerWatson);
+}
+
+TEST(SessionMenu, ASaveIsShownForThreeSecondsAndLateOverlaysGetTheirColumns) {
+    // Nothing is overlaid at first (no models, no ray); then the tool's ray (its trigger
+    // touched), flying with the comfort vignette, and F12 with its notice. frames.csv has a
+    // column for each of those passes, 0 in the frames it did not run.
+    auto scene = loadScene(pcvr::test::sourcePath("scenes/measure_room.json"));
+    ASSERT_TRUE(scene.ok());
+    scene->interaction.controllerModels = false;
+    scene->locomotion.technique = locomotion::Technique::JoystickFlying;
+    const std::filesystem::path file =
+        pcvr::test::scratchDir("session_notice") / "measurements.json";
+    const std::string script =
+        "hold 0.2 s\npress left trigger 0.2 for 0.1 s\nhold 0.1 s\n"
+        "press right trigger 1 for 0.3 s\nhold 0.2 s\nkey F12 for 0.1 s\nhold 3.5 s\n";
+    const MenuRun run = runMenuScript(*scene, script, "session_notice", file);
+    ASSERT_GT(run.frames.size(), 400u);
+    EXPECT_TRUE(std::filesystem::exists(file));
+    for (const char* pass : {"gpu_ms_overlay", "gpu_ms_vignette", "gpu_ms_labels"}) {
+        const std::vector<double> ms = column(run.csv, pass);
+        ASSERT_EQ(ms.size(), run.frames.size()) << pass << "\n" << run.csv.substr(0, 300);
+        EXPECT_EQ(ms.front(), 0.0) << pass;
+        EXPECT_GT(*std::max_element(ms.begin(), ms.end()), 0.0) << pass;
+    }
+    // The notice: from the frame F12 was read for 3 s of display time, then gone.
+    std::size_t first = run.frames.size(), last = 0;
+    for (std::size_t i = 0; i < run.frames.size(); ++i)
+        if (ran(run.frames[i], "labels")) {
+            first = std::min(first, i);
+            last = i;
+        }
+    ASSERT_LT(first, run.frames.size());
+    const double shownS = (run.frames[last].displayTimeNs - run.frames[first].displayTimeNs) * 1e-9;
+    EXPECT_NEAR(shownS, 3.0, 0.02);
+    EXPECT_LT(last + 1, run.frames.size());
+    EXPECT_TRUE(run.inputs[first].desktop.keysDown == std::vector<std::string>{"F12"});
 }
 
 TEST(SessionMenu, DeskKeysSwitchThePrimitiveAndSaveTheMeasurements) {
