@@ -20,6 +20,8 @@ struct GenArgs {
     std::string origin;
     std::string out;
     unsigned threads = 0;
+    int intensityBits = 16;
+    bool noRgb = false;
 };
 
 /** "E,N,H" as three finite numbers. */
@@ -63,6 +65,8 @@ int runGen(const GenArgs& args) {
     options.points = *points;
     options.seed = *seed;
     options.threads = args.threads;
+    options.intensityBits = args.intensityBits;
+    options.rgb = !args.noRgb;
     if (!args.origin.empty()) {
         auto origin = parseOrigin(args.origin);
         if (!origin) return reportError(origin.error());
@@ -107,6 +111,9 @@ void addGenCommand(CLI::App& app, int& exitCode) {
     cmd->add_option("-o,--out", args->out, "output LAS file")->required();
     cmd->add_option("--threads", args->threads,
                     "worker threads (0: all cores); output is the same");
+    cmd->add_option("--intensity-bits", args->intensityBits,
+                    "bits of the intensity values, 1..16 (12: 0..4095, as much lidar ships)");
+    cmd->add_flag("--no-rgb", args->noRgb, "laser only: no colour, as most aerial lidar ships");
     cmd->callback([&exitCode, args] { exitCode = runGen(*args); });
 }
 

@@ -69,6 +69,28 @@ json crsInfoJson(const std::optional<geo::Crs>& crs) {
                               : json(nullptr)}};
 }
 
+// The ranges colours are mapped through (cloud/io/ValueRanges.h): null for what the cloud
+// lacks; a store written before ranges were kept has none at all (colours then use its root's).
+json rangesJson(const std::optional<cloud::ValueRanges>& r) {
+    if (!r) return nullptr;
+    const auto range = [](const auto& v) { return v ? json{v->lo, v->hi} : json(nullptr); };
+    return {{"intensity", range(r->intensity)},
+            {"rgb_white", r->rgbWhite ? json(*r->rgbWhite) : json(nullptr)},
+            {"z", range(r->z)},
+            {"percentiles", {cloud::kLowPercentile, cloud::kHighPercentile}}};
+}
+
+std::string rangesText(const cloud::ValueRanges& r) {
+    std::ostringstream s;
+    s << std::setprecision(10);
+    const char* sep = "";
+    if (r.intensity) s << "intensity " << r.intensity->lo << ".." << r.intensity->hi, sep = ", ";
+    if (r.rgbWhite) s << sep << "colour white " << *r.rgbWhite, sep = ", ";
+    if (r.z) s << sep << "z " << r.z->lo << ".." << r.z->hi;
+    s << " (percentiles " << cloud::kLowPercentile << " to " << cloud::kHighPercentile << ")";
+    return s.str();
+}
+
 // Scans of a file that holds several (E57): [] for the other formats.
 json scansJson(const std::vector<cloud::ScanHeader>& scans) {
     json out = json::array();
@@ -124,6 +146,7 @@ json infoJson(const cloud::CloudInfo& info) {
     j["crs_info"] = crsInfoJson(h.crsInfo);
     j["units"] = h.units ? unitsJson(*h.units) : json(nullptr);
     j["invalid_points"] = info.invalidPoints;
+    j["ranges"] = rangesJson(info.ranges);
     j["scans"] = scansJson(h.scans);
     j["laz"] = lazJson(h.laz);
     j["copc"] = copcJson(h.copc);
@@ -199,6 +222,7 @@ void printText(const std::string& file, const cloud::CloudInfo& info) {
         std::cout << "\n";
     }
     if (h.units) std::cout << "  units:         " << unitsText(*h.units) << "\n";
+    if (info.points) std::cout << "  ranges:        " << rangesText(info.ranges) << "\n";
     if (info.invalidPoints)
         std::cout << "  invalid:       " << info.invalidPoints
                   << " points the file marks invalid, left out\n";
@@ -255,6 +279,7 @@ Result<nlohmann::json> storeJson(const std::string& file) {
     j["crs"] = h.crs;
     j["crs_info"] = nullptr;  // a store keeps its inputs' units, not their CRS
     j["units"] = h.units ? unitsJson(*h.units) : json(nullptr);
+    j["ranges"] = rangesJson(h.ranges);
     j["nodes"] = h.nodeCount;
     j["node_points"] = h.nodePoints;
     j["depth"] = h.depth;
@@ -297,6 +322,15 @@ void printStoreText(const std::string& file, const json& j) {
         lu.zScaled = u["z_scaled"].get<double>();
         lu.verticalAssumed = u["vertical_assumed"].get<bool>();
         std::cout << "  units:         " << unitsText(lu) << "\n";
+    }
+    if (!j["ranges"].is_null()) {
+        const json& r = j["ranges"];
+        cloud::ValueRanges vr;
+        if (!r["intensity"].is_null())
+            vr.intensity = cloud::ValueRange<std::uint16_t>{r["intensity"][0], r["intensity"][1]};
+        if (!r["rgb_white"].is_null()) vr.rgbWhite = r["rgb_white"].get<std::uint16_t>();
+        if (!r["z"].is_null()) vr.z = cloud::ValueRange<double>{r["z"][0], r["z"][1]};
+        std::cout << "  ranges:        " << rangesText(vr) << "\n";
     }
     std::cout << "  nodes:         " << j["nodes"] << " of " << j["node_points"]
               << " points, depth " << j["depth"] << "\n";

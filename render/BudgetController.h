@@ -27,13 +27,17 @@ struct BudgetSettings {
 /** Empty when usable, else which field is wrong and why. */
 std::string validate(const BudgetSettings& settings);
 
-/** Models a frame's time as cost-per-point times its points, smoothed over measurements, and
- *  sets the budget to what fits headroom * target. With t = a + b * points the budget converges
- *  to the points where t = headroom * target (monotonically, while a fixed cost a is below
- *  it), less a margin for the noise the measurements show; it never leaves
- *  [minPoints, maxPoints]. Measurements name the frame they measure, so a
- *  late GPU result is paired with the points that frame drew. Zero, negative, NaN or missing
- *  times change nothing. Deterministic: same calls, same budgets. */
+/** Models a frame's time as t = a + b * points: a fixed cost a (clears, copies, effects, the
+ *  compute method's buffers) and a cost b per point, both estimated online by least squares over
+ *  the measurements, each older one weighted (1 - smoothing) less, held near the previous
+ *  estimate where the measured points barely vary (which alone cannot tell a from b). The
+ *  budget is then the points where t = headroom * target, less a margin for the noise the
+ *  measurements show; it never leaves [minPoints, maxPoints] nor grows more than maxGrowth per
+ *  measurement. A frame that drew no point measures a alone, so a budget too small to draw
+ *  anything (below one node) grows again until frames draw; a fixed cost above the aim leaves
+ *  the budget at minPoints. Measurements name the frame they measure, so a late GPU result is
+ *  paired with the points that frame drew. Zero, negative, NaN or missing times change nothing.
+ *  Deterministic: same calls, same budgets. */
 class BudgetController {
   public:
     BudgetController(const BudgetSettings& settings, std::uint64_t initialPoints);
@@ -48,8 +52,14 @@ class BudgetController {
      *  times are ignored. */
     std::uint64_t measured(std::uint64_t frame, double gpuMs);
 
-    /** Smoothed ms per point; 0 before the first usable measurement. */
+    /** The model's ms per point (b); 0 before a measurement of a frame that drew points. */
     double costPerPointMs() const { return mCostMs; }
+    /** The model's fixed ms per frame (a, >= 0). */
+    double fixedMs() const { return mFixedMs; }
+    /** What the model predicts a frame of these points takes, ms. */
+    double predictMs(std::uint64_t points) const {
+        return mFixedMs + mCostMs * static_cast<double>(points);
+    }
     /** Standard deviation of the measured frame times around their prediction, ms. */
     double noiseMs() const;
     bool missed(double ms) const { return ms > mSettings.targetMs; }
@@ -64,9 +74,15 @@ class BudgetController {
         std::uint64_t points = 0;
         double cpuMs = 0.0;
     };
+    void fit();
+
     BudgetSettings mSettings;
     std::uint64_t mBudget = 0;
     double mCostMs = 0.0;
+    double mFixedMs = 0.0;
+    bool mFitted = false;  ///< a measurement has been taken
+    /** Weighted sums of the measurements (points in millions x, frame ms t): 1, x, t, x^2, x t. */
+    double mS0 = 0.0, mSx = 0.0, mSt = 0.0, mSxx = 0.0, mSxt = 0.0;
     double mNoiseVar = 0.0;  ///< smoothed squared prediction error, ms^2
     std::deque<Drawn> mHistory;
 };

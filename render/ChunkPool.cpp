@@ -10,32 +10,54 @@
 namespace pcvr::render {
 namespace {
 
-void pack(const cloud::NodePoints& points, const NodeColoring& coloring, detail::PackedPoint* out) {
+/** The ranges of a node's points (a store without ranges in its header: its root). */
+cloud::ValueRanges rangesOfNode(const cloud::NodePoints& node) {
+    cloud::PointChunk chunk;
+    const std::size_t n = node.size();
+    chunk.reset((node.intensity.size() == n ? cloud::kIntensity : 0u) |
+                (node.rgba8.size() == n || node.rgba16.size() == n ? cloud::kRgb : 0u));
+    for (std::size_t i = 0; i < n; ++i) {
+        chunk.position.push_back(node.position(i));
+        if (chunk.has(cloud::kIntensity)) chunk.intensity.push_back(node.intensity[i]);
+        if (chunk.has(cloud::kRgb))
+            chunk.rgb.push_back(node.rgba8.size() == n ? glm::u16vec3(node.rgba8[i])
+                                                       : glm::u16vec3(node.rgba16[i]));
+    }
+    return cloud::rangesOf(chunk);
+}
+
+}  // namespace
+
+void packNode(const cloud::NodePoints& points, const NodeColoring& coloring,
+              detail::PackedPoint* out) {
     const std::size_t n = points.size();
     for (std::size_t i = 0; i < n; ++i) std::memcpy(out[i].offset, &points.offsets[i], 12);
+    const detail::ColorMapping& m = coloring.mapping;
     const bool rgb8 = coloring.colorDepth == 8 && points.rgba8.size() == n;
     const bool rgb16 = coloring.colorDepth == 16 && points.rgba16.size() == n;
-    const bool intensity = points.intensity.size() == n && n > 0;
-    const bool cls = points.classification.size() == n && n > 0;
-    switch (detail::colorSource(coloring.color.mode, rgb8 || rgb16, intensity, cls, false)) {
+    const bool has =
+        n > 0 &&
+        (m.source == detail::ColorSource::Rgb              ? rgb8 || rgb16
+         : m.source == detail::ColorSource::Intensity      ? points.intensity.size() == n
+         : m.source == detail::ColorSource::Classification ? points.classification.size() == n
+                                                           : true);
+    switch (has ? m.source : detail::ColorSource::Elevation) {
         case detail::ColorSource::Rgb:
             if (rgb8)
                 detail::packRgb(
-                    n, [&](std::size_t i) { return points.rgba8[i]; }, 255, out);
+                    n, [&](std::size_t i) { return points.rgba8[i]; }, m.rgbMax, out);
             else
                 detail::packRgb(
-                    n, [&](std::size_t i) { return points.rgba16[i]; }, 65535, out);
+                    n, [&](std::size_t i) { return points.rgba16[i]; }, m.rgbMax, out);
             break;
         case detail::ColorSource::Intensity:
-            detail::packIntensity(points.intensity,
-                                  std::max<std::uint32_t>(1, coloring.intensityMax), out);
+            detail::packIntensity(points.intensity, m.intensity, out);
             break;
         case detail::ColorSource::Classification:
             detail::packPalette(points.classification, detail::classColor, out);
             break;
         case detail::ColorSource::Constant:
-            for (std::size_t i = 0; i < n; ++i)
-                out[i].rgba = detail::constantColor(coloring.color.constant);
+            for (std::size_t i = 0; i < n; ++i) out[i].rgba = detail::constantColor(m.constant);
             break;
         case detail::ColorSource::Return:
         case detail::ColorSource::Elevation:
@@ -44,25 +66,21 @@ void pack(const cloud::NodePoints& points, const NodeColoring& coloring, detail:
                 [&](std::size_t i) {
                     return points.origin.z + static_cast<double>(points.offsets[i].z);
                 },
-                coloring.zMinM, coloring.zMaxM, out);
+                m.zLo, m.zHi, out);
             break;
     }
 }
 
-}  // namespace
-
 NodeColoring coloringFor(const cloud::StoreHeader& header, const cloud::NodePoints& root,
                          const ColorSettings& color) {
     NodeColoring c;
-    c.color = color;
     c.colorDepth = header.colorDepth;
-    const bool wide = std::any_of(root.intensity.begin(), root.intensity.end(),
-                                  [](std::uint16_t v) { return v > 255; });
-    c.intensityMax = wide || root.intensity.empty() ? 65535 : 255;
-    if (!header.bounds.empty()) {
-        c.zMinM = header.bounds.min.z;
-        c.zMaxM = header.bounds.max.z;
-    }
+    detail::ColorAttributes has;
+    has.rgb = (header.attributes & cloud::kRgb) && (c.colorDepth == 8 || c.colorDepth == 16);
+    has.intensity = (header.attributes & cloud::kIntensity) != 0;
+    has.classification = (header.attributes & cloud::kClassification) != 0;
+    c.mapping = detail::colorMapping(color, header.ranges ? *header.ranges : rangesOfNode(root),
+                                     has, c.colorDepth);
     return c;
 }
 
@@ -143,7 +161,7 @@ std::optional<std::uint32_t> ChunkPool::upload(Key key, const cloud::NodePoints&
     touch(chunk);
     if (!points.size()) return chunk;
     std::vector<detail::PackedPoint> packed(points.size());
-    pack(points, coloring, packed.data());
+    packNode(points, coloring, packed.data());
     mBuffer.update(std::uint64_t{chunk} * mChunkPoints * sizeof(detail::PackedPoint),
                    packed.size() * sizeof(detail::PackedPoint), packed.data());
     ++mUploads;

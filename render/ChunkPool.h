@@ -4,6 +4,7 @@
 #include "cloud/store/Store.h"
 #include "core/Result.h"
 #include "render/RenderSettings.h"
+#include "render/detail/PointPacking.h"
 #include "render/gl/Gl.h"
 
 #include <cstdint>
@@ -17,22 +18,23 @@ namespace pcvr::render {
 /** How a store's node points become RGBA8, the same for every node of the store so that
  *  neighbouring nodes match. */
 struct NodeColoring {
-    /** Which attribute colours the points (detail::colorSource; stores hold no return numbers,
-     *  so Return falls back to elevation). */
-    ColorSettings color;
-    /** 8 or 16: the payload's rgba8 or rgba16 (16-bit colour is reduced to 8 bits, rounded);
-     *  anything else, or a node without colour: intensity, else the height ramp. */
+    /** The source and ranges (detail::colorMapping; stores hold no return numbers, so Return
+     *  falls back to elevation); a node without the source's attribute is drawn by height. */
+    detail::ColorMapping mapping;
+    /** 8 or 16: the payload's rgba8 or rgba16; anything else: no colour. */
     int colorDepth = 0;
-    std::uint16_t intensityMax = 65535;  ///< intensity shown as grey intensity / intensityMax
-    double zMinM = 0.0;                  ///< height ramp from blue at zMinM ...
-    double zMaxM = 0.0;                  ///< ... to red at zMaxM (world metres)
 };
 
-/** The coloring of a store in the given colour settings: its colour depth, intensity full scale 255
- * when every intensity of the root (a sample of the whole cloud) fits 8 bits and 65535 otherwise,
- * the height ramp over the store's bounds. */
+/** The coloring of a store in the given colour settings, through the value ranges its header
+ *  keeps (the ranges of every point; stores written before them: the ranges of the root, a
+ *  sample of the whole cloud). */
 NodeColoring coloringFor(const cloud::StoreHeader& header, const cloud::NodePoints& root,
                          const ColorSettings& color = {});
+
+/** What ChunkPool::upload writes for points under coloring: their float offsets and colours,
+ *  points.size() entries of out. */
+void packNode(const cloud::NodePoints& points, const NodeColoring& coloring,
+              detail::PackedPoint* out);
 
 /** One resident node to draw: a pool chunk, how many of its points, and the world position its
  *  float offsets are relative to. */

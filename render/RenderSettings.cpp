@@ -147,6 +147,19 @@ std::string validate(const RenderSettings& s) {
         return "msaa: must be 0, 2, 4 or 8";
     if (s.method == RenderMethod::Compute && s.msaa != 0)
         return "msaa: the compute method draws without MSAA (compute quality high blends instead)";
+    const ColorSettings& c = s.color;
+    if (c.intensityRange) {
+        const auto [lo, hi] = *c.intensityRange;
+        if (!(lo >= 0.0 && lo < hi && hi <= 65535.0))
+            return "color.intensityRange: need 0 <= lo < hi <= 65535";
+    }
+    if (!(std::isfinite(c.intensityGamma) && c.intensityGamma > 0.0))
+        return "color.intensityGamma: must be positive";
+    if (c.elevationRange) {
+        const auto [lo, hi] = *c.elevationRange;
+        if (!(std::isfinite(lo) && std::isfinite(hi) && lo < hi))
+            return "color.elevationRange: need finite lo < hi";
+    }
     if (std::string wrong = validate(s.effects); !wrong.empty()) return "effects: " + wrong;
     return {};
 }

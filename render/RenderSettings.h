@@ -5,7 +5,9 @@
 #include "core/Math.h"
 #include "render/PostEffects.h"
 
+#include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -52,6 +54,14 @@ enum class ColorMode {
 struct ColorSettings {
     ColorMode mode = ColorMode::Auto;
     glm::vec3 constant{1.0f};  ///< Constant: linear RGB 0..1
+    /** Intensity: the values shown black and white (lo < hi, within 0..65535); nullopt: the
+     *  data's own range (cloud::ValueRanges, 1st to 99th percentile). */
+    std::optional<std::array<double, 2>> intensityRange;
+    /** Intensity: greys are t^(1 / gamma) of their place t in the range (> 0; 1 linear). */
+    double intensityGamma = 1.0;
+    /** Elevation: the heights (world z) shown blue and red (lo < hi); nullopt: the data's own
+     *  range (1st to 99th percentile). */
+    std::optional<std::array<double, 2>> elevationRange;
 };
 
 /** How both eyes are drawn. */

@@ -18,10 +18,14 @@ std::filesystem::path cacheDir() {
 
 std::filesystem::path generatedStorePath(const cloud::ScanOptions& scan) {
     char name[256];
-    std::snprintf(name, sizeof name, "%s_%llu_s%llu_%.3f_%.3f_%.3f.pcvr",
+    // Non-default attributes are named too (older names stay valid for default scans).
+    const std::string extra =
+        (scan.intensityBits != 16 ? "_i" + std::to_string(scan.intensityBits) : std::string()) +
+        (scan.rgb ? "" : "_norgb");
+    std::snprintf(name, sizeof name, "%s_%llu_s%llu_%.3f_%.3f_%.3f%s.pcvr",
                   cloud::scanKindName(scan.kind), static_cast<unsigned long long>(scan.points),
                   static_cast<unsigned long long>(scan.seed), scan.origin.x, scan.origin.y,
-                  scan.origin.z);
+                  scan.origin.z, extra.c_str());
     return cacheDir() / "generated" / name;
 }
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fstream>
 #include <initializer_list>
+#include <limits>
 #include <sstream>
 #include <type_traits>
 
@@ -106,7 +107,8 @@ Status named(const json& j, const std::string& file, const std::string& key,
 Result<cloud::ScanOptions> parseGenerate(const json& g, const std::string& file,
                                          const std::string& key) {
     if (!g.is_object()) return badInput(file, key, "must be an object");
-    PCVR_TRY(knownKeys(g, file, key, {"kind", "points", "seed", "origin"}));
+    PCVR_TRY(
+        knownKeys(g, file, key, {"kind", "points", "seed", "origin", "intensity_bits", "rgb"}));
     cloud::ScanOptions scan;
     if (!g.contains("kind") || !g["kind"].is_string())
         return badInput(file, key + ".kind", "must be aerial, mobile or indoor");
@@ -126,6 +128,15 @@ Result<cloud::ScanOptions> parseGenerate(const json& g, const std::string& file,
         auto o = numbers<3>(g["origin"], file, key + ".origin");
         if (!o) return o.error();
         scan.origin = *o;
+    }
+    if (g.contains("intensity_bits")) {
+        auto bits = count(g["intensity_bits"], file, key + ".intensity_bits", 1, 16);
+        if (!bits) return bits.error();
+        scan.intensityBits = static_cast<int>(*bits);
+    }
+    if (g.contains("rgb")) {
+        if (!g["rgb"].is_boolean()) return badInput(file, key + ".rgb", "must be true or false");
+        scan.rgb = g["rgb"].get<bool>();
     }
     return scan;
 }
@@ -220,10 +231,11 @@ Status parseEffects(const json& j, const std::string& file, render::RenderSettin
 
 Status parseRender(const json& r, const std::string& file, Scene& scene) {
     if (!r.is_object()) return badInput(file, "render", "must be an object");
-    PCVR_TRY(knownKeys(r, file, "render",
-                       {"point_size_px", "point_size", "primitive", "color", "constant_color",
-                        "msaa", "hidden_area", "node_order", "stereo", "background", "method",
-                        "compute_quality", "effects", "accuracy"}));
+    PCVR_TRY(knownKeys(
+        r, file, "render",
+        {"point_size_px", "point_size", "primitive", "color", "constant_color", "msaa",
+         "hidden_area", "node_order", "stereo", "background", "method", "compute_quality",
+         "effects", "accuracy", "intensity_range", "intensity_gamma", "elevation_range"}));
     render::RenderSettings& settings = scene.render;
     if (r.contains("effects")) PCVR_TRY(parseEffects(r["effects"], file, settings));
     if (r.contains("accuracy")) {
@@ -258,6 +270,30 @@ Status parseRender(const json& r, const std::string& file, Scene& scene) {
         auto c = numbers<3>(r["constant_color"], file, "render.constant_color");
         if (!c) return c.error();
         settings.color.constant = glm::vec3(glm::clamp(*c, 0.0, 1.0));
+    }
+    // A range of values fixed by hand: [lo, hi], lo below hi.
+    const auto range = [&](const char* name, double lo, double hi,
+                           std::optional<std::array<double, 2>>& out) -> Status {
+        if (!r.contains(name)) return Ok{};
+        const std::string key = std::string("render.") + name;
+        auto v = numbers<2>(r[name], file, key);
+        if (!v) return v.error();
+        if (!((*v)[0] >= lo && (*v)[0] < (*v)[1] && (*v)[1] <= hi))
+            return badInput(file, key,
+                            "must be [lo, hi] with lo < hi" +
+                                (std::isfinite(lo) ? " within " + std::to_string(int(lo)) + ".." +
+                                                         std::to_string(int(hi))
+                                                   : std::string()));
+        out = std::array<double, 2>{(*v)[0], (*v)[1]};
+        return Ok{};
+    };
+    constexpr double kInf = std::numeric_limits<double>::infinity();
+    PCVR_TRY(range("intensity_range", 0.0, 65535.0, settings.color.intensityRange));
+    PCVR_TRY(range("elevation_range", -kInf, kInf, settings.color.elevationRange));
+    if (r.contains("intensity_gamma")) {
+        auto g = within(r["intensity_gamma"], file, "render.intensity_gamma", 0.05, 20.0);
+        if (!g) return g.error();
+        settings.color.intensityGamma = *g;
     }
     if (r.contains("msaa")) {
         const json& m = r["msaa"];

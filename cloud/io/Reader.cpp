@@ -60,11 +60,13 @@ Result<CloudInfo> scanCloud(const std::filesystem::path& file) {
     const std::optional<Box3d>& hb = info.header.headerBounds;
     int detected = 0;
     PointChunk chunk;
+    RangeAccumulator ranges;
     for (;;) {
         auto n = (*reader)->read(chunk, kDefaultChunkPoints);
         if (!n) return n.error();
         if (*n == 0) break;
         info.points += *n;
+        ranges.add(chunk);
         for (const glm::dvec3& p : chunk.position) {
             info.bounds.extend(p);
             if (hb && !hb->contains(p)) ++info.pointsOutsideHeader;
@@ -72,6 +74,7 @@ Result<CloudInfo> scanCloud(const std::filesystem::path& file) {
         detected = std::max(detected, colorDepthOf(chunk));
     }
     info.invalidPoints = (*reader)->invalidPoints();
+    info.ranges = ranges.ranges();
     const bool hasColor = (info.header.attributes & kRgb) != 0;
     info.colorDepth = !hasColor                        ? 0
                       : info.header.declaredColorDepth ? info.header.declaredColorDepth

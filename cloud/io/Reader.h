@@ -2,6 +2,7 @@
 // Point cloud readers: one interface, chosen by file content and extension.
 
 #include "cloud/io/Points.h"
+#include "cloud/io/ValueRanges.h"
 #include "core/Result.h"
 #include "geo/Crs.h"
 
@@ -112,6 +113,7 @@ struct CloudInfo {
         0;                            ///< points outside header.headerBounds (0 if none stated)
     int colorDepth = 0;               ///< 0 (no colour), 8 or 16: declared, else detected
     std::uint64_t invalidPoints = 0;  ///< left out as invalid by the file's own marks (E57)
+    ValueRanges ranges;               ///< what its values hold, as colours map them
 };
 
 /** Reads every point of a file once (in bounded chunks) and reports what it holds. */

@@ -36,9 +36,16 @@ struct ScanOptions {
     glm::dvec3 origin{0.0};    ///< metres added to every position; the scene does not depend on it
     unsigned threads =
         0;  ///< worker threads, 0: hardware concurrency; output does not depend on it
+    /** Bits of the intensity values (1..16): a scanner's range, e.g. 12 for 0..4095, as much
+     *  national lidar ships; values are the 16-bit ones rescaled, rounded. */
+    int intensityBits = 16;
+    /** Whether points carry colour (kRgb); without it they are laser only, as most aerial
+     *  lidar ships. */
+    bool rgb = true;
 };
 
-/** Attributes every synthetic point carries (RGB as 8-bit values 0..255). */
+/** Attributes synthetic points carry (RGB as 8-bit values 0..255; no kRgb where
+ *  ScanOptions::rgb is false). */
 inline constexpr std::uint32_t kScanAttributes =
     kIntensity | kReturnNumber | kNumberOfReturns | kClassification | kGpsTime | kRgb;
 

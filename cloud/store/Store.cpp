@@ -182,6 +182,13 @@ Result<std::unique_ptr<Store>> Store::open(const std::filesystem::path& file) {
     }
     if (const auto z = getLe<double>(&hb[kHeaderZScaledAt]); !std::isfinite(z) || z < 0.0)
         return badInputAt(name, kHeaderZScaledAt, "invalid z scale (" + std::to_string(z) + ")");
+    if (h.ranges) {
+        const ValueRanges& r = *h.ranges;
+        if (r.intensity && r.intensity->lo > r.intensity->hi)
+            return badInputAt(name, kHeaderRangesAt, "intensity range runs backwards");
+        if (r.z && !(std::isfinite(r.z->lo) && std::isfinite(r.z->hi) && r.z->lo <= r.z->hi))
+            return badInputAt(name, kHeaderRangesAt + 8, "invalid height range");
+    }
     const std::uint64_t tableBytes = std::uint64_t{h.nodeCount} * kStoreNodeRecordSize;
     if (f.tableOffset != kStoreHeaderSize || f.payloadOffset != f.tableOffset + tableBytes)
         return badInputAt(name, kHeaderTableOffsetAt, "inconsistent table or payload offset");

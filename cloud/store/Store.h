@@ -5,6 +5,7 @@
 
 #include "cloud/io/Points.h"
 #include "cloud/io/Reader.h"
+#include "cloud/io/ValueRanges.h"
 #include "cloud/store/Tiling.h"
 #include "core/Math.h"
 #include "core/Result.h"
@@ -54,6 +55,10 @@ struct StoreHeader {
     /** The inputs' linear units (their CRS; names follow from the factors); nullopt when unknown:
      *  an input without them, inputs that disagree, or a store written before units were kept. */
     std::optional<LinearUnits> units;
+    /** The ranges of every input point's values (RangeAccumulator, over all inputs also in a
+     *  tile), which colours are mapped through; nullopt in stores written before they were
+     *  kept. */
+    std::optional<ValueRanges> ranges;
 };
 
 /** One node of the tree. Nodes are in breadth-first order: a node's children are consecutive and

@@ -572,6 +572,7 @@ class Builder {
     int mColorDepth = 0;
     bool mCrs = false;
     std::vector<std::optional<LinearUnits>> mInputUnits;  // per input, for the header
+    RangeAccumulator mRanges;                             // of every input point
 
     std::unique_ptr<PriorityGrid> mGrid;
     std::vector<ShapeNode> mShape;
@@ -793,6 +794,8 @@ Status Builder::readInputs(std::uint64_t expectedPoints) {
                     return badInput(inputName(input), "point " + std::to_string(mInputPoints + i),
                                     "coordinate is NaN or infinite");
             }
+            // Every input point, also in a tile: all tiles of a build share one range.
+            mRanges.add(chunk);
             const std::vector<std::uint32_t>* keep = tilePoints(chunk);
             const std::size_t kept = keep ? keep->size() : n;
             if (!mOverflow && mBuffered + kept > mCapacity) mOverflow = true;
@@ -1352,6 +1355,7 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
     h.colorDepth = mColorDepth;
     h.crs = mCrs;
     h.units = commonUnits(mInputUnits);
+    h.ranges = mRanges.ranges();
     h.bounds = mBounds;
     h.fileSize = mSink->fileSize();
     setTileFields(h);
@@ -1405,6 +1409,7 @@ Result<BuildStats> Builder::writeEmptyTile() {
     h.colorDepth = mColorDepth;
     h.crs = mCrs;
     h.units = commonUnits(mInputUnits);
+    h.ranges = mRanges.ranges();
     h.bounds.min = h.bounds.max = glm::dvec3(0.0);
     h.fileSize = kStoreHeaderSize;
     setTileFields(h);

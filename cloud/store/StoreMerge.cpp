@@ -149,7 +149,7 @@ Status Merger::openTiles(std::span<const std::filesystem::path> paths) {
             mTiles.resize(h.subset.count);
             seen.resize(h.subset.count);
         } else if (h.subset.count != mFirst.subset.count || !(h.tiling == mFirst.tiling) ||
-                   h.inputPoints != mFirst.inputPoints) {
+                   h.inputPoints != mFirst.inputPoints || h.ranges != mFirst.ranges) {
             return badInput(name, "",
                             "a tile of another build (its tiling or inputs differ from " +
                                 paths[0].string() + "'s)");
@@ -408,7 +408,8 @@ Result<MergeStats> Merger::run(std::span<const std::filesystem::path> paths) {
     h.colorDepth = mColorDepth;
     h.tiling = t;
     h.inputPoints = mFirst.inputPoints;
-    h.units = mFirst.units;  // the tiles of one build share their inputs' units
+    h.units = mFirst.units;    // the tiles of one build share their inputs' units
+    h.ranges = mFirst.ranges;  // and the ranges of every input point
     h.merged = true;
     h.mergedTiles = mFirst.subset.count;
     h.fileSize = mNodes.back().offset + mNodes.back().byteSize;

@@ -19,26 +19,63 @@ std::array<std::uint8_t, 4> heightRamp(double t) {
     return out;
 }
 
-ColorSource colorSource(ColorMode mode, bool rgb, bool intensity, bool classification,
-                        bool returns) {
+ColorSource colorSource(ColorMode mode, const ColorAttributes& has) {
     switch (mode) {
         case ColorMode::Auto:
-            return rgb ? ColorSource::Rgb
-                       : (intensity ? ColorSource::Intensity : ColorSource::Elevation);
+            return has.rgb                                   ? ColorSource::Rgb
+                   : has.intensity && !has.intensityConstant ? ColorSource::Intensity
+                                                             : ColorSource::Elevation;
         case ColorMode::Rgb:
-            return rgb ? ColorSource::Rgb : ColorSource::Elevation;
+            return has.rgb ? ColorSource::Rgb : ColorSource::Elevation;
         case ColorMode::Intensity:
-            return intensity ? ColorSource::Intensity : ColorSource::Elevation;
+            return has.intensity ? ColorSource::Intensity : ColorSource::Elevation;
         case ColorMode::Classification:
-            return classification ? ColorSource::Classification : ColorSource::Elevation;
+            return has.classification ? ColorSource::Classification : ColorSource::Elevation;
         case ColorMode::Return:
-            return returns ? ColorSource::Return : ColorSource::Elevation;
+            return has.returns ? ColorSource::Return : ColorSource::Elevation;
         case ColorMode::Elevation:
             return ColorSource::Elevation;
         case ColorMode::Constant:
             return ColorSource::Constant;
     }
     return ColorSource::Elevation;
+}
+
+IntensityRamp::IntensityRamp(double lo, double hi, double gamma) : mLo(lo), mHi(hi), mGrey(65536) {
+    const double range = hi - lo;
+    for (std::size_t v = 0; v < mGrey.size(); ++v) {
+        const auto x = static_cast<double>(v);
+        double t = range > 0.0 ? std::clamp((x - lo) / range, 0.0, 1.0)
+                               : (x < lo ? 0.0 : (x > hi ? 1.0 : 0.5));
+        if (gamma != 1.0) t = std::pow(t, 1.0 / gamma);
+        mGrey[v] = static_cast<std::uint8_t>(std::lround(255.0 * t));
+    }
+}
+
+ColorMapping colorMapping(const ColorSettings& settings, const cloud::ValueRanges& ranges,
+                          const ColorAttributes& has, int colorDepth) {
+    ColorMapping m;
+    ColorAttributes attributes = has;
+    attributes.intensityConstant =
+        has.intensity && ranges.intensity && ranges.intensity->constant();
+    m.source = colorSource(settings.mode, attributes);
+    m.constant = settings.constant;
+    if (colorDepth == 16) m.rgbMax = std::max<std::uint32_t>(255, ranges.rgbWhite.value_or(65535));
+    const std::array<double, 2> intensity =
+        settings.intensityRange
+            ? *settings.intensityRange
+            : (ranges.intensity ? std::array<double, 2>{double(ranges.intensity->lo),
+                                                        double(ranges.intensity->hi)}
+                                : std::array<double, 2>{0.0, 65535.0});
+    m.intensity = IntensityRamp(intensity[0], intensity[1], settings.intensityGamma);
+    if (settings.elevationRange) {
+        m.zLo = (*settings.elevationRange)[0];
+        m.zHi = (*settings.elevationRange)[1];
+    } else if (ranges.z) {
+        m.zLo = ranges.z->lo;
+        m.zHi = ranges.z->hi;
+    }
+    return m;
 }
 
 std::array<std::uint8_t, 4> classColor(std::uint8_t c) {
@@ -100,23 +137,21 @@ PackedCloud packPoints(const cloud::PointChunk& points, int colorDepth,
         out.points[i].offset[1] = offset.y;
         out.points[i].offset[2] = offset.z;
     }
-    const bool rgb = points.has(cloud::kRgb) && points.rgb.size() == n;
-    const bool intensity = points.has(cloud::kIntensity) && points.intensity.size() == n;
-    const bool cls = points.has(cloud::kClassification) && points.classification.size() == n;
-    const bool returns = points.has(cloud::kReturnNumber) && points.returnNumber.size() == n;
-    switch (colorSource(color.mode, rgb, intensity, cls, returns)) {
+    ColorAttributes has;
+    has.rgb = points.has(cloud::kRgb) && points.rgb.size() == n;
+    has.intensity = points.has(cloud::kIntensity) && points.intensity.size() == n;
+    has.classification = points.has(cloud::kClassification) && points.classification.size() == n;
+    has.returns = points.has(cloud::kReturnNumber) && points.returnNumber.size() == n;
+    if (has.rgb && colorDepth != 8 && colorDepth != 16) colorDepth = cloud::colorDepthOf(points);
+    const ColorMapping m = colorMapping(color, cloud::rangesOf(points), has, colorDepth);
+    switch (m.source) {
         case ColorSource::Rgb:
-            if (colorDepth != 8 && colorDepth != 16) colorDepth = cloud::colorDepthOf(points);
             packRgb(
-                n, [&](std::size_t i) { return points.rgb[i]; }, colorDepth == 16 ? 65535u : 255u,
-                out.points.data());
+                n, [&](std::size_t i) { return points.rgb[i]; }, m.rgbMax, out.points.data());
             break;
-        case ColorSource::Intensity: {
-            const std::uint16_t top =
-                n ? *std::max_element(points.intensity.begin(), points.intensity.end()) : 0;
-            packIntensity(points.intensity, top <= 255 ? 255u : 65535u, out.points.data());
+        case ColorSource::Intensity:
+            packIntensity(points.intensity, m.intensity, out.points.data());
             break;
-        }
         case ColorSource::Classification:
             packPalette(points.classification, classColor, out.points.data());
             break;
@@ -124,21 +159,21 @@ PackedCloud packPoints(const cloud::PointChunk& points, int colorDepth,
             packPalette(points.returnNumber, returnColor, out.points.data());
             break;
         case ColorSource::Constant:
-            for (PackedPoint& p : out.points) p.rgba = constantColor(color.constant);
+            for (PackedPoint& p : out.points) p.rgba = constantColor(m.constant);
             break;
         case ColorSource::Elevation:
             packHeight(
-                n, [&](std::size_t i) { return points.position[i].z; }, bounds.min.z, bounds.max.z,
+                n, [&](std::size_t i) { return points.position[i].z; }, m.zLo, m.zHi,
                 out.points.data());
             break;
     }
     return out;
 }
 
-void packIntensity(std::span<const std::uint16_t> intensity, std::uint32_t maxValue,
+void packIntensity(std::span<const std::uint16_t> intensity, const IntensityRamp& ramp,
                    PackedPoint* out) {
     for (std::size_t i = 0; i < intensity.size(); ++i) {
-        const std::uint8_t g = scaleTo8(intensity[i], maxValue);
+        const std::uint8_t g = ramp(intensity[i]);
         out[i].rgba = {g, g, g, 255};
     }
 }

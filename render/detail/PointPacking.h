@@ -2,6 +2,7 @@
 // CPU side of a cloud upload: double world positions to float offsets, attributes to RGBA8.
 
 #include "cloud/io/Points.h"
+#include "cloud/io/ValueRanges.h"
 #include "render/RenderSettings.h"
 
 #include <array>
@@ -27,12 +28,55 @@ struct PackedCloud {
 /** What a cloud's colours come from once its attributes are known. */
 enum class ColorSource { Rgb, Intensity, Classification, Return, Elevation, Constant };
 
-/** The source for mode given which attributes a cloud holds: Auto takes rgb, else intensity,
- *  else elevation; a mode whose attribute is missing falls back to elevation. */
-ColorSource colorSource(ColorMode mode, bool rgb, bool intensity, bool classification,
-                        bool returns);
+/** The attributes a cloud holds, as colours choose among them. */
+struct ColorAttributes {
+    bool rgb = false;
+    bool intensity = false;
+    bool intensityConstant = false;  ///< every point has the same intensity
+    bool classification = false;
+    bool returns = false;
+};
 
-/** See StereoRenderer::addCloud for the colour rules; color chooses the source (colorSource). */
+/** The source for mode given which attributes a cloud holds: Auto takes rgb, else intensity
+ *  unless it is constant, else elevation; a mode whose attribute is missing falls back to
+ *  elevation. */
+ColorSource colorSource(ColorMode mode, const ColorAttributes& has);
+
+/** Grey levels of 16-bit intensities: t = (v - lo) / (hi - lo) clamped to 0..1 (0.5 for v
+ *  equal to lo = hi), then 255 * t^(1 / gamma), rounded; a table of every value. */
+class IntensityRamp {
+  public:
+    /** lo <= hi; gamma > 0 (1: linear; above 1 brightens the middle greys). */
+    IntensityRamp(double lo = 0.0, double hi = 65535.0, double gamma = 1.0);
+    std::uint8_t operator()(std::uint16_t v) const { return mGrey[v]; }
+    double lo() const { return mLo; }
+    double hi() const { return mHi; }
+
+  private:
+    double mLo, mHi;
+    std::vector<std::uint8_t> mGrey;  ///< 65536 entries
+};
+
+/** How one cloud's (or one store's) values become colours, the same for all of its points. */
+struct ColorMapping {
+    ColorSource source = ColorSource::Elevation;
+    /** Rgb: colour values as stored at or above this are full bright (>= 1). */
+    std::uint32_t rgbMax = 255;
+    IntensityRamp intensity;
+    double zLo = 0.0;  ///< Elevation: the ramp runs from blue at zLo ...
+    double zHi = 0.0;  ///< ... to red at zHi (world z)
+    glm::vec3 constant{1.0f};
+};
+
+/** The mapping for a cloud holding these attributes whose values span ranges (RangeAccumulator),
+ *  colour stored at colorDepth (8 or 16): intensity through its range (or the settings' fixed
+ *  one) and gamma; 16-bit colour scaled so that its white point is full bright; heights through
+ *  their range (or the settings' fixed one). */
+ColorMapping colorMapping(const ColorSettings& settings, const cloud::ValueRanges& ranges,
+                          const ColorAttributes& has, int colorDepth);
+
+/** See StereoRenderer::addCloud for the colour rules; the mapping comes from the points' own
+ *  ranges (colorMapping). */
 PackedCloud packPoints(const cloud::PointChunk& points, int colorDepth,
                        const ColorSettings& color = {});
 
@@ -66,8 +110,8 @@ void packRgb(std::size_t n, ColorAt colorAt, std::uint32_t maxValue, PackedPoint
     }
 }
 
-/** out[i].rgba grey intensity[i] / maxValue, opaque; maxValue >= 1. */
-void packIntensity(std::span<const std::uint16_t> intensity, std::uint32_t maxValue,
+/** out[i].rgba the grey of intensity[i] under ramp, opaque. */
+void packIntensity(std::span<const std::uint16_t> intensity, const IntensityRamp& ramp,
                    PackedPoint* out);
 
 /** out[i].rgba = palette(values[i]) (classColor or returnColor). */

@@ -440,6 +440,40 @@ TEST(StoreBuild, SixteenBitColour) {
     expectSamePointsById(input, *points);
 }
 
+// The header keeps the ranges of every input point (what colours map through), the same in
+// memory and out of core, and the same as the file's own (pcvr info's, a plain cloud's).
+TEST(StoreBuild, KeepsTheValueRangesOfEveryPoint) {
+    const auto dir = test::scratchDir("StoreBuild.Ranges");
+    PointChunk cloud = test::idCloud(40'000, glm::dvec3(0.0), glm::dvec3(50.0, 50.0, 5.0), 4);
+    for (std::size_t i = 0; i < cloud.size(); ++i)
+        cloud.intensity[i] = static_cast<std::uint16_t>(17 + (i * 7919) % 2670);
+    const std::filesystem::path las = dir / "in.las";
+    {
+        auto writer = LasWriter::create(las, LasWriteOptions{});
+        ASSERT_TRUE(writer.ok());
+        ASSERT_TRUE((*writer)->write(cloud).ok());
+        ASSERT_TRUE((*writer)->close().ok());
+    }
+    auto info = scanCloud(las);
+    ASSERT_TRUE(info.ok());
+    ASSERT_TRUE(info->ranges.intensity);
+    EXPECT_LT(info->ranges.intensity->hi, 2700);
+    for (const std::uint64_t memory : {std::uint64_t{0}, std::uint64_t{1}}) {
+        SCOPED_TRACE(memory ? "out of core" : "in memory");
+        BuildOptions options;
+        options.nodePoints = 1024;
+        options.maxMemoryBytes = memory;  // 1: raised to the floor, out of core
+        options.tempDir = dir;
+        const auto store = dir / ("s" + std::to_string(memory) + ".pcvr");
+        auto stats = buildStore(std::span(&las, 1), store, options);
+        ASSERT_TRUE(stats.ok()) << stats.error().message();
+        EXPECT_EQ(stats->outOfCore, memory != 0);
+        auto opened = Store::open(store);
+        ASSERT_TRUE(opened.ok());
+        EXPECT_EQ((*opened)->header().ranges, info->ranges);
+    }
+}
+
 TEST(StoreBuild, SeveralInputsKeepCommonAttributes) {
     const auto dir = test::scratchDir("StoreBuild.Several");
     PointChunk a = test::idCloud(3'000, glm::dvec3(0.0), glm::dvec3(10.0), 21);

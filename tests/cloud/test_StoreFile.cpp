@@ -482,6 +482,43 @@ TEST(StoreUnits, HeightsInAnotherUnitAreBuiltIntoTheHorizontalOne) {
     EXPECT_NEAR((*store)->header().bounds.min.x, 500000.0, 1e-3);
 }
 
+TEST(StoreRanges, OldStoresOpenWithoutThemAndDamagedOnesAreRefused) {
+    using namespace detail;
+    const auto dir = test::scratchDir("StoreRanges.Damaged");
+    const std::string bytes = makeStore(dir);  // autzen: intensity and colour
+    auto good = Store::open(dir / "good.pcvr");
+    ASSERT_TRUE(good.ok());
+    ASSERT_TRUE((*good)->header().ranges);
+    EXPECT_TRUE((*good)->header().ranges->intensity);
+    EXPECT_TRUE((*good)->header().ranges->z);
+    const auto at = [](std::string& b, std::size_t offset) {
+        return reinterpret_cast<unsigned char*>(b.data()) + offset;
+    };
+    // As written before the ranges were kept: flag and fields zero.
+    std::string old = bytes;
+    std::fill(old.begin() + kHeaderRangesAt, old.begin() + kHeaderRangesAt + 24, '\0');
+    putLe<std::uint32_t>(at(old, kHeaderFlagsAt),
+                         getLe<std::uint32_t>(at(old, kHeaderFlagsAt)) & ~kFlagRanges);
+    reseal(old);
+    test::writeFile(dir / "old.pcvr", old);
+    auto store = Store::open(dir / "old.pcvr");
+    ASSERT_TRUE(store.ok()) << store.error().message();
+    EXPECT_FALSE((*store)->header().ranges.has_value());
+
+    std::string backwards = bytes;
+    putLe<std::uint16_t>(at(backwards, kHeaderRangesAt), 60000);
+    putLe<std::uint16_t>(at(backwards, kHeaderRangesAt + 2), 10);
+    reseal(backwards);
+    test::writeFile(dir / "backwards.pcvr", backwards);
+    EXPECT_THAT(openError(dir / "backwards.pcvr").message(),
+                HasSubstr("byte 224: intensity range runs backwards"));
+    std::string nan = bytes;
+    putLe<double>(at(nan, kHeaderRangesAt + 16), std::nan(""));
+    reseal(nan);
+    test::writeFile(dir / "nan.pcvr", nan);
+    EXPECT_THAT(openError(dir / "nan.pcvr").message(), HasSubstr("byte 232: invalid height range"));
+}
+
 TEST(StoreDamaged, ReadNodeOutOfRange) {
     const auto dir = test::scratchDir("StoreDamaged.Range");
     makeStore(dir);

@@ -187,6 +187,9 @@ TEST(StoreMerge, FourSubsetsHoldEveryInputPointOnce) {
     ASSERT_TRUE(single.ok());
     EXPECT_EQ(h.bounds.min, (*single)->header().bounds.min);
     EXPECT_EQ(h.bounds.max, (*single)->header().bounds.max);
+    // Every tile keeps the ranges of all the inputs' points, so colours match across tiles.
+    ASSERT_TRUE(h.ranges);
+    EXPECT_EQ(h.ranges, (*single)->header().ranges);
     auto root = (*merged)->readNode(0);
     ASSERT_TRUE(root.ok());
     EXPECT_EQ(root->size(), 1024u);  // half of each half, whose roots gave half of each tile's

@@ -27,11 +27,13 @@ struct Model {
 /** Runs frames [0, frames) and returns each frame's modelled time; model(f) gives frame f's
  *  machine; measure(f, ms) may replace what the controller is told. */
 std::vector<double> run(BudgetController& c, int frames, const std::function<Model(int)>& model,
-                        const std::function<double(int, double)>& measure = {}) {
+                        const std::function<double(int, double)>& measure = {},
+                        const std::function<std::uint64_t(std::uint64_t)>& drawnOf = {}) {
     std::vector<double> times;
     std::deque<std::pair<int, double>> inFlight;
     for (int f = 0; f < frames; ++f) {
-        const std::uint64_t points = c.budget();  // the scene always has more to draw
+        // The scene always has more to draw; drawnOf: what the selection makes of the budget.
+        const std::uint64_t points = drawnOf ? drawnOf(c.budget()) : c.budget();
         c.drew(f, points);
         const double ms = model(f).ms(points);
         times.push_back(ms);
@@ -122,6 +124,63 @@ TEST(BudgetController, NoisyFramesAimLowerAndStillHoldTheTarget) {
     bare.noiseMargin = 0.0;
     BudgetController d(bare, 100'000);
     EXPECT_LT(within(run(d, 10 * kFps, noisy)), static_cast<int>(0.9 * 9 * kFps));
+}
+
+/** A store's selection: whole nodes of 16,384 points, none when the budget is below one. */
+std::uint64_t wholeNodes(std::uint64_t budget) {
+    return budget / 16'384 * 16'384;
+}
+
+// The compute method on llvmpipe costs about 4 ms a frame before its first point: a model of
+// cost per point alone charged that to the points and settled below one node, drawing nothing.
+TEST(BudgetController, AFixedCostOfFourMsAtNinetyHz) {
+    const auto model = [](int) { return Model{4.0, 1e-6}; };
+    for (const std::uint64_t start : {std::uint64_t{100'000}, std::uint64_t{20'000'000}}) {
+        SCOPED_TRACE(start);
+        BudgetController c(settings(), start);
+        const auto times = run(c, 10 * kFps, model, {}, wholeNodes);
+        EXPECT_GE(heldShare(times, kFps, 10 * kFps, 11.1), 0.99);
+        EXPECT_NEAR(c.fixedMs(), 4.0, 0.05);
+        EXPECT_NEAR(c.costPerPointMs(), 1e-6, 1e-8);
+        // What fits: (0.97 * 11.1 - 4) / 1e-6 points, to within a node.
+        EXPECT_NEAR(static_cast<double>(c.budget()), (0.97 * 11.1 - 4.0) / 1e-6, 16'384.0);
+    }
+    // With +-10 % noise on both terms it still holds the target on 99 % of the frames.
+    const auto noisy = [](int f) {
+        const double u = std::fmod(std::sin(f * 78.233) * 43758.5453, 1.0);
+        return Model{4.0 * (1.0 + 0.1 * u), 1e-6 * (1.0 - 0.1 * u)};
+    };
+    BudgetController d(settings(), 100'000);
+    const auto times = run(d, 10 * kFps, noisy, {}, wholeNodes);
+    int over = 0;
+    for (int f = kFps; f < 10 * kFps; ++f) over += times[f] > 11.1;
+    EXPECT_LE(over, 9 * kFps / 100);
+    EXPECT_NEAR(d.fixedMs(), 4.0, 1.0);
+}
+
+TEST(BudgetController, RecoversFromFramesThatDrewNothing) {
+    // A budget below one node draws nothing; such frames measure the fixed cost, and the
+    // budget grows until frames draw again.
+    BudgetSettings s = settings();
+    s.minPoints = 1'000;
+    BudgetController c(s, 5'000);
+    const auto times = run(
+        c, 3 * kFps,
+        [](int) {
+            return Model{4.0, 1e-6};
+        },
+        {}, wholeNodes);
+    EXPECT_GE(wholeNodes(c.budget()), 16'384u);
+    EXPECT_GE(heldShare(times, kFps, 3 * kFps, 11.1), 0.99);
+    // A fixed cost above the target leaves the floor and nothing else to do.
+    BudgetController d(s, 1'000'000);
+    run(
+        d, kFps,
+        [](int) {
+            return Model{20.0, 1e-6};
+        },
+        {}, wholeNodes);
+    EXPECT_EQ(d.budget(), 1'000u);
 }
 
 TEST(BudgetController, IgnoresZeroNanAndMissingTimes) {

@@ -27,6 +27,7 @@ cloud::NodePoints nodeOf(std::size_t n, const glm::dvec3& origin, glm::u8vec4 c)
 NodeColoring rgb8() {
     NodeColoring c;
     c.colorDepth = 8;
+    c.mapping.source = detail::ColorSource::Rgb;
     return c;
 }
 
@@ -81,6 +82,8 @@ TEST_F(Pool, UploadPacksOffsetsAndColours) {
     wide.rgba16 = {{65535, 0, 32768, 65535}, {257, 128, 65279, 65535}, {300, 400, 500, 0}};
     NodeColoring c16;
     c16.colorDepth = 16;
+    c16.mapping.source = detail::ColorSource::Rgb;
+    c16.mapping.rgbMax = 65535;
     const auto w = pool.upload(key(7), wide, c16);
     ASSERT_TRUE(w);
     const auto wp = readChunk(pool, *w, 3);
@@ -88,12 +91,13 @@ TEST_F(Pool, UploadPacksOffsetsAndColours) {
     EXPECT_EQ(wp[1].rgba, (std::array<std::uint8_t, 4>{1, 0, 254, 255}));
     EXPECT_EQ(wp[2].rgba, (std::array<std::uint8_t, 4>{1, 2, 2, 255}));
 
-    // Without colour: intensity as grey at the store's scale, else the height ramp.
+    // Without colour: intensity as grey through the store's range, else the height ramp.
     cloud::NodePoints grey;
     grey.offsets = {{0, 0, 0}, {0, 0, 0}};
     grey.intensity = {255, 128};
     NodeColoring ci;
-    ci.intensityMax = 255;
+    ci.mapping.source = detail::ColorSource::Intensity;
+    ci.mapping.intensity = detail::IntensityRamp(0.0, 255.0);
     const auto g = pool.upload(key(8), grey, ci);
     ASSERT_TRUE(g);
     EXPECT_EQ(readChunk(pool, *g, 2)[1].rgba, (std::array<std::uint8_t, 4>{128, 128, 128, 255}));
@@ -101,8 +105,8 @@ TEST_F(Pool, UploadPacksOffsetsAndColours) {
     bare.origin = {0, 0, 100.0};
     bare.offsets = {{0, 0, -10.0f}, {0, 0, 10.0f}};
     NodeColoring ramp;
-    ramp.zMinM = 90.0;
-    ramp.zMaxM = 110.0;
+    ramp.mapping.zLo = 90.0;
+    ramp.mapping.zHi = 110.0;
     const auto h = pool.upload(key(9), bare, ramp);
     ASSERT_TRUE(h);
     const auto hp = readChunk(pool, *h, 2);
@@ -111,19 +115,51 @@ TEST_F(Pool, UploadPacksOffsetsAndColours) {
 }
 
 TEST_F(Pool, ColoringOfAStore) {
+    // The header's ranges (of every point) decide; 16-bit colour's white point is full bright.
     cloud::StoreHeader header;
     header.colorDepth = 16;
+    header.attributes = cloud::kRgb | cloud::kIntensity;
     header.bounds.extend(glm::dvec3(0, 0, -5));
     header.bounds.extend(glm::dvec3(1, 1, 20));
+    cloud::ValueRanges ranges;
+    ranges.intensity = cloud::ValueRange<std::uint16_t>{17, 2686};
+    ranges.rgbWhite = 4095;
+    ranges.z = cloud::ValueRange<double>{-1.0, 12.0};
+    header.ranges = ranges;
     cloud::NodePoints root;
     root.intensity = {3, 200, 255};
     NodeColoring c = coloringFor(header, root);
     EXPECT_EQ(c.colorDepth, 16);
-    EXPECT_EQ(c.intensityMax, 255);
-    EXPECT_EQ(c.zMinM, -5.0);
-    EXPECT_EQ(c.zMaxM, 20.0);
-    root.intensity.push_back(256);
-    EXPECT_EQ(coloringFor(header, root).intensityMax, 65535);
+    EXPECT_EQ(c.mapping.source, detail::ColorSource::Rgb);
+    EXPECT_EQ(c.mapping.rgbMax, 4095u);
+    EXPECT_EQ(c.mapping.intensity.lo(), 17.0);
+    EXPECT_EQ(c.mapping.intensity.hi(), 2686.0);
+    EXPECT_EQ(c.mapping.zLo, -1.0);
+    EXPECT_EQ(c.mapping.zHi, 12.0);
+    ColorSettings byIntensity;
+    byIntensity.mode = ColorMode::Intensity;
+    const NodeColoring i = coloringFor(header, root, byIntensity);
+    EXPECT_EQ(i.mapping.source, detail::ColorSource::Intensity);
+    EXPECT_EQ(i.mapping.intensity(17), 0);
+    EXPECT_EQ(i.mapping.intensity(2686), 255);
+    EXPECT_EQ(i.mapping.intensity(60000), 255);
+    // A range fixed by hand wins over the data's.
+    byIntensity.intensityRange = std::array<double, 2>{0.0, 4095.0};
+    EXPECT_EQ(coloringFor(header, root, byIntensity).mapping.intensity(4095), 255);
+    EXPECT_EQ(coloringFor(header, root, byIntensity).mapping.intensity(2048), 128);
+
+    // A store written before ranges were kept: the root's (a sample of the whole cloud).
+    header.ranges.reset();
+    header.attributes = cloud::kIntensity;
+    header.colorDepth = 0;
+    root.offsets.assign(3, glm::vec3(0.0f));
+    const NodeColoring old = coloringFor(header, root);
+    EXPECT_EQ(old.mapping.source, detail::ColorSource::Intensity);
+    EXPECT_EQ(old.mapping.intensity.lo(), 3.0);
+    EXPECT_EQ(old.mapping.intensity.hi(), 255.0);
+    // Constant intensity: auto colours by height instead.
+    root.intensity = {700, 700, 700};
+    EXPECT_EQ(coloringFor(header, root).mapping.source, detail::ColorSource::Elevation);
 }
 
 TEST_F(Pool, EvictsLeastRecentlyUsedAndNeverThisFramesChunks) {

@@ -82,6 +82,7 @@ std::vector<DrawNode> uploadNodes(ChunkPool& pool, const View& view, std::uint32
                                   std::uint32_t seed, Origin&& origin) {
     NodeColoring coloring;
     coloring.colorDepth = 8;
+    coloring.mapping.source = detail::ColorSource::Rgb;
     std::vector<DrawNode> nodes;
     for (std::uint32_t k = 0; k < count; ++k) {
         const cloud::PointChunk c = scatteredCloud(view, n, seed + k);

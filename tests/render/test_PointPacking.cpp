@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace pcvr::render::detail {
 namespace {
 
@@ -46,13 +48,62 @@ TEST(PointPacking, RgbScaledByColourDepth) {
     EXPECT_EQ(packPoints(c, 3).points[1].rgba, shallow.points[1].rgba);
 }
 
-TEST(PointPacking, IntensityAsGreyWithoutRgb) {
-    auto c = chunkWith(cloud::kIntensity, {{0, 0, 0}, {0, 0, 1}});
-    c.intensity = {100, 200};
-    EXPECT_EQ(packPoints(c, 8).points[1].rgba, (Rgba{200, 200, 200, 255}));
-    c.intensity = {65535, 32768};
-    EXPECT_EQ(packPoints(c, 8).points[0].rgba, (Rgba{255, 255, 255, 255}));
-    EXPECT_EQ(packPoints(c, 8).points[1].rgba, (Rgba{128, 128, 128, 255}));
+TEST(PointPacking, IntensityAsGreyThroughTheDataOwnRange) {
+    // A 12-bit scan (17..2686, the common range of national lidar) with a few outliers: its
+    // 1st to 99th percentile spans black to white, not 0..65535 (which drew it almost black).
+    auto c = chunkWith(cloud::kIntensity, {});
+    for (int i = 0; i < 1000; ++i) {
+        c.position.push_back({0.0, 0.0, double(i)});
+        c.intensity.push_back(static_cast<std::uint16_t>(17 + (2686 - 17) * i / 999));
+    }
+    c.intensity[0] = 0;
+    c.intensity[999] = 65535;
+    const PackedCloud packed = packPoints(c, 8);
+    EXPECT_EQ(packed.points[0].rgba, (Rgba{0, 0, 0, 255}));
+    EXPECT_EQ(packed.points[999].rgba, (Rgba{255, 255, 255, 255}));
+    double mean = 0.0;
+    for (const PackedPoint& p : packed.points) mean += p.rgba[0] / 1000.0;
+    EXPECT_NEAR(mean, 127.5, 4.0);
+    // Fixed by hand, and brightened by a gamma.
+    ColorSettings fixed;
+    fixed.mode = ColorMode::Intensity;
+    fixed.intensityRange = std::array<double, 2>{0.0, 4095.0};
+    EXPECT_EQ(packPoints(c, 8, fixed).points[500].rgba[0],
+              std::lround(255.0 * c.intensity[500] / 4095.0));
+    fixed.intensityGamma = 2.0;
+    EXPECT_EQ(packPoints(c, 8, fixed).points[500].rgba[0],
+              std::lround(255.0 * std::sqrt(c.intensity[500] / 4095.0)));
+    // Constant intensity tells nothing: auto colours by height, intensity asked for is mid-grey.
+    auto flat = chunkWith(cloud::kIntensity, {{0, 0, 0}, {0, 0, 1}});
+    flat.intensity = {900, 900};
+    EXPECT_EQ(packPoints(flat, 8).points[1].rgba, heightRamp(1.0));
+    fixed.intensityRange.reset();
+    fixed.intensityGamma = 1.0;
+    EXPECT_EQ(packPoints(flat, 8, fixed).points[1].rgba, (Rgba{128, 128, 128, 255}));
+}
+
+TEST(PointPacking, SixteenBitColourAndHeightsThroughTheirRange) {
+    // 16-bit colour that never passes 4095 (a 12-bit camera): its white point is full bright.
+    auto c = chunkWith(cloud::kRgb, {});
+    for (int i = 0; i < 1000; ++i) {
+        c.position.push_back({0.0, 0.0, 100.0 + 0.01 * i});
+        c.rgb.push_back({static_cast<std::uint16_t>(4 * i), 300, 0});
+    }
+    c.position[0].z = -500.0;  // a stray echo far below
+    const PackedCloud packed = packPoints(c, 16);
+    EXPECT_EQ(packed.points[999].rgba[0], 255);
+    EXPECT_GE(packed.points[500].rgba[0], 127);
+    ColorSettings height;
+    height.mode = ColorMode::Elevation;
+    // The outlier does not squeeze the ramp: the 1st to 99th percentile spans blue to red.
+    const PackedCloud ramp = packPoints(c, 16, height);
+    EXPECT_EQ(ramp.points[0].rgba, heightRamp(0.0));
+    EXPECT_EQ(ramp.points[999].rgba, heightRamp(1.0));
+    // Nearest ranks of 1000 heights: the 10th (100.09 m) and the 990th (109.89 m).
+    const double lo = c.position[9].z, hi = c.position[989].z;
+    EXPECT_EQ(ramp.points[500].rgba, heightRamp((c.position[500].z - lo) / (hi - lo)));
+    height.elevationRange = std::array<double, 2>{100.0, 120.0};
+    EXPECT_EQ(packPoints(c, 16, height).points[999].rgba, heightRamp(9.99 / 20.0));
 }
 
 TEST(PointPacking, HeightRampWithoutColourOrIntensity) {
@@ -84,7 +135,8 @@ TEST(PointPacking, ColourModesChooseTheirAttribute) {
     };
     EXPECT_EQ(packed(ColorMode::Auto)[0].rgba, (Rgba{255, 0, 0, 255}));
     EXPECT_EQ(packed(ColorMode::Rgb)[1].rgba, (Rgba{0, 0, 255, 255}));
-    EXPECT_EQ(packed(ColorMode::Intensity)[1].rgba, (Rgba{200, 200, 200, 255}));
+    EXPECT_EQ(packed(ColorMode::Intensity)[0].rgba, (Rgba{0, 0, 0, 255}));
+    EXPECT_EQ(packed(ColorMode::Intensity)[1].rgba, (Rgba{255, 255, 255, 255}));
     EXPECT_EQ(packed(ColorMode::Classification)[0].rgba, classColor(2));
     EXPECT_EQ(packed(ColorMode::Classification)[1].rgba, classColor(6));
     EXPECT_EQ(packed(ColorMode::Return)[1].rgba, returnColor(3));

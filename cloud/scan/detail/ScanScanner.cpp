@@ -157,6 +157,8 @@ SyntheticScanner::~SyntheticScanner() = default;
 
 Result<std::unique_ptr<SyntheticScanner>> SyntheticScanner::create(const ScanOptions& options) {
     if (options.points == 0) return badInput("", "--points", "the point count must be at least 1");
+    if (options.intensityBits < 1 || options.intensityBits > 16)
+        return badInput("", "--intensity-bits", "must be 1 to 16");
     auto impl = std::make_unique<Impl>();
     impl->options = options;
     // The scene is sized for the count; the pulse pattern is refined from pilot runs until one
@@ -230,6 +232,15 @@ Result<std::size_t> SyntheticScanner::next(PointChunk& out, std::size_t maxPoint
         s.currentPos += n;
         s.produced += n;
     }
+    if (const int bits = s.options.intensityBits; bits < 16) {
+        const std::uint32_t top = (1u << bits) - 1;
+        for (std::uint16_t& v : out.intensity)
+            v = static_cast<std::uint16_t>((v * top + 32767u) / 65535u);
+    }
+    if (!s.options.rgb) {
+        out.attributes &= ~kRgb;
+        out.rgb.clear();
+    }
     return out.size();
 }
 
@@ -239,7 +250,7 @@ Status writeSyntheticScan(const ScanOptions& options, const std::filesystem::pat
     if (!scanner) return scanner.error();
     LasWriteOptions writeOptions;
     writeOptions.version = "1.4";
-    writeOptions.pointFormat = 7;
+    writeOptions.pointFormat = options.rgb ? 7 : 6;  // 6: no colour
     writeOptions.scale = glm::dvec3(0.001);
     writeOptions.offset = options.origin;
     auto writer = LasWriter::create(file, writeOptions);

@@ -21,9 +21,9 @@ std::array<unsigned char, kStoreHeaderSize> encodeHeader(const HeaderFields& f) 
     putLe<std::uint64_t>(&b[kHeaderPointsAt], h.points);
     putLe<std::uint32_t>(&b[kHeaderAttributesAt], h.attributes);
     putLe<std::uint32_t>(&b[kHeaderColorDepthAt], static_cast<std::uint32_t>(h.colorDepth));
-    putLe<std::uint32_t>(&b[kHeaderFlagsAt], (h.crs ? kFlagCrs : 0u) |
-                                                 (h.subset.count ? kFlagTile : 0u) |
-                                                 (h.merged ? kFlagMerged : 0u));
+    putLe<std::uint32_t>(&b[kHeaderFlagsAt],
+                         (h.crs ? kFlagCrs : 0u) | (h.subset.count ? kFlagTile : 0u) |
+                             (h.merged ? kFlagMerged : 0u) | (h.ranges ? kFlagRanges : 0u));
     for (int a = 0; a < 3; ++a) {
         putLe<double>(&b[kHeaderBoundsAt + 8 * a], h.bounds.min[a]);
         putLe<double>(&b[kHeaderBoundsAt + 24 + 8 * a], h.bounds.max[a]);
@@ -52,6 +52,14 @@ std::array<unsigned char, kStoreHeaderSize> encodeHeader(const HeaderFields& f) 
                                  (h.units->verticalAssumed ? kUnitsVerticalAssumed : 0u) |
                                  (h.units->geocentric ? kUnitsGeocentric : 0u));
         if (h.units->zScaled != 1.0) putLe<double>(&b[kHeaderZScaledAt], h.units->zScaled);
+    }
+    if (h.ranges) {
+        const ValueRanges& r = *h.ranges;
+        putLe<std::uint16_t>(&b[kHeaderRangesAt], r.intensity ? r.intensity->lo : 0);
+        putLe<std::uint16_t>(&b[kHeaderRangesAt + 2], r.intensity ? r.intensity->hi : 0);
+        putLe<std::uint16_t>(&b[kHeaderRangesAt + 4], r.rgbWhite.value_or(0));
+        putLe<double>(&b[kHeaderRangesAt + 8], r.z ? r.z->lo : 0.0);
+        putLe<double>(&b[kHeaderRangesAt + 16], r.z ? r.z->hi : 0.0);
     }
     putLe<std::uint32_t>(&b[kHeaderChecksumAt], crc32c(b.data(), kHeaderChecksumAt));
     return b;
@@ -86,6 +94,16 @@ HeaderFields decodeHeader(std::span<const unsigned char, kStoreHeaderSize> b) {
     for (int a = 0; a < 3; ++a) {
         h.bounds.min[a] = getLe<double>(&b[kHeaderBoundsAt + 8 * a]);
         h.bounds.max[a] = getLe<double>(&b[kHeaderBoundsAt + 24 + 8 * a]);
+    }
+    if (flags & kFlagRanges) {
+        ValueRanges r;
+        if (h.attributes & kIntensity)
+            r.intensity = ValueRange<std::uint16_t>{getLe<std::uint16_t>(&b[kHeaderRangesAt]),
+                                                    getLe<std::uint16_t>(&b[kHeaderRangesAt + 2])};
+        if (h.attributes & kRgb) r.rgbWhite = getLe<std::uint16_t>(&b[kHeaderRangesAt + 4]);
+        r.z = ValueRange<double>{getLe<double>(&b[kHeaderRangesAt + 8]),
+                                 getLe<double>(&b[kHeaderRangesAt + 16])};
+        h.ranges = r;
     }
     f.tableOffset = getLe<std::uint64_t>(&b[kHeaderTableOffsetAt]);
     f.payloadOffset = getLe<std::uint64_t>(&b[kHeaderPayloadOffsetAt]);

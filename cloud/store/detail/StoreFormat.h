@@ -48,6 +48,9 @@ inline constexpr std::size_t kHeaderMergedTilesAt = 220;  // u32
 inline constexpr std::size_t kHeaderUnitsAt = 132;
 inline constexpr std::size_t kHeaderUnitsFlagsAt = 148;
 inline constexpr std::size_t kHeaderZScaledAt = 152;
+/** Value ranges (kFlagRanges), 24 bytes: u16 intensity lo, hi, u16 colour white point, u16 zero,
+ *  f64 z lo, hi. */
+inline constexpr std::size_t kHeaderRangesAt = 224;
 inline constexpr std::size_t kHeaderChecksumAt = 252;
 /** Byte offsets of fields within a node record. */
 inline constexpr std::size_t kNodeOriginAt = 48;
@@ -63,7 +66,8 @@ inline constexpr std::size_t kNodeByteSizeAt = 104;
 inline constexpr std::uint32_t kFlagCrs = 1u;
 inline constexpr std::uint32_t kFlagTile = 2u;    ///< a subset build's tile
 inline constexpr std::uint32_t kFlagMerged = 4u;  ///< joined from tiles by pcvr merge
-inline constexpr std::uint32_t kKnownFlags = kFlagCrs | kFlagTile | kFlagMerged;
+inline constexpr std::uint32_t kFlagRanges = 8u;  ///< the value ranges are set
+inline constexpr std::uint32_t kKnownFlags = kFlagCrs | kFlagTile | kFlagMerged | kFlagRanges;
 inline constexpr std::uint32_t kUnitsKnown = 1u;       ///< the units fields are set
 inline constexpr std::uint32_t kUnitsGeographic = 2u;  ///< x/y are degrees
 inline constexpr std::uint32_t kUnitsVerticalAssumed = 4u;
