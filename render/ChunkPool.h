@@ -42,9 +42,12 @@ struct DrawNode {
     std::uint32_t chunk = 0;
     std::uint32_t points = 0;
     glm::dvec3 origin{0.0};
-    /** Point spacing for adaptive sizes, metres (StoreClouds: from the node's deepest drawn
-     *  descendant); 0: unknown, drawn at the fixed size. */
+    /** Point spacing for adaptive sizes, metres: the node's own (StoreClouds); 0: unknown,
+     *  drawn at the fixed size. */
     double spacingM = 0.0;
+    /** Adaptive sizes per point: the node's entry in the frame's SizeTree, -1 for none (then
+     *  every point takes spacingM). */
+    std::int32_t sizeNode = -1;
 };
 
 /** chunkCount chunks of chunkPoints vertices each (16 bytes: float offsets and RGBA8, the

@@ -3,6 +3,7 @@
 // execute, run in order by the StereoRenderer, each in a debug group and timed under its name.
 
 #include "core/Math.h"
+#include "render/AdaptiveSizes.h"
 #include "render/ChunkPool.h"
 #include "render/GpuTimer.h"
 #include "render/RenderSettings.h"
@@ -41,7 +42,8 @@ struct DrawTarget {
 struct GpuCloud {
     glm::dvec3 origin{0.0};  ///< world position (metres) that offsets are relative to
     std::uint64_t pointCount = 0;
-    /** Mean distance between neighbouring points, metres (the adaptive size of a plain cloud). */
+    /** The adaptive size of a plain cloud, metres: the larger of its points' mean spacing and
+     *  their closing spacing (cloud::closingSpacingM, the gap between scan lines). */
     double spacingM = 0.0;
     gl::Buffer vertices;
     gl::VertexArray vertexArray;
@@ -71,6 +73,9 @@ struct FrameContext {
      *  pool. */
     const ChunkPool* pool = nullptr;
     std::span<const DrawNode> nodes;
+    /** Adaptive sizes per point over nodes (DrawNode::sizeNode), bound as storage buffer 9 for
+     *  the points pass; null: each node's own spacing. */
+    const SizeTree* sizeTree = nullptr;
     /** Times parts of a pass (PartScope) while it executes; null: untimed. */
     GpuTimer* timer = nullptr;
 };

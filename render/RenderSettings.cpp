@@ -56,16 +56,6 @@ bool positive(double v) {
     return std::isfinite(v) && v > 0.0;
 }
 
-/** The box's extents, shortest first; nullopt for an empty or non-finite box. */
-std::optional<std::array<double, 3>> sortedExtents(const Box3d& box) {
-    if (box.empty()) return std::nullopt;
-    const glm::dvec3 e = box.max - box.min;
-    if (!std::isfinite(e.x) || !std::isfinite(e.y) || !std::isfinite(e.z)) return std::nullopt;
-    std::array<double, 3> sorted{e.x, e.y, e.z};
-    std::sort(sorted.begin(), sorted.end());
-    return sorted;
-}
-
 }  // namespace
 
 std::string_view nameOf(Primitive p) {
@@ -111,17 +101,10 @@ bool parse(std::string_view name, StereoMode& out) {
     return parseIn(kStereoModes, name, out);
 }
 
-double coveredArea(const Box3d& box) {
-    const auto e = sortedExtents(box);
-    if (!e) return 0.0;
-    return (*e)[1] > 0.0 ? (*e)[2] * (*e)[1] : (*e)[2];
-}
-
-double pointSpacingM(const Box3d& box, double points) {
-    const auto e = sortedExtents(box);
-    if (!e || !(points > 0.0)) return 0.0;
-    if ((*e)[1] > 0.0) return std::sqrt((*e)[2] * (*e)[1] / points);
-    return (*e)[2] / points;
+float maxPxOf(const PointSize& size) {
+    if (size.maxPx > 0.0f) return size.maxPx;
+    return size.mode == SizeMode::Adaptive ? PointSize::kAdaptiveMaxPx
+                                           : PointSize::kAttenuatedMaxPx;
 }
 
 float worldPointSizeM(const PointSize& size, double spacingM) {
@@ -141,8 +124,8 @@ std::string validate(const RenderSettings& s) {
     if (!positive(p.px)) return "pointSize.px: must be positive";
     if (!positive(p.sizeM)) return "pointSize.sizeM: must be positive";
     if (!positive(p.scale)) return "pointSize.scale: must be positive";
-    if (!positive(p.minPx) || !positive(p.maxPx) || p.minPx > p.maxPx)
-        return "pointSize.minPx, maxPx: need 0 < minPx <= maxPx";
+    if (!positive(p.minPx) || !(p.maxPx == 0.0f || positive(p.maxPx)) || p.minPx > maxPxOf(p))
+        return "pointSize.minPx, maxPx: need 0 < minPx <= maxPx (or maxPx 0)";
     if (s.msaa != 0 && s.msaa != 2 && s.msaa != 4 && s.msaa != 8)
         return "msaa: must be 0, 2, 4 or 8";
     if (s.method == RenderMethod::Compute && s.msaa != 0)

@@ -2,6 +2,7 @@
 // How a renderer draws: primitive, point size, colour, anti-aliasing and the VR speed-ups. A scene
 // chooses each (docs/scene.md); what it does not turn on is neither allocated nor run.
 
+#include "cloud/store/Spacing.h"
 #include "core/Math.h"
 #include "render/PostEffects.h"
 
@@ -34,10 +35,17 @@ struct PointSize {
     float px = 2.0f;      ///< Fixed: pixels (> 0)
     double sizeM = 0.05;  ///< Attenuated: world metres (> 0)
     double scale = 1.0;   ///< Adaptive: multiple of the spacing (> 0)
-    /** Attenuated and Adaptive sizes are clamped to [minPx, maxPx] (0 < minPx <= maxPx). */
+    /** Attenuated and Adaptive sizes are clamped to [minPx, maxPxOf()] (0 < minPx <= maxPxOf()).
+     *  maxPx 0: the mode's own, kAttenuatedMaxPx or kAdaptiveMaxPx (adaptive points near the eye
+     *  are as large as the spacing they close, up to the largest point a GPU draws). */
     float minPx = 1.0f;
-    float maxPx = 32.0f;
+    float maxPx = 0.0f;
+    static constexpr float kAttenuatedMaxPx = 32.0f;
+    static constexpr float kAdaptiveMaxPx = 256.0f;
 };
+
+/** The largest size, pixels, of size's points: maxPx, or the mode's own where it is 0. */
+float maxPxOf(const PointSize& size);
 
 /** Which attribute becomes a point's colour (packed on the CPU when a cloud or node is uploaded).
  */
@@ -135,17 +143,14 @@ struct RenderSettings {
     std::uint32_t computeMaxGroups = 0;
 };
 
-/** The mean distance between neighbouring points when `points` points cover box as a surface:
- *  sqrt(a * b / points) for the box's two longest extents a, b (a / points for a line of points,
- *  0 for no points or an empty or non-finite box). Adaptive sizes use it per node. */
-double pointSpacingM(const Box3d& box, double points);
+// The mean spacing of a box's points and the area it divides (cloud/store/Spacing.h); adaptive
+// sizes use them per node.
+using cloud::coveredArea;
+using cloud::pointSpacingM;
 /** The world size of a draw's points under size, metres: sizeM (attenuated), scale times
  *  spacingM (adaptive, the draw's point spacing), 0 for fixed pixel sizes and for an adaptive
  *  draw without a spacing. */
 float worldPointSizeM(const PointSize& size, double spacingM);
-/** What pointSpacingM divides by points: a * b of the two longest extents (a for a line), 0
- *  for an empty or non-finite box. */
-double coveredArea(const Box3d& box);
 
 /** Empty when settings are usable, else which field is wrong and why ("pointSize.px: must be
  *  positive"). */

@@ -165,7 +165,12 @@ CloudId StereoRenderer::addCloud(const cloud::PointChunk& points, int colorDepth
     gpu.pointCount = packed.points.size();
     Box3d bounds;
     for (const glm::dvec3& p : points.position) bounds.extend(p);
-    gpu.spacingM = pointSpacingM(bounds, gpu.pointCount);
+    const double mean = pointSpacingM(bounds, gpu.pointCount);
+    std::vector<glm::vec3> offsets(packed.points.size());
+    for (std::size_t i = 0; i < offsets.size(); ++i)
+        offsets[i] = glm::vec3(packed.points[i].offset[0], packed.points[i].offset[1],
+                               packed.points[i].offset[2]);
+    gpu.spacingM = std::max(mean, cloud::closingSpacingM(offsets, mean));
     if (gpu.pointCount > 0) {
         gpu.vertices = gl::Buffer::create(packed.points.size() * sizeof(detail::PackedPoint),
                                           packed.points.data());
@@ -292,16 +297,16 @@ void StereoRenderer::prepareTargets(std::span<const View> views) {
 }
 
 FrameTimes StereoRenderer::render(std::span<const View> views) {
-    return renderFrame(views, nullptr, {});
+    return renderFrame(views, nullptr, {}, nullptr);
 }
 
 FrameTimes StereoRenderer::render(std::span<const View> views, const ChunkPool& pool,
-                                  std::span<const DrawNode> nodes) {
-    return renderFrame(views, &pool, nodes);
+                                  std::span<const DrawNode> nodes, const SizeTree* sizeTree) {
+    return renderFrame(views, &pool, nodes, sizeTree);
 }
 
 FrameTimes StereoRenderer::renderFrame(std::span<const View> views, const ChunkPool* pool,
-                                       std::span<const DrawNode> nodes) {
+                                       std::span<const DrawNode> nodes, const SizeTree* sizeTree) {
     // Profiling numbers are the one place a clock is read: they describe the run, not its logic.
     const auto start = std::chrono::steady_clock::now();
     prepareTargets(views);
@@ -317,6 +322,17 @@ FrameTimes StereoRenderer::renderFrame(std::span<const View> views, const ChunkP
     FrameContext frame{views, mTargets, mDraw, mScratch, mSinglePass, hidden, clouds, mSettings};
     frame.pool = pool;
     frame.nodes = nodes;
+    if (sizeTree && !sizeTree->nodes.empty() && mSettings.pointSize.mode == SizeMode::Adaptive) {
+        const std::size_t bytes = sizeTree->nodes.size() * sizeof(SizeNode);
+        if (bytes > mSizeTreeBytes) {
+            mSizeTreeBytes = std::max(bytes, 2 * mSizeTreeBytes);
+            mSizeTree = gl::Buffer::create(mSizeTreeBytes, nullptr, GL_DYNAMIC_STORAGE_BIT);
+        }
+        mSizeTree.update(0, bytes, sizeTree->nodes.data());
+        glBindBufferRange(GL_SHADER_STORAGE_BUFFER, kSizeTreeBinding, mSizeTree.id(), 0,
+                          static_cast<GLsizeiptr>(bytes));
+        frame.sizeTree = sizeTree;
+    }
     frame.timer = &mTimer;
     mTimer.beginFrame();
     double trialMs = 0.0;

@@ -123,11 +123,13 @@ class StereoRenderer {
      *  target stays empty). */
     FrameTimes render(std::span<const View> views);
     /** Like render(views), then draws the given store nodes from pool (in the order given: front
-     *  to back is fastest), each with the camera-relative transform of its own origin. Nodes
+     *  to back is fastest), each with the camera-relative transform of its own origin; with
+     *  adaptive sizes and a sizeTree, each point as large as the tree's spacing where it lies
+     *  (render/AdaptiveSizes.h), uploaded for the frame. Nodes
      *  naming a chunk out of range or more points than a chunk holds are skipped. The pool must
      *  belong to this renderer's context. */
     FrameTimes render(std::span<const View> views, const ChunkPool& pool,
-                      std::span<const DrawNode> nodes);
+                      std::span<const DrawNode> nodes, const SizeTree* sizeTree = nullptr);
     /** Waits for every frame's GPU results; the newest frame's passes, or nullopt before the
      *  first render(). */
     std::optional<TimedFrame> waitGpuTimes();
@@ -158,7 +160,7 @@ class StereoRenderer {
     void prepareTargets(std::span<const View> views);
     void prepareDrawTargets(std::span<const View> views);
     FrameTimes renderFrame(std::span<const View> views, const ChunkPool* pool,
-                           std::span<const DrawNode> nodes);
+                           std::span<const DrawNode> nodes, const SizeTree* sizeTree);
     /** The measured auto trial after a frame whose points pass took pointsMs for points. */
     void advanceTrial(double pointsMs, std::uint64_t points);
 
@@ -177,6 +179,8 @@ class StereoRenderer {
     std::vector<std::unique_ptr<RenderPass>> mPasses;
     std::size_t mPointPasses = 0;  ///< mPasses before the first post effect
     std::map<CloudId, GpuCloud> mClouds;
+    gl::Buffer mSizeTree;  ///< the frame's SizeTree nodes (storage buffer 9), grown as needed
+    std::size_t mSizeTreeBytes = 0;
     std::uint32_t mNextCloud = 1;
     std::vector<ViewTarget> mTargets;
     /** MSAA per view (two-pass), or one double-wide target for both eyes (single-pass). */

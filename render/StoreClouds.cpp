@@ -48,8 +48,10 @@ Result<std::unique_ptr<StoreClouds>> StoreClouds::create(
         auto root = store->readNode(0);
         if (!root) return root.error();
         s->mColoring.push_back(coloringFor(store->header(), *root, settings.color));
-        if (settings.adaptiveSpacing)
+        if (settings.adaptiveSpacing) {
             s->mSelectedIndex.emplace_back(store->nodes().size(), std::int32_t{-1});
+            s->mClosing.emplace_back(store->nodes().size(), -1.0f);
+        }
     }
     const std::uint64_t budget = std::max(settings.maxBudgetPoints, settings.budgetPoints);
     s->mSettings.maxBudgetPoints = budget;
@@ -75,10 +77,12 @@ Result<std::unique_ptr<StoreClouds>> StoreClouds::create(
 
     cloud::StreamerSettings stream;
     stream.synchronous = settings.synchronous;
+    stream.closingSpacing = settings.adaptiveSpacing;
     stream.cacheBytes = std::max<std::uint64_t>(
         std::uint64_t{64} << 20,
         3 * (std::min(budget, totalPoints) + s->mStores.size() * maxK) * kDecodedBytesPerPoint);
     s->mStreamer = std::make_unique<cloud::Streamer>(std::move(raw), stream);
+    s->mStreamer->setClosingSpacing(settings.adaptiveSpacing);
     return s;
 }
 
@@ -95,41 +99,63 @@ void StoreClouds::setBudget(std::uint64_t points) {
 
 void StoreClouds::setAdaptiveSpacing(bool adaptive) {
     mSettings.adaptiveSpacing = adaptive;
-    // computeSpacing's per-node index, made at create() only for adaptive settings.
+    mStreamer->setClosingSpacing(adaptive);
+    // buildSizeTree's per-node tables, made at create() only for adaptive settings.
     if (adaptive && mSelectedIndex.size() != mTables.size()) {
         mSelectedIndex.clear();
-        for (const std::span<const cloud::StoreNode> table : mTables)
+        mClosing.clear();
+        for (const std::span<const cloud::StoreNode> table : mTables) {
             mSelectedIndex.emplace_back(table.size(), std::int32_t{-1});
+            mClosing.emplace_back(table.size(), -1.0f);
+        }
     }
 }
 
-void StoreClouds::computeSpacing() {
-    // Every selected node's parent is selected and comes earlier in priority order, so walking
-    // the selection backwards meets every node after all of its selected descendants.
+void StoreClouds::buildSizeTree(const glm::dvec3& origin) {
+    // An entry per drawn node; each links to the entries of its drawn children.
+    mSizeTree.origin = origin;
+    mSizeTree.nodes.clear();
     const std::vector<cloud::SelectedNode>& nodes = mSelection.nodes;
-    const std::size_t n = nodes.size();
-    for (std::size_t i = 0; i < n; ++i)
-        mSelectedIndex[nodes[i].cloud][nodes[i].node] = static_cast<std::int32_t>(i);
-    std::vector<std::uint32_t>& deepest = mDeepest;
-    deepest.resize(n);
-    for (std::size_t i = 0; i < n; ++i) deepest[i] = static_cast<std::uint32_t>(i);
-    const auto depthOf = [&](std::uint32_t i) {
-        return mTables[nodes[i].cloud][nodes[i].node].depth;
-    };
-    // Deeper wins; among equally deep descendants the most important (earliest) one.
-    const auto deeper = [&](std::uint32_t a, std::uint32_t b) {
-        return depthOf(a) > depthOf(b) || (depthOf(a) == depthOf(b) && a < b);
-    };
-    for (std::size_t i = n; i-- > 0;) {
-        const std::int32_t parent = mTables[nodes[i].cloud][nodes[i].node].parent;
-        if (parent < 0) continue;
-        const std::int32_t j = mSelectedIndex[nodes[i].cloud][static_cast<std::size_t>(parent)];
-        if (j >= 0 && deeper(deepest[i], deepest[j])) deepest[j] = deepest[i];
+    mEntry.assign(nodes.size(), -1);
+    for (std::size_t i = 0; i < nodes.size(); ++i) {
+        if (!mChunks[i]) continue;
+        const cloud::SelectedNode& n = nodes[i];
+        const cloud::StoreNode& node = mTables[n.cloud][n.node];
+        mSelectedIndex[n.cloud][n.node] = static_cast<std::int32_t>(mSizeTree.nodes.size());
+        mEntry[i] = static_cast<std::int32_t>(mSizeTree.nodes.size());
+        float& closing = mClosing[n.cloud][n.node];
+        if (closing < 0.0f) {
+            // Loaded before adaptive sizes were switched on: measured here, once.
+            const std::shared_ptr<const cloud::NodePoints> points = mStreamer->find(mKeys[i]);
+            if (points)
+                closing = static_cast<float>(
+                    points->closingSpacingM >= 0.0
+                        ? points->closingSpacingM
+                        : cloud::closingSpacingM(points->offsets,
+                                                 pointSpacingM(node.bounds, node.points)));
+        }
+        SizeNode e;
+        // Widened by a thousandth, so that float rounding never drops a point out of its own box.
+        const glm::dvec3 margin = 1e-3 * (node.bounds.max - node.bounds.min) + glm::dvec3(1e-6);
+        const glm::vec3 lo(node.bounds.min - margin - origin),
+            hi(node.bounds.max + margin - origin);
+        for (int a = 0; a < 3; ++a) {
+            e.lo[a] = lo[a];
+            e.hi[a] = hi[a];
+        }
+        e.spacingM = static_cast<float>(
+            std::max(drawnSpacingM(mTables[n.cloud], n.node), static_cast<double>(closing)));
+        mSizeTree.nodes.push_back(e);
     }
-    mSpacing.resize(n);
-    for (std::size_t i = 0; i < n; ++i)
-        mSpacing[i] = drawnSpacingM(mTables[nodes[deepest[i]].cloud], nodes[deepest[i]].node);
-    for (const cloud::SelectedNode& node : nodes) mSelectedIndex[node.cloud][node.node] = -1;
+    for (std::size_t i = 0; i < nodes.size(); ++i) {
+        if (mEntry[i] < 0) continue;
+        const cloud::StoreNode& node = mTables[nodes[i].cloud][nodes[i].node];
+        SizeNode& e = mSizeTree.nodes[static_cast<std::size_t>(mEntry[i])];
+        for (std::uint32_t c = 0; c < node.childCount && c < 2; ++c)
+            e.children[c] =
+                mSelectedIndex[nodes[i].cloud][static_cast<std::size_t>(node.firstChild) + c];
+    }
+    for (const cloud::SelectedNode& n : nodes) mSelectedIndex[n.cloud][n.node] = -1;
 }
 
 Status StoreClouds::prepare(std::span<const View> views) {
@@ -166,11 +192,15 @@ Status StoreClouds::prepare(std::span<const View> views) {
         if (mChunks[i]) ++uploads;
     }
     mTimes = StoreFrameTimes{ms(t0, t1), ms(t1, t2), ms(t2, Clock::now()), uploads};
-    if (mSettings.adaptiveSpacing) computeSpacing();
+    if (mSettings.adaptiveSpacing)
+        buildSizeTree(views.empty() ? glm::dvec3(0.0) : views[0].eyeInWorld.position);
     const auto draw = [&](std::uint32_t i) {
         if (!mChunks[i]) return;
         mDraw.push_back(mPool->drawNode(*mChunks[i]));
-        if (mSettings.adaptiveSpacing) mDraw.back().spacingM = mSpacing[i];
+        if (mSettings.adaptiveSpacing) {
+            mDraw.back().sizeNode = mEntry[i];
+            mDraw.back().spacingM = mSizeTree.nodes[static_cast<std::size_t>(mEntry[i])].spacingM;
+        }
     };
     if (mSettings.order == NodeOrder::FrontToBack)
         for (const std::uint32_t i : mSelection.frontToBack) draw(i);
@@ -293,7 +323,7 @@ Result<std::vector<PickPoint>> StoreClouds::pickPoints(const PickQuery& query) c
 
 Result<FrameTimes> StoreClouds::render(StereoRenderer& renderer, std::span<const View> views) {
     PCVR_TRY(prepare(views));
-    return renderer.render(views, *mPool, mDraw);
+    return renderer.render(views, *mPool, mDraw, mSettings.adaptiveSpacing ? &mSizeTree : nullptr);
 }
 
 }  // namespace pcvr::render

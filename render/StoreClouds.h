@@ -35,10 +35,12 @@ struct StoreCloudsSettings {
     std::uint64_t maxBudgetPoints = 0;
     NodeOrder order = NodeOrder::FrontToBack;
     ColorSettings color;  ///< which attribute colours the nodes
-    /** Give each drawn node the point spacing of its deepest drawn descendant D (for adaptive
-     *  point sizes): pointSpacingM over D's box of D's points plus, for each ancestor, its
-     *  points times the share of its box's area that D's box covers. Off, DrawNode::spacingM
-     *  stays 0 and nothing is computed. */
+    /** Adaptive point sizes: each frame's drawn nodes become a SizeTree (sizeTree()), each
+     *  node's spacing the larger of the mean spacing of the points drawn in its box (pointSpacingM
+     *  over its box of its points plus, for each ancestor, its points times the share of its
+     *  box's area that the node's box covers) and its points' closing spacing (the gap between
+     *  scan lines, cloud::closingSpacingM, which the streamer measures as it loads a node).
+     *  Off, DrawNode::spacingM stays 0, sizeNode -1, and nothing is computed. */
     bool adaptiveSpacing = false;
     /** The selector's detail test (cloud::SelectorSettings::pointsPerPixel): 1 refines to about
      *  a point per pixel; a reference rendering asks for far more, so that it draws every point
@@ -107,6 +109,8 @@ class StoreClouds {
      *  selection), each with its spacing when adaptiveSpacing. */
     std::span<const DrawNode> drawList() const { return mDraw; }
     const ChunkPool& pool() const { return *mPool; }
+    /** The last frame's drawn nodes for adaptive sizes (adaptiveSpacing; empty otherwise). */
+    const SizeTree& sizeTree() const { return mSizeTree; }
     const cloud::Streamer& streamer() const { return *mStreamer; }
     /** Waits until the streamer's IO threads have read what was requested (returns at once when
      *  synchronous); for tests and benchmarks, which want the next frame to find them. */
@@ -116,7 +120,7 @@ class StoreClouds {
 
   private:
     StoreClouds() = default;
-    void computeSpacing();
+    void buildSizeTree(const glm::dvec3& origin);
 
     StoreCloudsSettings mSettings;
     std::vector<std::unique_ptr<cloud::Store>> mStores;
@@ -129,10 +133,12 @@ class StoreClouds {
     std::vector<cloud::NodeKey> mKeys;                  ///< the selection in priority order
     std::vector<std::optional<std::uint32_t>> mChunks;  ///< pool chunk per selected node
     std::vector<DrawNode> mDraw;
-    std::vector<double> mSpacing;         ///< per selected node (adaptiveSpacing)
-    std::vector<std::uint32_t> mDeepest;  ///< per selected node: its deepest selected descendant
-    /** Per store, per node: its index in the selection, -1 when not selected (adaptiveSpacing). */
+    SizeTree mSizeTree;                ///< adaptiveSpacing: the frame's drawn nodes
+    std::vector<std::int32_t> mEntry;  ///< per selected node: its SizeTree entry, -1 if not drawn
+    /** Per store, per node: its SizeTree entry while a tree is built, else -1 (adaptiveSpacing). */
     std::vector<std::vector<std::int32_t>> mSelectedIndex;
+    /** Per store, per node: NodePoints::closingSpacingM once seen, -1 before (adaptiveSpacing). */
+    std::vector<std::vector<float>> mClosing;
     std::uint64_t mBudget = 0;
     StoreFrameTimes mTimes;
 };

@@ -88,6 +88,19 @@ layout(location = 24) uniform float uNearM[MAX_VIEWS];
  *  llvmpipe a uniform is one scalar load, a storage-buffer read a gather per invocation). */
 layout(location = 32) uniform mat4 uMvp[MAX_VIEWS];
 
+#ifdef ADAPTIVE_TREE
+#include "adaptive_size.glsl"
+/** The draw's entry in the size tree, -1 for none (then uSizeM holds for every point). */
+layout(location = 40) uniform int uSizeNode;
+/** The draw's origin less the size tree's, metres (formed in double). */
+layout(location = 41) uniform vec3 uNodeToTree;
+/** render.point_size.scale: a point is this many times the spacing where it lies. */
+layout(location = 42) uniform float uAdaptiveScale;
+/** Per view: normalised device x, y to view-space tangents (x scale, x offset, y scale, y
+ *  offset). */
+layout(location = 44) uniform vec4 uNdcToTan[MAX_VIEWS];
+#endif
+
 #if PASS == 0
 bool gCandidate = false;  // a point of this invocation may win or blend
 #endif
@@ -118,7 +131,7 @@ void cover(const uint pixel, const float d, const uint rgba) {
 }
 
 /** p into view v; v is a constant at every call, so the view's uniforms are plain loads. */
-void splat(const vec4 position, const uint rgba, const int v) {
+void splat(const vec4 position, const uint rgba, const float sizeM, const int v) {
     precise const vec4 clip = uMvp[v] * position;
     // GL clips a point by its centre: inside -w <= x, y <= w and 0 <= z <= w.
     if (!(clip.w > 0.0) || abs(clip.x) > clip.w || abs(clip.y) > clip.w || clip.z > clip.w ||
@@ -143,7 +156,15 @@ void splat(const vec4 position, const uint rgba, const int v) {
     }
 #else
     precise float size = uSizePx.x;
-    if (uSizeM > 0.0) size = clamp(uSizeM * uPixelsPerTan[v] / clip.w, uSizePx.y, uSizePx.z);
+#ifdef ADAPTIVE_TREE
+    // As points.vert: the projection's largest stretch at the point, whole pixels rounded up.
+    const vec2 tangent = clip.xy / clip.w * uNdcToTan[v].xz + uNdcToTan[v].yw;
+    const float stretch = sqrt(1.0 + dot(tangent, tangent));
+    if (sizeM > 0.0)
+        size = clamp(ceil(sizeM * stretch * uPixelsPerTan[v] / clip.w), uSizePx.y, uSizePx.z);
+#else
+    if (sizeM > 0.0) size = clamp(sizeM * uPixelsPerTan[v] / clip.w, uSizePx.y, uSizePx.z);
+#endif
     // The pixels whose centres lie in the size x size square around the point (one pixel,
     // the one holding the centre, at 1 px), clipped to the view.
     const ivec2 lo = max(ivec2(floor(window - 0.5 * size + 0.5)), ivec2(0));
@@ -181,16 +202,20 @@ void main() {
     for (uint i = first + gl_LocalInvocationID.x; i < end; i += gl_WorkGroupSize.x) {
         const uvec4 p = points[uFirst + i];
         const vec4 position = vec4(uintBitsToFloat(p.xyz), 1.0);
+        float sizeM = uSizeM;
+#ifdef ADAPTIVE_TREE
+        if (uSizeNode >= 0) sizeM = uAdaptiveScale * treeSpacing(uSizeNode, position.xyz + uNodeToTree);
+#endif
         // Unrolled over the views rather than a loop that indexes uniforms.
-        splat(position, p.w, 0);
+        splat(position, p.w, sizeM, 0);
 #if VIEWS > 1
-        splat(position, p.w, 1);
+        splat(position, p.w, sizeM, 1);
 #endif
 #if VIEWS > 2
-        splat(position, p.w, 2);
+        splat(position, p.w, sizeM, 2);
 #endif
 #if VIEWS > 3
-        splat(position, p.w, 3);
+        splat(position, p.w, sizeM, 3);
 #endif
     }
 #if PASS == 0

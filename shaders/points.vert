@@ -1,7 +1,7 @@
 #version 450
 // Points of a cloud or store node: float offsets from the draw's origin, one camera-relative MVP
-// per view. Sizes: fixed pixels, or a world size (attenuated, adaptive) projected at the point's
-// depth. Single pass (uSinglePass): instance 0 is the left eye, 1 the right, side by side in a double-wide
+// per view. Sizes: fixed pixels, or a world size (attenuated, adaptive: per point, from the
+// frame's size tree) projected at the point's depth. Single pass (uSinglePass): instance 0 is the left eye, 1 the right, side by side in a double-wide
 // target; points near the inner border shrink so that they do not spill into the other eye.
 
 layout(location = 0) in vec3 inOffset;
@@ -23,6 +23,19 @@ layout(location = 8) uniform int uSinglePass;
  *  and the world-to-clip matrices in float, each point's world position formed in float. */
 layout(location = 9) uniform vec3 uOriginWorld;
 layout(location = 10) uniform mat4 uWorldToClip[2];
+#endif
+
+#ifdef ADAPTIVE_TREE
+#include "adaptive_size.glsl"
+/** The draw's entry in the size tree, -1 for none (then uSizeM holds for every point). */
+layout(location = 12) uniform int uSizeNode;
+/** The draw's origin less the size tree's, metres (formed in double). */
+layout(location = 13) uniform vec3 uNodeToTree;
+/** render.point_size.scale: a point is this many times the spacing where it lies. */
+layout(location = 14) uniform float uAdaptiveScale;
+/** Per view: normalised device x, y to view-space tangents (x scale, x offset, y scale, y
+ *  offset). */
+layout(location = 15) uniform vec4 uNdcToTan[2];
 #endif
 
 layout(location = 0) out vec4 vColor;
@@ -47,7 +60,21 @@ void main() {
 #endif
     const float w = max(clip.w, 1e-6);
     float size = uSizePx.x;
-    if (uSizeM > 0.0) size = clamp(uSizeM * uPixelsPerTan[eye] / w, uSizePx.y, uSizePx.z);
+    float sizeM = uSizeM;
+#ifdef ADAPTIVE_TREE
+    if (uSizeNode >= 0) sizeM = uAdaptiveScale * treeSpacing(uSizeNode, inOffset + uNodeToTree);
+#endif
+#ifdef ADAPTIVE_TREE
+    // A gap of sizeM metres at distance r along the ray projects to at most sizeM * r / w^2 per
+    // unit of tangent (the projection's largest stretch, toward the edges of a wide view), in
+    // whole pixels rounded up: a point is never smaller than the spacing it has to close.
+    const vec2 tangent = clip.xy / w * uNdcToTan[eye].xz + uNdcToTan[eye].yw;
+    const float stretch = sqrt(1.0 + dot(tangent, tangent));
+    if (sizeM > 0.0)
+        size = clamp(ceil(sizeM * stretch * uPixelsPerTan[eye] / w), uSizePx.y, uSizePx.z);
+#else
+    if (sizeM > 0.0) size = clamp(sizeM * uPixelsPerTan[eye] / w, uSizePx.y, uSizePx.z);
+#endif
     if (uSinglePass != 0) {
         // The inner border is the left eye's right edge and the right eye's left edge; a point
         // is clipped by its centre only, so its sprite may reach at most that far across.

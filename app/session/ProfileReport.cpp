@@ -92,7 +92,7 @@ std::string reportText(const ProfileResult& r) {
       << "- frame ms: the wall time of a replayed frame, which waits for the GPU (on llvmpipe the "
          "GPU timers see only part of the work, so this is the figure that counts); accuracy: "
          "the left eye against a reference rendering of the same view from every point of the "
-         "full-resolution clouds (round splats of twice the point spacing, with the frame's "
+         "full-resolution clouds (round splats of 1.5 times the adaptive spacing, with the frame's "
          "shading effects): PSNR (inf: identical), SSIM, and holes (the share of the "
          "reference's covered pixels that show background). Medians over the counted frames.\n\n";
 

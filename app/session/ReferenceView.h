@@ -18,8 +18,9 @@
 
 namespace pcvr::session {
 
-/** What the reference draws: round splats of kSplatScale times the point spacing (adaptive:
- *  per node for stores), at least 1 and at most 64 pixels, the scene's colours, background and
+/** What the reference draws: round splats of kSplatScale times the adaptive point spacing
+ *  (per point, docs/scene.md "Adaptive point sizes": 1.5 closes a surface with discs), at least
+ *  1 and at most 64 pixels, the scene's colours, background and
  *  hidden-area mask, no MSAA, and of the scene's effects those that shade (edl, ssao, edges):
  *  the figures then say how far the frame is from the ideal image of the same look, while the
  *  effects that repair (fill, blur) are measured by how much closer they bring it. */
@@ -50,7 +51,7 @@ class ReferenceCache {
  *  within kMaxPoints. Needs the session's GL context current; destroy it before that context. */
 class ReferenceView {
   public:
-    static constexpr double kSplatScale = 2.0;
+    static constexpr double kSplatScale = 1.5;
     /** Store points one reference frame may draw (a store larger than this is drawn to the
      *  detail that fits, with a warning). */
     static constexpr std::uint64_t kMaxPoints = 40'000'000;

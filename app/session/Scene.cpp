@@ -153,8 +153,9 @@ Status parsePointSize(const json& j, const std::string& file, render::PointSize&
     PCVR_TRY(optionalNumber(j, file, key, "size_m", 1e-6, 1e6, size.sizeM));
     PCVR_TRY(optionalNumber(j, file, key, "scale", 0.01, 100.0, size.scale));
     PCVR_TRY(optionalNumber(j, file, key, "min_px", 1.0, 64.0, size.minPx));
-    PCVR_TRY(optionalNumber(j, file, key, "max_px", 1.0, 64.0, size.maxPx));
-    if (size.minPx > size.maxPx) return badInput(file, key, "min_px must not exceed max_px");
+    PCVR_TRY(optionalNumber(j, file, key, "max_px", 1.0, 256.0, size.maxPx));
+    if (size.minPx > render::maxPxOf(size))
+        return badInput(file, key, "min_px must not exceed max_px");
     return Ok{};
 }
 

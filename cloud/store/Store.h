@@ -88,6 +88,9 @@ struct NodePoints {
     std::vector<glm::u16vec4> rgba16;
     std::vector<std::uint16_t> intensity;
     std::vector<std::uint8_t> classification;
+    /** cloud::closingSpacingM of the offsets, metres, where the streamer was asked for it
+     *  (StreamerSettings::closingSpacing; 0 where the points have none); -1: not measured. */
+    double closingSpacingM = -1.0;
 
     std::size_t size() const { return offsets.size(); }
     /** World position of point i. */

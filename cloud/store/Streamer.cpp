@@ -1,5 +1,7 @@
 #include "cloud/store/Streamer.h"
 
+#include "cloud/store/Spacing.h"
+
 #include <algorithm>
 #include <string>
 
@@ -15,7 +17,7 @@ std::uint64_t bytesOf(const NodePoints& p) {
 }  // namespace
 
 Streamer::Streamer(std::vector<const Store*> stores, const StreamerSettings& settings)
-    : mStores(std::move(stores)), mSettings(settings) {
+    : mStores(std::move(stores)), mSettings(settings), mClosingSpacing(settings.closingSpacing) {
     if (mSettings.synchronous) return;
     const unsigned threads = std::max(1u, mSettings.ioThreads);
     for (unsigned i = 0; i < threads; ++i) mThreads.emplace_back([this] { ioLoop(); });
@@ -71,14 +73,20 @@ void Streamer::load(NodeKey key) {
                          "node " + std::to_string(key.node) + " does not exist"};
         return mStores[key.store]->readNode(key.node);
     }();
-    std::lock_guard lock(mMutex);
     if (!points) {
+        std::lock_guard lock(mMutex);
         if (mFailed.insert(key).second) {
             mErrors.push_back(points.error());
             ++mStats.failures;
         }
         return;
     }
+    if (mClosingSpacing) {
+        const StoreNode& node = mStores[key.store]->nodes()[key.node];
+        points->closingSpacingM =
+            closingSpacingM(points->offsets, pointSpacingM(node.bounds, node.points));
+    }
+    std::lock_guard lock(mMutex);
     ++mStats.loads;
     insertLocked(key, std::make_shared<const NodePoints>(std::move(points).value()));
 }

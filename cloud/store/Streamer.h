@@ -5,6 +5,7 @@
 #include "cloud/store/Store.h"
 #include "core/Result.h"
 
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <list>
@@ -27,6 +28,9 @@ struct StreamerSettings {
     unsigned ioThreads = 2;
     /** true: request() returns only when every node it names is resident or has failed. */
     bool synchronous = false;
+    /** true: each node loaded gets NodePoints::closingSpacingM (about a millisecond a node, on
+     *  the IO threads; adaptive point sizes need it). */
+    bool closingSpacing = false;
 };
 
 /** Counters since the streamer was made, and the cache's state now. */
@@ -77,6 +81,8 @@ class Streamer {
 
     StreamerStats stats() const;
     const StreamerSettings& settings() const { return mSettings; }
+    /** StreamerSettings::closingSpacing for the nodes loaded from now on (any thread). */
+    void setClosingSpacing(bool measure) { mClosingSpacing = measure; }
     std::span<const Store* const> stores() const { return mStores; }
 
   private:
@@ -96,6 +102,7 @@ class Streamer {
 
     std::vector<const Store*> mStores;
     StreamerSettings mSettings;
+    std::atomic<bool> mClosingSpacing{false};
 
     mutable std::mutex mMutex;
     std::condition_variable mWork;  ///< queue refilled or stopping

@@ -31,6 +31,10 @@ constexpr GLint kViewLocation = 8;
 constexpr GLint kPixelsPerTanLocation = 16;
 constexpr GLint kNearLocation = 24;
 constexpr GLint kMvpLocation = 32;
+constexpr GLint kSizeNodeLocation = 40;
+constexpr GLint kNodeToTreeLocation = 41;
+constexpr GLint kAdaptiveScaleLocation = 42;
+constexpr GLint kNdcToTanLocation = 44;  // kMaxViews
 constexpr GLint kBackgroundLocation = 1;
 // compute_resolve.comp's.
 constexpr GLint kResolveViewLocation = 0;
@@ -57,6 +61,7 @@ Status ComputePointPass::setup() {
     if (mSettings.primitive == Primitive::Square && size.mode == SizeMode::Fixed &&
         size.px == std::floor(size.px) && size.px <= 8.0f)
         defines.push_back({"FIXED_PX", std::to_string(static_cast<int>(size.px))});
+    if (size.mode == SizeMode::Adaptive) defines.push_back({"ADAPTIVE_TREE", "1"});
     if (mSettings.primitive == Primitive::Round) defines.push_back({"ROUND", "1"});
     if (mSettings.primitive == Primitive::Paraboloid) defines.push_back({"PARABOLOID", "1"});
     for (int views = 1; views <= kMaxViews; ++views) {
@@ -141,6 +146,10 @@ void ComputePointPass::scatter(const gl::Program& scatterProgram, bool listed) {
             callIndex = d.call;
             glProgramUniformMatrix4fv(program, kMvpLocation, kMaxViews, GL_FALSE, call.mvp[0]);
             glProgramUniform1f(program, kSizeMLocation, call.sizeM);
+            if (mSettings.pointSize.mode == SizeMode::Adaptive) {
+                glProgramUniform1i(program, kSizeNodeLocation, call.sizeNode);
+                glProgramUniform3fv(program, kNodeToTreeLocation, 1, call.nodeToTree);
+            }
         }
         if (bound != call.buffer || boundFirst != d.rangeFirst || boundPoints != d.rangePoints) {
             bound = call.buffer;
@@ -247,6 +256,7 @@ void ComputePointPass::execute(FrameContext& frame) {
         GLuint viewInfo[kMaxViews * 3] = {};
         float perTan[kMaxViews] = {};
         float nearM[kMaxViews] = {};
+        glm::vec4 toTan[kMaxViews] = {};
         for (std::size_t e = 0; e < count; ++e) {
             const std::size_t v = views[group + e];
             viewInfo[3 * e] = static_cast<GLuint>(frame.targets[v].width);
@@ -254,12 +264,18 @@ void ComputePointPass::execute(FrameContext& frame) {
             viewInfo[3 * e + 2] = base[group + e];
             perTan[e] = pixelsPerTan(frame.views[v]);
             nearM[e] = static_cast<float>(frame.views[v].nearM);
+            toTan[e] = ndcToTangent(frame.views[v].fov);
         }
         for (const GLuint program : programs) {
-            glProgramUniform3f(program, kSizePxLocation, size.px, size.minPx, size.maxPx);
+            glProgramUniform3f(program, kSizePxLocation, size.px, size.minPx, maxPxOf(size));
             glProgramUniform3uiv(program, kViewLocation, kMaxViews, viewInfo);
             glProgramUniform1fv(program, kPixelsPerTanLocation, kMaxViews, perTan);
             glProgramUniform1fv(program, kNearLocation, kMaxViews, nearM);
+            if (size.mode == SizeMode::Adaptive) {
+                glProgramUniform1f(program, kAdaptiveScaleLocation, static_cast<float>(size.scale));
+                glProgramUniform4fv(program, kNdcToTanLocation, kMaxViews,
+                                    glm::value_ptr(toTan[0]));
+            }
         }
         if (!high) {
             const std::array<std::uint8_t, 4> b = constantColor(mSettings.background);
@@ -271,13 +287,18 @@ void ComputePointPass::execute(FrameContext& frame) {
         mCalls.clear();
         const auto addCall = [&](const gl::Buffer& buffer, std::uint64_t bufferPoints,
                                  std::uint64_t first, std::uint64_t n, const glm::dvec3& origin,
-                                 double spacingM) {
+                                 double spacingM, std::int32_t sizeNode) {
             DrawCall call;
             call.buffer = buffer.id();
             call.bufferPoints = bufferPoints;
             call.first = first;
             call.count = static_cast<std::uint32_t>(n);
             call.sizeM = worldPointSizeM(mSettings.pointSize, spacingM);
+            if (frame.sizeTree && sizeNode >= 0) {
+                call.sizeNode = sizeNode;
+                const glm::vec3 toTree(origin - frame.sizeTree->origin);
+                for (int a = 0; a < 3; ++a) call.nodeToTree[a] = toTree[a];
+            }
             // The origin is subtracted from each eye in double (cameraRelativeMvp), so points
             // at 1e7 m project as steadily as points near the origin.
             for (std::size_t e = 0; e < count; ++e) {
@@ -292,7 +313,8 @@ void ComputePointPass::execute(FrameContext& frame) {
             constexpr std::uint64_t kMaxCall = std::uint64_t{1} << 31;
             for (std::uint64_t at = 0; at < cloud->pointCount; at += kMaxCall)
                 addCall(cloud->vertices, cloud->pointCount, at,
-                        std::min(kMaxCall, cloud->pointCount - at), cloud->origin, cloud->spacingM);
+                        std::min(kMaxCall, cloud->pointCount - at), cloud->origin, cloud->spacingM,
+                        -1);
         }
         if (frame.pool) {
             const ChunkPool& pool = *frame.pool;
@@ -302,7 +324,7 @@ void ComputePointPass::execute(FrameContext& frame) {
                     node.points > pool.chunkPoints())
                     continue;
                 addCall(pool.buffer(), poolPoints, std::uint64_t{node.chunk} * pool.chunkPoints(),
-                        node.points, node.origin, node.spacingM);
+                        node.points, node.origin, node.spacingM, node.sizeNode);
             }
         }
         if (mCalls.empty()) continue;

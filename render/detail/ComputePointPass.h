@@ -47,6 +47,8 @@ class ComputePointPass final : public RenderPass {
         std::uint32_t count = 0;
         float sizeM = 0.0f;
         float mvp[kMaxViews][16] = {};
+        std::int32_t sizeNode = -1;  ///< adaptive sizes: the draw's SizeTree entry
+        float nodeToTree[3] = {0.0f, 0.0f, 0.0f};
     };
     /** One dispatch: points [first, first + count) of call's buffer range [rangeFirst,
      *  rangeFirst + rangePoints), as groups batches from batch on. */

@@ -103,6 +103,7 @@ Status PointPass::setup() {
     if (mSettings.primitive == Primitive::Round) defines.push_back({"ROUND", "1"});
     if (mSettings.primitive == Primitive::Paraboloid) defines.push_back({"PARABOLOID", "1"});
     if (mSettings.coordinates == Coordinates::WorldFloat) defines.push_back({"WORLD_FLOAT", "1"});
+    if (mSettings.pointSize.mode == SizeMode::Adaptive) defines.push_back({"ADAPTIVE_TREE", "1"});
     Result<gl::Program> program = gl::Program::fromEmbedded(
         {{GL_VERTEX_SHADER, "points.vert"}, {GL_FRAGMENT_SHADER, "points.frag"}}, defines);
     if (!program) return program.error();
@@ -120,6 +121,11 @@ void PointPass::execute(FrameContext& frame) {
     constexpr GLint kSinglePassLocation = 8;
     constexpr GLint kOriginWorldLocation = 9;
     constexpr GLint kWorldToClipLocation = 10;  // two
+    constexpr GLint kSizeNodeLocation = 12;
+    constexpr GLint kNodeToTreeLocation = 13;
+    constexpr GLint kAdaptiveScaleLocation = 14;
+    constexpr GLint kNdcToTanLocation = 15;  // two
+    const bool adaptive = mSettings.pointSize.mode == SizeMode::Adaptive;
     const bool worldFloat = mSettings.coordinates == Coordinates::WorldFloat;
     const glm::dvec3 shift = mSettings.worldShift;
     const GLuint program = mProgram.id();
@@ -131,7 +137,11 @@ void PointPass::execute(FrameContext& frame) {
     glDisable(GL_CULL_FACE);
     mProgram.use();
     const PointSize& size = mSettings.pointSize;
-    glProgramUniform3f(program, kSizePxLocation, size.px, size.minPx, size.maxPx);
+    glProgramUniform3f(program, kSizePxLocation, size.px, size.minPx, maxPxOf(size));
+    if (adaptive) {
+        glProgramUniform1f(program, kAdaptiveScaleLocation, static_cast<float>(size.scale));
+        glProgramUniform1i(program, kSizeNodeLocation, -1);
+    }
 
     // Two-pass: one loop per view, each with its own matrices. Single-pass: one loop, both eyes
     // instanced into the double-wide target, both matrices per draw.
@@ -152,6 +162,11 @@ void PointPass::execute(FrameContext& frame) {
         float perTan[2] = {pixelsPerTan(frame.views[first]),
                            pixelsPerTan(frame.views[first + count - 1])};
         glProgramUniform1fv(program, kPixelsPerTanLocation, 2, perTan);
+        if (adaptive) {
+            const glm::vec4 toTan[2] = {ndcToTangent(frame.views[first].fov),
+                                        ndcToTangent(frame.views[first + count - 1].fov)};
+            glProgramUniform4fv(program, kNdcToTanLocation, 2, glm::value_ptr(toTan[0]));
+        }
         glProgramUniform1f(program, kNearLocation, static_cast<float>(frame.views[first].nearM));
         glProgramUniform1f(program, kHalfEyeWidthLocation, 0.5f * static_cast<float>(d.width));
         View shifted[2];
@@ -209,6 +224,11 @@ void PointPass::execute(FrameContext& frame) {
                     node.points > pool.chunkPoints())
                     continue;
                 setOrigin(node.origin, node.spacingM);
+                if (adaptive && frame.sizeTree) {
+                    const glm::vec3 toTree(node.origin - frame.sizeTree->origin);
+                    glProgramUniform1i(program, kSizeNodeLocation, node.sizeNode);
+                    glProgramUniform3f(program, kNodeToTreeLocation, toTree.x, toTree.y, toTree.z);
+                }
                 // create() keeps chunkCount * chunkPoints below 2^31, so the first vertex fits.
                 glDrawArraysInstanced(GL_POINTS,
                                       static_cast<GLint>(node.chunk * pool.chunkPoints()),

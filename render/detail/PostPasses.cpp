@@ -1,43 +1,15 @@
 #include "render/detail/PostPasses.h"
 
-#include "shaders/Embedded.h"
-
 #include <algorithm>
 #include <glm/gtc/type_ptr.hpp>
 #include <string>
 #include <utility>
 
 namespace pcvr::render::detail {
-namespace {
-
-constexpr const char* kInclude = "#include \"post_common.glsl\"";
-
-/** fragment's text with post_common.glsl in place of its #include line (followed by a #line
- *  directive, so that messages keep the file's own line numbers). */
-Result<std::string> withCommon(const char* fragment) {
-    const char* text = shaders::find(fragment);
-    const char* common = shaders::find("post_common.glsl");
-    if (!text || !common)
-        return Error{ErrorKind::Other, fragment, "", "shader not embedded in this build"};
-    std::string s = text;
-    const std::size_t at = s.find(kInclude);
-    if (at == std::string::npos) return badInput(fragment, "", "no #include of post_common.glsl");
-    const int line = 1 + static_cast<int>(std::count(s.begin(), s.begin() + at, '\n'));
-    s.replace(at, std::string_view(kInclude).size(),
-              std::string(common) + "\n#line " + std::to_string(line + 1) + "\n");
-    return s;
-}
-
-}  // namespace
 
 Result<gl::Program> EffectPass::program(const char* fragment) {
-    const char* vertex = shaders::find("fullscreen.vert");
-    if (!vertex)
-        return Error{ErrorKind::Other, "fullscreen.vert", "", "shader not embedded in this build"};
-    auto text = withCommon(fragment);
-    if (!text) return text.error();
-    return gl::Program::build({gl::ShaderSource{GL_VERTEX_SHADER, "fullscreen.vert", vertex},
-                               gl::ShaderSource{GL_FRAGMENT_SHADER, fragment, *text}});
+    return gl::Program::fromEmbedded(
+        {{GL_VERTEX_SHADER, "fullscreen.vert"}, {GL_FRAGMENT_SHADER, fragment}});
 }
 
 void EffectPass::draw(const gl::Program& program, const View& view, const ViewTarget& src,

@@ -214,13 +214,41 @@ Result<Program> Program::build(const std::vector<ShaderSource>& stages,
     return p;
 }
 
+Result<std::string> embeddedText(const std::string& name) {
+    const char* text = shaders::find(name);
+    if (!text) return Error{ErrorKind::Other, name, "", "shader not embedded in this build"};
+    std::string out;
+    std::string_view rest = text;
+    int line = 0;
+    while (!rest.empty()) {
+        const std::size_t end = rest.find('\n');
+        const std::string_view l = rest.substr(0, end);
+        rest = end == std::string_view::npos ? std::string_view() : rest.substr(end + 1);
+        ++line;
+        constexpr std::string_view kInclude = "#include \"";
+        if (l.starts_with(kInclude) && l.size() > kInclude.size() + 1 && l.back() == '"') {
+            const std::string other(l.substr(kInclude.size(), l.size() - kInclude.size() - 1));
+            const char* included = shaders::find(other);
+            if (!included)
+                return Error{ErrorKind::Other, name, "line " + std::to_string(line),
+                             "includes " + other + ", which is not embedded in this build"};
+            out += included;
+            out += "\n#line " + std::to_string(line + 1) + "\n";
+            continue;
+        }
+        out += l;
+        out += '\n';
+    }
+    return out;
+}
+
 Result<Program> Program::fromEmbedded(const std::vector<std::pair<GLenum, std::string>>& files,
                                       const ShaderDefines& defines) {
     std::vector<ShaderSource> stages;
     for (const auto& [stage, name] : files) {
-        const char* text = shaders::find(name);
-        if (!text) return Error{ErrorKind::Other, name, "", "shader not embedded in this build"};
-        stages.push_back(ShaderSource{stage, name, text});
+        auto text = embeddedText(name);
+        if (!text) return text.error();
+        stages.push_back(ShaderSource{stage, name, std::move(text).value()});
     }
     return build(stages, defines);
 }

@@ -166,6 +166,11 @@ Result<std::string> injectDefines(const std::string& name, const std::string& te
                                   const ShaderDefines& defines);
 
 /** A linked GLSL program. */
+/** The text of embedded shader file name with each line `#include "OTHER"` replaced by OTHER's
+ *  text (one level) and a #line directive after it, so compile messages keep the file's own
+ *  line numbers. Error naming the file when it, or a file it includes, was not embedded. */
+Result<std::string> embeddedText(const std::string& name);
+
 class Program {
   public:
     Program() = default;
@@ -173,8 +178,9 @@ class Program {
      *  (file) and the step ("compile", "link") and carries the full info log (what). */
     static Result<Program> build(const std::vector<ShaderSource>& stages,
                                  const ShaderDefines& defines = {});
-    /** build() from shader files embedded from shaders/ (e.g. {GL_VERTEX_SHADER, "points.vert"}).
-     *  Error when a file was not embedded. */
+    /** build() from shader files embedded from shaders/ (e.g. {GL_VERTEX_SHADER, "points.vert"}),
+     *  each line `#include "NAME"` replaced by embedded file NAME (embeddedText). Error when a
+     *  file was not embedded. */
     static Result<Program> fromEmbedded(const std::vector<std::pair<GLenum, std::string>>& files,
                                         const ShaderDefines& defines = {});
 

@@ -15,6 +15,7 @@
 #include <fstream>
 #include <functional>
 #include <iostream>
+#include <map>
 #include <set>
 
 namespace pcvr::render::test {
@@ -343,22 +344,7 @@ TEST_P(StoreCloudsTest, NodeOrderChangesTheDrawOrderNotTheImage) {
     EXPECT_LE(diff.differingFraction, 0.001) << diff.differingPixels << " pixels differ";
 }
 
-/** The deepest selected node in i's subtree (itself included), found by walking up from every
- *  selected node: independent of StoreClouds' backward pass. */
-std::uint32_t deepestSelected(std::span<const cloud::StoreNode> table, const cloud::Selection& s,
-                              std::uint32_t node) {
-    std::uint32_t best = node;
-    for (const cloud::SelectedNode& n : s.nodes) {
-        for (std::int32_t a = static_cast<std::int32_t>(n.node); a >= 0; a = table[a].parent)
-            if (static_cast<std::uint32_t>(a) == node) {
-                if (table[n.node].depth > table[best].depth) best = n.node;
-                break;
-            }
-    }
-    return best;
-}
-
-TEST_P(StoreCloudsTest, AdaptiveSpacingComesFromTheDeepestDrawnDescendant) {
+TEST_P(StoreCloudsTest, AdaptiveSizesAreATreeOfTheDrawnNodes) {
     StoreCloudsSettings settings = syncSettings(40'000);
     settings.adaptiveSpacing = true;
     settings.order = NodeOrder::Unordered;  // draw list index = selection index
@@ -369,36 +355,67 @@ TEST_P(StoreCloudsTest, AdaptiveSpacingComesFromTheDeepestDrawnDescendant) {
     const auto store = cloud::Store::open(autzenStore()).value();
     const auto table = store->nodes();
     const cloud::Selection& s = clouds->selection();
+    const SizeTree& tree = clouds->sizeTree();
     ASSERT_EQ(clouds->drawList().size(), s.nodes.size());
-    std::set<double> distinct;
+    ASSERT_EQ(tree.nodes.size(), s.nodes.size());
+    EXPECT_EQ(tree.origin, view.eyeInWorld.position);
+    std::map<std::uint32_t, std::int32_t> entryOf;
+    for (std::size_t i = 0; i < s.nodes.size(); ++i)
+        entryOf[s.nodes[i].node] = clouds->drawList()[i].sizeNode;
     for (std::size_t i = 0; i < s.nodes.size(); ++i) {
-        const std::uint32_t d = deepestSelected(table, s, s.nodes[i].node);
-        // D's points and each ancestor's share of its own, by area.
-        const auto area = [&](std::uint32_t k) { return coveredArea(table[k].bounds); };
+        const std::uint32_t k = s.nodes[i].node;
+        const DrawNode& draw = clouds->drawList()[i];
+        ASSERT_GE(draw.sizeNode, 0);
+        const SizeNode& e = tree.nodes[static_cast<std::size_t>(draw.sizeNode)];
+        // The node's box, relative to the tree's origin (widened a little).
+        for (int a = 0; a < 3; ++a) {
+            EXPECT_LE(e.lo[a], table[k].bounds.min[a] - tree.origin[a]);
+            EXPECT_GE(e.hi[a], table[k].bounds.max[a] - tree.origin[a]);
+        }
+        // Its own spacing: its points and each ancestor's share by area, or the gap between
+        // its scan lines where that is wider.
+        const auto area = [&](std::uint32_t n) { return coveredArea(table[n].bounds); };
         double points = 0.0;
-        for (std::int32_t a = static_cast<std::int32_t>(d); a >= 0; a = table[a].parent)
-            points += table[a].points * std::min(1.0, area(d) / area(a));
-        EXPECT_NEAR(clouds->drawList()[i].spacingM, std::sqrt(area(d) / points),
-                    1e-9 * std::sqrt(area(d) / points))
-            << "node " << s.nodes[i].node;
-        EXPECT_GT(clouds->drawList()[i].spacingM, 0.0);
-        distinct.insert(clouds->drawList()[i].spacingM);
+        for (std::int32_t a = static_cast<std::int32_t>(k); a >= 0; a = table[a].parent)
+            points += table[a].points * std::min(1.0, area(k) / area(a));
+        EXPECT_GE(e.spacingM, 0.999f * std::sqrt(area(k) / points)) << "node " << k;
+        EXPECT_EQ(draw.spacingM, e.spacingM);
+        // Children link to the entries of exactly the drawn children.
+        for (std::uint32_t c = 0; c < 2; ++c) {
+            const bool child = c < table[k].childCount;
+            const auto it = child
+                                ? entryOf.find(static_cast<std::uint32_t>(table[k].firstChild) + c)
+                                : entryOf.end();
+            EXPECT_EQ(e.children[c], it == entryOf.end() ? -1 : it->second) << "node " << k;
+        }
     }
-    // The root is sized by its deepest drawn descendant, not by its own (coarse) level.
-    EXPECT_LT(clouds->drawList()[0].spacingM,
-              pointSpacingM(table[0].bounds, static_cast<double>(table[0].points)));
-    EXPECT_GT(distinct.size(), 1u);
+    // A point of the root lying in a drawn descendant's box takes that node's spacing (mostly
+    // finer); points where nothing below the root is drawn keep the root's.
+    const auto root = store->readNode(0).value();
+    const SizeNode& rootEntry = tree.nodes[static_cast<std::size_t>(entryOf.at(0))];
+    std::size_t finer = 0;
+    for (std::size_t j = 0; j < root.size(); ++j) {
+        const double spacing = spacingAt(tree, entryOf.at(0), root.position(j));
+        EXPECT_GT(spacing, 0.0);
+        finer += spacing < rootEntry.spacingM;
+    }
+    EXPECT_GT(finer, root.size() / 2);
     // Without adaptive sizes nothing is computed.
     auto plain = create(syncSettings(40'000));
     ASSERT_TRUE(plain->prepare(std::span(&view, 1)).ok());
-    for (const DrawNode& n : plain->drawList()) EXPECT_EQ(n.spacingM, 0.0);
+    for (const DrawNode& n : plain->drawList()) {
+        EXPECT_EQ(n.spacingM, 0.0);
+        EXPECT_EQ(n.sizeNode, -1);
+    }
+    EXPECT_TRUE(plain->sizeTree().nodes.empty());
 }
 
 /** Pixels covered by more than one drawn point, from the nodes' points and the size each is
  *  drawn at (the documented rule: a sprite of s px covers the pixels whose centres lie within
  *  s / 2 of the point on both axes). */
-std::size_t overlappedPixels(const View& view, const cloud::Store& store, const StoreClouds& clouds,
-                             const std::function<double(const DrawNode&, double)>& sizePx) {
+std::size_t overlappedPixels(
+    const View& view, const cloud::Store& store, const StoreClouds& clouds,
+    const std::function<double(const DrawNode&, const glm::dvec3&, double)>& sizePx) {
     std::vector<int> count(static_cast<std::size_t>(view.width) * view.height, 0);
     const cloud::Selection& s = clouds.selection();
     for (std::size_t i = 0; i < s.nodes.size(); ++i) {
@@ -409,7 +426,7 @@ std::size_t overlappedPixels(const View& view, const cloud::Store& store, const 
             const glm::dvec3 p = node->position(j);
             const double w = -(view.eyeInWorld.inverse().transformPoint(p)).z;
             const glm::dvec2 px = projectToPixel(view, p);
-            const double half = 0.5 * sizePx(draw, w);
+            const double half = 0.5 * sizePx(draw, p, w);
             for (int y = static_cast<int>(std::ceil(px.y - half - 0.5));
                  y <= static_cast<int>(std::floor(px.y + half - 0.5)); ++y)
                 for (int x = static_cast<int>(std::ceil(px.x - half - 0.5));
@@ -447,11 +464,13 @@ TEST_P(StoreCloudsTest, AdaptiveSizesLeaveFewerHolesThanOnePixelAndOverlapLessTh
             for (int x = 0; x < image.width; ++x)
                 r.holes +=
                     image.at(x, y, 0) == 0 && image.at(x, y, 1) == 0 && image.at(x, y, 2) == 0;
-        r.overlapped = overlappedPixels(view, *store, *clouds, [&](const DrawNode& n, double w) {
-            const PointSize& p = rs.pointSize;
-            if (p.mode == SizeMode::Fixed) return static_cast<double>(p.px);
-            return std::clamp(p.scale * n.spacingM * perTan / w, double(p.minPx), double(p.maxPx));
-        });
+        r.overlapped = overlappedPixels(
+            view, *store, *clouds, [&](const DrawNode& n, const glm::dvec3& at, double w) {
+                const PointSize& p = rs.pointSize;
+                if (p.mode == SizeMode::Fixed) return static_cast<double>(p.px);
+                const double spacing = spacingAt(clouds->sizeTree(), n.sizeNode, at);
+                return std::clamp(p.scale * spacing * perTan / w, double(p.minPx), double(maxPxOf(p)));
+            });
         return r;
     };
     RenderSettings one;
