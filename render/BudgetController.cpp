@@ -22,8 +22,16 @@ BudgetController::BudgetController(const BudgetSettings& settings, std::uint64_t
       mBudget(std::clamp(initialPoints, settings.minPoints, settings.maxPoints)) {}
 
 void BudgetController::drew(std::uint64_t frame, std::uint64_t points, double cpuMs) {
-    mHistory.push_back({frame, points, std::isfinite(cpuMs) && cpuMs > 0.0 ? cpuMs : 0.0});
+    mHistory.push_back(
+        {frame, points, std::isfinite(cpuMs) && cpuMs > 0.0 ? cpuMs : 0.0, mKnownMs});
     while (mHistory.size() > kHistory) mHistory.pop_front();
+}
+
+void BudgetController::setKnownMs(double knownMs) {
+    const double known = std::isfinite(knownMs) && knownMs > 0.0 ? knownMs : 0.0;
+    if (known == mKnownMs) return;
+    mKnownMs = known;
+    if (mFitted) rebudget();
 }
 
 double BudgetController::noiseMs() const {
@@ -73,7 +81,9 @@ std::uint64_t BudgetController::measured(std::uint64_t frame, double gpuMs) {
     const auto it = std::find_if(mHistory.begin(), mHistory.end(),
                                  [&](const Drawn& d) { return d.frame == frame; });
     if (it == mHistory.end()) return mBudget;
-    const double ms = std::max(gpuMs, it->cpuMs);
+    // The points' and the fixed cost's part of the frame: what the caller accounts for is not
+    // the model's.
+    const double ms = std::max(0.0, std::max(gpuMs, it->cpuMs) - it->knownMs);
     const double x = static_cast<double>(it->points) / 1e6;
     // How far the frame was from what the model predicted for its points: the machine's noise
     // (other processes, clocks), which the aim keeps clear of.
@@ -98,8 +108,14 @@ std::uint64_t BudgetController::measured(std::uint64_t frame, double gpuMs) {
     } else {
         fit();
     }
+    rebudget();
+    return mBudget;
+}
+
+void BudgetController::rebudget() {
     const double aim = std::max(0.5 * mSettings.targetMs, mSettings.headroom * mSettings.targetMs -
-                                                              mSettings.noiseMargin * noiseMs());
+                                                              mSettings.noiseMargin * noiseMs()) -
+                       mKnownMs;
     const double grown = static_cast<double>(mBudget) * mSettings.maxGrowth;
     // No cost per point known yet (nothing drawn so far): grow until frames draw.
     const double fits = aim <= mFixedMs ? 0.0 : mCostMs > 0.0 ? (aim - mFixedMs) / mCostMs : grown;
@@ -107,7 +123,6 @@ std::uint64_t BudgetController::measured(std::uint64_t frame, double gpuMs) {
     const double lo = static_cast<double>(mSettings.minPoints);
     const double hi = static_cast<double>(mSettings.maxPoints);
     mBudget = static_cast<std::uint64_t>(std::clamp(next, lo, hi));
-    return mBudget;
 }
 
 }  // namespace pcvr::render

@@ -47,6 +47,11 @@ class BudgetController {
     /** Frame `frame` drew `points` budgeted points, and its CPU side took cpuMs (call before its
      *  GPU time arrives; 0 when unknown). */
     void drew(std::uint64_t frame, std::uint64_t points, double cpuMs = 0.0);
+    /** From the next drawn frame on, knownMs (>= 0) of each frame's time is the caller's to
+     *  account for (effects a QualityController switches, at its estimate): taken out of those
+     *  frames' measured times before the model sees them, and out of the aim, so a switch moves
+     *  the budget at once by what it frees or takes rather than looking like noise. */
+    void setKnownMs(double knownMs);
     /** Frame `frame`'s GPU side took gpuMs; its frame time is the slower of that and its CPU
      *  time. Returns the new budget. Unknown frames (never drawn, or too old) and unusable GPU
      *  times are ignored. */
@@ -73,8 +78,11 @@ class BudgetController {
         std::uint64_t frame = 0;
         std::uint64_t points = 0;
         double cpuMs = 0.0;
+        double knownMs = 0.0;
     };
     void fit();
+    /** The budget from the model for the aim less the known time, grown at most maxGrowth. */
+    void rebudget();
 
     BudgetSettings mSettings;
     std::uint64_t mBudget = 0;
@@ -84,6 +92,7 @@ class BudgetController {
     /** Weighted sums of the measurements (points in millions x, frame ms t): 1, x, t, x^2, x t. */
     double mS0 = 0.0, mSx = 0.0, mSt = 0.0, mSxx = 0.0, mSxt = 0.0;
     double mNoiseVar = 0.0;  ///< smoothed squared prediction error, ms^2
+    double mKnownMs = 0.0;   ///< setKnownMs
     std::deque<Drawn> mHistory;
 };
 

@@ -238,6 +238,43 @@ TEST(BudgetController, TheSlowerOfCpuAndGpuIsTheFrameTime) {
     EXPECT_NEAR(d.costPerPointMs(), 5.0 / 100'000, 1e-12);
 }
 
+TEST(BudgetController, KnownTimeMovesTheBudgetAtOnceAndIsNotNoise) {
+    // From frame 2 s on, 3 ms of each frame are effects the caller accounts for.
+    const int step = 2 * kFps;
+    const auto model = [&](int f) {
+        Model m;
+        if (f >= step) m.overheadMs += 3.0;
+        return m;
+    };
+    BudgetController told(settings(), 100'000);
+    std::vector<double> times;
+    std::deque<std::pair<int, double>> inFlight;
+    for (int f = 0; f < 4 * kFps; ++f) {
+        if (f == step) {
+            told.setKnownMs(3.0);
+            // At once: the points give up what the known time takes.
+            EXPECT_NEAR(static_cast<double>(told.budget()), (0.97 * 11.1 - 1.0 - 3.0) / 1e-5,
+                        2000.0);
+        }
+        told.drew(f, told.budget());
+        times.push_back(model(f).ms(told.budget()));
+        inFlight.push_back({f, times.back()});
+        if (inFlight.size() > kLatency) {
+            told.measured(inFlight.front().first, inFlight.front().second);
+            inFlight.pop_front();
+        }
+    }
+    for (int f = step; f < 4 * kFps; ++f) EXPECT_LE(times[f], 11.1) << f;
+    EXPECT_LT(told.noiseMs(), 0.05);
+    EXPECT_NEAR(told.fixedMs(), 1.0, 0.05);  // the model's fixed cost is the points' side only
+    // The same 3 ms unannounced: frames measured before the budget reacted miss.
+    BudgetController untold(settings(), 100'000);
+    const auto late = run(untold, 4 * kFps, model);
+    int missed = 0;
+    for (int f = step; f < 4 * kFps; ++f) missed += late[f] > 11.1;
+    EXPECT_GT(missed, 0);
+}
+
 TEST(BudgetController, SettingsAreValidated) {
     EXPECT_TRUE(validate(BudgetSettings{}).empty());
     BudgetSettings s;
