@@ -1,6 +1,7 @@
 // LAZ and COPC reader on the real files of ../shared/data/laz: every compressed file is compared
 // with its uncompressed twin in ../shared/data/las (point for point, or as a set for COPC, whose
-// points are in octree order), plus malformed copies made at test time.
+// points are in octree order), plus malformed copies made at test time; layered files of several
+// scanner channels against LASzip's own decode (tests/cloud/data).
 
 #include "cloud/io/Reader.h"
 #include "cloud/io/detail/Readers.h"
@@ -13,8 +14,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <random>
+#include <sstream>
 #include <tuple>
 
 namespace pcvr::cloud {
@@ -113,6 +116,61 @@ TEST(LazReader, CopcHoldsTheColourFilesPointsAsASet) {
         return v;
     };
     EXPECT_TRUE(sorted(las) == sorted(copc));
+}
+
+/** A file's points as LASzip's own decoder gives them: tests/cloud/data/NAME.laszip.csv
+ *  (x,y,z,intensity,return_number,number_of_returns,classification,scanner_channel,gps_time,
+ *  red,green,blue; see tests/cloud/data/README.md for how it was made). */
+struct LaszipPoint {
+    double x, y, z, gpsTime;
+    unsigned intensity, returnNumber, numberOfReturns, classification, channel, r, g, b;
+};
+std::vector<LaszipPoint> laszipDecode(const std::string& name) {
+    std::istringstream in(test::readFile(test::sourcePath("tests/cloud/data/" + name)));
+    std::vector<LaszipPoint> points;
+    std::string line;
+    std::getline(in, line);  // the column names
+    while (std::getline(in, line)) {
+        LaszipPoint p{};
+        EXPECT_EQ(std::sscanf(line.c_str(), "%lf,%lf,%lf,%u,%u,%u,%u,%u,%lf,%u,%u,%u", &p.x, &p.y,
+                              &p.z, &p.intensity, &p.returnNumber, &p.numberOfReturns,
+                              &p.classification, &p.channel, &p.gpsTime, &p.r, &p.g, &p.b),
+                  12)
+            << line;
+        points.push_back(p);
+    }
+    return points;
+}
+
+TEST(LazReader, LayeredFilesEqualLaszipsDecodeAcrossScannerChannels) {
+    // Two COPC files of PDAL's tile-index tests (one chunk each, scanner channels 0 and 1
+    // interleaved). Where a point switches the channel, LASzip's colour, NIR and extra-byte
+    // layers switch context in a way of their own (cloud/io/detail/LazCodec.cpp, ItemContexts)
+    // that its writer and laz-perf's follow too; a decoder that keeps one context per channel
+    // decodes a third of these points' colours wrongly.
+    for (const char* name : {"autzen_clip_native", "autzen_clip_4326"}) {
+        SCOPED_TRACE(name);
+        const PointChunk laz = test::readOrFail(
+            test::sourcePath(std::string("tests/cloud/data/") + name + ".copc.laz"));
+        const std::vector<LaszipPoint> ref = laszipDecode(std::string(name) + ".laszip.csv");
+        ASSERT_EQ(laz.size(), ref.size());
+        ASSERT_TRUE(laz.has(kRgb) && laz.has(kGpsTime));
+        EXPECT_TRUE(std::any_of(ref.begin(), ref.end(), [](auto& p) { return p.channel == 1; }));
+        std::size_t differing = 0;
+        for (std::size_t i = 0; i < ref.size(); ++i) {
+            const LaszipPoint& p = ref[i];
+            const bool same =
+                std::abs(laz.position[i].x - p.x) < 1e-9 &&
+                std::abs(laz.position[i].y - p.y) < 1e-9 &&
+                std::abs(laz.position[i].z - p.z) < 1e-9 && laz.intensity[i] == p.intensity &&
+                laz.returnNumber[i] == p.returnNumber &&
+                laz.numberOfReturns[i] == p.numberOfReturns &&
+                laz.classification[i] == p.classification && laz.gpsTime[i] == p.gpsTime &&
+                laz.rgb[i] == glm::u16vec3(p.r, p.g, p.b);
+            if (!same && differing++ < 5) ADD_FAILURE() << "point " << i;
+        }
+        EXPECT_EQ(differing, 0u);
+    }
 }
 
 TEST(LazReader, ThreadsAndReadSizesDoNotChangeThePoints) {

@@ -4,7 +4,9 @@
 //    the last point of the same return level, GPS time as a multiple of the last difference).
 //  - layered (formats 6-10, item version 3): the same predictions, but each field goes into its
 //    own arithmetic-coded layer, per scanner channel context, so that a layer that never changes
-//    within a chunk costs nothing.
+//    within a chunk costs nothing. The items after POINT14 follow the channel the way LASzip's
+//    own reader and writer do, which is not one context per channel (ItemContexts); checked
+//    against LASzip's decode in tests/cloud/data.
 // The first point of every chunk is stored raw; the decoders start from it.
 
 #include "cloud/io/detail/LazCodec.h"
@@ -12,10 +14,12 @@
 #include "cloud/io/detail/LasFormat.h"
 #include "cloud/io/detail/LazDecoder.h"
 
+#include <algorithm>
 #include <array>
 #include <cstring>
 #include <memory>
 #include <optional>
+#include <utility>
 
 namespace pcvr::cloud::detail::laz {
 namespace {
@@ -245,17 +249,17 @@ class GpsTimeDecoder {
 };
 
 /** RGB as LASzip codes it: which bytes changed, low and high bytes of red, green and blue each
- *  predicted from the last colour plus red's change. Shared by RGB12 v2 and the RGB layer. */
+ *  predicted from the last colour plus red's change. Shared by RGB12 v2 and the RGB layer; the
+ *  last colour is the caller's, since the layered items may predict from another context's. */
 class RgbDecoder {
   public:
-    explicit RgbDecoder(const unsigned char* first) : mByteUsed(128) {
+    RgbDecoder() : mByteUsed(128) {
         for (auto& m : mDiff) m.init(256);
-        std::memcpy(mLast.data(), first, 6);
     }
-    void read(ArithmeticDecoder& dec, unsigned char* item) {
+    /** Decodes one colour predicted from l (red, green, blue), writes it to item and to l. */
+    void read(ArithmeticDecoder& dec, std::array<std::uint16_t, 3>& l, unsigned char* item) {
         std::array<std::uint16_t, 3> c{};
         const std::uint32_t sym = dec.decodeSymbol(mByteUsed);
-        const auto& l = mLast;
         auto corr = [&](int i) { return static_cast<std::int32_t>(dec.decodeSymbol(mDiff[i])); };
         c[0] = (sym & 1) ? fold(corr(0) + (l[0] & 0xFF)) : (l[0] & 0xFF);
         c[0] |= (sym & 2) ? static_cast<std::uint16_t>(fold(corr(1) + (l[0] >> 8)) << 8)
@@ -285,18 +289,18 @@ class RgbDecoder {
         } else {
             c[1] = c[2] = c[0];
         }
-        mLast = c;
+        l = c;
         std::memcpy(item, c.data(), 6);
-    }
-    const unsigned char* last() const {
-        return reinterpret_cast<const unsigned char*>(mLast.data());
     }
 
   private:
     SymbolModel mByteUsed;
     std::array<SymbolModel, 6> mDiff;
-    std::array<std::uint16_t, 3> mLast{};
 };
+
+std::array<std::uint16_t, 3> loadRgb(const unsigned char* at) {
+    return {load<std::uint16_t>(at), load<std::uint16_t>(at + 2), load<std::uint16_t>(at + 4)};
+}
 
 // ---------------------------------------------------------------------------------------------
 // Point-wise items (version 2)
@@ -402,11 +406,12 @@ class GpsTime11v2 final : public PointwiseItem {
 
 class Rgb12v2 final : public PointwiseItem {
   public:
-    explicit Rgb12v2(const unsigned char* first) : mRgb(first) {}
-    void read(ArithmeticDecoder& dec, unsigned char* item) override { mRgb.read(dec, item); }
+    explicit Rgb12v2(const unsigned char* first) : mLast(loadRgb(first)) {}
+    void read(ArithmeticDecoder& dec, unsigned char* item) override { mRgb.read(dec, mLast, item); }
 
   private:
     RgbDecoder mRgb;
+    std::array<std::uint16_t, 3> mLast;
 };
 
 /** Extra bytes: each byte the last value plus a coded difference. */
@@ -756,10 +761,12 @@ class Point14v3 {
     void start(const unsigned char* first) {
         for (Layer& l : layers) l.start();
         const Point14 p = Point14::parse(first);
-        mCurrent = p.scannerChannel;
+        mCurrent = mItemContext = p.scannerChannel;
         mContexts[mCurrent].emplace(p);
     }
-    std::uint32_t channel() const { return mCurrent; }
+    /** The context the items after POINT14 follow for the point last read (see ItemContexts):
+     *  its channel where it changed the channel, else 0; the first point's own channel. */
+    std::uint32_t itemContext() const { return mItemContext; }
 
     void read(unsigned char* item) {
         ArithmeticDecoder& dec = layers[kXY].dec;
@@ -770,11 +777,12 @@ class Point14v3 {
                             (l->returnNumber >= l->numberOfReturns ? 2 : 0) +
                             (l->gpsTimeChanged ? 4 : 0);
         const std::uint32_t changed = dec.decodeSymbol(c->changed[lpr]);
+        mItemContext = 0;
         if (changed & (1 << 6)) {
             const std::uint32_t diff = dec.decodeSymbol(c->scannerChannel);
             const std::uint32_t channel = (mCurrent + diff + 1) % 4;
             if (!mContexts[channel]) mContexts[channel].emplace(*l);
-            mCurrent = channel;
+            mCurrent = mItemContext = channel;
             c = &*mContexts[mCurrent];
             l = &c->last;
             l->scannerChannel = channel;
@@ -866,73 +874,91 @@ class Point14v3 {
 
   private:
     std::array<std::optional<Point14Context>, 4> mContexts;
+    std::uint32_t mCurrent = 0, mItemContext = 0;
+};
+
+/** The scanner channel contexts of the items after POINT14 (colour, NIR, extra bytes), switched
+ *  the way LASzip's reader and writer (and laz-perf, which mimics them) switch them, which the
+ *  bytes of every such file follow:
+ *  - the context an item is given is the point's scanner channel only on a point where POINT14
+ *    decoded a change of channel, and channel 0 on every other point (the chunk's first point
+ *    gives its own channel);
+ *  - on a switch to a context that exists, that one point uses the new context's models but
+ *    predicts from, and updates, the last values of the context it switches from;
+ *  - a new context starts from the last values of the context it switches from.
+ *  Context holds the models and `last`, the values the next point predicts from. */
+template <class Context>
+class ItemContexts {
+  public:
+    template <class... Args>
+    void start(std::uint32_t context, Args&&... args) {
+        for (auto& c : mContexts) c.reset();
+        mCurrent = context;
+        mContexts[context].emplace(std::forward<Args>(args)...);
+    }
+    /** The context whose models code this point, and the one whose last values it predicts
+     *  from and updates. */
+    std::pair<Context*, Context*> follow(std::uint32_t context) {
+        Context* from = &*mContexts[mCurrent];
+        if (context == mCurrent) return {from, from};
+        mCurrent = context;
+        if (mContexts[context]) return {&*mContexts[context], from};
+        mContexts[context].emplace(from->last);
+        return {&*mContexts[context], &*mContexts[context]};
+    }
+
+  private:
+    std::array<std::optional<Context>, 4> mContexts;
     std::uint32_t mCurrent = 0;
 };
 
-/** RGB14 / RGBNIR14 v3: colour (and NIR) layers, with one model set per scanner channel. */
+/** RGB14 / RGBNIR14 v3: colour (and NIR) layers, with one model set per context. */
 class Rgb14v3 {
   public:
     explicit Rgb14v3(bool nir) : mNir(nir) {}
     Layer rgb, nir;
 
-    void start(const unsigned char* first, std::uint32_t channel) {
+    void start(const unsigned char* first, std::uint32_t context) {
         rgb.start();
         nir.start();
-        mCurrent = channel;
-        mContexts[channel].emplace(first, mNir);
+        std::array<std::uint16_t, 4> last{};
+        for (int i = 0; i < (mNir ? 4 : 3); ++i) last[i] = load<std::uint16_t>(first + 2 * i);
+        mContexts.start(context, last);
     }
-    void read(unsigned char* item, std::uint32_t channel) {
-        if (channel != mCurrent) {
-            if (!mContexts[channel]) {
-                const std::array<unsigned char, 8> from = mContexts[mCurrent]->lastBytes();
-                mContexts[channel].emplace(from.data(), mNir);
-            }
-            mCurrent = channel;
-        }
-        Context& c = *mContexts[mCurrent];
-        if (rgb.live())
-            c.rgb.read(rgb.dec, item);
-        else
-            std::memcpy(item, c.rgb.last(), 6);
+    void read(unsigned char* item, std::uint32_t context) {
+        auto [models, predict] = mContexts.follow(context);
+        std::array<std::uint16_t, 4>& l = predict->last;
+        std::array<std::uint16_t, 3> colour{l[0], l[1], l[2]};
+        if (rgb.live()) models->rgb.read(rgb.dec, colour, item);
+        std::copy(colour.begin(), colour.end(), l.begin());
+        for (int i = 0; i < 3; ++i) store(item + 2 * i, colour[i]);
         if (!mNir) return;
         if (nir.live()) {
-            const std::uint32_t sym = nir.dec.decodeSymbol(c.nirUsed);
-            std::uint16_t v =
-                (sym & 1) ? fold(static_cast<std::int32_t>(nir.dec.decodeSymbol(c.nirDiff[0])) +
-                                 (c.lastNir & 0xFF))
-                          : (c.lastNir & 0xFF);
-            v |= (sym & 2)
-                     ? static_cast<std::uint16_t>(
-                           fold(static_cast<std::int32_t>(nir.dec.decodeSymbol(c.nirDiff[1])) +
-                                (c.lastNir >> 8))
-                           << 8)
-                     : (c.lastNir & 0xFF00);
-            c.lastNir = v;
+            const std::uint32_t sym = nir.dec.decodeSymbol(models->nirUsed);
+            auto corr = [&](int i) {
+                return static_cast<std::int32_t>(nir.dec.decodeSymbol(models->nirDiff[i]));
+            };
+            std::uint16_t v = (sym & 1) ? fold(corr(0) + (l[3] & 0xFF)) : (l[3] & 0xFF);
+            v |= (sym & 2) ? static_cast<std::uint16_t>(fold(corr(1) + (l[3] >> 8)) << 8)
+                           : (l[3] & 0xFF00);
+            l[3] = v;
         }
-        store(item + 6, c.lastNir);
+        store(item + 6, l[3]);
     }
 
   private:
     struct Context {
-        Context(const unsigned char* first, bool withNir)
-            : rgb(first), nirUsed(4), lastNir(withNir ? load<std::uint16_t>(first + 6) : 0) {
+        explicit Context(const std::array<std::uint16_t, 4>& from) : last(from), nirUsed(4) {
             nirDiff[0].init(256);
             nirDiff[1].init(256);
         }
-        std::array<unsigned char, 8> lastBytes() const {
-            std::array<unsigned char, 8> b{};
-            std::memcpy(b.data(), rgb.last(), 6);
-            store(b.data() + 6, lastNir);
-            return b;
-        }
+        std::array<std::uint16_t, 4> last;  ///< red, green, blue, NIR
         RgbDecoder rgb;
         SymbolModel nirUsed;
         std::array<SymbolModel, 2> nirDiff;
-        std::uint16_t lastNir;
     };
     bool mNir;
-    std::array<std::optional<Context>, 4> mContexts;
-    std::uint32_t mCurrent = 0;
+    ItemContexts<Context> mContexts;
 };
 
 /** BYTE14 v3: each extra byte its own layer. */
@@ -941,39 +967,31 @@ class Byte14v3 {
     explicit Byte14v3(std::size_t n) : layers(n), mN(n) {}
     std::vector<Layer> layers;
 
-    void start(const unsigned char* first, std::uint32_t channel) {
+    void start(const unsigned char* first, std::uint32_t context) {
         for (Layer& l : layers) l.start();
-        mCurrent = channel;
-        mContexts[channel].emplace(first, mN);
+        mContexts.start(context, std::vector<unsigned char>(first, first + mN));
     }
-    void read(unsigned char* item, std::uint32_t channel) {
-        if (channel != mCurrent) {
-            if (!mContexts[channel]) {
-                const std::vector<unsigned char> from = mContexts[mCurrent]->last;
-                mContexts[channel].emplace(from.data(), mN);
-            }
-            mCurrent = channel;
-        }
-        Context& c = *mContexts[mCurrent];
+    void read(unsigned char* item, std::uint32_t context) {
+        auto [models, predict] = mContexts.follow(context);
+        std::vector<unsigned char>& last = predict->last;
         for (std::size_t i = 0; i < mN; ++i) {
             if (layers[i].live())
-                c.last[i] = fold(
-                    c.last[i] + static_cast<std::int32_t>(layers[i].dec.decodeSymbol(c.models[i])));
-            item[i] = c.last[i];
+                last[i] = fold(last[i] + static_cast<std::int32_t>(
+                                             layers[i].dec.decodeSymbol(models->models[i])));
+            item[i] = last[i];
         }
     }
 
   private:
     struct Context {
-        Context(const unsigned char* first, std::size_t n) : last(first, first + n), models(n) {
+        explicit Context(const std::vector<unsigned char>& from) : last(from), models(from.size()) {
             for (auto& m : models) m.init(256);
         }
         std::vector<unsigned char> last;
         std::vector<SymbolModel> models;
     };
     std::size_t mN;
-    std::array<std::optional<Context>, 4> mContexts;
-    std::uint32_t mCurrent = 0;
+    ItemContexts<Context> mContexts;
 };
 
 std::string decodeLayered(const Laszip& laszip, std::size_t recordLength, const unsigned char* data,
@@ -1030,13 +1048,13 @@ std::string decodeLayered(const Laszip& laszip, std::size_t recordLength, const 
         off += it.size;
     }
     point.start(out);
-    if (rgb) rgb->start(out + rgbAt, point.channel());
-    if (extra) extra->start(out + extraAt, point.channel());
+    if (rgb) rgb->start(out + rgbAt, point.itemContext());
+    if (extra) extra->start(out + extraAt, point.itemContext());
     for (std::size_t p = 1; p < points; ++p) {
         unsigned char* rec = out + p * recordLength;
         point.read(rec);
-        if (rgb) rgb->read(rec + rgbAt, point.channel());
-        if (extra) extra->read(rec + extraAt, point.channel());
+        if (rgb) rgb->read(rec + rgbAt, point.itemContext());
+        if (extra) extra->read(rec + extraAt, point.itemContext());
     }
     for (std::size_t i = 0; i < all.size(); ++i)
         if (all[i]->live() && all[i]->dec.overrun())
