@@ -82,6 +82,15 @@ find_package(pugixml REQUIRED)
 target_link_libraries(pcvr_cloud_io PRIVATE pugixml::pugixml)
 pcvr_library(cloud/scan pcvr::cloud_io)
 pcvr_library(cloud/store pcvr::cloud_io)
+# Mesh models beside the points (docs/meshes.md): glTF 2.0 through tinygltf, OBJ through
+# tinyobjloader's double build, textures through stb_image, levels of detail through meshoptimizer.
+find_package(TinyGLTF REQUIRED CONFIG)
+find_package(tinyobjloader REQUIRED CONFIG)
+find_package(meshoptimizer REQUIRED CONFIG)
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+pcvr_library(mesh pcvr::core)
+target_link_libraries(pcvr_mesh PRIVATE TinyGLTF::TinyGLTF tinyobjloader::tinyobjloader_double
+                      meshoptimizer::meshoptimizer PkgConfig::STB)
 # RAII GL objects, below both hmd/ and render/; programs built from shaders embedded in pcvr_shaders.
 pcvr_library(render/gl pcvr::core pcvr_shaders PkgConfig::EPOXY)
 # The simulated headset needs none of these; DesktopHmd and OpenXrHmd draw into a GLFW window.
@@ -91,7 +100,7 @@ if(OPENXR_FOUND)
   target_link_libraries(pcvr_hmd PUBLIC PkgConfig::OPENXR PkgConfig::X11)
   target_compile_definitions(pcvr_hmd PUBLIC PCVR_HAVE_OPENXR=1)
 endif()
-pcvr_library(render pcvr::core pcvr::render_gl pcvr::cloud_store pcvr_shaders PkgConfig::EPOXY
+pcvr_library(render pcvr::core pcvr::render_gl pcvr::cloud_store pcvr::mesh pcvr_shaders PkgConfig::EPOXY
              PkgConfig::EGL PkgConfig::GLFW PkgConfig::FREETYPE ${CMAKE_DL_LIBS})
 # OpenImageIO as a module that render/Image.cpp loads on the first image read or written: its
 # 260 libraries would cost every process about 0.6 s of CPU at start (render/oiio/ImageOiio.cpp).

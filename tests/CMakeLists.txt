@@ -2,13 +2,13 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # Helpers every test binary may use: paths to ../shared/data and a scratch folder.
-add_library(pcvr_test_support STATIC support/TestData.cpp support/XServer.cpp)
+add_library(pcvr_test_support STATIC support/TestData.cpp support/XServer.cpp support/MeshFiles.cpp)
 target_include_directories(pcvr_test_support PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_definitions(pcvr_test_support PRIVATE
   PCVR_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data"
   PCVR_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   PCVR_TEST_SCRATCH="${CMAKE_BINARY_DIR}/test-scratch")
-target_link_libraries(pcvr_test_support PUBLIC pcvr::core GTest::gtest)
+target_link_libraries(pcvr_test_support PUBLIC pcvr::core GTest::gtest PRIVATE PkgConfig::STB)
 
 # pcvr_test(MODULE DEPS...): tests/MODULE/test_*.cpp become the binary test_MODULE.
 function(pcvr_test module)
@@ -55,6 +55,7 @@ pcvr_test(geo pcvr::geo)
 pcvr_test(cloud pcvr::cloud_io pcvr::cloud_scan pcvr::cloud_store)
 pcvr_test(hmd pcvr::hmd pcvr::render)
 pcvr_uses_test_runtime(test_hmd)
+pcvr_test(mesh pcvr::mesh)
 pcvr_test(render pcvr::render pcvr::cloud_io pcvr::cloud_store)
 pcvr_test(locomotion pcvr::locomotion)
 pcvr_test(interaction pcvr::interaction)

@@ -18,13 +18,14 @@ set(_layers
   "cloud/io:core,geo"
   "cloud/scan:core,cloud/io"
   "cloud/store:core,geo,cloud/io"
+  "mesh:core"
   "render/gl:core,shaders"
   "hmd:core,render/gl"
-  "render:core,render/gl,cloud/io,cloud/store,shaders"
+  "render:core,render/gl,cloud/io,cloud/store,mesh,shaders"
   "locomotion:core,hmd"
   "interaction:core,hmd"
-  "app/session:core,geo,render/gl,cloud/io,cloud/scan,cloud/store,hmd,render,locomotion,interaction,scenes"
-  "app:core,geo,render/gl,cloud/io,cloud/scan,cloud/store,hmd,render,locomotion,interaction,app/session,scenes")
+  "app/session:core,geo,render/gl,cloud/io,cloud/scan,cloud/store,mesh,hmd,render,locomotion,interaction,scenes"
+  "app:core,geo,render/gl,cloud/io,cloud/scan,cloud/store,mesh,hmd,render,locomotion,interaction,app/session,scenes")
 
 set(_libs "")
 foreach(_entry IN LISTS _layers)

@@ -11,6 +11,7 @@ packages=(
   clang libclang-rt-14-dev
   libfreetype-dev fonts-dejavu-core
   gnuplot-nox
+  libtinygltf-dev libtinyobjloader-dev libmeshoptimizer-dev libstb-dev
 )
 
 missing=()
