@@ -3,6 +3,8 @@
 // execute, run in order by the StereoRenderer, each in a debug group and timed under its name.
 
 #include "core/Math.h"
+#include "mesh/Model.h"
+#include "mesh/Placement.h"
 #include "render/AdaptiveSizes.h"
 #include "render/ChunkPool.h"
 #include "render/GpuTimer.h"
@@ -11,8 +13,10 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string_view>
+#include <vector>
 
 namespace pcvr::render {
 
@@ -49,6 +53,17 @@ struct GpuCloud {
     gl::VertexArray vertexArray;
 };
 
+/** A mesh model on the GPU: its vertices and every level's indices (mesh::Model's, as they
+ *  are), one mipmapped RGBA8 texture per model texture, and where it stands. */
+struct GpuMesh {
+    std::shared_ptr<const mesh::Model> model;  ///< never null
+    mesh::Placement placement;
+    gl::Buffer vertices;
+    gl::Buffer indices;
+    gl::VertexArray vertexArray;
+    std::vector<gl::Texture> textures;  ///< one per model->textures
+};
+
 /** Everything a pass may read or draw into during one frame. */
 struct FrameContext {
     std::span<const View> views;
@@ -65,6 +80,9 @@ struct FrameContext {
     std::span<const GpuCloud* const> clouds;
     const RenderSettings& settings;
     std::uint64_t pointsDrawn = 0;  ///< passes that draw points add to it
+    /** The meshes, drawn by "meshes" after the points; empty without. */
+    std::span<const GpuMesh* const> meshes;
+    std::uint64_t trianglesDrawn = 0;  ///< "meshes" adds the triangles it drew, over all views
     /** The compute rasterizer's batches (of ComputePointPass::kGroupPoints points) and those its
      *  second pass drew, the rest skipped; counted when RenderSettings::syncGpuTimes. */
     std::uint64_t batches = 0;

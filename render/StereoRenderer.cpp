@@ -2,6 +2,7 @@
 
 #include "core/Log.h"
 #include "render/detail/ComputePointPass.h"
+#include "render/detail/MeshPass.h"
 #include "render/detail/Passes.h"
 #include "render/detail/PointPacking.h"
 #include "render/detail/PostPasses.h"
@@ -201,6 +202,56 @@ std::optional<glm::dvec3> StereoRenderer::cloudOrigin(CloudId id) const {
     return it->second.origin;
 }
 
+Result<MeshId> StereoRenderer::addMesh(std::shared_ptr<const mesh::Model> model,
+                                       const mesh::Placement& placement) {
+    assert(model);
+    const auto points = std::find_if(mPasses.begin(), mPasses.begin() + mPointPasses,
+                                     [](const auto& p) { return p->name() == "points"; });
+    assert(points != mPasses.begin() + mPointPasses);
+    if (std::none_of(mPasses.begin(), mPasses.begin() + mPointPasses,
+                     [](const auto& p) { return p->name() == "meshes"; })) {
+        auto pass = std::make_unique<detail::MeshPass>();
+        PCVR_TRY(pass->setup());
+        // After the points (and before any resolve): the auto trial's slot is the points'.
+        mPasses.insert(points + 1, std::move(pass));
+        ++mPointPasses;
+    }
+    GpuMesh gpu;
+    gpu.placement = placement;
+    gpu.vertices =
+        gl::Buffer::create(model->vertices.size() * sizeof(mesh::Vertex), model->vertices.data());
+    gpu.indices =
+        gl::Buffer::create(model->indices.size() * sizeof(std::uint32_t), model->indices.data());
+    gpu.vertexArray = gl::VertexArray::create();
+    gpu.vertexArray.bindBuffer(0, gpu.vertices, 0, sizeof(mesh::Vertex));
+    gpu.vertexArray.attribute(0, 0, 3, GL_FLOAT, false, offsetof(mesh::Vertex, position));
+    gpu.vertexArray.attribute(1, 0, 3, GL_FLOAT, false, offsetof(mesh::Vertex, normal));
+    gpu.vertexArray.attribute(2, 0, 2, GL_FLOAT, false, offsetof(mesh::Vertex, uv));
+    glVertexArrayElementBuffer(gpu.vertexArray.id(), gpu.indices.id());
+    for (const mesh::Texture& t : model->textures) {
+        gl::Texture texture = gl::Texture::createMipmapped2D(GL_RGBA8, t.width, t.height);
+        glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+        glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
+        glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
+        glTextureSubImage2D(texture.id(), 0, 0, 0, t.width, t.height, GL_RGBA, GL_UNSIGNED_BYTE,
+                            t.rgba.data());
+        glGenerateTextureMipmap(texture.id());
+        gpu.textures.push_back(std::move(texture));
+    }
+    gpu.model = std::move(model);
+    const MeshId id{mNextMesh++};
+    mMeshes.emplace(id, std::move(gpu));
+    return id;
+}
+
+void StereoRenderer::setMeshPlacement(MeshId id, const mesh::Placement& placement) {
+    if (auto it = mMeshes.find(id); it != mMeshes.end()) it->second.placement = placement;
+}
+
+void StereoRenderer::removeMesh(MeshId id) {
+    mMeshes.erase(id);
+}
+
 void StereoRenderer::setHiddenArea(int viewIndex, std::vector<glm::vec2> triangles) {
     if (viewIndex < 0) return;
     if (mHiddenArea.size() <= static_cast<std::size_t>(viewIndex))
@@ -320,6 +371,10 @@ FrameTimes StereoRenderer::renderFrame(std::span<const View> views, const ChunkP
     for (std::size_t v = 0; v < views.size() && v < mHiddenArea.size(); ++v)
         hidden[v] = mHiddenArea[v];
     FrameContext frame{views, mTargets, mDraw, mScratch, mSinglePass, hidden, clouds, mSettings};
+    std::vector<const GpuMesh*> meshes;
+    meshes.reserve(mMeshes.size());
+    for (const auto& [id, m] : mMeshes) meshes.push_back(&m);
+    frame.meshes = meshes;
     frame.pool = pool;
     frame.nodes = nodes;
     if (sizeTree && !sizeTree->nodes.empty() && mSettings.pointSize.mode == SizeMode::Adaptive) {
@@ -355,6 +410,7 @@ FrameTimes StereoRenderer::renderFrame(std::span<const View> views, const ChunkP
     if (mTrial) advanceTrial(trialMs, frame.pointsDrawn);
     glFlush();
     times.pointsDrawn = frame.pointsDrawn;
+    times.trianglesDrawn = frame.trianglesDrawn;
     times.batches = frame.batches;
     times.batchesDrawn = frame.batchesDrawn;
     times.cpuMs =

@@ -4,6 +4,8 @@
 #include "cloud/io/Points.h"
 #include "core/Math.h"
 #include "core/Result.h"
+#include "mesh/Model.h"
+#include "mesh/Placement.h"
 #include "render/ChunkPool.h"
 #include "render/GpuTimer.h"
 #include "render/Image.h"
@@ -27,11 +29,19 @@ struct CloudId {
     friend auto operator<=>(CloudId, CloudId) = default;
 };
 
+/** Names a mesh added to a renderer. */
+struct MeshId {
+    std::uint32_t value = 0;
+    friend bool operator==(MeshId, MeshId) = default;
+    friend auto operator<=>(MeshId, MeshId) = default;
+};
+
 /** What one render() call cost. */
 struct FrameTimes {
-    std::uint64_t frame = 0;        ///< index of this frame, from 0
-    double cpuMs = 0.0;             ///< wall time spent recording and submitting this frame
-    std::uint64_t pointsDrawn = 0;  ///< points submitted over all views
+    std::uint64_t frame = 0;           ///< index of this frame, from 0
+    double cpuMs = 0.0;                ///< wall time spent recording and submitting this frame
+    std::uint64_t pointsDrawn = 0;     ///< points submitted over all views
+    std::uint64_t trianglesDrawn = 0;  ///< mesh triangles submitted over all views (their levels)
     /** Compute method with RenderSettings::syncGpuTimes: batches of points drawn by the depth
      *  pass, and those the colour (or blend) pass drew rather than skipped. */
     std::uint64_t batches = 0;
@@ -52,7 +62,8 @@ struct FrameTimes {
  *  eye distance = near / depth) with camera-relative coordinates. Passes, in order: "clear",
  *  "hidden_area" (RenderSettings::hiddenArea), "points" (the render method: hardware GL_POINTS
  *  with the settings' primitive and size, or the compute rasterizer, which draws every view in
- *  one dispatch into its own target and so never needs "resolve"), "resolve" (MSAA or
+ *  one dispatch into its own target and so never needs "resolve"), "meshes" (once a mesh is
+ *  added: triangles into the same targets, depth-tested against the points), "resolve" (MSAA or
  *  single-pass stereo), then the post
  *  effects in the settings' order under their names ("fill", "edl", "ssao", "blur", "edges");
  *  only those the settings use are created, and each is timed under its name. Single-pass stereo
@@ -95,6 +106,17 @@ class StereoRenderer {
     /** The clouds on the GPU in id order, for draws outside render() (the pick pass); valid
      *  until the next addCloud() or removeCloud(). */
     std::vector<const GpuCloud*> gpuClouds() const;
+
+    /** Uploads a mesh model (its vertices, every level's indices, its textures mipmapped) to be
+     *  drawn where placement puts it, by the "meshes" pass after the points; the first mesh
+     *  creates that pass (a renderer without meshes has none). Error when its shader fails. */
+    Result<MeshId> addMesh(std::shared_ptr<const mesh::Model> model,
+                           const mesh::Placement& placement);
+    /** Moves, shows, hides or fades a mesh from the next render() on; unknown ids are ignored. */
+    void setMeshPlacement(MeshId id, const mesh::Placement& placement);
+    /** Frees a mesh's GPU memory; unknown ids are ignored. */
+    void removeMesh(MeshId id);
+    std::size_t meshCount() const { return mMeshes.size(); }
 
     /** The hidden-area mesh of view viewIndex (triangles in normalised viewport coordinates,
      *  hmd::HiddenAreaMesh::vertices), drawn when RenderSettings::hiddenArea; empty: none. */
@@ -179,6 +201,8 @@ class StereoRenderer {
     std::vector<std::unique_ptr<RenderPass>> mPasses;
     std::size_t mPointPasses = 0;  ///< mPasses before the first post effect
     std::map<CloudId, GpuCloud> mClouds;
+    std::map<MeshId, GpuMesh> mMeshes;
+    std::uint32_t mNextMesh = 1;
     gl::Buffer mSizeTree;  ///< the frame's SizeTree nodes (storage buffer 9), grown as needed
     std::size_t mSizeTreeBytes = 0;
     std::uint32_t mNextCloud = 1;

@@ -2,6 +2,7 @@
 
 #include "shaders/Embedded.h"
 
+#include <algorithm>
 #include <cassert>
 
 namespace pcvr::gl {
@@ -92,6 +93,20 @@ Texture Texture::create2D(GLenum internalFormat, int width, int height) {
     glTextureParameteri(id, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
     glTextureParameteri(id, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
     glTextureParameteri(id, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    return adopt(id, internalFormat, width, height);
+}
+
+Texture Texture::createMipmapped2D(GLenum internalFormat, int width, int height) {
+    assert(width > 0 && height > 0);
+    int levels = 1;
+    while ((std::max(width, height) >> levels) > 0) ++levels;
+    GLuint id = 0;
+    glCreateTextures(GL_TEXTURE_2D, 1, &id);
+    glTextureStorage2D(id, levels, internalFormat, width, height);
+    glTextureParameteri(id, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+    glTextureParameteri(id, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTextureParameteri(id, GL_TEXTURE_WRAP_S, GL_REPEAT);
+    glTextureParameteri(id, GL_TEXTURE_WRAP_T, GL_REPEAT);
     return adopt(id, internalFormat, width, height);
 }
 

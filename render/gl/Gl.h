@@ -100,6 +100,9 @@ class Texture {
     /** width, height > 0; internalFormat sized (GL_RGBA8, GL_DEPTH_COMPONENT32F, ...). Nearest
      *  filtering, clamped to edge. */
     static Texture create2D(GLenum internalFormat, int width, int height);
+    /** A texture that models sample: every mip level down to 1 x 1 (fill level 0, then
+     *  glGenerateTextureMipmap), trilinear filtering, repeating (glTF's default wrap). */
+    static Texture createMipmapped2D(GLenum internalFormat, int width, int height);
     /** A GL_TEXTURE_2D_MULTISAMPLE of samples (>= 2) per pixel, fixed sample locations; a
      *  framebuffer target to draw into and blit (resolve) from. */
     static Texture create2DMultisample(GLenum internalFormat, int width, int height, int samples);

@@ -40,7 +40,7 @@ TriangleMesh boxMesh(const glm::dvec3& l, const glm::dvec3& h) {
 
 TriangleMesh wallMesh(double x, double y0, double y1, double z0, double z1) {
     TriangleMesh m;
-    addQuad(m, {x, y0, z1}, {x, y1, z1}, {x, y1, z0}, {x, y0, z0}, {-1, 0, 0});
+    addQuad(m, {x, y1, z1}, {x, y0, z1}, {x, y0, z0}, {x, y1, z0}, {-1, 0, 0});
     return m;
 }
 
@@ -75,24 +75,24 @@ void writeGltf(const std::filesystem::path& file, const TriangleMesh& mesh,
       << R"("meshes":[{"primitives":[{"attributes":{"POSITION":0,)"
       << (withNormals ? R"("NORMAL":1,)" : "") << R"("TEXCOORD_0":2},"indices":3,"material":0}]}],)"
       << R"("materials":[{"pbrMetallicRoughness":{"baseColorFactor":[)" << material.baseColor.r
-      << "," << material.baseColor.g << "," << material.baseColor.b << ","
-      << material.baseColor.a << "]"
-      << (material.texture.empty() ? "" : R"(,"baseColorTexture":{"index":0})") << "}"
+      << "," << material.baseColor.g << "," << material.baseColor.b << "," << material.baseColor.a
+      << "]" << (material.texture.empty() ? "" : R"(,"baseColorTexture":{"index":0})") << "}"
       << (material.baseColor.a < 1.0f ? R"(,"alphaMode":"BLEND")" : "") << "}],";
     if (!material.texture.empty())
         j << R"("textures":[{"source":0}],"images":[{"uri":")" << material.texture << R"("}],)";
-    j << R"("buffers":[{)" << (glb ? "" : R"("uri":")" + binName + R"(",)")
-      << R"("byteLength":)" << bin.size() << "}],"
+    j << R"("buffers":[{)" << (glb ? "" : R"("uri":")" + binName + R"(",)") << R"("byteLength":)"
+      << bin.size() << "}],"
       << R"("bufferViews":[)"
       << R"({"buffer":0,"byteOffset":0,"byteLength":)" << normalsAt << "},"
       << R"({"buffer":0,"byteOffset":)" << normalsAt << R"(,"byteLength":)" << uvsAt - normalsAt
-      << "}," << R"({"buffer":0,"byteOffset":)" << uvsAt << R"(,"byteLength":)"
-      << indicesAt - uvsAt << "}," << R"({"buffer":0,"byteOffset":)" << indicesAt
-      << R"(,"byteLength":)" << bin.size() - indicesAt << "}],"
+      << "},"
+      << R"({"buffer":0,"byteOffset":)" << uvsAt << R"(,"byteLength":)" << indicesAt - uvsAt << "},"
+      << R"({"buffer":0,"byteOffset":)" << indicesAt << R"(,"byteLength":)"
+      << bin.size() - indicesAt << "}],"
       << R"("accessors":[)"
       << R"({"bufferView":0,"componentType":5126,"count":)" << n << R"(,"type":"VEC3","min":[)"
-      << lo.x << "," << lo.y << "," << lo.z << R"(],"max":[)" << hi.x << "," << hi.y << ","
-      << hi.z << "]},"
+      << lo.x << "," << lo.y << "," << lo.z << R"(],"max":[)" << hi.x << "," << hi.y << "," << hi.z
+      << "]},"
       << R"({"bufferView":1,"componentType":5126,"count":)" << n << R"(,"type":"VEC3"},)"
       << R"({"bufferView":2,"componentType":5126,"count":)" << n << R"(,"type":"VEC2"},)"
       << R"({"bufferView":3,"componentType":5125,"count":)" << mesh.indices.size()

@@ -22,7 +22,8 @@ struct TriangleMesh {
 
 /** An axis-aligned box: 6 faces of 2 triangles, 4 vertices each (flat normals). */
 TriangleMesh boxMesh(const glm::dvec3& lo, const glm::dvec3& hi);
-/** A square in the plane x = const facing -x, from (y0, z0) to (y1, z1); uv (0, 0) at (y0, z1). */
+/** A square in the plane x = const facing -x, from (y0, z0) to (y1, z1), its uv (0, 0) at the
+ *  top-left corner as seen from -x (y1, z1) and u running toward y0. */
 TriangleMesh wallMesh(double x, double y0, double y1, double z0, double z1);
 
 struct MeshMaterial {
