@@ -51,10 +51,9 @@ void splitTriangles(std::span<std::uint32_t> tris, const std::vector<glm::dvec3>
     const glm::dvec3 size = box.size();
     const int axis = size.x >= size.y && size.x >= size.z ? 0 : size.y >= size.z ? 1 : 2;
     const std::size_t half = tris.size() / 2;
-    std::nth_element(tris.begin(), tris.begin() + static_cast<std::ptrdiff_t>(half), tris.end(),
-                     [&](std::uint32_t a, std::uint32_t b) {
-                         return centroids[a][axis] < centroids[b][axis];
-                     });
+    std::nth_element(
+        tris.begin(), tris.begin() + static_cast<std::ptrdiff_t>(half), tris.end(),
+        [&](std::uint32_t a, std::uint32_t b) { return centroids[a][axis] < centroids[b][axis]; });
     splitTriangles(tris.subspan(0, half), centroids, limit, out);
     splitTriangles(tris.subspan(half), centroids, limit, out);
 }
@@ -197,8 +196,9 @@ Result<Model> buildModel(Soup soup, const std::string& name, const LoadOptions& 
             model.chunks.push_back(std::move(chunk));
             if (model.vertices.size() > options.maxElements ||
                 model.indices.size() > options.maxElements)
-                return badInput(name, "", "more than " + std::to_string(options.maxElements) +
-                                              " vertices or indices");
+                return badInput(
+                    name, "",
+                    "more than " + std::to_string(options.maxElements) + " vertices or indices");
         }
         begin = end;
     }

@@ -66,8 +66,8 @@ struct Chunk {
 
 /** A model as read: owns its geometry and decoded textures. */
 struct Model {
-    std::string file;         ///< for messages
-    glm::dvec3 center{0.0};   ///< model coordinates of the vertices' (0, 0, 0): their bounds' centre
+    std::string file;        ///< for messages
+    glm::dvec3 center{0.0};  ///< model coordinates of the vertices' (0, 0, 0): their bounds' centre
     std::vector<Vertex> vertices;
     std::vector<std::uint32_t> indices;  ///< triangles, each chunk's relative to its baseVertex
     std::vector<Chunk> chunks;

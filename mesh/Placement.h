@@ -14,9 +14,9 @@ namespace pcvr::mesh {
 struct Placement {
     glm::dvec3 origin{0.0};  ///< world position of the model's (0, 0, 0), world units
     glm::dvec3 rotationDeg{0.0};
-    double scale = 1.0;     ///< world units per model unit (> 0): the scene's scale and units
-    float opacity = 1.0f;   ///< 0..1, multiplied with the materials' alpha; < 1 is translucent
-    bool visible = true;    ///< false: neither drawn nor picked
+    double scale = 1.0;    ///< world units per model unit (> 0): the scene's scale and units
+    float opacity = 1.0f;  ///< 0..1, multiplied with the materials' alpha; < 1 is translucent
+    bool visible = true;   ///< false: neither drawn nor picked
 };
 
 /** R of a placement's rotationDeg. */

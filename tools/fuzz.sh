@@ -24,7 +24,7 @@ while [ $# -gt 0 ]; do
   esac
   shift
 done
-all=(las laz ply text e57 store trace scene)
+all=(las laz ply text e57 store trace scene mesh)
 [ ${#names[@]} -eq 0 ] && names=("${all[@]}")
 
 build=build-fuzz
@@ -37,7 +37,7 @@ cmake --build "$build" --target pcvr_fuzzers -j "$(nproc)"
 data=../shared/data
 seeds="$build/seeds"
 rm -rf "$seeds"
-mkdir -p "$seeds"/{las,laz,ply,text,e57,store,trace,scene} "$build/artifacts"
+mkdir -p "$seeds"/{las,laz,ply,text,e57,store,trace,scene,mesh} "$build/artifacts"
 cp "$data"/las/*.las "$seeds/las/"
 cp "$data"/laz/*.laz "$seeds/laz/"
 cp "$data"/ply/*.ply "$data"/derived/*.ply "$seeds/ply/"
@@ -52,6 +52,7 @@ done
 "$build/tests/fuzz/make_fuzz_seeds" "$data" "$seeds/store"
 cp scenes/traces/*.json tests/fuzz/seeds/trace/* "$seeds/trace/"
 cp scenes/*.json tests/fuzz/seeds/scene/* "$seeds/scene/"
+cp tests/fuzz/seeds/mesh/* "$seeds/mesh/"
 
 # Readers' own leaks are bugs too: LeakSanitizer stays on.
 export ASAN_OPTIONS="${ASAN_OPTIONS:-abort_on_error=1:detect_leaks=1}"

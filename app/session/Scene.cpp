@@ -417,6 +417,55 @@ Result<UnitsOverride> parseUnits(const json& j, const std::string& file, const s
     return u;
 }
 
+/** meshes[]: path, origin, rotation_deg, scale, units, up, opacity, visible. */
+Status parseMeshes(const json& list, const std::string& file, const std::filesystem::path& baseDir,
+                   Scene& scene) {
+    if (!list.is_array()) return badInput(file, "meshes", "must be an array");
+    for (std::size_t i = 0; i < list.size(); ++i) {
+        const json& m = list[i];
+        const std::string key = "meshes[" + std::to_string(i) + "]";
+        if (!m.is_object() || !m.contains("path") || !m["path"].is_string())
+            return badInput(file, key, "needs a \"path\" string");
+        PCVR_TRY(knownKeys(
+            m, file, key,
+            {"path", "origin", "rotation_deg", "scale", "units", "up", "opacity", "visible"}));
+        SceneMesh out;
+        const std::filesystem::path p = m["path"].get<std::string>();
+        out.path = p.is_absolute() ? p : (baseDir / p).lexically_normal();
+        if (m.contains("origin")) {
+            auto o = numbers<3>(m["origin"], file, key + ".origin");
+            if (!o) return o.error();
+            out.placement.origin = *o;
+        }
+        if (m.contains("rotation_deg")) {
+            auto r = numbers<3>(m["rotation_deg"], file, key + ".rotation_deg");
+            if (!r) return r.error();
+            out.placement.rotationDeg = *r;
+        }
+        PCVR_TRY(optionalNumber(m, file, key, "scale", 1e-9, 1e9, out.placement.scale));
+        PCVR_TRY(optionalNumber(m, file, key, "opacity", 0.0, 1.0, out.placement.opacity));
+        if (m.contains("units")) {
+            auto units = parseUnits(m["units"], file, key + ".units");
+            if (!units) return units.error();
+            if (units->geographic)
+                return badInput(file, key + ".units", "a model's units must be a length");
+            out.unitToMetre = units->unitToMetre;
+        }
+        if (m.contains("up")) {
+            if (m["up"] != "y" && m["up"] != "z")
+                return badInput(file, key + ".up", "must be \"y\" or \"z\"");
+            out.up = m["up"] == "z" ? mesh::UpAxis::Z : mesh::UpAxis::Y;
+        }
+        if (m.contains("visible")) {
+            if (!m["visible"].is_boolean())
+                return badInput(file, key + ".visible", "must be true or false");
+            out.placement.visible = m["visible"].get<bool>();
+        }
+        scene.meshes.push_back(out);
+    }
+    return Ok{};
+}
+
 Scene sceneForClouds(std::vector<std::filesystem::path> clouds) {
     Scene scene;
     scene.file = clouds.empty() ? std::filesystem::path() : clouds.front();
@@ -436,8 +485,8 @@ Result<Scene> parseScene(const json& doc, const std::string& file,
         doc["version"].get<int>() != Scene::kVersion)
         return badInput(file, "version", "must be " + std::to_string(Scene::kVersion));
     PCVR_TRY(knownKeys(doc, file, "",
-                       {"format", "version", "clouds", "start", "hmd", "render", "locomotion",
-                        "budget", "interaction"}));
+                       {"format", "version", "clouds", "meshes", "start", "hmd", "render",
+                        "locomotion", "budget", "interaction"}));
     Scene scene;
     scene.file = file;
     if (!doc.contains("clouds") || !doc["clouds"].is_array() || doc["clouds"].empty())
@@ -466,6 +515,7 @@ Result<Scene> parseScene(const json& doc, const std::string& file,
             scene.cloudUnits.back() = *units;
         }
     }
+    if (doc.contains("meshes")) PCVR_TRY(parseMeshes(doc["meshes"], file, baseDir, scene));
     if (doc.contains("start")) {
         const json& s = doc["start"];
         if (!s.is_object()) return badInput(file, "start", "must be an object");
@@ -545,6 +595,7 @@ Result<Scene> openInputs(const std::vector<std::string>& inputs,
                          std::optional<std::uint64_t> storeAbovePoints) {
     if (inputs.empty()) return badInput("", "", "name a scene file or point cloud files");
     std::vector<std::filesystem::path> clouds;
+    std::vector<SceneMesh> meshes;
     for (const std::string& in : inputs) {
         const std::filesystem::path p = in;
         std::error_code ec;
@@ -559,9 +610,14 @@ Result<Scene> openInputs(const std::vector<std::string>& inputs,
             if (storeAbovePoints) scene->storeAbovePoints = *storeAbovePoints;
             return scene;
         }
-        clouds.push_back(p);
+        if (mesh::isModelFile(p))
+            meshes.push_back(SceneMesh{p});
+        else
+            clouds.push_back(p);
     }
+    if (clouds.empty()) return badInput(inputs.front(), "", "name a point cloud beside the models");
     Scene scene = sceneForClouds(std::move(clouds));
+    scene.meshes = std::move(meshes);
     scene.storeDir = storeDir;
     if (storeAbovePoints) scene.storeAbovePoints = *storeAbovePoints;
     return scene;

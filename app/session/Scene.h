@@ -7,6 +7,8 @@
 #include "core/Rig.h"
 #include "interaction/Config.h"
 #include "locomotion/Config.h"
+#include "mesh/Model.h"
+#include "mesh/Placement.h"
 #include "render/BudgetController.h"
 #include "render/RenderSettings.h"
 
@@ -22,6 +24,17 @@ namespace pcvr::session {
 /** budget.mode: a fixed point budget, or one a controller sets from measured frame times. */
 enum class BudgetMode { Fixed, Dynamic };
 
+/** meshes[]: a model beside the points (docs/meshes.md). */
+struct SceneMesh {
+    std::filesystem::path path;  ///< resolved against the scene file's folder
+    /** origin (world units), rotation_deg, opacity, visible; scale as the scene gives it (the
+     *  session multiplies in units and the world's unit). */
+    mesh::Placement placement;
+    /** units: metres per model unit (glTF's are metres; nullopt: metres). */
+    std::optional<double> unitToMetre;
+    mesh::UpAxis up = mesh::UpAxis::Y;  ///< up: "y" (glTF's, and most OBJ exporters') or "z"
+};
+
 struct Scene {
     static constexpr int kVersion = 1;
     /** Largest "budget.points" a scene may ask for (the GPU chunk pool holds about twice it). */
@@ -35,6 +48,8 @@ struct Scene {
     std::vector<cloud::ScanOptions> generated;
     /** clouds[].units, one entry per cloud (nullopt: the file's CRS says, else metres). */
     std::vector<std::optional<UnitsOverride>> cloudUnits;
+    /** Mesh models drawn with the clouds, in the scene's world frame. */
+    std::vector<SceneMesh> meshes;
     /** A plain file estimated to hold more points than this is built into a LOD store (once,
      *  cached; FileStores.h) rather than drawn whole. */
     std::uint64_t storeAbovePoints = 4'000'000;
@@ -88,7 +103,8 @@ Result<UnitsOverride> parseUnits(const nlohmann::json& j, const std::string& fil
                                  const std::string& key);
 
 /** What `pcvr view` and `pcvr replay` open: one scene file (.json), or point cloud files and
- *  stores (sceneForClouds), a missing one BadInput `file: no such file`. storeDir and
+ *  stores (sceneForClouds) with any model files (mesh::isModelFile: drawn where their own
+ *  coordinates put them, Y up), a missing one BadInput `file: no such file`. storeDir and
  *  storeAbovePoints (when given) go into the scene. */
 Result<Scene> openInputs(const std::vector<std::string>& inputs,
                          const std::filesystem::path& storeDir = {},

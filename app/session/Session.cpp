@@ -151,7 +151,10 @@ Result<std::unique_ptr<Session>> Session::create(const Scene& scene, hmd::Hmd& h
     if (!clouds) return clouds.error();
     s->mClouds = std::move(clouds).value();
     assert(s->mClouds.unitToMetre == *unitToMetre);
-    s->mPicker = std::make_unique<SessionPicker>(*s->mRenderer, s->mClouds);
+    auto meshes = SessionMeshes::load(scene, *unitToMetre, *s->mRenderer);
+    if (!meshes) return meshes.error();
+    s->mMeshes = std::move(meshes).value();
+    s->mPicker = std::make_unique<SessionPicker>(*s->mRenderer, s->mClouds, &s->mMeshes);
     s->mTools = std::make_unique<interaction::Tools>(interaction::toolSettings(
         scene.interaction, options.locomotion.value_or(scene.locomotion).settings.rayHand));
     interaction::MenuSettings menu;
@@ -376,6 +379,14 @@ Result<FrameResult> Session::step(const hmd::FrameInput& frameInput) {
             // GPU results arrive a few frames late; the controller pairs them with the frame
             // they measure.
             // The frame's CPU side: the step so far (in a replay it has waited for the GPU too).
+            // The meshes' time is theirs, not the points': the newest measured frame's stands
+            // for this one's (BudgetController::setKnownMs), out of the fit and the aim.
+            if (r.times.gpuValid && mMeshes.triangles > 0) {
+                double meshesMs = 0.0;
+                for (const render::PassTime& p : r.times.passes)
+                    if (p.name == "meshes") meshesMs += p.gpuMs;
+                mBudget->setKnownMs(meshesMs);
+            }
             mBudget->drew(r.times.frame, drawn, msSince(stepStart));
             if (r.times.gpuValid) mBudget->measured(r.times.gpuFrame, r.times.gpuMs);
             mClouds.stores->setBudget(mBudget->budget());

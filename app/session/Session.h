@@ -5,6 +5,7 @@
 #include "app/session/ReferenceView.h"
 #include "app/session/Scene.h"
 #include "app/session/SessionClouds.h"
+#include "app/session/SessionMeshes.h"
 #include "app/session/SessionPick.h"
 #include "core/Math.h"
 #include "core/Result.h"
@@ -193,6 +194,7 @@ class Session {
     hmd::Hmd& hmd() { return mHmd; }
     render::StereoRenderer& renderer() { return *mRenderer; }
     const SessionClouds& clouds() const { return mClouds; }
+    const SessionMeshes& meshes() const { return mMeshes; }
     const Rig& rig() const { return mRig; }
     /** The tools (interaction.*), stepped after locomotion each frame; their measurements. */
     const interaction::Tools& tools() const { return *mTools; }
@@ -232,9 +234,10 @@ class Session {
     hmd::Hmd& mHmd;
     std::unique_ptr<render::StereoRenderer> mRenderer;
     SessionClouds mClouds;
+    SessionMeshes mMeshes;
     /** render.accuracy in a replay; created after mRenderer and destroyed before it. */
     std::unique_ptr<ReferenceView> mReference;
-    std::unique_ptr<SessionPicker> mPicker;  ///< over mRenderer and mClouds
+    std::unique_ptr<SessionPicker> mPicker;  ///< over mRenderer, mClouds and mMeshes
     std::unique_ptr<interaction::Tools> mTools;
     std::unique_ptr<interaction::Menu> mMenu;
     std::unique_ptr<render::OverlayRenderer> mOverlay;  ///< made at the first overlay

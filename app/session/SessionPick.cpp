@@ -9,6 +9,19 @@
 namespace pcvr::session {
 
 std::optional<glm::dvec3> SessionPicker::pick(const interaction::PickRequest& request) {
+    const std::optional<glm::dvec3> point = pickPoints(request);
+    if (!mMeshes) return point;
+    const Ray& ray = request.rayWorld;
+    const double pointAt = point ? glm::dot(*point - ray.origin, ray.direction) : 0.0;
+    // A wall in front of the points answers; points in front of the wall (or a ray past it)
+    // keep theirs.
+    const std::optional<double> wall =
+        mMeshes->raycast(ray, point ? pointAt : request.maxDistanceM);
+    if (wall && (!point || *wall < pointAt)) return ray.origin + *wall * ray.direction;
+    return point;
+}
+
+std::optional<glm::dvec3> SessionPicker::pickPoints(const interaction::PickRequest& request) {
     if (mFailed) return std::nullopt;
     if (!mPass) {
         auto pass = render::PointPick::create();

@@ -2,6 +2,7 @@
 // The tools' picks answered by the renderer's pick pass over the session's clouds.
 
 #include "app/session/SessionClouds.h"
+#include "app/session/SessionMeshes.h"
 #include "interaction/Picker.h"
 #include "render/PointPick.h"
 #include "render/StereoRenderer.h"
@@ -10,7 +11,9 @@
 
 namespace pcvr::session {
 
-/** interaction::Picker over render::PointPick: the renderer's plain clouds and the stores'
+/** interaction::Picker over render::PointPick and the scene's meshes: the nearer along the ray of
+ *  the points' answer and the first triangle the ray's axis meets (SessionMeshes::raycast, at
+ *  the exact point of the triangle). Points are the renderer's plain clouds and the stores'
  *  points along the ray (StoreClouds::pickPoints: every level of every node the window meets,
  *  drawn or not). Scan-point picks report plain points at the coordinates they were loaded with
  *  (SessionClouds::plainPositions) and store points as stored. The pick pass is made at the first
@@ -19,8 +22,10 @@ namespace pcvr::session {
  * (points of the data). */
 class SessionPicker final : public interaction::Picker {
   public:
-    SessionPicker(render::StereoRenderer& renderer, const SessionClouds& clouds)
-        : mRenderer(renderer), mClouds(clouds) {}
+    /** meshes may be null (none). */
+    SessionPicker(render::StereoRenderer& renderer, const SessionClouds& clouds,
+                  const SessionMeshes* meshes = nullptr)
+        : mRenderer(renderer), mClouds(clouds), mMeshes(meshes) {}
 
     /** nullopt also when the pick pass cannot be built (logged once). */
     std::optional<glm::dvec3> pick(const interaction::PickRequest& request) override;
@@ -29,8 +34,12 @@ class SessionPicker final : public interaction::Picker {
     double lastMs() const { return mPass ? mPass->lastMs() : 0.0; }
 
   private:
+    /** The points' answer alone. */
+    std::optional<glm::dvec3> pickPoints(const interaction::PickRequest& request);
+
     render::StereoRenderer& mRenderer;
     const SessionClouds& mClouds;
+    const SessionMeshes* mMeshes = nullptr;
     std::unique_ptr<render::PointPick> mPass;
     bool mFailed = false;
 };

@@ -54,8 +54,9 @@ class Reader {
         if (!mGltf.scenes.empty()) {
             const int s = mGltf.defaultScene >= 0 ? mGltf.defaultScene : 0;
             if (s >= static_cast<int>(mGltf.scenes.size()))
-                return badInput(mName, "scene", "names scene " + std::to_string(s) + " of " +
-                                                    std::to_string(mGltf.scenes.size()));
+                return badInput(mName, "scene",
+                                "names scene " + std::to_string(s) + " of " +
+                                    std::to_string(mGltf.scenes.size()));
             roots = mGltf.scenes[s].nodes;
             for (int n : roots) PCVR_TRY(node(n, glm::dmat4(1.0), 0));
         } else {
@@ -88,7 +89,8 @@ class Reader {
                 const glm::dquat q(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2]);
                 r = glm::mat4_cast(glm::normalize(q));
             }
-            if (n.scale.size() == 3) s = glm::scale(glm::dmat4(1.0), {n.scale[0], n.scale[1], n.scale[2]});
+            if (n.scale.size() == 3)
+                s = glm::scale(glm::dmat4(1.0), {n.scale[0], n.scale[1], n.scale[2]});
             local = t * r * s;
         }
         const glm::dmat4 world = parent * local;
@@ -130,8 +132,8 @@ class Reader {
         if (bv.byteOffset > buffer.size() || bv.byteLength > buffer.size() - bv.byteOffset)
             return badInput(mName, where, "its buffer view runs past its buffer");
         if (a.count > mOptions.maxElements)
-            return badInput(mName, where, "more than " + std::to_string(mOptions.maxElements) +
-                                              " elements");
+            return badInput(mName, where,
+                            "more than " + std::to_string(mOptions.maxElements) + " elements");
         if (a.count > 0) {
             // The last element's end, in double so that huge counts cannot wrap.
             const double end = static_cast<double>(a.byteOffset) +
@@ -160,15 +162,24 @@ class Reader {
                                 : static_cast<double>(x);
         };
         switch (v.componentType) {
-            case TINYGLTF_COMPONENT_TYPE_FLOAT: return get(float{}, 1.0);
-            case TINYGLTF_COMPONENT_TYPE_DOUBLE: return get(double{}, 1.0);
-            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return get(std::uint8_t{}, 255.0);
-            case TINYGLTF_COMPONENT_TYPE_BYTE: return get(std::int8_t{}, 127.0);
-            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return get(std::uint16_t{}, 65535.0);
-            case TINYGLTF_COMPONENT_TYPE_SHORT: return get(std::int16_t{}, 32767.0);
-            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: return get(std::uint32_t{}, 4294967295.0);
-            case TINYGLTF_COMPONENT_TYPE_INT: return get(std::int32_t{}, 2147483647.0);
-            default: return 0.0;
+            case TINYGLTF_COMPONENT_TYPE_FLOAT:
+                return get(float{}, 1.0);
+            case TINYGLTF_COMPONENT_TYPE_DOUBLE:
+                return get(double{}, 1.0);
+            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+                return get(std::uint8_t{}, 255.0);
+            case TINYGLTF_COMPONENT_TYPE_BYTE:
+                return get(std::int8_t{}, 127.0);
+            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT:
+                return get(std::uint16_t{}, 65535.0);
+            case TINYGLTF_COMPONENT_TYPE_SHORT:
+                return get(std::int16_t{}, 32767.0);
+            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
+                return get(std::uint32_t{}, 4294967295.0);
+            case TINYGLTF_COMPONENT_TYPE_INT:
+                return get(std::int32_t{}, 2147483647.0);
+            default:
+                return 0.0;
         }
     }
 
@@ -181,8 +192,7 @@ class Reader {
             return static_cast<std::uint32_t>(mDefaultMaterial);
         }
         if (index >= static_cast<int>(mGltf.materials.size()))
-            return badInput(mName, "materials[" + std::to_string(index) + "]",
-                            "no such material");
+            return badInput(mName, "materials[" + std::to_string(index) + "]", "no such material");
         if (auto it = mMaterials.find(index); it != mMaterials.end()) return it->second;
         const tinygltf::Material& m = mGltf.materials[index];
         Material out;
@@ -213,8 +223,8 @@ class Reader {
         const int source = mGltf.textures[t].source;
         if (auto it = mTextures.find(source); it != mTextures.end()) return it->second;
         const tinygltf::Image& image = mGltf.images[source];
-        const std::string label = image.uri.empty() ? "images[" + std::to_string(source) + "]"
-                                                    : image.uri;
+        const std::string label =
+            image.uri.empty() ? "images[" + std::to_string(source) + "]" : image.uri;
         int id = -1;
         if (image.width > 0 && image.height > 0 && image.component == 4 && image.bits == 8 &&
             image.image.size() == std::size_t{4} * image.width * image.height) {
@@ -285,9 +295,9 @@ class Reader {
                 for (std::size_t i = 0; i < idx->count; ++i) {
                     const double k = component(*idx, i, 0);
                     if (k >= static_cast<double>(pos->count))
-                        return badInput(mName, at, "index " + std::to_string(i) +
-                                                       " names a vertex past the " +
-                                                       std::to_string(pos->count) + " it has");
+                        return badInput(mName, at,
+                                        "index " + std::to_string(i) + " names a vertex past the " +
+                                            std::to_string(pos->count) + " it has");
                     order[i] = static_cast<std::uint32_t>(k);
                 }
             } else {
@@ -298,12 +308,12 @@ class Reader {
 
             const std::size_t base = mSoup.positions.size();
             if (base + pos->count > mOptions.maxElements)
-                return badInput(mName, at, "more than " + std::to_string(mOptions.maxElements) +
-                                               " vertices");
+                return badInput(mName, at,
+                                "more than " + std::to_string(mOptions.maxElements) + " vertices");
             for (std::size_t i = 0; i < pos->count; ++i) {
-                const glm::dvec4 model = toModel * glm::dvec4(component(*pos, i, 0),
-                                                              component(*pos, i, 1),
-                                                              component(*pos, i, 2), 1.0);
+                const glm::dvec4 model =
+                    toModel * glm::dvec4(component(*pos, i, 0), component(*pos, i, 1),
+                                         component(*pos, i, 2), 1.0);
                 mSoup.positions.push_back(glm::dvec3(model));
                 mSoup.normals.push_back(
                     normals ? glm::vec3(normalMatrix * glm::dvec3(component(*normals, i, 0),
@@ -357,12 +367,12 @@ Result<Soup> readGltf(std::span<const std::uint8_t> bytes, bool json, const std:
     tinygltf::Model gltf;
     std::string err, warn;
     const std::string dir = baseDir.string();
-    const bool ok =
-        json ? loader.LoadASCIIFromString(&gltf, &err, &warn,
-                                          reinterpret_cast<const char*>(bytes.data()),
-                                          static_cast<unsigned int>(bytes.size()), dir)
-             : loader.LoadBinaryFromMemory(&gltf, &err, &warn, bytes.data(),
-                                           static_cast<unsigned int>(bytes.size()), dir);
+    const bool ok = json
+                        ? loader.LoadASCIIFromString(&gltf, &err, &warn,
+                                                     reinterpret_cast<const char*>(bytes.data()),
+                                                     static_cast<unsigned int>(bytes.size()), dir)
+                        : loader.LoadBinaryFromMemory(&gltf, &err, &warn, bytes.data(),
+                                                      static_cast<unsigned int>(bytes.size()), dir);
     if (!ok) {
         while (!err.empty() && (err.back() == '\n' || err.back() == ' ')) err.pop_back();
         for (char& c : err)

@@ -43,8 +43,8 @@ Result<Soup> readObj(std::span<const std::uint8_t> bytes, const std::string& nam
     for (const tinyobj::material_t& m : materials) {
         Material out;
         out.name = m.name;
-        out.baseColor = glm::clamp(
-            glm::vec4(m.diffuse[0], m.diffuse[1], m.diffuse[2], m.dissolve), 0.0f, 1.0f);
+        out.baseColor =
+            glm::clamp(glm::vec4(m.diffuse[0], m.diffuse[1], m.diffuse[2], m.dissolve), 0.0f, 1.0f);
         if (out.baseColor.a < 1.0f) out.alpha = AlphaMode::Blend;
         if (!m.diffuse_texname.empty()) {
             auto [it, added] = textures.emplace(m.diffuse_texname, -1);
@@ -98,20 +98,20 @@ Result<Soup> readObj(std::span<const std::uint8_t> bytes, const std::string& nam
                         ? i.texcoord_index
                         : -1;
                 allNormals = allNormals && normal >= 0;
-                auto [it, added] = vertices.emplace(std::tuple(i.vertex_index, normal, uv),
-                                                    static_cast<std::uint32_t>(soup.positions.size()));
+                auto [it, added] =
+                    vertices.emplace(std::tuple(i.vertex_index, normal, uv),
+                                     static_cast<std::uint32_t>(soup.positions.size()));
                 if (added) {
                     if (soup.positions.size() >= options.maxElements)
-                        return badInput(name, where, "more than " +
-                                                         std::to_string(options.maxElements) +
-                                                         " vertices");
+                        return badInput(
+                            name, where,
+                            "more than " + std::to_string(options.maxElements) + " vertices");
                     const double* p = &attrib.vertices[3 * i.vertex_index];
                     soup.positions.emplace_back(p[0], p[1], p[2]);
-                    soup.normals.push_back(
-                        normal >= 0 ? glm::vec3(attrib.normals[3 * normal],
-                                                attrib.normals[3 * normal + 1],
-                                                attrib.normals[3 * normal + 2])
-                                    : glm::vec3(0.0f));
+                    soup.normals.push_back(normal >= 0 ? glm::vec3(attrib.normals[3 * normal],
+                                                                   attrib.normals[3 * normal + 1],
+                                                                   attrib.normals[3 * normal + 2])
+                                                       : glm::vec3(0.0f));
                     // OBJ's v runs up from the image's bottom row; glTF's (ours) down from its
                     // top.
                     soup.uvs.push_back(uv >= 0 ? glm::vec2(attrib.texcoords[2 * uv],

@@ -14,8 +14,8 @@ namespace pcvr::mesh::detail {
 
 struct Soup {
     std::vector<glm::dvec3> positions;
-    std::vector<glm::vec3> normals;  ///< one per position, or empty (no normals)
-    std::vector<glm::vec2> uvs;      ///< one per position, or empty (no texture coordinates)
+    std::vector<glm::vec3> normals;        ///< one per position, or empty (no normals)
+    std::vector<glm::vec2> uvs;            ///< one per position, or empty (no texture coordinates)
     std::vector<std::uint32_t> triangles;  ///< index triples into positions
     std::vector<std::uint32_t> triangleMaterial;  ///< one per triangle, into materials
     std::vector<Material> materials;

@@ -21,7 +21,7 @@ add_library(pcvr_fuzz_logic STATIC
   ${CMAKE_SOURCE_DIR}/app/session/Scene.cpp ${CMAKE_SOURCE_DIR}/app/session/Generated.cpp
   ${CMAKE_SOURCE_DIR}/app/session/CloudUnits.cpp)
 target_include_directories(pcvr_fuzz_logic PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(pcvr_fuzz_logic PUBLIC pcvr::cloud_store pcvr::cloud_scan pcvr::core)
+target_link_libraries(pcvr_fuzz_logic PUBLIC pcvr::cloud_store pcvr::cloud_scan pcvr::mesh pcvr::core)
 
 set(PCVR_FUZZERS "")
 # pcvr_fuzzer(NAME LIBS...): fuzz_NAME.cpp becomes the harness fuzz_NAME.
@@ -40,6 +40,7 @@ pcvr_fuzzer(e57 pcvr::cloud_io)
 pcvr_fuzzer(store pcvr::cloud_store)
 pcvr_fuzzer(trace pcvr_fuzz_logic)
 pcvr_fuzzer(scene pcvr_fuzz_logic)
+pcvr_fuzzer(mesh pcvr::mesh)
 
 add_executable(make_fuzz_seeds make_fuzz_seeds.cpp)
 target_link_libraries(make_fuzz_seeds PRIVATE pcvr::cloud_store)

@@ -29,8 +29,10 @@ std::multiset<std::vector<std::tuple<double, double, double>>> triangleSet(const
         for (std::uint32_t i = 0; i < full.indexCount; i += 3) {
             std::vector<std::tuple<double, double, double>> t;
             for (int k = 0; k < 3; ++k) {
-                const glm::dvec3 p = m.center + glm::dvec3(
-                    m.vertices[c.baseVertex + m.indices[full.firstIndex + i + k]].position);
+                const glm::dvec3 p =
+                    m.center +
+                    glm::dvec3(
+                        m.vertices[c.baseVertex + m.indices[full.firstIndex + i + k]].position);
                 t.emplace_back(p.x, p.y, p.z);
             }
             std::sort(t.begin(), t.end());
@@ -165,8 +167,9 @@ TEST(MeshModel, MalformedFilesAreBadInputNamingTheFileAndTheFault) {
     test::writeFile(dir / "idx.bin", bin);
     e = variant("idx.gltf", replaced(gltf, "box.bin", "idx.bin"));
     EXPECT_NE(e.find("index 35 names a vertex past the 24 it has"), std::string::npos) << e;
-    e = variant("draco.gltf", replaced(gltf, R"("asset":)",
-                                       R"("extensionsRequired":["KHR_draco_mesh_compression"],"asset":)"));
+    e = variant("draco.gltf",
+                replaced(gltf, R"("asset":)",
+                         R"("extensionsRequired":["KHR_draco_mesh_compression"],"asset":)"));
     EXPECT_NE(e.find("needs KHR_draco_mesh_compression, which pcvr does not read"),
               std::string::npos)
         << e;
@@ -195,7 +198,8 @@ TEST(MeshModel, LargeModelsGetLevelsThatHalveTheirTriangles) {
     constexpr int kN = 257;
     for (int y = 0; y < kN; ++y)
         for (int x = 0; x < kN; ++x) {
-            grid.positions.push_back({x * 0.1, y * 0.1, 0.05 * std::sin(x * 0.3) * std::cos(y * 0.2)});
+            grid.positions.push_back(
+                {x * 0.1, y * 0.1, 0.05 * std::sin(x * 0.3) * std::cos(y * 0.2)});
             grid.normals.push_back({0, 0, 1});
             grid.uvs.push_back({x / 256.0f, y / 256.0f});
         }
