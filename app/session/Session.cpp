@@ -378,7 +378,6 @@ Result<FrameResult> Session::step(const hmd::FrameInput& frameInput) {
         if (mBudget) {
             // GPU results arrive a few frames late; the controller pairs them with the frame
             // they measure.
-            // The frame's CPU side: the step so far (in a replay it has waited for the GPU too).
             // The meshes' time is theirs, not the points': the newest measured frame's stands
             // for this one's (BudgetController::setKnownMs), out of the fit and the aim.
             if (r.times.gpuValid && mMeshes.triangles > 0) {
@@ -387,6 +386,7 @@ Result<FrameResult> Session::step(const hmd::FrameInput& frameInput) {
                     if (p.name == "meshes") meshesMs += p.gpuMs;
                 mBudget->setKnownMs(meshesMs);
             }
+            // The frame's CPU side: the step so far (in a replay it has waited for the GPU too).
             mBudget->drew(r.times.frame, drawn, msSince(stepStart));
             if (r.times.gpuValid) mBudget->measured(r.times.gpuFrame, r.times.gpuMs);
             mClouds.stores->setBudget(mBudget->budget());
