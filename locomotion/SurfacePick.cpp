@@ -1,5 +1,7 @@
 #include "locomotion/SurfacePick.h"
 
+#include "core/RayBox.h"
+
 #include <algorithm>
 #include <cassert>
 #include <cmath>
@@ -18,28 +20,6 @@ std::uint64_t spreadBits(std::uint64_t v) {
     v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
     v = (v | v << 2) & 0x1249249249249249ULL;
     return v;
-}
-
-/** The ray parameter range [enter, exit] inside box, clipped to [0, tMax]; nullopt if empty. */
-std::optional<double> entryT(const Ray& ray, const Box3d& box, double tMax) {
-    double enter = 0.0;
-    double exit = tMax;
-    for (int a = 0; a < 3; ++a) {
-        const double o = ray.origin[a];
-        const double d = ray.direction[a];
-        if (d == 0.0) {
-            // Parallel to this slab: inside it for every t or for none.
-            if (o < box.min[a] || o > box.max[a]) return std::nullopt;
-            continue;
-        }
-        double t1 = (box.min[a] - o) / d;
-        double t2 = (box.max[a] - o) / d;
-        if (t1 > t2) std::swap(t1, t2);
-        enter = std::max(enter, t1);
-        exit = std::min(exit, t2);
-        if (enter > exit) return std::nullopt;
-    }
-    return enter;
 }
 
 }  // namespace
@@ -90,7 +70,7 @@ std::optional<glm::dvec3> PointSetPick::pick(const Ray& ray) {
     // so a block's entry parameter bounds the parameters of every hit it can hold.
     std::vector<std::pair<double, std::size_t>> order;
     for (std::size_t b = 0; b < mBlocks.size(); ++b)
-        if (auto t = entryT(ray, mBlocks[b].bounds, mMaxDistanceM)) order.emplace_back(*t, b);
+        if (auto t = rayBoxEntry(ray, mBlocks[b].bounds, mMaxDistanceM)) order.emplace_back(*t, b);
     std::sort(order.begin(), order.end());
 
     const double r2 = mRadiusM * mRadiusM;

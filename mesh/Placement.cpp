@@ -1,5 +1,7 @@
 #include "mesh/Placement.h"
 
+#include "core/RayBox.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -36,28 +38,6 @@ Box3d worldBounds(const Chunk& chunk, const ModelFrame& frame) {
     return box;
 }
 
-namespace {
-
-/** The ray's entry distance into box within [0, maxT], or nullopt (slabs). */
-std::optional<double> enter(const glm::dvec3& o, const glm::dvec3& d, const glm::dvec3& lo,
-                            const glm::dvec3& hi, double maxT) {
-    double t0 = 0.0, t1 = maxT;
-    for (int a = 0; a < 3; ++a) {
-        if (d[a] == 0.0) {
-            if (o[a] < lo[a] || o[a] > hi[a]) return std::nullopt;
-            continue;
-        }
-        double near = (lo[a] - o[a]) / d[a], far = (hi[a] - o[a]) / d[a];
-        if (near > far) std::swap(near, far);
-        t0 = std::max(t0, near);
-        t1 = std::min(t1, far);
-        if (t0 > t1) return std::nullopt;
-    }
-    return t0;
-}
-
-}  // namespace
-
 std::optional<double> raycast(const Model& model, const Placement& placement, const Ray& ray,
                               double maxDistance) {
     if (!placement.visible || placement.scale <= 0.0 || model.chunks.empty()) return std::nullopt;
@@ -70,8 +50,10 @@ std::optional<double> raycast(const Model& model, const Placement& placement, co
     double best = maxDistance / placement.scale;
     bool hit = false;
     for (const Chunk& chunk : model.chunks) {
-        const auto t = enter(o, d, glm::dvec3(chunk.boundsMin), glm::dvec3(chunk.boundsMax), best);
-        if (!t) continue;
+        Box3d box;
+        box.extend(glm::dvec3(chunk.boundsMin));
+        box.extend(glm::dvec3(chunk.boundsMax));
+        if (!rayBoxEntry(Ray{o, d}, box, best)) continue;
         const Lod& full = chunk.lods.front();
         const Vertex* v = model.vertices.data() + chunk.baseVertex;
         const std::uint32_t* idx = model.indices.data() + full.firstIndex;

@@ -1,6 +1,7 @@
 #include "render/StoreClouds.h"
 
 #include "core/Log.h"
+#include "core/RayBox.h"
 
 #include <algorithm>
 #include <chrono>
@@ -209,30 +210,6 @@ Status StoreClouds::prepare(std::span<const View> views) {
     return Ok{};
 }
 
-namespace {
-
-/** The ray's parameter where it enters box grown by margin, if it meets it within
- *  [0, maxT] (slabs). */
-std::optional<double> entry(const Ray& ray, const Box3d& box, double margin, double maxT) {
-    double lo = 0.0, hi = maxT;
-    for (int a = 0; a < 3; ++a) {
-        const double o = ray.origin[a], d = ray.direction[a];
-        const double bmin = box.min[a] - margin, bmax = box.max[a] + margin;
-        if (std::abs(d) < 1e-300) {
-            if (o < bmin || o > bmax) return std::nullopt;
-            continue;
-        }
-        double t0 = (bmin - o) / d, t1 = (bmax - o) / d;
-        if (t0 > t1) std::swap(t0, t1);
-        lo = std::max(lo, t0);
-        hi = std::min(hi, t1);
-        if (lo > hi) return std::nullopt;
-    }
-    return lo;
-}
-
-}  // namespace
-
 Result<std::vector<PickPoint>> StoreClouds::pickPoints(const PickQuery& query) const {
     const Ray ray{query.rayWorld.origin, glm::normalize(query.rayWorld.direction)};
     // The window is a square of half-width radius about the axis: within radius * sqrt(2).
@@ -259,7 +236,11 @@ Result<std::vector<PickPoint>> StoreClouds::pickPoints(const PickQuery& query) c
             stack.pop_back();
             const cloud::StoreNode& node = table[n];
             const double own = drawnSpacingM(table, n);
-            const auto t = entry(ray, node.bounds, reach + kMargin * own, query.maxDistanceM);
+            const double margin = reach + kMargin * own;
+            Box3d grown = node.bounds;
+            grown.min -= glm::dvec3(margin);
+            grown.max += glm::dvec3(margin);
+            const auto t = rayBoxEntry(ray, grown, query.maxDistanceM);
             if (!t) continue;
             spacing[s][n] = std::max(own, 1e-12);
             met.push_back({*t, s, n});

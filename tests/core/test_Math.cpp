@@ -1,4 +1,5 @@
 #include "core/Math.h"
+#include "core/RayBox.h"
 #include "core/Result.h"
 
 #include <gtest/gtest.h>
@@ -78,6 +79,23 @@ TEST(Rig, TrackingUpIsWorldUpAndForwardFollowsHeading) {
     EXPECT_NEAR(glm::distance(west, glm::dvec3(-1, 0, 0)), 0.0, 1e-9);
     rig.scale = 10.0;
     EXPECT_NEAR(glm::length(rig.worldPoint({0, 0, -1}) - rig.positionWorld), 10.0, 1e-9);
+}
+
+}  // namespace
+}  // namespace pcvr
+
+namespace pcvr {
+namespace {
+
+TEST(RayBox, EntersAtTheNearFaceFromOutsideAndAtZeroFromInside) {
+    Box3d box;
+    box.extend(glm::dvec3(-1.0, -1.0, -1.0));
+    box.extend(glm::dvec3(1.0, 1.0, 1.0));
+    EXPECT_DOUBLE_EQ(*rayBoxEntry(Ray{{-5, 0, 0}, {1, 0, 0}}, box, 100.0), 4.0);
+    EXPECT_DOUBLE_EQ(*rayBoxEntry(Ray{{0, 0, 0}, {0, 0, 1}}, box, 100.0), 0.0);
+    EXPECT_FALSE(rayBoxEntry(Ray{{-5, 0, 0}, {1, 0, 0}}, box, 3.9));     // beyond maxT
+    EXPECT_FALSE(rayBoxEntry(Ray{{-5, 0, 0}, {-1, 0, 0}}, box, 100.0));  // behind
+    EXPECT_FALSE(rayBoxEntry(Ray{{-5, 2, 0}, {1, 0, 0}}, box, 100.0));   // parallel, outside
 }
 
 }  // namespace

@@ -155,8 +155,8 @@ TEST(Scene, UnknownKeysAreRejectedEverywhere) {
     json doc = base();
     doc["budgett"] = {{"points", 5}};
     EXPECT_EQ(errorOf(doc),
-              "scene.json: budgett: unknown key (known: format, version, clouds, start, hmd, "
-              "render, locomotion, budget, interaction)");
+              "scene.json: budgett: unknown key (known: format, version, clouds, meshes, start, "
+              "hmd, render, locomotion, budget, interaction)");
     doc = base();
     doc["render"] = {{"primitive", "round"}, {"bogus", 1}};
     EXPECT_EQ(errorOf(doc).rfind("scene.json: render.bogus: unknown key (known: point_size_px,", 0),
