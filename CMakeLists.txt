@@ -91,6 +91,8 @@ pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 pcvr_library(mesh pcvr::core)
 target_link_libraries(pcvr_mesh PRIVATE TinyGLTF::TinyGLTF tinyobjloader::tinyobjloader_double
                       meshoptimizer::meshoptimizer PkgConfig::STB)
+# LOD sources opened where they lie: stores, COPC files, EPT datasets (docs/sources.md).
+pcvr_library(cloud/source pcvr::cloud_io pcvr::cloud_store)
 # RAII GL objects, below both hmd/ and render/; programs built from shaders embedded in pcvr_shaders.
 pcvr_library(render/gl pcvr::core pcvr_shaders PkgConfig::EPOXY)
 # The simulated headset needs none of these; DesktopHmd and OpenXrHmd draw into a GLFW window.
@@ -116,7 +118,7 @@ pcvr_library(locomotion pcvr::core pcvr::hmd)
 # The tools (measure, tape, gesture transform): pure logic; picks through interaction/Picker.h.
 pcvr_library(interaction pcvr::core pcvr::hmd)
 # The session: scene files, the frame step and replays; what app/ hands a command's work to.
-pcvr_library(app/session pcvr::core pcvr::geo pcvr::cloud_io pcvr::cloud_scan pcvr::cloud_store pcvr::hmd pcvr::render
+pcvr_library(app/session pcvr::core pcvr::geo pcvr::cloud_io pcvr::cloud_scan pcvr::cloud_store pcvr::cloud_source pcvr::hmd pcvr::render
              pcvr::locomotion pcvr::interaction pcvr_scenes)
 # The profile report states the version it was made by.
 target_compile_definitions(pcvr_app_session PRIVATE PCVR_VERSION="${PROJECT_VERSION}")

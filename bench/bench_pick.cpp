@@ -120,7 +120,7 @@ void storeCase(benchmark::State& state, bool point) {
         const std::filesystem::path inputs[1] = {las};
         (void)cloud::buildStore(inputs, storeFile, build);
     }
-    std::vector<std::unique_ptr<cloud::Store>> stores;
+    std::vector<std::unique_ptr<cloud::LodSource>> stores;
     stores.push_back(cloud::Store::open(storeFile).value());
     render::StoreCloudsSettings settings;
     settings.synchronous = true;

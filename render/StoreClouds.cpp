@@ -14,10 +14,12 @@ namespace {
 /** Decoded RAM bytes per store point at most: float offsets, RGBA16, intensity, class. */
 constexpr std::uint64_t kDecodedBytesPerPoint = 12 + 8 + 2 + 1;
 
-/** The spacing of the points drawn in node d's box when d and all its ancestors are drawn: each
- *  ancestor adds its points spread over its own box, so d's box holds d's points plus that
- *  share of every ancestor's. */
-double drawnSpacingM(std::span<const cloud::StoreNode> table, std::uint32_t d) {
+/** The spacing of the points drawn in node d's box when d and all its ancestors are drawn: the
+ *  source's own where it defines one (an octree level's), else each ancestor adds its points
+ *  spread over its own box, so d's box holds d's points plus that share of every ancestor's. */
+double drawnSpacingM(const cloud::LodSource& source, std::uint32_t d) {
+    if (const double own = source.nodeSpacingM(d); own > 0.0) return own;
+    const std::span<const cloud::StoreNode> table = source.nodes();
     const double area = coveredArea(table[d].bounds);
     double points = 0.0;
     for (std::int32_t a = static_cast<std::int32_t>(d); a >= 0; a = table[a].parent) {
@@ -30,20 +32,27 @@ double drawnSpacingM(std::span<const cloud::StoreNode> table, std::uint32_t d) {
 }  // namespace
 
 Result<std::unique_ptr<StoreClouds>> StoreClouds::create(
-    std::vector<std::unique_ptr<cloud::Store>> stores, const StoreCloudsSettings& settings) {
-    assert(!stores.empty());
+    std::vector<std::unique_ptr<cloud::LodSource>> sources, const StoreCloudsSettings& settings) {
+    assert(!sources.empty());
     std::unique_ptr<StoreClouds> s(new StoreClouds());
     s->mSettings = settings;
-    s->mStores = std::move(stores);
+    s->mStores = std::move(sources);
     std::uint32_t minK = ~0u, maxK = 1;
     std::uint64_t totalPoints = 0, totalNodes = 0;
-    std::vector<const cloud::Store*> raw;
+    std::vector<const cloud::LodSource*> raw;
     for (const auto& store : s->mStores) {
         raw.push_back(store.get());
         totalPoints += store->header().points;
         totalNodes += store->nodes().size();
         s->mTables.push_back(store->nodes());
-        minK = std::min(minK, std::max(1u, store->header().nodePoints));
+        // The nodes of a source's own tree (COPC, EPT) vary in size, and an octree's splits hold
+        // none (each takes a chunk all the same): where nodes hold on average much less than the
+        // largest, a frame takes about as many nodes as the budget holds nodes of their mean
+        // size (points over nodes), each in a chunk of the largest.
+        const std::uint64_t k = std::max(1u, store->header().nodePoints);
+        const std::uint64_t mean = std::max<std::uint64_t>(
+            1, store->header().points / std::max<std::size_t>(1, store->nodes().size()));
+        minK = std::min<std::uint32_t>(minK, static_cast<std::uint32_t>(2 * mean < k ? mean : k));
         maxK = std::max(maxK, store->header().nodePoints);
         // The root samples the whole cloud: it fixes the intensity scale for every node.
         auto root = store->readNode(0);
@@ -132,8 +141,7 @@ void StoreClouds::buildSizeTree(const glm::dvec3& origin) {
                 closing = static_cast<float>(
                     points->closingSpacingM >= 0.0
                         ? points->closingSpacingM
-                        : cloud::closingSpacingM(points->offsets,
-                                                 pointSpacingM(node.bounds, node.points)));
+                        : cloud::nodeClosingSpacingM(*mStores[n.cloud], n.node, points->offsets));
         }
         SizeNode e;
         // Widened by a thousandth, so that float rounding never drops a point out of its own box.
@@ -145,7 +153,7 @@ void StoreClouds::buildSizeTree(const glm::dvec3& origin) {
             e.hi[a] = hi[a];
         }
         e.spacingM = static_cast<float>(
-            std::max(drawnSpacingM(mTables[n.cloud], n.node), static_cast<double>(closing)));
+            std::max(drawnSpacingM(*mStores[n.cloud], n.node), static_cast<double>(closing)));
         mSizeTree.nodes.push_back(e);
     }
     for (std::size_t i = 0; i < nodes.size(); ++i) {
@@ -235,7 +243,7 @@ Result<std::vector<PickPoint>> StoreClouds::pickPoints(const PickQuery& query) c
             const std::uint32_t n = stack.back();
             stack.pop_back();
             const cloud::StoreNode& node = table[n];
-            const double own = drawnSpacingM(table, n);
+            const double own = drawnSpacingM(*mStores[s], n);
             const double margin = reach + kMargin * own;
             Box3d grown = node.bounds;
             grown.min -= glm::dvec3(margin);
@@ -294,7 +302,7 @@ Result<std::vector<PickPoint>> StoreClouds::pickPoints(const PickQuery& query) c
                 }
             }
             double& sp = spacing[m.store][at];
-            if (!(sp > 0.0)) sp = std::max(drawnSpacingM(table, at), 1e-12);
+            if (!(sp > 0.0)) sp = std::max(drawnSpacingM(*mStores[m.store], at), 1e-12);
             if (side > reach + kMargin * sp) continue;
             out.push_back({p, sp});
         }

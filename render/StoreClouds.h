@@ -1,6 +1,8 @@
 #pragma once
-// A scene's LOD stores on their way to the screen: selection -> streaming -> GPU pool -> draw list.
+// A scene's LOD sources (stores, COPC files, EPT datasets) on their way to the screen: selection ->
+// streaming -> GPU pool -> draw list.
 
+#include "cloud/store/LodSource.h"
 #include "cloud/store/Selector.h"
 #include "cloud/store/Store.h"
 #include "cloud/store/Streamer.h"
@@ -67,10 +69,11 @@ class StoreClouds {
     /** Largest GPU chunk pool, in points (16 bytes each): 4 GiB. */
     static constexpr std::uint64_t kMaxPoolPoints = std::uint64_t{1} << 28;
 
-    /** Takes the open stores (at least one) and reads every root for its colouring; read errors
-     *  are returned, GL allocation failures are Other. */
+    /** Takes the open sources (at least one: stores, COPC, EPT) and reads every root for its
+     *  colouring; read errors are returned, GL allocation failures are Other. */
     static Result<std::unique_ptr<StoreClouds>> create(
-        std::vector<std::unique_ptr<cloud::Store>> stores, const StoreCloudsSettings& settings);
+        std::vector<std::unique_ptr<cloud::LodSource>> sources,
+        const StoreCloudsSettings& settings);
     ~StoreClouds();
     StoreClouds(const StoreClouds&) = delete;
     StoreClouds& operator=(const StoreClouds&) = delete;
@@ -123,7 +126,7 @@ class StoreClouds {
     void buildSizeTree(const glm::dvec3& origin);
 
     StoreCloudsSettings mSettings;
-    std::vector<std::unique_ptr<cloud::Store>> mStores;
+    std::vector<std::unique_ptr<cloud::LodSource>> mStores;
     std::vector<std::span<const cloud::StoreNode>> mTables;
     std::vector<NodeColoring> mColoring;
     cloud::Selector mSelector;

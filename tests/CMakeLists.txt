@@ -59,6 +59,7 @@ pcvr_test(mesh pcvr::mesh)
 pcvr_test(render pcvr::render pcvr::mesh pcvr::cloud_io pcvr::cloud_store)
 pcvr_test(locomotion pcvr::locomotion)
 pcvr_test(interaction pcvr::interaction)
+pcvr_test(source pcvr::cloud_source pcvr::render pcvr::cloud_io pcvr::cloud_store)
 pcvr_test(session pcvr::app_session pcvr::cloud_scan)
 
 # End-to-end tests run the built pcvr binary (tests never link app/).

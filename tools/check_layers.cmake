@@ -19,13 +19,14 @@ set(_layers
   "cloud/scan:core,cloud/io"
   "cloud/store:core,geo,cloud/io"
   "mesh:core"
+  "cloud/source:core,geo,cloud/io,cloud/store"
   "render/gl:core,shaders"
   "hmd:core,render/gl"
   "render:core,render/gl,cloud/io,cloud/store,mesh,shaders"
   "locomotion:core,hmd"
   "interaction:core,hmd"
-  "app/session:core,geo,render/gl,cloud/io,cloud/scan,cloud/store,mesh,hmd,render,locomotion,interaction,scenes"
-  "app:core,geo,render/gl,cloud/io,cloud/scan,cloud/store,mesh,hmd,render,locomotion,interaction,app/session,scenes")
+  "app/session:core,geo,render/gl,cloud/io,cloud/scan,cloud/store,cloud/source,mesh,hmd,render,locomotion,interaction,scenes"
+  "app:core,geo,render/gl,cloud/io,cloud/scan,cloud/store,cloud/source,mesh,hmd,render,locomotion,interaction,app/session,scenes")
 
 set(_libs "")
 foreach(_entry IN LISTS _layers)

@@ -24,7 +24,7 @@ while [ $# -gt 0 ]; do
   esac
   shift
 done
-all=(las laz ply text e57 store trace scene mesh)
+all=(las laz ply text e57 store copc trace scene mesh)
 [ ${#names[@]} -eq 0 ] && names=("${all[@]}")
 
 build=build-fuzz
@@ -37,9 +37,10 @@ cmake --build "$build" --target pcvr_fuzzers -j "$(nproc)"
 data=../shared/data
 seeds="$build/seeds"
 rm -rf "$seeds"
-mkdir -p "$seeds"/{las,laz,ply,text,e57,store,trace,scene,mesh} "$build/artifacts"
+mkdir -p "$seeds"/{las,laz,ply,text,e57,store,copc,trace,scene,mesh} "$build/artifacts"
 cp "$data"/las/*.las "$seeds/las/"
 cp "$data"/laz/*.laz "$seeds/laz/"
+cp "$data"/laz/*.copc.laz tests/cloud/data/*.copc.laz "$seeds/copc/"
 cp "$data"/ply/*.ply "$data"/derived/*.ply "$seeds/ply/"
 cp "$data"/e57/*.e57 "$seeds/e57/"
 # fuzz_text reads its first byte as the extension: 0 .pts, 1 .ptx, 2 .xyz, 3 .csv, 4 .txt.
@@ -60,7 +61,7 @@ export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 for name in "${names[@]}"; do
   bin="$build/tests/fuzz/fuzz_$name"
   case "$name" in
-    las|laz|ply|e57|store) max_len=262144 ;;
+    las|laz|ply|e57|store|copc) max_len=262144 ;;
     *) max_len=65536 ;;
   esac
   regressions="tests/fuzz/regressions/$name"

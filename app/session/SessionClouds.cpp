@@ -3,6 +3,7 @@
 #include "app/session/FileStores.h"
 #include "app/session/Generated.h"
 #include "cloud/io/Reader.h"
+#include "cloud/source/Sources.h"
 #include "cloud/store/Store.h"
 #include "core/LogOnce.h"
 
@@ -25,7 +26,7 @@ constexpr double kStartEyeHeightM = 1.7;
 constexpr std::uint64_t kStorePickPoints = 1'000'000;
 
 /** The points of a store's first nodes (its coarsest levels), up to kStorePickPoints. */
-Status addTopLevels(const cloud::Store& store, std::vector<glm::dvec3>& out) {
+Status addTopLevels(const cloud::LodSource& store, std::vector<glm::dvec3>& out) {
     std::uint64_t taken = 0;
     for (std::uint32_t i = 0; i < store.nodes().size(); ++i) {
         if (taken + store.nodes()[i].points > kStorePickPoints && taken > 0) break;
@@ -129,16 +130,20 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
     const bool snap = loco.settings.snapToSurface;
     SessionClouds s;
     std::vector<glm::dvec3> pickPoints;  // only when the scene snaps targets to the surface
-    std::vector<std::unique_ptr<cloud::Store>> stores;
+    std::vector<std::unique_ptr<cloud::LodSource>> stores;
     for (const cloud::ScanOptions& scan : scene.generated) PCVR_TRY(ensureGenerated(scan));
+    const auto addSource = [&](Result<std::unique_ptr<cloud::LodSource>> source) -> Status {
+        if (!source) return source.error();
+        if (snap) PCVR_TRY(addTopLevels(**source, pickPoints));
+        s.bounds.extend((*source)->header().bounds);
+        s.pointsLoaded += (*source)->header().points;
+        stores.push_back(std::move(source).value());
+        return Ok{};
+    };
     const auto addStore = [&](const std::filesystem::path& file) -> Status {
         auto store = cloud::Store::open(file);
         if (!store) return store.error();
-        if (snap) PCVR_TRY(addTopLevels(**store, pickPoints));
-        s.bounds.extend((*store)->header().bounds);
-        s.pointsLoaded += (*store)->header().points;
-        stores.push_back(std::move(store).value());
-        return Ok{};
+        return addSource(std::unique_ptr<cloud::LodSource>(std::move(store).value()));
     };
     for (std::size_t i = 0; i < scene.clouds.size(); ++i) {
         const std::filesystem::path& file = scene.clouds[i];
@@ -200,6 +205,19 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
         s.units.push_back(resolveUnits(header, override, centreBounds, file.string()));
         const std::optional<geo::LocalFrame>& frame = s.units.back().localFrame;
         const double zScale = s.units.back().zScale;
+
+        // A COPC file already is a level-of-detail tree: drawn where it lies, no store built
+        // (docs/sources.md). One in a local frame (geographic, geocentric) is built into a
+        // store, whose points can be moved into the frame once.
+        if (header.copc && !frame) {
+            cloud::SourceOptions options;
+            options.zScale = zScale;
+            PCVR_TRY(addSource(cloud::openSource(file, options)));
+            const cloud::StoreHeader& h = stores.back()->header();
+            logInfo(file.string() + ": COPC opened in place, " + std::to_string(h.points) +
+                    " points in " + std::to_string(h.nodeCount) + " nodes (no store built)");
+            continue;
+        }
 
         if (estimatedPoints(header, file) > scene.storeAbovePoints) {
             auto store = fileStorePath(file, scene.storeDir, frame, zScale);

@@ -137,4 +137,11 @@ double closingSpacingM(std::span<const glm::vec3> points, double meanSpacingM,
     return *at;
 }
 
+double nodeClosingSpacingM(const LodSource& source, std::uint32_t node,
+                           std::span<const glm::vec3> offsets) {
+    const StoreNode& n = source.nodes()[node];
+    const double own = source.nodeSpacingM(node);
+    return closingSpacingM(offsets, own > 0.0 ? own : pointSpacingM(n.bounds, n.points));
+}
+
 }  // namespace pcvr::cloud

@@ -4,6 +4,7 @@
 // far across, and a point drawn the size of their mean spacing leaves the gap between lines
 // open. Adaptive point sizes use the larger of the two.
 
+#include "cloud/store/LodSource.h"
 #include "core/Math.h"
 
 #include <cstddef>
@@ -27,5 +28,10 @@ double coveredArea(const Box3d& box);
  *  fewer than 8 sampled points have one, or for fewer than 16 points. Deterministic. */
 double closingSpacingM(std::span<const glm::vec3> points, double meanSpacingM,
                        std::size_t samples = 256);
+
+/** closingSpacingM of node's points (offsets), looking as far as the source's own spacing of the
+ *  node where it has one, else the mean spacing of its points over its box. */
+double nodeClosingSpacingM(const LodSource& source, std::uint32_t node,
+                           std::span<const glm::vec3> offsets);
 
 }  // namespace pcvr::cloud

@@ -89,6 +89,7 @@ Result<std::unique_ptr<Store>> Store::open(const std::filesystem::path& file) {
     const std::string name = file.string();
     std::unique_ptr<Store> store(new Store());
     store->mPath = file;
+    store->mName = name;
     store->mFd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
     if (store->mFd < 0)
         return Error{ErrorKind::BadInput, name, "",
@@ -141,6 +142,11 @@ Result<std::unique_ptr<Store>> Store::open(const std::filesystem::path& file) {
     const bool tile = (flags & kFlagTile) != 0;
     if (tile && h.merged)
         return badInputAt(name, kHeaderFlagsAt, "a store cannot be both a tile and merged");
+    if (h.sourceTree && (tile || h.merged))
+        return badInputAt(name, kHeaderFlagsAt,
+                          "a copied source tree cannot be a tile or merged from tiles");
+    // Merged stores and copied source trees: nodes of 0..K points, any number of them.
+    const bool freeNodes = h.merged || h.sourceTree;
     if (tile || h.merged) {
         const Tiling& t = h.tiling;
         const std::uint64_t cells = std::uint64_t{t.gridX} * t.gridY;
@@ -158,7 +164,7 @@ Result<std::unique_ptr<Store>> Store::open(const std::filesystem::path& file) {
     }
     const std::uint64_t expectedNodes = (h.points + h.nodePoints - 1) / h.nodePoints;
     if (h.points == 0 && !tile) return badInputAt(name, kHeaderPointsAt, "store holds no point");
-    if (h.merged ? h.nodeCount < expectedNodes : h.nodeCount != expectedNodes)
+    if (freeNodes ? h.nodeCount < expectedNodes || h.nodeCount == 0 : h.nodeCount != expectedNodes)
         return badInputAt(name, kHeaderNodeCountAt,
                           std::to_string(h.nodeCount) + " nodes inconsistent with " +
                               std::to_string(h.points) + " points of " +
@@ -220,10 +226,10 @@ Result<std::unique_ptr<Store>> Store::open(const std::filesystem::path& file) {
         const std::string node = "node " + std::to_string(i) + ": ";
         // Merged stores: the nodes above the tiles and the tiles' roots gave points upwards,
         // and an inner node above tiles of one point each may hold none.
-        if ((n.points == 0 && !(h.merged && n.childCount > 0)) || n.points > h.nodePoints)
+        if ((n.points == 0 && !(freeNodes && n.childCount > 0)) || n.points > h.nodePoints)
             return badInputAt(name, at + kNodePointsAt,
                               node + "point count " + std::to_string(n.points) + " out of range");
-        if (!h.merged && n.points != h.nodePoints && ++partial > 1)
+        if (!freeNodes && n.points != h.nodePoints && ++partial > 1)
             return badInputAt(name, at + kNodePointsAt, node + "a second partial node");
         sum += n.points;
         if (n.childCount > 2 || (n.childCount == 0) != (n.firstChild < 0) ||

@@ -16,8 +16,8 @@ std::uint64_t bytesOf(const NodePoints& p) {
 
 }  // namespace
 
-Streamer::Streamer(std::vector<const Store*> stores, const StreamerSettings& settings)
-    : mStores(std::move(stores)), mSettings(settings), mClosingSpacing(settings.closingSpacing) {
+Streamer::Streamer(std::vector<const LodSource*> sources, const StreamerSettings& settings)
+    : mStores(std::move(sources)), mSettings(settings), mClosingSpacing(settings.closingSpacing) {
     if (mSettings.synchronous) return;
     const unsigned threads = std::max(1u, mSettings.ioThreads);
     for (unsigned i = 0; i < threads; ++i) mThreads.emplace_back([this] { ioLoop(); });
@@ -82,9 +82,8 @@ void Streamer::load(NodeKey key) {
         return;
     }
     if (mClosingSpacing) {
-        const StoreNode& node = mStores[key.store]->nodes()[key.node];
         points->closingSpacingM =
-            closingSpacingM(points->offsets, pointSpacingM(node.bounds, node.points));
+            nodeClosingSpacingM(*mStores[key.store], key.node, points->offsets);
     }
     std::lock_guard lock(mMutex);
     ++mStats.loads;

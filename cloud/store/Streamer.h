@@ -1,7 +1,8 @@
 #pragma once
-// Makes selected store nodes resident in RAM: a byte-bounded LRU cache filled by IO threads in
-// priority order, or synchronously for deterministic replays.
+// Makes selected nodes of LOD sources resident in RAM: a byte-bounded LRU cache filled by IO
+// threads in priority order, or synchronously for deterministic replays.
 
+#include "cloud/store/LodSource.h"
 #include "cloud/store/Store.h"
 #include "core/Result.h"
 
@@ -44,7 +45,7 @@ struct StreamerStats {
     std::uint64_t noRoom = 0;
 };
 
-/** A RAM cache of node points over one or more open stores.
+/** A RAM cache of node points over one or more open LOD sources (stores, COPC, EPT).
  *
  *  request() names the nodes a frame wants, most important first (a Selection in rank order);
  *  those nodes are pinned, never evicted, until a later request() leaves them out. Room for a new
@@ -52,13 +53,14 @@ struct StreamerStats {
  *  request the later (less important) ones count as older. A node that does not fit beside the
  *  pinned ones is not kept (StreamerStats::noRoom), so the byte bound always holds.
  *
- *  A node whose read fails (a damaged payload, an unknown key) is reported once through
- *  takeErrors() and never retried; the others load as usual.
+ *  A node whose read fails (a damaged payload, an unknown key, a remote read that failed after
+ *  its retries) is reported once through takeErrors() and never retried; the others load as
+ *  usual.
  *
- *  All member functions are thread-safe. The stores must outlive the streamer. */
+ *  All member functions are thread-safe. The sources must outlive the streamer. */
 class Streamer {
   public:
-    Streamer(std::vector<const Store*> stores, const StreamerSettings& settings);
+    Streamer(std::vector<const LodSource*> sources, const StreamerSettings& settings);
     /** Stops the IO threads; a read in progress is finished and dropped. */
     ~Streamer();
     Streamer(const Streamer&) = delete;
@@ -83,7 +85,7 @@ class Streamer {
     const StreamerSettings& settings() const { return mSettings; }
     /** StreamerSettings::closingSpacing for the nodes loaded from now on (any thread). */
     void setClosingSpacing(bool measure) { mClosingSpacing = measure; }
-    std::span<const Store* const> stores() const { return mStores; }
+    std::span<const LodSource* const> sources() const { return mStores; }
 
   private:
     struct Entry {
@@ -100,7 +102,7 @@ class Streamer {
     bool makeRoomLocked(std::uint64_t bytes);
     void ioLoop();
 
-    std::vector<const Store*> mStores;
+    std::vector<const LodSource*> mStores;
     StreamerSettings mSettings;
     std::atomic<bool> mClosingSpacing{false};
 

@@ -129,6 +129,21 @@ TEST(CliOpenFiles, TheDeskWindowShowsFiles) {
     EXPECT_EQ(filesIn(dir / "stores"), 1u);
 }
 
+TEST(CliOpenFiles, CopcOpensInPlaceAndWritesNoStore) {
+    // However many points: a COPC file already is a LOD tree, so nothing goes to the cache.
+    const auto dir = scratchDir("cli_open_copc");
+    const auto stores = dir / "stores";
+    const RunResult r =
+        runPcvr({"replay", sharedData("laz/1.2-with-color.copc.laz").string(), "--trace",
+                 writeShortTrace(dir).string(), "--out", (dir / "out").string(), "--no-images",
+                 "--store", stores.string(), "--store-above", "0"});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_NE(r.err.find("COPC opened in place, 1065 points"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("stores open (synchronous)"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("building"), std::string::npos) << r.err;
+    EXPECT_EQ(filesIn(stores), 0u);
+}
+
 TEST(CliOpenFiles, BadInputNamesTheFileAndWritesNothing) {
     const auto dir = scratchDir("cli_open_bad");
     const auto trace = writeShortTrace(dir).string();

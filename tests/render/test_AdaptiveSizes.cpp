@@ -131,7 +131,7 @@ TEST_F(AdaptiveSizes, APlaneScannedInLinesIsClosedNearTheEye) {
                 StoreCloudsSettings settings;
                 settings.budgetPoints = budget;
                 settings.adaptiveSpacing = true;
-                std::vector<std::unique_ptr<cloud::Store>> stores;
+                std::vector<std::unique_ptr<cloud::LodSource>> stores;
                 stores.push_back(cloud::Store::open(planeStore()).value());
                 auto clouds = StoreClouds::create(std::move(stores), settings);
                 ASSERT_TRUE(clouds.ok()) << clouds.error().message();

@@ -325,7 +325,7 @@ TEST_F(ScanPickTest, StoresAnswerWithTheirStoredCoordinates) {
             for (std::size_t i = 0; i < node->size(); ++i) stored.push_back(node->position(i));
         }
         ASSERT_EQ(stored.size(), gridPlane(centre).size());
-        std::vector<std::unique_ptr<cloud::Store>> stores;
+        std::vector<std::unique_ptr<cloud::LodSource>> stores;
         stores.push_back(std::move(store).value());
         StoreCloudsSettings settings;
         settings.synchronous = true;

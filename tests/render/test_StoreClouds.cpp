@@ -58,8 +58,8 @@ const std::filesystem::path& mergedAutzenStore() {
     return store;
 }
 
-std::vector<std::unique_ptr<cloud::Store>> openStores(const std::filesystem::path& file) {
-    std::vector<std::unique_ptr<cloud::Store>> stores;
+std::vector<std::unique_ptr<cloud::LodSource>> openStores(const std::filesystem::path& file) {
+    std::vector<std::unique_ptr<cloud::LodSource>> stores;
     auto store = cloud::Store::open(file);
     EXPECT_TRUE(store.ok()) << store.error().message();
     if (store) stores.push_back(std::move(store).value());
@@ -469,7 +469,8 @@ TEST_P(StoreCloudsTest, AdaptiveSizesLeaveFewerHolesThanOnePixelAndOverlapLessTh
                 const PointSize& p = rs.pointSize;
                 if (p.mode == SizeMode::Fixed) return static_cast<double>(p.px);
                 const double spacing = spacingAt(clouds->sizeTree(), n.sizeNode, at);
-                return std::clamp(p.scale * spacing * perTan / w, double(p.minPx), double(maxPxOf(p)));
+                return std::clamp(p.scale * spacing * perTan / w, double(p.minPx),
+                                  double(maxPxOf(p)));
             });
         return r;
     };

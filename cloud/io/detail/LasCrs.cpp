@@ -42,7 +42,7 @@ T loadLe(const unsigned char* p) {
 }
 
 /** Reads size bytes at offset; false on a short read. */
-bool readAt(std::ifstream& in, std::uint64_t offset, unsigned char* dst, std::size_t size) {
+bool readAt(std::istream& in, std::uint64_t offset, unsigned char* dst, std::size_t size) {
     in.clear();
     in.seekg(static_cast<std::streamoff>(offset));
     in.read(reinterpret_cast<char*>(dst), static_cast<std::streamsize>(size));
@@ -75,14 +75,14 @@ struct CrsRecords {
 };
 
 /** Reads size bytes at offset into a string; false on a short read. */
-bool readBody(std::ifstream& in, std::uint64_t offset, std::uint64_t size, std::string& out) {
+bool readBody(std::istream& in, std::uint64_t offset, std::uint64_t size, std::string& out) {
     out.resize(static_cast<std::size_t>(size));
     return readAt(in, offset, reinterpret_cast<unsigned char*>(out.data()), out.size());
 }
 
 // The VLRs and EVLRs are only looked at for CRS records. A malformed record chain does not make
 // the points unreadable, so it ends the walk with a warning instead of failing the file.
-void findCrsInVlrs(std::ifstream& in, const std::string& name, std::uint64_t headerSize,
+void findCrsInVlrs(std::istream& in, const std::string& name, std::uint64_t headerSize,
                    std::uint32_t vlrCount, std::uint64_t pointOffset, CrsRecords& crs) {
     std::uint64_t at = headerSize;
     for (std::uint32_t i = 0; i < vlrCount; ++i) {
@@ -104,7 +104,7 @@ void findCrsInVlrs(std::ifstream& in, const std::string& name, std::uint64_t hea
     }
 }
 
-void findCrsInEvlrs(std::ifstream& in, const std::string& name, std::uint64_t start,
+void findCrsInEvlrs(std::istream& in, const std::string& name, std::uint64_t start,
                     std::uint32_t count, std::uint64_t fileSize, CrsRecords& crs) {
     std::uint64_t at = start;
     for (std::uint32_t i = 0; i < count; ++i) {
@@ -169,7 +169,7 @@ void describeCrs(const std::string& name, const CrsRecords& r, CloudHeader& head
 
 }  // namespace
 
-void readLasCrs(std::ifstream& in, const std::string& name, std::span<const unsigned char> header,
+void readLasCrs(std::istream& in, const std::string& name, std::span<const unsigned char> header,
                 std::uint64_t headerSize, std::uint64_t pointOffset, std::uint64_t fileSize,
                 CloudHeader& out) {
     if (header.size() < las::kHeaderSize12) return;

@@ -5,7 +5,7 @@
 #include "cloud/io/Reader.h"
 
 #include <cstdint>
-#include <fstream>
+#include <istream>
 #include <span>
 #include <string>
 
@@ -19,7 +19,7 @@ void describeFileCrs(const std::string& file, const geo::Crs& crs, CloudHeader& 
  *  1.4, EVLRs) and sets out.crs, out.crsName and out.units. header holds the file's first bytes
  *  (the public header block, at least 227 bytes); sets out.crsInfo too. A broken record chain ends
  * the walk with a warning naming the file, as does a CRS that does not parse. */
-void readLasCrs(std::ifstream& in, const std::string& name, std::span<const unsigned char> header,
+void readLasCrs(std::istream& in, const std::string& name, std::span<const unsigned char> header,
                 std::uint64_t headerSize, std::uint64_t pointOffset, std::uint64_t fileSize,
                 CloudHeader& out);
 

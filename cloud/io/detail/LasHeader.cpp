@@ -8,7 +8,7 @@
 
 namespace pcvr::cloud::detail::las {
 
-Result<Header> readHeader(std::ifstream& in, const std::string& name, std::uint64_t fileSize,
+Result<Header> readHeader(std::istream& in, const std::string& name, std::uint64_t fileSize,
                           const char* fileType) {
     Header r;
     std::array<unsigned char, kMaxHeaderSize>& h = r.bytes;

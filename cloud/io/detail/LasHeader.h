@@ -9,7 +9,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
-#include <fstream>
+#include <istream>
 #include <optional>
 #include <string>
 
@@ -39,7 +39,7 @@ struct Header {
 /** Reads and checks the header of the open file in (fileSize bytes); fileType ("LAS", "LAZ")
  *  names the format in errors. BadInput `name: byte N: what` for a damaged header, Other for a
  *  read error. Does not check the point format against compression (the callers decide). */
-Result<Header> readHeader(std::ifstream& in, const std::string& name, std::uint64_t fileSize,
+Result<Header> readHeader(std::istream& in, const std::string& name, std::uint64_t fileSize,
                           const char* fileType);
 
 }  // namespace pcvr::cloud::detail::las

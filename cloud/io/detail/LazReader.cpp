@@ -8,8 +8,8 @@
 #include "cloud/io/detail/LasCrs.h"
 #include "cloud/io/detail/LasFormat.h"
 #include "cloud/io/detail/LasHeader.h"
-#include "cloud/io/detail/LazCodec.h"
 #include "cloud/io/detail/LazDecoder.h"
+#include "cloud/io/detail/LazFile.h"
 #include "cloud/io/detail/Readers.h"
 #include "core/Log.h"
 
@@ -18,7 +18,6 @@
 #include <cmath>
 #include <cstring>
 #include <deque>
-#include <fstream>
 #include <future>
 #include <memory>
 #include <new>
@@ -47,21 +46,7 @@ constexpr std::uint16_t kCopcHierarchyId = 1000;
 constexpr std::size_t kCopcInfoSize = 160;
 constexpr std::size_t kCopcEntrySize = 32;
 
-struct Chunk {
-    std::uint64_t offset = 0;  ///< first byte in the file
-    std::uint64_t bytes = 0;
-    std::uint64_t points = 0;
-};
-
-struct LazLayout {
-    las::PointLayout fields{};
-    std::size_t recordLength = 0;
-    std::uint64_t count = 0;
-    glm::dvec3 scale{1.0};
-    glm::dvec3 offset{0.0};
-};
-
-bool readAt(std::ifstream& in, std::uint64_t offset, unsigned char* dst, std::size_t size) {
+bool readAt(std::istream& in, std::uint64_t offset, unsigned char* dst, std::size_t size) {
     in.clear();
     in.seekg(static_cast<std::streamoff>(offset));
     in.read(reinterpret_cast<char*>(dst), static_cast<std::streamsize>(size));
@@ -102,14 +87,13 @@ Decoded decode(const laz::Laszip& laszip, std::size_t recordLength,
 
 class LazReader final : public PointReader {
   public:
-    LazReader(std::string name, std::ifstream in, CloudHeader header, LazLayout layout,
-              laz::Laszip laszip, std::vector<Chunk> chunks, unsigned threads)
-        : mName(std::move(name)),
-          mIn(std::move(in)),
-          mHeader(std::move(header)),
-          mLayout(layout),
-          mLaszip(std::move(laszip)),
-          mChunks(std::move(chunks)),
+    LazReader(LazFile file, unsigned threads)
+        : mName(file.bytes->name()),
+          mBytes(std::move(file.bytes)),
+          mHeader(std::move(file.header)),
+          mLayout(file.layout),
+          mLaszip(std::move(file.laszip)),
+          mChunks(std::move(file.chunks)),
           mThreads(threads) {}
 
     const CloudHeader& header() const override { return mHeader; }
@@ -146,11 +130,13 @@ class LazReader final : public PointReader {
             // Buffers of earlier chunks are reused: no page faults and zero fills per chunk.
             std::vector<unsigned char> bytes = spare(mSpareBytes);
             bytes.resize(static_cast<std::size_t>(c.bytes));
-            if (!readAt(mIn, c.offset, bytes.data(), bytes.size()))
+            if (Status read = mBytes->read(c.offset, bytes.data(), bytes.size()); !read) {
+                if (read.error().kind != ErrorKind::BadInput) return read.error();
                 return badInputAt(mName, c.offset,
                                   "chunk " + std::to_string(mIssued) + " of " +
                                       std::to_string(mChunks.size()) +
                                       ": the file ends inside the chunk (truncated?)");
+            }
             std::packaged_task<Decoded()> job([this, bytes = std::move(bytes),
                                                records = spare(mSpareRecords),
                                                points = c.points]() mutable {
@@ -189,52 +175,12 @@ class LazReader final : public PointReader {
         return v;
     }
 
-    // Records [from, from + n) of the current chunk onto the end of out, with the LAS reader's
-    // attribute rules (legacy class byte without its flags, 4-bit returns in formats 6-10).
     void append(PointChunk& out, std::size_t from, std::size_t n) const {
-        const std::size_t at = out.size();
-        const std::size_t size = at + n;
-        out.position.resize(size);
-        out.intensity.resize(size);
-        out.returnNumber.resize(size);
-        out.numberOfReturns.resize(size);
-        out.classification.resize(size);
-        const las::PointLayout& f = mLayout.fields;
-        if (f.gpsTime >= 0) out.gpsTime.resize(size);
-        if (f.rgb >= 0) out.rgb.resize(size);
-        if (f.nir >= 0) out.nir.resize(size);
-        const std::size_t stride = mLayout.recordLength;
-        const unsigned char* base = mRecords.data() + from * stride;
-        const glm::dvec3 s = mLayout.scale;
-        const glm::dvec3 o = mLayout.offset;
-        for (std::size_t i = 0; i < n; ++i) {
-            const unsigned char* r = base + i * stride;
-            std::int32_t xyz[3];
-            std::memcpy(xyz, r, sizeof xyz);
-            out.position[at + i] =
-                glm::dvec3(xyz[0] * s.x + o.x, xyz[1] * s.y + o.y, xyz[2] * s.z + o.z);
-            out.intensity[at + i] = load<std::uint16_t>(r + las::kIntensity);
-            if (f.extended) {
-                out.returnNumber[at + i] = r[las::kReturnByte] & 0x0F;
-                out.numberOfReturns[at + i] = r[las::kReturnByte] >> 4;
-                out.classification[at + i] = r[las::kExtendedClassification];
-            } else {
-                out.returnNumber[at + i] = r[las::kReturnByte] & 0x07;
-                out.numberOfReturns[at + i] = (r[las::kReturnByte] >> 3) & 0x07;
-                out.classification[at + i] = r[las::kLegacyClassification] & 0x1F;
-            }
-            if (f.gpsTime >= 0) out.gpsTime[at + i] = load<double>(r + f.gpsTime);
-            if (f.rgb >= 0) {
-                std::uint16_t c[3];
-                std::memcpy(c, r + f.rgb, sizeof c);
-                out.rgb[at + i] = glm::u16vec3(c[0], c[1], c[2]);
-            }
-            if (f.nir >= 0) out.nir[at + i] = load<std::uint16_t>(r + f.nir);
-        }
+        appendRecords(mLayout, mRecords.data() + from * mLayout.recordLength, n, out);
     }
 
     std::string mName;
-    std::ifstream mIn;
+    std::shared_ptr<const ByteSource> mBytes;
     CloudHeader mHeader;
     LazLayout mLayout;
     laz::Laszip mLaszip;
@@ -262,7 +208,7 @@ struct Vlrs {
     std::uint64_t copcAt = 0;
 };
 
-Result<Vlrs> readVlrs(std::ifstream& in, const std::string& name, std::uint64_t headerSize,
+Result<Vlrs> readVlrs(std::istream& in, const std::string& name, std::uint64_t headerSize,
                       std::uint32_t vlrCount, std::uint64_t pointOffset) {
     Vlrs v;
     std::uint64_t at = headerSize;
@@ -324,8 +270,8 @@ Result<Vlrs> readVlrs(std::ifstream& in, const std::string& name, std::uint64_t 
 
 // Walks the COPC hierarchy from its root page: entries (level, x, y, z, offset, bytes, points)
 // whose point count -1 links a child page. Pages must lie inside the file and are visited once.
-Status summariseCopc(std::ifstream& in, const std::string& name, std::uint64_t fileSize,
-                     CopcInfo& c) {
+Status summariseCopc(std::istream& in, const std::string& name, std::uint64_t fileSize, CopcInfo& c,
+                     std::vector<CopcEntry>& entries) {
     std::vector<std::pair<std::uint64_t, std::uint64_t>> pages{
         {c.rootHierarchyOffset, c.rootHierarchySize}};
     std::vector<std::uint64_t> seen;
@@ -356,6 +302,14 @@ Status summariseCopc(std::ifstream& in, const std::string& name, std::uint64_t f
                         "COPC hierarchy entry links a page of " + std::to_string(bytes) + " bytes");
                 pages.emplace_back(at, static_cast<std::uint64_t>(bytes));
             } else if (points > 0) {
+                if (bytes <= 0)
+                    return badInputAt(name, offset + e,
+                                      "COPC hierarchy entry of " + std::to_string(points) +
+                                          " points has " + std::to_string(bytes) + " bytes");
+                entries.push_back({level, load<std::int32_t>(p + 4), load<std::int32_t>(p + 8),
+                                   load<std::int32_t>(p + 12), at,
+                                   static_cast<std::uint32_t>(bytes),
+                                   static_cast<std::uint32_t>(points)});
                 ++c.nodes;
                 c.nodePoints += static_cast<std::uint64_t>(points);
                 c.maxLevel = std::max(c.maxLevel, static_cast<int>(level));
@@ -373,7 +327,7 @@ std::string versionString(const laz::Laszip& z) {
 // The chunk table: u32 version (0), u32 chunk count, then per chunk its point count (variable
 // chunks only) and its byte count, each coded by one integer decompressor with the previous
 // chunk's value as prediction.
-Result<std::vector<Chunk>> readChunkTable(std::ifstream& in, const std::string& name,
+Result<std::vector<Chunk>> readChunkTable(std::istream& in, const std::string& name,
                                           std::uint64_t fileSize, std::uint64_t pointOffset,
                                           const laz::Laszip& z, const LazLayout& layout) {
     std::vector<Chunk> chunks;
@@ -481,13 +435,52 @@ Result<std::vector<Chunk>> readChunkTable(std::ifstream& in, const std::string& 
 
 }  // namespace
 
-Result<std::unique_ptr<PointReader>> openLaz(const std::filesystem::path& file, unsigned threads) {
-    const std::string name = file.string();
-    std::error_code ec;
-    const std::uint64_t fileSize = std::filesystem::file_size(file, ec);
-    if (ec) return Error{ErrorKind::BadInput, name, "", "cannot read file: " + ec.message()};
-    std::ifstream in(file, std::ios::binary);
-    if (!in) return Error{ErrorKind::BadInput, name, "", "cannot open file"};
+void appendRecords(const LazLayout& layout, const unsigned char* records, std::size_t n,
+                   PointChunk& out) {
+    const std::size_t at = out.size();
+    const std::size_t size = at + n;
+    out.position.resize(size);
+    out.intensity.resize(size);
+    out.returnNumber.resize(size);
+    out.numberOfReturns.resize(size);
+    out.classification.resize(size);
+    const las::PointLayout& f = layout.fields;
+    if (f.gpsTime >= 0) out.gpsTime.resize(size);
+    if (f.rgb >= 0) out.rgb.resize(size);
+    if (f.nir >= 0) out.nir.resize(size);
+    const std::size_t stride = layout.recordLength;
+    const glm::dvec3 s = layout.scale;
+    const glm::dvec3 o = layout.offset;
+    for (std::size_t i = 0; i < n; ++i) {
+        const unsigned char* r = records + i * stride;
+        std::int32_t xyz[3];
+        std::memcpy(xyz, r, sizeof xyz);
+        out.position[at + i] =
+            glm::dvec3(xyz[0] * s.x + o.x, xyz[1] * s.y + o.y, xyz[2] * s.z + o.z);
+        out.intensity[at + i] = load<std::uint16_t>(r + las::kIntensity);
+        if (f.extended) {
+            out.returnNumber[at + i] = r[las::kReturnByte] & 0x0F;
+            out.numberOfReturns[at + i] = r[las::kReturnByte] >> 4;
+            out.classification[at + i] = r[las::kExtendedClassification];
+        } else {
+            out.returnNumber[at + i] = r[las::kReturnByte] & 0x07;
+            out.numberOfReturns[at + i] = (r[las::kReturnByte] >> 3) & 0x07;
+            out.classification[at + i] = r[las::kLegacyClassification] & 0x1F;
+        }
+        if (f.gpsTime >= 0) out.gpsTime[at + i] = load<double>(r + f.gpsTime);
+        if (f.rgb >= 0) {
+            std::uint16_t c[3];
+            std::memcpy(c, r + f.rgb, sizeof c);
+            out.rgb[at + i] = glm::u16vec3(c[0], c[1], c[2]);
+        }
+        if (f.nir >= 0) out.nir[at + i] = load<std::uint16_t>(r + f.nir);
+    }
+}
+
+Result<LazFile> parseLaz(std::shared_ptr<const ByteSource> bytes) {
+    const std::string name = bytes->name();
+    const std::uint64_t fileSize = bytes->size();
+    ByteSourceStream in(bytes);
 
     auto parsed = las::readHeader(in, name, fileSize, "LAZ");
     if (!parsed) return parsed.error();
@@ -576,16 +569,35 @@ Result<std::unique_ptr<PointReader>> openLaz(const std::filesystem::path& file, 
     for (const laz::Item& it : z.items)
         lazInfo.items.push_back(laz::itemName(it.type) + " v" + std::to_string(it.version));
     header.laz = std::move(lazInfo);
+    LazFile out;
     if (vlrs->copc) {
         CopcInfo c = *vlrs->copc;
-        PCVR_TRY(summariseCopc(in, name, fileSize, c));
+        PCVR_TRY(summariseCopc(in, name, fileSize, c, out.copcEntries));
         header.copc = c;
     }
-    in.clear();
+    // A remote source's failed read is its own error (URL and range), not damage of the file.
+    if (in.lastError() && in.lastError()->kind != ErrorKind::BadInput) return *in.lastError();
+    out.bytes = std::move(bytes);
+    out.header = std::move(header);
+    out.layout = layout;
+    out.laszip = z;
+    out.chunks = std::move(*chunks);
+    return out;
+}
 
+Result<std::unique_ptr<PointReader>> openLaz(const std::filesystem::path& file, unsigned threads) {
+    auto bytes = openFileBytes(file);
+    if (!bytes) return bytes.error();
+    return openLaz(std::move(bytes).value(), threads);
+}
+
+Result<std::unique_ptr<PointReader>> openLaz(std::shared_ptr<const ByteSource> bytes,
+                                             unsigned threads) {
+    auto file = parseLaz(std::move(bytes));
+    if (!file) return file.error();
     if (threads == 0) threads = std::clamp(std::thread::hardware_concurrency(), 1u, 8u);
-    return std::unique_ptr<PointReader>(std::make_unique<LazReader>(
-        name, std::move(in), std::move(header), layout, z, std::move(*chunks), threads));
+    return std::unique_ptr<PointReader>(
+        std::make_unique<LazReader>(std::move(file).value(), threads));
 }
 
 }  // namespace pcvr::cloud::detail

@@ -2,6 +2,9 @@
 // The format readers behind openReader(); each opens its file, parses and validates the header.
 
 #include "cloud/io/Reader.h"
+#include "core/ByteSource.h"
+
+#include <memory>
 
 namespace pcvr::cloud::detail {
 
@@ -9,6 +12,9 @@ Result<std::unique_ptr<PointReader>> openLas(const std::filesystem::path& file);
 /** LAZ and COPC; chunks are decoded ahead on up to `threads` threads (0: one per core, up to 8;
  *  1: on the calling thread). */
 Result<std::unique_ptr<PointReader>> openLaz(const std::filesystem::path& file,
+                                             unsigned threads = 0);
+/** The same over any bytes (a buffer, a URL). */
+Result<std::unique_ptr<PointReader>> openLaz(std::shared_ptr<const ByteSource> bytes,
                                              unsigned threads = 0);
 /** E57; each scan's records are decoded in runs on up to `threads` threads (0: one per core, up
  *  to 8; 1: on the calling thread); the points and their order do not depend on the count. */

@@ -23,7 +23,8 @@ std::array<unsigned char, kStoreHeaderSize> encodeHeader(const HeaderFields& f) 
     putLe<std::uint32_t>(&b[kHeaderColorDepthAt], static_cast<std::uint32_t>(h.colorDepth));
     putLe<std::uint32_t>(&b[kHeaderFlagsAt],
                          (h.crs ? kFlagCrs : 0u) | (h.subset.count ? kFlagTile : 0u) |
-                             (h.merged ? kFlagMerged : 0u) | (h.ranges ? kFlagRanges : 0u));
+                             (h.merged ? kFlagMerged : 0u) | (h.ranges ? kFlagRanges : 0u) |
+                             (h.sourceTree ? kFlagSourceTree : 0u));
     for (int a = 0; a < 3; ++a) {
         putLe<double>(&b[kHeaderBoundsAt + 8 * a], h.bounds.min[a]);
         putLe<double>(&b[kHeaderBoundsAt + 24 + 8 * a], h.bounds.max[a]);
@@ -78,6 +79,7 @@ HeaderFields decodeHeader(std::span<const unsigned char, kStoreHeaderSize> b) {
     const std::uint32_t flags = getLe<std::uint32_t>(&b[kHeaderFlagsAt]);
     h.crs = (flags & kFlagCrs) != 0;
     h.merged = (flags & kFlagMerged) != 0;
+    h.sourceTree = (flags & kFlagSourceTree) != 0;
     if (flags & (kFlagTile | kFlagMerged)) {
         h.subset.index = getLe<std::uint32_t>(&b[kHeaderSubsetAt]);
         h.subset.count = getLe<std::uint32_t>(&b[kHeaderSubsetAt + 4]);

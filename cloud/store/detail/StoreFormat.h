@@ -67,7 +67,10 @@ inline constexpr std::uint32_t kFlagCrs = 1u;
 inline constexpr std::uint32_t kFlagTile = 2u;    ///< a subset build's tile
 inline constexpr std::uint32_t kFlagMerged = 4u;  ///< joined from tiles by pcvr merge
 inline constexpr std::uint32_t kFlagRanges = 8u;  ///< the value ranges are set
-inline constexpr std::uint32_t kKnownFlags = kFlagCrs | kFlagTile | kFlagMerged | kFlagRanges;
+/** A LOD source's own tree copied as it is (copyToStore): nodes hold 0..K points. */
+inline constexpr std::uint32_t kFlagSourceTree = 16u;
+inline constexpr std::uint32_t kKnownFlags =
+    kFlagCrs | kFlagTile | kFlagMerged | kFlagRanges | kFlagSourceTree;
 inline constexpr std::uint32_t kUnitsKnown = 1u;       ///< the units fields are set
 inline constexpr std::uint32_t kUnitsGeographic = 2u;  ///< x/y are degrees
 inline constexpr std::uint32_t kUnitsVerticalAssumed = 4u;

@@ -1,0 +1,175 @@
+// A COPC file drawn in place against the same file built into a store: the seam below the
+// selector must not change a frame. Whole-file budgets against `pcvr build`'s store of the file;
+// budgets that draw a part against a store copy of the COPC's own tree (the same nodes, so the
+// same selection). Tolerance: the renderer's node-order one (StoreClouds tests: points at
+// exactly equal depth may resolve differently, at most 0.1 % of the pixels).
+
+#include "cloud/io/Reader.h"
+#include "cloud/io/Transformed.h"
+#include "cloud/source/Sources.h"
+#include "cloud/store/Store.h"
+#include "cloud/store/StoreBuilder.h"
+#include "cloud/store/StoreCopy.h"
+#include "render/StoreClouds.h"
+#include "tests/render/GlTest.h"
+#include "tests/support/TestData.h"
+
+#include <gtest/gtest.h>
+
+namespace pcvr::render::test {
+namespace {
+
+const std::filesystem::path kCopc = pcvr::test::sharedData("laz/1.2-with-color.copc.laz");
+
+/** pointsPerPixel: the selector's detail test; a reference rendering's 1e9 refines down to every
+ *  point the budget holds. */
+std::unique_ptr<StoreClouds> cloudsOf(std::unique_ptr<cloud::LodSource> source,
+                                      std::uint64_t budget, bool adaptive = false,
+                                      double pointsPerPixel = 1.0) {
+    std::vector<std::unique_ptr<cloud::LodSource>> sources;
+    sources.push_back(std::move(source));
+    StoreCloudsSettings s;
+    s.budgetPoints = budget;
+    s.synchronous = true;
+    s.adaptiveSpacing = adaptive;
+    s.pointsPerPixel = pointsPerPixel;
+    auto created = StoreClouds::create(std::move(sources), s);
+    EXPECT_TRUE(created.ok()) << created.error().message();
+    return created ? std::move(created).value() : nullptr;
+}
+
+/** The file's z in its horizontal unit, as `pcvr build` and sessions take it. */
+double zScaleOf(const std::filesystem::path& file) {
+    auto reader = cloud::openReader(file);
+    EXPECT_TRUE(reader.ok());
+    const auto& units = (*reader)->header().units;
+    return units && units->horizontalM && units->verticalM
+               ? cloud::zScaleFor(*units->horizontalM, *units->verticalM)
+               : 1.0;
+}
+
+std::unique_ptr<cloud::LodSource> open(const std::filesystem::path& file, double zScale = 1.0) {
+    cloud::SourceOptions options;
+    options.zScale = zScale;
+    auto source = cloud::openSource(file, options);
+    EXPECT_TRUE(source.ok()) << source.error().message();
+    return source ? std::move(source).value() : nullptr;
+}
+
+/** Three views of the 3.4 x 4.6 km scan: from above its middle, and two oblique from its
+ *  sides, 200 x 150 pixels. */
+std::vector<View> views(const Box3d& b) {
+    const glm::dvec3 c = b.center();
+    const double w = std::max(b.size().x, b.size().y);
+    return {makeView(200, 150, Pose{{c.x, c.y, b.max.z + 1.2 * w}, {1, 0, 0, 0}}),
+            makeView(200, 150,
+                     Pose{{c.x, b.min.y - 0.4 * w, b.max.z + 0.5 * w},
+                          glm::angleAxis(1.0, glm::dvec3(1, 0, 0))}),
+            makeView(200, 150,
+                     Pose{{c.x - 0.3 * w, c.y, b.max.z + 0.15 * w},
+                          glm::angleAxis(1.3, glm::dvec3(1, 0, 0)) *
+                              glm::angleAxis(0.4, glm::dvec3(0, 0, 1))})};
+}
+
+/** Renders the same views through both and expects the same frames; returns the points a drew
+ *  in each. sameTree: both have the same nodes, so they draw the same points too. */
+std::vector<std::uint64_t> expectSameFrames(StoreClouds& a, StoreClouds& b,
+                                            std::span<const View> frames, bool sameTree) {
+    std::vector<std::uint64_t> drawn;
+    auto renderer = StereoRenderer::create(RenderSettings{});
+    EXPECT_TRUE(renderer.ok());
+    if (!renderer) return drawn;
+    for (std::size_t f = 0; f < frames.size(); ++f) {
+        SCOPED_TRACE("frame " + std::to_string(f));
+        const View& view = frames[f];
+        auto ta = a.render(**renderer, std::span(&view, 1));
+        EXPECT_TRUE(ta.ok()) << ta.error().message();
+        const Image ia = (*renderer)->readColor(0);
+        auto tb = b.render(**renderer, std::span(&view, 1));
+        EXPECT_TRUE(tb.ok()) << tb.error().message();
+        if (!ta || !tb) return drawn;
+        const Image ib = (*renderer)->readColor(0);
+        drawn.push_back(ta->pointsDrawn);
+        EXPECT_EQ(a.drawList().size(), a.selection().nodes.size());
+        EXPECT_GT(ta->pointsDrawn, 0u);
+        if (sameTree) {
+            EXPECT_EQ(ta->pointsDrawn, tb->pointsDrawn);
+            EXPECT_LT(ta->pointsDrawn, a.streamer().sources()[0]->header().points);
+        }
+        const ImageDiff diff = compareImages(ia, ib, 0);
+        EXPECT_LE(diff.differingFraction, 0.001) << diff.differingPixels << " pixels differ";
+        std::size_t lit = 0;
+        for (std::size_t i = 0; i < ia.pixels.size(); i += 4)
+            lit += ia.pixels[i] || ia.pixels[i + 1] || ia.pixels[i + 2];
+        EXPECT_GT(lit, 100u);
+    }
+    return drawn;
+}
+
+class CopcFrames : public GlTest {};
+
+TEST_F(CopcFrames, WholeFileInPlaceEqualsTheStoreBuiltFromIt) {
+    const auto store = pcvr::test::scratchDir("copc_frames_built") / "built.pcvr";
+    const std::filesystem::path inputs[1] = {kCopc};
+    auto built = cloud::buildStore(inputs, store, cloud::BuildOptions{});
+    ASSERT_TRUE(built.ok()) << built.error().message();
+    // Every point of both (the file is smaller than the budget and the detail test is off).
+    const double zScale = zScaleOf(kCopc);
+    EXPECT_NE(zScale, 1.0);  // heights in feet, x and y in metres: both scale z alike
+    auto inPlace = cloudsOf(open(kCopc, zScale), 2'000'000, false, 1e9);
+    auto fromStore = cloudsOf(open(store), 2'000'000, false, 1e9);
+    ASSERT_TRUE(inPlace && fromStore);
+    const Box3d bounds = inPlace->streamer().sources()[0]->header().bounds;
+    const std::vector<std::uint64_t> drawn =
+        expectSameFrames(*inPlace, *fromStore, views(bounds), false);
+    // The first two views see the whole scan; the third, low over it, leaves some out of view
+    // (culled nodes, where the store's one node draws them all outside the frame).
+    ASSERT_EQ(drawn.size(), 3u);
+    EXPECT_EQ(drawn[0], 1065u);
+    EXPECT_EQ(drawn[1], 1065u);
+    EXPECT_LT(drawn[2], 1065u);
+}
+
+TEST_F(CopcFrames, PartInPlaceEqualsTheStoreOfItsOwnTree) {
+    auto copc = open(kCopc);
+    ASSERT_TRUE(copc);
+    const auto store = pcvr::test::scratchDir("copc_frames_copy") / "copy.pcvr";
+    ASSERT_TRUE(cloud::copyToStore(*copc, store).ok());
+    // 400 of 1065 points: the root and some of its children.
+    auto inPlace = cloudsOf(std::move(copc), 400);
+    auto fromStore = cloudsOf(open(store), 400);
+    ASSERT_TRUE(inPlace && fromStore);
+    const Box3d bounds = inPlace->streamer().sources()[0]->header().bounds;
+    expectSameFrames(*inPlace, *fromStore, views(bounds), true);
+    // The same nodes in the same order.
+    const cloud::Selection& a = inPlace->selection();
+    const cloud::Selection& b = fromStore->selection();
+    ASSERT_EQ(a.nodes.size(), b.nodes.size());
+    for (std::size_t i = 0; i < a.nodes.size(); ++i) EXPECT_EQ(a.nodes[i].node, b.nodes[i].node);
+}
+
+TEST_F(CopcFrames, AdaptiveSizesTakeTheOctreesSpacing) {
+    auto inPlace = cloudsOf(open(kCopc), 2'000'000, true);
+    ASSERT_TRUE(inPlace);
+    const cloud::LodSource& source = *inPlace->streamer().sources()[0];
+    const std::vector<View> frames = views(source.header().bounds);
+    auto renderer = StereoRenderer::create(RenderSettings{});
+    ASSERT_TRUE(renderer.ok());
+    ASSERT_TRUE(inPlace->render(**renderer, std::span(&frames[1], 1)).ok());
+    const SizeTree& tree = inPlace->sizeTree();
+    ASSERT_FALSE(tree.nodes.empty());
+    const cloud::Selection& s = inPlace->selection();
+    std::size_t atOwn = 0, entry = 0;
+    for (const cloud::SelectedNode& n : s.nodes) {
+        ASSERT_LT(entry, tree.nodes.size());
+        const double own = source.nodeSpacingM(n.node);
+        const double spacing = tree.nodes[entry++].spacingM;
+        // The octree's spacing, or the points' closing spacing where that is larger.
+        EXPECT_GE(spacing, own * (1 - 1e-6));
+        atOwn += std::abs(spacing - own) <= 1e-6 * own;
+    }
+    EXPECT_GT(atOwn, 0u);
+}
+
+}  // namespace
+}  // namespace pcvr::render::test
