@@ -129,8 +129,9 @@ bool QualityController::measured(std::uint64_t frame, double gpuMs, TimeNs nowNs
             mMeanMs - mPending->ms - mPending->msPerPoint * (mMeanPoints - mPending->points);
         const double cost = std::max(0.0, mPending->raised ? delta : -delta);
         mMeasuredMs[mPending->step] = cost;
+        // A cost lost in the noise says little of the machine: the factor stays within 1e-3..1e3.
         if (mSteps[mPending->step].costMs > 0.0)
-            mMachineFactor = cost / mSteps[mPending->step].costMs;
+            mMachineFactor = std::clamp(cost / mSteps[mPending->step].costMs, 1e-3, 1e3);
         mPending.reset();
     }
     if (mLastChangeNs && nowNs - *mLastChangeNs < mSettings.minIntervalNs) return false;

@@ -107,11 +107,12 @@ std::vector<double> collect(const std::vector<ProfileFrame>& frames, F field) {
     return v;
 }
 
-/** The scene as every run of the profile sees it: a fixed budget, the mode's eye size,
- *  accuracy on. */
+/** The scene as every run of the profile sees it: a fixed budget and effects, the mode's eye
+ *  size, accuracy on. */
 Scene profiled(const Scene& scene, const ProfileOptions& o) {
     Scene s = scene;
     s.budgetMode = BudgetMode::Fixed;
+    s.quality = QualityMode::Fixed;
     s.resolutionScale = o.resolutionScale;
     s.accuracy = true;
     if (o.maxBudgetPoints > 0) s.budgetPoints = std::min(s.budgetPoints, o.maxBudgetPoints);
@@ -193,6 +194,7 @@ std::vector<Technique> profileTechniques() {
     };
     return {
         {"default", "baseline", [](Scene&) {}},
+        {"shipped default", "baseline", [](Scene& s) { applyShippedLook(s.render); }},
         {"hidden-area mesh", "speed-up", [](Scene& s) { s.render.hiddenArea = true; }},
         {"unordered nodes", "speed-up", [](Scene& s) { s.nodeOrder = NodeOrder::Unordered; }},
         {"front-to-back nodes", "speed-up", [](Scene& s) { s.nodeOrder = NodeOrder::FrontToBack; }},

@@ -236,9 +236,19 @@ Status parseRender(const json& r, const std::string& file, Scene& scene) {
         r, file, "render",
         {"point_size_px", "point_size", "primitive", "color", "constant_color", "msaa",
          "hidden_area", "node_order", "stereo", "background", "method", "compute_quality",
-         "effects", "accuracy", "intensity_range", "intensity_gamma", "elevation_range"}));
+         "effects", "accuracy", "intensity_range", "intensity_gamma", "elevation_range",
+         "quality"}));
     render::RenderSettings& settings = scene.render;
     if (r.contains("effects")) PCVR_TRY(parseEffects(r["effects"], file, settings));
+    if (r.contains("quality")) {
+        const json& q = r["quality"];
+        if (q == "fixed")
+            scene.quality = QualityMode::Fixed;
+        else if (q == "dynamic")
+            scene.quality = QualityMode::Dynamic;
+        else
+            return badInput(file, "render.quality", "must be \"fixed\" or \"dynamic\"");
+    }
     if (r.contains("accuracy")) {
         if (!r["accuracy"].is_boolean())
             return badInput(file, "render.accuracy", "must be true or false");

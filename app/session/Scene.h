@@ -2,6 +2,7 @@
 // Scene files (JSON, docs/scene.md): the clouds, the start pose, the headset and how to draw.
 
 #include "app/session/CloudUnits.h"
+#include "app/session/Look.h"
 #include "cloud/scan/SyntheticScan.h"
 #include "core/Result.h"
 #include "core/Rig.h"
@@ -23,6 +24,9 @@ namespace pcvr::session {
 
 /** budget.mode: a fixed point budget, or one a controller sets from measured frame times. */
 enum class BudgetMode { Fixed, Dynamic };
+/** render.quality: the scene's effects always on, or switched by a render::QualityController
+ *  from measured frame times. */
+enum class QualityMode { Fixed, Dynamic };
 
 /** meshes[]: a model beside the points (docs/meshes.md). */
 struct SceneMesh {
@@ -68,8 +72,10 @@ struct Scene {
     /** Eye size as a fraction of the profile's (hmd.resolution_scale, 0.05..2). */
     double resolutionScale = 1.0;
     /** Primitive, sizes, colour, MSAA, hidden area, stereo mode, background (render.*); its
-     *  syncGpuTimes is the session's to set. */
-    render::RenderSettings render;
+     *  syncGpuTimes is the session's to set. Keys a scene leaves out keep the shipped look's. */
+    render::RenderSettings render = shippedRender();
+    /** render.quality; unset: dynamic for live sessions, fixed for replays (deterministic). */
+    std::optional<QualityMode> quality;
     /** render.accuracy: replays render a reference view beside each frame and report holes,
      *  PSNR and SSIM of the left eye against it (session::ReferenceView). */
     bool accuracy = false;
@@ -95,7 +101,7 @@ struct Scene {
 };
 
 /** A scene with defaults for point cloud files or stores opened without a scene file: the start
- *  above them, the locomotion by their size, 2 px points. */
+ *  above them, the locomotion by their size, the shipped look. */
 Scene sceneForClouds(std::vector<std::filesystem::path> clouds);
 /** clouds[].units: a name ("metre", "m", "foot", "ft", "us_survey_foot", "us_ft", "degree") or
  *  metres per unit (a positive number). */

@@ -47,6 +47,10 @@ BudgetMode budgetModeFor(const Scene& scene, const SessionOptions& options) {
     return scene.budgetMode.value_or(options.replay ? BudgetMode::Fixed : BudgetMode::Dynamic);
 }
 
+QualityMode qualityModeFor(const Scene& scene, const SessionOptions& options) {
+    return scene.quality.value_or(options.replay ? QualityMode::Fixed : QualityMode::Dynamic);
+}
+
 render::StoreCloudsSettings storeSettingsFor(const Scene& scene, const SessionOptions& options) {
     render::StoreCloudsSettings s;
     s.synchronous = options.replay;
@@ -130,7 +134,24 @@ Result<std::unique_ptr<Session>> Session::create(const Scene& scene, hmd::Hmd& h
     // Lengths the scene gives in metres are metres of the data: the renderers take world units.
     auto unitToMetre = sceneUnitToMetre(scene);
     if (!unitToMetre) return unitToMetre.error();
-    const Scene world = renderInWorldUnits(scene, *unitToMetre);
+    Scene world = renderInWorldUnits(scene, *unitToMetre);
+    s->mTargetMs = scene.budgetTargetMs.value_or(hmd.refreshHz() > 0.0 ? 1000.0 / hmd.refreshHz()
+                                                                       : 1000.0 / 90.0);
+    if (qualityModeFor(scene, options) == QualityMode::Dynamic && !scene.render.effects.empty()) {
+        // Adaptive effects start with none on and switch the scene's on as frames allow; their
+        // costs scale with the eyes' pixels.
+        std::array<View, 2> eyes;
+        for (int e = 0; e < 2; ++e) {
+            eyes[e].width = hmd.eye(static_cast<hmd::Eye>(e)).width;
+            eyes[e].height = hmd.eye(static_cast<hmd::Eye>(e)).height;
+        }
+        double pixels = 0.0;
+        for (const View& v : scaledViews(eyes, scene.resolutionScale))
+            pixels += static_cast<double>(v.width) * v.height;
+        s->mLook.emplace(scene.render.effects, s->mTargetMs, pixels);
+        world.render.effects.clear();
+        s->mScene.render.effects.clear();
+    }
     auto renderer = render::StereoRenderer::create(renderSettingsFor(world, options));
     if (!renderer) return renderer.error();
     s->mRenderer = std::move(renderer).value();
@@ -142,8 +163,6 @@ Result<std::unique_ptr<Session>> Session::create(const Scene& scene, hmd::Hmd& h
         for (int e = 0; e < 2; ++e) s->mRenderer->setHiddenArea(e, masks[e]);
     }
     s->mBudgetMode = budgetModeFor(scene, options);
-    s->mTargetMs = scene.budgetTargetMs.value_or(hmd.refreshHz() > 0.0 ? 1000.0 / hmd.refreshHz()
-                                                                       : 1000.0 / 90.0);
     s->mLoadStart = std::chrono::steady_clock::now();
     const render::StoreCloudsSettings streaming = storeSettingsFor(scene, options);
     auto clouds = SessionClouds::load(scene, options.locomotion.value_or(scene.locomotion),
@@ -371,8 +390,8 @@ Result<FrameResult> Session::step(const hmd::FrameInput& frameInput) {
     r.targetMs = mTargetMs;
     // Missed: the slower of the GPU side and this step's CPU side was over the target.
     r.missed = std::max(r.times.gpuValid ? r.times.gpuMs : 0.0, msSince(stepStart)) > mTargetMs;
+    std::uint64_t drawn = 0;
     if (mClouds.stores) {
-        std::uint64_t drawn = 0;
         for (const render::DrawNode& n : mClouds.stores->drawList()) drawn += n.points;
         r.nodes = static_cast<std::uint32_t>(mClouds.stores->drawList().size());
         if (mBudget) {
@@ -390,6 +409,21 @@ Result<FrameResult> Session::step(const hmd::FrameInput& frameInput) {
             mBudget->drew(r.times.frame, drawn, msSince(stepStart));
             if (r.times.gpuValid) mBudget->measured(r.times.gpuFrame, r.times.gpuMs);
             mClouds.stores->setBudget(mBudget->budget());
+        }
+    }
+    if (mLook) {
+        mLook->drew(r.times.frame, drawn, msSince(stepStart));
+        render::PointPressure pressure;
+        if (mBudget) {
+            // Time goes to points when the budget, below its ceiling, cut the selection.
+            pressure.budgetBound = mClouds.stores->selection().budgetReached &&
+                                   mBudget->budget() < mBudget->settings().maxPoints;
+            pressure.msPerPoint = mBudget->costPerPointMs();
+        }
+        if (r.times.gpuValid &&
+            mLook->measured(r.times.gpuFrame, r.times.gpuMs, input.displayTimeNs, pressure)) {
+            PCVR_TRY(applyEffects(mLook->current()));
+            logInfo("quality: " + mLook->lastChange());
         }
     }
     if (mReference) {
@@ -438,6 +472,14 @@ Result<FrameResult> Session::step(const hmd::FrameInput& frameInput) {
 }
 
 Status Session::setEffects(std::vector<render::EffectSettings> effects) {
+    if (mLook) {
+        mLook.reset();
+        logInfo("quality: fixed from now on (effects switched by hand)");
+    }
+    return applyEffects(std::move(effects));
+}
+
+Status Session::applyEffects(std::vector<render::EffectSettings> effects) {
     const std::vector<render::EffectSettings> world =
         effectsInWorldUnits(effects, mClouds.unitToMetre);
     PCVR_TRY(mRenderer->setEffects(world));

@@ -65,6 +65,8 @@ Scene renderInWorldUnits(Scene scene, double unitToMetre);
 render::StoreCloudsSettings storeSettingsFor(const Scene& scene, const SessionOptions& options);
 /** budget.mode, or its default: fixed for replays, dynamic for live sessions. */
 BudgetMode budgetModeFor(const Scene& scene, const SessionOptions& options);
+/** render.quality, or its default: fixed for replays, dynamic for live sessions. */
+QualityMode qualityModeFor(const Scene& scene, const SessionOptions& options);
 /** The eye views of a headset at the scene's hmd.resolution_scale (at least 1 pixel; an eye of
  *  no size, a desk's mono mirror's second, keeps none). */
 std::array<View, 2> scaledViews(std::array<View, 2> views, double resolutionScale);
@@ -173,8 +175,9 @@ class Session {
     Result<std::int64_t> run(const FrameSink& sink = {});
 
     /** Replaces the post effects from the next step on (a menu, desk keys or a trace toggling
-     *  them): the renderer rebuilds its chain. BadInput for a list render::validate rejects,
-     *  which changes nothing. */
+     *  them): the renderer rebuilds its chain, and adaptive effects (render.quality dynamic)
+     *  stop: the list chosen by hand stays. BadInput for a list render::validate rejects, which
+     *  changes nothing. */
     Status setEffects(std::vector<render::EffectSettings> effects);
     /** Replaces the point primitive from the next step on (the menu, desk key F6). Errors are
      *  the renderer's (nothing changes). */
@@ -221,6 +224,9 @@ class Session {
      *  ms (stores: only the nodes that frame selects are read); 0 before the first step. */
     double firstFrameMs() const { return mFirstFrameMs; }
     BudgetMode budgetMode() const { return mBudgetMode; }
+    /** The effects a QualityController switches (render.quality dynamic with effects listed,
+     *  until effects are switched by hand); null otherwise. */
+    const AdaptiveEffects* adaptiveEffects() const { return mLook ? &*mLook : nullptr; }
     /** The frame time the budget aims for: budget.target_ms, else the headset's refresh period. */
     double targetMs() const { return mTargetMs; }
 
@@ -229,6 +235,8 @@ class Session {
     /** Saves to mMeasurementsFile on a request (F12, the menu), logging where and showing it
      *  (notice()). */
     Status saveOnRequest();
+    /** setEffects without stopping the adaptive effects. */
+    Status applyEffects(std::vector<render::EffectSettings> effects);
 
     Scene mScene;
     hmd::Hmd& mHmd;
@@ -250,6 +258,7 @@ class Session {
     double mTargetMs = 0.0;
     /** Set for a dynamic budget over stores. */
     std::optional<render::BudgetController> mBudget;
+    std::optional<AdaptiveEffects> mLook;  ///< render.quality dynamic
     std::int64_t mSteps = 0;
     std::chrono::steady_clock::time_point mLoadStart;  ///< create() began loading the clouds
     double mFirstFrameMs = 0.0;

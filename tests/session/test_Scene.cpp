@@ -1,6 +1,7 @@
 // Scene files: every render and budget key with its default, and unknown keys rejected by name.
 
 #include "app/session/Scene.h"
+#include "app/session/Session.h"
 
 #include <gtest/gtest.h>
 
@@ -26,9 +27,13 @@ TEST(Scene, DefaultsWhenRenderAndBudgetAreAbsent) {
     auto s = parse(base());
     ASSERT_TRUE(s.ok()) << s.error().message();
     EXPECT_EQ(s->clouds.front(), std::filesystem::path("/data/a.las"));
-    EXPECT_EQ(s->render.primitive, render::Primitive::Square);
-    EXPECT_EQ(s->render.pointSize.mode, render::SizeMode::Fixed);
-    EXPECT_EQ(s->render.pointSize.px, 2.0f);
+    // The shipped look (app/session/Look.cpp).
+    const render::RenderSettings look = shippedRender();
+    EXPECT_EQ(s->render.primitive, look.primitive);
+    EXPECT_EQ(s->render.pointSize.mode, look.pointSize.mode);
+    EXPECT_EQ(s->render.pointSize.scale, look.pointSize.scale);
+    EXPECT_EQ(effectList(s->render.effects), effectList(look.effects));
+    EXPECT_FALSE(s->quality.has_value());
     EXPECT_EQ(s->render.color.mode, render::ColorMode::Auto);
     EXPECT_EQ(s->render.msaa, 0);
     EXPECT_FALSE(s->render.hiddenArea);
@@ -51,7 +56,8 @@ TEST(Scene, EveryRenderKey) {
         {"hidden_area", true},
         {"node_order", "unordered"},
         {"stereo", "single_pass"},
-        {"background", {0.1, 0.2, 0.3}}};
+        {"background", {0.1, 0.2, 0.3}},
+        {"quality", "dynamic"}};
     doc["hmd"] = {{"resolution_scale", 0.25}};
     auto s = parse(doc);
     ASSERT_TRUE(s.ok()) << s.error().message();
@@ -67,6 +73,7 @@ TEST(Scene, EveryRenderKey) {
     EXPECT_EQ(s->nodeOrder, render::NodeOrder::Unordered);
     EXPECT_EQ(s->render.stereo, render::StereoMode::SinglePass);
     EXPECT_EQ(s->render.background, glm::vec3(0.1f, 0.2f, 0.3f));
+    EXPECT_EQ(s->quality, QualityMode::Dynamic);
     EXPECT_EQ(s->resolutionScale, 0.25);
 
     doc["render"] = {{"point_size", {{"mode", "attenuated"}, {"size_m", 0.03}}}};
@@ -118,6 +125,8 @@ TEST(Scene, BadValuesSayWhichKeyAndWhatIsAllowed) {
     EXPECT_EQ(with("render", {{"point_size_px", 2}, {"point_size", {{"mode", "fixed"}}}}),
               "scene.json: render.point_size_px: give either point_size_px (shorthand for a "
               "fixed size) or point_size");
+    EXPECT_EQ(with("render", {{"quality", "auto"}}),
+              "scene.json: render.quality: must be \"fixed\" or \"dynamic\"");
     EXPECT_EQ(with("budget", {{"mode", "auto"}}),
               "scene.json: budget.mode: must be \"fixed\" or \"dynamic\"");
     EXPECT_EQ(with("budget", {{"min_points", 10}, {"max_points", 5}}),

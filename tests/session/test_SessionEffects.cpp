@@ -60,10 +60,14 @@ TEST(SceneEffects, EffectsAreListedInOrderWithTheirParameters) {
     EXPECT_EQ(fx[3].edges.widthPx, 2);
     EXPECT_TRUE(s->accuracy);
 
-    auto none = parseScene(sceneDoc(json::object()), "scene.json", "/data");
+    // Without the key: the shipped look's effects; an empty list: none.
+    auto unlisted = parseScene(sceneDoc(json::object()), "scene.json", "/data");
+    ASSERT_TRUE(unlisted.ok());
+    EXPECT_EQ(effectList(unlisted->render.effects), effectList(shippedRender().effects));
+    EXPECT_FALSE(unlisted->accuracy);
+    auto none = parseScene(sceneDoc({{"effects", json::array()}}), "scene.json", "/data");
     ASSERT_TRUE(none.ok());
     EXPECT_TRUE(none->render.effects.empty());
-    EXPECT_FALSE(none->accuracy);
 }
 
 TEST(SceneEffects, BadEffectListsAreRefusedByKey) {
@@ -84,13 +88,15 @@ TEST(SceneEffects, BadEffectListsAreRefusedByKey) {
     EXPECT_EQ(errorOf({{"accuracy", 1}}), "scene.json: render.accuracy: must be true or false");
 }
 
-/** autzen_trim.las from the south edge, 60 m up, looking north, at a tenth of a Vive's eye. */
+/** autzen_trim.las from the south edge, 60 m up, looking north, at a tenth of a Vive's eye, in
+ *  1 px squares without effects (the renderer's defaults, not the shipped look). */
 Scene autzenScene() {
     Scene scene;
     scene.file = "test";
     scene.clouds = {test::sharedData("las/autzen_trim.las")};
     scene.startGiven = true;
     scene.start.positionWorld = {636600.0, 848900.0, 460.0};
+    scene.render = render::RenderSettings{};
     scene.render.pointSize.px = 1.0f;
     scene.resolutionScale = 0.1;
     return scene;
