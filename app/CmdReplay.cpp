@@ -51,7 +51,9 @@ int replay(const ReplayArgs& a) {
             " ms, " + std::to_string(summary->missedFrames) + " frames over the target; wrote " +
             a.out);
     if (summary->machineDependent)
-        logWarn("the budget was dynamic: this replay's frames depend on this machine's speed");
+        logWarn(
+            "the budget or the quality was dynamic: this replay's frames depend on this "
+            "machine's speed");
     if (a.profile)
         logInfo("profile: frame ms median " + std::to_string(summary->medianCpuMs) + ", 95th " +
                 std::to_string(summary->p95CpuMs) + "; against the reference: holes " +

@@ -164,7 +164,8 @@ Result<ReplaySummary> runReplay(const Scene& scene, hmd::Hmd& hmd, const ReplayO
     PCVR_TRY((*session)->saveMeasurements(options.outDir / "measurements.json"));
     summary.frames = *frames;
     summary.firstFrameMs = (*session)->firstFrameMs();
-    summary.machineDependent = (*session)->budgetMode() == BudgetMode::Dynamic;
+    summary.machineDependent = (*session)->budgetMode() == BudgetMode::Dynamic ||
+                               (*session)->qualityMode() == QualityMode::Dynamic;
     const Spread cpuSpread = spreadOf(cpu);
     summary.medianCpuMs = cpuSpread.median;
     summary.p95CpuMs = cpuSpread.p95;

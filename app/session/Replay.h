@@ -31,7 +31,7 @@ struct ReplaySummary {
     /** Session::firstFrameMs of the replay. */
     double firstFrameMs = 0.0;
     std::int64_t missedFrames = 0;  ///< frames whose GPU time exceeded the target
-    /** The scene asked for a dynamic budget: frames depend on the machine's speed. */
+    /** The scene asked for a dynamic budget or quality: frames depend on the machine's speed. */
     bool machineDependent = false;
     /** Median and 95th percentile of the frames' wall times, ms. */
     double medianCpuMs = 0.0;

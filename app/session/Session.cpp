@@ -149,6 +149,11 @@ Result<std::unique_ptr<Session>> Session::create(const Scene& scene, hmd::Hmd& h
         for (const View& v : scaledViews(eyes, scene.resolutionScale))
             pixels += static_cast<double>(v.width) * v.height;
         s->mLook.emplace(scene.render.effects, s->mTargetMs, pixels);
+        s->mQualityMode = QualityMode::Dynamic;
+        if (options.replay)
+            logWarn(
+                "render.quality is dynamic in a replay: the effects each frame runs depend on "
+                "this machine's speed, so frames and frames.csv are machine-dependent");
         world.render.effects.clear();
         s->mScene.render.effects.clear();
     }

@@ -224,6 +224,8 @@ class Session {
      *  ms (stores: only the nodes that frame selects are read); 0 before the first step. */
     double firstFrameMs() const { return mFirstFrameMs; }
     BudgetMode budgetMode() const { return mBudgetMode; }
+    /** Dynamic when a QualityController switched the effects (render.quality). */
+    QualityMode qualityMode() const { return mQualityMode; }
     /** The effects a QualityController switches (render.quality dynamic with effects listed,
      *  until effects are switched by hand); null otherwise. */
     const AdaptiveEffects* adaptiveEffects() const { return mLook ? &*mLook : nullptr; }
@@ -255,6 +257,7 @@ class Session {
     TimeNs mNowNs = 0;  ///< the display time of the frame being stepped
     Rig mRig;
     BudgetMode mBudgetMode = BudgetMode::Fixed;
+    QualityMode mQualityMode = QualityMode::Fixed;
     double mTargetMs = 0.0;
     /** Set for a dynamic budget over stores. */
     std::optional<render::BudgetController> mBudget;
