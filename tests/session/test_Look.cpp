@@ -7,9 +7,8 @@
 #include "app/session/Look.h"
 #include "app/session/Session.h"
 
-#include "hmd/HmdFactory.h"
-#include "hmd/Script.h"
 #include "tests/render/GlTest.h"
+#include "tests/session/ScriptedHmd.h"
 #include "tests/support/TestData.h"
 
 #include <gtest/gtest.h>
@@ -70,16 +69,7 @@ Scene autzenScene() {
 }
 
 std::unique_ptr<hmd::Hmd> simulated(std::int64_t frames, const std::string& script = "") {
-    auto trace = hmd::parseScriptText(script.empty() ? "start 0 1.7 0\nhold 10 s\n" : script,
-                                      "test.pcvrscript", 90.0);
-    EXPECT_TRUE(trace.ok()) << trace.error().message();
-    hmd::HmdRequest request;
-    request.spec = hmd::HmdSpec{hmd::HmdKind::Simulated, "test.pcvrscript"};
-    request.trace = std::move(*trace);
-    request.frameLimit = frames;
-    auto created = hmd::createHmd(request);
-    EXPECT_TRUE(created.ok()) << created.error().message();
-    return created ? std::move(created).value() : nullptr;
+    return test::scriptedHmd(script.empty() ? "start 0 1.7 0\nhold 10 s\n" : script, frames);
 }
 
 /** The effect passes each frame ran, "fill+edl" ("" for none), and the frames' display times. */

@@ -4,9 +4,8 @@
 #include "app/session/Session.h"
 
 #include "cloud/store/StoreBuilder.h"
-#include "hmd/HmdFactory.h"
-#include "hmd/Script.h"
 #include "tests/render/GlTest.h"
+#include "tests/session/ScriptedHmd.h"
 #include "tests/support/TestData.h"
 
 #include <gtest/gtest.h>
@@ -33,16 +32,8 @@ Scene autzenScene(const std::filesystem::path& cloud) {
 /** A simulated Vive at a small eye size (the step draws at whatever size the headset asks) on
  *  a script: walk 2 m forward in 0.1 s, then turn. */
 std::unique_ptr<hmd::Hmd> simulated(std::int64_t frameLimit = 0) {
-    auto trace = hmd::parseScriptText(
-        "start 0 1.7 0\nwalk forward 2 in 0.1 s\nturn by 90 in 0.05 s\n", "test.pcvrscript", 90.0);
-    EXPECT_TRUE(trace.ok()) << trace.error().message();
-    hmd::HmdRequest request;
-    request.spec = hmd::HmdSpec{hmd::HmdKind::Simulated, "test.pcvrscript"};
-    request.trace = std::move(*trace);
-    request.frameLimit = frameLimit;
-    auto created = hmd::createHmd(request);
-    EXPECT_TRUE(created.ok()) << created.error().message();
-    return created ? std::move(created).value() : nullptr;
+    return test::scriptedHmd("start 0 1.7 0\nwalk forward 2 in 0.1 s\nturn by 90 in 0.05 s\n",
+                             frameLimit);
 }
 
 class SessionTest : public GlTest {};

@@ -5,9 +5,8 @@
 #include "app/session/Replay.h"
 #include "app/session/Session.h"
 
-#include "hmd/HmdFactory.h"
-#include "hmd/Script.h"
 #include "tests/render/GlTest.h"
+#include "tests/session/ScriptedHmd.h"
 #include "tests/support/TestData.h"
 
 #include <gtest/gtest.h>
@@ -103,16 +102,7 @@ Scene autzenScene() {
 }
 
 std::unique_ptr<hmd::Hmd> simulated(std::int64_t frames) {
-    auto trace =
-        hmd::parseScriptText("start 0 1.7 0\nturn by 30 in 0.1 s\n", "test.pcvrscript", 90.0);
-    EXPECT_TRUE(trace.ok()) << trace.error().message();
-    hmd::HmdRequest request;
-    request.spec = hmd::HmdSpec{hmd::HmdKind::Simulated, "test.pcvrscript"};
-    request.trace = std::move(*trace);
-    request.frameLimit = frames;
-    auto created = hmd::createHmd(request);
-    EXPECT_TRUE(created.ok()) << created.error().message();
-    return created ? std::move(created).value() : nullptr;
+    return test::scriptedHmd("start 0 1.7 0\nturn by 30 in 0.1 s\n", frames);
 }
 
 class SessionEffects : public GlTest {
@@ -214,17 +204,11 @@ TEST(SessionEffectsToggle, SwitchedOnEffectsKeepTheirOrder) {
 // Desk keys F7 (fill) and F9 (ssao), pressed in a scripted trace as a user would at the desk,
 // switch effects on and, pressed again, off: the frames' pass rows follow.
 TEST_F(SessionEffects, DeskKeysSwitchEffectsFromATrace) {
-    auto trace = hmd::parseScriptText(
+    auto hmd = test::scriptedHmd(
         "hold 0.03 s\nkey F7 for 0.03 s\nkey F9 for 0.03 s\nhold 0.03 s\nkey F7 for 0.03 s\n"
-        "hold 0.03 s\n",
-        "keys.pcvrscript", 90.0);
-    ASSERT_TRUE(trace.ok()) << trace.error().message();
-    hmd::HmdRequest request;
-    request.spec = hmd::HmdSpec{hmd::HmdKind::Simulated, "keys.pcvrscript"};
-    request.trace = std::move(*trace);
-    auto hmd = hmd::createHmd(request);
-    ASSERT_TRUE(hmd.ok()) << hmd.error().message();
-    auto session = Session::create(autzenScene(), **hmd, SessionOptions{});
+        "hold 0.03 s\n");
+    ASSERT_NE(hmd, nullptr);
+    auto session = Session::create(autzenScene(), *hmd, SessionOptions{});
     ASSERT_TRUE(session.ok()) << session.error().message();
     std::vector<std::string> seen;
     ASSERT_TRUE((*session)
