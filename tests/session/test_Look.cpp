@@ -8,7 +8,7 @@
 #include "app/session/Session.h"
 
 #include "tests/render/GlTest.h"
-#include "tests/session/ScriptedHmd.h"
+#include "tests/session/SessionSupport.h"
 #include "tests/support/TestData.h"
 
 #include <gtest/gtest.h>
@@ -58,11 +58,7 @@ TEST(Look, StepsCostTheProfilesFiguresAtTheSessionsPixels) {
 
 /** autzen_trim.las from the south edge at 0.05 of a Vive's eye, with fill and edl listed. */
 Scene autzenScene() {
-    Scene scene;
-    scene.file = "test";
-    scene.clouds = {test::sharedData("las/autzen_trim.las")};
-    scene.startGiven = true;
-    scene.start.positionWorld = {636600.0, 848900.0, 460.0};
+    Scene scene = test::autzenFromSouth(test::sharedData("las/autzen_trim.las"));
     scene.resolutionScale = 0.05;
     scene.render.effects = {render::effectOf(EffectKind::Fill), render::effectOf(EffectKind::Edl)};
     return scene;

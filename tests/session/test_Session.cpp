@@ -5,7 +5,7 @@
 
 #include "cloud/store/StoreBuilder.h"
 #include "tests/render/GlTest.h"
-#include "tests/session/ScriptedHmd.h"
+#include "tests/session/SessionSupport.h"
 #include "tests/support/TestData.h"
 
 #include <gtest/gtest.h>
@@ -18,15 +18,9 @@ namespace {
 
 using render::test::GlTest;
 
-/** autzen_trim.las seen from the south edge, 60 m up, looking north (a fixed start). */
+/** autzen_trim.las (or a store of it) seen from the south edge, 60 m up, looking north. */
 Scene autzenScene(const std::filesystem::path& cloud) {
-    Scene scene;
-    scene.file = "test";
-    scene.clouds = {cloud};
-    scene.startGiven = true;
-    scene.start.positionWorld = {636600.0, 848900.0, 460.0};
-    scene.render.pointSize.px = 2.0f;
-    return scene;
+    return test::autzenFromSouth(cloud);
 }
 
 /** A simulated Vive at a small eye size (the step draws at whatever size the headset asks) on

@@ -6,7 +6,7 @@
 #include "app/session/Session.h"
 
 #include "tests/render/GlTest.h"
-#include "tests/session/ScriptedHmd.h"
+#include "tests/session/SessionSupport.h"
 #include "tests/support/TestData.h"
 
 #include <gtest/gtest.h>
@@ -90,11 +90,7 @@ TEST(SceneEffects, BadEffectListsAreRefusedByKey) {
 /** autzen_trim.las from the south edge, 60 m up, looking north, at a tenth of a Vive's eye, in
  *  1 px squares without effects (the renderer's defaults, not the shipped look). */
 Scene autzenScene() {
-    Scene scene;
-    scene.file = "test";
-    scene.clouds = {test::sharedData("las/autzen_trim.las")};
-    scene.startGiven = true;
-    scene.start.positionWorld = {636600.0, 848900.0, 460.0};
+    Scene scene = test::autzenFromSouth(test::sharedData("las/autzen_trim.las"));
     scene.render = render::RenderSettings{};
     scene.render.pointSize.px = 1.0f;
     scene.resolutionScale = 0.1;
