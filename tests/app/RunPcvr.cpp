@@ -52,7 +52,8 @@ std::filesystem::path writeAutzenScene(const std::filesystem::path& dir, const s
         {"version", 1},
         {"clouds", {{{"path", cloud.string()}}}},
         {"start", {{"position", {637200.0, 848900.0, 420.0}}, {"heading_deg", 0.0}}},
-        {"render", {{"point_size_px", 3}}}};
+        {"render",
+         {{"primitive", "square"}, {"point_size_px", 3}, {"effects", nlohmann::json::array()}}}};
     if (!budget.is_null()) scene["budget"] = budget;
     const auto file = dir / name;
     std::ofstream(file) << scene.dump(1);

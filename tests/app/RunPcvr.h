@@ -18,7 +18,8 @@ struct RunResult {
 RunResult runPcvr(const std::vector<std::string>& args, bool stdinClosed = false);
 
 /** Writes dir/name: a scene with one cloud, standing on the south edge of the Autzen data
- *  (637200, 848900, 420) looking north, points 3 px; `budget` (if not null) as its "budget". */
+ *  (637200, 848900, 420) looking north, 3 px squares without effects; `budget` (if not null) as
+ *  its "budget". */
 std::filesystem::path writeAutzenScene(const std::filesystem::path& dir, const std::string& name,
                                        const std::filesystem::path& cloud,
                                        const nlohmann::json& budget = nullptr);
