@@ -400,6 +400,8 @@ Result<FrameResult> Session::step(const hmd::FrameInput& frameInput) {
         for (const render::DrawNode& n : mClouds.stores->drawList()) drawn += n.points;
         r.nodes = static_cast<std::uint32_t>(mClouds.stores->drawList().size());
         if (mBudget) {
+            // The effects a QualityController runs are its to account for, not the points'.
+            if (mLook) mBudget->setKnownMs(mLook->controller().onCostMs());
             // GPU results arrive a few frames late; the controller pairs them with the frame
             // they measure.
             // The meshes' time is theirs, not the points': the newest measured frame's stands
@@ -429,6 +431,11 @@ Result<FrameResult> Session::step(const hmd::FrameInput& frameInput) {
             mLook->measured(r.times.gpuFrame, r.times.gpuMs, input.displayTimeNs, pressure)) {
             PCVR_TRY(applyEffects(mLook->current()));
             logInfo("quality: " + mLook->lastChange());
+            if (mBudget) {
+                // The next frame's points take what the switch freed, or give what it takes.
+                mBudget->setKnownMs(mLook->controller().onCostMs());
+                mClouds.stores->setBudget(mBudget->budget());
+            }
         }
     }
     if (mReference) {
