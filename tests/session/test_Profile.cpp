@@ -102,9 +102,18 @@ TEST(Profile, QuickReportOfARealScanAndAStore) {
         EXPECT_EQ(ordered.psnrDb, unordered.psnrDb) << scene;
         EXPECT_EQ(ordered.ssim, unordered.ssim) << scene;
         EXPECT_EQ(ordered.holes, unordered.holes) << scene;
-        // The default is not the reference: what the techniques buy is measurable.
-        EXPECT_LT(rowOf(*result, scene, "default").ssim, 1.0) << scene;
+        // Neither scene names a look: its default is the shipped one.
+        const ProfileRow& def = rowOf(*result, scene, "default");
+        const ProfileRow& shipped = rowOf(*result, scene, "shipped default");
+        EXPECT_EQ(shipped.group, "baseline");
+        EXPECT_EQ(shipped.ssim, def.ssim) << scene;
+        EXPECT_EQ(shipped.holes, def.holes) << scene;
     }
+    // The shipped look draws the reference's splats: a plain file, drawn whole, is its own
+    // reference; the store's budget leaves detail out, which the figures see.
+    EXPECT_EQ(rowOf(*result, "autzen", "default").ssim, 1.0);
+    EXPECT_EQ(rowOf(*result, "autzen", "default").holes, 0.0);
+    EXPECT_LT(rowOf(*result, "aerial", "default").ssim, 1.0);
     // The store is swept over budgets; the plain file has none to sweep.
     ASSERT_EQ(result->budgets.size(), 2u);
     for (const BudgetRow& b : result->budgets) EXPECT_EQ(b.scene, "aerial");
