@@ -48,9 +48,10 @@ class BudgetController {
      *  GPU time arrives; 0 when unknown). */
     void drew(std::uint64_t frame, std::uint64_t points, double cpuMs = 0.0);
     /** From the next drawn frame on, knownMs (>= 0) of each frame's time is the caller's to
-     *  account for (effects a QualityController switches, at its estimate): taken out of those
-     *  frames' measured times before the model sees them, and out of the aim, so a switch moves
-     *  the budget at once by what it frees or takes rather than looking like noise. */
+     *  account for: the sum of all it owns (the effects a QualityController switches, at its
+     *  estimate; meshes), taken out of those frames' measured times before the model sees them
+     *  and out of the aim, so a switch moves the budget at once by what it frees or takes
+     *  rather than looking like noise. */
     void setKnownMs(double knownMs);
     /** Frame `frame`'s GPU side took gpuMs; its frame time is the slower of that and its CPU
      *  time. Returns the new budget. Unknown frames (never drawn, or too old) and unusable GPU

@@ -400,18 +400,16 @@ Result<FrameResult> Session::step(const hmd::FrameInput& frameInput) {
         for (const render::DrawNode& n : mClouds.stores->drawList()) drawn += n.points;
         r.nodes = static_cast<std::uint32_t>(mClouds.stores->drawList().size());
         if (mBudget) {
-            // The effects a QualityController runs are its to account for, not the points'.
-            if (mLook) mBudget->setKnownMs(mLook->controller().onCostMs());
             // GPU results arrive a few frames late; the controller pairs them with the frame
             // they measure.
             // The meshes' time is theirs, not the points': the newest measured frame's stands
-            // for this one's (BudgetController::setKnownMs), out of the fit and the aim.
+            // for this one's.
             if (r.times.gpuValid && mMeshes.triangles > 0) {
-                double meshesMs = 0.0;
+                mMeshesMs = 0.0;
                 for (const render::PassTime& p : r.times.passes)
-                    if (p.name == "meshes") meshesMs += p.gpuMs;
-                mBudget->setKnownMs(meshesMs);
+                    if (p.name == "meshes") mMeshesMs += p.gpuMs;
             }
+            mBudget->setKnownMs(knownMs());
             // The frame's CPU side: the step so far (in a replay it has waited for the GPU too).
             mBudget->drew(r.times.frame, drawn, msSince(stepStart));
             if (r.times.gpuValid) mBudget->measured(r.times.gpuFrame, r.times.gpuMs);
@@ -433,7 +431,7 @@ Result<FrameResult> Session::step(const hmd::FrameInput& frameInput) {
             logInfo("quality: " + mLook->lastChange());
             if (mBudget) {
                 // The next frame's points take what the switch freed, or give what it takes.
-                mBudget->setKnownMs(mLook->controller().onCostMs());
+                mBudget->setKnownMs(knownMs());
                 mClouds.stores->setBudget(mBudget->budget());
             }
         }
@@ -481,6 +479,10 @@ Result<FrameResult> Session::step(const hmd::FrameInput& frameInput) {
                 split);
     }
     return r;
+}
+
+double Session::knownMs() const {
+    return mMeshesMs + (mLook ? mLook->controller().onCostMs() : 0.0);
 }
 
 Status Session::setEffects(std::vector<render::EffectSettings> effects) {

@@ -237,6 +237,9 @@ class Session {
     /** Saves to mMeasurementsFile on a request (F12, the menu), logging where and showing it
      *  (notice()). */
     Status saveOnRequest();
+    /** The frame time the point budget does not own (BudgetController::setKnownMs), ms: the
+     *  meshes' (the newest measured frame's) and the adaptive effects' (at their estimate). */
+    double knownMs() const;
     /** setEffects without stopping the adaptive effects. */
     Status applyEffects(std::vector<render::EffectSettings> effects);
 
@@ -262,6 +265,7 @@ class Session {
     /** Set for a dynamic budget over stores. */
     std::optional<render::BudgetController> mBudget;
     std::optional<AdaptiveEffects> mLook;  ///< render.quality dynamic
+    double mMeshesMs = 0.0;                ///< the "meshes" pass of the newest measured frame
     std::int64_t mSteps = 0;
     std::chrono::steady_clock::time_point mLoadStart;  ///< create() began loading the clouds
     double mFirstFrameMs = 0.0;
