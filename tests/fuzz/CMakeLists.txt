@@ -19,7 +19,8 @@ add_library(pcvr_fuzz_logic STATIC
   ${CMAKE_SOURCE_DIR}/interaction/Gesture.cpp
   ${CMAKE_SOURCE_DIR}/render/RenderSettings.cpp ${CMAKE_SOURCE_DIR}/render/PostEffects.cpp
   ${CMAKE_SOURCE_DIR}/app/session/Scene.cpp ${CMAKE_SOURCE_DIR}/app/session/Generated.cpp
-  ${CMAKE_SOURCE_DIR}/app/session/CloudUnits.cpp)
+  ${CMAKE_SOURCE_DIR}/app/session/CloudUnits.cpp ${CMAKE_SOURCE_DIR}/app/session/Look.cpp
+  ${CMAKE_SOURCE_DIR}/render/QualityController.cpp)
 target_include_directories(pcvr_fuzz_logic PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(pcvr_fuzz_logic PUBLIC pcvr::cloud_store pcvr::cloud_scan pcvr::mesh pcvr::core)
 

@@ -926,7 +926,8 @@ class Rgb14v3 {
         mContexts.start(context, last);
     }
     void read(unsigned char* item, std::uint32_t context) {
-        auto [models, predict] = mContexts.follow(context);
+        const auto [models, predict] = mContexts.follow(context);
+        Context* const m = models;  // a lambda below names it (clang 14 cannot capture bindings)
         std::array<std::uint16_t, 4>& l = predict->last;
         std::array<std::uint16_t, 3> colour{l[0], l[1], l[2]};
         if (rgb.live()) models->rgb.read(rgb.dec, colour, item);
@@ -936,7 +937,7 @@ class Rgb14v3 {
         if (nir.live()) {
             const std::uint32_t sym = nir.dec.decodeSymbol(models->nirUsed);
             auto corr = [&](int i) {
-                return static_cast<std::int32_t>(nir.dec.decodeSymbol(models->nirDiff[i]));
+                return static_cast<std::int32_t>(nir.dec.decodeSymbol(m->nirDiff[i]));
             };
             std::uint16_t v = (sym & 1) ? fold(corr(0) + (l[3] & 0xFF)) : (l[3] & 0xFF);
             v |= (sym & 2) ? static_cast<std::uint16_t>(fold(corr(1) + (l[3] >> 8)) << 8)

@@ -42,7 +42,6 @@ constexpr std::uint64_t kMaxChunkPoints = std::uint64_t{1} << 24;
 constexpr std::uint64_t kMaxAheadBytes = std::uint64_t{256} << 20;
 constexpr char kCopcUserId[] = "copc";
 constexpr std::uint16_t kCopcInfoId = 1;
-constexpr std::uint16_t kCopcHierarchyId = 1000;
 constexpr std::size_t kCopcInfoSize = 160;
 constexpr std::size_t kCopcEntrySize = 32;
 
