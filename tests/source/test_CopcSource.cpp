@@ -188,6 +188,20 @@ TEST(CopcSource, MalformedFilesAreBadInput) {
     auto cut = openSource(dir / "cut.copc.laz");
     ASSERT_FALSE(cut.ok());
     EXPECT_EQ(cut.error().kind, ErrorKind::BadInput) << cut.error().message();
+    // A hierarchy entry whose key has a negative level (a fuzzer's find: the key check itself
+    // shifted by it). The COPC info VLR comes first, after the 375-byte LAS 1.4 header and its
+    // 54-byte VLR header; its root_hier_offset is at byte 40 of it.
+    std::uint64_t hierarchy = 0;
+    std::memcpy(&hierarchy, bytes.data() + 375 + 54 + 40, sizeof hierarchy);
+    std::string negative = bytes;
+    const std::int32_t level = -42008577;
+    std::memcpy(negative.data() + hierarchy, &level, sizeof level);
+    test::writeFile(dir / "negative_level.copc.laz", negative);
+    auto neg = openSource(dir / "negative_level.copc.laz");
+    ASSERT_FALSE(neg.ok());
+    EXPECT_EQ(neg.error().kind, ErrorKind::BadInput) << neg.error().message();
+    EXPECT_NE(neg.error().message().find("outside the octree"), std::string::npos)
+        << neg.error().message();
     // A LAZ file that is not COPC.
     auto plain = openSource(test::sharedData("laz/simple.laz"));
     ASSERT_FALSE(plain.ok());

@@ -170,7 +170,7 @@ Status CopcSource::build(std::unique_ptr<CopcFile> file, const SourceOptions& op
     };
     for (std::size_t e = 0; e < entries.size(); ++e) {
         const CopcEntry& c = entries[e];
-        const std::int64_t cells = std::int64_t{1} << std::min(c.level, 62);
+        const std::int64_t cells = std::int64_t{1} << std::clamp(c.level, 0, 62);
         if (c.level < 0 || c.level > 30 || c.x < 0 || c.y < 0 || c.z < 0 || c.x >= cells ||
             c.y >= cells || c.z >= cells)
             return badInputAt(name, c.offset,
