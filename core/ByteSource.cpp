@@ -70,6 +70,8 @@ class MemoryBytes final : public ByteSource {
 
 Result<std::vector<unsigned char>> ByteSource::readVector(std::uint64_t offset,
                                                           std::size_t bytes) const {
+    // The range is checked before the buffer exists: a damaged length must not allocate.
+    if (offset > size() || bytes > size() - offset) return pastTheEnd(*this, offset, bytes);
     std::vector<unsigned char> out(bytes);
     PCVR_TRY(read(offset, out.data(), bytes));
     return out;

@@ -202,6 +202,24 @@ TEST(CopcSource, MalformedFilesAreBadInput) {
     EXPECT_EQ(neg.error().kind, ErrorKind::BadInput) << neg.error().message();
     EXPECT_NE(neg.error().message().find("outside the octree"), std::string::npos)
         << neg.error().message();
+    // An entry whose chunk would run past the end of the file (bytes at 24 of the entry).
+    std::string longChunk = bytes;
+    const std::int32_t chunkBytes = 0x7FFFFFF0;
+    std::memcpy(longChunk.data() + hierarchy + 24, &chunkBytes, sizeof chunkBytes);
+    test::writeFile(dir / "long_chunk.copc.laz", longChunk);
+    auto past = openSource(dir / "long_chunk.copc.laz");
+    ASSERT_FALSE(past.ok());
+    EXPECT_NE(past.error().message().find("does not fit the file"), std::string::npos)
+        << past.error().message();
+    // More points in the nodes than the file holds (points at 28 of the entry).
+    std::string morePoints = bytes;
+    const std::int32_t points = 1 << 30;
+    std::memcpy(morePoints.data() + hierarchy + 28, &points, sizeof points);
+    test::writeFile(dir / "more_points.copc.laz", morePoints);
+    auto more = openSource(dir / "more_points.copc.laz");
+    ASSERT_FALSE(more.ok());
+    EXPECT_NE(more.error().message().find("in the file"), std::string::npos)
+        << more.error().message();
     // A LAZ file that is not COPC.
     auto plain = openSource(test::sharedData("laz/simple.laz"));
     ASSERT_FALSE(plain.ok());

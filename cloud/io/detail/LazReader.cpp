@@ -305,6 +305,11 @@ Status summariseCopc(std::istream& in, const std::string& name, std::uint64_t fi
                     return badInputAt(name, offset + e,
                                       "COPC hierarchy entry of " + std::to_string(points) +
                                           " points has " + std::to_string(bytes) + " bytes");
+                if (at > fileSize || static_cast<std::uint64_t>(bytes) > fileSize - at)
+                    return badInputAt(name, offset + e,
+                                      "COPC hierarchy entry's chunk of " + std::to_string(bytes) +
+                                          " bytes at byte " + std::to_string(at) +
+                                          " does not fit the file");
                 entries.push_back({level, load<std::int32_t>(p + 4), load<std::int32_t>(p + 8),
                                    load<std::int32_t>(p + 12), at,
                                    static_cast<std::uint32_t>(bytes),
@@ -572,6 +577,12 @@ Result<LazFile> parseLaz(std::shared_ptr<const ByteSource> bytes) {
     if (vlrs->copc) {
         CopcInfo c = *vlrs->copc;
         PCVR_TRY(summariseCopc(in, name, fileSize, c, out.copcEntries));
+        // Every point lies in one node: more in the hierarchy than the file holds is damage
+        // (and would have the nodes' readers allocate for points that are not there).
+        if (c.nodePoints > count)
+            return badInput(name, "COPC hierarchy",
+                            std::to_string(c.nodePoints) + " points in its nodes, " +
+                                std::to_string(count) + " in the file");
         header.copc = c;
     }
     // A remote source's failed read is its own error (URL and range), not damage of the file.
