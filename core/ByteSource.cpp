@@ -129,7 +129,7 @@ std::streamsize ByteSourceStream::Buf::xsgetn(char* s, std::streamsize n) {
     // Large reads (LAZ chunks) go straight to the source rather than through the block.
     std::streamsize done = 0;
     const std::streamsize buffered = std::min<std::streamsize>(n, egptr() - gptr());
-    std::memcpy(s, gptr(), static_cast<std::size_t>(buffered));
+    if (buffered > 0) std::memcpy(s, gptr(), static_cast<std::size_t>(buffered));
     gbump(static_cast<int>(buffered));
     done += buffered;
     if (done == n) return done;
