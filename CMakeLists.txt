@@ -123,10 +123,13 @@ pcvr_library(app/session pcvr::core pcvr::geo pcvr::cloud_io pcvr::cloud_scan pc
 # The profile report states the version it was made by.
 target_compile_definitions(pcvr_app_session PRIVATE PCVR_VERSION="${PROJECT_VERSION}")
 
+# Thin clients (docs/serve.md): panoramas drawn through the session's renderer, the HTTP server.
+pcvr_library(serve pcvr::app_session)
+
 # The pcvr command line: app/*.cpp only parses and wires libraries together.
 file(GLOB _app_src CONFIGURE_DEPENDS app/*.cpp)
 add_executable(pcvr ${_app_src})
-target_link_libraries(pcvr PRIVATE pcvr_scenes pcvr::app_session pcvr::cloud_scan)
+target_link_libraries(pcvr PRIVATE pcvr_scenes pcvr::app_session pcvr::cloud_scan pcvr::serve)
 target_include_directories(pcvr PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
 if(PCVR_BUILD_TESTS)

@@ -42,6 +42,7 @@ int run(int argc, char** argv) {
     addBuildCommand(app, exitCode);
     addMergeCommand(app, exitCode);
     addProfileCommand(app, exitCode);
+    addPanoramaCommand(app, exitCode);
     app.parse_complete_callback([&] {
         if (quiet) setLogLevel(LogLevel::Error);
         if (verbose) setLogLevel(LogLevel::Debug);

@@ -26,6 +26,9 @@ struct ImageModule {
     int (*open)(const char*, void**, int*, int*, int*, char*, std::size_t) = nullptr;
     int (*readPixels)(void*, int, unsigned char*, char*, std::size_t) = nullptr;
     void (*close)(void*) = nullptr;
+    int (*encode)(const char*, int, int, int, const unsigned char*, int, unsigned char**,
+                  std::size_t*, char*, std::size_t) = nullptr;
+    void (*free)(unsigned char*) = nullptr;
     std::string error;  // why it could not be loaded
 };
 
@@ -64,7 +67,10 @@ const ImageModule& imageModule() {
         module.readPixels =
             reinterpret_cast<decltype(module.readPixels)>(::dlsym(lib, "pcvr_oiio_read_pixels"));
         module.close = reinterpret_cast<decltype(module.close)>(::dlsym(lib, "pcvr_oiio_close"));
-        if (!module.writePng || !module.open || !module.readPixels || !module.close)
+        module.encode = reinterpret_cast<decltype(module.encode)>(::dlsym(lib, "pcvr_oiio_encode"));
+        module.free = reinterpret_cast<decltype(module.free)>(::dlsym(lib, "pcvr_oiio_free"));
+        if (!module.writePng || !module.open || !module.readPixels || !module.close ||
+            !module.encode || !module.free)
             module.error = "the image module lacks its functions";
     });
     return module;
@@ -84,6 +90,25 @@ Status writePng(const std::filesystem::path& path, const Image& image) {
                     image.pixels.data(), why, sizeof(why)))
         return ioError(path, why);
     return file->commit();
+}
+
+Result<std::vector<std::uint8_t>> encodeImage(const Image& image, ImageFormat format,
+                                              int jpegQuality) {
+    if (!image.valid()) return ioError("image", "not a valid image (size or channel count)");
+    if (format == ImageFormat::Jpeg && (jpegQuality < 1 || jpegQuality > 100))
+        return ioError("image", "JPEG quality " + std::to_string(jpegQuality) + " not in 1..100");
+    const ImageModule& m = imageModule();
+    if (!m.error.empty()) return ioError("image", m.error);
+    char why[1024] = {};
+    unsigned char* bytes = nullptr;
+    std::size_t size = 0;
+    if (!m.encode(format == ImageFormat::Jpeg ? "jpeg" : "png", image.width, image.height,
+                  image.channels, image.pixels.data(), jpegQuality, &bytes, &size, why,
+                  sizeof(why)))
+        return ioError("image", why);
+    std::vector<std::uint8_t> out(bytes, bytes + size);
+    m.free(bytes);
+    return out;
 }
 
 Result<Image> readImage(const std::filesystem::path& path) {

@@ -32,6 +32,15 @@ struct Image {
  *  not writable. */
 Status writePng(const std::filesystem::path& path, const Image& image);
 
+/** Formats encodeImage writes. */
+enum class ImageFormat { Png, Jpeg };
+
+/** The image encoded in memory as PNG (every channel) or JPEG (the first three channels, at
+ *  jpegQuality 1..100), through OpenImageIO. Error when the image is not valid(), the quality is
+ *  out of range or the encoder fails. */
+Result<std::vector<std::uint8_t>> encodeImage(const Image& image, ImageFormat format,
+                                              int jpegQuality = 90);
+
 /** Reads any image OpenImageIO reads (PNG, ...), converted to 8 bits per channel; images with more
  *  than 4 channels keep the first 4. BadInput error for files that are missing, malformed or larger
  *  than kMaxImagePixels. */

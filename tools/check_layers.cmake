@@ -26,7 +26,8 @@ set(_layers
   "locomotion:core,hmd"
   "interaction:core,hmd"
   "app/session:core,geo,render/gl,cloud/io,cloud/scan,cloud/store,cloud/source,mesh,hmd,render,locomotion,interaction,scenes"
-  "app:core,geo,render/gl,cloud/io,cloud/scan,cloud/store,cloud/source,mesh,hmd,render,locomotion,interaction,app/session,scenes")
+  "serve:core,geo,render/gl,cloud/io,cloud/store,mesh,render,interaction,app/session,scenes"
+  "app:core,geo,render/gl,cloud/io,cloud/scan,cloud/store,cloud/source,mesh,hmd,render,locomotion,interaction,app/session,serve,scenes")
 
 set(_libs "")
 foreach(_entry IN LISTS _layers)

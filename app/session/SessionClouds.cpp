@@ -60,6 +60,11 @@ Rig startRig(const Scene& scene, const Box3d& bounds, double unitToMetre) {
     return rig;
 }
 
+glm::dvec3 startEye(const Scene& scene, const Box3d& bounds, double unitToMetre) {
+    const Rig rig = startRig(scene, bounds, unitToMetre);
+    return rig.positionWorld + glm::dvec3(0.0, 0.0, kStartEyeHeightM * rig.scale);
+}
+
 locomotion::Config locomotionForSize(const Box3d& bounds, double unitToMetre) {
     locomotion::Config c;
     const double widthM = std::max(bounds.size().x, bounds.size().y) * unitToMetre;

@@ -74,6 +74,10 @@ Result<double> sceneUnitToMetre(const Scene& scene);
  *  (world units per tracking metre). */
 Rig startRig(const Scene& scene, const Box3d& cloudBounds, double unitToMetre = 1.0);
 
+/** Where the eyes are at the first frame: startRig's floor position raised by a standing eye
+ *  height (1.7 tracking metres, in world units by the rig's scale). */
+glm::dvec3 startEye(const Scene& scene, const Box3d& cloudBounds, double unitToMetre = 1.0);
+
 /** Locomotion for clouds of this size (world units times unitToMetre): teleport within a room
  *  (at most 30 m across), else flying; speeds rise with the size, so crossing takes about 15 s
  *  of full trigger (at least the defaults). */

@@ -4,6 +4,7 @@
 // image (build, merge, info, gen) would otherwise pay at start. A C interface, so that nothing
 // of the C++ standard library crosses the boundary.
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
@@ -12,6 +13,7 @@
 #include <cstring>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -91,6 +93,54 @@ __attribute__((visibility("default"))) int pcvr_oiio_read_pixels(void* handle, i
 /** Closes an image opened with pcvr_oiio_open without reading it. */
 __attribute__((visibility("default"))) void pcvr_oiio_close(void* handle) {
     delete static_cast<OIIO::ImageInput*>(handle);
+}
+
+/** Encodes 8-bit pixels as format ("png" or "jpeg"; JPEG drops an alpha channel and takes quality
+ *  1..100) into memory: *bytes (malloc'd, freed by pcvr_oiio_free) of *size bytes. 1 on success,
+ *  else 0 with the reason in error. */
+__attribute__((visibility("default"))) int pcvr_oiio_encode(
+    const char* format, int width, int height, int channels, const unsigned char* pixels,
+    int quality, unsigned char** bytes, std::size_t* size, char* error, std::size_t errorSize) {
+    const std::string kind(format);
+    std::unique_ptr<OIIO::ImageOutput> out = OIIO::ImageOutput::create(kind);
+    if (!out) {
+        say(error, errorSize, "no " + kind + " writer: " + OIIO::geterror());
+        return 0;
+    }
+    std::vector<unsigned char> encoded;
+    OIIO::Filesystem::IOVecOutput proxy(encoded);
+    if (!out->supports("ioproxy") || !out->set_ioproxy(&proxy)) {
+        say(error, errorSize, "the " + kind + " writer cannot write to memory");
+        return 0;
+    }
+    // JPEG has no alpha: its first three channels only.
+    const int written = kind == "jpeg" ? std::min(channels, 3) : channels;
+    OIIO::ImageSpec spec(width, height, written, OIIO::TypeDesc::UINT8);
+    spec.attribute("oiio:UnassociatedAlpha", 1);
+    if (kind == "jpeg") spec.attribute("CompressionQuality", quality);
+    if (!out->open(kind == "jpeg" ? "memory.jpg" : "memory.png", spec)) {
+        say(error, errorSize, "cannot encode: " + out->geterror());
+        return 0;
+    }
+    const bool ok = out->write_image(OIIO::TypeDesc::UINT8, pixels, channels);
+    const std::string why = out->geterror();
+    if (!out->close() || !ok) {
+        say(error, errorSize, "encoding failed: " + why);
+        return 0;
+    }
+    *bytes = static_cast<unsigned char*>(std::malloc(encoded.size()));
+    if (!*bytes) {
+        say(error, errorSize, "out of memory");
+        return 0;
+    }
+    std::memcpy(*bytes, encoded.data(), encoded.size());
+    *size = encoded.size();
+    return 1;
+}
+
+/** Frees the bytes of pcvr_oiio_encode. */
+__attribute__((visibility("default"))) void pcvr_oiio_free(unsigned char* bytes) {
+    std::free(bytes);
 }
 
 }  // extern "C"

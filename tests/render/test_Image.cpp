@@ -38,6 +38,38 @@ TEST(Image, PngRoundTripKeepsEveryByteAndRowOrder) {
     EXPECT_EQ(files, 3);
 }
 
+TEST(Image, EncodedPngAndJpegDecodeToTheImage) {
+    const auto dir = pcvr::test::scratchDir("image_encode");
+    // Smooth enough for JPEG to keep within a few levels.
+    Image image{64, 32, 3, {}};
+    for (int y = 0; y < 32; ++y)
+        for (int x = 0; x < 64; ++x)
+            for (int c = 0; c < 3; ++c)
+                image.pixels.push_back(static_cast<std::uint8_t>(x * 2 + c * 40 + y));
+    auto png = encodeImage(image, ImageFormat::Png);
+    ASSERT_TRUE(png.ok()) << png.error().message();
+    ASSERT_GT(png->size(), 8u);
+    EXPECT_EQ((*png)[1], 'P');
+    pcvr::test::writeFile(dir / "e.png", std::string(png->begin(), png->end()));
+    auto back = readImage(dir / "e.png");
+    ASSERT_TRUE(back.ok()) << back.error().message();
+    EXPECT_EQ(back->pixels, image.pixels);
+
+    auto jpeg = encodeImage(image, ImageFormat::Jpeg, 95);
+    ASSERT_TRUE(jpeg.ok()) << jpeg.error().message();
+    EXPECT_EQ((*jpeg)[0], 0xFF);
+    EXPECT_EQ((*jpeg)[1], 0xD8);
+    pcvr::test::writeFile(dir / "e.jpg", std::string(jpeg->begin(), jpeg->end()));
+    auto decoded = readImage(dir / "e.jpg");
+    ASSERT_TRUE(decoded.ok()) << decoded.error().message();
+    EXPECT_EQ(decoded->width, 64);
+    EXPECT_EQ(decoded->height, 32);
+    EXPECT_LE(compareImages(*decoded, image, 8).differingPixels, 0u);
+
+    EXPECT_FALSE(encodeImage(image, ImageFormat::Jpeg, 0).ok());
+    EXPECT_FALSE(encodeImage(Image{}, ImageFormat::Png).ok());
+}
+
 TEST(Image, WriteIntoMissingDirectoryIsAnError) {
     const auto dir = pcvr::test::scratchDir("image_missing");
     const auto path = dir / "no" / "such" / "dir" / "out.png";

@@ -1,0 +1,99 @@
+#pragma once
+// Server-side panoramas (the thesis's Chapter 5): a scene seen from one centre in every direction,
+// as a 2D equirectangular image or an omni-directional stereo (ODS) pair, drawn through the
+// session's renderer headlessly and stitched on the CPU.
+
+#include "app/session/Scene.h"
+#include "core/Math.h"
+#include "core/Result.h"
+#include "render/Image.h"
+
+#include <memory>
+#include <string>
+
+namespace pcvr::serve {
+
+/** What a panorama shows and how finely. Angles follow the rig (core/Rig.h): azimuths in degrees
+ *  counter-clockwise about world +Z from +Y (north), elevations up from the horizon. */
+struct PanoramaRequest {
+    glm::dvec3 centreWorld{0.0};  ///< the viewing circle's centre, world units
+    double headingDeg = 0.0;      ///< the azimuth at the image's centre column
+    int width = 1024;             ///< pixels of each eye's image; its height is width / 2
+    bool stereo = false;          ///< ODS: the left eye's image on top of the right's
+    /** Stereo: the image strips along the viewing circle, each width / strips columns wide and
+     *  drawn from its own point of the circle (the thesis's quality knob). */
+    int strips = 32;
+    double ipdM = 0.064;  ///< stereo: the viewing circle's diameter, metres of the data
+};
+
+/** Limits validatePanorama holds requests to. */
+constexpr int kMinPanoramaWidth = 16;
+constexpr int kMaxPanoramaWidth = 8192;
+constexpr int kMinStrips = 4;  ///< a strip must see less than half the circle
+constexpr double kMaxIpdM = 10.0;
+/** Stereo rows farther than this from the horizon come from the centre without parallax (two
+ *  cube faces), as the strips' perspective views cannot reach the poles; ODS's parallax fades
+ *  there anyway, since every eye of the circle sees the pole along the same axis. */
+constexpr double kStereoMaxElevationDeg = 60.0;
+
+/** BadInput (file "request", where: the parameter's name: width, strips, ipd, heading, x/y/z)
+ *  for a width that is odd or out of kMinPanoramaWidth..kMaxPanoramaWidth, strips below
+ *  kMinStrips or not dividing the width (stereo only), an ipd outside 0..kMaxIpdM, or a value
+ *  that is not finite. */
+Status validatePanorama(const PanoramaRequest& request);
+
+/** The unit world direction through point (x, y) of an equirectangular image of width x height
+ *  pixels (x to the right, y down, pixel centres at +0.5) centred on headingDeg: column x turns
+ *  clockwise from the left edge at headingDeg + 180 to the right edge at headingDeg - 180, row
+ *  y from the zenith at the top to the nadir at the bottom. */
+glm::dvec3 equirectDirection(double headingDeg, int width, int height, double x, double y);
+/** The inverse of equirectDirection: where direction (need not be unit length, not zero) falls,
+ *  x in [0, width), y in [0, height]. */
+glm::dvec2 equirectPixel(double headingDeg, int width, int height, const glm::dvec3& direction);
+/** The pose of an eye at eyeWorld looking along forward with up as its up (both world
+ *  directions, not parallel): eye X right, Y up, -Z forward, as View expects. */
+Pose lookPose(const glm::dvec3& eyeWorld, const glm::dvec3& forward, const glm::dvec3& up);
+
+/** A rendered panorama and what it cost. */
+struct Panorama {
+    /** RGB; mono width x width / 2, stereo width x width (left eye's rows first). */
+    render::Image image;
+    int views = 0;          ///< perspective views drawn (cube faces and strips)
+    double renderMs = 0.0;  ///< wall time of drawing and reading back the views
+    double stitchMs = 0.0;  ///< wall time of resampling them into the image
+};
+
+/** One scene loaded on one renderer, drawing panoramas. Mono panoramas are resampled from six
+ *  cube faces, stereo ones from kMinStrips or more strips per eye along the viewing circle (each
+ *  drawn from the circle's point left or right of its own azimuth, half the ipd from the centre)
+ *  and the two polar faces (kStereoMaxElevationDeg). Nearest-neighbour resampling, so a point's
+ *  colour is never blended with the background. Uses the GL context current at create(),
+ *  which must be current at every call and outlive this object; not thread-safe. */
+class PanoramaRenderer {
+  public:
+    /** Loads the scene's clouds (stores streaming synchronously under the scene's fixed budget,
+     *  as a replay) and meshes onto a renderer with the scene's render settings (no hidden-area
+     *  mask: the views are no headset's). Errors: those of opening the scene's files, or of
+     *  the renderer (MissingRuntime without GL 4.5). */
+    static Result<std::unique_ptr<PanoramaRenderer>> create(const session::Scene& scene);
+    ~PanoramaRenderer();
+    PanoramaRenderer(const PanoramaRenderer&) = delete;
+    PanoramaRenderer& operator=(const PanoramaRenderer&) = delete;
+
+    /** Draws the panorama request asks for. BadInput as validatePanorama; errors of the stores. */
+    Result<Panorama> render(const PanoramaRequest& request);
+
+    /** The scene's clouds' bounds, world units. */
+    const Box3d& bounds() const;
+    /** Metres per world unit (SessionClouds::unitToMetre). */
+    double unitToMetre() const;
+    /** The scene's start eye (session::startEye): a centre to begin at. */
+    glm::dvec3 startCentre() const;
+
+  private:
+    struct State;
+    explicit PanoramaRenderer(std::unique_ptr<State> state);
+    std::unique_ptr<State> mState;
+};
+
+}  // namespace pcvr::serve

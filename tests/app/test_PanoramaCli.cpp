@@ -1,0 +1,51 @@
+// pcvr panorama: a file of the asked size from a real scan; a bad width is exit code 2 naming it.
+
+#include "render/Image.h"
+#include "tests/app/RunPcvr.h"
+#include "tests/support/TestData.h"
+
+#include <gtest/gtest.h>
+
+namespace pcvr::test {
+namespace {
+
+TEST(PanoramaCli, WritesMonoAndStereoImagesOfTheAskedSize) {
+    const auto dir = scratchDir("PanoramaCli");
+    const std::string cloud = sharedData("las/autzen_trim.las").string();
+    RunResult mono = runPcvr(
+        {"panorama", cloud, "--out", dir.string(), "--width", "64", "--at", "636590,849216,440"});
+    ASSERT_EQ(mono.exitCode, 0) << mono.err;
+    auto image = render::readImage(dir / "mono.png");
+    ASSERT_TRUE(image.ok()) << image.error().message();
+    EXPECT_EQ(image->width, 64);
+    EXPECT_EQ(image->height, 32);
+    // Standing inside the scan, points are all around: most of the lower half is drawn.
+    int drawn = 0;
+    for (int y = 16; y < 32; ++y)
+        for (int x = 0; x < 64; ++x) drawn += image->at(x, y, 0) + image->at(x, y, 1) > 0;
+    EXPECT_GT(drawn, 64 * 16 / 2);
+
+    RunResult stereo = runPcvr({"panorama", cloud, "--out", dir.string(), "--width", "64",
+                                "--stereo", "--strips", "8", "--format", "jpeg"});
+    ASSERT_EQ(stereo.exitCode, 0) << stereo.err;
+    auto pair = render::readImage(dir / "stereo.jpg");
+    ASSERT_TRUE(pair.ok()) << pair.error().message();
+    EXPECT_EQ(pair->width, 64);
+    EXPECT_EQ(pair->height, 64);
+}
+
+TEST(PanoramaCli, BadParametersAreExitCodeTwoNamingThem) {
+    const auto dir = scratchDir("PanoramaCliBad");
+    const std::string cloud = sharedData("las/autzen_trim.las").string();
+    RunResult odd = runPcvr({"panorama", cloud, "--out", dir.string(), "--width", "63"});
+    EXPECT_EQ(odd.exitCode, 2);
+    EXPECT_NE(odd.err.find("width"), std::string::npos) << odd.err;
+    RunResult strips = runPcvr(
+        {"panorama", cloud, "--out", dir.string(), "--width", "64", "--stereo", "--strips", "5"});
+    EXPECT_EQ(strips.exitCode, 2);
+    EXPECT_NE(strips.err.find("strips"), std::string::npos) << strips.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "mono.png"));
+}
+
+}  // namespace
+}  // namespace pcvr::test
