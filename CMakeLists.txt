@@ -65,7 +65,7 @@ endfunction()
 
 add_subdirectory(shaders)
 add_subdirectory(scenes)
-pcvr_library(core glm::glm nlohmann_json::nlohmann_json Threads::Threads)
+pcvr_library(core glm::glm nlohmann_json::nlohmann_json Threads::Threads ${CMAKE_DL_LIBS})
 # Coordinate reference systems through PROJ (libproj-dev): names, units, local metric frames.
 # libproj is opened on first use (geo/detail/Proj.cpp), not linked: its 35 libraries would cost
 # every process about 16 ms and 9 MB at start.
@@ -104,16 +104,22 @@ if(OPENXR_FOUND)
 endif()
 pcvr_library(render pcvr::core pcvr::render_gl pcvr::cloud_store pcvr::mesh pcvr_shaders PkgConfig::EPOXY
              PkgConfig::EGL PkgConfig::GLFW PkgConfig::FREETYPE ${CMAKE_DL_LIBS})
+# pcvr_module(NAME SOURCE USER PREFIX DEPS...): a module pcvr_NAME beside the program that USER
+# loads on first use (core/Module.h), found through PREFIX_MODULE_NAME and PREFIX_MODULE_PATH.
+function(pcvr_module name source user prefix)
+  add_library(pcvr_${name} MODULE ${source})
+  target_include_directories(pcvr_${name} PRIVATE ${CMAKE_SOURCE_DIR})
+  target_link_libraries(pcvr_${name} PRIVATE ${ARGN})
+  set_target_properties(pcvr_${name} PROPERTIES CXX_VISIBILITY_PRESET hidden
+                                                LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+  add_dependencies(${user} pcvr_${name})
+  target_compile_definitions(${user} PRIVATE
+    ${prefix}_MODULE_NAME="$<TARGET_FILE_NAME:pcvr_${name}>"
+    ${prefix}_MODULE_PATH="$<TARGET_FILE:pcvr_${name}>")
+endfunction()
 # OpenImageIO as a module that render/Image.cpp loads on the first image read or written: its
 # 260 libraries would cost every process about 0.6 s of CPU at start (render/oiio/ImageOiio.cpp).
-add_library(pcvr_image_oiio MODULE render/oiio/ImageOiio.cpp)
-target_link_libraries(pcvr_image_oiio PRIVATE PkgConfig::OIIO)
-set_target_properties(pcvr_image_oiio PROPERTIES CXX_VISIBILITY_PRESET hidden
-                                                 LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
-add_dependencies(pcvr_render pcvr_image_oiio)
-target_compile_definitions(pcvr_render PRIVATE
-  PCVR_IMAGE_MODULE_NAME="$<TARGET_FILE_NAME:pcvr_image_oiio>"
-  PCVR_IMAGE_MODULE_PATH="$<TARGET_FILE:pcvr_image_oiio>")
+pcvr_module(image_oiio render/oiio/ImageOiio.cpp pcvr_render PCVR_IMAGE PkgConfig::OIIO)
 pcvr_library(locomotion pcvr::core pcvr::hmd)
 # The tools (measure, tape, gesture transform): pure logic; picks through interaction/Picker.h.
 pcvr_library(interaction pcvr::core pcvr::hmd)
@@ -125,6 +131,22 @@ target_compile_definitions(pcvr_app_session PRIVATE PCVR_VERSION="${PROJECT_VERS
 
 # Thin clients (docs/serve.md): panoramas drawn through the session's renderer, the HTTP server.
 pcvr_library(serve pcvr::app_session)
+# HTTP through cpp-httplib (libcpp-httplib-dev) in a module that serve/Http.cpp loads for the
+# first server: its OpenSSL, zlib and Brotli would cost every process about 4 MB at start.
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+pcvr_module(http serve/http/HttpModule.cpp pcvr_serve PCVR_HTTP PkgConfig::HTTPLIB)
+# The browser client's files, embedded.
+file(GLOB _web CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/serve/web/*.html
+     ${CMAKE_CURRENT_SOURCE_DIR}/serve/web/*.js)
+set(_web_out ${CMAKE_CURRENT_BINARY_DIR}/EmbeddedWeb.cpp)
+add_custom_command(
+  OUTPUT ${_web_out}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${_web_out} "-DSHADERS=${_web}" -DNAMESPACE=pcvr::serve::web
+          -DHEADER=serve/web/Embedded.h -P ${CMAKE_CURRENT_SOURCE_DIR}/shaders/embed.cmake
+  DEPENDS ${_web} ${CMAKE_CURRENT_SOURCE_DIR}/shaders/embed.cmake
+  COMMENT "Embedding the web client"
+  VERBATIM)
+target_sources(pcvr_serve PRIVATE ${_web_out})
 
 # The pcvr command line: app/*.cpp only parses and wires libraries together.
 file(GLOB _app_src CONFIGURE_DEPENDS app/*.cpp)

@@ -43,6 +43,7 @@ int run(int argc, char** argv) {
     addMergeCommand(app, exitCode);
     addProfileCommand(app, exitCode);
     addPanoramaCommand(app, exitCode);
+    addServeCommand(app, exitCode);
     app.parse_complete_callback([&] {
         if (quiet) setLogLevel(LogLevel::Error);
         if (verbose) setLogLevel(LogLevel::Debug);

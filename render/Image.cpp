@@ -1,9 +1,9 @@
 #include "render/Image.h"
 
 #include "core/AtomicFile.h"
+#include "core/Module.h"
 
 #include <dlfcn.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cstdlib>
@@ -36,31 +36,8 @@ const ImageModule& imageModule() {
     static ImageModule module;
     static std::once_flag once;
     std::call_once(once, [] {
-        // Beside the program or one folder up (test binaries live in tests/), else where the
-        // build put it.
-        std::vector<std::string> candidates;
-        char exe[4096];
-        const ssize_t n = ::readlink("/proc/self/exe", exe, sizeof(exe) - 1);
-        if (n > 0) {
-            const std::filesystem::path dir =
-                std::filesystem::path(std::string(exe, n)).parent_path();
-            candidates.push_back((dir / PCVR_IMAGE_MODULE_NAME).string());
-            candidates.push_back((dir.parent_path() / PCVR_IMAGE_MODULE_NAME).string());
-        }
-        candidates.push_back(PCVR_IMAGE_MODULE_PATH);
-        void* lib = nullptr;
-        for (const std::string& c : candidates) {
-            if (!std::filesystem::exists(c)) continue;
-            lib = ::dlopen(c.c_str(), RTLD_NOW | RTLD_LOCAL);
-            if (lib) break;
-            const char* why = ::dlerror();
-            module.error += c + ": " + (why ? why : "cannot load") + "; ";
-        }
-        if (!lib) {
-            module.error = "cannot load the image module " + std::string(PCVR_IMAGE_MODULE_NAME) +
-                           " (" + (module.error.empty() ? "not found" : module.error) + ")";
-            return;
-        }
+        void* lib = openModule(PCVR_IMAGE_MODULE_NAME, PCVR_IMAGE_MODULE_PATH, module.error);
+        if (!lib) return;
         module.writePng =
             reinterpret_cast<decltype(module.writePng)>(::dlsym(lib, "pcvr_oiio_write_png"));
         module.open = reinterpret_cast<decltype(module.open)>(::dlsym(lib, "pcvr_oiio_open"));

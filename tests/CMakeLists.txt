@@ -61,7 +61,7 @@ pcvr_test(locomotion pcvr::locomotion)
 pcvr_test(interaction pcvr::interaction)
 pcvr_test(source pcvr::cloud_source pcvr::render pcvr::cloud_io pcvr::cloud_store)
 pcvr_test(session pcvr::app_session pcvr::cloud_scan)
-pcvr_test(serve pcvr::serve pcvr::cloud_io)
+pcvr_test(serve pcvr::serve pcvr::cloud_io PkgConfig::HTTPLIB)
 
 # End-to-end tests run the built pcvr binary (tests never link app/).
 file(GLOB _app_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/test_*.cpp)

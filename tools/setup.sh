@@ -12,6 +12,7 @@ packages=(
   libfreetype-dev fonts-dejavu-core
   gnuplot-nox
   libtinygltf-dev libtinyobjloader-dev libmeshoptimizer-dev libstb-dev
+  libcpp-httplib-dev
 )
 
 missing=()

@@ -49,3 +49,19 @@ TEST(PanoramaCli, BadParametersAreExitCodeTwoNamingThem) {
 
 }  // namespace
 }  // namespace pcvr::test
+
+namespace pcvr::test {
+namespace {
+
+TEST(ServeCli, AMissingFileIsExitCodeTwoAndAnAddressItCannotBindOne) {
+    RunResult missing = runPcvr({"serve", "no_such_file.las", "--port", "0"});
+    EXPECT_EQ(missing.exitCode, 2) << missing.err;
+    EXPECT_NE(missing.err.find("no_such_file.las"), std::string::npos) << missing.err;
+    RunResult unbindable = runPcvr({"serve", sharedData("las/autzen_trim.las").string(), "--bind",
+                                    "192.0.2.1", "--port", "0"});
+    EXPECT_EQ(unbindable.exitCode, 1) << unbindable.err;
+    EXPECT_NE(unbindable.err.find("cannot listen"), std::string::npos) << unbindable.err;
+}
+
+}  // namespace
+}  // namespace pcvr::test

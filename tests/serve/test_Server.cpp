@@ -1,0 +1,230 @@
+// pcvr serve's HTTP answers on 127.0.0.1 at a port the OS chooses: the page, the scene, panoramas
+// of the asked size where the markers say, the cache, 400s naming the parameter, 404 and 503.
+
+#include "serve/Server.h"
+#include "tests/serve/Markers.h"
+#include "tests/support/TestData.h"
+
+#include <httplib.h>
+#include <nlohmann/json.hpp>
+
+#include <gtest/gtest.h>
+
+#include <latch>
+#include <thread>
+
+namespace pcvr::serve {
+namespace {
+
+using Params = std::multimap<std::string, std::string>;
+
+std::string whereOf(const Params& params, int maxWidth = 4096) {
+    auto q = parsePanoramaQuery(params, maxWidth);
+    EXPECT_FALSE(q.ok());
+    if (q.ok()) return {};
+    EXPECT_EQ(q.error().kind, ErrorKind::BadInput);
+    return q.error().where;
+}
+
+TEST(PanoramaQuery, ParsesEveryKeyAndNamesWhatIsWrong) {
+    auto q = parsePanoramaQuery({{"x", "1.5"},
+                                 {"y", "-2"},
+                                 {"z", "3e2"},
+                                 {"heading", "45"},
+                                 {"width", "512"},
+                                 {"stereo", "true"},
+                                 {"strips", "16"},
+                                 {"ipd", "0.07"},
+                                 {"format", "jpeg"}},
+                                4096);
+    ASSERT_TRUE(q.ok()) << q.error().message();
+    EXPECT_TRUE(q->centreGiven);
+    EXPECT_EQ(q->request.centreWorld, glm::dvec3(1.5, -2.0, 300.0));
+    EXPECT_EQ(q->request.headingDeg, 45.0);
+    EXPECT_EQ(q->request.width, 512);
+    EXPECT_TRUE(q->request.stereo);
+    EXPECT_EQ(q->request.strips, 16);
+    EXPECT_EQ(q->request.ipdM, 0.07);
+    EXPECT_TRUE(q->jpeg);
+    auto empty = parsePanoramaQuery({}, 4096);
+    ASSERT_TRUE(empty.ok());
+    EXPECT_FALSE(empty->centreGiven);
+
+    EXPECT_EQ(whereOf({{"x", "1"}, {"y", "2"}}), "x");
+    EXPECT_EQ(whereOf({{"x", "1"}, {"y", "2"}, {"z", "abc"}}), "z");
+    EXPECT_EQ(whereOf({{"width", "12.5"}}), "width");
+    EXPECT_EQ(whereOf({{"width", "2048"}}, 1024), "width");
+    EXPECT_EQ(whereOf({{"width", "1000"}, {"stereo", "1"}, {"strips", "7"}}), "strips");
+    EXPECT_EQ(whereOf({{"stereo", "yes"}}), "stereo");
+    EXPECT_EQ(whereOf({{"format", "gif"}}), "format");
+    EXPECT_EQ(whereOf({{"colour", "red"}}), "colour");
+    EXPECT_EQ(whereOf({{"width", "64"}, {"width", "128"}}), "width");
+    EXPECT_EQ(whereOf({{"heading", "nan"}}), "heading");
+}
+
+TEST(PanoramaCache, DropsTheLeastRecentlyUsedBeyondItsBudget) {
+    PanoramaCache cache(100);
+    auto bytes = [](std::size_t n) { return std::make_shared<std::vector<std::uint8_t>>(n, 7); };
+    cache.put("a", bytes(40));
+    cache.put("b", bytes(40));
+    ASSERT_TRUE(cache.find("a"));  // a is now the most recent
+    cache.put("c", bytes(40));     // b goes
+    EXPECT_TRUE(cache.find("a"));
+    EXPECT_FALSE(cache.find("b"));
+    EXPECT_TRUE(cache.find("c"));
+    EXPECT_EQ(cache.bytes(), 80u);
+    cache.put("huge", bytes(101));
+    EXPECT_FALSE(cache.find("huge"));
+    cache.put("a", bytes(10));
+    EXPECT_EQ(cache.bytes(), 50u);
+    EXPECT_EQ(cache.entries(), 2u);
+}
+
+class ServerTest : public ::testing::Test {
+  protected:
+    void start(const std::string& name, int queue = 2) {
+        const auto dir = pcvr::test::scratchDir(name);
+        mDir = dir;
+        test::writeMarkers(dir / "markers.las", kCentre, {kRed});
+        ServerOptions options;
+        options.port = 0;
+        options.queue = queue;
+        options.maxWidth = 1024;
+        auto server = Server::start(test::markerScene(dir / "markers.las"), options);
+        ASSERT_TRUE(server.ok()) << server.error().message();
+        mServer = std::move(server).value();
+        ASSERT_GT(mServer->port(), 0);
+    }
+    httplib::Client client() { return httplib::Client("127.0.0.1", mServer->port()); }
+    /** The body decoded through OpenImageIO (written to a scratch file first). */
+    render::Image decode(const std::string& body, const std::string& name) {
+        pcvr::test::writeFile(mDir / name, body);
+        auto image = render::readImage(mDir / name);
+        EXPECT_TRUE(image.ok()) << image.error().message();
+        return image.ok() ? *image : render::Image{};
+    }
+    std::string centreQuery() const {
+        return "x=" + std::to_string(kCentre.x) + "&y=" + std::to_string(kCentre.y) +
+               "&z=" + std::to_string(kCentre.z);
+    }
+
+    const glm::dvec3 kCentre{1000.0, 2000.0, 30.0};
+    const test::Marker kRed{30.0, 10.0, 5.0, {255, 0, 0}, 0.3};
+    std::filesystem::path mDir;
+    std::unique_ptr<Server> mServer;
+};
+
+TEST_F(ServerTest, AnswersThePageTheSceneAndPanoramasOfTheAskedSize) {
+    start("ServerAnswers");
+    httplib::Client c = client();
+    auto page = c.Get("/");
+    ASSERT_TRUE(page);
+    EXPECT_EQ(page->status, 200);
+    EXPECT_EQ(page->get_header_value("Content-Type"), "text/html; charset=utf-8");
+    EXPECT_NE(page->body.find("viewer.js"), std::string::npos);
+    auto js = c.Get("/viewer.js");
+    ASSERT_TRUE(js);
+    EXPECT_EQ(js->status, 200);
+    EXPECT_EQ(js->get_header_value("Content-Type"), "text/javascript; charset=utf-8");
+    EXPECT_NE(js->body.find("panorama?"), std::string::npos);
+
+    auto scene = c.Get("/scene");
+    ASSERT_TRUE(scene);
+    EXPECT_EQ(scene->status, 200);
+    const auto j = nlohmann::json::parse(scene->body);
+    EXPECT_EQ(j["start"].size(), 3u);
+    EXPECT_EQ(j["max_width"], 1024);
+
+    auto mono = c.Get("/panorama?" + centreQuery() + "&width=128");
+    ASSERT_TRUE(mono);
+    ASSERT_EQ(mono->status, 200) << mono->body;
+    EXPECT_EQ(mono->get_header_value("Content-Type"), "image/png");
+    EXPECT_EQ(mono->get_header_value("X-Pcvr-Cache"), "miss");
+    const render::Image image = decode(mono->body, "mono.png");
+    EXPECT_EQ(image.width, 128);
+    EXPECT_EQ(image.height, 64);
+    const glm::dvec2 want = equirectPixel(0.0, 128, 64, test::markerDirection(kRed));
+    const auto got = test::centroidOf(image, kRed.rgb, 0, 64, want.x);
+    ASSERT_TRUE(got);
+    EXPECT_NEAR(got->x, want.x, 2.0);
+    EXPECT_NEAR(got->y, want.y, 2.0);
+
+    auto again = c.Get("/panorama?" + centreQuery() + "&width=128");
+    ASSERT_TRUE(again);
+    EXPECT_EQ(again->status, 200);
+    EXPECT_EQ(again->get_header_value("X-Pcvr-Cache"), "hit");
+    EXPECT_EQ(again->body, mono->body);
+
+    auto stereo = c.Get("/panorama?width=64&stereo=1&strips=8&format=jpeg");
+    ASSERT_TRUE(stereo);
+    ASSERT_EQ(stereo->status, 200) << stereo->body;
+    EXPECT_EQ(stereo->get_header_value("Content-Type"), "image/jpeg");
+    const render::Image pair = decode(stereo->body, "stereo.jpg");
+    EXPECT_EQ(pair.width, 64);
+    EXPECT_EQ(pair.height, 64);
+}
+
+TEST_F(ServerTest, BadRequestsAre400NamingTheParameterAndUnknownPaths404) {
+    start("ServerBad");
+    httplib::Client c = client();
+    const std::vector<std::pair<std::string, std::string>> bad = {
+        {"/panorama?width=63", "width"},
+        {"/panorama?width=2048", "width"},
+        {"/panorama?x=1&y=2", "x"},
+        {"/panorama?y=1&x=2&z=north", "z"},
+        {"/panorama?stereo=1&width=64&strips=6", "strips"},
+        {"/panorama?ipd=-1&stereo=1&width=64&strips=8", "ipd"},
+        {"/panorama?colour=red", "colour"},
+    };
+    for (const auto& [path, name] : bad) {
+        auto r = c.Get(path);
+        ASSERT_TRUE(r) << path;
+        EXPECT_EQ(r->status, 400) << path;
+        EXPECT_EQ(r->get_header_value("Content-Type"), "text/plain") << path;
+        EXPECT_NE(r->body.find(": " + name + ": "), std::string::npos) << path << ": " << r->body;
+    }
+    auto missing = c.Get("/nothing");
+    ASSERT_TRUE(missing);
+    EXPECT_EQ(missing->status, 404);
+    // Still answering after all that.
+    auto ok = c.Get("/panorama?width=32");
+    ASSERT_TRUE(ok);
+    EXPECT_EQ(ok->status, 200);
+}
+
+TEST_F(ServerTest, RequestsBeyondTheRendererAndItsQueueAre503) {
+    // One renderer and no queue: of requests arriving together, one draws at a time and those
+    // that find it busy are refused at once; each answer is an image or a 503.
+    start("ServerBusy", 0);
+    constexpr int kClients = 6;
+    std::latch go(kClients);
+    std::vector<int> status(kClients, 0);
+    std::vector<std::string> body(kClients);
+    std::vector<std::thread> clients;
+    for (int i = 0; i < kClients; ++i)
+        clients.emplace_back([&, i] {
+            httplib::Client c = client();
+            const std::string path = "/panorama?width=1024&stereo=1&strips=16&heading=" +
+                                     std::to_string(i);  // no two alike: no cache hits
+            go.arrive_and_wait();
+            auto r = c.Get(path);
+            if (!r) return;
+            status[i] = r->status;
+            body[i] = r->body;
+        });
+    for (std::thread& t : clients) t.join();
+    int drawn = 0, refused = 0;
+    for (int i = 0; i < kClients; ++i) {
+        EXPECT_TRUE(status[i] == 200 || status[i] == 503) << i << ": " << status[i];
+        if (status[i] == 200) {
+            ++drawn;
+            EXPECT_EQ(decode(body[i], "busy" + std::to_string(i) + ".png").height, 1024);
+        }
+        if (status[i] == 503) ++refused;
+    }
+    EXPECT_GE(drawn, 1);
+    EXPECT_GE(refused, 1);
+}
+
+}  // namespace
+}  // namespace pcvr::serve
