@@ -59,6 +59,8 @@ void addServeCommand(CLI::App& app, int& exitCode) {
         ->check(CLI::Range(0, 1024));
     cmd->add_option("--max-width", a->options.maxWidth, "widest panorama a request may ask for")
         ->check(CLI::Range(16, 8192));
+    cmd->add_option("--measurements", a->options.measurementsFile,
+                    "write the shared measurements there (measurements.json) after each POST");
     addStoreOptions(*cmd, a->store, a->storeAbove, a->storeAboveGiven);
     cmd->callback([&exitCode, a] { exitCode = serveScene(*a); });
 }

@@ -9,6 +9,7 @@
 #include "render/Image.h"
 
 #include <memory>
+#include <optional>
 #include <string>
 
 namespace pcvr::serve {
@@ -82,6 +83,14 @@ class PanoramaRenderer {
 
     /** Draws the panorama request asks for. BadInput as validatePanorama; errors of the stores. */
     Result<Panorama> render(const PanoramaRequest& request);
+
+    /** The drawn surface along a ray from origin (world units) in direction (world, not zero):
+     *  a narrow view (kPickPixels square, kPickHalfAngleDeg about the ray) is drawn and the
+     *  drawn pixel nearest its centre gives the point, at its depth (a point's sprite is drawn
+     *  at the point's depth); nullopt when nothing is drawn there. Errors of the stores. */
+    Result<std::optional<glm::dvec3>> pick(const glm::dvec3& origin, const glm::dvec3& direction);
+    static constexpr int kPickPixels = 65;
+    static constexpr double kPickHalfAngleDeg = 3.0;
 
     /** The scene's clouds' bounds, world units. */
     const Box3d& bounds() const;

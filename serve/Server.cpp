@@ -8,10 +8,12 @@
 #include <nlohmann/json.hpp>
 
 #include <charconv>
+#include <cmath>
 #include <condition_variable>
 #include <cstdlib>
 #include <deque>
 #include <future>
+#include <numbers>
 #include <set>
 #include <sstream>
 #include <string_view>
@@ -105,6 +107,70 @@ Result<PanoramaQuery> parsePanoramaQuery(const std::multimap<std::string, std::s
     return q;
 }
 
+namespace {
+
+Result<interaction::Measurement> parseMeasurement(const nlohmann::json& j,
+                                                  const std::string& prefix) {
+    const auto key = [&](const std::string& name) {
+        return prefix.empty() ? name : prefix + "." + name;
+    };
+    if (!j.is_object()) return badParam(prefix.empty() ? "body" : prefix, "not an object");
+    if (!j.contains("kind") || !j["kind"].is_string())
+        return badParam(key("kind"), "missing, or not distance, tape or area");
+    const std::string kind = j["kind"].get<std::string>();
+    if (kind != "distance" && kind != "tape" && kind != "area")
+        return badParam(key("kind"), "'" + kind + "' is not distance, tape or area");
+    if (!j.contains("points") || !j["points"].is_array())
+        return badParam(key("points"), "missing, or not a list of [x, y, z]");
+    const nlohmann::json& list = j["points"];
+    if (list.size() > kMaxMeasurementPoints)
+        return badParam(key("points"),
+                        "more than " + std::to_string(kMaxMeasurementPoints) + " points");
+    std::vector<glm::dvec3> points;
+    for (std::size_t i = 0; i < list.size(); ++i) {
+        const nlohmann::json& p = list[i];
+        bool ok = p.is_array() && p.size() == 3;
+        glm::dvec3 v(0.0);
+        for (int c = 0; ok && c < 3; ++c) {
+            ok = p[c].is_number() && std::isfinite(p[c].get<double>());
+            if (ok) v[c] = p[c].get<double>();
+        }
+        if (!ok)
+            return badParam(key("points") + "[" + std::to_string(i) + "]",
+                            "not three finite numbers");
+        points.push_back(v);
+    }
+    if (kind == "area") {
+        if (points.size() < 3) return badParam(key("points"), "an area needs three points");
+        return interaction::measureArea(points, interaction::Triangulation::AdvancingFront);
+    }
+    if (points.size() != 2) return badParam(key("points"), "a " + kind + " needs two points");
+    return kind == "tape" ? interaction::measureTape(points[0], points[1])
+                          : interaction::measureDistance(points);
+}
+
+}  // namespace
+
+Result<std::vector<interaction::Measurement>> parseMeasurementPost(std::string_view body) {
+    const nlohmann::json doc = nlohmann::json::parse(body, nullptr, false);
+    if (doc.is_discarded()) return badParam("body", "not JSON");
+    std::vector<interaction::Measurement> out;
+    if (doc.is_object() && doc.contains("measurements")) {
+        const nlohmann::json& list = doc["measurements"];
+        if (!list.is_array()) return badParam("measurements", "not a list");
+        for (std::size_t i = 0; i < list.size(); ++i) {
+            auto m = parseMeasurement(list[i], "measurements[" + std::to_string(i) + "]");
+            if (!m) return m.error();
+            out.push_back(std::move(*m));
+        }
+        return out;
+    }
+    auto m = parseMeasurement(doc, "");
+    if (!m) return m.error();
+    out.push_back(std::move(*m));
+    return out;
+}
+
 std::optional<std::shared_ptr<const std::vector<std::uint8_t>>> PanoramaCache::find(
     const std::string& key) {
     std::lock_guard lock(mMutex);
@@ -151,9 +217,10 @@ struct Encoded {
     double renderMs = 0.0;
 };
 
+/** Work for a render thread: run with its renderer, or with nullptr when the server stops
+ *  before it ran. */
 struct Job {
-    PanoramaQuery query;
-    std::promise<Result<Encoded>> done;
+    std::function<void(PanoramaRenderer*)> run;
 };
 
 }  // namespace
@@ -176,17 +243,34 @@ struct Server::Impl {
     bool stopping = false;
     std::vector<std::thread> workers;
 
+    std::mutex measureMutex;
+    std::vector<interaction::Measurement> measurements;
+    std::uint64_t revision = 0;
+
     explicit Impl(const ServerOptions& o) : options(o), cache(o.cacheBytes) {}
 
-    /** Queues a job unless every renderer is busy and the queue is full. */
-    std::optional<std::future<Result<Encoded>>> submit(const PanoramaQuery& query) {
+    /** Queues task(renderer) unless every renderer is busy and the queue is full; its
+     *  future, which holds a "stopping" error when the server stops before it ran. */
+    template <typename T>
+    std::optional<std::future<Result<T>>> submit(std::function<Result<T>(PanoramaRenderer&)> task) {
+        auto promise = std::make_shared<std::promise<Result<T>>>();
+        auto future = promise->get_future();
+        auto job = std::make_unique<Job>();
+        job->run = [promise, task](PanoramaRenderer* renderer) {
+            if (!renderer) {
+                promise->set_value(Error{ErrorKind::Other, "server", "", "stopping"});
+                return;
+            }
+            try {
+                promise->set_value(task(*renderer));
+            } catch (const std::exception& e) {
+                promise->set_value(Error{ErrorKind::Other, "request", "render", e.what()});
+            }
+        };
         std::lock_guard lock(mutex);
         if (stopping ||
             static_cast<int>(pending.size()) + busy >= options.renderers + options.queue)
             return std::nullopt;
-        auto job = std::make_unique<Job>();
-        job->query = query;
-        auto future = job->done.get_future();
         pending.push_back(std::move(job));
         wake.notify_one();
         return future;
@@ -221,24 +305,20 @@ struct Server::Impl {
                 pending.pop_front();
                 ++busy;
             }
-            job->done.set_value(draw(**renderer, job->query));
+            job->run(renderer->get());
             std::lock_guard lock(mutex);
             --busy;
         }
     }
 
-    Result<Encoded> draw(PanoramaRenderer& renderer, const PanoramaQuery& query) {
-        try {
-            auto pano = renderer.render(query.request);
-            if (!pano) return pano.error();
-            auto bytes = render::encodeImage(
-                pano->image, query.jpeg ? render::ImageFormat::Jpeg : render::ImageFormat::Png);
-            if (!bytes) return bytes.error();
-            return Encoded{std::make_shared<const std::vector<std::uint8_t>>(std::move(*bytes)),
-                           pano->renderMs + pano->stitchMs};
-        } catch (const std::exception& e) {
-            return Error{ErrorKind::Other, "request", "render", e.what()};
-        }
+    static Result<Encoded> draw(PanoramaRenderer& renderer, const PanoramaQuery& query) {
+        auto pano = renderer.render(query.request);
+        if (!pano) return pano.error();
+        auto bytes = render::encodeImage(
+            pano->image, query.jpeg ? render::ImageFormat::Jpeg : render::ImageFormat::Png);
+        if (!bytes) return bytes.error();
+        return Encoded{std::make_shared<const std::vector<std::uint8_t>>(std::move(*bytes)),
+                       pano->renderMs + pano->stitchMs};
     }
 
     static HttpResponse text(int status, const std::string& message) {
@@ -268,12 +348,10 @@ struct Server::Impl {
             res.headers.emplace_back("X-Pcvr-Cache", "hit");
             return res;
         }
-        auto future = submit(*query);
-        if (!future) {
-            HttpResponse res = text(503, "every renderer is busy and the queue is full; try again");
-            res.headers.emplace_back("Retry-After", "1");
-            return res;
-        }
+        const PanoramaQuery q = *query;
+        auto future =
+            submit<Encoded>([q](PanoramaRenderer& renderer) { return draw(renderer, q); });
+        if (!future) return busyResponse();
         Result<Encoded> drawn = future->get();
         if (!drawn)
             return text(drawn.error().kind == ErrorKind::BadInput ? 400 : 500,
@@ -302,6 +380,78 @@ struct Server::Impl {
         return res;
     }
 
+    /** The list as measurements.json; measureMutex held. */
+    HttpResponse measurementList() {
+        HttpResponse res;
+        res.contentType = "application/json";
+        res.body = interaction::measurementsJson(measurements, unitToMetre).dump();
+        res.headers.emplace_back("X-Pcvr-Revision", std::to_string(revision));
+        return res;
+    }
+
+    HttpResponse addMeasurements(const HttpRequest& req) {
+        auto added = parseMeasurementPost(req.body);
+        if (!added) return text(400, added.error().message());
+        std::lock_guard lock(measureMutex);
+        if (measurements.size() + added->size() > kMaxMeasurements)
+            return text(400, "request: measurements: the list holds at most " +
+                                 std::to_string(kMaxMeasurements));
+        measurements.insert(measurements.end(), added->begin(), added->end());
+        ++revision;
+        if (!options.measurementsFile.empty()) {
+            const Status written =
+                interaction::writeMeasurements(options.measurementsFile, measurements, unitToMetre);
+            if (!written) logWarn("measurements not saved: " + written.error().message());
+        }
+        HttpResponse res = measurementList();
+        res.status = 201;
+        return res;
+    }
+
+    HttpResponse pick(const HttpRequest& req) {
+        static const std::set<std::string> kKeys = {"x", "y", "z", "azimuth", "elevation"};
+        std::map<std::string, double> v;
+        for (const auto& entry : req.params) {
+            if (!kKeys.count(entry.first))
+                return text(400, badParam(entry.first, "unknown parameter").message());
+            auto n = number(entry.first, entry.second);
+            if (!n || !std::isfinite(*n))
+                return text(400, (n ? badParam(entry.first, "not finite") : n.error()).message());
+            v[entry.first] = *n;
+        }
+        for (const std::string& k : kKeys)
+            if (!v.count(k)) return text(400, badParam(k, "missing").message());
+        const glm::dvec3 origin(v["x"], v["y"], v["z"]);
+        const double a = v["azimuth"] * std::numbers::pi / 180.0;
+        const double e = v["elevation"] * std::numbers::pi / 180.0;
+        const glm::dvec3 direction(-std::sin(a) * std::cos(e), std::cos(a) * std::cos(e),
+                                   std::sin(e));
+        auto future =
+            submit<std::optional<glm::dvec3>>([origin, direction](PanoramaRenderer& renderer) {
+                return renderer.pick(origin, direction);
+            });
+        if (!future) return busyResponse();
+        auto hit = future->get();
+        if (!hit) return text(500, hit.error().message());
+        nlohmann::json j;
+        j["hit"] = hit->has_value();
+        if (*hit) {
+            const glm::dvec3 p = **hit;
+            j["point"] = {p.x, p.y, p.z};
+            j["distance"] = glm::length(p - origin);
+        }
+        HttpResponse res;
+        res.contentType = "application/json";
+        res.body = j.dump();
+        return res;
+    }
+
+    static HttpResponse busyResponse() {
+        HttpResponse res = text(503, "every renderer is busy and the queue is full; try again");
+        res.headers.emplace_back("Retry-After", "1");
+        return res;
+    }
+
     void routes() {
         http->setLogger([](const HttpRequest& req, int status, std::size_t bytes, double ms) {
             logInfo(req.method + " " + req.target + " " + std::to_string(status) + " " +
@@ -317,6 +467,13 @@ struct Server::Impl {
                         [res](const HttpRequest&) { return res; });
         }
         http->route("GET", "/scene", [this](const HttpRequest&) { return sceneInfo(); });
+        http->route("GET", "/measurements", [this](const HttpRequest&) {
+            std::lock_guard lock(measureMutex);
+            return measurementList();
+        });
+        http->route("POST", "/measurements",
+                    [this](const HttpRequest& req) { return addMeasurements(req); });
+        http->route("GET", "/pick", [this](const HttpRequest& req) { return pick(req); });
         http->route("GET", "/panorama", [this](const HttpRequest& req) { return panorama(req); });
     }
 
@@ -330,8 +487,7 @@ struct Server::Impl {
             dropped.swap(pending);
         }
         wake.notify_all();
-        for (auto& job : dropped)
-            job->done.set_value(Error{ErrorKind::Other, "server", "", "stopping"});
+        for (auto& job : dropped) job->run(nullptr);
         for (std::thread& t : workers)
             if (t.joinable()) t.join();
     }

@@ -4,16 +4,19 @@
 
 #include "app/session/Scene.h"
 #include "core/Result.h"
+#include "interaction/Measurement.h"
 #include "serve/Panorama.h"
 
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <list>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <unordered_map>
 #include <vector>
 
@@ -27,6 +30,9 @@ struct ServerOptions {
     int queue = 8;                   ///< requests that may wait for a renderer; more get 503
     std::size_t cacheBytes = std::size_t{256} << 20;  ///< encoded panoramas kept, LRU
     int maxWidth = 4096;                              ///< widest panorama a request may ask for
+    /** Where the shared measurements are written (measurements.json, atomically) after each
+     *  POST; empty: kept in memory only. */
+    std::filesystem::path measurementsFile;
 };
 
 /** The query of GET /panorama, parsed: x, y, z (world units; all or none, none: the scene's
@@ -43,6 +49,19 @@ struct PanoramaQuery {
  *  or an unknown key; then validatePanorama's checks once the centre is known. */
 Result<PanoramaQuery> parsePanoramaQuery(const std::multimap<std::string, std::string>& params,
                                          int maxWidth);
+
+/** Measurements one server keeps, and points one measurement may have. */
+constexpr std::size_t kMaxMeasurements = 10000;
+constexpr std::size_t kMaxMeasurementPoints = 1000;
+
+/** The measurements a POST /measurements adds. Its body is one measurement, {"kind":
+ *  "distance" | "tape" | "area", "points": [[x, y, z], ...]}, or a measurements.json document
+ *  ({"measurements": [such, ...]}: its lengths and areas are ignored), points in world units.
+ *  Each is measured anew (interaction::measureDistance, measureTape, measureArea with the
+ *  advancing front). BadInput (file "request", where: the key, as "measurements[1].points") for
+ *  malformed JSON, an unknown kind, a point that is not three finite numbers, a distance or
+ *  tape without two points, an area with fewer than three, more than kMaxMeasurementPoints. */
+Result<std::vector<interaction::Measurement>> parseMeasurementPost(std::string_view body);
 
 /** Encoded panoramas under a byte budget, least recently used out first; thread-safe. */
 class PanoramaCache {
@@ -71,6 +90,13 @@ class PanoramaCache {
 /** A running server. Routes:
  *  - GET / and GET /viewer.js: the browser client (serve/web/), embedded in the binary;
  *  - GET /scene: JSON {start: [x,y,z], bounds: {min, max}, unit_to_metre, ipd_m, max_width};
+ *  - GET /measurements: the shared list as measurements.json (interaction::measurementsJson,
+ *    lengths in metres), X-Pcvr-Revision counting the POSTs that changed it;
+ *  - POST /measurements: parseMeasurementPost; 201 with the whole list, or 400;
+ *  - GET /pick?x=&y=&z=&azimuth=&elevation=: the drawn surface along the ray from (x, y, z) at
+ *    that azimuth and elevation (degrees, as PanoramaRequest's), PanoramaRenderer::pick: JSON
+ *    {"hit": true, "point": [x, y, z], "distance": world units} or {"hit": false}; 503 as a
+ *    panorama;
  *  - GET /panorama?...: PanoramaQuery; image/png or image/jpeg of the asked size (stereo:
  *    top-bottom), X-Pcvr-Cache: hit or miss, X-Pcvr-Render-Ms; 400 text/plain naming the
  *    parameter for bad queries; 503 when every renderer is busy and the queue is full;

@@ -1,7 +1,9 @@
 // pcvr's browser client: shows the server's equirectangular panorama around the viewer and only
 // reprojects it (WebGL 2, no library). Drag, touch or turn the device to look around; click to
 // move towards what was clicked (a new panorama is asked for, the old one stays until it comes);
-// "Enter VR" shows the stereo panorama through WebXR where the browser offers it.
+// "Enter VR" shows the stereo panorama through WebXR where the browser offers it. With "measure"
+// on, two clicks pick two points of the scene (GET /pick) and post their distance to the
+// server's shared list (POST /measurements), which every viewer draws (GET /measurements).
 "use strict";
 
 const canvas = document.getElementById("view");
@@ -9,6 +11,9 @@ const status = document.getElementById("status");
 const modeSelect = document.getElementById("mode");
 const widthSelect = document.getElementById("width");
 const xrButton = document.getElementById("xr");
+const measureBox = document.getElementById("measure");
+const overlay = document.getElementById("overlay");
+const labels = overlay.getContext("2d");
 const gl = canvas.getContext("webgl2", { xrCompatible: true });
 
 const state = {
@@ -20,6 +25,9 @@ const state = {
   stereo: false,     // the loaded texture is top-bottom stereo
   loading: false,
   texture: null,
+  measurements: [],  // GET /measurements' list
+  revision: null,
+  firstPick: null,   // world point of a distance under way
 };
 
 const vertexSource = `#version 300 es
@@ -164,7 +172,76 @@ function draw() {
   }
 }
 
-function requestDraw() { if (!xrSession) requestAnimationFrame(draw); }
+// Where a world point is on the desktop view, CSS pixels; null behind the viewer.
+function screenOf(p) {
+  const d = [p[0] - state.centre[0], p[1] - state.centre[1], p[2] - state.centre[2]];
+  const l = [d[0], d[2], -d[1]];
+  const m = rotation(state.yaw, state.pitch);
+  const v = [0, 1, 2].map((c) => m[c * 4] * l[0] + m[c * 4 + 1] * l[1] + m[c * 4 + 2] * l[2]);
+  if (v[2] > -1e-6) return null;
+  const ty = Math.tan(state.fovY / 2), tx = ty * canvas.clientWidth / canvas.clientHeight;
+  return [(v[0] / -v[2] / tx + 1) / 2 * canvas.clientWidth,
+          (1 - v[1] / -v[2] / ty) / 2 * canvas.clientHeight];
+}
+
+function drawMeasurements() {
+  overlay.width = canvas.clientWidth;
+  overlay.height = canvas.clientHeight;
+  labels.clearRect(0, 0, overlay.width, overlay.height);
+  if (!state.centre || modeSelect.value === "stereo") return;
+  labels.strokeStyle = labels.fillStyle = "#ff0";
+  labels.lineWidth = 2;
+  labels.font = "14px sans-serif";
+  const lists = state.measurements.map((m) => m.points);
+  if (state.firstPick) lists.push([state.firstPick]);
+  state.measurements.forEach((m, i) => { lists[i].label = m.length_m !== undefined ?
+    m.length_m.toFixed(3) + " m" : (m.area_m2 !== undefined ? m.area_m2.toFixed(3) + " m²" : ""); });
+  for (const points of lists) {
+    const at = points.map(screenOf);
+    labels.beginPath();
+    at.forEach((s, i) => { if (s) { if (i === 0 || !at[i - 1]) labels.moveTo(s[0], s[1]);
+                                    else labels.lineTo(s[0], s[1]); } });
+    labels.stroke();
+    for (const s of at) if (s) labels.fillRect(s[0] - 3, s[1] - 3, 6, 6);
+    if (points.label && at[0] && at[at.length - 1])
+      labels.fillText(points.label, (at[0][0] + at[at.length - 1][0]) / 2 + 6,
+                      (at[0][1] + at[at.length - 1][1]) / 2 - 6);
+  }
+}
+
+async function pollMeasurements() {
+  try {
+    const answer = await fetch("measurements");
+    const revision = answer.headers.get("X-Pcvr-Revision");
+    if (revision !== state.revision) {
+      state.revision = revision;
+      state.measurements = (await answer.json()).measurements;
+      requestDraw();
+    }
+  } catch (e) {
+    status.textContent = "measurements: " + e;
+  }
+}
+
+async function pickAndMeasure(direction) {
+  const azimuth = Math.atan2(-direction[0], direction[1]) * 180 / Math.PI;
+  const elevation = Math.atan2(direction[2], Math.hypot(direction[0], direction[1])) * 180 / Math.PI;
+  const [x, y, z] = state.centre;
+  const answer = await fetch("pick?" + new URLSearchParams({ x, y, z, azimuth, elevation }));
+  const hit = await answer.json();
+  if (!hit.hit) { status.textContent = "nothing there to measure"; return; }
+  if (!state.firstPick) { state.firstPick = hit.point; requestDraw(); return; }
+  const body = JSON.stringify({ kind: "distance", points: [state.firstPick, hit.point] });
+  state.firstPick = null;
+  const posted = await fetch("measurements", { method: "POST", body,
+                                               headers: { "Content-Type": "application/json" } });
+  if (!posted.ok) status.textContent = await posted.text();
+  pollMeasurements();
+}
+
+function requestDraw() {
+  if (!xrSession) requestAnimationFrame(() => { draw(); drawMeasurements(); });
+}
 
 async function loadPanorama() {
   if (state.loading) return;
@@ -224,8 +301,10 @@ canvas.addEventListener("pointermove", (e) => {
 canvas.addEventListener("pointerup", (e) => {
   if (drag && !drag.moved) {
     const r = canvas.getBoundingClientRect();
-    moveTowards(directionAt(2 * (e.clientX - r.left) / r.width - 1,
-                            1 - 2 * (e.clientY - r.top) / r.height));
+    const direction = directionAt(2 * (e.clientX - r.left) / r.width - 1,
+                                  1 - 2 * (e.clientY - r.top) / r.height);
+    if (measureBox.checked) pickAndMeasure(direction);
+    else moveTowards(direction);
   }
   drag = null;
 });
@@ -285,4 +364,6 @@ fetch("scene").then((r) => r.json()).then((scene) => {
   state.scene = scene;
   state.centre = scene.start;
   loadPanorama();
+  pollMeasurements();
+  setInterval(pollMeasurements, 2000);
 });

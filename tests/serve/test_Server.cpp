@@ -80,6 +80,42 @@ TEST(PanoramaCache, DropsTheLeastRecentlyUsedBeyondItsBudget) {
     EXPECT_EQ(cache.entries(), 2u);
 }
 
+std::string whereOfPost(const std::string& body) {
+    auto m = parseMeasurementPost(body);
+    EXPECT_FALSE(m.ok()) << body;
+    if (m.ok()) return {};
+    EXPECT_EQ(m.error().kind, ErrorKind::BadInput);
+    return m.error().where;
+}
+
+TEST(MeasurementPost, MeasuresWhatItIsGivenAndNamesWhatIsWrong) {
+    auto one = parseMeasurementPost(R"({"kind": "distance", "points": [[0, 0, 0], [3, 4, 0]]})");
+    ASSERT_TRUE(one.ok()) << one.error().message();
+    ASSERT_EQ(one->size(), 1u);
+    EXPECT_DOUBLE_EQ((*one)[0].lengthM, 5.0);
+    // A measurements.json's list: the lengths and areas given are measured anew.
+    auto doc = parseMeasurementPost(R"({"format": "pcvr-measurements", "measurements": [
+        {"kind": "tape", "points": [[1, 1, 1], [1, 1, 3]], "length_m": 99},
+        {"kind": "area", "points": [[0, 0, 0], [2, 0, 0], [2, 3, 0], [0, 3, 0]]}]})");
+    ASSERT_TRUE(doc.ok()) << doc.error().message();
+    ASSERT_EQ(doc->size(), 2u);
+    EXPECT_EQ((*doc)[0].kind, interaction::MeasureKind::Tape);
+    EXPECT_DOUBLE_EQ((*doc)[0].lengthM, 2.0);
+    EXPECT_NEAR((*doc)[1].areaM2, 6.0, 1e-12);
+
+    EXPECT_EQ(whereOfPost("{"), "body");
+    EXPECT_EQ(whereOfPost("[1, 2]"), "body");
+    EXPECT_EQ(whereOfPost(R"({"kind": "angle", "points": []})"), "kind");
+    EXPECT_EQ(whereOfPost(R"({"kind": "distance"})"), "points");
+    EXPECT_EQ(whereOfPost(R"({"kind": "distance", "points": [[0, 0, 0]]})"), "points");
+    EXPECT_EQ(whereOfPost(R"({"kind": "area", "points": [[0, 0, 0], [1, 0, 0]]})"), "points");
+    EXPECT_EQ(whereOfPost(R"({"kind": "tape", "points": [[0, 0, 0], [1, "a", 0]]})"), "points[1]");
+    EXPECT_EQ(whereOfPost(R"({"measurements": [{"kind": "distance", "points": [[0,0,0],[1,1,1]]},
+                                                {"kind": "distance", "points": [[0, 0]]}]})"),
+              "measurements[1].points[0]");
+    EXPECT_EQ(whereOfPost(R"({"measurements": 3})"), "measurements");
+}
+
 class ServerTest : public ::testing::Test {
   protected:
     void start(const std::string& name, int queue = 2) {
@@ -90,6 +126,7 @@ class ServerTest : public ::testing::Test {
         options.port = 0;
         options.queue = queue;
         options.maxWidth = 1024;
+        options.measurementsFile = dir / "measurements.json";
         auto server = Server::start(test::markerScene(dir / "markers.las"), options);
         ASSERT_TRUE(server.ok()) << server.error().message();
         mServer = std::move(server).value();
@@ -224,6 +261,68 @@ TEST_F(ServerTest, RequestsBeyondTheRendererAndItsQueueAre503) {
     }
     EXPECT_GE(drawn, 1);
     EXPECT_GE(refused, 1);
+}
+
+TEST_F(ServerTest, AMeasurementPostedByOneViewerIsInAnothersListAndTheFile) {
+    start("ServerMeasurements");
+    httplib::Client alice = client();
+    httplib::Client bob = client();
+    auto empty = bob.Get("/measurements");
+    ASSERT_TRUE(empty);
+    EXPECT_EQ(empty->status, 200);
+    EXPECT_EQ(nlohmann::json::parse(empty->body)["measurements"].size(), 0u);
+    EXPECT_EQ(empty->get_header_value("X-Pcvr-Revision"), "0");
+
+    auto posted = alice.Post(
+        "/measurements", R"({"kind": "distance", "points": [[1000, 2000, 30], [1003, 2004, 30]]})",
+        "application/json");
+    ASSERT_TRUE(posted);
+    EXPECT_EQ(posted->status, 201) << posted->body;
+    auto seen = bob.Get("/measurements");
+    ASSERT_TRUE(seen);
+    EXPECT_EQ(seen->get_header_value("X-Pcvr-Revision"), "1");
+    const auto list = nlohmann::json::parse(seen->body);
+    EXPECT_EQ(list["format"], "pcvr-measurements");
+    ASSERT_EQ(list["measurements"].size(), 1u);
+    EXPECT_EQ(list["measurements"][0]["kind"], "distance");
+    EXPECT_DOUBLE_EQ(list["measurements"][0]["length_m"].get<double>(), 5.0);
+    // The file says the same.
+    const auto file = nlohmann::json::parse(pcvr::test::readFile(mDir / "measurements.json"));
+    EXPECT_EQ(file["measurements"], list["measurements"]);
+
+    auto bad = bob.Post("/measurements", R"({"kind": "distance", "points": [[1, 2, 3]]})",
+                        "application/json");
+    ASSERT_TRUE(bad);
+    EXPECT_EQ(bad->status, 400);
+    EXPECT_NE(bad->body.find("points"), std::string::npos) << bad->body;
+    EXPECT_EQ(nlohmann::json::parse(alice.Get("/measurements")->body)["measurements"].size(), 1u);
+}
+
+TEST_F(ServerTest, APickAlongAMarkersDirectionFindsTheMarker) {
+    start("ServerPick");
+    httplib::Client c = client();
+    const glm::dvec3 marker = kCentre + kRed.distanceM * test::markerDirection(kRed);
+    auto hit = c.Get("/pick?" + centreQuery() + "&azimuth=" + std::to_string(kRed.azimuthDeg) +
+                     "&elevation=" + std::to_string(kRed.elevationDeg));
+    ASSERT_TRUE(hit);
+    ASSERT_EQ(hit->status, 200) << hit->body;
+    const auto j = nlohmann::json::parse(hit->body);
+    ASSERT_TRUE(j["hit"].get<bool>()) << hit->body;
+    const glm::dvec3 p(j["point"][0].get<double>(), j["point"][1].get<double>(),
+                       j["point"][2].get<double>());
+    // On the marker's cube (0.3 m across, its front face 0.15 m before its centre).
+    EXPECT_LT(glm::length(p - marker), kRed.sizeM) << p.x << " " << p.y << " " << p.z;
+    auto miss = c.Get("/pick?" + centreQuery() + "&azimuth=-90&elevation=0");
+    ASSERT_TRUE(miss);
+    ASSERT_EQ(miss->status, 200);
+    EXPECT_FALSE(nlohmann::json::parse(miss->body)["hit"].get<bool>());
+    auto bad = c.Get("/pick?" + centreQuery() + "&azimuth=east&elevation=0");
+    ASSERT_TRUE(bad);
+    EXPECT_EQ(bad->status, 400);
+    EXPECT_NE(bad->body.find("azimuth"), std::string::npos);
+    auto missing = c.Get("/pick?azimuth=0&elevation=0");
+    ASSERT_TRUE(missing);
+    EXPECT_EQ(missing->status, 400);
 }
 
 }  // namespace
