@@ -93,6 +93,15 @@ target_link_libraries(pcvr_mesh PRIVATE TinyGLTF::TinyGLTF tinyobjloader::tinyob
                       meshoptimizer::meshoptimizer PkgConfig::STB)
 # LOD sources opened where they lie: stores, COPC files, EPT datasets (docs/sources.md).
 pcvr_library(cloud/source pcvr::cloud_io pcvr::cloud_store)
+# URLs through libcurl (libcurl4-openssl-dev): range requests, retries, a disk cache of ranges.
+# libcurl is opened when the first URL is (cloud/source/detail/HttpBytes.cpp), not linked: its 27
+# libraries (TLS, Kerberos, LDAP...) would add 6 MiB to every process's resident set at start,
+# which pcvr build's memory bound counts.
+find_package(CURL REQUIRED)
+target_include_directories(pcvr_cloud_source PRIVATE ${CURL_INCLUDE_DIRS})
+target_link_libraries(pcvr_cloud_source PRIVATE ${CMAKE_DL_LIBS})
+target_compile_definitions(pcvr_cloud_source PRIVATE PCVR_CURL_SONAME="libcurl.so.4"
+                           PCVR_CURL_PATH="${CURL_LIBRARIES}")
 # RAII GL objects, below both hmd/ and render/; programs built from shaders embedded in pcvr_shaders.
 pcvr_library(render/gl pcvr::core pcvr_shaders PkgConfig::EPOXY)
 # The simulated headset needs none of these; DesktopHmd and OpenXrHmd draw into a GLFW window.
@@ -151,7 +160,8 @@ target_sources(pcvr_serve PRIVATE ${_web_out})
 # The pcvr command line: app/*.cpp only parses and wires libraries together.
 file(GLOB _app_src CONFIGURE_DEPENDS app/*.cpp)
 add_executable(pcvr ${_app_src})
-target_link_libraries(pcvr PRIVATE pcvr_scenes pcvr::app_session pcvr::cloud_scan pcvr::serve)
+target_link_libraries(pcvr PRIVATE pcvr_scenes pcvr::app_session pcvr::cloud_scan pcvr::cloud_source
+                      pcvr::serve)
 target_include_directories(pcvr PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
 if(PCVR_BUILD_TESTS)

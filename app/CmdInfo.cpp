@@ -2,6 +2,7 @@
 
 #include "app/Commands.h"
 #include "cloud/io/Reader.h"
+#include "cloud/source/Sources.h"
 #include "cloud/store/Store.h"
 #include "geo/Crs.h"
 
@@ -255,18 +256,11 @@ void printText(const std::string& file, const cloud::CloudInfo& info) {
     }
 }
 
-// A store is described with the same keys as a point cloud file, plus its tree. Every node is
-// read and its checksum verified, as a file's points are all read.
-Result<nlohmann::json> storeJson(const std::string& file) {
-    auto store = cloud::Store::open(file);
-    if (!store) return store.error();
-    for (std::uint32_t i = 0; i < (*store)->nodes().size(); ++i) {
-        auto node = (*store)->readNode(i);
-        if (!node) return node.error();
-    }
-    const cloud::StoreHeader& h = (*store)->header();
+// A LOD source is described with the same keys as a point cloud file, plus its tree.
+json sourceJson(const cloud::LodSource& source) {
+    const cloud::StoreHeader& h = source.header();
     json j;
-    j["format"] = "pcvr-store";
+    j["format"] = source.kind();
     j["version"] = std::to_string(h.version);
     j["point_format"] = nullptr;
     j["points"] = h.points;
@@ -296,9 +290,43 @@ Result<nlohmann::json> storeJson(const std::string& file) {
     return j;
 }
 
+// A store file: every node is read and its checksum verified, as a file's points are all read.
+Result<nlohmann::json> storeJson(const std::string& file) {
+    auto store = cloud::Store::open(file);
+    if (!store) return store.error();
+    for (std::uint32_t i = 0; i < (*store)->nodes().size(); ++i) {
+        auto node = (*store)->readNode(i);
+        if (!node) return node.error();
+    }
+    return sourceJson(**store);
+}
+
+// A URL (a store or a COPC file over HTTP): what its header and tree say, and what reading them
+// fetched; its nodes are not all read (that would fetch the whole file).
+Result<nlohmann::json> urlJson(const std::string& url, const cloud::HttpSettings& http) {
+    cloud::SourceOptions options;
+    options.http = http;
+    auto source = cloud::openSource(url, options);
+    if (!source) return source.error();
+    json j = sourceJson(**source);
+    j["url"] = url;
+    j["bytes"] = (*source)->header().fileSize;
+    const cloud::HttpStats stats = cloud::httpStats();
+    j["http"] = {{"requests", stats.requests},
+                 {"bytes_fetched", stats.bytesFetched},
+                 {"retries", stats.retries},
+                 {"cache_hits", stats.cacheHits}};
+    return j;
+}
+
 void printStoreText(const std::string& file, const json& j) {
     std::cout << file << "\n";
-    std::cout << "  format:        pcvr-store " << j["version"].get<std::string>() << "\n";
+    std::cout << "  format:        " << j["format"].get<std::string>();
+    if (j["format"] == "pcvr-store") std::cout << " " << j["version"].get<std::string>();
+    std::cout << "\n";
+    if (j.contains("url"))
+        std::cout << "  fetched:       " << j["http"]["bytes_fetched"] << " of " << j["bytes"]
+                  << " bytes in " << j["http"]["requests"] << " requests\n";
     std::cout << "  points:        " << j["points"] << "\n";
     const auto& b = j["bounds"];
     std::cout << "  bounds min:    " << vec({b["min"][0], b["min"][1], b["min"][2]}) << "\n";
@@ -347,20 +375,32 @@ void addInfoCommand(CLI::App& app, int& exitCode) {
     auto* cmd = app.add_subcommand("info", "what a point cloud file holds");
     auto file = std::make_shared<std::string>();
     auto asJson = std::make_shared<bool>(false);
-    cmd->add_option("FILE", *file, "point cloud file (LAS, LAZ, COPC, PLY, E57, PTS, PTX, XYZ/CSV)")
+    cmd->add_option("FILE", *file,
+                    "point cloud file (LAS, LAZ, COPC, PLY, E57, PTS, PTX, XYZ/CSV), LOD store, or "
+                    "the http(s) URL of a store or a COPC file")
         ->required();
     cmd->add_flag("--json", *asJson, "print a JSON object (a stable interface for scripts)");
-    cmd->callback([&exitCode, file, asJson] {
-        if (cloud::isStoreFile(*file)) {
-            auto store = storeJson(*file);
-            if (!store) {
-                exitCode = reportError(store.error());
+    auto httpOptions = std::make_shared<HttpOptions>();
+    addHttpOptions(*cmd, *httpOptions);
+    cmd->callback([&exitCode, file, asJson, httpOptions] {
+        // A store or a URL: the keys of a file and the source's tree.
+        const bool url = cloud::isUrl(*file);
+        if (url || cloud::isStoreFile(*file)) {
+            const auto describe = [&]() -> Result<json> {
+                if (!url) return storeJson(*file);
+                auto http = httpSettings(*httpOptions);
+                if (!http) return http.error();
+                return urlJson(*file, *http);
+            };
+            const Result<json> j = describe();
+            if (!j) {
+                exitCode = reportError(j.error());
                 return;
             }
             if (*asJson)
-                std::cout << dumpJson(*store) << "\n";
+                std::cout << dumpJson(*j) << "\n";
             else
-                printStoreText(*file, *store);
+                printStoreText(*file, *j);
             exitCode = 0;
             return;
         }

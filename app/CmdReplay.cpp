@@ -15,6 +15,7 @@ namespace {
 struct ReplayArgs {
     std::vector<std::string> inputs;
     std::string store;
+    HttpOptions http;
     std::uint64_t storeAbove = 0;
     bool storeAboveGiven = false;
     std::string trace;
@@ -29,6 +30,9 @@ int replay(const ReplayArgs& a) {
     auto scene = session::openInputs(
         a.inputs, a.store, a.storeAboveGiven ? std::optional(a.storeAbove) : std::nullopt);
     if (!scene) return reportError(scene.error());
+    auto http = httpSettings(a.http);
+    if (!http) return reportError(http.error());
+    scene->http = *http;
     if (a.profile) scene->accuracy = true;
     hmd::HmdRequest request;
     request.spec = hmd::HmdSpec{hmd::HmdKind::Simulated, a.trace};
@@ -76,6 +80,7 @@ void addReplayCommand(CLI::App& app, int& exitCode) {
     cmd->add_option("--trace", a->trace, "controller trace (JSON)")->required();
     cmd->add_option("--out", a->out, "output folder")->required();
     addStoreOptions(*cmd, a->store, a->storeAbove, a->storeAboveGiven);
+    addHttpOptions(*cmd, a->http);
     cmd->add_option("--frames", a->frames, "stop after N frames")->check(CLI::NonNegativeNumber);
     cmd->add_flag("--no-images", a->noImages, "write CSV files only");
     cmd->add_flag("--profile", a->profile,

@@ -20,6 +20,7 @@ namespace {
 struct ViewArgs {
     std::vector<std::string> inputs;
     std::string store;
+    HttpOptions http;
     std::uint64_t storeAbove = 0;
     bool storeAboveGiven = false;
     std::string hmd = "desktop";
@@ -36,6 +37,9 @@ Result<int> view(const ViewArgs& a) {
     auto scene = session::openInputs(
         a.inputs, a.store, a.storeAboveGiven ? std::optional(a.storeAbove) : std::nullopt);
     if (!scene) return scene.error();
+    auto http = httpSettings(a.http);
+    if (!http) return http.error();
+    scene->http = *http;
     const std::string sceneName = scene->file.string();
     auto spec = hmd::parseHmdSpec(a.hmd);
     if (!spec) return spec.error();
@@ -136,6 +140,7 @@ void addViewCommand(CLI::App& app, int& exitCode) {
                     "defaults")
         ->required();
     addStoreOptions(*cmd, a->store, a->storeAbove, a->storeAboveGiven);
+    addHttpOptions(*cmd, a->http);
     cmd->add_option("--hmd", a->hmd,
                     "desktop (window, keyboard, mouse, gamepad), openxr, or sim:TRACE")
         ->capture_default_str();

@@ -1,6 +1,7 @@
 #include "app/Commands.h"
 
 #include "core/Log.h"
+#include "core/Units.h"
 
 #include <iostream>
 
@@ -24,6 +25,24 @@ void addStoreOptions(CLI::App& cmd, std::string& storeDir, std::uint64_t& storeA
            },
            "files of more points than this are built into a LOD store (default 4000000)")
         ->check(CLI::NonNegativeNumber);
+}
+
+void addHttpOptions(CLI::App& cmd, HttpOptions& options) {
+    cmd.add_option("--cache-dir", options.cacheDir,
+                   "folder of a disk cache of the byte ranges fetched from http(s) URLs (none "
+                   "without it)");
+    cmd.add_option("--cache-size", options.cacheSize,
+                   "bound on that cache (default 1G; 512M, 2GiB, plain bytes); the least recently "
+                   "used ranges go first");
+}
+
+Result<cloud::HttpSettings> httpSettings(const HttpOptions& options) {
+    cloud::HttpSettings s;
+    s.cacheDir = options.cacheDir;
+    auto size = parseMemorySize(options.cacheSize, "--cache-size");
+    if (!size) return size.error();
+    s.cacheBytes = *size;
+    return s;
 }
 
 int run(int argc, char** argv) {

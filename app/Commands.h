@@ -1,6 +1,7 @@
 #pragma once
 // The pcvr command line: each command lives in its own app/Cmd*.cpp and registers itself here.
 
+#include "cloud/source/Http.h"
 #include "core/Result.h"
 
 #include <CLI/CLI.hpp>
@@ -21,6 +22,17 @@ int reportError(const Error& error);
  *  replay): where stores of large files go, and from what size a file is built into one. */
 void addStoreOptions(CLI::App& cmd, std::string& storeDir, std::uint64_t& storeAbove,
                      bool& storeAboveGiven);
+
+/** --cache-dir DIR and --cache-size SIZE, for the commands that open URLs (info, view, replay,
+ *  build): the disk cache of the ranges fetched (none without --cache-dir) and its bound. The
+ *  size is checked when the command runs (httpSettings). */
+struct HttpOptions {
+    std::string cacheDir;
+    std::string cacheSize = "1G";
+};
+void addHttpOptions(CLI::App& cmd, HttpOptions& options);
+/** The settings the options ask for; BadInput naming --cache-size when it does not parse. */
+Result<cloud::HttpSettings> httpSettings(const HttpOptions& options);
 
 /** Each command adds a CLI11 subcommand whose callback stores its exit code in exitCode. */
 void addInfoCommand(CLI::App& app, int& exitCode);

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <string>
 
 namespace pcvr::render {
@@ -180,9 +181,19 @@ Status StoreClouds::prepare(std::span<const View> views) {
     mStreamer->request(mKeys);
     const auto t2 = Clock::now();
     mDraw.clear();
-    if (std::vector<Error> errors = mStreamer->takeErrors(); !errors.empty()) {
+    std::optional<Error> damaged;
+    for (Error& e : mStreamer->takeErrors()) {
+        // Damaged bytes are bad input, as a damaged file is; bytes that did not come say
+        // nothing of the source, so the session goes on with what it has.
+        if (e.kind == ErrorKind::BadInput) {
+            if (!damaged) damaged = std::move(e);
+            continue;
+        }
+        logWarn(e.message() + " (the node is left out)");
+    }
+    if (damaged) {
         mTimes = StoreFrameTimes{ms(t0, t1), ms(t1, t2), 0.0, 0};
-        return errors.front();
+        return *damaged;
     }
 
     // One pool lookup per node: pin every resident one first, so that no upload of this frame

@@ -79,9 +79,12 @@ class StoreClouds {
     StoreClouds& operator=(const StoreClouds&) = delete;
 
     /** Selects, streams and uploads one frame for views; the draw list is then drawList(). A
-     *  failed node read is reported once, by the first prepare() after it, as the error
-     *  (BadInput `store: byte N: node I: what` for a damaged store), and that frame uploads
-     *  nothing and draws nothing; later frames go on without the node. */
+     *  node whose bytes are damaged (BadInput `store: byte N: node I: what`) is reported once,
+     *  by the first prepare() after it, as the error, and that frame uploads nothing and draws
+     *  nothing; later frames go on without the node. A node whose bytes never came (any other
+     *  error: a URL unreachable after its retries, `URL: bytes A-B: what`) is logged as a
+     *  warning once and left out, and the frame goes on with the rest (the source may be
+     *  fine: docs/sources.md). */
     Status prepare(std::span<const View> views);
     /** Points the next frames select (a budget controller's output), clamped to 1 ..
      *  maxBudgetPoints. */

@@ -2,7 +2,8 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # Helpers every test binary may use: paths to ../shared/data and a scratch folder.
-add_library(pcvr_test_support STATIC support/TestData.cpp support/XServer.cpp support/MeshFiles.cpp)
+add_library(pcvr_test_support STATIC support/TestData.cpp support/XServer.cpp support/MeshFiles.cpp
+            support/HttpServer.cpp)
 target_include_directories(pcvr_test_support PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_definitions(pcvr_test_support PRIVATE
   PCVR_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data"

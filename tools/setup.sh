@@ -5,7 +5,7 @@ set -euo pipefail
 packages=(
   cmake ninja-build g++ pkg-config git
   libglfw3-dev libglm-dev libepoxy-dev libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri
-  libopenimageio-dev nlohmann-json3-dev libcli11-dev libpugixml-dev libproj-dev
+  libopenimageio-dev nlohmann-json3-dev libcli11-dev libpugixml-dev libproj-dev libcurl4-openssl-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   libopenxr-dev xvfb xauth
   clang libclang-rt-14-dev

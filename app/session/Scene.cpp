@@ -1,6 +1,7 @@
 #include "app/session/Scene.h"
 
 #include "app/session/Generated.h"
+#include "cloud/source/Http.h"
 
 #include <cmath>
 #include <fstream>
@@ -232,12 +233,11 @@ Status parseEffects(const json& j, const std::string& file, render::RenderSettin
 
 Status parseRender(const json& r, const std::string& file, Scene& scene) {
     if (!r.is_object()) return badInput(file, "render", "must be an object");
-    PCVR_TRY(knownKeys(
-        r, file, "render",
-        {"point_size_px", "point_size", "primitive", "color", "constant_color", "msaa",
-         "hidden_area", "node_order", "stereo", "background", "method", "compute_quality",
-         "effects", "accuracy", "intensity_range", "intensity_gamma", "elevation_range",
-         "quality"}));
+    PCVR_TRY(knownKeys(r, file, "render",
+                       {"point_size_px", "point_size", "primitive", "color", "constant_color",
+                        "msaa", "hidden_area", "node_order", "stereo", "background", "method",
+                        "compute_quality", "effects", "accuracy", "intensity_range",
+                        "intensity_gamma", "elevation_range", "quality"}));
     render::RenderSettings& settings = scene.render;
     if (r.contains("effects")) PCVR_TRY(parseEffects(r["effects"], file, settings));
     if (r.contains("quality")) {
@@ -517,7 +517,9 @@ Result<Scene> parseScene(const json& doc, const std::string& file,
             return badInput(file, key, "needs a \"path\" string or a \"generate\" object");
         PCVR_TRY(knownKeys(c, file, key, {"path", "units"}));
         std::filesystem::path p = c["path"].get<std::string>();
-        scene.clouds.push_back(p.is_absolute() ? p : (baseDir / p).lexically_normal());
+        // A URL is taken as it is; a relative path is the scene file's folder's.
+        const bool asIs = p.is_absolute() || cloud::isUrl(p.string());
+        scene.clouds.push_back(asIs ? p : (baseDir / p).lexically_normal());
         scene.cloudUnits.emplace_back();
         if (c.contains("units")) {
             auto units = parseUnits(c["units"], file, key + ".units");
@@ -608,6 +610,10 @@ Result<Scene> openInputs(const std::vector<std::string>& inputs,
     std::vector<SceneMesh> meshes;
     for (const std::string& in : inputs) {
         const std::filesystem::path p = in;
+        if (cloud::isUrl(in)) {
+            clouds.push_back(p);  // a LOD source over HTTP, opened when the session loads
+            continue;
+        }
         std::error_code ec;
         if (!std::filesystem::exists(p, ec)) return badInput(in, "", "no such file");
         if (p.extension() == ".json") {

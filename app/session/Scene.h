@@ -4,6 +4,7 @@
 #include "app/session/CloudUnits.h"
 #include "app/session/Look.h"
 #include "cloud/scan/SyntheticScan.h"
+#include "cloud/source/Http.h"
 #include "core/Result.h"
 #include "core/Rig.h"
 #include "interaction/Config.h"
@@ -59,6 +60,8 @@ struct Scene {
     std::uint64_t storeAbovePoints = 4'000'000;
     /** Where those stores go; empty: cacheDir()/stores. */
     std::filesystem::path storeDir;
+    /** How clouds named by http(s) URLs are fetched (docs/sources.md); set by the command line. */
+    cloud::HttpSettings http;
     Rig start;  ///< the rig at the first frame
     /** false: stand above and outside the clouds' bounds, south of them, looking north across
      *  them (startRig). */

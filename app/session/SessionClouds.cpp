@@ -3,6 +3,7 @@
 #include "app/session/FileStores.h"
 #include "app/session/Generated.h"
 #include "cloud/io/Reader.h"
+#include "cloud/io/Transformed.h"
 #include "cloud/source/Sources.h"
 #include "cloud/store/Store.h"
 #include "core/LogOnce.h"
@@ -31,11 +32,37 @@ Status addTopLevels(const cloud::LodSource& store, std::vector<glm::dvec3>& out)
     for (std::uint32_t i = 0; i < store.nodes().size(); ++i) {
         if (taken + store.nodes()[i].points > kStorePickPoints && taken > 0) break;
         auto node = store.readNode(i);
+        // A node whose bytes never came (a URL after its retries) leaves a hole in the pick
+        // only; damaged bytes are bad input.
+        if (!node && node.error().kind != ErrorKind::BadInput) {
+            logWarn(node.error().message() + " (left out of the surface pick)");
+            continue;
+        }
         if (!node) return node.error();
         for (std::size_t j = 0; j < node->size(); ++j) out.push_back(node->position(j));
         taken += node->size();
     }
     return Ok{};
+}
+
+/** The LOD source at a URL (a store or COPC), z moved into its horizontal unit where the
+ *  file's CRS gives heights in another (opened again then, as a local COPC file is, over the
+ *  same bytes: their last ranges are still in RAM). */
+Result<std::unique_ptr<cloud::LodSource>> openUrlSource(const std::string& url,
+                                                        const Scene& scene) {
+    cloud::SourceOptions options;
+    options.http = scene.http;
+    auto bytes = cloud::openBytes(url, scene.http);
+    if (!bytes) return bytes.error();
+    auto source = cloud::openSource(*bytes, options);
+    if (!source) return source.error();
+    const std::optional<cloud::LinearUnits>& u = (*source)->header().units;
+    if (std::string((*source)->kind()) == "copc" && u && u->horizontalM && u->verticalM &&
+        !u->geographic && !u->geocentric) {
+        options.zScale = cloud::zScaleFor(*u->horizontalM, *u->verticalM);
+        if (options.zScale != 1.0) return cloud::openCopc(*bytes, options);
+    }
+    return source;
 }
 
 }  // namespace
@@ -113,7 +140,11 @@ Result<double> sceneUnitToMetre(const Scene& scene) {
         return o->geographic ? 1.0 : o->unitToMetre;
     const std::filesystem::path& file = scene.clouds.front();
     std::optional<cloud::LinearUnits> units;
-    if (cloud::isStoreFile(file)) {
+    if (cloud::isUrl(file.string())) {
+        auto source = openUrlSource(file.string(), scene);
+        if (!source) return source.error();
+        units = (*source)->header().units;
+    } else if (cloud::isStoreFile(file)) {
         auto store = cloud::Store::open(file);
         if (!store) return store.error();
         units = (*store)->header().units;
@@ -152,8 +183,17 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
     };
     for (std::size_t i = 0; i < scene.clouds.size(); ++i) {
         const std::filesystem::path& file = scene.clouds[i];
-        if (cloud::isStoreFile(file)) {
-            PCVR_TRY(addStore(file));
+        const bool url = cloud::isUrl(file.string());
+        if (url || cloud::isStoreFile(file)) {
+            // A URL's source is drawn where it lies, like a store; its units come with it.
+            if (url) {
+                PCVR_TRY(addSource(openUrlSource(file.string(), scene)));
+                logInfo(file.string() + ": " + stores.back()->kind() + " opened over HTTP, " +
+                        std::to_string(stores.back()->header().points) + " points in " +
+                        std::to_string(stores.back()->header().nodeCount) + " nodes");
+            } else {
+                PCVR_TRY(addStore(file));
+            }
             // A store keeps its inputs' units (docs/store.md); clouds[].units overrides them.
             cloud::CloudHeader header;
             header.units = stores.back()->header().units;

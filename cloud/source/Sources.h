@@ -3,6 +3,7 @@
 // behind one seam (cloud/store/LodSource.h), so that a session selects, streams and draws them
 // all alike without building a store first.
 
+#include "cloud/source/Http.h"
 #include "cloud/store/LodSource.h"
 #include "core/ByteSource.h"
 #include "core/Result.h"
@@ -18,6 +19,8 @@ struct SourceOptions {
     /** z is multiplied by this as points and boxes are read (heights in another length unit
      *  than x and y: cloud/io/Transformed.h's rule); 1 leaves them as they are. */
     double zScale = 1.0;
+    /** For URLs. */
+    HttpSettings http;
 };
 
 /** Opens a COPC file in place: its octree (every hierarchy page) as a node table, each octree
@@ -29,8 +32,17 @@ struct SourceOptions {
 Result<std::unique_ptr<LodSource>> openCopc(std::shared_ptr<const ByteSource> bytes,
                                             const SourceOptions& options = {});
 
-/** A store (by its magic) or a COPC file (any other file), opened in place. */
+/** A store (by its magic) or a COPC file (any other file), opened in place; path may be an
+ *  http:// or https:// URL (openUrl with options.http). */
 Result<std::unique_ptr<LodSource>> openSource(const std::filesystem::path& path,
                                               const SourceOptions& options = {});
+
+/** The same over bytes already open (a URL opened once for several sources). */
+Result<std::unique_ptr<LodSource>> openSource(std::shared_ptr<const ByteSource> bytes,
+                                              const SourceOptions& options = {});
+
+/** The bytes of a local path or a URL. */
+Result<std::shared_ptr<const ByteSource>> openBytes(const std::filesystem::path& path,
+                                                    const HttpSettings& http = {});
 
 }  // namespace pcvr::cloud

@@ -2,10 +2,6 @@
 
 #include "cloud/store/detail/StoreFormat.h"
 
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -24,20 +20,14 @@ std::string hex32(std::uint32_t v) {
     return s.str();
 }
 
-// pread until done or EOF; returns bytes read, or -1 with errno set.
-long long preadAll(int fd, void* buffer, std::size_t bytes, std::uint64_t offset) {
-    auto* p = static_cast<unsigned char*>(buffer);
-    std::size_t got = 0;
-    while (got < bytes) {
-        const ssize_t n = ::pread(fd, p + got, bytes - got, static_cast<off_t>(offset + got));
-        if (n < 0) {
-            if (errno == EINTR) continue;
-            return -1;
-        }
-        if (n == 0) break;
-        got += static_cast<std::size_t>(n);
-    }
-    return static_cast<long long>(got);
+// Up to bytes at offset, fewer at the end of the source: the count read, or the source's error
+// (a failed read, a remote source's after its retries).
+Result<std::size_t> readUpTo(const ByteSource& source, std::uint64_t offset, void* dst,
+                             std::size_t bytes) {
+    const std::uint64_t left = offset < source.size() ? source.size() - offset : 0;
+    const auto n = static_cast<std::size_t>(std::min<std::uint64_t>(bytes, left));
+    PCVR_TRY(source.read(offset, dst, n));
+    return n;
 }
 
 bool finiteBox(const Box3d& b) {
@@ -81,28 +71,26 @@ bool isStoreFile(const std::filesystem::path& file) {
     return in.gcount() == sizeof(magic) && std::memcmp(magic, kStoreMagic, sizeof(magic)) == 0;
 }
 
-Store::~Store() {
-    if (mFd >= 0) ::close(mFd);
-}
+Store::~Store() = default;
 
 Result<std::unique_ptr<Store>> Store::open(const std::filesystem::path& file) {
-    const std::string name = file.string();
+    auto bytes = openFileBytes(file);
+    if (!bytes) return bytes.error();
+    return open(std::move(bytes).value());
+}
+
+Result<std::unique_ptr<Store>> Store::open(std::shared_ptr<const ByteSource> bytes) {
+    const std::string name = bytes->name();
     std::unique_ptr<Store> store(new Store());
-    store->mPath = file;
+    store->mPath = name;
     store->mName = name;
-    store->mFd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
-    if (store->mFd < 0)
-        return Error{ErrorKind::BadInput, name, "",
-                     std::string("cannot open: ") + std::strerror(errno)};
-    struct stat st {};
-    if (::fstat(store->mFd, &st) != 0)
-        return Error{ErrorKind::Other, name, "",
-                     std::string("cannot stat: ") + std::strerror(errno)};
-    const std::uint64_t actualSize = static_cast<std::uint64_t>(st.st_size);
+    store->mBytes = std::move(bytes);
+    const std::uint64_t actualSize = store->mBytes->size();
 
     std::array<unsigned char, kStoreHeaderSize> hb{};
-    const long long got = preadAll(store->mFd, hb.data(), hb.size(), 0);
-    if (got < 0) return Error{ErrorKind::Other, name, "byte 0", std::strerror(errno)};
+    auto read = readUpTo(*store->mBytes, 0, hb.data(), hb.size());
+    if (!read) return read.error();
+    const auto got = static_cast<long long>(*read);
     if (got < static_cast<long long>(sizeof(kStoreMagic)) ||
         std::memcmp(hb.data(), kStoreMagic, sizeof(kStoreMagic)) != 0)
         return badInputAt(name, 0, "not a pcvr store (bad magic)");
@@ -202,11 +190,10 @@ Result<std::unique_ptr<Store>> Store::open(const std::filesystem::path& file) {
         return badInputAt(name, kHeaderNodeCountAt, "node table runs past the end of the file");
 
     std::vector<unsigned char> table(tableBytes);
-    const long long tgot = preadAll(store->mFd, table.data(), table.size(), f.tableOffset);
-    if (tgot < 0) return Error{ErrorKind::Other, name, "byte 256", std::strerror(errno)};
-    if (static_cast<std::uint64_t>(tgot) != tableBytes)
-        return badInputAt(name, f.tableOffset + static_cast<std::uint64_t>(tgot),
-                          "truncated node table");
+    auto tread = readUpTo(*store->mBytes, f.tableOffset, table.data(), table.size());
+    if (!tread) return tread.error();
+    const std::uint64_t tgot = *tread;
+    if (tgot != tableBytes) return badInputAt(name, f.tableOffset + tgot, "truncated node table");
     const std::uint32_t tableActual = crc32c(table.data(), table.size());
     if (tableActual != f.tableChecksum)
         return badInputAt(name, kHeaderTableChecksumAt,
@@ -288,13 +275,13 @@ Result<NodePoints> Store::readNode(std::uint32_t index) const {
     const StoreNode& n = mNodes[index];
     const std::string node = "node " + std::to_string(index) + ": ";
     std::vector<unsigned char> bytes(n.byteSize);
-    const long long got = preadAll(mFd, bytes.data(), bytes.size(), n.offset);
-    if (got < 0)
-        return Error{ErrorKind::Other, name, "byte " + std::to_string(n.offset),
-                     std::strerror(errno)};
-    if (static_cast<std::uint64_t>(got) != n.byteSize)
-        return badInputAt(name, n.offset + static_cast<std::uint64_t>(got),
-                          node + "truncated payload");
+    auto read = readUpTo(*mBytes, n.offset, bytes.data(), bytes.size());
+    if (!read) {
+        Error e = read.error();
+        e.what = node + e.what;
+        return e;
+    }
+    if (*read != n.byteSize) return badInputAt(name, n.offset + *read, node + "truncated payload");
     const std::uint32_t actual = crc32c(bytes.data(), bytes.size());
     if (actual != n.checksum)
         return badInputAt(name, n.offset,

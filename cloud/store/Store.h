@@ -8,6 +8,7 @@
 #include "cloud/io/ValueRanges.h"
 #include "cloud/store/LodSource.h"
 #include "cloud/store/Tiling.h"
+#include "core/ByteSource.h"
 #include "core/Math.h"
 #include "core/Result.h"
 
@@ -39,6 +40,8 @@ class Store final : public LodSource {
      *  checksums, file size, every node's counts, links, depth and payload extent. A damaged or
      *  foreign file gives BadInput `file: byte N: what`; an unreadable one Other. */
     static Result<std::unique_ptr<Store>> open(const std::filesystem::path& file);
+    /** The same over any bytes (a URL: docs/sources.md); its reads' errors are returned. */
+    static Result<std::unique_ptr<Store>> open(std::shared_ptr<const ByteSource> bytes);
     ~Store() override;
     Store(const Store&) = delete;
     Store& operator=(const Store&) = delete;
@@ -61,7 +64,7 @@ class Store final : public LodSource {
 
     std::filesystem::path mPath;
     std::string mName;
-    int mFd = -1;
+    std::shared_ptr<const ByteSource> mBytes;
     StoreHeader mHeader;
     std::vector<StoreNode> mNodes;
     std::size_t mBytesPerPoint = 0;

@@ -22,7 +22,9 @@ add_library(pcvr_fuzz_logic STATIC
   ${CMAKE_SOURCE_DIR}/app/session/CloudUnits.cpp ${CMAKE_SOURCE_DIR}/app/session/Look.cpp
   ${CMAKE_SOURCE_DIR}/render/QualityController.cpp)
 target_include_directories(pcvr_fuzz_logic PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(pcvr_fuzz_logic PUBLIC pcvr::cloud_store pcvr::cloud_scan pcvr::mesh pcvr::core)
+# cloud_source: a scene's cloud may be a URL (cloud::isUrl).
+target_link_libraries(pcvr_fuzz_logic PUBLIC pcvr::cloud_source pcvr::cloud_store pcvr::cloud_scan
+                      pcvr::mesh pcvr::core)
 
 set(PCVR_FUZZERS "")
 # pcvr_fuzzer(NAME LIBS...): fuzz_NAME.cpp becomes the harness fuzz_NAME.

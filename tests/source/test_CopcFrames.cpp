@@ -2,16 +2,20 @@
 // selector must not change a frame. Whole-file budgets against `pcvr build`'s store of the file;
 // budgets that draw a part against a store copy of the COPC's own tree (the same nodes, so the
 // same selection). Tolerance: the renderer's node-order one (StoreClouds tests: points at
-// exactly equal depth may resolve differently, at most 0.1 % of the pixels).
+// exactly equal depth may resolve differently, at most 0.1 % of the pixels). Over HTTP from the
+// tests' own server: the local file's frames, a part of the file fetched for a view of a part,
+// faults recovered to the same frames, and a node that never comes left out of frames that go on.
 
 #include "cloud/io/Reader.h"
 #include "cloud/io/Transformed.h"
+#include "cloud/source/Http.h"
 #include "cloud/source/Sources.h"
 #include "cloud/store/Store.h"
 #include "cloud/store/StoreBuilder.h"
 #include "cloud/store/StoreCopy.h"
 #include "render/StoreClouds.h"
 #include "tests/render/GlTest.h"
+#include "tests/support/HttpServer.h"
 #include "tests/support/TestData.h"
 
 #include <gtest/gtest.h>
@@ -48,9 +52,13 @@ double zScaleOf(const std::filesystem::path& file) {
                : 1.0;
 }
 
-std::unique_ptr<cloud::LodSource> open(const std::filesystem::path& file, double zScale = 1.0) {
+/** file may be a URL; retries is for those (10 ms, 20, 40... apart). */
+std::unique_ptr<cloud::LodSource> open(const std::filesystem::path& file, double zScale = 1.0,
+                                       int retries = 3) {
     cloud::SourceOptions options;
     options.zScale = zScale;
+    options.http.retries = retries;
+    options.http.backoffS = 0.01;
     auto source = cloud::openSource(file, options);
     EXPECT_TRUE(source.ok()) << source.error().message();
     return source ? std::move(source).value() : nullptr;
@@ -169,6 +177,85 @@ TEST_F(CopcFrames, AdaptiveSizesTakeTheOctreesSpacing) {
         atOwn += std::abs(spacing - own) <= 1e-6 * own;
     }
     EXPECT_GT(atOwn, 0u);
+}
+
+TEST_F(CopcFrames, OverHttpTheLocalFilesFramesFromAPartOfItsBytes) {
+    pcvr::test::HttpServer server(kCopc.parent_path());
+    const std::string url = server.url(kCopc.filename().string());
+    // 400 of 1065 points: the root and some of its children, so some chunks are never fetched.
+    auto local = cloudsOf(open(kCopc), 400);
+    auto remote = cloudsOf(open(url), 400);
+    ASSERT_TRUE(local && remote);
+    EXPECT_EQ(remote->streamer().sources()[0]->name(), url);
+    const std::vector<View> frames = views(local->streamer().sources()[0]->header().bounds);
+    const std::uint64_t file = std::filesystem::file_size(kCopc);
+    for (std::size_t f = 0; f < frames.size(); ++f) {
+        expectSameFrames(*remote, *local, std::span(&frames[f], 1), true);
+        const cloud::Selection& a = remote->selection();
+        const cloud::Selection& b = local->selection();
+        ASSERT_EQ(a.nodes.size(), b.nodes.size());
+        for (std::size_t i = 0; i < a.nodes.size(); ++i)
+            EXPECT_EQ(a.nodes[i].node, b.nodes[i].node);
+        // The first view's: the header, the VLRs, the hierarchy and its nodes' chunks only.
+        if (f == 0)
+            EXPECT_LT(server.bytesServed(), file * 3 / 4)
+                << server.bytesServed() << " of " << file << " bytes";
+    }
+    EXPECT_EQ(remote->streamer().stats().failures, 0u);
+}
+
+TEST_F(CopcFrames, OverHttpEveryFaultClassRecoversToTheSameFrames) {
+    pcvr::test::HttpServer server(kCopc.parent_path());
+    // Seven tries a range: the six faults below may all meet one range.
+    auto remote = open(server.url(kCopc.filename().string()), 1.0, 6);
+    ASSERT_TRUE(remote);
+    pcvr::test::HttpFaults faults;
+    faults.unavailable = 2;
+    faults.dropMidBody = 1;
+    faults.shortBody = 1;
+    faults.longBody = 1;
+    faults.wrongRange = 1;
+    server.setFaults(faults);
+    const std::uint64_t retries = cloud::httpStats().retries;
+    auto inPlace = cloudsOf(std::move(remote), 2'000'000, false, 1e9);
+    auto local = cloudsOf(open(kCopc), 2'000'000, false, 1e9);
+    ASSERT_TRUE(inPlace && local);
+    const Box3d bounds = local->streamer().sources()[0]->header().bounds;
+    const std::vector<View> frames = views(bounds);
+    const std::vector<std::uint64_t> drawn =
+        expectSameFrames(*inPlace, *local, std::span(frames.data(), 1), false);
+    ASSERT_EQ(drawn.size(), 1u);
+    EXPECT_EQ(drawn[0], 1065u);
+    EXPECT_GE(cloud::httpStats().retries - retries, 6u);
+    EXPECT_EQ(inPlace->streamer().stats().failures, 0u);
+}
+
+TEST_F(CopcFrames, OverHttpANodeThatNeverComesIsLeftOutAndTheFramesGoOn) {
+    pcvr::test::HttpServer server(kCopc.parent_path());
+    const std::string url = server.url(kCopc.filename().string());
+    auto remote = open(url, 1.0, 2);
+    ASSERT_TRUE(remote);
+    // The node of most points below the root: its range answers 503 whatever is tried.
+    std::uint32_t victim = 1;
+    for (std::uint32_t i = 1; i < remote->nodes().size(); ++i)
+        if (remote->nodes()[i].points > remote->nodes()[victim].points) victim = i;
+    const cloud::StoreNode v = remote->nodes()[victim];
+    ASSERT_GT(v.points, 0u);
+    pcvr::test::HttpFaults faults;
+    faults.alwaysUnavailable = std::make_pair(v.offset, v.offset + v.byteSize - 1);
+    server.setFaults(faults);
+    auto clouds = cloudsOf(std::move(remote), 2'000'000, false, 1e9);
+    ASSERT_TRUE(clouds);
+    const std::vector<View> frames = views(clouds->streamer().sources()[0]->header().bounds);
+    auto renderer = StereoRenderer::create(RenderSettings{});
+    ASSERT_TRUE(renderer.ok());
+    // Every frame is drawn, the first too, without the node's points and with no others lost.
+    for (int f = 0; f < 2; ++f) {
+        auto times = clouds->render(**renderer, std::span(&frames[0], 1));
+        ASSERT_TRUE(times.ok()) << times.error().message();
+        EXPECT_EQ(times->pointsDrawn, 1065u - v.points) << "frame " << f;
+    }
+    EXPECT_EQ(clouds->streamer().stats().failures, 1u);
 }
 
 }  // namespace

@@ -484,7 +484,9 @@ void appendRecords(const LazLayout& layout, const unsigned char* records, std::s
 Result<LazFile> parseLaz(std::shared_ptr<const ByteSource> bytes) {
     const std::string name = bytes->name();
     const std::uint64_t fileSize = bytes->size();
-    ByteSourceStream in(bytes);
+    // Small blocks: over a URL, the header, the VLRs, the chunk table and the hierarchy are all
+    // that opening fetches.
+    ByteSourceStream in(bytes, 4096);
 
     auto parsed = las::readHeader(in, name, fileSize, "LAZ");
     if (!parsed) return parsed.error();

@@ -288,7 +288,12 @@ Status CopcSource::build(std::unique_ptr<CopcFile> file, const SourceOptions& op
     mHeader.bounds = h.headerBounds ? scaled(*h.headerBounds) : mNodes.front().bounds;
     mHeader.fileSize = mFile->bytes().size();
     mHeader.units = h.units;
-    if (mHeader.units && mZScale != 1.0) mHeader.units->zScaled = mZScale;
+    if (mHeader.units && mZScale != 1.0) {
+        // As a store built with z scaled says it: the vertical unit is the horizontal one now.
+        mHeader.units->zScaled = mZScale;
+        mHeader.units->verticalM = mHeader.units->horizontalM;
+        mHeader.units->verticalName = mHeader.units->horizontalName;
+    }
     // The root samples the whole cloud: its ranges stand for every point's.
     if (mEntry.front() >= 0) {
         auto chunk = mFile->readNode(static_cast<std::size_t>(mEntry.front()));

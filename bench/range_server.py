@@ -1,0 +1,77 @@
+#!/usr/bin/env python3
+"""A static file server with HTTP Range support, for bench/http_open.sh only (the tests use their
+own, tests/support/HttpServer). Listens on 127.0.0.1 on a port the OS picks and prints it on its
+first line; GET /__bytes answers the body bytes served so far (ranges and whole files).
+
+    bench/range_server.py DIR
+"""
+import http.server
+import os
+import re
+import sys
+import threading
+
+ROOT = os.path.abspath(sys.argv[1])
+served = 0
+lock = threading.Lock()
+
+
+class Handler(http.server.BaseHTTPRequestHandler):
+    protocol_version = "HTTP/1.1"  # keep-alive: the client reuses its connections
+    # Headers and body go out in separate writes: without this, delayed ACKs hold each response
+    # back 40 ms.
+    disable_nagle_algorithm = True
+
+    def log_message(self, *args):
+        pass
+
+    def send_body(self, status, headers, body):
+        global served
+        self.send_response(status)
+        for k, v in headers.items():
+            self.send_header(k, v)
+        self.send_header("Content-Length", str(len(body)))
+        self.end_headers()
+        if self.command != "HEAD":
+            self.wfile.write(body)
+            with lock:
+                served += len(body)
+
+    def do_HEAD(self):
+        self.do_GET()
+
+    def do_GET(self):
+        if self.path == "/__bytes":
+            with lock:
+                n = served
+            body = str(n).encode()
+            self.send_response(200)
+            self.send_header("Content-Length", str(len(body)))
+            self.end_headers()
+            self.wfile.write(body)
+            return
+        # Links in ROOT are served (the bench links the files it serves); ".." is not.
+        path = os.path.normpath(os.path.join(ROOT, self.path.lstrip("/")))
+        if not path.startswith(ROOT + os.sep) or not os.path.isfile(path):
+            self.send_body(404, {}, b"")
+            return
+        size = os.path.getsize(path)
+        m = re.fullmatch(r"bytes=(\d+)-(\d*)", self.headers.get("Range", ""))
+        with open(path, "rb") as f:
+            if not m:
+                self.send_body(200, {"Accept-Ranges": "bytes"}, f.read())
+                return
+            first = int(m.group(1))
+            last = min(int(m.group(2)) if m.group(2) else size - 1, size - 1)
+            if first >= size or last < first:
+                self.send_body(416, {"Content-Range": f"bytes */{size}"}, b"")
+                return
+            f.seek(first)
+            body = f.read(last - first + 1)
+        self.send_body(206, {"Content-Range": f"bytes {first}-{last}/{size}",
+                             "Accept-Ranges": "bytes", "ETag": f'"{size}"'}, body)
+
+
+server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Handler)
+print(server.server_address[1], flush=True)
+server.serve_forever()

@@ -1,0 +1,148 @@
+// pcvr info and pcvr replay on http:// URLs from the tests' own server (tests/support/HttpServer,
+// 127.0.0.1 on a port the OS picks, started and stopped here): what info says of a COPC file and
+// a store from a part of their bytes, replays that draw the local file's frames with faults
+// injected, and a range that never comes reported by URL and range while the replay goes on.
+
+#include "render/Image.h"
+#include "tests/app/RunPcvr.h"
+#include "tests/support/HttpServer.h"
+#include "tests/support/TestData.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+
+namespace pcvr::test {
+namespace {
+
+using nlohmann::json;
+
+const std::filesystem::path kCopc = sharedData("laz/1.2-with-color.copc.laz");
+
+TEST(CliHttp, InfoDescribesACopcFileAndAStoreFromAPartOfTheirBytes) {
+    HttpServer server(kCopc.parent_path());
+    const std::string url = server.url(kCopc.filename().string());
+    RunResult r = runPcvr({"info", "--json", url});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    json j = json::parse(r.out);
+    EXPECT_EQ(j["format"], "copc");
+    EXPECT_EQ(j["url"], url);
+    EXPECT_EQ(j["points"], 1065);
+    EXPECT_EQ(j["bytes"], std::filesystem::file_size(kCopc));
+    // The header, the VLRs, the hierarchy and the root's chunk.
+    EXPECT_GT(j["http"]["bytes_fetched"].get<std::uint64_t>(), 0u);
+    EXPECT_LT(j["http"]["bytes_fetched"].get<std::uint64_t>(),
+              std::filesystem::file_size(kCopc) / 2)
+        << j.dump();
+    EXPECT_EQ(server.bytesServed(), j["http"]["bytes_fetched"].get<std::uint64_t>());
+
+    r = runPcvr({"info", url});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_NE(r.out.find("format:        copc"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("fetched:"), std::string::npos) << r.out;
+
+    const auto dir = scratchDir("cli_http_store");
+    r = runPcvr({"build", kCopc.string(), "-o", (dir / "s.pcvr").string(), "--node-points", "64",
+                 "--quiet"});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    HttpServer stores(dir);
+    r = runPcvr({"info", "--json", stores.url("s.pcvr")});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    j = json::parse(r.out);
+    EXPECT_EQ(j["format"], "pcvr-store");
+    EXPECT_EQ(j["points"], 1065);
+    EXPECT_GT(j["nodes"].get<int>(), 1) << j.dump();
+}
+
+TEST(CliHttp, AMissingUrlIsBadInputNamingIt) {
+    HttpServer server(kCopc.parent_path());
+    const std::string url = server.url("nope.copc.laz");
+    const RunResult r = runPcvr({"info", url});
+    EXPECT_EQ(r.exitCode, 2) << r.err;
+    EXPECT_NE(r.err.find(url), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("HTTP 404"), std::string::npos) << r.err;
+}
+
+/** Both eyes of the last frame of the short trace, as two images. */
+std::vector<render::Image> lastFrame(const std::filesystem::path& out) {
+    std::vector<render::Image> eyes;
+    for (const char* eye : {"left", "right"}) {
+        auto img = render::readImage(out / "frames" / (std::string("000002_") + eye + ".png"));
+        EXPECT_TRUE(img.ok()) << (img ? "" : img.error().message());
+        if (img) eyes.push_back(std::move(img).value());
+    }
+    return eyes;
+}
+
+std::string readText(const std::filesystem::path& file) {
+    std::ifstream in(file);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+TEST(CliHttp, ReplayOverHttpDrawsTheLocalFilesFramesThroughFaults) {
+    const auto dir = scratchDir("cli_http_replay");
+    const auto trace = writeShortTrace(dir).string();
+    RunResult r =
+        runPcvr({"replay", kCopc.string(), "--trace", trace, "--out", (dir / "local").string()});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+
+    HttpServer server(kCopc.parent_path());
+    // From the first request on: a 503, a dropped connection, a short body, another range than
+    // asked. Each is retried (after 0.25 s, 0.5 s...); all four may meet the first range, which
+    // has five tries.
+    HttpFaults faults;
+    faults.unavailable = 1;
+    faults.dropMidBody = 1;
+    faults.shortBody = 1;
+    faults.wrongRange = 1;
+    server.setFaults(faults);
+    const std::string url = server.url(kCopc.filename().string());
+    r = runPcvr({"replay", url, "--trace", trace, "--out", (dir / "remote").string()});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_NE(r.err.find(url + ": copc opened over HTTP, 1065 points"), std::string::npos) << r.err;
+    const std::vector<render::Image> a = lastFrame(dir / "local");
+    const std::vector<render::Image> b = lastFrame(dir / "remote");
+    ASSERT_EQ(a.size(), 2u);
+    ASSERT_EQ(b.size(), 2u);
+    for (std::size_t eye = 0; eye < 2; ++eye) {
+        EXPECT_EQ(a[eye].width, b[eye].width);
+        EXPECT_EQ(a[eye].pixels, b[eye].pixels) << "eye " << eye;
+    }
+    // The same points and nodes each frame (the CPU and GPU times differ).
+    const auto columns = [](const std::string& csv) {
+        std::vector<std::string> rows;
+        std::istringstream in(csv);
+        for (std::string line; std::getline(in, line);) {
+            std::vector<std::string> cols;
+            std::istringstream row(line);
+            for (std::string c; std::getline(row, c, ',');) cols.push_back(c);
+            rows.push_back(cols.size() > 6 ? cols[4] + "," + cols[5] + "," + cols[6] : line);
+        }
+        return rows;
+    };
+    EXPECT_EQ(columns(readText(dir / "local/frames.csv")),
+              columns(readText(dir / "remote/frames.csv")));
+}
+
+TEST(CliHttp, ARangeThatNeverComesIsReportedAndTheReplayGoesOn) {
+    const auto dir = scratchDir("cli_http_missing_range");
+    HttpServer server(kCopc.parent_path());
+    // A byte in the middle of the file lies in one node's chunk (the header and VLRs are at its
+    // start, the hierarchy at its end): that range answers 503 to every try.
+    const std::uint64_t middle = std::filesystem::file_size(kCopc) / 2;
+    HttpFaults faults;
+    faults.alwaysUnavailable = std::make_pair(middle, middle);
+    server.setFaults(faults);
+    const std::string url = server.url(kCopc.filename().string());
+    const RunResult r = runPcvr({"replay", url, "--trace", writeShortTrace(dir).string(), "--out",
+                                 (dir / "out").string(), "--no-images"});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_NE(r.err.find(url + ": bytes "), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("HTTP 503 (after 5 tries) (the node is left out)"), std::string::npos)
+        << r.err;
+    EXPECT_TRUE(std::filesystem::exists(dir / "out/frames.csv"));
+}
+
+}  // namespace
+}  // namespace pcvr::test
