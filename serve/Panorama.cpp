@@ -88,11 +88,33 @@ void copyPixel(const render::Image& from, glm::ivec2 at, render::Image& to, int 
     for (int c = 0; c < 3; ++c) to.pixels[dst + c] = from.pixels[src + c];
 }
 
-Status badParameter(const std::string& name, const std::string& what) {
+Error badParameter(const std::string& name, const std::string& what) {
     return badInput("request", name, what);
 }
 
 }  // namespace
+
+Result<std::vector<render::EffectSettings>> styleEffects(
+    const std::string& style, const std::vector<render::EffectSettings>& sceneEffects) {
+    if (style == "scene") return sceneEffects;
+    std::vector<render::EffectSettings> effects;
+    if (style == "none") return effects;
+    std::size_t begin = 0;
+    while (begin <= style.size()) {
+        const std::size_t end = std::min(style.find('+', begin), style.size());
+        const std::string name = style.substr(begin, end - begin);
+        render::EffectKind kind;
+        if (!render::parse(name, kind))
+            return badParameter("style", "'" + name +
+                                             "' is not scene, none or an effect (fill, edl, "
+                                             "ssao, blur, edges)");
+        effects.push_back(render::effectOf(kind));
+        begin = end + 1;
+    }
+    const std::string why = render::validate(effects);
+    if (!why.empty()) return badParameter("style", why);
+    return effects;
+}
 
 Status validatePanorama(const PanoramaRequest& r) {
     for (int i = 0; i < 3; ++i)
@@ -103,6 +125,8 @@ Status validatePanorama(const PanoramaRequest& r) {
         return badParameter("width", std::to_string(r.width) + " is not an even number in " +
                                          std::to_string(kMinPanoramaWidth) + ".." +
                                          std::to_string(kMaxPanoramaWidth));
+    auto style = styleEffects(r.style, {});
+    if (!style) return style.error();
     if (!r.stereo) return Ok{};
     if (r.strips < kMinStrips || r.strips > r.width || r.width % r.strips != 0)
         return badParameter("strips", std::to_string(r.strips) + " strips must be at least " +
@@ -141,6 +165,8 @@ struct PanoramaRenderer::State {
     session::SessionClouds clouds;
     session::SessionMeshes meshes;
     glm::dvec3 start{0.0};
+    std::vector<render::EffectSettings> sceneEffects;
+    std::string style = "scene";  ///< the one the renderer's effects are now
 };
 
 PanoramaRenderer::PanoramaRenderer(std::unique_ptr<State> state) : mState(std::move(state)) {}
@@ -165,6 +191,7 @@ Result<std::unique_ptr<PanoramaRenderer>> PanoramaRenderer::create(const session
     auto meshes = session::SessionMeshes::load(scene, *unitToMetre, *state->renderer);
     if (!meshes) return meshes.error();
     state->meshes = std::move(meshes).value();
+    state->sceneEffects = settings.effects;
     state->start = session::startEye(scene, state->clouds.bounds, state->clouds.unitToMetre);
     return std::unique_ptr<PanoramaRenderer>(new PanoramaRenderer(std::move(state)));
 }
@@ -217,6 +244,12 @@ glm::dvec3 PanoramaRenderer::startCentre() const {
 
 Result<Panorama> PanoramaRenderer::render(const PanoramaRequest& r) {
     PCVR_TRY(validatePanorama(r));
+    if (r.style != mState->style) {
+        auto effects = styleEffects(r.style, mState->sceneEffects);
+        if (!effects) return effects.error();
+        PCVR_TRY(mState->renderer->setEffects(std::move(*effects)));
+        mState->style = r.style;
+    }
     const int width = r.width;
     const int height = width / 2;
     // Views as fine as the panorama at their axes: width / 2 pi pixels per radian.

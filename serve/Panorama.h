@@ -7,10 +7,12 @@
 #include "core/Math.h"
 #include "core/Result.h"
 #include "render/Image.h"
+#include "render/PostEffects.h"
 
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace pcvr::serve {
 
@@ -25,7 +27,15 @@ struct PanoramaRequest {
      *  drawn from its own point of the circle (the thesis's quality knob). */
     int strips = 32;
     double ipdM = 0.064;  ///< stereo: the viewing circle's diameter, metres of the data
+    /** The post effects drawn on the views: "scene" (the scene's list), "none", or effect names
+     *  joined by '+' in the order they run ("fill+edl"), each with its defaults. */
+    std::string style = "scene";
 };
+
+/** The effects style names (PanoramaRequest::style), given the scene's own. BadInput (file
+ *  "request", where "style") for an unknown effect name or one named twice. */
+Result<std::vector<render::EffectSettings>> styleEffects(
+    const std::string& style, const std::vector<render::EffectSettings>& sceneEffects);
 
 /** Limits validatePanorama holds requests to. */
 constexpr int kMinPanoramaWidth = 16;
@@ -37,10 +47,10 @@ constexpr double kMaxIpdM = 10.0;
  *  there anyway, since every eye of the circle sees the pole along the same axis. */
 constexpr double kStereoMaxElevationDeg = 60.0;
 
-/** BadInput (file "request", where: the parameter's name: width, strips, ipd, heading, x/y/z)
- *  for a width that is odd or out of kMinPanoramaWidth..kMaxPanoramaWidth, strips below
- *  kMinStrips or not dividing the width (stereo only), an ipd outside 0..kMaxIpdM, or a value
- *  that is not finite. */
+/** BadInput (file "request", where: the parameter's name: width, strips, ipd, heading, x/y/z,
+ *  style) for a width that is odd or out of kMinPanoramaWidth..kMaxPanoramaWidth, strips below
+ *  kMinStrips or not dividing the width (stereo only), an ipd outside 0..kMaxIpdM, a value
+ *  that is not finite, or a style styleEffects rejects. */
 Status validatePanorama(const PanoramaRequest& request);
 
 /** The unit world direction through point (x, y) of an equirectangular image of width x height

@@ -52,7 +52,7 @@ std::string cacheKey(const PanoramaQuery& q) {
     s.precision(17);
     const PanoramaRequest& r = q.request;
     s << r.centreWorld.x << ',' << r.centreWorld.y << ',' << r.centreWorld.z << '|' << r.headingDeg
-      << '|' << r.width << '|' << (q.jpeg ? "jpeg" : "png");
+      << '|' << r.width << '|' << (q.jpeg ? "jpeg" : "png") << '|' << r.style;
     if (r.stereo) s << "|stereo|" << r.strips << '|' << r.ipdM;
     return s.str();
 }
@@ -62,7 +62,7 @@ std::string cacheKey(const PanoramaQuery& q) {
 Result<PanoramaQuery> parsePanoramaQuery(const std::multimap<std::string, std::string>& params,
                                          int maxWidth) {
     static const std::set<std::string> kKeys = {"x",      "y",      "z",   "heading", "width",
-                                                "stereo", "strips", "ipd", "format"};
+                                                "stereo", "strips", "ipd", "format",  "style"};
     PanoramaQuery q;
     int coordinates = 0;
     for (const auto& entry : params) {
@@ -91,6 +91,8 @@ Result<PanoramaQuery> parsePanoramaQuery(const std::multimap<std::string, std::s
             if (value != "0" && value != "1" && value != "true" && value != "false")
                 return badParam(key, "'" + value + "' is not 0, 1, true or false");
             q.request.stereo = value == "1" || value == "true";
+        } else if (key == "style") {
+            q.request.style = value;
         } else {
             if (value != "png" && value != "jpeg")
                 return badParam(key, "'" + value + "' is not png or jpeg");

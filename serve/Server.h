@@ -36,8 +36,8 @@ struct ServerOptions {
 };
 
 /** The query of GET /panorama, parsed: x, y, z (world units; all or none, none: the scene's
- *  start eye), heading (degrees), width, stereo (0/1, true/false), strips, ipd (metres), format
- *  (png or jpeg). Missing keys keep PanoramaRequest's defaults. */
+ *  start eye), heading (degrees), width, stereo (0/1, true/false), strips, ipd (metres), style
+ *  (PanoramaRequest::style), format (png or jpeg). Missing keys keep PanoramaRequest's defaults. */
 struct PanoramaQuery {
     PanoramaRequest request;
     bool centreGiven = false;

@@ -10,6 +10,7 @@ const canvas = document.getElementById("view");
 const status = document.getElementById("status");
 const modeSelect = document.getElementById("mode");
 const widthSelect = document.getElementById("width");
+const styleSelect = document.getElementById("style");
 const xrButton = document.getElementById("xr");
 const measureBox = document.getElementById("measure");
 const overlay = document.getElementById("overlay");
@@ -249,7 +250,7 @@ async function loadPanorama() {
   const stereo = modeSelect.value === "stereo" || xrSession !== null;
   const [x, y, z] = state.centre;
   const query = new URLSearchParams({ x, y, z, width: widthSelect.value,
-                                      stereo: stereo ? "1" : "0" });
+                                      stereo: stereo ? "1" : "0", style: styleSelect.value });
   status.textContent = "drawing…";
   try {
     const answer = await fetch("panorama?" + query);
@@ -317,6 +318,7 @@ window.addEventListener("deviceorientation", (e) => {
 window.addEventListener("resize", requestDraw);
 modeSelect.addEventListener("change", loadPanorama);
 widthSelect.addEventListener("change", loadPanorama);
+styleSelect.addEventListener("change", loadPanorama);
 
 // WebXR: each eye's view direction from its projection and orientation, its half of the stereo
 // panorama; select moves towards where the viewer looks.

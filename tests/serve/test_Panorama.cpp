@@ -88,6 +88,30 @@ TEST(PanoramaRequest, OutOfRangeParametersNameThemselves) {
     EXPECT_TRUE(validatePanorama(r).ok());
 }
 
+TEST(PanoramaStyle, NamesTheScenesEffectsNoneOrAChain) {
+    std::vector<render::EffectSettings> scene = {render::effectOf(render::EffectKind::Ssao)};
+    auto own = styleEffects("scene", scene);
+    ASSERT_TRUE(own.ok());
+    ASSERT_EQ(own->size(), 1u);
+    EXPECT_EQ((*own)[0].kind, render::EffectKind::Ssao);
+    auto none = styleEffects("none", scene);
+    ASSERT_TRUE(none.ok());
+    EXPECT_TRUE(none->empty());
+    auto chain = styleEffects("fill+edl", scene);
+    ASSERT_TRUE(chain.ok()) << chain.error().message();
+    ASSERT_EQ(chain->size(), 2u);
+    EXPECT_EQ((*chain)[0].kind, render::EffectKind::Fill);
+    EXPECT_EQ((*chain)[1].kind, render::EffectKind::Edl);
+    for (const char* bad : {"sparkle", "edl+edl", "", "fill+", "Scene"}) {
+        auto r = styleEffects(bad, scene);
+        ASSERT_FALSE(r.ok()) << bad;
+        EXPECT_EQ(r.error().where, "style") << bad;
+    }
+    PanoramaRequest req;
+    req.style = "edl+sparkle";
+    EXPECT_EQ(validatePanorama(req).error().where, "style");
+}
+
 class PanoramaRender : public ::testing::Test {
   protected:
     void SetUp() override {
@@ -190,6 +214,29 @@ TEST_F(PanoramaRender, StereoHalvesDifferByTheParallaxOfANearPointOnly) {
         ASSERT_TRUE(l && rr);
         EXPECT_NEAR(l->x, rr->x, 1.0 / std::cos(m.elevationDeg * kPi / 180.0));
     }
+}
+
+TEST_F(PanoramaRender, AStyleSwitchesTheEffectsForItsPanoramaOnly) {
+    auto r = renderer(compassMarkers(), "PanoramaStyle");
+    ASSERT_TRUE(r);
+    PanoramaRequest req;
+    req.centreWorld = kCentre;
+    req.width = 128;
+    auto scene = r->render(req);
+    ASSERT_TRUE(scene.ok()) << scene.error().message();
+    req.style = "edges";
+    auto edges = r->render(req);
+    ASSERT_TRUE(edges.ok()) << edges.error().message();
+    req.style = "none";
+    auto none = r->render(req);
+    ASSERT_TRUE(none.ok());
+    req.style = "scene";
+    auto again = r->render(req);
+    ASSERT_TRUE(again.ok());
+    // The marker scene lists no effects: none is the scene's look; edges outline the markers.
+    EXPECT_EQ(none->image.pixels, scene->image.pixels);
+    EXPECT_GT(render::compareImages(edges->image, scene->image, 8).differingPixels, 20u);
+    EXPECT_EQ(again->image.pixels, scene->image.pixels);
 }
 
 TEST_F(PanoramaRender, BadRequestIsBadInputAndDrawsNothing) {

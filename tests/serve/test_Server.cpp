@@ -35,7 +35,8 @@ TEST(PanoramaQuery, ParsesEveryKeyAndNamesWhatIsWrong) {
                                  {"stereo", "true"},
                                  {"strips", "16"},
                                  {"ipd", "0.07"},
-                                 {"format", "jpeg"}},
+                                 {"format", "jpeg"},
+                                 {"style", "fill+edl"}},
                                 4096);
     ASSERT_TRUE(q.ok()) << q.error().message();
     EXPECT_TRUE(q->centreGiven);
@@ -46,6 +47,7 @@ TEST(PanoramaQuery, ParsesEveryKeyAndNamesWhatIsWrong) {
     EXPECT_EQ(q->request.strips, 16);
     EXPECT_EQ(q->request.ipdM, 0.07);
     EXPECT_TRUE(q->jpeg);
+    EXPECT_EQ(q->request.style, "fill+edl");
     auto empty = parsePanoramaQuery({}, 4096);
     ASSERT_TRUE(empty.ok());
     EXPECT_FALSE(empty->centreGiven);
@@ -212,6 +214,7 @@ TEST_F(ServerTest, BadRequestsAre400NamingTheParameterAndUnknownPaths404) {
         {"/panorama?stereo=1&width=64&strips=6", "strips"},
         {"/panorama?ipd=-1&stereo=1&width=64&strips=8", "ipd"},
         {"/panorama?colour=red", "colour"},
+        {"/panorama?style=sparkle", "style"},
     };
     for (const auto& [path, name] : bad) {
         auto r = c.Get(path);
