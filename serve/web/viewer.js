@@ -11,6 +11,12 @@ const status = document.getElementById("status");
 const modeSelect = document.getElementById("mode");
 const widthSelect = document.getElementById("width");
 const styleSelect = document.getElementById("style");
+// The page's own query may pick the panorama's width (/?width=512), as its menu does.
+const pageWidth = new URLSearchParams(location.search).get("width");
+if (pageWidth && /^[0-9]+$/.test(pageWidth)) {
+  widthSelect.add(new Option(pageWidth, pageWidth));
+  widthSelect.value = pageWidth;
+}
 const xrButton = document.getElementById("xr");
 const measureBox = document.getElementById("measure");
 const overlay = document.getElementById("overlay");

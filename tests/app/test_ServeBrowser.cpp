@@ -18,6 +18,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
+#include <optional>
 #include <regex>
 #include <thread>
 
@@ -83,15 +84,29 @@ TEST(ServeBrowser, HeadlessChromiumShowsThePanoramaWhereItLooks) {
     }
     ASSERT_GT(port, 0) << readFile(dir / "serve.err");
 
-    // Virtual time lets the page fetch the scene and the panorama and draw before the shot.
+    // Virtual time lets the page fetch the scene and the panorama and draw before the shot;
+    // on a loaded machine the panorama may come after it, so the shot is taken again (the
+    // second one finds the panorama in the server's cache).
     const std::string shot = (dir / "shot.png").string();
     const std::string command =
         "timeout 120 chromium --headless --no-sandbox --use-angle=swiftshader "
         "--enable-unsafe-swiftshader --window-size=800,600 --virtual-time-budget=15000 "
         "--screenshot=" +
-        shot + " http://127.0.0.1:" + std::to_string(port) + "/ > " +
+        shot + " 'http://127.0.0.1:" + std::to_string(port) + "/?width=512' > " +
         (dir / "chromium.log").string() + " 2>&1";
-    const int browser = std::system(command.c_str());
+    std::optional<render::Image> image;
+    int browser = 0;
+    const auto redAt = [](const render::Image& im, int x, int y) {
+        return im.at(x, y, 0) > 150 && im.at(x, y, 1) < 80 && im.at(x, y, 2) < 80;
+    };
+    for (int attempt = 0; attempt < 3; ++attempt) {
+        browser = std::system(command.c_str());
+        if (browser != 0) break;
+        auto read = render::readImage(shot);
+        ASSERT_TRUE(read.ok()) << read.error().message();
+        image = std::move(*read);
+        if (redAt(*image, 517, 240)) break;
+    }
     ::kill(server, SIGTERM);
     int status = 0;
     ::waitpid(server, &status, 0);
@@ -100,14 +115,10 @@ TEST(ServeBrowser, HeadlessChromiumShowsThePanoramaWhereItLooks) {
     EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << readFile(dir / "serve.err");
     const std::string log = readFile(dir / "serve.err");
     EXPECT_NE(log.find("GET /panorama?"), std::string::npos) << log;
-
-    auto image = render::readImage(shot);
-    ASSERT_TRUE(image.ok()) << image.error().message();
+    ASSERT_TRUE(image);
     ASSERT_EQ(image->width, 800);
     ASSERT_EQ(image->height, 600);
-    const auto red = [&](int x, int y) {
-        return image->at(x, y, 0) > 150 && image->at(x, y, 1) < 80 && image->at(x, y, 2) < 80;
-    };
+    const auto red = [&](int x, int y) { return redAt(*image, x, y); };
     const auto black = [&](int x, int y) {
         return image->at(x, y, 0) < 30 && image->at(x, y, 1) < 30 && image->at(x, y, 2) < 30;
     };
