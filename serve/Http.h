@@ -36,6 +36,9 @@ struct HttpResponse {
  *  threads, several at once. */
 using HttpHandler = std::function<HttpResponse(const HttpRequest&)>;
 
+/** Request bodies larger than this are refused (413) before a handler sees them. */
+constexpr std::size_t kMaxRequestBodyBytes = std::size_t{4} << 20;
+
 /** A listening HTTP/1.1 server of routes (exact paths). Requests to other paths are 404. Each
  *  answered request is passed to the logger with its wall time in ms. */
 class HttpServer {

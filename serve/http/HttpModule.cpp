@@ -17,6 +17,7 @@ class HttplibServer final : public HttpServer {
   public:
     explicit HttplibServer(int threads) {
         mHttp.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
+        mHttp.set_payload_max_length(kMaxRequestBodyBytes);
         mHttp.set_pre_routing_handler([](const httplib::Request&, httplib::Response&) {
             started() = std::chrono::steady_clock::now();
             return httplib::Server::HandlerResponse::Unhandled;

@@ -1,6 +1,7 @@
 // pcvr serve's HTTP answers on 127.0.0.1 at a port the OS chooses: the page, the scene, panoramas
 // of the asked size where the markers say, the cache, 400s naming the parameter, 404 and 503.
 
+#include "serve/Http.h"
 #include "serve/Server.h"
 #include "tests/serve/Markers.h"
 #include "tests/support/TestData.h"
@@ -298,6 +299,11 @@ TEST_F(ServerTest, AMeasurementPostedByOneViewerIsInAnothersListAndTheFile) {
     ASSERT_TRUE(bad);
     EXPECT_EQ(bad->status, 400);
     EXPECT_NE(bad->body.find("points"), std::string::npos) << bad->body;
+    // A body beyond the limit is refused before it is parsed; the server goes on.
+    auto huge =
+        bob.Post("/measurements", std::string(kMaxRequestBodyBytes + 1, ' '), "application/json");
+    ASSERT_TRUE(huge);
+    EXPECT_EQ(huge->status, 413);
     EXPECT_EQ(nlohmann::json::parse(alice.Get("/measurements")->body)["measurements"].size(), 1u);
 }
 
