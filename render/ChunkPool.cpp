@@ -1,5 +1,6 @@
 #include "render/ChunkPool.h"
 
+#include "render/Layers.h"
 #include "render/detail/PointPacking.h"
 
 #include <algorithm>
@@ -69,6 +70,32 @@ void packNode(const cloud::NodePoints& points, const NodeColoring& coloring,
                 m.zLo, m.zHi, out);
             break;
     }
+    if (coloring.layers) {
+        const NodeLayers& l = *coloring.layers;
+        detail::applyLayers(l.layers, layersOf(l.layers, l.sceneCloud, points), out,
+                            [&](std::size_t layer) {
+                                std::vector<detail::PackedPoint> colored(n);
+                                packNode(points, l.coloring[layer], colored.data());
+                                return colored;
+                            });
+    }
+}
+
+std::shared_ptr<const NodeLayers> nodeLayersFor(const cloud::StoreHeader& header,
+                                                const cloud::NodePoints& root,
+                                                const NodeColoring& base,
+                                                const std::vector<LayerSettings>& layers,
+                                                int sceneCloud) {
+    if (layers.empty()) return nullptr;
+    auto out = std::make_shared<NodeLayers>();
+    out->layers = layers;
+    out->sceneCloud = sceneCloud;
+    for (const LayerSettings& layer : layers) {
+        NodeColoring c = layer.color ? coloringFor(header, root, *layer.color) : base;
+        c.layers = nullptr;
+        out->coloring.push_back(std::move(c));
+    }
+    return out;
 }
 
 NodeColoring coloringFor(const cloud::StoreHeader& header, const cloud::NodePoints& root,

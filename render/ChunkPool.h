@@ -15,6 +15,8 @@
 
 namespace pcvr::render {
 
+struct NodeLayers;
+
 /** How a store's node points become RGBA8, the same for every node of the store so that
  *  neighbouring nodes match. */
 struct NodeColoring {
@@ -23,6 +25,19 @@ struct NodeColoring {
     detail::ColorMapping mapping;
     /** 8 or 16: the payload's rgba8 or rgba16; anything else: no colour. */
     int colorDepth = 0;
+    /** The scene's layers (RenderSettings::layers) for this store; null: none, every point's
+     *  alpha byte 255 (kNoLayer). */
+    std::shared_ptr<const NodeLayers> layers;
+};
+
+/** A store's layers: which layer each point is in, and the coloring of each layer with its
+ *  own colour settings. */
+struct NodeLayers {
+    std::vector<LayerSettings> layers;
+    int sceneCloud = -1;  ///< the store's index in the scene's clouds list
+    /** One per layer: the layer's colour settings through the store's ranges (coloringFor);
+     *  the store's own coloring for layers without. */
+    std::vector<NodeColoring> coloring;
 };
 
 /** The coloring of a store in the given colour settings, through the value ranges its header
@@ -30,6 +45,14 @@ struct NodeColoring {
  *  sample of the whole cloud). */
 NodeColoring coloringFor(const cloud::StoreHeader& header, const cloud::NodePoints& root,
                          const ColorSettings& color = {});
+
+/** The layers of a store (coloringFor each layer's colours, base for the others); null when
+ *  layers is empty. */
+std::shared_ptr<const NodeLayers> nodeLayersFor(const cloud::StoreHeader& header,
+                                                const cloud::NodePoints& root,
+                                                const NodeColoring& base,
+                                                const std::vector<LayerSettings>& layers,
+                                                int sceneCloud);
 
 /** What ChunkPool::upload writes for points under coloring: their float offsets and colours,
  *  points.size() entries of out. */

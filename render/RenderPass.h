@@ -94,6 +94,10 @@ struct FrameContext {
     /** Adaptive sizes per point over nodes (DrawNode::sizeNode), bound as storage buffer 9 for
      *  the points pass; null: each node's own spacing. */
     const SizeTree* sizeTree = nullptr;
+    /** Focus techniques (RenderSettings::focus): per view, the focus pass's colour and depth
+     *  of the focus layers' points, shaped like the view's draw framebuffer; empty before that
+     *  pass and without one. */
+    std::span<const ViewTarget* const> focus;
     /** Times parts of a pass (PartScope) while it executes; null: untimed. */
     GpuTimer* timer = nullptr;
 };

@@ -1,5 +1,7 @@
 #include "render/RenderSettings.h"
 
+#include "render/Layers.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -144,6 +146,25 @@ std::string validate(const RenderSettings& s) {
             return "color.elevationRange: need finite lo < hi";
     }
     if (std::string wrong = validate(s.effects); !wrong.empty()) return "effects: " + wrong;
+    if (std::string wrong = validate(s.layers, s.focus); !wrong.empty()) return wrong;
+    if (!s.layers.empty() && s.method == RenderMethod::Compute)
+        return "layers: drawn by the point pipeline only (render.method points or auto)";
+    if (s.focus.technique != FocusTechnique::None && s.msaa != 0)
+        return "focus: not with msaa yet (the focus target is single-sampled)";
+    for (std::size_t l = 0; l < s.layers.size(); ++l) {
+        const LayerSettings& layer = s.layers[l];
+        const std::string key = "layers[" + std::to_string(l) + "]";
+        if (layer.pointSize) {
+            RenderSettings one;
+            one.pointSize = *layer.pointSize;
+            if (std::string wrong = validate(one); !wrong.empty()) return key + "." + wrong;
+        }
+        if (layer.color) {
+            RenderSettings one;
+            one.color = *layer.color;
+            if (std::string wrong = validate(one); !wrong.empty()) return key + "." + wrong;
+        }
+    }
     return {};
 }
 

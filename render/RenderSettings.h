@@ -105,6 +105,72 @@ enum class ComputeQuality {
     High,   ///< the mean colour of the points within 1% of the nearest one's distance
 };
 
+/** Data layers (docs/layers.md): sets of points chosen by an attribute rule, each with its own
+ *  style, visibility and priority. A point belongs to the first layer in list order whose rule
+ *  it meets; points in no layer keep the scene's render settings. render/Layers.h evaluates
+ *  the rules. */
+/** Which return of its pulse a point must be (LAS return number r of n returns). */
+enum class ReturnRule {
+    Any,           ///< no rule
+    First,         ///< r == 1
+    Last,          ///< r == n
+    Single,        ///< n == 1
+    Intermediate,  ///< 1 < r < n
+    Number,        ///< r == LayerSelect::returnNumber
+};
+
+/** A layer's rule: every criterion given must hold (none given: every point, "the whole
+ *  cloud"). A point without the attribute a criterion reads does not meet it (stores keep
+ *  classification and intensity, no returns or GPS time: those rules select none of a store's
+ *  points). Ranges are closed [lo, hi]. */
+struct LayerSelect {
+    std::vector<std::uint8_t> classes;  ///< ASPRS classes; empty: any
+    ReturnRule returns = ReturnRule::Any;
+    int returnNumber = 0;                            ///< ReturnRule::Number: 1..15
+    std::optional<std::array<double, 2>> intensity;  ///< raw 16-bit values
+    std::optional<std::array<double, 2>> elevation;  ///< world z, the scene's units
+    std::optional<std::array<double, 2>> gpsTime;    ///< the file's GPS time, seconds
+    /** Index into the scene's clouds list: only that cloud's (or store's) points. */
+    std::optional<int> cloud;
+};
+
+/** How the focus and context layers compose where a context point occludes a focus point. */
+enum class LayerPriority {
+    Neutral,  ///< resolved by depth like every point
+    Focus,    ///< what the user looks for
+    Context,  ///< masked out or blended where it hides a focus point (FocusTechnique)
+};
+
+/** One layer of a scene. Unset style fields take the scene's. */
+struct LayerSettings {
+    std::string name;
+    LayerSelect select;
+    LayerPriority priority = LayerPriority::Neutral;
+    /** Colour mode and colour of the layer's points (packed at upload, like the scene's). */
+    std::optional<ColorSettings> color;
+    std::optional<PointSize> pointSize;
+    std::optional<Primitive> primitive;
+    bool visible = true;
+};
+
+/** What is done to context points in front of focus points; each is a pass of that name. */
+enum class FocusTechnique {
+    None,   ///< plain depth order
+    Mask,   ///< "mask": such context points are left out, the focus points behind them show
+    Blend,  ///< "blend": such context points are mixed over the focus colour by LayerFocus::blend
+};
+
+struct LayerFocus {
+    FocusTechnique technique = FocusTechnique::None;
+    /** Blend: the context colour's weight, 0..1 (0: the focus point alone, like mask). */
+    double blend = 0.5;
+};
+
+/** The most layers a scene may list (the layer index is a byte of each GPU vertex). */
+inline constexpr std::size_t kMaxLayers = 16;
+/** The layer byte of a point in no layer (the vertex alpha every unlayered cloud has). */
+inline constexpr std::uint8_t kNoLayer = 255;
+
 /** Renderer-wide settings. */
 struct RenderSettings {
     RenderMethod method = RenderMethod::Points;
@@ -141,6 +207,9 @@ struct RenderSettings {
      *  split into several dispatches. Tests lower them to split small clouds. */
     std::uint64_t computeMaxBlockBytes = 0;
     std::uint32_t computeMaxGroups = 0;
+    /** The scene's data layers, at most kMaxLayers; none: no layer shader, no layer pass. */
+    std::vector<LayerSettings> layers;
+    LayerFocus focus;
 };
 
 // The mean spacing of a box's points and the area it divides (cloud/store/Spacing.h); adaptive

@@ -1,6 +1,7 @@
 #include "render/StereoRenderer.h"
 
 #include "core/Log.h"
+#include "render/Layers.h"
 #include "render/detail/ComputePointPass.h"
 #include "render/detail/MeshPass.h"
 #include "render/detail/Passes.h"
@@ -51,10 +52,13 @@ Result<std::unique_ptr<StereoRenderer>> StereoRenderer::create(const RenderSetti
                          std::to_string(maxSamples)};
     r->mPasses.push_back(std::make_unique<detail::ClearPass>());
     if (settings.hiddenArea) r->mPasses.push_back(std::make_unique<detail::HiddenAreaPass>());
+    // A focus technique's pass (docs/layers.md) draws the focus layers before the points.
+    if (!compute && !settings.layers.empty() && settings.focus.technique != FocusTechnique::None)
+        r->mPasses.push_back(std::make_unique<detail::PointPass>(r->mSettings, true));
     if (compute)
         r->mPasses.push_back(std::make_unique<detail::ComputePointPass>(r->mSettings));
     else
-        r->mPasses.push_back(std::make_unique<detail::PointPass>(settings));
+        r->mPasses.push_back(std::make_unique<detail::PointPass>(r->mSettings));
     if (measure) {
         r->mTrial = std::make_unique<AutoTrial>();
         r->mTrial->slot = r->mPasses.size() - 1;
@@ -77,7 +81,9 @@ Result<std::unique_ptr<StereoRenderer>> StereoRenderer::create(const RenderSetti
 
 RenderMethod StereoRenderer::resolveMethod(const RenderSettings& settings) {
     if (settings.method != RenderMethod::Auto) return settings.method;
-    return settings.msaa > 0 ? RenderMethod::Points : RenderMethod::Compute;
+    // Layers are drawn by the point pipeline only.
+    return settings.msaa > 0 || !settings.layers.empty() ? RenderMethod::Points
+                                                         : RenderMethod::Compute;
 }
 
 Status StereoRenderer::setEffects(std::vector<EffectSettings> effects) {
@@ -94,6 +100,12 @@ Status StereoRenderer::setEffects(std::vector<EffectSettings> effects) {
     mSettings.effects = std::move(effects);
     if (mSettings.effects.empty()) mScratch.clear();
     return Ok{};
+}
+
+void StereoRenderer::setLayer(std::size_t layer, bool visible, LayerPriority priority) {
+    if (layer >= mSettings.layers.size()) return;
+    mSettings.layers[layer].visible = visible;
+    mSettings.layers[layer].priority = priority;
 }
 
 Status StereoRenderer::setPrimitive(Primitive primitive) {
@@ -136,6 +148,15 @@ Status StereoRenderer::rebuildPoints(const RenderSettings& settings) {
     const auto points = std::find_if(mPasses.begin(), mPasses.begin() + mPointPasses,
                                      [](const auto& p) { return p->name() == "points"; });
     assert(points != mPasses.begin() + mPointPasses);
+    // The focus pass draws the focus points in the scene's primitive and size too.
+    const std::string_view focusName = nameOf(settings.focus.technique);
+    const auto focus = std::find_if(mPasses.begin(), points,
+                                    [&](const auto& p) { return p->name() == focusName; });
+    if (focus != points) {
+        auto made = std::make_unique<detail::PointPass>(settings, true);
+        PCVR_TRY(made->setup());
+        *focus = std::move(made);
+    }
     *points = std::move(pass).value();
     if (mTrial) mTrial->other = std::move(other);
     mSettings.primitive = settings.primitive;
@@ -158,9 +179,15 @@ std::size_t StereoRenderer::targetBytes() const {
     return bytes;
 }
 
-CloudId StereoRenderer::addCloud(const cloud::PointChunk& points, int colorDepth) {
+CloudId StereoRenderer::addCloud(const cloud::PointChunk& points, int colorDepth, int sceneCloud) {
     const CloudId id{mNextCloud++};
-    const detail::PackedCloud packed = detail::packPoints(points, colorDepth, mSettings.color);
+    detail::PackedCloud packed = detail::packPoints(points, colorDepth, mSettings.color);
+    if (!mSettings.layers.empty())
+        detail::applyLayers(
+            mSettings.layers, layersOf(mSettings.layers, sceneCloud, points), packed.points.data(),
+            [&](std::size_t l) {
+                return detail::packPoints(points, colorDepth, *mSettings.layers[l].color).points;
+            });
     GpuCloud gpu;
     gpu.origin = packed.origin;
     gpu.pointCount = packed.points.size();

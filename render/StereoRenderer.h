@@ -96,8 +96,10 @@ class StereoRenderer {
      *  RGBA8 colour: rgb scaled by colorDepth (8: 0..255, 16: 0..65535; any other value with rgb
      *  present means "detect", as cloud::colorDepthOf); without rgb, intensity as grey (0..255 if
      *  every value fits, else 0..65535); without either, a height ramp over z. An empty chunk gives
-     *  a valid id that draws nothing. */
-    CloudId addCloud(const cloud::PointChunk& points, int colorDepth);
+     *  a valid id that draws nothing. With RenderSettings::layers, each point is given its
+     *  layer (and that layer's colours) here: sceneCloud is the cloud's index in the scene's
+     *  clouds list, which a layer's select.cloud names (-1: none). */
+    CloudId addCloud(const cloud::PointChunk& points, int colorDepth, int sceneCloud = -1);
     /** Frees a cloud's GPU memory; unknown ids are ignored. */
     void removeCloud(CloudId id);
     /** The world position a cloud's offsets are relative to; nullopt for unknown ids. */
@@ -128,6 +130,9 @@ class StereoRenderer {
      *  no post target. BadInput for effects validate() rejects (the old ones are kept), Error
      *  when a shader fails. */
     Status setEffects(std::vector<EffectSettings> effects);
+    /** Shows or hides layer (an index into RenderSettings::layers) and sets its priority from
+     *  the next render() on; nothing is uploaded again. Unknown indices are ignored. */
+    void setLayer(std::size_t layer, bool visible, LayerPriority priority);
     /** Replaces the point primitive (RenderSettings::primitive) from the next render() on: the
      *  "points" pass is rebuilt with it (either render method), nothing else changes. Error
      *  when its shader fails (the old primitive is kept). */

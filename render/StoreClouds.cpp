@@ -58,7 +58,12 @@ Result<std::unique_ptr<StoreClouds>> StoreClouds::create(
         // The root samples the whole cloud: it fixes the intensity scale for every node.
         auto root = store->readNode(0);
         if (!root) return root.error();
-        s->mColoring.push_back(coloringFor(store->header(), *root, settings.color));
+        NodeColoring coloring = coloringFor(store->header(), *root, settings.color);
+        const std::size_t index = s->mColoring.size();
+        coloring.layers =
+            nodeLayersFor(store->header(), *root, coloring, settings.layers,
+                          index < settings.sceneClouds.size() ? settings.sceneClouds[index] : -1);
+        s->mColoring.push_back(std::move(coloring));
         if (settings.adaptiveSpacing) {
             s->mSelectedIndex.emplace_back(store->nodes().size(), std::int32_t{-1});
             s->mClosing.emplace_back(store->nodes().size(), -1.0f);

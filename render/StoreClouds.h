@@ -37,6 +37,12 @@ struct StoreCloudsSettings {
     std::uint64_t maxBudgetPoints = 0;
     NodeOrder order = NodeOrder::FrontToBack;
     ColorSettings color;  ///< which attribute colours the nodes
+    /** The scene's layers (RenderSettings::layers): each node's points get their layer at
+     *  upload; empty: none. */
+    std::vector<LayerSettings> layers;
+    /** Per store (the order create() is given them): its index in the scene's clouds list, as
+     *  a layer's select.cloud names it; missing entries: -1. */
+    std::vector<int> sceneClouds;
     /** Adaptive point sizes: each frame's drawn nodes become a SizeTree (sizeTree()), each
      *  node's spacing the larger of the mean spacing of the points drawn in its box (pointSpacingM
      *  over its box of its points plus, for each ancestor, its points times the share of its

@@ -1,17 +1,61 @@
 #version 450
 // Point primitives: squares (the whole sprite), ROUND discs, and PARABOLOID discs whose depth
 // bulges toward the eye by up to the splat's world radius (reverse-Z: depth = near / distance).
+// LAYERS: the primitive is the point's layer's (vPrimitive), gl_FragDepth written when any layer
+// or the scene draws paraboloids (LAYER_DEPTH); FOCUS_MASK / FOCUS_BLEND: context points in
+// front of a focus point (the focus pass's depth there) are left out, or mixed over its colour.
 
 layout(location = 0) in vec4 vColor;
 layout(location = 1) flat in float vDistanceM;
 layout(location = 2) flat in float vRadiusM;
+#ifdef LAYERS
+layout(location = 3) flat in int vPrimitive;
+layout(location = 4) flat in int vRole;
+#endif
 
 /** Near plane distance, metres (PARABOLOID only). */
 layout(location = 6) uniform float uNearM;
 
+#if defined(FOCUS_MASK) || defined(FOCUS_BLEND)
+/** The focus pass's depth and colour, the size of the framebuffer drawn into (0: no focus). */
+layout(binding = 0) uniform sampler2D uFocusDepth;
+layout(binding = 1) uniform sampler2D uFocusColor;
+/** FOCUS_BLEND: the context colour's weight. */
+layout(location = 57) uniform float uBlend;
+#endif
+
 layout(location = 0) out vec4 outColor;
 
 void main() {
+#ifdef LAYERS
+    float depth = gl_FragCoord.z;
+    if (vPrimitive != 0) {
+        const vec2 c = 2.0 * gl_PointCoord - 1.0;
+        const float r2 = dot(c, c);
+        if (r2 > 1.0) discard;
+        if (vPrimitive == 2) {
+            const float distance = max(vDistanceM - (1.0 - r2) * vRadiusM, uNearM);
+            depth = uNearM / distance;
+        }
+    }
+#ifdef LAYER_DEPTH
+    gl_FragDepth = depth;
+#endif
+    outColor = vColor;
+#if defined(FOCUS_MASK) || defined(FOCUS_BLEND)
+    if (vRole == 2) {
+        const ivec2 at = ivec2(gl_FragCoord.xy);
+        const float focusDepth = texelFetch(uFocusDepth, at, 0).r;
+        if (focusDepth > 0.0 && depth > focusDepth) {
+#ifdef FOCUS_MASK
+            discard;
+#else
+            outColor = vec4(mix(texelFetch(uFocusColor, at, 0).rgb, vColor.rgb, uBlend), 1.0);
+#endif
+        }
+    }
+#endif
+#else
 #if defined(ROUND) || defined(PARABOLOID)
     const vec2 c = 2.0 * gl_PointCoord - 1.0;
     const float r2 = dot(c, c);
@@ -23,4 +67,5 @@ void main() {
     gl_FragDepth = uNearM / distance;
 #endif
     outColor = vColor;
+#endif
 }

@@ -38,6 +38,28 @@ layout(location = 14) uniform float uAdaptiveScale;
 layout(location = 15) uniform vec4 uNdcToTan[2];
 #endif
 
+#ifdef LAYERS
+// Data layers (docs/layers.md): the vertex alpha byte is the point's layer (255: none).
+/** Bit l: layer l is shown. */
+layout(location = 20) uniform uint uLayerVisible;
+/** Bit l: layer l is a context layer; bit 16 + l: a focus layer. */
+layout(location = 21) uniform uint uLayerRoles;
+/** 0: every shown point; 1: only the focus layers' (the focus pass). */
+layout(location = 22) uniform int uFocusOnly;
+/** The scene's primitive (0 square, 1 round, 2 paraboloid). */
+layout(location = 23) uniform int uScenePrimitive;
+/** The draw's point spacing, metres, for layers with adaptive sizes (0: none). */
+layout(location = 24) uniform float uSpacingM;
+/** Per layer: its primitive, -1 for the scene's. */
+layout(location = 25) uniform int uLayerPrimitive[16];
+/** Per layer: x size mode (-1 the scene's, 0 fixed, 1 attenuated, 2 adaptive), y pixels, z
+ *  metres or the spacing's multiple. */
+layout(location = 41) uniform vec3 uLayerSize[16];
+layout(location = 3) flat out int vPrimitive;
+/** 0 neutral, 1 focus, 2 context. */
+layout(location = 4) flat out int vRole;
+#endif
+
 layout(location = 0) out vec4 vColor;
 /** Distance of the point along the view axis, metres (clip w). */
 layout(location = 1) flat out float vDistanceM;
@@ -62,7 +84,47 @@ void main() {
     float size = uSizePx.x;
     float sizeM = uSizeM;
 #ifdef ADAPTIVE_TREE
-    if (uSizeNode >= 0) sizeM = uAdaptiveScale * treeSpacing(uSizeNode, inOffset + uNodeToTree);
+    const float spacingM =
+        uSizeNode >= 0 ? treeSpacing(uSizeNode, inOffset + uNodeToTree) : 0.0;
+    if (uSizeNode >= 0) sizeM = uAdaptiveScale * spacingM;
+#endif
+#ifdef LAYERS
+    const int layer = int(inColor.a * 255.0 + 0.5);
+    int primitive = uScenePrimitive;
+    vRole = 0;
+    if (layer < 16) {
+        const uint bit = 1u << uint(layer);
+        const bool focus = (uLayerRoles & (bit << 16u)) != 0u;
+        vRole = focus ? 1 : ((uLayerRoles & bit) != 0u ? 2 : 0);
+        // A hidden point (or, in the focus pass, one of no focus layer) lies outside every clip
+        // volume: it costs its vertex, no fragment.
+        if ((uLayerVisible & bit) == 0u || (uFocusOnly != 0 && !focus)) {
+            gl_Position = vec4(2.0, 2.0, 2.0, 1.0);
+            gl_PointSize = 1.0;
+            gl_ClipDistance[0] = -1.0;
+            return;
+        }
+        if (uLayerPrimitive[layer] >= 0) primitive = uLayerPrimitive[layer];
+        const vec3 s = uLayerSize[layer];
+        if (s.x == 0.0) {
+            size = s.y;
+            sizeM = 0.0;
+        } else if (s.x == 1.0) {
+            sizeM = s.z;
+        } else if (s.x == 2.0) {
+#ifdef ADAPTIVE_TREE
+            sizeM = s.z * (uSizeNode >= 0 ? spacingM : uSpacingM);
+#else
+            sizeM = s.z * uSpacingM;
+#endif
+        }
+    } else if (uFocusOnly != 0) {
+        gl_Position = vec4(2.0, 2.0, 2.0, 1.0);
+        gl_PointSize = 1.0;
+        gl_ClipDistance[0] = -1.0;
+        return;
+    }
+    vPrimitive = primitive;
 #endif
 #ifdef ADAPTIVE_TREE
     // A gap of sizeM metres at distance r along the ray projects to at most sizeM * r / w^2 per
@@ -87,7 +149,11 @@ void main() {
     }
     gl_Position = clip;
     gl_PointSize = size;
+#ifdef LAYERS
+    vColor = vec4(inColor.rgb, 1.0);
+#else
     vColor = inColor;
+#endif
     vDistanceM = w;
     vRadiusM = 0.5 * size * w / uPixelsPerTan[eye];
 }

@@ -2,6 +2,7 @@
 
 #include "app/session/Generated.h"
 #include "cloud/source/Http.h"
+#include "render/Layers.h"
 
 #include <cmath>
 #include <fstream>
@@ -142,8 +143,8 @@ Result<cloud::ScanOptions> parseGenerate(const json& g, const std::string& file,
     return scan;
 }
 
-Status parsePointSize(const json& j, const std::string& file, render::PointSize& size) {
-    const std::string key = "render.point_size";
+Status parsePointSize(const json& j, const std::string& file, render::PointSize& size,
+                      const std::string& key = "render.point_size") {
     if (!j.is_object()) return badInput(file, key, "must be an object with a \"mode\"");
     PCVR_TRY(knownKeys(j, file, key, {"mode", "px", "size_m", "scale", "min_px", "max_px"}));
     if (!j.contains("mode")) return badInput(file, key + ".mode", "is required");
@@ -347,6 +348,166 @@ Status parseRender(const json& r, const std::string& file, Scene& scene) {
     return Ok{};
 }
 
+/** [lo, hi] with lo <= hi, finite. */
+Status closedRange(const json& j, const std::string& file, const std::string& key,
+                   std::optional<std::array<double, 2>>& out) {
+    auto v = numbers<2>(j, file, key);
+    if (!v) return v.error();
+    if (!((*v)[0] <= (*v)[1])) return badInput(file, key, "must be [lo, hi] with lo <= hi");
+    out = std::array<double, 2>{(*v)[0], (*v)[1]};
+    return Ok{};
+}
+
+Status parseSelect(const json& j, const std::string& file, const std::string& key,
+                   std::size_t clouds, render::LayerSelect& out) {
+    if (!j.is_object()) return badInput(file, key, "must be an object ({} selects every point)");
+    PCVR_TRY(knownKeys(j, file, key,
+                       {"classes", "return", "intensity", "elevation", "gps_time", "cloud"}));
+    if (j.contains("classes")) {
+        const json& c = j["classes"];
+        if (!c.is_array() || c.empty())
+            return badInput(file, key + ".classes", "must be a non-empty array of classes 0..255");
+        for (const json& v : c) {
+            if (!v.is_number_integer() || v.get<int>() < 0 || v.get<int>() > 255)
+                return badInput(file, key + ".classes",
+                                "must be a non-empty array of classes 0..255");
+            out.classes.push_back(static_cast<std::uint8_t>(v.get<int>()));
+        }
+    }
+    if (j.contains("return")) {
+        const json& r = j["return"];
+        if (r.is_number_integer()) {
+            out.returns = render::ReturnRule::Number;
+            out.returnNumber = r.get<int>();
+            if (out.returnNumber < 1 || out.returnNumber > 15)
+                return badInput(file, key + ".return", "a return number is 1..15");
+        } else if (!r.is_string() || !render::parse(r.get<std::string>(), out.returns) ||
+                   out.returns == render::ReturnRule::Number) {
+            return badInput(file, key + ".return",
+                            "must be first, last, single, intermediate or a number 1..15");
+        }
+    }
+    if (j.contains("intensity"))
+        PCVR_TRY(closedRange(j["intensity"], file, key + ".intensity", out.intensity));
+    if (j.contains("elevation"))
+        PCVR_TRY(closedRange(j["elevation"], file, key + ".elevation", out.elevation));
+    if (j.contains("gps_time"))
+        PCVR_TRY(closedRange(j["gps_time"], file, key + ".gps_time", out.gpsTime));
+    if (j.contains("cloud")) {
+        auto c = count(j["cloud"], file, key + ".cloud", 0, clouds - 1);
+        if (!c) return c.error();
+        out.cloud = static_cast<int>(*c);
+    }
+    return Ok{};
+}
+
+Status parseStyle(const json& j, const std::string& file, const std::string& key,
+                  const render::RenderSettings& scene, render::LayerSettings& out) {
+    if (!j.is_object()) return badInput(file, key, "must be an object");
+    PCVR_TRY(knownKeys(j, file, key,
+                       {"color", "constant_color", "point_size", "point_size_px", "primitive"}));
+    using render::ColorMode;
+    if (j.contains("color") || j.contains("constant_color")) {
+        render::ColorSettings color = scene.color;
+        color.mode = j.contains("color") ? ColorMode::Auto : ColorMode::Constant;
+        if (j.contains("color"))
+            PCVR_TRY(named(
+                j["color"], file, key + ".color",
+                {ColorMode::Auto, ColorMode::Rgb, ColorMode::Intensity, ColorMode::Classification,
+                 ColorMode::Elevation, ColorMode::Return, ColorMode::Constant},
+                color.mode));
+        if (j.contains("constant_color")) {
+            auto c = numbers<3>(j["constant_color"], file, key + ".constant_color");
+            if (!c) return c.error();
+            color.constant = glm::vec3(glm::clamp(*c, 0.0, 1.0));
+        }
+        out.color = color;
+    }
+    if (j.contains("point_size_px") && j.contains("point_size"))
+        return badInput(file, key + ".point_size_px", "give either point_size_px or point_size");
+    if (j.contains("point_size_px")) {
+        auto px = within(j["point_size_px"], file, key + ".point_size_px", 1.0, 64.0);
+        if (!px) return px.error();
+        render::PointSize size = scene.pointSize;
+        size.mode = render::SizeMode::Fixed;
+        size.px = static_cast<float>(*px);
+        out.pointSize = size;
+    }
+    if (j.contains("point_size")) {
+        render::PointSize size = scene.pointSize;
+        PCVR_TRY(parsePointSize(j["point_size"], file, size, key + ".point_size"));
+        out.pointSize = size;
+    }
+    using render::Primitive;
+    if (j.contains("primitive")) {
+        Primitive p = scene.primitive;
+        PCVR_TRY(named(j["primitive"], file, key + ".primitive",
+                       {Primitive::Square, Primitive::Round, Primitive::Paraboloid}, p));
+        out.primitive = p;
+    }
+    return Ok{};
+}
+
+/** The top-level "layers" list and "focus" object (docs/layers.md), after "render" (a style's
+ *  unset fields start from the scene's). */
+Status parseLayers(const json& doc, const std::string& file, Scene& scene) {
+    render::RenderSettings& settings = scene.render;
+    if (doc.contains("layers")) {
+        const json& list = doc["layers"];
+        if (!list.is_array() || list.empty())
+            return badInput(file, "layers", "must be a non-empty array");
+        if (list.size() > render::kMaxLayers)
+            return badInput(file, "layers",
+                            "at most " + std::to_string(render::kMaxLayers) + " layers");
+        for (std::size_t i = 0; i < list.size(); ++i) {
+            const json& j = list[i];
+            const std::string key = "layers[" + std::to_string(i) + "]";
+            if (!j.is_object()) return badInput(file, key, "must be an object");
+            PCVR_TRY(knownKeys(j, file, key, {"name", "select", "priority", "style", "visible"}));
+            render::LayerSettings layer;
+            if (!j.contains("name") || !j["name"].is_string() ||
+                j["name"].get<std::string>().empty())
+                return badInput(file, key + ".name", "must be a non-empty string");
+            layer.name = j["name"].get<std::string>();
+            if (!j.contains("select")) return badInput(file, key + ".select", "is required");
+            PCVR_TRY(
+                parseSelect(j["select"], file, key + ".select", scene.clouds.size(), layer.select));
+            if (j.contains("priority"))
+                PCVR_TRY(named(j["priority"], file, key + ".priority",
+                               {render::LayerPriority::Focus, render::LayerPriority::Context,
+                                render::LayerPriority::Neutral},
+                               layer.priority));
+            if (j.contains("style"))
+                PCVR_TRY(parseStyle(j["style"], file, key + ".style", settings, layer));
+            if (j.contains("visible")) {
+                if (!j["visible"].is_boolean())
+                    return badInput(file, key + ".visible", "must be true or false");
+                layer.visible = j["visible"].get<bool>();
+            }
+            settings.layers.push_back(std::move(layer));
+        }
+    }
+    if (doc.contains("focus")) {
+        const json& f = doc["focus"];
+        if (!f.is_object()) return badInput(file, "focus", "must be an object");
+        PCVR_TRY(knownKeys(f, file, "focus", {"technique", "blend"}));
+        if (f.contains("technique"))
+            PCVR_TRY(named(f["technique"], file, "focus.technique",
+                           {render::FocusTechnique::None, render::FocusTechnique::Mask,
+                            render::FocusTechnique::Blend},
+                           settings.focus.technique));
+        PCVR_TRY(optionalNumber(f, file, "focus", "blend", 0.0, 1.0, settings.focus.blend));
+    }
+    // What only the settings as a whole can tell (a focus technique without layers, layers
+    // under the compute method): "key: why".
+    if (const std::string wrong = render::validate(settings); !wrong.empty()) {
+        const std::size_t colon = wrong.find(": ");
+        if (colon == std::string::npos) return badInput(file, "layers", wrong);
+        return badInput(file, wrong.substr(0, colon), wrong.substr(colon + 2));
+    }
+    return Ok{};
+}
+
 Status parseBudget(const json& b, const std::string& file, Scene& scene) {
     if (!b.is_object()) return badInput(file, "budget", "must be an object");
     PCVR_TRY(
@@ -496,7 +657,7 @@ Result<Scene> parseScene(const json& doc, const std::string& file,
         return badInput(file, "version", "must be " + std::to_string(Scene::kVersion));
     PCVR_TRY(knownKeys(doc, file, "",
                        {"format", "version", "clouds", "meshes", "start", "hmd", "render",
-                        "locomotion", "budget", "interaction"}));
+                        "locomotion", "budget", "interaction", "layers", "focus"}));
     Scene scene;
     scene.file = file;
     if (!doc.contains("clouds") || !doc["clouds"].is_array() || doc["clouds"].empty())
@@ -580,6 +741,7 @@ Result<Scene> parseScene(const json& doc, const std::string& file,
         }
     }
     if (doc.contains("render")) PCVR_TRY(parseRender(doc["render"], file, scene));
+    PCVR_TRY(parseLayers(doc, file, scene));
     if (doc.contains("budget")) PCVR_TRY(parseBudget(doc["budget"], file, scene));
     if (doc.contains("locomotion")) {
         auto loco = locomotion::parseConfig(doc["locomotion"], file);

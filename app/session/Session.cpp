@@ -4,6 +4,7 @@
 #include "core/Log.h"
 #include "hmd/HiddenArea.h"
 #include "hmd/Profiles.h"
+#include "render/Layers.h"
 
 #include <algorithm>
 #include <cassert>
@@ -39,6 +40,8 @@ std::vector<render::EffectSettings> effectsInWorldUnits(std::vector<render::Effe
 
 Scene renderInWorldUnits(Scene scene, double unitToMetre) {
     scene.render.pointSize.sizeM /= unitToMetre;
+    for (render::LayerSettings& l : scene.render.layers)
+        if (l.pointSize) l.pointSize->sizeM /= unitToMetre;
     scene.render.effects = effectsInWorldUnits(std::move(scene.render.effects), unitToMetre);
     return scene;
 }
@@ -57,6 +60,11 @@ render::StoreCloudsSettings storeSettingsFor(const Scene& scene, const SessionOp
     s.order = scene.nodeOrder;
     s.color = scene.render.color;
     s.adaptiveSpacing = scene.render.pointSize.mode == render::SizeMode::Adaptive;
+    // A layer with adaptive sizes needs its nodes' spacing too.
+    for (const render::LayerSettings& l : scene.render.layers)
+        if (l.pointSize && l.pointSize->mode == render::SizeMode::Adaptive)
+            s.adaptiveSpacing = true;
+    s.layers = scene.render.layers;
     s.pointsPerPixel = scene.pointsPerPixel;
     if (budgetModeFor(scene, options) == BudgetMode::Dynamic) {
         s.budgetPoints =
@@ -221,6 +229,8 @@ const std::array<render::Primitive, 3> kMenuPrimitives{
     render::Primitive::Square, render::Primitive::Round, render::Primitive::Paraboloid};
 const std::array<render::SizeMode, 3> kMenuSizes{
     render::SizeMode::Fixed, render::SizeMode::Attenuated, render::SizeMode::Adaptive};
+const std::array<render::LayerPriority, 3> kMenuPriorities{
+    render::LayerPriority::Neutral, render::LayerPriority::Focus, render::LayerPriority::Context};
 
 /** The post effect an effect command switches; nullopt for the others. */
 std::optional<render::EffectKind> effectOf(Command c) {
@@ -283,6 +293,22 @@ interaction::MenuRow Session::commandState(Command c) const {
         case Command::Size:
             return rowOf(label, kMenuSizes, mRenderer->settings().pointSize.mode,
                          [](render::SizeMode m) { return render::nameOf(m); });
+        case Command::Layer: {
+            const std::vector<render::LayerSettings>& layers = mRenderer->settings().layers;
+            if (layers.empty()) return {label, {"none"}, 0};
+            interaction::MenuRow row{label, {}, static_cast<int>(mLayer)};
+            for (const render::LayerSettings& l : layers) row.values.push_back(l.name);
+            return row;
+        }
+        case Command::LayerShown:
+        case Command::LayerPriority: {
+            const std::vector<render::LayerSettings>& layers = mRenderer->settings().layers;
+            if (layers.empty()) return {label, {"none"}, 0};
+            const render::LayerSettings& l = layers.at(mLayer);
+            if (c == Command::LayerShown) return {label, {"off", "on"}, l.visible ? 1 : 0};
+            return rowOf(label, kMenuPriorities, l.priority,
+                         [](render::LayerPriority p) { return render::nameOf(p); });
+        }
         case Command::Save: {
             const std::size_t n = mTools->measurements().size();
             return {label,
@@ -321,6 +347,23 @@ Status Session::setCommand(Command c, int value) {
             break;
         case Command::Save:
             return saveOnRequest();
+        case Command::Layer:
+        case Command::LayerShown:
+        case Command::LayerPriority: {
+            const std::vector<render::LayerSettings>& layers = mRenderer->settings().layers;
+            if (layers.empty()) return Ok{};  // the rows say "none"
+            if (c == Command::Layer) {
+                mLayer = v;
+                break;
+            }
+            const render::LayerSettings& l = layers.at(mLayer);
+            // Visibility and priority are uniforms of the points' passes: nothing is uploaded.
+            if (c == Command::LayerShown)
+                mRenderer->setLayer(mLayer, v == 1, l.priority);
+            else
+                mRenderer->setLayer(mLayer, l.visible, kMenuPriorities.at(v));
+            break;
+        }
         default: {
             const render::EffectKind kind = *effectOf(c);
             if (listed(mScene.render.effects, kind) != (v == 1))

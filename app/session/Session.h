@@ -87,13 +87,18 @@ enum class Command {
     Blur,
     Edges,
     Save,  ///< save the measurements (--out DIR)
+    /** Data layers (docs/layers.md): which of the scene's layers the next two rows set ("none"
+     *  without layers), whether it is shown, and its priority (neutral, focus, context). */
+    Layer,
+    LayerShown,
+    LayerPriority,
 };
 struct CommandInfo {
     Command id;
     const char* name;  ///< the menu row's label
     const char* key;   ///< the desk key (GLFW's name) that sets the next value
 };
-inline constexpr std::array<CommandInfo, 12> kCommands{{
+inline constexpr std::array<CommandInfo, 15> kCommands{{
     {Command::Tool, "tool", "F2"},
     {Command::MeasureMode, "measure", "F3"},
     {Command::Triangulation, "triangulation", "F4"},
@@ -106,12 +111,17 @@ inline constexpr std::array<CommandInfo, 12> kCommands{{
     {Command::Blur, "blur", "F10"},
     {Command::Edges, "edges", "F11"},
     {Command::Save, "save measurements", "F12"},
+    {Command::Layer, "layer", "Y"},
+    {Command::LayerShown, "layer shown", "U"},
+    {Command::LayerPriority, "layer priority", "H"},
 }};
 /** kCommands' entry of c. */
 constexpr const CommandInfo& commandInfo(Command c) {
     return kCommands[static_cast<std::size_t>(c)];
 }
-static_assert(commandInfo(Command::Save).id == Command::Save, "kCommands is in Command order");
+static_assert(commandInfo(Command::Save).id == Command::Save &&
+                  commandInfo(Command::LayerPriority).id == Command::LayerPriority,
+              "kCommands is in Command order");
 
 /** The order a switched-on effect takes among the others. */
 inline constexpr std::array<render::EffectKind, 5> kEffectOrder{
@@ -256,6 +266,7 @@ class Session {
     std::unique_ptr<render::OverlayRenderer> mOverlay;  ///< made at the first overlay
     std::vector<std::string> mPrevKeys;                 ///< desk keys held the previous frame
     std::filesystem::path mMeasurementsFile;            ///< SessionOptions::measurementsFile
+    std::size_t mLayer = 0;  ///< the layer the layer rows set (Command::Layer)
     std::optional<Notice> mNotice;
     TimeNs mNowNs = 0;  ///< the display time of the frame being stepped
     Rig mRig;

@@ -167,13 +167,16 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
     SessionClouds s;
     std::vector<glm::dvec3> pickPoints;  // only when the scene snaps targets to the surface
     std::vector<std::unique_ptr<cloud::LodSource>> stores;
+    std::vector<int> storeClouds;  // each store's index in scene.clouds, as layers name it
     for (const cloud::ScanOptions& scan : scene.generated) PCVR_TRY(ensureGenerated(scan));
+    std::size_t sceneCloud = 0;
     const auto addSource = [&](Result<std::unique_ptr<cloud::LodSource>> source) -> Status {
         if (!source) return source.error();
         if (snap) PCVR_TRY(addTopLevels(**source, pickPoints));
         s.bounds.extend((*source)->header().bounds);
         s.pointsLoaded += (*source)->header().points;
         stores.push_back(std::move(source).value());
+        storeClouds.push_back(static_cast<int>(sceneCloud));
         return Ok{};
     };
     const auto addStore = [&](const std::filesystem::path& file) -> Status {
@@ -182,6 +185,7 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
         return addSource(std::unique_ptr<cloud::LodSource>(std::move(store).value()));
     };
     for (std::size_t i = 0; i < scene.clouds.size(); ++i) {
+        sceneCloud = i;
         const std::filesystem::path& file = scene.clouds[i];
         const bool url = cloud::isUrl(file.string());
         if (url || cloud::isStoreFile(file)) {
@@ -299,7 +303,7 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
         }
         if (snap)
             pickPoints.insert(pickPoints.end(), points->position.begin(), points->position.end());
-        renderer.addCloud(*points, info->colorDepth);
+        renderer.addCloud(*points, info->colorDepth, static_cast<int>(i));
         s.bounds.extend(bounds);
         s.pointsLoaded += points->size();
         s.plainPositions.push_back(std::move(points->position));
@@ -314,7 +318,9 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
 
     if (!stores.empty()) {
         const bool synchronous = streaming.synchronous;
-        auto created = render::StoreClouds::create(std::move(stores), streaming);
+        render::StoreCloudsSettings settings = streaming;
+        settings.sceneClouds = storeClouds;
+        auto created = render::StoreClouds::create(std::move(stores), settings);
         if (!created) return created.error();
         s.stores = std::move(created).value();
         logInfo(std::string("stores open (") + (synchronous ? "synchronous" : "streaming") +

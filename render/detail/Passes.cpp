@@ -1,5 +1,6 @@
 #include "render/detail/Passes.h"
 
+#include "render/Layers.h"
 #include "render/detail/PointPacking.h"
 
 #include <algorithm>
@@ -98,10 +99,79 @@ void HiddenAreaPass::execute(FrameContext& frame) {
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
 }
 
+std::string_view PointPass::name() const {
+    if (!mFocusPass) return "points";
+    return nameOf(mSettings.focus.technique);
+}
+
+std::size_t PointPass::targetBytes() const {
+    std::size_t bytes = 0;
+    for (const ViewTarget& t : mFocus)  // RGBA8 and 32-bit float depth
+        bytes += std::size_t{8} * static_cast<std::size_t>(t.width) * t.height;
+    return bytes;
+}
+
+void PointPass::setLayerUniforms(const RenderSettings& frameSettings) {
+    constexpr GLint kVisibleLocation = 20;
+    constexpr GLint kRolesLocation = 21;
+    constexpr GLint kFocusOnlyLocation = 22;
+    constexpr GLint kScenePrimitiveLocation = 23;
+    constexpr GLint kLayerPrimitiveLocation = 25;  // kMaxLayers
+    constexpr GLint kLayerSizeLocation = 41;       // kMaxLayers
+    constexpr GLint kBlendLocation = 57;
+    const GLuint program = mProgram.id();
+    const auto primitiveIndex = [](Primitive p) {
+        return p == Primitive::Square ? 0 : (p == Primitive::Round ? 1 : 2);
+    };
+    GLuint visible = 0, roles = 0;
+    GLint primitives[kMaxLayers];
+    glm::vec3 sizes[kMaxLayers];
+    for (std::size_t l = 0; l < kMaxLayers; ++l) {
+        primitives[l] = -1;
+        sizes[l] = glm::vec3(-1.0f, 0.0f, 0.0f);
+        if (l >= mSettings.layers.size()) continue;
+        const LayerSettings& own = mSettings.layers[l];
+        // Visibility and priority as the renderer has them now (StereoRenderer::setLayer).
+        const LayerSettings& now = l < frameSettings.layers.size() ? frameSettings.layers[l] : own;
+        if (now.visible) visible |= 1u << l;
+        if (now.priority == LayerPriority::Context) roles |= 1u << l;
+        if (now.priority == LayerPriority::Focus) roles |= 1u << (16 + l);
+        if (own.primitive) primitives[l] = primitiveIndex(*own.primitive);
+        if (own.pointSize) {
+            const PointSize& p = *own.pointSize;
+            sizes[l] = p.mode == SizeMode::Fixed        ? glm::vec3(0.0f, p.px, 0.0f)
+                       : p.mode == SizeMode::Attenuated ? glm::vec3(1.0f, 0.0f, p.sizeM)
+                                                        : glm::vec3(2.0f, 0.0f, p.scale);
+        }
+    }
+    glProgramUniform1ui(program, kVisibleLocation, visible);
+    glProgramUniform1ui(program, kRolesLocation, roles);
+    glProgramUniform1i(program, kFocusOnlyLocation, mFocusPass ? 1 : 0);
+    glProgramUniform1i(program, kScenePrimitiveLocation, primitiveIndex(mSettings.primitive));
+    glProgramUniform1iv(program, kLayerPrimitiveLocation, kMaxLayers, primitives);
+    glProgramUniform3fv(program, kLayerSizeLocation, kMaxLayers, glm::value_ptr(sizes[0]));
+    if (!mFocusPass && mSettings.focus.technique == FocusTechnique::Blend)
+        glProgramUniform1f(program, kBlendLocation, static_cast<float>(mSettings.focus.blend));
+}
+
 Status PointPass::setup() {
     gl::ShaderDefines defines;
-    if (mSettings.primitive == Primitive::Round) defines.push_back({"ROUND", "1"});
-    if (mSettings.primitive == Primitive::Paraboloid) defines.push_back({"PARABOLOID", "1"});
+    const bool layered = !mSettings.layers.empty();
+    if (!layered && mSettings.primitive == Primitive::Round) defines.push_back({"ROUND", "1"});
+    if (!layered && mSettings.primitive == Primitive::Paraboloid)
+        defines.push_back({"PARABOLOID", "1"});
+    if (layered) {
+        defines.push_back({"LAYERS", "1"});
+        bool paraboloid = mSettings.primitive == Primitive::Paraboloid;
+        for (const LayerSettings& l : mSettings.layers)
+            paraboloid = paraboloid || l.primitive == Primitive::Paraboloid;
+        // Written only where a paraboloid needs it: a shader that writes depth loses early-Z.
+        if (paraboloid) defines.push_back({"LAYER_DEPTH", "1"});
+        if (!mFocusPass && mSettings.focus.technique == FocusTechnique::Mask)
+            defines.push_back({"FOCUS_MASK", "1"});
+        if (!mFocusPass && mSettings.focus.technique == FocusTechnique::Blend)
+            defines.push_back({"FOCUS_BLEND", "1"});
+    }
     if (mSettings.coordinates == Coordinates::WorldFloat) defines.push_back({"WORLD_FLOAT", "1"});
     if (mSettings.pointSize.mode == SizeMode::Adaptive) defines.push_back({"ADAPTIVE_TREE", "1"});
     Result<gl::Program> program = gl::Program::fromEmbedded(
@@ -125,6 +195,47 @@ void PointPass::execute(FrameContext& frame) {
     constexpr GLint kNodeToTreeLocation = 13;
     constexpr GLint kAdaptiveScaleLocation = 14;
     constexpr GLint kNdcToTanLocation = 15;  // two
+    constexpr GLint kSpacingLocation = 24;
+    const bool layered = !mSettings.layers.empty();
+    const bool focusTextures = layered && !mFocusPass &&
+                               mSettings.focus.technique != FocusTechnique::None &&
+                               frame.focus.size() == frame.draw.size();
+    if (mFocusPass) {
+        // One target per framebuffer drawn into (a double-wide one serves both eyes), cleared
+        // to no focus point (depth 0, the far plane).
+        mFocusOfView.assign(frame.draw.size(), nullptr);
+        std::vector<const gl::Framebuffer*> sources;
+        for (std::size_t v = 0; v < frame.draw.size(); ++v) {
+            const DrawTarget& d = frame.draw[v];
+            if (!d.valid()) continue;
+            const auto known = std::find(sources.begin(), sources.end(), d.framebuffer);
+            const std::size_t slot = static_cast<std::size_t>(known - sources.begin());
+            if (known == sources.end()) sources.push_back(d.framebuffer);
+            if (mFocus.size() <= slot) mFocus.resize(slot + 1);
+            const int width = frame.singlePass ? 2 * d.width : d.x + d.width;
+            const int height = d.y + d.height;
+            ViewTarget& t = mFocus[slot];
+            if (t.width != width || t.height != height) {
+                t.width = width;
+                t.height = height;
+                t.color = gl::Texture::create2D(GL_RGBA8, width, height);
+                t.depth = gl::Texture::create2D(GL_DEPTH_COMPONENT32F, width, height);
+                t.framebuffer = gl::Framebuffer::create();
+                t.framebuffer.attach(GL_COLOR_ATTACHMENT0, t.color);
+                t.framebuffer.attach(GL_DEPTH_ATTACHMENT, t.depth);
+                t.framebuffer.drawBuffers({GL_COLOR_ATTACHMENT0});
+            }
+            if (known == sources.end()) {
+                const float clearColor[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+                const float farDepth = 0.0f;
+                glClearNamedFramebufferfv(t.framebuffer.id(), GL_COLOR, 0, clearColor);
+                glClearNamedFramebufferfv(t.framebuffer.id(), GL_DEPTH, 0, &farDepth);
+            }
+            mFocusOfView[v] = &t;
+        }
+        mFocus.resize(sources.size());
+        frame.focus = mFocusOfView;
+    }
     const bool adaptive = mSettings.pointSize.mode == SizeMode::Adaptive;
     const bool worldFloat = mSettings.coordinates == Coordinates::WorldFloat;
     const glm::dvec3 shift = mSettings.worldShift;
@@ -136,6 +247,7 @@ void PointPass::execute(FrameContext& frame) {
     glDisable(GL_BLEND);
     glDisable(GL_CULL_FACE);
     mProgram.use();
+    if (layered) setLayerUniforms(frame.settings);
     const PointSize& size = mSettings.pointSize;
     glProgramUniform3f(program, kSizePxLocation, size.px, size.minPx, maxPxOf(size));
     if (adaptive) {
@@ -154,7 +266,14 @@ void PointPass::execute(FrameContext& frame) {
         if (!d.valid()) continue;
         const std::size_t first = pass;
         const std::size_t count = frame.singlePass ? 2 : 1;
-        d.framebuffer->bind();
+        if (mFocusPass)
+            mFocusOfView[pass]->framebuffer.bind();
+        else
+            d.framebuffer->bind();
+        if (focusTextures && frame.focus[pass]) {
+            glBindTextureUnit(0, frame.focus[pass]->depth.id());
+            glBindTextureUnit(1, frame.focus[pass]->color.id());
+        }
         if (frame.singlePass)
             glViewport(0, 0, 2 * d.width, d.height);
         else
@@ -196,7 +315,11 @@ void PointPass::execute(FrameContext& frame) {
             }
             glProgramUniform1f(program, kSizeMLocation,
                                worldPointSizeM(mSettings.pointSize, spacingM));
+            if (layered)
+                glProgramUniform1f(program, kSpacingLocation, static_cast<float>(spacingM));
         };
+        // The focus pass draws points again; the frame's count is the "points" pass's.
+        const std::uint64_t countedViews = mFocusPass ? 0 : count;
         for (const GpuCloud* cloud : frame.clouds) {
             if (cloud->pointCount == 0) continue;
             setOrigin(cloud->origin, cloud->spacingM);
@@ -214,7 +337,7 @@ void PointPass::execute(FrameContext& frame) {
             if (cloud->pointCount > kMaxPointsPerDraw)
                 glVertexArrayVertexBuffer(cloud->vertexArray.id(), 0, cloud->vertices.id(), 0,
                                           sizeof(PackedPoint));
-            frame.pointsDrawn += cloud->pointCount * count;
+            frame.pointsDrawn += cloud->pointCount * countedViews;
         }
         if (frame.pool && !frame.nodes.empty()) {
             const ChunkPool& pool = *frame.pool;
@@ -233,11 +356,15 @@ void PointPass::execute(FrameContext& frame) {
                 glDrawArraysInstanced(GL_POINTS,
                                       static_cast<GLint>(node.chunk * pool.chunkPoints()),
                                       static_cast<GLsizei>(node.points), instances);
-                frame.pointsDrawn += std::uint64_t{node.points} * count;
+                frame.pointsDrawn += std::uint64_t{node.points} * countedViews;
             }
         }
     }
     glDisable(GL_CLIP_DISTANCE0);
+    if (focusTextures) {
+        glBindTextureUnit(0, 0);
+        glBindTextureUnit(1, 0);
+    }
     glBindVertexArray(0);
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
 }

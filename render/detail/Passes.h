@@ -32,20 +32,37 @@ class HiddenAreaPass final : public RenderPass {
 };
 
 /** "points": every cloud and store node as GL_POINTS with the settings' primitive and size,
- *  reverse-Z depth test; two-pass (one loop per view) or single-pass (both eyes instanced). */
+ *  reverse-Z depth test; two-pass (one loop per view) or single-pass (both eyes instanced).
+ *  With layers (RenderSettings::layers) each point takes its layer's primitive and size, hidden
+ *  layers' points draw no fragment, and under a focus technique context fragments in front of
+ *  the focus pass's depth are masked or blended (FrameContext::focus).
+ *
+ *  Focus pass (focusPass true, named after the technique: "mask" or "blend"): only the focus
+ *  layers' points, into its own colour and depth target per framebuffer drawn into, which it
+ *  publishes as FrameContext::focus for the "points" pass after it. */
 class PointPass final : public RenderPass {
   public:
-    explicit PointPass(const RenderSettings& settings) : mSettings(settings) {}
-    std::string_view name() const override { return "points"; }
+    explicit PointPass(const RenderSettings& settings, bool focusPass = false)
+        : mSettings(settings), mFocusPass(focusPass) {}
+    std::string_view name() const override;
     Status setup() override;
     void execute(FrameContext& frame) override;
+    std::size_t targetBytes() const override;
 
     /** Largest number of points one draw call takes (GLsizei range, with margin). */
     static constexpr std::uint64_t kMaxPointsPerDraw = std::uint64_t{1} << 28;
 
   private:
+    /** The layer uniforms of the frame's settings (visibility and priority change at run time). */
+    void setLayerUniforms(const RenderSettings& frameSettings);
+
     RenderSettings mSettings;
+    bool mFocusPass = false;
     gl::Program mProgram;
+    /** Focus pass: one target per distinct framebuffer of the frame's views, and per view the
+     *  one it draws into. */
+    std::vector<ViewTarget> mFocus;
+    std::vector<const ViewTarget*> mFocusOfView;
 };
 
 /** "resolve": copies each view's draw rectangle into its target (MSAA samples averaged, the

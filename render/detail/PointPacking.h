@@ -5,6 +5,7 @@
 #include "cloud/io/ValueRanges.h"
 #include "render/RenderSettings.h"
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -127,6 +128,22 @@ void packHeight(std::size_t n, ZAt zAt, double zMinM, double zMaxM, PackedPoint*
     const double range = zMaxM - zMinM;
     for (std::size_t i = 0; i < n; ++i)
         out[i].rgba = heightRamp(range > 0.0 ? (zAt(i) - zMinM) / range : 0.5);
+}
+
+/** Layers at upload (RenderSettings::layers): out[i]'s alpha byte becomes layer[i], the layer
+ *  index the points' shader reads (kNoLayer: none; unlayered clouds keep 255 there too), and
+ *  the points of a layer l with its own colour settings take the colours packWith(l) gives
+ *  (a vector of PackedPoint in the same point order). layer has an entry per point of out. */
+template <typename PackWith>
+void applyLayers(const std::vector<LayerSettings>& layers, std::span<const std::uint8_t> layer,
+                 PackedPoint* out, PackWith packWith) {
+    for (std::size_t l = 0; l < layers.size(); ++l) {
+        if (!layers[l].color || std::find(layer.begin(), layer.end(), l) == layer.end()) continue;
+        const std::vector<PackedPoint> colored = packWith(l);
+        for (std::size_t i = 0; i < layer.size(); ++i)
+            if (layer[i] == l) out[i].rgba = colored[i].rgba;
+    }
+    for (std::size_t i = 0; i < layer.size(); ++i) out[i].rgba[3] = layer[i];
 }
 
 }  // namespace pcvr::render::detail

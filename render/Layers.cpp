@@ -1,0 +1,171 @@
+#include "render/Layers.h"
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+namespace pcvr::render {
+namespace {
+
+template <typename E, std::size_t N>
+using Names = std::array<std::pair<E, std::string_view>, N>;
+
+constexpr Names<ReturnRule, 6> kReturnRules{{{ReturnRule::Any, "any"},
+                                             {ReturnRule::First, "first"},
+                                             {ReturnRule::Last, "last"},
+                                             {ReturnRule::Single, "single"},
+                                             {ReturnRule::Intermediate, "intermediate"},
+                                             {ReturnRule::Number, "number"}}};
+constexpr Names<LayerPriority, 3> kPriorities{{{LayerPriority::Neutral, "neutral"},
+                                               {LayerPriority::Focus, "focus"},
+                                               {LayerPriority::Context, "context"}}};
+constexpr Names<FocusTechnique, 3> kTechniques{{{FocusTechnique::None, "none"},
+                                                {FocusTechnique::Mask, "mask"},
+                                                {FocusTechnique::Blend, "blend"}}};
+
+template <typename E, std::size_t N>
+std::string_view nameIn(const Names<E, N>& names, E value) {
+    for (const auto& entry : names)
+        if (entry.first == value) return entry.second;
+    return "?";
+}
+
+template <typename E, std::size_t N>
+bool parseIn(const Names<E, N>& names, std::string_view name, E& out) {
+    for (const auto& entry : names)
+        if (entry.second == name) {
+            out = entry.first;
+            return true;
+        }
+    return false;
+}
+
+bool within(const std::optional<std::array<double, 2>>& range, double v) {
+    return !range || ((*range)[0] <= v && v <= (*range)[1]);
+}
+
+bool validRange(const std::optional<std::array<double, 2>>& range) {
+    return !range ||
+           (std::isfinite((*range)[0]) && std::isfinite((*range)[1]) && (*range)[0] <= (*range)[1]);
+}
+
+}  // namespace
+
+bool matches(const LayerSelect& rule, int sceneCloud, const LayerPoint& p) {
+    if (rule.cloud && *rule.cloud != sceneCloud) return false;
+    if (!rule.classes.empty() &&
+        (p.classification < 0 || std::find(rule.classes.begin(), rule.classes.end(),
+                                           p.classification) == rule.classes.end()))
+        return false;
+    if (rule.returns != ReturnRule::Any) {
+        const int r = p.returnNumber, n = p.numberOfReturns;
+        if (r < 0) return false;
+        switch (rule.returns) {
+            case ReturnRule::Any:
+                break;
+            case ReturnRule::First:
+                if (r != 1) return false;
+                break;
+            case ReturnRule::Last:
+                if (n < 0 || r != n) return false;
+                break;
+            case ReturnRule::Single:
+                if (n != 1) return false;
+                break;
+            case ReturnRule::Intermediate:
+                if (n < 0 || !(1 < r && r < n)) return false;
+                break;
+            case ReturnRule::Number:
+                if (r != rule.returnNumber) return false;
+                break;
+        }
+    }
+    if (rule.intensity && (p.intensity < 0 || !within(rule.intensity, p.intensity))) return false;
+    if (!within(rule.elevation, p.z)) return false;
+    if (rule.gpsTime && (!p.gpsTime || !within(rule.gpsTime, *p.gpsTime))) return false;
+    return true;
+}
+
+std::uint8_t layerOf(const std::vector<LayerSettings>& layers, int sceneCloud,
+                     const LayerPoint& p) {
+    for (std::size_t l = 0; l < layers.size() && l < kMaxLayers; ++l)
+        if (matches(layers[l].select, sceneCloud, p)) return static_cast<std::uint8_t>(l);
+    return kNoLayer;
+}
+
+std::vector<std::uint8_t> layersOf(const std::vector<LayerSettings>& layers, int sceneCloud,
+                                   const cloud::PointChunk& points) {
+    const std::size_t n = points.size();
+    std::vector<std::uint8_t> out(n, kNoLayer);
+    for (std::size_t i = 0; i < n; ++i) {
+        LayerPoint p;
+        p.z = points.position[i].z;
+        if (points.has(cloud::kClassification)) p.classification = points.classification[i];
+        if (points.has(cloud::kReturnNumber)) p.returnNumber = points.returnNumber[i];
+        if (points.has(cloud::kNumberOfReturns)) p.numberOfReturns = points.numberOfReturns[i];
+        if (points.has(cloud::kIntensity)) p.intensity = points.intensity[i];
+        if (points.has(cloud::kGpsTime)) p.gpsTime = points.gpsTime[i];
+        out[i] = layerOf(layers, sceneCloud, p);
+    }
+    return out;
+}
+
+std::vector<std::uint8_t> layersOf(const std::vector<LayerSettings>& layers, int sceneCloud,
+                                   const cloud::NodePoints& points) {
+    const std::size_t n = points.size();
+    const bool classified = points.classification.size() == n;
+    const bool intensity = points.intensity.size() == n;
+    std::vector<std::uint8_t> out(n, kNoLayer);
+    for (std::size_t i = 0; i < n; ++i) {
+        LayerPoint p;
+        p.z = points.origin.z + static_cast<double>(points.offsets[i].z);
+        if (classified) p.classification = points.classification[i];
+        if (intensity) p.intensity = points.intensity[i];
+        out[i] = layerOf(layers, sceneCloud, p);
+    }
+    return out;
+}
+
+std::string validate(const std::vector<LayerSettings>& layers, const LayerFocus& focus) {
+    if (layers.size() > kMaxLayers)
+        return "layers: at most " + std::to_string(kMaxLayers) + " layers";
+    for (std::size_t l = 0; l < layers.size(); ++l) {
+        const LayerSettings& layer = layers[l];
+        const std::string key = "layers[" + std::to_string(l) + "]";
+        if (layer.name.empty()) return key + ".name: must not be empty";
+        for (std::size_t k = 0; k < l; ++k)
+            if (layers[k].name == layer.name)
+                return key + ".name: \"" + layer.name + "\" names an earlier layer too";
+        const LayerSelect& s = layer.select;
+        if (s.returns == ReturnRule::Number && !(s.returnNumber >= 1 && s.returnNumber <= 15))
+            return key + ".select.return: a return number is 1..15";
+        if (!validRange(s.intensity) || !validRange(s.elevation) || !validRange(s.gpsTime))
+            return key + ".select: ranges need finite lo <= hi";
+        if (s.cloud && *s.cloud < 0) return key + ".select.cloud: must not be negative";
+    }
+    if (!(std::isfinite(focus.blend) && focus.blend >= 0.0 && focus.blend <= 1.0))
+        return "focus.blend: must be within 0..1";
+    if (focus.technique != FocusTechnique::None && layers.empty()) return "focus: needs layers";
+    return {};
+}
+
+std::string_view nameOf(ReturnRule r) {
+    return nameIn(kReturnRules, r);
+}
+std::string_view nameOf(LayerPriority p) {
+    return nameIn(kPriorities, p);
+}
+std::string_view nameOf(FocusTechnique t) {
+    return nameIn(kTechniques, t);
+}
+bool parse(std::string_view name, ReturnRule& out) {
+    return parseIn(kReturnRules, name, out);
+}
+bool parse(std::string_view name, LayerPriority& out) {
+    return parseIn(kPriorities, name, out);
+}
+bool parse(std::string_view name, FocusTechnique& out) {
+    return parseIn(kTechniques, name, out);
+}
+
+}  // namespace pcvr::render

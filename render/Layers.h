@@ -1,0 +1,49 @@
+#pragma once
+// The rules of data layers (RenderSettings::layers, docs/layers.md): which layer a point is in.
+
+#include "cloud/io/Points.h"
+#include "cloud/store/LodSource.h"
+#include "render/RenderSettings.h"
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace pcvr::render {
+
+/** One point's attributes as layer rules read them; negative: the point has none. */
+struct LayerPoint {
+    double z = 0.0;
+    int classification = -1;
+    int returnNumber = -1;
+    int numberOfReturns = -1;
+    int intensity = -1;
+    std::optional<double> gpsTime;
+};
+
+/** True when point p of the scene's cloud sceneCloud (-1: unknown) meets rule. */
+bool matches(const LayerSelect& rule, int sceneCloud, const LayerPoint& p);
+/** The index of the first layer whose rule p meets, kNoLayer for none. */
+std::uint8_t layerOf(const std::vector<LayerSettings>& layers, int sceneCloud, const LayerPoint& p);
+
+/** The layer of each point of a plain cloud / a store node (kNoLayer: none), in point order. */
+std::vector<std::uint8_t> layersOf(const std::vector<LayerSettings>& layers, int sceneCloud,
+                                   const cloud::PointChunk& points);
+std::vector<std::uint8_t> layersOf(const std::vector<LayerSettings>& layers, int sceneCloud,
+                                   const cloud::NodePoints& points);
+
+/** Empty when layers and focus are usable, else which field is wrong and why. */
+std::string validate(const std::vector<LayerSettings>& layers, const LayerFocus& focus);
+
+std::string_view nameOf(ReturnRule r);
+std::string_view nameOf(LayerPriority p);
+std::string_view nameOf(FocusTechnique t);
+bool parse(std::string_view name, ReturnRule& out);
+bool parse(std::string_view name, LayerPriority& out);
+bool parse(std::string_view name, FocusTechnique& out);
+
+}  // namespace pcvr::render

@@ -1,0 +1,225 @@
+// Data layers in scenes and sessions (docs/layers.md): the "layers" and "focus" blocks, errors
+// by key, and the layer rows of the command table (menu rows, desk keys Y, U, H in a trace)
+// hiding a layer of a real scan (las/autzen_trim.las: classes 1 and 2) at run time.
+
+#include "app/session/Session.h"
+
+#include "render/Layers.h"
+#include "tests/render/GlTest.h"
+#include "tests/session/SessionSupport.h"
+#include "tests/support/TestData.h"
+
+#include <gtest/gtest.h>
+
+namespace pcvr::session {
+namespace {
+
+using nlohmann::json;
+
+json withLayers(json layers, json focus = nullptr) {
+    json doc{{"format", "pcvr-scene"},
+             {"version", 1},
+             {"clouds", {{{"path", "a.las"}}, {{"path", "b.pcvr"}}}},
+             {"layers", std::move(layers)}};
+    if (!focus.is_null()) doc["focus"] = std::move(focus);
+    return doc;
+}
+
+std::string errorOf(const json& doc) {
+    auto s = parseScene(doc, "scene.json", "/data");
+    return s.ok() ? std::string("(parsed)") : s.error().message();
+}
+
+TEST(SceneLayers, EveryKeyOfALayerAndTheFocus) {
+    auto s = parseScene(withLayers({{{"name", "trees"},
+                                     {"select",
+                                      {{"classes", {3, 4, 5}},
+                                       {"return", "first"},
+                                       {"intensity", {10, 2000}},
+                                       {"elevation", {-5.5, 80}},
+                                       {"gps_time", {100.0, 200.5}},
+                                       {"cloud", 1}}},
+                                     {"priority", "context"},
+                                     {"style",
+                                      {{"color", "constant"},
+                                       {"constant_color", {0, 0.5, 0}},
+                                       {"point_size", {{"mode", "attenuated"}, {"size_m", 0.2}}},
+                                       {"primitive", "round"}}},
+                                     {"visible", false}},
+                                    {{"name", "ground"},
+                                     {"select", {{"classes", {2}}, {"return", 2}}},
+                                     {"priority", "focus"},
+                                     {"style", {{"point_size_px", 3}}}},
+                                    {{"name", "rest"}, {"select", json::object()}}},
+                                   {{"technique", "blend"}, {"blend", 0.3}}),
+                        "scene.json", "/data");
+    ASSERT_TRUE(s.ok()) << s.error().message();
+    const std::vector<render::LayerSettings>& l = s->render.layers;
+    ASSERT_EQ(l.size(), 3u);
+    EXPECT_EQ(l[0].name, "trees");
+    EXPECT_EQ(l[0].select.classes, (std::vector<std::uint8_t>{3, 4, 5}));
+    EXPECT_EQ(l[0].select.returns, render::ReturnRule::First);
+    EXPECT_EQ(l[0].select.intensity, (std::array<double, 2>{10, 2000}));
+    EXPECT_EQ(l[0].select.elevation, (std::array<double, 2>{-5.5, 80}));
+    EXPECT_EQ(l[0].select.gpsTime, (std::array<double, 2>{100.0, 200.5}));
+    EXPECT_EQ(l[0].select.cloud, 1);
+    EXPECT_EQ(l[0].priority, render::LayerPriority::Context);
+    ASSERT_TRUE(l[0].color.has_value());
+    EXPECT_EQ(l[0].color->mode, render::ColorMode::Constant);
+    EXPECT_EQ(l[0].color->constant, glm::vec3(0, 0.5f, 0));
+    ASSERT_TRUE(l[0].pointSize.has_value());
+    EXPECT_EQ(l[0].pointSize->mode, render::SizeMode::Attenuated);
+    EXPECT_EQ(l[0].pointSize->sizeM, 0.2);
+    EXPECT_EQ(l[0].primitive, render::Primitive::Round);
+    EXPECT_FALSE(l[0].visible);
+    EXPECT_EQ(l[1].select.returns, render::ReturnRule::Number);
+    EXPECT_EQ(l[1].select.returnNumber, 2);
+    EXPECT_EQ(l[1].pointSize->mode, render::SizeMode::Fixed);
+    EXPECT_EQ(l[1].pointSize->px, 3.0f);
+    EXPECT_FALSE(l[1].color.has_value()) << "unset style fields keep the scene's";
+    EXPECT_FALSE(l[1].primitive.has_value());
+    EXPECT_TRUE(l[2].visible);
+    EXPECT_EQ(l[2].priority, render::LayerPriority::Neutral);
+    EXPECT_EQ(s->render.focus.technique, render::FocusTechnique::Blend);
+    EXPECT_EQ(s->render.focus.blend, 0.3);
+
+    // Without the blocks: no layers, no technique.
+    auto plain = parseScene(
+        json{{"format", "pcvr-scene"}, {"version", 1}, {"clouds", {{{"path", "a.las"}}}}},
+        "scene.json", "/data");
+    ASSERT_TRUE(plain.ok());
+    EXPECT_TRUE(plain->render.layers.empty());
+    EXPECT_EQ(plain->render.focus.technique, render::FocusTechnique::None);
+}
+
+TEST(SceneLayers, BadLayersAreRefusedByKey) {
+    const json ok = {{"name", "a"}, {"select", json::object()}};
+    EXPECT_EQ(errorOf(withLayers(json::array())), "scene.json: layers: must be a non-empty array");
+    EXPECT_EQ(errorOf(withLayers({{{"select", json::object()}}})),
+              "scene.json: layers[0].name: must be a non-empty string");
+    EXPECT_EQ(errorOf(withLayers({{{"name", "a"}}})), "scene.json: layers[0].select: is required");
+    EXPECT_EQ(errorOf(withLayers({ok, ok})),
+              "scene.json: layers[1].name: \"a\" names an earlier layer too");
+    EXPECT_EQ(errorOf(withLayers({{{"name", "a"}, {"select", {{"class", {2}}}}}})),
+              "scene.json: layers[0].select.class: unknown key (known: classes, return, "
+              "intensity, elevation, gps_time, cloud)");
+    EXPECT_EQ(errorOf(withLayers({{{"name", "a"}, {"select", {{"classes", {300}}}}}})),
+              "scene.json: layers[0].select.classes: must be a non-empty array of classes 0..255");
+    EXPECT_EQ(errorOf(withLayers({{{"name", "a"}, {"select", {{"return", "second"}}}}})),
+              "scene.json: layers[0].select.return: must be first, last, single, intermediate or "
+              "a number 1..15");
+    EXPECT_EQ(errorOf(withLayers({{{"name", "a"}, {"select", {{"elevation", {5, 1}}}}}})),
+              "scene.json: layers[0].select.elevation: must be [lo, hi] with lo <= hi");
+    EXPECT_EQ(errorOf(withLayers({{{"name", "a"}, {"select", {{"cloud", 2}}}}})),
+              "scene.json: layers[0].select.cloud: must be an integer from 0 to 1");
+    EXPECT_EQ(
+        errorOf(withLayers({{{"name", "a"}, {"select", json::object()}, {"priority", "top"}}})),
+        "scene.json: layers[0].priority: must be one of focus, context, neutral");
+    EXPECT_EQ(errorOf(withLayers(
+                  {{{"name", "a"}, {"select", json::object()}, {"style", {{"size", 2}}}}})),
+              "scene.json: layers[0].style.size: unknown key (known: color, constant_color, "
+              "point_size, point_size_px, primitive)");
+    EXPECT_EQ(errorOf(withLayers({ok}, {{"technique", "halo"}})),
+              "scene.json: focus.technique: must be one of none, mask, blend");
+    EXPECT_EQ(errorOf(withLayers({ok}, {{"blend", 2}})),
+              "scene.json: focus.blend: must be within 0..1");
+    json focusAlone{{"format", "pcvr-scene"},
+                    {"version", 1},
+                    {"clouds", {{{"path", "a.las"}}}},
+                    {"focus", {{"technique", "mask"}}}};
+    EXPECT_EQ(errorOf(focusAlone), "scene.json: focus: needs layers");
+    json compute = withLayers({ok});
+    compute["render"] = {{"method", "compute"}};
+    EXPECT_EQ(errorOf(compute),
+              "scene.json: layers: drawn by the point pipeline only "
+              "(render.method points or auto)");
+}
+
+/** autzen_trim.las from the south edge at a tenth of a Vive's eye in 2 px squares coloured by
+ *  class, its ground (class 2) and unclassified points (class 1) as two layers. */
+Scene layeredAutzen() {
+    Scene scene = test::autzenFromSouth(test::sharedData("las/autzen_trim.las"));
+    scene.render = render::RenderSettings{};
+    scene.render.pointSize.px = 2.0f;
+    scene.render.color.mode = render::ColorMode::Classification;
+    scene.resolutionScale = 0.1;
+    scene.interaction.tool = interaction::Tool::None;
+    scene.interaction.controllerModels = false;
+    render::LayerSettings ground;
+    ground.name = "ground";
+    ground.select.classes = {2};
+    render::LayerSettings rest;
+    rest.name = "unclassified";
+    rest.select.classes = {1};
+    scene.render.layers = {ground, rest};
+    return scene;
+}
+
+class SessionLayers : public render::test::GlTest {
+  protected:
+    /** The left eye of each frame of scene under script. */
+    std::vector<render::Image> frames(const Scene& scene, const std::string& script,
+                                      std::unique_ptr<Session>* keep = nullptr) {
+        auto hmd = test::scriptedHmd(script);
+        auto session = Session::create(scene, *hmd, SessionOptions{});
+        EXPECT_TRUE(session.ok()) << session.error().message();
+        if (!session) return {};
+        std::vector<render::Image> images;
+        EXPECT_TRUE((*session)
+                        ->run([&](const hmd::FrameInput&, const FrameResult&) {
+                            images.push_back((*session)->renderer().readColor(0));
+                            return Status(Ok{});
+                        })
+                        .ok());
+        if (keep) *keep = std::move(session).value();
+        return images;
+    }
+};
+
+bool samePixels(const render::Image& a, const render::Image& b) {
+    return a.width == b.width && a.height == b.height && a.pixels == b.pixels;
+}
+
+TEST_F(SessionLayers, DeskKeysHideALayerAndSetItsPriority) {
+    // U hides the selected layer (the first, ground); Y then selects the next, H sets its
+    // priority to focus.
+    std::unique_ptr<Session> session;
+    const auto images =
+        frames(layeredAutzen(),
+               "hold 0.03 s\nkey U for 0.03 s\nhold 0.03 s\nkey Y for 0.03 s\nkey H for 0.03 s\n"
+               "hold 0.03 s\n",
+               &session);
+    ASSERT_GE(images.size(), 10u);
+    ASSERT_NE(session, nullptr);
+    EXPECT_EQ(session->commandState(Command::Layer).values,
+              (std::vector<std::string>{"ground", "unclassified"}));
+    EXPECT_EQ(session->commandState(Command::Layer).current, 1);
+    EXPECT_EQ(session->commandState(Command::LayerPriority).current, 1);  // focus
+    const std::vector<render::LayerSettings>& now = session->renderer().settings().layers;
+    EXPECT_FALSE(now[0].visible);
+    EXPECT_TRUE(now[1].visible);
+    EXPECT_EQ(now[1].priority, render::LayerPriority::Focus);
+
+    // The last frame is the frame of the same scene with its ground hidden from the start.
+    Scene hidden = layeredAutzen();
+    hidden.render.layers[0].visible = false;
+    const auto reference = frames(hidden, "hold 0.03 s\n");
+    ASSERT_FALSE(reference.empty());
+    EXPECT_TRUE(samePixels(images.back(), reference.back()));
+    EXPECT_FALSE(samePixels(images.front(), reference.back()));
+}
+
+TEST_F(SessionLayers, WithoutLayersTheRowsSayNoneAndChangeNothing) {
+    Scene scene = layeredAutzen();
+    scene.render.layers.clear();
+    std::unique_ptr<Session> session;
+    const auto images = frames(scene, "hold 0.02 s\nkey U for 0.03 s\nhold 0.02 s\n", &session);
+    ASSERT_NE(session, nullptr);
+    EXPECT_EQ(session->commandState(Command::LayerShown).values,
+              (std::vector<std::string>{"none"}));
+    EXPECT_TRUE(samePixels(images.front(), images.back()));
+    EXPECT_EQ(session->renderer().passNames(), (std::vector<std::string>{"clear", "points"}));
+}
+
+}  // namespace
+}  // namespace pcvr::session
