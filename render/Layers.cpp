@@ -2,43 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <utility>
 
 namespace pcvr::render {
 namespace {
-
-template <typename E, std::size_t N>
-using Names = std::array<std::pair<E, std::string_view>, N>;
-
-constexpr Names<ReturnRule, 6> kReturnRules{{{ReturnRule::Any, "any"},
-                                             {ReturnRule::First, "first"},
-                                             {ReturnRule::Last, "last"},
-                                             {ReturnRule::Single, "single"},
-                                             {ReturnRule::Intermediate, "intermediate"},
-                                             {ReturnRule::Number, "number"}}};
-constexpr Names<LayerPriority, 3> kPriorities{{{LayerPriority::Neutral, "neutral"},
-                                               {LayerPriority::Focus, "focus"},
-                                               {LayerPriority::Context, "context"}}};
-constexpr Names<FocusTechnique, 3> kTechniques{{{FocusTechnique::None, "none"},
-                                                {FocusTechnique::Mask, "mask"},
-                                                {FocusTechnique::Blend, "blend"}}};
-
-template <typename E, std::size_t N>
-std::string_view nameIn(const Names<E, N>& names, E value) {
-    for (const auto& entry : names)
-        if (entry.first == value) return entry.second;
-    return "?";
-}
-
-template <typename E, std::size_t N>
-bool parseIn(const Names<E, N>& names, std::string_view name, E& out) {
-    for (const auto& entry : names)
-        if (entry.second == name) {
-            out = entry.first;
-            return true;
-        }
-    return false;
-}
 
 bool within(const std::optional<std::array<double, 2>>& range, double v) {
     return !range || ((*range)[0] <= v && v <= (*range)[1]);
@@ -147,25 +113,6 @@ std::string validate(const std::vector<LayerSettings>& layers, const LayerFocus&
         return "focus.blend: must be within 0..1";
     if (focus.technique != FocusTechnique::None && layers.empty()) return "focus: needs layers";
     return {};
-}
-
-std::string_view nameOf(ReturnRule r) {
-    return nameIn(kReturnRules, r);
-}
-std::string_view nameOf(LayerPriority p) {
-    return nameIn(kPriorities, p);
-}
-std::string_view nameOf(FocusTechnique t) {
-    return nameIn(kTechniques, t);
-}
-bool parse(std::string_view name, ReturnRule& out) {
-    return parseIn(kReturnRules, name, out);
-}
-bool parse(std::string_view name, LayerPriority& out) {
-    return parseIn(kPriorities, name, out);
-}
-bool parse(std::string_view name, FocusTechnique& out) {
-    return parseIn(kTechniques, name, out);
 }
 
 }  // namespace pcvr::render

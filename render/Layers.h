@@ -39,11 +39,4 @@ std::vector<std::uint8_t> layersOf(const std::vector<LayerSettings>& layers, int
 /** Empty when layers and focus are usable, else which field is wrong and why. */
 std::string validate(const std::vector<LayerSettings>& layers, const LayerFocus& focus);
 
-std::string_view nameOf(ReturnRule r);
-std::string_view nameOf(LayerPriority p);
-std::string_view nameOf(FocusTechnique t);
-bool parse(std::string_view name, ReturnRule& out);
-bool parse(std::string_view name, LayerPriority& out);
-bool parse(std::string_view name, FocusTechnique& out);
-
 }  // namespace pcvr::render

@@ -31,6 +31,10 @@ struct ViewTarget {
     bool valid() const { return width > 0 && height > 0; }
 };
 
+/** (Re)allocates target at width x height: single-sample textures, or samples >= 2 multisample
+ *  ones; nothing when it already has that shape. Needs a current GL context. */
+void shapeTarget(ViewTarget& target, int width, int height, int samples);
+
 /** Where a view's points are drawn: a rectangle of a framebuffer. It is the view's own target,
  *  or (MSAA, single-pass stereo) an intermediate one that the "resolve" pass copies into it. */
 struct DrawTarget {

@@ -37,6 +37,19 @@ constexpr Names<RenderMethod, 3> kMethods{{{RenderMethod::Points, "points"},
 constexpr Names<ComputeQuality, 2> kQualities{
     {{ComputeQuality::Basic, "basic"}, {ComputeQuality::High, "high"}}};
 
+constexpr Names<ReturnRule, 6> kReturnRules{{{ReturnRule::Any, "any"},
+                                             {ReturnRule::First, "first"},
+                                             {ReturnRule::Last, "last"},
+                                             {ReturnRule::Single, "single"},
+                                             {ReturnRule::Intermediate, "intermediate"},
+                                             {ReturnRule::Number, "number"}}};
+constexpr Names<LayerPriority, 3> kPriorities{{{LayerPriority::Neutral, "neutral"},
+                                               {LayerPriority::Focus, "focus"},
+                                               {LayerPriority::Context, "context"}}};
+constexpr Names<FocusTechnique, 3> kTechniques{{{FocusTechnique::None, "none"},
+                                                {FocusTechnique::Mask, "mask"},
+                                                {FocusTechnique::Blend, "blend"}}};
+
 template <typename E, std::size_t N>
 std::string_view nameIn(const Names<E, N>& names, E value) {
     for (const auto& [e, name] : names)
@@ -107,6 +120,25 @@ float maxPxOf(const PointSize& size) {
     if (size.maxPx > 0.0f) return size.maxPx;
     return size.mode == SizeMode::Adaptive ? PointSize::kAdaptiveMaxPx
                                            : PointSize::kAttenuatedMaxPx;
+}
+
+std::string_view nameOf(ReturnRule r) {
+    return nameIn(kReturnRules, r);
+}
+std::string_view nameOf(LayerPriority p) {
+    return nameIn(kPriorities, p);
+}
+std::string_view nameOf(FocusTechnique t) {
+    return nameIn(kTechniques, t);
+}
+bool parse(std::string_view name, ReturnRule& out) {
+    return parseIn(kReturnRules, name, out);
+}
+bool parse(std::string_view name, LayerPriority& out) {
+    return parseIn(kPriorities, name, out);
+}
+bool parse(std::string_view name, FocusTechnique& out) {
+    return parseIn(kTechniques, name, out);
 }
 
 float worldPointSizeM(const PointSize& size, double spacingM) {

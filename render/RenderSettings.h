@@ -240,5 +240,11 @@ bool parse(std::string_view name, StereoMode& out);
 bool parse(std::string_view name, NodeOrder& out);
 bool parse(std::string_view name, RenderMethod& out);
 bool parse(std::string_view name, ComputeQuality& out);
+std::string_view nameOf(ReturnRule r);
+std::string_view nameOf(LayerPriority p);
+std::string_view nameOf(FocusTechnique t);
+bool parse(std::string_view name, ReturnRule& out);
+bool parse(std::string_view name, LayerPriority& out);
+bool parse(std::string_view name, FocusTechnique& out);
 
 }  // namespace pcvr::render

@@ -292,33 +292,6 @@ std::vector<std::string> StereoRenderer::passNames() const {
     return names;
 }
 
-namespace {
-
-/** (Re)allocates target at width x height: single-sample textures, or samples >= 2 multisample
- *  ones; nothing when it already has that shape. */
-void shapeTarget(ViewTarget& target, int width, int height, int samples) {
-    if (target.width == width && target.height == height) return;
-    target.width = width;
-    target.height = height;
-    if (samples >= 2) {
-        target.color = gl::Texture::create2DMultisample(GL_RGBA8, width, height, samples);
-        target.depth =
-            gl::Texture::create2DMultisample(GL_DEPTH_COMPONENT32F, width, height, samples);
-    } else {
-        target.color = gl::Texture::create2D(GL_RGBA8, width, height);
-        target.depth = gl::Texture::create2D(GL_DEPTH_COMPONENT32F, width, height);
-    }
-    target.framebuffer = gl::Framebuffer::create();
-    target.framebuffer.attach(GL_COLOR_ATTACHMENT0, target.color);
-    target.framebuffer.attach(GL_DEPTH_ATTACHMENT, target.depth);
-    target.framebuffer.drawBuffers({GL_COLOR_ATTACHMENT0});
-    // The formats are required renderable by GL 4.5, so incompleteness is a driver bug.
-    [[maybe_unused]] const Status complete = target.framebuffer.checkComplete("view target");
-    assert(complete.ok());
-}
-
-}  // namespace
-
 void StereoRenderer::prepareDrawTargets(std::span<const View> views) {
     mDraw.assign(views.size(), DrawTarget{});
     // The compute method draws every view in one dispatch into the views' own targets.

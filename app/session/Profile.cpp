@@ -1,5 +1,7 @@
 #include "app/session/Profile.h"
 
+#include "render/Layers.h"
+
 #include "app/session/ReferenceView.h"
 #include "app/session/Session.h"
 #include "core/Log.h"
@@ -192,6 +194,30 @@ std::vector<Technique> profileTechniques() {
     const auto fx = [](std::vector<EffectSettings> list) {
         return [list](Scene& s) { s.render.effects = list; };
     };
+    // Ground, vegetation and buildings as layers (the generated scans' classes): drawn with the
+    // layer shader; vegetation shown or hidden, or the context of a focus technique.
+    const auto layered = [](FocusTechnique technique, bool vegetationShown) {
+        return [technique, vegetationShown](Scene& s) {
+            const auto layer = [](const char* name, std::vector<std::uint8_t> classes,
+                                  LayerPriority priority) {
+                LayerSettings l;
+                l.name = name;
+                l.select.classes = std::move(classes);
+                l.priority = priority;
+                return l;
+            };
+            const bool focus = technique != FocusTechnique::None;
+            const LayerPriority other = focus ? LayerPriority::Focus : LayerPriority::Neutral;
+            s.render.layers = {
+                layer("ground", {2}, other),
+                layer("vegetation", {3, 4, 5}, focus ? LayerPriority::Context : other),
+                layer("buildings", {6}, other)};
+            s.render.layers[1].visible = vegetationShown;
+            s.render.focus.technique = technique;
+            if (s.render.method == RenderMethod::Compute) s.render.method = RenderMethod::Points;
+            if (focus) s.render.msaa = 0;
+        };
+    };
     return {
         {"default", "baseline", [](Scene&) {}},
         {"shipped default", "baseline", [](Scene& s) { applyShippedLook(s.render); }},
@@ -222,6 +248,10 @@ std::vector<Technique> profileTechniques() {
          fx({render::effectOf(EffectKind::Fill), render::effectOf(EffectKind::Ssao),
              render::effectOf(EffectKind::Edl), render::effectOf(EffectKind::Blur),
              render::effectOf(EffectKind::Edges)})},
+        {"layers", "layers", layered(FocusTechnique::None, true)},
+        {"layer hidden", "layers", layered(FocusTechnique::None, false)},
+        {"mask", "layers", layered(FocusTechnique::Mask, true)},
+        {"blend", "layers", layered(FocusTechnique::Blend, true)},
         {"reference rendering", "reference",
          [](Scene& s) {
              s.render = referenceSettings(s.render);

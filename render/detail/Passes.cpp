@@ -215,16 +215,7 @@ void PointPass::execute(FrameContext& frame) {
             const int width = frame.singlePass ? 2 * d.width : d.x + d.width;
             const int height = d.y + d.height;
             ViewTarget& t = mFocus[slot];
-            if (t.width != width || t.height != height) {
-                t.width = width;
-                t.height = height;
-                t.color = gl::Texture::create2D(GL_RGBA8, width, height);
-                t.depth = gl::Texture::create2D(GL_DEPTH_COMPONENT32F, width, height);
-                t.framebuffer = gl::Framebuffer::create();
-                t.framebuffer.attach(GL_COLOR_ATTACHMENT0, t.color);
-                t.framebuffer.attach(GL_DEPTH_ATTACHMENT, t.depth);
-                t.framebuffer.drawBuffers({GL_COLOR_ATTACHMENT0});
-            }
+            shapeTarget(t, width, height, 0);
             if (known == sources.end()) {
                 const float clearColor[4] = {0.0f, 0.0f, 0.0f, 0.0f};
                 const float farDepth = 0.0f;

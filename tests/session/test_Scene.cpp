@@ -165,7 +165,7 @@ TEST(Scene, UnknownKeysAreRejectedEverywhere) {
     doc["budgett"] = {{"points", 5}};
     EXPECT_EQ(errorOf(doc),
               "scene.json: budgett: unknown key (known: format, version, clouds, meshes, start, "
-              "hmd, render, locomotion, budget, interaction)");
+              "hmd, render, locomotion, budget, interaction, layers, focus)");
     doc = base();
     doc["render"] = {{"primitive", "round"}, {"bogus", 1}};
     EXPECT_EQ(errorOf(doc).rfind("scene.json: render.bogus: unknown key (known: point_size_px,", 0),
