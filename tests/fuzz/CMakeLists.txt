@@ -18,6 +18,7 @@ add_library(pcvr_fuzz_logic STATIC
   ${CMAKE_SOURCE_DIR}/interaction/Geometry.cpp ${CMAKE_SOURCE_DIR}/interaction/Measurement.cpp
   ${CMAKE_SOURCE_DIR}/interaction/Gesture.cpp
   ${CMAKE_SOURCE_DIR}/render/RenderSettings.cpp ${CMAKE_SOURCE_DIR}/render/PostEffects.cpp
+  ${CMAKE_SOURCE_DIR}/render/Layers.cpp
   ${CMAKE_SOURCE_DIR}/app/session/Scene.cpp ${CMAKE_SOURCE_DIR}/app/session/Generated.cpp
   ${CMAKE_SOURCE_DIR}/app/session/CloudUnits.cpp ${CMAKE_SOURCE_DIR}/app/session/Look.cpp
   ${CMAKE_SOURCE_DIR}/render/QualityController.cpp)
