@@ -1,8 +1,9 @@
 #version 450
 // Point primitives: squares (the whole sprite), ROUND discs, and PARABOLOID discs whose depth
 // bulges toward the eye by up to the splat's world radius (reverse-Z: depth = near / distance).
-// LAYERS: the primitive is the point's layer's (vPrimitive), gl_FragDepth written when any layer
-// or the scene draws paraboloids (LAYER_DEPTH); FOCUS_MASK / FOCUS_BLEND: context points in
+// LAYERS: the primitive is the point's layer's (vPrimitive; discs only compiled in when any layer
+// or the scene draws them, LAYER_DISCS), gl_FragDepth written when any draws paraboloids
+// (LAYER_DEPTH); FOCUS_MASK / FOCUS_BLEND: context points in
 // front of a focus point (the focus pass's depth there) are left out, or mixed over its colour.
 
 layout(location = 0) in vec4 vColor;
@@ -29,6 +30,8 @@ layout(location = 0) out vec4 outColor;
 void main() {
 #ifdef LAYERS
     float depth = gl_FragCoord.z;
+#ifdef LAYER_DISCS
+    // Only where a disc is drawn: a shader that may discard loses early depth tests.
     if (vPrimitive != 0) {
         const vec2 c = 2.0 * gl_PointCoord - 1.0;
         const float r2 = dot(c, c);
@@ -38,6 +41,7 @@ void main() {
             depth = uNearM / distance;
         }
     }
+#endif
 #ifdef LAYER_DEPTH
     gl_FragDepth = depth;
 #endif

@@ -163,9 +163,14 @@ Status PointPass::setup() {
     if (layered) {
         defines.push_back({"LAYERS", "1"});
         bool paraboloid = mSettings.primitive == Primitive::Paraboloid;
-        for (const LayerSettings& l : mSettings.layers)
+        bool discs = mSettings.primitive != Primitive::Square;
+        for (const LayerSettings& l : mSettings.layers) {
             paraboloid = paraboloid || l.primitive == Primitive::Paraboloid;
-        // Written only where a paraboloid needs it: a shader that writes depth loses early-Z.
+            discs = discs || (l.primitive && *l.primitive != Primitive::Square);
+        }
+        // Each only where a primitive needs it: a shader that may discard or that writes depth
+        // loses early depth tests (on llvmpipe that doubled the points pass).
+        if (discs) defines.push_back({"LAYER_DISCS", "1"});
         if (paraboloid) defines.push_back({"LAYER_DEPTH", "1"});
         if (!mFocusPass && mSettings.focus.technique == FocusTechnique::Mask)
             defines.push_back({"FOCUS_MASK", "1"});

@@ -270,6 +270,43 @@ TEST_F(Layers, AStyledLayerDrawsInItsOwnColourSizeAndPrimitive) {
     EXPECT_GT(yellow, 50u);
 }
 
+// A layer's primitive and size draw as the scene's own would: every point in one layer styled
+// round, paraboloid or attenuated gives the frame of a scene with those settings, pixel for pixel.
+TEST_F(Layers, ALayersPrimitiveAndSizeDrawAsTheScenesWould) {
+    const View view = makeView(64, 48);
+    // Points 16 px apart, 10 m away: their sprites do not overlap, so their corners show.
+    cloud::PointChunk points;
+    points.reset(cloud::kClassification);
+    for (int y = 8; y < view.height; y += 16)
+        for (int x = 8; x < view.width; x += 16) {
+            points.position.push_back(unprojectPixel(view, {x + 0.5, y + 0.5}, 10.0));
+            points.classification.push_back(x % 32 ? 2 : 6);
+        }
+    PointSize big;
+    big.px = 7.0f;
+    PointSize attenuated;
+    attenuated.mode = SizeMode::Attenuated;
+    attenuated.sizeM = 3.0;  // 7 px at 10 m in this view
+    for (const Primitive primitive : {Primitive::Round, Primitive::Paraboloid})
+        for (const PointSize& size : {big, attenuated}) {
+            RenderSettings plain = classColors();
+            plain.primitive = primitive;
+            plain.pointSize = size;
+            RenderSettings layered = classColors();
+            layered.layers = {layer("all", {})};
+            layered.layers[0].primitive = primitive;
+            layered.layers[0].pointSize = size;
+            const Image expected = frameOf(plain, points, view);
+            EXPECT_EQ(differing(frameOf(layered, points, view), expected), 0u)
+                << nameOf(primitive) << " " << nameOf(size.mode);
+            // Not the square frame: the primitive took effect.
+            RenderSettings square = plain;
+            square.primitive = Primitive::Square;
+            EXPECT_GT(differing(frameOf(square, points, view), expected), 20u)
+                << nameOf(primitive) << " " << nameOf(size.mode);
+        }
+}
+
 TEST_F(Layers, HidingAClassOfARealScanRemovesExactlyItsPoints) {
     auto points = cloud::readAll(pcvr::test::sharedData("las/mvk-thin.las"), 100000);
     ASSERT_TRUE(points.ok()) << points.error().message();
