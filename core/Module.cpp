@@ -8,6 +8,15 @@
 
 namespace pcvr {
 
+void* openLibrary(const std::vector<std::string>& candidates, int flags, std::string& tried) {
+    for (const std::string& c : candidates) {
+        if (void* lib = ::dlopen(c.c_str(), flags | RTLD_LOCAL)) return lib;
+        const char* why = ::dlerror();
+        tried += c + ": " + (why ? why : "cannot load") + "; ";
+    }
+    return nullptr;
+}
+
 void* openModule(const std::string& fileName, const std::string& buildPath, std::string& error) {
     std::vector<std::string> candidates;
     char exe[4096];
@@ -18,13 +27,9 @@ void* openModule(const std::string& fileName, const std::string& buildPath, std:
         candidates.push_back((dir.parent_path() / fileName).string());
     }
     candidates.push_back(buildPath);
+    std::erase_if(candidates, [](const std::string& c) { return !std::filesystem::exists(c); });
     std::string tried;
-    for (const std::string& c : candidates) {
-        if (!std::filesystem::exists(c)) continue;
-        if (void* lib = ::dlopen(c.c_str(), RTLD_NOW | RTLD_LOCAL)) return lib;
-        const char* why = ::dlerror();
-        tried += c + ": " + (why ? why : "cannot load") + "; ";
-    }
+    if (void* lib = openLibrary(candidates, RTLD_NOW, tried)) return lib;
     error =
         "cannot load the module " + fileName + " (" + (tried.empty() ? "not found" : tried) + ")";
     return nullptr;

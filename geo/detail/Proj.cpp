@@ -1,5 +1,7 @@
 #include "geo/detail/Proj.h"
 
+#include "core/Module.h"
+
 #include <dlfcn.h>
 
 #include <mutex>
@@ -11,14 +13,8 @@ const ProjApi& proj() {
     static std::once_flag once;
     std::call_once(once, [] {
         // The SONAME the build linked against, else the path CMake found it at.
-        void* lib = nullptr;
         std::string why;
-        for (const char* candidate : {PCVR_PROJ_SONAME, PCVR_PROJ_PATH}) {
-            lib = ::dlopen(candidate, RTLD_LAZY | RTLD_LOCAL);
-            if (lib) break;
-            const char* e = ::dlerror();
-            why += std::string(candidate) + ": " + (e ? e : "cannot load") + "; ";
-        }
+        void* lib = openLibrary({PCVR_PROJ_SONAME, PCVR_PROJ_PATH}, RTLD_LAZY, why);
         if (!lib) {
             api.error = "cannot load PROJ (" + why + "install libproj25)";
             return;

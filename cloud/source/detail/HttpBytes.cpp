@@ -6,6 +6,7 @@
 
 #include "core/Crc32c.h"
 #include "core/Log.h"
+#include "core/Module.h"
 
 // Calls go through CurlApi's pointers, which libcurl's type-checking macros would rewrite.
 #define CURL_DISABLE_TYPECHECK
@@ -32,12 +33,12 @@ namespace {
 std::atomic<std::uint64_t> gRequests{0}, gBytes{0}, gRetries{0}, gHits{0}, gFailures{0};
 
 // The libcurl functions called here, each a member of CurlApi of the same name.
-#define PCVR_CURL_FUNCTIONS(X)                                                       \
-    X(curl_global_init)                                                              \
-    X(curl_easy_init)                                                                \
-    X(curl_easy_cleanup)                                                             \
-    X(curl_easy_reset) X(curl_easy_setopt) X(curl_easy_perform) X(curl_easy_getinfo) \
-        X(curl_easy_strerror)
+#define PCVR_CURL_FUNCTIONS(X) \
+    X(curl_global_init)        \
+    X(curl_easy_init)          \
+    X(curl_easy_cleanup)       \
+    X(curl_easy_reset)         \
+    X(curl_easy_setopt) X(curl_easy_perform) X(curl_easy_getinfo) X(curl_easy_strerror)
 
 /** libcurl's functions, resolved on the first URL (dlopen, not linked: CMakeLists.txt says
  *  why); all null and error set when it cannot be loaded. */
@@ -53,14 +54,8 @@ const CurlApi& curl() {
     static std::once_flag once;
     std::call_once(once, [] {
         // The SONAME, else the path CMake found the library at.
-        void* lib = nullptr;
         std::string why;
-        for (const char* candidate : {PCVR_CURL_SONAME, PCVR_CURL_PATH}) {
-            lib = ::dlopen(candidate, RTLD_LAZY | RTLD_LOCAL);
-            if (lib) break;
-            const char* e = ::dlerror();
-            why += std::string(candidate) + ": " + (e ? e : "cannot load") + "; ";
-        }
+        void* lib = openLibrary({PCVR_CURL_SONAME, PCVR_CURL_PATH}, RTLD_LAZY, why);
         if (!lib) {
             api.error = "cannot load libcurl (" + why + "install libcurl4)";
             return;
