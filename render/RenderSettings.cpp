@@ -46,9 +46,10 @@ constexpr Names<ReturnRule, 6> kReturnRules{{{ReturnRule::Any, "any"},
 constexpr Names<LayerPriority, 3> kPriorities{{{LayerPriority::Neutral, "neutral"},
                                                {LayerPriority::Focus, "focus"},
                                                {LayerPriority::Context, "context"}}};
-constexpr Names<FocusTechnique, 3> kTechniques{{{FocusTechnique::None, "none"},
+constexpr Names<FocusTechnique, 4> kTechniques{{{FocusTechnique::None, "none"},
                                                 {FocusTechnique::Mask, "mask"},
-                                                {FocusTechnique::Blend, "blend"}}};
+                                                {FocusTechnique::Blend, "blend"},
+                                                {FocusTechnique::Halo, "halo"}}};
 
 template <typename E, std::size_t N>
 std::string_view nameIn(const Names<E, N>& names, E value) {

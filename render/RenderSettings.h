@@ -158,12 +158,17 @@ enum class FocusTechnique {
     None,   ///< plain depth order
     Mask,   ///< "mask": such context points are left out, the focus points behind them show
     Blend,  ///< "blend": such context points are mixed over the focus colour by LayerFocus::blend
+    /** "halo": context points in front of a focus point within LayerFocus::haloPx pixels of it
+     *  are left out, a cut-away disc around each focus point */
+    Halo,
 };
 
 struct LayerFocus {
     FocusTechnique technique = FocusTechnique::None;
     /** Blend: the context colour's weight, 0..1 (0: the focus point alone, like mask). */
     double blend = 0.5;
+    /** Halo: the cut-away radius around each focus point, pixels, 1..16. */
+    int haloPx = 4;
 };
 
 /** The most layers a scene may list (the layer index is a byte of each GPU vertex). */

@@ -17,12 +17,14 @@ layout(location = 4) flat in int vRole;
 /** Near plane distance, metres (PARABOLOID only). */
 layout(location = 6) uniform float uNearM;
 
-#if defined(FOCUS_MASK) || defined(FOCUS_BLEND)
+#if defined(FOCUS_MASK) || defined(FOCUS_BLEND) || defined(FOCUS_HALO)
 /** The focus pass's depth and colour, the size of the framebuffer drawn into (0: no focus). */
 layout(binding = 0) uniform sampler2D uFocusDepth;
 layout(binding = 1) uniform sampler2D uFocusColor;
 /** FOCUS_BLEND: the context colour's weight. */
 layout(location = 57) uniform float uBlend;
+/** FOCUS_HALO: the cut-away radius around each focus point, pixels. */
+layout(location = 58) uniform int uHaloPx;
 #endif
 
 layout(location = 0) out vec4 outColor;
@@ -46,6 +48,22 @@ void main() {
     gl_FragDepth = depth;
 #endif
     outColor = vColor;
+#ifdef FOCUS_HALO
+    if (vRole == 2) {
+        // Left out in front of any focus point within the radius: a disc cut around each.
+        const ivec2 at = ivec2(gl_FragCoord.xy);
+        const ivec2 size = textureSize(uFocusDepth, 0);
+        for (int dy = -uHaloPx; dy <= uHaloPx; ++dy)
+            for (int dx = -uHaloPx; dx <= uHaloPx; ++dx) {
+                const ivec2 p = at + ivec2(dx, dy);
+                if (dx * dx + dy * dy > uHaloPx * uHaloPx || any(lessThan(p, ivec2(0))) ||
+                    any(greaterThanEqual(p, size)))
+                    continue;
+                const float focusDepth = texelFetch(uFocusDepth, p, 0).r;
+                if (focusDepth > 0.0 && depth > focusDepth) discard;
+            }
+    }
+#endif
 #if defined(FOCUS_MASK) || defined(FOCUS_BLEND)
     if (vRole == 2) {
         const ivec2 at = ivec2(gl_FragCoord.xy);

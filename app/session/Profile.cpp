@@ -252,6 +252,7 @@ std::vector<Technique> profileTechniques() {
         {"layer hidden", "layers", layered(FocusTechnique::None, false)},
         {"mask", "layers", layered(FocusTechnique::Mask, true)},
         {"blend", "layers", layered(FocusTechnique::Blend, true)},
+        {"halo", "layers", layered(FocusTechnique::Halo, true)},
         {"reference rendering", "reference",
          [](Scene& s) {
              s.render = referenceSettings(s.render);

@@ -490,13 +490,14 @@ Status parseLayers(const json& doc, const std::string& file, Scene& scene) {
     if (doc.contains("focus")) {
         const json& f = doc["focus"];
         if (!f.is_object()) return badInput(file, "focus", "must be an object");
-        PCVR_TRY(knownKeys(f, file, "focus", {"technique", "blend"}));
+        PCVR_TRY(knownKeys(f, file, "focus", {"technique", "blend", "halo_px"}));
         if (f.contains("technique"))
             PCVR_TRY(named(f["technique"], file, "focus.technique",
                            {render::FocusTechnique::None, render::FocusTechnique::Mask,
-                            render::FocusTechnique::Blend},
+                            render::FocusTechnique::Blend, render::FocusTechnique::Halo},
                            settings.focus.technique));
         PCVR_TRY(optionalNumber(f, file, "focus", "blend", 0.0, 1.0, settings.focus.blend));
+        PCVR_TRY(optionalNumber(f, file, "focus", "halo_px", 1, 16, settings.focus.haloPx));
     }
     // What only the settings as a whole can tell (a focus technique without layers, layers
     // under the compute method): "key: why".

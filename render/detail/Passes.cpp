@@ -119,6 +119,7 @@ void PointPass::setLayerUniforms(const RenderSettings& frameSettings) {
     constexpr GLint kLayerPrimitiveLocation = 25;  // kMaxLayers
     constexpr GLint kLayerSizeLocation = 41;       // kMaxLayers
     constexpr GLint kBlendLocation = 57;
+    constexpr GLint kHaloLocation = 58;
     const GLuint program = mProgram.id();
     const auto primitiveIndex = [](Primitive p) {
         return p == Primitive::Square ? 0 : (p == Primitive::Round ? 1 : 2);
@@ -152,6 +153,8 @@ void PointPass::setLayerUniforms(const RenderSettings& frameSettings) {
     glProgramUniform3fv(program, kLayerSizeLocation, kMaxLayers, glm::value_ptr(sizes[0]));
     if (!mFocusPass && mSettings.focus.technique == FocusTechnique::Blend)
         glProgramUniform1f(program, kBlendLocation, static_cast<float>(mSettings.focus.blend));
+    if (!mFocusPass && mSettings.focus.technique == FocusTechnique::Halo)
+        glProgramUniform1i(program, kHaloLocation, mSettings.focus.haloPx);
 }
 
 Status PointPass::setup() {
@@ -176,6 +179,8 @@ Status PointPass::setup() {
             defines.push_back({"FOCUS_MASK", "1"});
         if (!mFocusPass && mSettings.focus.technique == FocusTechnique::Blend)
             defines.push_back({"FOCUS_BLEND", "1"});
+        if (!mFocusPass && mSettings.focus.technique == FocusTechnique::Halo)
+            defines.push_back({"FOCUS_HALO", "1"});
     }
     if (mSettings.coordinates == Coordinates::WorldFloat) defines.push_back({"WORLD_FLOAT", "1"});
     if (mSettings.pointSize.mode == SizeMode::Adaptive) defines.push_back({"ADAPTIVE_TREE", "1"});

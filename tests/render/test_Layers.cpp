@@ -463,6 +463,48 @@ TEST_F(Layers, BlendMixesTheContextOverTheFocusWhereItOccludesIt) {
     EXPECT_EQ((*r)->passNames(), (std::vector<std::string>{"clear", "blend", "points"}));
 }
 
+TEST_F(Layers, HaloCutsADiscOfTheContextAroundEachFocusPoint) {
+    // The wall of craftedWall in front of one focus point: a disc of 4 px about it is cut out
+    // of the wall, every other pixel is the plain frame's.
+    const View view = makeView(64, 48);
+    cloud::PointChunk points;
+    points.reset(cloud::kClassification);
+    for (int y = 8; y < view.height; ++y)
+        for (int x = view.width / 3; x < 2 * view.width / 3; ++x) {
+            points.position.push_back(unprojectPixel(view, {x + 0.5, y + 0.5}, 5.0));
+            points.classification.push_back(6);
+        }
+    const int fx = 32, fy = 28;
+    points.position.push_back(unprojectPixel(view, {fx + 0.5, fy + 0.5}, 10.0));
+    points.classification.push_back(2);
+    const Image plain = frameOf(wallSettings(FocusTechnique::None), points, view);
+    RenderSettings halo = wallSettings(FocusTechnique::Halo);
+    halo.focus.haloPx = 4;
+    const Image cut = frameOf(halo, points, view);
+    std::size_t inside = 0;
+    for (int y = 0; y < view.height; ++y)
+        for (int x = 0; x < view.width; ++x) {
+            // Image rows count from the top, GL's from the bottom.
+            const int dx = x - fx, dy = (view.height - 1 - y) - (view.height - 1 - fy);
+            if (dx * dx + dy * dy <= 16) {
+                ++inside;
+                if (dx == 0 && dy == 0)
+                    EXPECT_TRUE(isColor(cut, x, y, {0, 255, 0})) << "the focus point";
+                else
+                    EXPECT_TRUE(isColor(cut, x, y, {0, 0, 0})) << x << "," << y;
+                EXPECT_TRUE(isColor(plain, x, y, {255, 0, 0})) << x << "," << y;
+            } else {
+                EXPECT_TRUE(same(cut, plain, x, y)) << x << "," << y;
+            }
+        }
+    EXPECT_EQ(inside, 49u);  // the pixels within 4 px of one
+    auto r = StereoRenderer::create(halo);
+    ASSERT_TRUE(r.ok());
+    EXPECT_EQ((*r)->passNames(), (std::vector<std::string>{"clear", "halo", "points"}));
+    halo.focus.haloPx = 0;
+    EXPECT_NE(validate(halo).find("focus.halo_px"), std::string::npos);
+}
+
 TEST_F(Layers, MaskWorksInBothEyesOfSinglePassStereo) {
     const View view = makeView(64, 48);
     const cloud::PointChunk points = craftedWall(view);

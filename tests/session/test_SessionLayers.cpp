@@ -82,6 +82,12 @@ TEST(SceneLayers, EveryKeyOfALayerAndTheFocus) {
     EXPECT_EQ(l[2].priority, render::LayerPriority::Neutral);
     EXPECT_EQ(s->render.focus.technique, render::FocusTechnique::Blend);
     EXPECT_EQ(s->render.focus.blend, 0.3);
+    auto halo = parseScene(withLayers({{{"name", "a"}, {"select", json::object()}}},
+                                      {{"technique", "halo"}, {"halo_px", 6}}),
+                           "scene.json", "/data");
+    ASSERT_TRUE(halo.ok()) << halo.error().message();
+    EXPECT_EQ(halo->render.focus.technique, render::FocusTechnique::Halo);
+    EXPECT_EQ(halo->render.focus.haloPx, 6);
 
     // Without the blocks: no layers, no technique.
     auto plain = parseScene(
@@ -119,8 +125,10 @@ TEST(SceneLayers, BadLayersAreRefusedByKey) {
                   {{{"name", "a"}, {"select", json::object()}, {"style", {{"size", 2}}}}})),
               "scene.json: layers[0].style.size: unknown key (known: color, constant_color, "
               "point_size, point_size_px, primitive)");
-    EXPECT_EQ(errorOf(withLayers({ok}, {{"technique", "halo"}})),
-              "scene.json: focus.technique: must be one of none, mask, blend");
+    EXPECT_EQ(errorOf(withLayers({ok}, {{"technique", "blueprint"}})),
+              "scene.json: focus.technique: must be one of none, mask, blend, halo");
+    EXPECT_EQ(errorOf(withLayers({ok}, {{"halo_px", 20}})),
+              "scene.json: focus.halo_px: must be an integer from 1 to 16");
     EXPECT_EQ(errorOf(withLayers({ok}, {{"blend", 2}})),
               "scene.json: focus.blend: must be within 0..1");
     json focusAlone{{"format", "pcvr-scene"},
