@@ -214,27 +214,36 @@ void PointPass::execute(FrameContext& frame) {
         // One target per framebuffer drawn into (a double-wide one serves both eyes), cleared
         // to no focus point (depth 0, the far plane).
         mFocusOfView.assign(frame.draw.size(), nullptr);
+        // First the slots and each slot's extent over all its views, then the targets: taking a
+        // target's address while mFocus could still grow would leave a dangling pointer, and
+        // reshaping a target after its clear would leave it uncleared.
         std::vector<const gl::Framebuffer*> sources;
+        std::vector<glm::ivec2> extent;
+        std::vector<std::size_t> slotOf(frame.draw.size(), sources.max_size());
         for (std::size_t v = 0; v < frame.draw.size(); ++v) {
             const DrawTarget& d = frame.draw[v];
             if (!d.valid()) continue;
             const auto known = std::find(sources.begin(), sources.end(), d.framebuffer);
             const std::size_t slot = static_cast<std::size_t>(known - sources.begin());
-            if (known == sources.end()) sources.push_back(d.framebuffer);
-            if (mFocus.size() <= slot) mFocus.resize(slot + 1);
-            const int width = frame.singlePass ? 2 * d.width : d.x + d.width;
-            const int height = d.y + d.height;
-            ViewTarget& t = mFocus[slot];
-            shapeTarget(t, width, height, 0);
             if (known == sources.end()) {
-                const float clearColor[4] = {0.0f, 0.0f, 0.0f, 0.0f};
-                const float farDepth = 0.0f;
-                glClearNamedFramebufferfv(t.framebuffer.id(), GL_COLOR, 0, clearColor);
-                glClearNamedFramebufferfv(t.framebuffer.id(), GL_DEPTH, 0, &farDepth);
+                sources.push_back(d.framebuffer);
+                extent.emplace_back(0, 0);
             }
-            mFocusOfView[v] = &t;
+            const int width = frame.singlePass ? 2 * d.width : d.x + d.width;
+            extent[slot] = glm::max(extent[slot], glm::ivec2(width, d.y + d.height));
+            slotOf[v] = slot;
         }
         mFocus.resize(sources.size());
+        for (std::size_t slot = 0; slot < sources.size(); ++slot) {
+            ViewTarget& t = mFocus[slot];
+            shapeTarget(t, extent[slot].x, extent[slot].y, 0);
+            const float clearColor[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+            const float farDepth = 0.0f;
+            glClearNamedFramebufferfv(t.framebuffer.id(), GL_COLOR, 0, clearColor);
+            glClearNamedFramebufferfv(t.framebuffer.id(), GL_DEPTH, 0, &farDepth);
+        }
+        for (std::size_t v = 0; v < frame.draw.size(); ++v)
+            if (slotOf[v] < sources.size()) mFocusOfView[v] = &mFocus[slotOf[v]];
         frame.focus = mFocusOfView;
     }
     const bool adaptive = mSettings.pointSize.mode == SizeMode::Adaptive;
