@@ -2,10 +2,12 @@
 //   bench_build [--points 10M,20M,100M] [--kind aerial] [--max-memory 1G] [--node-points 16384]
 //               [--threads N] [--cpus N] [--subset N] [--dir DIR] [--keep]
 // For each size a synthetic LAS scan is generated into DIR (not timed), then a child process
-// builds the store; its wall time and peak RSS (wait4 / getrusage of the child alone) are
-// reported. With --subset N, the N tiles of `build --subset I/N` are built one after another,
-// each in its own child as N machines would, then merged in another; the row gives their total,
-// the slowest tile plus the merge (the wall time on N machines), and the largest peak RSS.
+// builds the store; its wall time, CPU time and peak RSS (wait4 / getrusage of the child alone)
+// are reported, and below the row each phase's wall time and cores busy (its CPU / wall). The
+// child is a fresh process reading a just-written input: a user's first build. With --subset N, the
+// N tiles of `build --subset I/N` are built one after another, each in its own child as N machines
+// would, then merged in another; the row gives their total, the slowest tile plus the merge (the
+// wall time on N machines), and the largest peak RSS.
 // --cpus N pins the builds (not the generator) to the first N CPUs, to measure a small machine
 // on a large one. Generated files are deleted afterwards unless --keep.
 
@@ -147,7 +149,21 @@ ChildRun inChild(unsigned cpus, const std::function<std::string()>& job) {
     return run;
 }
 
-/** A build in a child: "BYTES MODE" or "error ...". */
+/** " | phase wall s (cores busy), ...": where a first run's time goes, and which phase leaves a
+ *  core idle. */
+std::string phaseText(const cloud::BuildStats& stats) {
+    std::string text = " |";
+    char part[96];
+    for (const cloud::BuildStats::Phase& p : stats.phases) {
+        if (p.seconds < 0.005) continue;
+        std::snprintf(part, sizeof(part), " %s %.2f s (%.2f cores)", p.name.c_str(), p.seconds,
+                      p.cpuSeconds / p.seconds);
+        text += part;
+    }
+    return text;
+}
+
+/** A build in a child: "BYTES MODE | PHASES" or "error ...". */
 ChildRun buildInChild(const Args& args, const std::filesystem::path& las,
                       const std::filesystem::path& store, std::optional<cloud::Subset> subset) {
     return inChild(args.cpus, [&]() -> std::string {
@@ -165,7 +181,7 @@ ChildRun buildInChild(const Args& args, const std::filesystem::path& las,
                std::to_string(stats->diskLevels) + "-disk-levels," +
                std::to_string(stats->rereadSplits) + "-reread-splits," +
                std::to_string(stats->inputPasses) + "-input-passes," +
-               std::to_string(stats->inMemoryCapacity) + "-in-memory";
+               std::to_string(stats->inMemoryCapacity) + "-in-memory" + phaseText(*stats);
     });
 }
 
@@ -227,6 +243,9 @@ int main(int argc, char** argv) {
         std::sscanf(single.line.c_str(), "%llu %255s", &bytes, mode);
         printRow(n, args, genSeconds, single.seconds, single.cpuSeconds, single.peakMb,
                  static_cast<double>(bytes) / 1048576.0, mode);
+        const std::size_t bar = single.line.find(" | ");
+        if (bar != std::string::npos)
+            std::printf("  phases:%s\n", single.line.substr(bar + 2).c_str());
         std::filesystem::remove(store);
 
         if (args.subset > 0) {

@@ -437,25 +437,43 @@ class ReadAhead {
     std::thread mThread;
 };
 
-/** How long each phase of a build took, for the log (wall-clock time only reported). */
+/** How long each phase of a build took, in wall and process CPU time (cores busy = CPU / wall:
+ *  what shows a phase that leaves a core idle). */
 class PhaseTimes {
   public:
-    /** Ends the phase `name` now; phases run back to back from `start`. */
-    void add(const char* name, std::chrono::steady_clock::time_point start) {
+    PhaseTimes() : mStart(std::chrono::steady_clock::now()), mCpuStart(processCpuSeconds()) {}
+    /** Ends the phase `name` now; phases run back to back from construction. */
+    void add(const char* name) {
         const double at =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - mStart).count();
+        const double cpu = processCpuSeconds() - mCpuStart;
+        mPhases.push_back({name, at - mLast, cpu - mLastCpu});
+        mLast = at;
+        mLastCpu = cpu;
+    }
+    const std::vector<BuildStats::Phase>& phases() const { return mPhases; }
+    std::string text() const {
         std::ostringstream s;
         s.setf(std::ios::fixed);
         s.precision(2);
-        s << (mText.empty() ? "" : ", ") << name << " " << at - mLast << " s";
-        mText += s.str();
-        mLast = at;
+        for (const BuildStats::Phase& p : mPhases) {
+            s << (&p == mPhases.data() ? "" : ", ") << p.name << " " << p.seconds << " s";
+            if (p.seconds > 0.01) s << " (" << p.cpuSeconds / p.seconds << " cores)";
+        }
+        return s.str();
     }
-    const std::string& text() const { return mText; }
 
   private:
-    std::string mText;
-    double mLast = 0.0;
+    static double processCpuSeconds() {
+        rusage u{};
+        ::getrusage(RUSAGE_SELF, &u);
+        const auto sec = [](const timeval& t) { return double(t.tv_sec) + t.tv_usec * 1e-6; };
+        return sec(u.ru_utime) + sec(u.ru_stime);
+    }
+    std::chrono::steady_clock::time_point mStart;
+    double mCpuStart = 0.0;
+    std::vector<BuildStats::Phase> mPhases;
+    double mLast = 0.0, mLastCpu = 0.0;
 };
 
 /** Removes a folder and everything in it when it goes out of scope. */
@@ -1251,7 +1269,6 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
     if (inputCount == 0) return badInput(mStore.string(), "", "no input files");
     PCVR_TRY(setUpMemory(expectedPoints));
     PCVR_TRY(setUpTiling());
-    const auto started = std::chrono::steady_clock::now();
     PhaseTimes times;
     // When the headers say the points cannot fit and state their box, the first pass also
     // fills the priority grid over that box, which saves a pass over the inputs.
@@ -1269,7 +1286,7 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
     const Status read = readInputs(expectedPoints);
     mBuffer.join();
     PCVR_TRY(read);
-    times.add("read", started);
+    times.add("read");
     if (mInputPoints == 0) return badInput(mStore.string(), "", "the inputs hold no point");
     if (!(mAttributes & kRgb)) mColorDepth = 0;
     if (mPoints == 0) return writeEmptyTile();
@@ -1282,7 +1299,7 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
 
     // Priority levels need every point's cell first: one pass over memory, or over the inputs
     // (read again: cheaper than writing every point to disk and reading it back).
-    times.add("check", started);
+    times.add("check");
     if (mGrid && !gridBoxFits(*gridBox, mBounds)) {
         logInfo(
             "build: the points' box differs from the one the headers state; filling the "
@@ -1303,7 +1320,7 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
         }
     }
 
-    times.add("priority grid", started);
+    times.add("priority grid");
     mShape = computeShape(mPoints, k);
     const std::uint64_t payloadOffset = kStoreHeaderSize + mShape.size() * kStoreNodeRecordSize;
 
@@ -1334,7 +1351,7 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
         PCVR_TRY(mSink->status());
     }
     mBuffer.release();
-    times.add(outOfCore ? "partition and build" : "build", started);
+    times.add(outOfCore ? "partition and build" : "build");
 
     // Table and header last: until the rename, no file under the store's name exists, and the
     // partial file lacks its magic until every payload is in place.
@@ -1366,7 +1383,7 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
     PCVR_TRY(out.writeAt(table.data(), table.size(), kStoreHeaderSize));
     PCVR_TRY(out.writeAt(header.data(), header.size(), 0));
     PCVR_TRY(out.commit());
-    times.add("table and sync", started);
+    times.add("table and sync");
     logDebug("build: times: " + times.text());
 
     BuildStats stats;
@@ -1383,6 +1400,7 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
     stats.diskLevels = mDiskLevels;
     stats.rereadSplits = mRereadSplits;
     stats.inputPasses = mInputPasses;
+    stats.phases = times.phases();
     stats.inputPoints = mInputPoints;
     stats.tiling = mTiling;
     return stats;

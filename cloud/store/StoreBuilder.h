@@ -79,6 +79,14 @@ struct BuildStats {
     /// and point count (else 3), or 2 more where the root is split by reading them again
     std::uint32_t inputPasses = 0;
     std::optional<Tiling> tiling;  ///< subset builds: the tiling used
+    /** One phase of the build, in the order they ran, back to back. */
+    struct Phase {
+        std::string name;
+        double seconds = 0.0;     ///< wall time
+        double cpuSeconds = 0.0;  ///< the process's user + system time in it: seconds / this
+                                  ///< = cores busy
+    };
+    std::vector<Phase> phases;
 };
 
 /** Opens input `index` (0-based) of a build. Inputs larger than memory are opened up to five

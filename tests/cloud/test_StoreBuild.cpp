@@ -315,6 +315,36 @@ TEST(StoreBuild, OutOfCoreRootSplitByReadingTheInputsAgain) {
     expectStoreHolds(dir / "r.pcvr", input);
 }
 
+// The phases a build reports are the ones it ran, in order, each with its wall and CPU time, so
+// that bench_build's cores-busy figures mean what they say.
+TEST(StoreBuild, ReportsEachPhaseWithItsWallAndCpuTime) {
+    const auto dir = test::scratchDir("StoreBuild.Phases");
+    const PointChunk input =
+        test::idCloud(7'000, glm::dvec3(3.0, -2.0, 1.0), glm::dvec3(40.0, 25.0, 5.0), 17);
+    BuildOptions options;
+    options.nodePoints = 1024;
+    const auto names = [](const BuildStats& stats) {
+        std::vector<std::string> out;
+        for (const BuildStats::Phase& p : stats.phases) {
+            EXPECT_GE(p.seconds, 0.0) << p.name;
+            EXPECT_GE(p.cpuSeconds, 0.0) << p.name;
+            out.push_back(p.name);
+        }
+        return out;
+    };
+    auto inMemory = test::buildFromChunks({input}, dir / "m.pcvr", options);
+    ASSERT_TRUE(inMemory.ok()) << inMemory.error().message();
+    EXPECT_EQ(names(*inMemory), (std::vector<std::string>{"read", "check", "priority grid", "build",
+                                                          "table and sync"}));
+    options.maxMemoryBytes = 1;  // the floor: out of core
+    options.tempDir = dir / "temp";
+    auto outOfCore = test::buildFromChunks({input}, dir / "o.pcvr", options);
+    ASSERT_TRUE(outOfCore.ok()) << outOfCore.error().message();
+    EXPECT_EQ(names(*outOfCore),
+              (std::vector<std::string>{"read", "check", "priority grid", "partition and build",
+                                        "table and sync"}));
+}
+
 // Inputs are read several times out of core; one that changes between the split's reads fails
 // the build (never a store from two different sets of points, never a write past the buffer).
 TEST(StoreBuild, InputsThatChangeBetweenReadsFailTheBuild) {
