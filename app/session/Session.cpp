@@ -140,7 +140,8 @@ Result<std::unique_ptr<Session>> Session::create(const Scene& scene, hmd::Hmd& h
                                                  const SessionOptions& options) {
     std::unique_ptr<Session> s(new Session(scene, hmd));
     // Lengths the scene gives in metres are metres of the data: the renderers take world units.
-    auto unitToMetre = sceneUnitToMetre(scene);
+    OpenedCloud opened;  // the first cloud's source, opened once for its units and drawing
+    auto unitToMetre = sceneUnitToMetre(scene, &opened);
     if (!unitToMetre) return unitToMetre.error();
     Scene world = renderInWorldUnits(scene, *unitToMetre);
     s->mTargetMs = scene.budgetTargetMs.value_or(hmd.refreshHz() > 0.0 ? 1000.0 / hmd.refreshHz()
@@ -179,7 +180,7 @@ Result<std::unique_ptr<Session>> Session::create(const Scene& scene, hmd::Hmd& h
     s->mLoadStart = std::chrono::steady_clock::now();
     const render::StoreCloudsSettings streaming = storeSettingsFor(scene, options);
     auto clouds = SessionClouds::load(scene, options.locomotion.value_or(scene.locomotion),
-                                      *s->mRenderer, streaming);
+                                      *s->mRenderer, streaming, std::move(opened));
     if (!clouds) return clouds.error();
     s->mClouds = std::move(clouds).value();
     assert(s->mClouds.unitToMetre == *unitToMetre);

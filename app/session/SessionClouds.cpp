@@ -65,6 +65,12 @@ Result<std::unique_ptr<cloud::LodSource>> openUrlSource(const std::string& url,
     return source;
 }
 
+Result<std::unique_ptr<cloud::LodSource>> openStore(const std::filesystem::path& file) {
+    auto store = cloud::Store::open(file);
+    if (!store) return store.error();
+    return std::unique_ptr<cloud::LodSource>(std::move(store).value());
+}
+
 }  // namespace
 
 Rig startRig(const Scene& scene, const Box3d& bounds, double unitToMetre) {
@@ -134,20 +140,19 @@ std::optional<UnitsOverride> overrideOf(const Scene& scene, std::size_t i) {
 
 }  // namespace
 
-Result<double> sceneUnitToMetre(const Scene& scene) {
+Result<double> sceneUnitToMetre(const Scene& scene, OpenedCloud* opened) {
     if (scene.clouds.empty()) return 1.0;
     if (const std::optional<UnitsOverride> o = overrideOf(scene, 0))
         return o->geographic ? 1.0 : o->unitToMetre;
     const std::filesystem::path& file = scene.clouds.front();
     std::optional<cloud::LinearUnits> units;
-    if (cloud::isUrl(file.string())) {
-        auto source = openUrlSource(file.string(), scene);
+    const bool url = cloud::isUrl(file.string());
+    if (url || cloud::isStoreFile(file)) {
+        Result<std::unique_ptr<cloud::LodSource>> source =
+            url ? openUrlSource(file.string(), scene) : openStore(file);
         if (!source) return source.error();
         units = (*source)->header().units;
-    } else if (cloud::isStoreFile(file)) {
-        auto store = cloud::Store::open(file);
-        if (!store) return store.error();
-        units = (*store)->header().units;
+        if (opened) *opened = OpenedCloud{file, std::move(source).value()};
     } else if (std::filesystem::exists(file)) {
         auto reader = cloud::openReader(file);
         if (!reader) return reader.error();
@@ -161,7 +166,8 @@ Result<double> sceneUnitToMetre(const Scene& scene) {
 
 Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::Config& loco,
                                           render::StereoRenderer& renderer,
-                                          const render::StoreCloudsSettings& streaming) {
+                                          const render::StoreCloudsSettings& streaming,
+                                          OpenedCloud opened) {
     const auto loadStart = std::chrono::steady_clock::now();
     const bool snap = loco.settings.snapToSurface;
     SessionClouds s;
@@ -179,10 +185,15 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
         storeClouds.push_back(static_cast<int>(sceneCloud));
         return Ok{};
     };
+    // The source opened before load for this cloud (once: a scene may name a file twice), else
+    // a new one.
+    const auto openedOr = [&](const std::filesystem::path& file,
+                              const auto& open) -> Result<std::unique_ptr<cloud::LodSource>> {
+        if (opened.source && opened.path == file) return std::move(opened.source);
+        return open();
+    };
     const auto addStore = [&](const std::filesystem::path& file) -> Status {
-        auto store = cloud::Store::open(file);
-        if (!store) return store.error();
-        return addSource(std::unique_ptr<cloud::LodSource>(std::move(store).value()));
+        return addSource(openedOr(file, [&] { return openStore(file); }));
     };
     for (std::size_t i = 0; i < scene.clouds.size(); ++i) {
         sceneCloud = i;
@@ -191,7 +202,8 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
         if (url || cloud::isStoreFile(file)) {
             // A URL's source is drawn where it lies, like a store; its units come with it.
             if (url) {
-                PCVR_TRY(addSource(openUrlSource(file.string(), scene)));
+                PCVR_TRY(
+                    addSource(openedOr(file, [&] { return openUrlSource(file.string(), scene); })));
                 logInfo(file.string() + ": " + stores.back()->kind() + " opened over HTTP, " +
                         std::to_string(stores.back()->header().points) + " points in " +
                         std::to_string(stores.back()->header().nodeCount) + " nodes");

@@ -4,6 +4,7 @@
 
 #include "app/session/CloudUnits.h"
 #include "app/session/Scene.h"
+#include "cloud/store/LodSource.h"
 #include "core/Math.h"
 #include "core/Result.h"
 #include "locomotion/Config.h"
@@ -14,11 +15,20 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <memory>
 #include <span>
 #include <vector>
 
 namespace pcvr::session {
+
+/** A scene cloud's LOD source opened before SessionClouds::load (by sceneUnitToMetre, for the
+ *  scene's units), handed to load so that it is not opened again: over HTTP a second open would
+ *  fetch the header, VLRs, hierarchy and root node a second time. */
+struct OpenedCloud {
+    std::filesystem::path path;                ///< as the scene names it (Scene::clouds)
+    std::unique_ptr<cloud::LodSource> source;  ///< null: nothing opened
+};
 
 /** Plain files are read whole and handed to the renderer (at most kMaxPlainPoints each; a larger
  *  one is BadInput naming `pcvr build`); LOD stores are opened and drawn through
@@ -31,10 +41,12 @@ struct SessionClouds {
     /** Needs the renderer's GL context current. loco is the scene's locomotion (with any
      *  command-line override); without its own box, moves are bounded by the clouds' bounds.
      *  streaming: how the stores stream and draw (synchronous for replays; live sessions must
-     *  not wait on disk reads). Read errors are returned. */
+     *  not wait on disk reads). opened: a source sceneUnitToMetre opened, taken for the scene
+     *  cloud of its path instead of opening it again. Read errors are returned. */
     static Result<SessionClouds> load(const Scene& scene, const locomotion::Config& loco,
                                       render::StereoRenderer& renderer,
-                                      const render::StoreCloudsSettings& streaming);
+                                      const render::StoreCloudsSettings& streaming,
+                                      OpenedCloud opened = {});
 
     /** Draws one frame: through the stores when the scene has any (plain files are drawn with
      *  them), else the renderer's resident clouds. Errors are StoreClouds::render's. */
@@ -65,8 +77,9 @@ struct SessionClouds {
 /** Metres per world unit of the scene, as SessionClouds::load will find it (SessionClouds::
  *  unitToMetre): the first cloud's clouds[].units, else its file's or store's CRS units, else 1
  *  (also for geographic clouds, viewed in metres, and for generated scans not made yet). Errors
- *  are those of opening the first cloud's header. */
-Result<double> sceneUnitToMetre(const Scene& scene);
+ *  are those of opening the first cloud's header. Where that opens a LOD source (a URL or a
+ *  store) and opened is given, the source is kept there for SessionClouds::load. */
+Result<double> sceneUnitToMetre(const Scene& scene, OpenedCloud* opened = nullptr);
 
 /** The rig at the first frame: the scene's start, or (without one) the eyes above and outside
  *  the clouds' bounds: south of them by a fifth of their width (at least half a metre), a tenth

@@ -144,5 +144,31 @@ TEST(CliHttp, ARangeThatNeverComesIsReportedAndTheReplayGoesOn) {
     EXPECT_TRUE(std::filesystem::exists(dir / "out/frames.csv"));
 }
 
+TEST(CliHttp, AReplayFetchesEachRangeOnce) {
+    // The session opens the URL once: the scene's units and the drawing take the same source,
+    // so the header, the VLRs, the hierarchy and the root's chunk come once. The replay draws
+    // the whole file at the default budget: every chunk is fetched, once.
+    const auto dir = scratchDir("cli_http_once");
+    HttpServer server(kCopc.parent_path());
+    const std::string url = server.url(kCopc.filename().string());
+    const RunResult r = runPcvr({"replay", url, "--trace", writeShortTrace(dir).string(), "--out",
+                                 (dir / "out").string(), "--no-images"});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    const std::vector<HttpServer::Served> served = server.served();
+    ASSERT_FALSE(served.empty());
+    std::uint64_t bytes = 0;
+    for (std::size_t i = 0; i < served.size(); ++i) {
+        bytes += served[i].last - served[i].first + 1;
+        for (std::size_t j = 0; j < i; ++j)
+            EXPECT_FALSE(served[i] == served[j])
+                << "bytes " << served[i].first << "-" << served[i].last << " sent twice";
+    }
+    EXPECT_EQ(bytes, server.bytesServed());
+    // Opening reads the header and the VLRs in two 4 KiB blocks that reach into the first
+    // chunks, fetched again as their nodes are: the file and at most those two blocks (opened
+    // twice, it was 51,310 bytes of 33,684).
+    EXPECT_LE(bytes, std::filesystem::file_size(kCopc) + 2 * 4096);
+}
+
 }  // namespace
 }  // namespace pcvr::test

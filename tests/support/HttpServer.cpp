@@ -74,7 +74,16 @@ void HttpServer::setFaults(const HttpFaults& faults) {
     mFaults = faults;
 }
 
+std::vector<HttpServer::Served> HttpServer::served() const {
+    std::lock_guard lock(mMutex);
+    return mServed;
+}
+
 void HttpServer::resetCounters() {
+    {
+        std::lock_guard lock(mMutex);
+        mServed.clear();
+    }
     mRequests = 0;
     mConnections = 0;
     mBytes = 0;
@@ -210,6 +219,10 @@ void HttpServer::serve(int fd) {
         }
         if (!sendAll(fd, body.data(), send)) return closeIt();
         mBytes += send;
+        if (send > 0) {
+            std::lock_guard lock(mMutex);
+            mServed.push_back({target.substr(1), from, from + send - 1});
+        }
         if (drop) return closeIt();
     }
     closeIt();

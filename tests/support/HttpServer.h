@@ -49,6 +49,14 @@ class HttpServer {
     std::uint64_t connections() const { return mConnections; }
     /** Body bytes sent, whole or cut. */
     std::uint64_t bytesServed() const { return mBytes; }
+    /** One served body: the file's path under root and the byte range sent, first to last. */
+    struct Served {
+        std::string target;
+        std::uint64_t first = 0, last = 0;
+        bool operator==(const Served&) const = default;
+    };
+    /** Every body sent whole or cut, in the order sent. */
+    std::vector<Served> served() const;
     void resetCounters();
 
   private:
@@ -60,11 +68,12 @@ class HttpServer {
     int mPort = 0;
     std::atomic<bool> mStop{false};
     std::thread mAccept;
-    std::mutex mMutex;
+    mutable std::mutex mMutex;
     std::condition_variable mStopped;  ///< notified when mStop is set
     HttpFaults mFaults;
     std::vector<std::thread> mWorkers;
     std::vector<int> mOpen;
+    std::vector<Served> mServed;
     std::atomic<std::uint64_t> mRequests{0}, mConnections{0}, mBytes{0};
 };
 
