@@ -88,36 +88,42 @@ class PointBuffer {
     ~PointBuffer() { release(); }
     BuildPoint* get() const { return mData; }
     BuildPoint& operator[](std::size_t i) const { return mData[i]; }
-    /** Faults in the pages of the first `points` records from another thread, so that the
-     *  kernel's zeroing of fresh pages (a third of an in-memory build's time) runs beside the
-     *  read pass instead of inside it. MADV_POPULATE_WRITE never changes what a page holds, so it
-     *  may run ahead of the writer; kernels without it (before 5.14) fault on first write as
-     *  before. */
-    void populateAhead(std::size_t points) {
+    /** Faults in the pages of the first `points` records from `threads` other threads, so that
+     *  the kernel's zeroing of fresh pages (on a virtual machine the first touch of its memory:
+     *  most of an in-memory build's read pass) runs beside the read pass instead of inside it.
+     *  The threads take turns over 32 MiB steps from the start, staying ahead of the writer
+     *  together. MADV_POPULATE_WRITE never changes what a page holds, so it may run ahead of the
+     *  writer; kernels without it (before 5.14) fault on first write as before. */
+    void populateAhead(std::size_t points, unsigned threads) {
         join();
         const std::size_t bytes =
             std::min(points, mBytes / sizeof(BuildPoint)) * sizeof(BuildPoint);
         if (bytes < (std::size_t{64} << 20)) return;
-        mPopulate = std::thread([this, bytes] {
+        threads = std::max(1u, threads);
+        for (unsigned t = 0; t < threads; ++t) {
+            mPopulate.emplace_back([this, bytes, t, threads] {
 #ifdef MADV_POPULATE_WRITE
-            constexpr std::size_t kStep = std::size_t{32} << 20;
-            auto* base = reinterpret_cast<unsigned char*>(mData);
-            for (std::size_t at = 0; at < bytes && !mStop.load(); at += kStep)
-                if (::madvise(base + at, std::min(kStep, bytes - at), MADV_POPULATE_WRITE) != 0)
-                    break;
+                constexpr std::size_t kStep = std::size_t{32} << 20;
+                auto* base = reinterpret_cast<unsigned char*>(mData);
+                for (std::size_t at = t * kStep; at < bytes && !mStop.load();
+                     at += std::size_t{threads} * kStep)
+                    if (::madvise(base + at, std::min(kStep, bytes - at), MADV_POPULATE_WRITE) != 0)
+                        break;
 #endif
-        });
+            });
+        }
     }
     void join() {
         mStop = true;
-        if (mPopulate.joinable()) mPopulate.join();
+        for (std::thread& t : mPopulate) t.join();
+        mPopulate.clear();
         mStop = false;
     }
 
   private:
     BuildPoint* mData = nullptr;
     std::size_t mBytes = 0;
-    std::thread mPopulate;
+    std::vector<std::thread> mPopulate;
     std::atomic<bool> mStop{false};
 };
 
@@ -785,7 +791,7 @@ Status Builder::readInputs(std::uint64_t expectedPoints) {
     // (Not when the build is known to run out of core: this pass then keeps no point.)
     if (!mTiling && !mOverflow)
         mBuffer.populateAhead(
-            static_cast<std::size_t>(std::min<std::uint64_t>(expectedPoints, mCapacity)));
+            static_cast<std::size_t>(std::min<std::uint64_t>(expectedPoints, mCapacity)), mThreads);
     for (std::size_t input = 0; input < mInputCount; ++input) {
         auto opened = (*mOpen)(input);
         if (!opened) return opened.error();

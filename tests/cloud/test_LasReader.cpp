@@ -3,6 +3,7 @@
 
 #include "cloud/io/Reader.h"
 #include "cloud/io/detail/Readers.h"
+#include "cloud/scan/SyntheticScan.h"
 #include "core/Log.h"
 #include "tests/support/TestData.h"
 
@@ -280,6 +281,52 @@ TEST(LasReader, ChunkedReadsEqualOneRead) {
     EXPECT_EQ(all.rgb, whole->rgb);
 }
 
+// A read of many points is read and decoded in parts on several threads; the points, every
+// attribute and the calls' counts are those of one thread, on real files and a generated one.
+TEST(LasReader, PartsOnThreadsEqualOneThread) {
+    const auto dir = test::scratchDir("LasReader_Parts");
+    cloud::ScanOptions scan;
+    scan.kind = cloud::ScanKind::Aerial;
+    scan.points = 250'000;
+    scan.seed = 5;
+    ASSERT_TRUE(cloud::writeSyntheticScan(scan, dir / "aerial.las").ok());
+    for (const auto& file : {test::sharedData("las/autzen_trim.las"),
+                             test::sharedData("las/autzen_trim_7.las"), dir / "aerial.las"}) {
+        SCOPED_TRACE(file.string());
+        const auto readWith = [&](unsigned threads, std::size_t chunkPoints) {
+            auto reader = detail::openLas(file, threads);
+            EXPECT_TRUE(reader) << reader.error().message();
+            PointChunk all, chunk;
+            all.reset((*reader)->header().attributes);
+            std::vector<std::size_t> counts;
+            for (;;) {
+                auto n = (*reader)->read(chunk, chunkPoints);
+                EXPECT_TRUE(n) << n.error().message();
+                if (!n || *n == 0) break;
+                counts.push_back(*n);
+                all.append(chunk);
+            }
+            return std::pair{all, counts};
+        };
+        const auto [one, oneCounts] = readWith(1, 1u << 16);
+        EXPECT_GT(one.size(), 100'000u);
+        for (const auto& [threads, chunkPoints] :
+             {std::pair{4u, std::size_t{1} << 16}, std::pair{3u, std::size_t{100'003}},
+              std::pair{2u, std::size_t{1} << 20}}) {
+            const auto [many, counts] = readWith(threads, chunkPoints);
+            ASSERT_EQ(many.size(), one.size());
+            EXPECT_EQ(many.position, one.position);
+            EXPECT_EQ(many.intensity, one.intensity);
+            EXPECT_EQ(many.returnNumber, one.returnNumber);
+            EXPECT_EQ(many.numberOfReturns, one.numberOfReturns);
+            EXPECT_EQ(many.classification, one.classification);
+            EXPECT_EQ(many.gpsTime, one.gpsTime);
+            EXPECT_EQ(many.rgb, one.rgb);
+            if (chunkPoints == (std::size_t{1} << 16)) EXPECT_EQ(counts, oneCounts);
+        }
+    }
+}
+
 TEST(LasReader, ExtraBytesPerRecordAreSkipped) {
     // 1.2-with-color with 6 extra bytes after every 34-byte record (record length 40).
     const std::string bytes = original("las/1.2-with-color.las");
@@ -398,6 +445,27 @@ TEST(LasMalformed, TruncatedWhileReading) {
     expectBadInputAt(error, 2038 + 50000 * 34, "record 50000 of 110000");
     auto after = (*reader)->read(chunk, 10);
     EXPECT_FALSE(after);
+}
+
+// Cut into parts on threads, a read of a file that shrank names the same first missing record
+// as one thread does, whichever part hits the end.
+TEST(LasMalformed, TruncatedWhileReadingInParts) {
+    const auto dir = test::scratchDir("LasMalformed_TruncatedInParts");
+    for (unsigned threads : {1u, 2u, 4u}) {
+        SCOPED_TRACE(threads);
+        const auto file = dir / ("shrinking-" + std::to_string(threads) + ".las");
+        test::writeFile(file, original("las/autzen_trim.las"));
+        auto reader = detail::openLas(file, threads);
+        ASSERT_TRUE(reader);
+        PointChunk chunk;
+        ASSERT_TRUE((*reader)->read(chunk, 1000));
+        // Record 40000 is cut in half: inside the first read's second part or later.
+        std::filesystem::resize_file(file, 2038 + 40000 * 34 + 17);
+        auto n = (*reader)->read(chunk, 1u << 16);
+        ASSERT_FALSE(n) << "read a truncated file without error";
+        expectBadInputAt(n.error(), 2038 + 40000 * 34, "record 40000 of 110000");
+        EXPECT_FALSE((*reader)->read(chunk, 10));
+    }
 }
 
 TEST(LasMalformed, BogusHeaderSize) {

@@ -1,7 +1,10 @@
 // LAS 1.0-1.4 reader, point formats 0-10, uncompressed. The header is validated against the file
 // size before anything is allocated; points are then streamed in blocks of bounded size and decoded
-// from a byte buffer, one tight loop per attribute.
+// from a byte buffer, one tight loop per attribute. A read of many points is cut into parts read
+// (pread) and decoded on several threads: the kernel's copy out of the page cache, not the
+// decoding, is most of a LAS read's time, and it runs on the thread that asks for it.
 
+#include "cloud/io/detail/DecodePool.h"
 #include "cloud/io/detail/FileCheck.h"
 #include "cloud/io/detail/LasCrs.h"
 #include "cloud/io/detail/LasFormat.h"
@@ -9,8 +12,12 @@
 #include "cloud/io/detail/Readers.h"
 #include "core/Log.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <array>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -21,6 +28,7 @@
 #include <span>
 #include <string>
 #include <system_error>
+#include <thread>
 #include <vector>
 
 namespace pcvr::cloud::detail {
@@ -43,14 +51,38 @@ struct LasLayout {
     glm::dvec3 offset{0.0};
 };
 
+// Reads of fewer points than this stay on the calling thread: a thread hand-off costs more.
+constexpr std::size_t kMinPartPoints = std::size_t{1} << 14;
+
+/** Bytes [offset, offset + bytes) of fd into dst; returns how many it got (fewer only at the end
+ *  of the file or on a read error). */
+std::size_t readFully(int fd, unsigned char* dst, std::size_t bytes, std::uint64_t offset) {
+    std::size_t got = 0;
+    while (got < bytes) {
+        const ssize_t r = ::pread(fd, dst + got, bytes - got, static_cast<off_t>(offset + got));
+        if (r < 0 && errno == EINTR) continue;
+        if (r <= 0) break;
+        got += static_cast<std::size_t>(r);
+    }
+    return got;
+}
+
 class LasReader final : public PointReader {
   public:
-    LasReader(std::string name, std::ifstream in, CloudHeader header, LasLayout layout)
+    LasReader(std::string name, int fd, CloudHeader header, LasLayout layout, unsigned threads)
         : mName(std::move(name)),
-          mIn(std::move(in)),
+          mFd(fd),
           mHeader(std::move(header)),
           mLayout(layout),
-          mBlockRecords(std::max<std::size_t>(1, kBlockBytes / layout.recordLength)) {}
+          mBlockRecords(std::max<std::size_t>(1, kBlockBytes / layout.recordLength)),
+          mThreads(std::max(1u, threads)),
+          mBuffers(mThreads) {}
+    ~LasReader() override {
+        mPool.reset();  // its threads end before the descriptor goes
+        ::close(mFd);
+    }
+    LasReader(const LasReader&) = delete;
+    LasReader& operator=(const LasReader&) = delete;
 
     const CloudHeader& header() const override { return mHeader; }
 
@@ -61,29 +93,59 @@ class LasReader final : public PointReader {
         const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(maxPoints, left));
         if (n == 0) return std::size_t{0};
         resize(out, n);
-        if (mRead == 0) mIn.seekg(static_cast<std::streamoff>(mLayout.pointOffset));
-        for (std::size_t done = 0; done < n;) {
-            const std::size_t records = std::min(mBlockRecords, n - done);
-            const std::size_t bytes = records * mLayout.recordLength;
-            mBuffer.resize(bytes);
-            mIn.read(reinterpret_cast<char*>(mBuffer.data()), static_cast<std::streamsize>(bytes));
-            const auto got = static_cast<std::size_t>(mIn.gcount());
-            if (got != bytes) {
-                const std::uint64_t record = mRead + done + got / mLayout.recordLength;
-                mError = badInputAt(mName, mLayout.pointOffset + record * mLayout.recordLength,
-                                    "point data ends inside record " + std::to_string(record) +
-                                        " of " + std::to_string(mLayout.count) +
-                                        " (file truncated while reading?)");
-                return *mError;
-            }
-            decode(out, done, records);
-            done += records;
+        // Parts of whole blocks, the first on this thread and the others on the pool; each
+        // writes its own range of out. The first part that fails names the error, as a read
+        // in one piece would.
+        const std::size_t parts =
+            std::min<std::size_t>(mThreads, std::max<std::size_t>(1, n / kMinPartPoints));
+        const std::size_t blocks = (n + mBlockRecords - 1) / mBlockRecords;
+        const std::size_t perPart = (blocks + parts - 1) / parts * mBlockRecords;
+        std::vector<std::future<std::optional<Error>>> others;
+        if (parts > 1 && !mPool)
+            mPool = std::make_unique<DecodePool<std::optional<Error>>>(mThreads - 1);
+        for (std::size_t part = 1; part < parts; ++part) {
+            const std::size_t from = std::min(n, part * perPart);
+            const std::size_t to = std::min(n, from + perPart);
+            others.push_back(mPool->submit(std::packaged_task<std::optional<Error>()>(
+                [this, &out, from, to, part] { return readPart(out, from, to, mBuffers[part]); })));
+        }
+        std::optional<Error> error = readPart(out, 0, std::min(n, perPart), mBuffers[0]);
+        for (auto& f : others) {
+            std::optional<Error> e = f.get();
+            if (!error) error = std::move(e);
+        }
+        if (error) {
+            mError = std::move(error);
+            return *mError;
         }
         mRead += n;
         return n;
     }
 
   private:
+    /** Points [from, to) of this read (counted from mRead) into out, through buffer. */
+    std::optional<Error> readPart(PointChunk& out, std::size_t from, std::size_t to,
+                                  std::vector<unsigned char>& buffer) const {
+        for (std::size_t done = from; done < to;) {
+            const std::size_t records = std::min(mBlockRecords, to - done);
+            const std::size_t bytes = records * mLayout.recordLength;
+            buffer.resize(bytes);
+            const std::uint64_t first = mRead + done;
+            const std::size_t got = readFully(mFd, buffer.data(), bytes,
+                                              mLayout.pointOffset + first * mLayout.recordLength);
+            if (got != bytes) {
+                const std::uint64_t record = first + got / mLayout.recordLength;
+                return badInputAt(mName, mLayout.pointOffset + record * mLayout.recordLength,
+                                  "point data ends inside record " + std::to_string(record) +
+                                      " of " + std::to_string(mLayout.count) +
+                                      " (file truncated while reading?)");
+            }
+            decode(out, buffer.data(), done, records);
+            done += records;
+        }
+        return std::nullopt;
+    }
+
     void resize(PointChunk& out, std::size_t n) const {
         out.position.resize(n);
         out.intensity.resize(n);
@@ -97,8 +159,8 @@ class LasReader final : public PointReader {
 
     // One loop per attribute over the block: each loop has a fixed stride and no branches, so the
     // compiler keeps it tight; the block is still in cache for the later loops.
-    void decode(PointChunk& out, std::size_t at, std::size_t records) const {
-        const unsigned char* base = mBuffer.data();
+    void decode(PointChunk& out, const unsigned char* base, std::size_t at,
+                std::size_t records) const {
         const std::size_t stride = mLayout.recordLength;
         const las::PointLayout& f = mLayout.fields;
         const glm::dvec3 s = mLayout.scale;
@@ -156,18 +218,20 @@ class LasReader final : public PointReader {
     }
 
     std::string mName;
-    std::ifstream mIn;
+    int mFd;
     CloudHeader mHeader;
     LasLayout mLayout;
     std::size_t mBlockRecords;
+    unsigned mThreads;
+    std::vector<std::vector<unsigned char>> mBuffers;  // one per part
     std::uint64_t mRead = 0;
-    std::vector<unsigned char> mBuffer;
     std::optional<Error> mError;
+    std::unique_ptr<DecodePool<std::optional<Error>>> mPool;
 };
 
 }  // namespace
 
-Result<std::unique_ptr<PointReader>> openLas(const std::filesystem::path& file) {
+Result<std::unique_ptr<PointReader>> openLas(const std::filesystem::path& file, unsigned threads) {
     const std::string name = file.string();
     std::error_code ec;
     const std::uint64_t fileSize = std::filesystem::file_size(file, ec);
@@ -211,10 +275,12 @@ Result<std::unique_ptr<PointReader>> openLas(const std::filesystem::path& file) 
 
     readLasCrs(in, name, std::span<const unsigned char>(h.bytes.data(), h.headBytes), h.headerSize,
                h.pointOffset, fileSize, header);
-    in.clear();
-
+    const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) return openError(name);
+    // More than a few threads buy nothing: they share the memory bus the copy is bound by.
+    if (threads == 0) threads = std::clamp(std::thread::hardware_concurrency(), 1u, 4u);
     return std::unique_ptr<PointReader>(
-        std::make_unique<LasReader>(name, std::move(in), std::move(header), layout));
+        std::make_unique<LasReader>(name, fd, std::move(header), layout, threads));
 }
 
 }  // namespace pcvr::cloud::detail

@@ -8,7 +8,10 @@
 
 namespace pcvr::cloud::detail {
 
-Result<std::unique_ptr<PointReader>> openLas(const std::filesystem::path& file);
+/** LAS; reads of many points are read and decoded in parts on up to `threads` threads (0: one per
+ *  core, up to 4; 1: on the calling thread); the points do not depend on the count. */
+Result<std::unique_ptr<PointReader>> openLas(const std::filesystem::path& file,
+                                             unsigned threads = 0);
 /** LAZ and COPC; chunks are decoded ahead on up to `threads` threads (0: one per core, up to 8;
  *  1: on the calling thread). */
 Result<std::unique_ptr<PointReader>> openLaz(const std::filesystem::path& file,
