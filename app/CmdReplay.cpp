@@ -6,6 +6,7 @@
 #include "app/session/Scene.h"
 #include "core/Log.h"
 #include "hmd/HmdFactory.h"
+#include "serve/Join.h"
 
 #include <iostream>
 
@@ -20,6 +21,7 @@ struct ReplayArgs {
     bool storeAboveGiven = false;
     std::string trace;
     std::string out;
+    std::string server;
     std::int64_t frames = 0;
     bool noImages = false;
     int imageEvery = 1;
@@ -47,6 +49,11 @@ int replay(const ReplayArgs& a) {
     options.outDir = a.out;
     options.writeImages = !a.noImages;
     options.imageEvery = a.imageEvery;
+    if (!a.server.empty()) {
+        auto link = serve::linkToServer(a.server);
+        if (!link) return reportError(link.error());
+        options.server = std::move(link).value();
+    }
     auto summary = session::runReplay(*scene, **hmd, options);
     if (!summary) return reportError(summary.error());
     logInfo("replayed " + std::to_string(summary->frames) + " frames of " +
@@ -82,6 +89,9 @@ void addReplayCommand(CLI::App& app, int& exitCode) {
     addStoreOptions(*cmd, a->store, a->storeAbove, a->storeAboveGiven);
     addHttpOptions(*cmd, a->http);
     cmd->add_option("--frames", a->frames, "stop after N frames")->check(CLI::NonNegativeNumber);
+    cmd->add_option("--server", a->server,
+                    "share measurements with a pcvr serve server (http://HOST:PORT) of the same "
+                    "scene; the poses stay the replay's own");
     cmd->add_flag("--no-images", a->noImages, "write CSV files only");
     cmd->add_flag("--profile", a->profile,
                   "the profile's per-frame figures: render.accuracy on (frames.csv gains holes, "

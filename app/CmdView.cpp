@@ -1,6 +1,7 @@
 // pcvr view SCENE|FILE... [--hmd desktop|openxr|sim:TRACE] [--mirror mono|stereo] [--frames N]
-// [--record FILE] [--out DIR]: a live session on a window, a headset, or a simulated headset
-// (headless); measurements saved to DIR/measurements.json on request and at the end.
+// [--record FILE] [--out DIR] [--server URL]: a live session on a window, a headset, or a
+// simulated headset (headless); measurements saved to DIR/measurements.json on request and at the
+// end, shared with a pcvr serve server's viewers with --server.
 
 #include "app/Commands.h"
 #include "app/session/Scene.h"
@@ -10,6 +11,7 @@
 #include "hmd/TraceRecorder.h"
 #include "locomotion/Locomotion.h"
 #include "render/GlContext.h"
+#include "serve/Join.h"
 
 #include <chrono>
 #include <filesystem>
@@ -28,6 +30,7 @@ struct ViewArgs {
     std::int64_t frames = 0;
     std::string record;
     std::string out;
+    std::string server;
     std::string locomotion;
     int windowWidth = 1280;
     int windowHeight = 720;
@@ -91,6 +94,11 @@ Result<int> view(const ViewArgs& a) {
         if (ec) return Error{ErrorKind::Other, a.out, "", "cannot create: " + ec.message()};
         options.measurementsFile = std::filesystem::path(a.out) / "measurements.json";
     }
+    if (!a.server.empty()) {
+        auto link = serve::linkToServer(a.server);
+        if (!link) return link.error();
+        options.server = std::move(link).value();
+    }
     auto live = session::Session::create(*scene, hmd, options);
     if (!live) return live.error();
 
@@ -109,7 +117,9 @@ Result<int> view(const ViewArgs& a) {
     });
     if (!frames) return frames.error();
     // The session's measurements are kept where --out names; without it, say what was lost.
-    const std::size_t measured = (*live)->tools().measurements().size();
+    const std::size_t measured =
+        (*live)->tools().measurements().size() +
+        ((*live)->shared() ? (*live)->shared()->others()->size() : std::size_t{0});
     if (measured > 0 && !options.measurementsFile.empty()) {
         PCVR_TRY((*live)->saveMeasurements(options.measurementsFile));
         logInfo("saved " + std::to_string(measured) + " measurements to " +
@@ -154,6 +164,9 @@ void addViewCommand(CLI::App& app, int& exitCode) {
     cmd->add_option("--out", a->out,
                     "save measurements to DIR/measurements.json (key F12 or the menu, and at "
                     "the end)");
+    cmd->add_option("--server", a->server,
+                    "share measurements with a pcvr serve server (http://HOST:PORT) of the same "
+                    "scene: the user's are posted, the other viewers' drawn and saved");
     cmd->add_option("--locomotion", a->locomotion,
                     "override the scene's technique: gamepad, walking, flying, teleport, dash");
     cmd->add_option("--width", a->windowWidth, "window width, pixels")->check(CLI::Range(64, 8192));

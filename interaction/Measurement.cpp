@@ -2,6 +2,8 @@
 
 #include "core/AtomicFile.h"
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cmath>
 
@@ -140,6 +142,75 @@ double tapeMarkSpacingM(double lengthM) {
             if (lengthM / (f * power) <= 20.0 + 1e-9) return f * power;
         power *= 10.0;
     }
+}
+
+namespace {
+
+Result<Measurement> parseMeasurement(const nlohmann::json& j, const std::string& file,
+                                     const std::string& prefix) {
+    const auto badParam = [&](const std::string& where, const std::string& what) {
+        return badInput(file, where, what);
+    };
+    const auto key = [&](const std::string& name) {
+        return prefix.empty() ? name : prefix + "." + name;
+    };
+    if (!j.is_object()) return badParam(prefix.empty() ? "body" : prefix, "not an object");
+    if (!j.contains("kind") || !j["kind"].is_string())
+        return badParam(key("kind"), "missing, or not distance, tape or area");
+    const std::string kind = j["kind"].get<std::string>();
+    if (kind != "distance" && kind != "tape" && kind != "area")
+        return badParam(key("kind"), "'" + kind + "' is not distance, tape or area");
+    if (!j.contains("points") || !j["points"].is_array())
+        return badParam(key("points"), "missing, or not a list of [x, y, z]");
+    const nlohmann::json& list = j["points"];
+    if (list.size() > kMaxMeasurementPoints)
+        return badParam(key("points"),
+                        "more than " + std::to_string(kMaxMeasurementPoints) + " points");
+    std::vector<glm::dvec3> points;
+    for (std::size_t i = 0; i < list.size(); ++i) {
+        const nlohmann::json& p = list[i];
+        bool ok = p.is_array() && p.size() == 3;
+        glm::dvec3 v(0.0);
+        for (int c = 0; ok && c < 3; ++c) {
+            ok = p[c].is_number() && std::isfinite(p[c].get<double>());
+            if (ok) v[c] = p[c].get<double>();
+        }
+        if (!ok)
+            return badParam(key("points") + "[" + std::to_string(i) + "]",
+                            "not three finite numbers");
+        points.push_back(v);
+    }
+    if (kind == "area") {
+        if (points.size() < 3) return badParam(key("points"), "an area needs three points");
+        return measureArea(points, Triangulation::AdvancingFront);
+    }
+    if (points.size() != 2) return badParam(key("points"), "a " + kind + " needs two points");
+    return kind == "tape" ? measureTape(points[0], points[1]) : measureDistance(points);
+}
+
+}  // namespace
+
+Result<std::vector<Measurement>> parseMeasurements(std::string_view body, const std::string& file) {
+    const auto badParam = [&](const std::string& where, const std::string& what) {
+        return badInput(file, where, what);
+    };
+    const nlohmann::json doc = nlohmann::json::parse(body, nullptr, false);
+    if (doc.is_discarded()) return badParam("body", "not JSON");
+    std::vector<Measurement> out;
+    if (doc.is_object() && doc.contains("measurements")) {
+        const nlohmann::json& list = doc["measurements"];
+        if (!list.is_array()) return badParam("measurements", "not a list");
+        for (std::size_t i = 0; i < list.size(); ++i) {
+            auto m = parseMeasurement(list[i], file, "measurements[" + std::to_string(i) + "]");
+            if (!m) return m.error();
+            out.push_back(std::move(*m));
+        }
+        return out;
+    }
+    auto m = parseMeasurement(doc, file, "");
+    if (!m) return m.error();
+    out.push_back(std::move(*m));
+    return out;
 }
 
 }  // namespace pcvr::interaction

@@ -71,6 +71,19 @@ Status writeMeasurements(const std::filesystem::path& file,
                          std::span<const Measurement> measurements, double metresPerUnit = 1.0,
                          const PointMap& toCloud = {});
 
+/** Points one measurement read by parseMeasurements may have. */
+constexpr std::size_t kMaxMeasurementPoints = 1000;
+
+/** Measurements from JSON text: one measurement, {"kind": "distance" | "tape" | "area",
+ *  "points": [[x, y, z], ...]}, or a measurements.json document ({"measurements": [such, ...]}:
+ *  its lengths and areas are ignored), points in world units. Each is measured anew
+ *  (measureDistance, measureTape, measureArea with the advancing front). BadInput (file, where:
+ *  the key, as "measurements[1].points") for malformed JSON, an unknown kind, a point that is not
+ *  three finite numbers, a distance or tape without two points, an area with fewer than three,
+ *  more than kMaxMeasurementPoints. What `pcvr serve` reads from a POST and a joined session
+ *  from the server's GET. */
+Result<std::vector<Measurement>> parseMeasurements(std::string_view body, const std::string& file);
+
 /** The spacing of a tape's markings for a length: 1, 2 or 5 times a power of ten, the smallest
  *  that leaves at most 20 intervals (world metres; 0 for a zero length). */
 double tapeMarkSpacingM(double lengthM);

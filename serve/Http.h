@@ -21,7 +21,12 @@ struct HttpRequest {
     std::string path;                                ///< without the query
     std::string target;                              ///< path and query as sent
     std::multimap<std::string, std::string> params;  ///< the query's, decoded
+    /** The request's headers; names as sent (HTTP names are case-insensitive: header()). */
+    std::multimap<std::string, std::string> headers;
     std::string body;
+
+    /** The first header named name (compared without case), or "" when absent. */
+    std::string header(const std::string& name) const;
 };
 
 /** What a handler answers. */
@@ -61,5 +66,33 @@ class HttpServer {
 /** A server answering on up to threads connections at once. Error when the module does not
  *  load. */
 Result<std::unique_ptr<HttpServer>> createHttpServer(int threads);
+
+/** A client of one HTTP server (keep-alive). Each call blocks until the answer or its timeout.
+ *  Not thread-safe: one thread calls it at a time. */
+class HttpClient {
+  public:
+    virtual ~HttpClient() = default;
+    /** GET target (path and query) with extra headers; the answer whatever its status (headers
+     *  in HttpResponse::headers), or Other when none came (refused, reset, timed out). */
+    virtual Result<HttpResponse> get(
+        const std::string& target,
+        const std::vector<std::pair<std::string, std::string>>& headers = {}) = 0;
+    /** POST body of contentType to target; as get. */
+    virtual Result<HttpResponse> post(const std::string& target, const std::string& body,
+                                      const std::string& contentType) = 0;
+};
+
+/** Where an http:// URL points: "http://HOST[:PORT][/]" (port 80 when not given). */
+struct HttpAddress {
+    std::string host;
+    int port = 80;
+};
+/** BadInput (file url, where "url") for anything but http://HOST[:PORT] with an optional "/":
+ *  another scheme (https is not served by pcvr serve), a path, a port outside 1..65535. */
+Result<HttpAddress> parseHttpUrl(const std::string& url);
+
+/** A client of address; timeoutMs bounds the connection, each read and each write. Error when
+ *  the module does not load. */
+Result<std::unique_ptr<HttpClient>> createHttpClient(const HttpAddress& address, int timeoutMs);
 
 }  // namespace pcvr::serve

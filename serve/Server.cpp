@@ -109,70 +109,6 @@ Result<PanoramaQuery> parsePanoramaQuery(const std::multimap<std::string, std::s
     return q;
 }
 
-namespace {
-
-Result<interaction::Measurement> parseMeasurement(const nlohmann::json& j,
-                                                  const std::string& prefix) {
-    const auto key = [&](const std::string& name) {
-        return prefix.empty() ? name : prefix + "." + name;
-    };
-    if (!j.is_object()) return badParam(prefix.empty() ? "body" : prefix, "not an object");
-    if (!j.contains("kind") || !j["kind"].is_string())
-        return badParam(key("kind"), "missing, or not distance, tape or area");
-    const std::string kind = j["kind"].get<std::string>();
-    if (kind != "distance" && kind != "tape" && kind != "area")
-        return badParam(key("kind"), "'" + kind + "' is not distance, tape or area");
-    if (!j.contains("points") || !j["points"].is_array())
-        return badParam(key("points"), "missing, or not a list of [x, y, z]");
-    const nlohmann::json& list = j["points"];
-    if (list.size() > kMaxMeasurementPoints)
-        return badParam(key("points"),
-                        "more than " + std::to_string(kMaxMeasurementPoints) + " points");
-    std::vector<glm::dvec3> points;
-    for (std::size_t i = 0; i < list.size(); ++i) {
-        const nlohmann::json& p = list[i];
-        bool ok = p.is_array() && p.size() == 3;
-        glm::dvec3 v(0.0);
-        for (int c = 0; ok && c < 3; ++c) {
-            ok = p[c].is_number() && std::isfinite(p[c].get<double>());
-            if (ok) v[c] = p[c].get<double>();
-        }
-        if (!ok)
-            return badParam(key("points") + "[" + std::to_string(i) + "]",
-                            "not three finite numbers");
-        points.push_back(v);
-    }
-    if (kind == "area") {
-        if (points.size() < 3) return badParam(key("points"), "an area needs three points");
-        return interaction::measureArea(points, interaction::Triangulation::AdvancingFront);
-    }
-    if (points.size() != 2) return badParam(key("points"), "a " + kind + " needs two points");
-    return kind == "tape" ? interaction::measureTape(points[0], points[1])
-                          : interaction::measureDistance(points);
-}
-
-}  // namespace
-
-Result<std::vector<interaction::Measurement>> parseMeasurementPost(std::string_view body) {
-    const nlohmann::json doc = nlohmann::json::parse(body, nullptr, false);
-    if (doc.is_discarded()) return badParam("body", "not JSON");
-    std::vector<interaction::Measurement> out;
-    if (doc.is_object() && doc.contains("measurements")) {
-        const nlohmann::json& list = doc["measurements"];
-        if (!list.is_array()) return badParam("measurements", "not a list");
-        for (std::size_t i = 0; i < list.size(); ++i) {
-            auto m = parseMeasurement(list[i], "measurements[" + std::to_string(i) + "]");
-            if (!m) return m.error();
-            out.push_back(std::move(*m));
-        }
-        return out;
-    }
-    auto m = parseMeasurement(doc, "");
-    if (!m) return m.error();
-    out.push_back(std::move(*m));
-    return out;
-}
-
 std::optional<std::shared_ptr<const std::vector<std::uint8_t>>> PanoramaCache::find(
     const std::string& key) {
     std::lock_guard lock(mMutex);
@@ -392,7 +328,7 @@ struct Server::Impl {
     }
 
     HttpResponse addMeasurements(const HttpRequest& req) {
-        auto added = parseMeasurementPost(req.body);
+        auto added = interaction::parseMeasurements(req.body, "request");
         if (!added) return text(400, added.error().message());
         std::lock_guard lock(measureMutex);
         if (measurements.size() + added->size() > kMaxMeasurements)
@@ -469,8 +405,16 @@ struct Server::Impl {
                         [res](const HttpRequest&) { return res; });
         }
         http->route("GET", "/scene", [this](const HttpRequest&) { return sceneInfo(); });
-        http->route("GET", "/measurements", [this](const HttpRequest&) {
+        http->route("GET", "/measurements", [this](const HttpRequest& req) {
             std::lock_guard lock(measureMutex);
+            // A poller that holds this revision already is told so in a header (joined
+            // sessions and pages poll every second or two).
+            if (req.header("X-Pcvr-Revision") == std::to_string(revision)) {
+                HttpResponse res;
+                res.status = 304;
+                res.headers.emplace_back("X-Pcvr-Revision", std::to_string(revision));
+                return res;
+            }
             return measurementList();
         });
         http->route("POST", "/measurements",

@@ -50,18 +50,8 @@ struct PanoramaQuery {
 Result<PanoramaQuery> parsePanoramaQuery(const std::multimap<std::string, std::string>& params,
                                          int maxWidth);
 
-/** Measurements one server keeps, and points one measurement may have. */
+/** Measurements one server keeps (each of at most interaction::kMaxMeasurementPoints). */
 constexpr std::size_t kMaxMeasurements = 10000;
-constexpr std::size_t kMaxMeasurementPoints = 1000;
-
-/** The measurements a POST /measurements adds. Its body is one measurement, {"kind":
- *  "distance" | "tape" | "area", "points": [[x, y, z], ...]}, or a measurements.json document
- *  ({"measurements": [such, ...]}: its lengths and areas are ignored), points in world units.
- *  Each is measured anew (interaction::measureDistance, measureTape, measureArea with the
- *  advancing front). BadInput (file "request", where: the key, as "measurements[1].points") for
- *  malformed JSON, an unknown kind, a point that is not three finite numbers, a distance or
- *  tape without two points, an area with fewer than three, more than kMaxMeasurementPoints. */
-Result<std::vector<interaction::Measurement>> parseMeasurementPost(std::string_view body);
 
 /** Encoded panoramas under a byte budget, least recently used out first; thread-safe. */
 class PanoramaCache {
@@ -91,8 +81,9 @@ class PanoramaCache {
  *  - GET / and GET /viewer.js: the browser client (serve/web/), embedded in the binary;
  *  - GET /scene: JSON {start: [x,y,z], bounds: {min, max}, unit_to_metre, ipd_m, max_width};
  *  - GET /measurements: the shared list as measurements.json (interaction::measurementsJson,
- *    lengths in metres), X-Pcvr-Revision counting the POSTs that changed it;
- *  - POST /measurements: parseMeasurementPost; 201 with the whole list, or 400;
+ *    lengths in metres), X-Pcvr-Revision counting the POSTs that changed it; a request whose
+ *    X-Pcvr-Revision header is that revision gets 304 and no body;
+ *  - POST /measurements: interaction::parseMeasurements; 201 with the whole list, or 400;
  *  - GET /pick?x=&y=&z=&azimuth=&elevation=: the drawn surface along the ray from (x, y, z) at
  *    that azimuth and elevation (degrees, as PanoramaRequest's), PanoramaRenderer::pick: JSON
  *    {"hit": true, "point": [x, y, z], "distance": world units} or {"hit": false}; 503 as a

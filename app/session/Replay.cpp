@@ -136,7 +136,9 @@ Result<ReplaySummary> runReplay(const Scene& scene, hmd::Hmd& hmd, const ReplayO
     if (!context) return context.error();
     logInfo("GL renderer: " + (*context)->rendererName());
 
-    auto session = Session::create(scene, hmd, SessionOptions{});
+    SessionOptions sessionOptions;
+    sessionOptions.server = options.server;
+    auto session = Session::create(scene, hmd, sessionOptions);
     if (!session) return session.error();
     auto files = ReplayFiles::create(options, (*session)->renderer().passNames(), scene.accuracy);
     if (!files) return files.error();

@@ -20,6 +20,9 @@ struct ReplayOptions {
     std::filesystem::path outDir;
     bool writeImages = true;  ///< frames/NNNNNN_left.png and _right.png
     int imageEvery = 1;       ///< write images of every Nth frame (1: all)
+    /** SessionOptions::server: a server whose measurements the replay shares (`--server`).
+     *  The poses stay those of the replay alone; measurements.json gains the others'. */
+    std::shared_ptr<MeasurementLink> server;
 };
 
 /** Summary of a finished replay. */

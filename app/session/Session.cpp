@@ -195,6 +195,12 @@ Result<std::unique_ptr<Session>> Session::create(const Scene& scene, hmd::Hmd& h
     menu.pointerHand = s->mTools->settings().hand;
     s->mMenu = std::make_unique<interaction::Menu>(menu);
     s->mMeasurementsFile = options.measurementsFile;
+    if (options.server) {
+        auto shared =
+            SharedMeasurements::join(options.server, s->mClouds.bounds, s->mClouds.unitToMetre);
+        if (!shared) return shared.error();
+        s->mShared = std::move(shared).value();
+    }
     if (s->mBudgetMode == BudgetMode::Dynamic && s->mClouds.stores) {
         render::BudgetSettings budget = scene.budget;
         budget.targetMs = s->mTargetMs;
@@ -428,6 +434,12 @@ Result<FrameResult> Session::step(const hmd::FrameInput& frameInput) {
     mPrevKeys = input.desktop.keysDown;
     mClouds.locomotion->update(input, mRig);
     mTools->update(input, mRig, mPicker.get());
+    if (mShared) {
+        // Queued, never waited for; one deleted (the right grip) stays on the server.
+        const auto& ended = mTools->ended();
+        mSharedEnded = std::min(mSharedEnded, ended.size());
+        for (; mSharedEnded < ended.size(); ++mSharedEnded) mShared->send(ended[mSharedEnded]);
+    }
     FrameResult r;
     r.frameIndex = input.frameIndex;
     r.displayTimeNs = input.displayTimeNs;
@@ -492,10 +504,13 @@ Result<FrameResult> Session::step(const hmd::FrameInput& frameInput) {
     r.headWorld = mRig.worldPose(input.head.pose);
     // Overlays on the finished eyes (after the accuracy reference, which compares the points
     // alone); their passes are timed apart from the renderer's.
+    const auto others = mShared ? mShared->others() : nullptr;
     render::OverlayScene overlay =
         overlayFor(*mTools, *mClouds.locomotion, mRig, input, mClouds.unitToMetre,
                    mScene.interaction.controllerModels,
-                   pointed ? std::optional(pointed->hitWorld) : std::nullopt);
+                   pointed ? std::optional(pointed->hitWorld) : std::nullopt,
+                   others ? std::span<const interaction::Measurement>(*others)
+                          : std::span<const interaction::Measurement>());
     overlay.panel = menuPanel(*mMenu, input, mRig);
     if (mNotice) overlay.labels.push_back(noticeLabel(mNotice->text, input, mRig));
     if (!overlay.empty()) {
@@ -576,8 +591,11 @@ Status Session::saveMeasurements(const std::filesystem::path& file) const {
         const double zScale = mClouds.units.front().zScale;
         toCloud = [zScale](const glm::dvec3& p) { return glm::dvec3(p.x, p.y, p.z / zScale); };
     }
-    return interaction::writeMeasurements(file, mTools->measurements(), mClouds.unitToMetre,
-                                          toCloud);
+    std::vector<interaction::Measurement> all;
+    if (mShared) all = *mShared->others();
+    const std::vector<interaction::Measurement> own = mTools->measurements();
+    all.insert(all.end(), own.begin(), own.end());
+    return interaction::writeMeasurements(file, all, mClouds.unitToMetre, toCloud);
 }
 
 Result<std::int64_t> Session::run(const FrameSink& sink) {
@@ -591,6 +609,14 @@ Result<std::int64_t> Session::run(const FrameSink& sink) {
         frame->cpuMs = msSince(start) - frame->accuracyMs;
         if (sink) PCVR_TRY(sink(input, *frame));
         ++frames;
+    }
+    if (mShared) {
+        const auto& ended = mTools->ended();
+        for (; mSharedEnded < ended.size(); ++mSharedEnded) mShared->send(ended[mSharedEnded]);
+        if (!mShared->flush(kShareFlush))
+            logWarn(
+                "the measurements of this session's end were not all shared: the server "
+                "did not answer");
     }
     return frames;
 }

@@ -7,6 +7,7 @@
 #include "app/session/SessionClouds.h"
 #include "app/session/SessionMeshes.h"
 #include "app/session/SessionPick.h"
+#include "app/session/SharedMeasurements.h"
 #include "core/Math.h"
 #include "core/Result.h"
 #include "core/Rig.h"
@@ -46,6 +47,9 @@ struct SessionOptions {
      *  DIR/measurements.json of `pcvr view --out DIR`; empty: a request only says how to ask
      *  for it. */
     std::filesystem::path measurementsFile;
+    /** A `pcvr serve` server to share measurements with (`--server URL`; SharedMeasurements):
+     *  the scene must be the server's (create checks). Null: the session measures alone. */
+    std::shared_ptr<MeasurementLink> server;
 };
 
 /** The render settings a scene asks for: the one place where scene keys become
@@ -181,7 +185,9 @@ class Session {
     /** Called after each frame has been submitted; an error ends the session with it. */
     using FrameSink = std::function<Status(const hmd::FrameInput&, const FrameResult&)>;
     /** Runs the session until the headset ends it: waitFrame, step, submit, then sink (if set).
-     *  Returns the frames run; the first error of a step, a submit or the sink ends it. */
+     *  Returns the frames run; the first error of a step, a submit or the sink ends it. A joined
+     *  session then sends what is queued and takes the server's list once more (at most
+     *  kShareFlush; a server that does not answer is logged, not an error). */
     Result<std::int64_t> run(const FrameSink& sink = {});
 
     /** Replaces the post effects from the next step on (a menu, desk keys or a trace toggling
@@ -216,7 +222,8 @@ class Session {
     const interaction::Menu& menu() const { return *mMenu; }
     /** Writes the measurements so far to file (measurements.json, docs/interaction.md): points
      *  in the clouds' own coordinates (degrees for a geographic cloud viewed in a local frame),
-     *  lengths and areas in metres. */
+     *  lengths and areas in metres. A joined session writes the others' (as last taken from
+     *  the server) before its own. */
     Status saveMeasurements(const std::filesystem::path& file) const;
     /** What the view says for a while (a save, or why nothing was saved), and until when. */
     struct Notice {
@@ -226,6 +233,10 @@ class Session {
     /** The notice shown this frame, if any: kNoticeNs of display time from the request. */
     const std::optional<Notice>& notice() const { return mNotice; }
     static constexpr TimeNs kNoticeNs = 3'000'000'000;
+    /** How long the end of a joined session waits for the server. */
+    static constexpr std::chrono::milliseconds kShareFlush{5000};
+    /** The joined server's share (SessionOptions::server); null when not joined. */
+    SharedMeasurements* shared() const { return mShared.get(); }
     /** Wall time of the frame's last pick, ms (0 before any). */
     double pickMs() const { return mPicker ? mPicker->lastMs() : 0.0; }
     /** Whether a frame had something to overlay yet (only then is the overlay renderer made). */
@@ -263,6 +274,8 @@ class Session {
     std::unique_ptr<SessionPicker> mPicker;  ///< over mRenderer, mClouds and mMeshes
     std::unique_ptr<interaction::Tools> mTools;
     std::unique_ptr<interaction::Menu> mMenu;
+    std::unique_ptr<SharedMeasurements> mShared;  ///< SessionOptions::server
+    std::size_t mSharedEnded = 0;                 ///< the tools' ended measurements already sent
     std::unique_ptr<render::OverlayRenderer> mOverlay;  ///< made at the first overlay
     std::vector<std::string> mPrevKeys;                 ///< desk keys held the previous frame
     std::filesystem::path mMeasurementsFile;            ///< SessionOptions::measurementsFile

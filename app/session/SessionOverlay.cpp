@@ -238,7 +238,8 @@ std::optional<PanelPoint> pointAtPanel(const render::OverlayScene::Panel& panel,
 render::OverlayScene overlayFor(const interaction::Tools& tools,
                                 const locomotion::Locomotion& locomotion, const Rig& rig,
                                 const hmd::FrameInput& input, double metresPerUnit,
-                                bool controllerModels, std::optional<glm::dvec3> menuPoint) {
+                                bool controllerModels, std::optional<glm::dvec3> menuPoint,
+                                std::span<const interaction::Measurement> shared) {
     Builder b;
     b.head = rig.worldPose(input.head.pose).position;
     b.metresPerUnit = metresPerUnit;
@@ -291,6 +292,7 @@ render::OverlayScene overlayFor(const interaction::Tools& tools,
         if (controllerModels && hands[h] && (casting[h] || !standIn(input, h)))
             b.controller(*hands[h], rig.scale, h);
     b.scene.vignette = locomotion.vignette();
+    for (const interaction::Measurement& m : shared) b.measurement(m);
     for (const interaction::Measurement& m : tools.ended()) b.measurement(m);
     if (tools.current()) b.measurement(*tools.current());
     if (tools.tape()) b.tape(*tools.tape());

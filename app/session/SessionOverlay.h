@@ -41,14 +41,17 @@ std::optional<Pose> drawnHand(const hmd::FrameInput& input, int hand);
  *    hand as drawn (so the desk's ray runs from the stand-in below the view to the cursor);
  *  - menuPoint (the open menu's row the tool hand's ray meets, pointAtPanel): a ray from the
  *    tool hand as drawn to it;
- *  - the teleport and dash cross and its ray, the vignette, measurements, the tape's band.
+ *  - the teleport and dash cross and its ray, the vignette, measurements, the tape's band;
+ *  - shared: other viewers' measurements (a joined server's, SharedMeasurements::others),
+ *    drawn as the tools' own.
  *  Empty when there is nothing to show (no tracked controller, no target, no vignette, no
  *  measurement). */
 render::OverlayScene overlayFor(const interaction::Tools& tools,
                                 const locomotion::Locomotion& locomotion, const Rig& rig,
                                 const hmd::FrameInput& input, double metresPerUnit = 1.0,
                                 bool controllerModels = true,
-                                std::optional<glm::dvec3> menuPoint = std::nullopt);
+                                std::optional<glm::dvec3> menuPoint = std::nullopt,
+                                std::span<const interaction::Measurement> shared = {});
 
 /** The open menu as a panel on its hand: 11 cm above the hand's controller (in front of the
  *  head, 0.5 m ahead, while the controller is not tracked or is a stand-in), 0.2 m wide and 0.018 m

@@ -92,6 +92,7 @@ class HttplibServer final : public HttpServer {
         r.path = req.path;
         r.target = req.target;
         r.params.insert(req.params.begin(), req.params.end());
+        r.headers.insert(req.headers.begin(), req.headers.end());
         r.body = req.body;
         return r;
     }
@@ -100,10 +101,53 @@ class HttplibServer final : public HttpServer {
     std::function<void(const HttpRequest&, int, std::size_t, double)> mLogger;
 };
 
+class HttplibClient final : public HttpClient {
+  public:
+    HttplibClient(const std::string& host, int port, int timeoutMs) : mHttp(host, port) {
+        const auto s = std::chrono::milliseconds(timeoutMs);
+        mHttp.set_connection_timeout(s);
+        mHttp.set_read_timeout(s);
+        mHttp.set_write_timeout(s);
+        mHttp.set_keep_alive(true);
+    }
+
+    Result<HttpResponse> get(
+        const std::string& target,
+        const std::vector<std::pair<std::string, std::string>>& headers) override {
+        httplib::Headers h(headers.begin(), headers.end());
+        return answer(mHttp.Get(target, h), "GET " + target);
+    }
+
+    Result<HttpResponse> post(const std::string& target, const std::string& body,
+                              const std::string& contentType) override {
+        return answer(mHttp.Post(target, body, contentType), "POST " + target);
+    }
+
+  private:
+    static Result<HttpResponse> answer(const httplib::Result& res, const std::string& what) {
+        if (!res)
+            return Error{ErrorKind::Other, what, "",
+                         "no answer (" + httplib::to_string(res.error()) + ")"};
+        HttpResponse r;
+        r.status = res->status;
+        r.contentType = res->get_header_value("Content-Type");
+        r.body = res->body;
+        r.headers.assign(res->headers.begin(), res->headers.end());
+        return r;
+    }
+
+    httplib::Client mHttp;
+};
+
 }  // namespace
 }  // namespace pcvr::serve
 
 extern "C" __attribute__((visibility("default"))) pcvr::serve::HttpServer* pcvr_http_create(
     int threads) {
     return new pcvr::serve::HttplibServer(threads);
+}
+
+extern "C" __attribute__((visibility("default"))) pcvr::serve::HttpClient* pcvr_http_client_create(
+    const char* host, int port, int timeoutMs) {
+    return new pcvr::serve::HttplibClient(host, port, timeoutMs);
 }

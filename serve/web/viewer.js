@@ -218,9 +218,14 @@ function drawMeasurements() {
 
 async function pollMeasurements() {
   try {
-    const answer = await fetch("measurements");
+    // The revision held: the server answers 304 with no body while the list is unchanged.
+    const answer = await fetch("measurements", {
+      headers: state.revision !== null ? { "X-Pcvr-Revision": state.revision } : {},
+      cache: "no-store",
+    });
+    if (answer.status === 304) return;
     const revision = answer.headers.get("X-Pcvr-Revision");
-    if (revision !== state.revision) {
+    if (answer.ok && revision !== state.revision) {
       state.revision = revision;
       state.measurements = (await answer.json()).measurements;
       requestDraw();

@@ -63,5 +63,24 @@ TEST(ServeCli, AMissingFileIsExitCodeTwoAndAnAddressItCannotBindOne) {
     EXPECT_NE(unbindable.err.find("cannot listen"), std::string::npos) << unbindable.err;
 }
 
+TEST(JoinCli, ReplayAndViewNameABadServerUrlAndSayWhenNoneAnswers) {
+    const auto dir = scratchDir("JoinCli");
+    const std::string scene = sourcePath("scenes/measure_room.json").string();
+    const std::string trace = writeShortTrace(dir).string();
+    RunResult https = runPcvr({"replay", scene, "--trace", trace, "--out", dir.string(),
+                               "--no-images", "--server", "https://127.0.0.1:8080"});
+    EXPECT_EQ(https.exitCode, 2);
+    EXPECT_NE(https.err.find("https://127.0.0.1:8080: url: "), std::string::npos) << https.err;
+    RunResult view = runPcvr({"view", scene, "--hmd", "sim:" + trace, "--out", dir.string(),
+                              "--server", "http://127.0.0.1:8080/scene"});
+    EXPECT_EQ(view.exitCode, 2);
+    EXPECT_NE(view.err.find("url: a server's URL has no path"), std::string::npos) << view.err;
+    // Port 1 on loopback: nobody answers; the session does not start.
+    RunResult nobody = runPcvr({"replay", scene, "--trace", trace, "--out", dir.string(),
+                                "--no-images", "--server", "http://127.0.0.1:1"});
+    EXPECT_EQ(nobody.exitCode, 1);
+    EXPECT_NE(nobody.err.find("GET /scene: no answer"), std::string::npos) << nobody.err;
+}
+
 }  // namespace
 }  // namespace pcvr::test

@@ -84,7 +84,7 @@ TEST(PanoramaCache, DropsTheLeastRecentlyUsedBeyondItsBudget) {
 }
 
 std::string whereOfPost(const std::string& body) {
-    auto m = parseMeasurementPost(body);
+    auto m = interaction::parseMeasurements(body, "request");
     EXPECT_FALSE(m.ok()) << body;
     if (m.ok()) return {};
     EXPECT_EQ(m.error().kind, ErrorKind::BadInput);
@@ -92,14 +92,16 @@ std::string whereOfPost(const std::string& body) {
 }
 
 TEST(MeasurementPost, MeasuresWhatItIsGivenAndNamesWhatIsWrong) {
-    auto one = parseMeasurementPost(R"({"kind": "distance", "points": [[0, 0, 0], [3, 4, 0]]})");
+    auto one = interaction::parseMeasurements(
+        R"({"kind": "distance", "points": [[0, 0, 0], [3, 4, 0]]})", "request");
     ASSERT_TRUE(one.ok()) << one.error().message();
     ASSERT_EQ(one->size(), 1u);
     EXPECT_DOUBLE_EQ((*one)[0].lengthM, 5.0);
     // A measurements.json's list: the lengths and areas given are measured anew.
-    auto doc = parseMeasurementPost(R"({"format": "pcvr-measurements", "measurements": [
+    auto doc = interaction::parseMeasurements(R"({"format": "pcvr-measurements", "measurements": [
         {"kind": "tape", "points": [[1, 1, 1], [1, 1, 3]], "length_m": 99},
-        {"kind": "area", "points": [[0, 0, 0], [2, 0, 0], [2, 3, 0], [0, 3, 0]]}]})");
+        {"kind": "area", "points": [[0, 0, 0], [2, 0, 0], [2, 3, 0], [0, 3, 0]]}]})",
+                                              "request");
     ASSERT_TRUE(doc.ok()) << doc.error().message();
     ASSERT_EQ(doc->size(), 2u);
     EXPECT_EQ((*doc)[0].kind, interaction::MeasureKind::Tape);
@@ -285,6 +287,16 @@ TEST_F(ServerTest, AMeasurementPostedByOneViewerIsInAnothersListAndTheFile) {
     auto seen = bob.Get("/measurements");
     ASSERT_TRUE(seen);
     EXPECT_EQ(seen->get_header_value("X-Pcvr-Revision"), "1");
+    // A poller holding revision 1 is told it is unchanged, without the list; one holding
+    // another revision gets the list.
+    auto unchanged = bob.Get("/measurements", {{"X-Pcvr-Revision", "1"}});
+    ASSERT_TRUE(unchanged);
+    EXPECT_EQ(unchanged->status, 304);
+    EXPECT_TRUE(unchanged->body.empty());
+    auto stale = bob.Get("/measurements", {{"X-Pcvr-Revision", "0"}});
+    ASSERT_TRUE(stale);
+    EXPECT_EQ(stale->status, 200);
+    EXPECT_EQ(stale->body, seen->body);
     const auto list = nlohmann::json::parse(seen->body);
     EXPECT_EQ(list["format"], "pcvr-measurements");
     ASSERT_EQ(list["measurements"].size(), 1u);
