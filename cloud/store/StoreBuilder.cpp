@@ -602,6 +602,8 @@ class Builder {
     std::vector<ShapeNode> mShape;
     std::unique_ptr<NodeSink> mSink;
     std::uint32_t mDiskLevels = 0;
+    PhaseTimes* mTimes = nullptr;  // run()'s, so that the root's partition on disk is a phase
+    bool mRootPartitioned = false;
     std::uint32_t mRereadSplits = 0;
     std::uint32_t mInputPasses = 0;
     std::atomic<std::uint64_t> mReadWork{0};
@@ -1239,6 +1241,12 @@ Status Builder::partition(std::uint32_t index, const Box3d& bounds,
     // Hand the slab buffers (and the grid, after the root) back to the system: the subtrees
     // built in memory count on that memory.
     ::malloc_trim(0);
+    if (index == 0) {
+        // One pass over the inputs wrote every point to a slab: the time of reading, sampling
+        // and writing them, apart from the subtrees' work after it.
+        mTimes->add("root partition");
+        mRootPartitioned = true;
+    }
     const auto first = static_cast<std::uint32_t>(s.firstChild);
     if (s.childCount == 1) return processDisk(std::move(parts), first);
 
@@ -1276,6 +1284,7 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
     PCVR_TRY(setUpMemory(expectedPoints));
     PCVR_TRY(setUpTiling());
     PhaseTimes times;
+    mTimes = &times;
     // When the headers say the points cannot fit and state their box, the first pass also
     // fills the priority grid over that box, which saves a pass over the inputs.
     std::optional<Box3d> gridBox;
@@ -1357,7 +1366,7 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
         PCVR_TRY(mSink->status());
     }
     mBuffer.release();
-    times.add(outOfCore ? "partition and build" : "build");
+    times.add(!outOfCore ? "build" : mRootPartitioned ? "subtrees" : "partition and build");
 
     // Table and header last: until the rename, no file under the store's name exists, and the
     // partial file lacks its magic until every payload is in place.

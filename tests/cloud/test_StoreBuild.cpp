@@ -343,6 +343,15 @@ TEST(StoreBuild, ReportsEachPhaseWithItsWallAndCpuTime) {
     EXPECT_EQ(names(*outOfCore),
               (std::vector<std::string>{"read", "check", "priority grid", "partition and build",
                                         "table and sync"}));
+    // More than twice what fits: the root is partitioned on disk, a phase of its own.
+    const PointChunk large =
+        test::idCloud(30'000, glm::dvec3(3.0, -2.0, 1.0), glm::dvec3(40.0, 25.0, 5.0), 18);
+    auto partitioned = test::buildFromChunks({large}, dir / "p.pcvr", options);
+    ASSERT_TRUE(partitioned.ok()) << partitioned.error().message();
+    EXPECT_GT(partitioned->diskLevels, 0u);
+    EXPECT_EQ(names(*partitioned),
+              (std::vector<std::string>{"read", "check", "priority grid", "root partition",
+                                        "subtrees", "table and sync"}));
 }
 
 // Inputs are read several times out of core; one that changes between the split's reads fails
