@@ -83,7 +83,8 @@ void addPanoramaCommand(CLI::App& app, int& exitCode) {
     cmd->add_option("--strips", a->request.strips, "stereo: image strips along the circle");
     cmd->add_option("--ipd", a->request.ipdM, "stereo: the viewing circle's diameter, metres");
     cmd->add_option("--style", a->request.style,
-                    "post effects: scene (its own), none, or names joined by + (fill+edl)");
+                    "a named style of the scene (its \"styles\"), or post effects: scene (its "
+                    "own), none, or names joined by + (fill+edl)");
     cmd->add_option("--format", a->format, "png or jpeg")->check(CLI::IsMember({"png", "jpeg"}));
     cmd->add_option("--quality", a->quality, "JPEG quality")->check(CLI::Range(1, 100));
     addStoreOptions(*cmd, a->store, a->storeAbove, a->storeAboveGiven);

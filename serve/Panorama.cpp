@@ -116,7 +116,7 @@ Result<std::vector<render::EffectSettings>> styleEffects(
     return effects;
 }
 
-Status validatePanorama(const PanoramaRequest& r) {
+Status validatePanorama(const PanoramaRequest& r, const std::vector<std::string>& styleNames) {
     for (int i = 0; i < 3; ++i)
         if (!std::isfinite(r.centreWorld[i]))
             return badParameter(std::string(1, static_cast<char>('x' + i)), "not a finite number");
@@ -125,8 +125,16 @@ Status validatePanorama(const PanoramaRequest& r) {
         return badParameter("width", std::to_string(r.width) + " is not an even number in " +
                                          std::to_string(kMinPanoramaWidth) + ".." +
                                          std::to_string(kMaxPanoramaWidth));
-    auto style = styleEffects(r.style, {});
-    if (!style) return style.error();
+    if (std::find(styleNames.begin(), styleNames.end(), r.style) == styleNames.end()) {
+        auto style = styleEffects(r.style, {});
+        if (!style && !styleNames.empty()) {
+            std::string names;
+            for (const std::string& n : styleNames) names += (names.empty() ? "" : ", ") + n;
+            return badParameter("style",
+                                style.error().what + ", or a style of the scene (" + names + ")");
+        }
+        if (!style) return style.error();
+    }
     if (!r.stereo) return Ok{};
     if (r.strips < kMinStrips || r.strips > r.width || r.width % r.strips != 0)
         return badParameter("strips", std::to_string(r.strips) + " strips must be at least " +
@@ -169,10 +177,12 @@ struct PanoramaRenderer::State {
     std::string style = "scene";  ///< the one the renderer's effects are now
 };
 
-PanoramaRenderer::PanoramaRenderer(std::unique_ptr<State> state) : mState(std::move(state)) {}
+PanoramaRenderer::PanoramaRenderer(const session::Scene& scene, std::unique_ptr<State> state)
+    : mScene(scene), mState(std::move(state)) {}
 PanoramaRenderer::~PanoramaRenderer() = default;
 
-Result<std::unique_ptr<PanoramaRenderer>> PanoramaRenderer::create(const session::Scene& scene) {
+Result<std::unique_ptr<PanoramaRenderer::State>> PanoramaRenderer::load(
+    const session::Scene& scene) {
     session::SessionOptions options;
     options.replay = true;
     auto unitToMetre = session::sceneUnitToMetre(scene);
@@ -193,7 +203,19 @@ Result<std::unique_ptr<PanoramaRenderer>> PanoramaRenderer::create(const session
     state->meshes = std::move(meshes).value();
     state->sceneEffects = settings.effects;
     state->start = session::startEye(scene, state->clouds.bounds, state->clouds.unitToMetre);
-    return std::unique_ptr<PanoramaRenderer>(new PanoramaRenderer(std::move(state)));
+    return state;
+}
+
+Result<std::unique_ptr<PanoramaRenderer>> PanoramaRenderer::create(const session::Scene& scene) {
+    auto state = load(scene);
+    if (!state) return state.error();
+    return std::unique_ptr<PanoramaRenderer>(new PanoramaRenderer(scene, std::move(state).value()));
+}
+
+std::vector<std::string> PanoramaRenderer::styleNames() const {
+    std::vector<std::string> names;
+    for (const auto& entry : mScene.styles) names.push_back(entry.first);
+    return names;
 }
 
 Result<std::optional<glm::dvec3>> PanoramaRenderer::pick(const glm::dvec3& origin,
@@ -243,8 +265,24 @@ glm::dvec3 PanoramaRenderer::startCentre() const {
 }
 
 Result<Panorama> PanoramaRenderer::render(const PanoramaRequest& r) {
-    PCVR_TRY(validatePanorama(r));
-    if (r.style != mState->style) {
+    PCVR_TRY(validatePanorama(r, styleNames()));
+    State* state = mState.get();
+    if (const auto named = mScene.styles.find(r.style); named != mScene.styles.end()) {
+        // A scene of the style's settings, loaded once: the start eye and the bounds stay
+        // the scene's, as the clouds are the same.
+        auto& styled = mStyled[r.style];
+        if (!styled) {
+            session::Scene scene = mScene;
+            scene.render = named->second;
+            auto loaded = load(scene);
+            if (!loaded) {
+                mStyled.erase(r.style);
+                return loaded.error();
+            }
+            styled = std::move(loaded).value();
+        }
+        state = styled.get();
+    } else if (r.style != mState->style) {
         auto effects = styleEffects(r.style, mState->sceneEffects);
         if (!effects) return effects.error();
         PCVR_TRY(mState->renderer->setEffects(std::move(*effects)));
@@ -284,12 +322,12 @@ Result<Panorama> PanoramaRenderer::render(const PanoramaRequest& r) {
     std::vector<View> plain;
     plain.reserve(views.size());
     for (const PanoView& v : views) plain.push_back(v.view);
-    auto drawn = mState->clouds.render(*mState->renderer, plain);
+    auto drawn = state->clouds.render(*state->renderer, plain);
     if (!drawn) return drawn.error();
     std::vector<render::Image> images;
     images.reserve(views.size());
     for (std::size_t i = 0; i < views.size(); ++i)
-        images.push_back(mState->renderer->readColor(static_cast<int>(i)));
+        images.push_back(state->renderer->readColor(static_cast<int>(i)));
     Panorama out;
     out.views = static_cast<int>(views.size());
     out.renderMs = msSince(drawStart);

@@ -9,6 +9,7 @@
 #include "render/Image.h"
 #include "render/PostEffects.h"
 
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -27,13 +28,16 @@ struct PanoramaRequest {
      *  drawn from its own point of the circle (the thesis's quality knob). */
     int strips = 32;
     double ipdM = 0.064;  ///< stereo: the viewing circle's diameter, metres of the data
-    /** The post effects drawn on the views: "scene" (the scene's list), "none", or effect names
-     *  joined by '+' in the order they run ("fill+edl"), each with its defaults. */
+    /** How the views are drawn: a named style of the scene (session::Scene::styles: its
+     *  colour, point size, primitive and effects), or effects on the scene's look: "scene" (the
+     *  scene's list), "none", or effect names joined by '+' in the order they run
+     *  ("fill+edl"), each with its defaults. */
     std::string style = "scene";
 };
 
-/** The effects style names (PanoramaRequest::style), given the scene's own. BadInput (file
- *  "request", where "style") for an unknown effect name or one named twice. */
+/** The effects an effect style names (PanoramaRequest::style, not a named one), given the
+ *  scene's own. BadInput (file "request", where "style") for an unknown effect name or one
+ *  named twice. */
 Result<std::vector<render::EffectSettings>> styleEffects(
     const std::string& style, const std::vector<render::EffectSettings>& sceneEffects);
 
@@ -50,8 +54,10 @@ constexpr double kStereoMaxElevationDeg = 60.0;
 /** BadInput (file "request", where: the parameter's name: width, strips, ipd, heading, x/y/z,
  *  style) for a width that is odd or out of kMinPanoramaWidth..kMaxPanoramaWidth, strips below
  *  kMinStrips or not dividing the width (stereo only), an ipd outside 0..kMaxIpdM, a value
- *  that is not finite, or a style styleEffects rejects. */
-Status validatePanorama(const PanoramaRequest& request);
+ *  that is not finite, or a style that is none of styleNames (the scene's named styles) and
+ *  that styleEffects rejects (the message lists the named styles). */
+Status validatePanorama(const PanoramaRequest& request,
+                        const std::vector<std::string>& styleNames = {});
 
 /** The unit world direction through point (x, y) of an equirectangular image of width x height
  *  pixels (x to the right, y down, pixel centres at +0.5) centred on headingDeg: column x turns
@@ -84,14 +90,17 @@ class PanoramaRenderer {
   public:
     /** Loads the scene's clouds (stores streaming synchronously under the scene's fixed budget,
      *  as a replay) and meshes onto a renderer with the scene's render settings (no hidden-area
-     *  mask: the views are no headset's). Errors: those of opening the scene's files, or of
-     *  the renderer (MissingRuntime without GL 4.5). */
+     *  mask: the views are no headset's). A named style's first request loads them once more
+     *  onto a renderer of its own, with the style's settings (colours are packed at upload), kept
+     *  for the next. Errors: those of opening the scene's files, or of the renderer
+     *  (MissingRuntime without GL 4.5). */
     static Result<std::unique_ptr<PanoramaRenderer>> create(const session::Scene& scene);
     ~PanoramaRenderer();
     PanoramaRenderer(const PanoramaRenderer&) = delete;
     PanoramaRenderer& operator=(const PanoramaRenderer&) = delete;
 
-    /** Draws the panorama request asks for. BadInput as validatePanorama; errors of the stores. */
+    /** Draws the panorama request asks for: a named style exactly as a scene with the style's
+     *  render settings would be drawn. BadInput as validatePanorama; errors of the stores. */
     Result<Panorama> render(const PanoramaRequest& request);
 
     /** The drawn surface along a ray from origin (world units) in direction (world, not zero):
@@ -108,11 +117,16 @@ class PanoramaRenderer {
     double unitToMetre() const;
     /** The scene's start eye (session::startEye): a centre to begin at. */
     glm::dvec3 startCentre() const;
+    /** The scene's named styles (session::Scene::styles), in name order. */
+    std::vector<std::string> styleNames() const;
 
   private:
     struct State;
-    explicit PanoramaRenderer(std::unique_ptr<State> state);
+    PanoramaRenderer(const session::Scene& scene, std::unique_ptr<State> state);
+    static Result<std::unique_ptr<State>> load(const session::Scene& scene);
+    session::Scene mScene;
     std::unique_ptr<State> mState;
+    std::map<std::string, std::unique_ptr<State>> mStyled;  ///< named styles drawn so far
 };
 
 }  // namespace pcvr::serve

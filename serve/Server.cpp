@@ -60,7 +60,7 @@ std::string cacheKey(const PanoramaQuery& q) {
 }  // namespace
 
 Result<PanoramaQuery> parsePanoramaQuery(const std::multimap<std::string, std::string>& params,
-                                         int maxWidth) {
+                                         int maxWidth, const std::vector<std::string>& styleNames) {
     static const std::set<std::string> kKeys = {"x",      "y",      "z",   "heading", "width",
                                                 "stereo", "strips", "ipd", "format",  "style"};
     PanoramaQuery q;
@@ -105,7 +105,7 @@ Result<PanoramaQuery> parsePanoramaQuery(const std::multimap<std::string, std::s
     if (q.request.width > maxWidth)
         return badParam("width", std::to_string(q.request.width) + " is above this server's " +
                                      std::to_string(maxWidth));
-    PCVR_TRY(validatePanorama(q.request));
+    PCVR_TRY(validatePanorama(q.request, styleNames));
     return q;
 }
 
@@ -166,6 +166,7 @@ struct Job {
 struct Server::Impl {
     ServerOptions options;
     session::Scene scene;
+    std::vector<std::string> styleNames;  ///< the scene's named styles
     std::unique_ptr<HttpServer> http;
     std::thread listener;
     int port = 0;
@@ -274,7 +275,7 @@ struct Server::Impl {
     }
 
     HttpResponse panorama(const HttpRequest& req) {
-        auto query = parsePanoramaQuery(req.params, options.maxWidth);
+        auto query = parsePanoramaQuery(req.params, options.maxWidth, styleNames);
         if (!query) return text(400, query.error().message());
         if (!query->centreGiven) {
             std::lock_guard lock(mutex);
@@ -312,6 +313,7 @@ struct Server::Impl {
         }
         j["ipd_m"] = scene.ipdM;
         j["max_width"] = options.maxWidth;
+        j["styles"] = styleNames;
         HttpResponse res;
         res.contentType = "application/json";
         res.body = j.dump();
@@ -451,6 +453,7 @@ Result<std::unique_ptr<Server>> Server::start(const session::Scene& scene,
     if (options.queue < 0) return badInput("options", "queue", "not negative");
     auto impl = std::make_unique<Impl>(options);
     impl->scene = scene;
+    for (const auto& style : scene.styles) impl->styleNames.push_back(style.first);
     std::unique_ptr<Server> server(new Server(std::move(impl)));
     Impl& s = *server->mImpl;
     // Renderers one after the other: the first error is the scene's, and contexts are not

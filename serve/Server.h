@@ -44,11 +44,13 @@ struct PanoramaQuery {
     bool jpeg = false;
 };
 
-/** Parses query parameters; BadInput (file "request", where: the parameter) for a value that is
+/** Parses query parameters (styleNames: the scene's named styles, which style may name);
+ *  BadInput (file "request", where: the parameter) for a value that is
  *  not a number (or not 0/1/true/false, png/jpeg), only some of x/y/z, a width above maxWidth,
  *  or an unknown key; then validatePanorama's checks once the centre is known. */
 Result<PanoramaQuery> parsePanoramaQuery(const std::multimap<std::string, std::string>& params,
-                                         int maxWidth);
+                                         int maxWidth,
+                                         const std::vector<std::string>& styleNames = {});
 
 /** Measurements one server keeps (each of at most interaction::kMaxMeasurementPoints). */
 constexpr std::size_t kMaxMeasurements = 10000;
@@ -79,7 +81,8 @@ class PanoramaCache {
 
 /** A running server. Routes:
  *  - GET / and GET /viewer.js: the browser client (serve/web/), embedded in the binary;
- *  - GET /scene: JSON {start: [x,y,z], bounds: {min, max}, unit_to_metre, ipd_m, max_width};
+ *  - GET /scene: JSON {start: [x,y,z], bounds: {min, max}, unit_to_metre, ipd_m, max_width,
+ *    styles: the scene's named styles};
  *  - GET /measurements: the shared list as measurements.json (interaction::measurementsJson,
  *    lengths in metres), X-Pcvr-Revision counting the POSTs that changed it; a request whose
  *    X-Pcvr-Revision header is that revision gets 304 and no body;

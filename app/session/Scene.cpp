@@ -219,16 +219,17 @@ Result<render::EffectSettings> parseEffect(const json& j, const std::string& fil
     return e;
 }
 
-Status parseEffects(const json& j, const std::string& file, render::RenderSettings& settings) {
-    if (!j.is_array()) return badInput(file, "render.effects", "must be an array");
+Status parseEffects(const json& j, const std::string& file, render::RenderSettings& settings,
+                    const std::string& key = "render.effects") {
+    if (!j.is_array()) return badInput(file, key, "must be an array");
     settings.effects.clear();
     for (std::size_t i = 0; i < j.size(); ++i) {
-        auto e = parseEffect(j[i], file, "render.effects[" + std::to_string(i) + "]");
+        auto e = parseEffect(j[i], file, key + "[" + std::to_string(i) + "]");
         if (!e) return e.error();
         settings.effects.push_back(*e);
     }
     if (const std::string wrong = render::validate(settings.effects); !wrong.empty())
-        return badInput(file, "render.effects", wrong);
+        return badInput(file, key, wrong);
     return Ok{};
 }
 
@@ -448,6 +449,38 @@ Status parseStyle(const json& j, const std::string& file, const std::string& key
     return Ok{};
 }
 
+/** The top-level "styles" object (named render styles, docs/scene.md), after "render": each
+ *  style's unset keys are the scene's. */
+Status parseStyles(const json& j, const std::string& file, Scene& scene) {
+    if (!j.is_object()) return badInput(file, "styles", "must be an object of named styles");
+    if (j.size() > Scene::kMaxStyles)
+        return badInput(file, "styles",
+                        "at most " + std::to_string(Scene::kMaxStyles) + " named styles");
+    for (const auto& entry : j.items()) {
+        const std::string& name = entry.key();
+        const std::string key = "styles." + name;
+        if (const std::string why = styleNameProblem(name); !why.empty())
+            return badInput(file, key, why);
+        json look = entry.value();
+        if (!look.is_object()) return badInput(file, key, "must be an object");
+        PCVR_TRY(knownKeys(
+            look, file, key,
+            {"color", "constant_color", "point_size", "point_size_px", "primitive", "effects"}));
+        const json effects = look.contains("effects") ? look["effects"] : json();
+        look.erase("effects");
+        // Colour, sizes and primitive as a layer's style has them; effects as render's.
+        render::LayerSettings parsed;
+        PCVR_TRY(parseStyle(look, file, key, scene.render, parsed));
+        render::RenderSettings style = scene.render;
+        if (parsed.color) style.color = *parsed.color;
+        if (parsed.pointSize) style.pointSize = *parsed.pointSize;
+        if (parsed.primitive) style.primitive = *parsed.primitive;
+        if (!effects.is_null()) PCVR_TRY(parseEffects(effects, file, style, key + ".effects"));
+        scene.styles[name] = style;
+    }
+    return Ok{};
+}
+
 /** The top-level "layers" list and "focus" object (docs/layers.md), after "render" (a style's
  *  unset fields start from the scene's). */
 Status parseLayers(const json& doc, const std::string& file, Scene& scene) {
@@ -658,7 +691,7 @@ Result<Scene> parseScene(const json& doc, const std::string& file,
         return badInput(file, "version", "must be " + std::to_string(Scene::kVersion));
     PCVR_TRY(knownKeys(doc, file, "",
                        {"format", "version", "clouds", "meshes", "start", "hmd", "render",
-                        "locomotion", "budget", "interaction", "layers", "focus"}));
+                        "locomotion", "budget", "interaction", "layers", "focus", "styles"}));
     Scene scene;
     scene.file = file;
     if (!doc.contains("clouds") || !doc["clouds"].is_array() || doc["clouds"].empty())
@@ -742,6 +775,7 @@ Result<Scene> parseScene(const json& doc, const std::string& file,
         }
     }
     if (doc.contains("render")) PCVR_TRY(parseRender(doc["render"], file, scene));
+    if (doc.contains("styles")) PCVR_TRY(parseStyles(doc["styles"], file, scene));
     PCVR_TRY(parseLayers(doc, file, scene));
     if (doc.contains("budget")) PCVR_TRY(parseBudget(doc["budget"], file, scene));
     if (doc.contains("locomotion")) {
@@ -800,6 +834,17 @@ Result<Scene> openInputs(const std::vector<std::string>& inputs,
     scene.storeDir = storeDir;
     if (storeAbovePoints) scene.storeAbovePoints = *storeAbovePoints;
     return scene;
+}
+
+std::string styleNameProblem(const std::string& name) {
+    if (name.empty() || name.size() > 64) return "a style's name has 1 to 64 characters";
+    for (const char ch : name)
+        if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '_' && ch != '-')
+            return "a style's name has letters, digits, '_' and '-' only";
+    render::EffectKind kind;
+    if (name == "scene" || name == "none" || render::parse(name, kind))
+        return "'" + name + "' names an effect style already (scene, none, an effect)";
+    return {};
 }
 
 }  // namespace pcvr::session

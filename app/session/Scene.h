@@ -16,6 +16,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -77,6 +78,12 @@ struct Scene {
     /** Primitive, sizes, colour, MSAA, hidden area, stereo mode, background (render.*); its
      *  syncGpuTimes is the session's to set. Keys a scene leaves out keep the shipped look's. */
     render::RenderSettings render = shippedRender();
+    /** Named render styles (the top-level "styles"; docs/scene.md): the scene's render settings
+     *  with a style's colour, point size, primitive and effects in place of the scene's; what
+     *  `pcvr panorama --style NAME` and `/panorama?style=NAME` draw. Lengths in metres of the
+     *  data, as render's. */
+    std::map<std::string, render::RenderSettings> styles;
+    static constexpr std::size_t kMaxStyles = 16;
     /** render.quality; unset: dynamic for live sessions, fixed for replays (deterministic). */
     std::optional<QualityMode> quality;
     /** render.accuracy: replays render a reference view beside each frame and report holes,
@@ -121,6 +128,10 @@ Result<Scene> openInputs(const std::vector<std::string>& inputs,
 
 /** Reads a scene file. Errors say `file: key: what`. */
 Result<Scene> loadScene(const std::filesystem::path& file);
+
+/** Why name cannot name a style of Scene::styles ("" when it can): 1 to 64 letters, digits, '_'
+ *  and '-', and not an effect style's name (scene, none, an effect: serve/Panorama.h). */
+std::string styleNameProblem(const std::string& name);
 /** Parses a scene document; relative cloud paths are resolved against baseDir. */
 Result<Scene> parseScene(const nlohmann::json& doc, const std::string& fileName,
                          const std::filesystem::path& baseDir);

@@ -375,6 +375,15 @@ if (navigator.xr) {
 
 fetch("scene").then((r) => r.json()).then((scene) => {
   state.scene = scene;
+  // The scene's named styles (its "styles" block) come first in the menu, beside the effect
+  // styles every scene has.
+  (scene.styles || []).slice().reverse().forEach((name) => {
+    const option = document.createElement("option");
+    option.value = name;
+    option.textContent = name;
+    styleSelect.insertBefore(option, styleSelect.firstChild);
+  });
+  styleSelect.value = "scene";
   state.centre = scene.start;
   loadPanorama();
   pollMeasurements();

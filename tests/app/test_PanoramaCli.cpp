@@ -5,6 +5,7 @@
 #include "tests/support/TestData.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 namespace pcvr::test {
 namespace {
@@ -61,6 +62,37 @@ TEST(ServeCli, AMissingFileIsExitCodeTwoAndAnAddressItCannotBindOne) {
                                     "192.0.2.1", "--port", "0"});
     EXPECT_EQ(unbindable.exitCode, 1) << unbindable.err;
     EXPECT_NE(unbindable.err.find("cannot listen"), std::string::npos) << unbindable.err;
+}
+
+TEST(PanoramaCli, AScenesNamedStyleIsAStyleAndAnUnknownOneExitCodeTwo) {
+    const auto dir = scratchDir("PanoramaCliStyle");
+    const nlohmann::json scene = {
+        {"format", "pcvr-scene"},
+        {"version", 1},
+        {"clouds", {{{"path", sharedData("las/autzen_trim.las").string()}}}},
+        {"render",
+         {{"primitive", "square"}, {"point_size_px", 2}, {"effects", nlohmann::json::array()}}},
+        {"styles", {{"heights", {{"color", "elevation"}, {"point_size_px", 4}}}}}};
+    writeFile(dir / "scene.json", scene.dump());
+    const std::vector<std::string> common = {
+        "panorama", (dir / "scene.json").string(), "--width", "64",
+        "--at",     "636590,849216,440",           "--out"};
+    std::vector<std::string> plain = common, styled = common, unknown = common;
+    plain.push_back((dir / "plain").string());
+    styled.insert(styled.end(), {(dir / "styled").string(), "--style", "heights"});
+    unknown.insert(unknown.end(), {(dir / "unknown").string(), "--style", "height"});
+    RunResult a = runPcvr(plain);
+    ASSERT_EQ(a.exitCode, 0) << a.err;
+    RunResult b = runPcvr(styled);
+    ASSERT_EQ(b.exitCode, 0) << b.err;
+    auto p = render::readImage(dir / "plain" / "mono.png");
+    auto s = render::readImage(dir / "styled" / "mono.png");
+    ASSERT_TRUE(p.ok() && s.ok());
+    EXPECT_GT(render::compareImages(*p, *s, 8).differingPixels, 100u);
+    RunResult c = runPcvr(unknown);
+    EXPECT_EQ(c.exitCode, 2);
+    EXPECT_NE(c.err.find("request: style: 'height'"), std::string::npos) << c.err;
+    EXPECT_NE(c.err.find("a style of the scene (heights)"), std::string::npos) << c.err;
 }
 
 TEST(JoinCli, ReplayAndViewNameABadServerUrlAndSayWhenNoneAnswers) {

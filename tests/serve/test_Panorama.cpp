@@ -7,6 +7,7 @@
 #include "tests/support/TestData.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <numbers>
@@ -237,6 +238,78 @@ TEST_F(PanoramaRender, AStyleSwitchesTheEffectsForItsPanoramaOnly) {
     EXPECT_EQ(none->image.pixels, scene->image.pixels);
     EXPECT_GT(render::compareImages(edges->image, scene->image, 8).differingPixels, 20u);
     EXPECT_EQ(again->image.pixels, scene->image.pixels);
+}
+
+/** A scene file of the markers at file with render (a "render" block) and styles. */
+session::Scene markerSceneFile(const std::filesystem::path& markers, const nlohmann::json& render,
+                               const nlohmann::json& styles, const std::string& name) {
+    nlohmann::json doc = {{"format", "pcvr-scene"},
+                          {"version", 1},
+                          {"clouds", {{{"path", markers.string()}}}},
+                          {"render", render}};
+    if (!styles.is_null()) doc["styles"] = styles;
+    const auto file = markers.parent_path() / (name + ".json");
+    pcvr::test::writeFile(file, doc.dump());
+    auto scene = session::loadScene(file);
+    EXPECT_TRUE(scene.ok()) << scene.error().message();
+    return scene.ok() ? *scene : session::Scene{};
+}
+
+TEST_F(PanoramaRender, ANamedStyleDrawsAsASceneOfItsSettings) {
+    const auto dir = pcvr::test::scratchDir("PanoramaNamedStyle");
+    test::writeMarkers(dir / "markers.las", kCentre, compassMarkers());
+    const nlohmann::json plain = {{"primitive", "square"},
+                                  {"point_size_px", 3},
+                                  {"color", "rgb"},
+                                  {"effects", nlohmann::json::array()}};
+    const nlohmann::json look = {{"primitive", "round"},
+                                 {"point_size_px", 6},
+                                 {"color", "elevation"},
+                                 {"effects", {"edges"}}};
+    auto styled = PanoramaRenderer::create(
+        markerSceneFile(dir / "markers.las", plain, {{"heights", look}}, "styled"));
+    ASSERT_TRUE(styled.ok()) << styled.error().message();
+    nlohmann::json direct = plain;
+    direct.update(look);
+    auto drawn =
+        PanoramaRenderer::create(markerSceneFile(dir / "markers.las", direct, nullptr, "direct"));
+    ASSERT_TRUE(drawn.ok()) << drawn.error().message();
+    EXPECT_EQ((*styled)->styleNames(), std::vector<std::string>{"heights"});
+
+    PanoramaRequest req;
+    req.centreWorld = kCentre;
+    req.width = 128;
+    auto before = (*styled)->render(req);
+    ASSERT_TRUE(before.ok()) << before.error().message();
+    req.style = "heights";
+    auto named = (*styled)->render(req);
+    ASSERT_TRUE(named.ok()) << named.error().message();
+    req.stereo = true;
+    req.strips = 8;
+    auto namedStereo = (*styled)->render(req);
+    ASSERT_TRUE(namedStereo.ok()) << namedStereo.error().message();
+    req.style = "scene";
+    auto ownStereo = (*drawn)->render(req);
+    ASSERT_TRUE(ownStereo.ok());
+    req.stereo = false;
+    auto own = (*drawn)->render(req);
+    ASSERT_TRUE(own.ok());
+    auto after = (*styled)->render(req);
+    ASSERT_TRUE(after.ok());
+    // The style's panorama is the directly drawn scene's, byte for byte, mono and stereo...
+    EXPECT_EQ(named->image.pixels, own->image.pixels);
+    EXPECT_EQ(namedStereo->image.pixels, ownStereo->image.pixels);
+    // ...and not the plain look, which the scene's requests still get.
+    EXPECT_GT(render::compareImages(named->image, before->image, 8).differingPixels, 100u);
+    EXPECT_EQ(after->image.pixels, before->image.pixels);
+
+    // A name that is no style of the scene and no effect style is bad input naming style,
+    // listing the scene's styles.
+    req.style = "height";
+    auto unknown = (*styled)->render(req);
+    ASSERT_FALSE(unknown.ok());
+    EXPECT_EQ(unknown.error().where, "style");
+    EXPECT_NE(unknown.error().what.find("heights"), std::string::npos) << unknown.error().what;
 }
 
 TEST_F(PanoramaRender, BadRequestIsBadInputAndDrawsNothing) {

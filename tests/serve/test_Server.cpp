@@ -57,6 +57,13 @@ TEST(PanoramaQuery, ParsesEveryKeyAndNamesWhatIsWrong) {
     EXPECT_EQ(whereOf({{"x", "1"}, {"y", "2"}, {"z", "abc"}}), "z");
     EXPECT_EQ(whereOf({{"width", "12.5"}}), "width");
     EXPECT_EQ(whereOf({{"width", "2048"}}, 1024), "width");
+    // A scene's named style is a style; another name is not.
+    EXPECT_TRUE(parsePanoramaQuery({{"style", "heights"}}, 4096, {"heights"}).ok());
+    auto unknown = parsePanoramaQuery({{"style", "height"}}, 4096, {"heights"});
+    ASSERT_FALSE(unknown.ok());
+    EXPECT_EQ(unknown.error().where, "style");
+    EXPECT_NE(unknown.error().what.find("a style of the scene (heights)"), std::string::npos)
+        << unknown.error().what;
     EXPECT_EQ(whereOf({{"width", "1000"}, {"stereo", "1"}, {"strips", "7"}}), "strips");
     EXPECT_EQ(whereOf({{"stereo", "yes"}}), "stereo");
     EXPECT_EQ(whereOf({{"format", "gif"}}), "format");
@@ -176,6 +183,7 @@ TEST_F(ServerTest, AnswersThePageTheSceneAndPanoramasOfTheAskedSize) {
     const auto j = nlohmann::json::parse(scene->body);
     EXPECT_EQ(j["start"].size(), 3u);
     EXPECT_EQ(j["max_width"], 1024);
+    EXPECT_EQ(j["styles"], nlohmann::json::array());  // the marker scene names no styles
 
     auto mono = c.Get("/panorama?" + centreQuery() + "&width=128");
     ASSERT_TRUE(mono);

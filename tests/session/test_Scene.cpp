@@ -135,6 +135,48 @@ TEST(Scene, BadValuesSayWhichKeyAndWhatIsAllowed) {
               "scene.json: hmd.resolution_scale: must be within 0.05..2");
 }
 
+TEST(Scene, NamedStylesStartFromTheScenesRenderSettings) {
+    json doc = base();
+    doc["render"] = {{"primitive", "square"}, {"point_size_px", 3}, {"effects", {"edl"}}};
+    doc["styles"] = {
+        {"heights", {{"color", "elevation"}, {"point_size", {{"mode", "attenuated"}}}}},
+        {"plain-2", {{"primitive", "round"}, {"effects", json::array()}}}};
+    auto s = parse(doc);
+    ASSERT_TRUE(s.ok()) << s.error().message();
+    ASSERT_EQ(s->styles.size(), 2u);
+    const render::RenderSettings& heights = s->styles.at("heights");
+    EXPECT_EQ(heights.color.mode, render::ColorMode::Elevation);
+    EXPECT_EQ(heights.pointSize.mode, render::SizeMode::Attenuated);
+    EXPECT_EQ(heights.primitive, render::Primitive::Square);  // the scene's
+    ASSERT_EQ(heights.effects.size(), 1u);                    // the scene's
+    EXPECT_EQ(heights.effects[0].kind, render::EffectKind::Edl);
+    const render::RenderSettings& plain = s->styles.at("plain-2");
+    EXPECT_EQ(plain.primitive, render::Primitive::Round);
+    EXPECT_TRUE(plain.effects.empty());
+    EXPECT_EQ(plain.pointSize.px, 3.0f);
+    EXPECT_TRUE(parse(base())->styles.empty());
+
+    const auto styled = [&](const json& styles) {
+        json d = base();
+        d["styles"] = styles;
+        return errorOf(d);
+    };
+    EXPECT_EQ(styled(json::array()), "scene.json: styles: must be an object of named styles");
+    EXPECT_NE(styled({{"edl", json::object()}}).find("styles.edl: 'edl' names an effect style"),
+              std::string::npos);
+    EXPECT_NE(styled({{"none", json::object()}}).find("styles.none:"), std::string::npos);
+    EXPECT_NE(styled({{"a+b", json::object()}}).find("styles.a+b: a style's name has letters"),
+              std::string::npos);
+    EXPECT_NE(styled({{"x", 3}}).find("styles.x: must be an object"), std::string::npos);
+    EXPECT_NE(styled({{"x", {{"msaa", 4}}}}).find("styles.x.msaa: unknown key"), std::string::npos);
+    EXPECT_NE(styled({{"x", {{"color", "purple"}}}}).find("styles.x.color:"), std::string::npos);
+    EXPECT_NE(styled({{"x", {{"effects", {"sparkle"}}}}}).find("styles.x.effects[0]"),
+              std::string::npos)
+        << styled({{"x", {{"effects", {"sparkle"}}}}});
+    EXPECT_NE(styled({{"x", {{"point_size_px", 0}}}}).find("styles.x.point_size_px"),
+              std::string::npos);
+}
+
 TEST(Scene, GeneratedCloudsAndBoundsFractionStarts) {
     json doc = base();
     doc["clouds"] = {
@@ -165,7 +207,7 @@ TEST(Scene, UnknownKeysAreRejectedEverywhere) {
     doc["budgett"] = {{"points", 5}};
     EXPECT_EQ(errorOf(doc),
               "scene.json: budgett: unknown key (known: format, version, clouds, meshes, start, "
-              "hmd, render, locomotion, budget, interaction, layers, focus)");
+              "hmd, render, locomotion, budget, interaction, layers, focus, styles)");
     doc = base();
     doc["render"] = {{"primitive", "round"}, {"bogus", 1}};
     EXPECT_EQ(errorOf(doc).rfind("scene.json: render.bogus: unknown key (known: point_size_px,", 0),
