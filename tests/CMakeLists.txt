@@ -69,7 +69,8 @@ file(GLOB _app_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/test_*.cp
 if(_app_tests)
   add_executable(test_app ${_app_tests} app/RunPcvr.cpp)
   target_link_libraries(test_app PRIVATE pcvr::hmd pcvr::render pcvr_test_support GTest::gtest
-                                         GTest::gtest_main nlohmann_json::nlohmann_json)
+                                         GTest::gtest_main nlohmann_json::nlohmann_json
+                                         PkgConfig::HTTPLIB)
   target_compile_definitions(test_app PRIVATE PCVR_BINARY="$<TARGET_FILE:pcvr>")
   add_dependencies(test_app pcvr)
   pcvr_uses_test_runtime(test_app)
