@@ -11,6 +11,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
 #include <latch>
 #include <thread>
 
@@ -275,6 +279,83 @@ TEST_F(ServerTest, RequestsBeyondTheRendererAndItsQueueAre503) {
     }
     EXPECT_GE(drawn, 1);
     EXPECT_GE(refused, 1);
+}
+
+/** The resident set of this process (the server runs in it), in bytes; 0 where unknown. */
+std::uint64_t residentBytes() {
+    std::ifstream status("/proc/self/status");
+    for (std::string line; std::getline(status, line);)
+        if (line.rfind("VmRSS:", 0) == 0) return std::stoull(line.substr(6)) * 1024;
+    return 0;
+}
+
+TEST_F(ServerTest, EightConcurrentClientsGetCorrectPanoramasOr503InBoundedTimeAndMemory) {
+    // The load: 8 clients on loopback asking for panoramas at once, 3 rounds each, no
+    // two alike (no cache hits). Every answer is a panorama with the marker where its heading
+    // puts it, or a 503; p50 and p95 of the 200s are reported; the process stays bounded.
+    start("ServerLoad");
+    const std::uint64_t before = residentBytes();
+    constexpr int kClients = 8, kRounds = 3, kWidth = 128;
+    std::latch go(kClients);
+    struct Answer {
+        int status = 0;
+        double heading = 0.0, ms = 0.0;
+        std::string body;
+    };
+    std::vector<Answer> answers(kClients * kRounds);
+    std::vector<std::thread> clients;
+    for (int i = 0; i < kClients; ++i)
+        clients.emplace_back([&, i] {
+            httplib::Client c = client();
+            c.set_read_timeout(120, 0);
+            go.arrive_and_wait();
+            for (int r = 0; r < kRounds; ++r) {
+                Answer& a = answers[i * kRounds + r];
+                a.heading = 40.0 * i + 13.0 * r;
+                const auto t0 = std::chrono::steady_clock::now();
+                auto got = c.Get("/panorama?" + centreQuery() + "&width=" + std::to_string(kWidth) +
+                                 "&heading=" + std::to_string(a.heading));
+                a.ms =
+                    std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                        .count();
+                if (!got) continue;
+                a.status = got->status;
+                a.body = got->body;
+            }
+        });
+    for (std::thread& t : clients) t.join();
+    std::vector<double> ms;
+    int refused = 0;
+    for (std::size_t k = 0; k < answers.size(); ++k) {
+        const Answer& a = answers[k];
+        ASSERT_TRUE(a.status == 200 || a.status == 503) << k << ": " << a.status;
+        if (a.status == 503) {
+            ++refused;
+            continue;
+        }
+        ms.push_back(a.ms);
+        const render::Image image = decode(a.body, "load" + std::to_string(k) + ".png");
+        ASSERT_EQ(image.width, kWidth);
+        ASSERT_EQ(image.height, kWidth / 2);
+        const glm::dvec2 want =
+            equirectPixel(a.heading, kWidth, kWidth / 2, test::markerDirection(kRed));
+        const auto at = test::centroidOf(image, kRed.rgb, 0, kWidth / 2, want.x);
+        ASSERT_TRUE(at) << "heading " << a.heading;
+        EXPECT_NEAR(at->x, want.x, 2.0) << "heading " << a.heading;
+        EXPECT_NEAR(at->y, want.y, 2.0) << "heading " << a.heading;
+    }
+    ASSERT_FALSE(ms.empty());
+    std::sort(ms.begin(), ms.end());
+    const auto pct = [&](double p) {
+        return ms[std::min(ms.size() - 1, static_cast<std::size_t>(p * (ms.size() - 1) + 0.5))];
+    };
+    std::printf("load: %zu of %d answered 200, %d 503; p50 %.0f ms, p95 %.0f ms\n", ms.size(),
+                kClients * kRounds, refused, pct(0.5), pct(0.95));
+    RecordProperty("p50_ms", std::to_string(pct(0.5)));
+    RecordProperty("p95_ms", std::to_string(pct(0.95)));
+    const std::uint64_t after = residentBytes();
+    EXPECT_LT(after, before + (std::uint64_t{256} << 20))
+        << "resident set grew from " << before << " to " << after << " bytes";
 }
 
 TEST_F(ServerTest, AMeasurementPostedByOneViewerIsInAnothersListAndTheFile) {
