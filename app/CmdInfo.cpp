@@ -301,8 +301,19 @@ Result<nlohmann::json> storeJson(const std::string& file) {
     return sourceJson(**store);
 }
 
-// A URL (a store or a COPC file over HTTP): what its header and tree say, and what reading them
-// fetched; its nodes are not all read (that would fetch the whole file).
+// A local EPT dataset: every node's tile is read and checked, as a file's points are all read.
+Result<nlohmann::json> eptJson(const std::string& file) {
+    auto source = cloud::openEpt(file);
+    if (!source) return source.error();
+    for (std::uint32_t i = 0; i < (*source)->nodes().size(); ++i) {
+        auto node = (*source)->readNode(i);
+        if (!node) return node.error();
+    }
+    return sourceJson(**source);
+}
+
+// A URL (a store, a COPC file or an EPT dataset over HTTP): what its header and tree say, and what
+// reading them fetched; its nodes are not all read (that would fetch the whole file).
 Result<nlohmann::json> urlJson(const std::string& url, const cloud::HttpSettings& http) {
     cloud::SourceOptions options;
     options.http = http;
@@ -310,7 +321,8 @@ Result<nlohmann::json> urlJson(const std::string& url, const cloud::HttpSettings
     if (!source) return source.error();
     json j = sourceJson(**source);
     j["url"] = url;
-    j["bytes"] = (*source)->header().fileSize;
+    // An EPT dataset is many files, their sizes unknown until fetched.
+    j["bytes"] = (*source)->header().fileSize ? json((*source)->header().fileSize) : json();
     const cloud::HttpStats stats = cloud::httpStats();
     j["http"] = {{"requests", stats.requests},
                  {"bytes_fetched", stats.bytesFetched},
@@ -325,7 +337,8 @@ void printStoreText(const std::string& file, const json& j) {
     if (j["format"] == "pcvr-store") std::cout << " " << j["version"].get<std::string>();
     std::cout << "\n";
     if (j.contains("url"))
-        std::cout << "  fetched:       " << j["http"]["bytes_fetched"] << " of " << j["bytes"]
+        std::cout << "  fetched:       " << j["http"]["bytes_fetched"]
+                  << (j["bytes"].is_null() ? std::string() : " of " + j["bytes"].dump())
                   << " bytes in " << j["http"]["requests"] << " requests\n";
     std::cout << "  points:        " << j["points"] << "\n";
     const auto& b = j["bounds"];
@@ -376,8 +389,9 @@ void addInfoCommand(CLI::App& app, int& exitCode) {
     auto file = std::make_shared<std::string>();
     auto asJson = std::make_shared<bool>(false);
     cmd->add_option("FILE", *file,
-                    "point cloud file (LAS, LAZ, COPC, PLY, E57, PTS, PTX, XYZ/CSV), LOD store, or "
-                    "the http(s) URL of a store or a COPC file")
+                    "point cloud file (LAS, LAZ, COPC, PLY, E57, PTS, PTX, XYZ/CSV), LOD store, "
+                    "EPT dataset (its ept.json), or the http(s) URL of a store, a COPC file or "
+                    "an EPT dataset")
         ->required();
     cmd->add_flag("--json", *asJson, "print a JSON object (a stable interface for scripts)");
     auto httpOptions = std::make_shared<HttpOptions>();
@@ -385,9 +399,10 @@ void addInfoCommand(CLI::App& app, int& exitCode) {
     cmd->callback([&exitCode, file, asJson, httpOptions] {
         // A store or a URL: the keys of a file and the source's tree.
         const bool url = cloud::isUrl(*file);
-        if (url || cloud::isStoreFile(*file)) {
+        const bool ept = cloud::isEptPath(*file);
+        if (url || ept || cloud::isStoreFile(*file)) {
             const auto describe = [&]() -> Result<json> {
-                if (!url) return storeJson(*file);
+                if (!url) return ept ? eptJson(*file) : storeJson(*file);
                 auto http = httpSettings(*httpOptions);
                 if (!http) return http.error();
                 return urlJson(*file, *http);

@@ -2,6 +2,7 @@
 
 #include "app/session/Generated.h"
 #include "cloud/source/Http.h"
+#include "cloud/source/Sources.h"
 #include "render/Layers.h"
 
 #include <cmath>
@@ -812,6 +813,12 @@ Result<Scene> openInputs(const std::vector<std::string>& inputs,
             continue;
         }
         std::error_code ec;
+        if (cloud::isEptPath(in)) {
+            // An EPT dataset's ept.json: a cloud, not a scene file.
+            if (!std::filesystem::exists(p, ec)) return badInput(in, "", "no such file");
+            clouds.push_back(p);
+            continue;
+        }
         if (!std::filesystem::exists(p, ec)) return badInput(in, "", "no such file");
         if (p.extension() == ".json") {
             if (inputs.size() != 1)

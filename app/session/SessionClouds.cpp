@@ -45,22 +45,37 @@ Status addTopLevels(const cloud::LodSource& store, std::vector<glm::dvec3>& out)
     return Ok{};
 }
 
-/** The LOD source at a URL (a store or COPC), z moved into its horizontal unit where the
- *  file's CRS gives heights in another (opened again then, as a local COPC file is, over the
- *  same bytes: their last ranges are still in RAM). */
-Result<std::unique_ptr<cloud::LodSource>> openUrlSource(const std::string& url,
-                                                        const Scene& scene) {
+/** Whether the session opens this cloud as a LOD source where it lies: a URL (a store, COPC
+ *  file or EPT dataset), a local EPT dataset, or a store. */
+bool isLodSource(const std::filesystem::path& file) {
+    return cloud::isUrl(file.string()) || cloud::isEptPath(file.string()) ||
+           cloud::isStoreFile(file);
+}
+
+/** The LOD source at a URL (a store, COPC or EPT) or a local EPT dataset, z moved into its
+ *  horizontal unit where its CRS gives heights in another (opened again then, as a local COPC
+ *  file is; a URL's COPC over the same bytes: their last ranges are still in RAM). */
+Result<std::unique_ptr<cloud::LodSource>> openInPlace(const std::string& path, const Scene& scene) {
     cloud::SourceOptions options;
     options.http = scene.http;
-    auto bytes = cloud::openBytes(url, scene.http);
-    if (!bytes) return bytes.error();
-    auto source = cloud::openSource(*bytes, options);
+    const bool ept = cloud::isEptPath(path);
+    std::shared_ptr<const ByteSource> bytes;
+    const auto open = [&]() -> Result<std::unique_ptr<cloud::LodSource>> {
+        if (ept) return cloud::openEpt(path, options);
+        if (!bytes) {
+            auto opened = cloud::openBytes(path, scene.http);
+            if (!opened) return opened.error();
+            bytes = std::move(opened).value();
+        }
+        return cloud::openSource(bytes, options);
+    };
+    auto source = open();
     if (!source) return source.error();
     const std::optional<cloud::LinearUnits>& u = (*source)->header().units;
-    if (std::string((*source)->kind()) == "copc" && u && u->horizontalM && u->verticalM &&
+    if (std::string((*source)->kind()) != "pcvr-store" && u && u->horizontalM && u->verticalM &&
         !u->geographic && !u->geocentric) {
         options.zScale = cloud::zScaleFor(*u->horizontalM, *u->verticalM);
-        if (options.zScale != 1.0) return cloud::openCopc(*bytes, options);
+        if (options.zScale != 1.0) return open();
     }
     return source;
 }
@@ -146,10 +161,9 @@ Result<double> sceneUnitToMetre(const Scene& scene, OpenedCloud* opened) {
         return o->geographic ? 1.0 : o->unitToMetre;
     const std::filesystem::path& file = scene.clouds.front();
     std::optional<cloud::LinearUnits> units;
-    const bool url = cloud::isUrl(file.string());
-    if (url || cloud::isStoreFile(file)) {
+    if (isLodSource(file)) {
         Result<std::unique_ptr<cloud::LodSource>> source =
-            url ? openUrlSource(file.string(), scene) : openStore(file);
+            cloud::isStoreFile(file) ? openStore(file) : openInPlace(file.string(), scene);
         if (!source) return source.error();
         units = (*source)->header().units;
         if (opened) *opened = OpenedCloud{file, std::move(source).value()};
@@ -198,17 +212,19 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
     for (std::size_t i = 0; i < scene.clouds.size(); ++i) {
         sceneCloud = i;
         const std::filesystem::path& file = scene.clouds[i];
-        const bool url = cloud::isUrl(file.string());
-        if (url || cloud::isStoreFile(file)) {
-            // A URL's source is drawn where it lies, like a store; its units come with it.
-            if (url) {
-                PCVR_TRY(
-                    addSource(openedOr(file, [&] { return openUrlSource(file.string(), scene); })));
-                logInfo(file.string() + ": " + stores.back()->kind() + " opened over HTTP, " +
-                        std::to_string(stores.back()->header().points) + " points in " +
-                        std::to_string(stores.back()->header().nodeCount) + " nodes");
-            } else {
+        if (isLodSource(file)) {
+            // A URL's source or an EPT dataset is drawn where it lies, like a store; its units
+            // come with it.
+            if (cloud::isStoreFile(file)) {
                 PCVR_TRY(addStore(file));
+            } else {
+                PCVR_TRY(
+                    addSource(openedOr(file, [&] { return openInPlace(file.string(), scene); })));
+                logInfo(
+                    file.string() + ": " + stores.back()->kind() +
+                    (cloud::isUrl(file.string()) ? " opened over HTTP, " : " opened in place, ") +
+                    std::to_string(stores.back()->header().points) + " points in " +
+                    std::to_string(stores.back()->header().nodeCount) + " nodes");
             }
             // A store keeps its inputs' units (docs/store.md); clouds[].units overrides them.
             cloud::CloudHeader header;

@@ -18,6 +18,10 @@ std::string lowerExtension(const std::filesystem::path& file) {
 
 }  // namespace
 
+Result<std::unique_ptr<PointReader>> openLazBytes(std::shared_ptr<const ByteSource> bytes) {
+    return detail::openLaz(std::move(bytes), 1);
+}
+
 Result<std::unique_ptr<PointReader>> openReader(const std::filesystem::path& file) {
     const std::string name = file.string();
     PCVR_TRY(detail::checkRegularFile(file));

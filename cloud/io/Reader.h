@@ -3,6 +3,7 @@
 
 #include "cloud/io/Points.h"
 #include "cloud/io/ValueRanges.h"
+#include "core/ByteSource.h"
 #include "core/Result.h"
 #include "geo/Crs.h"
 
@@ -103,6 +104,9 @@ class PointReader {
 /** Opens a point cloud file, choosing the reader by its first bytes and its extension.
  *  Unknown formats give a BadInput error saying they are not supported (yet). */
 Result<std::unique_ptr<PointReader>> openReader(const std::filesystem::path& file);
+
+/** A LAZ file over any bytes (a buffer, a URL), decoded on the calling thread: an EPT tile. */
+Result<std::unique_ptr<PointReader>> openLazBytes(std::shared_ptr<const ByteSource> bytes);
 
 /** What a full pass over a file finds. */
 struct CloudInfo {

@@ -26,6 +26,7 @@ Result<std::unique_ptr<LodSource>> openSource(std::shared_ptr<const ByteSource> 
 
 Result<std::unique_ptr<LodSource>> openSource(const std::filesystem::path& path,
                                               const SourceOptions& options) {
+    if (isEptPath(path.string())) return openEpt(path.string(), options);
     auto bytes = openBytes(path, options.http);
     if (!bytes) return bytes.error();
     return openSource(std::move(bytes).value(), options);

@@ -32,12 +32,30 @@ struct SourceOptions {
 Result<std::unique_ptr<LodSource>> openCopc(std::shared_ptr<const ByteSource> bytes,
                                             const SourceOptions& options = {});
 
-/** A store (by its magic) or a COPC file (any other file), opened in place; path may be an
- *  http:// or https:// URL (openUrl with options.http). */
+/** Opens an EPT dataset (Entwine Point Tile) in place: path names its ept.json (a local file or
+ *  a URL; the hierarchy pages and tiles are beside it, in ept-hierarchy/ and ept-data/). Reads
+ *  ept.json (bounds, a cube; boundsConforming, which clips the cubes; span; dataType laszip or
+ *  binary; schema; srs), every hierarchy page (counts -1 name sub-pages) and the root's tile.
+ *  The octree becomes the node table as openCopc's does, each node's spacing the cube's width
+ *  over span halved per level. Each node's tile is read whole and checked: a LAZ tile's header
+ *  count and decoded points are the hierarchy's count, a binary tile is count times the
+ *  schema's record size, every point finite and inside its cube. Colours at 16 bits (Red,
+ *  Green, Blue as they are), Intensity and Classification where the schema has them. Errors:
+ *  BadInput `FILE: where: what` (`ept.json: bounds: not a cube`, `TILE: node D-X-Y-Z: what`);
+ *  a URL's failed read its own. */
+Result<std::unique_ptr<LodSource>> openEpt(const std::string& path,
+                                           const SourceOptions& options = {});
+
+/** Whether path names an EPT dataset (it ends in ept.json). */
+bool isEptPath(const std::string& path);
+
+/** A store (by its magic), an EPT dataset (a path ending in ept.json: openEpt) or a COPC file
+ *  (any other file), opened in place; path may be an http:// or https:// URL (openUrl with
+ *  options.http). */
 Result<std::unique_ptr<LodSource>> openSource(const std::filesystem::path& path,
                                               const SourceOptions& options = {});
 
-/** The same over bytes already open (a URL opened once for several sources). */
+/** A store or a COPC file over bytes already open (an EPT dataset is several files: openEpt). */
 Result<std::unique_ptr<LodSource>> openSource(std::shared_ptr<const ByteSource> bytes,
                                               const SourceOptions& options = {});
 

@@ -5,6 +5,8 @@
 // exactly equal depth may resolve differently, at most 0.1 % of the pixels). Over HTTP from the
 // tests' own server: the local file's frames, a part of the file fetched for a view of a part,
 // faults recovered to the same frames, and a node that never comes left out of frames that go on.
+// An EPT dataset the test writes, the same: in place against a store copy of its tree, and over
+// HTTP from a part of its files.
 
 #include "cloud/io/Reader.h"
 #include "cloud/io/Transformed.h"
@@ -15,6 +17,7 @@
 #include "cloud/store/StoreCopy.h"
 #include "render/StoreClouds.h"
 #include "tests/render/GlTest.h"
+#include "tests/source/EptData.h"
 #include "tests/support/HttpServer.h"
 #include "tests/support/TestData.h"
 
@@ -114,6 +117,14 @@ std::vector<std::uint64_t> expectSameFrames(StoreClouds& a, StoreClouds& b,
     return drawn;
 }
 
+/** The last frames' selections: the same nodes in the same order. */
+void expectSameNodes(const StoreClouds& a, const StoreClouds& b) {
+    const cloud::Selection& sa = a.selection();
+    const cloud::Selection& sb = b.selection();
+    ASSERT_EQ(sa.nodes.size(), sb.nodes.size());
+    for (std::size_t i = 0; i < sa.nodes.size(); ++i) EXPECT_EQ(sa.nodes[i].node, sb.nodes[i].node);
+}
+
 class CopcFrames : public GlTest {};
 
 TEST_F(CopcFrames, WholeFileInPlaceEqualsTheStoreBuiltFromIt) {
@@ -149,11 +160,7 @@ TEST_F(CopcFrames, PartInPlaceEqualsTheStoreOfItsOwnTree) {
     ASSERT_TRUE(inPlace && fromStore);
     const Box3d bounds = inPlace->streamer().sources()[0]->header().bounds;
     expectSameFrames(*inPlace, *fromStore, views(bounds), true);
-    // The same nodes in the same order.
-    const cloud::Selection& a = inPlace->selection();
-    const cloud::Selection& b = fromStore->selection();
-    ASSERT_EQ(a.nodes.size(), b.nodes.size());
-    for (std::size_t i = 0; i < a.nodes.size(); ++i) EXPECT_EQ(a.nodes[i].node, b.nodes[i].node);
+    expectSameNodes(*inPlace, *fromStore);
 }
 
 TEST_F(CopcFrames, AdaptiveSizesTakeTheOctreesSpacing) {
@@ -191,11 +198,7 @@ TEST_F(CopcFrames, OverHttpTheLocalFilesFramesFromAPartOfItsBytes) {
     const std::uint64_t file = std::filesystem::file_size(kCopc);
     for (std::size_t f = 0; f < frames.size(); ++f) {
         expectSameFrames(*remote, *local, std::span(&frames[f], 1), true);
-        const cloud::Selection& a = remote->selection();
-        const cloud::Selection& b = local->selection();
-        ASSERT_EQ(a.nodes.size(), b.nodes.size());
-        for (std::size_t i = 0; i < a.nodes.size(); ++i)
-            EXPECT_EQ(a.nodes[i].node, b.nodes[i].node);
+        expectSameNodes(*remote, *local);
         // The first view's: the header, the VLRs, the hierarchy and its nodes' chunks only.
         if (f == 0)
             EXPECT_LT(server.bytesServed(), file * 3 / 4)
@@ -256,6 +259,54 @@ TEST_F(CopcFrames, OverHttpANodeThatNeverComesIsLeftOutAndTheFramesGoOn) {
         EXPECT_EQ(times->pointsDrawn, 1065u - v.points) << "frame " << f;
     }
     EXPECT_EQ(clouds->streamer().stats().failures, 1u);
+}
+
+class EptFrames : public GlTest {};
+
+TEST_F(EptFrames, InPlaceEqualsTheStoreOfItsOwnTreeWholeAndInPart) {
+    const auto dir = pcvr::test::scratchDir("ept_frames");
+    const pcvr::test::EptDataset d = pcvr::test::writeBinaryEpt(dir / "ept");
+    const auto store = dir / "copy.pcvr";
+    {
+        auto ept = open(d.json);
+        ASSERT_TRUE(ept);
+        ASSERT_TRUE(cloud::copyToStore(*ept, store).ok());
+    }
+    // Every point, then 2500 of the 6000: the root and some of its children.
+    for (const std::uint64_t budget : {std::uint64_t{2'000'000}, std::uint64_t{2500}}) {
+        SCOPED_TRACE("budget " + std::to_string(budget));
+        const bool whole = budget > d.points;
+        auto inPlace = cloudsOf(open(d.json), budget, false, whole ? 1e9 : 1.0);
+        auto fromStore = cloudsOf(open(store), budget, false, whole ? 1e9 : 1.0);
+        ASSERT_TRUE(inPlace && fromStore);
+        const Box3d bounds = inPlace->streamer().sources()[0]->header().bounds;
+        const std::vector<std::uint64_t> drawn =
+            expectSameFrames(*inPlace, *fromStore, views(bounds), !whole);
+        ASSERT_EQ(drawn.size(), 3u);
+        if (whole) EXPECT_EQ(drawn[0], d.points);
+        expectSameNodes(*inPlace, *fromStore);
+    }
+}
+
+TEST_F(EptFrames, OverHttpTheLocalDatasetsFramesFromAPartOfItsBytes) {
+    const auto dir = pcvr::test::scratchDir("ept_frames_http");
+    const pcvr::test::EptDataset d = pcvr::test::writeBinaryEpt(dir);
+    pcvr::test::HttpServer server(dir);
+    const std::string url = server.url("ept.json");
+    auto local = cloudsOf(open(d.json), 2500);
+    auto remote = cloudsOf(open(url), 2500);
+    ASSERT_TRUE(local && remote);
+    EXPECT_EQ(remote->streamer().sources()[0]->name(), url);
+    const std::vector<View> frames = views(local->streamer().sources()[0]->header().bounds);
+    for (std::size_t f = 0; f < frames.size(); ++f) {
+        expectSameFrames(*remote, *local, std::span(&frames[f], 1), true);
+        expectSameNodes(*remote, *local);
+        // The first view's: ept.json, the two hierarchy pages and its nodes' tiles only.
+        if (f == 0)
+            EXPECT_LT(server.bytesServed(), d.bytes * 3 / 4)
+                << server.bytesServed() << " of " << d.bytes << " bytes";
+    }
+    EXPECT_EQ(remote->streamer().stats().failures, 0u);
 }
 
 }  // namespace
