@@ -36,6 +36,7 @@ void Streamer::request(std::span<const NodeKey> nodes) {
     std::vector<NodeKey> missing;
     {
         std::lock_guard lock(mMutex);
+        ++mRequests;
         mWanted.clear();
         for (const NodeKey& key : nodes) mWanted.insert(key);
         // Touch from the least important to the most, so the first node ends up newest and,
@@ -49,7 +50,7 @@ void Streamer::request(std::span<const NodeKey> nodes) {
         }
         std::unordered_set<NodeKey> queued;
         for (const NodeKey& k : nodes) {
-            if (mEntries.count(k) || mFailed.count(k) || mInFlight.count(k)) continue;
+            if (mEntries.count(k) || failedLocked(k) || mInFlight.count(k)) continue;
             if (!queued.insert(k).second) continue;
             missing.push_back(k);
         }
@@ -75,9 +76,26 @@ void Streamer::load(NodeKey key) {
     }();
     if (!points) {
         std::lock_guard lock(mMutex);
-        if (mFailed.insert(key).second) {
+        Failure& f = mFailed[key];
+        if (f.final) return;
+        ++f.reads;
+        if (f.reads == 1) {
             mErrors.push_back(points.error());
             ++mStats.failures;
+        } else {
+            ++mStats.laterReads;
+        }
+        if (points.error().kind == ErrorKind::BadInput || f.reads > mSettings.laterTries) {
+            f.final = true;
+            if (f.reads > 1) {
+                Error e = points.error();
+                e.what += " (given up after " + std::to_string(f.reads) + " reads)";
+                mErrors.push_back(std::move(e));
+                ++mStats.givenUp;
+            }
+        } else {
+            // The first later read retryAfterRequests requests on, then twice as far each time.
+            f.retryAt = mRequests + (mSettings.retryAfterRequests << std::min(f.reads - 1, 20u));
         }
         return;
     }
@@ -87,7 +105,13 @@ void Streamer::load(NodeKey key) {
     }
     std::lock_guard lock(mMutex);
     ++mStats.loads;
+    if (mFailed.erase(key)) ++mStats.laterReads;
     insertLocked(key, std::make_shared<const NodePoints>(std::move(points).value()));
+}
+
+bool Streamer::failedLocked(NodeKey key) const {
+    const auto it = mFailed.find(key);
+    return it != mFailed.end() && (it->second.final || mRequests < it->second.retryAt);
 }
 
 void Streamer::insertLocked(NodeKey k, std::shared_ptr<const NodePoints> points) {
@@ -139,7 +163,7 @@ void Streamer::ioLoop() {
         mWork.wait(lock, [&] { return mStop || mNext < mQueue.size(); });
         if (mStop) return;
         const NodeKey k = mQueue[mNext++];
-        if (mEntries.count(k) || mFailed.count(k) || mInFlight.count(k)) {
+        if (mEntries.count(k) || failedLocked(k) || mInFlight.count(k)) {
             mIdle.notify_all();  // the queue may just have run dry
             continue;
         }

@@ -32,6 +32,13 @@ struct StreamerSettings {
     /** true: each node loaded gets NodePoints::closingSpacingM (about a millisecond a node, on
      *  the IO threads; adaptive point sizes need it). */
     bool closingSpacing = false;
+    /** A node whose read failed without damaged bytes (a URL's range that did not come after
+     *  its own retries) is read again up to this many times: the first retryAfterRequests
+     *  requests after the failure, twice as many after each next; then it is given up.
+     *  Counted in requests (frames), not seconds, so that replays stay deterministic. Damaged
+     *  bytes (BadInput) are never read again. */
+    unsigned laterTries = 3;
+    std::uint64_t retryAfterRequests = 90;  ///< a second of frames at 90 Hz
 };
 
 /** Counters since the streamer was made, and the cache's state now. */
@@ -40,7 +47,9 @@ struct StreamerStats {
     std::uint64_t residentBytes = 0;  ///< <= StreamerSettings::cacheBytes at all times
     std::uint64_t loads = 0;          ///< nodes read and decoded
     std::uint64_t evictions = 0;      ///< nodes dropped to make room
-    std::uint64_t failures = 0;       ///< reads that failed (each node at most once)
+    std::uint64_t failures = 0;       ///< nodes whose read failed (each node at most once)
+    std::uint64_t laterReads = 0;     ///< reads of failed nodes tried again
+    std::uint64_t givenUp = 0;        ///< failed nodes given up after their later tries
     /** Loaded nodes left out because the pinned nodes alone filled the cache. */
     std::uint64_t noRoom = 0;
 };
@@ -54,8 +63,10 @@ struct StreamerStats {
  *  pinned ones is not kept (StreamerStats::noRoom), so the byte bound always holds.
  *
  *  A node whose read fails (a damaged payload, an unknown key, a remote read that failed after
- *  its retries) is reported once through takeErrors() and never retried; the others load as
- *  usual.
+ *  its retries) is reported through takeErrors(); damaged bytes are never read again, other
+ *  failures are tried again later (StreamerSettings::laterTries, with a backoff in requests)
+ *  and, when those fail too, reported once more with "(given up after N reads)"; the others
+ *  load as usual.
  *
  *  All member functions are thread-safe. The sources must outlive the streamer. */
 class Streamer {
@@ -115,7 +126,17 @@ class Streamer {
     std::optional<std::list<NodeKey>::iterator> mLastWanted;
     std::unordered_set<NodeKey> mWanted;
     std::unordered_set<NodeKey> mInFlight;
-    std::unordered_set<NodeKey> mFailed;
+    /** A node whose read failed: how often, and from which request on it may be read again
+     *  (never once final). */
+    struct Failure {
+        unsigned reads = 0;
+        std::uint64_t retryAt = 0;
+        bool final = false;
+    };
+    /** Whether the node failed and may not be read yet; needs mMutex held. */
+    bool failedLocked(NodeKey key) const;
+    std::unordered_map<NodeKey, Failure> mFailed;
+    std::uint64_t mRequests = 0;  ///< request() calls so far
     std::vector<NodeKey> mQueue;  ///< missing nodes of the latest request, priority order
     std::size_t mNext = 0;        ///< next entry of mQueue an IO thread takes
     std::vector<Error> mErrors;

@@ -6,6 +6,8 @@
 
 #include <chrono>
 #include <fstream>
+#include <map>
+#include <mutex>
 #include <thread>
 
 namespace pcvr::cloud {
@@ -224,6 +226,75 @@ TEST(Streamer, DamagedNodeIsReportedOnceAndOthersLoad) {
         EXPECT_TRUE(streamer.takeErrors().empty());
         EXPECT_EQ(streamer.stats().failures, 1u);
     }
+}
+
+/** A store whose reads of some nodes fail as a URL's range that did not come (ErrorKind::Other)
+ *  a given number of times, then succeed; it counts every read of a node. */
+class FlakySource final : public LodSource {
+  public:
+    FlakySource(const Store& store, std::map<std::uint32_t, int> failures)
+        : mStore(store), mFailures(std::move(failures)) {}
+    const std::string& name() const override { return mStore.name(); }
+    const char* kind() const override { return "pcvr-store"; }
+    const StoreHeader& header() const override { return mStore.header(); }
+    std::span<const StoreNode> nodes() const override { return mStore.nodes(); }
+    Result<NodePoints> readNode(std::uint32_t index) const override {
+        std::lock_guard lock(mMutex);
+        ++mReads[index];
+        if (auto it = mFailures.find(index); it != mFailures.end() && it->second > 0) {
+            --it->second;
+            return Error{ErrorKind::Other, "http://host/s.pcvr", "bytes 1-2", "HTTP 503"};
+        }
+        return mStore.readNode(index);
+    }
+    int reads(std::uint32_t index) const {
+        std::lock_guard lock(mMutex);
+        return mReads[index];
+    }
+
+  private:
+    const Store& mStore;
+    mutable std::mutex mMutex;
+    mutable std::map<std::uint32_t, int> mFailures;
+    mutable std::map<std::uint32_t, int> mReads;
+};
+
+TEST(Streamer, AReadThatFailedIsTriedAgainLaterWithBackoffThenGivenUp) {
+    auto store = makeStore("streamer_later");
+    ASSERT_TRUE(store);
+    // Node 2 fails twice, then comes; node 3 never comes.
+    FlakySource flaky(*store, {{2, 2}, {3, 1000}});
+    StreamerSettings settings = sync(std::uint64_t{64} << 20);
+    settings.laterTries = 3;
+    settings.retryAfterRequests = 2;
+    Streamer streamer({&flaky}, settings);
+    // Request r reads a failed node again from request retryAt = (request of the failure) + 2,
+    // + 4, + 8: node 2 fails at 1 and 3, comes at 7; node 3 fails at 1, 3, 7, 15, then is
+    // given up.
+    std::vector<int> reads2, reads3;
+    for (int r = 1; r <= 20; ++r) {
+        streamer.request(keys({2, 3}));
+        reads2.push_back(flaky.reads(2));
+        reads3.push_back(flaky.reads(3));
+        if (r < 7) EXPECT_FALSE(resident(streamer, 2)) << "request " << r;
+        if (r >= 7) EXPECT_TRUE(resident(streamer, 2)) << "request " << r;
+        EXPECT_FALSE(resident(streamer, 3));
+    }
+    EXPECT_EQ(reads2,
+              (std::vector<int>{1, 1, 2, 2, 2, 2, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3}));
+    EXPECT_EQ(reads3,
+              (std::vector<int>{1, 1, 2, 2, 2, 2, 3, 3, 3, 3, 3, 3, 3, 3, 4, 4, 4, 4, 4, 4}));
+    const std::vector<Error> errors = streamer.takeErrors();
+    // Each node's first failure, and node 3 given up.
+    ASSERT_EQ(errors.size(), 3u);
+    EXPECT_EQ(errors[0].message(), "http://host/s.pcvr: bytes 1-2: HTTP 503");
+    EXPECT_EQ(errors[1].message(), "http://host/s.pcvr: bytes 1-2: HTTP 503");
+    EXPECT_EQ(errors[2].message(),
+              "http://host/s.pcvr: bytes 1-2: HTTP 503 (given up after 4 reads)");
+    const StreamerStats stats = streamer.stats();
+    EXPECT_EQ(stats.failures, 2u);
+    EXPECT_EQ(stats.laterReads, 2u + 3u);
+    EXPECT_EQ(stats.givenUp, 1u);
 }
 
 TEST(Streamer, UnknownNodesAreErrorsNotCrashes) {
