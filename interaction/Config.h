@@ -22,13 +22,17 @@ struct Config {
     /** Whether the session draws a model of each tracked controller
      *  (interaction.controller_models). */
     bool controllerModels = true;
+    /** The lens tool's shape and sizes (interaction.lens). */
+    LensSettings lens;
     /** The tool's hand; nullopt: the hand locomotion does not cast its ray with. */
     std::optional<int> hand;
 };
 
-/** Parses a scene's "interaction" object: tool (none, measure, tape, transform), measure_mode
- *  (distance, area), triangulation (bowyer_watson, advancing_front), pick (point, surface),
- *  controller_models (true, false), hand (left, right).
+/** Parses a scene's "interaction" object: tool (none, measure, tape, transform, lens),
+ *  measure_mode (distance, area), triangulation (bowyer_watson, advancing_front), pick (point,
+ *  surface), controller_models (true, false), hand (left, right), lens (an object: shape
+ *  sphere, box or cone; radius_m and distance_m, tracking metres, radius_m within the lens's
+ *  min and max, distance_m 0..10).
  *  Unknown keys are rejected. Errors say `file: interaction.<key>: what`. */
 Result<Config> parseConfig(const nlohmann::json& block, const std::string& file);
 

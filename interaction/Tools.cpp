@@ -15,12 +15,14 @@ std::string_view toolName(Tool t) {
             return "tape";
         case Tool::Transform:
             return "transform";
+        case Tool::Lens:
+            return "lens";
     }
     return "none";
 }
 
 std::optional<Tool> toolFromName(std::string_view name) {
-    for (Tool t : {Tool::None, Tool::Measure, Tool::Tape, Tool::Transform})
+    for (Tool t : {Tool::None, Tool::Measure, Tool::Tape, Tool::Transform, Tool::Lens})
         if (toolName(t) == name) return t;
     return std::nullopt;
 }
@@ -35,6 +37,16 @@ std::optional<MeasureMode> measureModeFromName(std::string_view name) {
     return std::nullopt;
 }
 
+std::string_view lensShapeName(LensShape s) {
+    return s == LensShape::Sphere ? "sphere" : (s == LensShape::Box ? "box" : "cone");
+}
+
+std::optional<LensShape> lensShapeFromName(std::string_view name) {
+    for (LensShape s : {LensShape::Sphere, LensShape::Box, LensShape::Cone})
+        if (lensShapeName(s) == name) return s;
+    return std::nullopt;
+}
+
 std::string_view pickModeName(PickMode mode) {
     return mode == PickMode::Point ? "point" : "surface";
 }
@@ -45,7 +57,8 @@ std::optional<PickMode> pickModeFromName(std::string_view name) {
     return std::nullopt;
 }
 
-Tools::Tools(ToolSettings settings) : mSettings(settings) {}
+Tools::Tools(ToolSettings settings)
+    : mSettings(settings), mLensShape(settings.lens.shape), mLensRadiusM(settings.lens.radiusM) {}
 
 namespace {
 
@@ -134,6 +147,9 @@ void Tools::update(const hmd::FrameInput& in, Rig& rig, Picker* picker) {
                 setTool(Tool::Transform);
                 break;
             case Tool::Transform:
+                setTool(Tool::Lens);
+                break;
+            case Tool::Lens:
                 setTool(Tool::None);
                 break;
             case Tool::None:
@@ -141,7 +157,11 @@ void Tools::update(const hmd::FrameInput& in, Rig& rig, Picker* picker) {
                 break;
         }
     }
-    if (nextMode)
+    if (nextMode && mSettings.tool == Tool::Lens)
+        setLensShape(mLensShape == LensShape::Sphere
+                         ? LensShape::Box
+                         : (mLensShape == LensShape::Box ? LensShape::Cone : LensShape::Sphere));
+    else if (nextMode)
         setMeasureMode(mSettings.measureMode == MeasureMode::Distance ? MeasureMode::Area
                                                                       : MeasureMode::Distance);
     if (nextTriangulation)
@@ -159,6 +179,7 @@ void Tools::update(const hmd::FrameInput& in, Rig& rig, Picker* picker) {
     }
 
     mRay.reset();
+    mLens.reset();
     switch (mSettings.tool) {
         case Tool::Measure:
             updateMeasure(in, rig, picker, pressed);
@@ -169,10 +190,39 @@ void Tools::update(const hmd::FrameInput& in, Rig& rig, Picker* picker) {
         case Tool::Transform:
             updateTransform(in, rig);
             break;
+        case Tool::Lens:
+            updateLens(in, rig);
+            break;
         case Tool::None:
             break;
     }
     mPrev = in.buttons;
+    mPrevTimeNs = in.displayTimeNs;
+}
+
+void Tools::updateLens(const hmd::FrameInput& in, const Rig& rig) {
+    const LensSettings& s = mSettings.lens;
+    const int hand = mSettings.hand;
+    // Sized by display time, never by frames, so a replay at any rate sizes it alike.
+    const double dt = mPrevTimeNs && in.displayTimeNs > *mPrevTimeNs
+                          ? static_cast<double>(in.displayTimeNs - *mPrevTimeNs) * 1e-9
+                          : 0.0;
+    const double push = in.buttons[hand].axis.y;
+    if (std::isfinite(push) && std::abs(push) >= s.deadZone)
+        mLensRadiusM = std::clamp(mLensRadiusM * std::exp(s.resizeRatePerS * push * dt),
+                                  s.minRadiusM, s.maxRadiusM);
+    const hmd::TrackedPose& c = in.controllers[hand];
+    if (!c.valid) return;
+    const Pose w = rig.worldPose(c.pose);
+    LensState lens;
+    lens.shape = mLensShape;
+    lens.orientation = w.orientation;
+    lens.radiusM = mLensRadiusM * rig.scale;
+    // The cone runs from each eye through the hand; the others lie ahead of it.
+    lens.centre = mLensShape == LensShape::Cone
+                      ? w.position
+                      : w.position + glm::normalize(w.forward()) * (s.distanceM * rig.scale);
+    mLens = lens;
 }
 
 void Tools::updateMeasure(const hmd::FrameInput& in, const Rig& rig, Picker* picker, bool pressed) {

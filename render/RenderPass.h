@@ -102,6 +102,12 @@ struct FrameContext {
      *  of the focus layers' points, shaped like the view's draw framebuffer; empty before that
      *  pass and without one. */
     std::span<const ViewTarget* const> focus;
+    /** The lens drawn this frame (StereoRenderer::setLens); null: none. */
+    const Lens* lens = nullptr;
+    /** RenderSettings::lens: per view, the GL name of the "lens" pass's RG32F texture of the
+     *  depths the lens covers (lens.frag), shaped like the view's draw framebuffer; empty before
+     *  that pass and without one. */
+    std::span<const GLuint> lensRange;
     /** Times parts of a pass (PartScope) while it executes; null: untimed. */
     GpuTimer* timer = nullptr;
 };

@@ -50,6 +50,8 @@ constexpr Names<FocusTechnique, 4> kTechniques{{{FocusTechnique::None, "none"},
                                                 {FocusTechnique::Mask, "mask"},
                                                 {FocusTechnique::Blend, "blend"},
                                                 {FocusTechnique::Halo, "halo"}}};
+constexpr Names<LensShape, 3> kLensShapes{
+    {{LensShape::Sphere, "sphere"}, {LensShape::Box, "box"}, {LensShape::Cone, "cone"}}};
 
 template <typename E, std::size_t N>
 std::string_view nameIn(const Names<E, N>& names, E value) {
@@ -141,6 +143,12 @@ bool parse(std::string_view name, LayerPriority& out) {
 bool parse(std::string_view name, FocusTechnique& out) {
     return parseIn(kTechniques, name, out);
 }
+std::string_view nameOf(LensShape s) {
+    return nameIn(kLensShapes, s);
+}
+bool parse(std::string_view name, LensShape& out) {
+    return parseIn(kLensShapes, name, out);
+}
 
 float worldPointSizeM(const PointSize& size, double spacingM) {
     switch (size.mode) {
@@ -184,6 +192,9 @@ std::string validate(const RenderSettings& s) {
         return "layers: drawn by the point pipeline only (render.method points or auto)";
     if (s.focus.technique != FocusTechnique::None && s.msaa != 0)
         return "focus: not with msaa yet (the focus target is single-sampled)";
+    if (s.lens && s.msaa != 0) return "lens: not with msaa yet (the lens target is single-sampled)";
+    if (s.lens && s.method == RenderMethod::Compute)
+        return "lens: drawn by the point pipeline only (render.method points or auto)";
     for (std::size_t l = 0; l < s.layers.size(); ++l) {
         const LayerSettings& layer = s.layers[l];
         const std::string key = "layers[" + std::to_string(l) + "]";

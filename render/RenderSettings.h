@@ -171,6 +171,24 @@ struct LayerFocus {
     int haloPx = 4;
 };
 
+/** The shape of a see-through lens (docs/layers.md, "Lens"). */
+enum class LensShape {
+    Sphere,  ///< a ball of Lens::radiusM about Lens::centre
+    Box,     ///< a cube of half-edge Lens::radiusM about Lens::centre, turned by Lens::orientation
+    /** Per eye, the cone from that eye through the disc of Lens::radiusM about Lens::centre
+     *  (facing the eye), on to infinity: view-dependent, so each eye looks down its own. */
+    Cone,
+};
+
+/** A see-through lens in the world this frame: context points inside it draw no fragment.
+ *  World coordinates in double, like the eyes'. */
+struct Lens {
+    LensShape shape = LensShape::Sphere;
+    glm::dvec3 centre{0.0};
+    glm::dquat orientation{1.0, 0.0, 0.0, 0.0};  ///< world <- box (Box only)
+    double radiusM = 0.5;                        ///< world metres, > 0
+};
+
 /** The most layers a scene may list (the layer index is a byte of each GPU vertex). */
 inline constexpr std::size_t kMaxLayers = 16;
 /** The layer byte of a point in no layer (the vertex alpha every unlayered cloud has). */
@@ -215,6 +233,10 @@ struct RenderSettings {
     /** The scene's data layers, at most kMaxLayers; none: no layer shader, no layer pass. */
     std::vector<LayerSettings> layers;
     LayerFocus focus;
+    /** The "lens" pass exists (StereoRenderer::setLens draws a lens): per view the depth range
+     *  the lens covers at each pixel, in which the "points" pass leaves context points out (every
+     *  point without layers). False: no lens pass, no lens target, no lens code in the shader. */
+    bool lens = false;
 };
 
 // The mean spacing of a box's points and the area it divides (cloud/store/Spacing.h); adaptive
@@ -251,5 +273,7 @@ std::string_view nameOf(FocusTechnique t);
 bool parse(std::string_view name, ReturnRule& out);
 bool parse(std::string_view name, LayerPriority& out);
 bool parse(std::string_view name, FocusTechnique& out);
+std::string_view nameOf(LensShape s);
+bool parse(std::string_view name, LensShape& out);
 
 }  // namespace pcvr::render

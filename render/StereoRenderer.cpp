@@ -55,6 +55,7 @@ Result<std::unique_ptr<StereoRenderer>> StereoRenderer::create(const RenderSetti
     // A focus technique's pass (docs/layers.md) draws the focus layers before the points.
     if (!compute && !settings.layers.empty() && settings.focus.technique != FocusTechnique::None)
         r->mPasses.push_back(std::make_unique<detail::PointPass>(r->mSettings, true));
+    if (settings.lens) r->mPasses.push_back(std::make_unique<detail::LensPass>());
     if (compute)
         r->mPasses.push_back(std::make_unique<detail::ComputePointPass>(r->mSettings));
     else
@@ -81,9 +82,9 @@ Result<std::unique_ptr<StereoRenderer>> StereoRenderer::create(const RenderSetti
 
 RenderMethod StereoRenderer::resolveMethod(const RenderSettings& settings) {
     if (settings.method != RenderMethod::Auto) return settings.method;
-    // Layers are drawn by the point pipeline only.
-    return settings.msaa > 0 || !settings.layers.empty() ? RenderMethod::Points
-                                                         : RenderMethod::Compute;
+    // Layers and lenses are drawn by the point pipeline only.
+    return settings.msaa > 0 || !settings.layers.empty() || settings.lens ? RenderMethod::Points
+                                                                          : RenderMethod::Compute;
 }
 
 Status StereoRenderer::setEffects(std::vector<EffectSettings> effects) {
@@ -106,6 +107,55 @@ void StereoRenderer::setLayer(std::size_t layer, bool visible, LayerPriority pri
     if (layer >= mSettings.layers.size()) return;
     mSettings.layers[layer].visible = visible;
     mSettings.layers[layer].priority = priority;
+}
+
+Status StereoRenderer::setLens(std::optional<Lens> lens) {
+    if (lens && !(std::isfinite(lens->radiusM) && lens->radiusM > 0.0))
+        return badInput("", "lens.radius_m", "must be positive");
+    if (!mSettings.lens) {
+        if (mSettings.msaa != 0)
+            return badInput("", "lens", "not with msaa yet (the lens target is single-sampled)");
+        if (mSettings.method == RenderMethod::Compute && !mTrial)
+            return badInput("", "lens", "drawn by the point pipeline only (render.method points)");
+        // The lens pass and the lens test are the point pipeline's: a measured auto trial ends
+        // with it.
+        if (mTrial) {
+            if (mSettings.method == RenderMethod::Compute) {
+                std::swap(mPasses[mTrial->slot], mTrial->other);
+                mSettings.method = RenderMethod::Points;
+            }
+            mTrial.reset();
+            logInfo("render.method auto: points (a lens needs the point pipeline)");
+        }
+        RenderSettings settings = mSettings;
+        settings.lens = true;
+        auto pass = std::make_unique<detail::LensPass>();
+        PCVR_TRY(pass->setup());
+        PCVR_TRY(rebuildPoints(settings));
+        const auto points = std::find_if(mPasses.begin(), mPasses.begin() + mPointPasses,
+                                         [](const auto& p) { return p->name() == "points"; });
+        mPasses.insert(points, std::move(pass));
+        ++mPointPasses;
+        mSettings.lens = true;
+    }
+    mLens = lens;
+    return Ok{};
+}
+
+Status StereoRenderer::removeLens() {
+    if (!mSettings.lens) return Ok{};
+    RenderSettings settings = mSettings;
+    settings.lens = false;
+    PCVR_TRY(rebuildPoints(settings));
+    const auto lens = std::find_if(mPasses.begin(), mPasses.begin() + mPointPasses,
+                                   [](const auto& p) { return p->name() == "lens"; });
+    if (lens != mPasses.begin() + mPointPasses) {
+        mPasses.erase(lens);
+        --mPointPasses;
+    }
+    mSettings.lens = false;
+    mLens.reset();
+    return Ok{};
 }
 
 Status StereoRenderer::setPrimitive(Primitive primitive) {
@@ -161,6 +211,7 @@ Status StereoRenderer::rebuildPoints(const RenderSettings& settings) {
     if (mTrial) mTrial->other = std::move(other);
     mSettings.primitive = settings.primitive;
     mSettings.pointSize = settings.pointSize;
+    mSettings.lens = settings.lens;
     return Ok{};
 }
 
@@ -388,6 +439,7 @@ FrameTimes StereoRenderer::renderFrame(std::span<const View> views, const ChunkP
                           static_cast<GLsizeiptr>(bytes));
         frame.sizeTree = sizeTree;
     }
+    frame.lens = mLens ? &*mLens : nullptr;
     frame.timer = &mTimer;
     mTimer.beginFrame();
     double trialMs = 0.0;

@@ -133,6 +133,19 @@ class StereoRenderer {
     /** Shows or hides layer (an index into RenderSettings::layers) and sets its priority from
      *  the next render() on; nothing is uploaded again. Unknown indices are ignored. */
     void setLayer(std::size_t layer, bool visible, LayerPriority priority);
+    /** The see-through lens drawn from the next render() on (docs/layers.md, "Lens"):
+     *  context points inside it draw no fragment (without layers, every point); nullopt: none
+     *  this frame (the hand is not tracked), the pass kept. The first call creates the "lens"
+     *  pass before "points" (RenderSettings::lens; "points" is rebuilt with the lens test), which
+     *  a renderer without a lens never has. BadInput for a radius that is not positive and
+     *  finite, or with the compute method or MSAA; Error when a shader fails (nothing changes).
+     *  While render.method auto is measured, the trial ends with the points method. */
+    Status setLens(std::optional<Lens> lens);
+    /** Frees the "lens" pass and its targets ("points" rebuilt without the lens test), as
+     *  though no lens had ever been set; nothing without one. Error when a shader fails. */
+    Status removeLens();
+    /** The lens of the next render(), if any. */
+    const std::optional<Lens>& lens() const { return mLens; }
     /** Replaces the point primitive (RenderSettings::primitive) from the next render() on: the
      *  "points" pass is rebuilt with it (either render method), nothing else changes. Error
      *  when its shader fails (the old primitive is kept). */
@@ -220,6 +233,7 @@ class StereoRenderer {
     std::vector<std::vector<glm::vec2>> mHiddenArea;
     GpuTimer mTimer;
     std::unique_ptr<AutoTrial> mTrial;  ///< null unless auto is being measured
+    std::optional<Lens> mLens;          ///< setLens's
 };
 
 }  // namespace pcvr::render

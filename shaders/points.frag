@@ -5,6 +5,8 @@
 // or the scene draws them, LAYER_DISCS), gl_FragDepth written when any draws paraboloids
 // (LAYER_DEPTH); FOCUS_MASK / FOCUS_BLEND: context points in
 // front of a focus point (the focus pass's depth there) are left out, or mixed over its colour.
+// LENS: context fragments (every fragment without layers) within the depths the lens pass
+// found at their pixel are left out.
 
 layout(location = 0) in vec4 vColor;
 layout(location = 1) flat in float vDistanceM;
@@ -27,6 +29,17 @@ layout(location = 57) uniform float uBlend;
 layout(location = 58) uniform int uHaloPx;
 #endif
 
+#ifdef LENS
+/** The "lens" pass's depths the lens covers at each pixel: nearer in r, farther in g. */
+layout(binding = 2) uniform sampler2D uLensRange;
+
+/** Whether a context fragment of this depth lies within the lens (and so is left out). */
+bool inLens(float depth) {
+    const vec2 range = texelFetch(uLensRange, ivec2(gl_FragCoord.xy), 0).rg;
+    return depth <= range.r && depth >= range.g;
+}
+#endif
+
 layout(location = 0) out vec4 outColor;
 
 void main() {
@@ -46,6 +59,9 @@ void main() {
 #endif
 #ifdef LAYER_DEPTH
     gl_FragDepth = depth;
+#endif
+#ifdef LENS
+    if (vRole == 2 && inLens(depth)) discard;
 #endif
     outColor = vColor;
 #ifdef FOCUS_HALO
@@ -87,6 +103,14 @@ void main() {
     // Never nearer than the near plane: depth stays within (0, 1], finite.
     const float distance = max(vDistanceM - (1.0 - r2) * vRadiusM, uNearM);
     gl_FragDepth = uNearM / distance;
+#endif
+#ifdef LENS
+    // Without layers every point is the lens's context.
+#ifdef PARABOLOID
+    if (inLens(gl_FragDepth)) discard;
+#else
+    if (inLens(gl_FragCoord.z)) discard;
+#endif
 #endif
     outColor = vColor;
 #endif

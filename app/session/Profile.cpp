@@ -253,6 +253,17 @@ std::vector<Technique> profileTechniques() {
         {"mask", "layers", layered(FocusTechnique::Mask, true)},
         {"blend", "layers", layered(FocusTechnique::Blend, true)},
         {"halo", "layers", layered(FocusTechnique::Halo, true)},
+        {"lens", "layers",
+         [layered](Scene& s) {
+             // The context of "mask", seen through a cone from each eye through the tool hand
+             // (the trace's hand, below and left of the head).
+             layered(FocusTechnique::Mask, true)(s);
+             s.render.focus.technique = FocusTechnique::None;
+             s.interaction.tool = interaction::Tool::Lens;
+             s.interaction.lens.shape = interaction::LensShape::Cone;
+             s.interaction.lens.radiusM = 0.15;
+             s.render.msaa = 0;
+         }},
         {"reference rendering", "reference",
          [](Scene& s) {
              s.render = referenceSettings(s.render);

@@ -29,6 +29,8 @@ render::RenderSettings renderSettingsFor(const Scene& scene, const SessionOption
     settings.syncGpuTimes = options.replay;
     // render.method auto: live sessions time both methods; replays keep the fixed rule.
     settings.measureAuto = !options.replay;
+    // A session that starts with the lens tool has its pass from the first frame.
+    settings.lens = scene.interaction.tool == interaction::Tool::Lens;
     return settings;
 }
 
@@ -225,9 +227,11 @@ Session::~Session() = default;
 
 namespace {
 
-const std::array<interaction::Tool, 4> kMenuTools{
+const std::array<interaction::Tool, 5> kMenuTools{
     interaction::Tool::Measure, interaction::Tool::Tape, interaction::Tool::Transform,
-    interaction::Tool::None};
+    interaction::Tool::Lens, interaction::Tool::None};
+const std::array<interaction::LensShape, 3> kMenuLensShapes{
+    interaction::LensShape::Sphere, interaction::LensShape::Box, interaction::LensShape::Cone};
 const std::array<interaction::MeasureMode, 2> kMenuModes{interaction::MeasureMode::Distance,
                                                          interaction::MeasureMode::Area};
 const std::array<interaction::Triangulation, 2> kMenuTriangulations{
@@ -316,6 +320,8 @@ interaction::MenuRow Session::commandState(Command c) const {
             return rowOf(label, kMenuPriorities, l.priority,
                          [](render::LayerPriority p) { return render::nameOf(p); });
         }
+        case Command::Lens:
+            return rowOf(label, kMenuLensShapes, mTools->lensShape(), interaction::lensShapeName);
         case Command::Save: {
             const std::size_t n = mTools->measurements().size();
             return {label,
@@ -352,6 +358,9 @@ Status Session::setCommand(Command c, int value) {
         case Command::Size:
             PCVR_TRY(setSizeMode(kMenuSizes.at(v)));
             break;
+        case Command::Lens:
+            mTools->setLensShape(kMenuLensShapes.at(v));
+            break;
         case Command::Save:
             return saveOnRequest();
         case Command::Layer:
@@ -380,6 +389,30 @@ Status Session::setCommand(Command c, int value) {
     }
     const interaction::MenuRow row = commandState(c);
     logInfo(row.label + ": " + row.values.at(static_cast<std::size_t>(row.current)));
+    return Ok{};
+}
+
+Status Session::applyLens() {
+    // The lens pass exists while the lens is the tool: created when it is chosen, freed when
+    // another is.
+    if (mTools->settings().tool != interaction::Tool::Lens) return mRenderer->removeLens();
+    std::optional<render::Lens> lens;
+    if (const std::optional<interaction::LensState>& state = mTools->lens()) {
+        lens.emplace();
+        lens->shape = state->shape == interaction::LensShape::Sphere ? render::LensShape::Sphere
+                      : state->shape == interaction::LensShape::Box  ? render::LensShape::Box
+                                                                     : render::LensShape::Cone;
+        lens->centre = state->centre;
+        lens->orientation = state->orientation;
+        lens->radiusM = state->radiusM;
+    }
+    const Status set = mRenderer->setLens(lens);
+    if (!set) {
+        // A renderer that cannot draw a lens (MSAA, the compute method) keeps the session going
+        // without the tool.
+        logWarn("the lens tool is not available here: " + set.error().message());
+        mTools->setTool(interaction::Tool::None);
+    }
     return Ok{};
 }
 
@@ -440,6 +473,7 @@ Result<FrameResult> Session::step(const hmd::FrameInput& frameInput) {
         mSharedEnded = std::min(mSharedEnded, ended.size());
         for (; mSharedEnded < ended.size(); ++mSharedEnded) mShared->send(ended[mSharedEnded]);
     }
+    PCVR_TRY(applyLens());
     FrameResult r;
     r.frameIndex = input.frameIndex;
     r.displayTimeNs = input.displayTimeNs;

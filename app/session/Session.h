@@ -79,7 +79,7 @@ std::array<View, 2> scaledViews(std::array<View, 2> views, double resolutionScal
  *  key, so a trace reaches it through either (its `key` lines, or the menu's buttons); a desk key
  *  sets the command's next value (docs/interaction.md, "Commands"). */
 enum class Command {
-    Tool,           ///< measure, tape, transform, none
+    Tool,           ///< measure, tape, transform, lens, none
     MeasureMode,    ///< distance, area
     Triangulation,  ///< advancing_front, bowyer_watson
     Locomotion,     ///< the techniques, locomotion::allTechniques() order
@@ -96,13 +96,14 @@ enum class Command {
     Layer,
     LayerShown,
     LayerPriority,
+    Lens,  ///< the lens tool's shape: sphere, box, cone (docs/layers.md, "Lens")
 };
 struct CommandInfo {
     Command id;
     const char* name;  ///< the menu row's label
     const char* key;   ///< the desk key (GLFW's name) that sets the next value
 };
-inline constexpr std::array<CommandInfo, 15> kCommands{{
+inline constexpr std::array<CommandInfo, 16> kCommands{{
     {Command::Tool, "tool", "F2"},
     {Command::MeasureMode, "measure", "F3"},
     {Command::Triangulation, "triangulation", "F4"},
@@ -118,13 +119,15 @@ inline constexpr std::array<CommandInfo, 15> kCommands{{
     {Command::Layer, "layer", "Y"},
     {Command::LayerShown, "layer shown", "U"},
     {Command::LayerPriority, "layer priority", "H"},
+    {Command::Lens, "lens", "V"},
 }};
 /** kCommands' entry of c. */
 constexpr const CommandInfo& commandInfo(Command c) {
     return kCommands[static_cast<std::size_t>(c)];
 }
 static_assert(commandInfo(Command::Save).id == Command::Save &&
-                  commandInfo(Command::LayerPriority).id == Command::LayerPriority,
+                  commandInfo(Command::LayerPriority).id == Command::LayerPriority &&
+                  commandInfo(Command::Lens).id == Command::Lens,
               "kCommands is in Command order");
 
 /** The order a switched-on effect takes among the others. */
@@ -261,6 +264,9 @@ class Session {
     /** The frame time the point budget does not own (BudgetController::setKnownMs), ms: the
      *  meshes' (the newest measured frame's) and the adaptive effects' (at their estimate). */
     double knownMs() const;
+    /** The tools' lens to the renderer this frame: its pass made while the tool is the lens
+     *  (the lens where the hand is tracked), freed while it is not. */
+    Status applyLens();
     /** setEffects without stopping the adaptive effects. */
     Status applyEffects(std::vector<render::EffectSettings> effects);
 

@@ -1,6 +1,7 @@
 #include "render/detail/Passes.h"
 
 #include "render/Layers.h"
+#include "render/Lens.h"
 #include "render/detail/PointPacking.h"
 
 #include <algorithm>
@@ -33,6 +34,105 @@ float pixelsPerTan(const View& view) {
 }
 
 }  // namespace
+
+FramebufferSlots framebufferSlots(const FrameContext& frame) {
+    FramebufferSlots slots;
+    slots.slotOf.assign(frame.draw.size(), FramebufferSlots::npos);
+    for (std::size_t v = 0; v < frame.draw.size(); ++v) {
+        const DrawTarget& d = frame.draw[v];
+        if (!d.valid()) continue;
+        const auto known =
+            std::find(slots.framebuffers.begin(), slots.framebuffers.end(), d.framebuffer);
+        const std::size_t slot = static_cast<std::size_t>(known - slots.framebuffers.begin());
+        if (known == slots.framebuffers.end()) {
+            slots.framebuffers.push_back(d.framebuffer);
+            slots.extent.emplace_back(0, 0);
+        }
+        const int width = frame.singlePass ? 2 * d.width : d.x + d.width;
+        slots.extent[slot] = glm::max(slots.extent[slot], glm::ivec2(width, d.y + d.height));
+        slots.slotOf[v] = slot;
+    }
+    return slots;
+}
+
+Status LensPass::setup() {
+    auto program = gl::Program::fromEmbedded(
+        {{GL_VERTEX_SHADER, "fullscreen.vert"}, {GL_FRAGMENT_SHADER, "lens.frag"}});
+    if (!program) return program.error();
+    mProgram = std::move(program).value();
+    mVertexArray = gl::VertexArray::create();
+    return Ok{};
+}
+
+std::size_t LensPass::targetBytes() const {
+    std::size_t bytes = 0;
+    for (const Target& t : mTargets)  // RG32F
+        bytes += std::size_t{8} * static_cast<std::size_t>(t.width) * t.height;
+    return bytes;
+}
+
+void LensPass::execute(FrameContext& frame) {
+    // As the focus targets: every slot shaped first, so no view's name goes stale.
+    const FramebufferSlots slots = framebufferSlots(frame);
+    mTargets.resize(slots.framebuffers.size());
+    const float none[4] = {-1.0f, 2.0f, 0.0f, 0.0f};
+    for (std::size_t slot = 0; slot < mTargets.size(); ++slot) {
+        Target& t = mTargets[slot];
+        const glm::ivec2 size = slots.extent[slot];
+        if (t.width != size.x || t.height != size.y) {
+            t.width = size.x;
+            t.height = size.y;
+            t.range = gl::Texture::create2D(GL_RG32F, size.x, size.y);
+            t.framebuffer = gl::Framebuffer::create();
+            t.framebuffer.attach(GL_COLOR_ATTACHMENT0, t.range);
+            t.framebuffer.drawBuffers({GL_COLOR_ATTACHMENT0});
+        }
+        glClearNamedFramebufferfv(t.framebuffer.id(), GL_COLOR, 0, none);
+    }
+    mOfView.assign(frame.draw.size(), 0);
+    for (std::size_t v = 0; v < frame.draw.size(); ++v)
+        if (slots.slotOf[v] != FramebufferSlots::npos)
+            mOfView[v] = mTargets[slots.slotOf[v]].range.id();
+    frame.lensRange = mOfView;
+    if (!frame.lens) return;
+    constexpr GLint kRectLocation = 0;
+    constexpr GLint kFovLocation = 1;
+    constexpr GLint kNearLocation = 2;
+    constexpr GLint kShapeLocation = 3;
+    constexpr GLint kCentreLocation = 4;
+    constexpr GLint kEyeToBoxLocation = 5;
+    constexpr GLint kRadiusLocation = 8;
+    const GLuint program = mProgram.id();
+    glDisable(GL_DEPTH_TEST);
+    glDepthMask(GL_FALSE);
+    glDisable(GL_BLEND);
+    glDisable(GL_CULL_FACE);
+    mProgram.use();
+    mVertexArray.bind();
+    for (std::size_t v = 0; v < frame.draw.size() && v < frame.views.size(); ++v) {
+        const DrawTarget& d = frame.draw[v];
+        if (slots.slotOf[v] == FramebufferSlots::npos) continue;
+        const View& view = frame.views[v];
+        const EyeLens lens = eyeLens(*frame.lens, view);
+        mTargets[slots.slotOf[v]].framebuffer.bind();
+        setViewport(d);
+        glProgramUniform4f(program, kRectLocation, static_cast<float>(d.x), static_cast<float>(d.y),
+                           static_cast<float>(d.width), static_cast<float>(d.height));
+        glProgramUniform4f(program, kFovLocation, static_cast<float>(view.fov.left),
+                           static_cast<float>(view.fov.right), static_cast<float>(view.fov.down),
+                           static_cast<float>(view.fov.up));
+        glProgramUniform1f(program, kNearLocation, static_cast<float>(view.nearM));
+        glProgramUniform1i(program, kShapeLocation, static_cast<GLint>(lens.shape));
+        glProgramUniform3fv(program, kCentreLocation, 1, glm::value_ptr(lens.centre));
+        glProgramUniformMatrix3fv(program, kEyeToBoxLocation, 1, GL_FALSE,
+                                  glm::value_ptr(lens.eyeToBox));
+        glProgramUniform1f(program, kRadiusLocation, lens.radiusM);
+        glDrawArrays(GL_TRIANGLES, 0, 3);
+    }
+    glDepthMask(GL_TRUE);
+    glBindVertexArray(0);
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+}
 
 void ClearPass::execute(FrameContext& frame) {
     glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
@@ -182,6 +282,7 @@ Status PointPass::setup() {
         if (!mFocusPass && mSettings.focus.technique == FocusTechnique::Halo)
             defines.push_back({"FOCUS_HALO", "1"});
     }
+    if (mSettings.lens && !mFocusPass) defines.push_back({"LENS", "1"});
     if (mSettings.coordinates == Coordinates::WorldFloat) defines.push_back({"WORLD_FLOAT", "1"});
     if (mSettings.pointSize.mode == SizeMode::Adaptive) defines.push_back({"ADAPTIVE_TREE", "1"});
     Result<gl::Program> program = gl::Program::fromEmbedded(
@@ -210,6 +311,8 @@ void PointPass::execute(FrameContext& frame) {
     const bool focusTextures = layered && !mFocusPass &&
                                mSettings.focus.technique != FocusTechnique::None &&
                                frame.focus.size() == frame.draw.size();
+    const bool lensTexture =
+        mSettings.lens && !mFocusPass && frame.lensRange.size() == frame.draw.size();
     if (mFocusPass) {
         // One target per framebuffer drawn into (a double-wide one serves both eyes), cleared
         // to no focus point (depth 0, the far plane).
@@ -217,33 +320,19 @@ void PointPass::execute(FrameContext& frame) {
         // First the slots and each slot's extent over all its views, then the targets: taking a
         // target's address while mFocus could still grow would leave a dangling pointer, and
         // reshaping a target after its clear would leave it uncleared.
-        std::vector<const gl::Framebuffer*> sources;
-        std::vector<glm::ivec2> extent;
-        std::vector<std::size_t> slotOf(frame.draw.size(), sources.max_size());
-        for (std::size_t v = 0; v < frame.draw.size(); ++v) {
-            const DrawTarget& d = frame.draw[v];
-            if (!d.valid()) continue;
-            const auto known = std::find(sources.begin(), sources.end(), d.framebuffer);
-            const std::size_t slot = static_cast<std::size_t>(known - sources.begin());
-            if (known == sources.end()) {
-                sources.push_back(d.framebuffer);
-                extent.emplace_back(0, 0);
-            }
-            const int width = frame.singlePass ? 2 * d.width : d.x + d.width;
-            extent[slot] = glm::max(extent[slot], glm::ivec2(width, d.y + d.height));
-            slotOf[v] = slot;
-        }
-        mFocus.resize(sources.size());
-        for (std::size_t slot = 0; slot < sources.size(); ++slot) {
+        const FramebufferSlots slots = framebufferSlots(frame);
+        mFocus.resize(slots.framebuffers.size());
+        for (std::size_t slot = 0; slot < mFocus.size(); ++slot) {
             ViewTarget& t = mFocus[slot];
-            shapeTarget(t, extent[slot].x, extent[slot].y, 0);
+            shapeTarget(t, slots.extent[slot].x, slots.extent[slot].y, 0);
             const float clearColor[4] = {0.0f, 0.0f, 0.0f, 0.0f};
             const float farDepth = 0.0f;
             glClearNamedFramebufferfv(t.framebuffer.id(), GL_COLOR, 0, clearColor);
             glClearNamedFramebufferfv(t.framebuffer.id(), GL_DEPTH, 0, &farDepth);
         }
         for (std::size_t v = 0; v < frame.draw.size(); ++v)
-            if (slotOf[v] < sources.size()) mFocusOfView[v] = &mFocus[slotOf[v]];
+            if (slots.slotOf[v] != FramebufferSlots::npos)
+                mFocusOfView[v] = &mFocus[slots.slotOf[v]];
         frame.focus = mFocusOfView;
     }
     const bool adaptive = mSettings.pointSize.mode == SizeMode::Adaptive;
@@ -284,6 +373,7 @@ void PointPass::execute(FrameContext& frame) {
             glBindTextureUnit(0, frame.focus[pass]->depth.id());
             glBindTextureUnit(1, frame.focus[pass]->color.id());
         }
+        if (lensTexture) glBindTextureUnit(2, frame.lensRange[pass]);
         if (frame.singlePass)
             glViewport(0, 0, 2 * d.width, d.height);
         else
@@ -375,6 +465,7 @@ void PointPass::execute(FrameContext& frame) {
         glBindTextureUnit(0, 0);
         glBindTextureUnit(1, 0);
     }
+    if (lensTexture) glBindTextureUnit(2, 0);
     glBindVertexArray(0);
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
 }

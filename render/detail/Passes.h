@@ -65,6 +65,40 @@ class PointPass final : public RenderPass {
     std::vector<const ViewTarget*> mFocusOfView;
 };
 
+/** "lens" (RenderSettings::lens): per framebuffer drawn into, an RG32F target of the depths
+ *  FrameContext::lens covers at each pixel (per view, in its own eye space: a cone is each eye's
+ *  own), cleared to "none" where there is no lens this frame; published as
+ *  FrameContext::lensRange for the "points" pass, which leaves the context fragments within out. */
+class LensPass final : public RenderPass {
+  public:
+    std::string_view name() const override { return "lens"; }
+    Status setup() override;
+    void execute(FrameContext& frame) override;
+    std::size_t targetBytes() const override;
+
+  private:
+    struct Target {
+        int width = 0;
+        int height = 0;
+        gl::Texture range;
+        gl::Framebuffer framebuffer;
+    };
+    gl::Program mProgram;
+    gl::VertexArray mVertexArray;  ///< none bound: the triangle comes from gl_VertexID
+    std::vector<Target> mTargets;
+    std::vector<GLuint> mOfView;
+};
+
+/** The distinct framebuffers a frame's views draw into, each with the extent its views cover
+ *  (single-pass: the double-wide target), and per view its slot (npos for a skipped view). */
+struct FramebufferSlots {
+    std::vector<const gl::Framebuffer*> framebuffers;
+    std::vector<glm::ivec2> extent;
+    std::vector<std::size_t> slotOf;
+    static constexpr std::size_t npos = static_cast<std::size_t>(-1);
+};
+FramebufferSlots framebufferSlots(const FrameContext& frame);
+
 /** "resolve": copies each view's draw rectangle into its target (MSAA samples averaged, the
  *  halves of the double-wide single-pass target split), colour and depth. */
 class ResolvePass final : public RenderPass {

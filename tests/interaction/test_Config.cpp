@@ -32,12 +32,32 @@ TEST(InteractionConfig, ParsesEveryKeyAndDefaultsTheHandToTheOtherOne) {
     EXPECT_EQ(d->triangulation, Triangulation::AdvancingFront);
     EXPECT_EQ(d->pick, PickMode::Point);
     EXPECT_TRUE(d->controllerModels);
+    EXPECT_EQ(d->lens.shape, LensShape::Sphere);
+    auto l = parseConfig(nlohmann::json::parse(
+                             R"({"tool": "lens", "lens": {"shape": "cone", "radius_m": 0.4,
+                                 "distance_m": 1.5}})"),
+                         "s.json");
+    ASSERT_TRUE(l.ok()) << l.error().message();
+    EXPECT_EQ(l->tool, Tool::Lens);
+    const ToolSettings t = toolSettings(*l, hmd::kRightHand);
+    EXPECT_EQ(t.lens.shape, LensShape::Cone);
+    EXPECT_DOUBLE_EQ(t.lens.radiusM, 0.4);
+    EXPECT_DOUBLE_EQ(t.lens.distanceM, 1.5);
 }
 
 TEST(InteractionConfig, BadValuesNameTheirKey) {
     const std::pair<const char*, const char*> cases[] = {
         {R"({"tool": "ruler"})",
-         "s.json: interaction.tool: must be one of none, measure, tape, transform"},
+         "s.json: interaction.tool: must be one of none, measure, tape, transform, lens"},
+        {R"({"lens": {"shape": "cylinder"}})",
+         "s.json: interaction.lens.shape: must be sphere, box or cone"},
+        {R"({"lens": {"radius_m": 0}})",
+         "s.json: interaction.lens.radius_m: must be a number 0.02..5"},
+        {R"({"lens": {"distance_m": "far"}})",
+         "s.json: interaction.lens.distance_m: must be a number 0..10"},
+        {R"({"lens": {"size": 1}})",
+         "s.json: interaction.lens.size: unknown key (known: shape, radius_m, distance_m)"},
+        {R"({"lens": 1})", "s.json: interaction.lens: must be an object"},
         {R"({"measure_mode": 3})", "s.json: interaction.measure_mode: must be a string"},
         {R"({"triangulation": "ear"})",
          "s.json: interaction.triangulation: must be bowyer_watson or advancing_front"},
@@ -47,7 +67,7 @@ TEST(InteractionConfig, BadValuesNameTheirKey) {
          "s.json: interaction.controller_models: must be true or false"},
         {R"({"tol": "tape"})",
          "s.json: interaction.tol: unknown key (known: tool, measure_mode, "
-         "triangulation, pick, controller_models, hand)"},
+         "triangulation, pick, controller_models, hand, lens)"},
         {R"([1])", "s.json: interaction: must be an object"},
     };
     for (const auto& [doc, message] : cases) {

@@ -76,8 +76,11 @@ struct Driver {
 const glm::dvec3 kBase(5e6, 5e6, 0.0);
 
 TEST(Tools, NamesRoundTrip) {
-    for (Tool t : {Tool::None, Tool::Measure, Tool::Tape, Tool::Transform})
+    for (Tool t : {Tool::None, Tool::Measure, Tool::Tape, Tool::Transform, Tool::Lens})
         EXPECT_EQ(toolFromName(toolName(t)), t);
+    for (LensShape l : {LensShape::Sphere, LensShape::Box, LensShape::Cone})
+        EXPECT_EQ(lensShapeFromName(lensShapeName(l)), l);
+    EXPECT_FALSE(lensShapeFromName("cylinder"));
     EXPECT_FALSE(toolFromName("ruler"));
     for (MeasureMode m : {MeasureMode::Distance, MeasureMode::Area})
         EXPECT_EQ(measureModeFromName(measureModeName(m)), m);
@@ -166,6 +169,8 @@ TEST(Tools, ButtonsSwitchToolModeAndTriangulation) {
     EXPECT_EQ(d.tools.settings().tool, Tool::Tape);
     d.press(&hmd::ControllerState::menu, hmd::kLeftHand);
     EXPECT_EQ(d.tools.settings().tool, Tool::Transform);
+    d.press(&hmd::ControllerState::menu, hmd::kLeftHand);
+    EXPECT_EQ(d.tools.settings().tool, Tool::Lens);
     d.press(&hmd::ControllerState::menu, hmd::kLeftHand);
     EXPECT_EQ(d.tools.settings().tool, Tool::None);
     d.press(&hmd::ControllerState::menu, hmd::kRightHand);  // the other hand switches nothing
@@ -283,6 +288,65 @@ TEST(Tools, TransformGrabsFromTheStartOfEachGrip) {
     d.in.controllers[1].pose.position.x += 1.0;
     d.step();
     EXPECT_EQ(d.rig.positionWorld, after.positionWorld);  // no grip: nothing moves
+}
+
+TEST(Tools, TheLensLiesAheadOfTheToolHandAndTheAxisSizesItByDisplayTime) {
+    ToolSettings s;
+    s.tool = Tool::Lens;
+    Rig rig;
+    rig.scale = 2.0;
+    Driver d(s, rig);
+    d.step();
+    ASSERT_TRUE(d.tools.lens());
+    const LensState first = *d.tools.lens();
+    EXPECT_EQ(first.shape, LensShape::Sphere);
+    // Half a metre ahead of the hand along its ray (-z), both times the rig's scale.
+    const Pose hand = d.rig.worldPose(d.in.controllers[0].pose);
+    EXPECT_NEAR(glm::distance(first.centre, hand.position + hand.forward()), 0.0, 1e-9);
+    EXPECT_DOUBLE_EQ(first.radiusM, 2.0 * s.lens.radiusM);
+    EXPECT_FALSE(d.tools.ray());  // the lens picks nothing
+    // Full deflection up for 90 frames (one second of display time, 11.1 ms a frame).
+    d.in.buttons[0].axis = {0.0f, 1.0f};
+    for (int i = 0; i < 90; ++i) d.step();
+    d.in.buttons[0].axis = {0.0f, 0.0f};
+    d.step();
+    EXPECT_NEAR(d.tools.lensRadiusM(),
+                s.lens.radiusM * std::exp(s.lens.resizeRatePerS * 90 * 0.011111111), 1e-6);
+    const double grown = d.tools.lensRadiusM();
+    // Within the dead zone nothing changes; down shrinks it, never below the minimum.
+    d.in.buttons[0].axis = {0.0f, 0.1f};
+    for (int i = 0; i < 10; ++i) d.step();
+    EXPECT_DOUBLE_EQ(d.tools.lensRadiusM(), grown);
+    d.in.buttons[0].axis = {0.0f, -1.0f};
+    for (int i = 0; i < 2000; ++i) d.step();
+    EXPECT_DOUBLE_EQ(d.tools.lensRadiusM(), s.lens.minRadiusM);
+}
+
+TEST(Tools, TheLensButtonCyclesItsShapeAndTheConeRunsThroughTheHand) {
+    ToolSettings s;
+    s.tool = Tool::Lens;
+    Driver d(s);
+    d.press(&hmd::ControllerState::a, hmd::kLeftHand);
+    EXPECT_EQ(d.tools.lensShape(), LensShape::Box);
+    EXPECT_EQ(d.tools.settings().measureMode, MeasureMode::Distance);  // not the measure mode
+    ASSERT_TRUE(d.tools.lens());
+    EXPECT_EQ(d.tools.lens()->shape, LensShape::Box);
+    d.press(&hmd::ControllerState::a, hmd::kLeftHand);
+    ASSERT_TRUE(d.tools.lens());
+    EXPECT_EQ(d.tools.lens()->shape, LensShape::Cone);
+    EXPECT_NEAR(
+        glm::distance(d.tools.lens()->centre, d.rig.worldPoint(d.in.controllers[0].pose.position)),
+        0.0, 1e-12);
+    d.press(&hmd::ControllerState::a, hmd::kLeftHand);
+    EXPECT_EQ(d.tools.lensShape(), LensShape::Sphere);
+    // An untracked hand holds no lens; another tool none either.
+    d.in.controllers[0].valid = false;
+    d.step();
+    EXPECT_FALSE(d.tools.lens());
+    d.in.controllers[0].valid = true;
+    d.tools.setTool(Tool::Measure);
+    d.step();
+    EXPECT_FALSE(d.tools.lens());
 }
 
 }  // namespace

@@ -229,5 +229,55 @@ TEST_F(SessionLayers, WithoutLayersTheRowsSayNoneAndChangeNothing) {
     EXPECT_EQ(session->renderer().passNames(), (std::vector<std::string>{"clear", "points"}));
 }
 
+/** Pixels of the background (black) in image. */
+std::size_t background(const render::Image& image) {
+    std::size_t n = 0;
+    for (std::size_t i = 0; i + 3 < image.pixels.size(); i += 4)
+        n += image.pixels[i] == 0 && image.pixels[i + 1] == 0 && image.pixels[i + 2] == 0;
+    return n;
+}
+
+TEST_F(SessionLayers, TheLensToolMasksTheContextAroundItsHandAndTheTraceSizesIt) {
+    // Every point context; the lens a cone from each eye through the tool hand (left, the one
+    // locomotion does not cast its ray with), held 0.5 m ahead of the head.
+    Scene scene = layeredAutzen();
+    scene.render.layers[0].priority = render::LayerPriority::Context;
+    scene.render.layers[1].priority = render::LayerPriority::Context;
+    scene.interaction.tool = interaction::Tool::Lens;
+    scene.interaction.lens.shape = interaction::LensShape::Cone;
+    scene.interaction.lens.radiusM = 0.05;
+    const std::string script =
+        "hand left at 0 -0.3 -0.5\nhold 0.03 s\ntouch left axis 0 0.9 for 0.5 s\nhold 0.03 s\n"
+        "key F2 for 0.03 s\nhold 0.03 s\n";
+    std::unique_ptr<Session> session;
+    const auto images = frames(scene, script, &session);
+    ASSERT_GE(images.size(), 50u);
+    ASSERT_NE(session, nullptr);
+    EXPECT_EQ(session->tools().settings().hand, hmd::kLeftHand);
+    // F2 took the next tool: none, and the lens pass is gone with the lens.
+    EXPECT_EQ(session->tools().settings().tool, interaction::Tool::None);
+    EXPECT_EQ(session->renderer().passNames(), (std::vector<std::string>{"clear", "points"}));
+    const double grown = session->tools().lensRadiusM();
+    EXPECT_NEAR(grown, 0.05 * std::exp(1.5 * 0.9 * 0.5), 0.05 * 0.1);
+
+    Scene plainScene = scene;
+    plainScene.interaction.tool = interaction::Tool::None;
+    const auto plain = frames(plainScene, "hold 0.03 s\n");
+    ASSERT_FALSE(plain.empty());
+    // The first frames show the small lens, the frames after the push a larger one: more of the
+    // scan is masked; once the tool is switched off the frame is the plain one again.
+    const std::size_t none = background(plain.back());
+    const std::size_t small = background(images[1]);
+    const std::size_t large = background(images[images.size() - 8]);
+    EXPECT_GT(small, none);
+    EXPECT_GT(large, small + 100);
+    EXPECT_TRUE(samePixels(images.back(), plain.back()));
+    // The same trace gives the same frames.
+    const auto again = frames(scene, script);
+    ASSERT_EQ(again.size(), images.size());
+    for (std::size_t i = 0; i < images.size(); ++i)
+        EXPECT_TRUE(samePixels(again[i], images[i])) << "frame " << i;
+}
+
 }  // namespace
 }  // namespace pcvr::session

@@ -1,0 +1,30 @@
+#pragma once
+// See-through lenses (RenderSettings::lens, docs/layers.md "Lens"): where a lens lies in one
+// view, as the "lens" pass draws it, and which depths it covers along a pixel's ray.
+
+#include "core/Math.h"
+#include "render/RenderSettings.h"
+
+#include <optional>
+
+namespace pcvr::render {
+
+/** A lens as one eye sees it: eye space (x right, y up, looking down -z), metres, floats for
+ *  the GPU, formed from the world in double. */
+struct EyeLens {
+    LensShape shape = LensShape::Sphere;
+    glm::vec3 centre{0.0f};
+    glm::mat3 eyeToBox{1.0f};  ///< Box: eye-space directions into the box's axes
+    float radiusM = 0.0f;
+};
+EyeLens eyeLens(const Lens& lens, const View& view);
+
+/** The reverse-Z depths (near / distance along the view axis) the lens covers along the ray
+ *  through pixel (x, y) of view, in pixels from the bottom-left corner (GL's; a pixel's centre
+ *  is at +0.5): {nearer, farther}, the nearer above 1 where the lens reaches the eye, the
+ *  farther 0 where it goes on to infinity (a cone); nullopt where the ray misses it. A context
+ *  fragment whose depth lies within is left out. Double precision: the pass computes the same
+ *  in float. */
+std::optional<glm::dvec2> lensDepthRange(const Lens& lens, const View& view, glm::dvec2 pixel);
+
+}  // namespace pcvr::render
