@@ -112,6 +112,11 @@ std::string validate(const std::vector<LayerSettings>& layers, const LayerFocus&
     if (!(std::isfinite(focus.blend) && focus.blend >= 0.0 && focus.blend <= 1.0))
         return "focus.blend: must be within 0..1";
     if (!(focus.haloPx >= 1 && focus.haloPx <= 16)) return "focus.halo_px: must be 1..16";
+    if (!(focus.blueprintPx >= 1 && focus.blueprintPx <= 16))
+        return "focus.blueprint_px: must be 1..16";
+    for (int c = 0; c < 3; ++c)
+        if (!(focus.blueprintColor[c] >= 0.0f && focus.blueprintColor[c] <= 1.0f))
+            return "focus.blueprint_color: each component must be within 0..1";
     if (focus.technique != FocusTechnique::None && layers.empty()) return "focus: needs layers";
     return {};
 }

@@ -102,6 +102,9 @@ struct FrameContext {
      *  of the focus layers' points, shaped like the view's draw framebuffer; empty before that
      *  pass and without one. */
     std::span<const ViewTarget* const> focus;
+    /** Blueprint: per view, the focus pass's depth of the context layers' points, shaped like
+     *  focus; empty before that pass and without one. */
+    std::span<const ViewTarget* const> context;
     /** The lens drawn this frame (StereoRenderer::setLens); null: none. */
     const Lens* lens = nullptr;
     /** RenderSettings::lens: per view, the GL name of the "lens" pass's RG32F texture of the

@@ -46,10 +46,11 @@ constexpr Names<ReturnRule, 6> kReturnRules{{{ReturnRule::Any, "any"},
 constexpr Names<LayerPriority, 3> kPriorities{{{LayerPriority::Neutral, "neutral"},
                                                {LayerPriority::Focus, "focus"},
                                                {LayerPriority::Context, "context"}}};
-constexpr Names<FocusTechnique, 4> kTechniques{{{FocusTechnique::None, "none"},
+constexpr Names<FocusTechnique, 5> kTechniques{{{FocusTechnique::None, "none"},
                                                 {FocusTechnique::Mask, "mask"},
                                                 {FocusTechnique::Blend, "blend"},
-                                                {FocusTechnique::Halo, "halo"}}};
+                                                {FocusTechnique::Halo, "halo"},
+                                                {FocusTechnique::Blueprint, "blueprint"}}};
 constexpr Names<LensShape, 3> kLensShapes{
     {{LensShape::Sphere, "sphere"}, {LensShape::Box, "box"}, {LensShape::Cone, "cone"}}};
 

@@ -161,6 +161,10 @@ enum class FocusTechnique {
     /** "halo": context points in front of a focus point within LayerFocus::haloPx pixels of it
      *  are left out, a cut-away disc around each focus point */
     Halo,
+    /** "blueprint": such context points are left out as by mask, and "blueprint_outline" draws
+     *  the outlines of the merged areas they cover (LayerFocus::blueprintPx wide, in
+     *  LayerFocus::blueprintColor) */
+    Blueprint,
 };
 
 struct LayerFocus {
@@ -169,6 +173,9 @@ struct LayerFocus {
     double blend = 0.5;
     /** Halo: the cut-away radius around each focus point, pixels, 1..16. */
     int haloPx = 4;
+    /** Blueprint: the outline's width, pixels, 1..16, and its colour (linear 0..1). */
+    int blueprintPx = 2;
+    glm::vec3 blueprintColor{0.2f, 0.6f, 1.0f};
 };
 
 /** The shape of a see-through lens (docs/layers.md, "Lens"). */

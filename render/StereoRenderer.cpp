@@ -71,6 +71,10 @@ Result<std::unique_ptr<StereoRenderer>> StereoRenderer::create(const RenderSetti
             r->mTrial->other = std::make_unique<detail::ComputePointPass>(other);
         PCVR_TRY(r->mTrial->other->setup());
     }
+    // Blueprint's outlines over the points (and any meshes, which go in before it).
+    if (!compute && !settings.layers.empty() &&
+        settings.focus.technique == FocusTechnique::Blueprint)
+        r->mPasses.push_back(std::make_unique<detail::BlueprintOutlinePass>(settings.focus));
     if (!compute && (settings.msaa > 0 || settings.stereo == StereoMode::SinglePass))
         r->mPasses.push_back(std::make_unique<detail::ResolvePass>());
     for (const auto& pass : r->mPasses) PCVR_TRY(pass->setup());

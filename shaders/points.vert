@@ -44,7 +44,8 @@ layout(location = 15) uniform vec4 uNdcToTan[2];
 layout(location = 20) uniform uint uLayerVisible;
 /** Bit l: layer l is a context layer; bit 16 + l: a focus layer. */
 layout(location = 21) uniform uint uLayerRoles;
-/** 0: every shown point; 1: only the focus layers' (the focus pass). */
+/** 0: every shown point; 1: only the focus layers' (the focus pass); 2: only the context
+ *  layers' (blueprint's focus pass, its second draw). */
 layout(location = 22) uniform int uFocusOnly;
 /** The scene's primitive (0 square, 1 round, 2 paraboloid). */
 layout(location = 23) uniform int uScenePrimitive;
@@ -96,9 +97,12 @@ void main() {
         const uint bit = 1u << uint(layer);
         const bool focus = (uLayerRoles & (bit << 16u)) != 0u;
         vRole = focus ? 1 : ((uLayerRoles & bit) != 0u ? 2 : 0);
-        // A hidden point (or, in the focus pass, one of no focus layer) lies outside every clip
-        // volume: it costs its vertex, no fragment.
-        if ((uLayerVisible & bit) == 0u || (uFocusOnly != 0 && !focus)) {
+        // A hidden point (or, in the focus pass, one of no focus layer, or of no context layer
+        // in blueprint's second draw) lies outside every clip volume: it costs its vertex, no
+        // fragment.
+        const bool context = (uLayerRoles & bit) != 0u && !focus;
+        if ((uLayerVisible & bit) == 0u || (uFocusOnly == 1 && !focus) ||
+            (uFocusOnly == 2 && !context)) {
             gl_Position = vec4(2.0, 2.0, 2.0, 1.0);
             gl_PointSize = 1.0;
             gl_ClipDistance[0] = -1.0;

@@ -253,6 +253,7 @@ std::vector<Technique> profileTechniques() {
         {"mask", "layers", layered(FocusTechnique::Mask, true)},
         {"blend", "layers", layered(FocusTechnique::Blend, true)},
         {"halo", "layers", layered(FocusTechnique::Halo, true)},
+        {"blueprint", "layers", layered(FocusTechnique::Blueprint, true)},
         {"lens", "layers",
          [layered](Scene& s) {
              // The context of "mask", seen through a cone from each eye through the tool hand

@@ -524,14 +524,26 @@ Status parseLayers(const json& doc, const std::string& file, Scene& scene) {
     if (doc.contains("focus")) {
         const json& f = doc["focus"];
         if (!f.is_object()) return badInput(file, "focus", "must be an object");
-        PCVR_TRY(knownKeys(f, file, "focus", {"technique", "blend", "halo_px"}));
+        PCVR_TRY(knownKeys(f, file, "focus",
+                           {"technique", "blend", "halo_px", "blueprint_px", "blueprint_color"}));
         if (f.contains("technique"))
             PCVR_TRY(named(f["technique"], file, "focus.technique",
                            {render::FocusTechnique::None, render::FocusTechnique::Mask,
-                            render::FocusTechnique::Blend, render::FocusTechnique::Halo},
+                            render::FocusTechnique::Blend, render::FocusTechnique::Halo,
+                            render::FocusTechnique::Blueprint},
                            settings.focus.technique));
         PCVR_TRY(optionalNumber(f, file, "focus", "blend", 0.0, 1.0, settings.focus.blend));
         PCVR_TRY(optionalNumber(f, file, "focus", "halo_px", 1, 16, settings.focus.haloPx));
+        PCVR_TRY(
+            optionalNumber(f, file, "focus", "blueprint_px", 1, 16, settings.focus.blueprintPx));
+        if (f.contains("blueprint_color")) {
+            auto c = numbers<3>(f["blueprint_color"], file, "focus.blueprint_color");
+            if (!c) return c.error();
+            if (glm::any(glm::lessThan(*c, glm::dvec3(0.0))) ||
+                glm::any(glm::greaterThan(*c, glm::dvec3(1.0))))
+                return badInput(file, "focus.blueprint_color", "each component must be 0..1");
+            settings.focus.blueprintColor = glm::vec3(*c);
+        }
     }
     // What only the settings as a whole can tell (a focus technique without layers, layers
     // under the compute method): "key: why".

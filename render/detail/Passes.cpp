@@ -27,6 +27,20 @@ glm::mat4 worldToClipFloat(const View& view) {
     return glm::mat4(reverseZProjection(view.fov, view.nearM)) * glm::mat4(worldToEye);
 }
 
+/** A full-screen triangle's program with fragment shader frag, and the empty vertex array it
+ *  draws with (the triangle comes from gl_VertexID). */
+Status setupFullscreen(const char* frag, gl::Program& program, gl::VertexArray& vertexArray) {
+    auto built = gl::Program::fromEmbedded(
+        {{GL_VERTEX_SHADER, "fullscreen.vert"}, {GL_FRAGMENT_SHADER, frag}});
+    if (!built) return built.error();
+    program = std::move(built).value();
+    vertexArray = gl::VertexArray::create();
+    return Ok{};
+}
+
+/** points.vert's uFocusOnly: 0 every shown point, 1 the focus layers', 2 the context layers'. */
+constexpr GLint kFocusOnlyLocation = 22;
+
 /** Pixels per unit of view-space tangent, vertically. */
 float pixelsPerTan(const View& view) {
     const double h = view.fov.up - view.fov.down;
@@ -56,12 +70,7 @@ FramebufferSlots framebufferSlots(const FrameContext& frame) {
 }
 
 Status LensPass::setup() {
-    auto program = gl::Program::fromEmbedded(
-        {{GL_VERTEX_SHADER, "fullscreen.vert"}, {GL_FRAGMENT_SHADER, "lens.frag"}});
-    if (!program) return program.error();
-    mProgram = std::move(program).value();
-    mVertexArray = gl::VertexArray::create();
-    return Ok{};
+    return setupFullscreen("lens.frag", mProgram, mVertexArray);
 }
 
 std::size_t LensPass::targetBytes() const {
@@ -206,15 +215,15 @@ std::string_view PointPass::name() const {
 
 std::size_t PointPass::targetBytes() const {
     std::size_t bytes = 0;
-    for (const ViewTarget& t : mFocus)  // RGBA8 and 32-bit float depth
-        bytes += std::size_t{8} * static_cast<std::size_t>(t.width) * t.height;
+    for (const std::vector<ViewTarget>* targets : {&mFocus, &mContext})
+        for (const ViewTarget& t : *targets)  // RGBA8 and 32-bit float depth
+            bytes += std::size_t{8} * static_cast<std::size_t>(t.width) * t.height;
     return bytes;
 }
 
 void PointPass::setLayerUniforms(const RenderSettings& frameSettings) {
     constexpr GLint kVisibleLocation = 20;
     constexpr GLint kRolesLocation = 21;
-    constexpr GLint kFocusOnlyLocation = 22;
     constexpr GLint kScenePrimitiveLocation = 23;
     constexpr GLint kLayerPrimitiveLocation = 25;  // kMaxLayers
     constexpr GLint kLayerSizeLocation = 41;       // kMaxLayers
@@ -275,7 +284,10 @@ Status PointPass::setup() {
         // loses early depth tests (on llvmpipe that doubled the points pass).
         if (discs) defines.push_back({"LAYER_DISCS", "1"});
         if (paraboloid) defines.push_back({"LAYER_DEPTH", "1"});
-        if (!mFocusPass && mSettings.focus.technique == FocusTechnique::Mask)
+        // Blueprint leaves the occluding context out as mask does; its outline is a pass of
+        // its own.
+        if (!mFocusPass && (mSettings.focus.technique == FocusTechnique::Mask ||
+                            mSettings.focus.technique == FocusTechnique::Blueprint))
             defines.push_back({"FOCUS_MASK", "1"});
         if (!mFocusPass && mSettings.focus.technique == FocusTechnique::Blend)
             defines.push_back({"FOCUS_BLEND", "1"});
@@ -311,29 +323,38 @@ void PointPass::execute(FrameContext& frame) {
     const bool focusTextures = layered && !mFocusPass &&
                                mSettings.focus.technique != FocusTechnique::None &&
                                frame.focus.size() == frame.draw.size();
+    const bool blueprint = mFocusPass && mSettings.focus.technique == FocusTechnique::Blueprint;
     const bool lensTexture =
         mSettings.lens && !mFocusPass && frame.lensRange.size() == frame.draw.size();
     if (mFocusPass) {
         // One target per framebuffer drawn into (a double-wide one serves both eyes), cleared
         // to no focus point (depth 0, the far plane).
-        mFocusOfView.assign(frame.draw.size(), nullptr);
         // First the slots and each slot's extent over all its views, then the targets: taking a
         // target's address while mFocus could still grow would leave a dangling pointer, and
         // reshaping a target after its clear would leave it uncleared.
         const FramebufferSlots slots = framebufferSlots(frame);
-        mFocus.resize(slots.framebuffers.size());
-        for (std::size_t slot = 0; slot < mFocus.size(); ++slot) {
-            ViewTarget& t = mFocus[slot];
-            shapeTarget(t, slots.extent[slot].x, slots.extent[slot].y, 0);
-            const float clearColor[4] = {0.0f, 0.0f, 0.0f, 0.0f};
-            const float farDepth = 0.0f;
-            glClearNamedFramebufferfv(t.framebuffer.id(), GL_COLOR, 0, clearColor);
-            glClearNamedFramebufferfv(t.framebuffer.id(), GL_DEPTH, 0, &farDepth);
-        }
-        for (std::size_t v = 0; v < frame.draw.size(); ++v)
-            if (slots.slotOf[v] != FramebufferSlots::npos)
-                mFocusOfView[v] = &mFocus[slots.slotOf[v]];
+        const auto make = [&](std::vector<ViewTarget>& targets,
+                              std::vector<const ViewTarget*>& ofView) {
+            targets.resize(slots.framebuffers.size());
+            for (std::size_t slot = 0; slot < targets.size(); ++slot) {
+                ViewTarget& t = targets[slot];
+                shapeTarget(t, slots.extent[slot].x, slots.extent[slot].y, 0);
+                const float clearColor[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+                const float farDepth = 0.0f;
+                glClearNamedFramebufferfv(t.framebuffer.id(), GL_COLOR, 0, clearColor);
+                glClearNamedFramebufferfv(t.framebuffer.id(), GL_DEPTH, 0, &farDepth);
+            }
+            ofView.assign(frame.draw.size(), nullptr);
+            for (std::size_t v = 0; v < frame.draw.size(); ++v)
+                if (slots.slotOf[v] != FramebufferSlots::npos)
+                    ofView[v] = &targets[slots.slotOf[v]];
+        };
+        make(mFocus, mFocusOfView);
         frame.focus = mFocusOfView;
+        if (blueprint) {
+            make(mContext, mContextOfView);
+            frame.context = mContextOfView;
+        }
     }
     const bool adaptive = mSettings.pointSize.mode == SizeMode::Adaptive;
     const bool worldFloat = mSettings.coordinates == Coordinates::WorldFloat;
@@ -360,112 +381,154 @@ void PointPass::execute(FrameContext& frame) {
     const GLsizei instances = frame.singlePass ? 2 : 1;
     glProgramUniform1i(program, kSinglePassLocation, frame.singlePass ? 1 : 0);
     if (frame.singlePass) glEnable(GL_CLIP_DISTANCE0);
-    for (std::size_t pass = 0; pass < passes; ++pass) {
-        const DrawTarget& d = frame.draw[pass];
-        if (!d.valid()) continue;
-        const std::size_t first = pass;
-        const std::size_t count = frame.singlePass ? 2 : 1;
-        if (mFocusPass)
-            mFocusOfView[pass]->framebuffer.bind();
-        else
-            d.framebuffer->bind();
-        if (focusTextures && frame.focus[pass]) {
-            glBindTextureUnit(0, frame.focus[pass]->depth.id());
-            glBindTextureUnit(1, frame.focus[pass]->color.id());
-        }
-        if (lensTexture) glBindTextureUnit(2, frame.lensRange[pass]);
-        if (frame.singlePass)
-            glViewport(0, 0, 2 * d.width, d.height);
-        else
-            setViewport(d);
-        float perTan[2] = {pixelsPerTan(frame.views[first]),
-                           pixelsPerTan(frame.views[first + count - 1])};
-        glProgramUniform1fv(program, kPixelsPerTanLocation, 2, perTan);
-        if (adaptive) {
-            const glm::vec4 toTan[2] = {ndcToTangent(frame.views[first].fov),
-                                        ndcToTangent(frame.views[first + count - 1].fov)};
-            glProgramUniform4fv(program, kNdcToTanLocation, 2, glm::value_ptr(toTan[0]));
-        }
-        glProgramUniform1f(program, kNearLocation, static_cast<float>(frame.views[first].nearM));
-        glProgramUniform1f(program, kHalfEyeWidthLocation, 0.5f * static_cast<float>(d.width));
-        View shifted[2];
-        for (std::size_t e = 0; e < count; ++e) {
-            shifted[e] = frame.views[first + e];
-            shifted[e].eyeInWorld.position += shift;
-        }
-        if (worldFloat) {
-            glm::mat4 worldToClip[2];
-            for (std::size_t e = 0; e < count; ++e) worldToClip[e] = worldToClipFloat(shifted[e]);
-            glProgramUniformMatrix4fv(program, kWorldToClipLocation, static_cast<GLsizei>(count),
-                                      GL_FALSE, glm::value_ptr(worldToClip[0]));
-        }
-        const auto setOrigin = [&](const glm::dvec3& unshifted, double spacingM) {
-            const glm::dvec3 origin = unshifted + shift;
+    // Blueprint's focus pass draws twice: the focus layers' points, then the context layers'.
+    for (int round = 0; round < (blueprint ? 2 : 1); ++round)
+        for (std::size_t pass = 0; pass < passes; ++pass) {
+            const DrawTarget& d = frame.draw[pass];
+            if (!d.valid()) continue;
+            const std::size_t first = pass;
+            const std::size_t count = frame.singlePass ? 2 : 1;
+            if (blueprint) glProgramUniform1i(program, kFocusOnlyLocation, round == 0 ? 1 : 2);
+            if (mFocusPass)
+                (round == 0 ? mFocusOfView : mContextOfView)[pass]->framebuffer.bind();
+            else
+                d.framebuffer->bind();
+            if (focusTextures && frame.focus[pass]) {
+                glBindTextureUnit(0, frame.focus[pass]->depth.id());
+                glBindTextureUnit(1, frame.focus[pass]->color.id());
+            }
+            if (lensTexture) glBindTextureUnit(2, frame.lensRange[pass]);
+            if (frame.singlePass)
+                glViewport(0, 0, 2 * d.width, d.height);
+            else
+                setViewport(d);
+            float perTan[2] = {pixelsPerTan(frame.views[first]),
+                               pixelsPerTan(frame.views[first + count - 1])};
+            glProgramUniform1fv(program, kPixelsPerTanLocation, 2, perTan);
+            if (adaptive) {
+                const glm::vec4 toTan[2] = {ndcToTangent(frame.views[first].fov),
+                                            ndcToTangent(frame.views[first + count - 1].fov)};
+                glProgramUniform4fv(program, kNdcToTanLocation, 2, glm::value_ptr(toTan[0]));
+            }
+            glProgramUniform1f(program, kNearLocation,
+                               static_cast<float>(frame.views[first].nearM));
+            glProgramUniform1f(program, kHalfEyeWidthLocation, 0.5f * static_cast<float>(d.width));
+            View shifted[2];
+            for (std::size_t e = 0; e < count; ++e) {
+                shifted[e] = frame.views[first + e];
+                shifted[e].eyeInWorld.position += shift;
+            }
             if (worldFloat) {
-                glProgramUniform3f(program, kOriginWorldLocation, static_cast<float>(origin.x),
-                                   static_cast<float>(origin.y), static_cast<float>(origin.z));
-            } else {
-                // The origin is subtracted from each eye in double, so nodes of a store at 1e7 m
-                // draw as steadily as clouds near the origin.
-                glm::mat4 mvp[2];
+                glm::mat4 worldToClip[2];
                 for (std::size_t e = 0; e < count; ++e)
-                    mvp[e] = cameraRelativeMvp(shifted[e], origin);
-                glProgramUniformMatrix4fv(program, kMvpLocation, static_cast<GLsizei>(count),
-                                          GL_FALSE, glm::value_ptr(mvp[0]));
+                    worldToClip[e] = worldToClipFloat(shifted[e]);
+                glProgramUniformMatrix4fv(program, kWorldToClipLocation,
+                                          static_cast<GLsizei>(count), GL_FALSE,
+                                          glm::value_ptr(worldToClip[0]));
             }
-            glProgramUniform1f(program, kSizeMLocation,
-                               worldPointSizeM(mSettings.pointSize, spacingM));
-            if (layered)
-                glProgramUniform1f(program, kSpacingLocation, static_cast<float>(spacingM));
-        };
-        // The focus pass draws points again; the frame's count is the "points" pass's.
-        const std::uint64_t countedViews = mFocusPass ? 0 : count;
-        for (const GpuCloud* cloud : frame.clouds) {
-            if (cloud->pointCount == 0) continue;
-            setOrigin(cloud->origin, cloud->spacingM);
-            cloud->vertexArray.bind();
-            // Huge clouds are drawn in batches by moving the buffer binding, so neither the first
-            // index nor the count has to fit a GLint.
-            for (std::uint64_t at = 0; at < cloud->pointCount; at += kMaxPointsPerDraw) {
-                const std::uint64_t n = std::min(kMaxPointsPerDraw, cloud->pointCount - at);
-                if (at > 0)
-                    glVertexArrayVertexBuffer(cloud->vertexArray.id(), 0, cloud->vertices.id(),
-                                              static_cast<GLintptr>(at * sizeof(PackedPoint)),
-                                              sizeof(PackedPoint));
-                glDrawArraysInstanced(GL_POINTS, 0, static_cast<GLsizei>(n), instances);
-            }
-            if (cloud->pointCount > kMaxPointsPerDraw)
-                glVertexArrayVertexBuffer(cloud->vertexArray.id(), 0, cloud->vertices.id(), 0,
-                                          sizeof(PackedPoint));
-            frame.pointsDrawn += cloud->pointCount * countedViews;
-        }
-        if (frame.pool && !frame.nodes.empty()) {
-            const ChunkPool& pool = *frame.pool;
-            pool.vertexArray().bind();
-            for (const DrawNode& node : frame.nodes) {
-                if (node.points == 0 || node.chunk >= pool.chunkCount() ||
-                    node.points > pool.chunkPoints())
-                    continue;
-                setOrigin(node.origin, node.spacingM);
-                if (adaptive && frame.sizeTree) {
-                    const glm::vec3 toTree(node.origin - frame.sizeTree->origin);
-                    glProgramUniform1i(program, kSizeNodeLocation, node.sizeNode);
-                    glProgramUniform3f(program, kNodeToTreeLocation, toTree.x, toTree.y, toTree.z);
+            const auto setOrigin = [&](const glm::dvec3& unshifted, double spacingM) {
+                const glm::dvec3 origin = unshifted + shift;
+                if (worldFloat) {
+                    glProgramUniform3f(program, kOriginWorldLocation, static_cast<float>(origin.x),
+                                       static_cast<float>(origin.y), static_cast<float>(origin.z));
+                } else {
+                    // The origin is subtracted from each eye in double, so nodes of a store at 1e7
+                    // m draw as steadily as clouds near the origin.
+                    glm::mat4 mvp[2];
+                    for (std::size_t e = 0; e < count; ++e)
+                        mvp[e] = cameraRelativeMvp(shifted[e], origin);
+                    glProgramUniformMatrix4fv(program, kMvpLocation, static_cast<GLsizei>(count),
+                                              GL_FALSE, glm::value_ptr(mvp[0]));
                 }
-                // create() keeps chunkCount * chunkPoints below 2^31, so the first vertex fits.
-                glDrawArraysInstanced(GL_POINTS,
-                                      static_cast<GLint>(node.chunk * pool.chunkPoints()),
-                                      static_cast<GLsizei>(node.points), instances);
-                frame.pointsDrawn += std::uint64_t{node.points} * countedViews;
+                glProgramUniform1f(program, kSizeMLocation,
+                                   worldPointSizeM(mSettings.pointSize, spacingM));
+                if (layered)
+                    glProgramUniform1f(program, kSpacingLocation, static_cast<float>(spacingM));
+            };
+            // The focus pass draws points again; the frame's count is the "points" pass's.
+            const std::uint64_t countedViews = mFocusPass ? 0 : count;
+            for (const GpuCloud* cloud : frame.clouds) {
+                if (cloud->pointCount == 0) continue;
+                setOrigin(cloud->origin, cloud->spacingM);
+                cloud->vertexArray.bind();
+                // Huge clouds are drawn in batches by moving the buffer binding, so neither the
+                // first index nor the count has to fit a GLint.
+                for (std::uint64_t at = 0; at < cloud->pointCount; at += kMaxPointsPerDraw) {
+                    const std::uint64_t n = std::min(kMaxPointsPerDraw, cloud->pointCount - at);
+                    if (at > 0)
+                        glVertexArrayVertexBuffer(cloud->vertexArray.id(), 0, cloud->vertices.id(),
+                                                  static_cast<GLintptr>(at * sizeof(PackedPoint)),
+                                                  sizeof(PackedPoint));
+                    glDrawArraysInstanced(GL_POINTS, 0, static_cast<GLsizei>(n), instances);
+                }
+                if (cloud->pointCount > kMaxPointsPerDraw)
+                    glVertexArrayVertexBuffer(cloud->vertexArray.id(), 0, cloud->vertices.id(), 0,
+                                              sizeof(PackedPoint));
+                frame.pointsDrawn += cloud->pointCount * countedViews;
+            }
+            if (frame.pool && !frame.nodes.empty()) {
+                const ChunkPool& pool = *frame.pool;
+                pool.vertexArray().bind();
+                for (const DrawNode& node : frame.nodes) {
+                    if (node.points == 0 || node.chunk >= pool.chunkCount() ||
+                        node.points > pool.chunkPoints())
+                        continue;
+                    setOrigin(node.origin, node.spacingM);
+                    if (adaptive && frame.sizeTree) {
+                        const glm::vec3 toTree(node.origin - frame.sizeTree->origin);
+                        glProgramUniform1i(program, kSizeNodeLocation, node.sizeNode);
+                        glProgramUniform3f(program, kNodeToTreeLocation, toTree.x, toTree.y,
+                                           toTree.z);
+                    }
+                    // create() keeps chunkCount * chunkPoints below 2^31, so the first vertex fits.
+                    glDrawArraysInstanced(GL_POINTS,
+                                          static_cast<GLint>(node.chunk * pool.chunkPoints()),
+                                          static_cast<GLsizei>(node.points), instances);
+                    frame.pointsDrawn += std::uint64_t{node.points} * countedViews;
+                }
             }
         }
-    }
     glDisable(GL_CLIP_DISTANCE0);
     if (focusTextures) {
         glBindTextureUnit(0, 0);
         glBindTextureUnit(1, 0);
     }
     if (lensTexture) glBindTextureUnit(2, 0);
+    glBindVertexArray(0);
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+}
+
+Status BlueprintOutlinePass::setup() {
+    return setupFullscreen("blueprint.frag", mProgram, mVertexArray);
+}
+
+void BlueprintOutlinePass::execute(FrameContext& frame) {
+    if (frame.focus.size() != frame.draw.size() || frame.context.size() != frame.draw.size())
+        return;
+    constexpr GLint kRectLocation = 0;
+    constexpr GLint kWidthLocation = 1;
+    constexpr GLint kColorLocation = 2;
+    const GLuint program = mProgram.id();
+    glDisable(GL_DEPTH_TEST);
+    glDepthMask(GL_FALSE);
+    glDisable(GL_BLEND);
+    mProgram.use();
+    mVertexArray.bind();
+    glProgramUniform1i(program, kWidthLocation, mFocus.blueprintPx);
+    glProgramUniform3fv(program, kColorLocation, 1, glm::value_ptr(mFocus.blueprintColor));
+    for (std::size_t v = 0; v < frame.draw.size(); ++v) {
+        const DrawTarget& d = frame.draw[v];
+        if (!d.valid() || !frame.focus[v] || !frame.context[v]) continue;
+        d.framebuffer->bind();
+        setViewport(d);
+        glBindTextureUnit(0, frame.focus[v]->depth.id());
+        glBindTextureUnit(1, frame.context[v]->depth.id());
+        glProgramUniform4i(program, kRectLocation, d.x, d.y, d.width, d.height);
+        glDrawArrays(GL_TRIANGLES, 0, 3);
+    }
+    glBindTextureUnit(0, 0);
+    glBindTextureUnit(1, 0);
+    glDepthMask(GL_TRUE);
     glBindVertexArray(0);
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
 }

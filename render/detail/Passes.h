@@ -37,8 +37,9 @@ class HiddenAreaPass final : public RenderPass {
  *  layers' points draw no fragment, and under a focus technique context fragments in front of
  *  the focus pass's depth are masked or blended (FrameContext::focus).
  *
- *  Focus pass (focusPass true, named after the technique: "mask" or "blend"): only the focus
- *  layers' points, into its own colour and depth target per framebuffer drawn into, which it
+ *  Focus pass (focusPass true, named after the technique: "mask", "blend", "halo" or
+ *  "blueprint"; blueprint draws the context layers' points into a second target too): only the
+ *  focus layers' points, into its own colour and depth target per framebuffer drawn into, which it
  *  publishes as FrameContext::focus for the "points" pass after it. */
 class PointPass final : public RenderPass {
   public:
@@ -63,6 +64,26 @@ class PointPass final : public RenderPass {
      *  one it draws into. */
     std::vector<ViewTarget> mFocus;
     std::vector<const ViewTarget*> mFocusOfView;
+    /** Blueprint's focus pass: the context layers' points likewise (FrameContext::context). */
+    std::vector<ViewTarget> mContext;
+    std::vector<const ViewTarget*> mContextOfView;
+};
+
+/** "blueprint_outline" (focus technique blueprint), after the points: per view, over its draw
+ *  rectangle, the pixels of the areas where the context's depth is nearer than the focus's
+ *  (FrameContext::focus and ::context) that lie within LayerFocus::blueprintPx of a pixel
+ *  outside such an area take LayerFocus::blueprintColor; no other pixel changes. */
+class BlueprintOutlinePass final : public RenderPass {
+  public:
+    explicit BlueprintOutlinePass(const LayerFocus& focus) : mFocus(focus) {}
+    std::string_view name() const override { return "blueprint_outline"; }
+    Status setup() override;
+    void execute(FrameContext& frame) override;
+
+  private:
+    LayerFocus mFocus;
+    gl::Program mProgram;
+    gl::VertexArray mVertexArray;
 };
 
 /** "lens" (RenderSettings::lens): per framebuffer drawn into, an RG32F target of the depths

@@ -388,12 +388,18 @@ TEST_F(Layers, HidingALayerOfAStoreRemovesItsPointsAndNothingElse) {
 /** A 64 x 48 view: a context wall (class 6, red) 5 m away over the middle third, focus points
  *  (class 2, green) 10 m away on every other pixel of the whole width, and neutral points (class
  *  1, blue) 8 m away in the top rows. */
+/** Appends a point of class cls depthM away on pixel (x, y) of view (rows from the top). */
+void addOnPixel(cloud::PointChunk& c, const View& view, int x, int y, double depthM,
+                std::uint8_t cls) {
+    c.position.push_back(unprojectPixel(view, {x + 0.5, y + 0.5}, depthM));
+    c.classification.push_back(cls);
+}
+
 cloud::PointChunk craftedWall(const View& view) {
     cloud::PointChunk c;
     c.reset(cloud::kClassification);
     const auto add = [&](int x, int y, double depth, std::uint8_t cls) {
-        c.position.push_back(unprojectPixel(view, {x + 0.5, y + 0.5}, depth));
-        c.classification.push_back(cls);
+        addOnPixel(c, view, x, y, depth, cls);
     };
     for (int y = 0; y < view.height; ++y)
         for (int x = 0; x < view.width; ++x) {
@@ -522,6 +528,74 @@ TEST_F(Layers, MaskWorksInBothEyesOfSinglePassStereo) {
     const auto single = frames(FocusTechnique::Mask);
     EXPECT_EQ(differing(single[0], twoPass), 0u);
     EXPECT_EQ(differing(single[1], twoPass), 0u);
+}
+
+/** A 64 x 48 view: focus points (class 2, green) 10 m away on every pixel of x 16..47, y
+ *  12..39, and a context wall (class 6, red) 5 m away on every pixel of x 24..39 on every row:
+ *  the wall occludes the focus over x 24..39, y 12..39. */
+cloud::PointChunk craftedOcclusion(const View& view) {
+    cloud::PointChunk c;
+    c.reset(cloud::kClassification);
+    for (int y = 0; y < view.height; ++y)
+        for (int x = 0; x < view.width; ++x) {
+            if (x >= 16 && x < 48 && y >= 12 && y < 40) addOnPixel(c, view, x, y, 10.0, 2);
+            if (x >= 24 && x < 40) addOnPixel(c, view, x, y, 5.0, 6);
+        }
+    return c;
+}
+
+RenderSettings blueprintSettings() {
+    RenderSettings s = wallSettings(FocusTechnique::Blueprint);
+    s.focus.blueprintPx = 2;
+    s.focus.blueprintColor = {1.0f, 1.0f, 0.0f};
+    return s;
+}
+
+TEST_F(Layers, BlueprintOutlinesTheWallsFootprintOverTheFocusAndShowsTheFocusInside) {
+    const View view = makeView(64, 48);
+    const cloud::PointChunk points = craftedOcclusion(view);
+    const Image plain = frameOf(wallSettings(FocusTechnique::None), points, view);
+    const Image drawn = frameOf(blueprintSettings(), points, view);
+    std::size_t outline = 0;
+    for (int y = 0; y < view.height; ++y)
+        for (int x = 0; x < view.width; ++x) {
+            const bool area = x >= 24 && x < 40 && y >= 12 && y < 40;
+            // Within 2 px of a pixel outside the area: for a rectangle, its two outer rows and
+            // columns on each side.
+            const bool border = area && (x < 26 || x >= 38 || y < 14 || y >= 38);
+            if (border) {
+                ++outline;
+                EXPECT_TRUE(isColor(drawn, x, y, {255, 255, 0})) << "outline at " << x << "," << y;
+            } else if (area) {
+                EXPECT_TRUE(isColor(drawn, x, y, {0, 255, 0})) << "inside at " << x << "," << y;
+            } else {
+                EXPECT_TRUE(same(drawn, plain, x, y)) << "outside at " << x << "," << y;
+            }
+            if (area) EXPECT_TRUE(isColor(plain, x, y, {255, 0, 0})) << x << "," << y;
+        }
+    EXPECT_EQ(outline, 16u * 28u - 12u * 24u);
+    auto r = StereoRenderer::create(blueprintSettings());
+    ASSERT_TRUE(r.ok());
+    EXPECT_EQ((*r)->passNames(),
+              (std::vector<std::string>{"clear", "blueprint", "points", "blueprint_outline"}));
+    RenderSettings wide = blueprintSettings();
+    wide.focus.blueprintPx = 17;
+    EXPECT_NE(validate(wide).find("focus.blueprint_px"), std::string::npos);
+}
+
+TEST_F(Layers, BlueprintWorksInBothEyesOfSinglePassStereo) {
+    const View view = makeView(64, 48);
+    const cloud::PointChunk points = craftedOcclusion(view);
+    RenderSettings s = blueprintSettings();
+    s.stereo = StereoMode::SinglePass;
+    auto r = StereoRenderer::create(s);
+    ASSERT_TRUE(r.ok());
+    (*r)->addCloud(points, 0, 0);
+    const std::array<View, 2> views = {view, view};
+    (*r)->render(views);
+    const Image twoPass = frameOf(blueprintSettings(), points, view);
+    EXPECT_EQ(differing((*r)->readColor(0), twoPass), 0u);
+    EXPECT_EQ(differing((*r)->readColor(1), twoPass), 0u);
 }
 
 }  // namespace

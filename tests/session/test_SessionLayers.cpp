@@ -88,6 +88,15 @@ TEST(SceneLayers, EveryKeyOfALayerAndTheFocus) {
     ASSERT_TRUE(halo.ok()) << halo.error().message();
     EXPECT_EQ(halo->render.focus.technique, render::FocusTechnique::Halo);
     EXPECT_EQ(halo->render.focus.haloPx, 6);
+    auto blueprint = parseScene(
+        withLayers(
+            {{{"name", "a"}, {"select", json::object()}}},
+            {{"technique", "blueprint"}, {"blueprint_px", 3}, {"blueprint_color", {1, 0.5, 0}}}),
+        "scene.json", "/data");
+    ASSERT_TRUE(blueprint.ok()) << blueprint.error().message();
+    EXPECT_EQ(blueprint->render.focus.technique, render::FocusTechnique::Blueprint);
+    EXPECT_EQ(blueprint->render.focus.blueprintPx, 3);
+    EXPECT_EQ(blueprint->render.focus.blueprintColor, glm::vec3(1.0f, 0.5f, 0.0f));
 
     // Without the blocks: no layers, no technique.
     auto plain = parseScene(
@@ -125,8 +134,12 @@ TEST(SceneLayers, BadLayersAreRefusedByKey) {
                   {{{"name", "a"}, {"select", json::object()}, {"style", {{"size", 2}}}}})),
               "scene.json: layers[0].style.size: unknown key (known: color, constant_color, "
               "point_size, point_size_px, primitive)");
-    EXPECT_EQ(errorOf(withLayers({ok}, {{"technique", "blueprint"}})),
-              "scene.json: focus.technique: must be one of none, mask, blend, halo");
+    EXPECT_EQ(errorOf(withLayers({ok}, {{"technique", "outline"}})),
+              "scene.json: focus.technique: must be one of none, mask, blend, halo, blueprint");
+    EXPECT_EQ(errorOf(withLayers({ok}, {{"blueprint_px", 0}})),
+              "scene.json: focus.blueprint_px: must be an integer from 1 to 16");
+    EXPECT_EQ(errorOf(withLayers({ok}, {{"blueprint_color", {1, 2, 0}}})),
+              "scene.json: focus.blueprint_color: each component must be 0..1");
     EXPECT_EQ(errorOf(withLayers({ok}, {{"halo_px", 20}})),
               "scene.json: focus.halo_px: must be an integer from 1 to 16");
     EXPECT_EQ(errorOf(withLayers({ok}, {{"blend", 2}})),
