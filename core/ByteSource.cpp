@@ -9,6 +9,20 @@
 #include <cstring>
 
 namespace pcvr {
+
+long long preadAll(int fd, void* dst, std::size_t bytes, std::uint64_t offset) {
+    auto* p = static_cast<unsigned char*>(dst);
+    std::size_t got = 0;
+    while (got < bytes) {
+        const ssize_t n = ::pread(fd, p + got, bytes - got, static_cast<off_t>(offset + got));
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0) return -1;
+        if (n == 0) break;
+        got += static_cast<std::size_t>(n);
+    }
+    return static_cast<long long>(got);
+}
+
 namespace {
 
 Error pastTheEnd(const ByteSource& s, std::uint64_t offset, std::size_t bytes) {

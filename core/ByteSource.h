@@ -33,6 +33,10 @@ class ByteSource {
     Result<std::vector<unsigned char>> readVector(std::uint64_t offset, std::size_t bytes) const;
 };
 
+/** pread until bytes bytes of fd from offset are in dst (EINTR retried) or the file ends. Returns
+ *  the bytes read (fewer at the end of the file), or -1 when a read fails (errno says why). */
+long long preadAll(int fd, void* dst, std::size_t bytes, std::uint64_t offset);
+
 /** A local file, read with pread. BadInput `file: cannot open: why` when it cannot be opened. */
 Result<std::shared_ptr<const ByteSource>> openFileBytes(const std::filesystem::path& file);
 /** Bytes held in memory, named name. */

@@ -8,6 +8,7 @@
 #include "cloud/store/detail/StoreBuild.h"
 #include "cloud/store/detail/StoreFormat.h"
 #include "core/AtomicFile.h"
+#include "core/ByteSource.h"
 #include "core/Log.h"
 
 #include <fcntl.h>
@@ -87,18 +88,6 @@ std::vector<BuildPoint> toBuildPoints(const NodePoints& n) {
         p.meta = n.classification.empty() ? 0 : n.classification[i];
     }
     return out;
-}
-
-long long preadAll(int fd, unsigned char* p, std::size_t bytes, std::uint64_t offset) {
-    std::size_t got = 0;
-    while (got < bytes) {
-        const ssize_t n = ::pread(fd, p + got, bytes - got, static_cast<off_t>(offset + got));
-        if (n < 0 && errno == EINTR) continue;
-        if (n < 0) return -1;
-        if (n == 0) break;
-        got += static_cast<std::size_t>(n);
-    }
-    return static_cast<long long>(got);
 }
 
 class Merger {

@@ -10,6 +10,7 @@
 #include "cloud/io/detail/LasFormat.h"
 #include "cloud/io/detail/LasHeader.h"
 #include "cloud/io/detail/Readers.h"
+#include "core/ByteSource.h"
 #include "core/Log.h"
 
 #include <fcntl.h>
@@ -17,7 +18,6 @@
 
 #include <algorithm>
 #include <array>
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -53,19 +53,6 @@ struct LasLayout {
 
 // Reads of fewer points than this stay on the calling thread: a thread hand-off costs more.
 constexpr std::size_t kMinPartPoints = std::size_t{1} << 14;
-
-/** Bytes [offset, offset + bytes) of fd into dst; returns how many it got (fewer only at the end
- *  of the file or on a read error). */
-std::size_t readFully(int fd, unsigned char* dst, std::size_t bytes, std::uint64_t offset) {
-    std::size_t got = 0;
-    while (got < bytes) {
-        const ssize_t r = ::pread(fd, dst + got, bytes - got, static_cast<off_t>(offset + got));
-        if (r < 0 && errno == EINTR) continue;
-        if (r <= 0) break;
-        got += static_cast<std::size_t>(r);
-    }
-    return got;
-}
 
 class LasReader final : public PointReader {
   public:
@@ -131,8 +118,9 @@ class LasReader final : public PointReader {
             const std::size_t bytes = records * mLayout.recordLength;
             buffer.resize(bytes);
             const std::uint64_t first = mRead + done;
-            const std::size_t got = readFully(mFd, buffer.data(), bytes,
-                                              mLayout.pointOffset + first * mLayout.recordLength);
+            const long long read = preadAll(mFd, buffer.data(), bytes,
+                                            mLayout.pointOffset + first * mLayout.recordLength);
+            const std::size_t got = read < 0 ? 0 : static_cast<std::size_t>(read);
             if (got != bytes) {
                 const std::uint64_t record = first + got / mLayout.recordLength;
                 return badInputAt(mName, mLayout.pointOffset + record * mLayout.recordLength,
