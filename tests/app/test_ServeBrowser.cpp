@@ -286,6 +286,7 @@ TEST(ServeBrowser, ADragTurnsTheViewAClickMovesAndTwoMeasureClicksPostADistance)
     }
     ASSERT_GT(driver, 0);
     const std::string page = "http://127.0.0.1:" + std::to_string(port) + "/?width=512";
+    nlohmann::json list;
     {
         Browser browser(driverPort);
         ASSERT_TRUE(browser.open()) << "chromedriver (tools/setup.sh installs chromium-driver): "
@@ -343,14 +344,15 @@ TEST(ServeBrowser, ADragTurnsTheViewAClickMovesAndTwoMeasureClicksPostADistance)
         browser.press(x1, y1);
         std::this_thread::sleep_for(std::chrono::milliseconds(1000));
         browser.press(x2, y2);
-    }
-    httplib::Client viewer("127.0.0.1", port);
-    nlohmann::json list;
-    for (int i = 0; i < 300; ++i) {
-        auto res = viewer.Get("/measurements");
-        if (res && res->status == 200) list = nlohmann::json::parse(res->body)["measurements"];
-        if (list.size() >= 1) break;
-        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        // The page posts after its second pick comes back: wait for the post while the browser
+        // is still open (closing it first can drop the post; CI once saw that).
+        httplib::Client viewer("127.0.0.1", port);
+        for (int i = 0; i < 300; ++i) {
+            auto res = viewer.Get("/measurements");
+            if (res && res->status == 200) list = nlohmann::json::parse(res->body)["measurements"];
+            if (list.size() >= 1) break;
+            std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        }
     }
     ::kill(driver, SIGTERM);
     ::waitpid(driver, nullptr, 0);
