@@ -1,6 +1,7 @@
 #include "cloud/io/LasWriter.h"
 
 #include "cloud/io/detail/LasFormat.h"
+#include "cloud/io/detail/LazCodec.h"
 
 #include <algorithm>
 #include <cmath>
@@ -45,6 +46,16 @@ void padded(unsigned char* dst, std::size_t size, const char* text) {
 
 }  // namespace
 
+struct LasWriter::Laz {
+    detail::laz::Laszip laszip;
+    std::vector<unsigned char> pending;  ///< records not yet in a chunk
+    std::vector<unsigned char> chunk;    ///< the chunk being written
+    std::vector<detail::laz::ChunkEntry> chunks;
+    std::uint64_t written = 0;  ///< bytes of the file so far
+};
+
+LasWriter::~LasWriter() = default;
+
 Result<std::unique_ptr<LasWriter>> LasWriter::create(const std::filesystem::path& file,
                                                      const LasWriteOptions& options) {
     const std::string name = file.string();
@@ -71,6 +82,15 @@ Result<std::unique_ptr<LasWriter>> LasWriter::create(const std::filesystem::path
                             "offset " + toString(options.offset[a]) +
                                 " is not finite or absurdly large (|offset| > 1e15)");
     }
+    if (options.compressed &&
+        (options.version != "1.4" || options.pointFormat < 6 || options.pointFormat > 8))
+        return badInput(name, "",
+                        "LAZ is written for LAS 1.4 point formats 6, 7 and 8, not " +
+                            options.version + " format " + std::to_string(options.pointFormat));
+    if (options.compressed && (options.chunkPoints == 0 || options.chunkPoints > (1u << 24)))
+        return badInput(name, "",
+                        "LAZ chunks of " + std::to_string(options.chunkPoints) +
+                            " points cannot be written (1 to 16777216)");
     if (options.wktCrs && (options.crsWkt.empty() ||
                            options.crsWkt.size() + 1 > std::numeric_limits<std::uint16_t>::max()))
         return badInput(name, "", "the WKT of the CRS must hold 1 to 65534 characters");
@@ -95,6 +115,20 @@ Result<std::unique_ptr<LasWriter>> LasWriter::create(const std::filesystem::path
         stream.write(options.crsWkt.c_str(),
                      static_cast<std::streamsize>(options.crsWkt.size() + 1));
     }
+    if (options.compressed) {
+        const std::vector<unsigned char> payload = detail::laz::laszipBytes(writer->mLaz->laszip);
+        unsigned char vlr[las::kVlrHeaderSize] = {};
+        padded(vlr + las::kVlrUserId, 16, detail::laz::kLaszipUserId);
+        store<std::uint16_t>(vlr + las::kVlrRecordId, detail::laz::kLaszipRecordId);
+        store<std::uint16_t>(vlr + las::kVlrLength, static_cast<std::uint16_t>(payload.size()));
+        padded(vlr + las::kVlrDescription, 32, "by laszip of pcvr");
+        stream.write(reinterpret_cast<const char*>(vlr), sizeof vlr);
+        stream.write(reinterpret_cast<const char*>(payload.data()),
+                     static_cast<std::streamsize>(payload.size()));
+        // The chunk table's offset, known at close().
+        const unsigned char unknown[8] = {};
+        stream.write(reinterpret_cast<const char*>(unknown), sizeof unknown);
+    }
     if (!stream) return writer->ioError("cannot write the LAS header").error();
     return writer;
 }
@@ -108,6 +142,14 @@ LasWriter::LasWriter(AtomicFile out, const LasWriteOptions& options)
     mPointOffset = mHeaderSize;
     if (options.wktCrs)
         mPointOffset += static_cast<std::uint32_t>(las::kVlrHeaderSize + options.crsWkt.size() + 1);
+    if (options.compressed) {
+        mLaz = std::make_unique<Laz>();
+        mLaz->laszip =
+            detail::laz::layeredFor(options.pointFormat, mRecordLength, options.chunkPoints);
+        mPointOffset += static_cast<std::uint32_t>(las::kVlrHeaderSize +
+                                                   detail::laz::laszipBytes(mLaz->laszip).size());
+        mLaz->written = mPointOffset + 8;
+    }
 }
 
 Status LasWriter::ioError(const std::string& what) {
@@ -172,19 +214,10 @@ Status LasWriter::write(const PointChunk& points) {
             for (int a = 0; a < 3; ++a)
                 quantize(points.position[i][a], mOptions.offset[a], mOptions.scale[a], xyz[a]);
             std::memcpy(r, xyz, sizeof xyz);
-            const glm::ivec3 raw(xyz[0], xyz[1], xyz[2]);
-            if (mCount == 0 && i == 0) {
-                mRawMin = raw;
-                mRawMax = raw;
-            } else {
-                mRawMin = glm::min(mRawMin, raw);
-                mRawMax = glm::max(mRawMax, raw);
-            }
             if (points.has(kIntensity))
                 store<std::uint16_t>(r + las::kIntensity, points.intensity[i]);
             const unsigned ret = hasRet ? points.returnNumber[i] : 0;
             const unsigned num = hasNum ? points.numberOfReturns[i] : 0;
-            if (ret >= 1) ++mByReturn[ret - 1];
             if (f.extended) {
                 r[las::kReturnByte] = static_cast<unsigned char>(ret | num << 4);
                 if (hasCls) r[las::kExtendedClassification] = points.classification[i];
@@ -201,15 +234,73 @@ Status LasWriter::write(const PointChunk& points) {
             }
             if (f.nir >= 0 && points.has(kNir)) store<std::uint16_t>(r + f.nir, points.nir[i]);
         }
-        const Status written = mOut.write(
-            std::string_view(reinterpret_cast<const char*>(mBuffer.data()), mBuffer.size()));
-        if (!written) {
-            mFailed = true;
-            return written;
+        PCVR_TRY(append(mBuffer.data(), records));
+    }
+    return Ok{};
+}
+
+Status LasWriter::writeRecords(const unsigned char* records, std::size_t n) {
+    if (mClosed || mFailed)
+        return Error{ErrorKind::Other, mOut.path().string(), "",
+                     "LAS writer used after close or failure"};
+    const las::PointLayout& f = las::kLayouts[mOptions.pointFormat];
+    const int maxReturn = f.extended ? 15 : 7;
+    for (std::size_t i = 0; i < n; ++i) {
+        const unsigned char b = records[i * mRecordLength + las::kReturnByte];
+        const int ret = f.extended ? b & 15 : b & 7;
+        if (ret > maxReturn)
+            return badInput(mOut.path().string(), "point " + std::to_string(mCount + i),
+                            "return number above " + std::to_string(maxReturn));
+    }
+    const std::size_t block = std::max<std::size_t>(1, kBlockBytes / mRecordLength);
+    for (std::size_t start = 0; start < n; start += block)
+        PCVR_TRY(append(records + start * mRecordLength, std::min(block, n - start)));
+    return Ok{};
+}
+
+Status LasWriter::append(const unsigned char* records, std::size_t n) {
+    const bool extended = las::kLayouts[mOptions.pointFormat].extended;
+    for (std::size_t i = 0; i < n; ++i) {
+        const unsigned char* r = records + i * mRecordLength;
+        std::int32_t xyz[3];
+        std::memcpy(xyz, r, sizeof xyz);
+        const glm::ivec3 raw(xyz[0], xyz[1], xyz[2]);
+        if (mCount + i == 0) {
+            mRawMin = raw;
+            mRawMax = raw;
+        } else {
+            mRawMin = glm::min(mRawMin, raw);
+            mRawMax = glm::max(mRawMax, raw);
         }
+        const unsigned ret = r[las::kReturnByte] & (extended ? 15 : 7);
+        if (ret >= 1) ++mByReturn[ret - 1];
     }
     mCount += n;
+    if (!mOptions.compressed) {
+        const Status written =
+            mOut.write(std::string_view(reinterpret_cast<const char*>(records), n * mRecordLength));
+        if (!written) mFailed = true;
+        return written;
+    }
+    mLaz->pending.insert(mLaz->pending.end(), records, records + n * mRecordLength);
+    while (mLaz->pending.size() >= mOptions.chunkPoints * mRecordLength)
+        PCVR_TRY(writeChunk(mOptions.chunkPoints));
     return Ok{};
+}
+
+Status LasWriter::writeChunk(std::size_t points) {
+    Laz& z = *mLaz;
+    z.chunk.clear();
+    detail::laz::encodeChunk(z.laszip, mRecordLength, z.pending.data(), points, z.chunk);
+    z.pending.erase(z.pending.begin(),
+                    z.pending.begin() + static_cast<std::ptrdiff_t>(points * mRecordLength));
+    z.chunks.push_back(
+        {static_cast<std::uint32_t>(points), static_cast<std::uint32_t>(z.chunk.size())});
+    z.written += z.chunk.size();
+    const Status written =
+        mOut.write(std::string_view(reinterpret_cast<const char*>(z.chunk.data()), z.chunk.size()));
+    if (!written) mFailed = true;
+    return written;
 }
 
 std::vector<unsigned char> LasWriter::headerBytes() const {
@@ -225,8 +316,11 @@ std::vector<unsigned char> LasWriter::headerBytes() const {
     // The creation date stays 0 ("unknown") so that the same points give the same file.
     store<std::uint16_t>(p + las::kHeaderSize, static_cast<std::uint16_t>(mHeaderSize));
     store<std::uint32_t>(p + las::kOffsetToPoints, mPointOffset);
-    store<std::uint32_t>(p + las::kVlrCount, mOptions.wktCrs ? 1u : 0u);
-    p[las::kPointFormat] = static_cast<unsigned char>(mOptions.pointFormat);
+    store<std::uint32_t>(p + las::kVlrCount,
+                         (mOptions.wktCrs ? 1u : 0u) + (mOptions.compressed ? 1u : 0u));
+    // Bit 7 of the format byte marks LASzip-compressed points.
+    p[las::kPointFormat] =
+        static_cast<unsigned char>(mOptions.pointFormat | (mOptions.compressed ? 0x80 : 0));
     store<std::uint16_t>(p + las::kRecordLength, static_cast<std::uint16_t>(mRecordLength));
 
     // LAS 1.4 wants the legacy counts zero for formats 6-10 and for counts beyond 32 bits.
@@ -260,8 +354,21 @@ Status LasWriter::close() {
     if (mClosed || mFailed)
         return Error{ErrorKind::Other, mOut.path().string(), "",
                      "LAS writer used after close or failure"};
+    Status status = Ok{};
+    if (mOptions.compressed) {
+        // The last, shorter chunk, then the chunk table and its offset at the point data.
+        if (!mLaz->pending.empty()) status = writeChunk(mLaz->pending.size() / mRecordLength);
+        const std::uint64_t tableAt = mLaz->written;
+        const std::vector<unsigned char> table = detail::laz::chunkTable(mLaz->chunks, false);
+        if (status)
+            status = mOut.write(
+                std::string_view(reinterpret_cast<const char*>(table.data()), table.size()));
+        unsigned char at[8];
+        store<std::uint64_t>(at, tableAt);
+        if (status) status = mOut.writeAt(at, sizeof at, mPointOffset);
+    }
     const std::vector<unsigned char> header = headerBytes();
-    Status status = mOut.writeAt(header.data(), header.size(), 0);
+    if (status) status = mOut.writeAt(header.data(), header.size(), 0);
     if (status) status = mOut.commit();
     if (!status) {
         mFailed = true;

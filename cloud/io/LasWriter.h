@@ -1,6 +1,6 @@
 #pragma once
-// Writes uncompressed LAS 1.2 or 1.4 files from PointChunks, crash safe: the points go to a
-// temporary file that close() renames into place.
+// Writes LAS 1.2 or 1.4 files, uncompressed or (formats 6-8) LAZ, from PointChunks or raw
+// records, crash safe: the points go to a temporary file that close() renames into place.
 
 #include "cloud/io/Points.h"
 #include "core/AtomicFile.h"
@@ -23,6 +23,10 @@ struct LasWriteOptions {
     glm::dvec3 offset{0.0};       ///< added after scaling; choose it near the data (scene origin)
     bool wktCrs = false;          ///< write crsWkt as an OGC WKT VLR (LASF_Projection 2112)
     std::string crsWkt;           ///< the coordinate reference system as WKT, when wktCrs
+    /** LAZ: the points compressed with LASzip's layered compressor (LAS 1.4, formats 6-8 only)
+     *  in chunks of chunkPoints, readable by LASzip, laz-perf, PDAL and pcvr. */
+    bool compressed = false;
+    std::uint32_t chunkPoints = 50000;  ///< compressed: points per chunk (LASzip's default), >= 1
 };
 
 /** Streams points into a LAS file. Coordinates are stored as round((p - offset) / scale) in int32,
@@ -44,12 +48,18 @@ class LasWriter {
      *  the writer stays usable. Other on an I/O error, after which the writer is unusable. */
     Status write(const PointChunk& points);
 
+    /** Appends n records of the writer's point format as a LAS file stores them (every byte
+     *  kept: scanner channel, flags, scan angle, user data, point source), for copies between
+     *  files; counts and bounds are taken from them. BadInput for a return number the format
+     *  cannot hold; Other on an I/O error. */
+    Status writeRecords(const unsigned char* records, std::size_t n);
+
     /** Writes the final header (point counts, points per return, bounds of the stored points),
      *  syncs and renames the partial file to the target, replacing it. Call once. */
     Status close();
 
     /** Without a successful close(), removes the partial file: nothing of the write is left. */
-    ~LasWriter() = default;
+    ~LasWriter();
 
     LasWriter(const LasWriter&) = delete;
     LasWriter& operator=(const LasWriter&) = delete;
@@ -61,6 +71,10 @@ class LasWriter {
     LasWriter(AtomicFile out, const LasWriteOptions& options);
     std::vector<unsigned char> headerBytes() const;
     Status ioError(const std::string& what);
+    // Counts, bounds and returns of records, then written (or kept for the next LAZ chunk).
+    Status append(const unsigned char* records, std::size_t n);
+    // Encodes the first `points` pending records as one LAZ chunk and writes it.
+    Status writeChunk(std::size_t points);
 
     AtomicFile mOut;
     LasWriteOptions mOptions;
@@ -73,6 +87,8 @@ class LasWriter {
     glm::ivec3 mRawMin{0};
     glm::ivec3 mRawMax{0};
     std::vector<unsigned char> mBuffer;
+    struct Laz;  ///< compressed: the codec, records not yet in a chunk, the chunks written
+    std::unique_ptr<Laz> mLaz;
     bool mFailed = false;
     bool mClosed = false;
 };

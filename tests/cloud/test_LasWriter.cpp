@@ -71,7 +71,7 @@ void expectRoundTrip(const std::filesystem::path& file, const LasWriteOptions& o
     auto info = scanCloud(file);
     ASSERT_TRUE(info) << info.error().message();
     const CloudHeader& h = info->header;
-    EXPECT_EQ(h.format, "LAS");
+    EXPECT_EQ(h.format, o.compressed ? "LAZ" : "LAS");
     EXPECT_EQ(h.version, o.version);
     EXPECT_EQ(h.pointFormat, o.pointFormat);
     ASSERT_TRUE(h.declaredPoints);
@@ -108,6 +108,59 @@ void expectRoundTrip(const std::filesystem::path& file, const LasWriteOptions& o
             ASSERT_EQ(out->nir[i], in.nir[i]) << i;
         }
     }
+}
+
+TEST(LasWriter, LazOfFormats678RoundTripsInChunks) {
+    // 120,003 points: two full chunks of 50,000 and a last one of 20,003, in writes of 1000.
+    const auto dir = test::scratchDir("LasWriter_Laz");
+    const PointChunk in = generate(120003, glm::dvec3(5e5, 4e6, 100), 2000, 11, 15, 255);
+    for (int format : {6, 7, 8}) {
+        SCOPED_TRACE(format);
+        LasWriteOptions o;
+        o.pointFormat = format;
+        o.compressed = true;
+        o.offset = glm::dvec3(5e5, 4e6, 0);
+        o.wktCrs = true;
+        o.crsWkt = "PROJCS[\"test\"]";
+        const auto file = dir / ("out" + std::to_string(format) + ".laz");
+        ASSERT_TRUE(writeLas(file, o, in));
+        expectRoundTrip(file, o, in);
+        // The same points uncompressed read back the same.
+        LasWriteOptions plain = o;
+        plain.compressed = false;
+        const auto las = dir / ("out" + std::to_string(format) + ".las");
+        ASSERT_TRUE(writeLas(las, plain, in));
+        auto a = readAll(file, in.size() + 1);
+        auto b = readAll(las, in.size() + 1);
+        ASSERT_TRUE(a && b);
+        EXPECT_TRUE(a->position == b->position && a->intensity == b->intensity &&
+                    a->gpsTime == b->gpsTime && a->rgb == b->rgb && a->nir == b->nir &&
+                    a->classification == b->classification);
+        auto info = scanCloud(file);
+        ASSERT_TRUE(info && info->header.laz);
+        EXPECT_EQ(info->header.laz->compressor, "layered chunked");
+        EXPECT_EQ(info->header.laz->chunks, 3u);
+        EXPECT_EQ(info->header.laz->chunkSize, 50000u);
+        // Compressed: well under the uncompressed records (random attributes compress little).
+        EXPECT_LT(std::filesystem::file_size(file), in.size() * (format == 6 ? 30u : 36u));
+    }
+}
+
+TEST(LasWriter, LazIsFormats678OfLas14Only) {
+    const auto dir = test::scratchDir("LasWriter_LazRejects");
+    LasWriteOptions o;
+    o.compressed = true;
+    o.pointFormat = 3;
+    auto w = LasWriter::create(dir / "a.laz", o);
+    ASSERT_FALSE(w);
+    EXPECT_EQ(w.error().kind, ErrorKind::BadInput);
+    EXPECT_THAT(w.error().message(), HasSubstr("formats 6, 7 and 8"));
+    o.pointFormat = 7;
+    o.chunkPoints = 0;
+    w = LasWriter::create(dir / "a.laz", o);
+    ASSERT_FALSE(w);
+    EXPECT_THAT(w.error().message(), HasSubstr("chunks of 0 points"));
+    EXPECT_FALSE(std::filesystem::exists(dir / "a.laz"));
 }
 
 TEST(LasWriter, RoundTrip12Format3) {

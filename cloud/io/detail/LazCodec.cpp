@@ -12,7 +12,7 @@
 #include "cloud/io/detail/LazCodec.h"
 
 #include "cloud/io/detail/LasFormat.h"
-#include "cloud/io/detail/LazDecoder.h"
+#include "cloud/io/detail/LazCoder.h"
 
 #include <algorithm>
 #include <array>
@@ -142,12 +142,19 @@ std::uint32_t kContext(std::uint32_t k, std::uint32_t cap) {
 constexpr std::int32_t kGpsMulti = 500;
 constexpr std::int32_t kGpsMultiMinus = -10;
 
+std::array<std::uint16_t, 3> loadRgb(const unsigned char* at) {
+    return {load<std::uint16_t>(at), load<std::uint16_t>(at + 2), load<std::uint16_t>(at + 4)};
+}
+
 /** The GPS time state of LASzip: four sequences (for interleaved flight lines), each with its
  *  last time and last difference. version 2 (point-wise) and 3 (layered) differ only in the
- *  symbol codes of the escape cases. */
-class GpsTimeDecoder {
+ *  symbol codes of the escape cases. Decodes, or (layered) encodes: the encoder codes each time
+ *  as the nearest multiple of the current sequence's last difference, or in full when the
+ *  difference does not fit 32 bits; it never switches sequences, which the format allows but
+ *  does not require. */
+class GpsTimeCoder {
   public:
-    GpsTimeDecoder(bool layered, std::uint64_t first)
+    GpsTimeCoder(bool layered, std::uint64_t first)
         : mLayered(layered),
           mCodeFull(layered ? kGpsMulti - kGpsMultiMinus + 1 : kGpsMulti - kGpsMultiMinus + 2),
           mMulti(layered ? kGpsMulti - kGpsMultiMinus + 5 : kGpsMulti - kGpsMultiMinus + 6),
@@ -156,65 +163,83 @@ class GpsTimeDecoder {
         mTime[0] = static_cast<std::int64_t>(first);
     }
 
-    std::uint64_t read(ArithmeticDecoder& dec) {
+    /** The next time: decoded, or target encoded (layered only). */
+    template <class Coder>
+    std::uint64_t code(Coder& coder, std::uint64_t target = 0) {
         // A switch to another sequence re-reads; bounded because each switch is one symbol.
         for (int guard = 0; guard < 64; ++guard) {
-            if (step(dec)) break;
+            if (step(coder, target)) break;
         }
         return static_cast<std::uint64_t>(mTime[mLast]);
     }
 
   private:
     // One coded step; false when it only switched the sequence and the time is still to come.
-    bool step(ArithmeticDecoder& dec) {
+    template <class Coder>
+    bool step(Coder& coder, std::uint64_t target) {
+        // The encoder's difference to the current sequence, and whether it fits 32 bits.
+        const auto want =
+            static_cast<std::int64_t>(target - static_cast<std::uint64_t>(mTime[mLast]));
+        const bool fits = want >= INT32_MIN && want <= INT32_MAX;
+        const auto diffWant = static_cast<std::int32_t>(fits ? want : 0);
         if (mDiff[mLast] == 0) {
-            const std::int32_t multi = static_cast<std::int32_t>(dec.decodeSymbol(mZeroDiff));
             const std::int32_t small = mLayered ? 0 : 1;  // "fits 32 bits"
+            const auto multi = static_cast<std::int32_t>(
+                coder.symbol(mZeroDiff, static_cast<std::uint32_t>(fits ? small : small + 1)));
             if (multi == small) {
-                mDiff[mLast] = mIc.decompress(dec, 0, 0);
+                mDiff[mLast] = mIc.code(coder, 0, diffWant, 0);
                 mTime[mLast] += mDiff[mLast];
                 mExtreme[mLast] = 0;
             } else if (multi == small + 1) {
-                full(dec);
+                full(coder, target);
             } else if (multi > small + 1) {
                 mLast = (mLast + static_cast<std::uint32_t>(multi - small - 1)) & 3;
                 return false;
             }
             return true;
         }
-        std::int32_t multi = static_cast<std::int32_t>(dec.decodeSymbol(mMulti));
+        auto multi = static_cast<std::int32_t>(
+            coder.symbol(mMulti, fits ? multiOf(diffWant) : static_cast<std::uint32_t>(mCodeFull)));
         if (multi == 1) {
-            mTime[mLast] += mIc.decompress(dec, mDiff[mLast], 1);
+            mTime[mLast] += mIc.code(coder, mDiff[mLast], diffWant, 1);
             mExtreme[mLast] = 0;
         } else if (multi < mCodeFull - (mLayered ? 0 : 1)) {
             // version 2 keeps one code (511) for "unchanged"; version 3 has none.
             std::int32_t diff;
             const std::int32_t last = mDiff[mLast];
             if (multi == 0) {
-                diff = mIc.decompress(dec, 0, 7);
+                diff = mIc.code(coder, 0, diffWant, 7);
                 extreme(diff);
             } else if (multi < kGpsMulti) {
-                diff = mIc.decompress(dec, mul(multi, last), multi < 10 ? 2 : 3);
+                diff = mIc.code(coder, mul(multi, last), diffWant, multi < 10 ? 2 : 3);
             } else if (multi == kGpsMulti) {
-                diff = mIc.decompress(dec, mul(kGpsMulti, last), 4);
+                diff = mIc.code(coder, mul(kGpsMulti, last), diffWant, 4);
                 extreme(diff);
             } else {
                 multi = kGpsMulti - multi;
                 if (multi > kGpsMultiMinus) {
-                    diff = mIc.decompress(dec, mul(multi, last), 5);
+                    diff = mIc.code(coder, mul(multi, last), diffWant, 5);
                 } else {
-                    diff = mIc.decompress(dec, mul(kGpsMultiMinus, last), 6);
+                    diff = mIc.code(coder, mul(kGpsMultiMinus, last), diffWant, 6);
                     extreme(diff);
                 }
             }
             mTime[mLast] += diff;
         } else if (multi == mCodeFull) {
-            full(dec);
+            full(coder, target);
         } else if (multi > mCodeFull) {
             mLast = (mLast + static_cast<std::uint32_t>(multi - mCodeFull)) & 3;
             return false;
         }
         return true;
+    }
+    // The layered symbol for a difference: the nearest multiple of the last one (LASzip's
+    // choice), with the codes of 0, 1, 2-499, 500 and above, and -1 to -10 and below.
+    std::uint32_t multiOf(std::int32_t diff) const {
+        const double ratio = std::clamp(static_cast<double>(diff) / mDiff[mLast], -20.0, 600.0);
+        const auto m = static_cast<std::int32_t>(ratio >= 0 ? ratio + 0.5 : ratio - 0.5);
+        if (m >= 0) return static_cast<std::uint32_t>(std::min(m, kGpsMulti));
+        return static_cast<std::uint32_t>(kGpsMulti - std::max(m, kGpsMultiMinus));
     }
     static std::int32_t mul(std::int32_t a, std::int32_t b) {
         return static_cast<std::int32_t>(static_cast<std::uint32_t>(a) *
@@ -227,11 +252,14 @@ class GpsTimeDecoder {
         }
     }
     // A new sequence: the upper 32 bits predicted from the current one, the lower ones raw.
-    void full(ArithmeticDecoder& dec) {
+    template <class Coder>
+    void full(Coder& coder, std::uint64_t target) {
         mNext = (mNext + 1) & 3;
-        const auto upper = static_cast<std::uint32_t>(mIc.decompress(
-            dec, static_cast<std::int32_t>(static_cast<std::uint64_t>(mTime[mLast]) >> 32), 8));
-        const std::uint64_t t = (static_cast<std::uint64_t>(upper) << 32) | dec.readInt();
+        const auto upper = static_cast<std::uint32_t>(mIc.code(
+            coder, static_cast<std::int32_t>(static_cast<std::uint64_t>(mTime[mLast]) >> 32),
+            static_cast<std::int32_t>(target >> 32), 8));
+        const std::uint64_t t = (static_cast<std::uint64_t>(upper) << 32) |
+                                coder.rawInt(static_cast<std::uint32_t>(target));
         mTime[mNext] = static_cast<std::int64_t>(t);
         mLast = mNext;
         mDiff[mLast] = 0;
@@ -241,48 +269,67 @@ class GpsTimeDecoder {
     bool mLayered;
     std::int32_t mCodeFull;
     SymbolModel mMulti, mZeroDiff;
-    IntegerDecompressor mIc;
+    IntegerCoder mIc;
     std::uint32_t mLast = 0, mNext = 0;
     std::array<std::int64_t, 4> mTime{};
     std::array<std::int32_t, 4> mDiff{};
     std::array<std::int32_t, 4> mExtreme{};
 };
 
+/** A byte coded as the difference to a prediction (mod 256): decoded, or target encoded. */
+template <class Coder>
+std::uint32_t byteCorrected(Coder& coder, SymbolModel& m, std::int32_t pred, std::uint32_t target) {
+    const std::uint32_t corr = (target - static_cast<std::uint32_t>(pred)) & 0xFF;
+    return fold(static_cast<std::int32_t>(coder.symbol(m, corr)) + pred);
+}
+
 /** RGB as LASzip codes it: which bytes changed, low and high bytes of red, green and blue each
  *  predicted from the last colour plus red's change. Shared by RGB12 v2 and the RGB layer; the
  *  last colour is the caller's, since the layered items may predict from another context's. */
-class RgbDecoder {
+class RgbCoder {
   public:
-    RgbDecoder() : mByteUsed(128) {
+    RgbCoder() : mByteUsed(128) {
         for (auto& m : mDiff) m.init(256);
     }
-    /** Decodes one colour predicted from l (red, green, blue), writes it to item and to l. */
-    void read(ArithmeticDecoder& dec, std::array<std::uint16_t, 3>& l, unsigned char* item) {
+    /** Codes one colour predicted from l (red, green, blue) and sets l to it: decoding writes
+     *  it to item, encoding reads it from item. */
+    template <class Coder>
+    void code(Coder& coder, std::array<std::uint16_t, 3>& l, unsigned char* item) {
+        std::array<std::uint16_t, 3> t{};  // the colour to encode
+        std::uint32_t want = 0;
+        if constexpr (Coder::kEncodes) {
+            t = loadRgb(item);
+            for (int i = 0; i < 3; ++i) {
+                want |= ((l[i] & 0xFF) != (t[i] & 0xFF) ? 1u : 0u) << (2 * i);
+                want |= ((l[i] & 0xFF00) != (t[i] & 0xFF00) ? 2u : 0u) << (2 * i);
+            }
+            if (t[1] != t[0] || t[2] != t[0]) want |= 1u << 6;
+        }
         std::array<std::uint16_t, 3> c{};
-        const std::uint32_t sym = dec.decodeSymbol(mByteUsed);
-        auto corr = [&](int i) { return static_cast<std::int32_t>(dec.decodeSymbol(mDiff[i])); };
-        c[0] = (sym & 1) ? fold(corr(0) + (l[0] & 0xFF)) : (l[0] & 0xFF);
-        c[0] |= (sym & 2) ? static_cast<std::uint16_t>(fold(corr(1) + (l[0] >> 8)) << 8)
-                          : (l[0] & 0xFF00);
+        const std::uint32_t sym = coder.symbol(mByteUsed, want);
+        auto lo = [&](int i, std::int32_t pred) {
+            return byteCorrected(coder, mDiff[i], pred, t[i / 2] & 0xFFu);
+        };
+        auto hi = [&](int i, std::int32_t pred) {
+            return static_cast<std::uint16_t>(byteCorrected(coder, mDiff[i], pred, t[i / 2] >> 8)
+                                              << 8);
+        };
+        c[0] = (sym & 1) ? lo(0, l[0] & 0xFF) : (l[0] & 0xFF);
+        c[0] |= (sym & 2) ? hi(1, l[0] >> 8) : (l[0] & 0xFF00);
         if (sym & (1 << 6)) {
             std::int32_t diff = (c[0] & 0xFF) - (l[0] & 0xFF);
-            c[1] = (sym & 4) ? fold(corr(2) + clamp255(diff + (l[1] & 0xFF))) : (l[1] & 0xFF);
+            c[1] = (sym & 4) ? lo(2, clamp255(diff + (l[1] & 0xFF))) : (l[1] & 0xFF);
             if (sym & 16) {
-                const std::int32_t k = corr(4);
                 diff = (diff + ((c[1] & 0xFF) - (l[1] & 0xFF))) / 2;
-                c[2] = fold(k + clamp255(diff + (l[2] & 0xFF)));
+                c[2] = lo(4, clamp255(diff + (l[2] & 0xFF)));
             } else {
                 c[2] = l[2] & 0xFF;
             }
             diff = (c[0] >> 8) - (l[0] >> 8);
-            c[1] |=
-                (sym & 8)
-                    ? static_cast<std::uint16_t>(fold(corr(3) + clamp255(diff + (l[1] >> 8))) << 8)
-                    : (l[1] & 0xFF00);
+            c[1] |= (sym & 8) ? hi(3, clamp255(diff + (l[1] >> 8))) : (l[1] & 0xFF00);
             if (sym & 32) {
-                const std::int32_t k = corr(5);
                 diff = (diff + ((c[1] >> 8) - (l[1] >> 8))) / 2;
-                c[2] |= static_cast<std::uint16_t>(fold(k + clamp255(diff + (l[2] >> 8))) << 8);
+                c[2] |= hi(5, clamp255(diff + (l[2] >> 8)));
             } else {
                 c[2] |= l[2] & 0xFF00;
             }
@@ -290,17 +337,13 @@ class RgbDecoder {
             c[1] = c[2] = c[0];
         }
         l = c;
-        std::memcpy(item, c.data(), 6);
+        if constexpr (!Coder::kEncodes) std::memcpy(item, c.data(), 6);
     }
 
   private:
     SymbolModel mByteUsed;
     std::array<SymbolModel, 6> mDiff;
 };
-
-std::array<std::uint16_t, 3> loadRgb(const unsigned char* at) {
-    return {load<std::uint16_t>(at), load<std::uint16_t>(at + 2), load<std::uint16_t>(at + 4)};
-}
 
 // ---------------------------------------------------------------------------------------------
 // Point-wise items (version 2)
@@ -392,25 +435,25 @@ class Point10v2 final : public PointwiseItem {
     SymbolModel mChanged;
     std::array<SymbolModel, 2> mScanAngle;
     std::array<std::unique_ptr<SymbolModel>, 256> mBitByte, mClass, mUserData;
-    IntegerDecompressor mIntensity, mPointSource, mDx, mDy, mZ;
+    IntegerCoder mIntensity, mPointSource, mDx, mDy, mZ;
 };
 
 class GpsTime11v2 final : public PointwiseItem {
   public:
     explicit GpsTime11v2(const unsigned char* first) : mGps(false, load<std::uint64_t>(first)) {}
-    void read(ArithmeticDecoder& dec, unsigned char* item) override { store(item, mGps.read(dec)); }
+    void read(ArithmeticDecoder& dec, unsigned char* item) override { store(item, mGps.code(dec)); }
 
   private:
-    GpsTimeDecoder mGps;
+    GpsTimeCoder mGps;
 };
 
 class Rgb12v2 final : public PointwiseItem {
   public:
     explicit Rgb12v2(const unsigned char* first) : mLast(loadRgb(first)) {}
-    void read(ArithmeticDecoder& dec, unsigned char* item) override { mRgb.read(dec, mLast, item); }
+    void read(ArithmeticDecoder& dec, unsigned char* item) override { mRgb.code(dec, mLast, item); }
 
   private:
-    RgbDecoder mRgb;
+    RgbCoder mRgb;
     std::array<std::uint16_t, 3> mLast;
 };
 
@@ -496,7 +539,7 @@ class Point10v1 final : public PointwiseItem {
     int mIncr = 0;
     SymbolModel mChanged;
     std::array<std::unique_ptr<SymbolModel>, 256> mBitByte, mClass, mUserData;
-    IntegerDecompressor mDx, mDy, mZ, mIntensity, mScanAngle, mPointSource;
+    IntegerCoder mDx, mDy, mZ, mIntensity, mScanAngle, mPointSource;
 };
 
 class GpsTime11v1 final : public PointwiseItem {
@@ -556,7 +599,7 @@ class GpsTime11v1 final : public PointwiseItem {
     }
 
     SymbolModel mMulti, mZeroDiff;
-    IntegerDecompressor mIc;
+    IntegerCoder mIc;
     std::int64_t mTime;
     std::int32_t mDiff = 0;
     std::int32_t mExtreme = 0;
@@ -587,7 +630,7 @@ class Rgb12v1 final : public PointwiseItem {
 
   private:
     SymbolModel mByteUsed;
-    IntegerDecompressor mIc;
+    IntegerCoder mIc;
     std::array<std::uint16_t, 3> mLast{};
 };
 
@@ -605,7 +648,7 @@ class Byte10v1 final : public PointwiseItem {
 
   private:
     std::vector<unsigned char> mLast;
-    IntegerDecompressor mIc;
+    IntegerCoder mIc;
 };
 
 std::string decodePointwise(const Laszip& laszip, std::size_t recordLength,
@@ -701,15 +744,24 @@ struct Point14 {
     }
 };
 
-/** One layer: its bytes and a decoder over them, live only when the layer has bytes. */
-struct Layer {
+/** One layer being decoded: its bytes and a decoder over them, live only when it has bytes. */
+struct DecodeLayer {
     const unsigned char* data = nullptr;
     std::uint32_t size = 0;
-    ArithmeticDecoder dec;
+    ArithmeticDecoder coder;
     bool live() const { return size != 0; }
     void start() {
-        if (size) dec.init(data, size);
+        if (size) coder.init(data, size);
     }
+};
+
+/** One layer being encoded: live when its field changes within the chunk; a dead layer is
+ *  written as 0 bytes, and the decoder keeps the chunk's first value, as LASzip's does. */
+struct EncodeLayer {
+    bool on = false;
+    ArithmeticEncoder coder;
+    bool live() const { return on; }
+    void start() {}
 };
 
 /** The models of one scanner channel: a channel's points predict only from that channel. */
@@ -738,10 +790,10 @@ struct Point14Context {
     std::array<SymbolModel, 8> changed;
     SymbolModel scannerChannel, returnNumberGpsSame;
     std::array<std::unique_ptr<SymbolModel>, 16> numberOfReturns, returnNumber;
-    IntegerDecompressor dx, dy, dz;
+    IntegerCoder dx, dy, dz;
     std::array<std::unique_ptr<SymbolModel>, 64> classification, flags, userData;
-    IntegerDecompressor intensity, scanAngle, pointSource;
-    GpsTimeDecoder gps;
+    IntegerCoder intensity, scanAngle, pointSource;
+    GpsTimeCoder gps;
 };
 
 SymbolModel& lazyModel(std::unique_ptr<SymbolModel>& m, std::uint32_t symbols) {
@@ -750,9 +802,12 @@ SymbolModel& lazyModel(std::unique_ptr<SymbolModel>& m, std::uint32_t symbols) {
 }
 
 /** POINT14 v3: nine layers (returns and XY, Z, class, flags, intensity, scan angle, user data,
- *  point source, GPS time). Sets the scanner channel context the other items follow. */
+ *  point source, GPS time). Sets the scanner channel context the other items follow. Layer is
+ *  DecodeLayer (code() writes the point to its record) or EncodeLayer (code() reads it). */
+template <class Layer>
 class Point14v3 {
   public:
+    using Coder = decltype(Layer::coder);
     static constexpr int kLayers = 9;
     enum { kXY, kZ, kClass, kFlags, kIntensity, kScanAngle, kUserData, kPointSource, kGps };
 
@@ -764,22 +819,27 @@ class Point14v3 {
         mCurrent = mItemContext = p.scannerChannel;
         mContexts[mCurrent].emplace(p);
     }
-    /** The context the items after POINT14 follow for the point last read (see ItemContexts):
+    /** The context the items after POINT14 follow for the point last coded (see ItemContexts):
      *  its channel where it changed the channel, else 0; the first point's own channel. */
     std::uint32_t itemContext() const { return mItemContext; }
 
-    void read(unsigned char* item) {
-        ArithmeticDecoder& dec = layers[kXY].dec;
+    void code(unsigned char* item) {
+        Coder& coder = layers[kXY].coder;
+        Point14 t;  // the point to encode
+        if constexpr (Coder::kEncodes) t = Point14::parse(item);
         Point14Context* c = &*mContexts[mCurrent];
         Point14* l = &c->last;
         // Context from the last point: first (1) / last (2) return, and whether its time changed.
         std::uint32_t lpr = (l->returnNumber == 1 ? 1 : 0) +
                             (l->returnNumber >= l->numberOfReturns ? 2 : 0) +
                             (l->gpsTimeChanged ? 4 : 0);
-        const std::uint32_t changed = dec.decodeSymbol(c->changed[lpr]);
+        std::uint32_t want = 0;
+        if constexpr (Coder::kEncodes) want = changes(t, l);
+        const std::uint32_t changed = coder.symbol(c->changed[lpr], want);
         mItemContext = 0;
         if (changed & (1 << 6)) {
-            const std::uint32_t diff = dec.decodeSymbol(c->scannerChannel);
+            const std::uint32_t diff =
+                coder.symbol(c->scannerChannel, (t.scannerChannel + 3 - mCurrent) % 4);
             const std::uint32_t channel = (mCurrent + diff + 1) % 4;
             if (!mContexts[channel]) mContexts[channel].emplace(*l);
             mCurrent = mItemContext = channel;
@@ -795,7 +855,7 @@ class Point14v3 {
         const std::uint32_t lastR = l->returnNumber;
         std::uint32_t n = lastN;
         if (changed & (1 << 2)) {
-            n = dec.decodeSymbol(lazyModel(c->numberOfReturns[lastN], 16));
+            n = coder.symbol(lazyModel(c->numberOfReturns[lastN], 16), t.numberOfReturns);
             l->numberOfReturns = n;
         }
         std::uint32_t r = lastR;
@@ -810,9 +870,12 @@ class Point14v3 {
                 break;
             default:
                 if (gpsChanged)
-                    r = dec.decodeSymbol(lazyModel(c->returnNumber[lastR], 16));
+                    r = coder.symbol(lazyModel(c->returnNumber[lastR], 16), t.returnNumber);
                 else
-                    r = (lastR + dec.decodeSymbol(c->returnNumberGpsSame) + 2) % 16;
+                    r = (lastR +
+                         coder.symbol(c->returnNumberGpsSame, (t.returnNumber + 30 - lastR) % 16) +
+                         2) %
+                        16;
         }
         l->returnNumber = r;
 
@@ -821,58 +884,104 @@ class Point14v3 {
         const std::uint32_t cpr = (r == 1 ? 2 : 0) + (r >= n ? 1 : 0);
         const std::uint32_t xy = (m << 1) | (gpsChanged ? 1 : 0);
 
-        const std::int32_t dx = c->dx.decompress(dec, c->xDiff[xy].get(), n == 1);
+        const std::int32_t dx = c->dx.code(coder, c->xDiff[xy].get(), delta(t.x, l->x), n == 1);
         l->x = static_cast<std::int32_t>(static_cast<std::uint32_t>(l->x) +
                                          static_cast<std::uint32_t>(dx));
         c->xDiff[xy].add(dx);
-        const std::int32_t dy =
-            c->dy.decompress(dec, c->yDiff[xy].get(), (n == 1) + kContext(c->dx.k(), 20));
+        const std::int32_t dy = c->dy.code(coder, c->yDiff[xy].get(), delta(t.y, l->y),
+                                           (n == 1) + kContext(c->dx.k(), 20));
         l->y = static_cast<std::int32_t>(static_cast<std::uint32_t>(l->y) +
                                          static_cast<std::uint32_t>(dy));
         c->yDiff[xy].add(dy);
 
         if (layers[kZ].live()) {
             const std::uint32_t k = (c->dx.k() + c->dy.k()) / 2;
-            l->z = c->dz.decompress(layers[kZ].dec, c->lastZ[lv], (n == 1) + kContext(k, 18));
+            l->z = c->dz.code(layers[kZ].coder, c->lastZ[lv], t.z, (n == 1) + kContext(k, 18));
             c->lastZ[lv] = l->z;
         }
         if (layers[kClass].live()) {
             const std::uint32_t ccc = ((l->classification & 0x1F) << 1) + (cpr == 3 ? 1 : 0);
-            l->classification =
-                layers[kClass].dec.decodeSymbol(lazyModel(c->classification[ccc], 256));
+            l->classification = layers[kClass].coder.symbol(lazyModel(c->classification[ccc], 256),
+                                                            t.classification);
         }
         if (layers[kFlags].live()) {
             const std::uint32_t lastFlags =
                 (l->edge << 5) | (l->scanDirection << 4) | l->classFlags;
             const std::uint32_t f =
-                layers[kFlags].dec.decodeSymbol(lazyModel(c->flags[lastFlags], 64));
+                layers[kFlags].coder.symbol(lazyModel(c->flags[lastFlags], 64),
+                                            (t.edge << 5) | (t.scanDirection << 4) | t.classFlags);
             l->edge = (f >> 5) & 1;
             l->scanDirection = (f >> 4) & 1;
             l->classFlags = f & 0x0F;
         }
         if (layers[kIntensity].live()) {
             const std::uint32_t at = (cpr << 1) | (gpsChanged ? 1 : 0);
-            const auto v = static_cast<std::uint16_t>(
-                c->intensity.decompress(layers[kIntensity].dec, c->lastIntensity[at], cpr));
+            const auto v = static_cast<std::uint16_t>(c->intensity.code(
+                layers[kIntensity].coder, c->lastIntensity[at], t.intensity, cpr));
             c->lastIntensity[at] = v;
             l->intensity = v;
         }
         if (layers[kScanAngle].live() && scanAngleChanged)
             l->scanAngle = static_cast<std::int16_t>(
-                c->scanAngle.decompress(layers[kScanAngle].dec, l->scanAngle, gpsChanged));
+                c->scanAngle.code(layers[kScanAngle].coder, l->scanAngle, t.scanAngle, gpsChanged));
         if (layers[kUserData].live())
-            l->userData =
-                layers[kUserData].dec.decodeSymbol(lazyModel(c->userData[l->userData / 4], 256));
+            l->userData = layers[kUserData].coder.symbol(
+                lazyModel(c->userData[l->userData / 4], 256), t.userData);
         if (layers[kPointSource].live() && pointSourceChanged)
             l->pointSource = static_cast<std::uint16_t>(
-                c->pointSource.decompress(layers[kPointSource].dec, l->pointSource));
-        if (layers[kGps].live() && gpsChanged) l->gpsTime = c->gps.read(layers[kGps].dec);
+                c->pointSource.code(layers[kPointSource].coder, l->pointSource, t.pointSource));
+        if (layers[kGps].live() && gpsChanged)
+            l->gpsTime = c->gps.code(layers[kGps].coder, t.gpsTime);
 
-        l->write(item);
+        if constexpr (!Coder::kEncodes) l->write(item);
         l->gpsTimeChanged = gpsChanged;
     }
 
+    /** Encoding: which layers a chunk of records (the first one included) needs; XY always. */
+    void markLive(const unsigned char* records, std::size_t points, std::size_t recordLength) {
+        layers[kXY].on = true;
+        const Point14 f = Point14::parse(records);
+        for (std::size_t i = 1; i < points; ++i) {
+            const Point14 p = Point14::parse(records + i * recordLength);
+            layers[kZ].on |= p.z != f.z;
+            layers[kClass].on |= p.classification != f.classification;
+            layers[kFlags].on |= p.classFlags != f.classFlags ||
+                                 p.scanDirection != f.scanDirection || p.edge != f.edge;
+            layers[kIntensity].on |= p.intensity != f.intensity;
+            layers[kScanAngle].on |= p.scanAngle != f.scanAngle;
+            layers[kUserData].on |= p.userData != f.userData;
+            layers[kPointSource].on |= p.pointSource != f.pointSource;
+            layers[kGps].on |= p.gpsTime != f.gpsTime;
+        }
+    }
+
   private:
+    static std::int32_t delta(std::int32_t to, std::int32_t from) {
+        return static_cast<std::int32_t>(static_cast<std::uint32_t>(to) -
+                                         static_cast<std::uint32_t>(from));
+    }
+    // The changed bits that code t after l: compared with the last values of the context t's
+    // channel switches to (l's own for a channel not seen yet, which starts from l).
+    std::uint32_t changes(const Point14& t, const Point14* l) const {
+        std::uint32_t bits = 0;
+        if (t.scannerChannel != mCurrent) {
+            bits |= 1u << 6;
+            if (mContexts[t.scannerChannel]) l = &mContexts[t.scannerChannel]->last;
+        }
+        if (t.pointSource != l->pointSource) bits |= 1u << 5;
+        if (t.gpsTime != l->gpsTime) bits |= 1u << 4;
+        if (t.scanAngle != l->scanAngle) bits |= 1u << 3;
+        if (t.numberOfReturns != l->numberOfReturns) bits |= 1u << 2;
+        const std::uint32_t r = l->returnNumber;
+        if (t.returnNumber == (r + 1) % 16)
+            bits |= 1;
+        else if (t.returnNumber == (r + 15) % 16)
+            bits |= 2;
+        else if (t.returnNumber != r)
+            bits |= 3;
+        return bits;
+    }
+
     std::array<std::optional<Point14Context>, 4> mContexts;
     std::uint32_t mCurrent = 0, mItemContext = 0;
 };
@@ -913,8 +1022,10 @@ class ItemContexts {
 };
 
 /** RGB14 / RGBNIR14 v3: colour (and NIR) layers, with one model set per context. */
+template <class Layer>
 class Rgb14v3 {
   public:
+    using Coder = decltype(Layer::coder);
     explicit Rgb14v3(bool nir) : mNir(nir) {}
     Layer rgb, nir;
 
@@ -925,26 +1036,46 @@ class Rgb14v3 {
         for (int i = 0; i < (mNir ? 4 : 3); ++i) last[i] = load<std::uint16_t>(first + 2 * i);
         mContexts.start(context, last);
     }
-    void read(unsigned char* item, std::uint32_t context) {
-        const auto [models, predict] = mContexts.follow(context);
-        Context* const m = models;  // a lambda below names it (clang 14 cannot capture bindings)
-        std::array<std::uint16_t, 4>& l = predict->last;
+    void code(unsigned char* item, std::uint32_t context) {
+        const std::pair<Context*, Context*> to = mContexts.follow(context);
+        Context* const models = to.first;
+        std::array<std::uint16_t, 4>& l = to.second->last;
         std::array<std::uint16_t, 3> colour{l[0], l[1], l[2]};
-        if (rgb.live()) models->rgb.read(rgb.dec, colour, item);
+        if (rgb.live()) models->rgb.code(rgb.coder, colour, item);
         std::copy(colour.begin(), colour.end(), l.begin());
-        for (int i = 0; i < 3; ++i) store(item + 2 * i, colour[i]);
+        if constexpr (!Coder::kEncodes)
+            for (int i = 0; i < 3; ++i) store(item + 2 * i, colour[i]);
         if (!mNir) return;
         if (nir.live()) {
-            const std::uint32_t sym = nir.dec.decodeSymbol(models->nirUsed);
-            auto corr = [&](int i) {
-                return static_cast<std::int32_t>(nir.dec.decodeSymbol(m->nirDiff[i]));
-            };
-            std::uint16_t v = (sym & 1) ? fold(corr(0) + (l[3] & 0xFF)) : (l[3] & 0xFF);
-            v |= (sym & 2) ? static_cast<std::uint16_t>(fold(corr(1) + (l[3] >> 8)) << 8)
-                           : (l[3] & 0xFF00);
+            std::uint16_t t = 0;  // the NIR to encode
+            std::uint32_t want = 0;
+            if constexpr (Coder::kEncodes) {
+                t = load<std::uint16_t>(item + 6);
+                want = ((t & 0xFF) != (l[3] & 0xFF) ? 1u : 0u) |
+                       ((t & 0xFF00) != (l[3] & 0xFF00) ? 2u : 0u);
+            }
+            const std::uint32_t sym = nir.coder.symbol(models->nirUsed, want);
+            std::uint16_t v = (sym & 1)
+                                  ? static_cast<std::uint16_t>(byteCorrected(
+                                        nir.coder, models->nirDiff[0], l[3] & 0xFF, t & 0xFFu))
+                                  : (l[3] & 0xFF);
+            v |= (sym & 2)
+                     ? static_cast<std::uint16_t>(
+                           byteCorrected(nir.coder, models->nirDiff[1], l[3] >> 8, t >> 8) << 8)
+                     : (l[3] & 0xFF00);
             l[3] = v;
         }
-        store(item + 6, l[3]);
+        if constexpr (!Coder::kEncodes) store(item + 6, l[3]);
+    }
+
+    /** Encoding: whether the chunk's colour (and NIR) change; at is the item's offset. */
+    void markLive(const unsigned char* records, std::size_t points, std::size_t recordLength,
+                  std::size_t at) {
+        for (std::size_t i = 1; i < points; ++i) {
+            const unsigned char* p = records + i * recordLength + at;
+            rgb.on |= std::memcmp(p, records + at, 6) != 0;
+            if (mNir) nir.on |= std::memcmp(p + 6, records + at + 6, 2) != 0;
+        }
     }
 
   private:
@@ -954,7 +1085,7 @@ class Rgb14v3 {
             nirDiff[1].init(256);
         }
         std::array<std::uint16_t, 4> last;  ///< red, green, blue, NIR
-        RgbDecoder rgb;
+        RgbCoder rgb;
         SymbolModel nirUsed;
         std::array<SymbolModel, 2> nirDiff;
     };
@@ -963,8 +1094,10 @@ class Rgb14v3 {
 };
 
 /** BYTE14 v3: each extra byte its own layer. */
+template <class Layer>
 class Byte14v3 {
   public:
+    using Coder = decltype(Layer::coder);
     explicit Byte14v3(std::size_t n) : layers(n), mN(n) {}
     std::vector<Layer> layers;
 
@@ -972,15 +1105,23 @@ class Byte14v3 {
         for (Layer& l : layers) l.start();
         mContexts.start(context, std::vector<unsigned char>(first, first + mN));
     }
-    void read(unsigned char* item, std::uint32_t context) {
-        auto [models, predict] = mContexts.follow(context);
-        std::vector<unsigned char>& last = predict->last;
+    void code(unsigned char* item, std::uint32_t context) {
+        const std::pair<Context*, Context*> to = mContexts.follow(context);
+        std::vector<unsigned char>& last = to.second->last;
         for (std::size_t i = 0; i < mN; ++i) {
             if (layers[i].live())
-                last[i] = fold(last[i] + static_cast<std::int32_t>(
-                                             layers[i].dec.decodeSymbol(models->models[i])));
-            item[i] = last[i];
+                last[i] = static_cast<unsigned char>(byteCorrected(
+                    layers[i].coder, to.first->models[i], last[i], Coder::kEncodes ? item[i] : 0u));
+            if constexpr (!Coder::kEncodes) item[i] = last[i];
         }
+    }
+
+    /** Encoding: which extra bytes change within the chunk; at is the item's offset. */
+    void markLive(const unsigned char* records, std::size_t points, std::size_t recordLength,
+                  std::size_t at) {
+        for (std::size_t i = 1; i < points; ++i)
+            for (std::size_t b = 0; b < mN; ++b)
+                layers[b].on |= records[i * recordLength + at + b] != records[at + b];
     }
 
   private:
@@ -993,6 +1134,49 @@ class Byte14v3 {
     };
     std::size_t mN;
     ItemContexts<Context> mContexts;
+};
+
+/** The items of a layered chunk (POINT14, then colour, then extra bytes) and their layers in
+ *  the order a chunk lists their sizes and bytes. Holds pointers into itself: not movable. */
+template <class Layer>
+struct LayeredItems {
+    explicit LayeredItems(const Laszip& laszip) {
+        std::size_t off = 0;
+        for (const Item& it : laszip.items) {
+            if (it.type == kItemPoint14) {
+                for (Layer& l : point.layers) all.push_back(&l);
+            } else if (it.type == kItemRgb14 || it.type == kItemRgbNir14) {
+                rgb.emplace(it.type == kItemRgbNir14);
+                rgbAt = off;
+                all.push_back(&rgb->rgb);
+                if (it.type == kItemRgbNir14) all.push_back(&rgb->nir);
+            } else {
+                extra.emplace(it.size);
+                extraAt = off;
+                for (Layer& l : extra->layers) all.push_back(&l);
+            }
+            off += it.size;
+        }
+    }
+    LayeredItems(const LayeredItems&) = delete;
+    LayeredItems& operator=(const LayeredItems&) = delete;
+
+    void start(const unsigned char* first) {
+        point.start(first);
+        if (rgb) rgb->start(first + rgbAt, point.itemContext());
+        if (extra) extra->start(first + extraAt, point.itemContext());
+    }
+    void code(unsigned char* record) {
+        point.code(record);
+        if (rgb) rgb->code(record + rgbAt, point.itemContext());
+        if (extra) extra->code(record + extraAt, point.itemContext());
+    }
+
+    Point14v3<Layer> point;
+    std::optional<Rgb14v3<Layer>> rgb;
+    std::optional<Byte14v3<Layer>> extra;
+    std::vector<Layer*> all;
+    std::size_t rgbAt = 0, extraAt = 0;
 };
 
 std::string decodeLayered(const Laszip& laszip, std::size_t recordLength, const unsigned char* data,
@@ -1013,23 +1197,9 @@ std::string decodeLayered(const Laszip& laszip, std::size_t recordLength, const 
                std::to_string(points);
 
     // Layer sizes of every item, in item order, then the layers' bytes in the same order.
-    Point14v3 point;
-    std::optional<Rgb14v3> rgb;
-    std::optional<Byte14v3> extra;
-    std::vector<Layer*> all;
-    for (const Item& it : laszip.items) {
-        if (it.type == kItemPoint14) {
-            for (Layer& l : point.layers) all.push_back(&l);
-        } else if (it.type == kItemRgb14 || it.type == kItemRgbNir14) {
-            rgb.emplace(it.type == kItemRgbNir14);
-            all.push_back(&rgb->rgb);
-            if (it.type == kItemRgbNir14) all.push_back(&rgb->nir);
-        } else {
-            extra.emplace(it.size);
-            for (Layer& l : extra->layers) all.push_back(&l);
-        }
-    }
-    for (Layer* l : all)
+    LayeredItems<DecodeLayer> items(laszip);
+    const std::vector<DecodeLayer*>& all = items.all;
+    for (DecodeLayer* l : all)
         if (!u32(l->size)) return "the chunk ends inside its table of layer sizes";
     for (std::size_t i = 0; i < all.size(); ++i) {
         if (all[i]->size > size - at)
@@ -1039,31 +1209,47 @@ std::string decodeLayered(const Laszip& laszip, std::size_t recordLength, const 
         at += all[i]->size;
     }
     if (points == 1) return {};
-    if (!point.layers[Point14v3::kXY].live()) return "the chunk has no coordinate layer";
+    if (!items.point.layers[Point14v3<DecodeLayer>::kXY].live())
+        return "the chunk has no coordinate layer";
 
-    // Item offsets: POINT14 always first (30 bytes), then colour, then extra bytes.
-    std::size_t rgbAt = 0, extraAt = 0, off = 0;
-    for (const Item& it : laszip.items) {
-        if (it.type == kItemRgb14 || it.type == kItemRgbNir14) rgbAt = off;
-        if (it.type == kItemByte14) extraAt = off;
-        off += it.size;
-    }
-    point.start(out);
-    if (rgb) rgb->start(out + rgbAt, point.itemContext());
-    if (extra) extra->start(out + extraAt, point.itemContext());
-    for (std::size_t p = 1; p < points; ++p) {
-        unsigned char* rec = out + p * recordLength;
-        point.read(rec);
-        if (rgb) rgb->read(rec + rgbAt, point.itemContext());
-        if (extra) extra->read(rec + extraAt, point.itemContext());
-    }
+    items.start(out);
+    for (std::size_t p = 1; p < points; ++p) items.code(out + p * recordLength);
     for (std::size_t i = 0; i < all.size(); ++i)
-        if (all[i]->live() && all[i]->dec.overrun())
+        if (all[i]->live() && all[i]->coder.overrun())
             return "layer " + std::to_string(i) + " ends before the chunk's last point";
     for (std::size_t i = 0; i < all.size(); ++i)
-        if (all[i]->live() && all[i]->dec.remaining() > kEndSlack)
-            return "layer " + std::to_string(i) + ": " + unread(all[i]->dec.remaining());
+        if (all[i]->live() && all[i]->coder.remaining() > kEndSlack)
+            return "layer " + std::to_string(i) + ": " + unread(all[i]->coder.remaining());
     return {};
+}
+
+void encodeLayered(const Laszip& laszip, std::size_t recordLength, const unsigned char* records,
+                   std::size_t points, std::vector<unsigned char>& out) {
+    // The first point raw, the point count, each layer's size, then the layers' bytes.
+    out.insert(out.end(), records, records + recordLength);
+    const auto u32 = [&out](std::uint32_t v) {
+        unsigned char b[4];
+        store(b, v);
+        out.insert(out.end(), b, b + 4);
+    };
+    u32(static_cast<std::uint32_t>(points));
+    LayeredItems<EncodeLayer> items(laszip);
+    items.point.markLive(records, points, recordLength);
+    if (items.rgb) items.rgb->markLive(records, points, recordLength, items.rgbAt);
+    if (items.extra) items.extra->markLive(records, points, recordLength, items.extraAt);
+    items.start(records);
+    // The items read the point they encode from a record they may not write: a copy.
+    std::vector<unsigned char> record(recordLength);
+    for (std::size_t p = 1; p < points; ++p) {
+        std::memcpy(record.data(), records + p * recordLength, recordLength);
+        items.code(record.data());
+    }
+    for (EncodeLayer* l : items.all) {
+        if (l->on) l->coder.done();
+        u32(static_cast<std::uint32_t>(l->coder.bytes().size()));
+    }
+    for (const EncodeLayer* l : items.all)
+        out.insert(out.end(), l->coder.bytes().begin(), l->coder.bytes().end());
 }
 
 }  // namespace
@@ -1227,6 +1413,75 @@ std::string checkSupported(const Laszip& laszip, int pointFormat, std::size_t re
         return "LASzip items cover " + std::to_string(total) + " bytes of the " +
                std::to_string(recordLength) + "-byte point record";
     return {};
+}
+
+Laszip layeredFor(int pointFormat, std::size_t recordLength, std::uint32_t chunkSize) {
+    Laszip z;
+    z.compressor = kCompressorLayeredChunked;
+    z.versionMajor = 3;
+    z.versionMinor = 4;
+    z.versionRevision = 3;
+    z.chunkSize = chunkSize;
+    std::size_t own = 30;
+    z.items.push_back({kItemPoint14, 30, 3});
+    if (pointFormat == 7) {
+        z.items.push_back({kItemRgb14, 6, 3});
+        own += 6;
+    } else if (pointFormat == 8) {
+        z.items.push_back({kItemRgbNir14, 8, 3});
+        own += 8;
+    }
+    if (recordLength > own)
+        z.items.push_back({kItemByte14, static_cast<std::uint16_t>(recordLength - own), 3});
+    return z;
+}
+
+std::vector<unsigned char> laszipBytes(const Laszip& z) {
+    std::vector<unsigned char> b(34 + 6 * z.items.size(), 0);
+    store(b.data(), z.compressor);
+    store(b.data() + 2, z.coder);
+    b[4] = z.versionMajor;
+    b[5] = z.versionMinor;
+    store(b.data() + 6, z.versionRevision);
+    store(b.data() + 8, z.options);
+    store(b.data() + 12, z.chunkSize);
+    // Number of and offset to the "special EVLRs": -1, none (what LASzip writes).
+    store(b.data() + 16, std::int64_t{-1});
+    store(b.data() + 24, std::int64_t{-1});
+    store(b.data() + 32, static_cast<std::uint16_t>(z.items.size()));
+    for (std::size_t i = 0; i < z.items.size(); ++i) {
+        unsigned char* p = b.data() + 34 + 6 * i;
+        store(p, z.items[i].type);
+        store(p + 2, z.items[i].size);
+        store(p + 4, z.items[i].version);
+    }
+    return b;
+}
+
+void encodeChunk(const Laszip& laszip, std::size_t recordLength, const unsigned char* records,
+                 std::size_t points, std::vector<unsigned char>& out) {
+    encodeLayered(laszip, recordLength, records, points, out);
+}
+
+std::vector<unsigned char> chunkTable(const std::vector<ChunkEntry>& chunks, bool variable) {
+    std::vector<unsigned char> out(8);
+    store(out.data(), std::uint32_t{0});
+    store(out.data() + 4, static_cast<std::uint32_t>(chunks.size()));
+    ArithmeticEncoder enc;
+    IntegerCoder ic(32, 2);
+    std::uint32_t lastPoints = 0, lastBytes = 0;
+    for (const ChunkEntry& c : chunks) {
+        if (variable)
+            ic.compress(enc, static_cast<std::int32_t>(lastPoints),
+                        static_cast<std::int32_t>(c.points), 0);
+        ic.compress(enc, static_cast<std::int32_t>(lastBytes), static_cast<std::int32_t>(c.bytes),
+                    1);
+        lastPoints = c.points;
+        lastBytes = c.bytes;
+    }
+    enc.done();
+    out.insert(out.end(), enc.bytes().begin(), enc.bytes().end());
+    return out;
 }
 
 std::string decodeChunk(const Laszip& laszip, std::size_t recordLength, const unsigned char* data,

@@ -1,6 +1,7 @@
 #pragma once
-// LASzip chunk codecs: what the LASzip VLR says about the compression, and the decoding of one
-// chunk of compressed points back into uncompressed LAS point records.
+// LASzip chunk codecs: what the LASzip VLR says about the compression, the decoding of one chunk
+// of compressed points back into uncompressed LAS point records, and (point formats 6-8) the
+// encoding of records into a chunk, with the VLR and the chunk table a LAZ file needs.
 
 #include <cstddef>
 #include <cstdint>
@@ -69,5 +70,30 @@ std::string checkSupported(const Laszip& laszip, int pointFormat, std::size_t re
  *  state). */
 std::string decodeChunk(const Laszip& laszip, std::size_t recordLength, const unsigned char* data,
                         std::size_t size, std::size_t points, unsigned char* out);
+
+/** The LASzip VLR that writes point format 6, 7 or 8 records of recordLength bytes (extra bytes
+ *  past the format's own as one BYTE14 item) with the layered compressor; chunkSize points per
+ *  chunk, or kVariableChunkSize. */
+Laszip layeredFor(int pointFormat, std::size_t recordLength, std::uint32_t chunkSize);
+
+/** The VLR's payload as a file holds it (parseLaszip's inverse). */
+std::vector<unsigned char> laszipBytes(const Laszip& laszip);
+
+/** Encodes `points` (>= 1) LAS records (recordLength apart) from records as one chunk, appended
+ *  to out: the first record raw, the count, the layer sizes, the layers. laszip is a
+ *  layeredFor(); every field comes back bit-exact from decodeChunk and from LASzip's decoder.
+ *  Thread-safe (no shared state). */
+void encodeChunk(const Laszip& laszip, std::size_t recordLength, const unsigned char* records,
+                 std::size_t points, std::vector<unsigned char>& out);
+
+/** One chunk as the chunk table lists it. */
+struct ChunkEntry {
+    std::uint32_t points = 0;
+    std::uint32_t bytes = 0;
+};
+
+/** The chunk table that follows a LAZ file's chunks: version 0, the count, then the entries
+ *  coded (point counts only when variable). */
+std::vector<unsigned char> chunkTable(const std::vector<ChunkEntry>& chunks, bool variable);
 
 }  // namespace pcvr::cloud::detail::laz

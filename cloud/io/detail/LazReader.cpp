@@ -8,7 +8,7 @@
 #include "cloud/io/detail/LasCrs.h"
 #include "cloud/io/detail/LasFormat.h"
 #include "cloud/io/detail/LasHeader.h"
-#include "cloud/io/detail/LazDecoder.h"
+#include "cloud/io/detail/LazCoder.h"
 #include "cloud/io/detail/LazFile.h"
 #include "cloud/io/detail/Readers.h"
 #include "core/Log.h"
@@ -392,7 +392,7 @@ Result<std::vector<Chunk>> readChunkTable(std::istream& in, const std::string& n
     if (!readAt(in, table + 8, bytes.data(), bytes.size()))
         return Error{ErrorKind::Other, name, "", "read error in the chunk table"};
     laz::ArithmeticDecoder dec(bytes.data(), bytes.size());
-    laz::IntegerDecompressor ic(32, 2);
+    laz::IntegerCoder ic(32, 2);
     chunks.resize(count);
     std::uint32_t lastPoints = 0, lastBytes = 0;
     std::uint64_t at = chunksStart, total = 0;

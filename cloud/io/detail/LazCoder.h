@@ -1,9 +1,15 @@
 #pragma once
-// The entropy decoder of LASzip (LAZ), written from its public description: a 32-bit range
-// (arithmetic) decoder after Amir Said's FastAC, adaptive bit and symbol models, and the integer
-// decompressor that codes a corrector to a prediction as a bit-length class plus low bits.
-// Everything here works on one in-memory buffer; reading past its end yields zeros and sets
-// overrun(), which the callers turn into a "damaged chunk" error.
+// The entropy coder of LASzip (LAZ), written from its public description: a 32-bit range
+// (arithmetic) decoder and encoder after Amir Said's FastAC, the adaptive bit and symbol models
+// both share, and the integer coder that codes a corrector to a prediction as a bit-length class
+// plus low bits. Everything here works on in-memory buffers; decoding past the end of its buffer
+// yields zeros and sets overrun(), which the callers turn into a "damaged chunk" error.
+//
+// Both coders offer the same calls (symbol, bit, raw, rawInt, each given the value to code and
+// returning the value coded), so that an item's coding is written once as a template over the
+// coder: decoding ignores the value passed and returns what the stream holds, encoding writes the
+// value passed and returns it (kEncodes tells the two apart where an item must compute what to
+// code from the point it encodes).
 
 #include <algorithm>
 #include <cstddef>
@@ -33,6 +39,7 @@ class BitModel {
 
   private:
     friend class ArithmeticDecoder;
+    friend class ArithmeticEncoder;
     void update() {
         if ((mBitCount += mUpdateCycle) > kBitMaxCount) {
             mBitCount = (mBitCount + 1) >> 1;
@@ -77,6 +84,7 @@ class SymbolModel {
 
   private:
     friend class ArithmeticDecoder;
+    friend class ArithmeticEncoder;
     void update() {
         if ((mTotalCount += mUpdateCycle) > kSymbolMaxCount) {
             mTotalCount = 0;
@@ -135,6 +143,13 @@ class ArithmeticDecoder {
     bool overrun() const { return mOverrun != 0; }
     /** Bytes of the buffer not yet read. */
     std::size_t remaining() const { return static_cast<std::size_t>(mEnd - mAt); }
+
+    static constexpr bool kEncodes = false;
+    /** The coder-uniform calls (see the file comment): the value argument is ignored. */
+    std::uint32_t symbol(SymbolModel& m, std::uint32_t) { return decodeSymbol(m); }
+    std::uint32_t bit(BitModel& m, std::uint32_t) { return decodeBit(m); }
+    std::uint32_t raw(std::uint32_t bits, std::uint32_t) { return readBits(bits); }
+    std::uint32_t rawInt(std::uint32_t) { return readInt(); }
 
     std::uint32_t decodeBit(BitModel& m) {
         const std::uint32_t x = m.mBit0Prob * (mLength >> kBitLengthShift);
@@ -240,14 +255,137 @@ class ArithmeticDecoder {
     std::uint32_t mLength = kMaxLength;
 };
 
-/** Decodes integers as prediction + corrector. The corrector's bit length k (0-32) is coded with
- *  a per-context model; its value with a model per k (up to bitsHigh bits) plus raw low bits.
- *  k of the last call (k()) is context for the coordinates that follow it. */
-class IntegerDecompressor {
+/** Range encoder into a growing buffer: the inverse of ArithmeticDecoder, with the carry that
+ *  a growing base pushes into bytes already written. done() flushes so that a decoder over the
+ *  bytes ends exactly on their last byte. */
+class ArithmeticEncoder {
   public:
-    IntegerDecompressor() = default;
-    explicit IntegerDecompressor(std::uint32_t bits, std::uint32_t contexts = 1,
-                                 std::uint32_t bitsHigh = 8, std::uint32_t range = 0) {
+    static constexpr bool kEncodes = true;
+
+    /** The bytes written so far; complete after done(). */
+    const std::vector<unsigned char>& bytes() const { return mOut; }
+
+    void encodeBit(BitModel& m, std::uint32_t sym) {
+        const std::uint32_t x = m.mBit0Prob * (mLength >> kBitLengthShift);
+        if (sym == 0) {
+            mLength = x;
+            ++m.mBit0Count;
+        } else {
+            advance(x);
+            mLength -= x;
+        }
+        if (mLength < kMinLength) renormalise();
+        if (--m.mBitsUntilUpdate == 0) m.update();
+    }
+
+    void encodeSymbol(SymbolModel& m, std::uint32_t sym) {
+        std::uint32_t x;
+        if (sym == m.mLastSymbol) {
+            x = m.dist(sym) * (mLength >> kSymbolLengthShift);
+            advance(x);
+            mLength -= x;
+        } else {
+            mLength >>= kSymbolLengthShift;
+            x = m.dist(sym) * mLength;
+            advance(x);
+            mLength = m.dist(sym + 1) * mLength - x;
+        }
+        if (mLength < kMinLength) renormalise();
+        ++m.count(sym);
+        if (--m.mSymbolsUntilUpdate == 0) m.update();
+    }
+
+    /** bits (1-32) raw bits of value, the low 16 first for more than 19. */
+    void writeBits(std::uint32_t bits, std::uint32_t value) {
+        if (bits > 19) {
+            writeShort(value & 0xFFFFu);
+            value >>= 16;
+            bits -= 16;
+        }
+        mLength >>= bits;
+        advance(value * mLength);
+        if (mLength < kMinLength) renormalise();
+    }
+    void writeShort(std::uint32_t value) {
+        mLength >>= 16;
+        advance(value * mLength);
+        if (mLength < kMinLength) renormalise();
+    }
+    void writeInt(std::uint32_t value) {
+        writeShort(value & 0xFFFFu);
+        writeShort(value >> 16);
+    }
+
+    std::uint32_t symbol(SymbolModel& m, std::uint32_t s) {
+        encodeSymbol(m, s);
+        return s;
+    }
+    std::uint32_t bit(BitModel& m, std::uint32_t b) {
+        encodeBit(m, b);
+        return b;
+    }
+    std::uint32_t raw(std::uint32_t bits, std::uint32_t v) {
+        writeBits(bits, v);
+        return v;
+    }
+    std::uint32_t rawInt(std::uint32_t v) {
+        writeInt(v);
+        return v;
+    }
+
+    /** Ends the stream: the last bytes of the base, then the zeros the decoder's four-byte
+     *  look-ahead reads (LASzip's flush, so that LASzip's decoder reads the bytes the same). */
+    void done() {
+        const std::uint32_t before = mBase;
+        bool anotherByte = true;
+        if (mLength > 2 * kMinLength) {
+            mBase += kMinLength;
+            mLength = kMinLength >> 1;
+        } else {
+            mBase += kMinLength >> 1;
+            mLength = kMinLength >> 9;
+            anotherByte = false;
+        }
+        if (before > mBase) carry();
+        renormalise();
+        mOut.push_back(0);
+        mOut.push_back(0);
+        if (anotherByte) mOut.push_back(0);
+    }
+
+  private:
+    void advance(std::uint32_t x) {
+        const std::uint32_t before = mBase;
+        mBase += x;
+        if (before > mBase) carry();
+    }
+    // The base overflowed: add one to the bytes written, through any run of 0xFF.
+    void carry() {
+        std::size_t i = mOut.size();
+        while (i > 0 && mOut[i - 1] == 0xFF) mOut[--i] = 0;
+        if (i > 0) ++mOut[i - 1];
+    }
+    void renormalise() {
+        do {
+            mOut.push_back(static_cast<unsigned char>(mBase >> 24));
+            mBase <<= 8;
+        } while ((mLength <<= 8) < kMinLength);
+    }
+
+    std::vector<unsigned char> mOut;
+    std::uint32_t mBase = 0;
+    std::uint32_t mLength = kMaxLength;
+};
+
+/** Codes integers as prediction + corrector. The corrector's bit length k (0-32) is coded with
+ *  a per-context model; its value with a model per k (up to bitsHigh bits) plus raw low bits.
+ *  k of the last call (k()) is context for the coordinates that follow it. One object either
+ *  decodes or encodes a stream, never both (its models adapt to what it codes). */
+class IntegerCoder {
+  public:
+    IntegerCoder() = default;
+    explicit IntegerCoder(std::uint32_t bits, std::uint32_t contexts = 1,
+                          std::uint32_t bitsHigh = 8, std::uint32_t range = 0) {
         init(bits, contexts, bitsHigh, range);
     }
 
@@ -292,9 +430,61 @@ class IntegerDecompressor {
             real -= mCorrRange;
         return static_cast<std::int32_t>(real);
     }
+    /** Encodes real as a correction of pred (the inverse of decompress). */
+    void compress(ArithmeticEncoder& enc, std::int32_t pred, std::int32_t real,
+                  std::uint32_t context = 0) {
+        // The corrector wrapped into [min, min + range): what decompress wraps back.
+        auto corr = static_cast<std::int32_t>(static_cast<std::uint32_t>(real) -
+                                              static_cast<std::uint32_t>(pred));
+        if (mCorrRange) {
+            const std::int32_t max = mCorrMin + static_cast<std::int32_t>(mCorrRange) - 1;
+            if (corr < mCorrMin)
+                corr += static_cast<std::int32_t>(mCorrRange);
+            else if (corr > max)
+                corr -= static_cast<std::int32_t>(mCorrRange);
+        }
+        writeCorrector(enc, corr, bits(context));
+    }
+    /** The coder-uniform call: decodes, or encodes real; returns the value coded. */
+    std::int32_t code(ArithmeticDecoder& dec, std::int32_t pred, std::int32_t,
+                      std::uint32_t context = 0) {
+        return decompress(dec, pred, context);
+    }
+    std::int32_t code(ArithmeticEncoder& enc, std::int32_t pred, std::int32_t real,
+                      std::uint32_t context = 0) {
+        compress(enc, pred, real, context);
+        return real;
+    }
     std::uint32_t k() const { return mK; }
 
   private:
+    void writeCorrector(ArithmeticEncoder& enc, std::int32_t c, SymbolModel& bitsModel) {
+        // The tightest interval [-(2^k - 1), 2^k] that holds c.
+        std::uint32_t c1 =
+            c <= 0 ? 0u - static_cast<std::uint32_t>(c) : static_cast<std::uint32_t>(c) - 1u;
+        mK = 0;
+        while (c1) {
+            c1 >>= 1;
+            ++mK;
+        }
+        enc.encodeSymbol(bitsModel, mK);
+        if (mK == 0) {
+            enc.encodeBit(mCorrector0, static_cast<std::uint32_t>(c));
+            return;
+        }
+        if (mK >= 32) return;  // c is the range's minimum, which k = 32 alone stands for
+        // Negatives move up by 2^k - 1, positives down by 1: k bits of interval position.
+        std::uint32_t v = c < 0 ? static_cast<std::uint32_t>(c) + ((1u << mK) - 1u)
+                                : static_cast<std::uint32_t>(c) - 1u;
+        if (mK <= mBitsHigh) {
+            enc.encodeSymbol(corrector(mK), v);
+        } else {
+            const std::uint32_t low = mK - mBitsHigh;
+            enc.encodeSymbol(corrector(mK), v >> low);
+            enc.writeBits(low, v & ((1u << low) - 1u));
+        }
+    }
+
     std::int32_t readCorrector(ArithmeticDecoder& dec, SymbolModel& bitsModel) {
         mK = dec.decodeSymbol(bitsModel);
         if (mK == 0) return static_cast<std::int32_t>(dec.decodeBit(mCorrector0));
