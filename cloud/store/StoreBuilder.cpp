@@ -547,8 +547,10 @@ class Builder {
     Status processRoot();
     Status partition(std::uint32_t index, const Box3d& bounds,
                      const std::function<Status(const BlockFn&)>& stream);
+    /** The file's points split at `rank` in axisLess order: the first `rank` and the rest.
+     *  keyShift: where the key bits that bin a file of one coordinate start (see the body). */
     Result<std::pair<std::vector<TempFile>, std::vector<TempFile>>> splitAtRank(
-        const TempFile& file, int axis, std::uint64_t rank);
+        const TempFile& file, int axis, std::uint64_t rank, int keyShift = 64 - 6);
     Result<std::uint64_t> load(const std::vector<TempFile>& files);
     std::filesystem::path tempName();
     void setTileFields(StoreHeader& h) const;
@@ -633,7 +635,9 @@ Status Builder::setUpMemory(std::uint64_t expectedPoints) {
     // (at most 20 MiB) for the write buffers of an on-disk split, the K-sized sample buffers and
     // per-thread payload buffers, and the rest for the points held in memory at once.
     mGridCells =
-        static_cast<std::size_t>(std::clamp<std::uint64_t>(mBudget / 16 / 4, 4096, 1u << 22));
+        mOptions.priorityCells
+            ? mOptions.priorityCells
+            : static_cast<std::size_t>(std::clamp<std::uint64_t>(mBudget / 16 / 4, 4096, 1u << 22));
     mSlabBufferRecords = static_cast<std::size_t>(
         std::clamp<std::uint64_t>(mBudget / 16 / kSlabs / sizeof(BuildPoint), 256, 8192));
     // What every in-memory build needs beside its points: the sample buffers, per-thread node
@@ -708,9 +712,11 @@ Status convert(const PointChunk& chunk, const std::string& input, std::uint64_t 
             return badInput(input, "point " + std::to_string(seq + i),
                             "coordinate is NaN or infinite");
         BuildPoint& p = out[j];
-        p.pos[0] = pos.x;
-        p.pos[1] = pos.y;
-        p.pos[2] = pos.z;
+        // + 0.0 turns -0 into +0: the two compare equal, so a box would otherwise keep
+        // whichever of them it met first, and the store would depend on the points' order.
+        p.pos[0] = pos.x + 0.0;
+        p.pos[1] = pos.y + 0.0;
+        p.pos[2] = pos.z + 0.0;
         if (rgb) {
             p.rgb[0] = chunk.rgb[i].r;
             p.rgb[1] = chunk.rgb[i].g;
@@ -930,18 +936,17 @@ Result<std::uint64_t> Builder::load(const std::vector<TempFile>& files) {
 }
 
 Result<std::pair<std::vector<TempFile>, std::vector<TempFile>>> Builder::splitAtRank(
-    const TempFile& file, int axis, std::uint64_t rank) {
+    const TempFile& file, int axis, std::uint64_t rank, int keyShift) {
     using Parts = std::pair<std::vector<TempFile>, std::vector<TempFile>>;
     if (rank == 0) return Parts{{}, {file}};
     if (rank == file.count) return Parts{{file}, {}};
-    const auto byAxis = [axis](const BuildPoint& a, const BuildPoint& b) {
-        return a.pos[axis] < b.pos[axis];
-    };
     if (file.count <= mLoadCapacity) {
         auto n = load({file});
         if (!n) return n.error();
         BuildPoint* p = mBuffer.get();
-        std::nth_element(p, p + rank, p + *n, byAxis);
+        std::nth_element(p, p + rank, p + *n, [axis](const BuildPoint& a, const BuildPoint& b) {
+            return axisLess(a, b, axis);
+        });
         RecordWriter low(tempName(), 0), high(tempName(), 0);
         PCVR_TRY(low.append(std::span<const BuildPoint>(p, static_cast<std::size_t>(rank))));
         PCVR_TRY(high.append(
@@ -952,28 +957,23 @@ Result<std::pair<std::vector<TempFile>, std::vector<TempFile>>> Builder::splitAt
         if (!h) return h.error();
         return Parts{{*l}, {*h}};
     }
-    // A partition larger than memory (heavily clustered data): split it again along the same
-    // axis over its own, narrower range, or by position in the file when every point shares
-    // the coordinate (any split of equal values is exact).
-    const std::span<BuildPoint> block(mBuffer.get(), std::min<std::size_t>(mCapacity, 1u << 16));
-    if (!(file.bounds.max[axis] > file.bounds.min[axis])) {
-        RecordWriter low(tempName(), mSlabBufferRecords), high(tempName(), mSlabBufferRecords);
-        std::uint64_t seen = 0;
-        PCVR_TRY(forEachBlock(file, block, [&](std::span<BuildPoint> pts) -> Status {
-            for (const BuildPoint& p : pts) PCVR_TRY((seen++ < rank ? low : high).append(p));
-            return Ok{};
-        }));
-        auto l = low.finish();
-        if (!l) return l.error();
-        auto h = high.finish();
-        if (!h) return h.error();
-        return Parts{{*l}, {*h}};
-    }
+    // A partition larger than memory (heavily clustered data): split it again into slabs in
+    // axisLess order and recurse into the one holding the rank: over its own, narrower range
+    // of the coordinate, or, when every point shares the coordinate, by the next 6 bits of the
+    // key (keys are unique, so the slabs get smaller until one fits).
+    static_assert(kSlabs == 64);
+    const bool oneCoordinate = !(file.bounds.max[axis] > file.bounds.min[axis]);
     const AxisBinner binner(file.bounds, axis, kSlabs);
+    const int shift = std::max(keyShift, 0);
+    const auto slabOf = [&](const BuildPoint& p) -> std::uint32_t {
+        return oneCoordinate ? static_cast<std::uint32_t>(p.meta >> shift) & (kSlabs - 1)
+                             : binner(p);
+    };
+    const std::span<BuildPoint> block(mBuffer.get(), std::min<std::size_t>(mCapacity, 1u << 16));
     std::vector<std::unique_ptr<RecordWriter>> slabs(kSlabs);
     PCVR_TRY(forEachBlock(file, block, [&](std::span<BuildPoint> pts) -> Status {
         for (const BuildPoint& p : pts) {
-            auto& w = slabs[binner(p)];
+            auto& w = slabs[slabOf(p)];
             if (!w) w = std::make_unique<RecordWriter>(tempName(), mSlabBufferRecords);
             PCVR_TRY(w->append(p));
         }
@@ -991,7 +991,8 @@ Result<std::pair<std::vector<TempFile>, std::vector<TempFile>>> Builder::splitAt
         } else if (before >= rank) {
             parts.second.push_back(*f);
         } else {
-            auto inner = splitAtRank(*f, axis, rank - before);
+            auto inner =
+                splitAtRank(*f, axis, rank - before, oneCoordinate ? shift - 6 : 64 - 6);
             if (!inner) return inner.error();
             for (TempFile& t : inner->first) parts.first.push_back(std::move(t));
             for (TempFile& t : inner->second) parts.second.push_back(std::move(t));
@@ -1099,7 +1100,7 @@ Result<bool> Builder::splitByRereading(std::uint32_t index, const Box3d& bounds,
     ++mRereadSplits;
 
     const auto before = [axis](const BuildPoint& a, const BuildPoint& b) {
-        return a.pos[axis] != b.pos[axis] ? a.pos[axis] < b.pos[axis] : a.meta < b.meta;
+        return axisLess(a, b, axis);
     };
     BuildPoint* buf = mBuffer.get();
     std::optional<BuildPoint> pivot;  // the first boundary point that goes right

@@ -35,6 +35,11 @@ struct BuildOptions {
      *  (logged: the bound then does not hold). */
     std::uint64_t maxMemoryBytes = 0;
     unsigned threads = 0;           ///< worker threads, 0: hardware concurrency; output is the same
+    /** Cells of the priority grid that ranks the points for the nodes' samples (4 bytes each).
+     *  0: from the memory bound (a 64th of the builder's share, 4096 to 4 Mi cells: 4 Mi from
+     *  a bound of about 300 MiB up). The store depends on it and on nothing else of the bound:
+     *  builds with the same grid write the same bytes, in memory or out of core. */
+    std::size_t priorityCells = 0;
     std::filesystem::path tempDir;  ///< temporary files; empty: the output's folder
     /** Build only tile I of N of the inputs (docs/store.md, "Subset builds and merging"): the
      *  tiling comes from the inputs' horizontal bounds (their headers' where every input states

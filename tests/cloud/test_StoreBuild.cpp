@@ -235,6 +235,44 @@ TEST(StoreBuild, OutOfCoreGivesTheSamePoints) {
     EXPECT_THAT(left, ::testing::ElementsAre("o.pcvr"));
 }
 
+// Every split orders by coordinate, then key (detail::axisLess): which child a point goes to
+// depends on the points alone, not on how a path holds them. So a build out of core (slabs on
+// disk, splits by reading again, in-memory subtrees) writes the very bytes of the build in
+// memory with the same priority grid, also where many points share a coordinate (a scan on a
+// 5 cm grid: ties at every split) and where all of them do.
+TEST(StoreBuild, OutOfCoreWritesTheSameBytesAsInMemory) {
+    const auto dir = test::scratchDir("StoreBuild.OutOfCoreSameBytes");
+    PointChunk gridded =
+        test::idCloud(200'000, glm::dvec3(-20.0, 5.0, 0.0), glm::dvec3(40.0, 30.0, 4.0), 21);
+    for (glm::dvec3& p : gridded.position) p = glm::round(p * 20.0) / 20.0;
+    PointChunk identical = test::idCloud(30'000, glm::dvec3(0.0), glm::dvec3(1.0), 2);
+    for (glm::dvec3& p : identical.position) p = glm::dvec3(3.5, -1.25, 2.0);
+    int built = 0;
+    for (const PointChunk* input : {&gridded, &identical}) {
+        SCOPED_TRACE(input == &gridded ? "5 cm grid" : "one position");
+        BuildOptions options;
+        options.nodePoints = 512;
+        options.threads = 2;
+        options.priorityCells = 4096;  // the grid the smallest bound gets
+        const auto inMemory = dir / ("m" + std::to_string(built) + ".pcvr");
+        auto m = test::buildFromChunks({*input}, inMemory, options);
+        ASSERT_TRUE(m.ok()) << m.error().message();
+        EXPECT_FALSE(m->outOfCore);
+        options.maxMemoryBytes = 1;  // raised to the floor: a few node buffers
+        options.tempDir = dir;
+        const auto outOfCore = dir / ("o" + std::to_string(built) + ".pcvr");
+        auto o = test::buildFromChunks({*input}, outOfCore, options);
+        ASSERT_TRUE(o.ok()) << o.error().message();
+        EXPECT_TRUE(o->outOfCore);
+        EXPECT_GE(o->diskLevels, input == &gridded ? 2u : 1u);
+        const std::string bytes = test::readFile(inMemory);
+        EXPECT_FALSE(bytes.empty());
+        EXPECT_TRUE(bytes == test::readFile(outOfCore));
+        expectStoreHolds(outOfCore, *input);
+        ++built;
+    }
+}
+
 // From a file whose header states its box and count, an out-of-core build reads the input
 // twice (the priority grid is filled during the first pass, over the header's box), and splits
 // the nodes that fit in memory twice over by reading their partitions again, without writing
@@ -439,7 +477,7 @@ TEST(StoreBuild, ProgressIsOnePhaseThatEndsAtItsTotal) {
 
 TEST(StoreBuild, OutOfCoreWithIdenticalPoints) {
     // Every point at one position: no split plane separates them, so partitions larger than
-    // memory are split by count; each node still gets exactly K points.
+    // memory are split by key; each node still gets exactly K points.
     const auto dir = test::scratchDir("StoreBuild.Identical");
     PointChunk input = test::idCloud(60'000, glm::dvec3(0.0), glm::dvec3(1.0), 1);
     for (glm::dvec3& p : input.position) p = glm::dvec3(12.5, -3.25, 7.0);

@@ -113,6 +113,14 @@ struct AxisBinner {
     }
 };
 
+/** The split order along an axis: by coordinate, then by key (unique), a total order. Every split
+ *  of the builder (in memory, on disk, by reading again) uses it, so which points go to which
+ *  child depends on the points alone, never on the order they are held in: a store is the same
+ *  whichever way, and on however many threads, it was built. */
+inline bool axisLess(const BuildPoint& a, const BuildPoint& b, int axis) {
+    return a.pos[axis] != b.pos[axis] ? a.pos[axis] < b.pos[axis] : a.meta < b.meta;
+}
+
 /** The axis of the box's longest edge (x on ties). */
 int longestAxis(const Box3d& box);
 
