@@ -533,6 +533,10 @@ class Builder {
                                           : "input " + std::to_string(input + 1);
     }
     Status streamInputs(bool computeKeys, const BlockFn& fn);
+    /** fn(span, part) gets each block of the inputs cut into `parts` parts, on as many threads
+     *  at once (a small block: one part, 0). */
+    using PartFn = std::function<Status(std::span<BuildPoint>, unsigned)>;
+    Status streamInputs(bool computeKeys, unsigned parts, const PartFn& fn);
     Status processDisk(std::vector<TempFile> files, std::uint32_t index);
     using Stream = std::function<Status(const BlockFn&)>;
     Result<bool> splitByRereading(std::uint32_t index, const Box3d& bounds, std::size_t capacity,
@@ -545,12 +549,14 @@ class Builder {
     void addReadWork(std::uint64_t points);
     void reportWork();
     Status processRoot();
-    Status partition(std::uint32_t index, const Box3d& bounds,
-                     const std::function<Status(const BlockFn&)>& stream);
-    /** The file's points split at `rank` in axisLess order: the first `rank` and the rest.
-     *  keyShift: where the key bits that bin a file of one coordinate start (see the body). */
+    /** Splits node `index` on disk in one pass over `stream`, whose blocks come in `parts`
+     *  parts at once (PartFn), then builds its children. */
+    Status partition(std::uint32_t index, const Box3d& bounds, unsigned parts,
+                     const std::function<Status(const PartFn&)>& stream);
+    /** The files' points split at `rank` in axisLess order: the first `rank` and the rest.
+     *  keyShift: where the key bits that bin points of one coordinate start (see the body). */
     Result<std::pair<std::vector<TempFile>, std::vector<TempFile>>> splitAtRank(
-        const TempFile& file, int axis, std::uint64_t rank, int keyShift = 64 - 6);
+        const std::vector<TempFile>& files, int axis, std::uint64_t rank, int keyShift = 64 - 6);
     Result<std::uint64_t> load(const std::vector<TempFile>& files);
     std::filesystem::path tempName();
     void setTileFields(StoreHeader& h) const;
@@ -640,9 +646,10 @@ Status Builder::setUpMemory(std::uint64_t expectedPoints) {
             : static_cast<std::size_t>(std::clamp<std::uint64_t>(mBudget / 16 / 4, 4096, 1u << 22));
     mSlabBufferRecords = static_cast<std::size_t>(
         std::clamp<std::uint64_t>(mBudget / 16 / kSlabs / sizeof(BuildPoint), 256, 8192));
-    // What every in-memory build needs beside its points: the sample buffers, per-thread node
-    // order and payload buffers, a split's histogram and read block.
-    const std::uint64_t perBuild = std::uint64_t{3} * k * sizeof(BuildPoint) +
+    // What every in-memory build needs beside its points: the sample buffers (2K per thread of
+    // a root partition, and K more), per-thread node order and payload buffers, a split's
+    // histogram and read block.
+    const std::uint64_t perBuild = (std::uint64_t{2} * mThreads + 1) * k * sizeof(BuildPoint) +
                                    std::uint64_t{mThreads} * k * 32 + (8u << 20) +
                                    2 * kRereadBlockPoints * sizeof(BuildPoint) + kRereadBins * 8;
     const std::uint64_t fixed =
@@ -699,13 +706,15 @@ Status Builder::ensureTempDir() {
 
 /** Converts a reader's chunk to build records; seq numbers the points across all inputs (so a
  *  point's priority hash is the same in a subset build as in a build of everything). keep: the
- *  indices of the chunk's points to convert, all of them when null. */
+ *  indices of the chunk's points to convert, all of them when null; [begin, end): the part of
+ *  them to convert (out[j] for each j of it), all when end is 0. */
 Status convert(const PointChunk& chunk, const std::string& input, std::uint64_t seq,
-               BuildPoint* out, const std::vector<std::uint32_t>* keep = nullptr) {
+               BuildPoint* out, const std::vector<std::uint32_t>* keep = nullptr,
+               std::size_t begin = 0, std::size_t end = 0) {
     const bool rgb = chunk.has(kRgb), inten = chunk.has(kIntensity),
                cls = chunk.has(kClassification);
-    const std::size_t m = keep ? keep->size() : chunk.size();
-    for (std::size_t j = 0; j < m; ++j) {
+    const std::size_t m = end ? end : keep ? keep->size() : chunk.size();
+    for (std::size_t j = begin; j < m; ++j) {
         const std::size_t i = keep ? (*keep)[j] : j;
         const glm::dvec3& pos = chunk.position[i];
         if (!std::isfinite(pos.x) || !std::isfinite(pos.y) || !std::isfinite(pos.z))
@@ -885,6 +894,11 @@ Status Builder::checkExtent() const {
 }
 
 Status Builder::streamInputs(bool computeKeys, const BlockFn& fn) {
+    return streamInputs(computeKeys, 1,
+                        [&](std::span<BuildPoint> pts, unsigned) { return fn(pts); });
+}
+
+Status Builder::streamInputs(bool computeKeys, unsigned parts, const PartFn& fn) {
     ++mInputPasses;
     std::vector<BuildPoint> block(kDefaultChunkPoints);
     std::uint64_t seq = 0, kept = 0;
@@ -902,11 +916,27 @@ Status Builder::streamInputs(bool computeKeys, const BlockFn& fn) {
             if (seq + n > mInputPoints) break;
             const std::vector<std::uint32_t>* keep = tilePoints(chunk);
             const std::size_t m = keep ? keep->size() : n;
-            PCVR_TRY(convert(chunk, inputName(input), seq, block.data(), keep));
-            if (computeKeys)
-                for (std::size_t i = 0; i < m; ++i)
-                    setLevel(block[i], mGrid->level(block[i].pos, hashOf(block[i])));
-            if (m > 0) PCVR_TRY(fn(std::span<BuildPoint>(block.data(), m)));
+            if (block.size() < m) block.resize(m);
+            // Part t of the block: conversion, priority levels and fn on its own thread. The
+            // first error by part is the one a single part would have met first.
+            const std::string name = inputName(input);
+            const auto run = [&](unsigned t, unsigned of) -> Status {
+                const std::size_t b = m * t / of, e = m * (t + 1) / of;
+                if (b == e) return Ok{};
+                PCVR_TRY(convert(chunk, name, seq, block.data(), keep, b, e));
+                if (computeKeys)
+                    for (std::size_t i = b; i < e; ++i)
+                        setLevel(block[i], mGrid->level(block[i].pos, hashOf(block[i])));
+                return fn(std::span<BuildPoint>(block.data() + b, e - b), t);
+            };
+            const unsigned of = m >= 4096 ? parts : 1;
+            std::vector<Status> done(of, Ok{});
+            std::vector<std::thread> workers;
+            for (unsigned t = 1; t < of; ++t)
+                workers.emplace_back([&, t] { done[t] = run(t, of); });
+            done[0] = run(0, of);
+            for (std::thread& w : workers) w.join();
+            for (const Status& d : done) PCVR_TRY(d);
             seq += n;
             kept += m;
         }
@@ -936,12 +966,17 @@ Result<std::uint64_t> Builder::load(const std::vector<TempFile>& files) {
 }
 
 Result<std::pair<std::vector<TempFile>, std::vector<TempFile>>> Builder::splitAtRank(
-    const TempFile& file, int axis, std::uint64_t rank, int keyShift) {
+    const std::vector<TempFile>& files, int axis, std::uint64_t rank, int keyShift) {
     using Parts = std::pair<std::vector<TempFile>, std::vector<TempFile>>;
-    if (rank == 0) return Parts{{}, {file}};
-    if (rank == file.count) return Parts{{file}, {}};
-    if (file.count <= mLoadCapacity) {
-        auto n = load({file});
+    TempFile all;  // the files' count and box
+    for (const TempFile& f : files) {
+        all.count += f.count;
+        all.bounds.extend(f.bounds);
+    }
+    if (rank == 0) return Parts{{}, files};
+    if (rank == all.count) return Parts{files, {}};
+    if (all.count <= mLoadCapacity) {
+        auto n = load(files);
         if (!n) return n.error();
         BuildPoint* p = mBuffer.get();
         std::nth_element(p, p + rank, p + *n, [axis](const BuildPoint& a, const BuildPoint& b) {
@@ -962,8 +997,8 @@ Result<std::pair<std::vector<TempFile>, std::vector<TempFile>>> Builder::splitAt
     // of the coordinate, or, when every point shares the coordinate, by the next 6 bits of the
     // key (keys are unique, so the slabs get smaller until one fits).
     static_assert(kSlabs == 64);
-    const bool oneCoordinate = !(file.bounds.max[axis] > file.bounds.min[axis]);
-    const AxisBinner binner(file.bounds, axis, kSlabs);
+    const bool oneCoordinate = !(all.bounds.max[axis] > all.bounds.min[axis]);
+    const AxisBinner binner(all.bounds, axis, kSlabs);
     const int shift = std::max(keyShift, 0);
     const auto slabOf = [&](const BuildPoint& p) -> std::uint32_t {
         return oneCoordinate ? static_cast<std::uint32_t>(p.meta >> shift) & (kSlabs - 1)
@@ -971,14 +1006,15 @@ Result<std::pair<std::vector<TempFile>, std::vector<TempFile>>> Builder::splitAt
     };
     const std::span<BuildPoint> block(mBuffer.get(), std::min<std::size_t>(mCapacity, 1u << 16));
     std::vector<std::unique_ptr<RecordWriter>> slabs(kSlabs);
-    PCVR_TRY(forEachBlock(file, block, [&](std::span<BuildPoint> pts) -> Status {
-        for (const BuildPoint& p : pts) {
-            auto& w = slabs[slabOf(p)];
-            if (!w) w = std::make_unique<RecordWriter>(tempName(), mSlabBufferRecords);
-            PCVR_TRY(w->append(p));
-        }
-        return Ok{};
-    }));
+    for (const TempFile& file : files)
+        PCVR_TRY(forEachBlock(file, block, [&](std::span<BuildPoint> pts) -> Status {
+            for (const BuildPoint& p : pts) {
+                auto& w = slabs[slabOf(p)];
+                if (!w) w = std::make_unique<RecordWriter>(tempName(), mSlabBufferRecords);
+                PCVR_TRY(w->append(p));
+            }
+            return Ok{};
+        }));
     Parts parts;
     std::uint64_t before = 0;
     for (auto& w : slabs) {
@@ -991,8 +1027,7 @@ Result<std::pair<std::vector<TempFile>, std::vector<TempFile>>> Builder::splitAt
         } else if (before >= rank) {
             parts.second.push_back(*f);
         } else {
-            auto inner =
-                splitAtRank(*f, axis, rank - before, oneCoordinate ? shift - 6 : 64 - 6);
+            auto inner = splitAtRank({*f}, axis, rank - before, oneCoordinate ? shift - 6 : 64 - 6);
             if (!inner) return inner.error();
             for (TempFile& t : inner->first) parts.first.push_back(std::move(t));
             for (TempFile& t : inner->second) parts.second.push_back(std::move(t));
@@ -1035,8 +1070,9 @@ Status Builder::processDisk(std::vector<TempFile> files, std::uint32_t index) {
             return Ok{};
         }
     }
-    return partition(index, bounds, [&](const BlockFn& fn) -> Status {
-        return forEachBlockAhead(files, kRereadBlockPoints, true, fn);
+    return partition(index, bounds, 1, [&](const PartFn& fn) -> Status {
+        return forEachBlockAhead(files, kRereadBlockPoints, true,
+                                 [&](std::span<BuildPoint> pts) { return fn(pts, 0); });
     });
 }
 
@@ -1193,50 +1229,79 @@ Status Builder::processRoot() {
         if (!done) return done.error();
         if (*done) return Ok{};
     }
-    return partition(0, mBounds, [&](const BlockFn& fn) -> Status {
-        const Status streamed = streamInputs(true, fn);
+    return partition(0, mBounds, mThreads, [&](const PartFn& fn) -> Status {
+        const Status streamed = streamInputs(true, mThreads, fn);
         // Every point's key is known now: the grid's memory goes to the subtrees.
         mGrid.reset();
         return streamed;
     });
 }
 
-Status Builder::partition(std::uint32_t index, const Box3d& bounds,
-                          const std::function<Status(const BlockFn&)>& stream) {
+Status Builder::partition(std::uint32_t index, const Box3d& bounds, unsigned parts,
+                          const std::function<Status(const PartFn&)>& stream) {
     PCVR_TRY(ensureTempDir());
     const ShapeNode& s = mShape[index];
     mDiskLevels = std::max(mDiskLevels, s.depth + 1);
 
     // One streaming pass: the node's sample (its k smallest keys) is kept in memory, every
-    // other point goes to one of kSlabs files by its position along the longest axis.
+    // other point goes to one of kSlabs files by its position along the longest axis. Each part
+    // of the stream (a thread) keeps its own sample and slab files; the samples are merged at
+    // the end, and a slab is then the union of its parts' files (which of them holds a point
+    // does not matter: every split orders points by axisLess).
     const std::size_t k = s.points;
     const int axis = longestAxis(bounds);
     const AxisBinner binner(bounds, axis, kSlabs);
-    std::vector<std::unique_ptr<RecordWriter>> slabs(kSlabs);
-    SmallestKeys sample(k);
-    const auto toSlab = [&](const BuildPoint& p) -> Status {
-        auto& w = slabs[binner(p)];
-        if (!w) w = std::make_unique<RecordWriter>(tempName(), mSlabBufferRecords);
-        return w->append(p);
+    const std::size_t bufferRecords = mSlabBufferRecords / parts;
+    std::vector<std::vector<std::unique_ptr<RecordWriter>>> slabs(parts);
+    std::vector<SmallestKeys> samples;
+    for (unsigned t = 0; t < parts; ++t) {
+        slabs[t].resize(kSlabs);
+        samples.emplace_back(k);
+    }
+    // tempName() is not thread-safe: the parts' files are named before the pass.
+    std::vector<std::vector<std::filesystem::path>> names(parts);
+    for (auto& part : names)
+        for (std::uint32_t b = 0; b < kSlabs; ++b) part.push_back(tempName());
+    const auto toSlab = [&](unsigned t) {
+        return [&, t](const BuildPoint& p) -> Status {
+            const std::uint32_t b = binner(p);
+            auto& w = slabs[t][b];
+            if (!w) w = std::make_unique<RecordWriter>(names[t][b], bufferRecords);
+            return w->append(p);
+        };
     };
-    PCVR_TRY(stream([&](std::span<BuildPoint> pts) -> Status {
-        for (const BuildPoint& p : pts) PCVR_TRY(sample.offer(p, toSlab));
+    PCVR_TRY(stream([&](std::span<BuildPoint> pts, unsigned t) -> Status {
+        const auto rest = toSlab(t);
+        for (const BuildPoint& p : pts) PCVR_TRY(samples[t].offer(p, rest));
         addReadWork(pts.size());
         return Ok{};
     }));
-    PCVR_TRY(sample.finish(toSlab));
+    const auto rest = toSlab(0);
+    for (unsigned t = 1; t < parts; ++t) {
+        PCVR_TRY(samples[t].finish(toSlab(t)));
+        for (const BuildPoint& p : samples[t].kept()) PCVR_TRY(samples[0].offer(p, rest));
+        samples[t].release();
+    }
+    SmallestKeys& sample = samples[0];
+    PCVR_TRY(sample.finish(rest));
     assert(sample.kept().size() == k);
     mSink->emit(index, sample.kept(), bounds);
     PCVR_TRY(mSink->status());
     sample.release();
 
-    std::vector<TempFile> parts;
-    for (auto& w : slabs) {
-        if (!w) continue;
-        auto f = w->finish();
-        w.reset();
-        if (!f) return f.error();
-        parts.push_back(*f);
+    // The slabs in axis order, each its parts' files.
+    std::vector<std::vector<TempFile>> slabFiles;
+    for (std::uint32_t b = 0; b < kSlabs; ++b) {
+        std::vector<TempFile> files;
+        for (unsigned t = 0; t < parts; ++t) {
+            auto& w = slabs[t][b];
+            if (!w) continue;
+            auto f = w->finish();
+            w.reset();
+            if (!f) return f.error();
+            files.push_back(*f);
+        }
+        if (!files.empty()) slabFiles.push_back(std::move(files));
     }
     slabs.clear();
     // Hand the slab buffers (and the grid, after the root) back to the system: the subtrees
@@ -1249,23 +1314,28 @@ Status Builder::partition(std::uint32_t index, const Box3d& bounds,
         mRootPartitioned = true;
     }
     const auto first = static_cast<std::uint32_t>(s.firstChild);
-    if (s.childCount == 1) return processDisk(std::move(parts), first);
-
-    const std::uint64_t leftCount = mShape[first].subtree;
     std::vector<TempFile> left, right;
+    if (s.childCount == 1) {
+        for (auto& files : slabFiles)
+            for (TempFile& f : files) left.push_back(std::move(f));
+        return processDisk(std::move(left), first);
+    }
+    const std::uint64_t leftCount = mShape[first].subtree;
     std::uint64_t before = 0;
-    for (TempFile& f : parts) {
-        if (before + f.count <= leftCount) {
-            left.push_back(f);
+    for (std::vector<TempFile>& files : slabFiles) {
+        std::uint64_t count = 0;
+        for (const TempFile& f : files) count += f.count;
+        if (before + count <= leftCount) {
+            for (TempFile& f : files) left.push_back(std::move(f));
         } else if (before >= leftCount) {
-            right.push_back(f);
+            for (TempFile& f : files) right.push_back(std::move(f));
         } else {
-            auto split = splitAtRank(f, axis, leftCount - before);
+            auto split = splitAtRank(files, axis, leftCount - before);
             if (!split) return split.error();
             for (TempFile& t : split->first) left.push_back(std::move(t));
             for (TempFile& t : split->second) right.push_back(std::move(t));
         }
-        before += f.count;
+        before += count;
     }
     PCVR_TRY(processDisk(std::move(left), first));
     return processDisk(std::move(right), first + 1);

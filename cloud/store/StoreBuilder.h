@@ -34,7 +34,7 @@ struct BuildOptions {
      *  this go through temporary files. Raised to a floor of a few K-sized buffers when smaller
      *  (logged: the bound then does not hold). */
     std::uint64_t maxMemoryBytes = 0;
-    unsigned threads = 0;           ///< worker threads, 0: hardware concurrency; output is the same
+    unsigned threads = 0;  ///< worker threads, 0: hardware concurrency; output is the same
     /** Cells of the priority grid that ranks the points for the nodes' samples (4 bytes each).
      *  0: from the memory bound (a 64th of the builder's share, 4096 to 4 Mi cells: 4 Mi from
      *  a bound of about 300 MiB up). The store depends on it and on nothing else of the bound:

@@ -356,10 +356,9 @@ class TreeBuilder {
         }
         assert(lo <= leftCount && leftCount <= hi);
         const int axis = binner.axis;
-        std::nth_element(q + lo, q + leftCount, q + hi,
-                         [axis](const BuildPoint& a, const BuildPoint& b) {
-                             return axisLess(a, b, axis);
-                         });
+        std::nth_element(
+            q + lo, q + leftCount, q + hi,
+            [axis](const BuildPoint& a, const BuildPoint& b) { return axisLess(a, b, axis); });
         for (std::size_t i = lo; i < leftCount; ++i) left.add(q[i]);
         for (std::size_t i = leftCount; i < hi; ++i) right.add(q[i]);
 
