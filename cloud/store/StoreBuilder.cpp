@@ -1080,7 +1080,8 @@ Result<bool> Builder::splitByRereading(std::uint32_t index, const Box3d& bounds,
                                        std::size_t capacity, const Stream& stream) {
     const ShapeNode& s = mShape[index];
     const std::size_t k = s.points;
-    const auto each = [&](const std::function<void(const BuildPoint&)>& fn) -> Status {
+    // fn is a template parameter, not a std::function: it runs for every point of every read.
+    const auto each = [&](auto&& fn) -> Status {
         return stream([&](std::span<BuildPoint> pts) -> Status {
             for (const BuildPoint& p : pts) fn(p);
             addReadWork(pts.size());
