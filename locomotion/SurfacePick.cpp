@@ -25,14 +25,19 @@ std::uint64_t spreadBits(std::uint64_t v) {
 }  // namespace
 
 PointSetPick::PointSetPick(std::span<const glm::dvec3> pointsWorld, double radiusM,
-                           double maxDistanceM)
+                           double maxDistanceM, std::span<const std::uint8_t> tags)
     : mRadiusM(radiusM), mMaxDistanceM(maxDistanceM) {
     assert(radiusM > 0.0 && maxDistanceM > 0.0);
+    assert(tags.empty() || tags.size() == pointsWorld.size());
+    const bool tagged = !tags.empty();
     Box3d all;
     mPoints.reserve(pointsWorld.size());
-    for (const glm::dvec3& p : pointsWorld) {
+    if (tagged) mTags.reserve(pointsWorld.size());
+    for (std::size_t i = 0; i < pointsWorld.size(); ++i) {
+        const glm::dvec3& p = pointsWorld[i];
         if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) continue;
         mPoints.push_back(p);
+        if (tagged) mTags.push_back(tags[i]);
         all.extend(p);
     }
     if (mPoints.empty()) return;
@@ -53,6 +58,11 @@ PointSetPick::PointSetPick(std::span<const glm::dvec3> pointsWorld, double radiu
     std::vector<glm::dvec3> sorted(mPoints.size());
     for (std::size_t i = 0; i < keys.size(); ++i) sorted[i] = mPoints[keys[i].second];
     mPoints = std::move(sorted);
+    if (tagged) {
+        std::vector<std::uint8_t> sortedTags(mTags.size());
+        for (std::size_t i = 0; i < keys.size(); ++i) sortedTags[i] = mTags[keys[i].second];
+        mTags = std::move(sortedTags);
+    }
 
     for (std::size_t begin = 0; begin < mPoints.size(); begin += kBlockPoints) {
         Block b;
@@ -74,6 +84,7 @@ std::optional<glm::dvec3> PointSetPick::pick(const Ray& ray) {
     std::sort(order.begin(), order.end());
 
     const double r2 = mRadiusM * mRadiusM;
+    const bool filtered = mHiddenTags != 0 && !mTags.empty();
     double bestT = std::numeric_limits<double>::infinity();
     std::optional<glm::dvec3> best;
     for (const auto& [enter, b] : order) {
@@ -84,6 +95,7 @@ std::optional<glm::dvec3> PointSetPick::pick(const Ray& ray) {
             if (t < 0.0 || t > mMaxDistanceM || t >= bestT) continue;
             const glm::dvec3 off = rel - ray.direction * t;
             if (glm::dot(off, off) > r2) continue;
+            if (filtered && mTags[i] < 32 && (mHiddenTags >> mTags[i] & 1u) != 0u) continue;
             bestT = t;
             best = mPoints[i];
         }

@@ -5,6 +5,7 @@
 #include "core/Math.h"
 
 #include <cstddef>
+#include <cstdint>
 #include <limits>
 #include <optional>
 #include <span>
@@ -34,12 +35,17 @@ class PointSetPick final : public SurfacePick {
   public:
     static constexpr std::size_t kBlockPoints = 256;
 
-    /** Copies the points (world metres). radiusM > 0 and maxDistanceM > 0 by contract;
-     *  non-finite points are dropped. */
+    /** Copies the points (world metres) and their tags (empty, or one per point: a group such
+     *  as the point's data layer, below 32 or none). radiusM > 0 and maxDistanceM > 0 by
+     *  contract; non-finite points are dropped. */
     PointSetPick(std::span<const glm::dvec3> pointsWorld, double radiusM,
-                 double maxDistanceM = std::numeric_limits<double>::infinity());
+                 double maxDistanceM = std::numeric_limits<double>::infinity(),
+                 std::span<const std::uint8_t> tags = {});
 
     std::optional<glm::dvec3> pick(const Ray& rayWorld) override;
+    /** From the next pick on, points whose tag t has bit t of mask set are no surface (a
+     *  hidden layer's); tags of 32 and above never are. 0: every point is. */
+    void setHiddenTags(std::uint32_t mask) { mHiddenTags = mask; }
 
     std::size_t size() const { return mPoints.size(); }
     double radiusM() const { return mRadiusM; }
@@ -52,6 +58,8 @@ class PointSetPick final : public SurfacePick {
     };
 
     std::vector<glm::dvec3> mPoints;
+    std::vector<std::uint8_t> mTags;  ///< empty, or one per mPoints
+    std::uint32_t mHiddenTags = 0;
     std::vector<Block> mBlocks;
     double mRadiusM;
     double mMaxDistanceM;

@@ -92,6 +92,13 @@ std::vector<std::uint8_t> layersOf(const std::vector<LayerSettings>& layers, int
     return out;
 }
 
+std::uint32_t hiddenLayerMask(const std::vector<LayerSettings>& layers) {
+    std::uint32_t mask = 0;
+    for (std::size_t l = 0; l < layers.size() && l < kMaxLayers; ++l)
+        if (!layers[l].visible) mask |= 1u << l;
+    return mask;
+}
+
 std::string validate(const std::vector<LayerSettings>& layers, const LayerFocus& focus) {
     if (layers.size() > kMaxLayers)
         return "layers: at most " + std::to_string(kMaxLayers) + " layers";

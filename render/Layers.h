@@ -36,6 +36,13 @@ std::vector<std::uint8_t> layersOf(const std::vector<LayerSettings>& layers, int
 std::vector<std::uint8_t> layersOf(const std::vector<LayerSettings>& layers, int sceneCloud,
                                    const cloud::NodePoints& points);
 
+/** Bit l set for each hidden layer l (visible false), as PickQuery::hiddenLayers takes it. */
+std::uint32_t hiddenLayerMask(const std::vector<LayerSettings>& layers);
+/** False for a point of a layer whose bit hiddenLayers sets; true for a point in no layer. */
+inline bool pickable(std::uint8_t layer, std::uint32_t hiddenLayers) {
+    return layer >= kMaxLayers || (hiddenLayers >> layer & 1u) == 0u;
+}
+
 /** Empty when layers and focus are usable, else which field is wrong and why. */
 std::string validate(const std::vector<LayerSettings>& layers, const LayerFocus& focus);
 

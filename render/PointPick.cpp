@@ -177,11 +177,13 @@ bool PointPick::listPoints(const PickQuery& query, std::span<const GpuCloud* con
     constexpr GLint kHalfWidthLocation = 1;
     constexpr GLint kDepthLocation = 2;
     constexpr GLint kRangeLocation = 3;
+    constexpr GLint kHiddenLocation = 4;
     glPushDebugGroup(GL_DEBUG_SOURCE_APPLICATION, 0, -1, "pick.index");
     glEnable(GL_RASTERIZER_DISCARD);
     mFramebuffer.bind();  // a draw needs a complete framebuffer, though nothing reaches it
     mIndexProgram.use();
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, mHits.id());
+    glProgramUniform1ui(program, kHiddenLocation, query.hiddenLayers);
     double nearM = 0.0;
     double farM = query.maxDistanceM;
     std::uint32_t count = 0;
@@ -337,7 +339,9 @@ std::optional<glm::dvec3> PointPick::pick(const PickQuery& query,
     mProgram.use();
     constexpr GLint kMvpLocation = 0;
     constexpr GLint kSizeLocation = 1;
+    constexpr GLint kHiddenLocation = 2;
     const GLuint program = mProgram.id();
+    glProgramUniform1ui(program, kHiddenLocation, query.hiddenLayers);
     for (const GpuCloud* cloud : clouds) {
         if (cloud->pointCount == 0) continue;
         const glm::mat4 m = mvp(cloud->origin);
@@ -376,6 +380,8 @@ std::optional<glm::dvec3> PointPick::pick(const PickQuery& query,
         }
         mPoints.update(0, offsets.size() * sizeof(glm::vec3), offsets.data());
         mPointsArray.bind();
+        // Pick points have no layer attribute (its default alpha 1 reads as no layer): the
+        // caller left out those of hidden layers.
         const glm::mat4 m = mvp(eye);
         glProgramUniformMatrix4fv(program, kMvpLocation, 1, GL_FALSE, glm::value_ptr(m));
         for (std::size_t first = 0; first < order.size();) {

@@ -10,6 +10,7 @@
 #include "render/RenderPass.h"
 #include "render/gl/Gl.h"
 
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <span>
@@ -23,6 +24,9 @@ struct PickQuery {
     Ray rayWorld;
     double radiusM = 0.01;
     double maxDistanceM = 1000.0;
+    /** Bit l set: the points of layer l (RenderSettings::layers, hidden ones: hiddenLayerMask)
+     *  answer no pick; a point in no layer always may. */
+    std::uint32_t hiddenLayers = 0;
 };
 
 /** A point handed to the pick pass by position (a store's, StoreClouds::pickPoints), with the

@@ -2,6 +2,7 @@
 
 #include "core/Log.h"
 #include "core/RayBox.h"
+#include "render/Layers.h"
 
 #include <algorithm>
 #include <chrono>
@@ -296,7 +297,15 @@ Result<std::vector<PickPoint>> StoreClouds::pickPoints(const PickQuery& query) c
         // not (a point beside the window in a coarse node is as dense as its deepest node
         // says, and so too far from the axis to answer).
         const double widest = spacing[m.store][m.node];
+        // Points of hidden layers answer nothing: their layers decided as at upload.
+        std::vector<std::uint8_t> layers;
+        if (query.hiddenLayers != 0 && !mSettings.layers.empty())
+            layers = layersOf(
+                mSettings.layers,
+                m.store < mSettings.sceneClouds.size() ? mSettings.sceneClouds[m.store] : -1,
+                *points);
         for (std::size_t i = 0; i < points->size(); ++i) {
+            if (!layers.empty() && !pickable(layers[i], query.hiddenLayers)) continue;
             const glm::dvec3 p = points->position(i);
             const glm::dvec3 rel = p - ray.origin;
             const double along = glm::dot(rel, ray.direction);

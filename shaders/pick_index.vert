@@ -8,6 +8,8 @@
 // point the exact one keeps, so the caller widens the box by the float error.
 
 layout(location = 0) in vec3 inOffset;
+/** The alpha byte holds the point's layer (255: none; docs/layers.md). */
+layout(location = 1) in vec4 inColor;
 
 layout(std430, binding = 1) buffer Hits {
     uint count;
@@ -22,6 +24,8 @@ layout(location = 1) uniform float uHalfWidth;
 layout(location = 2) uniform vec2 uDepth;
 /** The cloud's number, the index of this draw's first point, the capacity of hits. */
 layout(location = 3) uniform uvec3 uRange;
+/** Bit l set: layer l is hidden, its points are not listed. */
+layout(location = 4) uniform uint uHiddenLayers;
 
 void main() {
     gl_Position = vec4(0.0);
@@ -29,6 +33,8 @@ void main() {
     const float depth = -p.z;
     if (abs(p.x) > uHalfWidth || abs(p.y) > uHalfWidth) return;
     if (!(depth > uDepth.x) || depth > uDepth.y) return;
+    const int layer = int(inColor.a * 255.0 + 0.5);
+    if (layer < 16 && (uHiddenLayers & (1u << uint(layer))) != 0u) return;
     atomicMin(nearestBits, floatBitsToUint(max(depth, 0.0)));
     const uint at = atomicAdd(count, 1u);
     if (at < uRange.z) hits[at] = uvec2(uRange.x, uRange.y + uint(gl_VertexID));

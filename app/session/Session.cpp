@@ -374,10 +374,14 @@ Status Session::setCommand(Command c, int value) {
             }
             const render::LayerSettings& l = layers.at(mLayer);
             // Visibility and priority are uniforms of the points' passes: nothing is uploaded.
-            if (c == Command::LayerShown)
+            if (c == Command::LayerShown) {
                 mRenderer->setLayer(mLayer, v == 1, l.priority);
-            else
+                // A hidden layer is no surface to snap teleports to (the tools' picks ask the
+                // renderer at each pick).
+                if (mClouds.pick) mClouds.pick->setHiddenTags(render::hiddenLayerMask(layers));
+            } else {
                 mRenderer->setLayer(mLayer, l.visible, kMenuPriorities.at(v));
+            }
             break;
         }
         default: {

@@ -7,11 +7,13 @@
 #include "cloud/source/Sources.h"
 #include "cloud/store/Store.h"
 #include "core/LogOnce.h"
+#include "render/Layers.h"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <optional>
 #include <span>
 #include <string>
@@ -26,8 +28,11 @@ constexpr double kStartEyeHeightM = 1.7;
 /** Points of a store's top levels given to the surface pick (the whole store would not fit). */
 constexpr std::uint64_t kStorePickPoints = 1'000'000;
 
-/** The points of a store's first nodes (its coarsest levels), up to kStorePickPoints. */
-Status addTopLevels(const cloud::LodSource& store, std::vector<glm::dvec3>& out) {
+/** The points of a store's first nodes (its coarsest levels), up to kStorePickPoints; with
+ *  layers, each point's layer into tags (sceneCloud: the store's index in the scene). */
+Status addTopLevels(const cloud::LodSource& store, std::vector<glm::dvec3>& out,
+                    const std::vector<render::LayerSettings>& layers, int sceneCloud,
+                    std::vector<std::uint8_t>& tags) {
     std::uint64_t taken = 0;
     for (std::uint32_t i = 0; i < store.nodes().size(); ++i) {
         if (taken + store.nodes()[i].points > kStorePickPoints && taken > 0) break;
@@ -40,6 +45,10 @@ Status addTopLevels(const cloud::LodSource& store, std::vector<glm::dvec3>& out)
         }
         if (!node) return node.error();
         for (std::size_t j = 0; j < node->size(); ++j) out.push_back(node->position(j));
+        if (!layers.empty()) {
+            const std::vector<std::uint8_t> of = render::layersOf(layers, sceneCloud, *node);
+            tags.insert(tags.end(), of.begin(), of.end());
+        }
         taken += node->size();
     }
     return Ok{};
@@ -186,13 +195,18 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
     const bool snap = loco.settings.snapToSurface;
     SessionClouds s;
     std::vector<glm::dvec3> pickPoints;  // only when the scene snaps targets to the surface
+    // With layers, each pick point's layer, so that a hidden layer is no surface to snap to.
+    const std::vector<render::LayerSettings>& layers = renderer.settings().layers;
+    std::vector<std::uint8_t> pickTags;
     std::vector<std::unique_ptr<cloud::LodSource>> stores;
     std::vector<int> storeClouds;  // each store's index in scene.clouds, as layers name it
     for (const cloud::ScanOptions& scan : scene.generated) PCVR_TRY(ensureGenerated(scan));
     std::size_t sceneCloud = 0;
     const auto addSource = [&](Result<std::unique_ptr<cloud::LodSource>> source) -> Status {
         if (!source) return source.error();
-        if (snap) PCVR_TRY(addTopLevels(**source, pickPoints));
+        if (snap)
+            PCVR_TRY(
+                addTopLevels(**source, pickPoints, layers, static_cast<int>(sceneCloud), pickTags));
         s.bounds.extend((*source)->header().bounds);
         s.pointsLoaded += (*source)->header().points;
         stores.push_back(std::move(source).value());
@@ -329,8 +343,14 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
             bounds.min.z *= zScale;
             bounds.max.z *= zScale;
         }
-        if (snap)
+        if (snap) {
             pickPoints.insert(pickPoints.end(), points->position.begin(), points->position.end());
+            if (!layers.empty()) {
+                const std::vector<std::uint8_t> of =
+                    render::layersOf(layers, static_cast<int>(i), *points);
+                pickTags.insert(pickTags.end(), of.begin(), of.end());
+            }
+        }
         renderer.addCloud(*points, info->colorDepth, static_cast<int>(i));
         s.bounds.extend(bounds);
         s.pointsLoaded += points->size();
@@ -376,8 +396,10 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
     s.locomotion = std::make_unique<locomotion::Locomotion>(settings, config.technique);
     if (snap) {
         // pick_radius_m is metres of the data; the pick measures in world units.
-        s.pick = std::make_unique<locomotion::PointSetPick>(pickPoints,
-                                                            config.pickRadiusM / s.unitToMetre);
+        s.pick = std::make_unique<locomotion::PointSetPick>(
+            pickPoints, config.pickRadiusM / s.unitToMetre, std::numeric_limits<double>::infinity(),
+            pickTags);
+        s.pick->setHiddenTags(render::hiddenLayerMask(layers));
         s.locomotion->setSurfacePick(s.pick.get());
     }
     return s;

@@ -1,6 +1,7 @@
 #include "app/session/SessionPick.h"
 
 #include "core/Log.h"
+#include "render/Layers.h"
 
 #include <cassert>
 #include <span>
@@ -32,7 +33,8 @@ std::optional<glm::dvec3> SessionPicker::pickPoints(const interaction::PickReque
         }
         mPass = std::move(pass).value();
     }
-    const render::PickQuery query{request.rayWorld, request.radiusM, request.maxDistanceM};
+    const render::PickQuery query{request.rayWorld, request.radiusM, request.maxDistanceM,
+                                  render::hiddenLayerMask(mRenderer.settings().layers)};
     const std::vector<const render::GpuCloud*> clouds = mRenderer.gpuClouds();
     std::vector<render::PickPoint> points;
     if (mClouds.stores) {

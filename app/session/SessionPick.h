@@ -15,7 +15,8 @@ namespace pcvr::session {
  *  the points' answer and the first triangle the ray's axis meets (SessionMeshes::raycast, at
  *  the exact point of the triangle). Points are the renderer's plain clouds and the stores'
  *  points along the ray (StoreClouds::pickPoints: every level of every node the window meets,
- *  drawn or not). Scan-point picks report plain points at the coordinates they were loaded with
+ *  drawn or not), but none of a layer hidden at the time (a point in no layer always answers).
+ *  Scan-point picks report plain points at the coordinates they were loaded with
  *  (SessionClouds::plainPositions) and store points as stored. The pick pass is made at the first
  * pick, so sessions that never pick allocate nothing. Needs the renderer's GL context current; must
  * not outlive renderer or clouds. Locomotion's teleport and dash snap keep SessionClouds::pick

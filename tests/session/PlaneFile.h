@@ -11,6 +11,20 @@
 
 namespace pcvr::session::test {
 
+/** Writes chunk to path as a LAS file of 0.1 mm steps about centre and returns path. */
+inline std::filesystem::path writeLas(const std::filesystem::path& path,
+                                      const cloud::PointChunk& chunk, const glm::dvec3& centre) {
+    cloud::LasWriteOptions o;
+    o.scale = glm::dvec3(1e-4);
+    o.offset = centre;
+    auto writer = cloud::LasWriter::create(path, o);
+    EXPECT_TRUE(writer.ok()) << (writer.ok() ? "" : writer.error().message());
+    if (!writer) return path;
+    EXPECT_TRUE((*writer)->write(chunk).ok());
+    EXPECT_TRUE((*writer)->close().ok());
+    return path;
+}
+
 /** Writes (2 * halfCells + 1)^2 points, spacingM apart in x and y about centre (z constant),
  *  to path, with colour rgb when given (8-bit values), and returns path. */
 inline std::filesystem::path writePlaneLas(const std::filesystem::path& path,
@@ -23,15 +37,7 @@ inline std::filesystem::path writePlaneLas(const std::filesystem::path& path,
             chunk.position.push_back(centre + glm::dvec3(i * spacingM, j * spacingM, 0.0));
             if (rgb) chunk.rgb.push_back(*rgb);
         }
-    cloud::LasWriteOptions o;
-    o.scale = glm::dvec3(1e-4);
-    o.offset = centre;
-    auto writer = cloud::LasWriter::create(path, o);
-    EXPECT_TRUE(writer.ok()) << (writer.ok() ? "" : writer.error().message());
-    if (!writer) return path;
-    EXPECT_TRUE((*writer)->write(chunk).ok());
-    EXPECT_TRUE((*writer)->close().ok());
-    return path;
+    return writeLas(path, chunk, centre);
 }
 
 }  // namespace pcvr::session::test

@@ -1,11 +1,14 @@
 // Data layers in scenes and sessions (docs/layers.md): the "layers" and "focus" blocks, errors
 // by key, and the layer rows of the command table (menu rows, desk keys Y, U, H in a trace)
-// hiding a layer of a real scan (las/autzen_trim.las: classes 1 and 2) at run time.
+// hiding a layer of a real scan (las/autzen_trim.las: classes 1 and 2) at run time, and picks
+// that pass through a hidden layer.
 
 #include "app/session/Session.h"
 
+#include "app/session/SessionPick.h"
 #include "render/Layers.h"
 #include "tests/render/GlTest.h"
+#include "tests/session/PlaneFile.h"
 #include "tests/session/SessionSupport.h"
 #include "tests/support/TestData.h"
 
@@ -159,7 +162,7 @@ TEST(SceneLayers, BadLayersAreRefusedByKey) {
 /** autzen_trim.las from the south edge at a tenth of a Vive's eye in 2 px squares coloured by
  *  class, its ground (class 2) and unclassified points (class 1) as two layers. */
 Scene layeredAutzen() {
-    Scene scene = test::autzenFromSouth(test::sharedData("las/autzen_trim.las"));
+    Scene scene = pcvr::test::autzenFromSouth(pcvr::test::sharedData("las/autzen_trim.las"));
     scene.render = render::RenderSettings{};
     scene.render.pointSize.px = 2.0f;
     scene.render.color.mode = render::ColorMode::Classification;
@@ -181,7 +184,7 @@ class SessionLayers : public render::test::GlTest {
     /** The left eye of each frame of scene under script. */
     std::vector<render::Image> frames(const Scene& scene, const std::string& script,
                                       std::unique_ptr<Session>* keep = nullptr) {
-        auto hmd = test::scriptedHmd(script);
+        auto hmd = pcvr::test::scriptedHmd(script);
         auto session = Session::create(scene, *hmd, SessionOptions{});
         EXPECT_TRUE(session.ok()) << session.error().message();
         if (!session) return {};
@@ -290,6 +293,99 @@ TEST_F(SessionLayers, TheLensToolMasksTheContextAroundItsHandAndTheTraceSizesIt)
     ASSERT_EQ(again.size(), images.size());
     for (std::size_t i = 0; i < images.size(); ++i)
         EXPECT_TRUE(samePixels(again[i], images[i])) << "frame " << i;
+}
+
+/** A crafted scene for picks: a wall (class 6, x in [-1, 1]) 5 m north of kPickOrigin in
+ *  front of a target (class 2, x in [-1, 3]) 10 m north, and beside the wall a patch in no layer
+ *  (class 1, x in [2, 3]) 5 m north too; vertical planes on a 2 cm grid, z in [0, 2]. */
+const glm::dvec3 kPickOrigin{1000.0, 2000.0, 10.0};
+
+std::filesystem::path writeWallAndTarget(const std::filesystem::path& path) {
+    cloud::PointChunk chunk;
+    chunk.reset(cloud::kClassification);
+    const auto plane = [&](double x0, double x1, double y, std::uint8_t cls) {
+        for (int i = 0; x0 + 0.02 * i <= x1 + 1e-9; ++i)
+            for (int k = 0; k <= 100; ++k) {
+                chunk.position.push_back(kPickOrigin + glm::dvec3(x0 + 0.02 * i, y, 0.02 * k));
+                chunk.classification.push_back(cls);
+            }
+    };
+    plane(-1.0, 1.0, 5.0, 6);
+    plane(2.0, 3.0, 5.0, 1);
+    plane(-1.0, 3.0, 10.0, 2);
+    return session::test::writeLas(path, chunk, kPickOrigin);
+}
+
+TEST_F(SessionLayers, PicksPassThroughAHiddenLayerToWhatIsBehindIt) {
+    const std::filesystem::path dir = pcvr::test::scratchDir("layers_picks");
+    const std::filesystem::path file = writeWallAndTarget(dir / "wall_and_target.las");
+    // Rays 1 m up, north: through the wall to the target, and through the patch in no layer.
+    const Ray throughWall{kPickOrigin + glm::dvec3(0.0, 0.0, 1.0), {0.0, 1.0, 0.0}};
+    const Ray throughPatch{kPickOrigin + glm::dvec3(2.5, 0.0, 1.0), {0.0, 1.0, 0.0}};
+    // The plain file (drawn whole) and the same file as a store (built at the first load).
+    for (const std::uint64_t storeAbove : {std::uint64_t{1'000'000}, std::uint64_t{1'000}}) {
+        SCOPED_TRACE(storeAbove < 1'000'000 ? "store" : "plain");
+        Scene scene = layeredAutzen();
+        scene.clouds = {file};
+        scene.storeAbovePoints = storeAbove;
+        scene.storeDir = dir / "stores";
+        scene.start.positionWorld = kPickOrigin;
+        scene.locomotion.settings.snapToSurface = true;
+        render::LayerSettings wall, target;
+        wall.name = "wall";
+        wall.select.classes = {6};
+        target.name = "target";
+        target.select.classes = {2};
+        scene.render.layers = {wall, target};
+        auto hmd = pcvr::test::scriptedHmd("hold 0.02 s\n");
+        ASSERT_NE(hmd, nullptr);
+        auto session = Session::create(scene, *hmd, SessionOptions{});
+        ASSERT_TRUE(session.ok()) << session.error().message();
+        EXPECT_EQ((*session)->clouds().stores != nullptr, storeAbove < 1'000'000);
+        SessionPicker picker((*session)->renderer(), (*session)->clouds());
+        locomotion::PointSetPick* snap = (*session)->clouds().pick.get();
+        ASSERT_NE(snap, nullptr);
+        // The north (y) distance each pick lands at: every pick kind of the session.
+        const auto picked = [&](const Ray& ray) {
+            std::vector<double> at;
+            for (const interaction::PickMode mode :
+                 {interaction::PickMode::Point, interaction::PickMode::Surface}) {
+                interaction::PickRequest request;
+                request.rayWorld = ray;
+                request.mode = mode;
+                const std::optional<glm::dvec3> hit = picker.pick(request);
+                at.push_back(hit ? hit->y - kPickOrigin.y : -1.0);
+            }
+            const std::optional<glm::dvec3> snapped = snap->pick(ray);
+            at.push_back(snapped ? snapped->y - kPickOrigin.y : -1.0);
+            return at;
+        };
+        const auto landsAt = [](const std::vector<double>& at, double y) {
+            for (const double a : at)
+                if (!(std::abs(a - y) < 0.03)) return false;
+            return true;
+        };
+        EXPECT_TRUE(landsAt(picked(throughWall), 5.0))
+            << ::testing::PrintToString(picked(throughWall));
+        EXPECT_TRUE(landsAt(picked(throughPatch), 5.0));
+        // The wall hidden (layer row 0, shown off): the target behind it; the patch in no layer
+        // still answers.
+        ASSERT_TRUE((*session)->setCommand(Command::LayerShown, 0).ok());
+        EXPECT_FALSE((*session)->renderer().settings().layers[0].visible);
+        EXPECT_TRUE(landsAt(picked(throughWall), 10.0))
+            << ::testing::PrintToString(picked(throughWall));
+        EXPECT_TRUE(landsAt(picked(throughPatch), 5.0));
+        // Both layers hidden: nothing behind the wall; the patch still.
+        ASSERT_TRUE((*session)->setCommand(Command::Layer, 1).ok());
+        ASSERT_TRUE((*session)->setCommand(Command::LayerShown, 0).ok());
+        EXPECT_EQ(picked(throughWall), (std::vector<double>{-1.0, -1.0, -1.0}));
+        EXPECT_TRUE(landsAt(picked(throughPatch), 5.0));
+        // Shown again: the wall.
+        ASSERT_TRUE((*session)->setCommand(Command::Layer, 0).ok());
+        ASSERT_TRUE((*session)->setCommand(Command::LayerShown, 1).ok());
+        EXPECT_TRUE(landsAt(picked(throughWall), 5.0))
+            << ::testing::PrintToString(picked(throughWall));
+    }
 }
 
 }  // namespace
