@@ -1313,6 +1313,10 @@ Status Builder::partition(std::uint32_t index, const Box3d& bounds, unsigned par
         // and writing them, apart from the subtrees' work after it.
         mTimes->add("root partition");
         mRootPartitioned = true;
+        // The subtrees' buffer is first touched now: fault it in on every thread (the kernel
+        // zeroing its pages, slow on a virtual machine's fresh memory) instead of inside the
+        // first subtree's read on one; the threads stay ahead of the reads that fill it.
+        mBuffer.populateAhead(mLoadCapacity, mThreads);
     }
     const auto first = static_cast<std::uint32_t>(s.firstChild);
     std::vector<TempFile> left, right;
