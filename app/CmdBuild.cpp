@@ -1,8 +1,11 @@
 // pcvr build INPUT... -o STORE [--node-points K] [--max-memory 1G] [--threads N] [--temp-dir DIR]
-// [--subset I/N] [--quiet]: a LOD store (balanced multi-resolution kd-tree) from point cloud files,
-// out of core. `pcvr merge TILE... -o STORE` joins the tiles of --subset builds.
+// [--subset I/N] [--quiet] [--cache-dir DIR]: a LOD store (balanced multi-resolution kd-tree) from
+// point cloud files or http(s) URLs of LAS and LAZ files (read by range requests), out of core.
+// `pcvr merge TILE... -o STORE` joins the tiles of --subset builds.
 
 #include "app/Commands.h"
+#include "cloud/io/Transformed.h"
+#include "cloud/source/Http.h"
 #include "cloud/store/StoreBuilder.h"
 #include "cloud/store/StoreMerge.h"
 #include "core/Log.h"
@@ -29,6 +32,7 @@ struct BuildArgs {
     std::string tempDir;
     std::string subset;
     bool quiet = false;
+    HttpOptions http;
 };
 
 std::string millions(std::uint64_t n) {
@@ -127,7 +131,22 @@ int runBuild(const BuildArgs& args) {
         if (!subset) return reportError(subset.error());
         options.subset = *subset;
     }
-    const std::vector<std::filesystem::path> inputs(args.inputs.begin(), args.inputs.end());
+    auto http = httpSettings(args.http);
+    if (!http) return reportError(http.error());
+    // A URL is opened once (its size and validator) and read by range requests on every pass
+    // over the inputs, never downloaded whole: LAS blocks and LAZ chunks are ranges.
+    std::vector<cloud::BuildInput> inputs;
+    for (const std::string& input : args.inputs) {
+        if (!cloud::isUrl(input)) {
+            const std::filesystem::path file(input);
+            inputs.push_back({input, [file] { return cloud::openInHorizontalUnits(file); }});
+            continue;
+        }
+        auto bytes = cloud::openUrl(input, *http);
+        if (!bytes) return reportError(bytes.error());
+        std::shared_ptr<const ByteSource> source = std::move(bytes).value();
+        inputs.push_back({input, [source] { return cloud::openInHorizontalUnits(source); }});
+    }
 
     ProgressBar bar(::isatty(STDERR_FILENO) != 0);
     const bool showBar = !args.quiet && logLevel() <= LogLevel::Info;
@@ -135,9 +154,17 @@ int runBuild(const BuildArgs& args) {
     if (showBar) progress = [&bar](const cloud::BuildProgress& p) { bar.update(p); };
 
     const auto start = std::chrono::steady_clock::now();
-    auto stats = cloud::buildStore(inputs, args.out, options, progress);
+    auto stats =
+        cloud::buildStore(std::span<const cloud::BuildInput>(inputs), args.out, options, progress);
     bar.finish();
-    if (!stats) return reportError(stats.error());
+    if (!stats) {
+        // A URL's range that did not come after its retries leaves the input unreadable: the
+        // store cannot be built from it, as from a damaged file (exit 2).
+        Error error = stats.error();
+        if (error.kind == ErrorKind::Other && cloud::isUrl(error.file))
+            error.kind = ErrorKind::BadInput;
+        return reportError(error);
+    }
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::ostringstream s;
@@ -168,7 +195,9 @@ void addBuildCommand(CLI::App& app, int& exitCode) {
     auto args = std::make_shared<BuildArgs>();
     auto* cmd =
         app.add_subcommand("build", "LOD store (balanced multi-resolution kd-tree), out of core");
-    cmd->add_option("INPUT", args->inputs, "point cloud files sharing one coordinate frame")
+    cmd->add_option("INPUT", args->inputs,
+                    "point cloud files sharing one coordinate frame, or http(s) URLs of LAS and "
+                    "LAZ files")
         ->required();
     cmd->add_option("-o,--output", args->out, "the store file to write")->required();
     cmd->add_option("--node-points", args->nodePoints, "points per node (K), 64 to 16777216")
@@ -181,6 +210,7 @@ void addBuildCommand(CLI::App& app, int& exitCode) {
     cmd->add_option("--subset", args->subset,
                     "build only tile I of N (0-based) of the inputs, for pcvr merge");
     cmd->add_flag("--quiet", args->quiet, "no progress bar, log lines only");
+    addHttpOptions(*cmd, args->http);
     cmd->callback([&exitCode, args] { exitCode = runBuild(*args); });
 }
 

@@ -3,6 +3,7 @@
 #include "cloud/io/detail/FileCheck.h"
 #include "cloud/io/detail/Readers.h"
 
+#include <algorithm>
 #include <array>
 #include <cctype>
 #include <fstream>
@@ -20,6 +21,18 @@ std::string lowerExtension(const std::filesystem::path& file) {
 
 Result<std::unique_ptr<PointReader>> openLazBytes(std::shared_ptr<const ByteSource> bytes) {
     return detail::openLaz(std::move(bytes), 1);
+}
+
+Result<std::unique_ptr<PointReader>> openReader(std::shared_ptr<const ByteSource> bytes) {
+    const std::string name = bytes->name();
+    if (bytes->size() == 0) return badInput(name, "", "the file is empty (0 bytes)");
+    std::array<char, 4> magic{};
+    const std::size_t head = static_cast<std::size_t>(std::min<std::uint64_t>(4, bytes->size()));
+    PCVR_TRY(bytes->read(0, magic.data(), head));
+    if (head == 4 && std::string(magic.data(), 4) == "LASF") return detail::openLas(bytes);
+    return badInputAt(name, 0,
+                      "not a LAS or LAZ file (no LASF signature): only LAS and LAZ files are "
+                      "read from a URL; copy other formats to a local file first");
 }
 
 Result<std::unique_ptr<PointReader>> openReader(const std::filesystem::path& file) {

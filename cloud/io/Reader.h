@@ -105,6 +105,11 @@ class PointReader {
  *  Unknown formats give a BadInput error saying they are not supported (yet). */
 Result<std::unique_ptr<PointReader>> openReader(const std::filesystem::path& file);
 
+/** A LAS or LAZ file (by its LASF signature; compression by its header) over any bytes (a
+ *  URL), named by bytes->name(). Other formats are BadInput: their readers read local files
+ *  only. A failed read of the bytes is their own error (a URL's: `URL: bytes A-B: what`). */
+Result<std::unique_ptr<PointReader>> openReader(std::shared_ptr<const ByteSource> bytes);
+
 /** A LAZ file over any bytes (a buffer, a URL), decoded on the calling thread: an EPT tile. */
 Result<std::unique_ptr<PointReader>> openLazBytes(std::shared_ptr<const ByteSource> bytes);
 

@@ -89,8 +89,11 @@ double zScaleFor(double horizontalM, double verticalM) {
     return std::abs(horizontalM - verticalM) > 1e-4 * horizontalM ? verticalM / horizontalM : 1.0;
 }
 
-Result<std::unique_ptr<PointReader>> openInHorizontalUnits(const std::filesystem::path& file) {
-    auto reader = openReader(file);
+namespace {
+
+/** reader with z moved into the horizontal unit where its CRS's units differ; name in the log. */
+Result<std::unique_ptr<PointReader>> inHorizontalUnits(Result<std::unique_ptr<PointReader>> reader,
+                                                       const std::string& name) {
     if (!reader) return reader;
     const std::optional<LinearUnits>& u = (*reader)->header().units;
     if (!u || u->geographic || u->geocentric || !u->horizontalM || !u->verticalM) return reader;
@@ -101,8 +104,20 @@ Result<std::unique_ptr<PointReader>> openInHorizontalUnits(const std::filesystem
                   ": heights are in %.10g m units, x and y in %.10g m; z is scaled by %.10g into "
                   "the horizontal unit",
                   *u->verticalM, *u->horizontalM, zScale);
-    logOnce(LogLevel::Info, file.string() + text);
+    logOnce(LogLevel::Info, name + text);
     return withZScaled(std::move(reader).value(), zScale);
+}
+
+}  // namespace
+
+Result<std::unique_ptr<PointReader>> openInHorizontalUnits(const std::filesystem::path& file) {
+    return inHorizontalUnits(openReader(file), file.string());
+}
+
+Result<std::unique_ptr<PointReader>> openInHorizontalUnits(
+    std::shared_ptr<const ByteSource> bytes) {
+    const std::string name = bytes->name();
+    return inHorizontalUnits(openReader(std::move(bytes)), name);
 }
 
 std::unique_ptr<PointReader> withZScaled(std::unique_ptr<PointReader> reader, double zScale) {

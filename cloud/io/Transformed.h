@@ -26,6 +26,8 @@ std::unique_ptr<PointReader> withZScaled(std::unique_ptr<PointReader> reader, do
  *  level) where the file's CRS gives its heights in another length unit: the file as pcvr views
  *  and stores it. Geographic and geocentric files come as they are (their frame does that). */
 Result<std::unique_ptr<PointReader>> openInHorizontalUnits(const std::filesystem::path& file);
+/** The same over any bytes (openReader of a ByteSource: LAS and LAZ). */
+Result<std::unique_ptr<PointReader>> openInHorizontalUnits(std::shared_ptr<const ByteSource> bytes);
 
 /** A reader whose points come out in a local frame (positions and the header's bounds, its
  *  units then metres); a point PROJ cannot transform fails the read (BadInput naming file). The

@@ -1549,22 +1549,31 @@ Result<BuildStats> buildStore(std::size_t inputCount, const InputOpener& open,
     return builder.run(inputCount, open, 0);
 }
 
-Result<BuildStats> buildStore(std::span<const std::filesystem::path> inputs,
+Result<BuildStats> buildStore(std::span<const BuildInput> inputs,
                               const std::filesystem::path& store, const BuildOptions& options,
                               const BuildProgressFn& progress) {
     // Headers first, for the progress total and to fail on a bad input before any work.
     std::uint64_t expected = 0;
-    for (const std::filesystem::path& file : inputs) {
-        auto reader = openReader(file);
+    for (const BuildInput& input : inputs) {
+        auto reader = input.open();
         if (!reader) return reader.error();
         expected += (*reader)->header().declaredPoints.value_or(0);
     }
-    const InputOpener open = [&](std::size_t i) { return openInHorizontalUnits(inputs[i]); };
+    const InputOpener open = [&](std::size_t i) { return inputs[i].open(); };
     Builder builder(options, store, progress);
     std::vector<std::string> names;
-    for (const std::filesystem::path& file : inputs) names.push_back(file.string());
+    for (const BuildInput& input : inputs) names.push_back(input.name);
     builder.setInputNames(std::move(names));
     return builder.run(inputs.size(), open, expected);
+}
+
+Result<BuildStats> buildStore(std::span<const std::filesystem::path> inputs,
+                              const std::filesystem::path& store, const BuildOptions& options,
+                              const BuildProgressFn& progress) {
+    std::vector<BuildInput> named;
+    for (const std::filesystem::path& file : inputs)
+        named.push_back({file.string(), [file] { return openInHorizontalUnits(file); }});
+    return buildStore(std::span<const BuildInput>(named), store, options, progress);
 }
 
 std::uint64_t peakResidentBytes() {

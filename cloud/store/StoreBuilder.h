@@ -110,6 +110,19 @@ Result<BuildStats> buildStore(std::size_t inputCount, const InputOpener& open,
                               const std::filesystem::path& store, const BuildOptions& options,
                               const BuildProgressFn& progress = {});
 
+/** One input of a build: its name (in errors) and how to open a reader over it, once for its
+ *  header and again for each pass over the inputs (each opening must give the same points). */
+struct BuildInput {
+    std::string name;
+    std::function<Result<std::unique_ptr<PointReader>>()> open;
+};
+
+/** buildStore over these inputs, one after the other: every input's header is read first (the
+ *  progress total; a bad input fails before any work). */
+Result<BuildStats> buildStore(std::span<const BuildInput> inputs,
+                              const std::filesystem::path& store, const BuildOptions& options,
+                              const BuildProgressFn& progress = {});
+
 /** buildStore over files opened as pcvr views them (cloud::openInHorizontalUnits: z in the
  *  horizontal unit where a CRS gives heights in another; the store's units keep the factor),
  *  one after the other. */

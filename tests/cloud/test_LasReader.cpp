@@ -12,6 +12,8 @@
 
 #include <cmath>
 #include <cstring>
+#include <fstream>
+#include <iterator>
 #include <limits>
 #include <random>
 #include <set>
@@ -325,6 +327,49 @@ TEST(LasReader, PartsOnThreadsEqualOneThread) {
             if (chunkPoints == (std::size_t{1} << 16)) EXPECT_EQ(counts, oneCounts);
         }
     }
+}
+
+// Over bytes that are not a file (what a URL gives): the points, attributes and header of the
+// file itself, LAS and LAZ; another format is refused, naming the bytes.
+TEST(LasReader, OverBytesReadsTheFilesPoints) {
+    const auto load = [](const std::filesystem::path& file) {
+        std::ifstream in(file, std::ios::binary);
+        return std::vector<unsigned char>(std::istreambuf_iterator<char>(in), {});
+    };
+    for (const char* name : {"las/autzen_trim.las", "las/test1_4.las", "laz/autzen_trim.laz"}) {
+        SCOPED_TRACE(name);
+        const std::filesystem::path file = test::sharedData(name);
+        auto whole = readAll(file, 1u << 20);
+        ASSERT_TRUE(whole) << whole.error().message();
+        auto reader = openReader(memoryBytes("mem:" + std::string(name), load(file)));
+        ASSERT_TRUE(reader) << reader.error().message();
+        auto local = openReader(file);
+        ASSERT_TRUE(local);
+        EXPECT_EQ((*reader)->header().format, (*local)->header().format);
+        EXPECT_EQ((*reader)->header().declaredPoints, (*local)->header().declaredPoints);
+        EXPECT_EQ((*reader)->header().crsName, (*local)->header().crsName);
+        PointChunk all, chunk;
+        all.reset((*reader)->header().attributes);
+        for (;;) {
+            auto n = (*reader)->read(chunk, 30'000);
+            ASSERT_TRUE(n) << n.error().message();
+            if (*n == 0) break;
+            all.append(chunk);
+        }
+        ASSERT_EQ(all.size(), whole->size());
+        EXPECT_EQ(all.position, whole->position);
+        EXPECT_EQ(all.intensity, whole->intensity);
+        EXPECT_EQ(all.classification, whole->classification);
+        EXPECT_EQ(all.gpsTime, whole->gpsTime);
+        EXPECT_EQ(all.rgb, whole->rgb);
+    }
+    auto ply = openReader(memoryBytes("mem:cloud.ply", {'p', 'l', 'y', '\n'}));
+    ASSERT_FALSE(ply);
+    EXPECT_EQ(ply.error().kind, ErrorKind::BadInput);
+    EXPECT_THAT(ply.error().message(), HasSubstr("mem:cloud.ply: byte 0: not a LAS or LAZ file"));
+    auto empty = openReader(memoryBytes("mem:empty.las", {}));
+    ASSERT_FALSE(empty);
+    EXPECT_THAT(empty.error().message(), HasSubstr("the file is empty"));
 }
 
 TEST(LasReader, ExtraBytesPerRecordAreSkipped) {

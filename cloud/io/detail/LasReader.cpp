@@ -2,10 +2,11 @@
 // size before anything is allocated; points are then streamed in blocks of bounded size and decoded
 // from a byte buffer, one tight loop per attribute. A read of many points is cut into parts read
 // (pread) and decoded on several threads: the kernel's copy out of the page cache, not the
-// decoding, is most of a LAS read's time, and it runs on the thread that asks for it.
+// decoding, is most of a LAS read's time, and it runs on the thread that asks for it. The bytes
+// come through a ByteSource: a local file (pread) or a URL (a range request per block, so the
+// parts of one read are that many requests in flight).
 
 #include "cloud/io/detail/DecodePool.h"
-#include "cloud/io/detail/FileCheck.h"
 #include "cloud/io/detail/LasCrs.h"
 #include "cloud/io/detail/LasFormat.h"
 #include "cloud/io/detail/LasHeader.h"
@@ -13,15 +14,11 @@
 #include "core/ByteSource.h"
 #include "core/Log.h"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -56,17 +53,17 @@ constexpr std::size_t kMinPartPoints = std::size_t{1} << 14;
 
 class LasReader final : public PointReader {
   public:
-    LasReader(std::string name, int fd, CloudHeader header, LasLayout layout, unsigned threads)
-        : mName(std::move(name)),
-          mFd(fd),
+    LasReader(std::shared_ptr<const ByteSource> bytes, CloudHeader header, LasLayout layout,
+              unsigned threads)
+        : mName(bytes->name()),
+          mBytes(std::move(bytes)),
           mHeader(std::move(header)),
           mLayout(layout),
           mBlockRecords(std::max<std::size_t>(1, kBlockBytes / layout.recordLength)),
           mThreads(std::max(1u, threads)),
           mBuffers(mThreads) {}
     ~LasReader() override {
-        mPool.reset();  // its threads end before the descriptor goes
-        ::close(mFd);
+        mPool.reset();  // its threads end before the bytes go
     }
     LasReader(const LasReader&) = delete;
     LasReader& operator=(const LasReader&) = delete;
@@ -118,11 +115,16 @@ class LasReader final : public PointReader {
             const std::size_t bytes = records * mLayout.recordLength;
             buffer.resize(bytes);
             const std::uint64_t first = mRead + done;
-            const long long read = preadAll(mFd, buffer.data(), bytes,
-                                            mLayout.pointOffset + first * mLayout.recordLength);
-            const std::size_t got = read < 0 ? 0 : static_cast<std::size_t>(read);
-            if (got != bytes) {
-                const std::uint64_t record = first + got / mLayout.recordLength;
+            const std::uint64_t at = mLayout.pointOffset + first * mLayout.recordLength;
+            if (Status read = mBytes->read(at, buffer.data(), bytes); !read) {
+                // A URL's range that did not come is its own error (URL and range); bytes that
+                // end early (badInputAt: "byte N", where they end) mean the file was cut while
+                // it was read.
+                if (read.error().kind != ErrorKind::BadInput) return read.error();
+                unsigned long long end = at;
+                std::sscanf(read.error().where.c_str(), "byte %llu", &end);
+                const std::uint64_t record = std::clamp<std::uint64_t>(
+                    (end - mLayout.pointOffset) / mLayout.recordLength, first, first + records - 1);
                 return badInputAt(mName, mLayout.pointOffset + record * mLayout.recordLength,
                                   "point data ends inside record " + std::to_string(record) +
                                       " of " + std::to_string(mLayout.count) +
@@ -206,7 +208,7 @@ class LasReader final : public PointReader {
     }
 
     std::string mName;
-    int mFd;
+    std::shared_ptr<const ByteSource> mBytes;
     CloudHeader mHeader;
     LasLayout mLayout;
     std::size_t mBlockRecords;
@@ -220,18 +222,24 @@ class LasReader final : public PointReader {
 }  // namespace
 
 Result<std::unique_ptr<PointReader>> openLas(const std::filesystem::path& file, unsigned threads) {
-    const std::string name = file.string();
-    std::error_code ec;
-    const std::uint64_t fileSize = std::filesystem::file_size(file, ec);
-    if (ec) return Error{ErrorKind::BadInput, name, "", "cannot read file: " + ec.message()};
-    std::ifstream in(file, std::ios::binary);
-    if (!in) return openError(name);
+    auto bytes = openFileBytes(file);
+    if (!bytes) return bytes.error();
+    return openLas(std::move(bytes).value(), threads);
+}
+
+Result<std::unique_ptr<PointReader>> openLas(std::shared_ptr<const ByteSource> bytes,
+                                             unsigned threads) {
+    const std::string name = bytes->name();
+    const std::uint64_t fileSize = bytes->size();
+    ByteSourceStream in(bytes, 4096);
 
     auto parsed = las::readHeader(in, name, fileSize, "LAS");
+    // A URL's range that did not come is its own error, not damage of the file.
+    if (in.lastError() && in.lastError()->kind != ErrorKind::BadInput) return *in.lastError();
     if (!parsed) return parsed.error();
     const las::Header& h = *parsed;
     // A LASzip-compressed file is read as LAZ, whatever its name says.
-    if (h.compressed) return openLaz(file);
+    if (h.compressed) return openLaz(std::move(bytes));
     const las::PointLayout& fields = las::kLayouts[h.format];
     const std::uint64_t capacity = (fileSize - h.pointOffset) / h.recordLength;
     if (h.count > capacity)
@@ -263,12 +271,11 @@ Result<std::unique_ptr<PointReader>> openLas(const std::filesystem::path& file, 
 
     readLasCrs(in, name, std::span<const unsigned char>(h.bytes.data(), h.headBytes), h.headerSize,
                h.pointOffset, fileSize, header);
-    const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0) return openError(name);
+    if (in.lastError() && in.lastError()->kind != ErrorKind::BadInput) return *in.lastError();
     // More than a few threads buy nothing: they share the memory bus the copy is bound by.
     if (threads == 0) threads = std::clamp(std::thread::hardware_concurrency(), 1u, 4u);
     return std::unique_ptr<PointReader>(
-        std::make_unique<LasReader>(name, fd, std::move(header), layout, threads));
+        std::make_unique<LasReader>(std::move(bytes), std::move(header), layout, threads));
 }
 
 }  // namespace pcvr::cloud::detail

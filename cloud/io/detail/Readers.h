@@ -12,6 +12,9 @@ namespace pcvr::cloud::detail {
  *  core, up to 4; 1: on the calling thread); the points do not depend on the count. */
 Result<std::unique_ptr<PointReader>> openLas(const std::filesystem::path& file,
                                              unsigned threads = 0);
+/** The same over any bytes (a URL); a LASzip-compressed file goes to openLaz. */
+Result<std::unique_ptr<PointReader>> openLas(std::shared_ptr<const ByteSource> bytes,
+                                             unsigned threads = 0);
 /** LAZ and COPC; chunks are decoded ahead on up to `threads` threads (0: one per core, up to 8;
  *  1: on the calling thread). */
 Result<std::unique_ptr<PointReader>> openLaz(const std::filesystem::path& file,
