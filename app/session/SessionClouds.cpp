@@ -62,31 +62,13 @@ bool isLodSource(const std::filesystem::path& file) {
 }
 
 /** The LOD source at a URL (a store, COPC or EPT) or a local EPT dataset, z moved into its
- *  horizontal unit where its CRS gives heights in another (opened again then, as a local COPC
- *  file is; a URL's COPC over the same bytes: their last ranges are still in RAM). */
+ *  horizontal unit where its CRS gives heights in another: the source finds the factor as it
+ *  opens, so it is opened once. */
 Result<std::unique_ptr<cloud::LodSource>> openInPlace(const std::string& path, const Scene& scene) {
     cloud::SourceOptions options;
     options.http = scene.http;
-    const bool ept = cloud::isEptPath(path);
-    std::shared_ptr<const ByteSource> bytes;
-    const auto open = [&]() -> Result<std::unique_ptr<cloud::LodSource>> {
-        if (ept) return cloud::openEpt(path, options);
-        if (!bytes) {
-            auto opened = cloud::openBytes(path, scene.http);
-            if (!opened) return opened.error();
-            bytes = std::move(opened).value();
-        }
-        return cloud::openSource(bytes, options);
-    };
-    auto source = open();
-    if (!source) return source.error();
-    const std::optional<cloud::LinearUnits>& u = (*source)->header().units;
-    if (std::string((*source)->kind()) != "pcvr-store" && u && u->horizontalM && u->verticalM &&
-        !u->geographic && !u->geocentric) {
-        options.zScale = cloud::zScaleFor(*u->horizontalM, *u->verticalM);
-        if (options.zScale != 1.0) return open();
-    }
-    return source;
+    options.zIntoHorizontalUnit = true;
+    return cloud::openSource(std::filesystem::path(path), options);
 }
 
 Result<std::unique_ptr<cloud::LodSource>> openStore(const std::filesystem::path& file) {

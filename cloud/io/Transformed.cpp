@@ -84,6 +84,15 @@ class ZScaledReader final : public PointReader {
 
 }  // namespace
 
+void logZScaled(const std::string& name, double horizontalM, double verticalM, double zScale) {
+    char text[160];
+    std::snprintf(text, sizeof text,
+                  ": heights are in %.10g m units, x and y in %.10g m; z is scaled by %.10g into "
+                  "the horizontal unit",
+                  verticalM, horizontalM, zScale);
+    logOnce(LogLevel::Info, name + text);
+}
+
 double zScaleFor(double horizontalM, double verticalM) {
     if (!(horizontalM > 0.0) || !(verticalM > 0.0)) return 1.0;
     return std::abs(horizontalM - verticalM) > 1e-4 * horizontalM ? verticalM / horizontalM : 1.0;
@@ -99,12 +108,7 @@ Result<std::unique_ptr<PointReader>> inHorizontalUnits(Result<std::unique_ptr<Po
     if (!u || u->geographic || u->geocentric || !u->horizontalM || !u->verticalM) return reader;
     const double zScale = zScaleFor(*u->horizontalM, *u->verticalM);
     if (zScale == 1.0) return reader;
-    char text[160];
-    std::snprintf(text, sizeof text,
-                  ": heights are in %.10g m units, x and y in %.10g m; z is scaled by %.10g into "
-                  "the horizontal unit",
-                  *u->verticalM, *u->horizontalM, zScale);
-    logOnce(LogLevel::Info, name + text);
+    logZScaled(name, *u->horizontalM, *u->verticalM, zScale);
     return withZScaled(std::move(reader).value(), zScale);
 }
 

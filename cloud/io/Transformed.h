@@ -18,6 +18,10 @@ namespace pcvr::cloud {
  *  tall or flat. */
 double zScaleFor(double horizontalM, double verticalM);
 
+/** Says once per name, at info level, that name's heights (verticalM metres a unit) are moved
+ *  into its horizontal unit (horizontalM) by zScale. */
+void logZScaled(const std::string& name, double horizontalM, double verticalM, double zScale);
+
 /** A reader whose z comes out times zScale (positions and the header's bounds); its header's
  *  vertical unit is then the horizontal one, and units.zScaled says the factor applied. */
 std::unique_ptr<PointReader> withZScaled(std::unique_ptr<PointReader> reader, double zScale);

@@ -19,6 +19,11 @@ struct SourceOptions {
     /** z is multiplied by this as points and boxes are read (heights in another length unit
      *  than x and y: cloud/io/Transformed.h's rule); 1 leaves them as they are. */
     double zScale = 1.0;
+    /** Instead of zScale: z is moved into the horizontal unit where the source's own CRS gives
+     *  its heights in another length unit (zScaleFor of cloud/io/Transformed.h; geographic and
+     *  geocentric sources and pcvr stores stay as they are), found while the source is opened,
+     *  so that it is opened once. */
+    bool zIntoHorizontalUnit = false;
     /** For URLs. */
     HttpSettings http;
 };

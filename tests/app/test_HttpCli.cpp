@@ -5,6 +5,7 @@
 
 #include "render/Image.h"
 #include "tests/app/RunPcvr.h"
+#include "tests/source/EptData.h"
 #include "tests/support/HttpServer.h"
 #include "tests/support/TestData.h"
 
@@ -168,6 +169,43 @@ TEST(CliHttp, AReplayFetchesEachRangeOnce) {
     // chunks, fetched again as their nodes are: the file and at most those two blocks (opened
     // twice, it was 51,310 bytes of 33,684).
     EXPECT_LE(bytes, std::filesystem::file_size(kCopc) + 2 * 4096);
+}
+
+// An EPT dataset whose heights are in metres and x, y in feet (EPSG:2992+5703) is opened over
+// HTTP once, z found to need scaling as it opens: no file probed or range fetched twice (each
+// of its files is its own URL, so opening it again would send every request again), and the
+// same for the colour COPC (heights in feet, x and y in metres).
+TEST(CliHttp, AUrlWithHeightsInAnotherUnitIsOpenedOnce) {
+    const auto dir = scratchDir("cli_http_z_once");
+    const EptDataset d = writeBinaryEpt(dir / "ept", 3000);
+    nlohmann::json j = nlohmann::json::parse(readText(d.json));
+    j["srs"] = {{"authority", "EPSG"}, {"horizontal", "2992+5703"}};
+    writeText(d.json, j.dump(1));
+    RunResult info = runPcvr({"info", "--json", d.json.string()});
+    ASSERT_EQ(info.exitCode, 0) << info.err;
+    const json units = json::parse(info.out)["units"];
+    ASSERT_NE(units["horizontal_m"], units["vertical_m"]) << units.dump();
+
+    const std::string trace = writeShortTrace(dir).string();
+    HttpServer eptServer(dir / "ept");
+    HttpServer copcServer(kCopc.parent_path());
+    for (const auto& [server, url] :
+         {std::pair{&eptServer, eptServer.url("ept.json")},
+          std::pair{&copcServer, copcServer.url(kCopc.filename().string())}}) {
+        SCOPED_TRACE(url);
+        const RunResult r = runPcvr(
+            {"replay", url, "--trace", trace, "--out", (dir / "out").string(), "--no-images"});
+        ASSERT_EQ(r.exitCode, 0) << r.err;
+        EXPECT_NE(r.err.find("z is scaled"), std::string::npos) << r.err;
+        const std::vector<HttpServer::Served> served = server->served();
+        ASSERT_FALSE(served.empty());
+        for (std::size_t a = 0; a < served.size(); ++a)
+            for (std::size_t b = 0; b < a; ++b)
+                EXPECT_FALSE(served[a] == served[b])
+                    << served[a].target << ": bytes " << served[a].first << "-" << served[a].last
+                    << " sent twice";
+        EXPECT_EQ(server->requests(), served.size());
+    }
 }
 
 }  // namespace

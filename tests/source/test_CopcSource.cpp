@@ -3,6 +3,7 @@
 // of the same tree.
 
 #include "cloud/io/Reader.h"
+#include "cloud/io/Transformed.h"
 #include "cloud/source/Sources.h"
 #include "cloud/store/Store.h"
 #include "cloud/store/StoreCopy.h"
@@ -11,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <tuple>
@@ -136,6 +138,62 @@ TEST(CopcSource, ZScaleAppliesToPointsBoxesAndRanges) {
     ASSERT_EQ(a->size(), b->size());
     for (std::size_t k = 0; k < a->size(); ++k)
         EXPECT_NEAR(b->position(k).z, a->position(k).z * 0.5, 1e-4);
+}
+
+// zIntoHorizontalUnit: the factor comes from the file's own CRS (heights in feet, x and y in
+// metres) as the source opens, the same source as one opened with that factor given, and the
+// bytes read once: as many reads as an open with the factor given.
+TEST(CopcSource, ZIntoTheHorizontalUnitIsFoundAsTheFileOpens) {
+    auto reader = openReader(kColourCopc);
+    ASSERT_TRUE(reader.ok());
+    const std::optional<LinearUnits>& u = (*reader)->header().units;
+    ASSERT_TRUE(u && u->horizontalM && u->verticalM);
+    const double factor = zScaleFor(*u->horizontalM, *u->verticalM);
+    ASSERT_NE(factor, 1.0);
+
+    /** The file's bytes, counting the reads. */
+    struct Counting final : ByteSource {
+        std::shared_ptr<const ByteSource> inner;
+        mutable std::atomic<int> reads{0};
+        const std::string& name() const override { return inner->name(); }
+        std::uint64_t size() const override { return inner->size(); }
+        Status read(std::uint64_t offset, void* dst, std::size_t bytes) const override {
+            ++reads;
+            return inner->read(offset, dst, bytes);
+        }
+    };
+    const auto openCounting = [](const SourceOptions& options) {
+        auto counting = std::make_shared<Counting>();
+        auto file = openFileBytes(kColourCopc);
+        EXPECT_TRUE(file.ok());
+        counting->inner = std::move(file).value();
+        auto source = openSource(std::shared_ptr<const ByteSource>(counting), options);
+        EXPECT_TRUE(source.ok()) << source.error().message();
+        return std::pair{std::move(source).value(), counting->reads.load()};
+    };
+    SourceOptions given;
+    given.zScale = factor;
+    SourceOptions found;
+    found.zScale = 0.25;  // not taken: the file's own factor is
+    found.zIntoHorizontalUnit = true;
+    auto [a, readsGiven] = openCounting(given);
+    auto [b, readsFound] = openCounting(found);
+    EXPECT_EQ(readsFound, readsGiven);
+    EXPECT_GT(readsGiven, 0);
+    ASSERT_EQ(a->nodes().size(), b->nodes().size());
+    for (std::size_t i = 0; i < a->nodes().size(); ++i) {
+        EXPECT_EQ(a->nodes()[i].bounds.min, b->nodes()[i].bounds.min) << i;
+        EXPECT_EQ(a->nodes()[i].bounds.max, b->nodes()[i].bounds.max) << i;
+    }
+    ASSERT_TRUE(b->header().units);
+    EXPECT_EQ(b->header().units->zScaled, factor);
+    EXPECT_EQ(b->header().units->verticalM, b->header().units->horizontalM);
+    EXPECT_EQ(b->header().bounds.max.z, a->header().bounds.max.z);
+    auto pa = a->readNode(0);
+    auto pb = b->readNode(0);
+    ASSERT_TRUE(pa.ok() && pb.ok());
+    ASSERT_EQ(pa->size(), pb->size());
+    for (std::size_t k = 0; k < pa->size(); ++k) EXPECT_EQ(pa->position(k), pb->position(k));
 }
 
 TEST(CopcSource, ChannelSwitchingFileGivesLaszipsColoursInPlace) {

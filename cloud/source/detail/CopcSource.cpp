@@ -39,14 +39,15 @@ Status CopcSource::build(std::unique_ptr<CopcFile> file, const SourceOptions& op
     mFile = std::move(file);
     const CloudHeader& h = mFile->header();
     const CopcInfo& info = mFile->info();
+    const double zScale = detail::zScaleOf(options, h.units, mFile->bytes().name());
     detail::OctreeFrame frame;
     frame.center = info.center;
     frame.halfSize = info.halfSize;
     frame.clip = h.headerBounds;
     frame.rootSpacing = info.spacing;
-    frame.zScale = options.zScale;
-    frame.step = glm::abs(mFile->scale()) * glm::dvec3(1.0, 1.0, std::abs(options.zScale)) +
-                 glm::dvec3(1e-9);
+    frame.zScale = zScale;
+    frame.step =
+        glm::abs(mFile->scale()) * glm::dvec3(1.0, 1.0, std::abs(zScale)) + glm::dvec3(1e-9);
     auto table =
         detail::OctreeTable::build(mFile->bytes().name(), mFile->entries(), frame, "COPC node");
     if (!table) return table.error();
@@ -57,17 +58,12 @@ Status CopcSource::build(std::unique_ptr<CopcFile> file, const SourceOptions& op
     mHeader.crs = h.crs;
     mHeader.fileSize = mFile->bytes().size();
     mHeader.units = h.units;
-    if (mHeader.units && options.zScale != 1.0) {
-        // As a store built with z scaled says it: the vertical unit is the horizontal one now.
-        mHeader.units->zScaled = options.zScale;
-        mHeader.units->verticalM = mHeader.units->horizontalM;
-        mHeader.units->verticalName = mHeader.units->horizontalName;
-    }
+    detail::scaleUnits(mHeader.units, zScale);
     // The root samples the whole cloud: its ranges stand for every point's.
     if (mTable.entry.front() >= 0) {
         auto chunk = mFile->readNode(static_cast<std::size_t>(mTable.entry.front()));
         if (!chunk) return chunk.error();
-        for (glm::dvec3& p : chunk->position) p.z *= options.zScale;
+        for (glm::dvec3& p : chunk->position) p.z *= zScale;
         RangeAccumulator ranges;
         ranges.add(*chunk);
         mHeader.ranges = ranges.ranges();

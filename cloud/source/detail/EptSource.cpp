@@ -340,7 +340,6 @@ Status EptSource::open(const std::string& path, const SourceOptions& options) {
     if (!span) return span.error();
     if (!(*span >= 1.0)) return badInput(path, "span", "not a positive number");
     frame.rootSpacing = size.x / *span;
-    frame.zScale = options.zScale;
 
     const json& type = (*j)["dataType"];
     if (!type.is_string()) return badInput(path, "dataType", "missing");
@@ -359,8 +358,6 @@ Status EptSource::open(const std::string& path, const SourceOptions& options) {
         const Dimension& d = mDims[static_cast<std::size_t>(a == 0 ? mX : a == 1 ? mY : mZ)];
         if (d.type != 'f') step[a] += std::abs(d.scale);
     }
-    step.z *= std::abs(options.zScale);
-    frame.step = step;
 
     if (const json& srs = (*j)["srs"]; srs.is_object()) {
         std::string definition;
@@ -378,17 +375,19 @@ Status EptSource::open(const std::string& path, const SourceOptions& options) {
         }
     }
 
+    // z's factor is known once the srs is: the boxes and steps take it.
+    const double zScale = detail::zScaleOf(options, mHeader.units, path);
+    frame.zScale = zScale;
+    step.z *= std::abs(zScale);
+    frame.step = step;
+
     std::set<std::string> pages, keys;
     PCVR_TRY(readHierarchy("0-0-0-0", pages, keys));
     auto table = detail::OctreeTable::build(path, mEntries, frame, "EPT node");
     if (!table) return table.error();
     mTable = std::move(table).value();
     mTable.fill(mHeader, frame);
-    if (mHeader.units && options.zScale != 1.0) {
-        mHeader.units->zScaled = options.zScale;
-        mHeader.units->verticalM = mHeader.units->horizontalM;
-        mHeader.units->verticalName = mHeader.units->horizontalName;
-    }
+    detail::scaleUnits(mHeader.units, zScale);
     // The root samples the whole cloud: its ranges stand for every point's. Its tile is read
     // (and checked) here.
     if (mTable.entry.front() >= 0) {

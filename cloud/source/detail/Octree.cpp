@@ -2,6 +2,8 @@
 
 #include "cloud/source/detail/Octree.h"
 
+#include "cloud/io/Transformed.h"
+
 #include <algorithm>
 #include <cmath>
 #include <functional>
@@ -244,6 +246,24 @@ Result<NodePoints> OctreeTable::toNode(PointChunk& chunk, std::uint32_t index,
     if (attributes & kIntensity) out.intensity = std::move(chunk.intensity);
     if (attributes & kClassification) out.classification = std::move(chunk.classification);
     return out;
+}
+
+double zScaleOf(const SourceOptions& options, const std::optional<LinearUnits>& units,
+                const std::string& name) {
+    if (!options.zIntoHorizontalUnit) return options.zScale;
+    if (!units || units->geographic || units->geocentric || !units->horizontalM ||
+        !units->verticalM)
+        return 1.0;
+    const double zScale = zScaleFor(*units->horizontalM, *units->verticalM);
+    if (zScale != 1.0) logZScaled(name, *units->horizontalM, *units->verticalM, zScale);
+    return zScale;
+}
+
+void scaleUnits(std::optional<LinearUnits>& units, double zScale) {
+    if (!units || zScale == 1.0) return;
+    units->zScaled = zScale;
+    units->verticalM = units->horizontalM;
+    units->verticalName = units->horizontalName;
 }
 
 }  // namespace pcvr::cloud::detail

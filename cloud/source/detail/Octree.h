@@ -6,6 +6,8 @@
 
 #include "cloud/io/Copc.h"
 #include "cloud/io/Points.h"
+#include "cloud/io/Reader.h"
+#include "cloud/source/Sources.h"
 #include "cloud/store/LodSource.h"
 #include "core/Math.h"
 #include "core/Result.h"
@@ -28,6 +30,16 @@ struct OctreeFrame {
     double zScale = 1.0;        ///< z is multiplied by this as boxes and points are read
     glm::dvec3 step{0.0};       ///< how far points may lie past their cube (the coordinates' step)
 };
+
+/** The factor z of the source name opened with options is multiplied by, its CRS's units
+ *  given: options.zScale, or with zIntoHorizontalUnit the one that moves z into the horizontal
+ *  unit (said once per name at info level when it is not 1, as openInHorizontalUnits says it). */
+double zScaleOf(const SourceOptions& options, const std::optional<LinearUnits>& units,
+                const std::string& name);
+
+/** units as a source whose z was multiplied by zScale says them (as a store built so does): the
+ *  vertical unit is the horizontal one, zScaled the factor. Nothing for 1 or no units. */
+void scaleUnits(std::optional<LinearUnits>& units, double zScale);
 
 /** The node table of an octree: nodes in breadth-first order, node 0 the root, an octree node
  *  with more than two children split into 0-point nodes that halve its children along x, then
