@@ -49,6 +49,7 @@ bool matches(const LayerSelect& rule, int sceneCloud, const LayerPoint& p) {
     if (rule.intensity && (p.intensity < 0 || !within(rule.intensity, p.intensity))) return false;
     if (!within(rule.elevation, p.z)) return false;
     if (rule.gpsTime && (!p.gpsTime || !within(rule.gpsTime, *p.gpsTime))) return false;
+    if (rule.changed && (p.changed < 0 || (p.changed == 1) != *rule.changed)) return false;
     return true;
 }
 
@@ -60,8 +61,10 @@ std::uint8_t layerOf(const std::vector<LayerSettings>& layers, int sceneCloud,
 }
 
 std::vector<std::uint8_t> layersOf(const std::vector<LayerSettings>& layers, int sceneCloud,
-                                   const cloud::PointChunk& points) {
+                                   const cloud::PointChunk& points,
+                                   std::span<const std::uint8_t> changed) {
     const std::size_t n = points.size();
+    const bool compared = changed.size() == n;
     std::vector<std::uint8_t> out(n, kNoLayer);
     for (std::size_t i = 0; i < n; ++i) {
         LayerPoint p;
@@ -71,6 +74,7 @@ std::vector<std::uint8_t> layersOf(const std::vector<LayerSettings>& layers, int
         if (points.has(cloud::kNumberOfReturns)) p.numberOfReturns = points.numberOfReturns[i];
         if (points.has(cloud::kIntensity)) p.intensity = points.intensity[i];
         if (points.has(cloud::kGpsTime)) p.gpsTime = points.gpsTime[i];
+        if (compared) p.changed = changed[i] != 0 ? 1 : 0;
         out[i] = layerOf(layers, sceneCloud, p);
     }
     return out;

@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -23,6 +24,7 @@ struct LayerPoint {
     int numberOfReturns = -1;
     int intensity = -1;
     std::optional<double> gpsTime;
+    int changed = -1;  ///< 1: changed between epochs, 0: not; -1: not compared
 };
 
 /** True when point p of the scene's cloud sceneCloud (-1: unknown) meets rule. */
@@ -30,9 +32,11 @@ bool matches(const LayerSelect& rule, int sceneCloud, const LayerPoint& p);
 /** The index of the first layer whose rule p meets, kNoLayer for none. */
 std::uint8_t layerOf(const std::vector<LayerSettings>& layers, int sceneCloud, const LayerPoint& p);
 
-/** The layer of each point of a plain cloud / a store node (kNoLayer: none), in point order. */
+/** The layer of each point of a plain cloud / a store node (kNoLayer: none), in point order.
+ *  changed: empty (not compared between epochs), or each point's change flag (1: changed). */
 std::vector<std::uint8_t> layersOf(const std::vector<LayerSettings>& layers, int sceneCloud,
-                                   const cloud::PointChunk& points);
+                                   const cloud::PointChunk& points,
+                                   std::span<const std::uint8_t> changed = {});
 std::vector<std::uint8_t> layersOf(const std::vector<LayerSettings>& layers, int sceneCloud,
                                    const cloud::NodePoints& points);
 

@@ -132,6 +132,9 @@ struct LayerSelect {
     std::optional<std::array<double, 2>> gpsTime;    ///< the file's GPS time, seconds
     /** Index into the scene's clouds list: only that cloud's (or store's) points. */
     std::optional<int> cloud;
+    /** Change between epochs (the scene's change block): true, the points without a
+     *  neighbour in the other epoch within its distance; false, those with one. */
+    std::optional<bool> changed;
 };
 
 /** How the focus and context layers compose where a context point occludes a focus point. */

@@ -234,13 +234,14 @@ std::size_t StereoRenderer::targetBytes() const {
     return bytes;
 }
 
-CloudId StereoRenderer::addCloud(const cloud::PointChunk& points, int colorDepth, int sceneCloud) {
+CloudId StereoRenderer::addCloud(const cloud::PointChunk& points, int colorDepth, int sceneCloud,
+                                 std::span<const std::uint8_t> changed) {
     const CloudId id{mNextCloud++};
     detail::PackedCloud packed = detail::packPoints(points, colorDepth, mSettings.color);
     if (!mSettings.layers.empty())
         detail::applyLayers(
-            mSettings.layers, layersOf(mSettings.layers, sceneCloud, points), packed.points.data(),
-            [&](std::size_t l) {
+            mSettings.layers, layersOf(mSettings.layers, sceneCloud, points, changed),
+            packed.points.data(), [&](std::size_t l) {
                 return detail::packPoints(points, colorDepth, *mSettings.layers[l].color).points;
             });
     GpuCloud gpu;

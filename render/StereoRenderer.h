@@ -98,8 +98,10 @@ class StereoRenderer {
      *  every value fits, else 0..65535); without either, a height ramp over z. An empty chunk gives
      *  a valid id that draws nothing. With RenderSettings::layers, each point is given its
      *  layer (and that layer's colours) here: sceneCloud is the cloud's index in the scene's
-     *  clouds list, which a layer's select.cloud names (-1: none). */
-    CloudId addCloud(const cloud::PointChunk& points, int colorDepth, int sceneCloud = -1);
+     *  clouds list, which a layer's select.cloud names (-1: none), and changed each point's
+     *  change between epochs (cloud::changedAgainst; empty: not compared). */
+    CloudId addCloud(const cloud::PointChunk& points, int colorDepth, int sceneCloud = -1,
+                     std::span<const std::uint8_t> changed = {});
     /** Frees a cloud's GPU memory; unknown ids are ignored. */
     void removeCloud(CloudId id);
     /** The world position a cloud's offsets are relative to; nullopt for unknown ids. */

@@ -5,6 +5,7 @@
 #include "cloud/source/Sources.h"
 #include "render/Layers.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <initializer_list>
@@ -363,8 +364,9 @@ Status closedRange(const json& j, const std::string& file, const std::string& ke
 Status parseSelect(const json& j, const std::string& file, const std::string& key,
                    std::size_t clouds, render::LayerSelect& out) {
     if (!j.is_object()) return badInput(file, key, "must be an object ({} selects every point)");
-    PCVR_TRY(knownKeys(j, file, key,
-                       {"classes", "return", "intensity", "elevation", "gps_time", "cloud"}));
+    PCVR_TRY(
+        knownKeys(j, file, key,
+                  {"classes", "return", "intensity", "elevation", "gps_time", "cloud", "changed"}));
     if (j.contains("classes")) {
         const json& c = j["classes"];
         if (!c.is_array() || c.empty())
@@ -399,6 +401,11 @@ Status parseSelect(const json& j, const std::string& file, const std::string& ke
         auto c = count(j["cloud"], file, key + ".cloud", 0, clouds - 1);
         if (!c) return c.error();
         out.cloud = static_cast<int>(*c);
+    }
+    if (j.contains("changed")) {
+        if (!j["changed"].is_boolean())
+            return badInput(file, key + ".changed", "must be true or false");
+        out.changed = j["changed"].get<bool>();
     }
     return Ok{};
 }
@@ -482,6 +489,25 @@ Status parseStyles(const json& j, const std::string& file, Scene& scene) {
     return Ok{};
 }
 
+/** The top-level "change" object (docs/layers.md, "Change between epochs"), after "clouds":
+ *  clouds of exactly two epochs. */
+Status parseChange(const json& j, const std::string& file, Scene& scene) {
+    if (!j.is_object()) return badInput(file, "change", "must be an object");
+    PCVR_TRY(knownKeys(j, file, "change", {"distance"}));
+    if (!j.contains("distance")) return badInput(file, "change.distance", "is required");
+    auto d = within(j["distance"], file, "change.distance", 0.0, 1e9);
+    if (!d) return d.error();
+    scene.changeDistance = *d;
+    std::vector<double> epochs;
+    for (const std::optional<double>& e : scene.cloudEpochs)
+        if (e && std::find(epochs.begin(), epochs.end(), *e) == epochs.end()) epochs.push_back(*e);
+    if (epochs.size() != 2)
+        return badInput(file, "change",
+                        "needs clouds of exactly two epochs (clouds[].epoch), not " +
+                            std::to_string(epochs.size()));
+    return Ok{};
+}
+
 /** The top-level "layers" list and "focus" object (docs/layers.md), after "render" (a style's
  *  unset fields start from the scene's). */
 Status parseLayers(const json& doc, const std::string& file, Scene& scene) {
@@ -506,6 +532,9 @@ Status parseLayers(const json& doc, const std::string& file, Scene& scene) {
             if (!j.contains("select")) return badInput(file, key + ".select", "is required");
             PCVR_TRY(
                 parseSelect(j["select"], file, key + ".select", scene.clouds.size(), layer.select));
+            if (layer.select.changed && !scene.changeDistance)
+                return badInput(file, key + ".select.changed",
+                                "needs the scene's change block (change.distance)");
             if (j.contains("priority"))
                 PCVR_TRY(named(j["priority"], file, key + ".priority",
                                {render::LayerPriority::Focus, render::LayerPriority::Context,
@@ -702,9 +731,10 @@ Result<Scene> parseScene(const json& doc, const std::string& file,
     if (!doc.contains("version") || !doc["version"].is_number_integer() ||
         doc["version"].get<int>() != Scene::kVersion)
         return badInput(file, "version", "must be " + std::to_string(Scene::kVersion));
-    PCVR_TRY(knownKeys(doc, file, "",
-                       {"format", "version", "clouds", "meshes", "start", "hmd", "render",
-                        "locomotion", "budget", "interaction", "layers", "focus", "styles"}));
+    PCVR_TRY(
+        knownKeys(doc, file, "",
+                  {"format", "version", "clouds", "meshes", "start", "hmd", "render", "locomotion",
+                   "budget", "interaction", "layers", "focus", "styles", "change"}));
     Scene scene;
     scene.file = file;
     if (!doc.contains("clouds") || !doc["clouds"].is_array() || doc["clouds"].empty())
@@ -719,11 +749,12 @@ Result<Scene> parseScene(const json& doc, const std::string& file,
             scene.generated.push_back(*scan);
             scene.clouds.push_back(generatedStorePath(*scan));
             scene.cloudUnits.emplace_back();
+            scene.cloudEpochs.emplace_back();
             continue;
         }
         if (!c.is_object() || !c.contains("path") || !c["path"].is_string())
             return badInput(file, key, "needs a \"path\" string or a \"generate\" object");
-        PCVR_TRY(knownKeys(c, file, key, {"path", "units"}));
+        PCVR_TRY(knownKeys(c, file, key, {"path", "units", "epoch"}));
         std::filesystem::path p = c["path"].get<std::string>();
         // A URL is taken as it is; a relative path is the scene file's folder's.
         const bool asIs = p.is_absolute() || cloud::isUrl(p.string());
@@ -734,7 +765,14 @@ Result<Scene> parseScene(const json& doc, const std::string& file,
             if (!units) return units.error();
             scene.cloudUnits.back() = *units;
         }
+        scene.cloudEpochs.emplace_back();
+        if (c.contains("epoch")) {
+            if (!c["epoch"].is_number() || !std::isfinite(c["epoch"].get<double>()))
+                return badInput(file, key + ".epoch", "must be a number");
+            scene.cloudEpochs.back() = c["epoch"].get<double>();
+        }
     }
+    if (doc.contains("change")) PCVR_TRY(parseChange(doc["change"], file, scene));
     if (doc.contains("meshes")) PCVR_TRY(parseMeshes(doc["meshes"], file, baseDir, scene));
     if (doc.contains("start")) {
         const json& s = doc["start"];

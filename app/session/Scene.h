@@ -54,6 +54,12 @@ struct Scene {
     std::vector<cloud::ScanOptions> generated;
     /** clouds[].units, one entry per cloud (nullopt: the file's CRS says, else metres). */
     std::vector<std::optional<UnitsOverride>> cloudUnits;
+    /** clouds[].epoch, one entry per cloud (nullopt: none): which of two scans of the same
+     *  place the cloud is (any number: a year, a GPS time; only equality counts). */
+    std::vector<std::optional<double>> cloudEpochs;
+    /** change.distance (docs/layers.md, "Change between epochs"), world units: a point of one
+     *  epoch without a point of the other within it is changed. nullopt: no change block. */
+    std::optional<double> changeDistance;
     /** Mesh models drawn with the clouds, in the scene's world frame. */
     std::vector<SceneMesh> meshes;
     /** A plain file estimated to hold more points than this is built into a LOD store (once,

@@ -5,11 +5,13 @@
 #include "cloud/io/Reader.h"
 #include "cloud/io/Transformed.h"
 #include "cloud/source/Sources.h"
+#include "cloud/store/Change.h"
 #include "cloud/store/Store.h"
 #include "core/LogOnce.h"
 #include "render/Layers.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -50,6 +52,63 @@ Status addTopLevels(const cloud::LodSource& store, std::vector<glm::dvec3>& out,
             tags.insert(tags.end(), of.begin(), of.end());
         }
         taken += node->size();
+    }
+    return Ok{};
+}
+
+/** A plain cloud of one epoch, read and waiting for its change flags. */
+struct EpochCloud {
+    cloud::PointChunk points;
+    int colorDepth = 0;
+    std::size_t sceneCloud = 0;
+    double epoch = 0.0;
+};
+
+/** Tags the change between the two epochs of clouds (each point without a point of the other
+ *  epoch within distance, world units) and hands each cloud with its flags to add, in order. */
+template <typename Add>
+Status tagChange(const Scene& scene, double distance, std::vector<EpochCloud>& clouds,
+                 const Add& add) {
+    const auto start = std::chrono::steady_clock::now();
+    std::vector<double> epochs;
+    for (const EpochCloud& c : clouds)
+        if (std::find(epochs.begin(), epochs.end(), c.epoch) == epochs.end())
+            epochs.push_back(c.epoch);
+    if (epochs.size() != 2)
+        return badInput(scene.file.string(), "change",
+                        "needs plain clouds of exactly two epochs (clouds[].epoch), not " +
+                            std::to_string(epochs.size()));
+    // Each epoch's points together (a copy while tagging: an epoch may be several clouds).
+    std::array<std::vector<glm::dvec3>, 2> of;
+    for (const EpochCloud& c : clouds) {
+        std::vector<glm::dvec3>& to = of[c.epoch == epochs[0] ? 0 : 1];
+        to.insert(to.end(), c.points.position.begin(), c.points.position.end());
+    }
+    std::array<std::vector<std::uint8_t>, 2> flags;
+    for (int e = 0; e < 2; ++e) {
+        auto tagged = cloud::changedAgainst(of[e], of[1 - e], distance);
+        if (!tagged) return badInput(scene.file.string(), "change.distance", tagged.error().what);
+        flags[e] = std::move(tagged).value();
+    }
+    std::size_t changed = 0;
+    for (const auto& f : flags)
+        changed += static_cast<std::size_t>(std::count(f.begin(), f.end(), 1));
+    logInfo("change between epochs " + std::to_string(epochs[0]) + " and " +
+            std::to_string(epochs[1]) + ": " + std::to_string(changed) + " of " +
+            std::to_string(of[0].size() + of[1].size()) + " points changed at " +
+            std::to_string(distance) + ", " +
+            std::to_string(
+                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+                    .count()) +
+            " ms");
+    of = {};
+    std::array<std::size_t, 2> at{0, 0};
+    for (EpochCloud& c : clouds) {
+        const int e = c.epoch == epochs[0] ? 0 : 1;
+        const std::size_t n = c.points.size();
+        add(c.points, c.colorDepth, c.sceneCloud,
+            std::span<const std::uint8_t>(flags[e]).subspan(at[e], n));
+        at[e] += n;
     }
     return Ok{};
 }
@@ -180,12 +239,38 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
     // With layers, each pick point's layer, so that a hidden layer is no surface to snap to.
     const std::vector<render::LayerSettings>& layers = renderer.settings().layers;
     std::vector<std::uint8_t> pickTags;
+    // A plain cloud to the renderer, the snap's points and the picks' positions (changed: each
+    // point's change between epochs, or empty).
+    const auto addPlain = [&](cloud::PointChunk& points, int colorDepth, std::size_t i,
+                              std::span<const std::uint8_t> changed) {
+        if (snap) {
+            pickPoints.insert(pickPoints.end(), points.position.begin(), points.position.end());
+            if (!layers.empty()) {
+                const std::vector<std::uint8_t> of =
+                    render::layersOf(layers, static_cast<int>(i), points, changed);
+                pickTags.insert(pickTags.end(), of.begin(), of.end());
+            }
+        }
+        renderer.addCloud(points, colorDepth, static_cast<int>(i), changed);
+        s.plainPositions.push_back(std::move(points.position));
+    };
+    std::vector<EpochCloud> compared;  // plain clouds with an epoch, while change is tagged
     std::vector<std::unique_ptr<cloud::LodSource>> stores;
     std::vector<int> storeClouds;  // each store's index in scene.clouds, as layers name it
     for (const cloud::ScanOptions& scan : scene.generated) PCVR_TRY(ensureGenerated(scan));
     std::size_t sceneCloud = 0;
+    const auto epochOf = [&](std::size_t i) {
+        return scene.changeDistance && i < scene.cloudEpochs.size() ? scene.cloudEpochs[i]
+                                                                    : std::nullopt;
+    };
     const auto addSource = [&](Result<std::unique_ptr<cloud::LodSource>> source) -> Status {
         if (!source) return source.error();
+        if (epochOf(sceneCloud))
+            return badInput(scene.clouds[sceneCloud].string(), "epoch",
+                            "change between epochs compares plain point files loaded whole; "
+                            "this cloud is drawn as a LOD source (a store, COPC, a URL, or a "
+                            "file of more points than a plain file is drawn with), which keeps "
+                            "no change flags");
         if (snap)
             PCVR_TRY(
                 addTopLevels(**source, pickPoints, layers, static_cast<int>(sceneCloud), pickTags));
@@ -325,19 +410,16 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
             bounds.min.z *= zScale;
             bounds.max.z *= zScale;
         }
-        if (snap) {
-            pickPoints.insert(pickPoints.end(), points->position.begin(), points->position.end());
-            if (!layers.empty()) {
-                const std::vector<std::uint8_t> of =
-                    render::layersOf(layers, static_cast<int>(i), *points);
-                pickTags.insert(pickTags.end(), of.begin(), of.end());
-            }
-        }
-        renderer.addCloud(*points, info->colorDepth, static_cast<int>(i));
         s.bounds.extend(bounds);
         s.pointsLoaded += points->size();
-        s.plainPositions.push_back(std::move(points->position));
+        if (const std::optional<double> epoch = epochOf(i)) {
+            // Tagged and uploaded once both epochs are read.
+            compared.push_back({std::move(points).value(), info->colorDepth, i, *epoch});
+            continue;
+        }
+        addPlain(*points, info->colorDepth, i, {});
     }
+    if (scene.changeDistance) PCVR_TRY(tagChange(scene, *scene.changeDistance, compared, addPlain));
     if (!s.units.empty()) s.unitToMetre = s.units.front().unitToMetre;
     for (std::size_t i = 1; i < s.units.size(); ++i)
         if (s.units[i].unitToMetre != s.unitToMetre ||

@@ -207,7 +207,7 @@ TEST(Scene, UnknownKeysAreRejectedEverywhere) {
     doc["budgett"] = {{"points", 5}};
     EXPECT_EQ(errorOf(doc),
               "scene.json: budgett: unknown key (known: format, version, clouds, meshes, start, "
-              "hmd, render, locomotion, budget, interaction, layers, focus, styles)");
+              "hmd, render, locomotion, budget, interaction, layers, focus, styles, change)");
     doc = base();
     doc["render"] = {{"primitive", "round"}, {"bogus", 1}};
     EXPECT_EQ(errorOf(doc).rfind("scene.json: render.bogus: unknown key (known: point_size_px,", 0),
@@ -226,7 +226,7 @@ TEST(Scene, UnknownKeysAreRejectedEverywhere) {
     }
     doc = base();
     doc["clouds"] = {{{"path", "a.las"}, {"paht", "b.las"}}};
-    EXPECT_EQ(errorOf(doc), "scene.json: clouds[0].paht: unknown key (known: path, units)");
+    EXPECT_EQ(errorOf(doc), "scene.json: clouds[0].paht: unknown key (known: path, units, epoch)");
 }
 
 TEST(Scene, RenderMethodAndComputeQuality) {

@@ -6,6 +6,7 @@
 #include "app/session/Session.h"
 
 #include "app/session/SessionPick.h"
+#include "cloud/io/Reader.h"
 #include "render/Layers.h"
 #include "tests/render/GlTest.h"
 #include "tests/session/PlaneFile.h"
@@ -120,7 +121,7 @@ TEST(SceneLayers, BadLayersAreRefusedByKey) {
               "scene.json: layers[1].name: \"a\" names an earlier layer too");
     EXPECT_EQ(errorOf(withLayers({{{"name", "a"}, {"select", {{"class", {2}}}}}})),
               "scene.json: layers[0].select.class: unknown key (known: classes, return, "
-              "intensity, elevation, gps_time, cloud)");
+              "intensity, elevation, gps_time, cloud, changed)");
     EXPECT_EQ(errorOf(withLayers({{{"name", "a"}, {"select", {{"classes", {300}}}}}})),
               "scene.json: layers[0].select.classes: must be a non-empty array of classes 0..255");
     EXPECT_EQ(errorOf(withLayers({{{"name", "a"}, {"select", {{"return", "second"}}}}})),
@@ -386,6 +387,109 @@ TEST_F(SessionLayers, PicksPassThroughAHiddenLayerToWhatIsBehindIt) {
         EXPECT_TRUE(landsAt(picked(throughWall), 5.0))
             << ::testing::PrintToString(picked(throughWall));
     }
+}
+
+TEST(SceneLayers, ChangeBetweenEpochsIsParsedAndRefusedByKey) {
+    json doc{
+        {"format", "pcvr-scene"},
+        {"version", 1},
+        {"clouds", {{{"path", "a.las"}, {"epoch", 2019}}, {{"path", "b.las"}, {"epoch", 2024.5}}}},
+        {"change", {{"distance", 0.1}}},
+        {"layers", {{{"name", "moved"}, {"select", {{"changed", true}}}}}}};
+    auto s = parseScene(doc, "scene.json", "/data");
+    ASSERT_TRUE(s.ok()) << s.error().message();
+    EXPECT_EQ(s->changeDistance, 0.1);
+    EXPECT_EQ(s->cloudEpochs, (std::vector<std::optional<double>>{2019.0, 2024.5}));
+    EXPECT_EQ(s->render.layers[0].select.changed, true);
+
+    json same = doc;
+    same["clouds"][1]["epoch"] = 2019;
+    EXPECT_EQ(errorOf(same),
+              "scene.json: change: needs clouds of exactly two epochs (clouds[].epoch), not 1");
+    json noChange = doc;
+    noChange.erase("change");
+    EXPECT_EQ(errorOf(noChange),
+              "scene.json: layers[0].select.changed: needs the scene's change block "
+              "(change.distance)");
+    json badEpoch = doc;
+    badEpoch["clouds"][0]["epoch"] = "2019";
+    EXPECT_EQ(errorOf(badEpoch), "scene.json: clouds[0].epoch: must be a number");
+    json negative = doc;
+    negative["change"]["distance"] = -1;
+    EXPECT_EQ(errorOf(negative).rfind("scene.json: change.distance: ", 0), 0u) << errorOf(negative);
+    json noDistance = doc;
+    noDistance["change"] = json::object();
+    EXPECT_EQ(errorOf(noDistance), "scene.json: change.distance: is required");
+    json flag = doc;
+    flag["layers"][0]["select"]["changed"] = 1;
+    EXPECT_EQ(errorOf(flag), "scene.json: layers[0].select.changed: must be true or false");
+}
+
+TEST_F(SessionLayers, TheChangedLayerHoldsWhatOnlyOneEpochHas) {
+    // Two epochs of the crafted place: the first has the wall in front of the target, the
+    // second only the target (the same points). With the change tagged at load, a layer of the
+    // changed points holds the wall alone: hidden, the picks reach the target (which is not
+    // changed: hidden too, nothing would answer).
+    const std::filesystem::path dir = pcvr::test::scratchDir("layers_change");
+    const std::filesystem::path first = writeWallAndTarget(dir / "first.las");
+    cloud::PointChunk target;
+    target.reset(cloud::kClassification);
+    {
+        auto all = cloud::readAll(first, 1'000'000);
+        ASSERT_TRUE(all.ok()) << all.error().message();
+        for (std::size_t i = 0; i < all->size(); ++i)
+            if (all->classification[i] == 2) {
+                target.position.push_back(all->position[i]);
+                target.classification.push_back(2);
+            }
+    }
+    const std::filesystem::path second =
+        session::test::writeLas(dir / "second.las", target, kPickOrigin);
+    const Ray throughWall{kPickOrigin + glm::dvec3(0.0, 0.0, 1.0), {0.0, 1.0, 0.0}};
+    Scene scene = layeredAutzen();
+    scene.clouds = {first, second};
+    scene.cloudEpochs = {1.0, 2.0};
+    scene.changeDistance = 0.05;
+    scene.start.positionWorld = kPickOrigin;
+    render::LayerSettings moved;
+    moved.name = "moved";
+    moved.select.changed = true;
+    moved.visible = false;
+    render::LayerSettings kept;
+    kept.name = "kept";
+    kept.select.changed = false;
+    scene.render.layers = {moved, kept};
+    auto hmd = pcvr::test::scriptedHmd("hold 0.02 s\n");
+    ASSERT_NE(hmd, nullptr);
+    auto session = Session::create(scene, *hmd, SessionOptions{});
+    ASSERT_TRUE(session.ok()) << session.error().message();
+    SessionPicker picker((*session)->renderer(), (*session)->clouds());
+    const auto pickedY = [&]() {
+        interaction::PickRequest request;
+        request.rayWorld = throughWall;
+        const std::optional<glm::dvec3> hit = picker.pick(request);
+        return hit ? hit->y - kPickOrigin.y : -1.0;
+    };
+    EXPECT_NEAR(pickedY(), 10.0, 0.03);
+    ASSERT_TRUE((*session)->setCommand(Command::LayerShown, 1).ok());
+    EXPECT_NEAR(pickedY(), 5.0, 0.03);
+    // The unchanged target hidden instead: the wall still answers; both hidden: nothing.
+    ASSERT_TRUE((*session)->setCommand(Command::Layer, 1).ok());
+    ASSERT_TRUE((*session)->setCommand(Command::LayerShown, 0).ok());
+    EXPECT_NEAR(pickedY(), 5.0, 0.03);
+    ASSERT_TRUE((*session)->setCommand(Command::Layer, 0).ok());
+    ASSERT_TRUE((*session)->setCommand(Command::LayerShown, 0).ok());
+    EXPECT_EQ(pickedY(), -1.0);
+
+    // A cloud with an epoch drawn as a LOD source keeps no flags: refused, by its file.
+    Scene big = scene;
+    big.storeAbovePoints = 1'000;
+    big.storeDir = dir / "stores";
+    auto refused = Session::create(big, *hmd, SessionOptions{});
+    ASSERT_FALSE(refused.ok());
+    EXPECT_EQ(refused.error().kind, ErrorKind::BadInput);
+    EXPECT_EQ(refused.error().file, first.string());
+    EXPECT_EQ(refused.error().where, "epoch");
 }
 
 }  // namespace
