@@ -1,6 +1,7 @@
 #include "cloud/io/LasWriter.h"
 
 #include "cloud/io/detail/LasFormat.h"
+#include "cloud/io/detail/LasWrite.h"
 #include "cloud/io/detail/LazCodec.h"
 
 #include <algorithm>
@@ -20,29 +21,6 @@ using las::toString;
 // Records are encoded and written in blocks of this many bytes, so a chunk of any size costs a
 // bounded buffer.
 constexpr std::size_t kBlockBytes = std::size_t{1} << 20;
-
-/** The stored integer for a coordinate; false when it does not fit int32 (or is NaN). Rounds to
- *  nearest, halves away from zero, as llround does, but inline: std::round is a libm call that
- *  showed as a tenth of the write time. */
-bool quantize(double value, double offset, double scale, std::int32_t& raw) {
-    const double v = (value - offset) / scale;
-    if (!(v > -2147483649.0 && v < 2147483648.0)) return false;
-    auto r = static_cast<std::int64_t>(v);  // towards zero
-    const double frac = v - static_cast<double>(r);
-    if (frac >= 0.5)
-        ++r;
-    else if (frac <= -0.5)
-        --r;
-    if (r < std::numeric_limits<std::int32_t>::min() ||
-        r > std::numeric_limits<std::int32_t>::max())
-        return false;
-    raw = static_cast<std::int32_t>(r);
-    return true;
-}
-
-void padded(unsigned char* dst, std::size_t size, const char* text) {
-    std::memcpy(dst, text, std::min(size, std::strlen(text)));
-}
 
 }  // namespace
 
@@ -104,27 +82,16 @@ Result<std::unique_ptr<LasWriter>> LasWriter::create(const std::filesystem::path
     const std::vector<unsigned char> header = writer->headerBytes();
     stream.write(reinterpret_cast<const char*>(header.data()),
                  static_cast<std::streamsize>(header.size()));
-    if (options.wktCrs) {
-        unsigned char vlr[las::kVlrHeaderSize] = {};
-        padded(vlr + las::kVlrUserId, 16, las::kProjectionUserId);
-        store<std::uint16_t>(vlr + las::kVlrRecordId, las::kWktId);
-        store<std::uint16_t>(vlr + las::kVlrLength,
-                             static_cast<std::uint16_t>(options.crsWkt.size() + 1));
-        padded(vlr + las::kVlrDescription, 32, "OGC WKT coordinate system");
-        stream.write(reinterpret_cast<const char*>(vlr), sizeof vlr);
-        stream.write(options.crsWkt.c_str(),
-                     static_cast<std::streamsize>(options.crsWkt.size() + 1));
-    }
+    auto put = [&stream](const std::vector<unsigned char>& bytes) {
+        stream.write(reinterpret_cast<const char*>(bytes.data()),
+                     static_cast<std::streamsize>(bytes.size()));
+    };
+    if (options.wktCrs)
+        put(las::vlrBytes(las::kProjectionUserId, las::kWktId, "OGC WKT coordinate system",
+                          las::wktPayload(options.crsWkt)));
     if (options.compressed) {
-        const std::vector<unsigned char> payload = detail::laz::laszipBytes(writer->mLaz->laszip);
-        unsigned char vlr[las::kVlrHeaderSize] = {};
-        padded(vlr + las::kVlrUserId, 16, detail::laz::kLaszipUserId);
-        store<std::uint16_t>(vlr + las::kVlrRecordId, detail::laz::kLaszipRecordId);
-        store<std::uint16_t>(vlr + las::kVlrLength, static_cast<std::uint16_t>(payload.size()));
-        padded(vlr + las::kVlrDescription, 32, "by laszip of pcvr");
-        stream.write(reinterpret_cast<const char*>(vlr), sizeof vlr);
-        stream.write(reinterpret_cast<const char*>(payload.data()),
-                     static_cast<std::streamsize>(payload.size()));
+        put(las::vlrBytes(detail::laz::kLaszipUserId, detail::laz::kLaszipRecordId,
+                          "by laszip of pcvr", detail::laz::laszipBytes(writer->mLaz->laszip)));
         // The chunk table's offset, known at close().
         const unsigned char unknown[8] = {};
         stream.write(reinterpret_cast<const char*>(unknown), sizeof unknown);
@@ -178,7 +145,7 @@ Status LasWriter::write(const PointChunk& points) {
     for (std::size_t i = 0; i < n; ++i) {
         for (int a = 0; a < 3; ++a) {
             std::int32_t raw;
-            if (!quantize(points.position[i][a], mOptions.offset[a], mOptions.scale[a], raw)) {
+            if (!las::quantize(points.position[i][a], mOptions.offset[a], mOptions.scale[a], raw)) {
                 const double reach = mOptions.scale[a] * 2147483647.0;
                 return badInput(name, "point " + std::to_string(mCount + i),
                                 std::string(kAxes[a]) + " = " + toString(points.position[i][a]) +
@@ -206,34 +173,9 @@ Status LasWriter::write(const PointChunk& points) {
     const std::size_t block = std::max<std::size_t>(1, kBlockBytes / stride);
     for (std::size_t start = 0; start < n; start += block) {
         const std::size_t records = std::min(block, n - start);
-        mBuffer.assign(records * stride, 0);
-        for (std::size_t k = 0; k < records; ++k) {
-            const std::size_t i = start + k;
-            unsigned char* r = mBuffer.data() + k * stride;
-            std::int32_t xyz[3] = {0, 0, 0};
-            for (int a = 0; a < 3; ++a)
-                quantize(points.position[i][a], mOptions.offset[a], mOptions.scale[a], xyz[a]);
-            std::memcpy(r, xyz, sizeof xyz);
-            if (points.has(kIntensity))
-                store<std::uint16_t>(r + las::kIntensity, points.intensity[i]);
-            const unsigned ret = hasRet ? points.returnNumber[i] : 0;
-            const unsigned num = hasNum ? points.numberOfReturns[i] : 0;
-            if (f.extended) {
-                r[las::kReturnByte] = static_cast<unsigned char>(ret | num << 4);
-                if (hasCls) r[las::kExtendedClassification] = points.classification[i];
-            } else {
-                r[las::kReturnByte] = static_cast<unsigned char>(ret | num << 3);
-                if (hasCls) r[las::kLegacyClassification] = points.classification[i];
-            }
-            if (f.gpsTime >= 0 && points.has(kGpsTime))
-                store<double>(r + f.gpsTime, points.gpsTime[i]);
-            if (f.rgb >= 0 && points.has(kRgb)) {
-                const glm::u16vec3 c = points.rgb[i];
-                const std::uint16_t rgb[3] = {c.x, c.y, c.z};
-                std::memcpy(r + f.rgb, rgb, sizeof rgb);
-            }
-            if (f.nir >= 0 && points.has(kNir)) store<std::uint16_t>(r + f.nir, points.nir[i]);
-        }
+        mBuffer.resize(records * stride);
+        las::fillRecords(points, start, records, mOptions.pointFormat, stride, mOptions.scale,
+                         mOptions.offset, mBuffer.data());
         PCVR_TRY(append(mBuffer.data(), records));
     }
     return Ok{};
@@ -304,50 +246,21 @@ Status LasWriter::writeChunk(std::size_t points) {
 }
 
 std::vector<unsigned char> LasWriter::headerBytes() const {
-    std::vector<unsigned char> h(mHeaderSize, 0);
-    unsigned char* p = h.data();
-    std::memcpy(p + las::kSignature, "LASF", 4);
-    const bool wktBit = mMinor >= 4 && mOptions.wktCrs;
-    store<std::uint16_t>(p + las::kGlobalEncoding, wktBit ? las::kGlobalEncodingWkt : 0);
-    p[las::kVersionMajor] = 1;
-    p[las::kVersionMinor] = static_cast<unsigned char>(mMinor);
-    padded(p + las::kSystemId, 32, "OTHER");
-    padded(p + las::kSoftware, 32, "pcvr");
-    // The creation date stays 0 ("unknown") so that the same points give the same file.
-    store<std::uint16_t>(p + las::kHeaderSize, static_cast<std::uint16_t>(mHeaderSize));
-    store<std::uint32_t>(p + las::kOffsetToPoints, mPointOffset);
-    store<std::uint32_t>(p + las::kVlrCount,
-                         (mOptions.wktCrs ? 1u : 0u) + (mOptions.compressed ? 1u : 0u));
-    // Bit 7 of the format byte marks LASzip-compressed points.
-    p[las::kPointFormat] =
-        static_cast<unsigned char>(mOptions.pointFormat | (mOptions.compressed ? 0x80 : 0));
-    store<std::uint16_t>(p + las::kRecordLength, static_cast<std::uint16_t>(mRecordLength));
-
-    // LAS 1.4 wants the legacy counts zero for formats 6-10 and for counts beyond 32 bits.
-    const bool legacy = (mMinor < 4 || mOptions.pointFormat <= 5) &&
-                        mCount <= std::numeric_limits<std::uint32_t>::max();
-    if (legacy) {
-        store<std::uint32_t>(p + las::kLegacyCount, static_cast<std::uint32_t>(mCount));
-        for (int r = 0; r < las::kLegacyReturns; ++r)
-            store<std::uint32_t>(p + las::kLegacyByReturn + 4 * r,
-                                 static_cast<std::uint32_t>(mByReturn[r]));
-    }
-    for (int a = 0; a < 3; ++a) {
-        store<double>(p + las::kScale + 8 * a, mOptions.scale[a]);
-        store<double>(p + las::kOffset + 8 * a, mOptions.offset[a]);
-        // The box of the stored integers, computed as a reader computes each point, so every
-        // point read back lies inside it.
-        const double lo = mCount ? mRawMin[a] * mOptions.scale[a] + mOptions.offset[a] : 0.0;
-        const double hi = mCount ? mRawMax[a] * mOptions.scale[a] + mOptions.offset[a] : 0.0;
-        store<double>(p + las::kBounds + 16 * a, hi);
-        store<double>(p + las::kBounds + 16 * a + 8, lo);
-    }
-    if (mMinor >= 4) {
-        store<std::uint64_t>(p + las::kCount64, mCount);
-        for (int r = 0; r < las::kReturns64; ++r)
-            store<std::uint64_t>(p + las::kByReturn64 + 8 * r, mByReturn[r]);
-    }
-    return h;
+    las::WriteHeader h;
+    h.minor = mMinor;
+    h.pointFormat = mOptions.pointFormat;
+    h.compressed = mOptions.compressed;
+    h.recordLength = mRecordLength;
+    h.pointOffset = mPointOffset;
+    h.vlrCount = (mOptions.wktCrs ? 1u : 0u) + (mOptions.compressed ? 1u : 0u);
+    h.wktCrs = mOptions.wktCrs;
+    h.count = mCount;
+    h.byReturn = mByReturn;
+    h.scale = mOptions.scale;
+    h.offset = mOptions.offset;
+    h.rawMin = mRawMin;
+    h.rawMax = mRawMax;
+    return las::headerBytes(h);
 }
 
 Status LasWriter::close() {
