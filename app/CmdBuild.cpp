@@ -1,9 +1,11 @@
 // pcvr build INPUT... -o STORE [--node-points K] [--max-memory 1G] [--threads N] [--temp-dir DIR]
 // [--subset I/N] [--quiet] [--cache-dir DIR]: a LOD store (balanced multi-resolution kd-tree) from
 // point cloud files or http(s) URLs of LAS and LAZ files (read by range requests), out of core.
-// `pcvr merge TILE... -o STORE` joins the tiles of --subset builds.
+// `-o OUT.copc.laz` writes a COPC file instead. `pcvr merge TILE... -o STORE` joins the tiles of
+// --subset builds.
 
 #include "app/Commands.h"
+#include "cloud/io/CopcWriter.h"
 #include "cloud/io/Transformed.h"
 #include "cloud/source/Http.h"
 #include "cloud/store/StoreBuilder.h"
@@ -18,6 +20,7 @@
 #include <memory>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace pcvr::app {
@@ -116,7 +119,54 @@ class ProgressBar {
     bool mDrawn = false;
 };
 
+bool isCopc(const std::string& out) {
+    constexpr std::string_view kSuffix = ".copc.laz";
+    return out.size() >= kSuffix.size() &&
+           out.compare(out.size() - kSuffix.size(), kSuffix.size(), kSuffix) == 0;
+}
+
+int runCopc(const BuildArgs& args) {
+    cloud::CopcWriteOptions options;
+    options.leafPoints = args.nodePoints;
+    options.threads = args.threads;
+    options.tempDir = args.tempDir;
+    options.maxMemoryBytes = cloud::defaultBuildMemory();
+    if (!args.maxMemory.empty()) {
+        auto bytes = parseMemorySize(args.maxMemory);
+        if (!bytes) return reportError(bytes.error());
+        options.maxMemoryBytes = *bytes;
+    }
+    if (!args.subset.empty())
+        return reportError(badInput(args.out, "--subset", "COPC files are written whole"));
+    for (const std::string& input : args.inputs)
+        if (input.rfind("http://", 0) == 0 || input.rfind("https://", 0) == 0)
+            return reportError(badInput(input, "",
+                                        "COPC is written from local files (a URL input "
+                                        "builds a store)"));
+    const std::vector<std::filesystem::path> inputs(args.inputs.begin(), args.inputs.end());
+    const auto start = std::chrono::steady_clock::now();
+    auto stats = cloud::writeCopc(inputs, args.out, options);
+    if (!stats) return reportError(stats.error());
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::ostringstream s;
+    s.precision(3);
+    s << "build: wrote " << args.out << ": COPC, " << stats->points << " points in " << stats->nodes
+      << " nodes, depth " << stats->depth << ", point format " << stats->pointFormat << ", "
+      << static_cast<double>(stats->fileBytes) / (1024.0 * 1024.0) << " MiB, " << seconds << " s ("
+      << (stats->subtrees ? std::to_string(stats->subtrees) + " subtrees through temporary files"
+                          : std::string("in memory"));
+    char peak[96];
+    std::snprintf(peak, sizeof(peak), "), peak RSS %.1f MiB, memory bound %.1f MiB",
+                  static_cast<double>(cloud::peakResidentBytes()) / 1048576.0,
+                  static_cast<double>(options.maxMemoryBytes) / 1048576.0);
+    s << peak;
+    logInfo(s.str());
+    return 0;
+}
+
 int runBuild(const BuildArgs& args) {
+    if (isCopc(args.out)) return runCopc(args);
     cloud::BuildOptions options;
     options.nodePoints = args.nodePoints;
     options.threads = args.threads;
@@ -199,8 +249,11 @@ void addBuildCommand(CLI::App& app, int& exitCode) {
                     "point cloud files sharing one coordinate frame, or http(s) URLs of LAS and "
                     "LAZ files")
         ->required();
-    cmd->add_option("-o,--output", args->out, "the store file to write")->required();
-    cmd->add_option("--node-points", args->nodePoints, "points per node (K), 64 to 16777216")
+    cmd->add_option("-o,--output", args->out,
+                    "the store file to write; a name ending in .copc.laz writes COPC")
+        ->required();
+    cmd->add_option("--node-points", args->nodePoints,
+                    "points per node (K), 64 to 16777216; COPC: most points of a leaf node")
         ->capture_default_str();
     cmd->add_option("--max-memory", args->maxMemory,
                     "memory bound for the builder, e.g. 512M, 1G (default: a quarter of RAM)");

@@ -77,8 +77,9 @@ struct CloudHeader {
     std::uint32_t attributes = 0;  ///< Attribute bits every point of the file carries
     int declaredColorDepth = 0;    ///< 8 or 16 where the type says so (PLY uchar/ushort); 0: detect
     bool crs = false;  ///< a coordinate reference system is present (LAS GeoTIFF/WKT VLR)
-    std::vector<ScanHeader> scans;     ///< E57: every scan in file order; empty for other formats
-    std::string crsName;               ///< the CRS's name where the file gives one (LAS, E57)
+    std::vector<ScanHeader> scans;  ///< E57: every scan in file order; empty for other formats
+    std::string crsName;            ///< the CRS's name where the file gives one (LAS, E57)
+    std::string crsWkt;  ///< the CRS as the file's WKT record holds it (LAS); "" without one
     std::optional<LinearUnits> units;  ///< from the CRS (LAS, E57); nullopt without one
     /** The CRS as PROJ read it (kind, EPSG code, units, ellipsoid: what a local frame is built
      *  from); nullopt without one or when it does not parse. */

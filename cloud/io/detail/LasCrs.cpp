@@ -144,6 +144,7 @@ void describeCrs(const std::string& name, const CrsRecords& r, CloudHeader& head
     if (!r.wkt.empty()) {
         auto crs = geo::parseCrs(r.wkt);
         if (crs) {
+            header.crsWkt = r.wkt.substr(0, r.wkt.find('\0'));
             describeFileCrs(name, *crs, header);
             return;
         }
