@@ -51,6 +51,7 @@ constexpr int kCountLevel = 6;  // the partition grid: 64 cells per axis over th
 constexpr int kMaxDepth = 24;   // a node this deep keeps every point it gets (duplicates)
 constexpr std::size_t kInfoSize = 160;
 constexpr std::size_t kEntrySize = 32;
+constexpr int kPageLevel = 3;  // hierarchies of many nodes: a page per subtree of this level
 constexpr char kCopcUserId[] = "copc";
 constexpr std::uint16_t kInfoRecordId = 1;
 constexpr std::uint16_t kHierarchyRecordId = 1000;
@@ -532,22 +533,46 @@ class Writer {
                 k = k.parent();
                 all.emplace(k, Entry{});
             }
-        std::vector<unsigned char> page(all.size() * kEntrySize);
-        std::size_t i = 0;
-        for (const auto& [key, entry] : all) {
-            unsigned char* p = page.data() + kEntrySize * i++;
-            store(p, key.d);
-            store(p + 4, key.x);
-            store(p + 8, key.y);
-            store(p + 12, key.z);
-            store(p + 16, entry.offset);
-            store(p + 24, static_cast<std::int32_t>(entry.bytes));
-            store(p + 28, static_cast<std::int32_t>(entry.points));
-        }
         mStats.nodes = static_cast<std::uint32_t>(mEntries.size());
         mEvlrStart = mWritten;
         const std::uint64_t pageAt = mWritten + las::kEvlrHeaderSize;
-        put(las::vlrBytes(kCopcUserId, kHierarchyRecordId, "EPT hierarchy", page, true));
+        std::vector<unsigned char> pages;
+        std::uint64_t rootPage = 0;
+        if (all.size() <= mOptions.pageEntries) {
+            for (const auto& [key, entry] : all)
+                addEntry(pages, key, entry.offset, entry.bytes,
+                         static_cast<std::int32_t>(entry.points));
+            rootPage = pages.size();
+        } else {
+            // Pages: the root's holds the levels above kPageLevel and, for each node of that
+            // level, a link (-1 points) to the page of its subtree, which follow in key order.
+            std::vector<std::pair<Key, Entry>> top;
+            std::map<Key, std::vector<std::pair<Key, Entry>>> below;
+            for (const auto& [key, entry] : all) {
+                if (key.d < kPageLevel) {
+                    top.emplace_back(key, entry);
+                    continue;
+                }
+                Key at = key;
+                while (at.d > kPageLevel) at = at.parent();
+                below[at].emplace_back(key, entry);
+            }
+            for (const auto& [key, entry] : top)
+                addEntry(pages, key, entry.offset, entry.bytes,
+                         static_cast<std::int32_t>(entry.points));
+            rootPage = (top.size() + below.size()) * kEntrySize;
+            std::uint64_t at = pageAt + rootPage;
+            for (const auto& [key, list] : below) {
+                addEntry(pages, key, at, static_cast<std::uint32_t>(list.size() * kEntrySize), -1);
+                at += list.size() * kEntrySize;
+            }
+            for (const auto& [key, list] : below)
+                for (const auto& [k, entry] : list)
+                    addEntry(pages, k, entry.offset, entry.bytes,
+                             static_cast<std::int32_t>(entry.points));
+            mStats.pages = static_cast<std::uint32_t>(1 + below.size());
+        }
+        put(las::vlrBytes(kCopcUserId, kHierarchyRecordId, "EPT hierarchy", pages, true));
         if (!mFile->stream()) return ioError("cannot write the hierarchy");
         // Now known: the info, the chunk table's offset, the header.
         std::vector<unsigned char> info(kInfoSize, 0);
@@ -558,7 +583,7 @@ class Writer {
         store(info.data() + 24, mFrame.edge / 2 * mFrame.scale.x);
         store(info.data() + 32, mFrame.edge * mFrame.scale.x / (1 << kGridBits));
         store(info.data() + 40, pageAt);
-        store(info.data() + 48, static_cast<std::uint64_t>(page.size()));
+        store(info.data() + 48, rootPage);
         store(info.data() + 56, mGpsMin);
         store(info.data() + 64, mGpsMax);
         const std::size_t infoAt = las::kHeaderSize14 + las::kVlrHeaderSize;
@@ -569,6 +594,19 @@ class Writer {
         PCVR_TRY(mFile->writeAt(at, sizeof at, mPointOffset));
         PCVR_TRY(mFile->writeAt(header.data(), header.size(), 0));
         return Ok{};
+    }
+
+    static void addEntry(std::vector<unsigned char>& page, const Key& key, std::uint64_t offset,
+                         std::uint32_t bytes, std::int32_t points) {
+        unsigned char e[kEntrySize];
+        store(e, key.d);
+        store(e + 4, key.x);
+        store(e + 8, key.y);
+        store(e + 12, key.z);
+        store(e + 16, offset);
+        store(e + 24, static_cast<std::int32_t>(bytes));
+        store(e + 28, points);
+        page.insert(page.end(), e, e + kEntrySize);
     }
 
     std::vector<unsigned char> headerBytes() const {

@@ -19,6 +19,9 @@ struct CopcWriteOptions {
     /** A node of at most this many points keeps them all (a leaf); larger ones keep a subsample
      *  and hand the rest to their children. 64 to 1,000,000. */
     std::uint32_t leafPoints = 16384;
+    /** A hierarchy of more entries than this is written as pages: the root page the levels
+     *  0-2, one page per level-3 subtree. */
+    std::uint32_t pageEntries = 8192;
     unsigned threads = 0;           ///< chunk encoders, 0: hardware concurrency; same file
     std::filesystem::path tempDir;  ///< temporary files; empty: the output's folder
 };
@@ -29,6 +32,7 @@ struct CopcWriteStats {
     std::uint32_t nodes = 0;     ///< hierarchy entries with points
     std::uint32_t depth = 0;     ///< deepest level with points
     std::uint32_t subtrees = 0;  ///< built one after the other from temporary files (0: in memory)
+    std::uint32_t pages = 1;     ///< hierarchy pages
     int pointFormat = 6;
     std::uint64_t fileBytes = 0;
 };

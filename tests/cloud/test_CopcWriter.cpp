@@ -116,6 +116,8 @@ TEST(CopcWriter, EveryPointOfARealScanOnceInMemoryAndThroughTemporaryFiles) {
         CopcWriteOptions o;
         o.maxMemoryBytes = memory;
         o.leafPoints = 2000;
+        // Out of core also with the hierarchy in pages (a page per level-3 subtree).
+        if (memory < (1u << 20) * 10) o.pageEntries = 16;
         const auto out = dir / ("m" + std::to_string(memory) + ".copc.laz");
         auto stats = writeCopc(in, out, o);
         ASSERT_TRUE(stats) << stats.error().message();
@@ -125,7 +127,8 @@ TEST(CopcWriter, EveryPointOfARealScanOnceInMemoryAndThroughTemporaryFiles) {
             EXPECT_GT(stats->subtrees, 1u);
         else
             EXPECT_EQ(stats->subtrees, 0u);
-        EXPECT_GT(stats->depth, 1u);
+        EXPECT_GE(stats->depth, 3u);
+        EXPECT_EQ(stats->pages > 1, o.pageEntries == 16);
         EXPECT_TRUE(copcPoints(out, o.leafPoints) == expected);
         // The CRS of the input, carried as WKT.
         auto a = scanCloud(in[0]);
