@@ -32,31 +32,7 @@ build_from_copc="$t"
 printf '%-36s %7.2f s | %s bytes | load %s\n' "build store from the COPC" "$t" "$(stat -c %s "$work/from_copc.pcvr")" "$(load)"
 ln -sf "$work/from_copc.pcvr" "$work/serve/from_copc.pcvr"
 
-cat >"$work/trace.json" <<'JSON'
-{"format": "pcvr-trace", "version": 1, "samples": [
- {"t_ns": 0, "head": {"position": [0, 1.7, 0], "orientation": [1, 0, 0, 0]}},
- {"t_ns": 30000000, "head": {"position": [0.3, 1.7, -0.5], "orientation": [1, 0, 0, 0]}}]}
-JSON
-coproc SERVER { exec python3 "$here/range_server.py" "$work/serve"; }
-trap 'kill "$SERVER_PID" 2>/dev/null || true' EXIT
-read -r port <&"${SERVER[0]}"
-base="http://127.0.0.1:$port"
-served() { curl -s "$base/__bytes"; }
-
-measure() {
-  local name="$1" source="$2" size="$3" times=() before after
-  for _ in $(seq "$runs"); do
-    before="$(served)"
-    times+=("$(seconds "$pcvr" replay "$source" --trace "$work/trace.json" --out "$work/out" \
-      --frames 1 --no-images)")
-    after="$(served)"
-  done
-  local median fetched="$((after - before))"
-  median="$(printf '%s\n' "${times[@]}" | sort -g | sed -n "$(((runs + 1) / 2))p")"
-  case "$source" in http*) ;; *) fetched="-" ;; esac
-  printf '%-36s first frame %6.3f s (median of %d) | bytes fetched %s of %s | load %s\n' \
-    "$name" "$median" "$runs" "$fetched" "$size" "$(load)"
-}
+. "$here/first_frame.sh"
 copc_size="$(stat -c %s "$copc")"
 store_size="$(stat -c %s "$work/from_copc.pcvr")"
 measure "COPC $points pts, in place, local" "$copc" "$copc_size"
