@@ -3,6 +3,7 @@
 #include "core/Log.h"
 #include "core/Units.h"
 
+#include <cstdlib>
 #include <iostream>
 
 namespace pcvr::app {
@@ -34,6 +35,9 @@ void addHttpOptions(CLI::App& cmd, HttpOptions& options) {
     cmd.add_option("--cache-size", options.cacheSize,
                    "bound on that cache (default 1G; 512M, 2GiB, plain bytes); the least recently "
                    "used ranges go first");
+    cmd.add_option("--ca-file", options.caFile,
+                   "PEM file of the certificate authorities https:// servers are checked against "
+                   "instead of the system's (default: $PCVR_CA_FILE if set)");
 }
 
 Result<cloud::HttpSettings> httpSettings(const HttpOptions& options) {
@@ -42,6 +46,9 @@ Result<cloud::HttpSettings> httpSettings(const HttpOptions& options) {
     auto size = parseMemorySize(options.cacheSize, "--cache-size");
     if (!size) return size.error();
     s.cacheBytes = *size;
+    s.caFile = options.caFile;
+    if (const char* env = std::getenv("PCVR_CA_FILE"); s.caFile.empty() && env && *env)
+        s.caFile = env;
     return s;
 }
 

@@ -29,6 +29,7 @@ void addStoreOptions(CLI::App& cmd, std::string& storeDir, std::uint64_t& storeA
 struct HttpOptions {
     std::string cacheDir;
     std::string cacheSize = "1G";
+    std::string caFile;  ///< --ca-file, else $PCVR_CA_FILE
 };
 void addHttpOptions(CLI::App& cmd, HttpOptions& options);
 /** The settings the options ask for; BadInput naming --cache-size when it does not parse. */

@@ -67,7 +67,7 @@ pcvr_test(serve pcvr::serve pcvr::cloud_io PkgConfig::HTTPLIB)
 # End-to-end tests run the built pcvr binary (tests never link app/).
 file(GLOB _app_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/test_*.cpp)
 if(_app_tests)
-  add_executable(test_app ${_app_tests} app/RunPcvr.cpp)
+  add_executable(test_app ${_app_tests} app/RunPcvr.cpp support/TlsServer.cpp)
   target_link_libraries(test_app PRIVATE pcvr::hmd pcvr::render pcvr_test_support GTest::gtest
                                          GTest::gtest_main nlohmann_json::nlohmann_json
                                          PkgConfig::HTTPLIB)

@@ -12,7 +12,7 @@ packages=(
   libfreetype-dev fonts-dejavu-core
   gnuplot-nox
   libtinygltf-dev libtinyobjloader-dev libmeshoptimizer-dev libstb-dev
-  libcpp-httplib-dev chromium chromium-driver
+  libcpp-httplib-dev chromium chromium-driver openssl
 )
 
 missing=()

@@ -29,6 +29,10 @@ struct HttpSettings {
     int retries = 4;
     /** The wait before the first retry, doubled for each next one (at most 8 s). */
     double backoffS = 0.25;
+    /** PEM file of the certificate authorities an https:// server's certificate is checked
+     *  against (libcurl's CURLOPT_CAINFO) instead of the system's; empty: the system's. The
+     *  certificate is always checked. */
+    std::filesystem::path caFile;
 };
 
 /** Counters of every URL opened in this process (for logs, tests and benchmarks). */

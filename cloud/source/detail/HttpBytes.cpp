@@ -198,6 +198,7 @@ class DiskCache {
 struct Outcome {
     bool ok = false;
     bool retry = false;
+    bool untrusted = false;  ///< the server's TLS certificate failed verification
     long status = 0;
     std::string what;
     std::uint64_t total = 0;  ///< from Content-Range
@@ -319,7 +320,7 @@ class HttpBytes final : public ByteSource {
 
     Error error(std::uint64_t offset, std::size_t bytes, const Outcome& o) const {
         ++gFailures;
-        const bool missing = o.status >= 400 && o.status < 500 && o.status != 429;
+        const bool missing = (o.status >= 400 && o.status < 500 && o.status != 429) || o.untrusted;
         return Error{missing ? ErrorKind::BadInput : ErrorKind::Other, mUrl,
                      rangeText(offset, bytes), o.what};
     }
@@ -381,6 +382,8 @@ class HttpBytes final : public ByteSource {
         c.curl_easy_setopt(h, CURLOPT_URL, mUrl.c_str());
         c.curl_easy_setopt(h, CURLOPT_RANGE, range.c_str());
         c.curl_easy_setopt(h, CURLOPT_NOSIGNAL, 1L);
+        if (!mSettings.caFile.empty())
+            c.curl_easy_setopt(h, CURLOPT_CAINFO, mSettings.caFile.c_str());
         c.curl_easy_setopt(h, CURLOPT_FOLLOWLOCATION, 1L);
         c.curl_easy_setopt(h, CURLOPT_WRITEFUNCTION, onBody);
         c.curl_easy_setopt(h, CURLOPT_WRITEDATA, &t);
@@ -401,6 +404,14 @@ class HttpBytes final : public ByteSource {
                                        "not answer range requests)"
                                      : "the server sent more bytes than the range";
             o.retry = o.status != 200;
+            return o;
+        }
+        if (res == CURLE_PEER_FAILED_VERIFICATION || res == CURLE_SSL_CACERT_BADFILE) {
+            // Not the network's fault: another try meets the same certificate.
+            o.what = std::string(curl().curl_easy_strerror(res)) +
+                     ": the server's TLS certificate is not trusted (give the authority that "
+                     "signed it with --ca-file or PCVR_CA_FILE)";
+            o.untrusted = true;
             return o;
         }
         if (res != CURLE_OK) {
