@@ -24,7 +24,7 @@ while [ $# -gt 0 ]; do
   esac
   shift
 done
-all=(las laz ply text e57 store copc trace scene mesh)
+all=(las laz ply text e57 store copc ept trace scene mesh)
 [ ${#names[@]} -eq 0 ] && names=("${all[@]}")
 
 build=build-fuzz
@@ -37,7 +37,7 @@ cmake --build "$build" --target pcvr_fuzzers -j "$(nproc)"
 data=../shared/data
 seeds="$build/seeds"
 rm -rf "$seeds"
-mkdir -p "$seeds"/{las,laz,ply,text,e57,store,copc,trace,scene,mesh} "$build/artifacts"
+mkdir -p "$seeds"/{las,laz,ply,text,e57,store,copc,ept,trace,scene,mesh} "$build/artifacts"
 cp "$data"/las/*.las "$seeds/las/"
 cp "$data"/laz/*.laz "$seeds/laz/"
 cp "$data"/laz/*.copc.laz tests/cloud/data/*.copc.laz "$seeds/copc/"
@@ -54,6 +54,7 @@ done
 cp scenes/traces/*.json tests/fuzz/seeds/trace/* "$seeds/trace/"
 cp scenes/*.json tests/fuzz/seeds/scene/* "$seeds/scene/"
 cp tests/fuzz/seeds/mesh/* "$seeds/mesh/"
+cp tests/fuzz/seeds/ept/* "$seeds/ept/"
 
 # Readers' own leaks are bugs too: LeakSanitizer stays on.
 export ASAN_OPTIONS="${ASAN_OPTIONS:-abort_on_error=1:detect_leaks=1}"
@@ -61,7 +62,7 @@ export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 for name in "${names[@]}"; do
   bin="$build/tests/fuzz/fuzz_$name"
   case "$name" in
-    las|laz|ply|e57|store|copc) max_len=262144 ;;
+    las|laz|ply|e57|store|copc|ept) max_len=262144 ;;
     *) max_len=65536 ;;
   esac
   regressions="tests/fuzz/regressions/$name"

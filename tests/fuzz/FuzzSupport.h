@@ -3,10 +3,12 @@
 // read of every point, and quiet logs (a warning per input would drown the fuzzer's own output).
 
 #include "cloud/io/Reader.h"
+#include "cloud/store/LodSource.h"
 #include "core/Log.h"
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -55,6 +57,19 @@ inline void readPoints(const std::filesystem::path& file, std::size_t chunk = 40
         if (!n || *n == 0) break;
         if (points.size() != *n) std::abort();  // the contract: size() is what read() says
         total += *n;
+    }
+}
+
+/** Reads the nodes of a source opened in place (at most 256), checking the table's own rules:
+ *  breadth first, at most two children, after their parent; a node read has its points. */
+inline void readNodes(const cloud::LodSource& source) {
+    const auto nodes = source.nodes();
+    for (std::uint32_t i = 0; i < std::min<std::size_t>(nodes.size(), 256); ++i) {
+        const auto& n = nodes[i];
+        if (n.childCount > 2 || (n.childCount > 0 && n.firstChild <= static_cast<std::int32_t>(i)))
+            std::abort();
+        auto node = source.readNode(i);
+        if (node && node->size() != n.points) std::abort();
     }
 }
 

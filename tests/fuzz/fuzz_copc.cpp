@@ -17,14 +17,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     auto source = pcvr::cloud::openCopc(
         pcvr::memoryBytes("fuzz.copc.laz", std::vector<unsigned char>(data, data + size)));
     if (!source) return 0;
-    const auto nodes = (*source)->nodes();
-    for (std::uint32_t i = 0; i < std::min<std::size_t>(nodes.size(), 256); ++i) {
-        const auto& n = nodes[i];
-        // The table's own rules: breadth first, at most two children, after their parent.
-        if (n.childCount > 2 || (n.childCount > 0 && n.firstChild <= static_cast<std::int32_t>(i)))
-            std::abort();
-        auto node = (*source)->readNode(i);
-        if (node && node->size() != n.points) std::abort();
-    }
+    pcvr::fuzz::readNodes(**source);
     return 0;
 }

@@ -131,6 +131,8 @@ TEST(EptSource, MalformedDatasetsAreBadInputNamingFileAndPlace) {
     edit([](nlohmann::json& j) { j["bounds"] = {0, 0, 0, 64, 64, 32}; });
     EXPECT_EQ(failure(dir), json + ": bounds: not a cube");
     edit([](nlohmann::json& j) { j.erase("bounds"); });
+    EXPECT_EQ(failure(dir), json + ": bounds: missing");  // was a read past the JSON (fuzz_ept)
+    edit([](nlohmann::json& j) { j["bounds"] = {0, 0, 0, 64, 64}; });
     EXPECT_EQ(failure(dir), json + ": bounds: not an array of 6 numbers");
     edit([](nlohmann::json& j) { j["dataType"] = "zstandard"; });
     EXPECT_EQ(failure(dir), json + ": dataType: zstandard is not supported (laszip, binary)");

@@ -104,6 +104,8 @@ Result<double> numberAt(const json& o, const char* member, const std::string& pa
 
 /** A box [xmin, ymin, zmin, xmax, ymax, zmax] member of o. */
 Result<Box3d> boxAt(const json& o, const char* member, const std::string& path) {
+    // A const json's operator[] of a missing member is undefined (the fuzzer found it).
+    if (!o.contains(member)) return badInput(path, member, "missing");
     const json& b = o[member];
     if (!b.is_array() || b.size() != 6) return badInput(path, member, "not an array of 6 numbers");
     double v[6];
