@@ -146,6 +146,13 @@ std::array<std::uint16_t, 3> loadRgb(const unsigned char* at) {
     return {load<std::uint16_t>(at), load<std::uint16_t>(at + 2), load<std::uint16_t>(at + 4)};
 }
 
+/** t + d modulo 2^64: a GPS time's bits as an integer, which damaged data may drive past its
+ *  range (a signed overflow would be undefined). */
+inline std::int64_t wrappingAdd(std::int64_t t, std::int32_t d) {
+    return static_cast<std::int64_t>(static_cast<std::uint64_t>(t) +
+                                     static_cast<std::uint64_t>(static_cast<std::int64_t>(d)));
+}
+
 /** The GPS time state of LASzip: four sequences (for interleaved flight lines), each with its
  *  last time and last difference. version 2 (point-wise) and 3 (layered) differ only in the
  *  symbol codes of the escape cases. Decodes, or (layered) encodes: the encoder codes each time
@@ -188,7 +195,7 @@ class GpsTimeCoder {
                 coder.symbol(mZeroDiff, static_cast<std::uint32_t>(fits ? small : small + 1)));
             if (multi == small) {
                 mDiff[mLast] = mIc.code(coder, 0, diffWant, 0);
-                mTime[mLast] += mDiff[mLast];
+                mTime[mLast] = wrappingAdd(mTime[mLast], mDiff[mLast]);
                 mExtreme[mLast] = 0;
             } else if (multi == small + 1) {
                 full(coder, target);
@@ -201,7 +208,7 @@ class GpsTimeCoder {
         auto multi = static_cast<std::int32_t>(
             coder.symbol(mMulti, fits ? multiOf(diffWant) : static_cast<std::uint32_t>(mCodeFull)));
         if (multi == 1) {
-            mTime[mLast] += mIc.code(coder, mDiff[mLast], diffWant, 1);
+            mTime[mLast] = wrappingAdd(mTime[mLast], mIc.code(coder, mDiff[mLast], diffWant, 1));
             mExtreme[mLast] = 0;
         } else if (multi < mCodeFull - (mLayered ? 0 : 1)) {
             // version 2 keeps one code (511) for "unchanged"; version 3 has none.
@@ -224,7 +231,7 @@ class GpsTimeCoder {
                     extreme(diff);
                 }
             }
-            mTime[mLast] += diff;
+            mTime[mLast] = wrappingAdd(mTime[mLast], diff);
         } else if (multi == mCodeFull) {
             full(coder, target);
         } else if (multi > mCodeFull) {
@@ -552,7 +559,7 @@ class GpsTime11v1 final : public PointwiseItem {
             const std::uint32_t multi = dec.decodeSymbol(mZeroDiff);
             if (multi == 1) {
                 mDiff = mIc.decompress(dec, 0, 0);
-                mTime = add(mTime, mDiff);
+                mTime = wrappingAdd(mTime, mDiff);
             } else if (multi == 2) {
                 mTime = static_cast<std::int64_t>(readInt64(dec));
             }
@@ -573,7 +580,7 @@ class GpsTime11v1 final : public PointwiseItem {
                     diff = mIc.decompress(dec, pred, multi < 10 ? 3 : multi < 50 ? 4 : 5);
                     if (multi == kMultiMax - 3) extreme(diff);
                 }
-                mTime = add(mTime, diff);
+                mTime = wrappingAdd(mTime, diff);
             } else if (multi < kMultiMax - 1) {
                 mTime = static_cast<std::int64_t>(readInt64(dec));
             }
@@ -583,10 +590,6 @@ class GpsTime11v1 final : public PointwiseItem {
 
   private:
     static constexpr std::int32_t kMultiMax = 512;
-    static std::int64_t add(std::int64_t t, std::int32_t d) {
-        return static_cast<std::int64_t>(static_cast<std::uint64_t>(t) +
-                                         static_cast<std::uint64_t>(static_cast<std::int64_t>(d)));
-    }
     static std::uint64_t readInt64(ArithmeticDecoder& dec) {
         const std::uint64_t lower = dec.readInt();
         return (static_cast<std::uint64_t>(dec.readInt()) << 32) | lower;
