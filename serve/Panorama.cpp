@@ -3,11 +3,13 @@
 #include "app/session/Session.h"
 #include "app/session/SessionClouds.h"
 #include "app/session/SessionMeshes.h"
+#include "app/session/SessionPick.h"
 #include "render/StereoRenderer.h"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <vector>
 
@@ -174,7 +176,8 @@ struct PanoramaRenderer::State {
     session::SessionMeshes meshes;
     glm::dvec3 start{0.0};
     std::vector<render::EffectSettings> sceneEffects;
-    std::string style = "scene";  ///< the one the renderer's effects are now
+    std::string style = "scene";                     ///< the one the renderer's effects are now
+    std::unique_ptr<session::SessionPicker> picker;  ///< made at the first pick
 };
 
 PanoramaRenderer::PanoramaRenderer(const session::Scene& scene, std::unique_ptr<State> state)
@@ -220,38 +223,15 @@ std::vector<std::string> PanoramaRenderer::styleNames() const {
 
 Result<std::optional<glm::dvec3>> PanoramaRenderer::pick(const glm::dvec3& origin,
                                                          const glm::dvec3& direction) {
-    const glm::dvec3 axis = glm::normalize(direction);
-    // Any up not along the ray.
-    const glm::dvec3 up = std::abs(axis.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(0, 1, 0);
-    const double perTan = 0.5 * kPickPixels / std::tan(kPickHalfAngleDeg * kDeg);
-    const PanoView v =
-        panoView(origin, axis, up, kPickPixels, kPickPixels, perTan, 0.05 / unitToMetre());
-    const View views[] = {v.view};
-    auto drawn = mState->clouds.render(*mState->renderer, views);
-    if (!drawn) return drawn.error();
-    const std::vector<float> depth = mState->renderer->readDepth(0);
-    if (depth.size() != static_cast<std::size_t>(kPickPixels) * kPickPixels)
-        return std::optional<glm::dvec3>();
-    int best = -1;
-    double bestR2 = 0.0;
-    const double c = 0.5 * (kPickPixels - 1);
-    for (int y = 0; y < kPickPixels; ++y)
-        for (int x = 0; x < kPickPixels; ++x) {
-            if (depth[static_cast<std::size_t>(y) * kPickPixels + x] <= 0.0f) continue;
-            const double r2 = (x - c) * (x - c) + (y - c) * (y - c);
-            if (best < 0 || r2 < bestR2) {
-                best = y * kPickPixels + x;
-                bestR2 = r2;
-            }
-        }
-    if (best < 0) return std::optional<glm::dvec3>();
-    const int x = best % kPickPixels;
-    const int y = best / kPickPixels;
-    // Depth is near / distance along the axis; the pixel's tangents give the sideways offset.
-    const double along = v.view.nearM / depth[best];
-    const double tx = (x + 0.5 - 0.5 * kPickPixels) / perTan;
-    const double ty = (0.5 * kPickPixels - y - 0.5) / perTan;
-    return std::optional<glm::dvec3>(origin + along * (v.forward + tx * v.right + ty * v.up));
+    if (!mState->picker)
+        mState->picker = std::make_unique<session::SessionPicker>(*mState->renderer, mState->clouds,
+                                                                  &mState->meshes);
+    interaction::PickRequest request;
+    request.rayWorld = Ray{origin, glm::normalize(direction)};
+    request.radiusM = kPickRadiusM / unitToMetre();
+    request.maxDistanceM = std::numeric_limits<double>::infinity();
+    request.mode = mScene.interaction.pick;
+    return mState->picker->pick(request);
 }
 
 const Box3d& PanoramaRenderer::bounds() const {
@@ -259,6 +239,9 @@ const Box3d& PanoramaRenderer::bounds() const {
 }
 double PanoramaRenderer::unitToMetre() const {
     return mState->clouds.unitToMetre;
+}
+interaction::PointMap PanoramaRenderer::toFirstCloud() const {
+    return mState->clouds.toFirstCloud();
 }
 glm::dvec3 PanoramaRenderer::startCentre() const {
     return mState->start;

@@ -6,6 +6,7 @@
 #include "app/session/Scene.h"
 #include "core/Math.h"
 #include "core/Result.h"
+#include "interaction/Measurement.h"
 #include "render/Image.h"
 #include "render/PostEffects.h"
 
@@ -103,18 +104,23 @@ class PanoramaRenderer {
      *  render settings would be drawn. BadInput as validatePanorama; errors of the stores. */
     Result<Panorama> render(const PanoramaRequest& request);
 
-    /** The drawn surface along a ray from origin (world units) in direction (world, not zero):
-     *  a narrow view (kPickPixels square, kPickHalfAngleDeg about the ray) is drawn and the
-     *  drawn pixel nearest its centre gives the point, at its depth (a point's sprite is drawn
-     *  at the point's depth); nullopt when nothing is drawn there. Errors of the stores. */
+    /** What a ray from origin (world units) in direction (world, not zero) picks, as a
+     *  session's tools pick (session::SessionPicker in the scene's interaction.pick mode; by
+     *  default a scan point at its exact coordinates: the real point nearest the ray within
+     *  max(kPickRadiusM, the points' spacing) of its axis, nearest along it first); a mesh in
+     *  front answers with its triangle's point; no point of a hidden layer; nullopt when the
+     *  ray meets nothing. Stores' read errors are logged and miss. */
     Result<std::optional<glm::dvec3>> pick(const glm::dvec3& origin, const glm::dvec3& direction);
-    static constexpr int kPickPixels = 65;
-    static constexpr double kPickHalfAngleDeg = 3.0;
+    /** The pick window's half-width, metres (the tools' ToolSettings::pickRadiusM). */
+    static constexpr double kPickRadiusM = 0.01;
 
     /** The scene's clouds' bounds, world units. */
     const Box3d& bounds() const;
     /** Metres per world unit (SessionClouds::unitToMetre). */
     double unitToMetre() const;
+    /** World point to the first cloud's own coordinates (SessionClouds::toFirstCloud): where
+     *  measurements are written in the file's CRS. */
+    interaction::PointMap toFirstCloud() const;
     /** The scene's start eye (session::startEye): a centre to begin at. */
     glm::dvec3 startCentre() const;
     /** The scene's named styles (session::Scene::styles), in name order. */

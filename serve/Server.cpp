@@ -174,6 +174,7 @@ struct Server::Impl {
     glm::dvec3 start{0.0};
     Box3d bounds;
     double unitToMetre = 1.0;
+    interaction::PointMap toCloud;  ///< world to the first cloud's coordinates, for the file
 
     std::mutex mutex;
     std::condition_variable wake;
@@ -232,6 +233,7 @@ struct Server::Impl {
             start = (*renderer)->startCentre();
             bounds = (*renderer)->bounds();
             unitToMetre = (*renderer)->unitToMetre();
+            toCloud = (*renderer)->toFirstCloud();
         }
         ready.set_value(Ok{});
         for (;;) {
@@ -339,8 +341,8 @@ struct Server::Impl {
         measurements.insert(measurements.end(), added->begin(), added->end());
         ++revision;
         if (!options.measurementsFile.empty()) {
-            const Status written =
-                interaction::writeMeasurements(options.measurementsFile, measurements, unitToMetre);
+            const Status written = interaction::writeMeasurements(
+                options.measurementsFile, measurements, unitToMetre, toCloud);
             if (!written) logWarn("measurements not saved: " + written.error().message());
         }
         HttpResponse res = measurementList();

@@ -617,23 +617,11 @@ Status Session::setSizeMode(render::SizeMode mode) {
 }
 
 Status Session::saveMeasurements(const std::filesystem::path& file) const {
-    // A geographic or geocentric cloud's points were moved into a local metric frame: written
-    // back in its CRS (degrees, or ECEF), through the first cloud's frame, the one the scene is
-    // viewed in.
-    // Heights moved into the horizontal unit go back into the CRS's vertical one.
-    interaction::PointMap toCloud;
-    if (!mClouds.units.empty() && mClouds.units.front().localFrame) {
-        auto frame = std::make_shared<const geo::LocalFrame>(*mClouds.units.front().localFrame);
-        toCloud = [frame](const glm::dvec3& p) { return frame->toCrs(p); };
-    } else if (!mClouds.units.empty() && mClouds.units.front().zScale != 1.0) {
-        const double zScale = mClouds.units.front().zScale;
-        toCloud = [zScale](const glm::dvec3& p) { return glm::dvec3(p.x, p.y, p.z / zScale); };
-    }
     std::vector<interaction::Measurement> all;
     if (mShared) all = *mShared->others();
     const std::vector<interaction::Measurement> own = mTools->measurements();
     all.insert(all.end(), own.begin(), own.end());
-    return interaction::writeMeasurements(file, all, mClouds.unitToMetre, toCloud);
+    return interaction::writeMeasurements(file, all, mClouds.unitToMetre, mClouds.toFirstCloud());
 }
 
 Result<std::int64_t> Session::run(const FrameSink& sink) {

@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -467,6 +468,19 @@ Result<SessionClouds> SessionClouds::load(const Scene& scene, const locomotion::
         s.locomotion->setSurfacePick(s.pick.get());
     }
     return s;
+}
+
+interaction::PointMap SessionClouds::toFirstCloud() const {
+    if (units.empty()) return {};
+    if (units.front().localFrame) {
+        auto frame = std::make_shared<const geo::LocalFrame>(*units.front().localFrame);
+        return [frame](const glm::dvec3& p) { return frame->toCrs(p); };
+    }
+    if (units.front().zScale != 1.0) {
+        const double zScale = units.front().zScale;
+        return [zScale](const glm::dvec3& p) { return glm::dvec3(p.x, p.y, p.z / zScale); };
+    }
+    return {};
 }
 
 Result<render::FrameTimes> SessionClouds::render(render::StereoRenderer& renderer,

@@ -7,6 +7,7 @@
 #include "cloud/store/LodSource.h"
 #include "core/Math.h"
 #include "core/Result.h"
+#include "interaction/Measurement.h"
 #include "locomotion/Config.h"
 #include "locomotion/Locomotion.h"
 #include "locomotion/SurfacePick.h"
@@ -52,6 +53,13 @@ struct SessionClouds {
      *  them), else the renderer's resident clouds. Errors are StoreClouds::render's. */
     Result<render::FrameTimes> render(render::StereoRenderer& renderer,
                                       std::span<const View> views);
+
+    /** World point to the first cloud's own coordinates, the ones measurements are written in
+     *  (interaction::measurementsJson's toCloud): a geographic or geocentric cloud's local frame
+     *  back to its CRS (degrees, or ECEF); heights moved into the horizontal unit back into the
+     *  CRS's vertical one; empty (the identity) otherwise. The scene is viewed in the first
+     *  cloud's frame, so one map serves every measurement. Stays valid after this is moved. */
+    interaction::PointMap toFirstCloud() const;
 
     Box3d bounds;  ///< of all the scene's clouds, world units
     /** Per cloud, in Scene::clouds order: its file's units (CRS or clouds[].units) and, for

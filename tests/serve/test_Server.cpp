@@ -1,6 +1,9 @@
 // pcvr serve's HTTP answers on 127.0.0.1 at a port the OS chooses: the page, the scene, panoramas
 // of the asked size where the markers say, the cache, 400s naming the parameter, 404 and 503.
 
+#include "cloud/io/Reader.h"
+#include "geo/Crs.h"
+#include "geo/LocalFrame.h"
 #include "serve/Http.h"
 #include "serve/Server.h"
 #include "tests/serve/Markers.h"
@@ -408,6 +411,57 @@ TEST_F(ServerTest, AMeasurementPostedByOneViewerIsInAnothersListAndTheFile) {
     EXPECT_EQ(nlohmann::json::parse(alice.Get("/measurements")->body)["measurements"].size(), 1u);
 }
 
+TEST(ServerGeographic, TheFileHoldsAGeographicCloudsDegreesTheAnswersItsLocalFrame) {
+    // las/epsg_4326.las: longitude and latitude (degrees), z metres, viewed in a local metric
+    // frame about its header box's centre (as a session views it).
+    const auto dir = pcvr::test::scratchDir("ServerGeographic");
+    session::Scene scene = test::markerScene(pcvr::test::sharedData("las/epsg_4326.las"));
+    ServerOptions options;
+    options.port = 0;
+    options.maxWidth = 256;
+    options.measurementsFile = dir / "measurements.json";
+    auto server = Server::start(scene, options);
+    ASSERT_TRUE(server.ok()) << server.error().message();
+    httplib::Client c("127.0.0.1", (*server)->port());
+    auto info = c.Get("/scene");
+    ASSERT_TRUE(info);
+    EXPECT_EQ(nlohmann::json::parse(info->body)["unit_to_metre"].get<double>(), 1.0);
+
+    const std::array<glm::dvec3, 2> world = {glm::dvec3(-300.0, 200.0, 50.0),
+                                             glm::dvec3(-297.0, 204.0, 62.0)};
+    const nlohmann::json body = {
+        {"kind", "distance"},
+        {"points", {{world[0].x, world[0].y, world[0].z}, {world[1].x, world[1].y, world[1].z}}}};
+    auto posted = c.Post("/measurements", body.dump(), "application/json");
+    ASSERT_TRUE(posted);
+    ASSERT_EQ(posted->status, 201) << posted->body;
+    // The answers keep the world's metres.
+    const auto answered = nlohmann::json::parse(posted->body)["measurements"][0];
+    EXPECT_EQ(answered["points"][0], body["points"][0]);
+    EXPECT_NEAR(answered["length_m"].get<double>(), 13.0, 1e-9);
+
+    // The file holds the file's degrees: inside its header box, and the same points again
+    // through the frame the session views it in (to 1e-6 m); the length stays metres.
+    const auto file = nlohmann::json::parse(pcvr::test::readFile(dir / "measurements.json"));
+    const auto& m = file["measurements"][0];
+    EXPECT_NEAR(m["length_m"].get<double>(), 13.0, 1e-9);
+    const Box3d header{{-94.6834654, 31.0367341, 39.0810002},
+                       {-94.6606311, 31.0473291, 78.1190002}};
+    auto wgs84 = geo::crsFromEpsg(4326);
+    ASSERT_TRUE(wgs84);
+    auto frame = geo::LocalFrame::about(*wgs84, header.center());
+    ASSERT_TRUE(frame) << frame.error().message();
+    for (int i = 0; i < 2; ++i) {
+        const auto& p = m["points"][i];
+        const glm::dvec3 deg(p[0].get<double>(), p[1].get<double>(), p[2].get<double>());
+        EXPECT_GE(deg.x, header.min.x);
+        EXPECT_LE(deg.x, header.max.x);
+        EXPECT_GE(deg.y, header.min.y);
+        EXPECT_LE(deg.y, header.max.y);
+        EXPECT_LT(glm::distance(frame->toLocal(deg), world[i]), 1e-6) << i;
+    }
+}
+
 TEST_F(ServerTest, APickAlongAMarkersDirectionFindsTheMarker) {
     start("ServerPick");
     httplib::Client c = client();
@@ -420,8 +474,14 @@ TEST_F(ServerTest, APickAlongAMarkersDirectionFindsTheMarker) {
     ASSERT_TRUE(j["hit"].get<bool>()) << hit->body;
     const glm::dvec3 p(j["point"][0].get<double>(), j["point"][1].get<double>(),
                        j["point"][2].get<double>());
-    // On the marker's cube (0.3 m across, its front face 0.15 m before its centre).
+    // On the marker's cube (0.3 m across, its front face 0.15 m before its centre), and one
+    // of the file's points exactly (a scan-point pick, as the tools pick).
     EXPECT_LT(glm::length(p - marker), kRed.sizeM) << p.x << " " << p.y << " " << p.z;
+    auto points = cloud::readAll(mDir / "markers.las", 1u << 20);
+    ASSERT_TRUE(points.ok()) << points.error().message();
+    EXPECT_NE(std::find(points->position.begin(), points->position.end(), p),
+              points->position.end())
+        << "not a point of the file: " << p.x << " " << p.y << " " << p.z;
     auto miss = c.Get("/pick?" + centreQuery() + "&azimuth=-90&elevation=0");
     ASSERT_TRUE(miss);
     ASSERT_EQ(miss->status, 200);
