@@ -191,9 +191,6 @@ std::string validate(const RenderSettings& s) {
     if (std::string wrong = validate(s.layers, s.focus); !wrong.empty()) return wrong;
     if (!s.layers.empty() && s.method == RenderMethod::Compute)
         return "layers: drawn by the point pipeline only (render.method points or auto)";
-    if (s.focus.technique != FocusTechnique::None && s.msaa != 0)
-        return "focus: not with msaa yet (the focus target is single-sampled)";
-    if (s.lens && s.msaa != 0) return "lens: not with msaa yet (the lens target is single-sampled)";
     if (s.lens && s.method == RenderMethod::Compute)
         return "lens: drawn by the point pipeline only (render.method points or auto)";
     for (std::size_t l = 0; l < s.layers.size(); ++l) {

@@ -74,7 +74,8 @@ Result<std::unique_ptr<StereoRenderer>> StereoRenderer::create(const RenderSetti
     // Blueprint's outlines over the points (and any meshes, which go in before it).
     if (!compute && !settings.layers.empty() &&
         settings.focus.technique == FocusTechnique::Blueprint)
-        r->mPasses.push_back(std::make_unique<detail::BlueprintOutlinePass>(settings.focus));
+        r->mPasses.push_back(
+            std::make_unique<detail::BlueprintOutlinePass>(settings.focus, settings.msaa));
     if (!compute && (settings.msaa > 0 || settings.stereo == StereoMode::SinglePass))
         r->mPasses.push_back(std::make_unique<detail::ResolvePass>());
     for (const auto& pass : r->mPasses) PCVR_TRY(pass->setup());
@@ -117,8 +118,6 @@ Status StereoRenderer::setLens(std::optional<Lens> lens) {
     if (lens && !(std::isfinite(lens->radiusM) && lens->radiusM > 0.0))
         return badInput("", "lens.radius_m", "must be positive");
     if (!mSettings.lens) {
-        if (mSettings.msaa != 0)
-            return badInput("", "lens", "not with msaa yet (the lens target is single-sampled)");
         if (mSettings.method == RenderMethod::Compute && !mTrial)
             return badInput("", "lens", "drawn by the point pipeline only (render.method points)");
         // The lens pass and the lens test are the point pipeline's: a measured auto trial ends

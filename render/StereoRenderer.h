@@ -140,7 +140,7 @@ class StereoRenderer {
      *  this frame (the hand is not tracked), the pass kept. The first call creates the "lens"
      *  pass before "points" (RenderSettings::lens; "points" is rebuilt with the lens test), which
      *  a renderer without a lens never has. BadInput for a radius that is not positive and
-     *  finite, or with the compute method or MSAA; Error when a shader fails (nothing changes).
+     *  finite, or with the compute method; Error when a shader fails (nothing changes).
      *  While render.method auto is measured, the trial ends with the points method. */
     Status setLens(std::optional<Lens> lens);
     /** Frees the "lens" pass and its targets ("points" rebuilt without the lens test), as

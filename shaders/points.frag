@@ -7,6 +7,10 @@
 // front of a focus point (the focus pass's depth there) are left out, or mixed over its colour.
 // LENS: context fragments (every fragment without layers) within the depths the lens pass
 // found at their pixel are left out.
+// FOCUS_SAMPLES (MSAA: the sample count): the focus pass's targets are multisampled like the
+// framebuffer drawn into and each sample is tested against the focus depth of the same sample:
+// mask and halo clear a context fragment's samples that fail (gl_SampleMask, one invocation per
+// pixel), blend runs per sample (gl_SampleID), since each sample mixes its own focus colour.
 
 layout(location = 0) in vec4 vColor;
 layout(location = 1) flat in float vDistanceM;
@@ -21,8 +25,29 @@ layout(location = 6) uniform float uNearM;
 
 #if defined(FOCUS_MASK) || defined(FOCUS_BLEND) || defined(FOCUS_HALO)
 /** The focus pass's depth and colour, the size of the framebuffer drawn into (0: no focus). */
+#ifdef FOCUS_SAMPLES
+layout(binding = 0) uniform sampler2DMS uFocusDepth;
+layout(binding = 1) uniform sampler2DMS uFocusColor;
+const int kFocusSamples = FOCUS_SAMPLES;
+float focusDepthAt(ivec2 p, int s) { return texelFetch(uFocusDepth, p, s).r; }
+vec3 focusColorAt(ivec2 p, int s) { return texelFetch(uFocusColor, p, s).rgb; }
+/** The samples this fragment covers, as the test starts from. */
+int coveredSamples() { return gl_SampleMaskIn[0]; }
+ivec2 focusSize() { return textureSize(uFocusDepth); }
+#else
 layout(binding = 0) uniform sampler2D uFocusDepth;
 layout(binding = 1) uniform sampler2D uFocusColor;
+const int kFocusSamples = 1;
+float focusDepthAt(ivec2 p, int s) { return texelFetch(uFocusDepth, p, 0).r; }
+vec3 focusColorAt(ivec2 p, int s) { return texelFetch(uFocusColor, p, 0).rgb; }
+int coveredSamples() { return 1; }
+ivec2 focusSize() { return textureSize(uFocusDepth, 0); }
+#endif
+/** Whether a fragment of this depth lies in front of a focus point at sample s of pixel p. */
+bool hidesFocus(float depth, ivec2 p, int s) {
+    const float focusDepth = focusDepthAt(p, s);
+    return focusDepth > 0.0 && depth > focusDepth;
+}
 /** FOCUS_BLEND: the context colour's weight. */
 layout(location = 57) uniform float uBlend;
 /** FOCUS_HALO: the cut-away radius around each focus point, pixels. */
@@ -64,33 +89,54 @@ void main() {
     if (vRole == 2 && inLens(depth)) discard;
 #endif
     outColor = vColor;
+#if defined(FOCUS_SAMPLES) && (defined(FOCUS_MASK) || defined(FOCUS_HALO))
+    // Every invocation writes the mask once the shader does (all bits: what it covers).
+    gl_SampleMask[0] = -1;
+#endif
 #ifdef FOCUS_HALO
     if (vRole == 2) {
-        // Left out in front of any focus point within the radius: a disc cut around each.
+        // Left out in front of any focus point within the radius: a disc cut around each (per
+        // sample: the same sample of each pixel within the radius).
         const ivec2 at = ivec2(gl_FragCoord.xy);
-        const ivec2 size = textureSize(uFocusDepth, 0);
+        const ivec2 size = focusSize();
+        int keep = coveredSamples();
         for (int dy = -uHaloPx; dy <= uHaloPx; ++dy)
             for (int dx = -uHaloPx; dx <= uHaloPx; ++dx) {
                 const ivec2 p = at + ivec2(dx, dy);
                 if (dx * dx + dy * dy > uHaloPx * uHaloPx || any(lessThan(p, ivec2(0))) ||
                     any(greaterThanEqual(p, size)))
                     continue;
-                const float focusDepth = texelFetch(uFocusDepth, p, 0).r;
-                if (focusDepth > 0.0 && depth > focusDepth) discard;
+                for (int s = 0; s < kFocusSamples; ++s)
+                    if ((keep >> s & 1) != 0 && hidesFocus(depth, p, s)) keep &= ~(1 << s);
             }
+        if (keep == 0) discard;
+#ifdef FOCUS_SAMPLES
+        gl_SampleMask[0] = keep;
+#endif
     }
 #endif
-#if defined(FOCUS_MASK) || defined(FOCUS_BLEND)
+#ifdef FOCUS_MASK
     if (vRole == 2) {
         const ivec2 at = ivec2(gl_FragCoord.xy);
-        const float focusDepth = texelFetch(uFocusDepth, at, 0).r;
-        if (focusDepth > 0.0 && depth > focusDepth) {
-#ifdef FOCUS_MASK
-            discard;
-#else
-            outColor = vec4(mix(texelFetch(uFocusColor, at, 0).rgb, vColor.rgb, uBlend), 1.0);
+        int keep = coveredSamples();
+        for (int s = 0; s < kFocusSamples; ++s)
+            if ((keep >> s & 1) != 0 && hidesFocus(depth, at, s)) keep &= ~(1 << s);
+        if (keep == 0) discard;
+#ifdef FOCUS_SAMPLES
+        gl_SampleMask[0] = keep;
 #endif
-        }
+    }
+#endif
+#ifdef FOCUS_BLEND
+    if (vRole == 2) {
+        const ivec2 at = ivec2(gl_FragCoord.xy);
+#ifdef FOCUS_SAMPLES
+        const int s = gl_SampleID;
+#else
+        const int s = 0;
+#endif
+        if (hidesFocus(depth, at, s))
+            outColor = vec4(mix(focusColorAt(at, s), vColor.rgb, uBlend), 1.0);
     }
 #endif
 #else

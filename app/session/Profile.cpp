@@ -215,8 +215,24 @@ std::vector<Technique> profileTechniques() {
             s.render.layers[1].visible = vegetationShown;
             s.render.focus.technique = technique;
             if (s.render.method == RenderMethod::Compute) s.render.method = RenderMethod::Points;
-            if (focus) s.render.msaa = 0;
         };
+    };
+    // A layer technique with four samples per pixel: focus targets multisampled like the frame,
+    // each sample tested (docs/layers.md).
+    const auto msaa4 = [](std::function<void(Scene&)> apply) {
+        return [apply](Scene& s) {
+            apply(s);
+            s.render.msaa = 4;
+        };
+    };
+    const auto lens = [layered](Scene& s) {
+        // The context of "mask", seen through a cone from each eye through the tool hand (the
+        // trace's hand, below and left of the head).
+        layered(FocusTechnique::Mask, true)(s);
+        s.render.focus.technique = FocusTechnique::None;
+        s.interaction.tool = interaction::Tool::Lens;
+        s.interaction.lens.shape = interaction::LensShape::Cone;
+        s.interaction.lens.radiusM = 0.15;
     };
     return {
         {"default", "baseline", [](Scene&) {}},
@@ -254,17 +270,13 @@ std::vector<Technique> profileTechniques() {
         {"blend", "layers", layered(FocusTechnique::Blend, true)},
         {"halo", "layers", layered(FocusTechnique::Halo, true)},
         {"blueprint", "layers", layered(FocusTechnique::Blueprint, true)},
-        {"lens", "layers",
-         [layered](Scene& s) {
-             // The context of "mask", seen through a cone from each eye through the tool hand
-             // (the trace's hand, below and left of the head).
-             layered(FocusTechnique::Mask, true)(s);
-             s.render.focus.technique = FocusTechnique::None;
-             s.interaction.tool = interaction::Tool::Lens;
-             s.interaction.lens.shape = interaction::LensShape::Cone;
-             s.interaction.lens.radiusM = 0.15;
-             s.render.msaa = 0;
-         }},
+        {"lens", "layers", lens},
+        {"layers, MSAA x4", "layers", msaa4(layered(FocusTechnique::None, true))},
+        {"mask, MSAA x4", "layers", msaa4(layered(FocusTechnique::Mask, true))},
+        {"blend, MSAA x4", "layers", msaa4(layered(FocusTechnique::Blend, true))},
+        {"halo, MSAA x4", "layers", msaa4(layered(FocusTechnique::Halo, true))},
+        {"blueprint, MSAA x4", "layers", msaa4(layered(FocusTechnique::Blueprint, true))},
+        {"lens, MSAA x4", "layers", msaa4(lens)},
         {"reference rendering", "reference",
          [](Scene& s) {
              s.render = referenceSettings(s.render);

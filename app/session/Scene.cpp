@@ -839,6 +839,12 @@ Result<Scene> parseScene(const json& doc, const std::string& file,
         if (!tools) return tools.error();
         scene.interaction = *tools;
     }
+    // The lens pass and its test are the point pipeline's (docs/layers.md, "Lens").
+    if (scene.interaction.tool == interaction::Tool::Lens &&
+        scene.render.method == render::RenderMethod::Compute)
+        return badInput(file, "interaction.tool",
+                        "the lens is drawn by the point pipeline only (render.method points or "
+                        "auto, which takes points)");
     return scene;
 }
 

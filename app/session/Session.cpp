@@ -412,7 +412,7 @@ Status Session::applyLens() {
     }
     const Status set = mRenderer->setLens(lens);
     if (!set) {
-        // A renderer that cannot draw a lens (MSAA, the compute method) keeps the session going
+        // A renderer that cannot draw a lens (the compute method) keeps the session going
         // without the tool.
         logWarn("the lens tool is not available here: " + set.error().message());
         mTools->setTool(interaction::Tool::None);

@@ -8,6 +8,7 @@
 #include <array>
 #include <glm/gtc/type_ptr.hpp>
 #include <set>
+#include <string>
 
 namespace pcvr::render {
 
@@ -27,11 +28,12 @@ glm::mat4 worldToClipFloat(const View& view) {
     return glm::mat4(reverseZProjection(view.fov, view.nearM)) * glm::mat4(worldToEye);
 }
 
-/** A full-screen triangle's program with fragment shader frag, and the empty vertex array it
- *  draws with (the triangle comes from gl_VertexID). */
-Status setupFullscreen(const char* frag, gl::Program& program, gl::VertexArray& vertexArray) {
+/** A full-screen triangle's program with fragment shader frag (and defines), and the empty
+ *  vertex array it draws with (the triangle comes from gl_VertexID). */
+Status setupFullscreen(const char* frag, gl::Program& program, gl::VertexArray& vertexArray,
+                       const gl::ShaderDefines& defines = {}) {
     auto built = gl::Program::fromEmbedded(
-        {{GL_VERTEX_SHADER, "fullscreen.vert"}, {GL_FRAGMENT_SHADER, frag}});
+        {{GL_VERTEX_SHADER, "fullscreen.vert"}, {GL_FRAGMENT_SHADER, frag}}, defines);
     if (!built) return built.error();
     program = std::move(built).value();
     vertexArray = gl::VertexArray::create();
@@ -216,8 +218,9 @@ std::string_view PointPass::name() const {
 std::size_t PointPass::targetBytes() const {
     std::size_t bytes = 0;
     for (const std::vector<ViewTarget>* targets : {&mFocus, &mContext})
-        for (const ViewTarget& t : *targets)  // RGBA8 and 32-bit float depth
-            bytes += std::size_t{8} * static_cast<std::size_t>(t.width) * t.height;
+        for (const ViewTarget& t : *targets)  // RGBA8 and 32-bit float depth, per sample
+            bytes += std::size_t{8} * static_cast<std::size_t>(t.width) * t.height *
+                     static_cast<std::size_t>(std::max(1, mSettings.msaa));
     return bytes;
 }
 
@@ -293,6 +296,9 @@ Status PointPass::setup() {
             defines.push_back({"FOCUS_BLEND", "1"});
         if (!mFocusPass && mSettings.focus.technique == FocusTechnique::Halo)
             defines.push_back({"FOCUS_HALO", "1"});
+        // With MSAA the focus targets are multisampled and tested sample by sample.
+        if (!mFocusPass && mSettings.focus.technique != FocusTechnique::None && mSettings.msaa >= 2)
+            defines.push_back({"FOCUS_SAMPLES", std::to_string(mSettings.msaa)});
     }
     if (mSettings.lens && !mFocusPass) defines.push_back({"LENS", "1"});
     if (mSettings.coordinates == Coordinates::WorldFloat) defines.push_back({"WORLD_FLOAT", "1"});
@@ -338,7 +344,9 @@ void PointPass::execute(FrameContext& frame) {
             targets.resize(slots.framebuffers.size());
             for (std::size_t slot = 0; slot < targets.size(); ++slot) {
                 ViewTarget& t = targets[slot];
-                shapeTarget(t, slots.extent[slot].x, slots.extent[slot].y, 0);
+                // As many samples as the framebuffer drawn into: each sample of a context
+                // fragment is tested against the same sample of the focus.
+                shapeTarget(t, slots.extent[slot].x, slots.extent[slot].y, mSettings.msaa);
                 const float clearColor[4] = {0.0f, 0.0f, 0.0f, 0.0f};
                 const float farDepth = 0.0f;
                 glClearNamedFramebufferfv(t.framebuffer.id(), GL_COLOR, 0, clearColor);
@@ -499,7 +507,9 @@ void PointPass::execute(FrameContext& frame) {
 }
 
 Status BlueprintOutlinePass::setup() {
-    return setupFullscreen("blueprint.frag", mProgram, mVertexArray);
+    gl::ShaderDefines defines;
+    if (mSamples >= 2) defines.push_back({"SAMPLES", std::to_string(mSamples)});
+    return setupFullscreen("blueprint.frag", mProgram, mVertexArray, defines);
 }
 
 void BlueprintOutlinePass::execute(FrameContext& frame) {

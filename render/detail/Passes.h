@@ -39,8 +39,10 @@ class HiddenAreaPass final : public RenderPass {
  *
  *  Focus pass (focusPass true, named after the technique: "mask", "blend", "halo" or
  *  "blueprint"; blueprint draws the context layers' points into a second target too): only the
- *  focus layers' points, into its own colour and depth target per framebuffer drawn into, which it
- *  publishes as FrameContext::focus for the "points" pass after it. */
+ *  focus layers' points, into its own colour and depth target per framebuffer drawn into (with
+ *  RenderSettings::msaa samples, like that framebuffer), which it publishes as
+ *  FrameContext::focus for the "points" pass after it; with MSAA the "points" pass tests each
+ *  sample of a context fragment against the same sample of the focus. */
 class PointPass final : public RenderPass {
   public:
     explicit PointPass(const RenderSettings& settings, bool focusPass = false)
@@ -72,16 +74,19 @@ class PointPass final : public RenderPass {
 /** "blueprint_outline" (focus technique blueprint), after the points: per view, over its draw
  *  rectangle, the pixels of the areas where the context's depth is nearer than the focus's
  *  (FrameContext::focus and ::context) that lie within LayerFocus::blueprintPx of a pixel
- *  outside such an area take LayerFocus::blueprintColor; no other pixel changes. */
+ *  outside such an area take LayerFocus::blueprintColor; no other pixel changes. samples >= 2
+ *  (MSAA): the targets are multisampled with that many samples, and each sample is outlined on
+ *  its own against the same sample of its neighbours. */
 class BlueprintOutlinePass final : public RenderPass {
   public:
-    explicit BlueprintOutlinePass(const LayerFocus& focus) : mFocus(focus) {}
+    BlueprintOutlinePass(const LayerFocus& focus, int samples) : mFocus(focus), mSamples(samples) {}
     std::string_view name() const override { return "blueprint_outline"; }
     Status setup() override;
     void execute(FrameContext& frame) override;
 
   private:
     LayerFocus mFocus;
+    int mSamples = 0;
     gl::Program mProgram;
     gl::VertexArray mVertexArray;
 };

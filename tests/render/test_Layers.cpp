@@ -423,11 +423,28 @@ RenderSettings wallSettings(FocusTechnique technique) {
     return s;
 }
 
-TEST_F(Layers, MaskShowsTheFocusBehindTheContextWallAndLeavesEveryOtherPixel) {
+/** The focus techniques with and without MSAA (the parameter: samples, 0 off): on these
+ *  scenes every point is a 1 px square on a pixel's centre, so it covers all of that pixel's
+ *  samples and nothing else, and the MSAA frame is pixel for pixel the single-sampled one. */
+class LayersMsaa : public Layers, public ::testing::WithParamInterface<int> {
+  protected:
+    RenderSettings wall(FocusTechnique technique) const {
+        RenderSettings s = wallSettings(technique);
+        s.msaa = GetParam();
+        return s;
+    }
+    /** names, and "resolve" last with MSAA. */
+    std::vector<std::string> passes(std::vector<std::string> names) const {
+        if (GetParam() > 0) names.emplace_back("resolve");
+        return names;
+    }
+};
+
+TEST_P(LayersMsaa, MaskShowsTheFocusBehindTheContextWallAndLeavesEveryOtherPixel) {
     const View view = makeView(64, 48);
     const cloud::PointChunk points = craftedWall(view);
-    const Image plain = frameOf(wallSettings(FocusTechnique::None), points, view);
-    const Image masked = frameOf(wallSettings(FocusTechnique::Mask), points, view);
+    const Image plain = frameOf(wall(FocusTechnique::None), points, view);
+    const Image masked = frameOf(wall(FocusTechnique::Mask), points, view);
     std::size_t revealed = 0;
     for (int y = 0; y < view.height; ++y)
         for (int x = 0; x < view.width; ++x) {
@@ -442,16 +459,46 @@ TEST_F(Layers, MaskShowsTheFocusBehindTheContextWallAndLeavesEveryOtherPixel) {
             }
         }
     EXPECT_GT(revealed, 300u);
-    auto r = StereoRenderer::create(wallSettings(FocusTechnique::Mask));
+    auto r = StereoRenderer::create(wall(FocusTechnique::Mask));
     ASSERT_TRUE(r.ok());
-    EXPECT_EQ((*r)->passNames(), (std::vector<std::string>{"clear", "mask", "points"}));
+    EXPECT_EQ((*r)->passNames(), passes({"clear", "mask", "points"}));
 }
 
-TEST_F(Layers, BlendMixesTheContextOverTheFocusWhereItOccludesIt) {
+TEST_P(LayersMsaa, MaskTestsEachSampleAgainstTheSameSampleOfTheFocus) {
+    // Focus points a quarter pixel right of the pixels' centres, on every other pixel, cover
+    // some samples of two pixels each: masking the wall in front of them must leave exactly the
+    // frame in which the wall stands behind them (each sample shows the focus where it has one,
+    // the wall elsewhere), also where a pixel holds both.
+    const View view = makeView(64, 48);
+    const auto scene = [&](double wallM) {
+        cloud::PointChunk c;
+        c.reset(cloud::kClassification);
+        for (int y = 8; y < 40; ++y)
+            for (int x = 16; x < 48; ++x) {
+                addOnPixel(c, view, x, y, wallM, 6);
+                if ((x + y) % 2 == 0) {
+                    c.position.push_back(unprojectPixel(view, {x + 0.75, y + 0.5}, 10.0));
+                    c.classification.push_back(2);
+                }
+            }
+        return c;
+    };
+    const Image masked = frameOf(wall(FocusTechnique::Mask), scene(5.0), view);
+    const Image behind = frameOf(wall(FocusTechnique::None), scene(15.0), view);
+    EXPECT_EQ(differing(masked, behind), 0u);
+    std::size_t mixed = 0;
+    for (int y = 8; y < 40; ++y)
+        for (int x = 16; x < 48; ++x)
+            mixed += !isColor(masked, x, y, {255, 0, 0}) && !isColor(masked, x, y, {0, 255, 0});
+    // With MSAA most pixels of the area hold focus and wall samples both.
+    if (GetParam() > 0) EXPECT_GT(mixed, 500u);
+}
+
+TEST_P(LayersMsaa, BlendMixesTheContextOverTheFocusWhereItOccludesIt) {
     const View view = makeView(64, 48);
     const cloud::PointChunk points = craftedWall(view);
-    const Image plain = frameOf(wallSettings(FocusTechnique::None), points, view);
-    const Image blended = frameOf(wallSettings(FocusTechnique::Blend), points, view);
+    const Image plain = frameOf(wall(FocusTechnique::None), points, view);
+    const Image blended = frameOf(wall(FocusTechnique::Blend), points, view);
     for (int y = 0; y < view.height; ++y)
         for (int x = 0; x < view.width; ++x) {
             const bool wall = x >= view.width / 3 && x < 2 * view.width / 3 && y >= 8;
@@ -464,12 +511,12 @@ TEST_F(Layers, BlendMixesTheContextOverTheFocusWhereItOccludesIt) {
                 EXPECT_TRUE(same(blended, plain, x, y)) << x << "," << y;
             }
         }
-    auto r = StereoRenderer::create(wallSettings(FocusTechnique::Blend));
+    auto r = StereoRenderer::create(wall(FocusTechnique::Blend));
     ASSERT_TRUE(r.ok());
-    EXPECT_EQ((*r)->passNames(), (std::vector<std::string>{"clear", "blend", "points"}));
+    EXPECT_EQ((*r)->passNames(), passes({"clear", "blend", "points"}));
 }
 
-TEST_F(Layers, HaloCutsADiscOfTheContextAroundEachFocusPoint) {
+TEST_P(LayersMsaa, HaloCutsADiscOfTheContextAroundEachFocusPoint) {
     // The wall of craftedWall in front of one focus point: a disc of 4 px about it is cut out
     // of the wall, every other pixel is the plain frame's.
     const View view = makeView(64, 48);
@@ -483,8 +530,8 @@ TEST_F(Layers, HaloCutsADiscOfTheContextAroundEachFocusPoint) {
     const int fx = 32, fy = 28;
     points.position.push_back(unprojectPixel(view, {fx + 0.5, fy + 0.5}, 10.0));
     points.classification.push_back(2);
-    const Image plain = frameOf(wallSettings(FocusTechnique::None), points, view);
-    RenderSettings halo = wallSettings(FocusTechnique::Halo);
+    const Image plain = frameOf(wall(FocusTechnique::None), points, view);
+    RenderSettings halo = wall(FocusTechnique::Halo);
     halo.focus.haloPx = 4;
     const Image cut = frameOf(halo, points, view);
     std::size_t inside = 0;
@@ -506,16 +553,16 @@ TEST_F(Layers, HaloCutsADiscOfTheContextAroundEachFocusPoint) {
     EXPECT_EQ(inside, 49u);  // the pixels within 4 px of one
     auto r = StereoRenderer::create(halo);
     ASSERT_TRUE(r.ok());
-    EXPECT_EQ((*r)->passNames(), (std::vector<std::string>{"clear", "halo", "points"}));
+    EXPECT_EQ((*r)->passNames(), passes({"clear", "halo", "points"}));
     halo.focus.haloPx = 0;
     EXPECT_NE(validate(halo).find("focus.halo_px"), std::string::npos);
 }
 
-TEST_F(Layers, MaskWorksInBothEyesOfSinglePassStereo) {
+TEST_P(LayersMsaa, MaskWorksInBothEyesOfSinglePassStereo) {
     const View view = makeView(64, 48);
     const cloud::PointChunk points = craftedWall(view);
     const auto frames = [&](FocusTechnique t) {
-        RenderSettings s = wallSettings(t);
+        RenderSettings s = wall(t);
         s.stereo = StereoMode::SinglePass;
         auto r = StereoRenderer::create(s);
         EXPECT_TRUE(r.ok());
@@ -524,7 +571,7 @@ TEST_F(Layers, MaskWorksInBothEyesOfSinglePassStereo) {
         (*r)->render(views);
         return std::array<Image, 2>{(*r)->readColor(0), (*r)->readColor(1)};
     };
-    const auto twoPass = frameOf(wallSettings(FocusTechnique::Mask), points, view);
+    const auto twoPass = frameOf(wall(FocusTechnique::Mask), points, view);
     const auto single = frames(FocusTechnique::Mask);
     EXPECT_EQ(differing(single[0], twoPass), 0u);
     EXPECT_EQ(differing(single[1], twoPass), 0u);
@@ -544,18 +591,19 @@ cloud::PointChunk craftedOcclusion(const View& view) {
     return c;
 }
 
-RenderSettings blueprintSettings() {
+RenderSettings blueprintSettings(int msaa) {
     RenderSettings s = wallSettings(FocusTechnique::Blueprint);
+    s.msaa = msaa;
     s.focus.blueprintPx = 2;
     s.focus.blueprintColor = {1.0f, 1.0f, 0.0f};
     return s;
 }
 
-TEST_F(Layers, BlueprintOutlinesTheWallsFootprintOverTheFocusAndShowsTheFocusInside) {
+TEST_P(LayersMsaa, BlueprintOutlinesTheWallsFootprintOverTheFocusAndShowsTheFocusInside) {
     const View view = makeView(64, 48);
     const cloud::PointChunk points = craftedOcclusion(view);
-    const Image plain = frameOf(wallSettings(FocusTechnique::None), points, view);
-    const Image drawn = frameOf(blueprintSettings(), points, view);
+    const Image plain = frameOf(wall(FocusTechnique::None), points, view);
+    const Image drawn = frameOf(blueprintSettings(GetParam()), points, view);
     std::size_t outline = 0;
     for (int y = 0; y < view.height; ++y)
         for (int x = 0; x < view.width; ++x) {
@@ -574,29 +622,33 @@ TEST_F(Layers, BlueprintOutlinesTheWallsFootprintOverTheFocusAndShowsTheFocusIns
             if (area) EXPECT_TRUE(isColor(plain, x, y, {255, 0, 0})) << x << "," << y;
         }
     EXPECT_EQ(outline, 16u * 28u - 12u * 24u);
-    auto r = StereoRenderer::create(blueprintSettings());
+    auto r = StereoRenderer::create(blueprintSettings(GetParam()));
     ASSERT_TRUE(r.ok());
-    EXPECT_EQ((*r)->passNames(),
-              (std::vector<std::string>{"clear", "blueprint", "points", "blueprint_outline"}));
-    RenderSettings wide = blueprintSettings();
+    EXPECT_EQ((*r)->passNames(), passes({"clear", "blueprint", "points", "blueprint_outline"}));
+    RenderSettings wide = blueprintSettings(GetParam());
     wide.focus.blueprintPx = 17;
     EXPECT_NE(validate(wide).find("focus.blueprint_px"), std::string::npos);
 }
 
-TEST_F(Layers, BlueprintWorksInBothEyesOfSinglePassStereo) {
+TEST_P(LayersMsaa, BlueprintWorksInBothEyesOfSinglePassStereo) {
     const View view = makeView(64, 48);
     const cloud::PointChunk points = craftedOcclusion(view);
-    RenderSettings s = blueprintSettings();
+    RenderSettings s = blueprintSettings(GetParam());
     s.stereo = StereoMode::SinglePass;
     auto r = StereoRenderer::create(s);
     ASSERT_TRUE(r.ok());
     (*r)->addCloud(points, 0, 0);
     const std::array<View, 2> views = {view, view};
     (*r)->render(views);
-    const Image twoPass = frameOf(blueprintSettings(), points, view);
+    const Image twoPass = frameOf(blueprintSettings(GetParam()), points, view);
     EXPECT_EQ(differing((*r)->readColor(0), twoPass), 0u);
     EXPECT_EQ(differing((*r)->readColor(1), twoPass), 0u);
 }
+
+INSTANTIATE_TEST_SUITE_P(Samples, LayersMsaa, ::testing::Values(0, 4),
+                         [](const ::testing::TestParamInfo<int>& info) {
+                             return "msaa" + std::to_string(info.param);
+                         });
 
 }  // namespace
 }  // namespace pcvr::render::test

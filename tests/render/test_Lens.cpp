@@ -8,6 +8,7 @@
 #include "tests/render/GlTest.h"
 
 #include <array>
+#include <string>
 
 namespace pcvr::render::test {
 namespace {
@@ -119,12 +120,24 @@ std::array<View, 2> eyes() {
     return {makeView(64, 48, left), makeView(64, 48, right)};
 }
 
-TEST_F(LensTest, EachShapeShowsTheFocusInsideAndLeavesEveryPixelOutside) {
+/** The lens with and without MSAA (the parameter: samples, 0 off). The lens is tested per
+ *  pixel (its range at the pixel's centre, a smooth volume); every point here is a 1 px square
+ *  on a pixel's centre, covering all of its samples, so the checks are the single-sampled ones. */
+class LensMsaa : public LensTest, public ::testing::WithParamInterface<int> {
+  protected:
+    RenderSettings wall() const {
+        RenderSettings s = wallSettings();
+        s.msaa = GetParam();
+        return s;
+    }
+};
+
+TEST_P(LensMsaa, EachShapeShowsTheFocusInsideAndLeavesEveryPixelOutside) {
     const std::array<View, 2> views = eyes();
     const cloud::PointChunk points = craftedWall(views[0]);
-    RenderSettings hidden = wallSettings();
+    RenderSettings hidden = wall();
     hidden.layers[0].visible = false;
-    const auto plain = frames(wallSettings(), points, views);
+    const auto plain = frames(wall(), points, views);
     const auto noWall = frames(hidden, points, views);
     ASSERT_NE(plain[0].pixels, noWall[0].pixels);
     Lens sphere;
@@ -141,7 +154,7 @@ TEST_F(LensTest, EachShapeShowsTheFocusInsideAndLeavesEveryPixelOutside) {
     cone.radiusM = 0.4;
     for (const Lens& lens : {sphere, box, cone}) {
         SCOPED_TRACE(std::string(nameOf(lens.shape)));
-        const auto lensed = frames(wallSettings(), points, views, lens);
+        const auto lensed = frames(wall(), points, views, lens);
         for (int e = 0; e < 2; ++e) {
             const int inside = checkEye(plain[e], noWall[e], lensed[e], views[e], lens);
             EXPECT_GT(inside, 60) << "eye " << e;
@@ -155,10 +168,10 @@ TEST_F(LensTest, EachShapeShowsTheFocusInsideAndLeavesEveryPixelOutside) {
     EXPECT_GT(leftOnly, 50);
 }
 
-TEST_F(LensTest, SinglePassStereoMasksEachEyesOwnCone) {
+TEST_P(LensMsaa, SinglePassStereoMasksEachEyesOwnCone) {
     const std::array<View, 2> views = eyes();
     const cloud::PointChunk points = craftedWall(views[0]);
-    RenderSettings single = wallSettings();
+    RenderSettings single = wall();
     single.stereo = StereoMode::SinglePass;
     RenderSettings hidden = single;
     hidden.layers[0].visible = false;
@@ -257,6 +270,11 @@ TEST_F(LensTest, WithoutLayersTheLensMasksEveryPoint) {
         }
     EXPECT_GT(inside, 150);
 }
+
+INSTANTIATE_TEST_SUITE_P(Samples, LensMsaa, ::testing::Values(0, 4),
+                         [](const ::testing::TestParamInfo<int>& info) {
+                             return "msaa" + std::to_string(info.param);
+                         });
 
 }  // namespace
 }  // namespace pcvr::render::test

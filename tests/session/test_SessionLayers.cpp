@@ -158,6 +158,19 @@ TEST(SceneLayers, BadLayersAreRefusedByKey) {
     EXPECT_EQ(errorOf(compute),
               "scene.json: layers: drawn by the point pipeline only "
               "(render.method points or auto)");
+    // The lens likewise; with MSAA, focus techniques and the lens are scenes like any other.
+    json lensCompute = focusAlone;
+    lensCompute.erase("focus");
+    lensCompute["render"] = {{"method", "compute"}};
+    lensCompute["interaction"] = {{"tool", "lens"}};
+    EXPECT_EQ(errorOf(lensCompute),
+              "scene.json: interaction.tool: the lens is drawn by the point pipeline only "
+              "(render.method points or auto, which takes points)");
+    lensCompute["render"] = {{"method", "auto"}, {"msaa", 4}};
+    EXPECT_EQ(errorOf(lensCompute), "(parsed)");
+    json maskMsaa = withLayers({ok}, {{"technique", "mask"}});
+    maskMsaa["render"] = {{"msaa", 4}};
+    EXPECT_EQ(errorOf(maskMsaa), "(parsed)");
 }
 
 /** autzen_trim.las from the south edge at a tenth of a Vive's eye in 2 px squares coloured by
@@ -294,6 +307,30 @@ TEST_F(SessionLayers, TheLensToolMasksTheContextAroundItsHandAndTheTraceSizesIt)
     ASSERT_EQ(again.size(), images.size());
     for (std::size_t i = 0; i < images.size(); ++i)
         EXPECT_TRUE(samePixels(again[i], images[i])) << "frame " << i;
+}
+
+TEST_F(SessionLayers, TheLensToolWorksWithMsaa) {
+    // Was turned off with a warning under MSAA: now the lens pass runs before the points, which
+    // are resolved after it, and the lens masks the scan around the hand.
+    Scene scene = layeredAutzen();
+    scene.render.msaa = 4;
+    scene.render.layers[0].priority = render::LayerPriority::Context;
+    scene.render.layers[1].priority = render::LayerPriority::Context;
+    scene.interaction.tool = interaction::Tool::Lens;
+    scene.interaction.lens.shape = interaction::LensShape::Cone;
+    scene.interaction.lens.radiusM = 0.1;
+    std::unique_ptr<Session> session;
+    const auto images = frames(scene, "hand left at 0 -0.3 -0.5\nhold 0.03 s\n", &session);
+    ASSERT_NE(session, nullptr);
+    ASSERT_FALSE(images.empty());
+    EXPECT_EQ(session->tools().settings().tool, interaction::Tool::Lens);
+    EXPECT_EQ(session->renderer().passNames(),
+              (std::vector<std::string>{"clear", "lens", "points", "resolve"}));
+    Scene plainScene = scene;
+    plainScene.interaction.tool = interaction::Tool::None;
+    const auto plain = frames(plainScene, "hand left at 0 -0.3 -0.5\nhold 0.03 s\n");
+    ASSERT_FALSE(plain.empty());
+    EXPECT_GT(background(images.back()), background(plain.back()) + 50);
 }
 
 /** A crafted scene for picks: a wall (class 6, x in [-1, 1]) 5 m north of kPickOrigin in
