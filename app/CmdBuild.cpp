@@ -1,6 +1,7 @@
 // pcvr build INPUT... -o STORE [--node-points K] [--max-memory 1G] [--threads N] [--temp-dir DIR]
-// [--subset I/N] [--quiet] [--cache-dir DIR]: a LOD store (balanced multi-resolution kd-tree) from
-// point cloud files or http(s) URLs of LAS and LAZ files (read by range requests), out of core.
+// [--subset I/N] [--layers classification|FILE] [--quiet] [--cache-dir DIR]: a LOD store (balanced
+// multi-resolution kd-tree) from point cloud files or http(s) URLs of LAS and LAZ files (read by
+// range requests), out of core.
 // `-o OUT.copc.laz` writes a COPC file instead. `pcvr merge TILE... -o STORE` joins the tiles of
 // --subset builds.
 
@@ -9,6 +10,7 @@
 #include "cloud/io/Transformed.h"
 #include "cloud/source/Http.h"
 #include "cloud/store/StoreBuilder.h"
+#include "cloud/store/StoreLayers.h"
 #include "cloud/store/StoreMerge.h"
 #include "core/Log.h"
 #include "core/Units.h"
@@ -34,6 +36,7 @@ struct BuildArgs {
     unsigned threads = 0;
     std::string tempDir;
     std::string subset;
+    std::string layers;
     bool quiet = false;
     HttpOptions http;
 };
@@ -138,6 +141,8 @@ int runCopc(const BuildArgs& args) {
     }
     if (!args.subset.empty())
         return reportError(badInput(args.out, "--subset", "COPC files are written whole"));
+    if (!args.layers.empty())
+        return reportError(badInput(args.out, "--layers", "COPC files have no layers"));
     for (const std::string& input : args.inputs)
         if (input.rfind("http://", 0) == 0 || input.rfind("https://", 0) == 0)
             return reportError(badInput(input, "",
@@ -181,6 +186,18 @@ int runBuild(const BuildArgs& args) {
         if (!subset) return reportError(subset.error());
         options.subset = *subset;
     }
+    // A layer file is read before any input, so a bad one costs nothing and leaves no store.
+    std::vector<cloud::LayerRule> layerRules;
+    if (!args.layers.empty() && args.layers != "classification") {
+        if (!std::filesystem::is_regular_file(args.layers))
+            return reportError(
+                badInput(args.layers, "--layers", "neither \"classification\" nor a layer file"));
+        auto rules = cloud::parseLayerFile(args.layers);
+        if (!rules) return reportError(rules.error());
+        layerRules = std::move(*rules);
+    }
+    if (!args.layers.empty() && options.subset)
+        return reportError(badInput(args.out, "--layers", "not with --subset"));
     auto http = httpSettings(args.http);
     if (!http) return reportError(http.error());
     // A URL is opened once (its size and validator) and read by range requests on every pass
@@ -204,8 +221,18 @@ int runBuild(const BuildArgs& args) {
     if (showBar) progress = [&bar](const cloud::BuildProgress& p) { bar.update(p); };
 
     const auto start = std::chrono::steady_clock::now();
-    auto stats =
-        cloud::buildStore(std::span<const cloud::BuildInput>(inputs), args.out, options, progress);
+    const std::span<const cloud::BuildInput> span(inputs);
+    Result<cloud::BuildStats> stats = Error{};
+    if (args.layers.empty()) {
+        stats = cloud::buildStore(span, args.out, options, progress);
+    } else {
+        if (layerRules.empty()) {
+            auto rules = cloud::classificationLayers(span);
+            if (!rules) return reportError(rules.error());
+            layerRules = std::move(*rules);
+        }
+        stats = cloud::buildLayeredStore(span, args.out, options, layerRules);
+    }
     bar.finish();
     if (!stats) {
         // A URL's range that did not come after its retries leaves the input unreadable: the
@@ -262,6 +289,9 @@ void addBuildCommand(CLI::App& app, int& exitCode) {
                     "folder for temporary partitions (default: the output's folder)");
     cmd->add_option("--subset", args->subset,
                     "build only tile I of N (0-based) of the inputs, for pcvr merge");
+    cmd->add_option("--layers", args->layers,
+                    "one balanced subtree per layer: 'classification' (a layer per class) or a "
+                    "JSON layer file (docs/layers.md)");
     cmd->add_flag("--quiet", args->quiet, "no progress bar, log lines only");
     addHttpOptions(*cmd, args->http);
     cmd->callback([&exitCode, args] { exitCode = runBuild(*args); });

@@ -277,6 +277,19 @@ json sourceJson(const cloud::LodSource& source) {
     j["nodes"] = h.nodeCount;
     j["node_points"] = h.nodePoints;
     j["depth"] = h.depth;
+    // Layered stores (docs/layers.md): each layer's subtree, its points and nodes.
+    if (h.layers.empty()) {
+        j["layers"] = nullptr;
+    } else {
+        json layers = json::array();
+        for (const cloud::StoreLayer& l : h.layers)
+            layers.push_back({{"name", l.name},
+                              {"select", json::parse(l.rule, nullptr, false)},
+                              {"points", l.points},
+                              {"nodes", l.nodes},
+                              {"root", l.points ? json(l.root) : json(nullptr)}});
+        j["layers"] = layers;
+    }
     // Subset builds (tiles) and stores merged from them (docs/store.md).
     const bool tiled = h.subset.count > 0 || h.merged;
     j["tile"] =
@@ -375,6 +388,11 @@ void printStoreText(const std::string& file, const json& j) {
     }
     std::cout << "  nodes:         " << j["nodes"] << " of " << j["node_points"]
               << " points, depth " << j["depth"] << "\n";
+    if (j.contains("layers") && j["layers"].is_array())
+        for (const json& l : j["layers"])
+            std::cout << "  layer:         " << l["name"].get<std::string>() << " "
+                      << l["select"].dump() << ": " << l["points"] << " points in " << l["nodes"]
+                      << " nodes\n";
     if (!j["tile"].is_null())
         std::cout << "  tile:          " << j["tile"]["index"] << " of " << j["tile"]["count"]
                   << " (of " << j["tiling"]["input_points"] << " input points)\n";

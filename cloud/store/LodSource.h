@@ -10,6 +10,7 @@
 #include "core/Math.h"
 #include "core/Result.h"
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <span>
@@ -22,6 +23,21 @@ namespace pcvr::cloud {
 inline constexpr std::uint32_t kStoreVersion = 1;
 /** Attribute bits a store can hold besides positions (a subset of them is stored per store). */
 inline constexpr std::uint32_t kStoreAttributes = kRgb | kIntensity | kClassification;
+
+/** One layer of a layered store (`pcvr build --layers`, docs/layers.md): its points form one
+ *  balanced subtree of the store, under nodes of no points that join the layers' roots. */
+struct StoreLayer {
+    std::string name;
+    /** The select rule as JSON (docs/layers.md, `select`); the last layer of a layer file,
+     *  the points in none of the others, has `{"rest": true}`. */
+    std::string rule;
+    /** The classes the layer's points have, when the layer is exactly the points of these
+     *  classes (a rule of classes only, or the rest of such rules); bit c of word c / 64. */
+    std::optional<std::array<std::uint64_t, 4>> classes;
+    std::uint32_t root = 0;    ///< the subtree's root in the node table (none when points is 0)
+    std::uint32_t nodes = 0;   ///< nodes of the subtree: ceil(points / K)
+    std::uint64_t points = 0;  ///< points of the layer
+};
 
 /** What the store's header says about the whole cloud. */
 struct StoreHeader {
@@ -57,6 +73,9 @@ struct StoreHeader {
      *  tile), which colours are mapped through; nullopt in stores written before they were
      *  kept. */
     std::optional<ValueRanges> ranges;
+    /** A layered store's layers in build order (empty for every other store). Every node is
+     *  in one layer's subtree but the nodes above the layers' roots, which hold no point. */
+    std::vector<StoreLayer> layers;
 };
 
 /** One node of the tree. Nodes are in breadth-first order: a node's children are consecutive and

@@ -54,7 +54,66 @@ std::string vec3Text(const glm::dvec3& v) {
     return s.str();
 }
 
+// Each layer's subtree keeps the builder's rule (every node K points but at most one, ceil(points
+// / K) nodes), the subtrees are disjoint, and every other node holds no point.
+Status checkLayers(const std::string& name, std::uint64_t at, const StoreHeader& h,
+                   std::span<const StoreNode> nodes) {
+    const std::vector<std::uint8_t> of = storeNodeLayers(h, nodes);
+    std::vector<std::uint64_t> points(h.layers.size(), 0);
+    std::vector<std::uint32_t> count(h.layers.size(), 0), partial(h.layers.size(), 0);
+    std::uint64_t total = 0;
+    for (std::size_t l = 0; l < h.layers.size(); ++l) {
+        const StoreLayer& layer = h.layers[l];
+        const std::string what = "layer " + std::to_string(l) + " (" + layer.name + "): ";
+        if (layer.points == 0 ? layer.nodes != 0
+                              : layer.root >= nodes.size() || of[layer.root] != l)
+            return badInputAt(name, at, what + "invalid or shared root");
+        total += layer.points;
+    }
+    for (std::size_t i = 0; i < nodes.size(); ++i) {
+        if (of[i] == kNoStoreLayer) {
+            if (nodes[i].points != 0)
+                return badInputAt(name, at,
+                                  "node " + std::to_string(i) + " is in no layer but holds points");
+            continue;
+        }
+        points[of[i]] += nodes[i].points;
+        ++count[of[i]];
+        if (nodes[i].points != h.nodePoints) ++partial[of[i]];
+    }
+    for (std::size_t l = 0; l < h.layers.size(); ++l) {
+        const StoreLayer& layer = h.layers[l];
+        const std::uint64_t expected = (layer.points + h.nodePoints - 1) / h.nodePoints;
+        if (points[l] != layer.points || count[l] != layer.nodes || layer.nodes != expected ||
+            partial[l] > 1)
+            return badInputAt(name, at,
+                              "layer " + std::to_string(l) + " (" + layer.name +
+                                  "): its subtree is not balanced (" + std::to_string(count[l]) +
+                                  " nodes, " + std::to_string(points[l]) + " points, " +
+                                  std::to_string(partial[l]) + " partial nodes)");
+    }
+    if (total != h.points) return badInputAt(name, at, "the layers' points are not the store's");
+    return Ok{};
+}
+
 }  // namespace
+
+std::vector<std::uint8_t> storeNodeLayers(const StoreHeader& header,
+                                          std::span<const StoreNode> nodes) {
+    std::vector<std::uint8_t> of(nodes.size(), kNoStoreLayer);
+    // Breadth-first order: a node's parent comes before it, so one pass hands layers down.
+    for (std::size_t l = 0; l < header.layers.size(); ++l) {
+        const StoreLayer& layer = header.layers[l];
+        if (layer.points > 0 && layer.root < nodes.size() && of[layer.root] == kNoStoreLayer)
+            of[layer.root] = static_cast<std::uint8_t>(l);
+    }
+    for (std::size_t i = 1; i < nodes.size(); ++i) {
+        const std::int32_t parent = nodes[i].parent;
+        if (of[i] == kNoStoreLayer && parent >= 0 && static_cast<std::size_t>(parent) < i)
+            of[i] = of[static_cast<std::size_t>(parent)];
+    }
+    return of;
+}
 
 std::size_t storeBytesPerPoint(std::uint32_t attributes, int colorDepth) {
     std::size_t bytes = 3 * sizeof(float);
@@ -133,8 +192,15 @@ Result<std::unique_ptr<Store>> Store::open(std::shared_ptr<const ByteSource> byt
     if (h.sourceTree && (tile || h.merged))
         return badInputAt(name, kHeaderFlagsAt,
                           "a copied source tree cannot be a tile or merged from tiles");
-    // Merged stores and copied source trees: nodes of 0..K points, any number of them.
-    const bool freeNodes = h.merged || h.sourceTree;
+    const bool layered = (flags & kFlagLayered) != 0;
+    if (layered && (tile || h.merged || h.sourceTree))
+        return badInputAt(name, kHeaderFlagsAt,
+                          "a layered store cannot be a tile, merged or a copied source tree");
+    if (!layered && f.layerTableBytes != 0)
+        return badInputAt(name, kHeaderLayerTableAt, "a layer table without layers");
+    // Merged stores and copied source trees: nodes of 0..K points, any number of them. Layered
+    // stores: the same, and each layer's subtree keeps the builder's rule (checked below).
+    const bool freeNodes = h.merged || h.sourceTree || layered;
     if (tile || h.merged) {
         const Tiling& t = h.tiling;
         const std::uint64_t cells = std::uint64_t{t.gridX} * t.gridY;
@@ -184,7 +250,8 @@ Result<std::unique_ptr<Store>> Store::open(std::shared_ptr<const ByteSource> byt
             return badInputAt(name, kHeaderRangesAt + 8, "invalid height range");
     }
     const std::uint64_t tableBytes = std::uint64_t{h.nodeCount} * kStoreNodeRecordSize;
-    if (f.tableOffset != kStoreHeaderSize || f.payloadOffset != f.tableOffset + tableBytes)
+    if (f.tableOffset != kStoreHeaderSize ||
+        f.payloadOffset != f.tableOffset + tableBytes + f.layerTableBytes)
         return badInputAt(name, kHeaderTableOffsetAt, "inconsistent table or payload offset");
     if (f.payloadOffset > actualSize)
         return badInputAt(name, kHeaderNodeCountAt, "node table runs past the end of the file");
@@ -199,6 +266,20 @@ Result<std::unique_ptr<Store>> Store::open(std::shared_ptr<const ByteSource> byt
         return badInputAt(name, kHeaderTableChecksumAt,
                           "node table checksum mismatch (stored " + hex32(f.tableChecksum) +
                               ", computed " + hex32(tableActual) + ")");
+
+    StoreHeader& header = store->mHeader;
+    header = h;
+    if (layered) {
+        const std::uint64_t layersAt = f.tableOffset + tableBytes;
+        std::vector<unsigned char> lt(f.layerTableBytes);
+        auto lread = readUpTo(*store->mBytes, layersAt, lt.data(), lt.size());
+        if (!lread) return lread.error();
+        if (*lread != lt.size())
+            return badInputAt(name, layersAt + *lread, "truncated layer table");
+        auto layers = decodeLayers(lt, name, layersAt);
+        if (!layers) return layers.error();
+        header.layers = std::move(*layers);
+    }
 
     store->mBytesPerPoint = storeBytesPerPoint(h.attributes, h.colorDepth);
     std::vector<StoreNode>& nodes = store->mNodes;
@@ -262,7 +343,7 @@ Result<std::unique_ptr<Store>> Store::open(std::shared_ptr<const ByteSource> byt
                               std::to_string(h.points));
     if (maxDepth != h.depth)
         return badInputAt(name, kHeaderDepthAt, "depth inconsistent with the node table");
-    store->mHeader = h;
+    if (layered) PCVR_TRY(checkLayers(name, f.tableOffset + tableBytes, header, nodes));
     return store;
 }
 

@@ -30,6 +30,15 @@ inline constexpr char kStoreMagic[8] = {'P', 'C', 'V', 'R', 'S', 'T', 'O', 'R'};
 /** Bytes one point takes in a payload for these stored attributes and colour depth. */
 std::size_t storeBytesPerPoint(std::uint32_t attributes, int colorDepth);
 
+/** storeNodeLayers' value for a node in no layer's subtree (above the layers' roots). */
+inline constexpr std::uint8_t kNoStoreLayer = 255;
+
+/** For each node of a layered store's table, the index of the layer whose subtree holds it
+ *  (header.layers), kNoStoreLayer for the nodes above the layers' roots; all kNoStoreLayer for a
+ *  store without layers. nodes in breadth-first order (a parent before its children). */
+std::vector<std::uint8_t> storeNodeLayers(const StoreHeader& header,
+                                          std::span<const StoreNode> nodes);
+
 /** True when the file starts with kStoreMagic (false when it cannot be read). */
 bool isStoreFile(const std::filesystem::path& file);
 

@@ -523,8 +523,11 @@ class Builder {
     Status setUpTiling();
     /** The union of the boxes the inputs' headers state; none unless every input states one. */
     Result<std::optional<Box3d>> statedBounds() const;
-    /** The chunk's points in this build's tile (null: every point, no subset). */
+    /** The chunk's points in this build's tile and layer (null: every point, no subset and
+     *  no layer). */
     const std::vector<std::uint32_t>* tilePoints(const PointChunk& chunk);
+    /** Only some of the input points are built: a tile or a layer. */
+    bool filtered() const { return mTiling || mOptions.layer; }
     Status ensureTempDir();
     Status readInputs(std::uint64_t expectedPoints);
     Status checkExtent() const;
@@ -794,19 +797,26 @@ Result<std::optional<Box3d>> Builder::statedBounds() const {
 }
 
 const std::vector<std::uint32_t>* Builder::tilePoints(const PointChunk& chunk) {
-    if (!mTiling) return nullptr;
-    const std::uint32_t tile = mOptions.subset->index;
+    if (!filtered()) return nullptr;
+    const LayerPick* layer = mOptions.layer ? &*mOptions.layer : nullptr;
+    const bool cls = chunk.has(kClassification), inten = chunk.has(kIntensity);
     mKeep.clear();
-    for (std::size_t i = 0; i < chunk.size(); ++i)
-        if (mTiling->tileOf(chunk.position[i].x, chunk.position[i].y) == tile)
-            mKeep.push_back(static_cast<std::uint32_t>(i));
+    for (std::size_t i = 0; i < chunk.size(); ++i) {
+        if (mTiling &&
+            mTiling->tileOf(chunk.position[i].x, chunk.position[i].y) != mOptions.subset->index)
+            continue;
+        if (layer && layerIndexOf(layer->rules, cls ? chunk.classification[i] : -1,
+                                  inten ? chunk.intensity[i] : -1) != layer->index)
+            continue;
+        mKeep.push_back(static_cast<std::uint32_t>(i));
+    }
     return &mKeep;
 }
 
 Status Builder::readInputs(std::uint64_t expectedPoints) {
     // The inputs' declared points (all of them: a tile's share is not known before reading).
     // (Not when the build is known to run out of core: this pass then keeps no point.)
-    if (!mTiling && !mOverflow)
+    if (!filtered() && !mOverflow)
         mBuffer.populateAhead(
             static_cast<std::size_t>(std::min<std::uint64_t>(expectedPoints, mCapacity)), mThreads);
     for (std::size_t input = 0; input < mInputCount; ++input) {
@@ -1364,7 +1374,7 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
     // When the headers say the points cannot fit and state their box, the first pass also
     // fills the priority grid over that box, which saves a pass over the inputs.
     std::optional<Box3d> gridBox;
-    if (!mTiling && expectedPoints > mCapacity) {
+    if (!filtered() && expectedPoints > mCapacity) {
         auto stated = statedBounds();
         if (!stated) return stated.error();
         gridBox = *stated;
@@ -1380,6 +1390,8 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
     times.add("read");
     if (mInputPoints == 0) return badInput(mStore.string(), "", "the inputs hold no point");
     if (!(mAttributes & kRgb)) mColorDepth = 0;
+    if (mPoints == 0 && !mTiling)
+        return badInput(mStore.string(), "", "the layer holds no point of the inputs");
     if (mPoints == 0) return writeEmptyTile();
     PCVR_TRY(checkExtent());
     const bool outOfCore = mOverflow;

@@ -3,6 +3,7 @@
 // a bound however large the inputs are.
 
 #include "cloud/io/Reader.h"
+#include "cloud/store/StoreLayers.h"
 #include "cloud/store/Tiling.h"
 #include "core/Result.h"
 
@@ -45,6 +46,10 @@ struct BuildOptions {
      *  tiling comes from the inputs' horizontal bounds (their headers' where every input states
      *  them, else one extra pass over the points), so every job derives the same one. */
     std::optional<Subset> subset;
+    /** Build only the points of one layer (cloud/store/StoreLayers.h, buildLayeredStore's
+     *  parts): every input point is still read (value ranges and priority hashes over all of
+     *  them, as for a tile). */
+    std::optional<LayerPick> layer;
     PointOrder order = PointOrder::ShuffledMorton;
 };
 

@@ -1,9 +1,14 @@
 // pcvr merge: the tiles' nodes are copied as they are; the tree above their roots is new and
-// takes its points from the tiles' roots (docs/store.md, "Subset builds and merging").
+// takes its points from the tiles' roots (docs/store.md, "Subset builds and merging"). The same
+// join makes a layered store of its layers' stores (cloud/store/StoreLayers.h), with nothing
+// taken up: the nodes above the layers' roots hold no point, so each layer stays its own
+// balanced subtree.
 
 #include "cloud/store/StoreMerge.h"
 
 #include "cloud/store/Store.h"
+#include "cloud/store/StoreBuilder.h"
+#include "cloud/store/StoreLayers.h"
 #include "cloud/store/detail/PointOrder.h"
 #include "cloud/store/detail/StoreBuild.h"
 #include "cloud/store/detail/StoreFormat.h"
@@ -94,15 +99,24 @@ class Merger {
   public:
     explicit Merger(const std::filesystem::path& store) : mStore(store) {}
     Result<MergeStats> run(std::span<const std::filesystem::path> paths);
+    /** joinLayerStores: parts[i] for each layer with points. */
+    Result<BuildStats> runLayers(std::span<const std::filesystem::path> parts,
+                                 std::vector<StoreLayer> layers);
 
   private:
     Status openTiles(std::span<const std::filesystem::path> paths);
+    Status openPart(std::size_t index, const std::filesystem::path& path);
     int buildUpper(std::uint32_t x0, std::uint32_t x1, std::uint32_t y0, std::uint32_t y1);
+    /** A balanced binary tree over the layers [first, last) that have points. */
+    int buildLayerUpper(std::size_t first, std::size_t last);
+    int addJoin(int a, int b);
     std::uint32_t countTop(int u);
     void numberNodes();
     Result<std::vector<BuildPoint>> fillUpper(int u);
     Status writeNode(std::uint32_t index, std::span<const BuildPoint> pts);
     Status copyTileNodes();
+    /** Writes the table (and the layer table of a layered store) and the header, and commits. */
+    Status finish(StoreHeader& h, std::span<const unsigned char> layerTable);
     Error bad(const std::string& what) const { return badInput(mStore.string(), "", what); }
 
     std::filesystem::path mStore;
@@ -119,7 +133,23 @@ class Merger {
     int mColorDepth = 0;
     std::vector<unsigned char> mBuffer;
     std::vector<BuildPoint> mOrdered;
+    bool mLayered = false;  // joining layers: nothing is taken up from the parts' roots
+    std::uint64_t mLayerTableBytes = 0;
 };
+
+Status Merger::openPart(std::size_t index, const std::filesystem::path& path) {
+    auto opened = Store::open(path);
+    if (!opened) return opened.error();
+    auto tile = std::make_unique<TileFile>();
+    tile->path = path;
+    tile->store = std::move(*opened);
+    tile->fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (tile->fd < 0)
+        return Error{ErrorKind::Other, path.string(), "",
+                     std::string("cannot open: ") + std::strerror(errno)};
+    mTiles[index] = std::move(tile);
+    return Ok{};
+}
 
 Status Merger::openTiles(std::span<const std::filesystem::path> paths) {
     if (paths.empty()) return bad("no tiles to merge");
@@ -158,14 +188,8 @@ Status Merger::openTiles(std::span<const std::filesystem::path> paths) {
             ++mEmpty;
             continue;
         }
-        auto tile = std::make_unique<TileFile>();
-        tile->path = path;
-        tile->store = std::move(*opened);
-        tile->fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-        if (tile->fd < 0)
-            return Error{ErrorKind::Other, name, "",
-                         std::string("cannot open: ") + std::strerror(errno)};
-        mTiles[i] = std::move(tile);
+        opened->reset();
+        PCVR_TRY(openPart(i, path));
     }
     std::string missing;
     std::uint32_t missingCount = 0;
@@ -212,6 +236,10 @@ int Merger::buildUpper(std::uint32_t x0, std::uint32_t x1, std::uint32_t y0, std
         a = buildUpper(x0, x1, y0, mid);
         b = buildUpper(x0, x1, mid, y1);
     }
+    return addJoin(a, b);
+}
+
+int Merger::addJoin(int a, int b) {
     if (a < 0 || b < 0) return a < 0 ? b : a;
     Upper u;
     u.child[0] = a;
@@ -222,6 +250,21 @@ int Merger::buildUpper(std::uint32_t x0, std::uint32_t x1, std::uint32_t y0, std
     return static_cast<int>(mUpper.size() - 1);
 }
 
+int Merger::buildLayerUpper(std::size_t first, std::size_t last) {
+    if (last - first == 1) {
+        if (!mTiles[first]) return -1;
+        Upper u;
+        u.tile = static_cast<int>(first);
+        u.bounds = mTiles[first]->store->header().bounds;
+        mUpper.push_back(u);
+        return static_cast<int>(mUpper.size() - 1);
+    }
+    const std::size_t mid = first + (last - first) / 2;
+    const int a = buildLayerUpper(first, mid);
+    const int b = buildLayerUpper(mid, last);
+    return addJoin(a, b);
+}
+
 std::uint32_t Merger::countTop(int u) {
     Upper& n = mUpper[u];
     if (n.tile >= 0) {
@@ -230,7 +273,7 @@ std::uint32_t Merger::countTop(int u) {
         n.top = 0;
         for (int c : n.child) {
             countTop(c);
-            mUpper[c].given = mUpper[c].top / 2;
+            mUpper[c].given = mLayered ? 0 : mUpper[c].top / 2;
             n.top += mUpper[c].given;
         }
     }
@@ -276,7 +319,8 @@ void Merger::numberNodes() {
             const std::span<const StoreNode> table = mTiles[tile]->store->nodes();
             const StoreNode& own = table[local];
             mTileIndex[tile][local] = index;
-            if (item.upper < 0) node = own;  // copied as it is, but for its links and place
+            // Copied as it is, but for its links and place (a layer's root too: it gave nothing).
+            if (item.upper < 0 || mLayered) node = own;
             for (std::uint32_t c = 0; c < own.childCount; ++c)
                 children.push_back(
                     {-1, tile, static_cast<std::uint32_t>(own.firstChild) + c, 0, 0});
@@ -294,7 +338,8 @@ void Merger::numberNodes() {
             queue.push_back(c);
         }
     }
-    std::uint64_t offset = kStoreHeaderSize + mNodes.size() * kStoreNodeRecordSize;
+    std::uint64_t offset =
+        kStoreHeaderSize + mNodes.size() * kStoreNodeRecordSize + mLayerTableBytes;
     for (StoreNode& n : mNodes) {
         n.offset = offset;
         offset += n.byteSize;
@@ -340,7 +385,7 @@ Status Merger::copyTileNodes() {
         if (!mTiles[t]) continue;
         const TileFile& tile = *mTiles[t];
         const std::span<const StoreNode> table = tile.store->nodes();
-        for (std::uint32_t j = 1; j < table.size(); ++j) {
+        for (std::uint32_t j = mLayered ? 0 : 1; j < table.size(); ++j) {
             const StoreNode& from = table[j];
             mBuffer.resize(from.byteSize);
             const long long got = preadAll(tile.fd, mBuffer.data(), mBuffer.size(), from.offset);
@@ -378,9 +423,27 @@ Result<MergeStats> Merger::run(std::span<const std::filesystem::path> paths) {
     PCVR_TRY(writeNode(mUpper[mRoot].newIndex, *rootPoints));
     PCVR_TRY(copyTileNodes());
 
+    StoreHeader h;
+    h.tiling = t;
+    h.inputPoints = mFirst.inputPoints;
+    h.merged = true;
+    h.mergedTiles = mFirst.subset.count;
+    PCVR_TRY(finish(h, {}));
+
+    MergeStats stats;
+    stats.points = h.points;
+    stats.nodes = h.nodeCount;
+    stats.depth = h.depth;
+    stats.tiles = mFirst.subset.count;
+    stats.emptyTiles = mEmpty;
+    stats.upperNodes = 0;
+    for (const Upper& u : mUpper) stats.upperNodes += u.tile < 0;
+    stats.fileBytes = h.fileSize;
+    return stats;
+}
+
+Status Merger::finish(StoreHeader& h, std::span<const unsigned char> layerTable) {
     std::vector<unsigned char> table(mNodes.size() * kStoreNodeRecordSize);
-    HeaderFields fields;
-    StoreHeader& h = fields.header;
     for (std::size_t i = 0; i < mNodes.size(); ++i) {
         encodeNode(mNodes[i], &table[i * kStoreNodeRecordSize]);
         h.depth = std::max(h.depth, mNodes[i].depth);
@@ -395,34 +458,90 @@ Result<MergeStats> Merger::run(std::span<const std::filesystem::path> paths) {
     h.nodePoints = mFirst.nodePoints;
     h.attributes = mAttributes;
     h.colorDepth = mColorDepth;
-    h.tiling = t;
-    h.inputPoints = mFirst.inputPoints;
-    h.units = mFirst.units;    // the tiles of one build share their inputs' units
+    h.units = mFirst.units;    // the parts of one build share their inputs' units
     h.ranges = mFirst.ranges;  // and the ranges of every input point
-    h.merged = true;
-    h.mergedTiles = mFirst.subset.count;
     h.fileSize = mNodes.back().offset + mNodes.back().byteSize;
+    HeaderFields fields;
+    fields.header = h;
     fields.tableOffset = kStoreHeaderSize;
-    fields.payloadOffset = kStoreHeaderSize + table.size();
+    fields.payloadOffset = kStoreHeaderSize + table.size() + layerTable.size();
     fields.tableChecksum = crc32c(table.data(), table.size());
+    fields.layerTableBytes = static_cast<std::uint32_t>(layerTable.size());
     const auto header = encodeHeader(fields);
     PCVR_TRY(mOut->writeAt(table.data(), table.size(), kStoreHeaderSize));
+    if (!layerTable.empty())
+        PCVR_TRY(
+            mOut->writeAt(layerTable.data(), layerTable.size(), kStoreHeaderSize + table.size()));
     PCVR_TRY(mOut->writeAt(header.data(), header.size(), 0));
-    PCVR_TRY(mOut->commit());
+    return mOut->commit();
+}
 
-    MergeStats stats;
+Result<BuildStats> Merger::runLayers(std::span<const std::filesystem::path> parts,
+                                     std::vector<StoreLayer> layers) {
+    mLayered = true;
+    mTiles.resize(layers.size());
+    bool first = true;
+    for (std::size_t i = 0; i < layers.size(); ++i) {
+        if (layers[i].points == 0) continue;
+        PCVR_TRY(openPart(i, parts[i]));
+        const StoreHeader& h = mTiles[i]->store->header();
+        if (first) {
+            mFirst = h;
+            first = false;
+        } else if (h.nodePoints != mFirst.nodePoints || h.attributes != mFirst.attributes ||
+                   h.colorDepth != mFirst.colorDepth) {
+            return badInput(parts[i].string(), "",
+                            "built with other settings than the first layer's store");
+        }
+        if (h.points != layers[i].points)
+            return badInput(parts[i].string(), "",
+                            "holds " + std::to_string(h.points) + " points, its layer " +
+                                std::to_string(layers[i].points));
+    }
+    if (first) return bad("every layer is empty");
+    mAttributes = mFirst.attributes;
+    mColorDepth = mFirst.colorDepth;
+    // Fixed-width fields: the table's size is known before the roots are.
+    mLayerTableBytes = encodeLayers(layers).size();
+    mRoot = buildLayerUpper(0, layers.size());
+    countTop(mRoot);
+    numberNodes();
+
+    auto created = AtomicFile::create(mStore);
+    if (!created) return created.error();
+    mOut.emplace(std::move(*created));
+    for (const Upper& u : mUpper)
+        if (u.tile < 0) PCVR_TRY(writeNode(u.newIndex, {}));
+    PCVR_TRY(copyTileNodes());
+    for (const Upper& u : mUpper) {
+        if (u.tile < 0) continue;
+        StoreLayer& l = layers[static_cast<std::size_t>(u.tile)];
+        l.root = u.newIndex;
+        l.nodes = static_cast<std::uint32_t>(mTiles[u.tile]->store->nodes().size());
+    }
+    StoreHeader h;
+    h.layers = layers;
+    const std::vector<unsigned char> layerTable = encodeLayers(layers);
+    PCVR_TRY(finish(h, layerTable));
+
+    BuildStats stats;
     stats.points = h.points;
     stats.nodes = h.nodeCount;
     stats.depth = h.depth;
-    stats.tiles = mFirst.subset.count;
-    stats.emptyTiles = mEmpty;
-    stats.upperNodes = 0;
-    for (const Upper& u : mUpper) stats.upperNodes += u.tile < 0;
+    stats.colorDepth = h.colorDepth;
+    stats.attributes = h.attributes;
     stats.fileBytes = h.fileSize;
     return stats;
 }
 
 }  // namespace
+
+Result<BuildStats> joinLayerStores(std::span<const std::filesystem::path> parts,
+                                   std::vector<StoreLayer> layers,
+                                   const std::filesystem::path& store) {
+    Merger merger(store);
+    return merger.runLayers(parts, std::move(layers));
+}
 
 Result<MergeStats> mergeStores(std::span<const std::filesystem::path> tiles,
                                const std::filesystem::path& store) {

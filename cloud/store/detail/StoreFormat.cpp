@@ -24,7 +24,9 @@ std::array<unsigned char, kStoreHeaderSize> encodeHeader(const HeaderFields& f) 
     putLe<std::uint32_t>(&b[kHeaderFlagsAt],
                          (h.crs ? kFlagCrs : 0u) | (h.subset.count ? kFlagTile : 0u) |
                              (h.merged ? kFlagMerged : 0u) | (h.ranges ? kFlagRanges : 0u) |
-                             (h.sourceTree ? kFlagSourceTree : 0u));
+                             (h.sourceTree ? kFlagSourceTree : 0u) |
+                             (h.layers.empty() ? 0u : kFlagLayered));
+    putLe<std::uint32_t>(&b[kHeaderLayerTableAt], f.layerTableBytes);
     for (int a = 0; a < 3; ++a) {
         putLe<double>(&b[kHeaderBoundsAt + 8 * a], h.bounds.min[a]);
         putLe<double>(&b[kHeaderBoundsAt + 24 + 8 * a], h.bounds.max[a]);
@@ -107,6 +109,7 @@ HeaderFields decodeHeader(std::span<const unsigned char, kStoreHeaderSize> b) {
                                  getLe<double>(&b[kHeaderRangesAt + 16])};
         h.ranges = r;
     }
+    f.layerTableBytes = getLe<std::uint32_t>(&b[kHeaderLayerTableAt]);
     f.tableOffset = getLe<std::uint64_t>(&b[kHeaderTableOffsetAt]);
     f.payloadOffset = getLe<std::uint64_t>(&b[kHeaderPayloadOffsetAt]);
     h.fileSize = getLe<std::uint64_t>(&b[kHeaderFileSizeAt]);
@@ -146,6 +149,66 @@ std::optional<LinearUnits> commonUnits(std::span<const std::optional<LinearUnits
         }
     }
     return first;
+}
+
+std::vector<unsigned char> encodeLayers(const std::vector<StoreLayer>& layers) {
+    std::vector<unsigned char> out(4);
+    putLe<std::uint32_t>(out.data(), static_cast<std::uint32_t>(layers.size()));
+    for (const StoreLayer& l : layers) {
+        unsigned char fixed[60] = {};
+        putLe<std::uint32_t>(fixed, l.root);
+        putLe<std::uint32_t>(fixed + 4, l.nodes);
+        putLe<std::uint64_t>(fixed + 8, l.points);
+        putLe<std::uint32_t>(fixed + 16, l.classes ? 1u : 0u);
+        if (l.classes)
+            for (int w = 0; w < 4; ++w) putLe<std::uint64_t>(fixed + 20 + 8 * w, (*l.classes)[w]);
+        putLe<std::uint32_t>(fixed + 52, static_cast<std::uint32_t>(l.name.size()));
+        putLe<std::uint32_t>(fixed + 56, static_cast<std::uint32_t>(l.rule.size()));
+        out.insert(out.end(), fixed, fixed + sizeof(fixed));
+        out.insert(out.end(), l.name.begin(), l.name.end());
+        out.insert(out.end(), l.rule.begin(), l.rule.end());
+    }
+    const std::uint32_t crc = crc32c(out.data(), out.size());
+    out.resize(out.size() + 4);
+    putLe<std::uint32_t>(out.data() + out.size() - 4, crc);
+    return out;
+}
+
+Result<std::vector<StoreLayer>> decodeLayers(std::span<const unsigned char> b,
+                                             const std::string& name, std::uint64_t at) {
+    if (b.size() < 8) return badInputAt(name, at, "layer table too short");
+    const std::size_t body = b.size() - 4;
+    if (crc32c(b.data(), body) != getLe<std::uint32_t>(b.data() + body))
+        return badInputAt(name, at + body, "layer table checksum mismatch");
+    const auto count = getLe<std::uint32_t>(b.data());
+    if (count == 0 || count > kMaxStoreLayers)
+        return badInputAt(name, at, "layer count " + std::to_string(count) + " out of range");
+    std::vector<StoreLayer> layers(count);
+    std::size_t p = 4;
+    for (StoreLayer& l : layers) {
+        if (body - p < 60) return badInputAt(name, at + p, "layer table truncated");
+        const unsigned char* f = b.data() + p;
+        l.root = getLe<std::uint32_t>(f);
+        l.nodes = getLe<std::uint32_t>(f + 4);
+        l.points = getLe<std::uint64_t>(f + 8);
+        const auto hasClasses = getLe<std::uint32_t>(f + 16);
+        if (hasClasses > 1) return badInputAt(name, at + p + 16, "invalid class set flag");
+        if (hasClasses) {
+            std::array<std::uint64_t, 4> bits{};
+            for (int w = 0; w < 4; ++w) bits[w] = getLe<std::uint64_t>(f + 20 + 8 * w);
+            l.classes = bits;
+        }
+        const std::uint64_t nameBytes = getLe<std::uint32_t>(f + 52);
+        const std::uint64_t ruleBytes = getLe<std::uint32_t>(f + 56);
+        p += 60;
+        if (nameBytes == 0 || nameBytes + ruleBytes > body - p)
+            return badInputAt(name, at + p - 8, "layer name or rule out of range");
+        l.name.assign(reinterpret_cast<const char*>(b.data() + p), nameBytes);
+        l.rule.assign(reinterpret_cast<const char*>(b.data() + p + nameBytes), ruleBytes);
+        p += nameBytes + ruleBytes;
+    }
+    if (p != body) return badInputAt(name, at + p, "trailing bytes in the layer table");
+    return layers;
 }
 
 void encodeNode(const StoreNode& n, unsigned char* r) {

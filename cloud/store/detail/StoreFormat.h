@@ -11,7 +11,9 @@
 #include <cstring>
 #include <optional>
 #include <span>
+#include <string>
 #include <type_traits>
+#include <vector>
 
 namespace pcvr::cloud::detail {
 
@@ -31,6 +33,8 @@ inline constexpr std::size_t kHeaderPointsAt = 32;
 inline constexpr std::size_t kHeaderAttributesAt = 40;
 inline constexpr std::size_t kHeaderColorDepthAt = 44;
 inline constexpr std::size_t kHeaderFlagsAt = 48;
+/** Layered stores: bytes of the layer table, which follows the node table (u32; 0 otherwise). */
+inline constexpr std::size_t kHeaderLayerTableAt = 52;
 inline constexpr std::size_t kHeaderBoundsAt = 56;
 inline constexpr std::size_t kHeaderTableOffsetAt = 104;
 inline constexpr std::size_t kHeaderPayloadOffsetAt = 112;
@@ -69,8 +73,14 @@ inline constexpr std::uint32_t kFlagMerged = 4u;  ///< joined from tiles by pcvr
 inline constexpr std::uint32_t kFlagRanges = 8u;  ///< the value ranges are set
 /** A LOD source's own tree copied as it is (copyToStore): nodes hold 0..K points. */
 inline constexpr std::uint32_t kFlagSourceTree = 16u;
+/** Built with layers (`pcvr build --layers`): a layer table follows the node table, and nodes
+ *  above the layers' roots hold no point. A pcvr older than it refuses the store ("unknown
+ *  flags"). */
+inline constexpr std::uint32_t kFlagLayered = 32u;
 inline constexpr std::uint32_t kKnownFlags =
-    kFlagCrs | kFlagTile | kFlagMerged | kFlagRanges | kFlagSourceTree;
+    kFlagCrs | kFlagTile | kFlagMerged | kFlagRanges | kFlagSourceTree | kFlagLayered;
+/** At most this many layers in a store (a layer file's, and its rest). */
+inline constexpr std::size_t kMaxStoreLayers = 255;
 inline constexpr std::uint32_t kUnitsKnown = 1u;       ///< the units fields are set
 inline constexpr std::uint32_t kUnitsGeographic = 2u;  ///< x/y are degrees
 inline constexpr std::uint32_t kUnitsVerticalAssumed = 4u;
@@ -104,6 +114,7 @@ struct HeaderFields {
     std::uint64_t tableOffset = 0;
     std::uint64_t payloadOffset = 0;
     std::uint32_t tableChecksum = 0;
+    std::uint32_t layerTableBytes = 0;  ///< layered stores: the layer table's size
 };
 
 /** Encodes the header (with its own checksum in the last 4 bytes). */
@@ -114,6 +125,15 @@ HeaderFields decodeHeader(std::span<const unsigned char, kStoreHeaderSize> bytes
 /** The units of a store of these inputs' units (in input order): theirs when all agree, else
  *  nullopt (logged when two inputs with units disagree). */
 std::optional<LinearUnits> commonUnits(std::span<const std::optional<LinearUnits>> inputs);
+
+/** The layer table of a layered store (docs/store.md): u32 count; per layer u32 root, u32 nodes,
+ *  u64 points, u32 1 when the class set follows as meant (else 0), 32 bytes of class bits, u32
+ *  name bytes, u32 rule bytes, the name, the rule; then the CRC-32C of everything before. */
+std::vector<unsigned char> encodeLayers(const std::vector<StoreLayer>& layers);
+/** Decodes and checks a layer table read from offset `at` of file `name` (its sizes, checksum,
+ *  UTF-8-free byte strings); BadInput `name: byte N: what`. */
+Result<std::vector<StoreLayer>> decodeLayers(std::span<const unsigned char> bytes,
+                                             const std::string& name, std::uint64_t at);
 
 void encodeNode(const StoreNode& node, unsigned char* record);
 StoreNode decodeNode(const unsigned char* record);
