@@ -195,6 +195,20 @@ std::optional<std::uint32_t> ChunkPool::upload(Key key, const cloud::NodePoints&
     return chunk;
 }
 
+std::uint32_t ChunkPool::release(const std::function<bool(Key)>& which) {
+    std::uint32_t freed = 0;
+    for (std::uint32_t chunk = 0; chunk < mChunks.size(); ++chunk) {
+        Chunk& c = mChunks[chunk];
+        if (!c.used || c.frame == mFrame || !which(c.key)) continue;
+        mChunkOf.erase(c.key);
+        c = Chunk{};
+        // mFree keeps the lowest index last: uploads fill the pool from its start.
+        mFree.insert(std::upper_bound(mFree.begin(), mFree.end(), chunk, std::greater<>()), chunk);
+        ++freed;
+    }
+    return freed;
+}
+
 DrawNode ChunkPool::drawNode(std::uint32_t chunk) const {
     if (chunk >= mChunks.size() || !mChunks[chunk].used) return DrawNode{chunk, 0, {}};
     return DrawNode{chunk, mChunks[chunk].points, mChunks[chunk].origin};

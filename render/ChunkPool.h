@@ -8,6 +8,7 @@
 #include "render/gl/Gl.h"
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <unordered_map>
@@ -105,6 +106,10 @@ class ChunkPool {
     std::optional<std::uint32_t> upload(Key key, const cloud::NodePoints& points,
                                         const NodeColoring& coloring);
 
+    /** Frees the chunk of every resident key for which which(key) is true and that no use()
+     *  or upload() of this frame pinned (call it after beginFrame()): it goes back to the free
+     *  chunks, so later uploads take it before evicting anything. Returns the chunks freed. */
+    std::uint32_t release(const std::function<bool(Key)>& which);
     /** The draw entry of a resident chunk (points, origin as uploaded). */
     DrawNode drawNode(std::uint32_t chunk) const;
 

@@ -15,7 +15,48 @@ bool validRange(const std::optional<std::array<double, 2>>& range) {
            (std::isfinite((*range)[0]) && std::isfinite((*range)[1]) && (*range)[0] <= (*range)[1]);
 }
 
+/** True when every store point of class c of the scene's cloud sceneCloud is in a hidden layer. */
+bool classHidden(const std::vector<LayerSettings>& layers, int sceneCloud, int c) {
+    for (std::size_t l = 0; l < layers.size() && l < kMaxLayers; ++l) {
+        const LayerSelect& r = layers[l].select;
+        if (r.cloud && *r.cloud != sceneCloud) continue;
+        if (!r.classes.empty() &&
+            std::find(r.classes.begin(), r.classes.end(), c) == r.classes.end())
+            continue;
+        // A store keeps no returns, GPS times or change flags: such rules select none of it.
+        if (r.returns != ReturnRule::Any || r.gpsTime || r.changed) continue;
+        if (!r.intensity && !r.elevation) return !layers[l].visible;
+        if (layers[l].visible) return false;  // it may draw some of them
+    }
+    return false;  // in no layer: drawn with the scene's settings
+}
+
 }  // namespace
+
+std::vector<bool> hiddenStoreLayers(const std::vector<LayerSettings>& layers, int sceneCloud,
+                                    std::span<const cloud::StoreLayer> storeLayers) {
+    std::vector<bool> hidden(storeLayers.size(), false);
+    for (std::size_t i = 0; i < storeLayers.size() && !layers.empty(); ++i) {
+        const cloud::StoreLayer& s = storeLayers[i];
+        const std::size_t n = std::min(layers.size(), kMaxLayers);
+        const auto named = std::find_if(layers.begin(), layers.begin() + n, [&](const auto& l) {
+            return l.name == s.name && (!l.select.cloud || *l.select.cloud == sceneCloud);
+        });
+        if (named != layers.begin() + n) {
+            hidden[i] = !named->visible;
+            continue;
+        }
+        if (!s.classes) continue;
+        bool any = false, all = true;
+        for (int c = 0; c < 256 && all; ++c) {
+            if (!((*s.classes)[c / 64] >> (c % 64) & 1u)) continue;
+            any = true;
+            all = classHidden(layers, sceneCloud, c);
+        }
+        hidden[i] = any && all;
+    }
+    return hidden;
+}
 
 bool matches(const LayerSelect& rule, int sceneCloud, const LayerPoint& p) {
     if (rule.cloud && *rule.cloud != sceneCloud) return false;

@@ -40,6 +40,17 @@ std::vector<std::uint8_t> layersOf(const std::vector<LayerSettings>& layers, int
 std::vector<std::uint8_t> layersOf(const std::vector<LayerSettings>& layers, int sceneCloud,
                                    const cloud::NodePoints& points);
 
+/** Which of a layered store's layers (StoreHeader::layers) the scene's layers hide wholly, so
+ *  that the selector skips their subtrees (docs/layers.md, "Layered stores"): a store layer is
+ *  governed by the scene layer of its name (whose select.cloud, if any, is sceneCloud), hidden
+ *  when that one is; failing a name, by the rules, when the store layer's points are those of a
+ *  class set (StoreLayer::classes) and every point of each of its classes falls, by the
+ *  first-match rule, in a hidden scene layer. Return, GPS time and change rules select none of
+ *  a store's points; a hidden layer with an intensity or elevation rule hides only some of a
+ *  class, so the walk goes on past it, a visible one ends it (not hidden). */
+std::vector<bool> hiddenStoreLayers(const std::vector<LayerSettings>& layers, int sceneCloud,
+                                    std::span<const cloud::StoreLayer> storeLayers);
+
 /** Bit l set for each hidden layer l (visible false), as PickQuery::hiddenLayers takes it. */
 std::uint32_t hiddenLayerMask(const std::vector<LayerSettings>& layers);
 /** False for a point of a layer whose bit hiddenLayers sets; true for a point in no layer. */

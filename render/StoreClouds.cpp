@@ -73,6 +73,7 @@ Result<std::unique_ptr<StoreClouds>> StoreClouds::create(
     const std::uint64_t budget = std::max(settings.maxBudgetPoints, settings.budgetPoints);
     s->mSettings.maxBudgetPoints = budget;
     s->setBudget(settings.budgetPoints);
+    s->setLayers(settings.layers);
 
     // A frame takes at most budget / K nodes plus one partial leaf per store; twice that keeps
     // the last frames' nodes on the GPU while the view moves. No pool need hold more nodes than
@@ -112,6 +113,27 @@ void StoreClouds::setBudget(std::uint64_t points) {
     select.pointBudget = mBudget;
     select.pointsPerPixel = mSettings.pointsPerPixel;
     mSelector.setSettings(select);
+}
+
+void StoreClouds::setLayers(const std::vector<LayerSettings>& layers) {
+    mSettings.layers = layers;
+    mHidden.assign(mStores.size(), {});
+    bool any = false;
+    for (std::size_t s = 0; s < mStores.size(); ++s) {
+        const cloud::StoreHeader& h = mStores[s]->header();
+        if (h.layers.empty()) continue;
+        const int sceneCloud = s < mSettings.sceneClouds.size() ? mSettings.sceneClouds[s] : -1;
+        const std::vector<bool> off = hiddenStoreLayers(layers, sceneCloud, h.layers);
+        if (std::find(off.begin(), off.end(), true) == off.end()) continue;
+        const std::vector<std::uint8_t> of = cloud::storeNodeLayers(h, mTables[s]);
+        mHidden[s].resize(of.size());
+        for (std::size_t i = 0; i < of.size(); ++i)
+            mHidden[s][i] = of[i] != cloud::kNoStoreLayer && off[of[i]];
+        any = true;
+    }
+    if (!any) mHidden.clear();
+    mSelector.setHidden(mHidden);
+    mReleaseHidden = any;
 }
 
 void StoreClouds::setAdaptiveSpacing(bool adaptive) {
@@ -206,6 +228,14 @@ Status StoreClouds::prepare(std::span<const View> views) {
     // evicts one of them. Live sessions then upload the most important missing nodes, a few per
     // frame, so that one frame never stalls on a burst of uploads; replays upload all of them.
     mPool->beginFrame();
+    if (mReleaseHidden) {
+        // Hidden layers are never selected again while hidden: their chunks serve the others.
+        mPool->release([this](cloud::NodeKey k) {
+            return k.store < mHidden.size() && k.node < mHidden[k.store].size() &&
+                   mHidden[k.store][k.node] != 0;
+        });
+        mReleaseHidden = false;
+    }
     mChunks.resize(mKeys.size());
     for (std::size_t i = 0; i < mKeys.size(); ++i) mChunks[i] = mPool->use(mKeys[i]);
     std::uint32_t uploads = 0;

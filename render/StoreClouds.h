@@ -96,6 +96,12 @@ class StoreClouds {
      *  maxBudgetPoints. */
     void setBudget(std::uint64_t points);
     std::uint64_t budget() const { return mBudget; }
+    /** The scene's layers changed (a layer shown or hidden at run time): from the next
+     *  prepare() on, the subtrees of a layered store's layers that they hide wholly
+     *  (hiddenStoreLayers, docs/layers.md "Layered stores") are not selected, so the budget
+     *  goes to the visible layers, and their nodes leave the GPU pool (its chunks freed for
+     *  the others). create() applies StoreCloudsSettings::layers the same way. */
+    void setLayers(const std::vector<LayerSettings>& layers);
     /** StoreCloudsSettings::adaptiveSpacing from the next prepare() on (a size mode switched at
      *  run time). */
     void setAdaptiveSpacing(bool adaptive);
@@ -153,6 +159,9 @@ class StoreClouds {
     std::vector<std::vector<float>> mClosing;
     std::uint64_t mBudget = 0;
     StoreFrameTimes mTimes;
+    /** Per store, per node: 1 in a hidden layer's subtree (setLayers); empty: none hidden. */
+    std::vector<std::vector<std::uint8_t>> mHidden;
+    bool mReleaseHidden = false;  ///< the next prepare() frees the hidden nodes' pool chunks
 };
 
 }  // namespace pcvr::render

@@ -379,6 +379,8 @@ Status Session::setCommand(Command c, int value) {
                 // A hidden layer is no surface to snap teleports to (the tools' picks ask the
                 // renderer at each pick).
                 if (mClouds.pick) mClouds.pick->setHiddenTags(render::hiddenLayerMask(layers));
+                // A layered store's hidden layer takes no budget and leaves the GPU pool.
+                if (mClouds.stores) mClouds.stores->setLayers(layers);
             } else {
                 mRenderer->setLayer(mLayer, l.visible, kMenuPriorities.at(v));
             }

@@ -109,6 +109,7 @@ void Selector::select(std::span<const std::span<const StoreNode>> clouds,
     const double minRadiusPx = mSettings.minNodePixels * 0.5;
     const double density = mSettings.pointsPerPixel > 0.0 ? mSettings.pointsPerPixel : 1.0;
     const auto consider = [&](std::uint32_t cloud, std::uint32_t node) {
+        if (cloud < mHidden.size() && node < mHidden[cloud].size() && mHidden[cloud][node]) return;
         ++out.visited;
         const double priority = priorityOf(clouds[cloud][node]);
         if (priority < 0.0 || priority < minRadiusPx) return;

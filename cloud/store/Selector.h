@@ -66,6 +66,11 @@ class Selector {
 
     const SelectorSettings& settings() const { return mSettings; }
     void setSettings(const SelectorSettings& settings) { mSettings = settings; }
+    /** Nodes never taken, with their subtrees: node i of cloud c when hidden[c][i] != 0 (the
+     *  subtrees of a layered store's hidden layers, docs/layers.md "Layered stores"), so their
+     *  share of the budget goes to the other nodes. A cloud without an entry, or with an empty
+     *  one, hides nothing. Kept for later select() calls. */
+    void setHidden(std::vector<std::vector<std::uint8_t>> hidden) { mHidden = std::move(hidden); }
 
     /** Fills out (its previous contents are replaced). clouds[i] is store i's node table in
      *  breadth-first order with world-metre boxes (Store::nodes()); node 0 is its root. */
@@ -93,6 +98,7 @@ class Selector {
     SelectorSettings mSettings;
     std::vector<Frustum> mFrusta;
     std::vector<Candidate> mHeap;
+    std::vector<std::vector<std::uint8_t>> mHidden;
 };
 
 }  // namespace pcvr::cloud
