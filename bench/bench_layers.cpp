@@ -7,11 +7,10 @@
 //
 //   build/bench/bench_layers PLAIN.pcvr LAYERED.pcvr [BUDGET]   (default budget 2,000,000)
 
+#include "bench/BenchEyes.h"
 #include "cloud/store/Selector.h"
 #include "cloud/store/Store.h"
 #include "render/Layers.h"
-
-#include <glm/gtc/quaternion.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -22,24 +21,6 @@
 namespace {
 
 using namespace pcvr;
-
-std::vector<View> eyes(const glm::dvec3& head, double headingRad) {
-    const double pitch = -0.785398;
-    const glm::dvec3 dir(std::sin(headingRad) * std::cos(pitch),
-                         std::cos(headingRad) * std::cos(pitch), std::sin(pitch));
-    const glm::dquat q = glm::quatLookAtRH(glm::normalize(dir), glm::dvec3(0, 0, 1));
-    std::vector<View> views(2);
-    for (int e = 0; e < 2; ++e) {
-        View& v = views[e];
-        v.eyeInWorld.orientation = q;
-        v.eyeInWorld.position = head + q * glm::dvec3(e == 0 ? -0.032 : 0.032, 0.0, 0.0);
-        v.fov =
-            e == 0 ? FovTangents{-1.39, 1.25, 1.47, -1.47} : FovTangents{-1.25, 1.39, 1.47, -1.47};
-        v.width = 1440;
-        v.height = 1600;
-    }
-    return views;
-}
 
 struct Drawn {
     double visible = 0.0, hidden = 0.0;
@@ -78,7 +59,9 @@ int run(const std::string& plainPath, const std::string& layeredPath, std::uint6
         cloud::Selection selection;
         constexpr int kHeadings = 8;
         for (int h = 0; h < kHeadings; ++h) {
-            selector.select(clouds, eyes(head, h * 2.0 * 3.14159265358979 / kHeadings), selection);
+            selector.select(clouds,
+                            bench::vrEyes(head, h * 2.0 * 3.14159265358979 / kHeadings, -0.785398),
+                            selection);
             for (const cloud::SelectedNode& n : selection.nodes) {
                 auto points = store.readNode(n.node);
                 if (!points) {

@@ -7,6 +7,7 @@
 //   four_stores/2M the same city as four stores of 25,000 nodes side by side, 2 M budget
 // Each iteration turns the head to one of 16 headings so that no two frames in a row match.
 
+#include "bench/BenchEyes.h"
 #include "cloud/store/Selector.h"
 #include "cloud/store/detail/SelectorSynthetic.h"
 
@@ -32,31 +33,14 @@ Box3d cityBox(double x0, double y0, double x1, double y1) {
     return b;
 }
 
-std::array<View, 2> eyes(const glm::dvec3& head, double headingRad, double pitchRad) {
-    const glm::dvec3 dir(std::sin(headingRad) * std::cos(pitchRad),
-                         std::cos(headingRad) * std::cos(pitchRad), std::sin(pitchRad));
-    const glm::dvec3 up = std::abs(pitchRad) > 1.5 ? glm::dvec3(0, 1, 0) : glm::dvec3(0, 0, 1);
-    const glm::dquat q = glm::quatLookAtRH(glm::normalize(dir), up);
-    std::array<View, 2> views;
-    for (int e = 0; e < 2; ++e) {
-        View& v = views[e];
-        v.eyeInWorld.orientation = q;
-        v.eyeInWorld.position = head + q * glm::dvec3(e == 0 ? -0.032 : 0.032, 0.0, 0.0);
-        v.fov =
-            e == 0 ? FovTangents{-1.39, 1.25, 1.47, -1.47} : FovTangents{-1.25, 1.39, 1.47, -1.47};
-        v.width = 1440;
-        v.height = 1600;
-    }
-    return views;
-}
-
 void runSelect(benchmark::State& state, const std::vector<std::vector<StoreNode>>& tables,
                const cloud::SelectorSettings& settings, const glm::dvec3& head, double pitch) {
     std::vector<std::span<const StoreNode>> clouds(tables.begin(), tables.end());
     cloud::Selector selector(settings);
     cloud::Selection selection;
     std::array<std::array<View, 2>, 16> poses;
-    for (int i = 0; i < 16; ++i) poses[i] = eyes(head, i * 2.0 * 3.14159265358979 / 16.0, pitch);
+    for (int i = 0; i < 16; ++i)
+        poses[i] = bench::vrEyes(head, i * 2.0 * 3.14159265358979 / 16.0, pitch);
     std::size_t frame = 0;
     double nodes = 0.0, visited = 0.0, points = 0.0;
     for (auto _ : state) {
