@@ -52,6 +52,11 @@ struct Crs {
                                    ///< geographic CRSs) is assumed
     std::optional<Ellipsoid> ellipsoid;  ///< of geographic and geocentric CRSs (and projected)
     double primeMeridianDeg = 0.0;       ///< longitude of its prime meridian east of Greenwich
+    /** OGC WKT1 (GDAL's dialect, the one LAS 1.4 and COPC readers take) stating this CRS, for
+     *  writers of formats that carry only WKT: set by crsFromGeoKeys where PROJ can state the
+     *  keys' CRS with the same kind and units (the units the keys override put into its
+     *  coordinate systems); empty otherwise, and for a parsed definition (its own text). */
+    std::string wkt;
     /** Inconsistencies met and resolved (a unit named "US survey foot" with the factor 1: the
      *  name wins), each a sentence without the file's name. */
     std::vector<std::string> warnings;

@@ -1,10 +1,14 @@
 #include "geo/GeoKeys.h"
 
+#include "geo/detail/Proj.h"
+
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -231,24 +235,40 @@ std::string projectionString(const Keys& k, const Unit& length) {
     return s + ellipsoidParameters(k) + " +to_meter=" + number(length.toSi) + " +no_defs +type=crs";
 }
 
-Result<Crs> horizontalOf(const Keys& k, int model) {
+/** The horizontal CRS the keys name, and in definition what PROJ built it of ("EPSG:n" or a
+ *  PROJ string; empty where the method is not decoded). */
+Result<Crs> horizontalOf(const Keys& k, int model, std::string& definition) {
     if (model == kModelGeocentric) {
         if (const std::optional<int> code = k.code(kGeographicType))
-            if (auto crs = crsFromEpsg(*code); crs && crs->geocentric()) return crs;
+            if (auto crs = crsFromEpsg(*code); crs && crs->geocentric()) {
+                definition = "EPSG:" + std::to_string(*code);
+                return crs;
+            }
         const Unit length = linearUnitKey(k, kGeogLinearUnits, 0).value_or(Unit{"metre", 1.0});
-        return parseCrs("+proj=geocent" + ellipsoidParameters(k) +
-                        " +to_meter=" + number(length.toSi) + " +no_defs +type=crs");
+        definition = "+proj=geocent" + ellipsoidParameters(k) +
+                     " +to_meter=" + number(length.toSi) + " +no_defs +type=crs";
+        return parseCrs(definition);
     }
     if (model == kModelGeographic) {
-        if (const std::optional<int> code = k.code(kGeographicType)) return crsFromEpsg(*code);
+        if (const std::optional<int> code = k.code(kGeographicType)) {
+            definition = "EPSG:" + std::to_string(*code);
+            return crsFromEpsg(*code);
+        }
         const double pm = k.doubleValue(kGeogPrimeMeridianLong).value_or(0.0);
-        return parseCrs("+proj=longlat" + ellipsoidParameters(k) + " +pm=" + number(pm) +
-                        " +no_defs +type=crs");
+        definition =
+            "+proj=longlat" + ellipsoidParameters(k) + " +pm=" + number(pm) + " +no_defs +type=crs";
+        return parseCrs(definition);
     }
-    if (const std::optional<int> code = k.code(kProjectedCsType)) return crsFromEpsg(*code);
+    if (const std::optional<int> code = k.code(kProjectedCsType)) {
+        definition = "EPSG:" + std::to_string(*code);
+        return crsFromEpsg(*code);
+    }
     const std::optional<Unit> length = linearUnitKey(k, kProjLinearUnits, kProjLinearUnitSize);
     if (length)
-        if (const std::string s = projectionString(k, *length); !s.empty()) return parseCrs(s);
+        if (const std::string s = projectionString(k, *length); !s.empty()) {
+            definition = s;
+            return parseCrs(s);
+        }
     // A projection the keys do not name by code, of a method not decoded here: a projected CRS
     // is viewed in its own coordinates, so its unit is all pcvr needs of it.
     Crs crs;
@@ -259,6 +279,65 @@ Result<Crs> horizontalOf(const Keys& k, int model) {
         crs.verticalAssumed = true;
     }
     return crs;
+}
+
+bool sameSize(double a, double b) {
+    return std::abs(a - b) <= 1e-9 * std::max(std::abs(a), std::abs(b));
+}
+
+/** Crs::wkt of the keys' CRS (crs as decoded): the CRS PROJ builds of definition with the
+ *  linear unit the keys state put into its coordinate system, compound with the vertical CRS
+ *  EPSG verticalCode (its unit, too, as the keys state) where there is one, or with a vertical
+ *  CRS of an unknown datum where the keys state only the heights' unit, named as the keys
+ *  name it, written as WKT1 (GDAL); "" where PROJ cannot build it or where its WKT, read again,
+ *  would give another kind or other units than crs (never a WKT that says other than the keys). */
+std::string wktOf(const std::string& definition, std::optional<int> verticalCode, const Crs& crs) {
+    const detail::ProjApi& api = detail::proj();
+    PJ_CONTEXT* ctx = detail::threadContext();
+    if (!ctx || definition.empty()) return "";
+    using detail::PjPtr;
+    PjPtr horizontal(api.proj_create(ctx, definition.c_str()));
+    if (!horizontal) return "";
+    if (crs.kind == CrsKind::Projected || crs.kind == CrsKind::Geocentric) {
+        PjPtr altered(api.proj_crs_alter_cs_linear_unit(ctx, horizontal.get(),
+                                                        crs.horizontal.name.c_str(),
+                                                        crs.horizontal.toSi, nullptr, nullptr));
+        if (!altered) return "";
+        horizontal = std::move(altered);
+    }
+    PjPtr vertical;
+    if (crs.compound && verticalCode) {
+        const std::string code = "EPSG:" + std::to_string(*verticalCode);
+        PjPtr named(api.proj_create(ctx, code.c_str()));
+        if (!named) return "";
+        vertical = PjPtr(api.proj_crs_alter_cs_linear_unit(
+            ctx, named.get(), crs.vertical.name.c_str(), crs.vertical.toSi, nullptr, nullptr));
+        if (!vertical) return "";
+    } else if (!crs.verticalAssumed && crs.kind == CrsKind::Projected) {
+        // Heights of a stated unit and no vertical CRS named: WKT states their unit only
+        // through a vertical CRS, here of a datum the keys do not name.
+        const std::string name = crs.verticalName.empty() ? "unknown" : crs.verticalName;
+        vertical = PjPtr(api.proj_create_vertical_crs(
+            ctx, name.c_str(), "unknown", crs.vertical.name.c_str(), crs.vertical.toSi));
+        if (!vertical) return "";
+    }
+    PjPtr whole = std::move(horizontal);
+    if (vertical) {
+        whole =
+            PjPtr(api.proj_create_compound_crs(ctx, crs.name.c_str(), whole.get(), vertical.get()));
+        if (!whole) return "";
+    }
+    if (!crs.name.empty())
+        if (PjPtr named{api.proj_alter_name(ctx, whole.get(), crs.name.c_str())})
+            whole = std::move(named);
+    const char* text = api.proj_as_wkt(ctx, whole.get(), PJ_WKT1_GDAL, nullptr);
+    if (!text) return "";
+    const std::string wkt = text;
+    auto again = parseCrs(wkt);
+    if (!again || again->kind != crs.kind || !sameSize(again->horizontal.toSi, crs.horizontal.toSi))
+        return "";
+    if (!sameSize(again->vertical.toSi, crs.vertical.toSi)) return "";
+    return wkt;
 }
 
 }  // namespace
@@ -276,7 +355,8 @@ Result<Crs> crsFromGeoKeys(std::span<const unsigned char> keyBytes,
         return badInput("", "",
                         "the GeoTIFF model type " + std::to_string(model) +
                             " is neither projected, geographic nor geocentric");
-    auto horizontal = horizontalOf(k, model);
+    std::string definition;
+    auto horizontal = horizontalOf(k, model, definition);
     if (!horizontal) return horizontal;
     Crs crs = std::move(horizontal).value();
 
@@ -312,6 +392,7 @@ Result<Crs> crsFromGeoKeys(std::span<const unsigned char> keyBytes,
         }
     }
     if (const std::string v = k.citation(kVerticalCitation); !v.empty()) crs.verticalName = v;
+    crs.wkt = wktOf(definition, crs.compound ? crs.verticalEpsg : std::nullopt, crs);
     return crs;
 }
 

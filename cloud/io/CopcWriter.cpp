@@ -162,13 +162,19 @@ class Writer {
         if (mCount == 0)
             return badInput(mInputs.empty() ? mOut.string() : mInputs[0].string(), "",
                             "no points to write");
+        std::string unstated;  // an input with a CRS no WKT states
         for (const auto& input : mInputs) {
             auto reader = openReader(input);
-            if (reader && !(*reader)->header().crsWkt.empty()) {
+            if (!reader || !(*reader)->header().crs) continue;
+            if (!(*reader)->header().crsWkt.empty()) {
                 mWkt = (*reader)->header().crsWkt;
                 break;
             }
+            if (unstated.empty()) unstated = input.string();
         }
+        if (mWkt.empty() && !unstated.empty())
+            logWarn(unstated + ": CRS: no WKT states it (GeoTIFF keys of a projection PROJ " +
+                    "cannot write), so " + mOut.string() + " carries none");
         mFormat = rgb && nir ? 8 : rgb ? 7 : 6;
         mRecordLength = static_cast<std::size_t>(las::kLayouts[mFormat].minRecordLength);
         mLaszip = laz::layeredFor(mFormat, mRecordLength, laz::kVariableChunkSize);

@@ -79,7 +79,9 @@ struct CloudHeader {
     bool crs = false;  ///< a coordinate reference system is present (LAS GeoTIFF/WKT VLR)
     std::vector<ScanHeader> scans;  ///< E57: every scan in file order; empty for other formats
     std::string crsName;            ///< the CRS's name where the file gives one (LAS, E57)
-    std::string crsWkt;  ///< the CRS as the file's WKT record holds it (LAS); "" without one
+    /** The CRS as OGC WKT (LAS): the file's WKT record as it holds it, else the WKT PROJ writes
+     *  for its GeoTIFF keys (geo::Crs::wkt; "" where it cannot state them); "" without a CRS. */
+    std::string crsWkt;
     std::optional<LinearUnits> units;  ///< from the CRS (LAS, E57); nullopt without one
     /** The CRS as PROJ read it (kind, EPSG code, units, ellipsoid: what a local frame is built
      *  from); nullopt without one or when it does not parse. */

@@ -7,6 +7,7 @@
 // start, files without a CRS and `pcvr --help` included. Its header still gives the types.
 
 #include <proj.h>
+#include <proj_experimental.h>
 
 #include <memory>
 #include <string>
@@ -15,19 +16,24 @@ namespace pcvr::geo::detail {
 
 // The PROJ functions geo/ calls, each a member of ProjApi of the same name.
 #define PCVR_PROJ_FUNCTIONS(X)                                                                     \
+    X(proj_alter_name)                                                                             \
+    X(proj_as_wkt)                                                                                 \
     X(proj_clone)                                                                                  \
-    X(proj_context_create)                                                                         \
-    X(proj_context_destroy)                                                                        \
-    X(proj_context_errno) X(proj_context_errno_string) X(proj_coord) X(proj_create)                \
-        X(proj_create_from_wkt) X(proj_crs_get_coordinate_system) X(proj_crs_get_sub_crs)          \
-            X(proj_cs_get_axis_count) X(proj_cs_get_axis_info) X(proj_cs_get_type) X(proj_destroy) \
-                X(proj_ellipsoid_get_parameters) X(proj_errno_reset) X(proj_get_ellipsoid)         \
-                    X(proj_get_id_auth_name) X(proj_get_id_code) X(proj_get_name)                  \
-                        X(proj_get_prime_meridian) X(proj_get_source_crs) X(proj_get_type)         \
-                            X(proj_get_units_from_database) X(proj_is_crs) X(proj_log_level)       \
-                                X(proj_prime_meridian_get_parameters) X(proj_string_list_destroy)  \
-                                    X(proj_trans) X(proj_trans_generic) X(proj_unit_list_destroy)  \
-                                        X(proj_uom_get_info_from_database)
+    X(proj_create_compound_crs) X(proj_create_vertical_crs) X(proj_crs_alter_cs_linear_unit)       \
+        X(proj_context_create) X(proj_context_destroy) X(proj_context_errno)                       \
+            X(proj_context_errno_string) X(proj_coord) X(proj_create) X(proj_create_from_wkt)      \
+                X(proj_crs_get_coordinate_system) X(proj_crs_get_sub_crs)                          \
+                    X(proj_cs_get_axis_count) X(proj_cs_get_axis_info) X(proj_cs_get_type)         \
+                        X(proj_destroy) X(proj_ellipsoid_get_parameters) X(proj_errno_reset)       \
+                            X(proj_get_ellipsoid) X(proj_get_id_auth_name) X(proj_get_id_code)     \
+                                X(proj_get_name) X(proj_get_prime_meridian) X(proj_get_source_crs) \
+                                    X(proj_get_type) X(proj_get_units_from_database)               \
+                                        X(proj_is_crs) X(proj_log_level)                           \
+                                            X(proj_prime_meridian_get_parameters)                  \
+                                                X(proj_string_list_destroy) X(proj_trans)          \
+                                                    X(proj_trans_generic)                          \
+                                                        X(proj_unit_list_destroy)                  \
+                                                            X(proj_uom_get_info_from_database)
 
 /** PROJ's functions, resolved from libproj; all null and error set when it cannot be loaded. */
 struct ProjApi {

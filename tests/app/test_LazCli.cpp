@@ -129,5 +129,24 @@ TEST(CliLaz, BuildCopcOfBadInputOrOutputIsExit2AndLeavesNoFile) {
         EXPECT_EQ(f.path().filename(), "cut.las");
 }
 
+TEST(CliLaz, BuildCopcOfAGeoTiffOnlyFileCarriesItsCrsAsWkt) {
+    // mvk-thin.las has GeoTIFF keys only (EPSG:26995, metres, with US survey feet units); COPC
+    // carries WKT only: the one PROJ writes for the keys, in feet.
+    const auto dir = scratchDir("CliLaz_BuildCopcGeoTiff");
+    const std::string input = sharedData("las/mvk-thin.las").string();
+    const auto out = dir / "mvk.copc.laz";
+    const RunResult r = runPcvr({"build", input, "-o", out.string()});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    const RunResult a = runPcvr({"info", "--json", input});
+    const RunResult b = runPcvr({"info", "--json", out.string()});
+    ASSERT_EQ(b.exitCode, 0) << b.err;
+    const json in = json::parse(a.out);
+    const json copc = json::parse(b.out);
+    EXPECT_EQ(copc["crs"], true);
+    EXPECT_EQ(copc["crs_name"], in["crs_name"]);
+    EXPECT_EQ(copc["crs_info"]["kind"], "projected");
+    EXPECT_EQ(copc["units"], in["units"]);
+}
+
 }  // namespace
 }  // namespace pcvr::test

@@ -3,6 +3,8 @@
 
 #include "geo/GeoKeys.h"
 
+#include "geo/Crs.h"
+
 #include <gtest/gtest.h>
 
 #include <array>
@@ -28,6 +30,18 @@ std::vector<unsigned char> doubleParams(const std::vector<double>& values) {
     return bytes;
 }
 
+/** The keys' CRS as its WKT says it: parsed again, of the same kind and units. */
+void expectWktSays(const Crs& crs, double horizontal, double vertical, bool compound) {
+    ASSERT_FALSE(crs.wkt.empty()) << crs.name;
+    auto again = parseCrs(crs.wkt);
+    ASSERT_TRUE(again) << again.error().message() << "\n" << crs.wkt;
+    EXPECT_EQ(again->kind, crs.kind) << crs.wkt;
+    EXPECT_NEAR(again->horizontal.toSi, horizontal, 1e-15) << crs.wkt;
+    EXPECT_NEAR(again->vertical.toSi, vertical, 1e-15) << crs.wkt;
+    EXPECT_EQ(again->compound, compound) << crs.wkt;
+    if (!crs.name.empty()) EXPECT_EQ(again->name, crs.name);
+}
+
 TEST(GeoKeys, EpsgCodesAlone) {
     auto utm = crsFromGeoKeys(keyDirectory({{1024, 0, 1, 1}, {3072, 0, 1, 32632}}), {}, "");
     ASSERT_TRUE(utm) << utm.error().message();
@@ -36,6 +50,7 @@ TEST(GeoKeys, EpsgCodesAlone) {
     EXPECT_EQ(utm->kind, CrsKind::Projected);
     EXPECT_EQ(utm->horizontal.toSi, 1.0);
     EXPECT_TRUE(utm->verticalAssumed);
+    expectWktSays(*utm, 1.0, 1.0, false);
 
     // A State Plane CRS PROJ knows in feet, by its code alone (no unit keys).
     auto oregon = crsFromGeoKeys(keyDirectory({{1024, 0, 1, 1}, {3072, 0, 1, 2992}}), {}, "");
@@ -47,6 +62,7 @@ TEST(GeoKeys, EpsgCodesAlone) {
     EXPECT_EQ(geographic->kind, CrsKind::Geographic);
     EXPECT_EQ(geographic->horizontal.name, "degree");
     EXPECT_EQ(geographic->vertical.toSi, 1.0);
+    expectWktSays(*geographic, geographic->horizontal.toSi, 1.0, false);
 
     auto geocentric = crsFromGeoKeys(keyDirectory({{1024, 0, 1, 3}, {2048, 0, 1, 4978}}), {}, "");
     ASSERT_TRUE(geocentric) << geocentric.error().message();
@@ -67,6 +83,7 @@ TEST(GeoKeys, VerticalKeys) {
     EXPECT_EQ(compound->verticalEpsg, 5703);
     EXPECT_EQ(compound->vertical.toSi, 1.0);
     EXPECT_FALSE(compound->verticalAssumed);
+    expectWktSays(*compound, 1.0, 1.0, true);
     // A vertical unit key alone: heights in feet over metres.
     auto feet = crsFromGeoKeys(
         keyDirectory({{1024, 0, 1, 1}, {3072, 0, 1, 32610}, {4099, 0, 1, 9002}}), {}, "");
@@ -75,6 +92,8 @@ TEST(GeoKeys, VerticalKeys) {
     EXPECT_EQ(feet->vertical.name, "foot");
     EXPECT_DOUBLE_EQ(feet->vertical.toSi, 0.3048);
     EXPECT_FALSE(feet->verticalAssumed);
+    // WKT states heights in feet only through a vertical CRS (of an unknown datum).
+    expectWktSays(*feet, 1.0, 0.3048, true);
 }
 
 TEST(GeoKeys, UnitKeysOverTheCodesUnits) {
@@ -91,6 +110,8 @@ TEST(GeoKeys, UnitKeysOverTheCodesUnits) {
     EXPECT_EQ(crs->horizontal.name, "US survey foot");
     EXPECT_NEAR(crs->horizontal.toSi, kUsFoot, 1e-15);
     EXPECT_NEAR(crs->vertical.toSi, kUsFoot, 1e-15);
+    // Its WKT is in the keys' feet, not EPSG:26995's metres: the file's coordinates are feet.
+    expectWktSays(*crs, kUsFoot, kUsFoot, true);
     // A user-defined unit through ProjLinearUnitSizeGeoKey.
     auto user =
         crsFromGeoKeys(keyDirectory({{1024, 0, 1, 1}, {3076, 0, 1, 32767}, {3077, 34736, 1, 0}}),
@@ -123,12 +144,14 @@ TEST(GeoKeys, AUserDefinedProjectionIsBuiltByProj) {
     EXPECT_EQ(crs->horizontal.name, "foot");
     ASSERT_TRUE(crs->ellipsoid);
     EXPECT_DOUBLE_EQ(crs->ellipsoid->inverseFlattening, 298.257222101);
+    expectWktSays(*crs, 0.3048, 0.3048, false);
     // A method not decoded (polyconic, 21): its units only.
     auto other = crsFromGeoKeys(
         keyDirectory({{1024, 0, 1, 1}, {3072, 0, 1, 32767}, {3075, 0, 1, 21}, {3076, 0, 1, 9002}}),
         {}, "");
     ASSERT_TRUE(other);
     EXPECT_DOUBLE_EQ(other->horizontal.toSi, 0.3048);
+    EXPECT_TRUE(other->wkt.empty()) << "no WKT can state a projection of unknown parameters";
 }
 
 TEST(GeoKeys, MalformedDirectories) {

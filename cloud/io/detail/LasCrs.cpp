@@ -155,6 +155,7 @@ void describeCrs(const std::string& name, const CrsRecords& r, CloudHeader& head
         if (crs) {
             if (!wktProblem.empty())
                 logWarnOnce(name + ": CRS: " + wktProblem + "; the GeoTIFF keys are used");
+            header.crsWkt = crs->wkt;
             describeFileCrs(name, *crs, header);
             return;
         }
