@@ -7,6 +7,9 @@
 
 #include "app/session/SessionPick.h"
 #include "cloud/io/Reader.h"
+#include "cloud/io/Transformed.h"
+#include "cloud/store/StoreBuilder.h"
+#include "cloud/store/StoreLayers.h"
 #include "render/Layers.h"
 #include "tests/render/GlTest.h"
 #include "tests/session/PlaneFile.h"
@@ -240,6 +243,48 @@ TEST_F(SessionLayers, DeskKeysHideALayerAndSetItsPriority) {
 
     // The last frame is the frame of the same scene with its ground hidden from the start.
     Scene hidden = layeredAutzen();
+    hidden.render.layers[0].visible = false;
+    const auto reference = frames(hidden, "hold 0.03 s\n");
+    ASSERT_FALSE(reference.empty());
+    EXPECT_TRUE(samePixels(images.back(), reference.back()));
+    EXPECT_FALSE(samePixels(images.front(), reference.back()));
+}
+
+TEST_F(SessionLayers, DeskKeyUHidesALayerOfALayeredStoreFromSelectionAndTheGpuPool) {
+    // autzen_trim built with a layer per class: "unclassified" (1) and "ground" (2), the
+    // scene's layer names, so each scene layer governs the store layer of its name.
+    const auto dir = pcvr::test::scratchDir("session_layered_store");
+    const auto las = pcvr::test::sharedData("las/autzen_trim.las");
+    const std::vector<cloud::BuildInput> inputs = {
+        {las.string(), [las] { return cloud::openInHorizontalUnits(las); }}};
+    auto rules = cloud::classificationLayers(inputs);
+    ASSERT_TRUE(rules.ok()) << rules.error().message();
+    cloud::BuildOptions options;
+    options.nodePoints = 4096;
+    const auto store = dir / "autzen.pcvr";
+    ASSERT_TRUE(cloud::buildLayeredStore(inputs, store, options, *rules).ok());
+    Scene scene = layeredAutzen();
+    scene.clouds = {store};
+    std::unique_ptr<Session> session;
+    const auto images = frames(scene, "hold 0.03 s\nkey U for 0.03 s\nhold 0.03 s\n", &session);
+    ASSERT_GE(images.size(), 6u);
+    ASSERT_NE(session, nullptr);
+    ASSERT_NE(session->clouds().stores, nullptr);
+    const render::StoreClouds& clouds = *session->clouds().stores;
+    auto opened = cloud::Store::open(store);
+    ASSERT_TRUE(opened.ok());
+    const cloud::StoreHeader& h = (*opened)->header();
+    const std::vector<std::uint8_t> of = cloud::storeNodeLayers(h, (*opened)->nodes());
+    ASSERT_EQ(h.layers.size(), 2u);
+    ASSERT_EQ(h.layers[1].name, "ground");
+    // The last frame selects no ground node, and the pool holds none.
+    std::uint64_t groundSelected = 0;
+    for (const cloud::SelectedNode& n : clouds.selection().nodes) groundSelected += of[n.node] == 1;
+    EXPECT_EQ(groundSelected, 0u);
+    for (std::uint32_t i = 0; i < of.size(); ++i)
+        if (of[i] == 1) EXPECT_FALSE(clouds.pool().contains({0, i})) << "node " << i;
+    // And draws what the scene with its ground hidden from the start draws.
+    Scene hidden = scene;
     hidden.render.layers[0].visible = false;
     const auto reference = frames(hidden, "hold 0.03 s\n");
     ASSERT_FALSE(reference.empty());
