@@ -96,6 +96,7 @@ std::optional<glm::dvec3> PointSetPick::pick(const Ray& ray) {
             const glm::dvec3 off = rel - ray.direction * t;
             if (glm::dot(off, off) > r2) continue;
             if (filtered && mTags[i] < 32 && (mHiddenTags >> mTags[i] & 1u) != 0u) continue;
+            if (mSkip && mSkip(mPoints[i], mTags.empty() ? std::uint8_t{255} : mTags[i])) continue;
             bestT = t;
             best = mPoints[i];
         }

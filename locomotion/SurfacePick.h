@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <optional>
 #include <span>
@@ -46,6 +47,12 @@ class PointSetPick final : public SurfacePick {
     /** From the next pick on, points whose tag t has bit t of mask set are no surface (a
      *  hidden layer's); tags of 32 and above never are. 0: every point is. */
     void setHiddenTags(std::uint32_t mask) { mHiddenTags = mask; }
+    /** From the next pick on, the points for which skip(point, tag) holds are no surface either
+     *  (the points a see-through lens masks; tag 255 where the points carry none); empty: none
+     *  are skipped. Called for the points near the ray only. */
+    void setSkip(std::function<bool(const glm::dvec3&, std::uint8_t)> skip) {
+        mSkip = std::move(skip);
+    }
 
     std::size_t size() const { return mPoints.size(); }
     double radiusM() const { return mRadiusM; }
@@ -60,6 +67,7 @@ class PointSetPick final : public SurfacePick {
     std::vector<glm::dvec3> mPoints;
     std::vector<std::uint8_t> mTags;  ///< empty, or one per mPoints
     std::uint32_t mHiddenTags = 0;
+    std::function<bool(const glm::dvec3&, std::uint8_t)> mSkip;
     std::vector<Block> mBlocks;
     double mRadiusM;
     double mMaxDistanceM;

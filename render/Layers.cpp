@@ -144,6 +144,14 @@ std::uint32_t hiddenLayerMask(const std::vector<LayerSettings>& layers) {
     return mask;
 }
 
+std::uint32_t lensLayerMask(const std::vector<LayerSettings>& layers) {
+    if (layers.empty()) return 1u << 31;
+    std::uint32_t mask = 0;
+    for (std::size_t l = 0; l < layers.size() && l < kMaxLayers; ++l)
+        if (layers[l].priority == LayerPriority::Context) mask |= 1u << l;
+    return mask;
+}
+
 std::string validate(const std::vector<LayerSettings>& layers, const LayerFocus& focus) {
     if (layers.size() > kMaxLayers)
         return "layers: at most " + std::to_string(kMaxLayers) + " layers";

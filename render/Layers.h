@@ -53,6 +53,9 @@ std::vector<bool> hiddenStoreLayers(const std::vector<LayerSettings>& layers, in
 
 /** Bit l set for each hidden layer l (visible false), as PickQuery::hiddenLayers takes it. */
 std::uint32_t hiddenLayerMask(const std::vector<LayerSettings>& layers);
+/** The points a lens masks, as PickLens::layers takes them: bit l for each context layer l;
+ *  without layers bit 31 (points in no layer), every point being the lens's context then. */
+std::uint32_t lensLayerMask(const std::vector<LayerSettings>& layers);
 /** False for a point of a layer whose bit hiddenLayers sets; true for a point in no layer. */
 inline bool pickable(std::uint8_t layer, std::uint32_t hiddenLayers) {
     return layer >= kMaxLayers || (hiddenLayers >> layer & 1u) == 0u;

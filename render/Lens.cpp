@@ -73,4 +73,14 @@ std::optional<glm::dvec2> lensDepthRange(const Lens& lens, const View& view, glm
                       std::isinf(t->y) ? 0.0 : view.nearM / t->y);
 }
 
+bool lensContains(const Lens& lens, const glm::dvec3& eyeWorld, const glm::dvec3& pointWorld) {
+    // In world axes, the ray from the eye along (point - eye): the point is at parameter 1.
+    const glm::dvec3 c = lens.centre - eyeWorld;
+    const glm::dvec3 dir = pointWorld - eyeWorld;
+    if (glm::dot(dir, dir) == 0.0) return false;
+    const glm::dmat3 toBox = glm::mat3_cast(glm::normalize(glm::conjugate(lens.orientation)));
+    const std::optional<glm::dvec2> t = rayInterval(lens.shape, c, toBox, lens.radiusM, dir);
+    return t && t->x <= 1.0 && 1.0 <= t->y;
+}
+
 }  // namespace pcvr::render

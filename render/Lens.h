@@ -27,4 +27,10 @@ EyeLens eyeLens(const Lens& lens, const View& view);
  *  in float. */
 std::optional<glm::dvec2> lensDepthRange(const Lens& lens, const View& view, glm::dvec2 pixel);
 
+/** Whether the point (world) lies inside the lens as seen from an eye at eyeWorld: the test
+ *  lensDepthRange makes for the pixel the point falls on (the ray from the eye through the
+ *  point enters the lens before it and leaves after it), in double. A sphere or box is the same
+ *  from every eye; a cone is that eye's own. Picks through the lens skip such context points. */
+bool lensContains(const Lens& lens, const glm::dvec3& eyeWorld, const glm::dvec3& pointWorld);
+
 }  // namespace pcvr::render

@@ -1,6 +1,7 @@
 #include "render/PointPick.h"
 
 #include "core/Log.h"
+#include "render/Lens.h"
 #include "render/detail/PointPacking.h"
 
 #include <glm/gtc/quaternion.hpp>
@@ -16,6 +17,31 @@
 namespace pcvr::render {
 
 namespace {
+/** pick_lens.glsl's uniforms for a draw whose offsets are relative to origin (world): the
+ *  lens's centre and eye formed in double, only the small differences cast; shape -1 for none. */
+void setLensUniforms(GLuint program, const std::optional<PickLens>& lens,
+                     const glm::dvec3& origin) {
+    constexpr GLint kShapeLocation = 8;
+    constexpr GLint kCentreLocation = 9;
+    constexpr GLint kEyeLocation = 10;
+    constexpr GLint kToBoxLocation = 11;
+    constexpr GLint kRadiusLocation = 14;
+    constexpr GLint kLayersLocation = 15;
+    if (!lens) {
+        glProgramUniform1i(program, kShapeLocation, -1);
+        return;
+    }
+    const glm::vec3 centre(lens->lens.centre - origin);
+    const glm::vec3 eye(lens->eyeWorld - origin);
+    const glm::mat3 toBox(glm::mat3_cast(glm::normalize(glm::conjugate(lens->lens.orientation))));
+    glProgramUniform1i(program, kShapeLocation, static_cast<GLint>(lens->lens.shape));
+    glProgramUniform3fv(program, kCentreLocation, 1, glm::value_ptr(centre));
+    glProgramUniform3fv(program, kEyeLocation, 1, glm::value_ptr(eye));
+    glProgramUniformMatrix3fv(program, kToBoxLocation, 1, GL_FALSE, glm::value_ptr(toBox));
+    glProgramUniform1f(program, kRadiusLocation, static_cast<float>(lens->lens.radiusM));
+    glProgramUniform1ui(program, kLayersLocation, lens->layers);
+}
+
 /** Points per draw call (GLsizei range, with margin), as the point pass draws them. */
 constexpr std::uint64_t kMaxPointsPerDraw = std::uint64_t{1} << 28;
 /** The hit buffer's header: the count and the nearest depth's bits, padded to a uvec2 pair. */
@@ -42,6 +68,11 @@ bool lexicographicLess(const glm::dvec3& a, const glm::dvec3& b) {
 }
 
 }  // namespace
+
+bool lensSkips(const PickLens& lens, std::uint8_t layer, const glm::dvec3& pointWorld) {
+    const std::uint32_t bit = layer < kMaxLayers ? 1u << layer : 1u << 31;
+    return (lens.layers & bit) != 0u && lensContains(lens.lens, lens.eyeWorld, pointWorld);
+}
 
 std::optional<PickPoint> nearestScanPoint(const PickQuery& query,
                                           std::span<const PickPoint> candidates) {
@@ -202,6 +233,7 @@ bool PointPick::listPoints(const PickQuery& query, std::span<const GpuCloud* con
             const glm::mat4 m(toRay);
             const double errorM = 1e-6 * (glm::length(offset) + farM + halfWidth) + 1e-9;
             glProgramUniformMatrix4fv(program, kToRayLocation, 1, GL_FALSE, glm::value_ptr(m));
+            setLensUniforms(program, query.lens, cloud.origin);
             glProgramUniform1f(program, kHalfWidthLocation, static_cast<float>(halfWidth + errorM));
             glProgramUniform2f(program, kDepthLocation, static_cast<float>(nearM - errorM),
                                static_cast<float>(farM + errorM));
@@ -346,6 +378,7 @@ std::optional<glm::dvec3> PointPick::pick(const PickQuery& query,
         if (cloud->pointCount == 0) continue;
         const glm::mat4 m = mvp(cloud->origin);
         glProgramUniformMatrix4fv(program, kMvpLocation, 1, GL_FALSE, glm::value_ptr(m));
+        setLensUniforms(program, query.lens, cloud->origin);
         glProgramUniform1f(program, kSizeLocation, splatPx(cloud->spacingM));
         cloud->vertexArray.bind();
         for (std::uint64_t at = 0; at < cloud->pointCount; at += kMaxPointsPerDraw) {
@@ -381,9 +414,10 @@ std::optional<glm::dvec3> PointPick::pick(const PickQuery& query,
         mPoints.update(0, offsets.size() * sizeof(glm::vec3), offsets.data());
         mPointsArray.bind();
         // Pick points have no layer attribute (its default alpha 1 reads as no layer): the
-        // caller left out those of hidden layers.
+        // caller left out those of hidden layers and those the lens masks.
         const glm::mat4 m = mvp(eye);
         glProgramUniformMatrix4fv(program, kMvpLocation, 1, GL_FALSE, glm::value_ptr(m));
+        setLensUniforms(program, std::nullopt, eye);
         for (std::size_t first = 0; first < order.size();) {
             const double spacing = points[order[first]].spacingM;
             std::size_t end = first;

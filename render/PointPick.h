@@ -18,6 +18,16 @@
 
 namespace pcvr::render {
 
+/** A see-through lens a pick looks through (docs/layers.md, "Lens"): the points of the layers
+ *  whose bit layers sets (lensLayerMask: the context layers; bit 31, points in no layer: every
+ *  point of a scene without layers) that lie inside lens as seen from eyeWorld (lensContains)
+ *  answer no pick, as the points pass leaves them out of that eye's frame. */
+struct PickLens {
+    Lens lens;
+    glm::dvec3 eyeWorld{0.0};
+    std::uint32_t layers = 0;
+};
+
 /** One pick: the ray (world, unit direction), the half-width of the square window around it
  *  and the farthest distance along it, metres. */
 struct PickQuery {
@@ -27,7 +37,15 @@ struct PickQuery {
     /** Bit l set: the points of layer l (RenderSettings::layers, hidden ones: hiddenLayerMask)
      *  answer no pick; a point in no layer always may. */
     std::uint32_t hiddenLayers = 0;
+    /** The lens the pick looks through; nullopt: none. The pick pass tests the plain clouds'
+     *  points in float (shaders/pick_lens.glsl); pick points are the caller's to leave out
+     *  (StoreClouds::pickPoints does, in double: lensSkips). */
+    std::optional<PickLens> lens;
 };
+
+/** Whether a point of layer (kNoLayer: none) at pointWorld is left out of picks by lens
+ *  (PickLens): in double, render/Lens.h's lensContains. */
+bool lensSkips(const PickLens& lens, std::uint8_t layer, const glm::dvec3& pointWorld);
 
 /** A point handed to the pick pass by position (a store's, StoreClouds::pickPoints), with the
  *  spacing of the points around it, metres. */

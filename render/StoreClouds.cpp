@@ -329,7 +329,7 @@ Result<std::vector<PickPoint>> StoreClouds::pickPoints(const PickQuery& query) c
         const double widest = spacing[m.store][m.node];
         // Points of hidden layers answer nothing: their layers decided as at upload.
         std::vector<std::uint8_t> layers;
-        if (query.hiddenLayers != 0 && !mSettings.layers.empty())
+        if ((query.hiddenLayers != 0 || query.lens) && !mSettings.layers.empty())
             layers = layersOf(
                 mSettings.layers,
                 m.store < mSettings.sceneClouds.size() ? mSettings.sceneClouds[m.store] : -1,
@@ -343,6 +343,9 @@ Result<std::vector<PickPoint>> StoreClouds::pickPoints(const PickQuery& query) c
                 continue;
             const double side = glm::length(rel - ray.direction * along);
             if (side > reach + kMargin * widest) continue;
+            // Context points inside the lens the pick looks through answer nothing either.
+            if (query.lens && lensSkips(*query.lens, layers.empty() ? kNoLayer : layers[i], p))
+                continue;
             std::uint32_t at = m.node;
             for (bool deeper = true; deeper;) {
                 deeper = false;

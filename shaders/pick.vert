@@ -12,6 +12,8 @@ layout(location = 1) uniform float uSizePx;
 /** Bit l set: layer l is hidden, its points are no surface to pick. */
 layout(location = 2) uniform uint uHiddenLayers;
 
+#include "pick_lens.glsl"
+
 out gl_PerVertex {
     vec4 gl_Position;
     float gl_PointSize;
@@ -22,6 +24,6 @@ void main() {
     gl_PointSize = uSizePx;
     const int layer = int(inColor.a * 255.0 + 0.5);
     // Outside the clip volume, as the points pass hides them: no fragment.
-    if (layer < 16 && (uHiddenLayers & (1u << uint(layer))) != 0u)
+    if ((layer < 16 && (uHiddenLayers & (1u << uint(layer))) != 0u) || lensHides(inOffset, layer))
         gl_Position = vec4(2.0, 2.0, 2.0, 1.0);
 }

@@ -27,6 +27,8 @@ layout(location = 3) uniform uvec3 uRange;
 /** Bit l set: layer l is hidden, its points are not listed. */
 layout(location = 4) uniform uint uHiddenLayers;
 
+#include "pick_lens.glsl"
+
 void main() {
     gl_Position = vec4(0.0);
     const vec3 p = (uToRay * vec4(inOffset, 1.0)).xyz;
@@ -35,6 +37,7 @@ void main() {
     if (!(depth > uDepth.x) || depth > uDepth.y) return;
     const int layer = int(inColor.a * 255.0 + 0.5);
     if (layer < 16 && (uHiddenLayers & (1u << uint(layer))) != 0u) return;
+    if (lensHides(inOffset, layer)) return;
     atomicMin(nearestBits, floatBitsToUint(max(depth, 0.0)));
     const uint at = atomicAdd(count, 1u);
     if (at < uRange.z) hits[at] = uvec2(uRange.x, uRange.y + uint(gl_VertexID));

@@ -422,6 +422,22 @@ Status Session::applyLens() {
     return Ok{};
 }
 
+void Session::applyPickLens(std::span<const View> views) {
+    std::optional<render::PickLens> lens;
+    if (mRenderer->lens() && !views.empty())
+        lens = render::PickLens{*mRenderer->lens(), views[0].eyeInWorld.position,
+                                render::lensLayerMask(mRenderer->settings().layers)};
+    mPicker->setLens(lens);
+    if (!mClouds.pick) return;
+    if (!lens) {
+        mClouds.pick->setSkip({});
+        return;
+    }
+    mClouds.pick->setSkip([through = *lens](const glm::dvec3& p, std::uint8_t layer) {
+        return render::lensSkips(through, layer, p);
+    });
+}
+
 Status Session::saveOnRequest() {
     // Said in the view too, for kNoticeNs of display time from this frame's.
     const auto notice = [&](std::string text) {
@@ -487,6 +503,7 @@ Result<FrameResult> Session::step(const hmd::FrameInput& frameInput) {
     if (mClouds.stores) r.budget = mClouds.stores->budget();
     auto times = mClouds.render(*mRenderer, r.views);
     if (!times) return times.error();
+    applyPickLens(r.views);
     r.times = std::move(times).value();
     r.targetMs = mTargetMs;
     // Missed: the slower of the GPU side and this step's CPU side was over the target.

@@ -242,6 +242,8 @@ class Session {
     SharedMeasurements* shared() const { return mShared.get(); }
     /** Wall time of the frame's last pick, ms (0 before any). */
     double pickMs() const { return mPicker ? mPicker->lastMs() : 0.0; }
+    /** The tools' picks (through the lens drawn in the last frame, if any). */
+    SessionPicker& picker() { return *mPicker; }
     /** Whether a frame had something to overlay yet (only then is the overlay renderer made). */
     bool overlayAllocated() const { return mOverlay != nullptr; }
     /** Wall time from create() starting to open the clouds to the end of the first step's draw,
@@ -267,6 +269,9 @@ class Session {
     /** The tools' lens to the renderer this frame: its pass made while the tool is the lens
      *  (the lens where the hand is tracked), freed while it is not. */
     Status applyLens();
+    /** The lens just drawn, as the next frame's picks look through it (the tools' and the
+     *  teleport and dash snap): seen from the left eye of views; none without a lens. */
+    void applyPickLens(std::span<const View> views);
     /** setEffects without stopping the adaptive effects. */
     Status applyEffects(std::vector<render::EffectSettings> effects);
 

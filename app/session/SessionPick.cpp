@@ -34,7 +34,7 @@ std::optional<glm::dvec3> SessionPicker::pickPoints(const interaction::PickReque
         mPass = std::move(pass).value();
     }
     const render::PickQuery query{request.rayWorld, request.radiusM, request.maxDistanceM,
-                                  render::hiddenLayerMask(mRenderer.settings().layers)};
+                                  render::hiddenLayerMask(mRenderer.settings().layers), mLens};
     const std::vector<const render::GpuCloud*> clouds = mRenderer.gpuClouds();
     std::vector<render::PickPoint> points;
     if (mClouds.stores) {

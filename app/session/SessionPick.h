@@ -8,6 +8,7 @@
 #include "render/StereoRenderer.h"
 
 #include <memory>
+#include <optional>
 
 namespace pcvr::session {
 
@@ -31,6 +32,10 @@ class SessionPicker final : public interaction::Picker {
     /** nullopt also when the pick pass cannot be built (logged once). */
     std::optional<glm::dvec3> pick(const interaction::PickRequest& request) override;
 
+    /** The see-through lens picks look through from the next pick on (PickQuery::lens: its
+     *  context points inside it answer none); nullopt: none. */
+    void setLens(std::optional<render::PickLens> lens) { mLens = std::move(lens); }
+
     /** Wall time of the last pick, ms; 0 before any. */
     double lastMs() const { return mPass ? mPass->lastMs() : 0.0; }
 
@@ -41,6 +46,7 @@ class SessionPicker final : public interaction::Picker {
     render::StereoRenderer& mRenderer;
     const SessionClouds& mClouds;
     const SessionMeshes* mMeshes = nullptr;
+    std::optional<render::PickLens> mLens;
     std::unique_ptr<render::PointPick> mPass;
     bool mFailed = false;
 };

@@ -92,6 +92,61 @@ int checkEye(const Image& plain, const Image& noWall, const Image& lensed, const
     return inside;
 }
 
+TEST(LensContains, IsLensDepthRangesTestAtThePointsPixel) {
+    // Points on a grid in front of an eye turned off the axes: inside the lens by lensContains
+    // exactly where their depth lies within lensDepthRange at the pixel they fall on (but for
+    // points on the boundary, where the two sums may round apart).
+    Pose pose;
+    pose.position = {3.0, -2.0, 1.5};
+    pose.orientation = glm::angleAxis(0.4, glm::dvec3(0.0, 1.0, 0.0)) *
+                       glm::angleAxis(-0.2, glm::dvec3(1.0, 0.0, 0.0));
+    const View view = makeView(64, 48, pose);
+    Lens sphere;
+    sphere.centre = pose.position + pose.orientation * glm::dvec3(0.3, -0.2, -4.0);
+    sphere.radiusM = 1.2;
+    Lens box = sphere;
+    box.shape = LensShape::Box;
+    box.radiusM = 0.9;
+    box.orientation = glm::angleAxis(0.7, glm::normalize(glm::dvec3(1.0, 2.0, 0.5)));
+    Lens cone = sphere;
+    cone.shape = LensShape::Cone;
+    cone.centre = pose.position + pose.orientation * glm::dvec3(0.1, 0.0, -0.5);
+    cone.radiusM = 0.08;
+    const glm::dquat toEye = glm::conjugate(pose.orientation);
+    for (const Lens& lens : {sphere, box, cone}) {
+        SCOPED_TRACE(std::string(nameOf(lens.shape)));
+        int inside = 0, outside = 0;
+        for (int i = -12; i <= 12; ++i)
+            for (int j = -9; j <= 9; ++j)
+                for (int k = 1; k <= 16; ++k) {
+                    const double depth = 0.5 * k;
+                    const glm::dvec3 q(0.045 * i * depth, 0.045 * j * depth, -depth);
+                    const glm::dvec3 p = pose.position + pose.orientation * q;
+                    const glm::dvec3 e = toEye * (p - pose.position);
+                    const FovTangents& f = view.fov;
+                    const glm::dvec2 pixel((e.x / -e.z - f.left) / (f.right - f.left) * view.width,
+                                           (e.y / -e.z - f.down) / (f.up - f.down) * view.height);
+                    const std::optional<glm::dvec2> range = lensDepthRange(lens, view, pixel);
+                    const double d = view.nearM / -e.z;
+                    const bool byRange = range && d <= range->x && d >= range->y;
+                    const bool contained = lensContains(lens, pose.position, p);
+                    if (contained != byRange) {
+                        EXPECT_NE(lensContains(scaled(lens, 0.999), pose.position, p),
+                                  lensContains(scaled(lens, 1.001), pose.position, p))
+                            << "off the boundary at " << i << "," << j << "," << k;
+                    }
+                    (contained ? inside : outside) += 1;
+                }
+        EXPECT_GT(inside, 30);
+        EXPECT_GT(outside, 1000);
+    }
+    // Only the cone depends on the eye.
+    const glm::dvec3 elsewhere = pose.position + glm::dvec3(0.0, 0.0, 3.0);
+    EXPECT_TRUE(lensContains(sphere, elsewhere, sphere.centre));
+    EXPECT_TRUE(lensContains(cone, pose.position, cone.centre + (cone.centre - pose.position)));
+    EXPECT_FALSE(lensContains(cone, elsewhere, cone.centre + (cone.centre - pose.position)));
+}
+
 class LensTest : public GlTest {
   protected:
     /** Both eyes of one frame of points under settings with lens (nullopt: none). */

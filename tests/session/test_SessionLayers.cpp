@@ -471,6 +471,90 @@ TEST_F(SessionLayers, PicksPassThroughAHiddenLayerToWhatIsBehindIt) {
     }
 }
 
+TEST_F(SessionLayers, PicksLookThroughTheLensAtWhatIsBehindTheContext) {
+    // The wall the context, the target behind it neutral, the lens tool a cone from each eye
+    // through the tool hand 0.5 m ahead of the head: the ray from the left eye through the
+    // lens's centre meets the wall inside the cone, so every pick kind passes through it to
+    // the target; with the hand held to the side, the same ray meets the wall.
+    const std::filesystem::path dir = pcvr::test::scratchDir("layers_lens_picks");
+    const std::filesystem::path file = writeWallAndTarget(dir / "wall_and_target.las");
+    for (const std::uint64_t storeAbove : {std::uint64_t{1'000'000}, std::uint64_t{1'000}}) {
+        SCOPED_TRACE(storeAbove < 1'000'000 ? "store" : "plain");
+        Scene scene = layeredAutzen();
+        scene.clouds = {file};
+        scene.storeAbovePoints = storeAbove;
+        scene.storeDir = dir / "stores";
+        scene.start.positionWorld = kPickOrigin;
+        scene.locomotion.settings.snapToSurface = true;
+        render::LayerSettings wall, target;
+        wall.name = "wall";
+        wall.select.classes = {6};
+        wall.priority = render::LayerPriority::Context;
+        target.name = "target";
+        target.select.classes = {2};
+        scene.render.layers = {wall, target};
+        scene.interaction.tool = interaction::Tool::Lens;
+        scene.interaction.lens.shape = interaction::LensShape::Cone;
+        scene.interaction.lens.radiusM = 0.1;
+        // The north (y) distance each pick of a session lands at, after its script.
+        const auto picked = [&](const std::string& script, std::optional<Ray>& ray) {
+            auto hmd = pcvr::test::scriptedHmd(script);
+            EXPECT_NE(hmd, nullptr);
+            auto session = Session::create(scene, *hmd, SessionOptions{});
+            EXPECT_TRUE(session.ok()) << session.error().message();
+            std::vector<double> at;
+            if (!hmd || !session) return at;
+            View left;
+            EXPECT_TRUE((*session)
+                            ->run([&](const hmd::FrameInput&, const FrameResult& r) {
+                                left = r.views[0];
+                                return Status(Ok{});
+                            })
+                            .ok());
+            const std::optional<render::Lens>& lens = (*session)->renderer().lens();
+            EXPECT_TRUE(lens.has_value());
+            if (!lens) return at;
+            if (!ray) {
+                const glm::dvec3 eye = left.eyeInWorld.position;
+                ray = Ray{eye, glm::normalize(lens->centre - eye)};
+            }
+            for (const interaction::PickMode mode :
+                 {interaction::PickMode::Point, interaction::PickMode::Surface}) {
+                interaction::PickRequest request;
+                request.rayWorld = *ray;
+                request.mode = mode;
+                const std::optional<glm::dvec3> hit = (*session)->picker().pick(request);
+                at.push_back(hit ? hit->y - kPickOrigin.y : -1.0);
+            }
+            locomotion::PointSetPick* snap = (*session)->clouds().pick.get();
+            EXPECT_NE(snap, nullptr);
+            const std::optional<glm::dvec3> snapped = snap ? snap->pick(*ray) : std::nullopt;
+            at.push_back(snapped ? snapped->y - kPickOrigin.y : -1.0);
+            return at;
+        };
+        const auto landsAt = [](const std::vector<double>& at, double y) {
+            if (at.size() != 3) return false;
+            for (const double a : at)
+                if (!(std::abs(a - y) < 0.03)) return false;
+            return true;
+        };
+        std::optional<Ray> ray;
+        const std::vector<double> through = picked("hand left at 0 0 -0.5\nhold 0.02 s\n", ray);
+        ASSERT_TRUE(ray.has_value());
+        // The ray heads north and meets the wall (x in [-1, 1], z in [0, 2] about the origin).
+        ASSERT_GT(ray->direction.y, 0.9);
+        const glm::dvec3 atWall =
+            ray->origin +
+            ray->direction * ((kPickOrigin.y + 5.0 - ray->origin.y) / ray->direction.y);
+        ASSERT_LT(std::abs(atWall.x - kPickOrigin.x), 1.0);
+        ASSERT_GT(atWall.z - kPickOrigin.z, 0.0);
+        ASSERT_LT(atWall.z - kPickOrigin.z, 2.0);
+        EXPECT_TRUE(landsAt(through, 10.0)) << ::testing::PrintToString(through);
+        const std::vector<double> beside = picked("hand left at 0.8 0 -0.5\nhold 0.02 s\n", ray);
+        EXPECT_TRUE(landsAt(beside, 5.0)) << ::testing::PrintToString(beside);
+    }
+}
+
 TEST(SceneLayers, ChangeBetweenEpochsIsParsedAndRefusedByKey) {
     json doc{
         {"format", "pcvr-scene"},
