@@ -1502,6 +1502,7 @@ Result<BuildStats> Builder::run(std::size_t inputCount, const InputOpener& open,
     stats.outOfCore = outOfCore;
     stats.diskLevels = mDiskLevels;
     stats.rereadSplits = mRereadSplits;
+    stats.priorityCells = mGridCells;
     stats.inputPasses = mInputPasses;
     stats.phases = times.phases();
     stats.inputPoints = mInputPoints;

@@ -80,6 +80,7 @@ struct BuildStats {
     std::uint64_t memoryBudget = 0;       ///< the bound in effect (after defaults and floors)
     std::uint64_t peakResidentBytes = 0;  ///< the process's peak RSS when the build ended
     std::uint64_t inMemoryCapacity = 0;   ///< points the builder holds in memory at once
+    std::size_t priorityCells = 0;        ///< cells of the priority grid used (options' or chosen)
     bool outOfCore = false;               ///< the points did not all fit in memory at once
     std::uint32_t diskLevels = 0;         ///< tree levels split on disk (0: all in memory)
     /// nodes split by reading their partition files again instead of writing new ones

@@ -238,6 +238,9 @@ Result<BuildStats> buildLayeredStore(std::span<const BuildInput> inputs,
                 ", " + layer.name + ": " + std::to_string(layer.points) + " points");
         BuildOptions part = options;
         part.layer = LayerPick{rules, i};
+        // Every layer ranks its points on the grid the first one chose from the bound: what the
+        // process holds grows from layer to layer, and the store must not depend on it.
+        if (!part.priorityCells) part.priorityCells = total.priorityCells;
         auto built = buildStore(inputs, parts.paths.back(), part);
         if (!built) return built.error();
         for (BuildStats::Phase phase : built->phases) {
@@ -245,6 +248,7 @@ Result<BuildStats> buildLayeredStore(std::span<const BuildInput> inputs,
             total.phases.push_back(std::move(phase));
         }
         total.memoryBudget = built->memoryBudget;
+        total.priorityCells = built->priorityCells;
         total.inMemoryCapacity = std::max(total.inMemoryCapacity, built->inMemoryCapacity);
         total.outOfCore = total.outOfCore || built->outOfCore;
         total.diskLevels = std::max(total.diskLevels, built->diskLevels);

@@ -68,7 +68,8 @@ std::optional<std::array<std::uint64_t, 4>> layerClassSet(std::span<const LayerR
 /** Builds a layered store at `store`: one pass counts each layer's points, then each layer with
  *  points is built by buildStore (options.layer set: the builder keeps that layer's points, all
  *  inputs read, under options' memory bound, out of core as any build) into a temporary store
- *  beside the output (options.tempDir), and the temporaries are joined (joinLayerStores). The
+ *  beside the output (options.tempDir), all on the priority grid the first layer's build chose
+ *  (or options.priorityCells), and the temporaries are joined (joinLayerStores). The
  *  rest layer (points in none of rules) is kept when it has points. Temporary stores are
  *  removed on success and failure; the store appears only when complete. */
 Result<BuildStats> buildLayeredStore(std::span<const BuildInput> inputs,
