@@ -2,8 +2,11 @@
 """A static file server with HTTP Range support, for bench/http_open.sh only (the tests use their
 own, tests/support/HttpServer). Listens on 127.0.0.1 on a port the OS picks and prints it on its
 first line; GET /__bytes answers the body bytes served so far (ranges and whole files).
+With --faults (bench/soak_stream.sh), every 97th range request is answered 503 and every 89th
+sends half its body and drops the connection (a client retries both); GET /__faults answers how
+many were injected.
 
-    bench/range_server.py DIR
+    bench/range_server.py DIR [--faults]
 """
 import http.server
 import os
@@ -12,7 +15,10 @@ import sys
 import threading
 
 ROOT = os.path.abspath(sys.argv[1])
+FAULTS = "--faults" in sys.argv[2:]
 served = 0
+ranges = 0
+faults = 0
 lock = threading.Lock()
 
 
@@ -41,9 +47,9 @@ class Handler(http.server.BaseHTTPRequestHandler):
         self.do_GET()
 
     def do_GET(self):
-        if self.path == "/__bytes":
+        if self.path in ("/__bytes", "/__faults"):
             with lock:
-                n = served
+                n = served if self.path == "/__bytes" else faults
             body = str(n).encode()
             self.send_response(200)
             self.send_header("Content-Length", str(len(body)))
@@ -68,8 +74,33 @@ class Handler(http.server.BaseHTTPRequestHandler):
                 return
             f.seek(first)
             body = f.read(last - first + 1)
+        if FAULTS and self.fault(size, first, last, body):
+            return
         self.send_body(206, {"Content-Range": f"bytes {first}-{last}/{size}",
                              "Accept-Ranges": "bytes", "ETag": f'"{size}"'}, body)
+
+    def fault(self, size, first, last, body):
+        """Injects this request's fault, if it has one; True when it did."""
+        global ranges, faults
+        with lock:
+            ranges += 1
+            n = ranges
+            kind = "503" if n % 97 == 0 else "drop" if n % 89 == 0 and len(body) > 1 else None
+            if kind:
+                faults += 1
+        if kind == "503":
+            self.send_body(503, {}, b"")
+        elif kind == "drop":
+            self.send_response(206)
+            self.send_header("Content-Range", f"bytes {first}-{last}/{size}")
+            self.send_header("ETag", f'"{size}"')
+            self.send_header("Content-Length", str(len(body)))
+            self.end_headers()
+            self.wfile.write(body[: len(body) // 2])
+            self.wfile.flush()
+            self.close_connection = True
+            self.connection.shutdown(2)
+        return kind is not None
 
 
 server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Handler)

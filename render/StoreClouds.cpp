@@ -15,6 +15,8 @@ namespace {
 
 /** Decoded RAM bytes per store point at most: float offsets, RGBA16, intensity, class. */
 constexpr std::uint64_t kDecodedBytesPerPoint = 12 + 8 + 2 + 1;
+// A pool vertex: float offsets and RGBA8 (ChunkPool).
+constexpr std::uint64_t kPoolBytesPerPoint = 16;
 
 /** The spacing of the points drawn in node d's box when d and all its ancestors are drawn: the
  *  source's own where it defines one (an octree level's), else each ancestor adds its points
@@ -99,6 +101,11 @@ Result<std::unique_ptr<StoreClouds>> StoreClouds::create(
     stream.cacheBytes = std::max<std::uint64_t>(
         std::uint64_t{64} << 20,
         3 * (std::min(budget, totalPoints) + s->mStores.size() * maxK) * kDecodedBytesPerPoint);
+    // The two bounds on what streaming holds, stated once: a long session stays inside them.
+    logInfo("stores: RAM cache bound " + std::to_string(stream.cacheBytes >> 20) +
+            " MiB of decoded points; GPU pool " + std::to_string(chunks) + " chunks of " +
+            std::to_string(maxK) + " points, " +
+            std::to_string((chunks * maxK * kPoolBytesPerPoint) >> 20) + " MiB");
     s->mStreamer = std::make_unique<cloud::Streamer>(std::move(raw), stream);
     s->mStreamer->setClosingSpacing(settings.adaptiveSpacing);
     return s;

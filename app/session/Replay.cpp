@@ -12,6 +12,7 @@
 #include <iomanip>
 #include <sstream>
 #include <string>
+#include <string_view>
 
 namespace pcvr::session {
 namespace {
@@ -31,7 +32,29 @@ std::string frameName(std::int64_t frame, const char* eye) {
 struct ReplayFiles::Files {
     AtomicFile frames;
     AtomicFile poses;
+    // frames.csv's rows until commit() knows the header (every pass that ran in some frame):
+    // one line per frame, "FIXED|PASS:MS;PASS:MS...|ACCURACY", PASS an index into mPassNames.
+    // On disk, not in RAM, so an hour-long replay (324,000 frames) does not grow with its rows.
+    std::unique_ptr<std::FILE, int (*)(std::FILE*)> rows{nullptr, &std::fclose};
 };
+
+namespace {
+
+/** The next line of f without its '\n'; false at the end. */
+bool readLine(std::FILE* f, std::string& line) {
+    line.clear();
+    char buf[4096];
+    while (std::fgets(buf, sizeof buf, f)) {
+        line += buf;
+        if (!line.empty() && line.back() == '\n') {
+            line.pop_back();
+            return true;
+        }
+    }
+    return !line.empty();
+}
+
+}  // namespace
 
 ReplayFiles::ReplayFiles(const ReplayOptions& options) : mOptions(options) {}
 ReplayFiles::~ReplayFiles() = default;
@@ -48,8 +71,13 @@ Result<std::unique_ptr<ReplayFiles>> ReplayFiles::create(const ReplayOptions& op
     if (!frames) return frames.error();
     auto poses = AtomicFile::create(options.outDir / "poses.csv");
     if (!poses) return poses.error();
+    std::unique_ptr<std::FILE, int (*)(std::FILE*)> rows(std::tmpfile(), &std::fclose);
+    if (!rows)
+        return Error{ErrorKind::Other, (options.outDir / "frames.csv").string(), "",
+                     "cannot create a temporary file for its rows"};
     std::unique_ptr<ReplayFiles> r(new ReplayFiles(options));
-    r->mFiles.reset(new Files{std::move(frames).value(), std::move(poses).value()});
+    r->mFiles.reset(
+        new Files{std::move(frames).value(), std::move(poses).value(), std::move(rows)});
     r->mPassNames = std::move(passNames);
     r->mAccuracy = accuracy;
     r->mFiles->poses.stream()
@@ -71,26 +99,29 @@ Status ReplayFiles::add(const hmd::FrameInput& input, const FrameResult& frame,
     }
     // Rows wait for commit(): the header names every pass that ran in some frame (effects and
     // overlays switched on at run time included), known only at the end.
-    FrameRow row;
     std::ostringstream f;
     f << std::setprecision(17) << input.frameIndex << ',' << input.displayTimeNs << ','
       << frame.cpuMs << ',' << frame.times.gpuMs << ',' << frame.times.pointsDrawn << ','
       << frame.budget << ',' << frame.nodes << ',' << frame.targetMs << ','
-      << (frame.missed ? 1 : 0);
-    row.fixed = f.str();
-    row.passes = frame.times.passes;
-    row.passes.insert(row.passes.end(), frame.overlayTimes.begin(), frame.overlayTimes.end());
-    for (const render::PassTime& t : row.passes)
-        if (std::find(mPassNames.begin(), mPassNames.end(), t.name) == mPassNames.end())
-            mPassNames.push_back(t.name);
+      << (frame.missed ? 1 : 0) << '|';
+    const auto addPass = [&](const render::PassTime& t) {
+        auto at = std::find(mPassNames.begin(), mPassNames.end(), t.name);
+        if (at == mPassNames.end()) at = mPassNames.insert(mPassNames.end(), t.name);
+        f << (at - mPassNames.begin()) << ':' << t.gpuMs << ';';
+    };
+    for (const render::PassTime& t : frame.times.passes) addPass(t);
+    for (const render::PassTime& t : frame.overlayTimes) addPass(t);
+    f << '|';
     if (mAccuracy) {
         // Identical images have an infinite PSNR: written "inf".
         const render::Accuracy a = frame.accuracy.value_or(render::Accuracy{});
-        std::ostringstream acc;
-        acc << std::setprecision(17) << ',' << a.holes << ',' << a.psnrDb << ',' << a.ssim;
-        row.accuracy = acc.str();
+        f << ',' << a.holes << ',' << a.psnrDb << ',' << a.ssim;
     }
-    mRows.push_back(std::move(row));
+    f << '\n';
+    const std::string row = f.str();
+    if (std::fwrite(row.data(), 1, row.size(), mFiles->rows.get()) != row.size())
+        return Error{ErrorKind::Other, (mOptions.outDir / "frames.csv").string(), "",
+                     "cannot write its rows to a temporary file"};
 
     const Rig& rig = frame.rig;
     const Pose& head = frame.headWorld;
@@ -115,18 +146,28 @@ Status ReplayFiles::commit() {
     for (const std::string& pass : mPassNames) f << ",gpu_ms_" << pass;
     if (mAccuracy) f << ",holes,psnr_db,ssim";
     f << '\n';
-    for (const FrameRow& row : mRows) {
-        f << row.fixed;
-        for (const std::string& pass : mPassNames) {
-            // A pass may run more than once in a frame: its column sums them (0: did not run).
-            double ms = 0.0;
-            for (const render::PassTime& t : row.passes)
-                if (t.name == pass) ms += t.gpuMs;
-            f << ',' << ms;
-        }
-        f << row.accuracy << '\n';
+    std::FILE* rows = mFiles->rows.get();
+    if (!rows || std::fflush(rows) != 0 || std::fseek(rows, 0, SEEK_SET) != 0)
+        return Error{ErrorKind::Other, (mOptions.outDir / "frames.csv").string(), "",
+                     "cannot read its rows back from a temporary file"};
+    std::string line;
+    std::vector<double> ms(mPassNames.size());
+    while (readLine(rows, line)) {
+        const std::size_t bar = line.find('|');
+        const std::size_t bar2 = line.find('|', bar + 1);
+        f << std::string_view(line).substr(0, bar);
+        // A pass may run more than once in a frame: its column sums them (0: did not run).
+        std::fill(ms.begin(), ms.end(), 0.0);
+        std::istringstream passes(line.substr(bar + 1, bar2 - bar - 1));
+        std::size_t pass = 0;
+        char colon = 0;
+        char semicolon = 0;
+        double t = 0.0;
+        while (passes >> pass >> colon >> t >> semicolon) ms.at(pass) += t;
+        for (const double m : ms) f << ',' << m;
+        f << std::string_view(line).substr(bar2 + 1) << '\n';
     }
-    mRows.clear();
+    mFiles->rows.reset();
     PCVR_TRY(mFiles->frames.commit());
     return mFiles->poses.commit();
 }

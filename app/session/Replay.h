@@ -76,16 +76,8 @@ class ReplayFiles {
     struct Files;
     explicit ReplayFiles(const ReplayOptions& options);
 
-    /** One frame of frames.csv before the header is known. */
-    struct FrameRow {
-        std::string fixed;  ///< frame ... missed
-        std::vector<render::PassTime> passes;
-        std::string accuracy;  ///< ",holes,psnr_db,ssim" or empty
-    };
-
     ReplayOptions mOptions;
     std::vector<std::string> mPassNames;
-    std::vector<FrameRow> mRows;
     bool mAccuracy = false;
     std::unique_ptr<Files> mFiles;
 };

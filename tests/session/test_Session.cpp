@@ -12,6 +12,7 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 
 namespace pcvr::session {
 namespace {
@@ -310,6 +311,57 @@ TEST_F(SessionTest, ReplayFilesAppearOnlyWhenCommitted) {
     EXPECT_TRUE(std::filesystem::exists(dir / "frames" / "000000_right.png"));
     EXPECT_FALSE(std::filesystem::exists(dir / "frames" / "000001_left.png"));
     EXPECT_TRUE(std::filesystem::exists(dir / "frames" / "000002_right.png"));
+}
+
+// frames.csv's rows wait on disk for the header, not in RAM (an hour's replay is 324,000 frames):
+// a pass that first runs late gets its column for every frame (0 before), a pass that runs twice
+// in a frame is summed, and accuracy figures (an infinite PSNR too) come through as written.
+TEST_F(SessionTest, ReplayFilesKeepEveryRowOfALongReplay) {
+    const auto dir = test::scratchDir("session_replay_rows");
+    ReplayOptions options;
+    options.outDir = dir;
+    options.writeImages = false;
+    auto hmd = simulated(1);
+    ASSERT_TRUE(hmd);
+    auto session = Session::create(autzenScene(test::sharedData("las/autzen_trim.las")), *hmd,
+                                   SessionOptions{});
+    ASSERT_TRUE(session.ok());
+    auto files = ReplayFiles::create(options, {"points"}, true);
+    ASSERT_TRUE(files.ok()) << files.error().message();
+    constexpr int kFrames = 20000;
+    for (int i = 0; i < kFrames; ++i) {
+        hmd::FrameInput in;
+        in.frameIndex = i;
+        in.displayTimeNs = i * std::int64_t{11'111'111};
+        FrameResult r;
+        r.times.pointsDrawn = static_cast<std::uint64_t>(i);
+        r.times.passes = {{"points", 1.5}};
+        if (i == kFrames - 1) {
+            r.times.passes.push_back({"fill", 0.5});
+            r.times.passes.push_back({"fill", 0.25});
+            r.overlayTimes = {{"vignette", 0.125}};
+        }
+        render::Accuracy a;
+        a.holes = 0.25;
+        a.psnrDb = i == 0 ? std::numeric_limits<double>::infinity() : 30.5;
+        a.ssim = 0.75;
+        r.accuracy = a;
+        ASSERT_TRUE((*files)->add(in, r, (*session)->renderer()).ok());
+    }
+    ASSERT_TRUE((*files)->commit().ok());
+    const std::string frames = test::readFile(dir / "frames.csv");
+    EXPECT_EQ(std::count(frames.begin(), frames.end(), '\n'), kFrames + 1);
+    EXPECT_EQ(frames.rfind("frame,t_ns,cpu_ms,gpu_ms,points,budget,nodes,target_ms,missed,"
+                           "gpu_ms_points,gpu_ms_fill,gpu_ms_vignette,holes,psnr_db,ssim\n",
+                           0),
+              0u)
+        << frames.substr(0, 200);
+    EXPECT_NE(frames.find("\n0,0,0,0,0,0,0,0,0,1.5,0,0,0.25,inf,0.75\n"), std::string::npos);
+    EXPECT_NE(frames.find("\n1,11111111,0,0,1,0,0,0,0,1.5,0,0,0.25,30.5,0.75\n"),
+              std::string::npos);
+    EXPECT_NE(frames.find("\n19999,222211108889,0,0,19999,0,0,0,0,1.5,0.75,0.125,0.25,30.5,0.75\n"),
+              std::string::npos)
+        << frames.substr(frames.size() - 200);
 }
 
 }  // namespace

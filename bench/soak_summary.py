@@ -1,0 +1,71 @@
+#!/usr/bin/env python3
+"""The summary of bench/soak_stream.sh's runs (WORK/local, WORK/http): per run the frames, peak
+RSS, growth after the first minute, frame times, the streamer's and pool's bounds and what the
+log says of nodes left out; then whether the runs' poses and per-frame points and nodes agree.
+
+    bench/soak_summary.py WORK MODE
+"""
+import csv
+import os
+import re
+import statistics
+import sys
+
+work, mode = sys.argv[1], sys.argv[2]
+runs = ["local", "http"] if mode == "both" else [mode]
+
+
+def rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def pct(values, q):
+    s = sorted(values)
+    return s[min(len(s) - 1, int(q * len(s)))] if s else float("nan")
+
+
+for name in runs:
+    d = os.path.join(work, name)
+    rss = rows(os.path.join(d, "rss.csv"))
+    log = open(os.path.join(d, "replay.log")).read()
+    print(f"== {name}")
+    if not os.path.exists(os.path.join(d, "frames.csv")):
+        print("no frames.csv: the replay failed; its log ends:\n" + log[-2000:])
+        continue
+    frames = rows(os.path.join(d, "frames.csv"))
+    wall = float(rss[-1]["wall_s"]) if rss else 0.0
+    mib = [int(r["rss_kib"]) / 1024 for r in rss]
+    peak = max(int(r["hwm_kib"]) for r in rss) / 1024
+    minute = [m for r, m in zip(rss, mib) if float(r["wall_s"]) >= 60]
+    print(f"frames {len(frames)} ({len(frames) / 90:.0f} s of trace at 90 Hz) in {wall:.0f} s of "
+          f"wall time ({len(frames) / max(wall, 1):.1f} frames/s)")
+    if minute:
+        growth = (max(minute) - minute[0]) / minute[0] * 100
+        print(f"RSS: peak {peak:.1f} MiB (VmHWM); at the first minute {minute[0]:.1f} MiB, largest "
+              f"after it {max(minute):.1f} MiB, last {minute[-1]:.1f} MiB: growth "
+              f"{growth:+.2f} % after the first minute")
+    else:
+        print(f"RSS: peak {peak:.1f} MiB (VmHWM); the run was shorter than a minute")
+    for col in ("cpu_ms", "gpu_ms"):
+        v = [float(r[col]) for r in frames]
+        print(f"{col}: median {statistics.median(v):.2f}, 95th percentile {pct(v, 0.95):.2f}, "
+              f"largest {max(v):.2f}")
+    for line in log.splitlines():
+        if "RAM cache bound" in line:
+            print("bounds: " + line.split("info: ", 1)[-1])
+    bad = [l for l in log.splitlines() if re.search(r"left out|damaged|given up|error", l)]
+    print(f"log lines of nodes left out or damaged: {len(bad)}")
+    for line in bad[:5]:
+        print("  " + line)
+
+if mode == "both":
+    a, b = (os.path.join(work, n) for n in runs)
+    if all(os.path.exists(os.path.join(x, "poses.csv")) for x in (a, b)):
+        pa, pb = (open(os.path.join(x, "poses.csv")).read() for x in (a, b))
+        print(f"poses.csv local and http: {'equal' if pa == pb else 'DIFFERENT'} "
+              f"({pa.count(chr(10)) - 1} frames)")
+        fa, fb = (rows(os.path.join(x, "frames.csv")) for x in (a, b))
+        same = [r["points"] == s["points"] and r["nodes"] == s["nodes"] for r, s in zip(fa, fb)]
+        print(f"points and nodes per frame local and http: equal in {sum(same)} of {len(same)} "
+              f"frames")
