@@ -45,6 +45,10 @@ for name in runs:
         print(f"RSS: peak {peak:.1f} MiB (VmHWM); at the first minute {minute[0]:.1f} MiB, largest "
               f"after it {max(minute):.1f} MiB, last {minute[-1]:.1f} MiB: growth "
               f"{growth:+.2f} % after the first minute")
+        # The RAM cache fills over the first lap; the second half of the run is steady state.
+        half = [m for r, m in zip(rss, mib) if float(r["wall_s"]) >= wall / 2]
+        print(f"RSS over the second half of the run: {half[0]:.1f} MiB at its start, largest "
+              f"{max(half):.1f} MiB: growth {(max(half) - half[0]) / half[0] * 100:+.2f} %")
     else:
         print(f"RSS: peak {peak:.1f} MiB (VmHWM); the run was shorter than a minute")
     for col in ("cpu_ms", "gpu_ms"):

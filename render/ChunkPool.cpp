@@ -121,23 +121,38 @@ Result<std::unique_ptr<ChunkPool>> ChunkPool::create(std::uint32_t chunkPoints,
                             " points: need 1 to 2^31 - 1 vertices in all");
     std::unique_ptr<ChunkPool> pool(new ChunkPool());
     pool->mChunkPoints = chunkPoints;
-    pool->mChunks.resize(chunkCount);
-    pool->mFree.resize(chunkCount);
-    for (std::uint32_t i = 0; i < chunkCount; ++i) pool->mFree[i] = chunkCount - 1 - i;
-    pool->mBuffer =
-        gl::Buffer::create(vertices * sizeof(detail::PackedPoint), nullptr, GL_DYNAMIC_STORAGE_BIT);
+    pool->mVertexArray = gl::VertexArray::create();
+    pool->mVertexArray.attribute(0, 0, 3, GL_FLOAT, false, offsetof(detail::PackedPoint, offset));
+    pool->mVertexArray.attribute(1, 0, 4, GL_UNSIGNED_BYTE, true,
+                                 offsetof(detail::PackedPoint, rgba));
+    PCVR_TRY(pool->reserve(chunkCount, chunkCount));
+    return pool;
+}
+
+Status ChunkPool::reserve(std::uint32_t chunks, std::uint32_t maxChunks) {
+    const auto old = static_cast<std::uint32_t>(mChunks.size());
+    chunks =
+        std::min({chunks, std::max(maxChunks, old),
+                  static_cast<std::uint32_t>(std::numeric_limits<GLint>::max() / mChunkPoints)});
+    if (chunks <= old) return Ok{};
+    const std::uint64_t bytes = std::uint64_t{chunks} * mChunkPoints * sizeof(detail::PackedPoint);
+    gl::Buffer buffer = gl::Buffer::create(bytes, nullptr, GL_DYNAMIC_STORAGE_BIT);
     // Only running out of memory is expected here; other errors would be bugs for the debug
     // context to report.
     if (glGetError() == GL_OUT_OF_MEMORY)
         return Error{ErrorKind::Other, "chunk pool", "",
-                     "cannot allocate " + std::to_string(vertices * sizeof(detail::PackedPoint)) +
-                         " bytes of GPU memory"};
-    pool->mVertexArray = gl::VertexArray::create();
-    pool->mVertexArray.bindBuffer(0, pool->mBuffer, 0, sizeof(detail::PackedPoint));
-    pool->mVertexArray.attribute(0, 0, 3, GL_FLOAT, false, offsetof(detail::PackedPoint, offset));
-    pool->mVertexArray.attribute(1, 0, 4, GL_UNSIGNED_BYTE, true,
-                                 offsetof(detail::PackedPoint, rgba));
-    return pool;
+                     "cannot allocate " + std::to_string(bytes) + " bytes of GPU memory"};
+    if (mBuffer)
+        glCopyNamedBufferSubData(mBuffer.id(), buffer.id(), 0, 0,
+                                 static_cast<GLsizeiptr>(mBuffer.size()));
+    mBuffer = std::move(buffer);
+    mVertexArray.bindBuffer(0, mBuffer, 0, sizeof(detail::PackedPoint));
+    mChunks.resize(chunks);
+    // The new chunks go under the free ones, lowest index last, as create() lays them out.
+    std::vector<std::uint32_t> added;
+    for (std::uint32_t i = chunks; i-- > old;) added.push_back(i);
+    mFree.insert(mFree.begin(), added.begin(), added.end());
+    return Ok{};
 }
 
 void ChunkPool::beginFrame() {

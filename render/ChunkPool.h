@@ -93,6 +93,12 @@ class ChunkPool {
     ChunkPool(const ChunkPool&) = delete;
     ChunkPool& operator=(const ChunkPool&) = delete;
 
+    /** Grows the pool to at least chunks chunks (at most maxChunks, never shrinking): a new
+     *  buffer, the old one's contents copied into it on the GPU, so every resident node keeps
+     *  its chunk and its points. For a pool made small and grown to what frames need (llvmpipe
+     *  zeroes every buffer it allocates, in the CPU's time). Other when GL cannot allocate the
+     *  larger buffer (the pool stays as it was). */
+    Status reserve(std::uint32_t chunks, std::uint32_t maxChunks);
     /** Starts a frame: no chunk is pinned until use() or upload() pins it. */
     void beginFrame();
     /** The chunk holding key, pinned for this frame; nullopt when key is not resident. */

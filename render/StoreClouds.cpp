@@ -42,20 +42,24 @@ Result<std::unique_ptr<StoreClouds>> StoreClouds::create(
     s->mSettings = settings;
     s->mStores = std::move(sources);
     std::uint32_t minK = ~0u, maxK = 1;
-    std::uint64_t totalPoints = 0, totalNodes = 0;
+    std::uint64_t totalPoints = 0, nodesWithPoints = 0;
     std::vector<const cloud::LodSource*> raw;
     for (const auto& store : s->mStores) {
         raw.push_back(store.get());
         totalPoints += store->header().points;
-        totalNodes += store->nodes().size();
         s->mTables.push_back(store->nodes());
-        // The nodes of a source's own tree (COPC, EPT) vary in size, and an octree's splits hold
-        // none (each takes a chunk all the same): where nodes hold on average much less than the
-        // largest, a frame takes about as many nodes as the budget holds nodes of their mean
-        // size (points over nodes), each in a chunk of the largest.
+        // The nodes of a source's own tree (COPC, EPT) vary in size: where nodes hold on average
+        // much less than the largest, a frame takes about as many nodes as the budget holds
+        // nodes of their mean size, each in a chunk of the largest. An octree's splits and
+        // empty ancestors hold no points and take no chunk, so they do not count (with them a
+        // 10 M point COPC's pool was 848 MiB, which llvmpipe zeroes before the first frame).
         const std::uint64_t k = std::max(1u, store->header().nodePoints);
+        const auto withPoints = static_cast<std::uint64_t>(
+            std::count_if(store->nodes().begin(), store->nodes().end(),
+                          [](const cloud::StoreNode& n) { return n.points > 0; }));
+        nodesWithPoints += withPoints;
         const std::uint64_t mean = std::max<std::uint64_t>(
-            1, store->header().points / std::max<std::size_t>(1, store->nodes().size()));
+            1, store->header().points / std::max<std::uint64_t>(1, withPoints));
         minK = std::min<std::uint32_t>(minK, static_cast<std::uint32_t>(2 * mean < k ? mean : k));
         maxK = std::max(maxK, store->header().nodePoints);
         // The root samples the whole cloud: it fixes the intensity scale for every node.
@@ -79,21 +83,28 @@ Result<std::unique_ptr<StoreClouds>> StoreClouds::create(
 
     // A frame takes at most budget / K nodes plus one partial leaf per store; twice that keeps
     // the last frames' nodes on the GPU while the view moves. No pool need hold more nodes than
-    // the stores have (a budget above their size: a reference rendering).
+    // the stores have with points (a budget above their size: a reference rendering).
     std::uint64_t chunks = settings.poolChunks;
+    std::uint64_t first = chunks;
     if (chunks == 0) {
         const std::uint64_t frameNodes = budget / minK + s->mStores.size();
-        chunks = std::min(2 * frameNodes + 16, totalNodes + 16);
+        chunks = std::min(2 * frameNodes + 16, nodesWithPoints + 16);
         if (chunks * maxK > kMaxPoolPoints) {
             chunks = std::max<std::uint64_t>(1, kMaxPoolPoints / maxK);
             logWarn("stores of " + std::to_string(minK) + " to " + std::to_string(maxK) +
                     " points per node: the GPU pool holds " + std::to_string(chunks) +
                     " nodes, fewer than a frame may select");
         }
+        // Where nodes vary in size (minK < maxK) the pool starts at what a frame of the largest
+        // nodes takes, twice over, and grows (prepare) to what frames select, up to chunks: a
+        // 10 M point COPC's frames of 2 M points take 142 of its nodes, not the 448 of their
+        // mean size, and the pool is allocated (and zeroed, on llvmpipe) before the first frame.
+        first = std::min(chunks, 2 * (budget / maxK + s->mStores.size()) + 16);
     }
-    auto pool = ChunkPool::create(maxK, static_cast<std::uint32_t>(chunks));
+    auto pool = ChunkPool::create(maxK, static_cast<std::uint32_t>(first));
     if (!pool) return pool.error();
     s->mPool = std::move(pool).value();
+    s->mPoolMaxChunks = static_cast<std::uint32_t>(chunks);
 
     cloud::StreamerSettings stream;
     stream.synchronous = settings.synchronous;
@@ -103,8 +114,10 @@ Result<std::unique_ptr<StoreClouds>> StoreClouds::create(
         3 * (std::min(budget, totalPoints) + s->mStores.size() * maxK) * kDecodedBytesPerPoint);
     // The two bounds on what streaming holds, stated once: a long session stays inside them.
     logInfo("stores: RAM cache bound " + std::to_string(stream.cacheBytes >> 20) +
-            " MiB of decoded points; GPU pool " + std::to_string(chunks) + " chunks of " +
+            " MiB of decoded points; GPU pool " + std::to_string(first) + " chunks of " +
             std::to_string(maxK) + " points, " +
+            std::to_string((first * maxK * kPoolBytesPerPoint) >> 20) + " MiB, bound " +
+            std::to_string(chunks) + " chunks, " +
             std::to_string((chunks * maxK * kPoolBytesPerPoint) >> 20) + " MiB");
     s->mStreamer = std::make_unique<cloud::Streamer>(std::move(raw), stream);
     s->mStreamer->setClosingSpacing(settings.adaptiveSpacing);
@@ -158,15 +171,16 @@ void StoreClouds::setAdaptiveSpacing(bool adaptive) {
 }
 
 void StoreClouds::buildSizeTree(const glm::dvec3& origin) {
-    // An entry per drawn node; each links to the entries of its drawn children.
+    // An entry per drawn node; each links to the entries of its drawn children. A node without
+    // points (an octree's split) takes no chunk, and counts as drawn: the tree goes through it.
     mSizeTree.origin = origin;
     mSizeTree.nodes.clear();
     const std::vector<cloud::SelectedNode>& nodes = mSelection.nodes;
     mEntry.assign(nodes.size(), -1);
     for (std::size_t i = 0; i < nodes.size(); ++i) {
-        if (!mChunks[i]) continue;
         const cloud::SelectedNode& n = nodes[i];
         const cloud::StoreNode& node = mTables[n.cloud][n.node];
+        if (!mChunks[i] && node.points > 0) continue;
         mSelectedIndex[n.cloud][n.node] = static_cast<std::int32_t>(mSizeTree.nodes.size());
         mEntry[i] = static_cast<std::int32_t>(mSizeTree.nodes.size());
         float& closing = mClosing[n.cloud][n.node];
@@ -234,6 +248,14 @@ Status StoreClouds::prepare(std::span<const View> views) {
     // One pool lookup per node: pin every resident one first, so that no upload of this frame
     // evicts one of them. Live sessions then upload the most important missing nodes, a few per
     // frame, so that one frame never stalls on a burst of uploads; replays upload all of them.
+    std::uint32_t needed = 0;
+    for (const cloud::NodeKey& k : mKeys) needed += mTables[k.store][k.node].points > 0 ? 1 : 0;
+    if (needed > mPool->chunkCount()) {
+        if (Status grown =
+                mPool->reserve(std::max(needed, 2 * mPool->chunkCount()), mPoolMaxChunks);
+            !grown)
+            logWarn(grown.error().message() + " (the frame draws the nodes the pool holds)");
+    }
     mPool->beginFrame();
     if (mReleaseHidden) {
         // Hidden layers are never selected again while hidden: their chunks serve the others.
@@ -247,7 +269,8 @@ Status StoreClouds::prepare(std::span<const View> views) {
     for (std::size_t i = 0; i < mKeys.size(); ++i) mChunks[i] = mPool->use(mKeys[i]);
     std::uint32_t uploads = 0;
     for (std::size_t i = 0; i < mKeys.size(); ++i) {
-        if (mChunks[i]) continue;
+        // A node without points (an octree's split or empty ancestor) has nothing to draw.
+        if (mChunks[i] || mTables[mKeys[i].store][mKeys[i].node].points == 0) continue;
         if (!mSettings.synchronous && uploads >= mSettings.uploadsPerFrame) break;
         const std::shared_ptr<const cloud::NodePoints> points = mStreamer->find(mKeys[i]);
         if (!points) continue;

@@ -30,7 +30,8 @@ struct StoreCloudsSettings {
     bool synchronous = true;
     std::uint32_t uploadsPerFrame = 32;  ///< asynchronous only: 32 nodes of 16 Ki points, 8 MiB
     /** GPU pool chunks; 0: twice what a frame may select at maxBudgetPoints, within
-     *  kMaxPoolPoints. */
+     *  kMaxPoolPoints (where nodes vary in size, a COPC's or EPT's, the pool starts at what
+     *  frames of the largest nodes take and grows to what frames select, up to that). */
     std::uint32_t poolChunks = 0;
     /** The largest budget setBudget() will be given (sizes the pool and RAM cache); 0: the
      *  initial budgetPoints. */
@@ -148,6 +149,7 @@ class StoreClouds {
     cloud::Selection mSelection;
     std::unique_ptr<cloud::Streamer> mStreamer;
     std::unique_ptr<ChunkPool> mPool;
+    std::uint32_t mPoolMaxChunks = 0;                   ///< what the pool may grow to (prepare)
     std::vector<cloud::NodeKey> mKeys;                  ///< the selection in priority order
     std::vector<std::optional<std::uint32_t>> mChunks;  ///< pool chunk per selected node
     std::vector<DrawNode> mDraw;

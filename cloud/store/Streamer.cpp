@@ -3,6 +3,8 @@
 #include "cloud/store/Spacing.h"
 
 #include <algorithm>
+#include <atomic>
+#include <optional>
 #include <string>
 
 namespace pcvr::cloud {
@@ -64,16 +66,44 @@ void Streamer::request(std::span<const NodeKey> nodes) {
         mIdle.notify_all();
         return;
     }
-    for (const NodeKey& key : missing) load(key);
+    // A frame's missing nodes are read at once, on several threads (a COPC node is a LAZ chunk
+    // to decode: 228 nodes of 2 M points took 1.8 s on one core), then kept in order.
+    const unsigned cores = mSettings.syncThreads
+                               ? mSettings.syncThreads
+                               : std::max(1u, std::thread::hardware_concurrency());
+    const std::size_t threads = std::min<std::size_t>(cores, missing.size());
+    if (threads <= 1) {
+        for (const NodeKey& key : missing) load(key);
+        return;
+    }
+    std::vector<std::optional<Result<NodePoints>>> results(missing.size());
+    std::atomic<std::size_t> next{0};
+    const auto work = [&] {
+        for (std::size_t i = next++; i < missing.size(); i = next++) results[i] = read(missing[i]);
+    };
+    std::vector<std::thread> helpers;
+    for (std::size_t t = 1; t < threads; ++t) helpers.emplace_back(work);
+    work();
+    for (std::thread& t : helpers) t.join();
+    for (std::size_t i = 0; i < missing.size(); ++i) keep(missing[i], std::move(*results[i]));
 }
 
 void Streamer::load(NodeKey key) {
-    Result<NodePoints> points = [&]() -> Result<NodePoints> {
-        if (key.store >= mStores.size() || key.node >= mStores[key.store]->nodes().size())
-            return Error{ErrorKind::Other, "streamer", "store " + std::to_string(key.store),
-                         "node " + std::to_string(key.node) + " does not exist"};
-        return mStores[key.store]->readNode(key.node);
-    }();
+    keep(key, read(key));
+}
+
+Result<NodePoints> Streamer::read(NodeKey key) const {
+    if (key.store >= mStores.size() || key.node >= mStores[key.store]->nodes().size())
+        return Error{ErrorKind::Other, "streamer", "store " + std::to_string(key.store),
+                     "node " + std::to_string(key.node) + " does not exist"};
+    Result<NodePoints> points = mStores[key.store]->readNode(key.node);
+    if (points && mClosingSpacing)
+        points->closingSpacingM =
+            nodeClosingSpacingM(*mStores[key.store], key.node, points->offsets);
+    return points;
+}
+
+void Streamer::keep(NodeKey key, Result<NodePoints> points) {
     if (!points) {
         std::lock_guard lock(mMutex);
         Failure& f = mFailed[key];
@@ -98,10 +128,6 @@ void Streamer::load(NodeKey key) {
             f.retryAt = mRequests + (mSettings.retryAfterRequests << std::min(f.reads - 1, 20u));
         }
         return;
-    }
-    if (mClosingSpacing) {
-        points->closingSpacingM =
-            nodeClosingSpacingM(*mStores[key.store], key.node, points->offsets);
     }
     std::lock_guard lock(mMutex);
     ++mStats.loads;

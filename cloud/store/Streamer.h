@@ -27,6 +27,10 @@ struct StreamerSettings {
     std::uint64_t cacheBytes = std::uint64_t{512} << 20;
     /** IO threads in asynchronous mode (at least 1); none are started in synchronous mode. */
     unsigned ioThreads = 2;
+    /** Synchronous mode: the nodes one request() lacks are read (decoded, checked, measured)
+     *  on up to this many threads at once, the caller's among them (0: one per core), and
+     *  kept in the request's order, so the cache is the same as when read one by one. */
+    unsigned syncThreads = 0;
     /** true: request() returns only when every node it names is resident or has failed. */
     bool synchronous = false;
     /** true: each node loaded gets NodePoints::closingSpacingM (about a millisecond a node, on
@@ -107,6 +111,10 @@ class Streamer {
 
     /** Reads one node (without the lock) and inserts it (with it). */
     void load(NodeKey key);
+    /** Reads one node and, where asked, measures its closing spacing; no lock, no state. */
+    Result<NodePoints> read(NodeKey key) const;
+    /** Records a read's outcome: inserts the points, or counts the failure; takes mMutex. */
+    void keep(NodeKey key, Result<NodePoints> points);
     /** Keeps a loaded node when room can be made; needs mMutex held. */
     void insertLocked(NodeKey key, std::shared_ptr<const NodePoints> points);
     /** Evicts unpinned nodes, oldest first, until bytes more fit; false when they cannot. */

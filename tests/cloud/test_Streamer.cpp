@@ -89,6 +89,35 @@ TEST(Streamer, SynchronousRequestLoadsBeforeReturning) {
     EXPECT_EQ(streamer.stats().loads, 5u);
 }
 
+// A synchronous request reads the nodes it lacks on several threads and keeps them in its
+// order: the cache, its order and the counters are those of reading them one by one.
+TEST(Streamer, SynchronousReadsOnSeveralThreadsKeepTheRequestsOrder) {
+    auto store = makeStore("streamer_sync_threads");
+    ASSERT_TRUE(store);
+    const std::uint64_t node = nodeBytes(*store);
+    std::vector<std::vector<bool>> residentAfter;
+    std::vector<StreamerStats> stats;
+    for (const unsigned threads : {1u, 4u}) {
+        StreamerSettings settings = sync(5 * node + node / 2);  // room for five nodes
+        settings.syncThreads = threads;
+        Streamer streamer({store.get()}, settings);
+        streamer.request(keys({0, 1, 2, 3, 4, 5, 6, 7}));  // the last three find no room
+        streamer.request(keys({8, 9, 0}));                 // evicts the two least important
+        std::vector<bool> r;
+        for (std::uint32_t n = 0; n < 10; ++n) r.push_back(resident(streamer, n));
+        residentAfter.push_back(r);
+        stats.push_back(streamer.stats());
+        EXPECT_TRUE(streamer.takeErrors().empty());
+    }
+    EXPECT_EQ(residentAfter[0], residentAfter[1]);
+    EXPECT_EQ(residentAfter[1],
+              (std::vector<bool>{true, true, true, false, false, false, false, false, true, true}));
+    EXPECT_EQ(stats[0].loads, stats[1].loads);
+    EXPECT_EQ(stats[0].noRoom, stats[1].noRoom);
+    EXPECT_EQ(stats[0].evictions, stats[1].evictions);
+    EXPECT_EQ(stats[0].residentBytes, stats[1].residentBytes);
+}
+
 TEST(Streamer, ByteBoundHoldsAndLeastRecentGoesFirst) {
     auto store = makeStore("streamer_lru");
     ASSERT_TRUE(store);

@@ -195,6 +195,41 @@ TEST_F(Pool, EvictsLeastRecentlyUsedAndNeverThisFramesChunks) {
     EXPECT_EQ(pool.residentCount(), 3u);
 }
 
+// A pool made small grows to what frames take (StoreClouds for COPC and EPT): resident nodes
+// keep their chunks and points, the new chunks are free, and it never passes its bound.
+TEST_F(Pool, GrowsKeepingResidentNodes) {
+    auto created = ChunkPool::create(4, 2);
+    ASSERT_TRUE(created.ok());
+    ChunkPool& pool = **created;
+    const cloud::NodePoints a = nodeOf(4, {1, 2, 3}, {10, 20, 30, 255});
+    const cloud::NodePoints b = nodeOf(3, {4, 5, 6}, {40, 50, 60, 255});
+    pool.beginFrame();
+    const auto ca = pool.upload(key(1), a, rgb8());
+    const auto cb = pool.upload(key(2), b, rgb8());
+    ASSERT_TRUE(ca && cb);
+    EXPECT_FALSE(pool.upload(key(3), a, rgb8()));  // both chunks pinned
+    ASSERT_TRUE(pool.reserve(5, 3).ok());          // bounded by 3
+    EXPECT_EQ(pool.chunkCount(), 3u);
+    ASSERT_TRUE(pool.reserve(2, 8).ok());  // never shrinks
+    EXPECT_EQ(pool.chunkCount(), 3u);
+    EXPECT_EQ(pool.use(key(1)), ca);
+    EXPECT_EQ(pool.use(key(2)), cb);
+    const auto cc = pool.upload(key(3), a, rgb8());
+    ASSERT_TRUE(cc);
+    EXPECT_EQ(*cc, 2u);
+    EXPECT_EQ(pool.evictions(), 0u);
+    const auto pa = readChunk(pool, *ca, 4);
+    const auto pb = readChunk(pool, *cb, 3);
+    for (std::size_t i = 0; i < 4; ++i) {
+        EXPECT_EQ(pa[i].offset[0], a.offsets[i].x);
+        EXPECT_EQ(pa[i].rgba, (std::array<std::uint8_t, 4>{10, 20, 30, 255}));
+    }
+    for (std::size_t i = 0; i < 3; ++i)
+        EXPECT_EQ(pb[i].rgba, (std::array<std::uint8_t, 4>{40, 50, 60, 255}));
+    EXPECT_EQ(pool.drawNode(*cb).origin, b.origin);
+    EXPECT_EQ(pool.drawNode(*cb).points, 3u);
+}
+
 TEST_F(Pool, RendererDrawsResidentNodesCameraRelative) {
     RenderSettings settings;
     settings.pointSize.px = 1.0f;

@@ -101,7 +101,11 @@ std::vector<std::uint64_t> expectSameFrames(StoreClouds& a, StoreClouds& b,
         if (!ta || !tb) return drawn;
         const Image ib = (*renderer)->readColor(0);
         drawn.push_back(ta->pointsDrawn);
-        EXPECT_EQ(a.drawList().size(), a.selection().nodes.size());
+        // Every selected node with points is drawn (splits and empty ancestors hold none).
+        std::size_t withPoints = 0;
+        for (const cloud::SelectedNode& n : a.selection().nodes)
+            withPoints += a.streamer().sources()[n.cloud]->nodes()[n.node].points > 0 ? 1 : 0;
+        EXPECT_EQ(a.drawList().size(), withPoints);
         EXPECT_GT(ta->pointsDrawn, 0u);
         if (sameTree) {
             EXPECT_EQ(ta->pointsDrawn, tb->pointsDrawn);
