@@ -30,10 +30,15 @@ for name in runs:
     rss = rows(os.path.join(d, "rss.csv"))
     log = open(os.path.join(d, "replay.log")).read()
     print(f"== {name}")
-    if not os.path.exists(os.path.join(d, "frames.csv")):
-        print("no frames.csv: the replay failed; its log ends:\n" + log[-2000:])
-        continue
-    frames = rows(os.path.join(d, "frames.csv"))
+    complete = os.path.exists(os.path.join(d, "frames.csv"))
+    if not complete:
+        # Stopped before its end (frames.csv is written at the end): its poses so far.
+        print("no frames.csv: the replay was stopped or failed; its log ends:\n" + log[-600:])
+        if not os.path.exists(os.path.join(d, "poses.csv.partial")):
+            continue
+        frames = rows(os.path.join(d, "poses.csv.partial"))
+    else:
+        frames = rows(os.path.join(d, "frames.csv"))
     wall = float(rss[-1]["wall_s"]) if rss else 0.0
     mib = [int(r["rss_kib"]) / 1024 for r in rss]
     peak = max(int(r["hwm_kib"]) for r in rss) / 1024
@@ -51,7 +56,7 @@ for name in runs:
               f"{max(half):.1f} MiB: growth {(max(half) - half[0]) / half[0] * 100:+.2f} %")
     else:
         print(f"RSS: peak {peak:.1f} MiB (VmHWM); the run was shorter than a minute")
-    for col in ("cpu_ms", "gpu_ms"):
+    for col in ("cpu_ms", "gpu_ms") if complete else ():
         v = [float(r[col]) for r in frames]
         print(f"{col}: median {statistics.median(v):.2f}, 95th percentile {pct(v, 0.95):.2f}, "
               f"largest {max(v):.2f}")
@@ -65,10 +70,17 @@ for name in runs:
 
 if mode == "both":
     a, b = (os.path.join(work, n) for n in runs)
-    if all(os.path.exists(os.path.join(x, "poses.csv")) for x in (a, b)):
-        pa, pb = (open(os.path.join(x, "poses.csv")).read() for x in (a, b))
-        print(f"poses.csv local and http: {'equal' if pa == pb else 'DIFFERENT'} "
-              f"({pa.count(chr(10)) - 1} frames)")
+    def poses(x):
+        for name in ("poses.csv", "poses.csv.partial"):
+            if os.path.exists(os.path.join(x, name)):
+                # A stopped run's last line may be cut off.
+                return [l for l in open(os.path.join(x, name)).read().split("\n")[:-1]]
+        return []
+    pa, pb = poses(a), poses(b)
+    n = min(len(pa), len(pb))
+    print(f"poses local and http: {'equal' if pa[:n] == pb[:n] else 'DIFFERENT'} in the "
+          f"{n - 1} frames both ran")
+    if all(os.path.exists(os.path.join(x, "frames.csv")) for x in (a, b)):
         fa, fb = (rows(os.path.join(x, "frames.csv")) for x in (a, b))
         same = [r["points"] == s["points"] and r["nodes"] == s["nodes"] for r, s in zip(fa, fb)]
         print(f"points and nodes per frame local and http: equal in {sum(same)} of {len(same)} "
