@@ -271,12 +271,12 @@ std::vector<Technique> profileTechniques() {
         {"halo", "layers", layered(FocusTechnique::Halo, true)},
         {"blueprint", "layers", layered(FocusTechnique::Blueprint, true)},
         {"lens", "layers", lens},
-        {"layers, MSAA x4", "layers", msaa4(layered(FocusTechnique::None, true))},
-        {"mask, MSAA x4", "layers", msaa4(layered(FocusTechnique::Mask, true))},
-        {"blend, MSAA x4", "layers", msaa4(layered(FocusTechnique::Blend, true))},
-        {"halo, MSAA x4", "layers", msaa4(layered(FocusTechnique::Halo, true))},
-        {"blueprint, MSAA x4", "layers", msaa4(layered(FocusTechnique::Blueprint, true))},
-        {"lens, MSAA x4", "layers", msaa4(lens)},
+        {"layers (MSAA x4)", "layers", msaa4(layered(FocusTechnique::None, true))},
+        {"mask (MSAA x4)", "layers", msaa4(layered(FocusTechnique::Mask, true))},
+        {"blend (MSAA x4)", "layers", msaa4(layered(FocusTechnique::Blend, true))},
+        {"halo (MSAA x4)", "layers", msaa4(layered(FocusTechnique::Halo, true))},
+        {"blueprint (MSAA x4)", "layers", msaa4(layered(FocusTechnique::Blueprint, true))},
+        {"lens (MSAA x4)", "layers", msaa4(lens)},
         {"reference rendering", "reference",
          [](Scene& s) {
              s.render = referenceSettings(s.render);
