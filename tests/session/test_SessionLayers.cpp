@@ -399,6 +399,27 @@ std::filesystem::path writeWallAndTarget(const std::filesystem::path& path) {
     return session::test::writeLas(path, chunk, kPickOrigin);
 }
 
+/** The wall-and-target file as a scene standing at kPickOrigin, snapping to the surface, with
+ *  layers "wall" (class 6, of the given priority) and "target" (class 2); a store above
+ *  storeAbove points (built into dir/stores). */
+Scene wallAndTargetScene(const std::filesystem::path& file, const std::filesystem::path& dir,
+                         std::uint64_t storeAbove, render::LayerPriority wallPriority) {
+    Scene scene = layeredAutzen();
+    scene.clouds = {file};
+    scene.storeAbovePoints = storeAbove;
+    scene.storeDir = dir / "stores";
+    scene.start.positionWorld = kPickOrigin;
+    scene.locomotion.settings.snapToSurface = true;
+    render::LayerSettings wall, target;
+    wall.name = "wall";
+    wall.select.classes = {6};
+    wall.priority = wallPriority;
+    target.name = "target";
+    target.select.classes = {2};
+    scene.render.layers = {wall, target};
+    return scene;
+}
+
 TEST_F(SessionLayers, PicksPassThroughAHiddenLayerToWhatIsBehindIt) {
     const std::filesystem::path dir = pcvr::test::scratchDir("layers_picks");
     const std::filesystem::path file = writeWallAndTarget(dir / "wall_and_target.las");
@@ -408,18 +429,7 @@ TEST_F(SessionLayers, PicksPassThroughAHiddenLayerToWhatIsBehindIt) {
     // The plain file (drawn whole) and the same file as a store (built at the first load).
     for (const std::uint64_t storeAbove : {std::uint64_t{1'000'000}, std::uint64_t{1'000}}) {
         SCOPED_TRACE(storeAbove < 1'000'000 ? "store" : "plain");
-        Scene scene = layeredAutzen();
-        scene.clouds = {file};
-        scene.storeAbovePoints = storeAbove;
-        scene.storeDir = dir / "stores";
-        scene.start.positionWorld = kPickOrigin;
-        scene.locomotion.settings.snapToSurface = true;
-        render::LayerSettings wall, target;
-        wall.name = "wall";
-        wall.select.classes = {6};
-        target.name = "target";
-        target.select.classes = {2};
-        scene.render.layers = {wall, target};
+        Scene scene = wallAndTargetScene(file, dir, storeAbove, render::LayerPriority::Neutral);
         auto hmd = pcvr::test::scriptedHmd("hold 0.02 s\n");
         ASSERT_NE(hmd, nullptr);
         auto session = Session::create(scene, *hmd, SessionOptions{});
@@ -480,19 +490,7 @@ TEST_F(SessionLayers, PicksLookThroughTheLensAtWhatIsBehindTheContext) {
     const std::filesystem::path file = writeWallAndTarget(dir / "wall_and_target.las");
     for (const std::uint64_t storeAbove : {std::uint64_t{1'000'000}, std::uint64_t{1'000}}) {
         SCOPED_TRACE(storeAbove < 1'000'000 ? "store" : "plain");
-        Scene scene = layeredAutzen();
-        scene.clouds = {file};
-        scene.storeAbovePoints = storeAbove;
-        scene.storeDir = dir / "stores";
-        scene.start.positionWorld = kPickOrigin;
-        scene.locomotion.settings.snapToSurface = true;
-        render::LayerSettings wall, target;
-        wall.name = "wall";
-        wall.select.classes = {6};
-        wall.priority = render::LayerPriority::Context;
-        target.name = "target";
-        target.select.classes = {2};
-        scene.render.layers = {wall, target};
+        Scene scene = wallAndTargetScene(file, dir, storeAbove, render::LayerPriority::Context);
         scene.interaction.tool = interaction::Tool::Lens;
         scene.interaction.lens.shape = interaction::LensShape::Cone;
         scene.interaction.lens.radiusM = 0.1;
